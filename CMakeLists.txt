@@ -1,0 +1,73 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+cmake_minimum_required(VERSION 3.25)
+project(morepucks VERSION 0.1.0 DESCRIPTION "Multi-robot e-puck lab platform" LANGUAGES CXX)
+
+include(FeatureSummary)
+
+option(MOREPUCKS_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MOREPUCKS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(MOREPUCKS_BUILD_GUI "Build the Qt 5 GUI (morepucks)" ON)
+option(MOREPUCKS_WERROR "Treat compiler warnings as errors" ON)
+option(MOREPUCKS_ENABLE_ASAN "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(MOREPUCKS_ENABLE_TSAN "Build with ThreadSanitizer" OFF)
+add_feature_info(tests MOREPUCKS_BUILD_TESTS "GoogleTest suites (ctest)")
+add_feature_info(benchmarks MOREPUCKS_BUILD_BENCHMARKS "Google Benchmark programs")
+add_feature_info(gui MOREPUCKS_BUILD_GUI "Qt 5 Widgets GUI")
+add_feature_info(asan MOREPUCKS_ENABLE_ASAN "AddressSanitizer + UBSan")
+add_feature_info(tsan MOREPUCKS_ENABLE_TSAN "ThreadSanitizer")
+
+if(MOREPUCKS_ENABLE_ASAN AND MOREPUCKS_ENABLE_TSAN)
+  message(FATAL_ERROR "ASan and TSan cannot be combined; pick one")
+endif()
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# ---- dependencies (all Debian 12 packages; nothing is downloaded) -------------------------------
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+
+# ---- shared compile settings (usage requirements only) ------------------------------------------
+add_library(morepucks_settings INTERFACE)
+add_library(morepucks::settings ALIAS morepucks_settings)
+target_compile_features(morepucks_settings INTERFACE cxx_std_17)
+target_compile_options(morepucks_settings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual
+  -Wformat=2 -Wimplicit-fallthrough
+  $<$<BOOL:${MOREPUCKS_WERROR}>:-Werror>)
+if(MOREPUCKS_ENABLE_ASAN)
+  target_compile_options(morepucks_settings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                      -fno-sanitize-recover=undefined)
+  target_link_options(morepucks_settings INTERFACE -fsanitize=address,undefined)
+endif()
+if(MOREPUCKS_ENABLE_TSAN)
+  target_compile_options(morepucks_settings INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(morepucks_settings INTERFACE -fsanitize=thread)
+endif()
+
+# ---- layers ---------------------------------------------------------------------------------------
+add_subdirectory(src)
+add_subdirectory(controllers)
+add_subdirectory(src/cli)
+if(MOREPUCKS_BUILD_GUI)
+  add_subdirectory(gui)
+endif()
+
+if(MOREPUCKS_BUILD_TESTS OR MOREPUCKS_BUILD_BENCHMARKS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+feature_summary(WHAT ENABLED_FEATURES DISABLED_FEATURES)

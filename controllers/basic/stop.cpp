@@ -1,0 +1,19 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// stop: keeps the robot still. The safe default for a robot that has no job.
+#include "morepucks/control/registry.hpp"
+
+namespace morepucks::controllers {
+
+class Stop final : public control::ControlFunction {
+ public:
+  explicit Stop(const control::ParamSet& /*params*/) {}
+  static control::ControllerInfo describe() {
+    return {"stop", "basic", "Zero wheel speeds: the robot stays where it is.", {},
+            control::ViewScope::Neighbourhood, control::CommandKind::WheelSpeeds};
+  }
+  control::ControlOutput step(const control::ControlInput& /*input*/) override { return {control::Command::stop(), {}, {}}; }
+};
+
+}  // namespace morepucks::controllers
+
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::controllers::Stop);

@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// consensus_rendezvous: the linear consensus protocol  u_i = -k * sum_{j in N_i} (p_i - p_j)
+// over the neighbours within sensing range (thesis ch. 4, Eq. 4.88 without the connectivity term).
+// The group meets at the average of the starting positions as long as the graph stays connected.
+#include <cmath>
+
+#include "morepucks/control/registry.hpp"
+
+namespace morepucks::controllers {
+
+class ConsensusRendezvous final : public control::ControlFunction {
+ public:
+  explicit ConsensusRendezvous(const control::ParamSet& p)
+      : gain_(p.real("gain_1_s")), max_speed_(p.real("max_speed_m_s")), dead_band_(p.real("dead_band_m_s")) {}
+
+  static control::ControllerInfo describe() {
+    using control::ParamSpec;
+    return {"consensus_rendezvous",
+            "consensus",
+            "Rendezvous by linear consensus: u_i = -k sum_j (p_i - p_j) over neighbours in range.",
+            {ParamSpec::real("gain_1_s", 0.5, 0.0, 50.0, "1/s", "consensus gain k"),
+             ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)"),
+             ParamSpec::real("dead_band_m_s", 0.0, 0.0, 0.1, "m/s", "commands slower than this become zero")},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+
+  control::ControlOutput step(const control::ControlInput& in) override {
+    Vec2 u;
+    const Vec2 p = in.pose.position();
+    for (const auto& n : in.neighbours) {
+      u -= (p - n.pose.position()) * gain_;
+    }
+    const double speed = norm(u);
+    if (speed > max_speed_) {
+      u = u * (max_speed_ / speed);
+    }
+    if (norm(u) < dead_band_) {
+      u = {};
+    }
+    control::ControlOutput out;
+    out.command = control::Command::velocity(u);
+    out.diagnostics.push_back({"neighbours", static_cast<double>(in.neighbours.size())});
+    return out;
+  }
+
+ private:
+  double gain_;
+  double max_speed_;
+  double dead_band_;
+};
+
+}  // namespace morepucks::controllers
+
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::controllers::ConsensusRendezvous);

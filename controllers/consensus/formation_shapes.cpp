@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "consensus/formation_shapes.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
+
+namespace morepucks::controllers {
+
+std::vector<Vec2> formationOffsets(const std::string& shape, std::size_t count, double radius_m, double spacing_m,
+                                   double phase_rad, const std::vector<double>& custom_xy_m) {
+  std::vector<Vec2> out;
+  out.reserve(count);
+  if (shape == "ring") {
+    for (std::size_t k = 0; k < count; ++k) {
+      const double a = phase_rad + kTwoPi * static_cast<double>(k) / static_cast<double>(count);
+      out.push_back({radius_m * std::cos(a), radius_m * std::sin(a)});
+    }
+  } else if (shape == "line") {
+    const double half = 0.5 * spacing_m * static_cast<double>(count > 0 ? count - 1 : 0);
+    for (std::size_t k = 0; k < count; ++k) {
+      out.push_back({spacing_m * static_cast<double>(k) - half, 0.0});
+    }
+  } else if (shape == "grid") {
+    const auto cols = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(count))));
+    const std::size_t rows = cols == 0 ? 0 : (count + cols - 1) / cols;
+    for (std::size_t k = 0; k < count; ++k) {
+      const double cx = static_cast<double>(k % cols) - 0.5 * static_cast<double>(cols - 1);
+      const double cy = static_cast<double>(k / cols) - 0.5 * static_cast<double>(rows - 1);
+      out.push_back({cx * spacing_m, cy * spacing_m});
+    }
+  } else if (shape == "custom") {
+    if (custom_xy_m.size() != 2 * count) {
+      throw ParameterError(fmt::format("formation shape \"custom\" needs {} values in offsets_m (x, y per robot), got {}",
+                                       2 * count, custom_xy_m.size()));
+    }
+    for (std::size_t k = 0; k < count; ++k) {
+      out.push_back({custom_xy_m[2 * k], custom_xy_m[2 * k + 1]});
+    }
+  } else {
+    throw ParameterError(fmt::format("unknown formation shape \"{}\" (ring, line, grid, custom)", shape));
+  }
+  return out;
+}
+
+}  // namespace morepucks::controllers

@@ -1,0 +1,140 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The control-function interface. A control function is a deterministic object, one per robot:
+// the framework builds what its robot may see (neighbours in sensing range, delayed and lossy, and
+// the messages neighbours sent through the emulated channel) and calls step() at the control rate.
+// No clocks, sleeps, I/O or Qt inside: the same object runs in the simulator, in replays and on
+// hardware.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "morepucks/control/parameters.hpp"
+#include "morepucks/model/arena.hpp"
+#include "morepucks/model/types.hpp"
+
+namespace morepucks::control {
+
+/// What a command means; the dynamics adapter of the robot model turns it into actuation.
+enum class CommandKind {
+  Velocity,      ///< planar velocity of the controlled point, m/s (single integrator laws)
+  Acceleration,  ///< planar acceleration of the controlled point, m/s² (double integrator laws)
+  Unicycle,      ///< forward speed (m/s) and turn rate (rad/s)
+  WheelSpeeds,   ///< e-puck wheel speeds, steps/s
+};
+
+const char* toString(CommandKind kind);
+
+struct Command {
+  CommandKind kind = CommandKind::Velocity;
+  Vec2 planar;                 ///< Velocity: m/s; Acceleration: m/s²
+  double v_m_s = 0.0;          ///< Unicycle
+  double omega_rad_s = 0.0;    ///< Unicycle
+  double left_steps_s = 0.0;   ///< WheelSpeeds
+  double right_steps_s = 0.0;  ///< WheelSpeeds
+
+  static Command velocity(Vec2 v_m_s) { Command c; c.kind = CommandKind::Velocity; c.planar = v_m_s; return c; }
+  static Command acceleration(Vec2 a_m_s2) { Command c; c.kind = CommandKind::Acceleration; c.planar = a_m_s2; return c; }
+  static Command unicycle(double v, double omega) {
+    Command c; c.kind = CommandKind::Unicycle; c.v_m_s = v; c.omega_rad_s = omega; return c;
+  }
+  static Command wheels(double left, double right) {
+    Command c; c.kind = CommandKind::WheelSpeeds; c.left_steps_s = left; c.right_steps_s = right; return c;
+  }
+  static Command stop() { return wheels(0.0, 0.0); }
+
+  bool isFinite() const {
+    return morepucks::isFinite(planar) && std::isfinite(v_m_s) && std::isfinite(omega_rad_s) &&
+           std::isfinite(left_steps_s) && std::isfinite(right_steps_s);
+  }
+};
+
+/// Upper bounds of the emulated radio: what one robot may send per step.
+inline constexpr std::size_t kMaxMessagesPerStep = 8;
+inline constexpr std::size_t kMaxMessageValues = 64;
+
+/// A message received from a neighbour through the emulated channel.
+struct Message {
+  RobotId sender;
+  std::optional<RobotId> recipient;  ///< empty: broadcast
+  std::uint32_t topic = 0;           ///< free for the controller family (e.g. message type)
+  std::vector<double> data;          ///< at most kMaxMessageValues numbers
+  double sent_t_s = 0.0;             ///< sender's time stamp
+};
+
+/// A message to send this step: broadcast to every neighbour in communication range, or to one.
+struct OutgoingMessage {
+  std::optional<RobotId> recipient;
+  std::uint32_t topic = 0;
+  std::vector<double> data;
+};
+
+/// What a robot perceives of one neighbour.
+struct Neighbour {
+  RobotId id;
+  Pose2D pose;         ///< as measured (possibly delayed)
+  Twist2D velocity;    ///< estimate
+  double age_s = 0.0;  ///< how old the measurement is
+  double distance_m = 0.0;
+};
+
+/// Everything a control function may look at for one step.
+struct ControlInput {
+  RobotId self;
+  std::uint64_t step = 0;  ///< control step index since reset
+  double t_s = 0.0;        ///< time since the start of the run
+  double dt_s = 0.0;       ///< control period
+  Pose2D pose;             ///< own measured pose
+  Twist2D velocity;        ///< own velocity estimate
+  std::vector<Neighbour> neighbours;  ///< sorted by id; the whole group for ViewScope::WholeGroup
+  std::vector<Message> inbox;         ///< messages delivered this step, in arrival order
+  const Arena* arena = nullptr;
+  std::size_t group_size = 0;  ///< number of robots in the experiment (known a priori)
+};
+
+/// A named scalar a control function exposes for plots and logs (e.g. an estimate of lambda_2).
+struct Diagnostic {
+  std::string name;
+  double value = 0.0;
+};
+
+struct ControlOutput {
+  Command command;
+  std::vector<OutgoingMessage> outbox;  ///< at most kMaxMessagesPerStep
+  std::vector<Diagnostic> diagnostics;
+};
+
+/// Context given to reset(): who the function controls and the group it belongs to.
+struct ResetContext {
+  RobotId self;
+  std::vector<RobotId> group;  ///< every robot of the experiment, sorted
+  Pose2D initial_pose;
+  const Arena* arena = nullptr;
+  std::uint64_t seed = 0;  ///< for controllers that need randomness: seed a local generator
+};
+
+/// Base class of every control function. One instance controls one robot.
+class ControlFunction {
+ public:
+  virtual ~ControlFunction() = default;
+  ControlFunction() = default;
+  ControlFunction(const ControlFunction&) = delete;
+  ControlFunction& operator=(const ControlFunction&) = delete;
+
+  /// Clears per-robot state; called before the first step and whenever the run restarts.
+  virtual void reset(const ResetContext& context) { (void)context; }
+  /// Computes this step's command. May throw; the framework then stops the robot.
+  virtual ControlOutput step(const ControlInput& input) = 0;
+};
+
+/// Which part of the world the framework shows a control function.
+enum class ViewScope {
+  Neighbourhood,  ///< only neighbours within the sensing range (the decentralised default)
+  WholeGroup,     ///< every robot, whatever the range (MORE-pucks allowed it)
+};
+
+}  // namespace morepucks::control

@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The registry of control functions. Each controller .cpp registers itself with one line:
+//
+//     MOREPUCKS_REGISTER_CONTROLLER(MyController);
+//
+// where MyController derives from ControlFunction, has a constructor taking `const ParamSet&`
+// and a `static ControllerInfo describe()`.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "morepucks/control/controller.hpp"
+#include "morepucks/control/parameters.hpp"
+
+namespace morepucks::control {
+
+/// Static description of a control function.
+struct ControllerInfo {
+  std::string name;     ///< registry key, snake_case
+  std::string family;   ///< folder / family ("basic", "consensus", ...)
+  std::string summary;  ///< one line
+  std::vector<ParamSpec> params;
+  ViewScope scope = ViewScope::Neighbourhood;
+  CommandKind output = CommandKind::Velocity;  ///< the kind of command step() returns
+};
+
+using ControllerFactory = std::function<std::unique_ptr<ControlFunction>(const ParamSet&)>;
+
+/// Thread-safe singleton. Registration happens during static initialisation.
+class ControllerRegistry {
+ public:
+  static ControllerRegistry& instance();
+
+  /// @throws InvalidArgument on a duplicate or empty name.
+  void add(ControllerInfo info, ControllerFactory factory);
+  /// nullptr when no such controller exists.
+  const ControllerInfo* find(const std::string& name) const;
+  std::vector<std::string> names() const;
+  std::vector<ControllerInfo> all() const;
+
+  /// Validates parameters against the declaration. @throws ParameterError, Error (unknown name)
+  ParamSet resolve(const std::string& name, const std::map<std::string, ParamValue>& given) const;
+  /// @throws Error when the name is unknown.
+  std::unique_ptr<ControlFunction> create(const std::string& name, const ParamSet& params) const;
+
+ private:
+  ControllerRegistry() = default;
+  struct Entry {
+    ControllerInfo info;
+    ControllerFactory factory;
+  };
+  const Entry& entry(const std::string& name) const;
+  mutable std::mutex mutex_;
+  std::map<std::string, Entry> entries_;
+};
+
+template <class T>
+struct ControllerRegistrar {
+  ControllerRegistrar() {
+    ControllerRegistry::instance().add(T::describe(), [](const ParamSet& p) -> std::unique_ptr<ControlFunction> {
+      return std::make_unique<T>(p);
+    });
+  }
+};
+
+}  // namespace morepucks::control
+
+#define MOREPUCKS_CONTROLLER_CONCAT_(a, b) a##b
+#define MOREPUCKS_CONTROLLER_CONCAT(a, b) MOREPUCKS_CONTROLLER_CONCAT_(a, b)
+/// Registers a control function class; one line at namespace scope in its .cpp.
+#define MOREPUCKS_REGISTER_CONTROLLER(Class)                                                         \
+  namespace {                                                                                        \
+  const ::morepucks::control::ControllerRegistrar<Class> MOREPUCKS_CONTROLLER_CONCAT(                \
+      kMorepucksControllerRegistrar_, __LINE__){};                                                   \
+  }                                                                                                  \
+  static_assert(true, "")

@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <string_view>
+
+namespace morepucks::log {
+
+/// Append-only CSV writer that is safe against crashes: rows are buffered in memory and handed to
+/// the kernel only as whole lines (one write(2) per batch), so a process killed at any instant,
+/// even with SIGKILL, leaves a file in which every line is complete. Batches are flushed when
+/// `batch_bytes` are pending, when `max_delay` has passed since the oldest pending row, on
+/// flush() and on destruction.
+///
+/// Not thread-safe: one writer per thread, or external locking.
+class CsvWriter {
+ public:
+  /// Creates `path`; refuses to replace an existing file unless `overwrite`. @throws IoError
+  CsvWriter(const std::string& path, std::string_view header, bool overwrite = false,
+            std::size_t batch_bytes = 64 * 1024,
+            std::chrono::milliseconds max_delay = std::chrono::milliseconds(250));
+  ~CsvWriter();
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
+
+  /// Appends one row; `row` must not contain a newline (it is added). @throws IoError
+  void writeRow(std::string_view row);
+  /// Hands every pending row to the kernel. @throws IoError
+  void flush();
+  /// flush() followed by fsync(2).
+  void sync();
+  const std::string& path() const { return path_; }
+  std::size_t rowsWritten() const { return rows_; }
+
+ private:
+  void writeAll(std::string_view data);
+
+  std::string path_;
+  int fd_ = -1;
+  std::string pending_;
+  std::size_t batch_bytes_;
+  std::chrono::milliseconds max_delay_;
+  std::chrono::steady_clock::time_point oldest_pending_{};
+  std::size_t rows_ = 0;
+};
+
+/// Escapes a CSV field (quotes it when it holds a comma, quote or newline).
+std::string csvField(std::string_view text);
+
+}  // namespace morepucks::log

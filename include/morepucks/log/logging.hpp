@@ -1,0 +1,24 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Project-wide logging on top of spdlog: one logger named "morepucks" writing to stderr and,
+// optionally, to a log file in a run's output folder.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <spdlog/spdlog.h>
+
+namespace morepucks::log {
+
+/// The project logger (created on first use, stderr only, level "info").
+std::shared_ptr<spdlog::logger> logger();
+/// Adds a file sink (flushed on every warning and every second). @throws IoError
+void addLogFile(const std::string& path);
+/// Removes file sinks and flushes. Safe to call more than once.
+void closeLogFiles();
+/// "trace" | "debug" | "info" | "warn" | "error" | "off". @throws InvalidArgument
+void setLevel(const std::string& level);
+/// Silences stderr output (the file sink keeps everything).
+void setQuietConsole(bool quiet);
+
+}  // namespace morepucks::log

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "morepucks/model/types.hpp"
+
+namespace morepucks {
+
+/// What is known about one robot at one instant.
+struct RobotObservation {
+  RobotId id;
+  Pose2D pose;           ///< last measured pose (meaningful only if ever seen)
+  Twist2D velocity;      ///< velocity estimate
+  bool visible = false;  ///< measured in the frame this snapshot was built from
+  double age_s = 0.0;    ///< time since the pose was last measured
+};
+
+/// Every robot's state at one time stamp (capture time of the frame, or simulated time).
+struct WorldSnapshot {
+  Timestamp stamp{0};
+  std::uint64_t sequence = 0;
+  std::vector<RobotObservation> robots;
+
+  /// The observation of robot `id`, or nullptr when it is not part of the snapshot.
+  const RobotObservation* find(RobotId id) const;
+};
+
+}  // namespace morepucks

@@ -1,0 +1,77 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Emulation of decentralised sensing and communication: what each robot may perceive of the others
+// (sensing range, delay, loss) and the messages they exchange (communication range, delay, loss).
+#pragma once
+
+#include <deque>
+#include <limits>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "morepucks/control/controller.hpp"
+#include "morepucks/model/snapshot.hpp"
+
+namespace morepucks::sim {
+
+struct ChannelConfig {
+  double sensing_range_m = std::numeric_limits<double>::infinity();
+  double communication_range_m = std::numeric_limits<double>::infinity();
+  double delay_s = 0.0;           ///< applied to both perceived poses and messages
+  double loss_probability = 0.0;  ///< per (receiver, sender, step) for poses, per delivery for messages
+};
+
+/// Deterministic for a given seed and call sequence. Not thread-safe.
+///
+/// Per control step the owner calls, in this order: publish() with every robot's measured state,
+/// then for each robot view() and inbox(), then send() with what the robots emitted. Messages sent at
+/// step k arrive at step k+1 at the earliest (plus the configured delay), so the outcome does not
+/// depend on the order in which robots are stepped.
+class Channel {
+ public:
+  Channel(const ChannelConfig& config, std::uint64_t seed);
+
+  const ChannelConfig& config() const { return config_; }
+  void setConfig(const ChannelConfig& config) { config_ = config; }
+
+  /// Records the measured state of every robot at time t_s.
+  void publish(double t_s, const std::vector<RobotObservation>& measured);
+  /// The neighbours robot `self` perceives at t_s: the states published delay_s ago, within the
+  /// sensing range of its own current state (any range for ViewScope::WholeGroup), minus losses.
+  std::vector<control::Neighbour> view(RobotId self, double t_s, control::ViewScope scope);
+  /// Messages for `self` that have arrived by t_s.
+  std::vector<control::Message> inbox(RobotId self, double t_s);
+  /// Queues messages sent by `sender` at t_s to every robot in communication range (or to the
+  /// addressed one, if in range). Drops messages beyond the size limits.
+  void send(RobotId sender, double t_s, const std::vector<control::OutgoingMessage>& messages);
+  /// Forgets a robot (removed from the experiment).
+  void remove(RobotId id);
+
+  std::uint64_t messagesSent() const { return sent_; }
+  std::uint64_t messagesDelivered() const { return delivered_; }
+  std::uint64_t messagesLost() const { return lost_; }
+
+ private:
+  struct Sample {
+    double t_s;
+    RobotObservation state;
+  };
+  struct InFlight {
+    double deliver_t_s;
+    control::Message message;
+  };
+  const RobotObservation* delayedState(RobotId id, double t_s) const;
+  const RobotObservation* latestState(RobotId id) const;
+  bool lose();
+
+  ChannelConfig config_;
+  std::mt19937_64 rng_;
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  std::map<RobotId, std::deque<Sample>> history_;
+  std::map<RobotId, std::deque<InFlight>> queues_;
+  std::uint64_t sent_ = 0;
+  std::uint64_t delivered_ = 0;
+  std::uint64_t lost_ = 0;
+};
+
+}  // namespace morepucks::sim

@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Simulation scenarios (JSON). See docs/configuration.md for the format.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "morepucks/control/parameters.hpp"
+#include "morepucks/model/arena.hpp"
+#include "morepucks/sim/channel.hpp"
+#include "morepucks/sim/robot_models.hpp"
+
+namespace morepucks::sim {
+
+struct NoiseConfig {
+  double process_position_m_sqrt_s = 0.0;  ///< random walk added to the true position
+  double process_theta_rad_sqrt_s = 0.0;
+  double measurement_position_m = 0.0;  ///< standard deviation added to what controllers see
+  double measurement_theta_rad = 0.0;
+};
+
+struct RobotSpec {
+  RobotId id;
+  std::string name;
+  Pose2D initial_pose;
+  ModelConfig model;
+  std::string controller;
+  control::ParamSet params;
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string source;  ///< file it was read from (or a label)
+  Arena arena;
+  double duration_s = 60.0;
+  double dt_s = 0.001;              ///< physics step
+  double control_period_s = 0.05;   ///< controllers run every control period
+  double log_period_s = 0.05;       ///< trajectory rows are written every log period
+  std::uint64_t seed = 1;
+  bool collisions = true;           ///< bodies and walls push robots apart
+  ChannelConfig channel;
+  NoiseConfig noise;
+  std::optional<double> stop_spread_below_m;  ///< ends the run early once the group is this tight
+  std::vector<RobotSpec> robots;
+  nlohmann::json document;  ///< the document as read, recorded with the run
+};
+
+/// @throws ConfigError naming the file, JSON pointer and expectation.
+Scenario loadScenario(const std::string& path, std::optional<std::uint64_t> seed_override = std::nullopt);
+Scenario parseScenario(const std::string& text, const std::string& source,
+                       std::optional<std::uint64_t> seed_override = std::nullopt);
+
+}  // namespace morepucks::sim

@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// morepucks-cli simulate [--scenario FILE] [--out DIR] [--seed N] [--duration S]
+// Without --scenario the embedded default (config/scenarios/rendezvous.json) runs; without --out a
+// fresh folder runs/simulate-<name>-<date>-<time> is created.
+#include <fmt/format.h>
+
+#include <memory>
+#include <optional>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "embedded_scenario.hpp"
+#include "morepucks/log/output_dir.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/sim/sim_runner.hpp"
+
+namespace morepucks::cli {
+
+namespace {
+struct SimulateArgs {
+  std::string scenario;
+  std::string out;
+  std::optional<std::uint64_t> seed;
+  std::optional<double> duration_s;
+  bool force = false;
+  bool no_progress = false;
+  bool no_plot = false;
+};
+}  // namespace
+
+void addSimulateCommand(CLI::App& app, CommandList& commands) {
+  auto* sub = app.add_subcommand("simulate", "Run a scenario in the built-in simulator, as fast as possible");
+  auto a = std::make_shared<SimulateArgs>();
+  sub->add_option("--scenario", a->scenario, "Scenario JSON (default: the embedded 8-robot rendezvous)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", a->out, "Output folder (default: a new runs/simulate-<name>-<time>)");
+  sub->add_option("--seed", a->seed, "Seed for starts and noise (overrides the scenario's)");
+  sub->add_option("--duration", a->duration_s, "Simulated seconds (overrides the scenario's)")
+      ->check(CLI::Range(1e-3, 86400.0));
+  sub->add_flag("--force", a->force, "Replace the files of an earlier run in --out");
+  sub->add_flag("--no-progress", a->no_progress, "No progress bar");
+  sub->add_flag("--no-plot", a->no_plot, "Do not render trajectory.png");
+  sub->footer(
+      "Writes trajectory.csv (t,robot,x_m,y_m,theta_rad,...), events.csv, metrics.json, scenario.json,\n"
+      "trajectory.png and log.txt into the output folder.");
+  commands.push_back({sub, [a]() {
+                        sim::Scenario scenario =
+                            a->scenario.empty()
+                                ? sim::parseScenario(kEmbeddedRendezvousScenario, "<embedded rendezvous.json>", a->seed)
+                                : sim::loadScenario(a->scenario, a->seed);
+                        if (a->duration_s) {
+                          scenario.duration_s = *a->duration_s;
+                        }
+                        sim::SimulationOptions options;
+                        options.out_dir = a->out.empty() ? log::createUniqueRunDir("runs", "simulate-" + scenario.name)
+                                                         : a->out;
+                        options.progress = !a->no_progress;
+                        options.plot = !a->no_plot;
+                        options.overwrite = a->force;
+                        options.interrupt = &interruptRequested();
+                        const auto m = sim::runSimulation(scenario, options);
+                        fmt::print(
+                            "{} robots, {:.1f} s simulated in {:.2f} s ({:.0f}x real time); final spread {:.3f} m, "
+                            "closest approach {:.3f} m{}\n",
+                            m.robots, m.duration_s, m.wall_time_s, m.real_time_factor, m.final_spread_m,
+                            m.min_inter_robot_distance_m, m.stop_condition_met ? " (stop condition met)" : "");
+                        if (m.halted_robots > 0) {
+                          fmt::print("{} robot(s) were stopped by the framework; see events.csv\n", m.halted_robots);
+                        }
+                        fmt::print("logs:       {}/trajectory.csv, events.csv, log.txt\n", options.out_dir);
+                        fmt::print("metrics:    {}/metrics.json\n", options.out_dir);
+                        if (options.plot) {
+                          fmt::print("plot:       {}/trajectory.png\n", options.out_dir);
+                        }
+                        return m.interrupted ? 130 : 0;
+                      }});
+}
+
+}  // namespace morepucks::cli

@@ -1,0 +1,8 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+add_library(morepucks_control STATIC
+  parameters.cpp
+  registry.cpp
+  feedback_linearization.cpp
+  graph.cpp)
+add_library(morepucks::control ALIAS morepucks_control)
+target_link_libraries(morepucks_control PUBLIC morepucks::model Eigen3::Eigen)

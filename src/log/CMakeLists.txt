@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+add_library(morepucks_log STATIC
+  csv_writer.cpp
+  atomic_file.cpp
+  logging.cpp
+  trajectory_plot.cpp
+  progress.cpp
+  output_dir.cpp)
+add_library(morepucks::log ALIAS morepucks_log)
+target_link_libraries(morepucks_log PUBLIC morepucks::model spdlog::spdlog
+                      PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)

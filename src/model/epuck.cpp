@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/model/epuck.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "morepucks/model/angles.hpp"
+
+namespace morepucks {
+
+double EpuckGeometry::metresPerStep() const { return kPi * wheel_diameter_m / steps_per_revolution; }
+
+int clampSpeedCommand(double requested_steps_s, double max_speed_steps_s) {
+  if (!std::isfinite(requested_steps_s)) {
+    return 0;
+  }
+  const double clamped = std::clamp(requested_steps_s, -max_speed_steps_s, max_speed_steps_s);
+  return static_cast<int>(std::lround(clamped));
+}
+
+double firmwareRealSpeed(int command_steps_s) {
+  if (command_steps_s == 0) {
+    return 0.0;
+  }
+  const int magnitude = std::abs(command_steps_s);
+  const int ticks = 10000 / magnitude;  // integer division == floor for positive values
+  const double rate = 10000.0 / std::max(ticks, 1);
+  return command_steps_s > 0 ? rate : -rate;
+}
+
+}  // namespace morepucks

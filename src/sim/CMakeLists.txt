@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+add_library(morepucks_sim STATIC
+  epuck_model.cpp
+  robot_models.cpp
+  channel.cpp
+  scenario.cpp
+  simulator.cpp
+  sim_runner.cpp
+  benchmark_scenarios.cpp)
+add_library(morepucks::sim ALIAS morepucks_sim)
+target_link_libraries(morepucks_sim PUBLIC morepucks::control morepucks::log)

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/sim/epuck_model.hpp"
+
+#include <cmath>
+
+#include "morepucks/model/angles.hpp"
+
+namespace morepucks::sim {
+
+EpuckBody::EpuckBody(const EpuckGeometry& geometry, const Pose2D& pose) : geometry_(geometry), pose_(pose) {}
+
+void EpuckBody::setSpeedCommand(double left_steps_s, double right_steps_s) {
+  left_cmd_ = clampSpeedCommand(left_steps_s, geometry_.max_speed_steps_s);
+  right_cmd_ = clampSpeedCommand(right_steps_s, geometry_.max_speed_steps_s);
+  left_real_ = firmwareRealSpeed(left_cmd_);
+  right_real_ = firmwareRealSpeed(right_cmd_);
+}
+
+void EpuckBody::advance(double dt_s) {
+  const double mps = geometry_.metresPerStep();
+  const double vl = left_real_ * mps;
+  const double vr = right_real_ * mps;
+  const double v = 0.5 * (vl + vr);
+  const double omega = (vr - vl) / geometry_.axle_m;
+  const double th = pose_.theta_rad;
+  const double dth = omega * dt_s;
+  if (std::abs(dth) < 1e-9) {
+    // Straight line (second-order term keeps it exact to rounding for tiny turns).
+    const double mid = th + 0.5 * dth;
+    pose_.x_m += v * dt_s * std::cos(mid);
+    pose_.y_m += v * dt_s * std::sin(mid);
+  } else {
+    const double r = v / omega;
+    pose_.x_m += r * (std::sin(th + dth) - std::sin(th));
+    pose_.y_m -= r * (std::cos(th + dth) - std::cos(th));
+  }
+  pose_.theta_rad = wrapToPi(th + dth);
+  left_steps_ += left_real_ * dt_s;
+  right_steps_ += right_real_ * dt_s;
+}
+
+Twist2D EpuckBody::twist() const {
+  const double mps = geometry_.metresPerStep();
+  const double v = 0.5 * (left_real_ + right_real_) * mps;
+  const double omega = (right_real_ - left_real_) * mps / geometry_.axle_m;
+  return {v * std::cos(pose_.theta_rad), v * std::sin(pose_.theta_rad), omega};
+}
+
+std::int16_t EpuckBody::leftSteps() const {
+  return wrapStepCounter(static_cast<std::int64_t>(std::floor(left_steps_)));
+}
+
+std::int16_t EpuckBody::rightSteps() const {
+  return wrapStepCounter(static_cast<std::int64_t>(std::floor(right_steps_)));
+}
+
+void EpuckBody::setStepCounters(std::int16_t left, std::int16_t right) {
+  left_steps_ = left;
+  right_steps_ = right;
+}
+
+}  // namespace morepucks::sim
