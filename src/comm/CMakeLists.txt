@@ -1,0 +1,21 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Communication layer: BTcom codec, serial ports (Boost.Asio), robot links, e-puck emulator.
+add_library(morepucks_comm STATIC
+  codec.cpp
+  port.cpp
+  robot_link.cpp
+  emulator.cpp)
+add_library(morepucks::comm ALIAS morepucks_comm)
+target_link_libraries(morepucks_comm
+  PUBLIC morepucks::model morepucks::log morepucks::sim Boost::headers Threads::Threads
+  PRIVATE morepucks::settings util)
+
+# libFuzzer target for the reply parser (clang only): -DMOREPUCKS_BUILD_FUZZERS=ON
+option(MOREPUCKS_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+if(MOREPUCKS_BUILD_FUZZERS)
+  add_executable(fuzz_comm_reply ${PROJECT_SOURCE_DIR}/tests/comm/fuzz_reply_parser.cpp codec.cpp)
+  target_include_directories(fuzz_comm_reply PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(fuzz_comm_reply PRIVATE morepucks::model morepucks::settings)
+  target_compile_options(fuzz_comm_reply PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
+  target_link_options(fuzz_comm_reply PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()
