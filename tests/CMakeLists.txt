@@ -5,7 +5,7 @@ include(GoogleTest)
 # Support library shared by every suite (helpers in tests/support/).
 add_library(morepucks_test_support STATIC support/test_support.cpp)
 target_include_directories(morepucks_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(morepucks_test_support PUBLIC morepucks::core GTest::gtest GTest::gmock)
+target_link_libraries(morepucks_test_support PUBLIC morepucks::model GTest::gtest GTest::gmock)
 target_compile_definitions(morepucks_test_support PUBLIC
   MOREPUCKS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MOREPUCKS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

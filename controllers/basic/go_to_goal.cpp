@@ -30,7 +30,7 @@ class GoToGoal final : public control::ControlFunction {
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {
-    const Vec2 error = goal_ - in.pose.position();
+    const Vec2 error = goal_ - in.controlledPoint();
     const double dist = norm(error);
     control::ControlOutput out;
     out.diagnostics.push_back({"distance_to_goal_m", dist});

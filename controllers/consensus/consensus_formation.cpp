@@ -49,12 +49,12 @@ class ConsensusFormation final : public control::ControlFunction {
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {
-    const Vec2 p = in.pose.position();
+    const Vec2 p = in.controlledPoint();
     const Vec2 pbar_i = offsetOf(in.self);
     Vec2 u = drift_;
     double error = 0.0;
     for (const auto& n : in.neighbours) {
-      const Vec2 e = (p - n.pose.position()) - (pbar_i - offsetOf(n.id));
+      const Vec2 e = (p - in.controlledPoint(n.pose)) - (pbar_i - offsetOf(n.id));
       u -= e * gain_;
       error += norm(e);
     }

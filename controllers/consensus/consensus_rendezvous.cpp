@@ -2,6 +2,7 @@
 // consensus_rendezvous: the linear consensus protocol  u_i = -k * sum_{j in N_i} (p_i - p_j)
 // over the neighbours within sensing range (thesis ch. 4, Eq. 4.88 without the connectivity term).
 // The group meets at the average of the starting positions as long as the graph stays connected.
+// Positions are those of the controlled points (the point ahead of the axle on an e-puck).
 #include <cmath>
 
 #include "morepucks/control/registry.hpp"
@@ -27,9 +28,9 @@ class ConsensusRendezvous final : public control::ControlFunction {
 
   control::ControlOutput step(const control::ControlInput& in) override {
     Vec2 u;
-    const Vec2 p = in.pose.position();
+    const Vec2 p = in.controlledPoint();
     for (const auto& n : in.neighbours) {
-      u -= (p - n.pose.position()) * gain_;
+      u -= (p - in.controlledPoint(n.pose)) * gain_;
     }
     const double speed = norm(u);
     if (speed > max_speed_) {

@@ -73,6 +73,7 @@ void Simulator::controlTick() {
     in.inbox = channel_.inbox(r.spec.id, t);
     in.arena = &scenario_.arena;
     in.group_size = robots_.size();
+    in.lookahead_m = r.body.config().kind == ModelKind::Epuck ? r.body.config().lookahead_m : 0.0;
     try {
       control::ControlOutput out = r.controller->step(in);
       if (!out.command.isFinite()) {

@@ -94,6 +94,16 @@ struct ControlInput {
   std::vector<Message> inbox;         ///< messages delivered this step, in arrival order
   const Arena* arena = nullptr;
   std::size_t group_size = 0;  ///< number of robots in the experiment (known a priori)
+  /// Distance of the feedback-linearised point ahead of the axle (0 for point robots). A planar
+  /// velocity command moves that point, so position laws should be written on controlledPoint().
+  double lookahead_m = 0.0;
+
+  /// The point a Velocity/Acceleration command moves, for any pose (own or a neighbour's).
+  Vec2 controlledPoint(const Pose2D& p) const {
+    return {p.x_m + lookahead_m * std::cos(p.theta_rad), p.y_m + lookahead_m * std::sin(p.theta_rad)};
+  }
+  /// This robot's controlled point.
+  Vec2 controlledPoint() const { return controlledPoint(pose); }
 };
 
 /// A named scalar a control function exposes for plots and logs (e.g. an estimate of lambda_2).

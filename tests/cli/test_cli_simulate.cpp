@@ -1,0 +1,167 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// End-to-end tests of the morepucks-cli executable.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "support/test_support.hpp"
+
+namespace morepucks {
+namespace {
+
+std::string cli() { return test::binaryPath("morepucks-cli"); }
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string l;
+  while (std::getline(in, l)) {
+    out.push_back(l);
+  }
+  return out;
+}
+
+TEST(Cli, HelpOnEverySubcommand) {
+  for (const char* sub : {"", "controllers", "simulate", "bench", "bench sim"}) {
+    const auto r = test::runCommand(cli() + " " + sub + " --help");
+    EXPECT_EQ(r.exit_code, 0) << sub;
+    EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
+  }
+}
+
+TEST(Cli, ControllersJsonListsParameters) {
+  const auto r = test::runCommand(cli() + " controllers --json 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0);
+  const auto j = nlohmann::json::parse(r.output);
+  bool found = false;
+  for (const auto& c : j) {
+    if (c.at("name") == "consensus_rendezvous") {
+      found = true;
+      EXPECT_EQ(c.at("params").at(0).at("name"), "gain_1_s");
+      EXPECT_EQ(c.at("params").at(0).at("unit"), "1/s");
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST(Cli, SimulateWritesTrajectoryMetricsAndPlot) {
+  test::TempDir dir;
+  const auto r = test::runCommand(cli() + " simulate --scenario " + test::sourcePath("config/scenarios/rendezvous.json") +
+                                  " --out " + dir.file("run") + " --no-progress");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(dir.file("run") + "/trajectory.csv"), std::string::npos) << "says where the logs are";
+  const auto rows = lines(test::readFile(dir.file("run/trajectory.csv")));
+  ASSERT_GT(rows.size(), 9U);
+  EXPECT_EQ(rows[0].rfind("t,robot,x_m,y_m,theta_rad", 0), 0U);
+  EXPECT_EQ(rows[1].rfind("0.0000,1,", 0), 0U);
+  const auto m = nlohmann::json::parse(test::readFile(dir.file("run/metrics.json")));
+  for (const char* key : {"duration_s", "steps", "wall_time_s", "min_inter_robot_distance_m", "final_spread_m"}) {
+    EXPECT_TRUE(m.contains(key)) << key;
+  }
+  EXPECT_LT(m.at("final_spread_m").get<double>(), 0.12) << "the robots gathered";
+  EXPECT_GE(m.at("min_inter_robot_distance_m").get<double>(), 0.069) << "bodies do not overlap";
+  std::ifstream png(dir.file("run/trajectory.png"), std::ios::binary);
+  char magic[4] = {};
+  png.read(magic, 4);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  EXPECT_TRUE(std::ifstream(dir.file("run/scenario.json")).good());
+  EXPECT_TRUE(std::ifstream(dir.file("run/log.txt")).good());
+}
+
+TEST(Cli, SameSeedGivesByteIdenticalTrajectories) {
+  test::TempDir dir;
+  const std::string scenario = test::sourcePath("config/scenarios/formation.json");
+  for (const char* run : {"a", "b"}) {
+    ASSERT_EQ(test::runCommand(cli() + " simulate --scenario " + scenario + " --seed 5 --duration 5 --no-plot --no-progress --out " +
+                               dir.file(run))
+                  .exit_code,
+              0);
+  }
+  ASSERT_EQ(test::runCommand(cli() + " simulate --scenario " + scenario + " --seed 6 --duration 5 --no-plot --no-progress --out " +
+                             dir.file("c"))
+                .exit_code,
+            0);
+  const std::string a = test::readFile(dir.file("a/trajectory.csv"));
+  EXPECT_EQ(a, test::readFile(dir.file("b/trajectory.csv")));
+  EXPECT_NE(a, test::readFile(dir.file("c/trajectory.csv")));
+}
+
+TEST(Cli, BadInputGivesOneClearLineAndNonZeroExit) {
+  test::TempDir dir;
+  test::writeFile(dir.file("typo.json"), R"({"duration_s": 5, "robts": []})");
+  const auto r = test::runCommand(cli() + " simulate --scenario " + dir.file("typo.json") + " --out " + dir.file("o"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(lines(r.output).size(), 1U) << r.output;
+  EXPECT_NE(r.output.find("typo.json: /robts: unknown field \"robts\""), std::string::npos) << r.output;
+
+  const auto missing = test::runCommand(cli() + " simulate --scenario /no/such.json");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("/no/such.json"), std::string::npos);
+
+  // A second run into the same folder does not overwrite the first.
+  ASSERT_EQ(test::runCommand(cli() + " simulate --duration 1 --no-plot --no-progress --out " + dir.file("same")).exit_code, 0);
+  const std::string first = test::readFile(dir.file("same/trajectory.csv"));
+  const auto again = test::runCommand(cli() + " simulate --duration 2 --no-plot --no-progress --out " + dir.file("same"));
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("--force"), std::string::npos);
+  EXPECT_EQ(test::readFile(dir.file("same/trajectory.csv")), first);
+}
+
+TEST(Cli, SigkillLeavesAParseableTrajectory) {
+  test::TempDir dir;
+  // A long, large run: 128 robots for an hour of simulated time.
+  test::writeFile(dir.file("long.json"), R"({"duration_s": 3600, "log_period_s": 0.001, "collisions": false,
+      "defaults": {"controller": {"name": "constant_wheel_speeds", "params": {"left_steps_s": 100, "right_steps_s": 120}}},
+      "random_start": {"count": 64, "min_separation_m": 0.05}})");
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(cli().c_str(), "morepucks-cli", "simulate", "--scenario", dir.file("long.json").c_str(), "--out",
+            dir.file("k").c_str(), "--no-progress", "--no-plot", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::usleep(1500 * 1000);
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run should still have been going";
+  const auto rows = lines(test::readFile(dir.file("k/trajectory.csv")));
+  ASSERT_GT(rows.size(), 100U) << "rows are flushed in batches while running";
+  for (std::size_t i = 1; i + 1 < rows.size(); ++i) {
+    std::size_t commas = 0;
+    for (char c : rows[i]) {
+      commas += c == ',' ? 1 : 0;
+    }
+    ASSERT_EQ(commas, 10U) << "line " << i << ": " << rows[i];
+  }
+}
+
+TEST(Cli, SigintStopsCleanlyAndWritesMetrics) {
+  test::TempDir dir;
+  test::writeFile(dir.file("long.json"), R"({"duration_s": 36000,
+      "defaults": {"controller": {"name": "constant_wheel_speeds"}}, "random_start": {"count": 8}})");
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(cli().c_str(), "morepucks-cli", "simulate", "--scenario", dir.file("long.json").c_str(), "--out",
+            dir.file("i").c_str(), "--no-progress", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::usleep(700 * 1000);
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const auto m = nlohmann::json::parse(test::readFile(dir.file("i/metrics.json")));
+  EXPECT_TRUE(m.at("interrupted").get<bool>());
+  EXPECT_GT(m.at("duration_s").get<double>(), 0.0);
+}
+
+}  // namespace
+}  // namespace morepucks

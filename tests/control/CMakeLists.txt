@@ -1,0 +1,1 @@
+morepucks_add_test(test_control SOURCES test_parameters.cpp test_feedback_linearization.cpp test_graph.cpp LIBS morepucks::sim LABELS control)

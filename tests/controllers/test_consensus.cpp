@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Behaviour of the consensus laws on single integrators and on simulated e-pucks.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "morepucks/control/registry.hpp"
+#include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/geometry.hpp"
+#include "morepucks/sim/scenario.hpp"
+#include "morepucks/sim/simulator.hpp"
+#include "support/test_support.hpp"
+
+namespace morepucks {
+namespace {
+
+// On an e-puck a planar law steers the point 3 cm ahead of the axle (the scenarios' lookahead_m).
+Vec2 controlled(const Pose2D& p) { return p.position() + headingVector(p.theta_rad) * 0.03; }
+
+double controlledSpread(const sim::Simulator& sim) {
+  std::vector<Vec2> pts;
+  for (const auto& r : sim.robots()) {
+    pts.push_back(controlled(r.body.pose()));
+  }
+  return spread(pts);
+}
+
+std::string scenarioText(const std::string& model, const std::string& controller, const std::string& params,
+                         double range, double duration) {
+  return R"({"duration_s": )" + std::to_string(duration) +
+         R"(, "collisions": false, "channel": {"sensing_range_m": )" + std::to_string(range) +
+         R"(}, "defaults": {"model": {"type": ")" + model + R"("}, "controller": {"name": ")" + controller +
+         R"(", "params": )" + params +
+         R"(}}, "robots": [
+           {"id": 1, "pose": [0.4, 0.4, 0]}, {"id": 2, "pose": [0.9, 0.3, 1]}, {"id": 3, "pose": [1.5, 0.5, 2]},
+           {"id": 4, "pose": [1.6, 1.1, 3]}, {"id": 5, "pose": [1.0, 1.2, -1]}, {"id": 6, "pose": [0.5, 1.0, -2]}]})";
+}
+
+TEST(ConsensusRendezvous, SingleIntegratorsMeetAtTheAverageOfTheStarts) {
+  // No saturation anywhere: then the average of the positions is invariant (1^T L = 0).
+  auto text = scenarioText("single_integrator", "consensus_rendezvous", R"({"gain_1_s": 0.2, "max_speed_m_s": 1.0})",
+                           5.0, 40.0);
+  text.replace(text.find(R"("type": "single_integrator")"), 27, R"("type": "single_integrator", "max_speed_m_s": 5)");
+  const auto s = sim::parseScenario(text, "t");
+  std::vector<Vec2> starts;
+  for (const auto& r : s.robots) {
+    starts.push_back(r.initial_pose.position());
+  }
+  sim::Simulator sim(s);
+  sim.runUntil(40.0);
+  const Vec2 c = centroid(starts);
+  for (const auto& r : sim.robots()) {
+    EXPECT_LT(distance(r.body.pose().position(), c), 1e-3);
+  }
+}
+
+TEST(ConsensusRendezvous, EpucksGatherWithinRange) {
+  const auto s = sim::parseScenario(
+      scenarioText("epuck", "consensus_rendezvous", R"({"gain_1_s": 0.5, "max_speed_m_s": 0.1})", 0.8, 60.0), "t");
+  sim::Simulator sim(s);
+  const double before = controlledSpread(sim);
+  sim.runUntil(60.0);
+  EXPECT_GT(before, 0.5);
+  EXPECT_LT(controlledSpread(sim), 0.005);
+}
+
+TEST(ConsensusRendezvous, DisconnectedGroupsMeetSeparately) {
+  // With a 0.3 m range nobody sees anybody in this layout, except 1 and 2 (0.51 m apart: not even those).
+  const auto s = sim::parseScenario(
+      scenarioText("single_integrator", "consensus_rendezvous", R"({"gain_1_s": 0.5})", 0.3, 10.0), "t");
+  sim::Simulator sim(s);
+  sim.runUntil(10.0);
+  for (std::size_t i = 0; i < s.robots.size(); ++i) {
+    EXPECT_LT(distance(sim.robots()[i].body.pose().position(), s.robots[i].initial_pose.position()), 1e-9);
+  }
+}
+
+TEST(ConsensusFormation, RingFormsWithTheDesiredRelativePositions) {
+  const auto s = sim::parseScenario(scenarioText("epuck", "consensus_formation",
+                                                 R"({"gain_1_s": 0.5, "max_speed_m_s": 0.1, "shape": "ring",
+                                                     "radius_m": 0.3})",
+                                                 10.0, 90.0),
+                                    "t");
+  sim::Simulator sim(s);
+  sim.runUntil(90.0);
+  std::vector<Vec2> final_positions;
+  for (const auto& r : sim.robots()) {
+    final_positions.push_back(controlled(r.body.pose()));
+  }
+  const Vec2 c = centroid(final_positions);
+  // The formation is p = alpha 1 + pbar: each robot at radius 0.3 m, at its slot's angle.
+  for (std::size_t k = 0; k < final_positions.size(); ++k) {
+    const Vec2 rel = final_positions[k] - c;
+    EXPECT_NEAR(norm(rel), 0.3, 0.01) << "robot " << k;
+    const double expected = kTwoPi * static_cast<double>(k) / 6.0;
+    EXPECT_NEAR(std::remainder(std::atan2(rel.y, rel.x) - expected, kTwoPi), 0.0, 0.05) << "robot " << k;
+  }
+}
+
+TEST(ConsensusFormation, CustomShapeNeedsOneOffsetPerRobot) {
+  const auto s = sim::parseScenario(scenarioText("single_integrator", "consensus_formation",
+                                                 R"({"shape": "custom", "offsets_m": [0, 0, 1, 1]})", 10.0, 1.0),
+                                    "t");
+  MOREPUCKS_EXPECT_THROW_WITH(sim::Simulator{s}, ParameterError, "needs 12 values in offsets_m");
+}
+
+TEST(GoToGoal, EpuckReachesTheGoal) {
+  const auto s = sim::parseScenario(
+      R"({"duration_s": 30, "defaults": {"controller": {"name": "go_to_goal", "params": {"goal_x_m": 1.5, "goal_y_m": 1.0}}},
+          "robots": [{"id": 3, "pose": [0.3, 0.3, 3.0]}]})",
+      "t");
+  sim::Simulator sim(s);
+  sim.runUntil(30.0);
+  const Vec2 ahead = controlled(sim.robots()[0].body.pose());
+  EXPECT_LT(distance(ahead, {1.5, 1.0}), 0.011) << "the controlled point ahead of the axle reaches the goal";
+}
+
+}  // namespace
+}  // namespace morepucks

@@ -1,0 +1,1 @@
+morepucks_add_test(test_model SOURCES test_angles.cpp test_geometry.cpp test_json_reader.cpp LABELS model)

@@ -1,0 +1,85 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include <gtest/gtest.h>
+
+#include <numeric>
+
+#include "morepucks/sim/channel.hpp"
+
+namespace morepucks::sim {
+namespace {
+
+RobotObservation at(int id, double x, double y) { return {RobotId{id}, {x, y, 0.0}, {}, true, 0.0}; }
+
+TEST(Channel, SensingRangeLimitsTheView) {
+  Channel ch({0.5, 0.5, 0.0, 0.0}, 1);
+  ch.publish(0.0, {at(1, 0, 0), at(2, 0.4, 0), at(3, 0.6, 0)});
+  const auto v = ch.view(RobotId{1}, 0.0, control::ViewScope::Neighbourhood);
+  ASSERT_EQ(v.size(), 1U);
+  EXPECT_EQ(v[0].id, RobotId{2});
+  EXPECT_NEAR(v[0].distance_m, 0.4, 1e-12);
+  EXPECT_EQ(ch.view(RobotId{1}, 0.0, control::ViewScope::WholeGroup).size(), 2U);
+}
+
+TEST(Channel, DelayShowsOldPoses) {
+  Channel ch({10, 10, 0.1, 0.0}, 1);
+  for (int k = 0; k <= 10; ++k) {
+    const double t = 0.05 * k;
+    ch.publish(t, {at(1, 0, 0), at(2, t, 0)});  // robot 2 moves at 1 m/s
+  }
+  const auto v = ch.view(RobotId{1}, 0.5, control::ViewScope::Neighbourhood);
+  ASSERT_EQ(v.size(), 1U);
+  EXPECT_NEAR(v[0].pose.x_m, 0.4, 1e-12);  // 0.1 s old
+  EXPECT_NEAR(v[0].age_s, 0.1, 1e-9);
+}
+
+TEST(Channel, MessagesArriveNextStepWithinRangeOnly) {
+  Channel ch({10, 0.5, 0.0, 0.0}, 1);
+  ch.publish(0.0, {at(1, 0, 0), at(2, 0.3, 0), at(3, 0.9, 0)});
+  ch.send(RobotId{1}, 0.0, {{std::nullopt, 7, {1.0, 2.0}}});
+  EXPECT_TRUE(ch.inbox(RobotId{3}, 0.05).empty()) << "0.9 m is out of communication range";
+  const auto in = ch.inbox(RobotId{2}, 0.05);
+  ASSERT_EQ(in.size(), 1U);
+  EXPECT_EQ(in[0].sender, RobotId{1});
+  EXPECT_EQ(in[0].topic, 7U);
+  EXPECT_EQ(in[0].data, (std::vector<double>{1.0, 2.0}));
+  EXPECT_TRUE(ch.inbox(RobotId{2}, 0.1).empty()) << "delivered once";
+}
+
+TEST(Channel, AddressedMessagesAndDelay) {
+  Channel ch({10, 10, 0.2, 0.0}, 1);
+  ch.publish(0.0, {at(1, 0, 0), at(2, 0.3, 0), at(3, 0.4, 0)});
+  ch.send(RobotId{1}, 0.0, {{RobotId{3}, 1, {42.0}}});
+  EXPECT_TRUE(ch.inbox(RobotId{2}, 1.0).empty());
+  EXPECT_TRUE(ch.inbox(RobotId{3}, 0.1).empty()) << "still in flight";
+  EXPECT_EQ(ch.inbox(RobotId{3}, 0.2).size(), 1U);
+}
+
+TEST(Channel, OversizedMessagesAreDropped) {
+  Channel ch({10, 10, 0.0, 0.0}, 1);
+  ch.publish(0.0, {at(1, 0, 0), at(2, 0.3, 0)});
+  ch.send(RobotId{1}, 0.0, {{std::nullopt, 0, std::vector<double>(control::kMaxMessageValues + 1, 0.0)}});
+  EXPECT_TRUE(ch.inbox(RobotId{2}, 1.0).empty());
+  EXPECT_EQ(ch.messagesLost(), 1U);
+}
+
+TEST(Channel, LossRateIsRespectedAndSeeded) {
+  auto run = [](std::uint64_t seed) {
+    Channel ch({10, 10, 0.0, 0.3}, seed);
+    std::vector<int> seen;
+    for (int k = 0; k < 2000; ++k) {
+      ch.publish(k * 0.05, {at(1, 0, 0), at(2, 0.3, 0)});
+      seen.push_back(static_cast<int>(ch.view(RobotId{1}, k * 0.05, control::ViewScope::Neighbourhood).size()));
+    }
+    return seen;
+  };
+  const auto a = run(5);
+  const auto b = run(5);
+  const auto c = run(6);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  const double kept = std::accumulate(a.begin(), a.end(), 0.0) / static_cast<double>(a.size());
+  EXPECT_NEAR(kept, 0.7, 0.04);
+}
+
+}  // namespace
+}  // namespace morepucks::sim

@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include <gtest/gtest.h>
+
+#include "morepucks/model/error.hpp"
+#include "morepucks/sim/scenario.hpp"
+#include "support/test_support.hpp"
+
+namespace morepucks::sim {
+namespace {
+
+TEST(Scenario, ShippedScenariosLoad) {
+  for (const char* name : {"config/scenarios/rendezvous.json", "config/scenarios/formation.json"}) {
+    const Scenario s = loadScenario(test::sourcePath(name));
+    EXPECT_EQ(s.robots.size(), 8U) << name;
+    for (const auto& r : s.robots) {
+      EXPECT_TRUE(s.arena.inside(r.initial_pose.position(), 0.15)) << name;
+    }
+  }
+}
+
+TEST(Scenario, RandomStartsAreSeededAndSeparated) {
+  const std::string text = test::readFile(test::sourcePath("config/scenarios/rendezvous.json"));
+  const Scenario a = parseScenario(text, "r", 3);
+  const Scenario b = parseScenario(text, "r", 3);
+  const Scenario c = parseScenario(text, "r", 4);
+  ASSERT_EQ(a.robots.size(), c.robots.size());
+  bool differs = false;
+  for (std::size_t i = 0; i < a.robots.size(); ++i) {
+    EXPECT_EQ(a.robots[i].initial_pose, b.robots[i].initial_pose);
+    differs = differs || !(a.robots[i].initial_pose == c.robots[i].initial_pose);
+    for (std::size_t j = i + 1; j < a.robots.size(); ++j) {
+      EXPECT_GE(distance(a.robots[i].initial_pose.position(), a.robots[j].initial_pose.position()), 0.3);
+    }
+  }
+  EXPECT_TRUE(differs);
+}
+
+struct BadCase {
+  const char* json;
+  const char* message;
+};
+
+class BadScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScenario, NamesFieldAndExpectation) {
+  MOREPUCKS_EXPECT_THROW_WITH(parseScenario(GetParam().json, "bad.json"), ConfigError, GetParam().message);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadScenario,
+    ::testing::Values(
+        BadCase{R"({"duraton_s": 5})", "bad.json: /duraton_s: unknown field \"duraton_s\""},
+        BadCase{R"({"dt_s": -1})", "/dt_s: expected a number in"},
+        BadCase{R"({"robots": []})", "the scenario has no robots"},
+        BadCase{R"({"robots": [{"id": 1, "pose": [0.5, 0.5, 0]}]})", "robot has no controller"},
+        BadCase{R"({"defaults": {"controller": {"name": "warp_drive"}}, "robots": [{"id": 1, "pose": [1, 1, 0]}]})",
+                "/defaults/controller/name: expected the name of a registered controller"},
+        BadCase{R"({"defaults": {"controller": {"name": "go_to_goal", "params": {"gain_1_s": -1}}},
+                    "robots": [{"id": 1, "pose": [1, 1, 0]}]})",
+                "/defaults/controller/params/gain_1_s: parameter \"gain_1_s\""},
+        BadCase{R"({"defaults": {"controller": {"name": "stop"}},
+                    "robots": [{"id": 1, "pose": [1, 1, 0]}, {"id": 1, "pose": [0.5, 1, 0]}]})",
+                "/robots/1/id: robot id 1 is used twice"},
+        BadCase{R"({"defaults": {"controller": {"name": "stop"}}, "robots": [{"id": 1, "pose": [3, 1, 0]}]})",
+                "/robots/0/pose: initial pose lies outside the arena"},
+        BadCase{R"({"defaults": {"model": {"type": "tank"}, "controller": {"name": "stop"}}})",
+                "/defaults/model/type: expected one of \"epuck\""},
+        BadCase{R"({"defaults": {"controller": {"name": "stop"}},
+                    "random_start": {"count": 50, "min_separation_m": 1.0}})",
+                "/random_start: cannot place 50 robots"},
+        BadCase{R"({"channel": {"sensing_range_m": 0.05}, "defaults": {"controller": {"name": "stop"}},
+                    "random_start": {"count": 4, "min_separation_m": 0.2, "require_connected": true}})",
+                "no connected layout"},
+        BadCase{"{\"robots\": [1, 2,]}", "invalid JSON at line 1"}));
+
+TEST(Scenario, MissingFileIsNamed) {
+  MOREPUCKS_EXPECT_THROW_WITH(loadScenario("/no/such/scenario.json"), ConfigError, "/no/such/scenario.json");
+}
+
+}  // namespace
+}  // namespace morepucks::sim
