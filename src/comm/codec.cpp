@@ -76,6 +76,7 @@ std::string ascii::command(char letter, const std::vector<int>& args) {
 void LineSplitter::feed(const std::uint8_t* data, std::size_t size, std::vector<std::string>& out) {
   for (std::size_t i = 0; i < size; ++i) {
     const char c = static_cast<char>(data[i]);
+    last_cr_ = (c == '\r');
     if (c == '\r' || c == '\n') {
       if (!discarding_ && !partial_.empty()) out.push_back(partial_);
       partial_.clear();
@@ -324,6 +325,7 @@ void ReplyReader::expectBinary(std::size_t n) {
   mode_ = Mode::binary;
   binary_needed_ = n;
   const std::string& partial = lines_.partial();
+  skip_lf_ = partial.empty() && lines_.lastWasCr();
   raw_.insert(raw_.end(), partial.begin(), partial.end());
   lines_.reset();
 }
@@ -336,6 +338,7 @@ void ReplyReader::expectNothing() {
 }
 
 void ReplyReader::clear() {
+  skip_lf_ = false;
   raw_.clear();
   lines_.reset();
 }
@@ -344,6 +347,13 @@ void ReplyReader::feed(const std::uint8_t* data, std::size_t size, std::vector<E
   std::size_t i = 0;
   while (i < size || (mode_ == Mode::binary && raw_.size() >= binary_needed_ && binary_needed_ > 0)) {
     if (mode_ == Mode::binary) {
+      if (skip_lf_ && i < size) {
+        skip_lf_ = false;
+        if (data[i] == '\n') {
+          ++i;
+          continue;
+        }
+      }
       const std::size_t take = std::min(size - i, binary_needed_ > raw_.size() ? binary_needed_ - raw_.size() : 0);
       raw_.insert(raw_.end(), data + i, data + i + take);
       i += take;

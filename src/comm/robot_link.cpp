@@ -753,6 +753,7 @@ void RobotLink::start() {
     std::lock_guard<std::mutex> lock(impl_->m_);
     if (impl_->started_ || impl_->stop_requested_) return;
     impl_->started_ = true;
+    impl_->state_ = LinkState::connecting;  // so that waitFor(disconnected) means a failure
   }
   impl_->io_.post([impl = impl_] { impl->connect(); });
 }

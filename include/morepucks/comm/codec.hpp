@@ -110,15 +110,19 @@ class LineSplitter {
   std::size_t pendingBytes() const { return partial_.size(); }
   const std::string& partial() const { return partial_; }
   std::size_t overflows() const { return overflows_; }
+  /// True if the last byte fed was a CR (its LF may still follow).
+  bool lastWasCr() const { return last_cr_; }
   void reset() {
     partial_.clear();
     discarding_ = false;
+    last_cr_ = false;
   }
 
  private:
   std::size_t max_line_;
   std::string partial_;
   bool discarding_ = false;
+  bool last_cr_ = false;
   std::size_t overflows_ = 0;
 };
 
@@ -239,7 +243,8 @@ class ReplyReader {
     std::string line;                 ///< line kinds
   };
 
-  /// Wait for exactly n raw bytes (n > 0); line bytes already buffered are reinterpreted as raw.
+  /// Wait for exactly n raw bytes (n > 0); line bytes already buffered are reinterpreted as raw. If
+  /// the last line ended with CR, a directly following LF is dropped (it belongs to the line).
   void expectBinary(std::size_t n);
   /// Wait for ASCII lines (reply lines become Kind::line).
   void expectLines();
@@ -253,6 +258,7 @@ class ReplyReader {
  private:
   enum class Mode { idle, lines, binary } mode_ = Mode::idle;
   std::size_t binary_needed_ = 0;
+  bool skip_lf_ = false;  // the robot ends lines with CR LF: an LF right after a CR is not data
   std::vector<std::uint8_t> raw_;
   LineSplitter lines_;
 };

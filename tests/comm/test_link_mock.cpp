@@ -1,0 +1,412 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// RobotLink state machine against the in-memory MockPort and a scripted robot.
+#include <algorithm>
+#include <atomic>
+#include <future>
+#include <mutex>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "morepucks/comm/robot_link.hpp"
+#include "morepucks/model/epuck.hpp"
+
+#include "support/test_support.hpp"
+
+namespace morepucks::comm {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+using namespace std::chrono_literals;
+
+/// A scripted robot behind a MockPort: understands the commands the link sends (resync bytes,
+/// V, #, Q in ASCII; D + getters in binary). Runs on the io thread (inside MockPort::asyncWrite).
+struct ScriptedRobot {
+  std::mutex m;
+  int swallow_v = 0;       // V commands answered with z,Command not found
+  bool silent = false;     // never answers
+  bool streaming = false;  // supports the extension
+  std::chrono::milliseconds delay{0};
+  std::size_t fragment = 1 << 20;
+  std::int16_t left_steps = 0, right_steps = 0;
+  int step_increment = 0;                   // added to the counters on every Q
+  std::vector<std::pair<int, int>> speeds;  // D commands received
+  std::vector<std::string> ascii_lines;
+  int binary_getters = 0;
+  MockPort* port = nullptr;
+  int ports_made = 0;
+  bool fail_open = false;
+  std::string line;
+
+  PortFactory factory() {
+    return [this](boost::asio::io_context& ctx, std::string& err) -> std::unique_ptr<Port> {
+      std::lock_guard<std::mutex> lock(m);
+      ++ports_made;
+      if (fail_open) {
+        err = "cannot open /dev/mock: No such file or directory";
+        return nullptr;
+      }
+      auto p = std::make_unique<MockPort>(ctx, [this](MockPort& mp, const Bytes& w) { onWrite(mp, w); });
+      p->setFragmentBytes(fragment);
+      port = p.get();
+      return p;
+    };
+  }
+
+  void respond(MockPort& mp, const Bytes& b) {
+    if (!silent) mp.reply(b, delay);
+  }
+  void respond(MockPort& mp, const std::string& s) { respond(mp, Bytes(s.begin(), s.end())); }
+
+  void onWrite(MockPort& mp, const Bytes& w) {
+    std::lock_guard<std::mutex> lock(m);
+    std::size_t i = 0;
+    while (i < w.size()) {
+      const std::uint8_t b = w[i];
+      if (!line.empty() || (b != 0 && !(b & 0x80U) && b != '\r' && b != '\n')) {
+        // ASCII line
+        if (b == '\r' || b == '\n') {
+          onLine(mp, line);
+          line.clear();
+        } else {
+          line += static_cast<char>(b);
+        }
+        ++i;
+        continue;
+      }
+      if (b & 0x80U) {  // binary sequence up to 0x00
+        Bytes reply;
+        while (i < w.size() && w[i] != 0) {
+          const std::uint8_t c = w[i++];
+          if (c == binaryCommandByte('D')) {
+            speeds.emplace_back(readInt16(&w[i]), readInt16(&w[i + 2]));
+            i += 4;
+          } else if (c == binaryCommandByte('N')) {
+            for (int k = 0; k < 8; ++k) appendInt16(reply, static_cast<std::int16_t>(k * 10));
+            ++binary_getters;
+          } else if (c == binaryCommandByte('Q')) {
+            left_steps = static_cast<std::int16_t>(left_steps + step_increment);
+            right_steps = static_cast<std::int16_t>(right_steps + step_increment);
+            appendInt16(reply, left_steps);
+            appendInt16(reply, right_steps);
+            ++binary_getters;
+          }
+        }
+        ++i;  // terminator
+        if (!reply.empty()) respond(mp, reply);
+        continue;
+      }
+      ++i;  // 0x00 / CR / LF at top level
+    }
+  }
+
+  void onLine(MockPort& mp, const std::string& l) {
+    ascii_lines.push_back(l);
+    if (l == "V") {
+      if (swallow_v > 0) {
+        --swallow_v;
+        respond(mp, "z,Command not found\r\n");
+      } else {
+        respond(mp, "v,Version 1.2.2 August 2008 GCtronic\r\nHW version: 1300\r\n");
+      }
+    } else if (l == "#") {
+      respond(mp, streaming ? "#,MP,1,31\r\n" : "z,Command not found\r\n");
+    } else if (l.rfind("#,S,", 0) == 0) {
+      respond(mp, "#,s," + l.substr(4) + "\r\n");
+    } else if (l == "Q") {
+      respond(mp, "q," + std::to_string(left_steps) + "," + std::to_string(right_steps) + "\r\n");
+    } else {
+      respond(mp, "z,Command not found\r\n");
+    }
+  }
+
+  // Accessors for the test thread.
+  std::vector<std::pair<int, int>> speedLog() {
+    std::lock_guard<std::mutex> lock(m);
+    return speeds;
+  }
+  std::vector<std::string> lines() {
+    std::lock_guard<std::mutex> lock(m);
+    return ascii_lines;
+  }
+  int portsMade() {
+    std::lock_guard<std::mutex> lock(m);
+    return ports_made;
+  }
+};
+
+LinkConfig fastConfig() {
+  LinkConfig c;
+  c.name = "mock";
+  c.reply_timeout_ms = 80;
+  c.drain_ms = 10;
+  c.backoff_initial_ms = 20;
+  c.backoff_max_ms = 80;
+  c.heartbeat_ms = 200;
+  return c;
+}
+
+template <class Pred>
+bool eventually(Pred p, int timeout_ms = 2000) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < end) {
+    if (p()) return true;
+    std::this_thread::sleep_for(2ms);
+  }
+  return p();
+}
+
+TEST(RobotLinkMock, ConnectSequenceResyncsThenChecksVersion) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  EXPECT_EQ(link->version(), "Version 1.2.2 August 2008 GCtronic");
+  EXPECT_FALSE(link->streaming());
+  // Golden connection bytes: 6 zeros + CR (resync), then V, the capability query, then Q.
+  Bytes expected{0, 0, 0, 0, 0, 0, '\r', 'V', '\r', '#', '\r', 'Q', '\r'};
+  std::promise<Bytes> written;
+  io.post([&] { written.set_value(robot.port->written()); });
+  const Bytes w = written.get_future().get();
+  ASSERT_GE(w.size(), expected.size());
+  EXPECT_EQ(Bytes(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(expected.size())), expected);
+  EXPECT_EQ(link->stats().timeouts, 0U);
+  link->stop();
+  EXPECT_EQ(link->state(), LinkState::stopped);
+}
+
+TEST(RobotLinkMock, SurvivesSwallowedVersionCommands) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.swallow_v = 2;  // first-command-lost, twice
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  const auto lines = robot.lines();
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), "V"), 3);
+  EXPECT_EQ(robot.portsMade(), 1);
+}
+
+TEST(RobotLinkMock, SilentRobotFailsQuicklyAndReconnectsWithBackoff) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.silent = true;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  const auto t0 = std::chrono::steady_clock::now();
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::disconnected, 2000));
+  const auto dt = std::chrono::steady_clock::now() - t0;
+  EXPECT_LT(dt, 1s);  // 3 V tries x 80 ms + drain
+  EXPECT_NE(link->lastError().find("no reply to the version command"), std::string::npos) << link->lastError();
+  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3; }, 3000));
+  EXPECT_GE(link->stats().timeouts, 6U);
+  link->stop();
+}
+
+TEST(RobotLinkMock, MissingPortIsReportedAndRetried) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.fail_open = true;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3; }));
+  EXPECT_EQ(link->state(), LinkState::disconnected);
+  EXPECT_NE(link->lastError().find("No such file"), std::string::npos);
+  EXPECT_GE(link->stats().connect_failures, 3U);
+  // The port appears: the link connects on its own.
+  {
+    std::lock_guard<std::mutex> lock(robot.m);
+    robot.fail_open = false;
+  }
+  EXPECT_TRUE(link->waitFor(LinkState::ready, 2000));
+}
+
+TEST(RobotLinkMock, FragmentedDelayedRepliesAreReassembled) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.fragment = 1;
+  robot.delay = 5ms;
+  robot.step_increment = 7;
+  auto cfg = fastConfig();
+  cfg.poll_period_ms = 0;
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 10; }));
+  const SensorSnapshot s = link->sensors();
+  ASSERT_TRUE(s.values.proximity.has_value());
+  EXPECT_EQ((*s.values.proximity)[7], 70);
+  ASSERT_TRUE(s.values.steps.has_value());
+  EXPECT_EQ((*s.values.steps)[0] % 7, 0);
+  EXPECT_GT(s.steps_time.count(), 0);
+  EXPECT_EQ(link->stats().protocol_errors, 0U);
+  EXPECT_EQ(link->stats().timeouts, 0U);
+  EXPECT_GT(link->stats().rtt_mean_ms, 4.0);  // the scripted delay
+}
+
+TEST(RobotLinkMock, StepCountersAreUnwrappedAcross16Bits) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.left_steps = 32000;
+  robot.right_steps = -32000;
+  robot.step_increment = 500;  // left wraps to negative, right counts up through zero
+  auto cfg = fastConfig();
+  cfg.poll = {Getter::steps};
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 20; }));
+  link->stop();
+  const SensorSnapshot s = link->sensors();
+  std::int16_t raw_left;
+  {
+    std::lock_guard<std::mutex> lock(robot.m);
+    raw_left = robot.left_steps;
+  }
+  // Every Q advanced the robot's counter by 500, so the unwrapped total is linear.
+  EXPECT_EQ(s.left_steps_total - 32000, s.right_steps_total + 32000);
+  EXPECT_GT(s.left_steps_total, 32767);  // went past the 16-bit limit
+  EXPECT_EQ(wrapStepCounter(s.left_steps_total), raw_left);
+}
+
+TEST(RobotLinkMock, MotorCommandsAreCoalescedWhileARequestIsOutstanding) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.delay = 60ms;  // slow replies: the poll stays outstanding
+  auto cfg = fastConfig();
+  cfg.reply_timeout_ms = 500;
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
+  const auto before = robot.speedLog().size();
+  for (int i = 1; i <= 200; ++i) {
+    link->setSpeed(i, -i);
+    std::this_thread::sleep_for(100us);
+  }
+  ASSERT_TRUE(eventually([&] {
+    const auto log = robot.speedLog();
+    return !log.empty() && log.back() == std::make_pair(200, -200);
+  }));
+  const auto sent = robot.speedLog().size() - before;
+  EXPECT_LT(sent, 20U);  // 200 commands, a handful of writes
+  EXPECT_EQ(link->stats().motor_commands, 200U);
+  EXPECT_EQ(link->stats().timeouts, 0U);
+}
+
+TEST(RobotLinkMock, TimeoutStopsTheWheelsAndResyncs) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  std::vector<LinkState> states;
+  std::mutex sm;
+  link->onStateChange([&](LinkState s) {
+    std::lock_guard<std::mutex> lock(sm);
+    states.push_back(s);
+  });
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  link->setSpeed(500, 500);
+  ASSERT_TRUE(eventually([&] { return !robot.speedLog().empty() && robot.speedLog().back().first == 500; }));
+  {
+    std::lock_guard<std::mutex> lock(robot.m);
+    robot.silent = true;  // the next poll times out
+  }
+  ASSERT_TRUE(link->waitFor(LinkState::degraded, 1000));
+  // The resync carries a stop command.
+  ASSERT_TRUE(eventually([&] { return robot.speedLog().back() == std::make_pair(0, 0); }));
+  {
+    std::lock_guard<std::mutex> lock(robot.m);
+    robot.silent = false;
+  }
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  EXPECT_GE(link->stats().timeouts, 1U);
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(sm);
+    return states.size() >= 3U;
+  }));
+  std::lock_guard<std::mutex> lock(sm);
+  EXPECT_EQ(states[0], LinkState::ready);  // start() itself enters connecting
+  EXPECT_EQ(states[1], LinkState::degraded);
+  EXPECT_EQ(states[2], LinkState::ready);
+}
+
+TEST(RobotLinkMock, PortFailureReconnects) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  io.post([&] { robot.port->fail(); });
+  ASSERT_TRUE(link->waitFor(LinkState::disconnected, 1000));
+  EXPECT_NE(link->lastError().find("read failed"), std::string::npos) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  EXPECT_EQ(robot.portsMade(), 2);
+  EXPECT_EQ(link->stats().connects, 2U);
+}
+
+TEST(RobotLinkMock, StreamingExtensionIsNegotiatedAndReplacesPolling) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.streaming = true;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  EXPECT_TRUE(link->streaming());
+  const auto lines = robot.lines();
+  EXPECT_NE(std::find(lines.begin(), lines.end(), "#,S,3,20"), lines.end());
+  // The robot pushes frames; the link publishes them without any request.
+  io.post([&] { robot.port->reply(std::string("!n,9,8,7,6,5,4,3,2\r\n!q,11,12\r\n")); });
+  ASSERT_TRUE(eventually([&] { return link->stats().stream_frames >= 2; }));
+  const auto s = link->sensors();
+  EXPECT_EQ((*s.values.proximity)[0], 9);
+  EXPECT_EQ((*s.values.steps)[1], 12);
+  EXPECT_EQ(robot.binary_getters, 0);
+  link->setSpeed(100, 200);
+  ASSERT_TRUE(
+      eventually([&] { return !robot.speedLog().empty() && robot.speedLog().back() == std::make_pair(100, 200); }));
+  link->stop();
+  // The subscription is cancelled on the way out.
+  const auto after = robot.lines();
+  EXPECT_EQ(after.back(), "#,S,0,0");
+}
+
+TEST(RobotLinkMock, GarbageWhileIdleIsCountedNotFatal) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto cfg = fastConfig();
+  cfg.poll_period_ms = -1;  // no polling: the link is idle
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  io.post([&] { robot.port->reply(std::string("%%noise%%\r\n")); });
+  ASSERT_TRUE(eventually([&] { return link->stats().protocol_errors >= 1; }));
+  EXPECT_EQ(link->state(), LinkState::ready);
+}
+
+TEST(RobotLinkMock, StopSendsAStopCommand) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  link->setSpeed(300, 300);
+  ASSERT_TRUE(eventually([&] { return !robot.speedLog().empty(); }));
+  link->stop();
+  EXPECT_EQ(link->state(), LinkState::stopped);
+  EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
+  link->setSpeed(100, 100);  // ignored after stop
+  std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
+}
+
+TEST(RobotLinkMock, RejectsBadConfig) {
+  IoThread io;
+  ScriptedRobot robot;
+  LinkConfig c;
+  c.reply_timeout_ms = 0;
+  MOREPUCKS_EXPECT_THROW_WITH(RobotLink::create(io, robot.factory(), c), InvalidArgument, "timeouts");
+}
+
+}  // namespace
+}  // namespace morepucks::comm
