@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Localisation (thesis §2.3.1): barycentre and heading of a marker's isosceles triangle inside the
+// region of interest around a colour blob, at sub-pixel precision.
+#pragma once
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "morepucks/model/types.hpp"
+#include "morepucks/vision/color_filter.hpp"
+#include "morepucks/vision/vision_config.hpp"
+
+namespace morepucks::vision {
+
+/// Result of localising one marker, in image pixels.
+struct MarkerMeasurement {
+  bool ok = false;
+  std::string reject_reason;    ///< why ok is false ("" when ok)
+  Vec2 barycentre_px;           ///< triangle barycentre (pixel centres at integer coordinates)
+  Vec2 heading_px{1.0, 0.0};    ///< unit image vector barycentre -> apex
+  double triangle_area_px = 0;  ///< measured triangle area (weight sum)
+  double expected_area_px = 0;  ///< triangle area expected from the marker geometry
+  int color_pixels = 0;         ///< pixels of the robot's colour in the ROI
+  double elongation = 0;        ///< ratio of the principal second moments (isosceles: ~h^2/18 : b^2/24)
+  cv::Rect roi;                 ///< region that was analysed
+};
+
+/// Measures the triangle of one robot's marker near a colour blob. Holds scratch buffers: one
+/// Localizer per thread.
+class Localizer {
+ public:
+  /// `pixels_per_m` is the image scale at the marker height.
+  Localizer(const VisionConfig& config, const ColorClassifier& classifier, double pixels_per_m);
+
+  /// Localises robot `index`'s triangle in the ROI around `center_px` of a BGR frame.
+  /// Never throws for image content: a failed measurement has ok == false and a reason.
+  MarkerMeasurement measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px, LocalizerMethod method) const;
+
+  /// Half side of the square ROI, pixels.
+  int roiHalfPx() const { return roi_half_px_; }
+
+ private:
+  const VisionConfig& config_;
+  const ColorClassifier& classifier_;
+  double pixels_per_m_;
+  int roi_half_px_;
+  double expected_triangle_px_;
+  double expected_color_px_;
+};
+
+}  // namespace morepucks::vision

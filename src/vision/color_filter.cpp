@@ -1,0 +1,159 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/vision/color_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "morepucks/model/error.hpp"
+
+namespace morepucks::vision {
+
+ColorClassifier::ColorClassifier(const std::vector<RobotVisionConfig>& robots, const TrackingVisionConfig& tuning)
+    : tuning_(tuning), lut_(std::size_t{1} << 18, kNoRobot) {
+  MOREPUCKS_THROW_UNLESS(!robots.empty() && robots.size() <= 254, "between 1 and 254 robot colours are needed");
+  for (const auto& r : robots) models_.push_back(r.color);
+  for (unsigned b = 0; b < 64; ++b) {
+    for (unsigned g = 0; g < 64; ++g) {
+      for (unsigned r = 0; r < 64; ++r) {
+        // Centre of the quantisation bin.
+        lut_[(b << 12) | (g << 6) | r] = classifyRgb(r * 4.0 + 1.5, g * 4.0 + 1.5, b * 4.0 + 1.5);
+      }
+    }
+  }
+}
+
+double ColorClassifier::distance(std::size_t index, double r, double g, double b) const {
+  const ColorModel& m = models_[index];
+  const double c[3] = {r, g, b};
+  const double mm = m.mean[0] * m.mean[0] + m.mean[1] * m.mean[1] + m.mean[2] * m.mean[2];
+  double gain = mm > 0.0 ? (c[0] * m.mean[0] + c[1] * m.mean[1] + c[2] * m.mean[2]) / mm : 1.0;
+  gain = std::clamp(gain, tuning_.gain_min, tuning_.gain_max);
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double predicted = std::min(gain * m.mean[k], 255.0);
+    const double sigma = gain * std::max(m.std[k], 3.0) + 2.0;
+    const double e = (c[k] - predicted) / sigma;
+    d2 += e * e;
+  }
+  return std::sqrt(d2);
+}
+
+std::uint8_t ColorClassifier::classifyRgb(double r, double g, double b) const {
+  double best = std::numeric_limits<double>::infinity();
+  std::uint8_t label = kNoRobot;
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    const double d = distance(i, r, g, b);
+    if (d < best) {
+      best = d;
+      label = static_cast<std::uint8_t>(i + 1);
+    }
+  }
+  return best <= tuning_.color_tolerance ? label : kNoRobot;
+}
+
+namespace {
+cv::Rect alignedRect(cv::Rect rect, const cv::Mat& bgr, int step) {
+  rect &= cv::Rect(0, 0, bgr.cols, bgr.rows);
+  // Start on the absolute sampling lattice so windows and full scans see the same pixels.
+  const int x0 = (rect.x + step - 1) / step * step, y0 = (rect.y + step - 1) / step * step;
+  return {x0, y0, std::max(0, rect.x + rect.width - x0), std::max(0, rect.y + rect.height - y0)};
+}
+}  // namespace
+
+void ColorScan::scanAll(const ColorClassifier& classifier, const cv::Mat& bgr, cv::Rect rect, int step) {
+  MOREPUCKS_THROW_UNLESS(bgr.type() == CV_8UC3 && step >= 1, "scan needs an 8-bit BGR frame");
+  for (auto& s : samples_) s.clear();
+  const cv::Rect r = alignedRect(rect, bgr, step);
+  for (int y = r.y; y < r.y + r.height; y += step) {
+    const std::uint8_t* row = bgr.ptr<std::uint8_t>(y);
+    for (int x = r.x; x < r.x + r.width; x += step) {
+      const std::uint8_t l = classifier.label(row + 3 * x);
+      if (l != kNoRobot) samples_[l - 1].emplace_back(x, y);
+    }
+  }
+}
+
+void ColorScan::scanOne(const ColorClassifier& classifier, const cv::Mat& bgr, cv::Rect rect, std::size_t index,
+                        int step) {
+  MOREPUCKS_THROW_UNLESS(bgr.type() == CV_8UC3 && step >= 1 && index < samples_.size(), "bad scan request");
+  auto& out = samples_[index];
+  out.clear();
+  const auto want = static_cast<std::uint8_t>(index + 1);
+  const cv::Rect r = alignedRect(rect, bgr, step);
+  for (int y = r.y; y < r.y + r.height; y += step) {
+    const std::uint8_t* row = bgr.ptr<std::uint8_t>(y);
+    for (int x = r.x; x < r.x + r.width; x += step) {
+      if (classifier.label(row + 3 * x) == want) out.emplace_back(x, y);
+    }
+  }
+}
+
+ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start_px, double radius_px) {
+  ColorBlob blob{start_px, 0};
+  const double r2 = radius_px * radius_px;
+  for (int iter = 0; iter < 8; ++iter) {
+    double sx = 0.0, sy = 0.0;
+    int n = 0;
+    for (const auto& p : samples) {
+      const double dx = p.x - blob.center_px.x, dy = p.y - blob.center_px.y;
+      if (dx * dx + dy * dy <= r2) {
+        sx += p.x;
+        sy += p.y;
+        ++n;
+      }
+    }
+    blob.count = n;
+    if (n == 0) return blob;
+    const cv::Point2d next(sx / n, sy / n);
+    const double moved = std::hypot(next.x - blob.center_px.x, next.y - blob.center_px.y);
+    blob.center_px = next;
+    if (moved < 0.05) break;
+  }
+  return blob;
+}
+
+std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count,
+                                 int max_blobs) {
+  std::vector<ColorBlob> blobs;
+  if (samples.empty()) return blobs;
+  const double cell = std::max(2.0, cell_px);
+  const int gw = static_cast<int>(std::ceil(frame.width / cell)) + 1;
+  const int gh = static_cast<int>(std::ceil(frame.height / cell)) + 1;
+  std::vector<int> grid(static_cast<std::size_t>(gw) * gh, 0);
+  for (const auto& p : samples) {
+    const int cx = std::clamp(static_cast<int>(p.x / cell), 0, gw - 1);
+    const int cy = std::clamp(static_cast<int>(p.y / cell), 0, gh - 1);
+    ++grid[static_cast<std::size_t>(cy) * gw + cx];
+  }
+  for (int k = 0; k < max_blobs; ++k) {
+    // Densest 2x2 block of cells (a marker can straddle cell borders).
+    int best = 0, bx = -1, by = -1;
+    for (int y = 0; y + 1 < gh; ++y) {
+      for (int x = 0; x + 1 < gw; ++x) {
+        const int s = grid[y * gw + x] + grid[y * gw + x + 1] + grid[(y + 1) * gw + x] + grid[(y + 1) * gw + x + 1];
+        if (s > best) {
+          best = s;
+          bx = x;
+          by = y;
+        }
+      }
+    }
+    if (bx < 0 || best < min_count) break;
+    const ColorBlob blob = meanShiftBlob(samples, cv::Point2d((bx + 1) * cell, (by + 1) * cell), 0.75 * cell);
+    if (blob.count >= min_count) blobs.push_back(blob);
+    // Suppress the cells around this candidate before looking for the next one.
+    const int cx = static_cast<int>(blob.count > 0 ? blob.center_px.x / cell : bx + 1);
+    const int cy = static_cast<int>(blob.count > 0 ? blob.center_px.y / cell : by + 1);
+    for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) grid[y * gw + x] = 0;
+    }
+    for (int y = by; y <= by + 1; ++y) {
+      for (int x = bx; x <= bx + 1; ++x) grid[y * gw + x] = 0;
+    }
+  }
+  std::sort(blobs.begin(), blobs.end(), [](const ColorBlob& a, const ColorBlob& b) { return a.count > b.count; });
+  return blobs;
+}
+
+}  // namespace morepucks::vision
