@@ -2,6 +2,7 @@
 #include "morepucks/comm/robot_link.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <deque>
 
 #include <boost/asio/steady_timer.hpp>
@@ -49,7 +50,12 @@ constexpr std::size_t kRttWindow = 4096;
 
 struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   enum class Phase { idle, draining, version, capability, subscribe, init, running };
-  enum class Purpose { version, capability, subscribe, init, poll, heartbeat };
+  enum class Purpose { version, capability, subscribe, init, poll, heartbeat, query };
+  struct Query {
+    std::string line;
+    char letter;
+    std::function<void(std::optional<std::string>)> done;
+  };
 
   struct Inflight {
     Purpose purpose;
@@ -82,6 +88,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   std::string last_error_;
   bool streaming_ = false;
   std::optional<std::pair<int, int>> pending_motor_;
+  std::deque<Query> queries_;
   bool stop_requested_ = false;
   bool started_ = false;
   StateCallback state_cb_;
@@ -260,6 +267,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     setError(msg);
     log::logger()->warn("link {}: {}", cfg_.name, msg);
     closePort();
+    failAllQueries();
     setState(LinkState::disconnected);
     if (stopRequested() || !cfg_.reconnect) return;
     backoff_ms_ = backoff_ms_ == 0 ? cfg_.backoff_initial_ms : std::min(cfg_.backoff_max_ms, backoff_ms_ * 2);
@@ -477,6 +485,17 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         }
         return;
       }
+      case Purpose::query: {
+        const char want = static_cast<char>(std::tolower(static_cast<unsigned char>(inflight_->letter)));
+        if (line.front() == want || parseAsciiLine(line, inflight_->letter).status == LineStatus::not_found) {
+          completeRequest();
+          finishQuery(line);
+          pump();
+        } else {
+          countProtocolError("bad reply '" + escapeBytes(line) + "'");
+        }
+        return;
+      }
       case Purpose::init:
       case Purpose::heartbeat:
       case Purpose::poll: {
@@ -579,9 +598,32 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     if (cb) cb(copy);
   }
 
+  void finishQuery(std::optional<std::string> reply) {
+    Query q;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      if (queries_.empty()) return;
+      q = std::move(queries_.front());
+      queries_.pop_front();
+    }
+    if (q.done) q.done(std::move(reply));
+  }
+
+  void failAllQueries() {
+    std::deque<Query> qs;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      qs.swap(queries_);
+    }
+    for (auto& q : qs) {
+      if (q.done) q.done(std::nullopt);
+    }
+  }
+
   void onTimeout() {
     if (!inflight_) return;
     const Purpose p = inflight_->purpose;
+    if (p == Purpose::query) finishQuery(std::nullopt);
     inflight_.reset();
     reader_.expectNothing();
     {
@@ -637,6 +679,18 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         armPump(last_motor_write_ + milliseconds(cfg_.min_motor_interval_ms));
       }  // else: the reply's completion pumps again
       return;
+    }
+    {
+      std::unique_lock<std::mutex> lock(m_);
+      if (!queries_.empty()) {
+        const Query& q = queries_.front();
+        const std::string line = q.line;
+        const char letter = q.letter;
+        lock.unlock();
+        if (motor_ok) sendMotorOnly(*motor, now);
+        sendAscii(line, letter, Purpose::query);
+        return;
+      }
     }
     const bool polling = !stream_active_ && cfg_.poll_period_ms >= 0 && !cfg_.poll.empty();
     const auto next_poll = last_poll_ + milliseconds(std::max(0, cfg_.poll_period_ms));
@@ -701,6 +755,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     reconnect_timer_.cancel();
     auto finish = [self = shared_from_this()] {
       self->closePort();
+      self->failAllQueries();
       self->setState(LinkState::stopped);
     };
     if (port_ && (phase_ == Phase::running || phase_ == Phase::init || phase_ == Phase::version ||
@@ -771,6 +826,18 @@ void RobotLink::setSpeed(double left_steps_s, double right_steps_s) {
     if (impl_->stop_requested_) return;
     impl_->pending_motor_ = std::make_pair(l, r);
     ++impl_->stats_.motor_commands;
+  }
+  impl_->io_.post([impl = impl_] { impl->pump(); });
+}
+
+void RobotLink::queryAscii(std::string line, char letter, std::function<void(std::optional<std::string>)> done) {
+  {
+    std::lock_guard<std::mutex> lock(impl_->m_);
+    if (impl_->stop_requested_) {
+      if (done) impl_->io_.post([done] { done(std::nullopt); });
+      return;
+    }
+    impl_->queries_.push_back(Impl::Query{std::move(line), letter, std::move(done)});
   }
   impl_->io_.post([impl = impl_] { impl->pump(); });
 }

@@ -109,6 +109,11 @@ class RobotLink {
   /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest pending command is sent.
   void setSpeed(double left_steps_s, double right_steps_s);
 
+  /// Queues a one-off ASCII command line (e.g. ascii::battery()) whose reply starts with the
+  /// lower-case `letter` or is "z,Command not found". `done` runs on the io thread with the reply
+  /// line, or nullopt if it timed out or the link went down first. Thread-safe.
+  void queryAscii(std::string line, char letter, std::function<void(std::optional<std::string>)> done);
+
   LinkState state() const;
   /// Blocks until the state is `s` or timeout; returns true if reached.
   bool waitFor(LinkState s, int timeout_ms) const;

@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// `morepucks-cli emulate`: emulated e-pucks on pseudo-terminals, served until SIGINT/SIGTERM.
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "morepucks/comm/emulator.hpp"
+#include "morepucks/model/error.hpp"
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace morepucks::cli {
+namespace {
+
+struct EmulateOptions {
+  int robots = 1;
+  double latency_ms = 0.0;
+  double jitter_ms = 0.0;
+  double noise = 0.0;
+  bool streaming = false;
+  bool no_first_lost = false;
+  std::string link_dir;
+  double seconds = 0.0;
+};
+
+int runEmulate(const EmulateOptions& o) {
+  MOREPUCKS_THROW_UNLESS(o.robots >= 1 && o.robots <= 64, "--robots must be between 1 and 64");
+  MOREPUCKS_THROW_UNLESS(o.latency_ms >= 0 && o.jitter_ms >= 0, "latency and jitter must not be negative");
+  MOREPUCKS_THROW_UNLESS(o.noise >= 0 && o.noise <= 1, "--noise is a probability per byte");
+  if (!o.link_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.link_dir, ec);
+    if (ec) throw IoError("cannot create " + o.link_dir + ": " + ec.message());
+  }
+  std::vector<std::unique_ptr<comm::EmulatedEpuck>> robots;
+  for (int i = 0; i < o.robots; ++i) {
+    comm::EmulatorConfig c;
+    c.latency_ms = o.latency_ms;
+    c.jitter_ms = o.jitter_ms;
+    c.noise_probability = o.noise;
+    c.streaming_extension = o.streaming;
+    c.first_command_lost = !o.no_first_lost;
+    c.seed = static_cast<std::uint32_t>(i + 1);
+    if (!o.link_dir.empty()) c.link_path = (std::filesystem::path(o.link_dir) / fmt::format("epuck{}", i)).string();
+    robots.push_back(std::make_unique<comm::EmulatedEpuck>(c));
+    fmt::print("robot {}: {}\n", i, robots.back()->devicePath());
+  }
+  fmt::print("serving {} emulated e-puck(s) ({} ms latency, {} firmware); Ctrl-C to stop\n", o.robots, o.latency_ms,
+             o.streaming ? "extended" : "stock");
+  std::fflush(stdout);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                          std::chrono::duration<double>(o.seconds));
+  while (!interruptRequested() && (o.seconds <= 0 || std::chrono::steady_clock::now() < end)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const auto s = robots[i]->status();
+    fmt::print("robot {}: {} commands, {} bytes in, {} out, {} ring overflows\n", i, s.commands, s.bytes_in,
+               s.bytes_out, s.ring_overflows);
+    robots[i]->kill();
+  }
+  return 0;
+}
+
+}  // namespace
+
+void addEmulateCommand(CLI::App& app, CommandList& commands) {
+  auto opts = std::make_shared<EmulateOptions>();
+  auto* sub = app.add_subcommand("emulate", "Serve emulated e-pucks on pseudo-terminals until stopped");
+  sub->add_option("--robots", opts->robots, "Number of robots")->capture_default_str();
+  sub->add_option("--latency-ms", opts->latency_ms, "One-way Bluetooth-like latency")->capture_default_str();
+  sub->add_option("--jitter-ms", opts->jitter_ms, "Extra random delay 0..J per burst")->capture_default_str();
+  sub->add_option("--noise", opts->noise, "Probability that an outgoing byte is corrupted")->capture_default_str();
+  sub->add_flag("--streaming", opts->streaming, "Answer the MORE-pucks streaming extension (default: stock firmware)");
+  sub->add_flag("--no-first-command-lost", opts->no_first_lost, "Do not drop the first command after connect");
+  sub->add_option("--link-dir", opts->link_dir, "Also create symlinks DIR/epuck0, DIR/epuck1, ...");
+  sub->add_option("--seconds", opts->seconds, "Stop after this long (0 = until SIGINT/SIGTERM)");
+  commands.push_back({sub, [opts] { return runEmulate(*opts); }});
+}
+
+}  // namespace morepucks::cli
