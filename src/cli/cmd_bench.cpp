@@ -85,7 +85,6 @@ void addBenchCommand(CLI::App& app, CommandList& commands) {
                         }
                         return 0;
                       }});
-  commands.push_back({bench, []() { return 2; }});
 }
 
 }  // namespace morepucks::cli

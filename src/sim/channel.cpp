@@ -24,23 +24,6 @@ void Channel::publish(double t_s, const std::vector<RobotObservation>& measured)
   }
 }
 
-const RobotObservation* Channel::delayedState(RobotId id, double t_s) const {
-  const auto it = history_.find(id);
-  if (it == history_.end()) {
-    return nullptr;
-  }
-  const double when = t_s - config_.delay_s + kTimeEpsilon;
-  const RobotObservation* best = nullptr;
-  for (const auto& s : it->second) {
-    if (s.t_s <= when) {
-      best = &s.state;
-    } else {
-      break;
-    }
-  }
-  return best;
-}
-
 const RobotObservation* Channel::latestState(RobotId id) const {
   const auto it = history_.find(id);
   return (it == history_.end() || it->second.empty()) ? nullptr : &it->second.back().state;
@@ -49,15 +32,23 @@ const RobotObservation* Channel::latestState(RobotId id) const {
 std::vector<control::Neighbour> Channel::view(RobotId self, double t_s, control::ViewScope scope) {
   std::vector<control::Neighbour> out;
   const RobotObservation* me = latestState(self);
+  const double when = t_s - config_.delay_s + kTimeEpsilon;
   for (const auto& [id, samples] : history_) {
     if (id == self || samples.empty()) {
       continue;
     }
-    const RobotObservation* s = delayedState(id, t_s);
-    if (s == nullptr || !s->visible) {
+    // Newest sample not younger than the delay (samples are in time order; scan from the back).
+    const Sample* s = nullptr;
+    for (auto it = samples.rbegin(); it != samples.rend(); ++it) {
+      if (it->t_s <= when) {
+        s = &*it;
+        break;
+      }
+    }
+    if (s == nullptr || !s->state.visible) {
       continue;
     }
-    const double d = me != nullptr ? distance(me->pose.position(), s->pose.position())
+    const double d = me != nullptr ? distance(me->pose.position(), s->state.pose.position())
                                    : std::numeric_limits<double>::infinity();
     if (scope == control::ViewScope::Neighbourhood && !(d <= config_.sensing_range_m)) {
       continue;
@@ -65,14 +56,7 @@ std::vector<control::Neighbour> Channel::view(RobotId self, double t_s, control:
     if (lose()) {
       continue;
     }
-    double age = s->age_s;
-    for (const auto& sample : samples) {
-      if (&sample.state == s) {
-        age += t_s - sample.t_s;
-        break;
-      }
-    }
-    out.push_back({id, s->pose, s->velocity, age, d});
+    out.push_back({id, s->state.pose, s->state.velocity, s->state.age_s + (t_s - s->t_s), d});
   }
   return out;  // std::map iteration: sorted by id
 }

@@ -107,20 +107,49 @@ void Simulator::controlTick() {
 }
 
 void Simulator::resolveCollisions() {
+  // Sweep and prune along x: robots stay nearly sorted between steps, so the insertion sort is
+  // linear and only pairs closer than the largest diameter in x are examined.
+  const std::size_t n = robots_.size();
+  if (sweep_order_.size() != n) {
+    sweep_order_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      sweep_order_[i] = i;
+    }
+  }
+  const auto x_of = [&](std::size_t i) { return robots_[i].body.pose().x_m; };
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::size_t idx = sweep_order_[k];
+    const double x = x_of(idx);
+    std::size_t m = k;
+    while (m > 0 && x_of(sweep_order_[m - 1]) > x) {
+      sweep_order_[m] = sweep_order_[m - 1];
+      --m;
+    }
+    sweep_order_[m] = idx;
+  }
+  double max_radius = 0.0;
+  for (const auto& r : robots_) {
+    max_radius = std::max(max_radius, r.body.config().body_radius_m);
+  }
   // Discs push each other apart symmetrically, then walls and obstacles push them back in.
-  for (std::size_t i = 0; i < robots_.size(); ++i) {
-    for (std::size_t j = i + 1; j < robots_.size(); ++j) {
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::size_t i = sweep_order_[a];
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const std::size_t j = sweep_order_[b];
       const Vec2 pi = robots_[i].body.pose().position();
       const Vec2 pj = robots_[j].body.pose().position();
+      if (pj.x - pi.x >= 2.0 * max_radius) {
+        break;
+      }
       const double need = robots_[i].body.config().body_radius_m + robots_[j].body.config().body_radius_m;
       const Vec2 d = pj - pi;
       const double n2 = squaredNorm(d);
       if (n2 >= need * need) {
         continue;
       }
-      const double n = std::sqrt(n2);
-      const Vec2 dir = n > 1e-12 ? d / n : Vec2{1.0, 0.0};
-      const Vec2 push = dir * (0.5 * (need - n));
+      const double dist = std::sqrt(n2);
+      const Vec2 dir = dist > 1e-12 ? d / dist : Vec2{1.0, 0.0};
+      const Vec2 push = dir * (0.5 * (need - dist));
       robots_[i].body.setPosition(pi - push);
       robots_[j].body.setPosition(pj + push);
     }

@@ -60,7 +60,6 @@ class Channel {
     double deliver_t_s;
     control::Message message;
   };
-  const RobotObservation* delayedState(RobotId id, double t_s) const;
   const RobotObservation* latestState(RobotId id) const;
   bool lose();
 

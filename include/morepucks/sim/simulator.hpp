@@ -77,6 +77,7 @@ class Simulator {
   std::uint64_t control_steps_ = 0;
   std::uint64_t steps_per_control_ = 1;
   std::vector<SimEvent> events_;
+  std::vector<std::size_t> sweep_order_;  // robots sorted by x, for collision checks
   bool stop_condition_met_ = false;
 };
 
