@@ -49,6 +49,33 @@ std::vector<int> parseArgs(const std::string& line) {
   return out;
 }
 
+// Help text in the shape of the firmware's (a bare LF first, no 'h' echo, one line per command);
+// wording is the emulator's own.
+std::string helpText() {
+  static const char* const kLines[] = {"\"A\"               Accelerometer",
+                                       "\"B,#\"             Body led 0=off 1=on 2=inverse",
+                                       "\"b\"               Battery state",
+                                       "\"C\"               Selector position",
+                                       "\"D,#,#\"           Set motor speed left,right",
+                                       "\"E\"               Get motor speed left,right",
+                                       "\"F,#\"             Front led 0=off 1=on 2=inverse",
+                                       "\"H\"               Help",
+                                       "\"L,#,#\"           Led number,0=off 1=on 2=inverse",
+                                       "\"N\"               Proximity",
+                                       "\"O\"               Light sensors",
+                                       "\"P,#,#\"           Set motor position left,right",
+                                       "\"Q\"               Get motor position left,right",
+                                       "\"R\"               Reset e-puck",
+                                       "\"S\"               Stop e-puck and turn off leds",
+                                       "\"T,#\"             Play sound 1-5 else stop",
+                                       "\"U\"               Microphone amplitudes",
+                                       "\"V\"               Version of the firmware",
+                                       "\"#\"               MORE-pucks streaming extension (emulator only)"};
+  std::string s = "\n";
+  for (const char* l : kLines) s += std::string(l) + "\r\n";
+  return s;
+}
+
 std::string joinInts(char letter, const std::vector<int>& v) {
   std::string s(1, letter);
   for (int x : v) s += "," + std::to_string(x);
@@ -175,7 +202,7 @@ struct EmulatedEpuck::Impl {
         break;
       case 'E': send(joinInts('e', {body.leftCommand(), body.rightCommand()})); break;
       case 'F': send("f\r\n"); break;
-      case 'H': send("\n\"A\"         Accelerometer\r\n\"D,#,#\"     Set motor speed left,right\r\n"); break;
+      case 'H': send(helpText()); break;
       case 'L': send("l\r\n"); break;
       case 'N': send(joinInts('n', {proximity.begin(), proximity.end()})); break;
       case 'O': send(joinInts('o', {ambient.begin(), ambient.end()})); break;
@@ -370,12 +397,18 @@ struct EmulatedEpuck::Impl {
       const bool hup_now = pr > 0 && (pfd.revents & POLLHUP) && !(pfd.revents & POLLIN);
       if (hup_now) {
         if (!hup) {
+          // The client closed the device. Bytes it sent before closing still reach the robot
+          // (the radio already has them); replies have nobody to go to.
           st.connected = false;
-          resetConnection();
+          to_pc.clear();
         }
         hup = true;
-        // Nobody has the device open: nothing to do but let time pass.
-        lockedSleep();
+        processFirmware(now);
+        to_pc.clear();
+        if (to_robot.empty() && ring.empty()) {
+          sub_mask = 0;
+          lockedSleep();
+        }
         continue;
       }
       if (hup) {  // a client opened the device
@@ -400,31 +433,34 @@ struct EmulatedEpuck::Impl {
         } else if (n < 0 && errno == EIO) {
           if (!hup) {
             st.connected = false;
-            resetConnection();
+            to_pc.clear();
           }
           hup = true;
-          lockedSleep();
           continue;
         }
       }
-      // UART ISR: bytes that arrived go into the 64-byte ring (overwriting the oldest).
-      while (!to_robot.empty() && to_robot.front().t <= now) {
-        if (ring.size() >= kRingBytes) {
-          ring.pop_front();
-          ++st.ring_overflows;
-        }
-        ring.push_back(to_robot.front().b);
-        to_robot.pop_front();
-      }
-      // Firmware main loop: reads only when it is not transmitting.
-      while (!ring.empty() && now >= busy_until) {
-        const std::uint8_t b = ring.front();
-        ring.pop_front();
-        firmwareByte(b);
-      }
-      streamUpdates(now);
+      processFirmware(now);
       flushToPc(now);
     }
+  }
+
+  void processFirmware(Clock::time_point now) {
+    // UART ISR: bytes that arrived go into the 64-byte ring (overwriting the oldest).
+    while (!to_robot.empty() && to_robot.front().t <= now) {
+      if (ring.size() >= kRingBytes) {
+        ring.pop_front();
+        ++st.ring_overflows;
+      }
+      ring.push_back(to_robot.front().b);
+      to_robot.pop_front();
+    }
+    // Firmware main loop: reads only when it is not transmitting.
+    while (!ring.empty() && now >= busy_until) {
+      const std::uint8_t b = ring.front();
+      ring.pop_front();
+      firmwareByte(b);
+    }
+    streamUpdates(now);
   }
 
   void lockedSleep() {

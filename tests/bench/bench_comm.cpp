@@ -1,0 +1,259 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Communication benchmark (plain program, prints a Markdown table): 1, 4, 8, 16 emulated e-pucks
+// at 115200 baud with 30 ms one-way latency. For each N:
+//  - async: one RobotLink per robot on ONE shared io thread, sensor polls (N + Q) back to back,
+//    motor commands from a control thread at 50 Hz per robot (coalesced by the link);
+//  - blocking baseline in the same run: one thread serving the robots one at a time, each cycle
+//    "D + N + Q" then a blocking read of the 20 reply bytes.
+// Usage: bench_comm [seconds_per_case=3] [latency_ms=30] [max_robots=16]
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "morepucks/comm/emulator.hpp"
+#include "morepucks/comm/robot_link.hpp"
+#include "morepucks/log/logging.hpp"
+
+using namespace morepucks;
+using namespace morepucks::comm;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(p / 100.0 * static_cast<double>(v.size() - 1) + 0.5)];
+}
+
+struct Result {
+  double poll_hz_per_robot = 0;   // mean over robots
+  double poll_hz_min = 0;         // slowest robot
+  double motor_hz_per_robot = 0;  // speed commands applied on the robot, mean
+  double motor_hz_min = 0;
+  double rtt_p50_ms = 0, rtt_p99_ms = 0;
+  double cmd_p50_ms = 0, cmd_p99_ms = 0;  // setSpeed() -> applied on the robot
+  std::uint64_t timeouts = 0;
+};
+
+/// Records when each commanded value was issued and when the robot applied it.
+struct LatencyProbe {
+  std::mutex m;
+  std::map<int, Clock::time_point> issued;  // left speed value -> issue time
+  std::vector<double> latencies_ms;
+  std::uint64_t applied = 0;
+  void issue(int v) {
+    std::lock_guard<std::mutex> l(m);
+    issued[v] = Clock::now();
+  }
+  void applied_at(int v, Clock::time_point t) {
+    std::lock_guard<std::mutex> l(m);
+    ++applied;
+    auto it = issued.find(v);
+    if (it == issued.end()) return;
+    latencies_ms.push_back(std::chrono::duration<double, std::milli>(t - it->second).count());
+    issued.erase(it);
+  }
+};
+
+Result runAsync(int n, double seconds, double latency_ms) {
+  std::vector<std::unique_ptr<EmulatedEpuck>> emus;
+  std::vector<std::unique_ptr<LatencyProbe>> probes;
+  for (int i = 0; i < n; ++i) {
+    EmulatorConfig c;
+    c.latency_ms = latency_ms;
+    c.seed = static_cast<std::uint32_t>(i + 1);
+    emus.push_back(std::make_unique<EmulatedEpuck>(c));
+    probes.push_back(std::make_unique<LatencyProbe>());
+    LatencyProbe* p = probes.back().get();
+    emus.back()->onSpeedApplied([p](int l, int, Clock::time_point t) { p->applied_at(l, t); });
+  }
+  IoThread io;
+  std::vector<std::shared_ptr<RobotLink>> links;
+  for (int i = 0; i < n; ++i) {
+    LinkConfig cfg;
+    cfg.name = "bench" + std::to_string(i);
+    cfg.reply_timeout_ms = 500;
+    cfg.drain_ms = 100;
+    cfg.use_streaming = false;  // stock firmware: request/response
+    links.push_back(RobotLink::create(io, serialPortFactory(emus[i]->devicePath()), cfg));
+    links.back()->start();
+  }
+  for (auto& l : links) {
+    if (!l->waitFor(LinkState::ready, 5000)) {
+      std::fprintf(stderr, "link did not connect: %s\n", l->lastError().c_str());
+      std::exit(2);
+    }
+  }
+  std::vector<LinkStats> s0;
+  std::vector<std::uint64_t> a0;
+  for (int i = 0; i < n; ++i) {
+    s0.push_back(links[i]->stats());
+    std::lock_guard<std::mutex> l(probes[i]->m);
+    probes[i]->latencies_ms.clear();
+    a0.push_back(probes[i]->applied);
+  }
+  // Control thread: 50 Hz per robot, a new value every time.
+  std::atomic<bool> run{true};
+  std::thread control([&] {
+    int k = 0;
+    auto next = Clock::now();
+    while (run.load()) {
+      for (int i = 0; i < n; ++i) {
+        const int v = 100 + (k * 7 + i) % 800;
+        probes[i]->issue(v);
+        links[i]->setSpeed(v, -v);
+      }
+      ++k;
+      next += std::chrono::milliseconds(20);
+      std::this_thread::sleep_until(next);
+    }
+  });
+  const auto t0 = Clock::now();
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+  run = false;
+  control.join();
+  Result r;
+  std::vector<double> rtts, cmds;
+  r.poll_hz_min = r.motor_hz_min = 1e9;
+  for (int i = 0; i < n; ++i) {
+    const LinkStats s = links[i]->stats();
+    const double hz = static_cast<double>(s.replies - s0[i].replies) / dt;
+    std::uint64_t applied;
+    {
+      std::lock_guard<std::mutex> l(probes[i]->m);
+      applied = probes[i]->applied - a0[i];
+      cmds.insert(cmds.end(), probes[i]->latencies_ms.begin(), probes[i]->latencies_ms.end());
+    }
+    const double mhz = static_cast<double>(applied) / dt;
+    r.poll_hz_per_robot += hz / n;
+    r.poll_hz_min = std::min(r.poll_hz_min, hz);
+    r.motor_hz_per_robot += mhz / n;
+    r.motor_hz_min = std::min(r.motor_hz_min, mhz);
+    const auto tail = s.rtt_recent_ms.size() > 2000 ? s.rtt_recent_ms.end() - 2000 : s.rtt_recent_ms.begin();
+    rtts.insert(rtts.end(), tail, s.rtt_recent_ms.end());
+    r.timeouts += s.timeouts - s0[i].timeouts;
+  }
+  r.rtt_p50_ms = percentile(rtts, 50);
+  r.rtt_p99_ms = percentile(rtts, 99);
+  r.cmd_p50_ms = percentile(cmds, 50);
+  r.cmd_p99_ms = percentile(cmds, 99);
+  for (auto& l : links) l->stop();
+  return r;
+}
+
+/// Blocking baseline: one robot at a time.
+Result runBlocking(int n, double seconds, double latency_ms) {
+  std::vector<std::unique_ptr<EmulatedEpuck>> emus;
+  std::vector<int> fds;
+  for (int i = 0; i < n; ++i) {
+    EmulatorConfig c;
+    c.latency_ms = latency_ms;
+    emus.push_back(std::make_unique<EmulatedEpuck>(c));
+    const int fd = ::open(emus.back()->devicePath().c_str(), O_RDWR | O_NOCTTY);
+    termios t{};
+    tcgetattr(fd, &t);
+    cfmakeraw(&t);
+    tcsetattr(fd, TCSANOW, &t);
+    fds.push_back(fd);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int fd : fds) {  // resync (absorbs the first-command-lost quirk)
+    const std::uint8_t sync[] = {0, 0, 0, 0, 0, 0, '\r'};
+    if (::write(fd, sync, sizeof sync) != sizeof sync) std::exit(2);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  std::vector<std::uint64_t> cycles(static_cast<std::size_t>(n), 0);
+  std::vector<double> rtts;
+  std::uint64_t timeouts = 0;
+  const auto t0 = Clock::now();
+  const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  int k = 0;
+  while (Clock::now() < end) {
+    for (int i = 0; i < n; ++i) {
+      BinaryRequest req;
+      req.setSpeed(100 + k % 800, -(100 + k % 800)).getProximity().getStepCounters();
+      const auto bytes = req.encode();
+      const auto ts = Clock::now();
+      if (::write(fds[i], bytes.data(), bytes.size()) != static_cast<ssize_t>(bytes.size())) std::exit(2);
+      std::size_t got = 0;
+      std::uint8_t buf[64];
+      while (got < req.replyLength()) {
+        pollfd p{fds[i], POLLIN, 0};
+        if (::poll(&p, 1, 500) <= 0) {
+          ++timeouts;
+          break;
+        }
+        const ssize_t r = ::read(fds[i], buf, req.replyLength() - got);
+        if (r <= 0) break;
+        got += static_cast<std::size_t>(r);
+      }
+      rtts.push_back(std::chrono::duration<double, std::milli>(Clock::now() - ts).count());
+      ++cycles[static_cast<std::size_t>(i)];
+    }
+    ++k;
+  }
+  const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+  Result r;
+  r.poll_hz_min = 1e9;
+  for (auto c : cycles) {
+    const double hz = static_cast<double>(c) / dt;
+    r.poll_hz_per_robot += hz / n;
+    r.poll_hz_min = std::min(r.poll_hz_min, hz);
+  }
+  r.motor_hz_per_robot = r.poll_hz_per_robot;  // one D per cycle
+  r.motor_hz_min = r.poll_hz_min;
+  r.rtt_p50_ms = percentile(rtts, 50);
+  r.rtt_p99_ms = percentile(rtts, 99);
+  // Command latency: a command waits for its robot's turn (half a round on average) plus one way.
+  r.cmd_p50_ms = r.cmd_p99_ms = 0;
+  r.timeouts = timeouts;
+  for (int fd : fds) ::close(fd);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double seconds = argc > 1 ? std::atof(argv[1]) : 3.0;
+  const double latency_ms = argc > 2 ? std::atof(argv[2]) : 30.0;
+  const int max_robots = argc > 3 ? std::atoi(argv[3]) : 16;
+  log::setLevel("warn");
+  const double ideal_rtt_ms = 2 * latency_ms + (8 + 20) * 10.0 / 115.2;
+  std::printf(
+      "# bench_comm: %.1f s per case, %.0f ms one-way latency, 115200 baud; ideal RTT %.1f ms (1/RTT = %.1f Hz)\n\n",
+      seconds, latency_ms, ideal_rtt_ms, 1000.0 / ideal_rtt_ms);
+  std::printf(
+      "| robots | mode | sensor polls/robot (mean / min Hz) | motor updates/robot (mean / min Hz) | poll RTT p50 / p99 "
+      "ms | command latency p50 / p99 ms | total polls/s | timeouts |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (int n : {1, 4, 8, 16}) {
+    if (n > max_robots) break;
+    const Result a = runAsync(n, seconds, latency_ms);
+    const Result b = runBlocking(n, seconds, latency_ms);
+    std::printf("| %d | async (1 io thread) | %.1f / %.1f | %.1f / %.1f | %.1f / %.1f | %.1f / %.1f | %.0f | %llu |\n",
+                n, a.poll_hz_per_robot, a.poll_hz_min, a.motor_hz_per_robot, a.motor_hz_min, a.rtt_p50_ms, a.rtt_p99_ms,
+                a.cmd_p50_ms, a.cmd_p99_ms, a.poll_hz_per_robot * n, static_cast<unsigned long long>(a.timeouts));
+    std::printf("| %d | blocking baseline | %.1f / %.1f | %.1f / %.1f | %.1f / %.1f | n/a | %.0f | %llu |\n", n,
+                b.poll_hz_per_robot, b.poll_hz_min, b.motor_hz_per_robot, b.motor_hz_min, b.rtt_p50_ms, b.rtt_p99_ms,
+                b.poll_hz_per_robot * n, static_cast<unsigned long long>(b.timeouts));
+    std::printf("| %d | ratio async/blocking | %.2fx | %.2fx | | | | |\n", n, a.poll_hz_per_robot / b.poll_hz_per_robot,
+                a.motor_hz_per_robot / b.motor_hz_per_robot);
+    std::fflush(stdout);
+  }
+  return 0;
+}
