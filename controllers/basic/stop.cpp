@@ -8,10 +8,16 @@ class Stop final : public control::ControlFunction {
  public:
   explicit Stop(const control::ParamSet& /*params*/) {}
   static control::ControllerInfo describe() {
-    return {"stop", "basic", "Zero wheel speeds: the robot stays where it is.", {},
-            control::ViewScope::Neighbourhood, control::CommandKind::WheelSpeeds};
+    return {"stop",
+            "basic",
+            "Zero wheel speeds: the robot stays where it is.",
+            {},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::WheelSpeeds};
   }
-  control::ControlOutput step(const control::ControlInput& /*input*/) override { return {control::Command::stop(), {}, {}}; }
+  control::ControlOutput step(const control::ControlInput& /*input*/) override {
+    return {control::Command::stop(), {}, {}};
+  }
 };
 
 }  // namespace morepucks::controllers

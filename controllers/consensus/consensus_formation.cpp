@@ -7,8 +7,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "consensus/formation_shapes.hpp"
 #include "morepucks/control/registry.hpp"
+
+#include "consensus/formation_shapes.hpp"
 
 namespace morepucks::controllers {
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "consensus/formation_shapes.hpp"
 
-#include <fmt/format.h>
-
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
@@ -34,8 +34,9 @@ std::vector<Vec2> formationOffsets(const std::string& shape, std::size_t count, 
     }
   } else if (shape == "custom") {
     if (custom_xy_m.size() != 2 * count) {
-      throw ParameterError(fmt::format("formation shape \"custom\" needs {} values in offsets_m (x, y per robot), got {}",
-                                       2 * count, custom_xy_m.size()));
+      throw ParameterError(
+          fmt::format("formation shape \"custom\" needs {} values in offsets_m (x, y per robot), got {}", 2 * count,
+                      custom_xy_m.size()));
     }
     for (std::size_t k = 0; k < count; ++k) {
       out.push_back({custom_xy_m[2 * k], custom_xy_m[2 * k + 1]});

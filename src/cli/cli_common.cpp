@@ -6,10 +6,14 @@
 namespace morepucks::cli {
 namespace {
 std::atomic<bool> g_interrupt{false};
-extern "C" void onSignal(int /*signal*/) { g_interrupt.store(true); }
+extern "C" void onSignal(int /*signal*/) {
+  g_interrupt.store(true);
+}
 }  // namespace
 
-std::atomic<bool>& interruptRequested() { return g_interrupt; }
+std::atomic<bool>& interruptRequested() {
+  return g_interrupt;
+}
 
 void installInterruptHandlers() {
   struct sigaction sa {};

@@ -2,16 +2,17 @@
 // morepucks-cli bench sim [--robots 8,32,128] [--seconds S] [--json FILE]
 // Simulation speed: steps per second, real-time factor and cost per robot-step for several group
 // sizes, with controllers at 20 Hz (the lab's rate) and at every 1 ms step (worst case).
-#include <fmt/format.h>
-
 #include <chrono>
 #include <memory>
+
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/sim/benchmark_scenarios.hpp"
 #include "morepucks/sim/simulator.hpp"
+
+#include "commands.hpp"
 
 namespace morepucks::cli {
 

@@ -2,17 +2,18 @@
 // morepucks-cli simulate [--scenario FILE] [--out DIR] [--seed N] [--duration S]
 // Without --scenario the embedded default (config/scenarios/rendezvous.json) runs; without --out a
 // fresh folder runs/simulate-<name>-<date>-<time> is created.
-#include <fmt/format.h>
-
 #include <memory>
 #include <optional>
+
+#include <fmt/format.h>
+
+#include "morepucks/log/output_dir.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/sim/sim_runner.hpp"
 
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "embedded_scenario.hpp"
-#include "morepucks/log/output_dir.hpp"
-#include "morepucks/model/error.hpp"
-#include "morepucks/sim/sim_runner.hpp"
 
 namespace morepucks::cli {
 
@@ -52,8 +53,8 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
                           scenario.duration_s = *a->duration_s;
                         }
                         sim::SimulationOptions options;
-                        options.out_dir = a->out.empty() ? log::createUniqueRunDir("runs", "simulate-" + scenario.name)
-                                                         : a->out;
+                        options.out_dir =
+                            a->out.empty() ? log::createUniqueRunDir("runs", "simulate-" + scenario.name) : a->out;
                         options.progress = !a->no_progress;
                         options.plot = !a->no_plot;
                         options.overwrite = a->force;

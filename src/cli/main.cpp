@@ -1,18 +1,18 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-cli: the headless front end of MORE-pucks.
-#include <fmt/format.h>
-
 #include <exception>
 
-#include "cli_common.hpp"
-#include "commands.hpp"
+#include <fmt/format.h>
+
 #include "morepucks/log/logging.hpp"
 #include "morepucks/model/error.hpp"
 
+#include "cli_common.hpp"
+#include "commands.hpp"
+
 int main(int argc, char** argv) {
   using namespace morepucks;
-  CLI::App app{"morepucks-cli: headless MORE-pucks (simulation, tracking, robot links, experiments)",
-               "morepucks-cli"};
+  CLI::App app{"morepucks-cli: headless MORE-pucks (simulation, tracking, robot links, experiments)", "morepucks-cli"};
   app.set_version_flag("--version", std::string("morepucks-cli ") + MOREPUCKS_VERSION);
   std::string level = "info";
   app.add_option("--log-level", level, "trace, debug, info, warn, error or off")->capture_default_str();

@@ -46,8 +46,7 @@ WheelSpeeds saturateWheels(const WheelSpeeds& w, double max_steps_s) {
   return {w.left_steps_s * k, w.right_steps_s * k};
 }
 
-WheelSpeeds pointVelocityToWheels(Vec2 u_m_s, double theta_rad, double lookahead_m,
-                                  const EpuckGeometry& geometry) {
+WheelSpeeds pointVelocityToWheels(Vec2 u_m_s, double theta_rad, double lookahead_m, const EpuckGeometry& geometry) {
   return saturateWheels(unicycleToWheels(feedbackLinearize(u_m_s, theta_rad, lookahead_m), geometry),
                         geometry.max_speed_steps_s);
 }

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/control/parameters.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
+
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "morepucks/model/error.hpp"
@@ -172,7 +172,7 @@ nlohmann::json toJson(const ParamSpec& spec) {
   if (spec.type == ParamType::RealList) {
     j["min_size"] = spec.min_size;
     j["max_size"] = spec.max_size == std::numeric_limits<std::size_t>::max() ? nlohmann::json(nullptr)
-                                                                            : nlohmann::json(spec.max_size);
+                                                                             : nlohmann::json(spec.max_size);
   }
   if (!spec.choices.empty()) {
     j["choices"] = spec.choices;
@@ -193,8 +193,9 @@ ParamSet ParamSet::resolve(const std::vector<ParamSpec>& specs, const std::map<s
       for (const auto& s : specs) {
         names.push_back(s.name);
       }
-      throw ParameterError(fmt::format("controller \"{}\": unknown parameter \"{}\" (declared: {})", owner, name,
-                                       names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
+      throw ParameterError(
+          fmt::format("controller \"{}\": unknown parameter \"{}\" (declared: {})", owner, name,
+                      names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
     }
     ParamValue v = value;
     // Integers are acceptable where reals are declared.
@@ -211,7 +212,8 @@ ParamSet ParamSet::resolve(const std::vector<ParamSpec>& specs, const std::map<s
     if (set.values_.count(s.name) == 0) {
       const std::string problem = checkValue(s, s.default_value);
       if (!problem.empty()) {
-        throw ParameterError(fmt::format("controller \"{}\": default of \"{}\" is invalid: {}", owner, s.name, problem));
+        throw ParameterError(
+            fmt::format("controller \"{}\": default of \"{}\" is invalid: {}", owner, s.name, problem));
       }
       set.values_[s.name] = s.default_value;
     }

@@ -2,18 +2,19 @@
 #include "morepucks/log/csv_writer.hpp"
 
 #include <fcntl.h>
-#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 
+#include <fmt/format.h>
+
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::log {
 
-CsvWriter::CsvWriter(const std::string& path, std::string_view header, bool overwrite,
-                     std::size_t batch_bytes, std::chrono::milliseconds max_delay)
+CsvWriter::CsvWriter(const std::string& path, std::string_view header, bool overwrite, std::size_t batch_bytes,
+                     std::chrono::milliseconds max_delay)
     : path_(path), batch_bytes_(batch_bytes), max_delay_(max_delay) {
   const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (overwrite ? O_TRUNC : O_EXCL);
   fd_ = ::open(path.c_str(), flags, 0644);

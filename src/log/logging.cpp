@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/log/logging.hpp"
 
-#include <spdlog/sinks/basic_file_sink.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
-
 #include <algorithm>
 #include <mutex>
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
 
 #include "morepucks/model/error.hpp"
 
@@ -33,7 +33,9 @@ State& state() {
 
 }  // namespace
 
-std::shared_ptr<spdlog::logger> logger() { return state().logger; }
+std::shared_ptr<spdlog::logger> logger() {
+  return state().logger;
+}
 
 void addLogFile(const std::string& path) {
   auto& s = state();
@@ -54,8 +56,7 @@ void closeLogFiles() {
   std::lock_guard<std::mutex> lock(s.mutex);
   s.logger->flush();
   auto& sinks = s.logger->sinks();
-  sinks.erase(std::remove_if(sinks.begin(), sinks.end(), [&](const auto& k) { return k != s.console; }),
-              sinks.end());
+  sinks.erase(std::remove_if(sinks.begin(), sinks.end(), [&](const auto& k) { return k != s.console; }), sinks.end());
 }
 
 void setLevel(const std::string& level) {

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/log/output_dir.hpp"
 
-#include <fmt/format.h>
-
 #include <ctime>
 #include <filesystem>
 #include <system_error>
+
+#include <fmt/format.h>
 
 #include "morepucks/model/error.hpp"
 
@@ -47,8 +47,8 @@ void prepareOutputDir(const std::string& dir, const std::string& marker_file, bo
     throw IoError(fmt::format("{}: exists and is not a folder", dir));
   }
   if (!overwrite && fs::exists(fs::path(dir) / marker_file)) {
-    throw IoError(fmt::format("{}: already holds {} from an earlier run; choose another --out or pass --force",
-                              dir, marker_file));
+    throw IoError(fmt::format("{}: already holds {} from an earlier run; choose another --out or pass --force", dir,
+                              marker_file));
   }
 }
 

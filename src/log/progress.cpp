@@ -1,16 +1,19 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/log/progress.hpp"
 
-#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 namespace morepucks::log {
 
 ProgressBar::ProgressBar(std::string label, std::FILE* out)
-    : label_(std::move(label)), out_(out), tty_(::isatty(::fileno(out)) != 0),
+    : label_(std::move(label)),
+      out_(out),
+      tty_(::isatty(::fileno(out)) != 0),
       start_(std::chrono::steady_clock::now()) {}
 
 ProgressBar::~ProgressBar() {
@@ -55,10 +58,9 @@ void ProgressBar::draw(double fraction, const std::string& detail) {
   constexpr int kWidth = 30;
   const int filled = static_cast<int>(std::lround(fraction * kWidth));
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  const std::string bar = std::string(static_cast<std::size_t>(filled), '#') +
-                          std::string(static_cast<std::size_t>(kWidth - filled), '.');
-  const std::string line =
-      fmt::format("{} [{}] {:5.1f}% {:6.1f}s {}", label_, bar, fraction * 100.0, elapsed, detail);
+  const std::string bar =
+      std::string(static_cast<std::size_t>(filled), '#') + std::string(static_cast<std::size_t>(kWidth - filled), '.');
+  const std::string line = fmt::format("{} [{}] {:5.1f}% {:6.1f}s {}", label_, bar, fraction * 100.0, elapsed, detail);
   if (tty_) {
     fmt::print(out_, "\r{}\x1b[K", line);
   } else {

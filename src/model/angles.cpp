@@ -29,7 +29,9 @@ double wrapToTwoPi(double angle_rad) {
   return a >= kTwoPi ? 0.0 : a;
 }
 
-double angleDifference(double a_rad, double b_rad) { return wrapToPi(a_rad - b_rad); }
+double angleDifference(double a_rad, double b_rad) {
+  return wrapToPi(a_rad - b_rad);
+}
 
 double interpolateAngle(double a_rad, double b_rad, double w) {
   return wrapToPi(a_rad + w * angleDifference(b_rad, a_rad));

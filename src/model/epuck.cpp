@@ -9,7 +9,9 @@
 
 namespace morepucks {
 
-double EpuckGeometry::metresPerStep() const { return kPi * wheel_diameter_m / steps_per_revolution; }
+double EpuckGeometry::metresPerStep() const {
+  return kPi * wheel_diameter_m / steps_per_revolution;
+}
 
 int clampSpeedCommand(double requested_steps_s, double max_speed_steps_s) {
   if (!std::isfinite(requested_steps_s)) {

@@ -16,7 +16,9 @@ Vec2 rotate(Vec2 v, double angle_rad) {
   return {c * v.x - s * v.y, s * v.x + c * v.y};
 }
 
-Vec2 headingVector(double theta_rad) { return {std::cos(theta_rad), std::sin(theta_rad)}; }
+Vec2 headingVector(double theta_rad) {
+  return {std::cos(theta_rad), std::sin(theta_rad)};
+}
 
 Vec2 toLocal(const Pose2D& pose, Vec2 world) {
   return rotate(world - pose.position(), -pose.theta_rad);
@@ -36,7 +38,9 @@ Vec2 closestPointOnSegment(Vec2 p, Vec2 a, Vec2 b) {
   return a + ab * t;
 }
 
-double distanceToSegment(Vec2 p, Vec2 a, Vec2 b) { return distance(p, closestPointOnSegment(p, a, b)); }
+double distanceToSegment(Vec2 p, Vec2 a, Vec2 b) {
+  return distance(p, closestPointOnSegment(p, a, b));
+}
 
 double signedArea(const Polygon& polygon) {
   const auto& v = polygon.vertices;

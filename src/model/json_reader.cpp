@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/model/json_reader.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
+
+#include <fmt/format.h>
 
 namespace morepucks {
 namespace {
@@ -77,7 +77,9 @@ JsonDocument JsonDocument::parse(std::string_view text, std::string source) {
   return doc;
 }
 
-JsonNode JsonDocument::root() const { return JsonNode(json_, json_.get(), source_, ""); }
+JsonNode JsonDocument::root() const {
+  return JsonNode(json_, json_.get(), source_, "");
+}
 
 JsonNode::JsonNode(std::shared_ptr<const nlohmann::json> doc, const nlohmann::json* value,
                    std::shared_ptr<const std::string> source, std::string pointer)
@@ -105,8 +107,7 @@ const JsonNode& JsonNode::expectObject() const {
 const JsonNode& JsonNode::expectObject(std::initializer_list<std::string_view> allowed) const {
   expectObject();
   for (const auto& item : value_->items()) {
-    const bool known = std::any_of(allowed.begin(), allowed.end(),
-                                   [&](std::string_view k) { return k == item.key(); });
+    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](std::string_view k) { return k == item.key(); });
     if (!known) {
       std::string list;
       for (auto k : allowed) {
@@ -272,8 +273,7 @@ double JsonNode::number(std::string_view key, double fallback, double min, doubl
   return n ? n->asNumber(min, max) : fallback;
 }
 
-std::int64_t JsonNode::integer(std::string_view key, std::int64_t fallback, std::int64_t min,
-                               std::int64_t max) const {
+std::int64_t JsonNode::integer(std::string_view key, std::int64_t fallback, std::int64_t min, std::int64_t max) const {
   auto n = find(key);
   return n ? n->asInteger(min, max) : fallback;
 }
@@ -283,7 +283,9 @@ bool JsonNode::boolean(std::string_view key, bool fallback) const {
   return n ? n->asBool() : fallback;
 }
 
-std::string JsonNode::string(std::string_view key) const { return at(key).asString(); }
+std::string JsonNode::string(std::string_view key) const {
+  return at(key).asString();
+}
 
 std::string JsonNode::string(std::string_view key, std::string fallback) const {
   auto n = find(key);

@@ -11,7 +11,9 @@ constexpr double kTimeEpsilon = 1e-9;
 
 Channel::Channel(const ChannelConfig& config, std::uint64_t seed) : config_(config), rng_(seed) {}
 
-bool Channel::lose() { return config_.loss_probability > 0.0 && uniform_(rng_) < config_.loss_probability; }
+bool Channel::lose() {
+  return config_.loss_probability > 0.0 && uniform_(rng_) < config_.loss_probability;
+}
 
 void Channel::publish(double t_s, const std::vector<RobotObservation>& measured) {
   for (const auto& obs : measured) {
@@ -102,8 +104,8 @@ void Channel::send(RobotId sender, double t_s, const std::vector<control::Outgoi
       auto& q = queues_[id];
       const double when = t_s + config_.delay_s;
       // Queues stay sorted by delivery time (constant delay keeps insertion order).
-      auto pos = std::upper_bound(q.begin(), q.end(), when,
-                                  [](double w, const InFlight& f) { return w < f.deliver_t_s; });
+      auto pos =
+          std::upper_bound(q.begin(), q.end(), when, [](double w, const InFlight& f) { return w < f.deliver_t_s; });
       q.insert(pos, InFlight{when, std::move(msg)});
     }
   }

@@ -109,9 +109,8 @@ void RobotBody::applyCommand(const control::Command& command, double dt_s) {
           break;
         }
         case CommandKind::Unicycle:
-          w = control::saturateWheels(
-              control::unicycleToWheels({command.v_m_s, command.omega_rad_s}, config_.epuck),
-              config_.epuck.max_speed_steps_s);
+          w = control::saturateWheels(control::unicycleToWheels({command.v_m_s, command.omega_rad_s}, config_.epuck),
+                                      config_.epuck.max_speed_steps_s);
           break;
         case CommandKind::WheelSpeeds: w = {command.left_steps_s, command.right_steps_s}; break;
       }

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/sim/scenario.hpp"
 
-#include <fmt/format.h>
-
 #include <random>
 #include <set>
+
+#include <fmt/format.h>
 
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
@@ -18,7 +18,7 @@ ModelConfig readModel(const JsonNode& node, ModelConfig m) {
                      "body_radius_m", "wheel_diameter_m", "axle_m", "max_speed_steps_s"});
   if (auto t = node.find("type")) {
     const std::string type = t->asChoice({"epuck", "single_integrator", "double_integrator"});
-    m.kind = type == "epuck" ? ModelKind::Epuck
+    m.kind = type == "epuck"               ? ModelKind::Epuck
              : type == "single_integrator" ? ModelKind::SingleIntegrator
                                            : ModelKind::DoubleIntegrator;
   }
@@ -86,8 +86,7 @@ bool isConnected(const std::vector<Vec2>& points, double range_m) {
 
 }  // namespace
 
-Scenario parseScenario(const std::string& text, const std::string& source,
-                       std::optional<std::uint64_t> seed_override) {
+Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
@@ -117,8 +116,8 @@ Scenario parseScenario(const std::string& text, const std::string& source,
     s.channel.loss_probability = c->number("loss_probability", 0.0, 0.0, 1.0);
   }
   if (auto n = root.find("noise")) {
-    n->expectObject({"process_position_m_sqrt_s", "process_theta_rad_sqrt_s", "measurement_position_m",
-                     "measurement_theta_rad"});
+    n->expectObject(
+        {"process_position_m_sqrt_s", "process_theta_rad_sqrt_s", "measurement_position_m", "measurement_theta_rad"});
     s.noise.process_position_m_sqrt_s = n->number("process_position_m_sqrt_s", 0.0, 0.0, 1.0);
     s.noise.process_theta_rad_sqrt_s = n->number("process_theta_rad_sqrt_s", 0.0, 0.0, 10.0);
     s.noise.measurement_position_m = n->number("measurement_position_m", 0.0, 0.0, 1.0);
@@ -198,31 +197,34 @@ Scenario parseScenario(const std::string& text, const std::string& source,
     std::vector<double> headings;
     bool connected = false;
     for (int layout = 0; layout < 1000 && !connected; ++layout) {
-    placed = fixed;
-    headings.clear();
-    for (std::int64_t k = 0; k < count; ++k) {
-      Vec2 candidate;
-      bool ok = false;
-      for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
-        candidate = {ux(rng), uy(rng)};
-        ok = s.arena.distanceToObstacles(candidate) > default_model.body_radius_m + 0.01;
-        for (const Vec2& q : placed) {
-          ok = ok && distance(candidate, q) >= sep;
+      placed = fixed;
+      headings.clear();
+      for (std::int64_t k = 0; k < count; ++k) {
+        Vec2 candidate;
+        bool ok = false;
+        for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
+          candidate = {ux(rng), uy(rng)};
+          ok = s.arena.distanceToObstacles(candidate) > default_model.body_radius_m + 0.01;
+          for (const Vec2& q : placed) {
+            ok = ok && distance(candidate, q) >= sep;
+          }
         }
+        if (!ok) {
+          rs->failWith(
+              fmt::format("cannot place {} robots {} m apart inside the margin; lower count or "
+                          "min_separation_m",
+                          count, sep));
+        }
+        placed.push_back(candidate);
+        headings.push_back(ut(rng));
       }
-      if (!ok) {
-        rs->failWith(fmt::format("cannot place {} robots {} m apart inside the margin; lower count or "
-                                 "min_separation_m",
-                                 count, sep));
-      }
-      placed.push_back(candidate);
-      headings.push_back(ut(rng));
-    }
-    connected = !require_connected || isConnected(placed, s.channel.sensing_range_m);
+      connected = !require_connected || isConnected(placed, s.channel.sensing_range_m);
     }
     if (!connected) {
-      rs->failWith(fmt::format("no connected layout found for sensing range {} m in 1000 tries; "
-                               "raise the range or lower min_separation_m", s.channel.sensing_range_m));
+      rs->failWith(
+          fmt::format("no connected layout found for sensing range {} m in 1000 tries; "
+                      "raise the range or lower min_separation_m",
+                      s.channel.sensing_range_m));
     }
     for (std::size_t k = 0; k < headings.size(); ++k) {
       while (ids.count(next_id) != 0) {

@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/sim/sim_runner.hpp"
 
-#include <fmt/format.h>
-
 #include <chrono>
 #include <filesystem>
 #include <limits>
 #include <map>
+
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "morepucks/log/atomic_file.hpp"
@@ -27,8 +27,8 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   log::addLogFile(path("log.txt"));
   auto logger = log::logger();
   logger->info("scenario \"{}\" from {}: {} robots, {:.1f} s, dt {} s, control every {} s, seed {}", scenario.name,
-               scenario.source, scenario.robots.size(), scenario.duration_s, scenario.dt_s,
-               scenario.control_period_s, scenario.seed);
+               scenario.source, scenario.robots.size(), scenario.duration_s, scenario.dt_s, scenario.control_period_s,
+               scenario.seed);
 
   Simulator sim(scenario);
   log::writeFileAtomically(path("scenario.json"), scenario.document.dump(2) + "\n");
@@ -46,8 +46,8 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   m.initial_spread_m = sim.spread();
   m.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
 
-  const auto log_every = std::max<std::uint64_t>(
-      1, static_cast<std::uint64_t>(std::llround(scenario.log_period_s / scenario.dt_s)));
+  const auto log_every =
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(scenario.log_period_s / scenario.dt_s)));
   // Plot at most ~2000 points per robot.
   const double plot_period_s = std::max(scenario.log_period_s, scenario.duration_s / 2000.0);
   double next_plot_t = 0.0;
@@ -98,7 +98,8 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
       record();
     }
     if (options.progress && (sim.steps() & 1023U) == 0) {
-      bar.update(sim.time_s() / scenario.duration_s, fmt::format("t={:.1f}s spread={:.3f}m", sim.time_s(), sim.spread()));
+      bar.update(sim.time_s() / scenario.duration_s,
+                 fmt::format("t={:.1f}s spread={:.3f}m", sim.time_s(), sim.spread()));
     }
   }
   if (sim.steps() % log_every != 0 && !m.interrupted) {
@@ -152,9 +153,9 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
     for (auto& [id, s] : series) {
       list.push_back(std::move(s));
     }
-    log::writeTrajectoryPlot(path("trajectory.png"), scenario.arena, list,
-                             fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario.name, m.robots, m.duration_s,
-                                         scenario.seed));
+    log::writeTrajectoryPlot(
+        path("trajectory.png"), scenario.arena, list,
+        fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario.name, m.robots, m.duration_s, scenario.seed));
   }
   logger->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m.duration_s,
                m.wall_time_s, m.real_time_factor, m.final_spread_m);

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/sim/simulator.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
@@ -24,8 +24,14 @@ Simulator::Simulator(const Scenario& scenario)
   std::sort(group.begin(), group.end());
   robots_.reserve(scenario_.robots.size());
   for (const auto& spec : scenario_.robots) {
-    SimRobot r{spec, RobotBody(spec.model, spec.initial_pose), registry.create(spec.controller, spec.params),
-               registry.find(spec.controller)->scope, control::Command{}, {}, false, {}};
+    SimRobot r{spec,
+               RobotBody(spec.model, spec.initial_pose),
+               registry.create(spec.controller, spec.params),
+               registry.find(spec.controller)->scope,
+               control::Command{},
+               {},
+               false,
+               {}};
     control::ResetContext ctx{spec.id, group, spec.initial_pose, &scenario_.arena,
                               scenario_.seed * 1000003ULL + static_cast<std::uint64_t>(spec.id.value)};
     r.controller->reset(ctx);

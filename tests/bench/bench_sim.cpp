@@ -25,8 +25,12 @@ void runSimulatedSeconds(benchmark::State& state, double control_period_s) {
       benchmark::Counter(simulated * 1000.0 * static_cast<double>(n), benchmark::Counter::kIsRate);
 }
 
-void BM_Sim_Control20Hz(benchmark::State& state) { runSimulatedSeconds(state, 0.05); }
-void BM_Sim_ControlEveryStep(benchmark::State& state) { runSimulatedSeconds(state, 0.001); }
+void BM_Sim_Control20Hz(benchmark::State& state) {
+  runSimulatedSeconds(state, 0.05);
+}
+void BM_Sim_ControlEveryStep(benchmark::State& state) {
+  runSimulatedSeconds(state, 0.001);
+}
 
 BENCHMARK(BM_Sim_Control20Hz)->Arg(8)->Arg(32)->Arg(128)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sim_ControlEveryStep)->Arg(8)->Arg(32)->Arg(128)->Unit(benchmark::kMillisecond);

@@ -1,20 +1,23 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // End-to-end tests of the morepucks-cli executable.
-#include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
 
 #include "support/test_support.hpp"
 
 namespace morepucks {
 namespace {
 
-std::string cli() { return test::binaryPath("morepucks-cli"); }
+std::string cli() {
+  return test::binaryPath("morepucks-cli");
+}
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
@@ -51,8 +54,9 @@ TEST(Cli, ControllersJsonListsParameters) {
 
 TEST(Cli, SimulateWritesTrajectoryMetricsAndPlot) {
   test::TempDir dir;
-  const auto r = test::runCommand(cli() + " simulate --scenario " + test::sourcePath("config/scenarios/rendezvous.json") +
-                                  " --out " + dir.file("run") + " --no-progress");
+  const auto r =
+      test::runCommand(cli() + " simulate --scenario " + test::sourcePath("config/scenarios/rendezvous.json") +
+                       " --out " + dir.file("run") + " --no-progress");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find(dir.file("run") + "/trajectory.csv"), std::string::npos) << "says where the logs are";
   const auto rows = lines(test::readFile(dir.file("run/trajectory.csv")));
@@ -77,13 +81,13 @@ TEST(Cli, SameSeedGivesByteIdenticalTrajectories) {
   test::TempDir dir;
   const std::string scenario = test::sourcePath("config/scenarios/formation.json");
   for (const char* run : {"a", "b"}) {
-    ASSERT_EQ(test::runCommand(cli() + " simulate --scenario " + scenario + " --seed 5 --duration 5 --no-plot --no-progress --out " +
-                               dir.file(run))
+    ASSERT_EQ(test::runCommand(cli() + " simulate --scenario " + scenario +
+                               " --seed 5 --duration 5 --no-plot --no-progress --out " + dir.file(run))
                   .exit_code,
               0);
   }
-  ASSERT_EQ(test::runCommand(cli() + " simulate --scenario " + scenario + " --seed 6 --duration 5 --no-plot --no-progress --out " +
-                             dir.file("c"))
+  ASSERT_EQ(test::runCommand(cli() + " simulate --scenario " + scenario +
+                             " --seed 6 --duration 5 --no-plot --no-progress --out " + dir.file("c"))
                 .exit_code,
             0);
   const std::string a = test::readFile(dir.file("a/trajectory.csv"));
@@ -104,9 +108,12 @@ TEST(Cli, BadInputGivesOneClearLineAndNonZeroExit) {
   EXPECT_NE(missing.output.find("/no/such.json"), std::string::npos);
 
   // A second run into the same folder does not overwrite the first.
-  ASSERT_EQ(test::runCommand(cli() + " simulate --duration 1 --no-plot --no-progress --out " + dir.file("same")).exit_code, 0);
+  ASSERT_EQ(
+      test::runCommand(cli() + " simulate --duration 1 --no-plot --no-progress --out " + dir.file("same")).exit_code,
+      0);
   const std::string first = test::readFile(dir.file("same/trajectory.csv"));
-  const auto again = test::runCommand(cli() + " simulate --duration 2 --no-plot --no-progress --out " + dir.file("same"));
+  const auto again =
+      test::runCommand(cli() + " simulate --duration 2 --no-plot --no-progress --out " + dir.file("same"));
   EXPECT_EQ(again.exit_code, 1);
   EXPECT_NE(again.output.find("--force"), std::string::npos);
   EXPECT_EQ(test::readFile(dir.file("same/trajectory.csv")), first);

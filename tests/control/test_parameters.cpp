@@ -5,16 +5,15 @@
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks::control {
 namespace {
 
 std::vector<ParamSpec> specs() {
-  return {ParamSpec::real("gain_1_s", 1.0, 0.0, 10.0, "1/s", "gain"),
-          ParamSpec::integer("hops", 2, 0, 8, "hop limit"),
-          ParamSpec::boolean("enabled", true, "switch"),
-          ParamSpec::text("shape", "ring", {"ring", "line"}, "shape"),
+  return {ParamSpec::real("gain_1_s", 1.0, 0.0, 10.0, "1/s", "gain"), ParamSpec::integer("hops", 2, 0, 8, "hop limit"),
+          ParamSpec::boolean("enabled", true, "switch"), ParamSpec::text("shape", "ring", {"ring", "line"}, "shape"),
           ParamSpec::realList("xy", {0.0, 1.0}, 2, 4, -1.0, 1.0, "m", "points")};
 }
 
@@ -37,7 +36,8 @@ TEST(Parameters, UnknownNameWrongTypeAndRangeAreRejected) {
                               "controller \"ctl\": unknown parameter \"gain\" (declared: gain_1_s, hops");
   MOREPUCKS_EXPECT_THROW_WITH(ParamSet::resolve(specs(), {{"gain_1_s", 11.0}}, "ctl"), ParameterError,
                               "parameter \"gain_1_s\": value 11 is outside [0, 10] 1/s");
-  MOREPUCKS_EXPECT_THROW_WITH(ParamSet::resolve(specs(), {{"hops", 2.5}}, "ctl"), ParameterError, "expected an integer");
+  MOREPUCKS_EXPECT_THROW_WITH(ParamSet::resolve(specs(), {{"hops", 2.5}}, "ctl"), ParameterError,
+                              "expected an integer");
   MOREPUCKS_EXPECT_THROW_WITH(ParamSet::resolve(specs(), {{"shape", std::string("star")}}, "ctl"), ParameterError,
                               "\"star\" is not one of ring, line");
   MOREPUCKS_EXPECT_THROW_WITH(ParamSet::resolve(specs(), {{"xy", std::vector<double>{1.0}}}, "ctl"), ParameterError,
@@ -49,8 +49,8 @@ TEST(Parameters, UnknownNameWrongTypeAndRangeAreRejected) {
 }
 
 TEST(Parameters, FromJsonCarriesThePointer) {
-  const auto doc = JsonDocument::parse(R"({"params": {"gain_1_s": 0.5, "shape": "line", "xy": [0.1, 0.2, 0.3]}})",
-                                       "p.json");
+  const auto doc =
+      JsonDocument::parse(R"({"params": {"gain_1_s": 0.5, "shape": "line", "xy": [0.1, 0.2, 0.3]}})", "p.json");
   const ParamSet p = ParamSet::fromJson(specs(), doc.root().at("params"), "ctl");
   EXPECT_EQ(p.text("shape"), "line");
   EXPECT_EQ(p.realList("xy").size(), 3U);
@@ -81,7 +81,8 @@ TEST(Registry, DuplicateAndEmptyNamesAreRejected) {
   registry.add({"test_dummy_unique", "test", "dummy", {}, ViewScope::Neighbourhood, CommandKind::Velocity}, factory);
   EXPECT_NE(registry.find("test_dummy_unique"), nullptr);
   MOREPUCKS_EXPECT_THROW_WITH(
-      registry.add({"test_dummy_unique", "test", "dummy", {}, ViewScope::Neighbourhood, CommandKind::Velocity}, factory),
+      registry.add({"test_dummy_unique", "test", "dummy", {}, ViewScope::Neighbourhood, CommandKind::Velocity},
+                   factory),
       InvalidArgument, "registered twice");
   EXPECT_THROW(registry.add({"", "test", "", {}, ViewScope::Neighbourhood, CommandKind::Velocity}, factory),
                InvalidArgument);

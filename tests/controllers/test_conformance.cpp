@@ -1,15 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // One suite for every registered controller: builds with defaults, gives finite and bounded output on
 // random worlds, is deterministic, and rejects bad parameters.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "morepucks/control/feedback_linearization.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks::control {
@@ -129,10 +130,12 @@ TEST_P(EveryController, RejectsUnknownAndOutOfRangeParameters) {
   }
 }
 
-std::string nameOf(const ::testing::TestParamInfo<std::string>& info) { return info.param; }
+std::string nameOf(const ::testing::TestParamInfo<std::string>& info) {
+  return info.param;
+}
 
-INSTANTIATE_TEST_SUITE_P(Registered, EveryController,
-                         ::testing::ValuesIn(ControllerRegistry::instance().names()), nameOf);
+INSTANTIATE_TEST_SUITE_P(Registered, EveryController, ::testing::ValuesIn(ControllerRegistry::instance().names()),
+                         nameOf);
 
 }  // namespace
 }  // namespace morepucks::control

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Behaviour of the consensus laws on single integrators and on simulated e-pucks.
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
@@ -10,13 +10,16 @@
 #include "morepucks/model/geometry.hpp"
 #include "morepucks/sim/scenario.hpp"
 #include "morepucks/sim/simulator.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks {
 namespace {
 
 // On an e-puck a planar law steers the point 3 cm ahead of the axle (the scenarios' lookahead_m).
-Vec2 controlled(const Pose2D& p) { return p.position() + headingVector(p.theta_rad) * 0.03; }
+Vec2 controlled(const Pose2D& p) {
+  return p.position() + headingVector(p.theta_rad) * 0.03;
+}
 
 double controlledSpread(const sim::Simulator& sim) {
   std::vector<Vec2> pts;
@@ -28,10 +31,9 @@ double controlledSpread(const sim::Simulator& sim) {
 
 std::string scenarioText(const std::string& model, const std::string& controller, const std::string& params,
                          double range, double duration) {
-  return R"({"duration_s": )" + std::to_string(duration) +
-         R"(, "collisions": false, "channel": {"sensing_range_m": )" + std::to_string(range) +
-         R"(}, "defaults": {"model": {"type": ")" + model + R"("}, "controller": {"name": ")" + controller +
-         R"(", "params": )" + params +
+  return R"({"duration_s": )" + std::to_string(duration) + R"(, "collisions": false, "channel": {"sensing_range_m": )" +
+         std::to_string(range) + R"(}, "defaults": {"model": {"type": ")" + model + R"("}, "controller": {"name": ")" +
+         controller + R"(", "params": )" + params +
          R"(}}, "robots": [
            {"id": 1, "pose": [0.4, 0.4, 0]}, {"id": 2, "pose": [0.9, 0.3, 1]}, {"id": 3, "pose": [1.5, 0.5, 2]},
            {"id": 4, "pose": [1.6, 1.1, 3]}, {"id": 5, "pose": [1.0, 1.2, -1]}, {"id": 6, "pose": [0.5, 1.0, -2]}]})";

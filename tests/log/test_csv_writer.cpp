@@ -1,13 +1,15 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <sstream>
 
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
 #include "morepucks/log/csv_writer.hpp"
 #include "morepucks/model/error.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks::log {

@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include <gtest/gtest.h>
-
 #include <filesystem>
+
+#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/trajectory_plot.hpp"
 #include "morepucks/model/error.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks::log {

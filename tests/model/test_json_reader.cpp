@@ -3,6 +3,7 @@
 
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/json_reader.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks {
@@ -64,8 +65,10 @@ TEST(JsonReader, ArenaObstacles) {
   const Arena a = arenaFromJson(doc.root());
   ASSERT_EQ(a.obstacles.size(), 2U);
   EXPECT_TRUE(std::holds_alternative<CircleObstacle>(a.obstacles[0]));
-  const auto bad = JsonDocument::parse(R"({"obstacles": [{"polygon": {"vertices_m": [[0, 0], [1, 1], [2, 2]]}}]})", "b.json");
-  MOREPUCKS_EXPECT_THROW_WITH(arenaFromJson(bad.root()), ConfigError, "/obstacles/0/polygon/vertices_m: polygon has zero area");
+  const auto bad =
+      JsonDocument::parse(R"({"obstacles": [{"polygon": {"vertices_m": [[0, 0], [1, 1], [2, 2]]}}]})", "b.json");
+  MOREPUCKS_EXPECT_THROW_WITH(arenaFromJson(bad.root()), ConfigError,
+                              "/obstacles/0/polygon/vertices_m: polygon has zero area");
 }
 
 }  // namespace

@@ -1,14 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include <gtest/gtest.h>
-
 #include <numeric>
+
+#include <gtest/gtest.h>
 
 #include "morepucks/sim/channel.hpp"
 
 namespace morepucks::sim {
 namespace {
 
-RobotObservation at(int id, double x, double y) { return {RobotId{id}, {x, y, 0.0}, {}, true, 0.0}; }
+RobotObservation at(int id, double x, double y) {
+  return {RobotId{id}, {x, y, 0.0}, {}, true, 0.0};
+}
 
 TEST(Channel, SensingRangeLimitsTheView) {
   Channel ch({0.5, 0.5, 0.0, 0.0}, 1);

@@ -3,6 +3,7 @@
 
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/scenario.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks::sim {

@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include <gtest/gtest.h>
+
 #include "morepucks/control/registry.hpp"
 #include "morepucks/sim/scenario.hpp"
 #include "morepucks/sim/simulator.hpp"
+
 #include "support/test_support.hpp"
 
 namespace morepucks::test_controllers {
@@ -17,7 +18,11 @@ class ReturnsNaN final : public control::ControlFunction {
  public:
   explicit ReturnsNaN(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_returns_nan", "test", "returns NaN after 1 s", {}, control::ViewScope::Neighbourhood,
+    return {"test_returns_nan",
+            "test",
+            "returns NaN after 1 s",
+            {},
+            control::ViewScope::Neighbourhood,
             control::CommandKind::Velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {

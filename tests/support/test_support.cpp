@@ -1,19 +1,25 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "support/test_support.hpp"
 
-#include <sys/wait.h>
-
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <sstream>
 
+#include <sys/wait.h>
+
 namespace morepucks::test {
 
-std::string dataPath(const std::string& name) { return std::string(MOREPUCKS_TEST_DATA_DIR) + "/" + name; }
-std::string sourcePath(const std::string& relative) { return std::string(MOREPUCKS_SOURCE_DIR) + "/" + relative; }
-std::string binaryPath(const std::string& name) { return std::string(MOREPUCKS_BINARY_DIR) + "/bin/" + name; }
+std::string dataPath(const std::string& name) {
+  return std::string(MOREPUCKS_TEST_DATA_DIR) + "/" + name;
+}
+std::string sourcePath(const std::string& relative) {
+  return std::string(MOREPUCKS_SOURCE_DIR) + "/" + relative;
+}
+std::string binaryPath(const std::string& name) {
+  return std::string(MOREPUCKS_BINARY_DIR) + "/bin/" + name;
+}
 
 TempDir::TempDir() {
   std::random_device rd;

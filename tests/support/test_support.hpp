@@ -44,13 +44,12 @@ CommandResult runCommand(const std::string& command);
 }  // namespace morepucks::test
 
 /// Expects `statement` to throw `exception_type` whose what() contains `substring`.
-#define MOREPUCKS_EXPECT_THROW_WITH(statement, exception_type, substring)                              \
-  do {                                                                                                 \
-    try {                                                                                              \
-      statement;                                                                                       \
-      ADD_FAILURE() << "expected " #exception_type " from " #statement;                                \
-    } catch (const exception_type& e_) {                                                               \
-      EXPECT_NE(std::string(e_.what()).find(substring), std::string::npos)                             \
-          << "message was: " << e_.what();                                                             \
-    }                                                                                                  \
+#define MOREPUCKS_EXPECT_THROW_WITH(statement, exception_type, substring)                                   \
+  do {                                                                                                      \
+    try {                                                                                                   \
+      statement;                                                                                            \
+      ADD_FAILURE() << "expected " #exception_type " from " #statement;                                     \
+    } catch (const exception_type& e_) {                                                                    \
+      EXPECT_NE(std::string(e_.what()).find(substring), std::string::npos) << "message was: " << e_.what(); \
+    }                                                                                                       \
   } while (false)

@@ -37,13 +37,31 @@ struct Command {
   double left_steps_s = 0.0;   ///< WheelSpeeds
   double right_steps_s = 0.0;  ///< WheelSpeeds
 
-  static Command velocity(Vec2 v_m_s) { Command c; c.kind = CommandKind::Velocity; c.planar = v_m_s; return c; }
-  static Command acceleration(Vec2 a_m_s2) { Command c; c.kind = CommandKind::Acceleration; c.planar = a_m_s2; return c; }
+  static Command velocity(Vec2 v_m_s) {
+    Command c;
+    c.kind = CommandKind::Velocity;
+    c.planar = v_m_s;
+    return c;
+  }
+  static Command acceleration(Vec2 a_m_s2) {
+    Command c;
+    c.kind = CommandKind::Acceleration;
+    c.planar = a_m_s2;
+    return c;
+  }
   static Command unicycle(double v, double omega) {
-    Command c; c.kind = CommandKind::Unicycle; c.v_m_s = v; c.omega_rad_s = omega; return c;
+    Command c;
+    c.kind = CommandKind::Unicycle;
+    c.v_m_s = v;
+    c.omega_rad_s = omega;
+    return c;
   }
   static Command wheels(double left, double right) {
-    Command c; c.kind = CommandKind::WheelSpeeds; c.left_steps_s = left; c.right_steps_s = right; return c;
+    Command c;
+    c.kind = CommandKind::WheelSpeeds;
+    c.left_steps_s = left;
+    c.right_steps_s = right;
+    return c;
   }
   static Command stop() { return wheels(0.0, 0.0); }
 
@@ -85,11 +103,11 @@ struct Neighbour {
 /// Everything a control function may look at for one step.
 struct ControlInput {
   RobotId self;
-  std::uint64_t step = 0;  ///< control step index since reset
-  double t_s = 0.0;        ///< time since the start of the run
-  double dt_s = 0.0;       ///< control period
-  Pose2D pose;             ///< own measured pose
-  Twist2D velocity;        ///< own velocity estimate
+  std::uint64_t step = 0;             ///< control step index since reset
+  double t_s = 0.0;                   ///< time since the start of the run
+  double dt_s = 0.0;                  ///< control period
+  Pose2D pose;                        ///< own measured pose
+  Twist2D velocity;                   ///< own velocity estimate
   std::vector<Neighbour> neighbours;  ///< sorted by id; the whole group for ViewScope::WholeGroup
   std::vector<Message> inbox;         ///< messages delivered this step, in arrival order
   const Arena* arena = nullptr;

@@ -37,7 +37,6 @@ UnicycleVelocity wheelsToUnicycle(const WheelSpeeds& w, const EpuckGeometry& geo
 /// Non-finite input gives zero speeds.
 WheelSpeeds saturateWheels(const WheelSpeeds& w, double max_steps_s);
 /// Composition: planar velocity of the look-ahead point -> saturated wheel speeds.
-WheelSpeeds pointVelocityToWheels(Vec2 u_m_s, double theta_rad, double lookahead_m,
-                                  const EpuckGeometry& geometry);
+WheelSpeeds pointVelocityToWheels(Vec2 u_m_s, double theta_rad, double lookahead_m, const EpuckGeometry& geometry);
 
 }  // namespace morepucks::control

@@ -17,8 +17,8 @@ Eigen::MatrixXd diskAdjacency(const std::vector<Vec2>& positions, double range_m
 Eigen::MatrixXd laplacian(const Eigen::MatrixXd& adjacency);
 
 struct FiedlerResult {
-  double lambda2 = 0.0;           ///< second-smallest Laplacian eigenvalue
-  Eigen::VectorXd vector;         ///< unit-norm eigenvector of lambda2 (sign: first non-zero entry > 0)
+  double lambda2 = 0.0;    ///< second-smallest Laplacian eigenvalue
+  Eigen::VectorXd vector;  ///< unit-norm eigenvector of lambda2 (sign: first non-zero entry > 0)
 };
 
 /// Eigen-decomposition of a symmetric Laplacian with the eigenvalues explicitly sorted (Eigen

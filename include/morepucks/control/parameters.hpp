@@ -43,8 +43,7 @@ struct ParamSpec {
   static ParamSpec integer(std::string name, std::int64_t default_value, std::int64_t min, std::int64_t max,
                            std::string doc);
   static ParamSpec boolean(std::string name, bool default_value, std::string doc);
-  static ParamSpec text(std::string name, std::string default_value, std::vector<std::string> choices,
-                        std::string doc);
+  static ParamSpec text(std::string name, std::string default_value, std::vector<std::string> choices, std::string doc);
   static ParamSpec realList(std::string name, std::vector<double> default_value, std::size_t min_size,
                             std::size_t max_size, double min, double max, std::string unit, std::string doc);
 };

@@ -62,9 +62,8 @@ class ControllerRegistry {
 template <class T>
 struct ControllerRegistrar {
   ControllerRegistrar() {
-    ControllerRegistry::instance().add(T::describe(), [](const ParamSet& p) -> std::unique_ptr<ControlFunction> {
-      return std::make_unique<T>(p);
-    });
+    ControllerRegistry::instance().add(
+        T::describe(), [](const ParamSet& p) -> std::unique_ptr<ControlFunction> { return std::make_unique<T>(p); });
   }
 };
 
@@ -73,9 +72,9 @@ struct ControllerRegistrar {
 #define MOREPUCKS_CONTROLLER_CONCAT_(a, b) a##b
 #define MOREPUCKS_CONTROLLER_CONCAT(a, b) MOREPUCKS_CONTROLLER_CONCAT_(a, b)
 /// Registers a control function class; one line at namespace scope in its .cpp.
-#define MOREPUCKS_REGISTER_CONTROLLER(Class)                                                         \
-  namespace {                                                                                        \
-  const ::morepucks::control::ControllerRegistrar<Class> MOREPUCKS_CONTROLLER_CONCAT(                \
-      kMorepucksControllerRegistrar_, __LINE__){};                                                   \
-  }                                                                                                  \
+#define MOREPUCKS_REGISTER_CONTROLLER(Class)                                                                         \
+  namespace {                                                                                                        \
+  const ::morepucks::control::ControllerRegistrar<Class> MOREPUCKS_CONTROLLER_CONCAT(kMorepucksControllerRegistrar_, \
+                                                                                     __LINE__){};                    \
+  }                                                                                                                  \
   static_assert(true, "")

@@ -17,8 +17,7 @@ struct TrajectorySeries {
 
 /// Renders the arena (walls, obstacles, a 0.25 m grid with labelled axes) and every robot's path
 /// (start: hollow circle, end: filled arrow along the heading) to a PNG file. @throws IoError
-void writeTrajectoryPlot(const std::string& path, const Arena& arena,
-                         const std::vector<TrajectorySeries>& series, const std::string& title,
-                         int width_px = 1000);
+void writeTrajectoryPlot(const std::string& path, const Arena& arena, const std::vector<TrajectorySeries>& series,
+                         const std::string& title, int width_px = 1000);
 
 }  // namespace morepucks::log

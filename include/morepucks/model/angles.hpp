@@ -15,7 +15,11 @@ double angleDifference(double a_rad, double b_rad);
 /// Circular mean of two angles weighted (1-w, w); w in [0, 1].
 double interpolateAngle(double a_rad, double b_rad, double w);
 
-constexpr double degToRad(double deg) { return deg * kPi / 180.0; }
-constexpr double radToDeg(double rad) { return rad * 180.0 / kPi; }
+constexpr double degToRad(double deg) {
+  return deg * kPi / 180.0;
+}
+constexpr double radToDeg(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 }  // namespace morepucks

@@ -34,8 +34,8 @@ inline std::int16_t wrapStepCounter(std::int64_t steps) {
 
 /// Difference new - old of two 16-bit counters, assuming fewer than 32768 steps between them.
 inline std::int32_t unwrapStepDelta(std::int16_t old_value, std::int16_t new_value) {
-  return static_cast<std::int16_t>(static_cast<std::uint16_t>(static_cast<std::uint16_t>(new_value) -
-                                                               static_cast<std::uint16_t>(old_value)));
+  return static_cast<std::int16_t>(
+      static_cast<std::uint16_t>(static_cast<std::uint16_t>(new_value) - static_cast<std::uint16_t>(old_value)));
 }
 
 }  // namespace morepucks

@@ -48,16 +48,15 @@ class IoError : public Error {
 };
 
 namespace detail {
-[[noreturn]] void throwFailedCheck(const char* condition, const char* file, int line,
-                                   const std::string& message);
+[[noreturn]] void throwFailedCheck(const char* condition, const char* file, int line, const std::string& message);
 }  // namespace detail
 
 }  // namespace morepucks
 
 /// Throws morepucks::InvalidArgument naming the condition, file and line when `cond` is false.
-#define MOREPUCKS_THROW_UNLESS(cond, message)                                        \
-  do {                                                                               \
-    if (!(cond)) {                                                                   \
-      ::morepucks::detail::throwFailedCheck(#cond, __FILE__, __LINE__, (message));   \
-    }                                                                                \
+#define MOREPUCKS_THROW_UNLESS(cond, message)                                      \
+  do {                                                                             \
+    if (!(cond)) {                                                                 \
+      ::morepucks::detail::throwFailedCheck(#cond, __FILE__, __LINE__, (message)); \
+    }                                                                              \
   } while (false)

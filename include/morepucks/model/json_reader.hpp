@@ -67,8 +67,7 @@ class JsonNode {
   std::optional<JsonNode> find(std::string_view key) const;
 
   /// Elements of an array with a size in [min_size, max_size]. @throws ConfigError
-  std::vector<JsonNode> elements(std::size_t min_size = 0,
-                                 std::size_t max_size = static_cast<std::size_t>(-1)) const;
+  std::vector<JsonNode> elements(std::size_t min_size = 0, std::size_t max_size = static_cast<std::size_t>(-1)) const;
 
   double asNumber(double min = -1e308, double max = 1e308) const;
   std::int64_t asInteger(std::int64_t min = INT64_MIN, std::int64_t max = INT64_MAX) const;
@@ -83,8 +82,7 @@ class JsonNode {
   // Member conveniences: required, or with a default when absent.
   double number(std::string_view key, double min = -1e308, double max = 1e308) const;
   double number(std::string_view key, double fallback, double min, double max) const;
-  std::int64_t integer(std::string_view key, std::int64_t fallback, std::int64_t min,
-                       std::int64_t max) const;
+  std::int64_t integer(std::string_view key, std::int64_t fallback, std::int64_t min, std::int64_t max) const;
   bool boolean(std::string_view key, bool fallback) const;
   std::string string(std::string_view key) const;
   std::string string(std::string_view key, std::string fallback) const;

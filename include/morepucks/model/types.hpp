@@ -25,9 +25,21 @@ struct Vec2 {
   double x = 0.0;
   double y = 0.0;
 
-  constexpr Vec2& operator+=(Vec2 o) { x += o.x; y += o.y; return *this; }
-  constexpr Vec2& operator-=(Vec2 o) { x -= o.x; y -= o.y; return *this; }
-  constexpr Vec2& operator*=(double s) { x *= s; y *= s; return *this; }
+  constexpr Vec2& operator+=(Vec2 o) {
+    x += o.x;
+    y += o.y;
+    return *this;
+  }
+  constexpr Vec2& operator-=(Vec2 o) {
+    x -= o.x;
+    y -= o.y;
+    return *this;
+  }
+  constexpr Vec2& operator*=(double s) {
+    x *= s;
+    y *= s;
+    return *this;
+  }
   friend constexpr Vec2 operator+(Vec2 a, Vec2 b) { return {a.x + b.x, a.y + b.y}; }
   friend constexpr Vec2 operator-(Vec2 a, Vec2 b) { return {a.x - b.x, a.y - b.y}; }
   friend constexpr Vec2 operator-(Vec2 a) { return {-a.x, -a.y}; }
@@ -38,12 +50,24 @@ struct Vec2 {
   friend constexpr bool operator!=(Vec2 a, Vec2 b) { return !(a == b); }
 };
 
-inline double dot(Vec2 a, Vec2 b) { return a.x * b.x + a.y * b.y; }
-inline double cross(Vec2 a, Vec2 b) { return a.x * b.y - a.y * b.x; }
-inline double norm(Vec2 a) { return std::hypot(a.x, a.y); }
-inline double squaredNorm(Vec2 a) { return a.x * a.x + a.y * a.y; }
-inline double distance(Vec2 a, Vec2 b) { return norm(a - b); }
-inline bool isFinite(Vec2 a) { return std::isfinite(a.x) && std::isfinite(a.y); }
+inline double dot(Vec2 a, Vec2 b) {
+  return a.x * b.x + a.y * b.y;
+}
+inline double cross(Vec2 a, Vec2 b) {
+  return a.x * b.y - a.y * b.x;
+}
+inline double norm(Vec2 a) {
+  return std::hypot(a.x, a.y);
+}
+inline double squaredNorm(Vec2 a) {
+  return a.x * a.x + a.y * a.y;
+}
+inline double distance(Vec2 a, Vec2 b) {
+  return norm(a - b);
+}
+inline bool isFinite(Vec2 a) {
+  return std::isfinite(a.x) && std::isfinite(a.y);
+}
 
 /// Planar pose of a robot in the arena frame: barycentre of its marker and heading.
 struct Pose2D {
@@ -73,7 +97,9 @@ struct Twist2D {
 /// Time since the start of a run. Monotonic; nanosecond resolution.
 using Timestamp = std::chrono::nanoseconds;
 
-inline double toSeconds(Timestamp t) { return std::chrono::duration<double>(t).count(); }
+inline double toSeconds(Timestamp t) {
+  return std::chrono::duration<double>(t).count();
+}
 inline Timestamp fromSeconds(double s) {
   return std::chrono::duration_cast<Timestamp>(std::chrono::duration<double>(s));
 }

@@ -21,12 +21,12 @@ const char* toString(ModelKind kind);
 
 struct ModelConfig {
   ModelKind kind = ModelKind::Epuck;
-  double max_speed_m_s = 0.13;      ///< speed limit of the integrator models
-  double max_accel_m_s2 = 1.0;      ///< acceleration limit of the double integrator
-  double damping_1_s = 1.0;         ///< viscous damping of the double integrator (and the virtual one)
-  double velocity_gain_1_s = 8.0;   ///< tracking gain when a double integrator gets a velocity command
-  double lookahead_m = 0.03;        ///< e-puck: feedback-linearised point ahead of the axle
-  double body_radius_m = 0.035;     ///< for collisions
+  double max_speed_m_s = 0.13;     ///< speed limit of the integrator models
+  double max_accel_m_s2 = 1.0;     ///< acceleration limit of the double integrator
+  double damping_1_s = 1.0;        ///< viscous damping of the double integrator (and the virtual one)
+  double velocity_gain_1_s = 8.0;  ///< tracking gain when a double integrator gets a velocity command
+  double lookahead_m = 0.03;       ///< e-puck: feedback-linearised point ahead of the axle
+  double body_radius_m = 0.035;    ///< for collisions
   EpuckGeometry epuck;
 };
 
@@ -56,11 +56,11 @@ class RobotBody {
  private:
   ModelConfig config_;
   Pose2D pose_;
-  Vec2 velocity_;          // integrator models: current velocity
-  Vec2 velocity_cmd_;      // single integrator: commanded velocity
-  Vec2 accel_cmd_;         // double integrator: commanded input
-  double omega_cmd_ = 0.0; // integrator models given unicycle commands
-  Vec2 virtual_velocity_;  // e-puck following an acceleration law
+  Vec2 velocity_;           // integrator models: current velocity
+  Vec2 velocity_cmd_;       // single integrator: commanded velocity
+  Vec2 accel_cmd_;          // double integrator: commanded input
+  double omega_cmd_ = 0.0;  // integrator models given unicycle commands
+  Vec2 virtual_velocity_;   // e-puck following an acceleration law
   EpuckBody epuck_;
 };
 

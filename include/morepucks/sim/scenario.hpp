@@ -38,11 +38,11 @@ struct Scenario {
   std::string source;  ///< file it was read from (or a label)
   Arena arena;
   double duration_s = 60.0;
-  double dt_s = 0.001;              ///< physics step
-  double control_period_s = 0.05;   ///< controllers run every control period
-  double log_period_s = 0.05;       ///< trajectory rows are written every log period
+  double dt_s = 0.001;             ///< physics step
+  double control_period_s = 0.05;  ///< controllers run every control period
+  double log_period_s = 0.05;      ///< trajectory rows are written every log period
   std::uint64_t seed = 1;
-  bool collisions = true;           ///< bodies and walls push robots apart
+  bool collisions = true;  ///< bodies and walls push robots apart
   ChannelConfig channel;
   NoiseConfig noise;
   std::optional<double> stop_spread_below_m;  ///< ends the run early once the group is this tight

@@ -13,9 +13,9 @@ namespace morepucks::sim {
 
 struct SimulationOptions {
   std::string out_dir;
-  bool progress = true;          ///< progress bar on stderr
-  bool plot = true;              ///< trajectory.png
-  bool overwrite = false;        ///< allow replacing an earlier run's files in out_dir
+  bool progress = true;                          ///< progress bar on stderr
+  bool plot = true;                              ///< trajectory.png
+  bool overwrite = false;                        ///< allow replacing an earlier run's files in out_dir
   const std::atomic<bool>* interrupt = nullptr;  ///< set from a signal handler to stop early
 };
 

@@ -30,7 +30,7 @@ struct SimRobot {
 struct SimEvent {
   double t_s = 0.0;
   RobotId robot;
-  std::string kind;     ///< "controller_error", "non_finite_command"
+  std::string kind;  ///< "controller_error", "non_finite_command"
   std::string message;
 };
 
