@@ -8,7 +8,10 @@ add_library(morepucks_vision STATIC
   localizer.cpp
   tracker.cpp
   frame_source.cpp
-  track_video.cpp)
+  track_video.cpp
+  mock_camera.cpp
+  runners.cpp
+  color_calibration.cpp)
 add_library(morepucks::vision ALIAS morepucks_vision)
 target_include_directories(morepucks_vision PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(morepucks_vision

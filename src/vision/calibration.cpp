@@ -32,22 +32,33 @@ Calibration::Calibration(const VisionConfig& config)
     distortion_ = config.camera.distortion;
   }
   const double w = config.arena.width_m, h = config.arena.height_m;
-  std::vector<cv::Point2f> image, floor = {{0.0f, 0.0f}, {float(w), 0.0f}, {float(w), float(h)}, {0.0f, float(h)}};
+  const std::vector<cv::Point2d> floor_d = {{0.0, 0.0}, {w, 0.0}, {w, h}, {0.0, h}};
+  std::vector<cv::Point2d> img_d;
+  std::vector<cv::Point2f> image;
   for (const auto& c : config.image_corners_px) {
-    const Vec2 u = undistort(c);
-    image.emplace_back(float(u.x), float(u.y));
+    const Vec2 u = undistort(c - Vec2{kPixelOffset, kPixelOffset}) + Vec2{kPixelOffset, kPixelOffset};
+    img_d.emplace_back(u.x, u.y);
+    image.emplace_back(static_cast<float>(u.x), static_cast<float>(u.y));
   }
-  // Solve in double precision (getPerspectiveTransform accepts float points only; use findHomography
-  // with exactly four points, which is the exact DLT solution).
-  std::vector<cv::Point2d> img_d, floor_d;
-  for (std::size_t i = 0; i < 4; ++i) {
-    img_d.emplace_back(image[i].x, image[i].y);
-    floor_d.emplace_back(floor[i].x, floor[i].y);
+  // Exact homography through the four correspondences (8x8 linear system, double precision).
+  cv::Matx<double, 8, 8> a = cv::Matx<double, 8, 8>::zeros();
+  cv::Matx<double, 8, 1> rhs;
+  for (int i = 0; i < 4; ++i) {
+    const double u = img_d[i].x, v = img_d[i].y, x = floor_d[i].x, y = floor_d[i].y;
+    const double r0[8] = {u, v, 1, 0, 0, 0, -u * x, -v * x};
+    const double r1[8] = {0, 0, 0, u, v, 1, -u * y, -v * y};
+    for (int k = 0; k < 8; ++k) {
+      a(2 * i, k) = r0[k];
+      a(2 * i + 1, k) = r1[k];
+    }
+    rhs(2 * i) = x;
+    rhs(2 * i + 1) = y;
   }
-  const cv::Mat hm = cv::findHomography(img_d, floor_d, 0);
-  MOREPUCKS_THROW_UNLESS(!hm.empty() && std::abs(cv::determinant(hm)) > 1e-18,
-                         "degenerate arena corners: no homography");
-  image_to_floor_ = cv::Matx33d(hm);
+  cv::Matx<double, 8, 1> sol;
+  const bool solved = cv::solve(a, rhs, sol, cv::DECOMP_LU);
+  const cv::Matx33d hm(sol(0), sol(1), sol(2), sol(3), sol(4), sol(5), sol(6), sol(7), 1.0);
+  MOREPUCKS_THROW_UNLESS(solved && std::abs(cv::determinant(hm)) > 1e-18, "degenerate arena corners: no homography");
+  image_to_floor_ = hm;
   floor_to_image_ = image_to_floor_.inv();
   const double area_px = std::abs(cv::contourArea(image));
   pixels_per_m_ = std::sqrt(area_px / (w * h));
@@ -60,7 +71,8 @@ Calibration::Calibration(const VisionConfig& config)
 Vec2 Calibration::undistort(Vec2 pixel) const {
   if (!has_lens_) return pixel;
   std::vector<cv::Point2d> in{{pixel.x, pixel.y}}, out;
-  cv::undistortPoints(in, out, cv::Mat(camera_matrix_), distortion_, cv::noArray(), cv::Mat(camera_matrix_));
+  cv::undistortPoints(in, out, cv::Mat(camera_matrix_), distortion_, cv::noArray(), cv::Mat(camera_matrix_),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
   return {out[0].x, out[0].y};
 }
 
@@ -79,13 +91,13 @@ Vec2 Calibration::floorProjection(Vec2 arena_m, double height_m) const {
 }
 
 Vec2 Calibration::toArena(Vec2 pixel) const {
-  const Vec2 floor = apply(image_to_floor_, undistort(pixel + Vec2{kPixelOffset, kPixelOffset}));
+  const Vec2 floor = apply(image_to_floor_, undistort(pixel) + Vec2{kPixelOffset, kPixelOffset});
   const double s = (camera_height_m_ - marker_height_m_) / camera_height_m_;
   return nadir_m_ + (floor - nadir_m_) * s;
 }
 
 Vec2 Calibration::toImage(Vec2 arena_m, double height_m) const {
-  return distort(apply(floor_to_image_, floorProjection(arena_m, height_m))) - Vec2{kPixelOffset, kPixelOffset};
+  return distort(apply(floor_to_image_, floorProjection(arena_m, height_m)) - Vec2{kPixelOffset, kPixelOffset});
 }
 
 double Calibration::headingToArena(Vec2 pixel, Vec2 dir_px) const {

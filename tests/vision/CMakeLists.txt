@@ -1,0 +1,14 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+morepucks_add_test(test_vision
+  SOURCES
+    test_vision_config.cpp
+    test_color_filter.cpp
+    test_calibration.cpp
+    test_localizer.cpp
+    test_tracker.cpp
+    test_runners.cpp
+    test_replay.cpp
+    test_track_cli.cpp
+    vision_test_util.cpp
+  LIBS morepucks::vision opencv_imgproc opencv_imgcodecs opencv_videoio
+  LABELS vision)

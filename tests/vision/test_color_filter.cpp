@@ -1,0 +1,136 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include <gtest/gtest.h>
+
+#include "morepucks/model/error.hpp"
+#include "morepucks/vision/color_calibration.hpp"
+#include "morepucks/vision/color_filter.hpp"
+#include "morepucks/vision/mock_camera.hpp"
+#include "morepucks/vision/tracker.hpp"
+
+#include "support/test_support.hpp"
+#include "vision_test_util.hpp"
+
+namespace morepucks::vision {
+namespace {
+
+TEST(ColorClassifier, RecognisesEveryColourUnderIlluminationChanges) {
+  const auto cfg = loadVisionConfig(morepucks::test::dataPath("arena640-12-lightdrop.json"));
+  const ColorClassifier c(cfg.robots, cfg.tracking);
+  for (std::size_t i = 0; i < cfg.robots.size(); ++i) {
+    for (double gain : {0.75, 1.0, 1.25}) {
+      const auto& m = cfg.robots[i].color.mean;
+      const double r = std::min(255.0, m[0] * gain), g = std::min(255.0, m[1] * gain), b = std::min(255.0, m[2] * gain);
+      EXPECT_EQ(c.classifyRgb(r, g, b), i + 1) << cfg.robots[i].name << " at gain " << gain;
+      const std::uint8_t bgr[3] = {static_cast<std::uint8_t>(b), static_cast<std::uint8_t>(g),
+                                   static_cast<std::uint8_t>(r)};
+      EXPECT_EQ(c.label(bgr), i + 1) << "lookup table disagrees for " << cfg.robots[i].name << " at gain " << gain;
+    }
+  }
+}
+
+TEST(ColorClassifier, RejectsBackgroundBodyAndTriangles) {
+  const auto cfg = loadVisionConfig(morepucks::test::dataPath("arena640-12-lightdrop.json"));
+  const ColorClassifier c(cfg.robots, cfg.tracking);
+  for (const auto& [r, g, b] : {std::tuple{236, 232, 225},
+                                {180, 176, 170},
+                                {40, 40, 42},
+                                {64, 60, 58},
+                                {250, 250, 250},
+                                {15, 15, 15},
+                                {128, 128, 128}}) {
+    EXPECT_EQ(c.classifyRgb(r, g, b), kNoRobot) << r << "," << g << "," << b;
+  }
+}
+
+TEST(ColorClassifier, DistanceGrowsAwayFromTheMean) {
+  const auto cfg = test::makeConfig(640, 480, 3);
+  const ColorClassifier c(cfg.robots, cfg.tracking);
+  const auto& m = cfg.robots[0].color.mean;
+  EXPECT_LT(c.distance(0, m[0], m[1], m[2]), 0.5);
+  EXPECT_GT(c.distance(0, m[0], m[1] + 40, m[2]), cfg.tracking.color_tolerance);
+  EXPECT_GT(c.distance(0, m[0], m[1], m[2] + 40), c.distance(0, m[0], m[1], m[2] + 10));
+}
+
+TEST(ColorScan, SamplesEvenLatticeAndFindsEachMarker) {
+  const auto cfg = test::makeConfig(640, 480, 4);
+  const MockCamera cam(cfg);
+  const std::vector<MarkerPose> poses = {{RobotId{1}, {0.5, 0.5, 0.0}},
+                                         {RobotId{2}, {1.5, 0.4, 1.0}},
+                                         {RobotId{3}, {1.0, 1.1, -2.0}},
+                                         {RobotId{4}, {0.3, 1.2, 3.0}}};
+  const cv::Mat frame = cam.render(poses);
+  const ColorClassifier classifier(cfg.robots, cfg.tracking);
+  ColorScan scan(cfg.robots.size());
+  scan.scanAll(classifier, frame, cv::Rect(0, 0, frame.cols, frame.rows));
+  const double side_px = cfg.marker.side_m * cam.calibration().pixelsPerMetre();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const auto& s = scan.samples(i);
+    ASSERT_FALSE(s.empty()) << i;
+    for (const auto& p : s) {
+      ASSERT_EQ(p.x % 2, 0);
+      ASSERT_EQ(p.y % 2, 0);
+    }
+    // About a quarter of the coloured pixels (square minus triangle) are sampled.
+    const double expected = (side_px * side_px * (1.0 - 0.14)) / 4.0;
+    EXPECT_GT(s.size(), 0.7 * expected);
+    EXPECT_LT(s.size(), 1.3 * expected);
+    const auto blobs = findBlobs(s, frame.size(), side_px, 10);
+    ASSERT_EQ(blobs.size(), 1u) << "robot " << i;
+    const Vec2 truth = cam.calibration().toImage(poses[i].pose.position(), 0.0);
+    EXPECT_NEAR(blobs[0].center_px.x, truth.x, 0.25 * side_px);
+    EXPECT_NEAR(blobs[0].center_px.y, truth.y, 0.25 * side_px);
+  }
+  // A window scan of one robot keeps only that robot's samples.
+  const Vec2 p0 = cam.calibration().toImage(poses[0].pose.position(), 0.0);
+  scan.scanOne(classifier, frame, cv::Rect(static_cast<int>(p0.x) - 20, static_cast<int>(p0.y) - 20, 41, 41), 0);
+  EXPECT_FALSE(scan.samples(0).empty());
+}
+
+TEST(ColorCalibration, SamplesTheMarkerColourAndIgnoresTheTriangle) {
+  const auto cfg = test::makeConfig(1280, 960, 2);
+  const MockCamera cam(cfg);
+  RenderEffects fx;
+  fx.noise_sigma = 3.0;
+  const cv::Mat frame = cam.render({{RobotId{1}, {1.0, 0.75, 0.3}}}, fx);
+  const Vec2 c = cam.calibration().toImage({1.0, 0.75}, 0.0);
+  const ColorModel m = sampleColor(frame, cv::Point2d(c.x, c.y), 20.0);
+  const auto& truth = cfg.robots[0].color.mean;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(m.mean[k], truth[k], 4.0) << k;
+    EXPECT_GT(m.std[k], 1.5);
+    EXPECT_LT(m.std[k], 8.0);
+  }
+  EXPECT_THROW(sampleColor(frame, cv::Point2d(-100, -100), 5.0), InvalidArgument);
+}
+
+TEST(ColorCalibration, WarnsAboutConfusableColours) {
+  auto cfg = test::makeConfig(640, 480, 3);
+  EXPECT_TRUE(findColorConflicts(cfg).empty());
+  cfg.robots[2].color.mean = {cfg.robots[0].color.mean[0] + 6, cfg.robots[0].color.mean[1] + 3,
+                              cfg.robots[0].color.mean[2]};
+  const auto conflicts = findColorConflicts(cfg);
+  ASSERT_EQ(conflicts.size(), 1u);
+  EXPECT_EQ(conflicts[0].a, RobotId{1});
+  EXPECT_EQ(conflicts[0].b, RobotId{3});
+  EXPECT_NE(conflicts[0].message.find("may be confused"), std::string::npos);
+  // A darker copy of a colour is the same colour under the illumination-tolerant model.
+  cfg.robots[2].color.mean = {cfg.robots[0].color.mean[0] * 0.8, cfg.robots[0].color.mean[1] * 0.8,
+                              cfg.robots[0].color.mean[2] * 0.8};
+  EXPECT_EQ(findColorConflicts(cfg).size(), 1u);
+}
+
+TEST(ColorCalibration, FlagsTheWideYellowOrangeModelsOfThe640Replays) {
+  // The 640x480 configs were calibrated with ~20-level standard deviations for yellow and orange, so
+  // the two models overlap within the accepted tolerance; the 1280x960 palette is well separated.
+  const auto wide = loadVisionConfig(morepucks::test::dataPath("arena640-8.json"));
+  const auto conflicts = findColorConflicts(wide);
+  ASSERT_FALSE(conflicts.empty());
+  EXPECT_EQ(conflicts[0].a, RobotId{4});
+  EXPECT_EQ(conflicts[0].b, RobotId{7});
+  EXPECT_LT(conflicts[0].distance, 3.5);
+  const auto tight = loadVisionConfig(morepucks::test::dataPath("arena1280-8-occlusion.json"));
+  EXPECT_TRUE(findColorConflicts(tight).empty());
+}
+
+}  // namespace
+}  // namespace morepucks::vision

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// `morepucks-cli track` end to end, including the bad inputs of issue 3.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "morepucks/vision/mock_camera.hpp"
+
+#include "support/test_support.hpp"
+#include "vision_test_util.hpp"
+
+namespace morepucks::vision {
+namespace {
+
+namespace mt = morepucks::test;
+namespace fs = std::filesystem;
+
+std::string cli() {
+  return mt::binaryPath("morepucks-cli");
+}
+
+std::string track(const std::string& video, const std::string& config, const std::string& out,
+                  const std::string& extra = "") {
+  return cli() + " track --no-progress --video '" + video + "' --config '" + config + "' --out '" + out + "' " + extra;
+}
+
+int countLines(const std::string& text) {
+  int n = 0;
+  for (char c : text) n += c == '\n' ? 1 : 0;
+  return n;
+}
+
+/// Writes a short MJPEG AVI rendered by the mock camera; returns false if this OpenCV cannot write.
+bool writeMockVideo(const std::string& path, int frames) {
+  const auto cfg = test::makeConfig(640, 480, 2);
+  const MockCamera cam(cfg);
+  cv::VideoWriter w(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0, cv::Size(640, 480));
+  if (!w.isOpened()) return false;
+  for (int k = 0; k < frames; ++k) {
+    w.write(cam.render({{RobotId{1}, {0.5 + 0.003 * k, 0.5, 0.1 * k}}, {RobotId{2}, {1.4, 1.0, -0.02 * k}}}));
+  }
+  return true;
+}
+
+TEST(TrackCli, WritesOneRowPerFrameAndRobotAndStats) {
+  mt::TempDir dir;
+  const auto r = mt::runCommand(track(mt::dataPath("arena640-8.mp4"), mt::dataPath("arena640-8.json"),
+                                      dir.file("p.csv"), "--stats '" + dir.file("s.json") + "'"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = mt::readFile(dir.file("p.csv"));
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "frame,t,robot,x_m,y_m,theta_rad,visible");
+  EXPECT_EQ(countLines(csv), 1 + 300 * 8);
+  EXPECT_FALSE(fs::exists(dir.file("p.csv.partial")));
+  const auto stats = nlohmann::json::parse(mt::readFile(dir.file("s.json")));
+  EXPECT_EQ(stats.at("frames").get<int>(), 300);
+  EXPECT_GT(stats.at("processing_ms_mean").get<double>(), 0.0);
+  EXPECT_GE(stats.at("processing_ms_p99").get<double>(), stats.at("processing_ms_mean").get<double>() * 0.5);
+  EXPECT_EQ(stats.at("dropped_frames").get<int>(), 0);
+  // A second run refuses to replace the outputs without --force.
+  const auto again =
+      mt::runCommand(track(mt::dataPath("arena640-8.mp4"), mt::dataPath("arena640-8.json"), dir.file("p.csv")));
+  EXPECT_NE(again.exit_code, 0);
+  EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
+}
+
+TEST(TrackCli, NotVisibleRowsHaveEmptyPoses) {
+  mt::TempDir dir;
+  const std::string video = dir.file("mock.avi");
+  if (!writeMockVideo(video, 10)) GTEST_SKIP() << "OpenCV cannot write MJPEG AVI here";
+  // Config with a third robot that never appears.
+  mt::writeFile(dir.file("cfg.json"), test::makeConfigJson(640, 480, 3));
+  const auto r = mt::runCommand(track(video, dir.file("cfg.json"), dir.file("p.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto rows = test::readPoseCsv(dir.file("p.csv"));
+  ASSERT_EQ(rows.size(), 30u);
+  for (long f = 0; f < 10; ++f) {
+    EXPECT_TRUE(rows.at({f, 1}).visible);
+    EXPECT_TRUE(rows.at({f, 2}).visible);
+    EXPECT_FALSE(rows.at({f, 3}).visible);
+  }
+  EXPECT_NE(mt::readFile(dir.file("p.csv")).find("\n0,0.000000,3,,,,0\n"), std::string::npos);
+}
+
+struct BadCase {
+  const char* label;
+  std::string video, config, expect;
+};
+
+void expectCleanFailure(const BadCase& c) {
+  mt::TempDir dir;
+  const std::string out = dir.file("out.csv");
+  const auto r = mt::runCommand(track(c.video, c.config, out, "--stats '" + dir.file("s.json") + "'"));
+  EXPECT_NE(r.exit_code, 0) << c.label << ": " << r.output;
+  EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.label << ": " << r.output;
+  EXPECT_LE(countLines(r.output), 2) << c.label << ": one clear error line expected, got\n" << r.output;
+  EXPECT_FALSE(fs::exists(out)) << c.label << ": no output may look complete";
+  EXPECT_FALSE(fs::exists(out + ".partial")) << c.label;
+  EXPECT_FALSE(fs::exists(dir.file("s.json"))) << c.label;
+}
+
+TEST(TrackCli, BadInputsFailCleanly) {
+  mt::TempDir dir;
+  const std::string cfg640 = mt::dataPath("arena640-8.json");
+  const std::string video640 = mt::dataPath("arena640-8.mp4");
+  // Corrupt: random bytes with a video name.
+  mt::writeFile(dir.file("corrupt.mp4"), std::string(50000, '\x5a'));
+  // Truncated: the first half of a real file (its index is at the end, so it cannot be opened).
+  {
+    const std::string bytes = mt::readFile(video640);
+    mt::writeFile(dir.file("truncated.mp4"), bytes.substr(0, bytes.size() / 2));
+  }
+  // Config errors.
+  std::string empty_robots = test::makeConfigJson(640, 480, 1);
+  empty_robots = empty_robots.substr(0, empty_robots.find("\"robots\": [")) + "\"robots\": []}";
+  mt::writeFile(dir.file("empty.json"), empty_robots);
+  mt::writeFile(dir.file("malformed.json"), "{\"arena\": [");
+  std::string unknown = test::makeConfigJson(640, 480, 2);
+  unknown.replace(unknown.find("\"fps\": 30"), 9, "\"fps\": 30, \"zoom\": 2");
+  mt::writeFile(dir.file("unknown.json"), unknown);
+
+  const std::vector<BadCase> cases = {
+      {"missing video", dir.file("nope.mp4"), cfg640, "does not exist"},
+      {"corrupt video", dir.file("corrupt.mp4"), cfg640, "cannot decode"},
+      {"truncated video", dir.file("truncated.mp4"), cfg640, "truncated.mp4"},
+      {"size mismatch", mt::dataPath("arena1280-8-parallax.mp4"), cfg640,
+       "640x480 px frames but the video delivers 1280x960"},
+      {"empty robot list", video640, dir.file("empty.json"), "robot list is empty"},
+      {"malformed config", video640, dir.file("malformed.json"), "malformed.json"},
+      {"unknown field", video640, dir.file("unknown.json"), "/camera/zoom"},
+      {"missing config", video640, dir.file("none.json"), "none.json"},
+  };
+  for (const auto& c : cases) expectCleanFailure(c);
+}
+
+TEST(TrackCli, VideoEndingBeforeItsAnnouncedLengthIsAnError) {
+  mt::TempDir dir;
+  const std::string video = dir.file("mock.avi");
+  if (!writeMockVideo(video, 60)) GTEST_SKIP() << "OpenCV cannot write MJPEG AVI here";
+  // Cut the file in the middle of the frame data: the AVI header still announces 60 frames.
+  const std::string bytes = mt::readFile(video);
+  mt::writeFile(dir.file("cut.avi"), bytes.substr(0, bytes.size() / 2));
+  mt::writeFile(dir.file("cfg.json"), test::makeConfigJson(640, 480, 2));
+  const std::string out = dir.file("out.csv");
+  const auto r = mt::runCommand(track(dir.file("cut.avi"), dir.file("cfg.json"), out));
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(r.output.find("truncated") != std::string::npos || r.output.find("cannot decode") != std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+}
+
+TEST(TrackCli, MissingArgumentsAreUsageErrors) {
+  const auto r = mt::runCommand(cli() + " track --video x.mp4");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--config"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace morepucks::vision
