@@ -41,28 +41,38 @@ double templateCost(const std::vector<WeightedPixel>& pix, double cx, double cy,
 
 double refineHeading(const std::vector<WeightedPixel>& pix, double cx, double cy, double theta, double h, double b) {
   const double pi = 3.14159265358979323846;
-  if (templateCost(pix, cx, cy, theta + pi, h, b) < templateCost(pix, cx, cy, theta, h, b)) theta += pi;
-  // Golden-section search within +-8 degrees.
-  double lo = theta - 8.0 * pi / 180.0, hi = theta + 8.0 * pi / 180.0;
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-  double f1 = templateCost(pix, cx, cy, x1, h, b), f2 = templateCost(pix, cx, cy, x2, h, b);
-  for (int i = 0; i < 14; ++i) {
-    if (f1 < f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - g * (hi - lo);
-      f1 = templateCost(pix, cx, cy, x1, h, b);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + g * (hi - lo);
-      f2 = templateCost(pix, cx, cy, x2, h, b);
+  double c0 = templateCost(pix, cx, cy, theta, h, b);
+  const double flipped = templateCost(pix, cx, cy, theta + pi, h, b);
+  if (flipped < c0) {
+    theta += pi;
+    c0 = flipped;
+  }
+  // Two rounds of parabolic interpolation on a bracket (3 deg, then 0.75 deg), walking the bracket
+  // (at most a few steps) when the minimum lies outside it.
+  for (const double step_deg : {3.0, 0.75}) {
+    const double d = step_deg * pi / 180.0;
+    double cm = templateCost(pix, cx, cy, theta - d, h, b), cp = templateCost(pix, cx, cy, theta + d, h, b);
+    for (int walk = 0; walk < 4 && (cm < c0 || cp < c0); ++walk) {
+      if (cm < cp) {
+        theta -= d;
+        cp = c0;
+        c0 = cm;
+        cm = templateCost(pix, cx, cy, theta - d, h, b);
+      } else {
+        theta += d;
+        cm = c0;
+        c0 = cp;
+        cp = templateCost(pix, cx, cy, theta + d, h, b);
+      }
+    }
+    const double denom = cm - 2.0 * c0 + cp;
+    if (denom > 1e-12) {
+      const double offset = 0.5 * d * (cm - cp) / denom;
+      theta += std::clamp(offset, -d, d);
+      c0 = templateCost(pix, cx, cy, theta, h, b);
     }
   }
-  return 0.5 * (lo + hi);
+  return theta;
 }
 
 }  // namespace
@@ -252,7 +262,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return out;
   }
 
-  if (method == LocalizerMethod::kMoments) {
+  if (method != LocalizerMethod::kCorners) {
     const double phi = 0.5 * std::atan2(2.0 * mu11, mu20 - mu02);
     double ux = std::cos(phi), uy = std::sin(phi);
     if (hb * hb * 24.0 / 18.0 < 1.0) {  // a squat triangle: height is the minor axis
@@ -269,7 +279,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       uy = -uy;
     }
     double theta = std::atan2(uy, ux);
-    if (method == LocalizerMethod::kMoments) {
+    if (method == LocalizerMethod::kModelFit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
       theta = refineHeading(pix, cx, cy, theta, tri_h_px, tri_b_px);

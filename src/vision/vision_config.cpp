@@ -74,8 +74,10 @@ void readTracking(const JsonNode& node, TrackingVisionConfig& t) {
   t.max_speed_m_s = node.number("max_speed_m_s", t.max_speed_m_s, 0.001, 100.0);
   t.jump_margin_m = node.number("jump_margin_m", t.jump_margin_m, 0.0, 10.0);
   if (auto l = node.find("localizer")) {
-    t.localizer =
-        l->asChoice({"moments", "corners"}) == "corners" ? LocalizerMethod::kCorners : LocalizerMethod::kMoments;
+    const std::string m = l->asChoice({"model_fit", "moments", "corners"});
+    t.localizer = m == "corners"   ? LocalizerMethod::kCorners
+                  : m == "moments" ? LocalizerMethod::kMoments
+                                   : LocalizerMethod::kModelFit;
   }
 }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Localisation on frames rendered by the mock camera at known poses.
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -71,7 +72,7 @@ RenderEffects camerish() {
 }
 
 TEST(Localizer, MomentsMeetTheTargetsAt640) {
-  const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kMoments, camerish(), 25, 11);
+  const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, camerish(), 25, 11);
   EXPECT_EQ(e.found, e.trials);
   EXPECT_LT(e.pos_rmse_m, 0.0010);
   EXPECT_LT(radToDeg(e.head_rmse_rad), 2.0);
@@ -79,7 +80,7 @@ TEST(Localizer, MomentsMeetTheTargetsAt640) {
 }
 
 TEST(Localizer, MomentsMeetTheTargetsAt1280) {
-  const Errors e = measureRandomPoses(1280, 960, LocalizerMethod::kMoments, camerish(), 15, 12);
+  const Errors e = measureRandomPoses(1280, 960, LocalizerMethod::kModelFit, camerish(), 15, 12);
   EXPECT_EQ(e.found, e.trials);
   EXPECT_LT(e.pos_rmse_m, 0.0005);
   EXPECT_LT(radToDeg(e.head_rmse_rad), 1.0);
@@ -87,17 +88,31 @@ TEST(Localizer, MomentsMeetTheTargetsAt1280) {
 
 TEST(Localizer, CornerDetectorWorksButIsLessAccurate) {
   const Errors corners = measureRandomPoses(1280, 960, LocalizerMethod::kCorners, camerish(), 10, 13);
-  const Errors moments = measureRandomPoses(1280, 960, LocalizerMethod::kMoments, camerish(), 10, 13);
+  const Errors moments = measureRandomPoses(1280, 960, LocalizerMethod::kModelFit, camerish(), 10, 13);
   EXPECT_GT(corners.found, 0.9 * corners.trials);
   EXPECT_LT(corners.pos_rmse_m, 0.003);
   EXPECT_GT(corners.head_rmse_rad, moments.head_rmse_rad);
+}
+
+TEST(Localizer, ModelFitIsTheMostAccurateHeadingAt640) {
+  const Errors fit = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, camerish(), 12, 31);
+  const Errors moments = measureRandomPoses(640, 480, LocalizerMethod::kMoments, camerish(), 12, 31);
+  const Errors corners = measureRandomPoses(640, 480, LocalizerMethod::kCorners, camerish(), 12, 31);
+  std::printf(
+      "[ methods  ] 640x480 heading RMSE: model fit %.2f deg, moments %.2f deg, corners %.2f deg (%d/%d found)\n",
+      radToDeg(fit.head_rmse_rad), radToDeg(moments.head_rmse_rad), radToDeg(corners.head_rmse_rad), corners.found,
+      corners.trials);
+  EXPECT_LT(fit.head_rmse_rad, moments.head_rmse_rad);
+  EXPECT_LT(fit.head_rmse_rad, corners.head_rmse_rad);
+  // Same barycentre estimator for model fit and moments.
+  EXPECT_DOUBLE_EQ(fit.pos_rmse_m, moments.pos_rmse_m);
 }
 
 TEST(Localizer, SurvivesLightingChanges) {
   for (double gain : {0.75, 1.25}) {
     RenderEffects fx = camerish();
     fx.gain = gain;
-    const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kMoments, fx, 8, 21);
+    const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, fx, 8, 21);
     EXPECT_EQ(e.found, e.trials) << "gain " << gain;
     EXPECT_LT(e.pos_rmse_m, 0.0015) << "gain " << gain;
     EXPECT_LT(radToDeg(e.head_rmse_rad), 3.0) << "gain " << gain;
@@ -115,7 +130,7 @@ TEST(Localizer, RejectsAMarkerWithoutTriangle) {
              cv::FILLED);
   const ColorClassifier classifier(cfg.robots, cfg.tracking);
   const Localizer loc(cfg, classifier, cam.calibration().pixelsPerMetre());
-  const auto r = loc.measure(frame, 0, cv::Point2d(c.x, c.y), LocalizerMethod::kMoments);
+  const auto r = loc.measure(frame, 0, cv::Point2d(c.x, c.y), LocalizerMethod::kModelFit);
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.reject_reason, "no triangle inside the marker");
 }

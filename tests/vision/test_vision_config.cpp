@@ -49,7 +49,7 @@ TEST(VisionConfig, OptionalSectionsHaveDefaults) {
   EXPECT_DOUBLE_EQ(c.camera.height_m, 1.7);
   EXPECT_DOUBLE_EQ(c.marker.side_m, 0.06);
   EXPECT_DOUBLE_EQ(c.marker.height_m, 0.0);
-  EXPECT_EQ(c.tracking.localizer, LocalizerMethod::kMoments);
+  EXPECT_EQ(c.tracking.localizer, LocalizerMethod::kModelFit);
 }
 
 TEST(VisionConfig, UnknownFieldsAreErrorsWithTheirPointer) {

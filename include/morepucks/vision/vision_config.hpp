@@ -55,7 +55,12 @@ struct MarkerVisionConfig {
   double height_m = 0.0;             ///< marker height above the floor
 };
 
-enum class LocalizerMethod { kMoments, kCorners };
+/// How the triangle's heading is measured (the barycentre is always the weighted centroid):
+/// kModelFit (default) = principal axis from moments, then sign and angle fitted with an ideal
+/// triangle of the configured size; kMoments = principal axis + third-moment sign only;
+/// kCorners = the thesis's corner detector (Shi-Tomasi + sub-pixel refinement, apex opposite the
+/// shortest side; barycentre = mean of the three corners).
+enum class LocalizerMethod { kModelFit, kMoments, kCorners };
 
 /// Tuning of the pipeline (optional "tracking" object of the config).
 struct TrackingVisionConfig {
@@ -64,7 +69,7 @@ struct TrackingVisionConfig {
   double gain_max = 1.5;
   double max_speed_m_s = 0.6;   ///< faster apparent motion is rejected as implausible
   double jump_margin_m = 0.03;  ///< slack added to max_speed_m_s * elapsed time
-  LocalizerMethod localizer = LocalizerMethod::kMoments;
+  LocalizerMethod localizer = LocalizerMethod::kModelFit;
 };
 
 struct VisionConfig {

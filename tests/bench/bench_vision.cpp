@@ -1,0 +1,233 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Vision benchmarks (one core: cv::setNumThreads(1)). Frames come from the mock camera.
+//   FilterLocalize/<width>/<robots>   full-frame single-pass filter + ROI localisation (cold tracker)
+//   TrackWarm/<width>/<robots>        steady-state tracking (local windows around the last poses)
+//   FilterOnly/<width>/<robots>       the single-pass colour filter + blob search alone
+//   InRangeContours/<width>/<robots>  baseline (a): cv::inRange per colour + findContours + moments
+//   Aruco/<width>/<markers>           baseline (b): cv::aruco::detectMarkers on as many 4x4 markers
+//   SumFloor/<width>                  baseline (c): one cv::sum over the frame
+// Results and ratios: docs/benchmarks.md, section "Vision".
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include <benchmark/benchmark.h>
+#include <fmt/format.h>
+#include <opencv2/aruco.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "morepucks/model/json_reader.hpp"
+#include "morepucks/vision/color_filter.hpp"
+#include "morepucks/vision/mock_camera.hpp"
+#include "morepucks/vision/tracker.hpp"
+
+namespace {
+
+using namespace morepucks;
+using namespace morepucks::vision;
+
+struct Palette {
+  const char* name;
+  double r, g, b;
+  const char* triangle;
+};
+const Palette kPalette[12] = {
+    {"red", 200, 38, 36, "white"},     {"green", 40, 160, 56, "white"},    {"blue", 40, 68, 194, "white"},
+    {"yellow", 230, 205, 37, "black"}, {"magenta", 204, 48, 176, "white"}, {"cyan", 47, 186, 198, "black"},
+    {"orange", 228, 126, 27, "black"}, {"purple", 104, 38, 134, "white"},  {"lime", 158, 223, 57, "black"},
+    {"brown", 117, 71, 38, "white"},   {"pink", 227, 134, 165, "black"},   {"navy", 20, 30, 98, "white"}};
+
+VisionConfig makeConfig(int width, int robots) {
+  const int height = width * 3 / 4;
+  const double sx = width / 640.0, sy = height / 480.0;
+  std::string text = fmt::format(
+      R"({{"arena": {{"width_m": 2.0, "height_m": 1.5, "image_corners_px": [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]}},
+  "camera": {{"width_px": {}, "height_px": {}, "fps": 30}}, "robots": [)",
+      26 * sx, 458 * sy, 616 * sx, 462 * sy, 620 * sx, 20 * sy, 22 * sx, 16 * sy, width, height);
+  for (int i = 0; i < robots; ++i) {
+    const auto& p = kPalette[i];
+    text += fmt::format(R"({}{{"id": {}, "triangle": "{}", "color": {{"mean": [{}, {}, {}], "std": [5, 5, 5]}}}})",
+                        i ? "," : "", i + 1, p.triangle, p.r, p.g, p.b);
+  }
+  text += "]}";
+  return visionConfigFromJson(JsonDocument::parse(text, "<bench>").root());
+}
+
+std::vector<MarkerPose> poses(int robots) {
+  std::vector<MarkerPose> out;
+  for (int i = 0; i < robots; ++i) {
+    out.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.7 * i}});
+  }
+  return out;
+}
+
+struct Scene {
+  VisionConfig config;
+  cv::Mat frame;
+};
+
+const Scene& scene(int width, int robots) {
+  static std::map<std::pair<int, int>, std::unique_ptr<Scene>> cache;
+  auto& s = cache[{width, robots}];
+  if (!s) {
+    s = std::make_unique<Scene>();
+    s->config = makeConfig(width, robots);
+    const MockCamera cam(s->config);
+    RenderEffects fx;
+    fx.blur_sigma_px = 0.7;
+    fx.noise_sigma = 3.0;
+    fx.vignetting = 0.2;
+    s->frame = cam.render(poses(robots), fx);
+  }
+  return *s;
+}
+
+void oneCore() {
+  cv::setNumThreads(1);
+}
+
+void BM_FilterLocalize(benchmark::State& state) {
+  oneCore();
+  const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  Tracker tracker(s.config);
+  int visible = 0;
+  for (auto _ : state) {
+    tracker.reset();  // no history: full-frame filter, then localisation in every ROI
+    const auto r = tracker.process(s.frame, Timestamp{0});
+    benchmark::DoNotOptimize(r.robots.data());
+    visible = 0;
+    for (const auto& x : r.robots) visible += x.visible ? 1 : 0;
+  }
+  state.counters["visible"] = visible;
+}
+
+void BM_TrackWarm(benchmark::State& state) {
+  oneCore();
+  const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  Tracker tracker(s.config);
+  tracker.process(s.frame, Timestamp{0});
+  std::int64_t k = 1;
+  int visible = 0;
+  for (auto _ : state) {
+    const auto r = tracker.process(s.frame, fromSeconds(static_cast<double>(k++) / 30.0));
+    benchmark::DoNotOptimize(r.robots.data());
+    visible = 0;
+    for (const auto& x : r.robots) visible += x.visible ? 1 : 0;
+  }
+  state.counters["visible"] = visible;
+}
+
+void BM_FilterOnly(benchmark::State& state) {
+  oneCore();
+  const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const ColorClassifier classifier(s.config.robots, s.config.tracking);
+  ColorScan scan(s.config.robots.size());
+  const double side_px = 0.06 * static_cast<double>(s.frame.cols) / 2.0 * 0.93;
+  std::size_t blobs = 0;
+  for (auto _ : state) {
+    scan.scanAll(classifier, s.frame, cv::Rect(0, 0, s.frame.cols, s.frame.rows));
+    blobs = 0;
+    for (std::size_t i = 0; i < s.config.robots.size(); ++i) {
+      blobs += findBlobs(scan.samples(i), s.frame.size(), side_px, 5, 1).size();
+    }
+    benchmark::DoNotOptimize(blobs);
+  }
+  state.counters["blobs"] = static_cast<double>(blobs);
+}
+
+void BM_InRangeContours(benchmark::State& state) {
+  oneCore();
+  const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  cv::Mat mask;
+  int found = 0;
+  for (auto _ : state) {
+    found = 0;
+    for (const auto& r : s.config.robots) {
+      const auto& m = r.color.mean;
+      const double k = 4.5 * 5.0 + 30.0;  // box wide enough for the vignetting of the frame
+      cv::inRange(s.frame, cv::Scalar(m[2] - k, m[1] - k, m[0] - k), cv::Scalar(m[2] + k, m[1] + k, m[0] + k), mask);
+      std::vector<std::vector<cv::Point>> contours;
+      cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+      double best = 0;
+      cv::Point2d c;
+      for (const auto& ct : contours) {
+        const cv::Moments mo = cv::moments(ct);
+        if (mo.m00 > best) {
+          best = mo.m00;
+          c = {mo.m10 / mo.m00, mo.m01 / mo.m00};
+        }
+      }
+      found += best > 0 ? 1 : 0;
+      benchmark::DoNotOptimize(c);
+    }
+  }
+  state.counters["found"] = found;
+}
+
+void BM_Aruco(benchmark::State& state) {
+  oneCore();
+  const int width = static_cast<int>(state.range(0)), n = static_cast<int>(state.range(1));
+  const int height = width * 3 / 4;
+  // Markers of the size of the coloured squares plus a white quiet zone, on a noisy white floor.
+  const int px = std::max(24, static_cast<int>(std::lround(0.075 * width / 2.0)));
+  cv::Mat frame(height, width, CV_8UC3, cv::Scalar(225, 232, 236));
+  const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  const auto pts = poses(n);
+  for (int i = 0; i < n; ++i) {
+    cv::Mat marker;
+    cv::aruco::drawMarker(dict, i, px, marker, 1);
+    cv::Mat bgr;
+    cv::cvtColor(marker, bgr, cv::COLOR_GRAY2BGR);
+    const int x = static_cast<int>(pts[i].pose.x_m / 2.0 * width) - px / 2;
+    const int y = static_cast<int>((1.0 - pts[i].pose.y_m / 1.5) * height) - px / 2;
+    bgr.copyTo(frame(cv::Rect(x, y, px, px)));
+  }
+  cv::Mat noise(frame.size(), CV_16SC3);
+  cv::RNG rng(1);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 3.0);
+  cv::Mat f16;
+  frame.convertTo(f16, CV_16SC3);
+  f16 += noise;
+  f16.convertTo(frame, CV_8UC3);
+  cv::GaussianBlur(frame, frame, cv::Size(), 0.7);
+  const auto params = cv::aruco::DetectorParameters::create();
+  std::size_t detected = 0;
+  for (auto _ : state) {
+    cv::Mat grey;
+    cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(grey, dict, corners, ids, params);
+    detected = ids.size();
+    benchmark::DoNotOptimize(corners.data());
+  }
+  state.counters["detected"] = static_cast<double>(detected);
+  state.counters["marker_px"] = px;
+}
+
+void BM_SumFloor(benchmark::State& state) {
+  oneCore();
+  const Scene& s = scene(static_cast<int>(state.range(0)), 8);
+  for (auto _ : state) {
+    const cv::Scalar sum = cv::sum(s.frame);
+    benchmark::DoNotOptimize(sum);
+  }
+}
+
+void sizes(benchmark::internal::Benchmark* b) {
+  for (int w : {640, 1280}) {
+    for (int n : {2, 8, 12}) b->Args({w, n});
+  }
+}
+
+BENCHMARK(BM_FilterLocalize)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackWarm)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FilterOnly)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_InRangeContours)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Aruco)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SumFloor)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
