@@ -9,3 +9,9 @@ foreach(area sim vision comm runtime gui)
     target_compile_definitions(bench_${area} PRIVATE MOREPUCKS_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
   endif()
 endforeach()
+
+# Vision baselines need the contrib ArUco module (Debian: libopencv-contrib-dev).
+if(TARGET bench_vision)
+  find_package(OpenCV 4 REQUIRED COMPONENTS aruco)
+  target_link_libraries(bench_vision PRIVATE morepucks::vision opencv_aruco opencv_imgproc)
+endif()
