@@ -70,8 +70,8 @@ struct LatencyProbe {
 };
 
 Result runAsync(int n, double seconds, double latency_ms) {
+  std::vector<std::unique_ptr<LatencyProbe>> probes;  // outlives the emulators that call it
   std::vector<std::unique_ptr<EmulatedEpuck>> emus;
-  std::vector<std::unique_ptr<LatencyProbe>> probes;
   for (int i = 0; i < n; ++i) {
     EmulatorConfig c;
     c.latency_ms = latency_ms;
@@ -241,6 +241,7 @@ int main(int argc, char** argv) {
       "| robots | mode | sensor polls/robot (mean / min Hz) | motor updates/robot (mean / min Hz) | poll RTT p50 / p99 "
       "ms | command latency p50 / p99 ms | total polls/s | timeouts |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::fflush(stdout);
   for (int n : {1, 4, 8, 16}) {
     if (n > max_robots) break;
     const Result a = runAsync(n, seconds, latency_ms);

@@ -43,7 +43,7 @@ struct LinkConfig {
   std::vector<Getter> poll = {Getter::proximity, Getter::steps};
   int heartbeat_ms = 500;           ///< probe (Q) when nothing else was received for this long
   int min_motor_interval_ms = 5;    ///< minimum spacing of motor-only writes
-  int max_setters_in_flight = 2;    ///< motor-only writes allowed while a getter is outstanding
+  int max_setters_in_flight = 4;    ///< motor-only writes (6 B each) allowed while a getter is outstanding
   bool use_streaming = true;        ///< negotiate the MORE-pucks streaming extension
   int stream_period_ms = 20;        ///< minimum spacing of streamed updates per sensor
   double max_speed_steps_s = 1000;  ///< commands are clamped to this
