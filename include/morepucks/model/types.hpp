@@ -100,8 +100,9 @@ using Timestamp = std::chrono::nanoseconds;
 inline double toSeconds(Timestamp t) {
   return std::chrono::duration<double>(t).count();
 }
+/// Rounds to the nearest nanosecond, so that seconds printed with full precision read back exactly.
 inline Timestamp fromSeconds(double s) {
-  return std::chrono::duration_cast<Timestamp>(std::chrono::duration<double>(s));
+  return Timestamp(static_cast<Timestamp::rep>(std::llround(s * 1e9)));
 }
 
 }  // namespace morepucks

@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The deterministic heart of an experiment: given a snapshot of tracked poses (and the state of
+// each robot's link), it decides which control step is due, builds each robot's decentralised view
+// through the emulated channel, runs its control function, converts the command into wheel speeds
+// and passes it through the safety gate. No threads, clocks or I/O: the runtime calls it live and
+// `replay` calls it on logged poses, with identical results.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "morepucks/app/experiment.hpp"
+#include "morepucks/control/controller.hpp"
+#include "morepucks/control/feedback_linearization.hpp"
+#include "morepucks/model/snapshot.hpp"
+#include "morepucks/sim/channel.hpp"
+
+namespace morepucks::app {
+
+/// Why the gate stopped a robot (None: the command passed).
+enum class GateReason { None, NotVisible, StalePose, LinkDown, OutsideArena, ControllerError, NonFinite, Halted };
+const char* toString(GateReason reason);
+
+enum class LinkHealth { Ready, Degraded, Down };
+
+struct RobotCommand {
+  RobotId id;
+  control::Command command;     ///< what the control function returned (zero when it did not run)
+  control::WheelSpeeds wheels;  ///< what is sent: zero when gated
+  GateReason gate = GateReason::None;
+  std::vector<control::Diagnostic> diagnostics;
+};
+
+struct ControlEvent {
+  Timestamp stamp{0};
+  RobotId robot;
+  std::string kind;  ///< "safety_stop", "safety_clear", "robot_added", "robot_removed", "controller_changed"
+  std::string message;
+};
+
+struct TickResult {
+  Timestamp stamp{0};          ///< the snapshot's stamp
+  std::uint64_t sequence = 0;  ///< the snapshot's sequence number
+  std::uint64_t control_step = 0;
+  std::vector<RobotCommand> commands;  ///< one per robot, by id
+};
+
+class ControlLoop {
+ public:
+  ControlLoop(const Experiment& experiment);
+
+  /// @throws Error when the controller cannot be built.
+  void addRobot(const ExperimentRobot& robot, Timestamp now);
+  /// false when the robot is unknown.
+  bool removeRobot(RobotId id, Timestamp now);
+  /// Replaces a robot's control function (clears latched stops). false when unknown. @throws Error
+  bool setController(RobotId id, const std::string& name, const control::ParamSet& params, Timestamp now);
+  /// Stops every robot until clearHalt().
+  void haltAll(bool halted) { halted_ = halted; }
+  bool halted() const { return halted_; }
+
+  /// Runs a control step if one is due at the snapshot's stamp (the first snapshot at or after each
+  /// multiple of the control period), else returns nothing. `links` gives each robot's link health
+  /// (missing = ready).
+  std::optional<TickResult> process(const WorldSnapshot& snapshot, const std::map<RobotId, LinkHealth>& links);
+  /// Events since the last call.
+  std::vector<ControlEvent> takeEvents();
+  std::vector<RobotId> robots() const;
+  const Experiment& experiment() const { return experiment_; }
+
+ private:
+  struct Slot {
+    ExperimentRobot setup;
+    std::unique_ptr<control::ControlFunction> function;
+    control::ViewScope scope = control::ViewScope::Neighbourhood;
+    GateReason last_gate = GateReason::None;
+    GateReason latched = GateReason::None;  ///< stays until the controller is replaced
+    bool reset_done = false;
+  };
+  void build(Slot& slot);
+  RobotCommand stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self, double dt_s,
+                         LinkHealth link, std::vector<control::OutgoingMessage>& outbox);
+  void gateEvent(Slot& slot, GateReason reason, Timestamp stamp, const std::string& detail);
+
+  Experiment experiment_;
+  sim::Channel channel_;
+  std::map<RobotId, Slot> slots_;
+  double period_s_;
+  std::optional<double> next_tick_s_;
+  std::optional<double> last_tick_s_;
+  std::uint64_t control_step_ = 0;
+  bool halted_ = false;
+  std::vector<ControlEvent> events_;
+  EpuckGeometry geometry_;
+};
+
+}  // namespace morepucks::app

@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Experiment files (config/experiments/*.json): what runs, where poses come from, which robots on
+// which ports with which control functions, and what is recorded. See docs/experiments.md.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "morepucks/control/parameters.hpp"
+#include "morepucks/model/types.hpp"
+#include "morepucks/sim/channel.hpp"
+#include "morepucks/vision/frame_source.hpp"
+#include "morepucks/vision/vision_config.hpp"
+
+namespace morepucks::app {
+
+enum class SourceKind { Simulated, Camera, Video };
+
+struct SafetyLimits {
+  double max_pose_age_s = 0.2;   ///< a robot whose pose is older is stopped
+  double arena_margin_m = 0.02;  ///< a robot whose barycentre comes closer to a wall is stopped (latched)
+  bool stop_on_degraded_link = true;
+};
+
+struct RecordOptions {
+  bool video = false;          ///< write video.avi (MJPG)
+  bool video_overlay = false;  ///< draw poses and ids on the recorded frames
+};
+
+struct SimulationSetup {
+  std::uint64_t seed = 1;
+  double latency_ms = 5.0;  ///< emulated Bluetooth one-way latency
+  double jitter_ms = 1.0;
+  double noise_sigma = 0.0;  ///< grey-level noise of the rendered frames
+};
+
+struct ExperimentRobot {
+  RobotId id;
+  std::string name;
+  std::string port;  ///< serial device, or "emulated" (simulated source only)
+  std::string controller;
+  control::ParamSet params;
+  std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts
+  double lookahead_m = 0.03;
+};
+
+struct Experiment {
+  std::string name;
+  std::string source_file;  ///< the file it was read from
+  SourceKind source = SourceKind::Simulated;
+  vision::CameraSettings camera;  ///< SourceKind::Camera
+  std::string video_path;         ///< SourceKind::Video
+  vision::Pacing video_pacing = vision::Pacing::kRealTime;
+  vision::VisionConfig vision;
+  double control_rate_hz = 20.0;
+  sim::ChannelConfig channel;
+  SafetyLimits safety;
+  double duration_s = 60.0;  ///< 0 = until stopped
+  RecordOptions record;
+  SimulationSetup simulation;
+  std::vector<ExperimentRobot> robots;
+  nlohmann::json document;  ///< as read, with the vision config inlined
+};
+
+/// @throws ConfigError naming file, JSON pointer and expectation.
+Experiment loadExperiment(const std::string& path);
+/// `base_dir` resolves relative paths (vision config, video).
+Experiment parseExperiment(const std::string& text, const std::string& source, const std::string& base_dir);
+/// Reads one robot entry (also used when a robot is added while running). @throws ConfigError
+ExperimentRobot robotFromJson(const JsonNode& node, const Experiment& experiment);
+
+}  // namespace morepucks::app

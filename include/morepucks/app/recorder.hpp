@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Per-run recording in an output folder: poses.csv, commands.csv, events.csv, truth.csv (simulated
+// source), experiment.json, metrics.json and optionally video.avi. Rows reach the files as whole
+// lines, so a crash (even SIGKILL) loses at most the rows of the last unflushed batch and never
+// leaves a partial line. Thread-safe.
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "morepucks/app/control_loop.hpp"
+#include "morepucks/log/csv_writer.hpp"
+#include "morepucks/model/snapshot.hpp"
+
+namespace morepucks::app {
+
+inline constexpr const char* kPosesHeader = "frame,t,robot,x_m,y_m,theta_rad,vx_m_s,vy_m_s,omega_rad_s,visible,age_s";
+inline constexpr const char* kCommandsHeader =
+    "t,frame,step,robot,kind,ux,uy,v_m_s,omega_rad_s,cmd_left_steps_s,cmd_right_steps_s,left_steps_s,"
+    "right_steps_s,gate";
+
+/// One poses.csv row per robot of the snapshot (exact round-trip formatting).
+std::string formatPoseRow(const WorldSnapshot& snapshot, const RobotObservation& robot);
+/// One commands.csv row (exact round-trip formatting).
+std::string formatCommandRow(const TickResult& tick, const RobotCommand& command);
+
+class Recorder {
+ public:
+  /// Creates the files in `dir` (which must not hold an earlier run). @throws IoError
+  Recorder(const std::string& dir, bool truth, bool flush_every_row = false);
+
+  void poses(const WorldSnapshot& snapshot);
+  void truth(Timestamp stamp, const std::vector<RobotObservation>& robots);
+  void commands(const TickResult& tick);
+  void event(Timestamp stamp, RobotId robot, const std::string& kind, const std::string& message);
+  /// Opens video.avi at the first frame. @throws IoError
+  void frame(const cv::Mat& bgr, double fps);
+  void flush();
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  std::mutex mutex_;
+  std::unique_ptr<log::CsvWriter> poses_;
+  std::unique_ptr<log::CsvWriter> commands_;
+  std::unique_ptr<log::CsvWriter> events_;
+  std::unique_ptr<log::CsvWriter> truth_;
+  cv::VideoWriter video_;
+};
+
+}  // namespace morepucks::app

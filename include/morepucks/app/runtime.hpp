@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The experiment runtime: owns the frame source and the capture/processing runners, the robot
+// links on one I/O thread, the control loop and the recorder, and, with the simulated source, the
+// emulated robots. The GUI and the CLI drive it through this small API. Thread-safe.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "morepucks/app/control_loop.hpp"
+#include "morepucks/app/experiment.hpp"
+#include "morepucks/model/snapshot.hpp"
+
+namespace morepucks::app {
+
+enum class RuntimeState { Ready, Running, Paused, Stopped, Failed };
+const char* toString(RuntimeState state);
+
+struct RuntimeEvent {
+  Timestamp stamp{0};
+  RobotId robot;
+  std::string kind;
+  std::string message;
+};
+
+class Runtime {
+ public:
+  using SnapshotCallback = std::function<void(const WorldSnapshot&)>;
+  using EventCallback = std::function<void(const RuntimeEvent&)>;
+
+  /// Prepares a run whose records go to `out_dir` (created; must not hold an earlier run).
+  /// @throws Error, IoError
+  Runtime(Experiment experiment, std::string out_dir);
+  /// Stops every robot and every thread.
+  ~Runtime();
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+
+  /// Connects the robots (waits up to `connect_timeout_s` for their links), then starts the camera
+  /// pipeline and the control loop. @throws Error when the source cannot be opened.
+  void start(double connect_timeout_s = 10.0);
+  /// Paused: tracking and recording go on, every robot is held still.
+  void pause();
+  void resume();
+  /// Emergency stop: every robot stops now and stays stopped until resume().
+  void emergencyStop();
+  /// Stops the robots, then the threads; writes metrics.json. Idempotent.
+  void stop();
+
+  /// Adds a robot while running (simulated: a new emulated e-puck). @throws Error, ConfigError
+  void addRobot(const ExperimentRobot& robot);
+  bool removeRobot(RobotId id);
+  bool setController(RobotId id, const std::string& name, const control::ParamSet& params);
+  /// Fault injection for tests and demos: kills a simulated robot's emulator.
+  bool killSimulatedRobot(RobotId id);
+
+  RuntimeState state() const;
+  /// Seconds since start() (the clock of every stamp in the logs; it includes connecting).
+  double elapsedSeconds() const;
+  /// True once duration_s has passed (never for duration 0) or the frame source ended.
+  bool finished() const;
+  std::optional<WorldSnapshot> latestSnapshot() const;
+  void onSnapshot(SnapshotCallback cb);
+  void onEvent(EventCallback cb);
+  /// Latency per stage, frames, drops, link statistics.
+  nlohmann::json metrics() const;
+  const std::string& outputDir() const { return out_dir_; }
+  const Experiment& experiment() const { return experiment_; }
+  std::vector<RobotId> robots() const;
+  std::size_t safetyStops() const { return safety_stops_.load(); }
+
+ private:
+  struct Impl;
+  Experiment experiment_;
+  std::string out_dir_;
+  std::unique_ptr<Impl> impl_;
+  std::atomic<std::size_t> safety_stops_{0};
+};
+
+}  // namespace morepucks::app

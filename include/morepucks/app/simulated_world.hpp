@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Simulated hardware: every robot is an emulated e-puck on a pseudo-terminal (it integrates its own
+// kinematic body from the wheel commands it receives over the real serial protocol), and an overhead
+// camera renders what it would see. The tracker, the control loop and the robot links then run
+// exactly as on the real arena, and the emulators' bodies are the ground truth.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+
+#include "morepucks/app/experiment.hpp"
+#include "morepucks/comm/emulator.hpp"
+#include "morepucks/model/snapshot.hpp"
+#include "morepucks/vision/frame_source.hpp"
+#include "morepucks/vision/mock_camera.hpp"
+
+namespace morepucks::app {
+
+/// The emulated robots. Thread-safe.
+class SimulatedWorld {
+ public:
+  explicit SimulatedWorld(const Experiment& experiment);
+  /// Starts an emulator for the robot; returns its device path. @throws Error
+  std::string addRobot(const ExperimentRobot& robot);
+  void removeRobot(RobotId id);
+  /// Kills a robot's emulator (as if its battery died): its link goes down. false when unknown.
+  bool killRobot(RobotId id);
+  std::string devicePath(RobotId id) const;
+  /// Current true poses of every robot.
+  std::vector<RobotObservation> truth() const;
+
+ private:
+  Experiment experiment_;
+  mutable std::mutex mutex_;
+  std::map<RobotId, std::unique_ptr<comm::EmulatedEpuck>> robots_;
+};
+
+/// A frame source that renders the simulated world at the camera's frame rate, in real time.
+/// Frames are stamped with the runtime clock (`clock()` = time since the run started); each frame's
+/// ground truth is handed to `on_truth` with the same stamp.
+class SimulatedCameraSource : public vision::FrameSource {
+ public:
+  using Clock = std::function<Timestamp()>;
+  using TruthSink = std::function<void(Timestamp, const std::vector<RobotObservation>&)>;
+  SimulatedCameraSource(const SimulatedWorld& world, const vision::VisionConfig& config, double noise_sigma,
+                        Clock clock, TruthSink on_truth);
+  bool read(vision::Frame& frame) override;
+  vision::SourceInfo info() const override;
+  /// Makes read() return false (end of stream) from now on.
+  void close() { closed_ = true; }
+
+ private:
+  const SimulatedWorld& world_;
+  vision::MockCamera camera_;
+  double noise_sigma_;
+  Clock clock_;
+  TruthSink on_truth_;
+  std::uint64_t index_ = 0;
+  Timestamp next_{0};
+  std::atomic<bool> closed_{false};
+};
+
+}  // namespace morepucks::app

@@ -1,0 +1,179 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/app/experiment.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "morepucks/control/registry.hpp"
+#include "morepucks/model/angles.hpp"
+#include "morepucks/model/json_reader.hpp"
+
+namespace morepucks::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string resolve(const std::string& base_dir, const std::string& path) {
+  if (path.empty() || fs::path(path).is_absolute() || base_dir.empty()) {
+    return path;
+  }
+  return (fs::path(base_dir) / path).lexically_normal().string();
+}
+
+}  // namespace
+
+ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
+  r.expectObject({"id", "name", "port", "controller", "initial_pose", "lookahead_m"});
+  ExperimentRobot robot;
+  const JsonNode id = r.at("id");
+  robot.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
+  const int index = e.vision.indexOf(robot.id);
+  if (index < 0) {
+    id.failWith(
+        fmt::format("robot {} has no marker colour in the vision configuration ({})", robot.id.value, e.vision.source));
+  }
+  robot.name = r.string("name", e.vision.robots[static_cast<std::size_t>(index)].name);
+  robot.port = r.string("port", e.source == SourceKind::Simulated ? "emulated" : "");
+  if (robot.port.empty()) {
+    r.failWith("a serial port is required (\"port\": \"/dev/rfcomm0\", say)");
+  }
+  if (robot.port == "emulated" && e.source != SourceKind::Simulated) {
+    r.at("port").failWith("\"emulated\" robots need the simulated source");
+  }
+  const JsonNode c = r.at("controller");
+  c.expectObject({"name", "params"});
+  robot.controller = c.string("name");
+  const auto* info = control::ControllerRegistry::instance().find(robot.controller);
+  if (info == nullptr) {
+    c.at("name").fail(fmt::format("the name of a registered controller ({})",
+                                  fmt::join(control::ControllerRegistry::instance().names(), ", ")));
+  }
+  if (auto p = c.find("params")) {
+    robot.params = control::ParamSet::fromJson(info->params, *p, info->name);
+  } else {
+    robot.params = control::ParamSet::resolve(info->params, {}, info->name);
+  }
+  if (auto pose = r.find("initial_pose")) {
+    const auto v = pose->asNumbers(3);
+    robot.initial_pose = Pose2D{v[0], v[1], wrapToPi(v[2])};
+    if (!e.vision.arena.inside(robot.initial_pose->position(), 0.04)) {
+      pose->failWith("initial pose lies outside the arena (or closer than 4 cm to a wall)");
+    }
+  }
+  robot.lookahead_m = r.number("lookahead_m", 0.03, 0.001, 0.5);
+  return robot;
+}
+
+Experiment parseExperiment(const std::string& text, const std::string& source, const std::string& base_dir) {
+  const JsonDocument doc = JsonDocument::parse(text, source);
+  const JsonNode root = doc.root();
+  root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
+                     "simulation", "robots"});
+  Experiment e;
+  e.source_file = source;
+  e.name = root.string("name", "experiment");
+  nlohmann::json document = root.raw();
+
+  const JsonNode src = root.at("source");
+  src.expectObject({"type", "device", "width_px", "height_px", "fps", "fourcc", "auto_exposure", "exposure", "gain",
+                    "auto_white_balance", "white_balance_k", "path", "pacing"});
+  const std::string type = src.at("type").asChoice({"simulated", "camera", "video"});
+  if (type == "simulated") {
+    e.source = SourceKind::Simulated;
+  } else if (type == "camera") {
+    e.source = SourceKind::Camera;
+    e.camera.device = src.string("device", "0");
+    e.camera.width_px = static_cast<int>(src.integer("width_px", 640, 16, 8192));
+    e.camera.height_px = static_cast<int>(src.integer("height_px", 480, 16, 8192));
+    e.camera.fps = src.number("fps", 30.0, 1.0, 1000.0);
+    e.camera.fourcc = src.string("fourcc", "MJPG");
+    if (src.has("auto_exposure")) e.camera.auto_exposure = src.at("auto_exposure").asBool();
+    if (src.has("exposure")) e.camera.exposure = src.number("exposure");
+    if (src.has("gain")) e.camera.gain = src.number("gain");
+    if (src.has("auto_white_balance")) e.camera.auto_white_balance = src.at("auto_white_balance").asBool();
+    if (src.has("white_balance_k")) e.camera.white_balance_k = src.number("white_balance_k", 1000.0, 20000.0);
+  } else {
+    e.source = SourceKind::Video;
+    e.video_path = resolve(base_dir, src.string("path"));
+    const std::string pacing = src.find("pacing") ? src.at("pacing").asChoice({"realtime", "fast"}) : "realtime";
+    e.video_pacing = pacing == "fast" ? vision::Pacing::kAsFastAsPossible : vision::Pacing::kRealTime;
+  }
+
+  const JsonNode v = root.at("vision");
+  if (v.isString()) {
+    const std::string path = resolve(base_dir, v.asString());
+    try {
+      e.vision = vision::loadVisionConfig(path);
+    } catch (const ConfigError& err) {
+      v.failWith(fmt::format("vision configuration: {}", err.what()));
+    }
+    document["vision"] = JsonDocument::loadFile(path).root().raw();
+  } else {
+    e.vision = vision::visionConfigFromJson(v);
+  }
+
+  if (auto c = root.find("control")) {
+    c->expectObject({"rate_hz"});
+    e.control_rate_hz = c->number("rate_hz", 20.0, 0.1, 1000.0);
+  }
+  if (auto c = root.find("channel")) {
+    c->expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability"});
+    e.channel.sensing_range_m = c->number("sensing_range_m", e.channel.sensing_range_m, 0.0, 1e6);
+    e.channel.communication_range_m = c->number("communication_range_m", e.channel.sensing_range_m, 0.0, 1e6);
+    e.channel.delay_s = c->number("delay_s", 0.0, 0.0, 10.0);
+    e.channel.loss_probability = c->number("loss_probability", 0.0, 0.0, 1.0);
+  }
+  if (auto s = root.find("safety")) {
+    s->expectObject({"max_pose_age_s", "arena_margin_m", "stop_on_degraded_link"});
+    e.safety.max_pose_age_s = s->number("max_pose_age_s", e.safety.max_pose_age_s, 0.001, 10.0);
+    e.safety.arena_margin_m = s->number("arena_margin_m", e.safety.arena_margin_m, 0.0, 1.0);
+    e.safety.stop_on_degraded_link = s->boolean("stop_on_degraded_link", true);
+  }
+  e.duration_s = root.number("duration_s", 60.0, 0.0, 86400.0);
+  if (auto r = root.find("record")) {
+    r->expectObject({"video", "video_overlay"});
+    e.record.video = r->boolean("video", false);
+    e.record.video_overlay = r->boolean("video_overlay", false);
+  }
+  if (auto s = root.find("simulation")) {
+    s->expectObject({"seed", "latency_ms", "jitter_ms", "noise_sigma"});
+    e.simulation.seed = static_cast<std::uint64_t>(s->integer("seed", 1, 0, INT64_MAX));
+    e.simulation.latency_ms = s->number("latency_ms", 5.0, 0.0, 1000.0);
+    e.simulation.jitter_ms = s->number("jitter_ms", 1.0, 0.0, 1000.0);
+    e.simulation.noise_sigma = s->number("noise_sigma", 0.0, 0.0, 50.0);
+  }
+  std::set<int> ids;
+  for (const auto& r : root.at("robots").elements(1)) {
+    ExperimentRobot robot = robotFromJson(r, e);
+    if (!ids.insert(robot.id.value).second) {
+      r.at("id").failWith(fmt::format("robot id {} is used twice", robot.id.value));
+    }
+    e.robots.push_back(std::move(robot));
+  }
+  if (e.source == SourceKind::Simulated) {
+    for (std::size_t i = 0; i < e.robots.size(); ++i) {
+      if (!e.robots[i].initial_pose) {
+        root.at("robots").elements()[i].failWith("simulated robots need an \"initial_pose\" [x_m, y_m, theta_rad]");
+      }
+    }
+  }
+  e.document = std::move(document);
+  return e;
+}
+
+Experiment loadExperiment(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw ConfigError(path, "", "cannot open experiment file for reading");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseExperiment(text.str(), path, fs::path(path).parent_path().string());
+}
+
+}  // namespace morepucks::app

@@ -1,0 +1,123 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/app/replay.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "morepucks/app/recorder.hpp"
+#include "morepucks/log/csv_writer.hpp"
+#include "morepucks/model/error.hpp"
+
+namespace morepucks::app {
+
+namespace {
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) {
+    out.push_back(field);
+  }
+  if (!line.empty() && line.back() == ',') {
+    out.emplace_back();
+  }
+  return out;
+}
+
+double number(const std::string& text, const std::string& path, std::size_t line, const char* column) {
+  if (text.empty()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used != text.size()) {
+      throw std::invalid_argument(text);
+    }
+    return v;
+  } catch (const std::exception&) {
+    throw ConfigError(path, fmt::format("line {}", line),
+                      fmt::format("column {}: \"{}\" is not a number", column, text));
+  }
+}
+
+}  // namespace
+
+std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw IoError(path + ": cannot open poses file");
+  }
+  std::string line;
+  std::getline(in, line);
+  if (line != kPosesHeader) {
+    throw ConfigError(path, "line 1", fmt::format("expected the header \"{}\"", kPosesHeader));
+  }
+  std::vector<WorldSnapshot> out;
+  std::size_t n = 1;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) {
+      continue;
+    }
+    const auto f = split(line);
+    if (f.size() != 11) {
+      if (in.peek() == std::char_traits<char>::eof()) {
+        break;  // a run killed mid-write may leave a partial last line
+      }
+      throw ConfigError(path, fmt::format("line {}", n), fmt::format("expected 11 columns, got {}", f.size()));
+    }
+    const auto frame = static_cast<std::uint64_t>(number(f[0], path, n, "frame"));
+    const Timestamp stamp = fromSeconds(number(f[1], path, n, "t"));
+    if (out.empty() || out.back().sequence != frame || out.back().stamp != stamp) {
+      WorldSnapshot s;
+      s.sequence = frame;
+      s.stamp = stamp;
+      out.push_back(std::move(s));
+    }
+    RobotObservation o;
+    o.id = RobotId{static_cast<int>(number(f[2], path, n, "robot"))};
+    o.pose = {number(f[3], path, n, "x_m"), number(f[4], path, n, "y_m"), number(f[5], path, n, "theta_rad")};
+    o.velocity = {number(f[6], path, n, "vx_m_s"), number(f[7], path, n, "vy_m_s"),
+                  number(f[8], path, n, "omega_rad_s")};
+    o.visible = f[9] == "1";
+    o.age_s = number(f[10], path, n, "age_s");
+    out.back().robots.push_back(o);
+  }
+  return out;
+}
+
+ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapshot>& snapshots,
+                    const std::string& commands_out, const std::string& events_out) {
+  ControlLoop loop(experiment);
+  log::CsvWriter commands(commands_out, kCommandsHeader, true);
+  std::unique_ptr<log::CsvWriter> events;
+  if (!events_out.empty()) {
+    events = std::make_unique<log::CsvWriter>(events_out, "t,robot,kind,message", true);
+  }
+  ReplayResult r;
+  for (const auto& s : snapshots) {
+    ++r.frames;
+    if (auto tick = loop.process(s, {})) {
+      ++r.ticks;
+      for (const auto& c : tick->commands) {
+        commands.writeRow(formatCommandRow(*tick, c));
+        r.gated_commands += c.gate == GateReason::None ? 0 : 1;
+      }
+    }
+    if (events) {
+      for (const auto& e : loop.takeEvents()) {
+        events->writeRow(
+            fmt::format("{:.6f},{},{},{}", toSeconds(e.stamp), e.robot.value, e.kind, log::csvField(e.message)));
+      }
+    }
+  }
+  return r;
+}
+
+}  // namespace morepucks::app

@@ -1,0 +1,595 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/app/runtime.hpp"
+
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <thread>
+
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+
+#include "morepucks/app/latency.hpp"
+#include "morepucks/app/recorder.hpp"
+#include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/port.hpp"
+#include "morepucks/comm/robot_link.hpp"
+#include "morepucks/log/atomic_file.hpp"
+#include "morepucks/log/logging.hpp"
+#include "morepucks/log/output_dir.hpp"
+#include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/vision/runners.hpp"
+#include "morepucks/vision/tracker.hpp"
+
+namespace morepucks::app {
+
+const char* toString(RuntimeState state) {
+  switch (state) {
+    case RuntimeState::Ready: return "ready";
+    case RuntimeState::Running: return "running";
+    case RuntimeState::Paused: return "paused";
+    case RuntimeState::Stopped: return "stopped";
+    case RuntimeState::Failed: return "failed";
+  }
+  return "?";
+}
+
+namespace {
+
+LinkHealth healthOf(comm::LinkState s) {
+  switch (s) {
+    case comm::LinkState::ready: return LinkHealth::Ready;
+    case comm::LinkState::connecting:
+    case comm::LinkState::degraded: return LinkHealth::Degraded;
+    case comm::LinkState::disconnected:
+    case comm::LinkState::stopped: return LinkHealth::Down;
+  }
+  return LinkHealth::Down;
+}
+
+/// Passes frames through and records them (optionally with the latest tracking overlaid).
+class RecordingSource : public vision::FrameSource {
+ public:
+  RecordingSource(vision::FrameSource& inner, Recorder& recorder, bool overlay,
+                  std::function<std::optional<vision::TrackResult>()> latest)
+      : inner_(inner), recorder_(recorder), overlay_(overlay), latest_(std::move(latest)) {}
+  bool read(vision::Frame& frame) override {
+    if (!inner_.read(frame)) {
+      return false;
+    }
+    if (!overlay_) {
+      recorder_.frame(frame.image, inner_.info().fps);
+      return true;
+    }
+    cv::Mat img = frame.image.clone();
+    if (auto t = latest_()) {
+      for (const auto& r : t->robots) {
+        if (r.visible) {
+          const cv::Point p(static_cast<int>(r.image_px.x), static_cast<int>(r.image_px.y));
+          cv::circle(img, p, 12, cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
+          cv::putText(img, std::to_string(r.id.value), p + cv::Point(10, -10), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                      cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
+        }
+      }
+    }
+    recorder_.frame(img, inner_.info().fps);
+    return true;
+  }
+  vision::SourceInfo info() const override { return inner_.info(); }
+
+ private:
+  vision::FrameSource& inner_;
+  Recorder& recorder_;
+  bool overlay_;
+  std::function<std::optional<vision::TrackResult>()> latest_;
+};
+
+}  // namespace
+
+struct Runtime::Impl {
+  explicit Impl(Runtime& owner, const Experiment& e, const std::string& dir)
+      : self(owner), tracker(e.vision), loop(e), recorder(dir, e.source == SourceKind::Simulated) {}
+
+  Runtime& self;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  Timestamp clock() const { return std::chrono::duration_cast<Timestamp>(std::chrono::steady_clock::now() - t0); }
+
+  std::unique_ptr<comm::IoThread> io;
+  std::unique_ptr<SimulatedWorld> world;
+  mutable std::mutex links_mutex;
+  std::map<RobotId, std::shared_ptr<comm::RobotLink>> links;
+
+  std::unique_ptr<vision::FrameSource> source;
+  SimulatedCameraSource* sim_source = nullptr;
+  std::unique_ptr<RecordingSource> recording_source;
+  vision::FrameBuffer buffer{2};
+  vision::Tracker tracker;
+  std::unique_ptr<vision::CaptureRunner> capture;
+  std::unique_ptr<vision::ProcessingRunner> processing;
+
+  mutable std::mutex control_mutex;
+  ControlLoop loop;
+  Recorder recorder;
+
+  LatencyStats to_processed;
+  LatencyStats to_commanded;
+  LatencyStats to_written;
+  LatencyStats position_error_mm;
+  LatencyStats heading_error_deg;
+  std::mutex truth_mutex;
+  std::deque<std::pair<Timestamp, std::vector<RobotObservation>>> truth_frames;
+
+  mutable std::mutex state_mutex;
+  RuntimeState state = RuntimeState::Ready;
+  std::optional<WorldSnapshot> latest;
+  std::optional<vision::TrackResult> latest_track;
+  std::vector<SnapshotCallback> snapshot_callbacks;
+  std::vector<EventCallback> event_callbacks;
+  std::size_t events = 0;
+  Timestamp started{0};
+  std::atomic<bool> source_ended{false};
+  std::atomic<Timestamp::rep> last_tick_ns{0};
+
+  std::thread watchdog;
+  std::atomic<bool> stop_watchdog{false};
+
+  void event(Timestamp stamp, RobotId robot, const std::string& kind, const std::string& message) {
+    recorder.event(stamp, robot, kind, message);
+    if (kind == "safety_stop") {
+      ++self.safety_stops_;
+      log::logger()->warn("t={:.3f} s: {}", toSeconds(stamp), message);
+    } else {
+      log::logger()->info("t={:.3f} s: {}", toSeconds(stamp), message);
+    }
+    std::vector<EventCallback> cbs;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex);
+      ++events;
+      cbs = event_callbacks;
+    }
+    for (const auto& cb : cbs) {
+      cb({stamp, robot, kind, message});
+    }
+  }
+
+  void connect(const ExperimentRobot& r) {
+    std::string port = r.port;
+    if (port == "emulated") {
+      port = world->devicePath(r.id);
+      if (port.empty()) {
+        port = world->addRobot(r);
+      }
+    }
+    comm::LinkConfig cfg;
+    cfg.name = r.name;
+    cfg.poll_period_ms = 100;
+    auto link = comm::RobotLink::create(*io, comm::serialPortFactory(port), cfg);
+    const RobotId id = r.id;
+    link->onStateChange([this, id](comm::LinkState s) {
+      event(clock(), id, "link_state", fmt::format("robot {} link {}", id.value, comm::toString(s)));
+    });
+    link->start();
+    std::lock_guard<std::mutex> lock(links_mutex);
+    links[r.id] = std::move(link);
+  }
+
+  void stopAllLinks(bool zero_first) {
+    std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
+    {
+      std::lock_guard<std::mutex> lock(links_mutex);
+      copy = links;
+    }
+    if (zero_first) {
+      for (auto& [id, l] : copy) {
+        l->setSpeed(0, 0);
+      }
+    }
+  }
+
+  void onSnapshot(const WorldSnapshot& s, const vision::TrackResult& track) {
+    const Timestamp processed = clock();
+    recorder.poses(s);
+    to_processed.add(toSeconds(processed - s.stamp) * 1000.0);
+    std::map<RobotId, LinkHealth> health;
+    std::map<RobotId, std::shared_ptr<comm::RobotLink>> link_copy;
+    {
+      std::lock_guard<std::mutex> lock(links_mutex);
+      link_copy = links;
+    }
+    for (const auto& [id, l] : link_copy) {
+      health[id] = healthOf(l->state());
+    }
+    std::optional<TickResult> tick;
+    std::vector<ControlEvent> control_events;
+    {
+      std::lock_guard<std::mutex> lock(control_mutex);
+      tick = loop.process(s, health);
+      control_events = loop.takeEvents();
+    }
+    if (tick) {
+      const Timestamp commanded = clock();
+      for (const auto& c : tick->commands) {
+        auto it = link_copy.find(c.id);
+        if (it != link_copy.end()) {
+          it->second->setSpeed(c.wheels.left_steps_s, c.wheels.right_steps_s);
+        }
+      }
+      recorder.commands(*tick);
+      const Timestamp written = clock();
+      to_commanded.add(toSeconds(commanded - s.stamp) * 1000.0);
+      to_written.add(toSeconds(written - s.stamp) * 1000.0);
+      last_tick_ns.store(written.count());
+    }
+    for (const auto& e : control_events) {
+      event(e.stamp, e.robot, e.kind, e.message);
+    }
+    // Tracking error against the simulator's ground truth of the same frame.
+    {
+      std::lock_guard<std::mutex> lock(truth_mutex);
+      while (!truth_frames.empty() && truth_frames.front().first < s.stamp) {
+        truth_frames.pop_front();
+      }
+      if (!truth_frames.empty() && truth_frames.front().first == s.stamp) {
+        for (const auto& t : truth_frames.front().second) {
+          const RobotObservation* o = s.find(t.id);
+          if (o != nullptr && o->visible) {
+            position_error_mm.add(distance(o->pose.position(), t.pose.position()) * 1000.0);
+            heading_error_deg.add(std::abs(radToDeg(angleDifference(o->pose.theta_rad, t.pose.theta_rad))));
+          }
+        }
+      }
+    }
+    std::vector<SnapshotCallback> cbs;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex);
+      latest = s;
+      latest_track = track;
+      cbs = snapshot_callbacks;
+    }
+    for (const auto& cb : cbs) {
+      cb(s);
+    }
+  }
+
+  void watchdogLoop() {
+    // No control step for longer than the pose-age limit (camera stalled, processing died): stop all.
+    bool tripped = false;
+    const auto limit = fromSeconds(loop.experiment().safety.max_pose_age_s);
+    while (!stop_watchdog.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const Timestamp last{last_tick_ns.load()};
+      if (last == Timestamp{0}) {
+        continue;
+      }
+      const bool stale = clock() - last > limit + fromSeconds(1.0 / loop.experiment().control_rate_hz);
+      if (stale && !tripped) {
+        stopAllLinks(true);
+        event(clock(), RobotId{0}, "safety_stop",
+              "no control step for too long (camera or processing stalled); all robots stopped");
+      } else if (!stale && tripped) {
+        event(clock(), RobotId{0}, "safety_clear", "control steps resumed");
+      }
+      tripped = stale;
+    }
+  }
+};
+
+Runtime::Runtime(Experiment experiment, std::string out_dir)
+    : experiment_(std::move(experiment)), out_dir_(std::move(out_dir)) {
+  log::prepareOutputDir(out_dir_, "poses.csv", false);
+  impl_ = std::make_unique<Impl>(*this, experiment_, out_dir_);
+  log::writeFileAtomically((std::filesystem::path(out_dir_) / "experiment.json").string(),
+                           experiment_.document.dump(2) + "\n");
+}
+
+Runtime::~Runtime() {
+  try {
+    stop();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): destructors must not throw; stop() logged already
+  }
+}
+
+void Runtime::start(double connect_timeout_s) {
+  auto& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    if (m.state != RuntimeState::Ready) {
+      throw InvalidArgument(fmt::format("cannot start a runtime that is {}", toString(m.state)));
+    }
+  }
+  m.t0 = std::chrono::steady_clock::now();
+  m.io = std::make_unique<comm::IoThread>();
+  if (experiment_.source == SourceKind::Simulated) {
+    m.world = std::make_unique<SimulatedWorld>(experiment_);
+  }
+  for (const auto& r : experiment_.robots) {
+    m.connect(r);
+  }
+  // Wait for the links: a robot that does not connect in time stays gated (link_down) and is logged.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(connect_timeout_s);
+  std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
+  {
+    std::lock_guard<std::mutex> lock(m.links_mutex);
+    copy = m.links;
+  }
+  for (const auto& [id, link] : copy) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (!link->waitFor(comm::LinkState::ready, static_cast<int>(std::max<std::int64_t>(0, left.count())))) {
+      m.event(
+          m.clock(), id, "link_timeout",
+          fmt::format("robot {} did not connect within {:.1f} s: {}", id.value, connect_timeout_s, link->lastError()));
+    }
+  }
+  // Frame source.
+  if (experiment_.source == SourceKind::Simulated) {
+    auto sim = std::make_unique<SimulatedCameraSource>(
+        *m.world, experiment_.vision, experiment_.simulation.noise_sigma, [&m]() { return m.clock(); },
+        [&m](Timestamp stamp, const std::vector<RobotObservation>& truth) {
+          m.recorder.truth(stamp, truth);
+          std::lock_guard<std::mutex> lock(m.truth_mutex);
+          m.truth_frames.emplace_back(stamp, truth);
+          while (m.truth_frames.size() > 30) {
+            m.truth_frames.pop_front();
+          }
+        });
+    m.sim_source = sim.get();
+    m.source = std::move(sim);
+  } else if (experiment_.source == SourceKind::Camera) {
+    m.source = std::make_unique<vision::CameraSource>(experiment_.camera);
+  } else {
+    m.source = std::make_unique<vision::VideoFileSource>(experiment_.video_path, experiment_.video_pacing);
+  }
+  const auto info = m.source->info();
+  vision::checkFrameSize(experiment_.vision, info.width_px, info.height_px);
+  vision::FrameSource* feed = m.source.get();
+  if (experiment_.record.video) {
+    m.recording_source =
+        std::make_unique<RecordingSource>(*m.source, m.recorder, experiment_.record.video_overlay, [&m]() {
+          std::lock_guard<std::mutex> lock(m.state_mutex);
+          return m.latest_track;
+        });
+    feed = m.recording_source.get();
+  }
+  m.capture = std::make_unique<vision::CaptureRunner>(*feed, m.buffer);
+  m.processing = std::make_unique<vision::ProcessingRunner>(
+      m.buffer, m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    m.state = RuntimeState::Running;
+    m.started = m.clock();
+  }
+  m.event(m.clock(), RobotId{0}, "started",
+          fmt::format("experiment \"{}\" started with {} robots ({})", experiment_.name, experiment_.robots.size(),
+                      info.description));
+  m.processing->start();
+  m.capture->start();
+  m.watchdog = std::thread([&m]() { m.watchdogLoop(); });
+}
+
+void Runtime::pause() {
+  auto& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.control_mutex);
+    m.loop.haltAll(true);
+  }
+  m.stopAllLinks(true);
+  std::lock_guard<std::mutex> lock(m.state_mutex);
+  if (m.state == RuntimeState::Running) {
+    m.state = RuntimeState::Paused;
+  }
+}
+
+void Runtime::resume() {
+  auto& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.control_mutex);
+    m.loop.haltAll(false);
+  }
+  std::lock_guard<std::mutex> lock(m.state_mutex);
+  if (m.state == RuntimeState::Paused) {
+    m.state = RuntimeState::Running;
+  }
+}
+
+void Runtime::emergencyStop() {
+  pause();
+  impl_->event(impl_->clock(), RobotId{0}, "emergency_stop", "emergency stop: every robot stopped");
+}
+
+void Runtime::stop() {
+  auto& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    if (m.state == RuntimeState::Stopped) {
+      return;
+    }
+    if (m.state == RuntimeState::Ready) {
+      m.state = RuntimeState::Stopped;
+      m.recorder.flush();
+      return;
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(m.control_mutex);
+    m.loop.haltAll(true);
+  }
+  m.stop_watchdog = true;
+  if (m.watchdog.joinable()) {
+    m.watchdog.join();
+  }
+  // Robots first: stop them while the links are still up, then give the writes time to leave.
+  m.stopAllLinks(true);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  if (m.sim_source != nullptr) {
+    m.sim_source->close();
+  }
+  if (m.capture) {
+    m.capture->stop();
+  }
+  if (m.processing) {
+    m.processing->stop();
+  }
+  std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
+  {
+    std::lock_guard<std::mutex> lock(m.links_mutex);
+    copy = m.links;
+  }
+  for (auto& [id, l] : copy) {
+    l->stop(300);
+  }
+  m.event(m.clock(), RobotId{0}, "stopped", "experiment stopped; every robot was sent a stop command");
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    m.state = RuntimeState::Stopped;
+  }
+  m.recorder.flush();
+  log::writeFileAtomically((std::filesystem::path(out_dir_) / "metrics.json").string(), metrics().dump(2) + "\n");
+}
+
+void Runtime::addRobot(const ExperimentRobot& robot) {
+  auto& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.control_mutex);
+    m.loop.addRobot(robot, m.clock());
+  }
+  if (robot.port == "emulated" && m.world) {
+    m.world->addRobot(robot);
+  }
+  if (m.io) {
+    m.connect(robot);
+  }
+}
+
+bool Runtime::removeRobot(RobotId id) {
+  auto& m = *impl_;
+  bool removed = false;
+  {
+    std::lock_guard<std::mutex> lock(m.control_mutex);
+    removed = m.loop.removeRobot(id, m.clock());
+  }
+  std::shared_ptr<comm::RobotLink> link;
+  {
+    std::lock_guard<std::mutex> lock(m.links_mutex);
+    auto it = m.links.find(id);
+    if (it != m.links.end()) {
+      link = it->second;
+      m.links.erase(it);
+    }
+  }
+  if (link) {
+    link->setSpeed(0, 0);
+    link->stop(300);
+  }
+  if (m.world) {
+    m.world->removeRobot(id);
+  }
+  std::vector<ControlEvent> events;
+  {
+    std::lock_guard<std::mutex> lock(m.control_mutex);
+    events = m.loop.takeEvents();
+  }
+  for (const auto& e : events) {
+    m.event(e.stamp, e.robot, e.kind, e.message);
+  }
+  return removed;
+}
+
+bool Runtime::setController(RobotId id, const std::string& name, const control::ParamSet& params) {
+  auto& m = *impl_;
+  std::lock_guard<std::mutex> lock(m.control_mutex);
+  return m.loop.setController(id, name, params, m.clock());
+}
+
+bool Runtime::killSimulatedRobot(RobotId id) {
+  return impl_->world && impl_->world->killRobot(id);
+}
+
+RuntimeState Runtime::state() const {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  return impl_->state;
+}
+
+double Runtime::elapsedSeconds() const {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  if (impl_->state == RuntimeState::Ready) {
+    return 0.0;
+  }
+  return toSeconds(impl_->clock());  // the run's clock: every logged stamp uses it too
+}
+
+bool Runtime::finished() const {
+  if (impl_->capture && !impl_->capture->running() && impl_->capture->framesCaptured() > 0) {
+    return true;  // the source ended (video file) or failed
+  }
+  return experiment_.duration_s > 0.0 && elapsedSeconds() >= experiment_.duration_s;
+}
+
+std::optional<WorldSnapshot> Runtime::latestSnapshot() const {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  return impl_->latest;
+}
+
+void Runtime::onSnapshot(SnapshotCallback cb) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  impl_->snapshot_callbacks.push_back(std::move(cb));
+}
+
+void Runtime::onEvent(EventCallback cb) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  impl_->event_callbacks.push_back(std::move(cb));
+}
+
+std::vector<RobotId> Runtime::robots() const {
+  std::lock_guard<std::mutex> lock(impl_->control_mutex);
+  return impl_->loop.robots();
+}
+
+nlohmann::json Runtime::metrics() const {
+  auto& m = *impl_;
+  nlohmann::json j;
+  j["experiment"] = experiment_.name;
+  j["source"] = experiment_.source == SourceKind::Simulated ? "simulated"
+                : experiment_.source == SourceKind::Camera  ? "camera"
+                                                            : "video";
+  j["duration_s"] = elapsedSeconds();
+  j["frames_captured"] = m.capture ? m.capture->framesCaptured() : 0;
+  j["dropped_frames"] = m.buffer.dropped();
+  if (m.processing) {
+    const auto ps = m.processing->stats();
+    j["frames_processed"] = ps.frames;
+    j["processing_ms_mean"] = ps.processing_ms_mean;
+    j["processing_ms_max"] = ps.processing_ms_max;
+    j["processing_error"] = m.processing->error();
+  }
+  j["control_steps"] = m.to_written.count();
+  j["safety_stops"] = safety_stops_.load();
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    j["events"] = m.events;
+  }
+  j["latency"] = {{"capture_to_processed", m.to_processed.summary()},
+                  {"capture_to_commanded", m.to_commanded.summary()},
+                  {"capture_to_written", m.to_written.summary()}};
+  if (experiment_.source == SourceKind::Simulated) {
+    j["tracking_vs_truth"] = {{"position_error_mm", m.position_error_mm.summary()},
+                              {"heading_error_deg", m.heading_error_deg.summary()}};
+  }
+  nlohmann::json links = nlohmann::json::object();
+  std::lock_guard<std::mutex> lock(m.links_mutex);
+  for (const auto& [id, l] : m.links) {
+    const auto st = l->stats();
+    links[std::to_string(id.value)] = {{"state", comm::toString(l->state())},
+                                       {"requests", st.requests},
+                                       {"replies", st.replies},
+                                       {"timeouts", st.timeouts},
+                                       {"motor_writes", st.motor_writes},
+                                       {"rtt_mean_ms", st.rtt_mean_ms},
+                                       {"rtt_p99_ms", st.rttPercentile(99)}};
+  }
+  j["links"] = links;
+  return j;
+}
+
+}  // namespace morepucks::app

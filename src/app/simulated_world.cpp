@@ -1,0 +1,129 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/app/simulated_world.hpp"
+
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "morepucks/model/error.hpp"
+
+namespace morepucks::app {
+
+SimulatedWorld::SimulatedWorld(const Experiment& experiment) : experiment_(experiment) {
+  for (const auto& r : experiment.robots) {
+    if (r.port == "emulated") {
+      addRobot(r);
+    }
+  }
+}
+
+std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
+  if (!robot.initial_pose) {
+    throw InvalidArgument(fmt::format("simulated robot {} needs an initial pose", robot.id.value));
+  }
+  comm::EmulatorConfig cfg;
+  cfg.latency_ms = experiment_.simulation.latency_ms;
+  cfg.jitter_ms = experiment_.simulation.jitter_ms;
+  cfg.seed = static_cast<std::uint32_t>(experiment_.simulation.seed * 31U + static_cast<std::uint64_t>(robot.id.value));
+  cfg.pose = *robot.initial_pose;
+  cfg.streaming_extension = true;
+  auto emulator = std::make_unique<comm::EmulatedEpuck>(cfg);
+  const std::string path = emulator->devicePath();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (robots_.count(robot.id) != 0) {
+    throw InvalidArgument(fmt::format("robot {} is already simulated", robot.id.value));
+  }
+  robots_.emplace(robot.id, std::move(emulator));
+  return path;
+}
+
+void SimulatedWorld::removeRobot(RobotId id) {
+  std::unique_ptr<comm::EmulatedEpuck> gone;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = robots_.find(id);
+    if (it == robots_.end()) {
+      return;
+    }
+    gone = std::move(it->second);
+    robots_.erase(it);
+  }
+}
+
+bool SimulatedWorld::killRobot(RobotId id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = robots_.find(id);
+  if (it == robots_.end()) {
+    return false;
+  }
+  it->second->kill();
+  return true;
+}
+
+std::string SimulatedWorld::devicePath(RobotId id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = robots_.find(id);
+  return it == robots_.end() ? std::string() : it->second->devicePath();
+}
+
+std::vector<RobotObservation> SimulatedWorld::truth() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<RobotObservation> out;
+  for (const auto& [id, emu] : robots_) {
+    out.push_back({id, emu->status().pose, {}, true, 0.0});
+  }
+  return out;
+}
+
+SimulatedCameraSource::SimulatedCameraSource(const SimulatedWorld& world, const vision::VisionConfig& config,
+                                             double noise_sigma, Clock clock, TruthSink on_truth)
+    : world_(world),
+      camera_(config),
+      noise_sigma_(noise_sigma),
+      clock_(std::move(clock)),
+      on_truth_(std::move(on_truth)) {}
+
+bool SimulatedCameraSource::read(vision::Frame& frame) {
+  if (closed_) {
+    return false;
+  }
+  const double fps = camera_.config().camera.fps;
+  const Timestamp period = fromSeconds(1.0 / fps);
+  Timestamp now = clock_();
+  if (next_ == Timestamp{0}) {
+    next_ = now;
+  }
+  if (now < next_) {
+    std::this_thread::sleep_for(next_ - now);
+  }
+  next_ += period;
+  if (clock_() > next_ + period) {
+    next_ = clock_();  // fell behind by more than a frame: do not burst
+  }
+  if (closed_) {
+    return false;
+  }
+  const auto truth = world_.truth();
+  frame.stamp = clock_();
+  std::vector<vision::MarkerPose> markers;
+  markers.reserve(truth.size());
+  for (const auto& t : truth) {
+    markers.push_back({t.id, t.pose});
+  }
+  vision::RenderEffects effects;
+  effects.noise_sigma = noise_sigma_;
+  effects.noise_seed = index_ + 1;
+  frame.image = camera_.render(markers, effects);
+  frame.index = index_++;
+  if (on_truth_) {
+    on_truth_(frame.stamp, truth);
+  }
+  return true;
+}
+
+vision::SourceInfo SimulatedCameraSource::info() const {
+  const auto& c = camera_.config().camera;
+  return {"simulated overhead camera", c.width_px, c.height_px, c.fps, -1};
+}
+
+}  // namespace morepucks::app

@@ -1,0 +1,238 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Closed-loop runs on the simulated arena: rendered camera frames, the real tracker, emulated
+// e-pucks on pseudo-terminals behind the real serial links. These take real time (seconds each).
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include "morepucks/app/replay.hpp"
+#include "morepucks/app/runtime.hpp"
+#include "morepucks/control/registry.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/geometry.hpp"
+
+#include "app_test_util.hpp"
+
+namespace morepucks::app {
+namespace {
+
+std::vector<std::vector<std::string>> csv(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::string field;
+    std::istringstream s(line);
+    while (std::getline(s, field, ',')) {
+      f.push_back(field);
+    }
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+void runFor(Runtime& rt, double seconds) {
+  const double until = rt.elapsedSeconds() + seconds;
+  while (rt.elapsedSeconds() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+double spreadAt(const std::vector<std::vector<std::string>>& truth, const std::string& t) {
+  std::vector<Vec2> p;
+  for (const auto& r : truth) {
+    if (r[0] == t) {
+      p.push_back({std::stod(r[2]), std::stod(r[3])});
+    }
+  }
+  return spread(p);
+}
+
+TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  e.duration_s = 15.0;
+  {
+    Runtime rt(e, dir.file("run"));
+    rt.start();
+    while (!rt.finished()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    rt.stop();
+    EXPECT_EQ(rt.safetyStops(), 0U) << "no safety stop fires on the shipped simulated rendezvous";
+    const auto m = rt.metrics();
+    const auto& err = m.at("tracking_vs_truth").at("position_error_mm");
+    EXPECT_GT(err.at("count").get<double>(), 1000.0);
+    EXPECT_LE(err.at("p50_ms").get<double>(), 3.0) << "median tracking error (mm)";
+    EXPECT_LE(err.at("p99_ms").get<double>(), 10.0) << "p99 tracking error (mm)";
+    EXPECT_GT(m.at("control_steps").get<double>(), 200.0);
+  }
+  // The robots gathered (ground truth).
+  const auto truth = csv(dir.file("run/truth.csv"));
+  ASSERT_FALSE(truth.empty());
+  const double before = spreadAt(truth, truth.front()[0]);
+  const double after = spreadAt(truth, truth.back()[0]);
+  EXPECT_GT(before, 0.6);
+  EXPECT_LT(after, 0.35 * before);
+  // Replaying the logged poses gives the logged commands, bit for bit, except for the final rows
+  // sent while stopping (gate "halted").
+  const Experiment recorded = loadExperiment(dir.file("run/experiment.json"));
+  replay(recorded, readPosesCsv(dir.file("run/poses.csv")), dir.file("replay.csv"));
+  const auto live = csv(dir.file("run/commands.csv"));
+  const auto again = csv(dir.file("replay.csv"));
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < live.size() && i < again.size(); ++i) {
+    if (live[i].back() == "halted") {
+      break;
+    }
+    ASSERT_EQ(live[i], again[i]) << "row " << i;
+    ++compared;
+  }
+  EXPECT_GT(compared, 1000U);
+}
+
+TEST(ClosedLoop, KillingOneEmulatedRobotStopsOnlyThatRobot) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-formation.json"));
+  e.robots.resize(4);
+  e.duration_s = 0;
+  Runtime rt(e, dir.file("run"));
+  rt.start();
+  runFor(rt, 1.5);
+  ASSERT_TRUE(rt.killSimulatedRobot(RobotId{2}));
+  const double killed_at = rt.elapsedSeconds();
+  runFor(rt, 2.5);
+  rt.stop();
+  // After the kill (and the link noticing it), robot 2's commands are gated, the others' are not.
+  std::map<std::string, std::size_t> late_gates;
+  for (const auto& r : csv(dir.file("run/commands.csv"))) {
+    if (std::stod(r[0]) > killed_at + 1.5 && r.back() != "halted") {
+      late_gates[r[3] + ":" + r.back()] += 1;
+    }
+  }
+  EXPECT_GT(late_gates["2:link_down"], 0U);
+  EXPECT_EQ(late_gates["2:none"], 0U);
+  for (const char* other : {"1", "3", "4"}) {
+    EXPECT_GT(late_gates[std::string(other) + ":none"], 10U) << other;
+    EXPECT_EQ(late_gates[std::string(other) + ":link_down"], 0U) << other;
+  }
+  bool logged = false;
+  for (const auto& r : csv(dir.file("run/events.csv"))) {
+    logged = logged || (r[1] == "2" && r[2] == "safety_stop");
+  }
+  EXPECT_TRUE(logged) << "the stop of robot 2 is in events.csv";
+}
+
+TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  ExperimentRobot fourth = e.robots[3];
+  e.robots.resize(3);
+  e.duration_s = 0;
+  Runtime rt(e, dir.file("run"));
+  EXPECT_EQ(rt.state(), RuntimeState::Ready);
+  rt.start();
+  EXPECT_EQ(rt.state(), RuntimeState::Running);
+  EXPECT_THROW(rt.start(), Error);
+  runFor(rt, 1.0);
+  rt.addRobot(fourth);
+  runFor(rt, 1.5);
+  EXPECT_TRUE(rt.removeRobot(RobotId{1}));
+  EXPECT_FALSE(rt.removeRobot(RobotId{1}));
+  const double removed_at = rt.elapsedSeconds();
+  runFor(rt, 1.0);
+  rt.pause();
+  EXPECT_EQ(rt.state(), RuntimeState::Paused);
+  const double paused_at = rt.elapsedSeconds();
+  runFor(rt, 0.5);
+  rt.resume();
+  runFor(rt, 0.5);
+  rt.stop();
+  rt.stop();  // idempotent
+  EXPECT_EQ(rt.state(), RuntimeState::Stopped);
+  bool robot4_commanded = false;
+  bool robot1_after_removal = false;
+  std::size_t paused_rows = 0;
+  std::size_t paused_halted = 0;
+  for (const auto& r : csv(dir.file("run/commands.csv"))) {
+    const double t = std::stod(r[0]);
+    robot4_commanded = robot4_commanded || (r[3] == "4" && r.back() == "none");
+    robot1_after_removal = robot1_after_removal || (r[3] == "1" && t > removed_at + 0.1);
+    if (t > paused_at + 0.1 && t < paused_at + 0.4) {
+      ++paused_rows;
+      paused_halted += r.back() == "halted" ? 1 : 0;
+    }
+  }
+  EXPECT_TRUE(robot4_commanded) << "the robot added while running was controlled";
+  EXPECT_FALSE(robot1_after_removal) << "the removed robot got no more commands";
+  EXPECT_GT(paused_rows, 0U);
+  EXPECT_EQ(paused_rows, paused_halted) << "every robot is held while paused";
+  std::string kinds;
+  for (const auto& r : csv(dir.file("run/events.csv"))) {
+    kinds += r[2] + " ";
+  }
+  EXPECT_NE(kinds.find("robot_added"), std::string::npos);
+  EXPECT_NE(kinds.find("robot_removed"), std::string::npos);
+  EXPECT_NE(kinds.find("stopped"), std::string::npos);
+}
+
+pid_t spawnRun(const std::string& out, const std::string& experiment) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string cli = morepucks::test::binaryPath("morepucks-cli");
+    ::execl(cli.c_str(), "morepucks-cli", "--log-level", "warn", "run", "--experiment", experiment.c_str(), "--out",
+            out.c_str(), "--no-progress", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+TEST(ClosedLoop, SigkillLeavesParseableLogs) {
+  morepucks::test::TempDir dir;
+  const pid_t pid = spawnRun(dir.file("k"), morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  ASSERT_GT(pid, 0);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  for (const char* file : {"poses.csv", "commands.csv"}) {
+    const auto rows = csv(dir.file(std::string("k/") + file));
+    ASSERT_GT(rows.size(), 10U) << file;
+    const std::size_t width = rows.front().size();
+    for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
+      ASSERT_EQ(rows[i].size(), width) << file << " row " << i;
+    }
+  }
+  EXPECT_GT(readPosesCsv(dir.file("k/poses.csv")).size(), 10U);
+}
+
+TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
+  morepucks::test::TempDir dir;
+  const pid_t pid = spawnRun(dir.file("i"), morepucks::test::sourcePath("config/experiments/sim-formation.json"));
+  ASSERT_GT(pid, 0);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string metrics = morepucks::test::readFile(dir.file("i/metrics.json"));
+  EXPECT_NE(metrics.find("capture_to_written"), std::string::npos);
+  const auto events = csv(dir.file("i/events.csv"));
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back()[2], "stopped");
+}
+
+}  // namespace
+}  // namespace morepucks::app

@@ -1,0 +1,198 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The control loop and its safety gate, driven by hand-made snapshots.
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "morepucks/app/control_loop.hpp"
+#include "morepucks/control/registry.hpp"
+#include "morepucks/model/error.hpp"
+
+#include "app_test_util.hpp"
+
+namespace morepucks::app_test_controllers {
+class NanAfterTwo final : public control::ControlFunction {
+ public:
+  explicit NanAfterTwo(const control::ParamSet& /*p*/) {}
+  static control::ControllerInfo describe() {
+    return {"test_app_nan",
+            "test",
+            "NaN from the third step",
+            {},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+  control::ControlOutput step(const control::ControlInput& in) override {
+    return {control::Command::velocity({in.step >= 2 ? std::nan("") : 0.05, 0.0}), {}, {}};
+  }
+};
+class Thrower final : public control::ControlFunction {
+ public:
+  explicit Thrower(const control::ParamSet& /*p*/) {}
+  static control::ControllerInfo describe() {
+    return {"test_app_throw", "test", "throws", {}, control::ViewScope::Neighbourhood, control::CommandKind::Velocity};
+  }
+  control::ControlOutput step(const control::ControlInput& /*in*/) override {
+    throw std::runtime_error("singular matrix");
+  }
+};
+}  // namespace morepucks::app_test_controllers
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::NanAfterTwo);
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::Thrower);
+
+namespace morepucks::app {
+namespace {
+
+const char* kTwoRobots = R"([
+  {"id": 1, "initial_pose": [0.5, 0.5, 0], "controller": {"name": "go_to_goal", "params": {"goal_x_m": 1.5, "goal_y_m": 0.5}}},
+  {"id": 2, "initial_pose": [1.0, 1.0, 0], "controller": {"name": "constant_wheel_speeds"}}])";
+
+WorldSnapshot snap(double t, std::uint64_t seq, std::vector<RobotObservation> robots) {
+  WorldSnapshot s;
+  s.stamp = fromSeconds(t);
+  s.sequence = seq;
+  s.robots = std::move(robots);
+  return s;
+}
+
+RobotObservation seen(int id, double x, double y, double age = 0.0) {
+  return {RobotId{id}, {x, y, 0.0}, {}, true, age};
+}
+
+const RobotCommand& commandFor(const TickResult& t, int id) {
+  for (const auto& c : t.commands) {
+    if (c.id.value == id) {
+      return c;
+    }
+  }
+  throw std::runtime_error("no command");
+}
+
+TEST(ControlLoop, TicksAtTheControlRateOnTheFramesThatArrive) {
+  ControlLoop loop(test::simExperiment(kTwoRobots, R"("control": {"rate_hz": 20})"));
+  int ticks = 0;
+  for (int k = 0; k < 300; ++k) {  // 10 s at 30 fps
+    if (loop.process(snap(k / 30.0, static_cast<std::uint64_t>(k), {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {})) {
+      ++ticks;
+    }
+  }
+  EXPECT_NEAR(ticks, 200, 1);
+}
+
+TEST(ControlLoop, PassesCommandsThroughFeedbackLinearisation) {
+  ControlLoop loop(test::simExperiment(kTwoRobots));
+  const auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  ASSERT_TRUE(t);
+  const auto& c1 = commandFor(*t, 1);
+  EXPECT_EQ(c1.gate, GateReason::None);
+  EXPECT_EQ(c1.command.kind, control::CommandKind::Velocity);
+  EXPECT_GT(c1.wheels.left_steps_s, 0.0);  // goal straight ahead: both wheels forward, equal
+  EXPECT_NEAR(c1.wheels.left_steps_s, c1.wheels.right_steps_s, 1e-9);
+  EXPECT_NEAR(commandFor(*t, 2).wheels.left_steps_s, 200.0, 1e-9);
+}
+
+TEST(ControlLoop, GateStopsInvisibleAndStaleRobotsAndResumes) {
+  ControlLoop loop(test::simExperiment(kTwoRobots, R"("safety": {"max_pose_age_s": 0.2})"));
+  auto t = loop.process(snap(0.0, 0, {seen(2, 1, 1)}), {});  // robot 1 not in the snapshot
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NotVisible);
+  EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
+  RobotObservation hidden = seen(1, 0.5, 0.5);
+  hidden.visible = false;
+  t = loop.process(snap(0.1, 1, {hidden, seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NotVisible);
+  t = loop.process(snap(0.2, 2, {seen(1, 0.5, 0.5, 0.35), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::StalePose);
+  t = loop.process(snap(0.3, 3, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
+  const auto events = loop.takeEvents();
+  ASSERT_EQ(events.size(), 3U);  // stop (not visible), stop (stale), clear
+  EXPECT_EQ(events[0].kind, "safety_stop");
+  EXPECT_NE(events[1].message.find("stale_pose (pose 350 ms old)"), std::string::npos) << events[1].message;
+  EXPECT_EQ(events[2].kind, "safety_clear");
+}
+
+TEST(ControlLoop, GateStopsRobotsWhoseLinkIsDownOrDegraded) {
+  ControlLoop loop(test::simExperiment(kTwoRobots));
+  auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}),
+                        {{RobotId{1}, LinkHealth::Down}, {RobotId{2}, LinkHealth::Ready}});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::LinkDown);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
+  t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {{RobotId{1}, LinkHealth::Degraded}});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::LinkDown);
+  ControlLoop lenient(test::simExperiment(kTwoRobots, R"("safety": {"stop_on_degraded_link": false})"));
+  t = lenient.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {{RobotId{1}, LinkHealth::Degraded}});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
+}
+
+TEST(ControlLoop, LeavingTheArenaMarginLatches) {
+  ControlLoop loop(test::simExperiment(kTwoRobots, R"("safety": {"arena_margin_m": 0.05})"));
+  auto t = loop.process(snap(0.0, 0, {seen(1, 0.03, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::OutsideArena);
+  t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::OutsideArena) << "stays stopped until an operator acts";
+  const auto& registry = control::ControllerRegistry::instance();
+  EXPECT_TRUE(loop.setController(RobotId{1}, "stop", registry.resolve("stop", {}), fromSeconds(0.15)));
+  t = loop.process(snap(0.2, 2, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
+}
+
+TEST(ControlLoop, NonFiniteCommandAndExceptionsStopOnlyThatRobot) {
+  ControlLoop loop(test::simExperiment(R"([
+    {"id": 1, "initial_pose": [0.5, 0.5, 0], "controller": {"name": "test_app_nan"}},
+    {"id": 2, "initial_pose": [1.0, 1.0, 0], "controller": {"name": "test_app_throw"}},
+    {"id": 3, "initial_pose": [1.5, 1.0, 0], "controller": {"name": "constant_wheel_speeds"}}])"));
+  std::optional<TickResult> t;
+  for (int k = 0; k < 4; ++k) {
+    t = loop.process(snap(0.05 * k, static_cast<std::uint64_t>(k), {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1)}),
+                     {});
+  }
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NonFinite);
+  EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::ControllerError);
+  EXPECT_EQ(commandFor(*t, 3).gate, GateReason::None);
+  EXPECT_NEAR(commandFor(*t, 3).wheels.right_steps_s, 200.0, 1e-9);
+  bool saw_throw_message = false;
+  for (const auto& e : loop.takeEvents()) {
+    saw_throw_message = saw_throw_message || e.message.find("singular matrix") != std::string::npos;
+  }
+  EXPECT_TRUE(saw_throw_message);
+}
+
+TEST(ControlLoop, AddAndRemoveRobotsWhileRunning) {
+  auto e = test::simExperiment(kTwoRobots);
+  ControlLoop loop(e);
+  ExperimentRobot third = e.robots[1];
+  third.id = RobotId{3};
+  loop.addRobot(third, fromSeconds(1.0));
+  EXPECT_THROW(loop.addRobot(third, fromSeconds(1.0)), InvalidArgument);
+  auto t = loop.process(snap(1.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1)}), {});
+  EXPECT_EQ(t->commands.size(), 3U);
+  EXPECT_TRUE(loop.removeRobot(RobotId{1}, fromSeconds(1.05)));
+  EXPECT_FALSE(loop.removeRobot(RobotId{1}, fromSeconds(1.05)));
+  t = loop.process(snap(1.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1)}), {});
+  ASSERT_EQ(t->commands.size(), 2U);
+  EXPECT_EQ(t->commands[0].id, RobotId{2});
+  const auto events = loop.takeEvents();
+  ASSERT_EQ(events.size(), 2U);
+  EXPECT_EQ(events[0].kind, "robot_added");
+  EXPECT_EQ(events[1].kind, "robot_removed");
+}
+
+TEST(ControlLoop, HaltHoldsEveryRobot) {
+  ControlLoop loop(test::simExperiment(kTwoRobots));
+  loop.haltAll(true);
+  auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  for (const auto& c : t->commands) {
+    EXPECT_EQ(c.gate, GateReason::Halted);
+    EXPECT_EQ(c.wheels.left_steps_s, 0.0);
+    EXPECT_EQ(c.wheels.right_steps_s, 0.0);
+  }
+  loop.haltAll(false);
+  t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
+}
+
+}  // namespace
+}  // namespace morepucks::app

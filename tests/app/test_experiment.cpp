@@ -1,0 +1,78 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include <gtest/gtest.h>
+
+#include "morepucks/model/error.hpp"
+
+#include "app_test_util.hpp"
+
+namespace morepucks::app {
+namespace {
+
+TEST(Experiment, ShippedExperimentsLoad) {
+  for (const char* name : {"sim-rendezvous", "sim-formation", "real-arena-template"}) {
+    const Experiment e =
+        loadExperiment(morepucks::test::sourcePath(std::string("config/experiments/") + name + ".json"));
+    EXPECT_FALSE(e.robots.empty()) << name;
+    EXPECT_EQ(e.vision.robots.size(), 8U) << name;
+    EXPECT_TRUE(e.document.at("vision").is_object()) << "the vision config is recorded inline";
+  }
+  const Experiment sim = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  EXPECT_EQ(sim.source, SourceKind::Simulated);
+  EXPECT_EQ(sim.robots.size(), 8U);
+  EXPECT_EQ(sim.robots[0].port, "emulated");
+  const Experiment real = loadExperiment(morepucks::test::sourcePath("config/experiments/real-arena-template.json"));
+  EXPECT_EQ(real.source, SourceKind::Camera);
+  EXPECT_EQ(real.robots[2].port, "/dev/rfcomm2");
+  EXPECT_EQ(real.camera.auto_white_balance, std::optional<bool>(false));
+}
+
+struct Bad {
+  const char* robots;
+  const char* extra;
+  const char* message;
+};
+
+class BadExperiment : public ::testing::TestWithParam<Bad> {};
+
+TEST_P(BadExperiment, NamesTheFieldAndTheExpectation) {
+  MOREPUCKS_EXPECT_THROW_WITH(test::simExperiment(GetParam().robots, GetParam().extra), ConfigError,
+                              GetParam().message);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadExperiment,
+    ::testing::Values(
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("duratoin_s": 5)",
+            "test.json: /duratoin_s: unknown field"},
+        Bad{R"([{"id": 42, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", "",
+            "/robots/0/id: robot 42 has no marker colour"},
+        Bad{R"([{"id": 1, "controller": {"name": "stop"}}])", "",
+            "/robots/0: simulated robots need an \"initial_pose\""},
+        Bad{R"([{"id": 1, "initial_pose": [5, 1, 0], "controller": {"name": "stop"}}])", "",
+            "/robots/0/initial_pose: initial pose lies outside the arena"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "nope"}}])", "",
+            "/robots/0/controller/name: expected the name of a registered controller"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "go_to_goal", "params": {"gain_1_s": -2}}}])",
+            "", "/robots/0/controller/params/gain_1_s"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}},
+               {"id": 1, "initial_pose": [0.5, 1, 0], "controller": {"name": "stop"}}])",
+            "", "/robots/1/id: robot id 1 is used twice"},
+        Bad{R"([])", "", "/robots: expected an array of at least 1 elements"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("control": {"rate_hz": 0})",
+            "/control/rate_hz: expected a number in"}));
+
+TEST(Experiment, EmulatedPortsNeedTheSimulatedSource) {
+  const std::string text = R"({"source": {"type": "camera"}, "vision": ")" +
+                           morepucks::test::sourcePath("config/arenas/sim-arena-640.json") +
+                           R"(", "robots": [{"id": 1, "port": "emulated", "controller": {"name": "stop"}}]})";
+  MOREPUCKS_EXPECT_THROW_WITH(parseExperiment(text, "x.json", ""), ConfigError,
+                              "/robots/0/port: \"emulated\" robots need the simulated source");
+  const std::string no_port = R"({"source": {"type": "camera"}, "vision": ")" +
+                              morepucks::test::sourcePath("config/arenas/sim-arena-640.json") +
+                              R"(", "robots": [{"id": 1, "controller": {"name": "stop"}}]})";
+  MOREPUCKS_EXPECT_THROW_WITH(parseExperiment(no_port, "x.json", ""), ConfigError, "serial port is required");
+  MOREPUCKS_EXPECT_THROW_WITH(loadExperiment("/no/such/experiment.json"), ConfigError, "/no/such/experiment.json");
+}
+
+}  // namespace
+}  // namespace morepucks::app
