@@ -5,7 +5,9 @@
 //    motor commands from a control thread at 50 Hz per robot (coalesced by the link);
 //  - blocking baseline in the same run: one thread serving the robots one at a time, each cycle
 //    "D + N + Q" then a blocking read of the 20 reply bytes.
-// Usage: bench_comm [seconds_per_case=3] [latency_ms=30] [max_robots=16]
+//  - streaming: the same with the MORE-pucks extension (robot pushes step-counter frames at most
+//    every 20 ms; the "polls" column then counts stream frames).
+// Usage: bench_comm [seconds_per_case=3] [latency_ms=30] [max_robots=16] [streaming=1]
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
@@ -69,13 +71,14 @@ struct LatencyProbe {
   }
 };
 
-Result runAsync(int n, double seconds, double latency_ms) {
+Result runAsync(int n, double seconds, double latency_ms, bool streaming = false) {
   std::vector<std::unique_ptr<LatencyProbe>> probes;  // outlives the emulators that call it
   std::vector<std::unique_ptr<EmulatedEpuck>> emus;
   for (int i = 0; i < n; ++i) {
     EmulatorConfig c;
     c.latency_ms = latency_ms;
     c.seed = static_cast<std::uint32_t>(i + 1);
+    c.streaming_extension = streaming;
     emus.push_back(std::make_unique<EmulatedEpuck>(c));
     probes.push_back(std::make_unique<LatencyProbe>());
     LatencyProbe* p = probes.back().get();
@@ -88,7 +91,7 @@ Result runAsync(int n, double seconds, double latency_ms) {
     cfg.name = "bench" + std::to_string(i);
     cfg.reply_timeout_ms = 500;
     cfg.drain_ms = 100;
-    cfg.use_streaming = false;  // stock firmware: request/response
+    cfg.use_streaming = streaming;  // false: stock firmware, request/response
     links.push_back(RobotLink::create(io, serialPortFactory(emus[i]->devicePath()), cfg));
     links.back()->start();
   }
@@ -132,7 +135,8 @@ Result runAsync(int n, double seconds, double latency_ms) {
   r.poll_hz_min = r.motor_hz_min = 1e9;
   for (int i = 0; i < n; ++i) {
     const LinkStats s = links[i]->stats();
-    const double hz = static_cast<double>(s.replies - s0[i].replies) / dt;
+    const double hz = streaming ? static_cast<double>(s.stream_frames - s0[i].stream_frames) / dt
+                                : static_cast<double>(s.replies - s0[i].replies) / dt;
     std::uint64_t applied;
     {
       std::lock_guard<std::mutex> l(probes[i]->m);
@@ -232,6 +236,7 @@ int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 3.0;
   const double latency_ms = argc > 2 ? std::atof(argv[2]) : 30.0;
   const int max_robots = argc > 3 ? std::atoi(argv[3]) : 16;
+  const bool with_streaming = argc > 4 ? std::atoi(argv[4]) != 0 : true;
   log::setLevel("warn");
   const double ideal_rtt_ms = 2 * latency_ms + (8 + 20) * 10.0 / 115.2;
   std::printf(
@@ -252,6 +257,14 @@ int main(int argc, char** argv) {
     std::printf("| %d | blocking baseline | %.1f / %.1f | %.1f / %.1f | %.1f / %.1f | n/a | %.0f | %llu |\n", n,
                 b.poll_hz_per_robot, b.poll_hz_min, b.motor_hz_per_robot, b.motor_hz_min, b.rtt_p50_ms, b.rtt_p99_ms,
                 b.poll_hz_per_robot * n, static_cast<unsigned long long>(b.timeouts));
+    if (with_streaming) {
+      const Result c = runAsync(n, seconds, latency_ms, true);
+      std::printf(
+          "| %d | streaming extension | %.1f / %.1f (frames) | %.1f / %.1f | %.1f / %.1f (heartbeat) | %.1f / %.1f | "
+          "%.0f | %llu |\n",
+          n, c.poll_hz_per_robot, c.poll_hz_min, c.motor_hz_per_robot, c.motor_hz_min, c.rtt_p50_ms, c.rtt_p99_ms,
+          c.cmd_p50_ms, c.cmd_p99_ms, c.poll_hz_per_robot * n, static_cast<unsigned long long>(c.timeouts));
+    }
     std::printf("| %d | ratio async/blocking | %.2fx | %.2fx | | | | |\n", n, a.poll_hz_per_robot / b.poll_hz_per_robot,
                 a.motor_hz_per_robot / b.motor_hz_per_robot);
     std::fflush(stdout);
