@@ -117,25 +117,38 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
                                  int max_blobs) {
   std::vector<ColorBlob> blobs;
   if (samples.empty()) return blobs;
+  // Counts per cell of about a marker's size. Only the cells that hold samples are visited, so the
+  // cost is proportional to the number of matched samples, not to the frame size (this keeps the
+  // whole identification stage flat in the number of robots).
   const double cell = std::max(2.0, cell_px);
-  const int gw = static_cast<int>(std::ceil(frame.width / cell)) + 1;
-  const int gh = static_cast<int>(std::ceil(frame.height / cell)) + 1;
-  std::vector<int> grid(static_cast<std::size_t>(gw) * gh, 0);
+  const int gw = static_cast<int>(std::ceil(frame.width / cell)) + 2;
+  const int gh = static_cast<int>(std::ceil(frame.height / cell)) + 2;
+  thread_local std::vector<int> grid;
+  if (grid.size() < static_cast<std::size_t>(gw) * gh) grid.assign(static_cast<std::size_t>(gw) * gh, 0);
+  auto cellOf = [&](const cv::Point& p) {
+    const int cx = std::clamp(static_cast<int>(p.x / cell), 0, gw - 2);
+    const int cy = std::clamp(static_cast<int>(p.y / cell), 0, gh - 2);
+    return std::pair<int, int>{cx, cy};
+  };
+  auto at = [&](int x, int y) -> int& { return grid[static_cast<std::size_t>(y) * gw + x]; };
   for (const auto& p : samples) {
-    const int cx = std::clamp(static_cast<int>(p.x / cell), 0, gw - 1);
-    const int cy = std::clamp(static_cast<int>(p.y / cell), 0, gh - 1);
-    ++grid[static_cast<std::size_t>(cy) * gw + cx];
+    const auto [cx, cy] = cellOf(p);
+    ++at(cx, cy);
   }
   for (int k = 0; k < max_blobs; ++k) {
-    // Densest 2x2 block of cells (a marker can straddle cell borders).
+    // Densest 2x2 block of cells (a marker can straddle cell borders) among blocks holding samples.
     int best = 0, bx = -1, by = -1;
-    for (int y = 0; y + 1 < gh; ++y) {
-      for (int x = 0; x + 1 < gw; ++x) {
-        const int s = grid[y * gw + x] + grid[y * gw + x + 1] + grid[(y + 1) * gw + x] + grid[(y + 1) * gw + x + 1];
-        if (s > best) {
-          best = s;
-          bx = x;
-          by = y;
+    for (const auto& p : samples) {
+      const auto [cx, cy] = cellOf(p);
+      if (at(cx, cy) == 0) continue;
+      for (int y = std::max(0, cy - 1); y <= cy; ++y) {
+        for (int x = std::max(0, cx - 1); x <= cx; ++x) {
+          const int s = at(x, y) + at(x + 1, y) + at(x, y + 1) + at(x + 1, y + 1);
+          if (s > best) {
+            best = s;
+            bx = x;
+            by = y;
+          }
         }
       }
     }
@@ -143,14 +156,18 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
     const ColorBlob blob = meanShiftBlob(samples, cv::Point2d((bx + 1) * cell, (by + 1) * cell), 0.75 * cell);
     if (blob.count >= min_count) blobs.push_back(blob);
     // Suppress the cells around this candidate before looking for the next one.
-    const int cx = static_cast<int>(blob.count > 0 ? blob.center_px.x / cell : bx + 1);
-    const int cy = static_cast<int>(blob.count > 0 ? blob.center_px.y / cell : by + 1);
+    const int cx = blob.count > 0 ? static_cast<int>(blob.center_px.x / cell) : bx + 1;
+    const int cy = blob.count > 0 ? static_cast<int>(blob.center_px.y / cell) : by + 1;
     for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y) {
-      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) grid[y * gw + x] = 0;
+      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) at(x, y) = 0;
     }
     for (int y = by; y <= by + 1; ++y) {
-      for (int x = bx; x <= bx + 1; ++x) grid[y * gw + x] = 0;
+      for (int x = bx; x <= bx + 1; ++x) at(x, y) = 0;
     }
+  }
+  for (const auto& p : samples) {  // leave the grid zeroed for the next call
+    const auto [cx, cy] = cellOf(p);
+    at(cx, cy) = 0;
   }
   std::sort(blobs.begin(), blobs.end(), [](const ColorBlob& a, const ColorBlob& b) { return a.count > b.count; });
   return blobs;

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -14,6 +15,15 @@
 namespace morepucks::vision::test {
 
 namespace {
+#if defined(__SANITIZE_THREAD__)
+// OpenCV's TBB worker pool is not instrumented, so ThreadSanitizer reports its internal hand-offs
+// as races. Under TSan, OpenCV runs single-threaded; our own threads (runners) stay as they are.
+const bool kOpenCvSingleThreaded = [] {
+  cv::setNumThreads(0);
+  return true;
+}();
+#endif
+
 struct Palette {
   const char* name;
   double r, g, b;
