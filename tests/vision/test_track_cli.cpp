@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `morepucks-cli track` end to end, including the bad inputs of issue 3.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -7,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "morepucks/vision/calibration.hpp"
 #include "morepucks/vision/mock_camera.hpp"
 
 #include "support/test_support.hpp"
@@ -156,6 +158,32 @@ TEST(TrackCli, MissingArgumentsAreUsageErrors) {
   const auto r = mt::runCommand(cli() + " track --video x.mp4");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("--config"), std::string::npos) << r.output;
+}
+
+TEST(CalibrateCli, SamplesAColourAndWarnsAboutConfusableOnes) {
+  // Robot 4 (yellow) of arena640-8 is at (1.3075, 0.5664) m, heading -0.185 rad in frame 0 (ground
+  // truth); sample the marker colour 22 mm behind the barycentre, beyond the triangle's base.
+  const auto cfg = loadVisionConfig(mt::dataPath("arena640-8.json"));
+  const Calibration cal(cfg);
+  const double th = -0.1848;
+  const Vec2 px = cal.toImage({1.3075 - 0.022 * std::cos(th), 0.5664 - 0.022 * std::sin(th)}, 0.0);
+  const auto r = mt::runCommand(cli() + " calibrate --video '" + mt::dataPath("arena640-8.mp4") + "' --frame 0 --at " +
+                                std::to_string(px.x) + "," + std::to_string(px.y) + " --radius 1.5 --config '" +
+                                mt::dataPath("arena640-8.json") + "' --id 4");
+  const auto brace = r.output.find('{');
+  ASSERT_NE(brace, std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(r.output.substr(brace, r.output.find('\n', brace) - brace));
+  EXPECT_GT(j.at("mean")[0].get<double>(), 180.0);  // yellow: strong R and G, weak B
+  EXPECT_GT(j.at("mean")[1].get<double>(), 160.0);
+  EXPECT_LT(j.at("mean")[2].get<double>(), 90.0);
+  EXPECT_EQ(r.exit_code, 4) << "the yellow/orange models of this config overlap: " << r.output;
+  EXPECT_NE(r.output.find("warning: robots 4 (epuck-yellow) and 7 (epuck-orange)"), std::string::npos) << r.output;
+
+  const auto ok = mt::runCommand(cli() + " calibrate --config '" + mt::dataPath("arena1280-8-occlusion.json") + "'");
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("8 colours are distinguishable"), std::string::npos) << ok.output;
+  const auto bad = mt::runCommand(cli() + " calibrate --at 10,10");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
 }
 
 }  // namespace
