@@ -9,6 +9,11 @@ add_library(morepucks::comm ALIAS morepucks_comm)
 target_link_libraries(morepucks_comm
   PUBLIC morepucks::model morepucks::log morepucks::sim Boost::headers Threads::Threads
   PRIVATE morepucks::settings util)
+# GCC 12 warns (-Wtsan) that Boost.Asio's atomic_thread_fence is invisible to ThreadSanitizer; the
+# headers are included by every user of the comm API, so the suppression is PUBLIC.
+if(MOREPUCKS_ENABLE_TSAN AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(morepucks_comm PUBLIC -Wno-tsan)
+endif()
 
 # libFuzzer target for the reply parser (clang only): -DMOREPUCKS_BUILD_FUZZERS=ON
 option(MOREPUCKS_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)

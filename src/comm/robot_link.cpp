@@ -93,6 +93,9 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   bool started_ = false;
   StateCallback state_cb_;
   SensorCallback sensor_cb_;
+  // Held while a callback runs, so that ~RobotLink can clear the callbacks and be sure none is
+  // still running afterwards (recursive: a callback may destroy the link on the io thread).
+  std::recursive_mutex cb_m_;
 
   // ---- io-thread state ----
   IoThread& io_;
@@ -134,8 +137,33 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     }
     cv_.notify_all();
     log::logger()->debug("link {}: {}", cfg_.name, toString(s));
+    if (cb) invokeStateCallback(s);
+  }
+  void invokeStateCallback(LinkState s) {
+    std::lock_guard<std::recursive_mutex> cl(cb_m_);
+    StateCallback cb;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      cb = state_cb_;  // may have been cleared by ~RobotLink meanwhile
+    }
     if (cb) cb(s);
   }
+  void invokeSensorCallback(const SensorSnapshot& snap) {
+    std::lock_guard<std::recursive_mutex> cl(cb_m_);
+    SensorCallback cb;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      cb = sensor_cb_;
+    }
+    if (cb) cb(snap);
+  }
+  void clearCallbacks() {
+    std::lock_guard<std::recursive_mutex> cl(cb_m_);
+    std::lock_guard<std::mutex> lock(m_);
+    state_cb_ = nullptr;
+    sensor_cb_ = nullptr;
+  }
+
   void setError(const std::string& msg) {
     std::lock_guard<std::mutex> lock(m_);
     last_error_ = msg;
@@ -595,7 +623,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       copy = s;
       cb = sensor_cb_;
     }
-    if (cb) cb(copy);
+    if (cb) invokeSensorCallback(copy);
   }
 
   void finishQuery(std::optional<std::string> reply) {
@@ -796,6 +824,7 @@ std::shared_ptr<RobotLink> RobotLink::create(IoThread& io, PortFactory factory, 
 }
 
 RobotLink::~RobotLink() {
+  impl_->clearCallbacks();  // what they capture may be going away with the link's owner
   if (impl_->io_.onIoThread()) {
     impl_->io_.post([impl = impl_] { impl->requestStop(0); });
   } else {

@@ -210,8 +210,7 @@ TEST(RobotLinkMock, MissingPortIsReportedAndRetried) {
   robot.fail_open = true;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3; }));
-  EXPECT_EQ(link->state(), LinkState::disconnected);
+  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3 && link->state() == LinkState::disconnected; }));
   EXPECT_NE(link->lastError().find("No such file"), std::string::npos);
   EXPECT_GE(link->stats().connect_failures, 3U);
   // The port appears: the link connects on its own.

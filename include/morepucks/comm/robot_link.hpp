@@ -94,7 +94,8 @@ class RobotLink {
   using StateCallback = std::function<void(LinkState)>;
   using SensorCallback = std::function<void(const SensorSnapshot&)>;
 
-  /// Creates the link (not started). Use std::make_shared. @throws InvalidArgument for bad config.
+  /// Creates the link (not started). The IoThread must outlive the link.
+  /// @throws InvalidArgument for a bad config or an empty factory.
   static std::shared_ptr<RobotLink> create(IoThread& io, PortFactory factory, LinkConfig config = {});
   ~RobotLink();
   RobotLink(const RobotLink&) = delete;
@@ -127,7 +128,8 @@ class RobotLink {
   std::string lastError() const;
   const LinkConfig& config() const { return config_; }
 
-  /// Callbacks run on the io thread; they must be quick and must not call stop().
+  /// Callbacks run on the io thread; they must be quick and must not call stop(). The destructor
+  /// clears them first and waits for a running one to return, so none runs after ~RobotLink.
   void onStateChange(StateCallback cb);
   void onSensors(SensorCallback cb);
 
