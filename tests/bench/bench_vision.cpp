@@ -6,6 +6,7 @@
 //   InRangeContours/<width>/<robots>  baseline (a): cv::inRange per colour + findContours + moments
 //   Aruco/<width>/<markers>           baseline (b): cv::aruco::detectMarkers on as many 4x4 markers
 //   SumFloor/<width>                  baseline (c): one cv::sum over the frame
+//   BuildLut/<robots>                 rebuilding the colour lookup table
 // Results and ratios: docs/benchmarks.md, section "Vision".
 #include <cmath>
 #include <map>
@@ -206,6 +207,14 @@ void BM_Aruco(benchmark::State& state) {
   state.counters["marker_px"] = px;
 }
 
+void BM_BuildLut(benchmark::State& state) {
+  const Scene& s = scene(640, static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    const ColorClassifier classifier(s.config.robots, s.config.tracking);
+    benchmark::DoNotOptimize(&classifier);
+  }
+}
+
 void BM_SumFloor(benchmark::State& state) {
   oneCore();
   const Scene& s = scene(static_cast<int>(state.range(0)), 8);
@@ -226,6 +235,7 @@ BENCHMARK(BM_TrackWarm)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FilterOnly)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_InRangeContours)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aruco)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BuildLut)->Arg(2)->Arg(12)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SumFloor)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 
 }  // namespace
