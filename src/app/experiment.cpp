@@ -42,6 +42,10 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
   if (robot.port.empty()) {
     r.failWith("a serial port is required (\"port\": \"/dev/rfcomm0\", say)");
   }
+  if (robot.port == "none" && e.source == SourceKind::Simulated) {
+    r.at("port").failWith(
+        "simulated robots are \"emulated\"; \"none\" (no robot link) is for camera and video sources");
+  }
   if (robot.port == "emulated" && e.source != SourceKind::Simulated) {
     r.at("port").failWith("\"emulated\" robots need the simulated source");
   }

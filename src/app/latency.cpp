@@ -39,7 +39,7 @@ double LatencyStats::percentile(double p) const {
   return s[lo] + (s[hi] - s[lo]) * (rank - static_cast<double>(lo));
 }
 
-nlohmann::json LatencyStats::summary() const {
+nlohmann::json LatencyStats::summary(const std::string& unit) const {
   std::vector<double> s;
   std::size_t total = 0;
   {
@@ -47,7 +47,8 @@ nlohmann::json LatencyStats::summary() const {
     s = samples_;
     total = total_;
   }
-  nlohmann::json j = {{"count", total}, {"mean_ms", 0.0}, {"p50_ms", 0.0}, {"p99_ms", 0.0}, {"max_ms", 0.0}};
+  nlohmann::json j = {
+      {"count", total}, {"mean_" + unit, 0.0}, {"p50_" + unit, 0.0}, {"p99_" + unit, 0.0}, {"max_" + unit, 0.0}};
   if (s.empty()) {
     return j;
   }
@@ -58,10 +59,10 @@ nlohmann::json LatencyStats::summary() const {
     const auto hi = std::min(lo + 1, s.size() - 1);
     return s[lo] + (s[hi] - s[lo]) * (rank - static_cast<double>(lo));
   };
-  j["mean_ms"] = std::accumulate(s.begin(), s.end(), 0.0) / static_cast<double>(s.size());
-  j["p50_ms"] = pct(50);
-  j["p99_ms"] = pct(99);
-  j["max_ms"] = s.back();
+  j["mean_" + unit] = std::accumulate(s.begin(), s.end(), 0.0) / static_cast<double>(s.size());
+  j["p50_" + unit] = pct(50);
+  j["p99_" + unit] = pct(99);
+  j["max_" + unit] = s.back();
   return j;
 }
 

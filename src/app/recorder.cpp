@@ -71,6 +71,9 @@ void Recorder::event(Timestamp stamp, RobotId robot, const std::string& kind, co
 
 void Recorder::frame(const cv::Mat& bgr, double fps) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (video_closed_) {
+    return;
+  }
   if (!video_.isOpened()) {
     const std::string path = (std::filesystem::path(dir_) / "video.avi").string();
     if (!video_.open(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, bgr.size(), true)) {
@@ -78,6 +81,14 @@ void Recorder::frame(const cv::Mat& bgr, double fps) {
     }
   }
   video_.write(bgr);
+}
+
+void Recorder::closeVideo() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  video_closed_ = true;
+  if (video_.isOpened()) {
+    video_.release();
+  }
 }
 
 void Recorder::flush() {

@@ -154,6 +154,9 @@ struct Runtime::Impl {
   }
 
   void connect(const ExperimentRobot& r) {
+    if (r.port == "none") {
+      return;  // dry run: commands are computed and logged, never sent
+    }
     std::string port = r.port;
     if (port == "emulated") {
       port = world->devicePath(r.id);
@@ -444,6 +447,7 @@ void Runtime::stop() {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     m.state = RuntimeState::Stopped;
   }
+  m.recorder.closeVideo();
   m.recorder.flush();
   log::writeFileAtomically((std::filesystem::path(out_dir_) / "metrics.json").string(), metrics().dump(2) + "\n");
 }
@@ -573,8 +577,8 @@ nlohmann::json Runtime::metrics() const {
                   {"capture_to_commanded", m.to_commanded.summary()},
                   {"capture_to_written", m.to_written.summary()}};
   if (experiment_.source == SourceKind::Simulated) {
-    j["tracking_vs_truth"] = {{"position_error_mm", m.position_error_mm.summary()},
-                              {"heading_error_deg", m.heading_error_deg.summary()}};
+    j["tracking_vs_truth"] = {{"position_error", m.position_error_mm.summary("mm")},
+                              {"heading_error", m.heading_error_deg.summary("deg")}};
   }
   nlohmann::json links = nlohmann::json::object();
   std::lock_guard<std::mutex> lock(m.links_mutex);

@@ -72,8 +72,8 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
                     m["latency"]["capture_to_written"].value("p99_ms", 0.0));
          if (m.contains("tracking_vs_truth")) {
            fmt::print("tracking vs truth: median {:.2f} mm, p99 {:.2f} mm\n",
-                      m["tracking_vs_truth"]["position_error_mm"].value("p50_ms", 0.0),
-                      m["tracking_vs_truth"]["position_error_mm"].value("p99_ms", 0.0));
+                      m["tracking_vs_truth"]["position_error"].value("p50_mm", 0.0),
+                      m["tracking_vs_truth"]["position_error"].value("p99_mm", 0.0));
          }
          fmt::print("logs: {}/ (poses.csv, commands.csv, events.csv, metrics.json, log.txt)\n", out);
          return interrupted ? 130 : 0;

@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -11,6 +12,7 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <opencv2/videoio.hpp>
 #include <sys/wait.h>
 
 #include "morepucks/app/replay.hpp"
@@ -71,14 +73,30 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
     rt.stop();
     EXPECT_EQ(rt.safetyStops(), 0U) << "no safety stop fires on the shipped simulated rendezvous";
     const auto m = rt.metrics();
-    const auto& err = m.at("tracking_vs_truth").at("position_error_mm");
+    const auto& err = m.at("tracking_vs_truth").at("position_error");
     EXPECT_GT(err.at("count").get<double>(), 1000.0);
-    EXPECT_LE(err.at("p50_ms").get<double>(), 3.0) << "median tracking error (mm)";
-    EXPECT_LE(err.at("p99_ms").get<double>(), 10.0) << "p99 tracking error (mm)";
+    EXPECT_LE(err.at("p50_mm").get<double>(), 3.0) << "median tracking error";
+    EXPECT_LE(err.at("p99_mm").get<double>(), 10.0) << "p99 tracking error";
     EXPECT_GT(m.at("control_steps").get<double>(), 200.0);
   }
-  // The robots gathered (ground truth).
+  // The recorded files agree too: poses.csv against truth.csv, frame by frame.
   const auto truth = csv(dir.file("run/truth.csv"));
+  std::map<std::string, Vec2> truth_at;
+  for (const auto& r : truth) {
+    truth_at[r[0] + "/" + r[1]] = {std::stod(r[2]), std::stod(r[3])};
+  }
+  std::vector<double> errors_mm;
+  for (const auto& r : csv(dir.file("run/poses.csv"))) {
+    const auto it = truth_at.find(r[1] + "/" + r[2]);
+    if (it != truth_at.end() && r[9] == "1") {
+      errors_mm.push_back(distance({std::stod(r[3]), std::stod(r[4])}, it->second) * 1000.0);
+    }
+  }
+  ASSERT_GT(errors_mm.size(), 1000U);
+  std::sort(errors_mm.begin(), errors_mm.end());
+  EXPECT_LE(errors_mm[errors_mm.size() / 2], 3.0) << "median, mm";
+  EXPECT_LE(errors_mm[errors_mm.size() * 99 / 100], 10.0) << "p99, mm";
+  // The robots gathered (ground truth).
   ASSERT_FALSE(truth.empty());
   const double before = spreadAt(truth, truth.front()[0]);
   const double after = spreadAt(truth, truth.back()[0]);
@@ -232,6 +250,46 @@ TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
   const auto events = csv(dir.file("i/events.csv"));
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back()[2], "stopped");
+}
+
+}  // namespace
+}  // namespace morepucks::app
+
+namespace morepucks::app {
+namespace {
+
+TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
+  morepucks::test::TempDir dir;
+  const std::string text = R"({"name": "video-dry-run", "source": {"type": "video", "path": ")" +
+                           morepucks::test::dataPath("arena640-8.mp4") + R"(", "pacing": "fast"},
+      "vision": ")" + morepucks::test::dataPath("arena640-8.json") +
+                           R"(", "duration_s": 0,
+      "record": {"video": true, "video_overlay": true},
+      "robots": [{"id": 1, "port": "none", "controller": {"name": "consensus_rendezvous"}},
+                 {"id": 2, "port": "none", "controller": {"name": "consensus_rendezvous"}}]})";
+  const Experiment e = parseExperiment(text, "video.json", "");
+  Runtime rt(e, dir.file("run"));
+  rt.start();
+  for (int i = 0; i < 600 && !rt.finished(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(rt.finished()) << "the video ended";
+  rt.stop();
+  const auto poses = readPosesCsv(dir.file("run/poses.csv"));
+  EXPECT_GT(poses.size(), 100U);
+  std::size_t visible = 0;
+  for (const auto& s : poses) {
+    for (const auto& r : s.robots) {
+      visible += r.visible ? 1 : 0;
+    }
+  }
+  EXPECT_GT(visible, poses.size() * 7);  // 8 robots, nearly all seen
+  const auto commands = csv(dir.file("run/commands.csv"));
+  ASSERT_FALSE(commands.empty());
+  EXPECT_EQ(commands.front().back(), "none") << "robots without a link are not gated";
+  cv::VideoCapture video(dir.file("run/video.avi"));
+  ASSERT_TRUE(video.isOpened());
+  EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 100.0);
 }
 
 }  // namespace

@@ -41,7 +41,7 @@ struct SimulationSetup {
 struct ExperimentRobot {
   RobotId id;
   std::string name;
-  std::string port;  ///< serial device, or "emulated" (simulated source only)
+  std::string port;  ///< serial device; "emulated" (simulated source); "none": no link, commands only logged
   std::string controller;
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts

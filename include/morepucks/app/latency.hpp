@@ -3,21 +3,22 @@
 
 #include <cstddef>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace morepucks::app {
 
-/// Collects latency samples (milliseconds) and summarises them. Thread-safe. Keeps at most
+/// Collects samples (latencies in ms, errors in mm or degrees) and summarises them. Thread-safe. Keeps at most
 /// `capacity` samples (the most recent ones).
 class LatencyStats {
  public:
   explicit LatencyStats(std::size_t capacity = 1 << 20) : capacity_(capacity) {}
   void add(double ms);
   std::size_t count() const;
-  /// {count, mean_ms, p50_ms, p99_ms, max_ms}; zeros when empty.
-  nlohmann::json summary() const;
+  /// {count, mean_<unit>, p50_<unit>, p99_<unit>, max_<unit>}; zeros when empty.
+  nlohmann::json summary(const std::string& unit = "ms") const;
   double percentile(double p) const;
 
  private:

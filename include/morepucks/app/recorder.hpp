@@ -40,6 +40,8 @@ class Recorder {
   /// Opens video.avi at the first frame. @throws IoError
   void frame(const cv::Mat& bgr, double fps);
   void flush();
+  /// Finishes video.avi (further frames are dropped).
+  void closeVideo();
   const std::string& dir() const { return dir_; }
 
  private:
@@ -50,6 +52,7 @@ class Recorder {
   std::unique_ptr<log::CsvWriter> events_;
   std::unique_ptr<log::CsvWriter> truth_;
   cv::VideoWriter video_;
+  bool video_closed_ = false;
 };
 
 }  // namespace morepucks::app
