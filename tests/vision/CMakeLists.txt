@@ -7,6 +7,7 @@ morepucks_add_test(test_vision
     test_localizer.cpp
     test_tracker.cpp
     test_runners.cpp
+    test_frame_source.cpp
     test_replay.cpp
     test_track_cli.cpp
     vision_test_util.cpp
