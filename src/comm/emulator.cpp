@@ -203,6 +203,11 @@ struct EmulatedEpuck::Impl {
       case 'E': send(joinInts('e', {body.leftCommand(), body.rightCommand()})); break;
       case 'F': send("f\r\n"); break;
       case 'H': send(helpText()); break;
+      case 'K':
+        send("k, Starting calibration - Remove any object in sensors range\r\n");
+        busy_until = std::max(busy_until, Clock::now()) + std::chrono::milliseconds(150);  // sampling
+        send("k, Calibration finished\r\n");
+        break;
       case 'L': send("l\r\n"); break;
       case 'N': send(joinInts('n', {proximity.begin(), proximity.end()})); break;
       case 'O': send(joinInts('o', {ambient.begin(), ambient.end()})); break;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <deque>
+#include <ostream>
 
 #include <boost/asio/steady_timer.hpp>
 
@@ -14,6 +15,10 @@ namespace morepucks::comm {
 namespace asio = boost::asio;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
+
+std::ostream& operator<<(std::ostream& os, LinkState s) {
+  return os << toString(s);
+}
 
 const char* toString(LinkState s) {
   switch (s) {
@@ -55,6 +60,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     std::string line;
     char letter;
     std::function<void(std::optional<std::string>)> done;
+    int lines = 1;       // reply lines to collect (K sends two)
+    int timeout_ms = 0;  // 0: the link's reply timeout
+    std::string collected;
+    int got = 0;
   };
 
   struct Inflight {
@@ -353,14 +362,14 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
                       }));
   }
 
-  void startRequestTimer() {
-    request_timer_.expires_after(milliseconds(cfg_.reply_timeout_ms));
+  void startRequestTimer(int timeout_ms = 0) {
+    request_timer_.expires_after(milliseconds(timeout_ms > 0 ? timeout_ms : cfg_.reply_timeout_ms));
     request_timer_.async_wait(guarded([this](const boost::system::error_code& ec) {
       if (!ec) onTimeout();
     }));
   }
 
-  void sendAscii(const std::string& text, char letter, Purpose purpose) {
+  void sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms = 0) {
     Inflight f{purpose, false, {}, letter, Clock::now()};
     inflight_ = f;
     reader_.expectLines();
@@ -370,7 +379,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       ++stats_.requests;
     }
     write(bytesOf(text));
-    startRequestTimer();
+    startRequestTimer(timeout_ms);
   }
 
   void sendBinary(BinaryRequest req, Purpose purpose) {
@@ -515,9 +524,22 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       }
       case Purpose::query: {
         const char want = static_cast<char>(std::tolower(static_cast<unsigned char>(inflight_->letter)));
-        if (line.front() == want || parseAsciiLine(line, inflight_->letter).status == LineStatus::not_found) {
+        const bool not_found = parseAsciiLine(line, inflight_->letter).status == LineStatus::not_found;
+        if (line.front() == want || not_found) {
+          bool complete = true;
+          std::string reply = line;
+          {
+            std::lock_guard<std::mutex> lock(m_);
+            if (!queries_.empty() && !not_found) {
+              Query& q = queries_.front();
+              q.collected += (q.got++ > 0 ? "\n" : "") + line;
+              complete = q.got >= q.lines;
+              reply = q.collected;
+            }
+          }
+          if (!complete) return;  // more lines of a multi-line reply (e.g. K) to come
           completeRequest();
-          finishQuery(line);
+          finishQuery(reply);
           pump();
         } else {
           countProtocolError("bad reply '" + escapeBytes(line) + "'");
@@ -714,9 +736,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         const Query& q = queries_.front();
         const std::string line = q.line;
         const char letter = q.letter;
+        const int timeout_ms = q.timeout_ms;
         lock.unlock();
         if (motor_ok) sendMotorOnly(*motor, now);
-        sendAscii(line, letter, Purpose::query);
+        sendAscii(line, letter, Purpose::query, timeout_ms);
         return;
       }
     }
@@ -859,14 +882,16 @@ void RobotLink::setSpeed(double left_steps_s, double right_steps_s) {
   impl_->io_.post([impl = impl_] { impl->pump(); });
 }
 
-void RobotLink::queryAscii(std::string line, char letter, std::function<void(std::optional<std::string>)> done) {
+void RobotLink::queryAscii(std::string line, char letter, std::function<void(std::optional<std::string>)> done,
+                           int lines, int timeout_ms) {
+  MOREPUCKS_THROW_UNLESS(lines >= 1 && timeout_ms >= 0, "queryAscii needs lines >= 1 and timeout_ms >= 0");
   {
     std::lock_guard<std::mutex> lock(impl_->m_);
     if (impl_->stop_requested_) {
       if (done) impl_->io_.post([done] { done(std::nullopt); });
       return;
     }
-    impl_->queries_.push_back(Impl::Query{std::move(line), letter, std::move(done)});
+    impl_->queries_.push_back(Impl::Query{std::move(line), letter, std::move(done), lines, timeout_ms, {}, 0});
   }
   impl_->io_.post([impl = impl_] { impl->pump(); });
 }

@@ -28,6 +28,7 @@ TEST(AsciiCodec, GoldenCommandBytes) {
   EXPECT_EQ(ascii::selector(), "C\r");
   EXPECT_EQ(ascii::reset(), "R\r");
   EXPECT_EQ(ascii::battery(), "b\r");
+  EXPECT_EQ(ascii::calibrateProximity(), "K\r");
   // Never CR LF: the LF would start a phantom command on the robot (§5.2).
   EXPECT_EQ(ascii::command('D', {1, 2}).find('\n'), std::string::npos);
   MOREPUCKS_EXPECT_THROW_WITH(ascii::command('\xE4'), InvalidArgument, "printable");

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <future>
 #include <memory>
 #include <string>
 #include <thread>
@@ -304,6 +305,28 @@ TEST(EmulatorLink, StreamingExtensionWithExtendedFirmware) {
   link->stop();  // the stop reaches the robot one latency later
   EXPECT_TRUE(eventually([&] { return emu.status().left_command == 0; }));
   ASSERT_TRUE(eventually([&] { return !emu.status().streaming; }));
+}
+
+TEST(EmulatorLink, MultiLineAndUnsupportedQueries) {
+  IoThread io;
+  EmulatedEpuck emu(fastEmu());
+  auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), fastLink("k"));
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000));
+  std::promise<std::optional<std::string>> k, z;
+  // K answers with two lines, the second after the calibration (150 ms in the emulator).
+  link->queryAscii(
+      ascii::calibrateProximity(), 'K', [&](std::optional<std::string> r) { k.set_value(r); }, 2, 1000);
+  link->queryAscii("G\r", 'G', [&](std::optional<std::string> r) { z.set_value(r); });
+  auto kf = k.get_future();
+  ASSERT_EQ(kf.wait_for(2s), std::future_status::ready);
+  EXPECT_EQ(kf.get().value_or("none"),
+            "k, Starting calibration - Remove any object in sensors range\nk, Calibration finished");
+  auto zf = z.get_future();
+  ASSERT_EQ(zf.wait_for(2s), std::future_status::ready);
+  EXPECT_EQ(zf.get().value_or("none"), "z,Command not found");
+  EXPECT_EQ(link->stats().timeouts, 0U);
+  EXPECT_EQ(link->state(), LinkState::ready);
 }
 
 TEST(EmulatorLink, StockFirmwareFallsBackToPolling) {

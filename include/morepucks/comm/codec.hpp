@@ -98,6 +98,10 @@ inline std::string reset() {
 inline std::string battery() {
   return command('b');
 }
+/// IR calibration (keep objects away); two reply lines, the second when done (takes a while).
+inline std::string calibrateProximity() {
+  return command('K');
+}
 }  // namespace ascii
 
 /// Splits a byte stream into lines ended by CR, LF or CR LF (empty lines are dropped). Lines

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -30,6 +31,7 @@ enum class LinkState {
   stopped,       ///< stop() was called or reconnecting is disabled and the link died
 };
 const char* toString(LinkState s);
+std::ostream& operator<<(std::ostream& os, LinkState s);
 
 struct LinkConfig {
   std::string name = "epuck";    ///< for logs
@@ -110,10 +112,13 @@ class RobotLink {
   /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest pending command is sent.
   void setSpeed(double left_steps_s, double right_steps_s);
 
-  /// Queues a one-off ASCII command line (e.g. ascii::battery()) whose reply starts with the
-  /// lower-case `letter` or is "z,Command not found". `done` runs on the io thread with the reply
-  /// line, or nullopt if it timed out or the link went down first. Thread-safe.
-  void queryAscii(std::string line, char letter, std::function<void(std::optional<std::string>)> done);
+  /// Queues a one-off ASCII command line (e.g. ascii::battery()) whose reply lines start with the
+  /// lower-case `letter` (or is "z,Command not found"). `done` runs on the io thread with the reply
+  /// (`lines` lines joined by '\n'; K sends 2), or nullopt if it timed out (timeout_ms; 0 = the
+  /// link's reply timeout) or the link went down first. A timeout is handled like any other
+  /// (wheels stopped, resync). Thread-safe. @throws InvalidArgument for lines < 1.
+  void queryAscii(std::string line, char letter, std::function<void(std::optional<std::string>)> done, int lines = 1,
+                  int timeout_ms = 0);
 
   LinkState state() const;
   /// Blocks until the state is `s` or timeout; returns true if reached.
