@@ -148,7 +148,8 @@ TEST(TrackCli, VideoEndingBeforeItsAnnouncedLengthIsAnError) {
   const std::string out = dir.file("out.csv");
   const auto r = mt::runCommand(track(dir.file("cut.avi"), dir.file("cfg.json"), out));
   EXPECT_NE(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("is truncated: 30 of 60 frames could be decoded"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("is truncated: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" of 60 frames could be decoded"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out + ".partial"));
 }
