@@ -27,6 +27,7 @@ Errors measureRandomPoses(int width, int height, LocalizerMethod method, const R
   auto cfg = test::makeConfig(width, height, 8);
   cfg.tracking.localizer = method;
   const MockCamera cam(cfg);
+  Tracker tracker(cfg);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> jitter(-0.05, 0.05), ut(-kPi, kPi);
   Errors e;
@@ -42,7 +43,7 @@ Errors measureRandomPoses(int width, int height, LocalizerMethod method, const R
     RenderEffects f = fx;
     f.noise_seed = seed + static_cast<std::uint64_t>(k);
     const cv::Mat frame = cam.render(poses, f);
-    Tracker tracker(cfg);
+    tracker.reset();  // every trial is found from scratch
     const auto result = tracker.process(frame, Timestamp{0});
     for (std::size_t i = 0; i < poses.size(); ++i) {
       ++e.trials;
@@ -71,7 +72,7 @@ RenderEffects camerish() {
   return fx;
 }
 
-TEST(Localizer, MomentsMeetTheTargetsAt640) {
+TEST(Localizer, ModelFitMeetsTheTargetsAt640) {
   const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, camerish(), 25, 11);
   EXPECT_EQ(e.found, e.trials);
   EXPECT_LT(e.pos_rmse_m, 0.0010);
@@ -79,7 +80,7 @@ TEST(Localizer, MomentsMeetTheTargetsAt640) {
   EXPECT_LT(radToDeg(e.head_max_rad), 10.0) << "a heading flipped";
 }
 
-TEST(Localizer, MomentsMeetTheTargetsAt1280) {
+TEST(Localizer, ModelFitMeetsTheTargetsAt1280) {
   const Errors e = measureRandomPoses(1280, 960, LocalizerMethod::kModelFit, camerish(), 15, 12);
   EXPECT_EQ(e.found, e.trials);
   EXPECT_LT(e.pos_rmse_m, 0.0005);
