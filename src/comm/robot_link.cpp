@@ -383,6 +383,12 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   }
 
   void sendBinary(BinaryRequest req, Purpose purpose) {
+    if (req.replyLength() > 0 && reader_.bufferedBytes() > 0) {
+      // Leftover bytes would shift the reply (FS §5.4: drain and resync on a bad read).
+      countProtocolError(std::to_string(reader_.bufferedBytes()) + " stray bytes before a binary request");
+      desync("stray bytes from the robot");
+      return;
+    }
     const std::size_t len = req.replyLength();
     Inflight f{purpose, true, std::move(req), 0, Clock::now()};
     auto bytes = f.request.encode();
@@ -414,9 +420,17 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         case ReplyReader::Event::Kind::line: onLine(e.line); break;
         case ReplyReader::Event::Kind::stream_frame: onStreamFrame(e.line); break;
         case ReplyReader::Event::Kind::unexpected_line:
-          if (!isHardwareVersionLine(e.line)) countProtocolError("unexpected line '" + escapeBytes(e.line) + "'");
+          if (isHardwareVersionLine(e.line)) break;
+          countProtocolError("unexpected line '" + escapeBytes(e.line) + "'");
+          if (phase_ == Phase::running && !stream_active_) {
+            // Text while we speak binary: line noise or a robot reboot banner. Binary replies have
+            // no framing, so nothing after this can be trusted until a resync.
+            desync("unexpected text from the robot");
+            return;
+          }
           break;
       }
+      if (phase_ == Phase::draining) return;  // a handler started a resync: the rest is stale
     }
   }
 
@@ -705,6 +719,19 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       std::lock_guard<std::mutex> lock(m_);
       pending_motor_.reset();  // safety: the stop wins over older commands
     }
+    setState(LinkState::degraded);
+    beginSync(true);
+  }
+
+  void desync(const std::string& why) {
+    log::logger()->warn("link {}: {}; stopping the wheels and resynchronising", cfg_.name, why);
+    setError(why);
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      pending_motor_.reset();
+    }
+    request_timer_.cancel();
+    inflight_.reset();
     setState(LinkState::degraded);
     beginSync(true);
   }

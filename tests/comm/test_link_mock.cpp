@@ -370,7 +370,7 @@ TEST(RobotLinkMock, StreamingExtensionIsNegotiatedAndReplacesPolling) {
   EXPECT_EQ(after.back(), "#,S,0,0");
 }
 
-TEST(RobotLinkMock, GarbageWhileIdleIsCountedNotFatal) {
+TEST(RobotLinkMock, GarbageTextTriggersAResync) {
   IoThread io;
   ScriptedRobot robot;
   auto cfg = fastConfig();
@@ -380,7 +380,30 @@ TEST(RobotLinkMock, GarbageWhileIdleIsCountedNotFatal) {
   ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
   io.post([&] { robot.port->reply(std::string("%%noise%%\r\n")); });
   ASSERT_TRUE(eventually([&] { return link->stats().protocol_errors >= 1; }));
-  EXPECT_EQ(link->state(), LinkState::ready);
+  // Text in binary mode means the stream cannot be trusted: resync, then ready again.
+  ASSERT_TRUE(eventually([&] { return link->stats().connects == 2 && link->state() == LinkState::ready; }));
+  const auto lines = robot.lines();
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), "V"), 2);  // connect + resync
+}
+
+TEST(RobotLinkMock, StrayBytesBeforeABinaryReplyTriggerAResync) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto cfg = fastConfig();
+  cfg.poll_period_ms = 50;
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 3; }));
+  // A reply completes; then three stray bytes without a line end arrive before the next poll.
+  io.post([&] { robot.port->reply(Bytes{0x55, 0x66, 0x77}, std::chrono::milliseconds(20)); });
+  ASSERT_TRUE(eventually([&] { return link->stats().protocol_errors >= 1; }));
+  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::ready; }));
+  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 8; }));
+  const auto s = link->sensors();
+  EXPECT_EQ((*s.values.proximity)[7], 70);  // values are not shifted
+  const auto lines = robot.lines();
+  EXPECT_GE(std::count(lines.begin(), lines.end(), "V"), 2);
 }
 
 TEST(RobotLinkMock, StopSendsAStopCommand) {

@@ -58,7 +58,7 @@ struct LinkStats {
   std::uint64_t timeouts = 0;
   std::uint64_t protocol_errors = 0;  ///< malformed / unexpected replies
   std::uint64_t io_errors = 0;
-  std::uint64_t connects = 0;  ///< successful (re)connections
+  std::uint64_t connects = 0;  ///< times the link became ready (connections and resyncs)
   std::uint64_t connect_failures = 0;
   std::uint64_t motor_commands = 0;  ///< setSpeed() calls
   std::uint64_t motor_writes = 0;    ///< speed commands really sent
