@@ -49,6 +49,9 @@ class Tracker {
  public:
   /// @throws InvalidArgument for an unusable config (see Calibration, ColorClassifier).
   explicit Tracker(VisionConfig config);
+  // Parts hold references to the config and classifier members: not copyable or movable.
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
 
   /// Processes one BGR frame captured at `stamp`. @throws InvalidArgument for a frame of the wrong
   /// size or type.
