@@ -77,7 +77,8 @@ int runLink(const LinkOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   fmt::print("port:      {} ({} baud)\n", o.port, o.baud);
-  fmt::print("firmware:  {}{}\n", link->version(), link->streaming() ? " [MORE-pucks streaming extension]" : "");
+  fmt::print("firmware:  {} ({}){}\n", link->version(), comm::toString(link->firmware()),
+             link->streaming() ? " [MORE-pucks streaming extension]" : "");
 
   std::promise<std::optional<std::string>> battery;
   link->queryAscii(comm::ascii::battery(), 'b', [&battery](std::optional<std::string> l) { battery.set_value(l); });

@@ -177,6 +177,32 @@ std::int16_t readInt16(const std::uint8_t* p) {
   return static_cast<std::int16_t>(static_cast<std::uint16_t>(p[0] | (static_cast<unsigned>(p[1]) << 8U)));
 }
 
+const char* toString(FirmwareVariant v) {
+  switch (v) {
+    case FirmwareVariant::unknown: return "unknown";
+    case FirmwareVariant::btcom: return "BTcom";
+    case FirmwareVariant::gctronic: return "GCtronic advanced sercom";
+    case FirmwareVariant::webots: return "Webots";
+    case FirmwareVariant::epuck2: return "e-puck2 advanced sercom v2";
+  }
+  return "?";
+}
+
+FirmwareVariant detectFirmware(std::string_view t) {
+  if (t.rfind("Version", 0) != 0) return FirmwareVariant::unknown;
+  if (t.find("(Webots)") != std::string_view::npos) return FirmwareVariant::webots;
+  if (t.find("GCtronic") != std::string_view::npos) {
+    return t.rfind("Version 2.", 0) == 0 ? FirmwareVariant::epuck2 : FirmwareVariant::gctronic;
+  }
+  if (t.rfind("Version 2.0.0", 0) == 0) return FirmwareVariant::btcom;
+  return FirmwareVariant::unknown;
+}
+
+bool supportsGetter(FirmwareVariant v, Getter g) {
+  if (g == Getter::battery) return v == FirmwareVariant::gctronic || v == FirmwareVariant::epuck2;
+  return true;
+}
+
 std::size_t replyBytes(Getter g) {
   switch (g) {
     case Getter::speed: return 4;

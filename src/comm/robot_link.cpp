@@ -94,6 +94,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   LinkStats stats_;
   SensorSnapshot sensors_;
   std::string version_;
+  FirmwareVariant firmware_ = FirmwareVariant::unknown;
   std::string last_error_;
   bool streaming_ = false;
   std::optional<std::pair<int, int>> pending_motor_;
@@ -485,9 +486,20 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       case Purpose::version: {
         AsciiReply r = parseAsciiLine(line, 'V');
         if (r.status == LineStatus::ok && r.text.rfind("Version", 0) == 0) {
+          const FirmwareVariant fw = detectFirmware(r.text);
           {
             std::lock_guard<std::mutex> lock(m_);
             version_ = r.text;
+            firmware_ = fw;
+          }
+          poll_getters_.clear();
+          for (Getter g : cfg_.poll) {
+            if (supportsGetter(fw, g)) {
+              poll_getters_.push_back(g);
+            } else {
+              log::logger()->warn("link {}: {} firmware has no binary getter {}; not polled", cfg_.name, toString(fw),
+                                  static_cast<int>(g));
+            }
           }
           completeRequest();
           afterVersion();
@@ -596,6 +608,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     return m;
   }
   unsigned subscribe_mask_ = 0;
+  std::vector<Getter> poll_getters_;  // cfg_.poll minus what the firmware does not answer
 
   void onStreamFrame(const std::string& line) {
     SensorValues v;
@@ -770,7 +783,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         return;
       }
     }
-    const bool polling = !stream_active_ && cfg_.poll_period_ms >= 0 && !cfg_.poll.empty();
+    const bool polling = !stream_active_ && cfg_.poll_period_ms >= 0 && !poll_getters_.empty();
     const auto next_poll = last_poll_ + milliseconds(std::max(0, cfg_.poll_period_ms));
     if (polling && now >= next_poll) {
       BinaryRequest req;
@@ -778,7 +791,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         takeMotor(*motor, now);
         req.setSpeed(motor->first, motor->second);
       }
-      for (Getter g : cfg_.poll) req.get(g);
+      for (Getter g : poll_getters_) req.get(g);
       last_poll_ = now;
       sendBinary(std::move(req), Purpose::poll);
       return;
@@ -945,6 +958,11 @@ SensorSnapshot RobotLink::sensors() const {
 
 std::string RobotLink::version() const {
   return impl_->version();
+}
+
+FirmwareVariant RobotLink::firmware() const {
+  std::lock_guard<std::mutex> lock(impl_->m_);
+  return impl_->firmware_;
 }
 
 bool RobotLink::streaming() const {

@@ -158,6 +158,19 @@ TEST(BinaryCodec, DecodesLittleEndianReplies) {
   MOREPUCKS_EXPECT_THROW_WITH(decodeBinaryReply(r, reply.data(), reply.size()), ProtocolError, "39 bytes");
 }
 
+TEST(FirmwareVariant, DetectedFromTheVersionLine) {
+  EXPECT_EQ(detectFirmware("Version 2.0.0 January 2008"), FirmwareVariant::btcom);
+  EXPECT_EQ(detectFirmware("Version 1.2.2 August 2008 GCtronic"), FirmwareVariant::gctronic);
+  EXPECT_EQ(detectFirmware("Version 1.5.3 November 2016 (Webots)"), FirmwareVariant::webots);
+  EXPECT_EQ(detectFirmware("Version 2.0 January 2018 GCtronic"), FirmwareVariant::epuck2);
+  EXPECT_EQ(detectFirmware("Version 9"), FirmwareVariant::unknown);
+  EXPECT_EQ(detectFirmware("hello"), FirmwareVariant::unknown);
+  EXPECT_FALSE(supportsGetter(FirmwareVariant::btcom, Getter::battery));
+  EXPECT_FALSE(supportsGetter(FirmwareVariant::unknown, Getter::battery));
+  EXPECT_TRUE(supportsGetter(FirmwareVariant::gctronic, Getter::battery));
+  EXPECT_TRUE(supportsGetter(FirmwareVariant::btcom, Getter::proximity));
+}
+
 TEST(StreamCodec, NegotiationAndFrames) {
   EXPECT_EQ(stream::capabilityQuery(), "#\r");
   EXPECT_EQ(stream::subscribe(stream::proximity | stream::steps, 20), "#,S,3,20\r");

@@ -36,6 +36,7 @@ struct ScriptedRobot {
   MockPort* port = nullptr;
   int ports_made = 0;
   bool fail_open = false;
+  std::string version_reply = "v,Version 1.2.2 August 2008 GCtronic\r\nHW version: 1300\r\n";
   std::string line;
 
   PortFactory factory() {
@@ -107,7 +108,7 @@ struct ScriptedRobot {
         --swallow_v;
         respond(mp, "z,Command not found\r\n");
       } else {
-        respond(mp, "v,Version 1.2.2 August 2008 GCtronic\r\nHW version: 1300\r\n");
+        respond(mp, version_reply);
       }
     } else if (l == "#") {
       respond(mp, streaming ? "#,MP,1,31\r\n" : "z,Command not found\r\n");
@@ -420,6 +421,22 @@ TEST(RobotLinkMock, StopSendsAStopCommand) {
   link->setSpeed(100, 100);  // ignored after stop
   std::this_thread::sleep_for(20ms);
   EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
+}
+
+TEST(RobotLinkMock, GettersTheFirmwareLacksAreNotPolled) {
+  IoThread io;
+  ScriptedRobot robot;
+  robot.version_reply = "v,Version 2.0.0 January 2008\r\n";  // BTcom: no battery getter, no HW line
+  auto cfg = fastConfig();
+  cfg.poll = {Getter::proximity, Getter::battery};
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  EXPECT_EQ(link->firmware(), FirmwareVariant::btcom);
+  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 10; }));
+  EXPECT_EQ(link->stats().timeouts, 0U);
+  EXPECT_TRUE(link->sensors().values.proximity.has_value());
+  EXPECT_FALSE(link->sensors().values.battery_raw.has_value());
 }
 
 TEST(RobotLinkMock, RejectsBadConfig) {

@@ -160,6 +160,16 @@ bool isHardwareVersionLine(std::string_view line);
 
 enum class Getter : std::uint8_t { speed, proximity, ambient, steps, accel, microphone, battery };
 
+/// Firmware that speaks this protocol (FS §2), recognised from the V reply.
+enum class FirmwareVariant { unknown, btcom, gctronic, webots, epuck2 };
+const char* toString(FirmwareVariant v);
+/// Recognises the variant from the V reply text ("Version 1.2.2 August 2008 GCtronic" ...).
+FirmwareVariant detectFirmware(std::string_view version_text);
+/// Whether the variant answers binary getter `g` with replyBytes(g) bytes (FS §4.2, §4.3): the
+/// battery exists only on GCtronic and e-puck2 firmware; an unknown variant gets everything but
+/// the battery. A getter a firmware ignores returns no bytes and would desynchronise the link.
+bool supportsGetter(FirmwareVariant v, Getter g);
+
 /// Reply size in bytes of one binary getter (e-puck 1 firmware, docs/protocol.md §binary).
 std::size_t replyBytes(Getter g);
 /// Command byte of one binary getter.

@@ -127,6 +127,8 @@ class RobotLink {
   SensorSnapshot sensors() const;
   /// Firmware version text from the V reply ("" until connected).
   std::string version() const;
+  /// Firmware recognised from the V reply (unknown until connected).
+  FirmwareVariant firmware() const;
   /// True if the robot accepted the streaming extension on the current connection.
   bool streaming() const;
   /// Last error message (for operators).
