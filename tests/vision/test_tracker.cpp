@@ -102,6 +102,31 @@ TEST(Tracker, AbsentRobotsAreNeverGuessed) {
   EXPECT_TRUE(std::isinf(tracker.snapshot().robots[0].age_s));
 }
 
+TEST(Tracker, RobotsTouchingEachOtherAreBothLocalised) {
+  // e-pucks are 70 mm wide: bodies touching, the ROIs overlap the neighbour's marker.
+  const auto cfg = test::makeConfig(640, 480, 3);
+  const MockCamera cam(cfg);
+  Tracker tracker(cfg);
+  RenderEffects fx;
+  fx.noise_sigma = 2.0;
+  fx.blur_sigma_px = 0.6;
+  for (int k = 0; k < 12; ++k) {
+    const double a = 0.5 * k;
+    const std::vector<MarkerPose> poses = {
+        {RobotId{1}, {1.0, 0.75, a}},
+        {RobotId{2}, {1.0 + 0.071 * std::cos(a), 0.75 + 0.071 * std::sin(a), -a}},
+        {RobotId{3}, {1.0 - 0.071 * std::sin(a), 0.75 + 0.071 * std::cos(a), 2 * a}}};
+    tracker.reset();
+    const auto r = tracker.process(cam.render(poses, fx), Timestamp{0});
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_TRUE(r.robots[i].visible) << "k " << k << " robot " << i << ": " << r.robots[i].reason;
+      EXPECT_LT(distance(r.robots[i].pose.position(), poses[i].pose.position()), 0.002) << k << "/" << i;
+      EXPECT_LT(std::abs(angleDifference(r.robots[i].pose.theta_rad, poses[i].pose.theta_rad)), degToRad(5.0))
+          << k << "/" << i;
+    }
+  }
+}
+
 TEST(Tracker, RejectsFramesOfTheWrongSize) {
   Tracker tracker(test::makeConfig(640, 480, 1));
   EXPECT_THROW(tracker.process(cv::Mat(960, 1280, CV_8UC3, cv::Scalar::all(200)), Timestamp{0}), InvalidArgument);
