@@ -1,6 +1,17 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# The Qt 5 GUI. For now a placeholder window over the core (the real GUI is issue 6).
-find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets)
+# The Qt 5 GUI: a thin presentation layer over morepucks::app::Runtime.
+find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Charts)
+add_library(morepucks_gui_lib STATIC
+  main_window.cpp main_window.hpp
+  arena_view.cpp arena_view.hpp
+  param_form.cpp param_form.hpp
+  robot_panel.cpp robot_panel.hpp
+  config_paths.cpp config_paths.hpp)
+set_target_properties(morepucks_gui_lib PROPERTIES AUTOMOC ON)
+target_include_directories(morepucks_gui_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(morepucks_gui_lib PRIVATE MOREPUCKS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+target_link_libraries(morepucks_gui_lib PUBLIC morepucks::app morepucks::settings Qt5::Widgets Qt5::Charts)
+
 add_executable(morepucks_gui main.cpp)
-set_target_properties(morepucks_gui PROPERTIES OUTPUT_NAME morepucks AUTOMOC ON)
-target_link_libraries(morepucks_gui PRIVATE morepucks::core morepucks::controllers Qt5::Widgets morepucks::settings)
+set_target_properties(morepucks_gui PROPERTIES OUTPUT_NAME morepucks)
+target_link_libraries(morepucks_gui PRIVATE morepucks_gui_lib morepucks::controllers)

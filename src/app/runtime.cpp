@@ -48,18 +48,25 @@ LinkHealth healthOf(comm::LinkState s) {
   return LinkHealth::Down;
 }
 
-/// Passes frames through and records them (optionally with the latest tracking overlaid).
+/// Passes frames through, hands them to the frame subscribers and records them (optionally with
+/// the latest tracking overlaid).
 class RecordingSource : public vision::FrameSource {
  public:
-  RecordingSource(vision::FrameSource& inner, Recorder& recorder, bool overlay,
-                  std::function<std::optional<vision::TrackResult>()> latest)
-      : inner_(inner), recorder_(recorder), overlay_(overlay), latest_(std::move(latest)) {}
+  RecordingSource(vision::FrameSource& inner, Recorder* recorder, bool overlay,
+                  std::function<std::optional<vision::TrackResult>()> latest, std::vector<Runtime::FrameCallback> taps)
+      : inner_(inner), recorder_(recorder), overlay_(overlay), latest_(std::move(latest)), taps_(std::move(taps)) {}
   bool read(vision::Frame& frame) override {
     if (!inner_.read(frame)) {
       return false;
     }
+    for (const auto& tap : taps_) {
+      tap(frame.image, frame.stamp);
+    }
+    if (recorder_ == nullptr) {
+      return true;
+    }
     if (!overlay_) {
-      recorder_.frame(frame.image, inner_.info().fps);
+      recorder_->frame(frame.image, inner_.info().fps);
       return true;
     }
     cv::Mat img = frame.image.clone();
@@ -73,16 +80,17 @@ class RecordingSource : public vision::FrameSource {
         }
       }
     }
-    recorder_.frame(img, inner_.info().fps);
+    recorder_->frame(img, inner_.info().fps);
     return true;
   }
   vision::SourceInfo info() const override { return inner_.info(); }
 
  private:
   vision::FrameSource& inner_;
-  Recorder& recorder_;
+  Recorder* recorder_;
   bool overlay_;
   std::function<std::optional<vision::TrackResult>()> latest_;
+  std::vector<Runtime::FrameCallback> taps_;
 };
 
 }  // namespace
@@ -126,6 +134,7 @@ struct Runtime::Impl {
   std::optional<vision::TrackResult> latest_track;
   std::vector<SnapshotCallback> snapshot_callbacks;
   std::vector<EventCallback> event_callbacks;
+  std::vector<FrameCallback> frame_callbacks;
   std::size_t events = 0;
   Timestamp started{0};
   std::atomic<bool> source_ended{false};
@@ -347,12 +356,19 @@ void Runtime::start(double connect_timeout_s) {
   const auto info = m.source->info();
   vision::checkFrameSize(experiment_.vision, info.width_px, info.height_px);
   vision::FrameSource* feed = m.source.get();
-  if (experiment_.record.video) {
-    m.recording_source =
-        std::make_unique<RecordingSource>(*m.source, m.recorder, experiment_.record.video_overlay, [&m]() {
+  std::vector<FrameCallback> taps;
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    taps = m.frame_callbacks;
+  }
+  if (experiment_.record.video || !taps.empty()) {
+    m.recording_source = std::make_unique<RecordingSource>(
+        *m.source, experiment_.record.video ? &m.recorder : nullptr, experiment_.record.video_overlay,
+        [&m]() {
           std::lock_guard<std::mutex> lock(m.state_mutex);
           return m.latest_track;
-        });
+        },
+        std::move(taps));
     feed = m.recording_source.get();
   }
   m.capture = std::make_unique<vision::CaptureRunner>(*feed, m.buffer);
@@ -538,6 +554,11 @@ std::optional<WorldSnapshot> Runtime::latestSnapshot() const {
 void Runtime::onSnapshot(SnapshotCallback cb) {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
   impl_->snapshot_callbacks.push_back(std::move(cb));
+}
+
+void Runtime::onFrame(FrameCallback cb) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  impl_->frame_callbacks.push_back(std::move(cb));
 }
 
 void Runtime::onEvent(EventCallback cb) {

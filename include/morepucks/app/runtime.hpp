@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
@@ -35,6 +36,8 @@ class Runtime {
  public:
   using SnapshotCallback = std::function<void(const WorldSnapshot&)>;
   using EventCallback = std::function<void(const RuntimeEvent&)>;
+  /// Called on the capture thread with every frame (BGR, not to be modified) and its stamp.
+  using FrameCallback = std::function<void(const cv::Mat&, Timestamp)>;
 
   /// Prepares a run whose records go to `out_dir` (created; must not hold an earlier run).
   /// @throws Error, IoError
@@ -70,6 +73,8 @@ class Runtime {
   std::optional<WorldSnapshot> latestSnapshot() const;
   void onSnapshot(SnapshotCallback cb);
   void onEvent(EventCallback cb);
+  /// Register before start(). Keep the callback short: it runs on the capture thread.
+  void onFrame(FrameCallback cb);
   /// Latency per stage, frames, drops, link statistics.
   nlohmann::json metrics() const;
   const std::string& outputDir() const { return out_dir_; }

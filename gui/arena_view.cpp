@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "arena_view.hpp"
+
+#include <QMouseEvent>
+#include <QPainter>
+#include <QPainterPath>
+#include <QWheelEvent>
+#include <cmath>
+
+namespace morepucks::gui {
+
+ArenaView::ArenaView(const vision::VisionConfig& config, double sensing_range_m, QWidget* parent)
+    : QWidget(parent),
+      calibration_(config),
+      image_size_(config.camera.width_px, config.camera.height_px),
+      range_m_(sensing_range_m) {
+  setMouseTracking(true);
+  setMinimumSize(320, 240);
+}
+
+void ArenaView::setFrame(const QImage& image) {
+  image_ = image;
+  ++frames_;
+  update();
+}
+
+void ArenaView::setSnapshot(const WorldSnapshot& snapshot) {
+  snapshot_ = snapshot;
+  for (const auto& r : snapshot.robots) {
+    if (r.visible) {
+      const Vec2 px = calibration_.toImage(r.pose.position(), 0.0);
+      auto& t = trails_[r.id.value];
+      t.emplace_back(px.x, px.y);
+      while (t.size() > 300) {
+        t.pop_front();
+      }
+    }
+  }
+  update();
+}
+
+QRectF ArenaView::imageRect() const {
+  const double s = zoom_ * std::min(width() / static_cast<double>(image_size_.width()),
+                                    height() / static_cast<double>(image_size_.height()));
+  const double w = image_size_.width() * s;
+  const double h = image_size_.height() * s;
+  return {(width() - w) / 2.0, (height() - h) / 2.0, w, h};
+}
+
+QPointF ArenaView::toWidget(Vec2 arena_m) const {
+  const Vec2 px = calibration_.toImage(arena_m, 0.0);
+  const QRectF r = imageRect();
+  return {r.left() + px.x * r.width() / image_size_.width(), r.top() + px.y * r.height() / image_size_.height()};
+}
+
+void ArenaView::paintEvent(QPaintEvent* /*event*/) {
+  QPainter p(this);
+  p.fillRect(rect(), QColor(40, 40, 40));
+  const QRectF r = imageRect();
+  if (!image_.isNull()) {
+    p.drawImage(r, image_);
+  }
+  p.setRenderHint(QPainter::Antialiasing);
+  const double sx = r.width() / image_size_.width();
+  // trails
+  for (const auto& [id, trail] : trails_) {
+    QPainterPath path;
+    bool first = true;
+    for (const QPointF& q : trail) {
+      const QPointF w(r.left() + q.x() * sx, r.top() + q.y() * sx);
+      first ? path.moveTo(w) : path.lineTo(w);
+      first = false;
+    }
+    p.setPen(QPen(QColor(255, 220, 0, 140), 1.5));
+    p.drawPath(path);
+  }
+  // sensing graph
+  p.setPen(QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));
+  for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {
+    for (std::size_t j = i + 1; j < snapshot_.robots.size(); ++j) {
+      const auto& a = snapshot_.robots[i];
+      const auto& b = snapshot_.robots[j];
+      if (a.visible && b.visible && distance(a.pose.position(), b.pose.position()) <= range_m_) {
+        p.drawLine(toWidget(a.pose.position()), toWidget(b.pose.position()));
+      }
+    }
+  }
+  // robots
+  for (const auto& o : snapshot_.robots) {
+    if (!o.visible) {
+      continue;
+    }
+    const QPointF c = toWidget(o.pose.position());
+    const QPointF tip =
+        toWidget(o.pose.position() + Vec2{std::cos(o.pose.theta_rad), std::sin(o.pose.theta_rad)} * 0.05);
+    const bool stopped = stopped_.count(o.id.value) != 0;
+    p.setPen(QPen(stopped ? QColor(255, 40, 40) : QColor(0, 255, 120), 2.0));
+    p.drawEllipse(c, 10.0 * zoom_, 10.0 * zoom_);
+    p.drawLine(c, tip);
+    p.drawText(c + QPointF(12, -12), QString::number(o.id.value));
+  }
+}
+
+void ArenaView::mouseMoveEvent(QMouseEvent* event) {
+  const QRectF r = imageRect();
+  const double px = (event->pos().x() - r.left()) * image_size_.width() / r.width();
+  const double py = (event->pos().y() - r.top()) * image_size_.height() / r.height();
+  const Vec2 a = calibration_.toArena({px, py});
+  emit mouseArena(a.x, a.y);
+}
+
+void ArenaView::wheelEvent(QWheelEvent* event) {
+  zoom_ = std::clamp(zoom_ * (event->angleDelta().y() > 0 ? 1.15 : 1.0 / 1.15), 0.5, 6.0);
+  update();
+}
+
+}  // namespace morepucks::gui

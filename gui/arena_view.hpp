@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <QImage>
+#include <QWidget>
+#include <deque>
+#include <map>
+#include <set>
+
+#include "morepucks/model/snapshot.hpp"
+#include "morepucks/vision/calibration.hpp"
+
+namespace morepucks::gui {
+
+/// The live arena: the camera image (or the simulated render) with overlays: poses and ids,
+/// trails, the sensing graph, stopped robots in red. Shows the mouse position in arena metres.
+/// Zoom with the wheel. GUI thread only.
+class ArenaView : public QWidget {
+  Q_OBJECT
+
+ public:
+  ArenaView(const vision::VisionConfig& config, double sensing_range_m, QWidget* parent = nullptr);
+  void setFrame(const QImage& image);
+  void setSnapshot(const WorldSnapshot& snapshot);
+  void setStopped(const std::set<int>& robot_ids) { stopped_ = robot_ids; }
+  std::uint64_t framesShown() const { return frames_; }
+
+ signals:
+  void mouseArena(double x_m, double y_m);
+
+ protected:
+  void paintEvent(QPaintEvent* event) override;
+  void mouseMoveEvent(QMouseEvent* event) override;
+  void wheelEvent(QWheelEvent* event) override;
+
+ private:
+  QPointF toWidget(Vec2 arena_m) const;
+  QRectF imageRect() const;
+
+  vision::Calibration calibration_;
+  QSize image_size_;
+  double range_m_;
+  QImage image_;
+  WorldSnapshot snapshot_;
+  std::map<int, std::deque<QPointF>> trails_;  // image pixels
+  std::set<int> stopped_;
+  double zoom_ = 1.0;
+  std::uint64_t frames_ = 0;
+};
+
+}  // namespace morepucks::gui

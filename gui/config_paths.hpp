@@ -1,0 +1,13 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <string>
+
+namespace morepucks::gui {
+
+/// The shipped config/ folder: next to the executable's build tree, or the source tree it was built from.
+std::string configDir();
+/// config/experiments/sim-rendezvous.json, the demo experiment.
+std::string demoExperiment();
+
+}  // namespace morepucks::gui

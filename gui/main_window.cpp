@@ -1,0 +1,361 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "main_window.hpp"
+
+#include <QDockWidget>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QMessageBox>
+#include <QPushButton>
+#include <QShortcut>
+#include <QStatusBar>
+#include <QToolBar>
+#include <QVBoxLayout>
+
+#include <QtCharts/QChart>
+#include <QtCharts/QValueAxis>
+
+#include <opencv2/imgproc.hpp>
+
+#include "morepucks/log/output_dir.hpp"
+#include "morepucks/model/geometry.hpp"
+
+namespace morepucks::gui {
+
+using namespace QtCharts;
+
+MainWindow::MainWindow(app::Experiment experiment, std::string out_dir, QWidget* parent)
+    : QMainWindow(parent), experiment_(std::move(experiment)) {
+  if (out_dir.empty()) {
+    out_dir = log::createUniqueRunDir("runs", experiment_.name);
+  }
+  runtime_ = std::make_unique<app::Runtime>(experiment_, out_dir);
+  buildUi();
+  // Runtime callbacks come from worker threads: convert there, show here, drop what the view cannot take.
+  runtime_->onFrame([this](const cv::Mat& bgr, Timestamp /*stamp*/) {
+    if (frame_pending_.exchange(true)) {
+      ++frames_dropped_;
+      return;
+    }
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    QImage image(rgb.data, rgb.cols, rgb.rows, static_cast<int>(rgb.step), QImage::Format_RGB888);
+    QImage copy = image.copy();  // QImage, never QPixmap, off the GUI thread
+    QMetaObject::invokeMethod(
+        this,
+        [this, copy]() {
+          view_->setFrame(copy);
+          frame_pending_ = false;
+        },
+        Qt::QueuedConnection);
+  });
+  runtime_->onSnapshot([this](const WorldSnapshot& s) {
+    QMetaObject::invokeMethod(
+        this, [this, s]() { onSnapshot(s); }, Qt::QueuedConnection);
+  });
+  runtime_->onEvent([this](const app::RuntimeEvent& e) {
+    std::lock_guard<std::mutex> lock(gates_mutex_);
+    if (e.kind == "safety_stop") {
+      gates_[e.robot.value] = e.message.substr(e.message.find(':') + 2);
+    } else if (e.kind == "safety_clear" || e.kind == "resumed") {
+      gates_[e.robot.value] = "none";
+    } else if (e.kind == "halted") {
+      gates_[e.robot.value] = "halted";
+    }
+  });
+  connect(&status_timer_, &QTimer::timeout, this, &MainWindow::onStatusTick);
+  status_timer_.start(500);
+}
+
+MainWindow::~MainWindow() {
+  status_timer_.stop();
+  runtime_->stop();
+}
+
+void MainWindow::buildUi() {
+  setWindowTitle(QString("MORE-pucks: %1").arg(QString::fromStdString(experiment_.name)));
+  view_ = new ArenaView(experiment_.vision, experiment_.channel.sensing_range_m);
+  setCentralWidget(view_);
+
+  auto* tools = addToolBar("Experiment");
+  tools->setObjectName("experiment-toolbar");
+  tools->addAction("Start", this, &MainWindow::startExperiment);
+  tools->addAction("Pause / resume", this, &MainWindow::togglePause);
+  tools->addAction("Stop", this, &MainWindow::stopExperiment);
+  auto* estop = new QPushButton("EMERGENCY STOP (Space)");
+  estop->setStyleSheet("background: #c62828; color: white; font-weight: bold; padding: 4px 12px");
+  connect(estop, &QPushButton::clicked, this, &MainWindow::emergencyStop);
+  tools->addWidget(estop);
+  for (const auto key : {Qt::Key_Space, Qt::Key_Escape}) {
+    auto* sc = new QShortcut(QKeySequence(key), this);
+    sc->setContext(Qt::ApplicationShortcut);
+    connect(sc, &QShortcut::activated, this, &MainWindow::emergencyStop);
+  }
+
+  auto* robots_dock = new QDockWidget("Virtual robots", this);
+  robots_dock->setObjectName("robots-dock");
+  auto* robots_widget = new QWidget;
+  auto* rl = new QVBoxLayout(robots_widget);
+  tree_ = new QTreeWidget;
+  tree_->setHeaderLabels({"id", "name", "port", "controller", "state"});
+  tree_->header()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  rl->addWidget(tree_);
+  auto* buttons = new QHBoxLayout;
+  auto* add = new QPushButton("Add robot");
+  auto* remove = new QPushButton("Remove robot");
+  buttons->addWidget(add);
+  buttons->addWidget(remove);
+  rl->addLayout(buttons);
+  robots_dock->setWidget(robots_widget);
+  addDockWidget(Qt::LeftDockWidgetArea, robots_dock);
+  connect(add, &QPushButton::clicked, this, [this]() { addNextRobot(); });
+  connect(remove, &QPushButton::clicked, this, [this]() { removeSelectedRobot(); });
+
+  auto* panel_dock = new QDockWidget("Robot", this);
+  panel_dock->setObjectName("robot-dock");
+  panel_ = new RobotPanel;
+  panel_dock->setWidget(panel_);
+  addDockWidget(Qt::RightDockWidgetArea, panel_dock);
+  connect(tree_, &QTreeWidget::currentItemChanged, this, [this](QTreeWidgetItem* item, QTreeWidgetItem*) {
+    if (item != nullptr) {
+      selectRobot(item->text(0).toInt());
+    } else {
+      panel_->clearRobot();
+    }
+  });
+  connect(panel_, &RobotPanel::applyController, this, [this](RobotId id, std::string name, control::ParamSet params) {
+    if (runtime_->setController(id, name, params)) {
+      for (auto& r : experiment_.robots) {
+        if (r.id == id) {
+          r.controller = name;
+          r.params = params;
+        }
+      }
+      refreshTree();
+      statusBar()->showMessage(QString("robot %1 now runs %2").arg(id.value).arg(QString::fromStdString(name)), 4000);
+    }
+  });
+
+  auto* chart = new QChart;
+  spread_series_ = new QLineSeries;
+  spread_series_->setName("group spread (m)");
+  rtt_series_ = new QLineSeries;
+  rtt_series_->setName("mean link RTT (s)");
+  chart->addSeries(spread_series_);
+  chart->addSeries(rtt_series_);
+  auto* x = new QValueAxis;
+  x->setTitleText("t (s)");
+  auto* y = new QValueAxis;
+  y->setRange(0, 1.0);
+  chart->addAxis(x, Qt::AlignBottom);
+  chart->addAxis(y, Qt::AlignLeft);
+  for (auto* s : {spread_series_, rtt_series_}) {
+    s->attachAxis(x);
+    s->attachAxis(y);
+  }
+  chart_ = new QChartView(chart);
+  chart_->setMinimumHeight(240);
+  y->setLabelFormat("%.2f");
+  x->setLabelFormat("%.0f");
+  auto* plot_dock = new QDockWidget("Plots", this);
+  plot_dock->setObjectName("plot-dock");
+  plot_dock->setWidget(chart_);
+  addDockWidget(Qt::BottomDockWidgetArea, plot_dock);
+
+  status_ = new QLabel;
+  mouse_ = new QLabel;
+  statusBar()->addPermanentWidget(mouse_);
+  statusBar()->addWidget(status_, 1);
+  connect(view_, &ArenaView::mouseArena, this, [this](double x_m, double y_m) {
+    mouse_->setText(QString("(%1, %2) m").arg(x_m, 0, 'f', 3).arg(y_m, 0, 'f', 3));
+  });
+  refreshTree();
+  resize(1400, 900);
+}
+
+void MainWindow::refreshTree() {
+  const int selected = tree_->currentItem() != nullptr ? tree_->currentItem()->text(0).toInt() : -1;
+  tree_->clear();
+  const auto ids = runtime_->robots();
+  for (const auto& r : experiment_.robots) {
+    if (std::find(ids.begin(), ids.end(), r.id) == ids.end()) {
+      continue;
+    }
+    auto* item = new QTreeWidgetItem({QString::number(r.id.value), QString::fromStdString(r.name),
+                                      QString::fromStdString(r.port), QString::fromStdString(r.controller), "-"});
+    tree_->addTopLevelItem(item);
+    if (r.id.value == selected) {
+      tree_->setCurrentItem(item);
+    }
+  }
+}
+
+void MainWindow::selectRobot(int id) {
+  for (const auto& r : experiment_.robots) {
+    if (r.id.value == id) {
+      panel_->setRobot(r);
+    }
+  }
+  for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
+    if (tree_->topLevelItem(i)->text(0).toInt() == id && tree_->currentItem() != tree_->topLevelItem(i)) {
+      tree_->setCurrentItem(tree_->topLevelItem(i));
+    }
+  }
+}
+
+void MainWindow::startExperiment() {
+  if (runtime_->state() != app::RuntimeState::Ready) {
+    return;
+  }
+  try {
+    runtime_->start();
+  } catch (const std::exception& e) {
+    QMessageBox::critical(this, "Cannot start", e.what());
+  }
+}
+
+void MainWindow::togglePause() {
+  if (runtime_->state() == app::RuntimeState::Running) {
+    runtime_->pause();
+  } else if (runtime_->state() == app::RuntimeState::Paused) {
+    runtime_->resume();
+  }
+}
+
+void MainWindow::stopExperiment() {
+  runtime_->stop();
+}
+
+void MainWindow::emergencyStop() {
+  runtime_->emergencyStop();
+  statusBar()->showMessage("EMERGENCY STOP: every robot stopped (Pause / resume to continue)", 10000);
+}
+
+bool MainWindow::addNextRobot() {
+  const auto ids = runtime_->robots();
+  for (const auto& colour : experiment_.vision.robots) {
+    if (std::find(ids.begin(), ids.end(), colour.id) != ids.end()) {
+      continue;
+    }
+    app::ExperimentRobot robot = experiment_.robots.empty() ? app::ExperimentRobot{} : experiment_.robots.front();
+    robot.id = colour.id;
+    robot.name = colour.name;
+    if (experiment_.source == app::SourceKind::Simulated) {
+      robot.port = "emulated";
+      // A free spot: the arena point farthest from every robot on a coarse grid.
+      std::vector<Vec2> taken;
+      if (auto s = runtime_->latestSnapshot()) {
+        for (const auto& o : s->robots) {
+          if (o.visible) taken.push_back(o.pose.position());
+        }
+      }
+      Vec2 best{0.3, 0.3};
+      double best_d = -1.0;
+      for (double x = 0.2; x < experiment_.vision.arena.width_m - 0.15; x += 0.1) {
+        for (double y = 0.2; y < experiment_.vision.arena.height_m - 0.15; y += 0.1) {
+          double d = 1e9;
+          for (const Vec2& t : taken) d = std::min(d, distance(t, {x, y}));
+          if (d > best_d) {
+            best_d = d;
+            best = {x, y};
+          }
+        }
+      }
+      robot.initial_pose = Pose2D{best.x, best.y, 0.0};
+    } else {
+      robot.port = "none";
+    }
+    try {
+      runtime_->addRobot(robot);
+    } catch (const std::exception& e) {
+      QMessageBox::warning(this, "Cannot add robot", e.what());
+      return false;
+    }
+    experiment_.robots.push_back(robot);
+    refreshTree();
+    return true;
+  }
+  statusBar()->showMessage("every configured marker colour is in use; add a colour to the vision config first", 5000);
+  return false;
+}
+
+bool MainWindow::removeSelectedRobot() {
+  if (tree_->currentItem() == nullptr) {
+    return false;
+  }
+  const RobotId id{tree_->currentItem()->text(0).toInt()};
+  const bool ok = runtime_->removeRobot(id);
+  panel_->clearRobot();
+  refreshTree();
+  return ok;
+}
+
+void MainWindow::onSnapshot(const WorldSnapshot& s) {
+  ++snapshots_;
+  std::set<int> stopped;
+  std::map<int, std::string> gates;
+  {
+    std::lock_guard<std::mutex> lock(gates_mutex_);
+    gates = gates_;
+  }
+  for (const auto& [id, g] : gates) {
+    if (g != "none") stopped.insert(id);
+  }
+  view_->setStopped(stopped);
+  view_->setSnapshot(s);
+  if (panel_->robot().value >= 0) {
+    panel_->updatePose(s.find(panel_->robot()),
+                       gates.count(panel_->robot().value) ? gates[panel_->robot().value] : "none");
+  }
+}
+
+void MainWindow::onStatusTick() {
+  const auto m = runtime_->metrics();
+  const double t = runtime_->elapsedSeconds();
+  const auto& lat = m["latency"]["capture_to_written"];
+  status_->setText(
+      QString("%1 | t %2 s | frames %3 (dropped %4, view dropped %5) | capture→command p99 %6 ms | safety stops %7")
+          .arg(app::toString(runtime_->state()))
+          .arg(t, 0, 'f', 1)
+          .arg(m.value("frames_captured", 0))
+          .arg(m.value("dropped_frames", 0))
+          .arg(frames_dropped_.load())
+          .arg(lat.value("p99_ms", 0.0), 0, 'f', 2)
+          .arg(m.value("safety_stops", 0)));
+  std::map<int, std::string> gates;
+  {
+    std::lock_guard<std::mutex> lock(gates_mutex_);
+    gates = gates_;
+  }
+  double rtt_sum = 0.0;
+  int rtt_n = 0;
+  for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
+    auto* item = tree_->topLevelItem(i);
+    const std::string id = item->text(0).toStdString();
+    std::string state = "-";
+    if (m["links"].contains(id)) {
+      state = m["links"][id].value("state", "?");
+      rtt_sum += m["links"][id].value("rtt_mean_ms", 0.0);
+      ++rtt_n;
+    }
+    const int rid = std::stoi(id);
+    if (gates.count(rid) && gates[rid] != "none") state += " / " + gates[rid];
+    item->setText(4, QString::fromStdString(state));
+    if (panel_->robot().value == rid) {
+      panel_->updateLink(m["links"].contains(id) ? m["links"][id] : nlohmann::json());
+    }
+  }
+  if (auto s = runtime_->latestSnapshot()) {
+    std::vector<Vec2> pts;
+    for (const auto& o : s->robots) {
+      if (o.visible) pts.push_back(o.pose.position());
+    }
+    if (!pts.empty() && runtime_->state() != app::RuntimeState::Ready) {
+      spread_series_->append(t, spread(pts));
+      rtt_series_->append(t, rtt_n > 0 ? rtt_sum / rtt_n / 1000.0 : 0.0);
+      auto* x = qobject_cast<QValueAxis*>(chart_->chart()->axes(Qt::Horizontal).front());
+      x->setRange(std::max(0.0, t - 60.0), std::max(10.0, t));
+    }
+  }
+}
+
+}  // namespace morepucks::gui

@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <QLabel>
+#include <QMainWindow>
+#include <QTimer>
+#include <QTreeWidget>
+#include <atomic>
+#include <memory>
+#include <mutex>
+
+#include <QtCharts/QChartView>
+#include <QtCharts/QLineSeries>
+
+#include "morepucks/app/runtime.hpp"
+
+#include "arena_view.hpp"
+#include "robot_panel.hpp"
+
+namespace morepucks::gui {
+
+/// The main window: the tree of virtual robots, the selected robot's communication / odometry /
+/// control widgets, the live arena, a plot, experiment controls and a status bar. It drives an
+/// app::Runtime and does no work of its own: runtime callbacks arrive on worker threads and are
+/// marshalled here with queued invocations; frames the view cannot keep up with are dropped.
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  /// Takes a loaded experiment; records go to `out_dir` (a fresh folder is made when empty).
+  MainWindow(app::Experiment experiment, std::string out_dir, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  app::Runtime& runtime() { return *runtime_; }
+  QTreeWidget* robotTree() { return tree_; }
+  RobotPanel* robotPanel() { return panel_; }
+  ArenaView* arenaView() { return view_; }
+  std::uint64_t snapshotsShown() const { return snapshots_; }
+  std::uint64_t framesDropped() const { return frames_dropped_.load(); }
+
+ public slots:
+  void startExperiment();
+  void togglePause();
+  void stopExperiment();
+  void emergencyStop();
+  /// Adds the next robot whose colour is configured but unused (simulated: at a free spot).
+  bool addNextRobot();
+  bool removeSelectedRobot();
+  void selectRobot(int id);
+
+ private:
+  void buildUi();
+  void refreshTree();
+  void onSnapshot(const WorldSnapshot& snapshot);
+  void onStatusTick();
+
+  app::Experiment experiment_;
+  std::unique_ptr<app::Runtime> runtime_;
+  QTreeWidget* tree_ = nullptr;
+  RobotPanel* panel_ = nullptr;
+  ArenaView* view_ = nullptr;
+  QLabel* status_ = nullptr;
+  QLabel* mouse_ = nullptr;
+  QtCharts::QLineSeries* spread_series_ = nullptr;
+  QtCharts::QLineSeries* rtt_series_ = nullptr;
+  QtCharts::QChartView* chart_ = nullptr;
+  QTimer status_timer_;
+  std::atomic<bool> frame_pending_{false};
+  std::atomic<std::uint64_t> frames_dropped_{0};
+  std::uint64_t snapshots_ = 0;
+  std::map<int, std::string> gates_;
+  std::mutex gates_mutex_;
+  bool paused_ = false;
+};
+
+}  // namespace morepucks::gui

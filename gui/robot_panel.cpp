@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "robot_panel.hpp"
+
+#include <QFormLayout>
+#include <QVBoxLayout>
+#include <cmath>
+
+#include "morepucks/control/registry.hpp"
+
+namespace morepucks::gui {
+
+RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
+  auto* layout = new QVBoxLayout(this);
+  title_ = new QLabel("No robot selected");
+  title_->setStyleSheet("font-weight: bold");
+  layout->addWidget(title_);
+
+  auto* comm = new QGroupBox("Communication");
+  auto* cl = new QFormLayout(comm);
+  port_ = new QLabel("-");
+  link_ = new QLabel("-");
+  link_->setWordWrap(true);
+  cl->addRow("Port", port_);
+  cl->addRow("Link", link_);
+  layout->addWidget(comm);
+
+  auto* odo = new QGroupBox("Odometry (marker)");
+  auto* ol = new QFormLayout(odo);
+  pose_ = new QLabel("-");
+  pose_->setWordWrap(true);
+  ol->addRow("Pose", pose_);
+  layout->addWidget(odo);
+
+  auto* ctl = new QGroupBox("Control");
+  auto* vl = new QVBoxLayout(ctl);
+  controller_ = new QComboBox;
+  for (const auto& name : control::ControllerRegistry::instance().names()) {
+    controller_->addItem(QString::fromStdString(name));
+  }
+  vl->addWidget(controller_);
+  form_ = new ParamForm;
+  vl->addWidget(form_);
+  apply_ = new QPushButton("Apply while running");
+  vl->addWidget(apply_);
+  layout->addWidget(ctl);
+  layout->addStretch(1);
+
+  connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
+    if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
+      form_->setController(*info);
+    }
+  });
+  connect(form_, &ParamForm::validityChanged, apply_, &QPushButton::setEnabled);
+  connect(apply_, &QPushButton::clicked, this, [this]() {
+    if (auto values = form_->values()) {
+      emit applyController(robot_, controller_->currentText().toStdString(), *values);
+    }
+  });
+  setEnabled(false);
+}
+
+void RobotPanel::setRobot(const app::ExperimentRobot& robot) {
+  robot_ = robot.id;
+  title_->setText(QString("Robot %1: %2").arg(robot.id.value).arg(QString::fromStdString(robot.name)));
+  port_->setText(QString::fromStdString(robot.port));
+  {
+    const QSignalBlocker block(controller_);
+    controller_->setCurrentText(QString::fromStdString(robot.controller));
+  }
+  if (const auto* info = control::ControllerRegistry::instance().find(robot.controller)) {
+    form_->setController(*info, &robot.params);
+  }
+  setEnabled(true);
+}
+
+void RobotPanel::clearRobot() {
+  robot_ = RobotId{-1};
+  title_->setText("No robot selected");
+  setEnabled(false);
+}
+
+void RobotPanel::updateLink(const nlohmann::json& link) {
+  if (link.is_null()) {
+    link_->setText("no link");
+    return;
+  }
+  link_->setText(QString("%1, RTT %2 ms (p99 %3), %4 motor writes, %5 timeouts")
+                     .arg(QString::fromStdString(link.value("state", "?")))
+                     .arg(link.value("rtt_mean_ms", 0.0), 0, 'f', 1)
+                     .arg(link.value("rtt_p99_ms", 0.0), 0, 'f', 1)
+                     .arg(link.value("motor_writes", 0))
+                     .arg(link.value("timeouts", 0)));
+}
+
+void RobotPanel::updatePose(const RobotObservation* o, const std::string& gate) {
+  if (o == nullptr || !o->visible) {
+    pose_->setText(QString("not visible; gate: %1").arg(QString::fromStdString(gate)));
+    return;
+  }
+  pose_->setText(QString("x %1 m, y %2 m, θ %3°; gate: %4")
+                     .arg(o->pose.x_m, 0, 'f', 3)
+                     .arg(o->pose.y_m, 0, 'f', 3)
+                     .arg(o->pose.theta_rad * 180.0 / M_PI, 0, 'f', 1)
+                     .arg(QString::fromStdString(gate)));
+}
+
+}  // namespace morepucks::gui

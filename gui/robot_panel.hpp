@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <QComboBox>
+#include <QGroupBox>
+#include <QLabel>
+#include <QPushButton>
+#include <QWidget>
+
+#include <nlohmann/json.hpp>
+
+#include "morepucks/app/experiment.hpp"
+#include "morepucks/model/snapshot.hpp"
+
+#include "param_form.hpp"
+
+namespace morepucks::gui {
+
+/// The widgets of one virtual robot: communication (port, link state, round-trip time), odometry
+/// (marker, pose, visibility) and control (function and its parameter form, applied while running).
+class RobotPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit RobotPanel(QWidget* parent = nullptr);
+  void setRobot(const app::ExperimentRobot& robot);
+  void clearRobot();
+  void updateLink(const nlohmann::json& link);
+  void updatePose(const RobotObservation* observation, const std::string& gate);
+  ParamForm* form() { return form_; }
+  QComboBox* controllerBox() { return controller_; }
+  QPushButton* applyButton() { return apply_; }
+  RobotId robot() const { return robot_; }
+
+ signals:
+  void applyController(RobotId id, std::string name, control::ParamSet params);
+
+ private:
+  RobotId robot_{-1};
+  QLabel* title_;
+  QLabel* port_;
+  QLabel* link_;
+  QLabel* pose_;
+  QComboBox* controller_;
+  ParamForm* form_;
+  QPushButton* apply_;
+};
+
+}  // namespace morepucks::gui

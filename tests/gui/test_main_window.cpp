@@ -1,0 +1,138 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The GUI under QT_QPA_PLATFORM=offscreen, on the simulated arena.
+#include <QApplication>
+#include <QElapsedTimer>
+#include <QLineEdit>
+#include <QPushButton>
+#include <fstream>
+
+#include <QtTest/QTest>
+
+#include <gtest/gtest.h>
+
+#include "morepucks/app/experiment.hpp"
+
+#include "main_window.hpp"
+#include "support/test_support.hpp"
+
+namespace morepucks::gui {
+namespace {
+
+void spin(double seconds) {
+  QElapsedTimer t;
+  t.start();
+  while (t.elapsed() < seconds * 1000) {
+    QApplication::processEvents(QEventLoop::AllEvents, 20);
+    QTest::qWait(10);
+  }
+}
+
+app::Experiment threeRobots() {
+  auto e = app::loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  e.robots.resize(3);
+  e.duration_s = 0;
+  return e;
+}
+
+class Gui : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    static int argc = 1;
+    static char name[] = "test_gui";
+    static char* argv[] = {name, nullptr};
+    if (QApplication::instance() == nullptr) {
+      app_ = new QApplication(argc, argv);
+    }
+  }
+  static QApplication* app_;
+};
+QApplication* Gui::app_ = nullptr;
+
+TEST_F(Gui, LiveViewShowsMovingRobotsAndRobotsComeAndGoWhileRunning) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  EXPECT_EQ(w.robotTree()->topLevelItemCount(), 3);
+  w.startExperiment();
+  spin(1.5);
+  EXPECT_GT(w.snapshotsShown(), 20U);
+  EXPECT_GT(w.arenaView()->framesShown(), 10U);
+  const auto before = w.runtime().latestSnapshot();
+  ASSERT_TRUE(before);
+  ASSERT_TRUE(w.addNextRobot());
+  EXPECT_EQ(w.robotTree()->topLevelItemCount(), 4);
+  spin(1.5);
+  const auto after = w.runtime().latestSnapshot();
+  ASSERT_TRUE(after);
+  const auto* r1a = before->find(RobotId{1});
+  const auto* r1b = after->find(RobotId{1});
+  ASSERT_TRUE(r1a && r1b && r1a->visible && r1b->visible);
+  EXPECT_GT(distance(r1a->pose.position(), r1b->pose.position()), 0.02) << "robots move between two looks";
+  const auto* added = after->find(RobotId{4});
+  ASSERT_NE(added, nullptr);
+  EXPECT_TRUE(added->visible) << "the added robot is rendered and tracked";
+  w.selectRobot(1);
+  ASSERT_TRUE(w.removeSelectedRobot());
+  EXPECT_EQ(w.robotTree()->topLevelItemCount(), 3);
+  const auto ids = w.runtime().robots();
+  EXPECT_EQ(std::count(ids.begin(), ids.end(), RobotId{1}), 0);
+  w.stopExperiment();
+}
+
+TEST_F(Gui, ParameterFormValidatesAndAppliesWhileRunning) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  w.startExperiment();
+  spin(0.5);
+  w.selectRobot(2);
+  auto* panel = w.robotPanel();
+  ASSERT_EQ(panel->robot(), RobotId{2});
+  EXPECT_EQ(panel->controllerBox()->currentText(), "consensus_rendezvous");
+  ASSERT_TRUE(panel->form()->setFieldText("gain_1_s", "abc"));
+  EXPECT_FALSE(panel->applyButton()->isEnabled());
+  EXPECT_TRUE(panel->form()->error().contains("gain_1_s"));
+  ASSERT_TRUE(panel->form()->setFieldText("gain_1_s", "500"));
+  EXPECT_FALSE(panel->applyButton()->isEnabled()) << "out of range";
+  EXPECT_TRUE(panel->form()->error().contains("outside"));
+  panel->controllerBox()->setCurrentText("go_to_goal");
+  ASSERT_TRUE(panel->form()->setFieldText("goal_x_m", "1.5"));
+  EXPECT_TRUE(panel->applyButton()->isEnabled());
+  QTest::mouseClick(panel->applyButton(), Qt::LeftButton);
+  spin(0.3);
+  EXPECT_EQ(w.robotTree()->topLevelItem(1)->text(3), "go_to_goal");
+  w.stopExperiment();
+  std::ifstream events(dir.file("run/events.csv"));
+  std::string all((std::istreambuf_iterator<char>(events)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("controller_changed"), std::string::npos);
+}
+
+TEST_F(Gui, EmergencyStopHoldsEveryRobot) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  w.startExperiment();
+  spin(1.0);
+  QTest::keyClick(&w, Qt::Key_Space);
+  spin(0.2);
+  EXPECT_EQ(w.runtime().state(), app::RuntimeState::Paused);
+  const double t_stop = w.runtime().elapsedSeconds();
+  spin(0.6);
+  w.stopExperiment();
+  std::ifstream in(dir.file("run/commands.csv"));
+  std::string line;
+  std::getline(in, line);
+  std::size_t after = 0;
+  std::size_t held = 0;
+  while (std::getline(in, line)) {
+    if (std::stod(line.substr(0, line.find(','))) > t_stop + 0.05) {
+      ++after;
+      held += line.substr(line.rfind(',') + 1) == "halted" ? 1 : 0;
+    }
+  }
+  EXPECT_GT(after, 0U);
+  EXPECT_EQ(after, held) << "every command after the emergency stop is a stop";
+}
+
+}  // namespace
+}  // namespace morepucks::gui
