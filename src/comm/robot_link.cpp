@@ -72,6 +72,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     BinaryRequest request;
     char letter = 0;
     Clock::time_point sent;
+    std::uint64_t seq = 0;  // a timer completion already queued for an older request is ignored
   };
   struct PendingWrite {
     std::vector<std::uint8_t> bytes;
@@ -239,8 +240,8 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     write(std::move(sync));
     sync_attempt_ = 0;
     phase_timer_.expires_after(milliseconds(cfg_.drain_ms));
-    phase_timer_.async_wait(guarded([this](const boost::system::error_code& ec) {
-      if (ec) return;
+    phase_timer_.async_wait(guarded([this, seq = ++sync_seq_](const boost::system::error_code& ec) {
+      if (ec || seq != sync_seq_ || phase_ != Phase::draining) return;
       reader_.clear();
       sendVersion();
     }));
@@ -364,11 +365,15 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   }
 
   void startRequestTimer(int timeout_ms = 0) {
+    inflight_->seq = ++req_seq_;
     request_timer_.expires_after(milliseconds(timeout_ms > 0 ? timeout_ms : cfg_.reply_timeout_ms));
-    request_timer_.async_wait(guarded([this](const boost::system::error_code& ec) {
-      if (!ec) onTimeout();
+    request_timer_.async_wait(guarded([this, seq = req_seq_](const boost::system::error_code& ec) {
+      // cancel() cannot recall a completion that is already queued: check it is still ours.
+      if (!ec && inflight_ && inflight_->seq == seq) onTimeout();
     }));
   }
+  std::uint64_t req_seq_ = 0;
+  std::uint64_t sync_seq_ = 0;
 
   void sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms = 0) {
     Inflight f{purpose, false, {}, letter, Clock::now()};
@@ -860,6 +865,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       b.insert(b.end(), s.begin(), s.end());
       write(std::move(b), finish);
       // If the write never completes (port wedged), close anyway.
+      ++sync_seq_;  // a queued drain completion must not start a V now
       phase_timer_.expires_after(milliseconds(300));
       phase_timer_.async_wait(guarded([finish](const boost::system::error_code& ec) {
         if (!ec) finish();
