@@ -3,11 +3,13 @@
 // shipped rendezvous experiment; `morepucks --experiment FILE` opens any experiment.
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QElapsedTimer>
 #include <QMessageBox>
 #include <QTimer>
 #include <iostream>
 
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/app/latency.hpp"
 
 #include "config_paths.hpp"
 #include "main_window.hpp"
@@ -24,7 +26,11 @@ int main(int argc, char** argv) {
   QCommandLineOption out("out", "Output folder for the run's records (default: a new runs/<name>-<time>)", "DIR");
   QCommandLineOption screenshot("screenshot", "Save a PNG of the window after --after seconds, then quit", "PNG");
   QCommandLineOption after("after", "Seconds before --screenshot (default 5)", "S", "5");
-  parser.addOptions({demo, experiment, out, screenshot, after});
+  QCommandLineOption stalls("measure-stalls",
+                            "Run the experiment for S seconds while measuring GUI event-loop stalls, print them "
+                            "as JSON and quit",
+                            "S");
+  parser.addOptions({demo, experiment, out, screenshot, after, stalls});
   parser.process(app);
 
   std::string path = parser.value(experiment).toStdString();
@@ -36,13 +42,40 @@ int main(int argc, char** argv) {
   }
   try {
     auto e = morepucks::app::loadExperiment(path);
-    if (parser.isSet(demo) || parser.isSet(screenshot)) {
+    if (parser.isSet(demo) || parser.isSet(screenshot) || parser.isSet(stalls)) {
       e.duration_s = 0;
     }
     morepucks::gui::MainWindow window(e, parser.value(out).toStdString());
     window.show();
-    if (parser.isSet(demo) || parser.isSet(screenshot)) {
+    if (parser.isSet(demo) || parser.isSet(screenshot) || parser.isSet(stalls)) {
       QTimer::singleShot(0, &window, &morepucks::gui::MainWindow::startExperiment);
+    }
+    // Event-loop stall probe: a 5 ms timer; its lateness is how long the GUI thread was busy.
+    morepucks::app::LatencyStats lateness;
+    QElapsedTimer clock;
+    QTimer probe;
+    qint64 last_ns = 0;
+    if (parser.isSet(stalls)) {
+      clock.start();
+      probe.setTimerType(Qt::PreciseTimer);
+      QObject::connect(&probe, &QTimer::timeout, [&]() {
+        const qint64 now = clock.nsecsElapsed();
+        if (last_ns != 0) {
+          lateness.add(std::max<double>(0.0, (now - last_ns) / 1e6 - 5.0));
+        }
+        last_ns = now;
+      });
+      QTimer::singleShot(2000, [&]() { probe.start(5); });  // after start-up
+      QTimer::singleShot(static_cast<int>((2.0 + parser.value(stalls).toDouble()) * 1000), [&]() {
+        nlohmann::json j;
+        j["event_loop_stall"] = lateness.summary("ms");
+        j["frames_shown"] = window.arenaView()->framesShown();
+        j["frames_dropped_by_view"] = window.framesDropped();
+        j["snapshots_shown"] = window.snapshotsShown();
+        j["runtime"] = window.runtime().metrics();
+        std::cout << j.dump(2) << "\n";
+        QApplication::exit(0);
+      });
     }
     if (parser.isSet(screenshot)) {
       QTimer::singleShot(500, &window, [&window]() { window.selectRobot(1); });
