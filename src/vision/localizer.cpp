@@ -10,12 +10,10 @@
 namespace morepucks::vision {
 
 namespace {
-struct WeightedPixel {
-  float x, y, w;
-};
 /// Sum of squared differences between the weights and the coverage of an ideal triangle with its
 /// barycentre at (cx, cy), pointing along theta, edges ramped over ~1 px (pixel size plus blur).
-double templateCost(const std::vector<WeightedPixel>& pix, double cx, double cy, double theta, double h, double b) {
+template <class Pixels>
+double templateCost(const Pixels& pix, double cx, double cy, double theta, double h, double b) {
   const double ux = std::cos(theta), uy = std::sin(theta);
   // Inward normals and offsets of the three edges in marker coordinates (s along u, t along v):
   // apex (2h/3, 0), base corners (-h/3, +-b/2).
@@ -39,7 +37,8 @@ double templateCost(const std::vector<WeightedPixel>& pix, double cx, double cy,
   return cost;
 }
 
-double refineHeading(const std::vector<WeightedPixel>& pix, double cx, double cy, double theta, double h, double b) {
+template <class Pixels>
+double refineHeading(const Pixels& pix, double cx, double cy, double theta, double h, double b) {
   const double pi = 3.14159265358979323846;
   double c0 = templateCost(pix, cx, cy, theta, h, b);
   const double flipped = templateCost(pix, cx, cy, theta + pi, h, b);
@@ -86,32 +85,70 @@ Localizer::Localizer(const VisionConfig& config, const ColorClassifier& classifi
   expected_color_px_ = side_px * side_px - expected_triangle_px_;
 }
 
+namespace {
+/// 3x3 dilation (OR) of the interior of a padded 0/1 image of stride `p` and `h` + 2 rows into `out`
+/// (border of `out` set to 0); `tmp` is scratch of the same size. Border pixels of `in` take part
+/// as they are.
+void dilate3(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& tmp, std::vector<std::uint8_t>& out, int p,
+             int h) {
+  const std::size_t n = static_cast<std::size_t>(p) * (h + 2);
+  tmp.resize(n);
+  out.assign(n, 0);
+  const std::uint8_t* src = in.data();
+  std::uint8_t* t = tmp.data();
+  for (std::size_t i = 1; i + 1 < n; ++i) t[i] = src[i - 1] | src[i] | src[i + 1];
+  std::uint8_t* o = out.data();
+  for (int y = 1; y <= h; ++y) {
+    const std::uint8_t* up = t + static_cast<std::size_t>(y - 1) * p;
+    const std::uint8_t* mid = up + p;
+    const std::uint8_t* down = mid + p;
+    std::uint8_t* row = o + static_cast<std::size_t>(y) * p;
+    for (int x = 1; x < p - 1; ++x) row[x] = up[x] | mid[x] | down[x];
+  }
+}
+}  // namespace
+
 MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px,
-                                     LocalizerMethod method) const {
+                                     LocalizerMethod method, cv::Rect bounds) const {
   MarkerMeasurement out;
   out.expected_area_px = expected_triangle_px_;
   const int half = roi_half_px_;
   cv::Rect roi(static_cast<int>(std::lround(center_px.x)) - half, static_cast<int>(std::lround(center_px.y)) - half,
                2 * half + 1, 2 * half + 1);
   roi &= cv::Rect(0, 0, bgr.cols, bgr.rows);
-  out.roi = roi;
   if (roi.width < half || roi.height < half) {
+    out.roi = roi;
     out.reject_reason = "region of interest leaves the frame";
     return out;
   }
-  const int w = roi.width, h = roi.height;
+  if (!bounds.empty()) roi &= bounds;
+  out.roi = roi;
+  if (roi.empty()) {
+    out.reject_reason = "too few marker-colour pixels";
+    return out;
+  }
+  // All images below are the ROI with a one-pixel border: pixel (x, y) of the ROI is at index
+  // (y + 1) * p + x + 1. Buffers are reused between calls; the footprint is found with plain loops
+  // (no per-ROI allocation), equivalent to the morphology it replaces (noted at each step).
+  const int w = roi.width, h = roi.height, p = w + 2;
+  const std::size_t n = static_cast<std::size_t>(p) * (h + 2);
   const auto want = static_cast<std::uint8_t>(index + 1);
 
-  // 1. Robot colour mask at full resolution.
-  cv::Mat mask(h, w, CV_8U);
+  // 1. Robot colour mask at full resolution, with the colour sum of its pixels.
+  mask_.assign(n, 0);
   int count = 0;
+  std::int64_t msum[3] = {0, 0, 0};
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* src = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * roi.x;
-    std::uint8_t* dst = mask.ptr<std::uint8_t>(y);
+    std::uint8_t* dst = &mask_[static_cast<std::size_t>(y + 1) * p + 1];
     for (int x = 0; x < w; ++x) {
-      const bool hit = classifier_.label(src + 3 * x) == want;
-      dst[x] = hit ? 255 : 0;
-      count += hit ? 1 : 0;
+      const std::uint8_t* px = src + 3 * x;
+      const int hit = classifier_.label(px) == want ? 1 : 0;
+      dst[x] = static_cast<std::uint8_t>(hit);
+      count += hit;
+      msum[0] += hit * px[0];
+      msum[1] += hit * px[1];
+      msum[2] += hit * px[2];
     }
   }
   out.color_pixels = count;
@@ -122,62 +159,135 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
 
   // 2. Marker footprint: everything not reachable from the ROI border without crossing the (slightly
   //    dilated) colour; the triangle is the largest enclosed non-colour region.
-  cv::Mat closed;
-  cv::dilate(mask, closed, cv::Mat());
-  cv::Mat flood(h + 2, w + 2, CV_8U, cv::Scalar(255));
-  cv::bitwise_not(closed, flood(cv::Rect(1, 1, w, h)));
-  cv::floodFill(flood, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4);
-  cv::Mat filled = flood(cv::Rect(1, 1, w, h)) != 128;
-  cv::erode(filled, filled, cv::Mat());
-  cv::Mat hole = filled & ~mask;
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(hole, labels, stats, centroids, 8, CV_32S);
-  int best = 0, best_area = 0;
-  for (int i = 1; i < n; ++i) {
-    const int a = stats.at<int>(i, cv::CC_STAT_AREA);
-    if (a > best_area) {
-      best_area = a;
-      best = i;
+  //    closed = dilate3x3(mask); reach = 4-connected flood from the border over !closed.
+  dilate3(mask_, tmp_, closed_, p, h);
+  reach_.assign(n, 0);
+  for (int x = 0; x < p; ++x) reach_[x] = reach_[static_cast<std::size_t>(h + 1) * p + x] = 1;
+  for (int y = 1; y <= h; ++y)
+    reach_[static_cast<std::size_t>(y) * p] = reach_[static_cast<std::size_t>(y) * p + w + 1] = 1;
+  stack_.clear();
+  auto visit = [&](int i) {
+    if (!reach_[i] && !closed_[i]) {
+      reach_[i] = 1;
+      stack_.push_back(i);
+    }
+  };
+  for (int x = 1; x <= w; ++x) {
+    visit(p + x);
+    visit(h * p + x);
+  }
+  for (int y = 1; y <= h; ++y) {
+    visit(y * p + 1);
+    visit(y * p + w);
+  }
+  while (!stack_.empty()) {
+    const int i = stack_.back();
+    stack_.pop_back();
+    visit(i - 1);
+    visit(i + 1);
+    visit(i - p);
+    visit(i + p);
+  }
+  //    filled = erode3x3(!reach) with the outside of the ROI neutral (OpenCV's default border), i.e.
+  //    !dilate3x3(reach) with a border of 0. The triangle candidates are filled & !mask.
+  for (int x = 0; x < p; ++x) reach_[x] = reach_[static_cast<std::size_t>(h + 1) * p + x] = 0;
+  for (int y = 1; y <= h; ++y)
+    reach_[static_cast<std::size_t>(y) * p] = reach_[static_cast<std::size_t>(y) * p + w + 1] = 0;
+  dilate3(reach_, tmp_, closed_, p, h);  // closed_ now holds !filled in the interior
+  std::vector<std::uint8_t>& not_filled = closed_;
+  // tri_: 1 = candidate pixel not yet labelled, 2 = labelled, 3 = the chosen triangle; the border is 3
+  // so that the erosion below treats the outside of the ROI as neutral.
+  tri_.assign(n, 0);
+  for (int x = 0; x < p; ++x) tri_[x] = tri_[static_cast<std::size_t>(h + 1) * p + x] = 3;
+  for (int y = 1; y <= h; ++y)
+    tri_[static_cast<std::size_t>(y) * p] = tri_[static_cast<std::size_t>(y) * p + w + 1] = 3;
+  hole_.clear();
+  for (int y = 1; y <= h; ++y) {
+    for (int i = y * p + 1, e = y * p + w + 1; i < e; ++i) {
+      if (!not_filled[i] && !mask_[i]) {
+        tri_[i] = 1;
+        hole_.push_back(i);
+      }
     }
   }
-  if (best == 0 || best_area < 0.3 * expected_triangle_px_) {
+  //    Largest 8-connected candidate component (components in raster order of their first pixel).
+  best_.clear();
+  for (const int seed : hole_) {
+    if (tri_[seed] != 1) continue;
+    component_.clear();
+    tri_[seed] = 2;
+    stack_.assign(1, seed);
+    while (!stack_.empty()) {
+      const int i = stack_.back();
+      stack_.pop_back();
+      component_.push_back(i);
+      for (const int j : {i - p - 1, i - p, i - p + 1, i - 1, i + 1, i + p - 1, i + p, i + p + 1}) {
+        if (tri_[j] == 1) {
+          tri_[j] = 2;
+          stack_.push_back(j);
+        }
+      }
+    }
+    if (component_.size() > best_.size()) best_.swap(component_);
+  }
+  if (best_.empty() || static_cast<double>(best_.size()) < 0.3 * expected_triangle_px_) {
     out.reject_reason = "no triangle inside the marker";
     return out;
   }
-  const cv::Mat tri = labels == best;
-  cv::Mat support;
-  cv::dilate(tri, support, cv::Mat());
-  support &= filled;
-  cv::Mat core;
-  cv::erode(tri, core, cv::Mat());
-  if (cv::countNonZero(core) == 0) core = tri;
-
-  // 3. Local marker and triangle colours (illumination differs across the arena and in time).
-  cv::Vec3d m(0, 0, 0), t(0, 0, 0);
-  int nm = 0, nt = 0;
-  for (int y = 0; y < h; ++y) {
-    const std::uint8_t* src = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * roi.x;
-    const std::uint8_t* mk = mask.ptr<std::uint8_t>(y);
-    const std::uint8_t* sp = support.ptr<std::uint8_t>(y);
-    const std::uint8_t* co = core.ptr<std::uint8_t>(y);
-    for (int x = 0; x < w; ++x) {
-      const cv::Vec3d p(src[3 * x], src[3 * x + 1], src[3 * x + 2]);
-      if (mk[x] && !sp[x]) {
-        m += p;
-        ++nm;
-      }
-      if (co[x]) {
-        t += p;
-        ++nt;
+  for (const int i : best_) tri_[i] = 3;
+  //    support = dilate3x3(triangle) & filled (listed in reach_ as a mark); core = erode3x3(triangle),
+  //    or the triangle itself when that is empty.
+  std::fill(reach_.begin(), reach_.end(), 0);
+  for (int x = 0; x < p; ++x) reach_[x] = reach_[static_cast<std::size_t>(h + 1) * p + x] = 1;
+  for (int y = 1; y <= h; ++y)
+    reach_[static_cast<std::size_t>(y) * p] = reach_[static_cast<std::size_t>(y) * p + w + 1] = 1;
+  support_.clear();
+  int core = 0;
+  std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
+  int support_colour = 0;
+  auto addCore = [&](int i) {
+    const int x = i % p - 1, y = i / p - 1;
+    const std::uint8_t* px = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x);
+    tsum[0] += px[0];
+    tsum[1] += px[1];
+    tsum[2] += px[2];
+    ++core;
+  };
+  for (const int i : best_) {
+    bool inner = true;
+    for (const int j : {i - p - 1, i - p, i - p + 1, i - 1, i, i + 1, i + p - 1, i + p, i + p + 1}) {
+      if (tri_[j] != 3) inner = false;
+      if (!reach_[j] && !not_filled[j]) {
+        reach_[j] = 1;
+        support_.push_back(j);
       }
     }
+    if (inner) addCore(i);
   }
+  if (core == 0) {
+    for (const int i : best_) addCore(i);
+  }
+
+  // 3. Local marker and triangle colours (illumination differs across the arena and in time): the
+  //    marker colour over mask & !support, the triangle colour over the core.
+  for (const int i : support_) {
+    if (!mask_[i]) continue;
+    const int x = i % p - 1, y = i / p - 1;
+    const std::uint8_t* px = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x);
+    ssum[0] += px[0];
+    ssum[1] += px[1];
+    ssum[2] += px[2];
+    ++support_colour;
+  }
+  const int nm = count - support_colour, nt = core;
   if (nm == 0 || nt == 0) {
     out.reject_reason = "marker too small to separate colour and triangle";
     return out;
   }
-  m *= 1.0 / nm;
-  t *= 1.0 / nt;
+  const cv::Vec3d m(static_cast<double>(msum[0] - ssum[0]) / nm, static_cast<double>(msum[1] - ssum[1]) / nm,
+                    static_cast<double>(msum[2] - ssum[2]) / nm);
+  const cv::Vec3d t(static_cast<double>(tsum[0]) / nt, static_cast<double>(tsum[1]) / nt,
+                    static_cast<double>(tsum[2]) / nt);
   // Weights use luma only: video codecs keep luma at full resolution but subsample and blur chroma,
   // which would smear the triangle's outline.
   const cv::Vec3d luma(0.114, 0.587, 0.299);  // B, G, R (BT.601)
@@ -191,24 +301,21 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
 
   // 4. Soft triangle weights: position of each pixel colour on the segment marker -> triangle, which is
   //    the fraction of the pixel covered by the triangle (anti-aliasing gives sub-pixel precision).
-  std::vector<WeightedPixel> pix;
-  pix.reserve(static_cast<std::size_t>(cv::countNonZero(support)));
+  std::vector<WeightedPixel>& pix = pix_;
+  pix.clear();
   double s0 = 0, sx = 0, sy = 0;
   cv::Mat weight_image;
   if (method == LocalizerMethod::kCorners) weight_image = cv::Mat::zeros(h, w, CV_32F);
-  for (int y = 0; y < h; ++y) {
-    const std::uint8_t* src = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * roi.x;
-    const std::uint8_t* sp = support.ptr<std::uint8_t>(y);
-    for (int x = 0; x < w; ++x) {
-      if (!sp[x]) continue;
-      const double y_px = 0.114 * src[3 * x] + 0.587 * src[3 * x + 1] + 0.299 * src[3 * x + 2];
-      const double wt = std::clamp((y_px - ym) / contrast, -0.25, 1.25);
-      pix.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(wt)});
-      s0 += wt;
-      sx += wt * x;
-      sy += wt * y;
-      if (!weight_image.empty()) weight_image.at<float>(y, x) = static_cast<float>(std::clamp(wt, 0.0, 1.0));
-    }
+  for (const int i : support_) {
+    const int x = i % p - 1, y = i / p - 1;
+    const std::uint8_t* src = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x);
+    const double y_px = 0.114 * src[0] + 0.587 * src[1] + 0.299 * src[2];
+    const double wt = std::clamp((y_px - ym) / contrast, -0.25, 1.25);
+    pix.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(wt)});
+    s0 += wt;
+    sx += wt * x;
+    sy += wt * y;
+    if (!weight_image.empty()) weight_image.at<float>(y, x) = static_cast<float>(std::clamp(wt, 0.0, 1.0));
   }
   if (!(s0 > 0.3 * expected_triangle_px_)) {
     out.reject_reason = "triangle area does not match the marker geometry";
@@ -220,16 +327,17 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   const double tri_b_px = config_.marker.triangle_base_m * pixels_per_m_;
   const double reach = 2.0 / 3.0 * tri_h_px + 2.0;
   double cx = sx / s0, cy = sy / s0;
-  std::vector<WeightedPixel> all = std::move(pix);
+  std::vector<WeightedPixel>& all = all_;
+  all.swap(pix);
   for (int pass = 0; pass < 2; ++pass) {
     pix.clear();
     s0 = sx = sy = 0;
-    for (const auto& p : all) {
-      if ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy) > reach * reach) continue;
-      pix.push_back(p);
-      s0 += p.w;
-      sx += p.w * p.x;
-      sy += p.w * p.y;
+    for (const auto& q : all) {
+      if ((q.x - cx) * (q.x - cx) + (q.y - cy) * (q.y - cy) > reach * reach) continue;
+      pix.push_back(q);
+      s0 += q.w;
+      sx += q.w * q.x;
+      sy += q.w * q.y;
     }
     if (!(s0 > 0.3 * expected_triangle_px_)) {
       out.reject_reason = "triangle area does not match the marker geometry";
@@ -244,11 +352,11 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return out;
   }
   double mu20 = 0, mu02 = 0, mu11 = 0;
-  for (const auto& p : pix) {
-    const double dx = p.x - cx, dy = p.y - cy;
-    mu20 += p.w * dx * dx;
-    mu02 += p.w * dy * dy;
-    mu11 += p.w * dx * dy;
+  for (const auto& q : pix) {
+    const double dx = q.x - cx, dy = q.y - cy;
+    mu20 += q.w * dx * dx;
+    mu02 += q.w * dy * dy;
+    mu11 += q.w * dx * dy;
   }
   const double tr = mu20 + mu02, det = mu20 * mu02 - mu11 * mu11;
   const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
@@ -270,9 +378,9 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       ux = -ux;
     }
     double m3 = 0;
-    for (const auto& p : pix) {
-      const double s = (p.x - cx) * ux + (p.y - cy) * uy;
-      m3 += p.w * s * s * s;
+    for (const auto& q : pix) {
+      const double s = (q.x - cx) * ux + (q.y - cy) * uy;
+      m3 += q.w * s * s * s;
     }
     if (m3 < 0) {  // the thin apex is the long tail of the distribution
       ux = -ux;

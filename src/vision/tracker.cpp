@@ -30,7 +30,21 @@ void Tracker::reset() {
 }
 
 bool Tracker::tryBlob(const cv::Mat& bgr, std::size_t i, cv::Point2d center, Timestamp stamp, TrackedRobot& out) {
-  const MarkerMeasurement m = localizer_.measure(bgr, i, center, config_.tracking.localizer);
+  // The colour filter's samples of this robot near the blob bound the marker to within the sampling
+  // step; the localizer then analyses only that box (plus a margin for blur and unsampled edges).
+  const double half = localizer_.roiHalfPx();
+  int x0 = bgr.cols, y0 = bgr.rows, x1 = -1, y1 = -1;
+  for (const auto& q : scan_.samples(i)) {
+    if (std::abs(q.x - center.x) > half || std::abs(q.y - center.y) > half) continue;
+    x0 = std::min(x0, q.x);
+    y0 = std::min(y0, q.y);
+    x1 = std::max(x1, q.x);
+    y1 = std::max(y1, q.y);
+  }
+  constexpr int kMargin = 4;  // sampling step 2, plus blur
+  const cv::Rect bounds =
+      x1 < 0 ? cv::Rect() : cv::Rect(x0 - kMargin, y0 - kMargin, x1 - x0 + 1 + 2 * kMargin, y1 - y0 + 1 + 2 * kMargin);
+  const MarkerMeasurement m = localizer_.measure(bgr, i, center, config_.tracking.localizer, bounds);
   if (!m.ok) {
     ++counters_.rejected_markers;
     out.reason = m.reject_reason;

@@ -3,7 +3,9 @@
 // region of interest around a colour blob, at sub-pixel precision.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -33,9 +35,12 @@ class Localizer {
   /// `pixels_per_m` is the image scale at the marker height.
   Localizer(const VisionConfig& config, const ColorClassifier& classifier, double pixels_per_m);
 
-  /// Localises robot `index`'s triangle in the ROI around `center_px` of a BGR frame.
+  /// Localises robot `index`'s triangle in the ROI around `center_px` of a BGR frame. A non-empty
+  /// `bounds` (e.g. the box of the colour filter's samples of this marker, with a margin) shrinks the
+  /// ROI to its intersection with the default square, so less of the frame is analysed.
   /// Never throws for image content: a failed measurement has ok == false and a reason.
-  MarkerMeasurement measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px, LocalizerMethod method) const;
+  MarkerMeasurement measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px, LocalizerMethod method,
+                            cv::Rect bounds = cv::Rect()) const;
 
   /// Half side of the square ROI, pixels.
   int roiHalfPx() const { return roi_half_px_; }
@@ -47,6 +52,13 @@ class Localizer {
   int roi_half_px_;
   double expected_triangle_px_;
   double expected_color_px_;
+  // Scratch buffers reused between calls (the ROI with a one-pixel border, row stride roi.width + 2).
+  struct WeightedPixel {
+    float x, y, w;
+  };
+  mutable std::vector<std::uint8_t> mask_, tmp_, closed_, reach_, tri_;
+  mutable std::vector<int> stack_, hole_, component_, best_, support_;
+  mutable std::vector<WeightedPixel> all_, pix_;
 };
 
 }  // namespace morepucks::vision
