@@ -87,6 +87,21 @@ TEST(CliLink, LinkDyingMidRunIsReported) {
   EXPECT_LT(secondsSince(t0), 8.0);  // well before the 10 s run would have ended
 }
 
+TEST(CliLink, SigintStopsTheWheels) {
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  EmulatedEpuck emu(c);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = runCommand("timeout --preserve-status -s INT 1.5 " + binaryPath("morepucks-cli") + " link --port " +
+                            emu.devicePath() + " --speed 400 400 --seconds 20 2>&1");
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("interrupted; wheels stopped"), std::string::npos) << r.output;
+  EXPECT_LT(secondsSince(t0), 5.0);
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(emu.status().left_command, 0);
+  EXPECT_GT(emu.status().left_steps, 100);  // it did spin before the interrupt
+}
+
 TEST(CliEmulate, PrintsDevicesAndStopsOnSigint) {
   const auto r = runCommand("timeout --preserve-status -s INT 1 " + binaryPath("morepucks-cli") +
                             " emulate --robots 3 --latency-ms 30 2>&1");
