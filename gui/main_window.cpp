@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "main_window.hpp"
 
+#include <QCloseEvent>
 #include <QDockWidget>
+#include <QFileDialog>
 #include <QHBoxLayout>
 #include <QHeaderView>
+#include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QSettings>
 #include <QShortcut>
 #include <QStatusBar>
 #include <QToolBar>
@@ -75,6 +79,20 @@ void MainWindow::buildUi() {
   setWindowTitle(QString("MORE-pucks: %1").arg(QString::fromStdString(experiment_.name)));
   view_ = new ArenaView(experiment_.vision, experiment_.channel.sensing_range_m);
   setCentralWidget(view_);
+
+  auto* file = menuBar()->addMenu("&File");
+  file->addAction(
+      "&Open experiment...", this, [this]() { openExperiment(); }, QKeySequence::Open);
+  file->addAction("&Save experiment as...", this, &MainWindow::saveExperimentAs, QKeySequence::SaveAs);
+  auto* recent = file->addMenu("Recent experiments");
+  connect(recent, &QMenu::aboutToShow, this, [this, recent]() {
+    recent->clear();
+    for (const QString& path : QSettings().value("recent").toStringList()) {
+      recent->addAction(path, this, [this, path]() { openExperiment(path); });
+    }
+  });
+  file->addSeparator();
+  file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
 
   auto* tools = addToolBar("Experiment");
   tools->setObjectName("experiment-toolbar");
@@ -170,6 +188,73 @@ void MainWindow::buildUi() {
   });
   refreshTree();
   resize(1400, 900);
+  QSettings settings;
+  restoreGeometry(settings.value("window/geometry").toByteArray());
+  restoreState(settings.value("window/state").toByteArray());
+  if (!experiment_.source_file.empty()) {
+    rememberRecent(QString::fromStdString(experiment_.source_file));
+  }
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  QSettings settings;
+  settings.setValue("window/geometry", saveGeometry());
+  settings.setValue("window/state", saveState());
+  QMainWindow::closeEvent(event);
+}
+
+void MainWindow::rememberRecent(const QString& path) {
+  QSettings settings;
+  QStringList list = settings.value("recent").toStringList();
+  list.removeAll(path);
+  list.prepend(path);
+  while (list.size() > 8) {
+    list.removeLast();
+  }
+  settings.setValue("recent", list);
+}
+
+bool MainWindow::saveExperimentTo(const QString& path) {
+  app::Experiment current = experiment_;
+  const auto ids = runtime_->robots();
+  current.robots.erase(std::remove_if(current.robots.begin(), current.robots.end(),
+                                      [&](const app::ExperimentRobot& r) {
+                                        return std::find(ids.begin(), ids.end(), r.id) == ids.end();
+                                      }),
+                       current.robots.end());
+  try {
+    app::saveExperiment(current, path.toStdString());
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Cannot save", e.what());
+    return false;
+  }
+  rememberRecent(path);
+  statusBar()->showMessage("saved " + path, 4000);
+  return true;
+}
+
+void MainWindow::saveExperimentAs() {
+  const QString path = QFileDialog::getSaveFileName(this, "Save experiment", "experiment.json", "Experiments (*.json)");
+  if (!path.isEmpty()) {
+    saveExperimentTo(path);
+  }
+}
+
+void MainWindow::openExperiment(const QString& chosen) {
+  const QString path = chosen.isEmpty()
+                           ? QFileDialog::getOpenFileName(this, "Open experiment", QString(), "Experiments (*.json)")
+                           : chosen;
+  if (path.isEmpty()) {
+    return;
+  }
+  try {
+    auto* next = new MainWindow(app::loadExperiment(path.toStdString()), std::string());
+    next->setAttribute(Qt::WA_DeleteOnClose);
+    next->show();
+    close();
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Cannot open experiment", e.what());
+  }
 }
 
 void MainWindow::refreshTree() {

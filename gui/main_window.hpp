@@ -47,9 +47,17 @@ class MainWindow : public QMainWindow {
   bool addNextRobot();
   bool removeSelectedRobot();
   void selectRobot(int id);
+  /// Saves the whole setup (robots, ports, controllers, parameters, vision config and calibration)
+  /// as an experiment file the CLI runs too. false (and a message) on failure.
+  bool saveExperimentTo(const QString& path);
+  void saveExperimentAs();
+  /// Opens another experiment in a new window and closes this one.
+  void openExperiment(const QString& path = QString());
 
  private:
+  void closeEvent(QCloseEvent* event) override;
   void buildUi();
+  void rememberRecent(const QString& path);
   void refreshTree();
   void onSnapshot(const WorldSnapshot& snapshot);
   void onStatusTick();

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "morepucks/control/registry.hpp"
+#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
 
@@ -126,11 +127,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     e.control_rate_hz = c->number("rate_hz", 20.0, 0.1, 1000.0);
   }
   if (auto c = root.find("channel")) {
-    c->expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability"});
-    e.channel.sensing_range_m = c->number("sensing_range_m", e.channel.sensing_range_m, 0.0, 1e6);
-    e.channel.communication_range_m = c->number("communication_range_m", e.channel.sensing_range_m, 0.0, 1e6);
-    e.channel.delay_s = c->number("delay_s", 0.0, 0.0, 10.0);
-    e.channel.loss_probability = c->number("loss_probability", 0.0, 0.0, 1.0);
+    e.channel = sim::channelConfigFromJson(*c);
   }
   if (auto s = root.find("safety")) {
     s->expectObject({"max_pose_age_s", "arena_margin_m", "stop_on_degraded_link"});
@@ -168,6 +165,31 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   }
   e.document = std::move(document);
   return e;
+}
+
+nlohmann::json experimentToJson(const Experiment& e) {
+  nlohmann::json doc = e.document;
+  nlohmann::json robots = nlohmann::json::array();
+  for (const auto& r : e.robots) {
+    nlohmann::json j;
+    j["id"] = r.id.value;
+    j["name"] = r.name;
+    j["port"] = r.port;
+    j["controller"] = {{"name", r.controller}, {"params", r.params.toJson()}};
+    if (r.initial_pose) {
+      j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
+    }
+    j["lookahead_m"] = r.lookahead_m;
+    robots.push_back(j);
+  }
+  doc["robots"] = robots;
+  doc["name"] = e.name;
+  doc["duration_s"] = e.duration_s;
+  return doc;
+}
+
+void saveExperiment(const Experiment& e, const std::string& path) {
+  log::writeFileAtomically(path, experimentToJson(e).dump(2) + "\n");
 }
 
 Experiment loadExperiment(const std::string& path) {

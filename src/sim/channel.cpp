@@ -3,10 +3,22 @@
 
 #include <algorithm>
 
+#include "morepucks/model/json_reader.hpp"
+
 namespace morepucks::sim {
 
 namespace {
 constexpr double kTimeEpsilon = 1e-9;
+}
+
+ChannelConfig channelConfigFromJson(const JsonNode& c) {
+  c.expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability"});
+  ChannelConfig config;
+  config.sensing_range_m = c.number("sensing_range_m", config.sensing_range_m, 0.0, 1e6);
+  config.communication_range_m = c.number("communication_range_m", config.sensing_range_m, 0.0, 1e6);
+  config.delay_s = c.number("delay_s", 0.0, 0.0, 10.0);
+  config.loss_probability = c.number("loss_probability", 0.0, 0.0, 1.0);
+  return config;
 }
 
 Channel::Channel(const ChannelConfig& config, std::uint64_t seed) : config_(config), rng_(seed) {}

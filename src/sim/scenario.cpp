@@ -109,11 +109,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   }
   s.collisions = root.boolean("collisions", true);
   if (auto c = root.find("channel")) {
-    c->expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability"});
-    s.channel.sensing_range_m = c->number("sensing_range_m", s.channel.sensing_range_m, 0.0, 1e6);
-    s.channel.communication_range_m = c->number("communication_range_m", s.channel.sensing_range_m, 0.0, 1e6);
-    s.channel.delay_s = c->number("delay_s", 0.0, 0.0, 10.0);
-    s.channel.loss_probability = c->number("loss_probability", 0.0, 0.0, 1.0);
+    s.channel = sim::channelConfigFromJson(*c);
   }
   if (auto n = root.find("noise")) {
     n->expectObject(

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <gtest/gtest.h>
 
+#include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
 
 #include "app_test_util.hpp"
@@ -72,6 +73,32 @@ TEST(Experiment, EmulatedPortsNeedTheSimulatedSource) {
                               R"(", "robots": [{"id": 1, "controller": {"name": "stop"}}]})";
   MOREPUCKS_EXPECT_THROW_WITH(parseExperiment(no_port, "x.json", ""), ConfigError, "serial port is required");
   MOREPUCKS_EXPECT_THROW_WITH(loadExperiment("/no/such/experiment.json"), ConfigError, "/no/such/experiment.json");
+}
+
+}  // namespace
+}  // namespace morepucks::app
+
+namespace morepucks::app {
+namespace {
+
+TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  e.robots[2].controller = "go_to_goal";
+  e.robots[2].params = control::ControllerRegistry::instance().resolve("go_to_goal", {{"goal_x_m", 1.25}});
+  e.robots.pop_back();
+  saveExperiment(e, dir.file("saved.json"));
+  const Experiment back = loadExperiment(dir.file("saved.json"));
+  ASSERT_EQ(back.robots.size(), e.robots.size());
+  for (std::size_t i = 0; i < e.robots.size(); ++i) {
+    EXPECT_EQ(back.robots[i].id, e.robots[i].id);
+    EXPECT_EQ(back.robots[i].controller, e.robots[i].controller);
+    EXPECT_EQ(back.robots[i].params.toJson(), e.robots[i].params.toJson());
+    EXPECT_EQ(*back.robots[i].initial_pose, *e.robots[i].initial_pose);
+  }
+  EXPECT_DOUBLE_EQ(back.robots[2].params.real("goal_x_m"), 1.25);
+  EXPECT_EQ(back.vision.robots.size(), e.vision.robots.size()) << "the vision config travels inline";
+  EXPECT_EQ(back.control_rate_hz, e.control_rate_hz);
 }
 
 }  // namespace

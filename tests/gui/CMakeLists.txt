@@ -2,5 +2,4 @@ if(MOREPUCKS_BUILD_GUI)
   find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
   morepucks_add_test(test_gui SOURCES test_main_window.cpp LIBS morepucks_gui_lib morepucks::controllers Qt5::Test
                      LABELS gui)
-  set_tests_properties(${test_gui_TESTS} PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
 endif()

@@ -41,6 +41,9 @@ class Gui : public ::testing::Test {
     static char name[] = "test_gui";
     static char* argv[] = {name, nullptr};
     if (QApplication::instance() == nullptr) {
+      if (qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM")) {
+        qputenv("QT_QPA_PLATFORM", "offscreen");  // no display needed (CI, ssh)
+      }
       app_ = new QApplication(argc, argv);
     }
   }
@@ -132,6 +135,33 @@ TEST_F(Gui, EmergencyStopHoldsEveryRobot) {
   }
   EXPECT_GT(after, 0U);
   EXPECT_EQ(after, held) << "every command after the emergency stop is a stop";
+}
+
+}  // namespace
+}  // namespace morepucks::gui
+
+namespace morepucks::gui {
+namespace {
+
+TEST_F(Gui, SaveThenLoadGivesTheSameSetup) {
+  morepucks::test::TempDir dir;
+  std::string saved;
+  {
+    MainWindow w(threeRobots(), dir.file("run"));
+    w.selectRobot(3);
+    w.robotPanel()->controllerBox()->setCurrentText("go_to_goal");
+    ASSERT_TRUE(w.robotPanel()->form()->setFieldText("goal_y_m", "1.1"));
+    QTest::mouseClick(w.robotPanel()->applyButton(), Qt::LeftButton);
+    ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("setup.json"))));
+  }
+  const auto back = app::loadExperiment(dir.file("setup.json"));
+  ASSERT_EQ(back.robots.size(), 3U);
+  EXPECT_EQ(back.robots[2].controller, "go_to_goal");
+  EXPECT_DOUBLE_EQ(back.robots[2].params.real("goal_y_m"), 1.1);
+  EXPECT_EQ(back.robots[0].controller, "consensus_rendezvous");
+  MainWindow again(back, dir.file("run2"));
+  EXPECT_EQ(again.robotTree()->topLevelItemCount(), 3);
+  EXPECT_EQ(again.robotTree()->topLevelItem(2)->text(3), "go_to_goal");
 }
 
 }  // namespace

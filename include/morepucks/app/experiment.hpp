@@ -70,6 +70,11 @@ struct Experiment {
 Experiment loadExperiment(const std::string& path);
 /// `base_dir` resolves relative paths (vision config, video).
 Experiment parseExperiment(const std::string& text, const std::string& source, const std::string& base_dir);
+/// The experiment as a document `loadExperiment` reads back to the same experiment: the document it
+/// was read from, with the robots (ports, controllers, parameters, poses) as they are now.
+nlohmann::json experimentToJson(const Experiment& experiment);
+/// Writes experimentToJson() atomically. @throws IoError
+void saveExperiment(const Experiment& experiment, const std::string& path);
 /// Reads one robot entry (also used when a robot is added while running). @throws ConfigError
 ExperimentRobot robotFromJson(const JsonNode& node, const Experiment& experiment);
 

@@ -12,6 +12,10 @@
 #include "morepucks/control/controller.hpp"
 #include "morepucks/model/snapshot.hpp"
 
+namespace morepucks {
+class JsonNode;
+}
+
 namespace morepucks::sim {
 
 struct ChannelConfig {
@@ -20,6 +24,10 @@ struct ChannelConfig {
   double delay_s = 0.0;           ///< applied to both perceived poses and messages
   double loss_probability = 0.0;  ///< per (receiver, sender, step) for poses, per delivery for messages
 };
+
+/// Reads {"sensing_range_m", "communication_range_m" (default: the sensing range), "delay_s",
+/// "loss_probability"}; absent ranges are unlimited. @throws ConfigError
+ChannelConfig channelConfigFromJson(const JsonNode& node);
 
 /// Deterministic for a given seed and call sequence. Not thread-safe.
 ///
