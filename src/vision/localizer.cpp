@@ -3,42 +3,76 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace morepucks::vision {
 
 namespace {
+/// Triangle pixels as separate coordinate and weight arrays (padded to a multiple of 4 with pixels far
+/// away and of weight 0, which add nothing to the cost).
+struct PixelArrays {
+  const float* x;
+  const float* y;
+  const float* w;
+  std::size_t n;  ///< multiple of 4
+};
+
 /// Sum of squared differences between the weights and the coverage of an ideal triangle with its
 /// barycentre at (cx, cy), pointing along theta, edges ramped over ~1 px (pixel size plus blur).
-template <class Pixels>
-double templateCost(const Pixels& pix, double cx, double cy, double theta, double h, double b) {
+/// Single precision (coordinates are relative to the ROI, so well within float's resolution).
+double templateCost(const PixelArrays& pix, double cx, double cy, double theta, double h, double b) {
   const double ux = std::cos(theta), uy = std::sin(theta);
-  // Inward normals and offsets of the three edges in marker coordinates (s along u, t along v):
-  // apex (2h/3, 0), base corners (-h/3, +-b/2).
+  // Marker coordinates (s along u, t along v) of pixel (x, y): s = x ux + y uy + s0, t = y ux - x uy + t0.
+  const double s0 = -(cx * ux + cy * uy), t0 = -(cy * ux - cx * uy);
+  // Edges: apex (2h/3, 0), base corners (-h/3, +-b/2). The two long edges have inward normals
+  // (ns, -+nt) and offset c (n . p + c = 0 on the edge); the distance to the nearer of them is
+  // ns s + c - nt |t|. The base edge has inward normal +u: distance s + h/3.
   const double ls = std::hypot(h, 0.5 * b);
-  const double n1s = -0.5 * b / ls, n1t = -h / ls;  // edge apex -> (-h/3, +b/2)
-  const double n2s = -0.5 * b / ls, n2t = h / ls;   // edge apex -> (-h/3, -b/2)
-  const double c1 = -(n1s * (2.0 * h / 3.0));       // n . p + c = 0 on the edge
-  const double c2 = -(n2s * (2.0 * h / 3.0));
+  const double ns = -0.5 * b / ls, nt = h / ls;
+  const double c = -(ns * (2.0 * h / 3.0));
+  // Coverage f = clamp(0.5 + d / 1.2, 0, 1) of the signed distance d = min(edge distances), with the
+  // ramp folded into the coefficients.
+  const float k = static_cast<float>(1.0 / 1.2);
+  const float aux = static_cast<float>(ux), auy = static_cast<float>(uy);
+  const float as0 = static_cast<float>(s0), at0 = static_cast<float>(t0);
+  const float ans = static_cast<float>(ns) * k, ant = static_cast<float>(nt) * k;
+  const float ac = static_cast<float>(0.5 + c / 1.2), ab = static_cast<float>(0.5 + h / 3.0 / 1.2);
   double cost = 0;
-  for (const auto& p : pix) {
-    const double dx = p.x - cx, dy = p.y - cy;
-    const double s = dx * ux + dy * uy, t = -dx * uy + dy * ux;
-    const double d1 = n1s * s + n1t * t + c1;
-    const double d2 = n2s * s + n2t * t + c2;
-    const double d3 = s + h / 3.0;  // base edge, inward normal +u
-    const double d = std::min(d1, std::min(d2, d3));
-    const double f = std::clamp(0.5 + d / 1.2, 0.0, 1.0);
-    const double e = f - p.w;
+#if CV_SIMD128
+  const cv::v_float32x4 vux = cv::v_setall_f32(aux), vuy = cv::v_setall_f32(auy);
+  const cv::v_float32x4 vs0 = cv::v_setall_f32(as0), vt0 = cv::v_setall_f32(at0);
+  const cv::v_float32x4 vns = cv::v_setall_f32(ans), vnt = cv::v_setall_f32(ant);
+  const cv::v_float32x4 vc = cv::v_setall_f32(ac), vb = cv::v_setall_f32(ab), vk = cv::v_setall_f32(k);
+  const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f);
+  cv::v_float32x4 acc = cv::v_setzero_f32();
+  for (std::size_t i = 0; i < pix.n; i += 4) {
+    const cv::v_float32x4 x = cv::v_load(pix.x + i), y = cv::v_load(pix.y + i);
+    const cv::v_float32x4 sv = cv::v_muladd(x, vux, cv::v_muladd(y, vuy, vs0));
+    const cv::v_float32x4 tv = cv::v_muladd(y, vux, vt0 - x * vuy);
+    const cv::v_float32x4 long_edges = cv::v_muladd(sv, vns, vc) - vnt * cv::v_abs(tv);
+    const cv::v_float32x4 base = cv::v_muladd(sv, vk, vb);
+    const cv::v_float32x4 f = cv::v_min(one, cv::v_max(zero, cv::v_min(long_edges, base)));
+    const cv::v_float32x4 e = f - cv::v_load(pix.w + i);
+    acc = cv::v_muladd(e, e, acc);
+  }
+  cost = cv::v_reduce_sum(acc);
+#else
+  for (std::size_t i = 0; i < pix.n; ++i) {
+    const float sv = pix.x[i] * aux + pix.y[i] * auy + as0;
+    const float tv = pix.y[i] * aux - pix.x[i] * auy + at0;
+    const float d = std::min(sv * ans + ac - ant * std::abs(tv), sv * k + ab);
+    const float e = std::clamp(d, 0.0f, 1.0f) - pix.w[i];
     cost += e * e;
   }
+#endif
   return cost;
 }
 
-template <class Pixels>
-double refineHeading(const Pixels& pix, double cx, double cy, double theta, double h, double b) {
+double refineHeading(const PixelArrays& pix, double cx, double cy, double theta, double h, double b) {
   const double pi = 3.14159265358979323846;
   double c0 = templateCost(pix, cx, cy, theta, h, b);
   const double flipped = templateCost(pix, cx, cy, theta + pi, h, b);
@@ -68,7 +102,7 @@ double refineHeading(const Pixels& pix, double cx, double cy, double theta, doub
     if (denom > 1e-12) {
       const double offset = 0.5 * d * (cm - cp) / denom;
       theta += std::clamp(offset, -d, d);
-      c0 = templateCost(pix, cx, cy, theta, h, b);
+      if (step_deg > 1.0) c0 = templateCost(pix, cx, cy, theta, h, b);  // the last round needs no cost
     }
   }
   return theta;
@@ -86,6 +120,27 @@ Localizer::Localizer(const VisionConfig& config, const ColorClassifier& classifi
 }
 
 namespace {
+/// out[i] = a[i] | b[i] | c[i] for i < n, eight bytes at a time.
+void or3(const std::uint8_t* a, const std::uint8_t* b, const std::uint8_t* c, std::uint8_t* out, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t x, y, z;
+    std::memcpy(&x, a + i, 8);
+    std::memcpy(&y, b + i, 8);
+    std::memcpy(&z, c + i, 8);
+    x |= y | z;
+    std::memcpy(out + i, &x, 8);
+  }
+  for (; i < n; ++i) out[i] = a[i] | b[i] | c[i];
+}
+
+/// Sets the one-pixel border of a padded image (stride p, h + 2 rows) to v.
+void setBorder(std::vector<std::uint8_t>& img, int p, int h, std::uint8_t v) {
+  std::fill(img.begin(), img.begin() + p, v);
+  std::fill(img.end() - p, img.end(), v);
+  for (int y = 1; y <= h; ++y) img[static_cast<std::size_t>(y) * p] = img[static_cast<std::size_t>(y) * p + p - 1] = v;
+}
+
 /// 3x3 dilation (OR) of the interior of a padded 0/1 image of stride `p` and `h` + 2 rows into `out`
 /// (border of `out` set to 0); `tmp` is scratch of the same size. Border pixels of `in` take part
 /// as they are.
@@ -93,18 +148,13 @@ void dilate3(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& tmp
              int h) {
   const std::size_t n = static_cast<std::size_t>(p) * (h + 2);
   tmp.resize(n);
-  out.assign(n, 0);
-  const std::uint8_t* src = in.data();
-  std::uint8_t* t = tmp.data();
-  for (std::size_t i = 1; i + 1 < n; ++i) t[i] = src[i - 1] | src[i] | src[i + 1];
-  std::uint8_t* o = out.data();
-  for (int y = 1; y <= h; ++y) {
-    const std::uint8_t* up = t + static_cast<std::size_t>(y - 1) * p;
-    const std::uint8_t* mid = up + p;
-    const std::uint8_t* down = mid + p;
-    std::uint8_t* row = o + static_cast<std::size_t>(y) * p;
-    for (int x = 1; x < p - 1; ++x) row[x] = up[x] | mid[x] | down[x];
-  }
+  out.resize(n);
+  tmp[0] = tmp[n - 1] = 0;
+  or3(in.data(), in.data() + 1, in.data() + 2, tmp.data() + 1, n - 2);
+  std::fill(out.begin(), out.begin() + p, 0);
+  std::fill(out.end() - p, out.end(), 0);
+  or3(tmp.data(), tmp.data() + p, tmp.data() + 2 * p, out.data() + p, static_cast<std::size_t>(h) * p);
+  for (int y = 1; y <= h; ++y) out[static_cast<std::size_t>(y) * p] = out[static_cast<std::size_t>(y) * p + p - 1] = 0;
 }
 }  // namespace
 
@@ -143,12 +193,12 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     std::uint8_t* dst = &mask_[static_cast<std::size_t>(y + 1) * p + 1];
     for (int x = 0; x < w; ++x) {
       const std::uint8_t* px = src + 3 * x;
-      const int hit = classifier_.label(px) == want ? 1 : 0;
-      dst[x] = static_cast<std::uint8_t>(hit);
-      count += hit;
-      msum[0] += hit * px[0];
-      msum[1] += hit * px[1];
-      msum[2] += hit * px[2];
+      if (classifier_.label(px) != want) continue;  // dst is already 0
+      dst[x] = 1;
+      ++count;
+      msum[0] += px[0];
+      msum[1] += px[1];
+      msum[2] += px[2];
     }
   }
   out.color_pixels = count;
@@ -160,15 +210,13 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   // 2. Marker footprint: everything not reachable from the ROI border without crossing the (slightly
   //    dilated) colour; the triangle is the largest enclosed non-colour region.
   //    closed = dilate3x3(mask); reach = 4-connected flood from the border over !closed.
+  //    closed_ holds 1 for closed pixels and 2 for reached ones.
   dilate3(mask_, tmp_, closed_, p, h);
-  reach_.assign(n, 0);
-  for (int x = 0; x < p; ++x) reach_[x] = reach_[static_cast<std::size_t>(h + 1) * p + x] = 1;
-  for (int y = 1; y <= h; ++y)
-    reach_[static_cast<std::size_t>(y) * p] = reach_[static_cast<std::size_t>(y) * p + w + 1] = 1;
+  setBorder(closed_, p, h, 2);
   stack_.clear();
   auto visit = [&](int i) {
-    if (!reach_[i] && !closed_[i]) {
-      reach_[i] = 1;
+    if (!closed_[i]) {
+      closed_[i] = 2;
       stack_.push_back(i);
     }
   };
@@ -190,23 +238,47 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   }
   //    filled = erode3x3(!reach) with the outside of the ROI neutral (OpenCV's default border), i.e.
   //    !dilate3x3(reach) with a border of 0. The triangle candidates are filled & !mask.
-  for (int x = 0; x < p; ++x) reach_[x] = reach_[static_cast<std::size_t>(h + 1) * p + x] = 0;
-  for (int y = 1; y <= h; ++y)
-    reach_[static_cast<std::size_t>(y) * p] = reach_[static_cast<std::size_t>(y) * p + w + 1] = 0;
+  reach_.resize(n);
+  {
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {  // 2 -> 1, 1 -> 0, eight bytes at a time
+      std::uint64_t v;
+      std::memcpy(&v, &closed_[i], 8);
+      v = (v >> 1) & 0x0101010101010101ull;
+      std::memcpy(&reach_[i], &v, 8);
+    }
+    for (; i < n; ++i) reach_[i] = static_cast<std::uint8_t>(closed_[i] >> 1);
+  }
+  setBorder(reach_, p, h, 0);
   dilate3(reach_, tmp_, closed_, p, h);  // closed_ now holds !filled in the interior
-  std::vector<std::uint8_t>& not_filled = closed_;
-  // tri_: 1 = candidate pixel not yet labelled, 2 = labelled, 3 = the chosen triangle; the border is 3
-  // so that the erosion below treats the outside of the ROI as neutral.
+  const std::vector<std::uint8_t>& not_filled = closed_;
+  // tri_: 1 = candidate pixel not yet labelled, 2 = labelled, 3 = the chosen triangle, | 4 = support.
+  // The border is 3 | 8 so that the erosion below treats the outside of the ROI as neutral and the
+  // support never includes it.
   tri_.assign(n, 0);
-  for (int x = 0; x < p; ++x) tri_[x] = tri_[static_cast<std::size_t>(h + 1) * p + x] = 3;
-  for (int y = 1; y <= h; ++y)
-    tri_[static_cast<std::size_t>(y) * p] = tri_[static_cast<std::size_t>(y) * p + w + 1] = 3;
+  setBorder(tri_, p, h, 3 | 8);
   hole_.clear();
   for (int y = 1; y <= h; ++y) {
-    for (int i = y * p + 1, e = y * p + w + 1; i < e; ++i) {
+    const std::size_t row = static_cast<std::size_t>(y) * p + 1;
+    int x = 0;
+    for (; x + 8 <= w; x += 8) {  // most of the ROI is colour or outside: skip eight pixels at a time
+      std::uint64_t nf, mk;
+      std::memcpy(&nf, &not_filled[row + x], 8);
+      std::memcpy(&mk, &mask_[row + x], 8);
+      if ((~(nf | mk) & 0x0101010101010101ull) == 0) continue;
+      for (int k = 0; k < 8; ++k) {
+        const std::size_t i = row + x + k;
+        if (!not_filled[i] && !mask_[i]) {
+          tri_[i] = 1;
+          hole_.push_back(static_cast<int>(i));
+        }
+      }
+    }
+    for (; x < w; ++x) {
+      const std::size_t i = row + x;
       if (!not_filled[i] && !mask_[i]) {
         tri_[i] = 1;
-        hole_.push_back(i);
+        hole_.push_back(static_cast<int>(i));
       }
     }
   }
@@ -235,12 +307,8 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return out;
   }
   for (const int i : best_) tri_[i] = 3;
-  //    support = dilate3x3(triangle) & filled (listed in reach_ as a mark); core = erode3x3(triangle),
-  //    or the triangle itself when that is empty.
-  std::fill(reach_.begin(), reach_.end(), 0);
-  for (int x = 0; x < p; ++x) reach_[x] = reach_[static_cast<std::size_t>(h + 1) * p + x] = 1;
-  for (int y = 1; y <= h; ++y)
-    reach_[static_cast<std::size_t>(y) * p] = reach_[static_cast<std::size_t>(y) * p + w + 1] = 1;
+  //    support = dilate3x3(triangle) & filled (marked with 4 in tri_); core = erode3x3(triangle), or
+  //    the triangle itself when that is empty.
   support_.clear();
   int core = 0;
   std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
@@ -253,16 +321,38 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     tsum[2] += px[2];
     ++core;
   };
+  //    Both are separable 3x3 operations, evaluated over the triangle's bounding box (plus one pixel):
+  //    tmp_ holds the horizontal OR of "is triangle", reach_ the horizontal AND of "is triangle or
+  //    outside the ROI".
+  int bx0 = p, bx1 = -1, by0 = h + 2, by1 = -1;
   for (const int i : best_) {
-    bool inner = true;
-    for (const int j : {i - p - 1, i - p, i - p + 1, i - 1, i, i + 1, i + p - 1, i + p, i + p + 1}) {
-      if (tri_[j] != 3) inner = false;
-      if (!reach_[j] && !not_filled[j]) {
-        reach_[j] = 1;
-        support_.push_back(j);
-      }
+    const int y = i / p, x = i - y * p;
+    bx0 = std::min(bx0, x);
+    bx1 = std::max(bx1, x);
+    by0 = std::min(by0, y);
+    by1 = std::max(by1, y);
+  }
+  const int cx0 = std::max(1, bx0 - 1), cx1 = std::min(w, bx1 + 1);
+  const int ry0 = std::max(0, by0 - 2), ry1 = std::min(h + 1, by1 + 2);
+  for (int y = ry0; y <= ry1; ++y) {
+    const std::uint8_t* tr = &tri_[static_cast<std::size_t>(y) * p];
+    std::uint8_t* hor = &tmp_[static_cast<std::size_t>(y) * p];
+    std::uint8_t* hand = &reach_[static_cast<std::size_t>(y) * p];
+    for (int x = cx0; x <= cx1; ++x) {
+      hor[x] = static_cast<std::uint8_t>((tr[x - 1] == 3) | (tr[x] == 3) | (tr[x + 1] == 3));
+      hand[x] = static_cast<std::uint8_t>(((tr[x - 1] & 3) == 3) & ((tr[x] & 3) == 3) & ((tr[x + 1] & 3) == 3));
     }
-    if (inner) addCore(i);
+  }
+  for (int y = std::max(1, by0 - 1); y <= std::min(h, by1 + 1); ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * p;
+    for (int x = cx0; x <= cx1; ++x) {
+      const std::size_t i = row + x;
+      if (!not_filled[i] && (tmp_[i - p] | tmp_[i] | tmp_[i + p])) {
+        tri_[i] |= 4;
+        support_.push_back(static_cast<int>(i));
+      }
+      if (tri_[i] == (3 | 4) && (reach_[i - p] & reach_[i] & reach_[i + p])) addCore(static_cast<int>(i));
+    }
   }
   if (core == 0) {
     for (const int i : best_) addCore(i);
@@ -390,7 +480,16 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     if (method == LocalizerMethod::kModelFit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
-      theta = refineHeading(pix, cx, cy, theta, tri_h_px, tri_b_px);
+      const std::size_t padded = (pix.size() + 3) / 4 * 4;
+      fx_.assign(padded, 1e4f);
+      fy_.assign(padded, 1e4f);
+      fw_.assign(padded, 0.0f);
+      for (std::size_t k = 0; k < pix.size(); ++k) {
+        fx_[k] = pix[k].x;
+        fy_[k] = pix[k].y;
+        fw_[k] = pix[k].w;
+      }
+      theta = refineHeading(PixelArrays{fx_.data(), fy_.data(), fw_.data(), padded}, cx, cy, theta, tri_h_px, tri_b_px);
     }
     out.barycentre_px = {roi.x + cx, roi.y + cy};
     out.heading_px = {std::cos(theta), std::sin(theta)};

@@ -59,6 +59,7 @@ class Localizer {
   mutable std::vector<std::uint8_t> mask_, tmp_, closed_, reach_, tri_;
   mutable std::vector<int> stack_, hole_, component_, best_, support_;
   mutable std::vector<WeightedPixel> all_, pix_;
+  mutable std::vector<float> fx_, fy_, fw_;
 };
 
 }  // namespace morepucks::vision
