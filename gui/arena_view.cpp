@@ -101,12 +101,26 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   }
 }
 
-void ArenaView::mouseMoveEvent(QMouseEvent* event) {
+QPointF ArenaView::imageToWidget(Vec2 px) const {
   const QRectF r = imageRect();
-  const double px = (event->pos().x() - r.left()) * image_size_.width() / r.width();
-  const double py = (event->pos().y() - r.top()) * image_size_.height() / r.height();
-  const Vec2 a = calibration_.toArena({px, py});
+  return {r.left() + px.x * r.width() / image_size_.width(), r.top() + px.y * r.height() / image_size_.height()};
+}
+
+Vec2 ArenaView::widgetToImage(QPointF p) const {
+  const QRectF r = imageRect();
+  return {(p.x() - r.left()) * image_size_.width() / r.width(), (p.y() - r.top()) * image_size_.height() / r.height()};
+}
+
+void ArenaView::mouseMoveEvent(QMouseEvent* event) {
+  const Vec2 a = calibration_.toArena(widgetToImage(event->pos()));
   emit mouseArena(a.x, a.y);
+}
+
+void ArenaView::mousePressEvent(QMouseEvent* event) {
+  if (event->button() == Qt::LeftButton) {
+    const Vec2 px = widgetToImage(event->pos());
+    emit clickedImage(px.x, px.y);
+  }
 }
 
 void ArenaView::wheelEvent(QWheelEvent* event) {

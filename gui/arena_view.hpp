@@ -24,13 +24,20 @@ class ArenaView : public QWidget {
   void setSnapshot(const WorldSnapshot& snapshot);
   void setStopped(const std::set<int>& robot_ids) { stopped_ = robot_ids; }
   std::uint64_t framesShown() const { return frames_; }
+  /// Widget position of an image pixel (for tests and overlays).
+  QPointF imageToWidget(Vec2 px) const;
+  /// Image pixel under a widget position.
+  Vec2 widgetToImage(QPointF p) const;
 
  signals:
   void mouseArena(double x_m, double y_m);
+  /// A left click, in image pixels.
+  void clickedImage(double x_px, double y_px);
 
  protected:
   void paintEvent(QPaintEvent* event) override;
   void mouseMoveEvent(QMouseEvent* event) override;
+  void mousePressEvent(QMouseEvent* event) override;
   void wheelEvent(QWheelEvent* event) override;
 
  private:

@@ -3,6 +3,7 @@
 
 #include <QCloseEvent>
 #include <QDockWidget>
+#include <QFile>
 #include <QFileDialog>
 #include <QHBoxLayout>
 #include <QHeaderView>
@@ -12,6 +13,7 @@
 #include <QSettings>
 #include <QShortcut>
 #include <QStatusBar>
+#include <QTextStream>
 #include <QToolBar>
 #include <QVBoxLayout>
 
@@ -22,6 +24,7 @@
 
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/model/geometry.hpp"
+#include "morepucks/vision/color_calibration.hpp"
 
 namespace morepucks::gui {
 
@@ -36,6 +39,10 @@ MainWindow::MainWindow(app::Experiment experiment, std::string out_dir, QWidget*
   buildUi();
   // Runtime callbacks come from worker threads: convert there, show here, drop what the view cannot take.
   runtime_->onFrame([this](const cv::Mat& bgr, Timestamp /*stamp*/) {
+    {
+      std::lock_guard<std::mutex> lock(frame_mutex_);
+      bgr.copyTo(last_frame_);  // for colour sampling by click
+    }
     if (frame_pending_.exchange(true)) {
       ++frames_dropped_;
       return;
@@ -93,6 +100,22 @@ void MainWindow::buildUi() {
   });
   file->addSeparator();
   file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
+
+  auto* calib = menuBar()->addMenu("&Calibration");
+  calib->addAction("Sample the selected robot's marker colour (click it)", this, &MainWindow::startColourSampling);
+  calib->addAction("Arena corners (click (0,0), (W,0), (W,H), (0,H))", this, &MainWindow::startCornerCalibration);
+  auto* plots = menuBar()->addMenu("&Plots");
+  auto* pause_plot = plots->addAction("Pause plots");
+  pause_plot->setCheckable(true);
+  connect(pause_plot, &QAction::toggled, this, [this](bool on) { plot_paused_ = on; });
+  plots->addAction("Export PNG...", this, [this]() {
+    const QString path = QFileDialog::getSaveFileName(this, "Export plot", "plot.png", "PNG (*.png)");
+    if (!path.isEmpty()) chart_->grab().save(path);
+  });
+  plots->addAction("Export CSV...", this, [this]() {
+    const QString path = QFileDialog::getSaveFileName(this, "Export plot data", "plot.csv", "CSV (*.csv)");
+    if (!path.isEmpty()) exportPlotCsv(path);
+  });
 
   auto* tools = addToolBar("Experiment");
   tools->setObjectName("experiment-toolbar");
@@ -179,6 +202,8 @@ void MainWindow::buildUi() {
   plot_dock->setWidget(chart_);
   addDockWidget(Qt::BottomDockWidgetArea, plot_dock);
 
+  connect(view_, &ArenaView::clickedImage, this, &MainWindow::onImageClicked);
+  chart_->setRubberBand(QChartView::RectangleRubberBand);  // drag to zoom
   status_ = new QLabel;
   mouse_ = new QLabel;
   statusBar()->addPermanentWidget(mouse_);
@@ -374,6 +399,91 @@ bool MainWindow::removeSelectedRobot() {
   return ok;
 }
 
+void MainWindow::startColourSampling() {
+  if (panel_->robot().value < 0) {
+    statusBar()->showMessage("select a robot first, then click its marker in the live view", 5000);
+    return;
+  }
+  click_mode_ = ClickMode::SampleColour;
+  statusBar()->showMessage(QString("click the marker of robot %1").arg(panel_->robot().value), 10000);
+}
+
+void MainWindow::startCornerCalibration() {
+  click_mode_ = ClickMode::Corners;
+  corner_clicks_.clear();
+  statusBar()->showMessage("click the arena corner (0,0) (then (W,0), (W,H), (0,H))", 20000);
+}
+
+void MainWindow::onImageClicked(double x_px, double y_px) {
+  if (click_mode_ == ClickMode::SampleColour) {
+    click_mode_ = ClickMode::None;
+    cv::Mat frame;
+    {
+      std::lock_guard<std::mutex> lock(frame_mutex_);
+      frame = last_frame_.clone();
+    }
+    const int index = experiment_.vision.indexOf(panel_->robot());
+    if (frame.empty() || index < 0) {
+      statusBar()->showMessage("no frame yet, or the robot has no colour entry", 5000);
+      return;
+    }
+    const vision::ColorModel m = vision::sampleColor(frame, {x_px, y_px}, 6.0);
+    experiment_.vision.robots[static_cast<std::size_t>(index)].color = m;
+    auto& doc_robots = experiment_.document["vision"]["robots"];
+    for (auto& r : doc_robots) {
+      if (r.value("id", -1) == panel_->robot().value) {
+        r["color"] = {{"mean", {m.mean[0], m.mean[1], m.mean[2]}}, {"std", {m.std[0], m.std[1], m.std[2]}}};
+      }
+    }
+    QString text = QString("robot %1 colour: mean RGB (%2, %3, %4), std (%5, %6, %7)")
+                       .arg(panel_->robot().value)
+                       .arg(m.mean[0], 0, 'f', 1)
+                       .arg(m.mean[1], 0, 'f', 1)
+                       .arg(m.mean[2], 0, 'f', 1)
+                       .arg(m.std[0], 0, 'f', 1)
+                       .arg(m.std[1], 0, 'f', 1)
+                       .arg(m.std[2], 0, 'f', 1);
+    for (const auto& c : vision::findColorConflicts(experiment_.vision)) {
+      if (c.a == panel_->robot() || c.b == panel_->robot()) {
+        text += "; WARNING: " + QString::fromStdString(c.message);
+      }
+    }
+    statusBar()->showMessage(text + " (used once the experiment is saved and reopened)", 15000);
+    return;
+  }
+  if (click_mode_ == ClickMode::Corners) {
+    corner_clicks_.push_back({x_px, y_px});
+    static const char* kNames[] = {"(0,0)", "(W,0)", "(W,H)", "(0,H)"};
+    if (corner_clicks_.size() < 4) {
+      statusBar()->showMessage(QString("click the arena corner %1").arg(kNames[corner_clicks_.size()]), 20000);
+      return;
+    }
+    click_mode_ = ClickMode::None;
+    nlohmann::json corners = nlohmann::json::array();
+    for (std::size_t k = 0; k < 4; ++k) {
+      experiment_.vision.image_corners_px[k] = corner_clicks_[k];
+      corners.push_back({corner_clicks_[k].x, corner_clicks_[k].y});
+    }
+    experiment_.document["vision"]["arena"]["image_corners_px"] = corners;
+    statusBar()->showMessage("arena corners set (used once the experiment is saved and reopened)", 15000);
+  }
+}
+
+bool MainWindow::exportPlotCsv(const QString& path) const {
+  QFile file(path);
+  if (!file.open(QIODevice::WriteOnly | QIODevice::Text)) {
+    return false;
+  }
+  QTextStream out(&file);
+  out << "t_s,spread_m,mean_rtt_s\n";
+  const auto a = spread_series_->points();
+  const auto b = rtt_series_->points();
+  for (int i = 0; i < a.size() && i < b.size(); ++i) {
+    out << a[i].x() << "," << a[i].y() << "," << b[i].y() << "\n";
+  }
+  return true;
+}
+
 void MainWindow::onSnapshot(const WorldSnapshot& s) {
   ++snapshots_;
   std::set<int> stopped;
@@ -434,7 +544,7 @@ void MainWindow::onStatusTick() {
     for (const auto& o : s->robots) {
       if (o.visible) pts.push_back(o.pose.position());
     }
-    if (!pts.empty() && runtime_->state() != app::RuntimeState::Ready) {
+    if (!pts.empty() && runtime_->state() != app::RuntimeState::Ready && !plot_paused_) {
       spread_series_->append(t, spread(pts));
       rtt_series_->append(t, rtt_n > 0 ? rtt_sum / rtt_n / 1000.0 : 0.0);
       auto* x = qobject_cast<QValueAxis*>(chart_->chart()->axes(Qt::Horizontal).front());

@@ -53,6 +53,16 @@ class MainWindow : public QMainWindow {
   void saveExperimentAs();
   /// Opens another experiment in a new window and closes this one.
   void openExperiment(const QString& path = QString());
+  /// The next click on the live view samples the selected robot's marker colour.
+  void startColourSampling();
+  /// The next four clicks on the live view give the image corners of arena (0,0), (W,0), (W,H), (0,H).
+  void startCornerCalibration();
+  /// Handles a click on the live view (image pixels) in the current mode.
+  void onImageClicked(double x_px, double y_px);
+  /// The experiment as it would be saved (with sampled colours and calibrated corners).
+  const app::Experiment& experiment() const { return experiment_; }
+  /// Writes the plotted series as CSV. false on failure.
+  bool exportPlotCsv(const QString& path) const;
 
  private:
   void closeEvent(QCloseEvent* event) override;
@@ -79,6 +89,11 @@ class MainWindow : public QMainWindow {
   std::map<int, std::string> gates_;
   std::mutex gates_mutex_;
   bool paused_ = false;
+  enum class ClickMode { None, SampleColour, Corners } click_mode_ = ClickMode::None;
+  std::vector<Vec2> corner_clicks_;
+  mutable std::mutex frame_mutex_;
+  cv::Mat last_frame_;
+  bool plot_paused_ = false;
 };
 
 }  // namespace morepucks::gui

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/vision/calibration.hpp"
 
 #include "main_window.hpp"
 #include "support/test_support.hpp"
@@ -162,6 +163,48 @@ TEST_F(Gui, SaveThenLoadGivesTheSameSetup) {
   MainWindow again(back, dir.file("run2"));
   EXPECT_EQ(again.robotTree()->topLevelItemCount(), 3);
   EXPECT_EQ(again.robotTree()->topLevelItem(2)->text(3), "go_to_goal");
+}
+
+}  // namespace
+}  // namespace morepucks::gui
+
+namespace morepucks::gui {
+namespace {
+
+TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  w.startExperiment();
+  spin(1.0);
+  const auto s = w.runtime().latestSnapshot();
+  ASSERT_TRUE(s);
+  const auto* r2 = s->find(RobotId{2});
+  ASSERT_TRUE(r2 != nullptr && r2->visible);
+  const auto configured = w.experiment().vision.robots[1].color.mean;
+  w.selectRobot(2);
+  w.startColourSampling();
+  const vision::Calibration cal(w.experiment().vision);
+  // Sample beside the triangle, on the coloured square (barycentre + 2 cm to the robot's left).
+  const Vec2 side = r2->pose.position() + Vec2{-std::sin(r2->pose.theta_rad), std::cos(r2->pose.theta_rad)} * 0.02;
+  const Vec2 px = cal.toImage(side, 0.0);
+  w.onImageClicked(px.x, px.y);
+  const auto sampled = w.experiment().vision.robots[1].color.mean;
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(sampled[c], configured[c], 25.0) << "channel " << c;
+  }
+  EXPECT_TRUE(w.experiment().document["vision"]["robots"][1].contains("color"));
+  w.startCornerCalibration();
+  for (const Vec2 corner : {Vec2{21, 464}, Vec2{619, 466}, Vec2{621, 14}, Vec2{19, 16}}) {
+    w.onImageClicked(corner.x, corner.y);
+  }
+  EXPECT_EQ(w.experiment().vision.image_corners_px[1].x, 619);
+  EXPECT_EQ(w.experiment().document["vision"]["arena"]["image_corners_px"][3][1].get<double>(), 16.0);
+  w.stopExperiment();
+  ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("calibrated.json"))));
+  const auto back = app::loadExperiment(dir.file("calibrated.json"));
+  EXPECT_EQ(back.vision.image_corners_px[2].y, 14);
+  EXPECT_TRUE(w.exportPlotCsv(QString::fromStdString(dir.file("plot.csv"))));
 }
 
 }  // namespace
