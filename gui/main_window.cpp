@@ -176,6 +176,9 @@ void MainWindow::buildUi() {
     }
   });
 
+  connect(panel_, &RobotPanel::jog, this,
+          [this](RobotId id, std::optional<control::WheelSpeeds> wheels) { runtime_->jog(id, wheels); });
+
   auto* chart = new QChart;
   spread_series_ = new QLineSeries;
   spread_series_->setName("group spread (m)");

@@ -2,6 +2,7 @@
 #include "robot_panel.hpp"
 
 #include <QFormLayout>
+#include <QGridLayout>
 #include <QVBoxLayout>
 #include <cmath>
 
@@ -22,6 +23,30 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   link_->setWordWrap(true);
   cl->addRow("Port", port_);
   cl->addRow("Link", link_);
+  auto* jog_grid = new QGridLayout;
+  const struct {
+    const char* label;
+    int row, col;
+    double l, r;
+  } buttons[] = {{"▲", 0, 1, 300, 300},
+                 {"◀", 1, 0, -200, 200},
+                 {"■ stop", 1, 1, 0, 0},
+                 {"▶", 1, 2, 200, -200},
+                 {"▼", 2, 1, -300, -300}};
+  for (const auto& b : buttons) {
+    auto* button = new QPushButton(b.label);
+    const double l = b.l;
+    const double r = b.r;
+    connect(button, &QPushButton::pressed, this, [this, l, r]() { emit jog(robot_, control::WheelSpeeds{l, r}); });
+    if (l != 0 || r != 0) {
+      connect(button, &QPushButton::released, this, [this]() { emit jog(robot_, control::WheelSpeeds{0, 0}); });
+    }
+    jog_grid->addWidget(button, b.row, b.col);
+  }
+  auto* automatic = new QPushButton("controller drives");
+  connect(automatic, &QPushButton::clicked, this, [this]() { emit jog(robot_, std::nullopt); });
+  jog_grid->addWidget(automatic, 2, 2);
+  cl->addRow("Jog", jog_grid);
   layout->addWidget(comm);
 
   auto* odo = new QGroupBox("Odometry (marker)");

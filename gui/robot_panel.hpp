@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/control/feedback_linearization.hpp"
 #include "morepucks/model/snapshot.hpp"
 
 #include "param_form.hpp"
@@ -34,6 +35,8 @@ class RobotPanel : public QWidget {
 
  signals:
   void applyController(RobotId id, std::string name, control::ParamSet params);
+  /// Manual jog: wheel speeds (steps/s), or nothing to hand the robot back to its controller.
+  void jog(RobotId id, std::optional<control::WheelSpeeds> wheels);
 
  private:
   RobotId robot_{-1};

@@ -85,6 +85,19 @@ bool ControlLoop::setController(RobotId id, const std::string& name, const contr
   return true;
 }
 
+bool ControlLoop::setManual(RobotId id, std::optional<control::WheelSpeeds> wheels, Timestamp now) {
+  auto it = slots_.find(id);
+  if (it == slots_.end()) {
+    return false;
+  }
+  it->second.manual = wheels;
+  events_.push_back({now, id, wheels ? "manual" : "automatic",
+                     wheels ? fmt::format("robot {} driven by hand ({:.0f}, {:.0f}) steps/s", id.value,
+                                          wheels->left_steps_s, wheels->right_steps_s)
+                            : fmt::format("robot {} back to its controller", id.value)});
+  return true;
+}
+
 std::vector<RobotId> ControlLoop::robots() const {
   std::vector<RobotId> out;
   for (const auto& [id, s] : slots_) {
@@ -188,7 +201,10 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
     }
   }
   // 3. adapter: command -> wheel speeds (feedback linearisation of the point ahead)
-  if (gate == GateReason::None) {
+  if (gate == GateReason::None && slot.manual) {
+    out.command = control::Command::wheels(slot.manual->left_steps_s, slot.manual->right_steps_s);
+    out.wheels = control::saturateWheels(*slot.manual, geometry_.max_speed_steps_s);
+  } else if (gate == GateReason::None) {
     using control::CommandKind;
     const double theta = self->pose.theta_rad;
     switch (out.command.kind) {

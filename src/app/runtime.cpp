@@ -522,6 +522,12 @@ bool Runtime::setController(RobotId id, const std::string& name, const control::
   return m.loop.setController(id, name, params, m.clock());
 }
 
+bool Runtime::jog(RobotId id, std::optional<control::WheelSpeeds> wheels) {
+  auto& m = *impl_;
+  std::lock_guard<std::mutex> lock(m.control_mutex);
+  return m.loop.setManual(id, wheels, m.clock());
+}
+
 bool Runtime::killSimulatedRobot(RobotId id) {
   return impl_->world && impl_->world->killRobot(id);
 }

@@ -196,3 +196,25 @@ TEST(ControlLoop, HaltHoldsEveryRobot) {
 
 }  // namespace
 }  // namespace morepucks::app
+
+namespace morepucks::app {
+namespace {
+
+TEST(ControlLoop, ManualJogOverridesTheControllerButNotTheGate) {
+  ControlLoop loop(test::simExperiment(kTwoRobots));
+  ASSERT_TRUE(loop.setManual(RobotId{1}, control::WheelSpeeds{-150, 150}, Timestamp{0}));
+  auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, -150);
+  EXPECT_EQ(commandFor(*t, 1).wheels.right_steps_s, 150);
+  t = loop.process(snap(0.1, 1, {seen(2, 1, 1)}), {});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NotVisible) << "a jogged robot is still gated";
+  EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
+  ASSERT_TRUE(loop.setManual(RobotId{1}, std::nullopt, Timestamp{0}));
+  t = loop.process(snap(0.2, 2, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  EXPECT_NEAR(commandFor(*t, 1).wheels.left_steps_s, commandFor(*t, 1).wheels.right_steps_s, 1e-9)
+      << "go_to_goal again";
+  EXPECT_FALSE(loop.setManual(RobotId{9}, std::nullopt, Timestamp{0}));
+}
+
+}  // namespace
+}  // namespace morepucks::app

@@ -58,7 +58,10 @@ class ControlLoop {
   bool removeRobot(RobotId id, Timestamp now);
   /// Replaces a robot's control function (clears latched stops). false when unknown. @throws Error
   bool setController(RobotId id, const std::string& name, const control::ParamSet& params, Timestamp now);
-  /// Stops every robot until clearHalt().
+  /// Manual drive: the robot gets these wheel speeds instead of its controller's (still through the
+  /// safety gate); nullopt returns it to its controller. false when unknown.
+  bool setManual(RobotId id, std::optional<control::WheelSpeeds> wheels, Timestamp now);
+  /// Stops every robot until haltAll(false).
   void haltAll(bool halted) { halted_ = halted; }
   bool halted() const { return halted_; }
 
@@ -79,6 +82,7 @@ class ControlLoop {
     GateReason last_gate = GateReason::None;
     GateReason latched = GateReason::None;  ///< stays until the controller is replaced
     bool reset_done = false;
+    std::optional<control::WheelSpeeds> manual;
   };
   void build(Slot& slot);
   RobotCommand stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self, double dt_s,

@@ -62,6 +62,9 @@ class Runtime {
   void addRobot(const ExperimentRobot& robot);
   bool removeRobot(RobotId id);
   bool setController(RobotId id, const std::string& name, const control::ParamSet& params);
+  /// Manual jog (wheel speeds, steps/s) through the safety gate; nullopt gives the robot back to its
+  /// controller. false when unknown.
+  bool jog(RobotId id, std::optional<control::WheelSpeeds> wheels);
   /// Fault injection for tests and demos: kills a simulated robot's emulator.
   bool killSimulatedRobot(RobotId id);
 
