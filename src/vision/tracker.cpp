@@ -41,7 +41,7 @@ bool Tracker::tryBlob(const cv::Mat& bgr, std::size_t i, cv::Point2d center, Tim
     x1 = std::max(x1, q.x);
     y1 = std::max(y1, q.y);
   }
-  constexpr int kMargin = 4;  // sampling step 2, plus blur
+  constexpr int kMargin = 3;  // sampling step 2, plus blur
   const cv::Rect bounds =
       x1 < 0 ? cv::Rect() : cv::Rect(x0 - kMargin, y0 - kMargin, x1 - x0 + 1 + 2 * kMargin, y1 - y0 + 1 + 2 * kMargin);
   const MarkerMeasurement m = localizer_.measure(bgr, i, center, config_.tracking.localizer, bounds);
