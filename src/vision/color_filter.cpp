@@ -125,21 +125,21 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
   const int gh = static_cast<int>(std::ceil(frame.height / cell)) + 2;
   thread_local std::vector<int> grid;
   if (grid.size() < static_cast<std::size_t>(gw) * gh) grid.assign(static_cast<std::size_t>(gw) * gh, 0);
-  auto cellOf = [&](const cv::Point& p) {
+  auto at = [&](int x, int y) -> int& { return grid[static_cast<std::size_t>(y) * gw + x]; };
+  // Occupied cells in the order of their first sample (the order in which the sample loop of the
+  // search would first meet them, so ties are broken as if every sample were visited).
+  thread_local std::vector<cv::Point> cells;
+  cells.clear();
+  for (const auto& p : samples) {
     const int cx = std::clamp(static_cast<int>(p.x / cell), 0, gw - 2);
     const int cy = std::clamp(static_cast<int>(p.y / cell), 0, gh - 2);
-    return std::pair<int, int>{cx, cy};
-  };
-  auto at = [&](int x, int y) -> int& { return grid[static_cast<std::size_t>(y) * gw + x]; };
-  for (const auto& p : samples) {
-    const auto [cx, cy] = cellOf(p);
-    ++at(cx, cy);
+    if (at(cx, cy)++ == 0) cells.emplace_back(cx, cy);
   }
   for (int k = 0; k < max_blobs; ++k) {
     // Densest 2x2 block of cells (a marker can straddle cell borders) among blocks holding samples.
     int best = 0, bx = -1, by = -1;
-    for (const auto& p : samples) {
-      const auto [cx, cy] = cellOf(p);
+    for (const auto& c : cells) {
+      const int cx = c.x, cy = c.y;
       if (at(cx, cy) == 0) continue;
       for (int y = std::max(0, cy - 1); y <= cy; ++y) {
         for (int x = std::max(0, cx - 1); x <= cx; ++x) {
@@ -165,10 +165,7 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
       for (int x = bx; x <= bx + 1; ++x) at(x, y) = 0;
     }
   }
-  for (const auto& p : samples) {  // leave the grid zeroed for the next call
-    const auto [cx, cy] = cellOf(p);
-    at(cx, cy) = 0;
-  }
+  for (const auto& c : cells) at(c.x, c.y) = 0;  // leave the grid zeroed for the next call
   std::sort(blobs.begin(), blobs.end(), [](const ColorBlob& a, const ColorBlob& b) { return a.count > b.count; });
   return blobs;
 }
