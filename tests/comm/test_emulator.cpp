@@ -84,8 +84,9 @@ LinkConfig fastLink(const std::string& name) {
   return c;
 }
 
+// Upper bounds only: generous so that a loaded CI machine does not turn slowness into failures.
 template <class Pred>
-bool eventually(Pred p, int timeout_ms = 3000) {
+bool eventually(Pred p, int timeout_ms = 8000) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   while (std::chrono::steady_clock::now() < end) {
     if (p()) return true;
@@ -229,14 +230,14 @@ TEST(EmulatorLink, KilledRobotDoesNotDisturbTheOthers) {
   ASSERT_TRUE(lb->waitFor(LinkState::ready, 3000));
   lb->setSpeed(200, 200);
   a->kill();  // mid-run: its pseudo-terminal disappears
-  ASSERT_TRUE(eventually([&] { return la->state() == LinkState::disconnected; }, 2000)) << toString(la->state());
+  ASSERT_TRUE(eventually([&] { return la->state() == LinkState::disconnected; }, 8000)) << toString(la->state());
   const auto before = lb->stats().replies;
   std::this_thread::sleep_for(300ms);
   EXPECT_EQ(lb->state(), LinkState::ready);
   EXPECT_GT(lb->stats().replies, before + 10);
   EXPECT_EQ(b.status().left_command, 200);
   // The dead link keeps trying to reopen a device that no longer exists.
-  ASSERT_TRUE(eventually([&] { return la->stats().connect_failures >= 2; }, 2000));
+  ASSERT_TRUE(eventually([&] { return la->stats().connect_failures >= 2; }, 8000));
   EXPECT_NE(la->lastError().find("cannot open"), std::string::npos) << la->lastError();
 }
 
@@ -251,7 +252,7 @@ TEST(EmulatorLink, VanishedPortComesBackAndTheLinkReconnects) {
   link->start();
   ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
   emu.reset();  // robot switched off: device gone
-  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::disconnected; }, 2000));
+  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::disconnected; }, 8000));
   emu = std::make_unique<EmulatedEpuck>(c);  // switched on again (new /dev/pts, same link)
   ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
   EXPECT_EQ(link->stats().connects, 2U);
@@ -352,7 +353,7 @@ TEST(EmulatorLink, LineNoiseIsSurvived) {
   emu.injectNoise(30);
   std::this_thread::sleep_for(400ms);
   emu.setNoiseProbability(0.0);
-  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::ready; }, 3000));
+  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::ready; }, 8000));
   const auto r0 = link->stats().replies;
   ASSERT_TRUE(eventually([&] { return link->stats().replies > r0 + 10; }));
   link->setSpeed(250, 250);

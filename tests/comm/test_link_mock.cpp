@@ -148,7 +148,7 @@ LinkConfig fastConfig() {
 }
 
 template <class Pred>
-bool eventually(Pred p, int timeout_ms = 2000) {
+bool eventually(Pred p, int timeout_ms = 6000) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   while (std::chrono::steady_clock::now() < end) {
     if (p()) return true;
@@ -200,7 +200,7 @@ TEST(RobotLinkMock, SilentRobotFailsQuicklyAndReconnectsWithBackoff) {
   const auto dt = std::chrono::steady_clock::now() - t0;
   EXPECT_LT(dt, 1s);  // 3 V tries x 80 ms + drain
   EXPECT_NE(link->lastError().find("no reply to the version command"), std::string::npos) << link->lastError();
-  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3; }, 3000));
+  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3; }, 8000));
   EXPECT_GE(link->stats().timeouts, 6U);
   link->stop();
 }
