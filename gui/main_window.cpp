@@ -176,6 +176,14 @@ void MainWindow::buildUi() {
     }
   });
 
+  connect(panel_, &RobotPanel::disconnectRequested, this, [this](RobotId id) { runtime_->disconnectRobot(id); });
+  connect(panel_, &RobotPanel::connectRequested, this, [this](RobotId id, const std::string& port) {
+    try {
+      runtime_->connectRobot(id, port);
+    } catch (const std::exception& e) {
+      QMessageBox::warning(this, "Cannot connect", e.what());
+    }
+  });
   connect(panel_, &RobotPanel::jog, this,
           [this](RobotId id, std::optional<control::WheelSpeeds> wheels) { runtime_->jog(id, wheels); });
 

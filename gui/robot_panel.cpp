@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "robot_panel.hpp"
 
+#include <QDir>
 #include <QFormLayout>
 #include <QGridLayout>
+#include <QHBoxLayout>
 #include <QVBoxLayout>
 #include <cmath>
 
@@ -18,11 +20,22 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
 
   auto* comm = new QGroupBox("Communication");
   auto* cl = new QFormLayout(comm);
-  port_ = new QLabel("-");
+  port_ = new QComboBox;
+  port_->setEditable(true);
+  port_->setToolTip("serial device of the robot (type one, or pick a device present)");
   link_ = new QLabel("-");
   link_->setWordWrap(true);
   cl->addRow("Port", port_);
   cl->addRow("Link", link_);
+  auto* link_buttons = new QHBoxLayout;
+  auto* connect_button = new QPushButton("Connect");
+  auto* disconnect_button = new QPushButton("Disconnect");
+  link_buttons->addWidget(connect_button);
+  link_buttons->addWidget(disconnect_button);
+  cl->addRow("", link_buttons);
+  connect(connect_button, &QPushButton::clicked, this,
+          [this]() { emit connectRequested(robot_, port_->currentText().toStdString()); });
+  connect(disconnect_button, &QPushButton::clicked, this, [this]() { emit disconnectRequested(robot_); });
   auto* jog_grid = new QGridLayout;
   const struct {
     const char* label;
@@ -87,7 +100,14 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
 void RobotPanel::setRobot(const app::ExperimentRobot& robot) {
   robot_ = robot.id;
   title_->setText(QString("Robot %1: %2").arg(robot.id.value).arg(QString::fromStdString(robot.name)));
-  port_->setText(QString::fromStdString(robot.port));
+  port_->clear();
+  port_->addItem(QString::fromStdString(robot.port));
+  for (const QString& dev : serialDevices()) {
+    if (dev.toStdString() != robot.port) {
+      port_->addItem(dev);
+    }
+  }
+  port_->setCurrentIndex(0);
   {
     const QSignalBlocker block(controller_);
     controller_->setCurrentText(QString::fromStdString(robot.controller));
@@ -96,6 +116,21 @@ void RobotPanel::setRobot(const app::ExperimentRobot& robot) {
     form_->setController(*info, &robot.params);
   }
   setEnabled(true);
+}
+
+QStringList RobotPanel::serialDevices() {
+  QStringList out;
+  for (const char* pattern : {"rfcomm*", "ttyUSB*", "ttyACM*"}) {
+    for (const QString& name : QDir("/dev").entryList({QString(pattern)}, QDir::System | QDir::Files)) {
+      out << "/dev/" + name;
+    }
+  }
+  for (const QString& name : QDir("/dev/pts").entryList(QDir::System | QDir::Files)) {
+    if (name != "ptmx") {
+      out << "/dev/pts/" + name;
+    }
+  }
+  return out;
 }
 
 void RobotPanel::clearRobot() {

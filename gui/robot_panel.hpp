@@ -32,16 +32,20 @@ class RobotPanel : public QWidget {
   QComboBox* controllerBox() { return controller_; }
   QPushButton* applyButton() { return apply_; }
   RobotId robot() const { return robot_; }
+  /// Serial devices present: /dev/rfcomm*, /dev/ttyUSB*, /dev/ttyACM*, pseudo-terminals.
+  static QStringList serialDevices();
 
  signals:
   void applyController(RobotId id, std::string name, control::ParamSet params);
   /// Manual jog: wheel speeds (steps/s), or nothing to hand the robot back to its controller.
   void jog(RobotId id, std::optional<control::WheelSpeeds> wheels);
+  void connectRequested(RobotId id, std::string port);
+  void disconnectRequested(RobotId id);
 
  private:
   RobotId robot_{-1};
   QLabel* title_;
-  QLabel* port_;
+  QComboBox* port_;
   QLabel* link_;
   QLabel* pose_;
   QComboBox* controller_;

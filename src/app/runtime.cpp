@@ -107,6 +107,7 @@ struct Runtime::Impl {
   std::unique_ptr<SimulatedWorld> world;
   mutable std::mutex links_mutex;
   std::map<RobotId, std::shared_ptr<comm::RobotLink>> links;
+  std::map<RobotId, ExperimentRobot> setups;  // what each link was opened with
 
   std::unique_ptr<vision::FrameSource> source;
   SimulatedCameraSource* sim_source = nullptr;
@@ -184,6 +185,7 @@ struct Runtime::Impl {
     link->start();
     std::lock_guard<std::mutex> lock(links_mutex);
     links[r.id] = std::move(link);
+    setups[r.id] = r;
   }
 
   void stopAllLinks(bool zero_first) {
@@ -520,6 +522,43 @@ bool Runtime::setController(RobotId id, const std::string& name, const control::
   auto& m = *impl_;
   std::lock_guard<std::mutex> lock(m.control_mutex);
   return m.loop.setController(id, name, params, m.clock());
+}
+
+bool Runtime::disconnectRobot(RobotId id) {
+  auto& m = *impl_;
+  std::shared_ptr<comm::RobotLink> link;
+  {
+    std::lock_guard<std::mutex> lock(m.links_mutex);
+    auto it = m.links.find(id);
+    if (it == m.links.end()) {
+      return false;
+    }
+    link = it->second;
+  }
+  link->setSpeed(0, 0);
+  link->stop(300);
+  return true;
+}
+
+bool Runtime::connectRobot(RobotId id, const std::string& port) {
+  auto& m = *impl_;
+  std::optional<ExperimentRobot> robot;
+  {
+    std::lock_guard<std::mutex> lock(m.links_mutex);
+    auto it = m.setups.find(id);
+    if (it != m.setups.end()) {
+      robot = it->second;
+    }
+  }
+  if (!robot || !m.io) {
+    return false;
+  }
+  if (!port.empty()) {
+    robot->port = port;
+  }
+  disconnectRobot(id);
+  m.connect(*robot);
+  return true;
 }
 
 bool Runtime::jog(RobotId id, std::optional<control::WheelSpeeds> wheels) {

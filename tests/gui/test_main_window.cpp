@@ -209,3 +209,27 @@ TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
 
 }  // namespace
 }  // namespace morepucks::gui
+
+namespace morepucks::gui {
+namespace {
+
+TEST_F(Gui, DisconnectStopsTheRobotAndConnectBringsItBack) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  w.startExperiment();
+  spin(1.0);
+  ASSERT_TRUE(w.runtime().disconnectRobot(RobotId{2}));
+  spin(0.8);
+  EXPECT_NE(w.runtime().metrics()["links"]["2"].value("state", ""), "ready");
+  ASSERT_TRUE(w.runtime().connectRobot(RobotId{2}));
+  spin(1.5);
+  EXPECT_EQ(w.runtime().metrics()["links"]["2"].value("state", ""), "ready");
+  w.stopExperiment();
+  std::ifstream in(dir.file("run/events.csv"));
+  std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("robot 2 stopped: link_down"), std::string::npos) << "the gate held it while disconnected";
+}
+
+}  // namespace
+}  // namespace morepucks::gui

@@ -62,6 +62,10 @@ class Runtime {
   void addRobot(const ExperimentRobot& robot);
   bool removeRobot(RobotId id);
   bool setController(RobotId id, const std::string& name, const control::ParamSet& params);
+  /// Closes a robot's link (its wheels are stopped first); the gate then holds it (link_down).
+  bool disconnectRobot(RobotId id);
+  /// (Re)opens a robot's link, on `port` if not empty (else the port it had). @throws Error
+  bool connectRobot(RobotId id, const std::string& port = {});
   /// Manual jog (wheel speeds, steps/s) through the safety gate; nullopt gives the robot back to its
   /// controller. false when unknown.
   bool jog(RobotId id, std::optional<control::WheelSpeeds> wheels);
