@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "main_window.hpp"
 
+#include <QCheckBox>
 #include <QCloseEvent>
 #include <QDockWidget>
 #include <QFile>
@@ -126,6 +127,21 @@ void MainWindow::buildUi() {
   estop->setStyleSheet("background: #c62828; color: white; font-weight: bold; padding: 4px 12px");
   connect(estop, &QPushButton::clicked, this, &MainWindow::emergencyStop);
   tools->addWidget(estop);
+  tools->addSeparator();
+  auto* record = new QCheckBox("Record video");
+  record->setChecked(experiment_.record.video);
+  record->setToolTip("video.avi with the tracked ids overlaid; choose before Start (CSV logs are always written)");
+  connect(record, &QCheckBox::toggled, this, [this, record](bool on) {
+    if (!runtime_->setRecordVideo(on, true)) {
+      const QSignalBlocker block(record);
+      record->setChecked(!on);
+      statusBar()->showMessage("video recording is chosen before Start", 4000);
+    }
+  });
+  tools->addWidget(record);
+  auto* folder = new QLabel(QString("  records: %1").arg(QString::fromStdString(runtime_->outputDir())));
+  folder->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  tools->addWidget(folder);
   for (const auto key : {Qt::Key_Space, Qt::Key_Escape}) {
     auto* sc = new QShortcut(QKeySequence(key), this);
     sc->setContext(Qt::ApplicationShortcut);

@@ -11,14 +11,21 @@ target_compile_definitions(morepucks_test_support PUBLIC
   MOREPUCKS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MOREPUCKS_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-# morepucks_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <labels...>])
-# One gtest executable per area; tests are discovered at build time.
+# morepucks_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <labels...>] [PTY])
+# One gtest executable per area; tests are discovered at build time. PTY marks suites that open
+# pseudo-terminals (emulated e-pucks): ctest never runs two of them at once, because a terminal
+# freed by one test (a killed robot) can be handed to another test's robot, and a link that
+# reconnects would then talk to the wrong robot.
 function(morepucks_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "PTY" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE morepucks_test_support morepucks::settings GTest::gtest_main ${ARG_LIBS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
+  set(lock "")
+  if(ARG_PTY)
+    set(lock RESOURCE_LOCK pty)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ${lock}
                        WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endfunction()
 

@@ -389,6 +389,16 @@ void Runtime::start(double connect_timeout_s) {
   m.watchdog = std::thread([&m]() { m.watchdogLoop(); });
 }
 
+bool Runtime::setRecordVideo(bool video, bool overlay) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  if (impl_->state != RuntimeState::Ready) {
+    return false;
+  }
+  experiment_.record.video = video;
+  experiment_.record.video_overlay = overlay;
+  return true;
+}
+
 void Runtime::pause() {
   auto& m = *impl_;
   {

@@ -252,12 +252,6 @@ TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
   EXPECT_EQ(events.back()[2], "stopped");
 }
 
-}  // namespace
-}  // namespace morepucks::app
-
-namespace morepucks::app {
-namespace {
-
 TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
   morepucks::test::TempDir dir;
   const std::string text = R"({"name": "video-dry-run", "source": {"type": "video", "path": ")" +

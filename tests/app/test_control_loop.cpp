@@ -194,12 +194,6 @@ TEST(ControlLoop, HaltHoldsEveryRobot) {
   EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
 }
 
-}  // namespace
-}  // namespace morepucks::app
-
-namespace morepucks::app {
-namespace {
-
 TEST(ControlLoop, ManualJogOverridesTheControllerButNotTheGate) {
   ControlLoop loop(test::simExperiment(kTwoRobots));
   ASSERT_TRUE(loop.setManual(RobotId{1}, control::WheelSpeeds{-150, 150}, Timestamp{0}));

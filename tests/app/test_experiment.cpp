@@ -75,12 +75,6 @@ TEST(Experiment, EmulatedPortsNeedTheSimulatedSource) {
   MOREPUCKS_EXPECT_THROW_WITH(loadExperiment("/no/such/experiment.json"), ConfigError, "/no/such/experiment.json");
 }
 
-}  // namespace
-}  // namespace morepucks::app
-
-namespace morepucks::app {
-namespace {
-
 TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
   morepucks::test::TempDir dir;
   Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));

@@ -2,4 +2,5 @@
 morepucks_add_test(test_comm
   SOURCES test_codec.cpp test_link_mock.cpp test_emulator.cpp test_cli_link.cpp
   LIBS morepucks::comm
-  LABELS comm)
+  LABELS comm
+  PTY)

@@ -4,6 +4,7 @@
 #include <QElapsedTimer>
 #include <QLineEdit>
 #include <QPushButton>
+#include <filesystem>
 #include <fstream>
 
 #include <QtTest/QTest>
@@ -106,8 +107,7 @@ TEST_F(Gui, ParameterFormValidatesAndAppliesWhileRunning) {
   spin(0.3);
   EXPECT_EQ(w.robotTree()->topLevelItem(1)->text(3), "go_to_goal");
   w.stopExperiment();
-  std::ifstream events(dir.file("run/events.csv"));
-  std::string all((std::istreambuf_iterator<char>(events)), std::istreambuf_iterator<char>());
+  const std::string all = morepucks::test::readFile(dir.file("run/events.csv"));
   EXPECT_NE(all.find("controller_changed"), std::string::npos);
 }
 
@@ -138,12 +138,6 @@ TEST_F(Gui, EmergencyStopHoldsEveryRobot) {
   EXPECT_EQ(after, held) << "every command after the emergency stop is a stop";
 }
 
-}  // namespace
-}  // namespace morepucks::gui
-
-namespace morepucks::gui {
-namespace {
-
 TEST_F(Gui, SaveThenLoadGivesTheSameSetup) {
   morepucks::test::TempDir dir;
   std::string saved;
@@ -164,12 +158,6 @@ TEST_F(Gui, SaveThenLoadGivesTheSameSetup) {
   EXPECT_EQ(again.robotTree()->topLevelItemCount(), 3);
   EXPECT_EQ(again.robotTree()->topLevelItem(2)->text(3), "go_to_goal");
 }
-
-}  // namespace
-}  // namespace morepucks::gui
-
-namespace morepucks::gui {
-namespace {
 
 TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
   morepucks::test::TempDir dir;
@@ -207,12 +195,6 @@ TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
   EXPECT_TRUE(w.exportPlotCsv(QString::fromStdString(dir.file("plot.csv"))));
 }
 
-}  // namespace
-}  // namespace morepucks::gui
-
-namespace morepucks::gui {
-namespace {
-
 TEST_F(Gui, DisconnectStopsTheRobotAndConnectBringsItBack) {
   morepucks::test::TempDir dir;
   MainWindow w(threeRobots(), dir.file("run"));
@@ -226,9 +208,19 @@ TEST_F(Gui, DisconnectStopsTheRobotAndConnectBringsItBack) {
   spin(1.5);
   EXPECT_EQ(w.runtime().metrics()["links"]["2"].value("state", ""), "ready");
   w.stopExperiment();
-  std::ifstream in(dir.file("run/events.csv"));
-  std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string all = morepucks::test::readFile(dir.file("run/events.csv"));
   EXPECT_NE(all.find("robot 2 stopped: link_down"), std::string::npos) << "the gate held it while disconnected";
+}
+
+TEST_F(Gui, VideoRecordingIsChosenBeforeStart) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  ASSERT_TRUE(w.runtime().setRecordVideo(true, true));
+  w.startExperiment();
+  EXPECT_FALSE(w.runtime().setRecordVideo(false, false)) << "too late once running";
+  spin(1.0);
+  w.stopExperiment();
+  EXPECT_GT(std::filesystem::file_size(dir.file("run/video.avi")), 10000U);
 }
 
 }  // namespace

@@ -50,6 +50,9 @@ class Runtime {
   /// Connects the robots (waits up to `connect_timeout_s` for their links), then starts the camera
   /// pipeline and the control loop. @throws Error when the source cannot be opened.
   void start(double connect_timeout_s = 10.0);
+  /// Recording options, before start(): video.avi on or off, with or without overlays. false when
+  /// already started (the CSV logs are always written).
+  bool setRecordVideo(bool video, bool overlay);
   /// Paused: tracking and recording go on, every robot is held still.
   void pause();
   void resume();
