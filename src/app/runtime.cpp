@@ -469,6 +469,7 @@ void Runtime::stop() {
   }
   for (auto& [id, l] : copy) {
     l->stop(300);
+    l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
   }
   m.event(m.clock(), RobotId{0}, "stopped", "experiment stopped; every robot was sent a stop command");
   {

@@ -134,7 +134,8 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   Clock::time_point last_request_{};
   Clock::time_point last_poll_{};
   Clock::time_point last_motor_write_{};
-  bool stream_active_ = false;  // io-thread copy of streaming_
+  bool stream_active_ = false;   // io-thread copy of streaming_
+  bool stop_delivered_ = false;  // guarded by m_: the stopped callback has returned
 
   // ------------------------------------------------------------------------------------------
   void setState(LinkState s) {
@@ -146,9 +147,18 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       state_ = s;
       cb = state_cb_;
     }
-    cv_.notify_all();
+    if (s != LinkState::stopped) cv_.notify_all();
     log::logger()->debug("link {}: {}", cfg_.name, toString(s));
     if (cb) invokeStateCallback(s);
+    if (s == LinkState::stopped) {
+      // stop() returns only once the owner has heard "stopped", so nothing it logs next can be
+      // overtaken by this link's last state change.
+      {
+        std::lock_guard<std::mutex> lock(m_);
+        stop_delivered_ = true;
+      }
+      cv_.notify_all();
+    }
   }
   void invokeStateCallback(LinkState s) {
     std::lock_guard<std::recursive_mutex> cl(cb_m_);
@@ -913,7 +923,10 @@ void RobotLink::start() {
 
 void RobotLink::stop(int timeout_ms) {
   impl_->io_.post([impl = impl_] { impl->requestStop(0); });
-  if (timeout_ms > 0 && !impl_->io_.onIoThread()) waitFor(LinkState::stopped, timeout_ms);
+  if (timeout_ms > 0 && !impl_->io_.onIoThread()) {
+    std::unique_lock<std::mutex> lock(impl_->m_);
+    impl_->cv_.wait_for(lock, milliseconds(timeout_ms), [&] { return impl_->stop_delivered_; });
+  }
 }
 
 void RobotLink::setSpeed(double left_steps_s, double right_steps_s) {
@@ -982,6 +995,7 @@ std::string RobotLink::lastError() const {
 }
 
 void RobotLink::onStateChange(StateCallback cb) {
+  std::lock_guard<std::recursive_mutex> cl(impl_->cb_m_);  // a running callback finishes first
   std::lock_guard<std::mutex> lock(impl_->m_);
   impl_->state_cb_ = std::move(cb);
 }
