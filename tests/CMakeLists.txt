@@ -25,7 +25,11 @@ function(morepucks_add_test name)
   if(ARG_PTY)
     set(lock RESOURCE_LOCK pty)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ${lock}
+  set(env "")
+  if(MOREPUCKS_ENABLE_ASAN)
+    set(env ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizers/lsan.supp:print_suppressions=0")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ${lock} ${env}
                        WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endfunction()
 
