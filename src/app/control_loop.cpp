@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/control/graph.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
 
@@ -270,6 +271,16 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
   }
   for (const auto& [id, outbox] : outboxes) {
     channel_.send(id, t, outbox);
+  }
+  std::vector<Vec2> seen;
+  for (const auto& obs : measured) {
+    if (obs.visible) {
+      seen.push_back(obs.pose.position());
+    }
+  }
+  if (seen.size() >= 2) {
+    result.sensing_lambda2 =
+        control::fiedler(control::laplacian(control::diskAdjacency(seen, experiment_.channel.sensing_range_m))).lambda2;
   }
   ++control_step_;
   return result;

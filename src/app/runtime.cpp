@@ -97,7 +97,10 @@ class RecordingSource : public vision::FrameSource {
 
 struct Runtime::Impl {
   explicit Impl(Runtime& owner, const Experiment& e, const std::string& dir)
-      : self(owner), tracker(e.vision), loop(e), recorder(dir, e.source == SourceKind::Simulated) {}
+      : self(owner),
+        tracker(std::make_unique<vision::Tracker>(e.vision)),
+        loop(e),
+        recorder(dir, e.source == SourceKind::Simulated) {}
 
   Runtime& self;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
@@ -113,9 +116,11 @@ struct Runtime::Impl {
   SimulatedCameraSource* sim_source = nullptr;
   std::unique_ptr<RecordingSource> recording_source;
   vision::FrameBuffer buffer{2};
-  vision::Tracker tracker;
+  std::unique_ptr<vision::Tracker> tracker;  // replaced by setVisionConfig (pipeline_mutex)
   std::unique_ptr<vision::CaptureRunner> capture;
   std::unique_ptr<vision::ProcessingRunner> processing;
+  std::mutex pipeline_mutex;                 // the processing runner and the tracker it uses
+  vision::ProcessingStats processed_before;  // by processing runners retired by setVisionConfig
 
   mutable std::mutex control_mutex;
   ControlLoop loop;
@@ -128,6 +133,7 @@ struct Runtime::Impl {
   LatencyStats heading_error_deg;
   std::mutex truth_mutex;
   std::deque<std::pair<Timestamp, std::vector<RobotObservation>>> truth_frames;
+  std::map<RobotId, double> last_position_error_m;  // guarded by truth_mutex
 
   mutable std::mutex state_mutex;
   RuntimeState state = RuntimeState::Ready;
@@ -136,6 +142,7 @@ struct Runtime::Impl {
   std::vector<SnapshotCallback> snapshot_callbacks;
   std::vector<EventCallback> event_callbacks;
   std::vector<FrameCallback> frame_callbacks;
+  std::vector<ControlCallback> control_callbacks;
   std::size_t events = 0;
   Timestamp started{0};
   std::atomic<bool> source_ended{false};
@@ -245,24 +252,42 @@ struct Runtime::Impl {
         truth_frames.pop_front();
       }
       if (!truth_frames.empty() && truth_frames.front().first == s.stamp) {
+        last_position_error_m.clear();
         for (const auto& t : truth_frames.front().second) {
           const RobotObservation* o = s.find(t.id);
           if (o != nullptr && o->visible) {
-            position_error_mm.add(distance(o->pose.position(), t.pose.position()) * 1000.0);
+            const double error_m = distance(o->pose.position(), t.pose.position());
+            last_position_error_m[t.id] = error_m;
+            position_error_mm.add(error_m * 1000.0);
             heading_error_deg.add(std::abs(radToDeg(angleDifference(o->pose.theta_rad, t.pose.theta_rad))));
           }
         }
       }
     }
     std::vector<SnapshotCallback> cbs;
+    std::vector<ControlCallback> control_cbs;
     {
       std::lock_guard<std::mutex> lock(state_mutex);
       latest = s;
       latest_track = track;
       cbs = snapshot_callbacks;
+      if (tick) {
+        control_cbs = control_callbacks;
+      }
     }
     for (const auto& cb : cbs) {
       cb(s);
+    }
+    if (!control_cbs.empty()) {
+      ControlReport report;
+      report.tick = *tick;
+      {
+        std::lock_guard<std::mutex> lock(truth_mutex);
+        report.position_error_m = last_position_error_m;
+      }
+      for (const auto& cb : control_cbs) {
+        cb(report);
+      }
     }
   }
 
@@ -375,7 +400,7 @@ void Runtime::start(double connect_timeout_s) {
   }
   m.capture = std::make_unique<vision::CaptureRunner>(*feed, m.buffer);
   m.processing = std::make_unique<vision::ProcessingRunner>(
-      m.buffer, m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
+      m.buffer, *m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     m.state = RuntimeState::Running;
@@ -459,8 +484,11 @@ void Runtime::stop() {
   if (m.capture) {
     m.capture->stop();
   }
-  if (m.processing) {
-    m.processing->stop();
+  {
+    std::lock_guard<std::mutex> lock(m.pipeline_mutex);
+    if (m.processing) {
+      m.processing->stop();
+    }
   }
   std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
   {
@@ -637,12 +665,20 @@ nlohmann::json Runtime::metrics() const {
   j["duration_s"] = elapsedSeconds();
   j["frames_captured"] = m.capture ? m.capture->framesCaptured() : 0;
   j["dropped_frames"] = m.buffer.dropped();
-  if (m.processing) {
-    const auto ps = m.processing->stats();
-    j["frames_processed"] = ps.frames;
-    j["processing_ms_mean"] = ps.processing_ms_mean;
-    j["processing_ms_max"] = ps.processing_ms_max;
-    j["processing_error"] = m.processing->error();
+  {
+    std::lock_guard<std::mutex> lock(m.pipeline_mutex);
+    if (m.processing) {
+      const auto ps = m.processing->stats();
+      const auto& before = m.processed_before;
+      const std::uint64_t frames = before.frames + ps.frames;
+      j["frames_processed"] = frames;
+      j["processing_ms_mean"] = frames == 0 ? 0.0
+                                            : (before.processing_ms_mean * static_cast<double>(before.frames) +
+                                               ps.processing_ms_mean * static_cast<double>(ps.frames)) /
+                                                  static_cast<double>(frames);
+      j["processing_ms_max"] = std::max(before.processing_ms_max, ps.processing_ms_max);
+      j["processing_error"] = m.processing->error();
+    }
   }
   j["control_steps"] = m.to_written.count();
   j["safety_stops"] = safety_stops_.load();
@@ -671,6 +707,81 @@ nlohmann::json Runtime::metrics() const {
   }
   j["links"] = links;
   return j;
+}
+
+void Runtime::onControl(ControlCallback cb) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  impl_->control_callbacks.push_back(std::move(cb));
+}
+
+void Runtime::setVisionConfig(const vision::VisionConfig& config) {
+  auto& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    if (m.state == RuntimeState::Stopped || m.state == RuntimeState::Failed) {
+      throw InvalidArgument(fmt::format("cannot reconfigure the tracker of a runtime that is {}", toString(m.state)));
+    }
+  }
+  if (m.source) {
+    const auto info = m.source->info();
+    vision::checkFrameSize(config, info.width_px, info.height_px);
+  }
+  auto next = std::make_unique<vision::Tracker>(config);  // builds the colour table off the lock
+  std::lock_guard<std::mutex> lock(m.pipeline_mutex);
+  if (!m.processing) {
+    m.tracker = std::move(next);  // not started yet
+    return;
+  }
+  m.processing->stop();
+  const auto ps = m.processing->stats();
+  auto& before = m.processed_before;
+  const std::uint64_t frames = before.frames + ps.frames;
+  if (frames > 0) {
+    before.processing_ms_mean = (before.processing_ms_mean * static_cast<double>(before.frames) +
+                                 ps.processing_ms_mean * static_cast<double>(ps.frames)) /
+                                static_cast<double>(frames);
+  }
+  before.frames = frames;
+  before.processing_ms_max = std::max(before.processing_ms_max, ps.processing_ms_max);
+  m.tracker = std::move(next);
+  m.processing = std::make_unique<vision::ProcessingRunner>(
+      m.buffer, *m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
+  m.processing->start();
+  m.event(m.clock(), RobotId{0}, "vision_reconfigured", "tracker reconfigured (marker colours or arena corners)");
+}
+
+vision::VisionConfig Runtime::visionConfig() const {
+  std::lock_guard<std::mutex> lock(impl_->pipeline_mutex);
+  return impl_->tracker->config();
+}
+
+std::optional<vision::CameraReport> Runtime::cameraReport() const {
+  auto& m = *impl_;
+  if (!m.source) {
+    return std::nullopt;
+  }
+  if (const auto* camera = dynamic_cast<const vision::CameraSource*>(m.source.get())) {
+    return camera->report();
+  }
+  const auto info = m.source->info();
+  vision::CameraReport r;
+  r.width_px = info.width_px;
+  r.height_px = info.height_px;
+  r.fps = info.fps;
+  r.backend = experiment_.source == SourceKind::Simulated ? "simulated camera (rendered frames)" : "video file";
+  r.warnings.push_back("not a camera: exposure, gain and white balance do not apply");
+  return r;
+}
+
+bool Runtime::applyCameraImageSettings(const vision::CameraImageSettings& settings) {
+  auto& m = *impl_;
+  auto* camera = dynamic_cast<vision::CameraSource*>(m.source.get());
+  if (camera == nullptr) {
+    return false;
+  }
+  camera->requestImageSettings(settings);
+  m.event(m.clock(), RobotId{0}, "camera_settings", "camera exposure / gain / white balance change requested");
+  return true;
 }
 
 }  // namespace morepucks::app

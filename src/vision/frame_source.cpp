@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include <fmt/format.h>
@@ -36,7 +37,60 @@ struct CameraSource::Impl {
   std::chrono::steady_clock::time_point opened;
   std::uint64_t index = 0;
   SourceInfo info;
+  std::string device;
+  mutable std::mutex m;
+  CameraReport report;                         ///< guarded by m
+  std::optional<CameraImageSettings> pending;  ///< guarded by m; applied by read()
+
+  // Applies the image settings (capture thread, or the constructor) and records what was refused.
+  void applyImage(const CameraImageSettings& s, std::vector<std::string>& warnings) {
+    auto set = [&](int prop, double value, const char* name) {
+      if (!cap.set(prop, value)) warnings.push_back(fmt::format("camera refused {} = {}", name, value));
+    };
+    // V4L2 auto exposure: 1 = manual, 3 = aperture priority (OpenCV passes the value through).
+    if (s.auto_exposure) set(cv::CAP_PROP_AUTO_EXPOSURE, *s.auto_exposure ? 3.0 : 1.0, "auto_exposure");
+    if (s.exposure) set(cv::CAP_PROP_EXPOSURE, *s.exposure, "exposure");
+    if (s.gain) set(cv::CAP_PROP_GAIN, *s.gain, "gain");
+    if (s.auto_white_balance) set(cv::CAP_PROP_AUTO_WB, *s.auto_white_balance ? 1.0 : 0.0, "auto_white_balance");
+    if (s.white_balance_k) set(cv::CAP_PROP_WB_TEMPERATURE, *s.white_balance_k, "white_balance_k");
+  }
+
+  // Reads back what the driver actually uses.
+  CameraReport readBack(std::vector<std::string> warnings) {
+    CameraReport r;
+    r.width_px = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_WIDTH));
+    r.height_px = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_HEIGHT));
+    r.fps = cap.get(cv::CAP_PROP_FPS);
+    r.auto_exposure = cap.get(cv::CAP_PROP_AUTO_EXPOSURE);
+    r.exposure = cap.get(cv::CAP_PROP_EXPOSURE);
+    r.gain = cap.get(cv::CAP_PROP_GAIN);
+    r.auto_white_balance = cap.get(cv::CAP_PROP_AUTO_WB);
+    r.white_balance_k = cap.get(cv::CAP_PROP_WB_TEMPERATURE);
+    r.backend = cap.getBackendName();
+    r.warnings = std::move(warnings);
+    if (r.auto_white_balance > 0.5) {
+      r.warnings.push_back("auto white balance is on: marker colours (robot identities) may drift");
+    }
+    return r;
+  }
+
+  void log(const CameraReport& r) const {
+    for (const auto& w : r.warnings) log::logger()->warn("camera {}: {}", device, w);
+    log::logger()->info("camera {} ({}): {}x{} @ {} fps, auto_exposure {}, exposure {}, gain {}, auto_wb {}, wb {} K",
+                        device, r.backend, r.width_px, r.height_px, r.fps, r.auto_exposure, r.exposure, r.gain,
+                        r.auto_white_balance, r.white_balance_k);
+  }
 };
+
+CameraImageSettings imageSettingsOf(const CameraSettings& s) {
+  CameraImageSettings image;
+  image.auto_exposure = s.auto_exposure;
+  image.exposure = s.exposure;
+  image.gain = s.gain;
+  image.auto_white_balance = s.auto_white_balance;
+  image.white_balance_k = s.white_balance_k;
+  return image;
+}
 
 CameraSource::CameraSource(const CameraSettings& s) : impl_(std::make_unique<Impl>()) {
   const bool numeric = !s.device.empty() && std::all_of(s.device.begin(), s.device.end(), [](char c) {
@@ -47,9 +101,11 @@ CameraSource::CameraSource(const CameraSettings& s) : impl_(std::make_unique<Imp
   if (!ok || !impl_->cap.isOpened()) {
     throw IoError(fmt::format("cannot open camera \"{}\" (V4L2)", s.device));
   }
+  impl_->device = s.device;
   auto& cap = impl_->cap;
+  std::vector<std::string> warnings;
   auto set = [&](int prop, double value, const char* name) {
-    if (!cap.set(prop, value)) report_.warnings.push_back(fmt::format("camera refused {} = {}", name, value));
+    if (!cap.set(prop, value)) warnings.push_back(fmt::format("camera refused {} = {}", name, value));
   };
   if (s.fourcc.size() == 4) {
     set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc(s.fourcc[0], s.fourcc[1], s.fourcc[2], s.fourcc[3]), "fourcc");
@@ -57,41 +113,44 @@ CameraSource::CameraSource(const CameraSettings& s) : impl_(std::make_unique<Imp
   set(cv::CAP_PROP_FRAME_WIDTH, s.width_px, "width");
   set(cv::CAP_PROP_FRAME_HEIGHT, s.height_px, "height");
   set(cv::CAP_PROP_FPS, s.fps, "fps");
-  // V4L2 auto exposure: 1 = manual, 3 = aperture priority (OpenCV passes the value through).
-  if (s.auto_exposure) set(cv::CAP_PROP_AUTO_EXPOSURE, *s.auto_exposure ? 3.0 : 1.0, "auto_exposure");
-  if (s.exposure) set(cv::CAP_PROP_EXPOSURE, *s.exposure, "exposure");
-  if (s.gain) set(cv::CAP_PROP_GAIN, *s.gain, "gain");
-  if (s.auto_white_balance) set(cv::CAP_PROP_AUTO_WB, *s.auto_white_balance ? 1.0 : 0.0, "auto_white_balance");
-  if (s.white_balance_k) set(cv::CAP_PROP_WB_TEMPERATURE, *s.white_balance_k, "white_balance_k");
-
-  report_.width_px = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_WIDTH));
-  report_.height_px = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_HEIGHT));
-  report_.fps = cap.get(cv::CAP_PROP_FPS);
-  report_.auto_exposure = cap.get(cv::CAP_PROP_AUTO_EXPOSURE);
-  report_.exposure = cap.get(cv::CAP_PROP_EXPOSURE);
-  report_.gain = cap.get(cv::CAP_PROP_GAIN);
-  report_.auto_white_balance = cap.get(cv::CAP_PROP_AUTO_WB);
-  report_.white_balance_k = cap.get(cv::CAP_PROP_WB_TEMPERATURE);
-  report_.backend = cap.getBackendName();
-  if (report_.width_px != s.width_px || report_.height_px != s.height_px) {
-    report_.warnings.push_back(fmt::format("camera delivers {}x{} instead of {}x{}", report_.width_px,
-                                           report_.height_px, s.width_px, s.height_px));
+  impl_->applyImage(imageSettingsOf(s), warnings);
+  CameraReport r = impl_->readBack(std::move(warnings));
+  if (r.width_px != s.width_px || r.height_px != s.height_px) {
+    r.warnings.push_back(
+        fmt::format("camera delivers {}x{} instead of {}x{}", r.width_px, r.height_px, s.width_px, s.height_px));
   }
-  if (report_.auto_white_balance > 0.5) {
-    report_.warnings.push_back("auto white balance is on: marker colours (robot identities) may drift");
-  }
-  for (const auto& w : report_.warnings) log::logger()->warn("camera {}: {}", s.device, w);
-  log::logger()->info("camera {} ({}): {}x{} @ {} fps, auto_exposure {}, exposure {}, gain {}, auto_wb {}, wb {} K",
-                      s.device, report_.backend, report_.width_px, report_.height_px, report_.fps,
-                      report_.auto_exposure, report_.exposure, report_.gain, report_.auto_white_balance,
-                      report_.white_balance_k);
-  impl_->info = SourceInfo{fmt::format("camera {}", s.device), report_.width_px, report_.height_px, report_.fps, -1};
+  impl_->log(r);
+  impl_->info = SourceInfo{fmt::format("camera {}", s.device), r.width_px, r.height_px, r.fps, -1};
+  impl_->report = std::move(r);
   impl_->opened = std::chrono::steady_clock::now();
 }
 
 CameraSource::~CameraSource() = default;
 
+CameraReport CameraSource::report() const {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  return impl_->report;
+}
+
+void CameraSource::requestImageSettings(const CameraImageSettings& settings) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  impl_->pending = settings;
+}
+
 bool CameraSource::read(Frame& frame) {
+  std::optional<CameraImageSettings> pending;
+  {
+    std::lock_guard<std::mutex> lock(impl_->m);
+    pending.swap(impl_->pending);
+  }
+  if (pending) {  // between two frames, on the capture thread: the only thread touching the device
+    std::vector<std::string> warnings;
+    impl_->applyImage(*pending, warnings);
+    CameraReport r = impl_->readBack(std::move(warnings));
+    impl_->log(r);
+    std::lock_guard<std::mutex> lock(impl_->m);
+    impl_->report = std::move(r);
+  }
   if (!impl_->cap.grab()) throw IoError("camera stopped delivering frames");
   const auto now = std::chrono::steady_clock::now();
   if (!impl_->cap.retrieve(frame.image) || frame.image.empty()) throw IoError("camera frame could not be decoded");

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -202,6 +203,87 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   EXPECT_NE(kinds.find("robot_added"), std::string::npos);
   EXPECT_NE(kinds.find("robot_removed"), std::string::npos);
   EXPECT_NE(kinds.find("stopped"), std::string::npos);
+}
+
+TEST(ClosedLoop, ControlReportsCarryCommandsConnectivityAndTrackingError) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-formation.json"));
+  e.duration_s = 0;
+  Runtime rt(e, dir.file("c"));
+  std::mutex mutex;
+  std::vector<ControlReport> reports;
+  rt.onControl([&](const ControlReport& r) {
+    std::lock_guard<std::mutex> lock(mutex);
+    reports.push_back(r);
+  });
+  rt.start();
+  runFor(rt, 2.0);
+  rt.stop();
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_GT(reports.size(), 20U);
+  const ControlReport& last = reports.back();
+  EXPECT_EQ(last.tick.commands.size(), e.robots.size());
+  ASSERT_TRUE(last.tick.sensing_lambda2);
+  EXPECT_GT(*last.tick.sensing_lambda2, 0.0) << "the shipped formation starts connected";
+  bool formation_error = false;
+  for (const auto& c : last.tick.commands) {
+    for (const auto& d : c.diagnostics) {
+      formation_error = formation_error || d.name == "formation_error_m";
+    }
+  }
+  EXPECT_TRUE(formation_error) << "the formation controller reports its error";
+  EXPECT_EQ(last.position_error_m.size(), e.robots.size());
+  for (const auto& [id, err] : last.position_error_m) {
+    EXPECT_LT(err, 0.01) << "robot " << id.value;
+  }
+  const auto camera = rt.cameraReport();
+  ASSERT_TRUE(camera);
+  EXPECT_EQ(camera->width_px, e.vision.camera.width_px);
+  EXPECT_FALSE(rt.applyCameraImageSettings({})) << "the simulated camera has no exposure to set";
+}
+
+TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  e.duration_s = 0;
+  Runtime rt(e, dir.file("v"));
+  rt.start();
+  runFor(rt, 1.0);
+  const RobotId first = e.robots.front().id;
+  auto visible = [&]() {
+    const auto s = rt.latestSnapshot();
+    const RobotObservation* o = s ? s->find(first) : nullptr;
+    return o != nullptr && o->visible;
+  };
+  ASSERT_TRUE(visible());
+  // Give the first robot a colour nobody wears: it is no longer found (and the gate holds it).
+  vision::VisionConfig wrong = rt.visionConfig();
+  const int index = wrong.indexOf(first);
+  ASSERT_GE(index, 0);
+  const vision::VisionConfig right = wrong;
+  wrong.robots[static_cast<std::size_t>(index)].color.mean = {120.0, 80.0, 60.0};
+  wrong.robots[static_cast<std::size_t>(index)].color.std = {2.0, 2.0, 2.0};
+  rt.setVisionConfig(wrong);
+  runFor(rt, 0.7);
+  EXPECT_FALSE(visible());
+  rt.setVisionConfig(right);
+  runFor(rt, 0.7);
+  EXPECT_TRUE(visible()) << "reacquired with its real colour";
+  // A config for another frame size is refused, and the running one stays.
+  vision::VisionConfig other = right;
+  other.camera.width_px = 1280;
+  other.camera.height_px = 960;
+  EXPECT_THROW(rt.setVisionConfig(other), ConfigError);
+  runFor(rt, 0.3);
+  EXPECT_TRUE(visible());
+  rt.stop();
+  EXPECT_GT(rt.metrics().at("frames_processed").get<double>(), 60.0) << "frames of both trackers are counted";
+  EXPECT_THROW(rt.setVisionConfig(right), InvalidArgument);
+  std::string kinds;
+  for (const auto& r : csv(dir.file("v/events.csv"))) {
+    kinds += r[2] + " ";
+  }
+  EXPECT_NE(kinds.find("vision_reconfigured"), std::string::npos);
 }
 
 pid_t spawnRun(const std::string& out, const std::string& experiment) {

@@ -92,6 +92,34 @@ TEST(ControlLoop, PassesCommandsThroughFeedbackLinearisation) {
   EXPECT_NEAR(commandFor(*t, 2).wheels.left_steps_s, 200.0, 1e-9);
 }
 
+TEST(ControlLoop, ReportsTheAlgebraicConnectivityOfTheSensingGraph) {
+  const char* three = R"([
+    {"id": 1, "initial_pose": [0.5, 0.5, 0], "controller": {"name": "stop"}},
+    {"id": 2, "initial_pose": [0.8, 0.5, 0], "controller": {"name": "stop"}},
+    {"id": 3, "initial_pose": [1.1, 0.5, 0], "controller": {"name": "stop"}}])";
+  ControlLoop loop(test::simExperiment(three, R"("channel": {"sensing_range_m": 0.4}, "control": {"rate_hz": 20})"));
+  // A path 1-2-3 (only neighbours within 0.4 m): lambda_2 = 1.
+  auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 0.8, 0.5), seen(3, 1.1, 0.5)}), {});
+  ASSERT_TRUE(t && t->sensing_lambda2);
+  EXPECT_NEAR(*t->sensing_lambda2, 1.0, 1e-9);
+  // All within range: the complete graph K3, lambda_2 = 3.
+  t = loop.process(snap(0.1, 3, {seen(1, 0.5, 0.5), seen(2, 0.6, 0.5), seen(3, 0.7, 0.5)}), {});
+  ASSERT_TRUE(t && t->sensing_lambda2);
+  EXPECT_NEAR(*t->sensing_lambda2, 3.0, 1e-9);
+  // Robot 3 out of range: disconnected, lambda_2 = 0.
+  t = loop.process(snap(0.2, 6, {seen(1, 0.5, 0.5), seen(2, 0.6, 0.5), seen(3, 1.5, 0.5)}), {});
+  ASSERT_TRUE(t && t->sensing_lambda2);
+  EXPECT_NEAR(*t->sensing_lambda2, 0.0, 1e-9);
+  // Only one robot seen: no graph to speak of.
+  RobotObservation hidden = seen(2, 0.6, 0.5);
+  hidden.visible = false;
+  RobotObservation hidden3 = seen(3, 0.7, 0.5);
+  hidden3.visible = false;
+  t = loop.process(snap(0.3, 9, {seen(1, 0.5, 0.5), hidden, hidden3}), {});
+  ASSERT_TRUE(t);
+  EXPECT_FALSE(t->sensing_lambda2);
+}
+
 TEST(ControlLoop, GateStopsInvisibleAndStaleRobotsAndResumes) {
   ControlLoop loop(test::simExperiment(kTwoRobots, R"("safety": {"max_pose_age_s": 0.2})"));
   auto t = loop.process(snap(0.0, 0, {seen(2, 1, 1)}), {});  // robot 1 not in the snapshot

@@ -46,6 +46,9 @@ struct TickResult {
   std::uint64_t sequence = 0;  ///< the snapshot's sequence number
   std::uint64_t control_step = 0;
   std::vector<RobotCommand> commands;  ///< one per robot, by id
+  /// Algebraic connectivity (lambda_2 of the Laplacian) of the sensing graph of the robots seen in
+  /// this snapshot: disk graph of the channel's sensing range. Unset with fewer than two robots seen.
+  std::optional<double> sensing_lambda2;
 };
 
 class ControlLoop {

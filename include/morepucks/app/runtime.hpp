@@ -19,6 +19,8 @@
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/model/snapshot.hpp"
+#include "morepucks/vision/frame_source.hpp"
+#include "morepucks/vision/vision_config.hpp"
 
 namespace morepucks::app {
 
@@ -32,12 +34,21 @@ struct RuntimeEvent {
   std::string message;
 };
 
+/// One control step as it happened, for plots: every robot's command, gate and diagnostics, the
+/// sensing graph's lambda_2 and, with the simulated source, each robot's tracking error.
+struct ControlReport {
+  TickResult tick;
+  std::map<RobotId, double> position_error_m;  ///< tracked vs true position (simulated source only)
+};
+
 class Runtime {
  public:
   using SnapshotCallback = std::function<void(const WorldSnapshot&)>;
   using EventCallback = std::function<void(const RuntimeEvent&)>;
   /// Called on the capture thread with every frame (BGR, not to be modified) and its stamp.
   using FrameCallback = std::function<void(const cv::Mat&, Timestamp)>;
+  /// Called on the processing thread after every control step.
+  using ControlCallback = std::function<void(const ControlReport&)>;
 
   /// Prepares a run whose records go to `out_dir` (created; must not hold an earlier run).
   /// @throws Error, IoError
@@ -85,6 +96,19 @@ class Runtime {
   void onEvent(EventCallback cb);
   /// Register before start(). Keep the callback short: it runs on the capture thread.
   void onFrame(FrameCallback cb);
+  /// Every control step (commands, lambda_2, tracking error); keep the callback short.
+  void onControl(ControlCallback cb);
+  /// Replaces the tracker's configuration (marker colours, arena corners, calibration) while
+  /// running: frames in between wait in the drop-oldest buffer. An event "vision_reconfigured" is
+  /// logged. @throws ConfigError (config invalid or not matching the frame size), InvalidArgument (stopped)
+  void setVisionConfig(const vision::VisionConfig& config);
+  /// The configuration the tracker uses now.
+  vision::VisionConfig visionConfig() const;
+  /// What the frame source reports (for a camera: what the driver accepted); nullopt before start().
+  std::optional<vision::CameraReport> cameraReport() const;
+  /// Exposure / gain / white balance for a running camera, applied between two frames. false when
+  /// the source is not a camera or not started.
+  bool applyCameraImageSettings(const vision::CameraImageSettings& settings);
   /// Latency per stage, frames, drops, link statistics.
   nlohmann::json metrics() const;
   const std::string& outputDir() const { return out_dir_; }

@@ -57,6 +57,17 @@ struct CameraSettings {
   std::optional<double> white_balance_k;  ///< colour temperature, kelvin
 };
 
+/// The settings a camera can change between two frames, while an experiment runs (resolution,
+/// frame rate and pixel format need the device reopened). Unset: left as they are.
+struct CameraImageSettings {
+  std::optional<bool> auto_exposure;
+  std::optional<double> exposure;  ///< driver units
+  std::optional<double> gain;
+  std::optional<bool> auto_white_balance;
+  std::optional<double> white_balance_k;  ///< kelvin
+};
+CameraImageSettings imageSettingsOf(const CameraSettings& settings);
+
 /// What the camera reports back after the settings were applied (-1 when not supported).
 struct CameraReport {
   int width_px = -1, height_px = -1;
@@ -74,12 +85,16 @@ class CameraSource : public FrameSource {
   ~CameraSource() override;
   bool read(Frame& frame) override;
   SourceInfo info() const override;
-  const CameraReport& report() const { return report_; }
+  /// What the driver reports it uses now (after the last applied settings). Thread-safe.
+  CameraReport report() const;
+  /// Exposure, gain and white balance to apply before the next frame is grabbed (on the capture
+  /// thread; the device is never touched from two threads). report() shows the result once applied.
+  /// Thread-safe; a newer request replaces one not yet applied.
+  void requestImageSettings(const CameraImageSettings& settings);
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  CameraReport report_;
 };
 
 /// How a video file is replayed.
