@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/app/runtime.hpp"
 
+#include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
+#include "morepucks/vision/marker_preview.hpp"
 #include "morepucks/vision/runners.hpp"
 #include "morepucks/vision/tracker.hpp"
 
@@ -782,6 +784,47 @@ bool Runtime::applyCameraImageSettings(const vision::CameraImageSettings& settin
   camera->requestImageSettings(settings);
   m.event(m.clock(), RobotId{0}, "camera_settings", "camera exposure / gain / white balance change requested");
   return true;
+}
+
+std::optional<vision::MarkerPreview> Runtime::markerPreview(const cv::Mat& frame, RobotId id, int half_px) const {
+  auto& m = *impl_;
+  std::optional<vision::TrackResult> track;
+  std::optional<WorldSnapshot> snapshot;
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    track = m.latest_track;
+    snapshot = m.latest;
+  }
+  if (frame.empty() || !snapshot) {
+    return std::nullopt;
+  }
+  const RobotObservation* o = snapshot->find(id);
+  std::optional<Pose2D> pose;
+  if (o != nullptr && o->visible) {
+    pose = o->pose;
+  }
+  std::lock_guard<std::mutex> lock(m.pipeline_mutex);
+  const vision::Tracker& tracker = *m.tracker;
+  const int index = tracker.config().indexOf(id);
+  if (index < 0) {
+    return std::nullopt;
+  }
+  std::optional<Vec2> centre;
+  if (track) {
+    for (const auto& r : track->robots) {
+      if (r.id == id && r.visible) {
+        centre = r.image_px;
+      }
+    }
+  }
+  if (!centre && o != nullptr && std::isfinite(o->pose.x_m) && std::isfinite(o->pose.y_m)) {
+    centre = tracker.calibration().toImage(o->pose.position(), tracker.config().marker.height_m);  // last seen
+  }
+  if (!centre) {
+    return std::nullopt;
+  }
+  return vision::previewMarker(frame, tracker.classifier(), tracker.calibration(), tracker.config(),
+                               static_cast<std::size_t>(index), *centre, half_px, pose);
 }
 
 }  // namespace morepucks::app

@@ -11,7 +11,8 @@ add_library(morepucks_vision STATIC
   track_video.cpp
   mock_camera.cpp
   runners.cpp
-  color_calibration.cpp)
+  color_calibration.cpp
+  marker_preview.cpp)
 add_library(morepucks::vision ALIAS morepucks_vision)
 target_include_directories(morepucks_vision PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(morepucks_vision

@@ -247,9 +247,23 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
   Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
   e.duration_s = 0;
   Runtime rt(e, dir.file("v"));
+  std::mutex frame_mutex;
+  cv::Mat frame;
+  rt.onFrame([&](const cv::Mat& bgr, Timestamp /*stamp*/) {
+    std::lock_guard<std::mutex> lock(frame_mutex);
+    bgr.copyTo(frame);
+  });
   rt.start();
   runFor(rt, 1.0);
   const RobotId first = e.robots.front().id;
+  {
+    std::lock_guard<std::mutex> lock(frame_mutex);
+    const auto preview = rt.markerPreview(frame, first, 20);
+    ASSERT_TRUE(preview);
+    EXPECT_GT(preview->matched_px, 40) << "the odometry preview shows the marker's matching pixels";
+    EXPECT_TRUE(preview->triangle_px);
+    EXPECT_FALSE(rt.markerPreview(frame, RobotId{99}));
+  }
   auto visible = [&]() {
     const auto s = rt.latestSnapshot();
     const RobotObservation* o = s ? s->find(first) : nullptr;

@@ -10,6 +10,7 @@ morepucks_add_test(test_vision
     test_frame_source.cpp
     test_replay.cpp
     test_track_cli.cpp
+    test_marker_preview.cpp
     vision_test_util.cpp
   LIBS morepucks::vision opencv_imgproc opencv_imgcodecs opencv_videoio
   LABELS vision)

@@ -20,6 +20,7 @@
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
+#include "morepucks/vision/marker_preview.hpp"
 #include "morepucks/vision/vision_config.hpp"
 
 namespace morepucks::app {
@@ -104,6 +105,10 @@ class Runtime {
   void setVisionConfig(const vision::VisionConfig& config);
   /// The configuration the tracker uses now.
   vision::VisionConfig visionConfig() const;
+  /// The odometry preview of robot `id` on `frame` (a frame of this run): the image around its
+  /// marker, the pixels matching its colour and the triangle of its measured pose. nullopt when
+  /// the robot has no colour entry or was never seen.
+  std::optional<vision::MarkerPreview> markerPreview(const cv::Mat& frame, RobotId id, int half_px = 24) const;
   /// What the frame source reports (for a camera: what the driver accepted); nullopt before start().
   std::optional<vision::CameraReport> cameraReport() const;
   /// Exposure / gain / white balance for a running camera, applied between two frames. false when
