@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/app/experiment.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -29,7 +30,7 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
 }  // namespace
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
-  r.expectObject({"id", "name", "port", "controller", "initial_pose", "lookahead_m"});
+  r.expectObject({"id", "name", "port", "controller", "initial_pose", "lookahead_m", "widgets"});
   ExperimentRobot robot;
   const JsonNode id = r.at("id");
   robot.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
@@ -49,6 +50,16 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
   }
   if (robot.port == "emulated" && e.source != SourceKind::Simulated) {
     r.at("port").failWith("\"emulated\" robots need the simulated source");
+  }
+  if (auto w = r.find("widgets")) {
+    robot.widgets.clear();
+    for (const JsonNode& item : w->elements(0, 3)) {
+      const std::string kind = item.asChoice({"communication", "odometry", "control"});
+      if (std::find(robot.widgets.begin(), robot.widgets.end(), kind) != robot.widgets.end()) {
+        item.failWith(fmt::format("widget \"{}\" is listed twice", kind));
+      }
+      robot.widgets.push_back(kind);
+    }
   }
   const JsonNode c = r.at("controller");
   c.expectObject({"name", "params"});
@@ -180,6 +191,7 @@ nlohmann::json experimentToJson(const Experiment& e) {
       j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
     }
     j["lookahead_m"] = r.lookahead_m;
+    j["widgets"] = r.widgets;
     robots.push_back(j);
   }
   doc["robots"] = robots;

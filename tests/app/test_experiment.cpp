@@ -59,6 +59,10 @@ INSTANTIATE_TEST_SUITE_P(
                {"id": 1, "initial_pose": [0.5, 1, 0], "controller": {"name": "stop"}}])",
             "", "/robots/1/id: robot id 1 is used twice"},
         Bad{R"([])", "", "/robots: expected an array of at least 1 elements"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}, "widgets": ["plots"]}])", "",
+            "/robots/0/widgets/0: expected one of"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}, "widgets": ["control", "control"]}])",
+            "", "/robots/0/widgets/1: widget \"control\" is listed twice"},
         Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("control": {"rate_hz": 0})",
             "/control/rate_hz: expected a number in"}));
 
@@ -81,6 +85,7 @@ TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
   e.robots[2].controller = "go_to_goal";
   e.robots[2].params = control::ControllerRegistry::instance().resolve("go_to_goal", {{"goal_x_m", 1.25}});
   e.robots.pop_back();
+  e.robots[1].widgets = {"control"};
   saveExperiment(e, dir.file("saved.json"));
   const Experiment back = loadExperiment(dir.file("saved.json"));
   ASSERT_EQ(back.robots.size(), e.robots.size());
@@ -91,6 +96,8 @@ TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
     EXPECT_EQ(*back.robots[i].initial_pose, *e.robots[i].initial_pose);
   }
   EXPECT_DOUBLE_EQ(back.robots[2].params.real("goal_x_m"), 1.25);
+  EXPECT_EQ(back.robots[0].widgets.size(), 3U) << "every widget by default";
+  EXPECT_EQ(back.robots[1].widgets, std::vector<std::string>{"control"});
   EXPECT_EQ(back.vision.robots.size(), e.vision.robots.size()) << "the vision config travels inline";
   EXPECT_EQ(back.control_rate_hz, e.control_rate_hz);
 }

@@ -46,6 +46,9 @@ struct ExperimentRobot {
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts
   double lookahead_m = 0.03;
+  /// The GUI widgets this virtual robot shows ("communication", "odometry", "control"); the CLI
+  /// ignores them.
+  std::vector<std::string> widgets{"communication", "odometry", "control"};
 };
 
 struct Experiment {
