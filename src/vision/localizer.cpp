@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "morepucks/model/error.hpp"
 
 namespace morepucks::vision {
 
@@ -108,55 +110,356 @@ double refineHeading(const PixelArrays& pix, double cx, double cy, double theta,
   return theta;
 }
 
+// Binary images of the ROI are kept as bit rows: pixel x of row y is bit x % 64 of word x / 64 of the
+// row's NW words; bits at and beyond the ROI width are 0. Morphology then costs a few word
+// operations per row, and a flood fill a few sweeps over the rows.
+using Word = std::uint64_t;
+
+template <int NW>
+struct BitRow {
+  Word w[NW];
+
+  static BitRow load(const Word* p) {
+    BitRow r;
+    for (int k = 0; k < NW; ++k) r.w[k] = p[k];
+    return r;
+  }
+  void store(Word* p) const {
+    for (int k = 0; k < NW; ++k) p[k] = w[k];
+  }
+  static BitRow filled(Word v) {
+    BitRow r;
+    for (int k = 0; k < NW; ++k) r.w[k] = v;
+    return r;
+  }
+  BitRow operator|(const BitRow& o) const {
+    BitRow r;
+    for (int k = 0; k < NW; ++k) r.w[k] = w[k] | o.w[k];
+    return r;
+  }
+  BitRow operator&(const BitRow& o) const {
+    BitRow r;
+    for (int k = 0; k < NW; ++k) r.w[k] = w[k] & o.w[k];
+    return r;
+  }
+  BitRow operator~() const {
+    BitRow r;
+    for (int k = 0; k < NW; ++k) r.w[k] = ~w[k];
+    return r;
+  }
+  /// *this & ~o
+  BitRow andNot(const BitRow& o) const {
+    BitRow r;
+    for (int k = 0; k < NW; ++k) r.w[k] = w[k] & ~o.w[k];
+    return r;
+  }
+  bool operator==(const BitRow& o) const {
+    Word d = 0;
+    for (int k = 0; k < NW; ++k) d |= w[k] ^ o.w[k];
+    return d == 0;
+  }
+  bool any() const {
+    Word d = 0;
+    for (int k = 0; k < NW; ++k) d |= w[k];
+    return d != 0;
+  }
+  int count() const {
+    int n = 0;
+    for (int k = 0; k < NW; ++k) n += __builtin_popcountll(w[k]);
+    return n;
+  }
+  /// Pixel x moved to x + 1; pixel 0 becomes `in` (0 or 1).
+  BitRow shiftedRight(Word in = 0) const {
+    BitRow r;
+    for (int k = NW - 1; k > 0; --k) r.w[k] = (w[k] << 1) | (w[k - 1] >> 63);
+    r.w[0] = (w[0] << 1) | in;
+    return r;
+  }
+  /// Pixel x moved to x - 1; the last bit becomes `in` (0 or 1).
+  BitRow shiftedLeft(Word in = 0) const {
+    BitRow r;
+    for (int k = 0; k + 1 < NW; ++k) r.w[k] = (w[k] >> 1) | (w[k + 1] << 63);
+    r.w[NW - 1] = (w[NW - 1] >> 1) | (in << 63);
+    return r;
+  }
+  /// Horizontal 3-pixel dilation (pixels outside the row count as 0).
+  BitRow dilated() const { return *this | shiftedRight() | shiftedLeft(); }
+};
+
+/// Spreads the bits of s (a subset of f) over their runs of consecutive set bits of f, towards
+/// higher and then lower bits (Kogge-Stone: log2(64) steps each way).
+inline Word fillRunsOfWord(Word s, Word f) {
+  Word g = f;
+  for (int k = 1; k < 64; k *= 2) {
+    s |= (s << k) & g;
+    g &= g << k;
+  }
+  g = f;
+  for (int k = 1; k < 64; k *= 2) {
+    s |= (s >> k) & g;
+    g &= g >> k;
+  }
+  return s;
+}
+
+/// The runs of set pixels of f that contain a pixel of s (a subset of f).
+template <int NW>
+BitRow<NW> fillRuns(BitRow<NW> s, const BitRow<NW>& f) {
+  for (int k = 0; k < NW; ++k) {  // runs crossing word boundaries: carry up, then down
+    if (k > 0) s.w[k] |= (s.w[k - 1] >> 63) & f.w[k];
+    s.w[k] = fillRunsOfWord(s.w[k], f.w[k]);
+  }
+  for (int k = NW - 2; k >= 0; --k) s.w[k] = fillRunsOfWord(s.w[k] | ((s.w[k + 1] << 63) & f.w[k]), f.w[k]);
+  return s;
+}
+
+/// Grows the seeds in `r` (a subset of `f`; rows [lo, hi] may hold seeds, the others are 0) into
+/// the components of `f` that contain them, 4- or 8-connected. Sweeps down and up over the rows
+/// next to the grown region until a sweep changes nothing; [lo, hi] becomes the grown row range.
+template <int NW, bool kEightConnected>
+void flood(const Word* f, Word* r, int h, int& lo, int& hi) {
+  using Row = BitRow<NW>;
+  const auto grow = [&](int y) {
+    const Row cur = Row::load(r + static_cast<std::size_t>(y) * NW);
+    Row seeds = cur;
+    if (y > 0) seeds = seeds | Row::load(r + static_cast<std::size_t>(y - 1) * NW);
+    if (y + 1 < h) seeds = seeds | Row::load(r + static_cast<std::size_t>(y + 1) * NW);
+    if (kEightConnected) seeds = seeds.dilated();
+    const Row fy = Row::load(f + static_cast<std::size_t>(y) * NW);
+    const Row next = fillRuns(seeds & fy, fy);
+    if (next == cur) return false;
+    next.store(r + static_cast<std::size_t>(y) * NW);
+    lo = std::min(lo, y);
+    hi = std::max(hi, y);
+    return true;
+  };
+  for (;;) {
+    bool changed = false;
+    for (int y = std::max(0, lo - 1); y <= std::min(h - 1, hi + 1); ++y) changed |= grow(y);
+    if (!changed) return;
+    changed = false;
+    for (int y = std::min(h - 1, hi + 1); y >= std::max(0, lo - 1); --y) changed |= grow(y);
+    if (!changed) return;
+  }
+}
+
+/// Bit planes of one ROI (h rows of NW words each) used by findTriangle.
+struct Planes {
+  Word* mask;     ///< in: the robot's colour
+  Word* filled;   ///< out: the marker footprint
+  Word* support;  ///< out: the triangle dilated by one pixel, within the footprint
+  Word* core;     ///< out: the triangle eroded by one pixel (the triangle itself if that is empty)
+  Word* scratch[4];
+};
+
+/// Pixels and row ranges of the triangle found by findTriangle.
+struct TriangleRows {
+  int pixels = 0;                       ///< 0: no enclosed region
+  int support_lo = 0, support_hi = -1;  ///< rows of `support` written
+  int core_lo = 0, core_hi = -1;        ///< rows of `core` written
+};
+
+/// Step 2 of Localizer::measure on bit rows: the footprint is everything not reachable from the ROI
+/// border (4-connected) without crossing the 3x3-dilated colour, eroded by 3x3 with the outside of
+/// the ROI neutral; the triangle is its largest 8-connected non-colour component (the first in
+/// raster order of its first pixel among equals). The same sets as OpenCV's dilate, floodFill,
+/// erode and connectedComponents on the ROI.
+template <int NW>
+TriangleRows findTriangle(const Planes& pl, int w, int h) {
+  using Row = BitRow<NW>;
+  const auto row = [](Word* plane, int y) { return plane + static_cast<std::size_t>(y) * NW; };
+  const auto get = [](const Word* plane, int y) { return Row::load(plane + static_cast<std::size_t>(y) * NW); };
+  Row valid;
+  for (int k = 0; k < NW; ++k) {
+    const int bits = std::clamp(w - 64 * k, 0, 64);
+    valid.w[k] = bits == 64 ? ~Word{0} : (Word{1} << bits) - 1;
+  }
+  Word* const hdil = pl.scratch[0];
+  Word* const reach = pl.scratch[1];
+  Word* comp = pl.scratch[2];
+  Word* best = pl.scratch[3];
+  // Free = !dilate3x3(mask) (kept in `filled` for now); reach = flood from the free border pixels.
+  for (int y = 0; y < h; ++y) get(pl.mask, y).dilated().store(row(hdil, y));
+  Row edges = Row::filled(0);
+  edges.w[0] |= 1;
+  edges.w[(w - 1) / 64] |= Word{1} << ((w - 1) % 64);
+  for (int y = 0; y < h; ++y) {
+    Row closed = get(hdil, y);
+    if (y > 0) closed = closed | get(hdil, y - 1);
+    if (y + 1 < h) closed = closed | get(hdil, y + 1);
+    const Row free = valid.andNot(closed);
+    free.store(row(pl.filled, y));
+    (y == 0 || y == h - 1 ? free : free & edges).store(row(reach, y));
+  }
+  int lo = 0, hi = h - 1;
+  flood<NW, false>(pl.filled, reach, h, lo, hi);
+  // Footprint = !dilate3x3(reach); triangle candidates = footprint & !mask (into hdil).
+  Word* const cand = hdil;
+  for (int y = 0; y < h; ++y) get(reach, y).dilated().store(row(comp, y));
+  for (int y = 0; y < h; ++y) {
+    Row grown = get(comp, y);
+    if (y > 0) grown = grown | get(comp, y - 1);
+    if (y + 1 < h) grown = grown | get(comp, y + 1);
+    const Row footprint = valid.andNot(grown);
+    footprint.store(row(pl.filled, y));
+    footprint.andNot(get(pl.mask, y)).store(row(cand, y));
+  }
+  std::fill(comp, comp + static_cast<std::size_t>(h) * NW, 0);
+  std::fill(best, best + static_cast<std::size_t>(h) * NW, 0);
+  // Largest 8-connected candidate component, removing each component from the candidates in turn.
+  TriangleRows t;
+  int best_lo = 0, best_hi = -1;
+  for (int y = 0;;) {
+    while (y < h && !get(cand, y).any()) ++y;
+    if (y == h) break;
+    Row seed = Row::filled(0);
+    const Row c = get(cand, y);
+    for (int k = 0; k < NW; ++k) {
+      if (c.w[k] != 0) {
+        seed.w[k] = c.w[k] & (~c.w[k] + 1);  // lowest set bit
+        break;
+      }
+    }
+    seed.store(row(comp, y));
+    int clo = y, chi = y;
+    flood<NW, true>(cand, comp, h, clo, chi);
+    int pixels = 0;
+    for (int yy = clo; yy <= chi; ++yy) {
+      const Row k = get(comp, yy);
+      pixels += k.count();
+      get(cand, yy).andNot(k).store(row(cand, yy));
+    }
+    if (pixels > t.pixels) {
+      t.pixels = pixels;
+      std::swap(comp, best);
+      std::swap(clo, best_lo);
+      std::swap(chi, best_hi);
+    }
+    std::fill(row(comp, std::max(0, clo)), row(comp, chi + 1), 0);  // leave the scratch plane zeroed
+  }
+  if (t.pixels == 0) return t;
+  // support = dilate3x3(triangle) & footprint; core = erode3x3(triangle), the outside of the ROI
+  // counting as triangle.
+  t.support_lo = std::max(0, best_lo - 1);
+  t.support_hi = std::min(h - 1, best_hi + 1);
+  for (int y = t.support_lo; y <= t.support_hi; ++y) {
+    Row v = get(best, y);
+    if (y > 0) v = v | get(best, y - 1);
+    if (y + 1 < h) v = v | get(best, y + 1);
+    (v.dilated() & get(pl.filled, y)).store(row(pl.support, y));
+  }
+  const auto eroded = [&](int y) {  // horizontal erosion of row y; rows outside the ROI are all triangle
+    if (y < 0 || y >= h) return Row::filled(~Word{0});
+    const Row v = get(best, y) | ~valid;
+    return v & v.shiftedRight(1) & v.shiftedLeft(1);
+  };
+  t.core_lo = best_lo;
+  t.core_hi = best_hi;
+  bool any_core = false;
+  for (int y = best_lo; y <= best_hi; ++y) {
+    const Row e = get(best, y) & eroded(y - 1) & eroded(y) & eroded(y + 1);
+    any_core |= e.any();
+    e.store(row(pl.core, y));
+  }
+  if (!any_core) std::copy(row(best, best_lo), row(best, best_hi + 1), row(pl.core, best_lo));
+  return t;
+}
+
+/// Calls f(x, y) for every set pixel of rows [y0, y1] of a bit plane of `nw` words per row, in
+/// raster order.
+template <class F>
+void forEachPixel(const Word* plane, int nw, int y0, int y1, F&& f) {
+  for (int y = y0; y <= y1; ++y) {
+    const Word* r = plane + static_cast<std::size_t>(y) * nw;
+    for (int k = 0; k < nw; ++k) {
+      for (Word b = r[k]; b != 0; b &= b - 1) f(64 * k + __builtin_ctzll(b), y);
+    }
+  }
+}
+
+/// Colour mask of one ROI row: sets bit x of `bits` (zeroed by the caller) for every pixel whose
+/// table label is `want`, and adds their count and B, G, R sums.
+void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
+                 std::int64_t sum[3]) {
+  int x = 0;
+#if CV_SIMD128
+  if (w >= 16) {
+    // 16 pixels at a time: table indices in vector registers, scalar table look-ups, then the
+    // comparison, the bit mask and the masked sums in vector registers. The last block may overlap the
+    // previous one; its already counted lanes are masked out.
+    alignas(16) std::uint32_t idx[16];
+    alignas(16) std::uint8_t lab[16];
+    static const std::uint8_t kLanesFrom[32] = {0,    0,    0,    0,    0,    0,    0,    0,    0,    0,    0,
+                                                0,    0,    0,    0,    0,    0xff, 0xff, 0xff, 0xff, 0xff, 0xff,
+                                                0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff};
+    const cv::v_uint16x8 keep6 = cv::v_setall_u16(0xfc);
+    const cv::v_uint8x16 vwant = cv::v_setall_u8(want);
+    cv::v_uint16x8 sb = cv::v_setzero_u16(), sg = cv::v_setzero_u16(), sr = cv::v_setzero_u16();
+    for (int done = 0; done < w;) {
+      const int x0 = std::min(done, w - 16);
+      cv::v_uint8x16 b, g, r;
+      cv::v_load_deinterleave(src + 3 * x0, b, g, r);
+      cv::v_uint16x8 b0, b1, g0, g1, r0, r1;
+      cv::v_expand(b, b0, b1);
+      cv::v_expand(g, g0, g1);
+      cv::v_expand(r, r0, r1);
+      // tableIndex = (b >> 2) << 12 | (g >> 2) << 6 | r >> 2; the low 12 bits fit 16-bit lanes.
+      const cv::v_uint16x8 low0 = cv::v_shl<4>(g0 & keep6) | cv::v_shr<2>(r0);
+      const cv::v_uint16x8 low1 = cv::v_shl<4>(g1 & keep6) | cv::v_shr<2>(r1);
+      const cv::v_uint16x8 high0 = cv::v_shr<2>(b0), high1 = cv::v_shr<2>(b1);
+      cv::v_uint32x4 l[4], hh[4];
+      cv::v_expand(low0, l[0], l[1]);
+      cv::v_expand(low1, l[2], l[3]);
+      cv::v_expand(high0, hh[0], hh[1]);
+      cv::v_expand(high1, hh[2], hh[3]);
+      for (int q = 0; q < 4; ++q) cv::v_store_aligned(idx + 4 * q, cv::v_shl<12>(hh[q]) | l[q]);
+      for (int j = 0; j < 16; ++j) lab[j] = lut[idx[j]];
+      const cv::v_uint8x16 hit = (cv::v_load_aligned(lab) == vwant) & cv::v_load(kLanesFrom + 16 - (done - x0));
+      const auto m = static_cast<Word>(cv::v_signmask(hit));
+      bits[x0 / 64] |= m << (x0 % 64);
+      if (x0 % 64 > 48) bits[x0 / 64 + 1] |= m >> (64 - x0 % 64);
+      count += __builtin_popcountll(m);
+      cv::v_uint16x8 e0, e1;
+      cv::v_expand(b & hit, e0, e1);
+      sb += e0 + e1;
+      cv::v_expand(g & hit, e0, e1);
+      sg += e0 + e1;
+      cv::v_expand(r & hit, e0, e1);
+      sr += e0 + e1;
+      done = x0 + 16;
+    }
+    // At most 2 * 255 per lane and block; rows are far shorter than 128 blocks.
+    sum[0] += cv::v_reduce_sum(sb);
+    sum[1] += cv::v_reduce_sum(sg);
+    sum[2] += cv::v_reduce_sum(sr);
+    x = w;
+  }
+#endif
+  for (; x < w; ++x) {
+    const std::uint8_t* px = src + 3 * x;
+    if (lut[ColorClassifier::tableIndex(px[0], px[1], px[2])] != want) continue;
+    bits[x / 64] |= Word{1} << (x % 64);
+    ++count;
+    sum[0] += px[0];
+    sum[1] += px[1];
+    sum[2] += px[2];
+  }
+}
+
+/// Largest ROI side (pixels) the bit rows support.
+constexpr int kMaxRoiSide = 64 * 8;
 }  // namespace
 
 Localizer::Localizer(const VisionConfig& config, const ColorClassifier& classifier, double pixels_per_m)
     : config_(config), classifier_(classifier), pixels_per_m_(pixels_per_m) {
   const double side_px = config.marker.side_m * pixels_per_m;
   roi_half_px_ = static_cast<int>(std::ceil(side_px * (0.5 * std::sqrt(2.0) + 0.15) + 2.0));
+  MOREPUCKS_THROW_UNLESS(2 * roi_half_px_ + 1 <= kMaxRoiSide,
+                         "the marker is too large in the image for the localizer (at most ~290 px)");
   const double b = config.marker.triangle_base_m * pixels_per_m, h = config.marker.triangle_height_m * pixels_per_m;
   expected_triangle_px_ = 0.5 * b * h;
   expected_color_px_ = side_px * side_px - expected_triangle_px_;
 }
-
-namespace {
-/// out[i] = a[i] | b[i] | c[i] for i < n, eight bytes at a time.
-void or3(const std::uint8_t* a, const std::uint8_t* b, const std::uint8_t* c, std::uint8_t* out, std::size_t n) {
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    std::uint64_t x, y, z;
-    std::memcpy(&x, a + i, 8);
-    std::memcpy(&y, b + i, 8);
-    std::memcpy(&z, c + i, 8);
-    x |= y | z;
-    std::memcpy(out + i, &x, 8);
-  }
-  for (; i < n; ++i) out[i] = a[i] | b[i] | c[i];
-}
-
-/// Sets the one-pixel border of a padded image (stride p, h + 2 rows) to v.
-void setBorder(std::vector<std::uint8_t>& img, int p, int h, std::uint8_t v) {
-  std::fill(img.begin(), img.begin() + p, v);
-  std::fill(img.end() - p, img.end(), v);
-  for (int y = 1; y <= h; ++y) img[static_cast<std::size_t>(y) * p] = img[static_cast<std::size_t>(y) * p + p - 1] = v;
-}
-
-/// 3x3 dilation (OR) of the interior of a padded 0/1 image of stride `p` and `h` + 2 rows into `out`
-/// (border of `out` set to 0); `tmp` is scratch of the same size. Border pixels of `in` take part
-/// as they are.
-void dilate3(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& tmp, std::vector<std::uint8_t>& out, int p,
-             int h) {
-  const std::size_t n = static_cast<std::size_t>(p) * (h + 2);
-  tmp.resize(n);
-  out.resize(n);
-  tmp[0] = tmp[n - 1] = 0;
-  or3(in.data(), in.data() + 1, in.data() + 2, tmp.data() + 1, n - 2);
-  std::fill(out.begin(), out.begin() + p, 0);
-  std::fill(out.end() - p, out.end(), 0);
-  or3(tmp.data(), tmp.data() + p, tmp.data() + 2 * p, out.data() + p, static_cast<std::size_t>(h) * p);
-  for (int y = 1; y <= h; ++y) out[static_cast<std::size_t>(y) * p] = out[static_cast<std::size_t>(y) * p + p - 1] = 0;
-}
-}  // namespace
 
 MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px,
                                      LocalizerMethod method, cv::Rect bounds) const {
@@ -177,29 +480,30 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     out.reject_reason = "too few marker-colour pixels";
     return out;
   }
-  // All images below are the ROI with a one-pixel border: pixel (x, y) of the ROI is at index
-  // (y + 1) * p + x + 1. Buffers are reused between calls; the footprint is found with plain loops
-  // (no per-ROI allocation), equivalent to the morphology it replaces (noted at each step).
-  const int w = roi.width, h = roi.height, p = w + 2;
-  const std::size_t n = static_cast<std::size_t>(p) * (h + 2);
-  const auto want = static_cast<std::uint8_t>(index + 1);
+  // Binary images of the ROI are bit planes (see BitRow): h rows of nw words.
+  const int w = roi.width, h = roi.height;
+  const int nw = w <= 64 ? 1 : w <= 128 ? 2 : w <= 256 ? 4 : 8;  // words per row: a findTriangle instance
+  const std::size_t plane = static_cast<std::size_t>(h) * nw;
+  constexpr int kPlanes = 8;
+  if (bits_.size() < kPlanes * plane) bits_.resize(kPlanes * plane);
+  const Planes pl{
+      bits_.data(),
+      bits_.data() + plane,
+      bits_.data() + 2 * plane,
+      bits_.data() + 3 * plane,
+      {bits_.data() + 4 * plane, bits_.data() + 5 * plane, bits_.data() + 6 * plane, bits_.data() + 7 * plane}};
+  const auto pixel = [&](int x, int y) { return bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x); };
+  const auto bit = [&](const Word* p, int x, int y) {
+    return (p[static_cast<std::size_t>(y) * nw + x / 64] >> (x % 64)) & 1;
+  };
 
   // 1. Robot colour mask at full resolution, with the colour sum of its pixels.
-  mask_.assign(n, 0);
+  std::fill(pl.mask, pl.mask + plane, 0);
   int count = 0;
   std::int64_t msum[3] = {0, 0, 0};
+  const auto want = static_cast<std::uint8_t>(index + 1);
   for (int y = 0; y < h; ++y) {
-    const std::uint8_t* src = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * roi.x;
-    std::uint8_t* dst = &mask_[static_cast<std::size_t>(y + 1) * p + 1];
-    for (int x = 0; x < w; ++x) {
-      const std::uint8_t* px = src + 3 * x;
-      if (classifier_.label(px) != want) continue;  // dst is already 0
-      dst[x] = 1;
-      ++count;
-      msum[0] += px[0];
-      msum[1] += px[1];
-      msum[2] += px[2];
-    }
+    classifyRow(classifier_.table(), pixel(0, y), w, want, pl.mask + static_cast<std::size_t>(y) * nw, count, msum);
   }
   out.color_pixels = count;
   if (count < 0.4 * expected_color_px_) {
@@ -207,168 +511,44 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return out;
   }
 
-  // 2. Marker footprint: everything not reachable from the ROI border without crossing the (slightly
-  //    dilated) colour; the triangle is the largest enclosed non-colour region.
-  //    closed = dilate3x3(mask); reach = 4-connected flood from the border over !closed.
-  //    closed_ holds 1 for closed pixels and 2 for reached ones.
-  dilate3(mask_, tmp_, closed_, p, h);
-  setBorder(closed_, p, h, 2);
-  stack_.clear();
-  auto visit = [&](int i) {
-    if (!closed_[i]) {
-      closed_[i] = 2;
-      stack_.push_back(i);
-    }
-  };
-  for (int x = 1; x <= w; ++x) {
-    visit(p + x);
-    visit(h * p + x);
+  // 2. Marker footprint and triangle (findTriangle): everything not reachable from the ROI border
+  //    without crossing the (slightly dilated) colour; the triangle is the largest enclosed non-colour
+  //    region; its support (1-px dilation within the footprint) and core (1-px erosion).
+  TriangleRows tri;
+  if (nw == 1) {
+    tri = findTriangle<1>(pl, w, h);
+  } else if (nw == 2) {
+    tri = findTriangle<2>(pl, w, h);
+  } else if (nw == 4) {
+    tri = findTriangle<4>(pl, w, h);
+  } else {
+    tri = findTriangle<8>(pl, w, h);
   }
-  for (int y = 1; y <= h; ++y) {
-    visit(y * p + 1);
-    visit(y * p + w);
-  }
-  while (!stack_.empty()) {
-    const int i = stack_.back();
-    stack_.pop_back();
-    visit(i - 1);
-    visit(i + 1);
-    visit(i - p);
-    visit(i + p);
-  }
-  //    filled = erode3x3(!reach) with the outside of the ROI neutral (OpenCV's default border), i.e.
-  //    !dilate3x3(reach) with a border of 0. The triangle candidates are filled & !mask.
-  reach_.resize(n);
-  {
-    std::size_t i = 0;
-    for (; i + 8 <= n; i += 8) {  // 2 -> 1, 1 -> 0, eight bytes at a time
-      std::uint64_t v;
-      std::memcpy(&v, &closed_[i], 8);
-      v = (v >> 1) & 0x0101010101010101ull;
-      std::memcpy(&reach_[i], &v, 8);
-    }
-    for (; i < n; ++i) reach_[i] = static_cast<std::uint8_t>(closed_[i] >> 1);
-  }
-  setBorder(reach_, p, h, 0);
-  dilate3(reach_, tmp_, closed_, p, h);  // closed_ now holds !filled in the interior
-  const std::vector<std::uint8_t>& not_filled = closed_;
-  // tri_: 1 = candidate pixel not yet labelled, 2 = labelled, 3 = the chosen triangle, | 4 = support.
-  // The border is 3 | 8 so that the erosion below treats the outside of the ROI as neutral and the
-  // support never includes it.
-  tri_.assign(n, 0);
-  setBorder(tri_, p, h, 3 | 8);
-  hole_.clear();
-  for (int y = 1; y <= h; ++y) {
-    const std::size_t row = static_cast<std::size_t>(y) * p + 1;
-    int x = 0;
-    for (; x + 8 <= w; x += 8) {  // most of the ROI is colour or outside: skip eight pixels at a time
-      std::uint64_t nf, mk;
-      std::memcpy(&nf, &not_filled[row + x], 8);
-      std::memcpy(&mk, &mask_[row + x], 8);
-      if ((~(nf | mk) & 0x0101010101010101ull) == 0) continue;
-      for (int k = 0; k < 8; ++k) {
-        const std::size_t i = row + x + k;
-        if (!not_filled[i] && !mask_[i]) {
-          tri_[i] = 1;
-          hole_.push_back(static_cast<int>(i));
-        }
-      }
-    }
-    for (; x < w; ++x) {
-      const std::size_t i = row + x;
-      if (!not_filled[i] && !mask_[i]) {
-        tri_[i] = 1;
-        hole_.push_back(static_cast<int>(i));
-      }
-    }
-  }
-  //    Largest 8-connected candidate component (components in raster order of their first pixel).
-  best_.clear();
-  for (const int seed : hole_) {
-    if (tri_[seed] != 1) continue;
-    component_.clear();
-    tri_[seed] = 2;
-    stack_.assign(1, seed);
-    while (!stack_.empty()) {
-      const int i = stack_.back();
-      stack_.pop_back();
-      component_.push_back(i);
-      for (const int j : {i - p - 1, i - p, i - p + 1, i - 1, i + 1, i + p - 1, i + p, i + p + 1}) {
-        if (tri_[j] == 1) {
-          tri_[j] = 2;
-          stack_.push_back(j);
-        }
-      }
-    }
-    if (component_.size() > best_.size()) best_.swap(component_);
-  }
-  if (best_.empty() || static_cast<double>(best_.size()) < 0.3 * expected_triangle_px_) {
+  if (tri.pixels == 0 || tri.pixels < 0.3 * expected_triangle_px_) {
     out.reject_reason = "no triangle inside the marker";
     return out;
-  }
-  for (const int i : best_) tri_[i] = 3;
-  //    support = dilate3x3(triangle) & filled (marked with 4 in tri_); core = erode3x3(triangle), or
-  //    the triangle itself when that is empty.
-  support_.clear();
-  int core = 0;
-  std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
-  int support_colour = 0;
-  auto addCore = [&](int i) {
-    const int x = i % p - 1, y = i / p - 1;
-    const std::uint8_t* px = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x);
-    tsum[0] += px[0];
-    tsum[1] += px[1];
-    tsum[2] += px[2];
-    ++core;
-  };
-  //    Both are separable 3x3 operations, evaluated over the triangle's bounding box (plus one pixel):
-  //    tmp_ holds the horizontal OR of "is triangle", reach_ the horizontal AND of "is triangle or
-  //    outside the ROI".
-  int bx0 = p, bx1 = -1, by0 = h + 2, by1 = -1;
-  for (const int i : best_) {
-    const int y = i / p, x = i - y * p;
-    bx0 = std::min(bx0, x);
-    bx1 = std::max(bx1, x);
-    by0 = std::min(by0, y);
-    by1 = std::max(by1, y);
-  }
-  const int cx0 = std::max(1, bx0 - 1), cx1 = std::min(w, bx1 + 1);
-  const int ry0 = std::max(0, by0 - 2), ry1 = std::min(h + 1, by1 + 2);
-  for (int y = ry0; y <= ry1; ++y) {
-    const std::uint8_t* tr = &tri_[static_cast<std::size_t>(y) * p];
-    std::uint8_t* hor = &tmp_[static_cast<std::size_t>(y) * p];
-    std::uint8_t* hand = &reach_[static_cast<std::size_t>(y) * p];
-    for (int x = cx0; x <= cx1; ++x) {
-      hor[x] = static_cast<std::uint8_t>((tr[x - 1] == 3) | (tr[x] == 3) | (tr[x + 1] == 3));
-      hand[x] = static_cast<std::uint8_t>(((tr[x - 1] & 3) == 3) & ((tr[x] & 3) == 3) & ((tr[x + 1] & 3) == 3));
-    }
-  }
-  for (int y = std::max(1, by0 - 1); y <= std::min(h, by1 + 1); ++y) {
-    const std::size_t row = static_cast<std::size_t>(y) * p;
-    for (int x = cx0; x <= cx1; ++x) {
-      const std::size_t i = row + x;
-      if (!not_filled[i] && (tmp_[i - p] | tmp_[i] | tmp_[i + p])) {
-        tri_[i] |= 4;
-        support_.push_back(static_cast<int>(i));
-      }
-      if (tri_[i] == (3 | 4) && (reach_[i - p] & reach_[i] & reach_[i + p])) addCore(static_cast<int>(i));
-    }
-  }
-  if (core == 0) {
-    for (const int i : best_) addCore(i);
   }
 
   // 3. Local marker and triangle colours (illumination differs across the arena and in time): the
   //    marker colour over mask & !support, the triangle colour over the core.
-  for (const int i : support_) {
-    if (!mask_[i]) continue;
-    const int x = i % p - 1, y = i / p - 1;
-    const std::uint8_t* px = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x);
+  std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
+  int support_colour = 0, support_pixels = 0, core = 0;
+  forEachPixel(pl.support, nw, tri.support_lo, tri.support_hi, [&](int x, int y) {
+    ++support_pixels;
+    if (!bit(pl.mask, x, y)) return;
+    const std::uint8_t* px = pixel(x, y);
     ssum[0] += px[0];
     ssum[1] += px[1];
     ssum[2] += px[2];
     ++support_colour;
-  }
+  });
+  forEachPixel(pl.core, nw, tri.core_lo, tri.core_hi, [&](int x, int y) {
+    const std::uint8_t* px = pixel(x, y);
+    tsum[0] += px[0];
+    tsum[1] += px[1];
+    tsum[2] += px[2];
+    ++core;
+  });
   const int nm = count - support_colour, nt = core;
   if (nm == 0 || nt == 0) {
     out.reject_reason = "marker too small to separate colour and triangle";
@@ -391,43 +571,56 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
 
   // 4. Soft triangle weights: position of each pixel colour on the segment marker -> triangle, which is
   //    the fraction of the pixel covered by the triangle (anti-aliasing gives sub-pixel precision).
-  std::vector<WeightedPixel>& pix = pix_;
-  pix.clear();
+  //    Coordinates and weights are kept as separate arrays, padded to a multiple of 4 for the model fit.
+  const std::size_t padded = (static_cast<std::size_t>(support_pixels) + 3) / 4 * 4;
+  for (auto* v : {&ax_, &ay_, &aw_, &fx_, &fy_, &fw_}) {
+    if (v->size() < padded) v->resize(padded);
+  }
+  float *const ax = ax_.data(), *const ay = ay_.data(), *const aw = aw_.data();
+  std::size_t na = 0;
   double s0 = 0, sx = 0, sy = 0;
   cv::Mat weight_image;
   if (method == LocalizerMethod::kCorners) weight_image = cv::Mat::zeros(h, w, CV_32F);
-  for (const int i : support_) {
-    const int x = i % p - 1, y = i / p - 1;
-    const std::uint8_t* src = bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x);
+  forEachPixel(pl.support, nw, tri.support_lo, tri.support_hi, [&](int x, int y) {
+    const std::uint8_t* src = pixel(x, y);
     const double y_px = 0.114 * src[0] + 0.587 * src[1] + 0.299 * src[2];
     const double wt = std::clamp((y_px - ym) / contrast, -0.25, 1.25);
-    pix.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(wt)});
+    ax[na] = static_cast<float>(x);
+    ay[na] = static_cast<float>(y);
+    aw[na] = static_cast<float>(wt);
+    ++na;
     s0 += wt;
     sx += wt * x;
     sy += wt * y;
     if (!weight_image.empty()) weight_image.at<float>(y, x) = static_cast<float>(std::clamp(wt, 0.0, 1.0));
-  }
+  });
   if (!(s0 > 0.3 * expected_triangle_px_)) {
     out.reject_reason = "triangle area does not match the marker geometry";
     return out;
   }
   // Pixels farther from the barycentre than the apex (plus blur) cannot belong to the triangle:
-  // restrict the support to that disc (twice, as the barycentre moves).
+  // restrict the support to that disc (twice, as the barycentre moves; the second time the pixels
+  // kept are copied for the moments and the model fit).
   const double tri_h_px = config_.marker.triangle_height_m * pixels_per_m_;
   const double tri_b_px = config_.marker.triangle_base_m * pixels_per_m_;
   const double reach = 2.0 / 3.0 * tri_h_px + 2.0;
   double cx = sx / s0, cy = sy / s0;
-  std::vector<WeightedPixel>& all = all_;
-  all.swap(pix);
+  float *const px = fx_.data(), *const py = fy_.data(), *const pw = fw_.data();
+  std::size_t np = 0;
   for (int pass = 0; pass < 2; ++pass) {
-    pix.clear();
     s0 = sx = sy = 0;
-    for (const auto& q : all) {
-      if ((q.x - cx) * (q.x - cx) + (q.y - cy) * (q.y - cy) > reach * reach) continue;
-      pix.push_back(q);
-      s0 += q.w;
-      sx += q.w * q.x;
-      sy += q.w * q.y;
+    np = 0;
+    for (std::size_t k = 0; k < na; ++k) {
+      if ((ax[k] - cx) * (ax[k] - cx) + (ay[k] - cy) * (ay[k] - cy) > reach * reach) continue;
+      if (pass == 1) {
+        px[np] = ax[k];
+        py[np] = ay[k];
+        pw[np] = aw[k];
+        ++np;
+      }
+      s0 += aw[k];
+      sx += aw[k] * ax[k];
+      sy += aw[k] * ay[k];
     }
     if (!(s0 > 0.3 * expected_triangle_px_)) {
       out.reject_reason = "triangle area does not match the marker geometry";
@@ -442,11 +635,11 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return out;
   }
   double mu20 = 0, mu02 = 0, mu11 = 0;
-  for (const auto& q : pix) {
-    const double dx = q.x - cx, dy = q.y - cy;
-    mu20 += q.w * dx * dx;
-    mu02 += q.w * dy * dy;
-    mu11 += q.w * dx * dy;
+  for (std::size_t k = 0; k < np; ++k) {
+    const double dx = px[k] - cx, dy = py[k] - cy;
+    mu20 += pw[k] * dx * dx;
+    mu02 += pw[k] * dy * dy;
+    mu11 += pw[k] * dx * dy;
   }
   const double tr = mu20 + mu02, det = mu20 * mu02 - mu11 * mu11;
   const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
@@ -468,9 +661,9 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       ux = -ux;
     }
     double m3 = 0;
-    for (const auto& q : pix) {
-      const double s = (q.x - cx) * ux + (q.y - cy) * uy;
-      m3 += q.w * s * s * s;
+    for (std::size_t k = 0; k < np; ++k) {
+      const double s = (px[k] - cx) * ux + (py[k] - cy) * uy;
+      m3 += pw[k] * s * s * s;
     }
     if (m3 < 0) {  // the thin apex is the long tail of the distribution
       ux = -ux;
@@ -480,16 +673,12 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     if (method == LocalizerMethod::kModelFit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
-      const std::size_t padded = (pix.size() + 3) / 4 * 4;
-      fx_.assign(padded, 1e4f);
-      fy_.assign(padded, 1e4f);
-      fw_.assign(padded, 0.0f);
-      for (std::size_t k = 0; k < pix.size(); ++k) {
-        fx_[k] = pix[k].x;
-        fy_[k] = pix[k].y;
-        fw_[k] = pix[k].w;
-      }
-      theta = refineHeading(PixelArrays{fx_.data(), fy_.data(), fw_.data(), padded}, cx, cy, theta, tri_h_px, tri_b_px);
+      // Padding: pixels far away with weight 0.
+      const std::size_t np4 = (np + 3) / 4 * 4;
+      std::fill(px + np, px + np4, 1e4f);
+      std::fill(py + np, py + np4, 1e4f);
+      std::fill(pw + np, pw + np4, 0.0f);
+      theta = refineHeading(PixelArrays{px, py, pw, np4}, cx, cy, theta, tri_h_px, tri_b_px);
     }
     out.barycentre_px = {roi.x + cx, roi.y + cy};
     out.heading_px = {std::cos(theta), std::sin(theta)};

@@ -35,11 +35,14 @@ class ColorClassifier {
   /// Normalised distance of colour (r,g,b) to robot `index`'s model (see class comment).
   double distance(std::size_t index, double r, double g, double b) const;
 
-  /// Table look-up for one BGR pixel: robot index + 1, or kNoRobot.
-  std::uint8_t label(const std::uint8_t* bgr) const {
-    return lut_[(static_cast<unsigned>(bgr[0] >> 2) << 12) | (static_cast<unsigned>(bgr[1] >> 2) << 6) |
-                (static_cast<unsigned>(bgr[2] >> 2))];
+  /// Index of a B, G, R triple (0-255 each) in table().
+  static unsigned tableIndex(unsigned b, unsigned g, unsigned r) {
+    return ((b >> 2) << 12) | ((g >> 2) << 6) | (r >> 2);
   }
+  /// The lookup table: robot index + 1, or kNoRobot, for each tableIndex.
+  const std::uint8_t* table() const { return lut_.data(); }
+  /// Table look-up for one BGR pixel: robot index + 1, or kNoRobot.
+  std::uint8_t label(const std::uint8_t* bgr) const { return lut_[tableIndex(bgr[0], bgr[1], bgr[2])]; }
   std::size_t robotCount() const { return models_.size(); }
 
  private:

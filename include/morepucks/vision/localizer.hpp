@@ -52,14 +52,10 @@ class Localizer {
   int roi_half_px_;
   double expected_triangle_px_;
   double expected_color_px_;
-  // Scratch buffers reused between calls (the ROI with a one-pixel border, row stride roi.width + 2).
-  struct WeightedPixel {
-    float x, y, w;
-  };
-  mutable std::vector<std::uint8_t> mask_, tmp_, closed_, reach_, tri_;
-  mutable std::vector<int> stack_, hole_, component_, best_, support_;
-  mutable std::vector<WeightedPixel> all_, pix_;
-  mutable std::vector<float> fx_, fy_, fw_;
+  // Scratch buffers reused between calls: bit planes of the ROI, and coordinates and weights of the
+  // triangle's support (a*) and of the pixels kept for the fit (f*).
+  mutable std::vector<std::uint64_t> bits_;
+  mutable std::vector<float> ax_, ay_, aw_, fx_, fy_, fw_;
 };
 
 }  // namespace morepucks::vision
