@@ -6,7 +6,9 @@ add_library(morepucks_gui_lib STATIC
   arena_view.cpp arena_view.hpp
   param_form.cpp param_form.hpp
   robot_panel.cpp robot_panel.hpp
-  config_paths.cpp config_paths.hpp)
+  config_paths.cpp config_paths.hpp
+  plot_panel.cpp plot_panel.hpp
+  camera_dialog.cpp camera_dialog.hpp)
 set_target_properties(morepucks_gui_lib PROPERTIES AUTOMOC ON)
 target_include_directories(morepucks_gui_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(morepucks_gui_lib PRIVATE MOREPUCKS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

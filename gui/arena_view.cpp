@@ -18,6 +18,13 @@ ArenaView::ArenaView(const vision::VisionConfig& config, double sensing_range_m,
   setMinimumSize(320, 240);
 }
 
+void ArenaView::setVisionConfig(const vision::VisionConfig& config) {
+  calibration_ = vision::Calibration(config);
+  image_size_ = QSize(config.camera.width_px, config.camera.height_px);
+  trails_.clear();
+  update();
+}
+
 void ArenaView::setFrame(const QImage& image) {
   image_ = image;
   ++frames_;

@@ -23,6 +23,8 @@ class ArenaView : public QWidget {
   void setFrame(const QImage& image);
   void setSnapshot(const WorldSnapshot& snapshot);
   void setStopped(const std::set<int>& robot_ids) { stopped_ = robot_ids; }
+  /// New calibration (arena corners clicked, colours sampled): overlays follow it; trails restart.
+  void setVisionConfig(const vision::VisionConfig& config);
   std::uint64_t framesShown() const { return frames_; }
   /// Widget position of an image pixel (for tests and overlays).
   QPointF imageToWidget(Vec2 px) const;

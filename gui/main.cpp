@@ -24,13 +24,17 @@ int main(int argc, char** argv) {
   QCommandLineOption demo("demo", "Open the simulated arena with 8 robots running the shipped rendezvous");
   QCommandLineOption experiment("experiment", "Experiment file to open", "FILE");
   QCommandLineOption out("out", "Output folder for the run's records (default: a new runs/<name>-<time>)", "DIR");
-  QCommandLineOption screenshot("screenshot", "Save a PNG of the window after --after seconds, then quit", "PNG");
-  QCommandLineOption after("after", "Seconds before --screenshot (default 5)", "S", "5");
+  QCommandLineOption screenshot("screenshot",
+                                "Save a PNG of the window after --after seconds, then quit. Repeat the option for "
+                                "a series, one every --every seconds",
+                                "PNG");
+  QCommandLineOption after("after", "Seconds before the first --screenshot (default 5)", "S", "5");
+  QCommandLineOption every("every", "Seconds between two --screenshot captures (default 2)", "S", "2");
   QCommandLineOption stalls("measure-stalls",
                             "Run the experiment for S seconds while measuring GUI event-loop stalls, print them "
                             "as JSON and quit",
                             "S");
-  parser.addOptions({demo, experiment, out, screenshot, after, stalls});
+  parser.addOptions({demo, experiment, out, screenshot, after, every, stalls});
   parser.process(app);
 
   std::string path = parser.value(experiment).toStdString();
@@ -79,12 +83,20 @@ int main(int argc, char** argv) {
     }
     if (parser.isSet(screenshot)) {
       QTimer::singleShot(500, &window, [&window]() { window.selectRobot(1); });
-      const QString file = parser.value(screenshot);
-      QTimer::singleShot(static_cast<int>(parser.value(after).toDouble() * 1000), &window, [&window, file]() {
-        const bool ok = window.grab().save(file);
-        std::cout << (ok ? "screenshot: " : "cannot write ") << file.toStdString() << "\n";
-        QApplication::exit(ok ? 0 : 1);
-      });
+      const QStringList files = parser.values(screenshot);
+      const double first_s = parser.value(after).toDouble();
+      const double every_s = parser.value(every).toDouble();
+      for (int i = 0; i < files.size(); ++i) {
+        const QString file = files[i];
+        const bool last = i + 1 == files.size();
+        QTimer::singleShot(static_cast<int>((first_s + i * every_s) * 1000), &window, [&window, file, last]() {
+          const bool ok = window.grab().save(file);
+          std::cout << (ok ? "screenshot: " : "cannot write ") << file.toStdString() << std::endl;
+          if (!ok || last) {
+            QApplication::exit(ok ? 0 : 1);
+          }
+        });
+      }
     }
     return QApplication::exec();
   } catch (const std::exception& e) {

@@ -17,32 +17,43 @@
 #include <QTextStream>
 #include <QToolBar>
 #include <QVBoxLayout>
-
-#include <QtCharts/QChart>
-#include <QtCharts/QValueAxis>
+#include <cmath>
+#include <filesystem>
 
 #include <opencv2/imgproc.hpp>
 
 #include "morepucks/log/output_dir.hpp"
+#include "morepucks/model/epuck.hpp"
 #include "morepucks/model/geometry.hpp"
 #include "morepucks/vision/color_calibration.hpp"
 
-namespace morepucks::gui {
+#include "camera_dialog.hpp"
 
-using namespace QtCharts;
+namespace morepucks::gui {
 
 MainWindow::MainWindow(app::Experiment experiment, std::string out_dir, QWidget* parent)
     : QMainWindow(parent), experiment_(std::move(experiment)) {
   if (out_dir.empty()) {
     out_dir = log::createUniqueRunDir("runs", experiment_.name);
+    out_dir_made_here_ = true;
   }
   runtime_ = std::make_unique<app::Runtime>(experiment_, out_dir);
   buildUi();
+  attachRuntime();
+  connect(&status_timer_, &QTimer::timeout, this, &MainWindow::onStatusTick);
+  status_timer_.start(500);
+  connect(&plot_timer_, &QTimer::timeout, this, &MainWindow::onPlotTick);
+  plot_timer_.start(250);
+  connect(&preview_timer_, &QTimer::timeout, this, &MainWindow::onPreviewTick);
+  preview_timer_.start(200);
+}
+
+void MainWindow::attachRuntime() {
   // Runtime callbacks come from worker threads: convert there, show here, drop what the view cannot take.
   runtime_->onFrame([this](const cv::Mat& bgr, Timestamp /*stamp*/) {
     {
       std::lock_guard<std::mutex> lock(frame_mutex_);
-      bgr.copyTo(last_frame_);  // for colour sampling by click
+      bgr.copyTo(last_frame_);  // for colour sampling by click and the odometry preview
     }
     if (frame_pending_.exchange(true)) {
       ++frames_dropped_;
@@ -64,6 +75,13 @@ MainWindow::MainWindow(app::Experiment experiment, std::string out_dir, QWidget*
     QMetaObject::invokeMethod(
         this, [this, s]() { onSnapshot(s); }, Qt::QueuedConnection);
   });
+  runtime_->onControl([this](const app::ControlReport& r) {
+    std::lock_guard<std::mutex> lock(reports_mutex_);
+    reports_.push_back(r);
+    while (reports_.size() > 64) {
+      reports_.pop_front();  // the GUI fell behind: plot the most recent steps
+    }
+  });
   runtime_->onEvent([this](const app::RuntimeEvent& e) {
     std::lock_guard<std::mutex> lock(gates_mutex_);
     if (e.kind == "safety_stop") {
@@ -74,12 +92,16 @@ MainWindow::MainWindow(app::Experiment experiment, std::string out_dir, QWidget*
       gates_[e.robot.value] = "halted";
     }
   });
-  connect(&status_timer_, &QTimer::timeout, this, &MainWindow::onStatusTick);
-  status_timer_.start(500);
+  folder_->setText(QString("  records: %1").arg(QString::fromStdString(runtime_->outputDir())));
+  if (record_ != nullptr) {
+    runtime_->setRecordVideo(record_->isChecked(), true);
+  }
 }
 
 MainWindow::~MainWindow() {
   status_timer_.stop();
+  plot_timer_.stop();
+  preview_timer_.stop();
   runtime_->stop();
 }
 
@@ -100,18 +122,24 @@ void MainWindow::buildUi() {
     }
   });
   file->addSeparator();
+  file->addAction("Output &folder...", this, [this]() {
+    const QString dir = QFileDialog::getExistingDirectory(this, "Folder for this run's records", "runs");
+    if (!dir.isEmpty()) setOutputFolder(dir);
+  });
+  file->addSeparator();
   file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
 
   auto* calib = menuBar()->addMenu("&Calibration");
   calib->addAction("Sample the selected robot's marker colour (click it)", this, &MainWindow::startColourSampling);
   calib->addAction("Arena corners (click (0,0), (W,0), (W,H), (0,H))", this, &MainWindow::startCornerCalibration);
+  calib->addAction("Camera settings...", this, &MainWindow::openCameraSettings);
   auto* plots = menuBar()->addMenu("&Plots");
   auto* pause_plot = plots->addAction("Pause plots");
   pause_plot->setCheckable(true);
-  connect(pause_plot, &QAction::toggled, this, [this](bool on) { plot_paused_ = on; });
-  plots->addAction("Export PNG...", this, [this]() {
+  connect(pause_plot, &QAction::toggled, this, [this](bool on) { plots_->setPaused(on); });
+  plots->addAction("Export PNG of the plot shown...", this, [this]() {
     const QString path = QFileDialog::getSaveFileName(this, "Export plot", "plot.png", "PNG (*.png)");
-    if (!path.isEmpty()) chart_->grab().save(path);
+    if (!path.isEmpty()) plots_->exportPng(path);
   });
   plots->addAction("Export CSV...", this, [this]() {
     const QString path = QFileDialog::getSaveFileName(this, "Export plot data", "plot.csv", "CSV (*.csv)");
@@ -128,20 +156,27 @@ void MainWindow::buildUi() {
   connect(estop, &QPushButton::clicked, this, &MainWindow::emergencyStop);
   tools->addWidget(estop);
   tools->addSeparator();
-  auto* record = new QCheckBox("Record video");
-  record->setChecked(experiment_.record.video);
-  record->setToolTip("video.avi with the tracked ids overlaid; choose before Start (CSV logs are always written)");
-  connect(record, &QCheckBox::toggled, this, [this, record](bool on) {
+  record_ = new QCheckBox("Record video");
+  record_->setChecked(experiment_.record.video);
+  record_->setToolTip("video.avi with the tracked ids overlaid; choose before Start (CSV logs are always written)");
+  connect(record_, &QCheckBox::toggled, this, [this](bool on) {
     if (!runtime_->setRecordVideo(on, true)) {
-      const QSignalBlocker block(record);
-      record->setChecked(!on);
+      const QSignalBlocker block(record_);
+      record_->setChecked(!on);
       statusBar()->showMessage("video recording is chosen before Start", 4000);
     }
   });
-  tools->addWidget(record);
-  auto* folder = new QLabel(QString("  records: %1").arg(QString::fromStdString(runtime_->outputDir())));
-  folder->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  tools->addWidget(folder);
+  tools->addWidget(record_);
+  folder_ = new QLabel;
+  folder_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  tools->addWidget(folder_);
+  auto* choose = new QPushButton("Folder...");
+  choose->setToolTip("where this run's records go (before Start)");
+  connect(choose, &QPushButton::clicked, this, [this]() {
+    const QString dir = QFileDialog::getExistingDirectory(this, "Folder for this run's records", "runs");
+    if (!dir.isEmpty()) setOutputFolder(dir);
+  });
+  tools->addWidget(choose);
   for (const auto key : {Qt::Key_Space, Qt::Key_Escape}) {
     auto* sc = new QShortcut(QKeySequence(key), this);
     sc->setContext(Qt::ApplicationShortcut);
@@ -202,35 +237,17 @@ void MainWindow::buildUi() {
   });
   connect(panel_, &RobotPanel::jog, this,
           [this](RobotId id, std::optional<control::WheelSpeeds> wheels) { runtime_->jog(id, wheels); });
+  connect(panel_, &RobotPanel::sampleColourRequested, this, [this](RobotId id) { samplingFor(id); });
+  connect(panel_, &RobotPanel::widgetsChanged, this,
+          [this](RobotId id, const std::vector<std::string>& widgets) { setRobotWidgets(id, widgets); });
 
-  auto* chart = new QChart;
-  spread_series_ = new QLineSeries;
-  spread_series_->setName("group spread (m)");
-  rtt_series_ = new QLineSeries;
-  rtt_series_->setName("mean link RTT (s)");
-  chart->addSeries(spread_series_);
-  chart->addSeries(rtt_series_);
-  auto* x = new QValueAxis;
-  x->setTitleText("t (s)");
-  auto* y = new QValueAxis;
-  y->setRange(0, 1.0);
-  chart->addAxis(x, Qt::AlignBottom);
-  chart->addAxis(y, Qt::AlignLeft);
-  for (auto* s : {spread_series_, rtt_series_}) {
-    s->attachAxis(x);
-    s->attachAxis(y);
-  }
-  chart_ = new QChartView(chart);
-  chart_->setMinimumHeight(240);
-  y->setLabelFormat("%.2f");
-  x->setLabelFormat("%.0f");
+  plots_ = new PlotPanel;
   auto* plot_dock = new QDockWidget("Plots", this);
   plot_dock->setObjectName("plot-dock");
-  plot_dock->setWidget(chart_);
+  plot_dock->setWidget(plots_);
   addDockWidget(Qt::BottomDockWidgetArea, plot_dock);
 
   connect(view_, &ArenaView::clickedImage, this, &MainWindow::onImageClicked);
-  chart_->setRubberBand(QChartView::RectangleRubberBand);  // drag to zoom
   status_ = new QLabel;
   mouse_ = new QLabel;
   statusBar()->addPermanentWidget(mouse_);
@@ -319,7 +336,12 @@ void MainWindow::refreshTree() {
     }
     auto* item = new QTreeWidgetItem({QString::number(r.id.value), QString::fromStdString(r.name),
                                       QString::fromStdString(r.port), QString::fromStdString(r.controller), "-"});
+    for (const auto& w : r.widgets) {
+      auto* child = new QTreeWidgetItem({QString::number(r.id.value), QString::fromStdString(w) + " widget"});
+      item->addChild(child);
+    }
     tree_->addTopLevelItem(item);
+    item->setExpanded(false);
     if (r.id.value == selected) {
       tree_->setCurrentItem(item);
     }
@@ -330,6 +352,10 @@ void MainWindow::selectRobot(int id) {
   for (const auto& r : experiment_.robots) {
     if (r.id.value == id) {
       panel_->setRobot(r);
+      const int index = experiment_.vision.indexOf(r.id);
+      if (index >= 0) {
+        panel_->setColour(experiment_.vision.robots[static_cast<std::size_t>(index)].color);
+      }
     }
   }
   for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
@@ -435,6 +461,11 @@ void MainWindow::startColourSampling() {
   statusBar()->showMessage(QString("click the marker of robot %1").arg(panel_->robot().value), 10000);
 }
 
+void MainWindow::samplingFor(RobotId id) {
+  selectRobot(id.value);
+  startColourSampling();
+}
+
 void MainWindow::startCornerCalibration() {
   click_mode_ = ClickMode::Corners;
   corner_clicks_.clear();
@@ -475,7 +506,8 @@ void MainWindow::onImageClicked(double x_px, double y_px) {
         text += "; WARNING: " + QString::fromStdString(c.message);
       }
     }
-    statusBar()->showMessage(text + " (used once the experiment is saved and reopened)", 15000);
+    panel_->setColour(m);
+    applyVisionConfig(text);
     return;
   }
   if (click_mode_ == ClickMode::Corners) {
@@ -492,23 +524,190 @@ void MainWindow::onImageClicked(double x_px, double y_px) {
       corners.push_back({corner_clicks_[k].x, corner_clicks_[k].y});
     }
     experiment_.document["vision"]["arena"]["image_corners_px"] = corners;
-    statusBar()->showMessage("arena corners set (used once the experiment is saved and reopened)", 15000);
+    applyVisionConfig("arena corners set");
   }
 }
 
 bool MainWindow::exportPlotCsv(const QString& path) const {
-  QFile file(path);
-  if (!file.open(QIODevice::WriteOnly | QIODevice::Text)) {
+  return plots_->exportCsv(path);
+}
+
+bool MainWindow::setOutputFolder(const QString& dir) {
+  if (runtime_->state() != app::RuntimeState::Ready) {
+    statusBar()->showMessage("the output folder is chosen before Start", 5000);
     return false;
   }
-  QTextStream out(&file);
-  out << "t_s,spread_m,mean_rtt_s\n";
-  const auto a = spread_series_->points();
-  const auto b = rtt_series_->points();
-  for (int i = 0; i < a.size() && i < b.size(); ++i) {
-    out << a[i].x() << "," << a[i].y() << "," << b[i].y() << "\n";
+  const std::string previous = runtime_->outputDir();
+  std::unique_ptr<app::Runtime> next;
+  app::Experiment current = experiment_;
+  const auto ids = runtime_->robots();
+  current.robots.erase(std::remove_if(current.robots.begin(), current.robots.end(),
+                                      [&](const app::ExperimentRobot& r) {
+                                        return std::find(ids.begin(), ids.end(), r.id) == ids.end();
+                                      }),
+                       current.robots.end());
+  try {
+    next = std::make_unique<app::Runtime>(current, dir.toStdString());
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Cannot use this folder", e.what());
+    return false;
   }
+  runtime_ = std::move(next);  // the unstarted runtime goes; nothing ran in it
+  experiment_ = current;
+  if (out_dir_made_here_) {
+    // The folder made for us at open holds only experiment.json: tidy it away.
+    std::error_code ec;
+    std::filesystem::remove(std::filesystem::path(previous) / "experiment.json", ec);
+    std::filesystem::remove(previous, ec);
+  }
+  out_dir_made_here_ = false;
+  attachRuntime();
+  refreshTree();
+  statusBar()->showMessage("records go to " + dir, 5000);
   return true;
+}
+
+void MainWindow::openCameraSettings() {
+  using Mode = CameraDialog::Mode;
+  const bool started = runtime_->state() != app::RuntimeState::Ready;
+  const Mode mode = experiment_.source != app::SourceKind::Camera ? Mode::NotACamera
+                    : started                                     ? Mode::RunningCamera
+                                                                  : Mode::BeforeStart;
+  auto* dialog = new CameraDialog(experiment_.camera, mode, this);
+  dialog->setAttribute(Qt::WA_DeleteOnClose);
+  dialog->showReport(runtime_->cameraReport());
+  connect(dialog, &CameraDialog::applyRequested, this, [this, dialog](const vision::CameraSettings& settings) {
+    applyCameraSettings(settings);
+    // The capture thread applies the change before its next frame; show what the camera says then.
+    QTimer::singleShot(300, dialog, [this, dialog]() { dialog->showReport(runtime_->cameraReport()); });
+  });
+  dialog->show();
+}
+
+bool MainWindow::applyCameraSettings(const vision::CameraSettings& settings) {
+  if (experiment_.source != app::SourceKind::Camera) {
+    statusBar()->showMessage("the source is not a camera: nothing to set", 5000);
+    return false;
+  }
+  const bool started = runtime_->state() != app::RuntimeState::Ready;
+  vision::CameraSettings next = settings;
+  if (started) {  // only what can change between two frames
+    const auto& was = experiment_.camera;
+    next.device = was.device;
+    next.width_px = was.width_px;
+    next.height_px = was.height_px;
+    next.fps = was.fps;
+    next.fourcc = was.fourcc;
+  }
+  if (next.width_px != experiment_.vision.camera.width_px || next.height_px != experiment_.vision.camera.height_px) {
+    QMessageBox::warning(this, "Resolution",
+                         QString("The vision config is calibrated for %1 × %2 px; frames of another size are refused "
+                                 "at Start. Recalibrate the arena corners for the new resolution.")
+                             .arg(experiment_.vision.camera.width_px)
+                             .arg(experiment_.vision.camera.height_px));
+  }
+  experiment_.camera = next;
+  auto& src = experiment_.document["source"];
+  src["device"] = next.device;
+  src["width_px"] = next.width_px;
+  src["height_px"] = next.height_px;
+  src["fps"] = next.fps;
+  src["fourcc"] = next.fourcc;
+  auto optional = [&src](const char* key, const auto& value) {
+    if (value) {
+      src[key] = *value;
+    } else {
+      src.erase(key);
+    }
+  };
+  optional("auto_exposure", next.auto_exposure);
+  optional("exposure", next.exposure);
+  optional("gain", next.gain);
+  optional("auto_white_balance", next.auto_white_balance);
+  optional("white_balance_k", next.white_balance_k);
+  if (started) {
+    return runtime_->applyCameraImageSettings(vision::imageSettingsOf(next));
+  }
+  return runtime_->setCameraSettings(next);  // Start opens the camera with them
+}
+
+bool MainWindow::setRobotWidgets(RobotId id, const std::vector<std::string>& widgets) {
+  for (auto& r : experiment_.robots) {
+    if (r.id == id) {
+      r.widgets = widgets;
+      if (panel_->robot() == id && panel_->widgets() != widgets) {
+        panel_->setWidgets(widgets);
+      }
+      refreshTree();
+      return true;
+    }
+  }
+  return false;
+}
+
+void MainWindow::applyVisionConfig(const QString& what) {
+  view_->setVisionConfig(experiment_.vision);
+  try {
+    if (runtime_->state() != app::RuntimeState::Stopped && runtime_->state() != app::RuntimeState::Failed) {
+      runtime_->setVisionConfig(experiment_.vision);
+    }
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Calibration not applied", e.what());
+    return;
+  }
+  statusBar()->showMessage(what + " (the tracker uses it now; save the experiment to keep it)", 15000);
+}
+
+void MainWindow::onPlotTick() {
+  std::deque<app::ControlReport> reports;
+  {
+    std::lock_guard<std::mutex> lock(reports_mutex_);
+    reports.swap(reports_);
+  }
+  if (runtime_->state() == app::RuntimeState::Ready) {
+    return;
+  }
+  const double metres_per_step = EpuckGeometry{}.metresPerStep();
+  for (const auto& r : reports) {
+    const double t = toSeconds(r.tick.stamp);
+    if (r.tick.sensing_lambda2) {
+      plots_->append("group", "λ2 of the sensing graph", t, *r.tick.sensing_lambda2);
+    }
+    for (const auto& c : r.tick.commands) {
+      const QString robot = QString("robot %1").arg(c.id.value);
+      plots_->append("commands", robot, t, 0.5 * (c.wheels.left_steps_s + c.wheels.right_steps_s) * metres_per_step);
+      for (const auto& d : c.diagnostics) {
+        const QString name = QString::fromStdString(d.name);
+        if (name.contains("lambda", Qt::CaseInsensitive)) {
+          plots_->append("group", robot + " " + name, t, d.value);
+        } else if (name.endsWith("error_m") || name == "distance_to_goal_m") {
+          plots_->append("error", robot + " " + name, t, d.value);
+        } else {
+          plots_->append("diagnostics", robot + " " + name, t, d.value);
+        }
+      }
+    }
+    for (const auto& [id, err] : r.position_error_m) {
+      plots_->append("tracking", QString("robot %1").arg(id.value), t, err * 1000.0);
+    }
+  }
+  if (!reports.empty()) {
+    plots_->follow(toSeconds(reports.back().tick.stamp));
+  }
+}
+
+void MainWindow::onPreviewTick() {
+  if (!panel_->odometryShown() || runtime_->state() == app::RuntimeState::Ready) {
+    return;
+  }
+  std::optional<vision::MarkerPreview> preview;
+  try {
+    std::lock_guard<std::mutex> lock(frame_mutex_);
+    preview = runtime_->markerPreview(last_frame_, panel_->robot(), 24);
+  } catch (const std::exception& e) {
+    statusBar()->showMessage(QString("odometry preview: %1").arg(e.what()), 5000);
+  }
+  panel_->updatePreview(preview);
 }
 
 void MainWindow::onSnapshot(const WorldSnapshot& s) {
@@ -548,16 +747,12 @@ void MainWindow::onStatusTick() {
     std::lock_guard<std::mutex> lock(gates_mutex_);
     gates = gates_;
   }
-  double rtt_sum = 0.0;
-  int rtt_n = 0;
   for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
     auto* item = tree_->topLevelItem(i);
     const std::string id = item->text(0).toStdString();
     std::string state = "-";
     if (m["links"].contains(id)) {
       state = m["links"][id].value("state", "?");
-      rtt_sum += m["links"][id].value("rtt_mean_ms", 0.0);
-      ++rtt_n;
     }
     const int rid = std::stoi(id);
     if (gates.count(rid) && gates[rid] != "none") state += " / " + gates[rid];
@@ -566,16 +761,19 @@ void MainWindow::onStatusTick() {
       panel_->updateLink(m["links"].contains(id) ? m["links"][id] : nlohmann::json());
     }
   }
-  if (auto s = runtime_->latestSnapshot()) {
-    std::vector<Vec2> pts;
-    for (const auto& o : s->robots) {
-      if (o.visible) pts.push_back(o.pose.position());
+  if (runtime_->state() != app::RuntimeState::Ready) {
+    if (auto s = runtime_->latestSnapshot()) {
+      std::vector<Vec2> pts;
+      for (const auto& o : s->robots) {
+        if (o.visible) pts.push_back(o.pose.position());
+      }
+      if (!pts.empty()) {
+        plots_->append("group", "spread (m)", t, spread(pts));
+      }
     }
-    if (!pts.empty() && runtime_->state() != app::RuntimeState::Ready && !plot_paused_) {
-      spread_series_->append(t, spread(pts));
-      rtt_series_->append(t, rtt_n > 0 ? rtt_sum / rtt_n / 1000.0 : 0.0);
-      auto* x = qobject_cast<QValueAxis*>(chart_->chart()->axes(Qt::Horizontal).front());
-      x->setRange(std::max(0.0, t - 60.0), std::max(10.0, t));
+    for (auto it = m["links"].begin(); it != m["links"].end(); ++it) {
+      plots_->append("links", QString("robot %1").arg(QString::fromStdString(it.key())), t,
+                     it.value().value("rtt_mean_ms", std::nan("")));
     }
   }
 }

@@ -1,20 +1,20 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include <QCheckBox>
 #include <QLabel>
 #include <QMainWindow>
 #include <QTimer>
 #include <QTreeWidget>
 #include <atomic>
+#include <deque>
 #include <memory>
 #include <mutex>
-
-#include <QtCharts/QChartView>
-#include <QtCharts/QLineSeries>
 
 #include "morepucks/app/runtime.hpp"
 
 #include "arena_view.hpp"
+#include "plot_panel.hpp"
 #include "robot_panel.hpp"
 
 namespace morepucks::gui {
@@ -35,6 +35,7 @@ class MainWindow : public QMainWindow {
   QTreeWidget* robotTree() { return tree_; }
   RobotPanel* robotPanel() { return panel_; }
   ArenaView* arenaView() { return view_; }
+  PlotPanel* plots() { return plots_; }
   std::uint64_t snapshotsShown() const { return snapshots_; }
   std::uint64_t framesDropped() const { return frames_dropped_.load(); }
 
@@ -61,8 +62,18 @@ class MainWindow : public QMainWindow {
   void onImageClicked(double x_px, double y_px);
   /// The experiment as it would be saved (with sampled colours and calibrated corners).
   const app::Experiment& experiment() const { return experiment_; }
-  /// Writes the plotted series as CSV. false on failure.
+  /// Writes every plotted series as CSV (plot,series,t_s,value). false on failure.
   bool exportPlotCsv(const QString& path) const;
+  /// Before Start: the run's records go to `dir` instead (made if missing; must not hold a run).
+  /// false (and a message) when already started or the folder cannot be used.
+  bool setOutputFolder(const QString& dir);
+  /// The camera settings dialog (device, resolution, fps, exposure, gain, white balance).
+  void openCameraSettings();
+  /// Applies camera settings: before Start they are kept for it; while a camera runs, exposure /
+  /// gain / white balance change now. false when nothing could be applied.
+  bool applyCameraSettings(const vision::CameraSettings& settings);
+  /// Adds or removes one of a robot's widgets ("communication", "odometry", "control").
+  bool setRobotWidgets(RobotId id, const std::vector<std::string>& widgets);
 
  private:
   void closeEvent(QCloseEvent* event) override;
@@ -71,6 +82,12 @@ class MainWindow : public QMainWindow {
   void refreshTree();
   void onSnapshot(const WorldSnapshot& snapshot);
   void onStatusTick();
+  void onPlotTick();
+  void onPreviewTick();
+  void attachRuntime();
+  /// The tracker and the live view take the current vision config (after a calibration click).
+  void applyVisionConfig(const QString& what);
+  void samplingFor(RobotId id);
 
   app::Experiment experiment_;
   std::unique_ptr<app::Runtime> runtime_;
@@ -79,10 +96,15 @@ class MainWindow : public QMainWindow {
   ArenaView* view_ = nullptr;
   QLabel* status_ = nullptr;
   QLabel* mouse_ = nullptr;
-  QtCharts::QLineSeries* spread_series_ = nullptr;
-  QtCharts::QLineSeries* rtt_series_ = nullptr;
-  QtCharts::QChartView* chart_ = nullptr;
+  PlotPanel* plots_ = nullptr;
+  QLabel* folder_ = nullptr;
+  QCheckBox* record_ = nullptr;
+  bool out_dir_made_here_ = false;  // removed again when another folder is chosen before Start
   QTimer status_timer_;
+  QTimer plot_timer_;
+  QTimer preview_timer_;
+  std::mutex reports_mutex_;
+  std::deque<app::ControlReport> reports_;  // control steps not plotted yet (bounded)
   std::atomic<bool> frame_pending_{false};
   std::atomic<std::uint64_t> frames_dropped_{0};
   std::uint64_t snapshots_ = 0;
@@ -93,7 +115,6 @@ class MainWindow : public QMainWindow {
   std::vector<Vec2> corner_clicks_;
   mutable std::mutex frame_mutex_;
   cv::Mat last_frame_;
-  bool plot_paused_ = false;
 };
 
 }  // namespace morepucks::gui

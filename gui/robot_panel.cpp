@@ -5,7 +5,10 @@
 #include <QFormLayout>
 #include <QGridLayout>
 #include <QHBoxLayout>
+#include <QPainter>
+#include <QPixmap>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 
 #include "morepucks/control/registry.hpp"
@@ -17,6 +20,24 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   title_ = new QLabel("No robot selected");
   title_->setStyleSheet("font-weight: bold");
   layout->addWidget(title_);
+
+  auto* widget_row = new QHBoxLayout;
+  widget_row->addWidget(new QLabel("Widgets:"));
+  for (const char* kind : {"communication", "odometry", "control"}) {
+    auto* toggle = new QPushButton(QString(kind));
+    toggle->setCheckable(true);
+    toggle->setChecked(true);
+    toggle->setToolTip("add or remove this robot's widget");
+    toggle->setObjectName(QString("widget-toggle-") + kind);
+    widget_row->addWidget(toggle);
+    toggles_[kind] = toggle;
+    connect(toggle, &QPushButton::toggled, this, [this, kind](bool on) {
+      groups_[kind]->setVisible(on);
+      emit widgetsChanged(robot_, widgets());
+    });
+  }
+  widget_row->addStretch(1);
+  layout->addLayout(widget_row);
 
   auto* comm = new QGroupBox("Communication");
   auto* cl = new QFormLayout(comm);
@@ -64,6 +85,22 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
 
   auto* odo = new QGroupBox("Odometry (marker)");
   auto* ol = new QFormLayout(odo);
+  colour_ = new QLabel("-");
+  colour_->setWordWrap(true);
+  auto* sample = new QPushButton("Sample colour: click the marker in the live view");
+  connect(sample, &QPushButton::clicked, this, [this]() { emit sampleColourRequested(robot_); });
+  ol->addRow("Colour", colour_);
+  ol->addRow("", sample);
+  preview_ = new QLabel;
+  preview_->setFixedSize(200, 200);
+  preview_->setAlignment(Qt::AlignCenter);
+  preview_->setStyleSheet("background: #202020");
+  preview_->setToolTip(
+      "the image around the marker; magenta: pixels matching this robot's colour; "
+      "green: the triangle of the measured pose");
+  preview_text_ = new QLabel("-");
+  ol->addRow("Match", preview_);
+  ol->addRow("", preview_text_);
   pose_ = new QLabel("-");
   pose_->setWordWrap(true);
   ol->addRow("Pose", pose_);
@@ -82,6 +119,7 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   vl->addWidget(apply_);
   layout->addWidget(ctl);
   layout->addStretch(1);
+  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
 
   connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
     if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
@@ -115,7 +153,99 @@ void RobotPanel::setRobot(const app::ExperimentRobot& robot) {
   if (const auto* info = control::ControllerRegistry::instance().find(robot.controller)) {
     form_->setController(*info, &robot.params);
   }
+  setWidgets(robot.widgets);
+  preview_->clear();
+  preview_text_->setText("-");
   setEnabled(true);
+}
+
+void RobotPanel::setWidgets(const std::vector<std::string>& widgets) {
+  for (auto& [kind, toggle] : toggles_) {
+    const bool on = std::find(widgets.begin(), widgets.end(), kind) != widgets.end();
+    const QSignalBlocker block(toggle);
+    toggle->setChecked(on);
+    groups_[kind]->setVisible(on);
+  }
+}
+
+std::vector<std::string> RobotPanel::widgets() const {
+  std::vector<std::string> out;
+  for (const char* kind : {"communication", "odometry", "control"}) {
+    if (toggles_.at(kind)->isChecked()) {
+      out.emplace_back(kind);
+    }
+  }
+  return out;
+}
+
+bool RobotPanel::odometryShown() const {
+  return robot_.value >= 0 && toggles_.at("odometry")->isChecked();
+}
+
+void RobotPanel::setColour(const vision::ColorModel& c) {
+  const QColor colour(static_cast<int>(std::clamp(c.mean[0], 0.0, 255.0)),
+                      static_cast<int>(std::clamp(c.mean[1], 0.0, 255.0)),
+                      static_cast<int>(std::clamp(c.mean[2], 0.0, 255.0)));
+  colour_->setText(QString("<span style='background:%1'>&nbsp;&nbsp;&nbsp;&nbsp;</span> RGB mean (%2, %3, %4), std "
+                           "(%5, %6, %7)")
+                       .arg(colour.name())
+                       .arg(c.mean[0], 0, 'f', 0)
+                       .arg(c.mean[1], 0, 'f', 0)
+                       .arg(c.mean[2], 0, 'f', 0)
+                       .arg(c.std[0], 0, 'f', 1)
+                       .arg(c.std[1], 0, 'f', 1)
+                       .arg(c.std[2], 0, 'f', 1));
+}
+
+void RobotPanel::updatePreview(const std::optional<vision::MarkerPreview>& p) {
+  if (!p || p->image.empty()) {
+    preview_->setText("never seen");
+    preview_text_->setText("-");
+    preview_matched_ = 0;
+    return;
+  }
+  // Frame pixels, matched ones tinted magenta, then scaled up with the triangle on top.
+  QImage img(p->image.cols, p->image.rows, QImage::Format_RGB888);
+  for (int y = 0; y < p->image.rows; ++y) {
+    const std::uint8_t* src = p->image.ptr<std::uint8_t>(y);
+    const std::uint8_t* m = p->mask.ptr<std::uint8_t>(y);
+    std::uint8_t* dst = img.scanLine(y);
+    for (int x = 0; x < p->image.cols; ++x) {
+      const int b = src[3 * x];
+      const int g = src[3 * x + 1];
+      const int r = src[3 * x + 2];
+      if (m[x] != 0) {
+        dst[3 * x] = static_cast<std::uint8_t>((r + 255) / 2);
+        dst[3 * x + 1] = static_cast<std::uint8_t>(g / 3);
+        dst[3 * x + 2] = static_cast<std::uint8_t>((b + 255) / 2);
+      } else {
+        dst[3 * x] = static_cast<std::uint8_t>(r);
+        dst[3 * x + 1] = static_cast<std::uint8_t>(g);
+        dst[3 * x + 2] = static_cast<std::uint8_t>(b);
+      }
+    }
+  }
+  const int scale = std::max(1, 192 / std::max(img.width(), img.height()));
+  QImage big = img.scaled(img.width() * scale, img.height() * scale, Qt::KeepAspectRatio, Qt::FastTransformation);
+  if (p->triangle_px) {
+    QPainter painter(&big);
+    painter.setRenderHint(QPainter::Antialiasing);
+    painter.setPen(QPen(QColor(0, 230, 0), 2));
+    QPolygonF poly;
+    for (const Vec2& v : *p->triangle_px) {
+      poly << QPointF((v.x + 0.5) * scale, (v.y + 0.5) * scale);
+    }
+    painter.drawPolygon(poly);
+    if (p->barycentre_px) {
+      painter.drawEllipse(QPointF((p->barycentre_px->x + 0.5) * scale, (p->barycentre_px->y + 0.5) * scale), 3, 3);
+    }
+  }
+  preview_image_ = big;
+  preview_matched_ = p->matched_px;
+  preview_->setPixmap(QPixmap::fromImage(big));
+  preview_text_->setText(QString("%1 matching pixels%2")
+                             .arg(p->matched_px)
+                             .arg(p->triangle_px ? "; triangle of the measured pose" : "; not visible now"));
 }
 
 QStringList RobotPanel::serialDevices() {

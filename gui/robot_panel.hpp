@@ -3,22 +3,29 @@
 
 #include <QComboBox>
 #include <QGroupBox>
+#include <QImage>
 #include <QLabel>
 #include <QPushButton>
 #include <QWidget>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/control/feedback_linearization.hpp"
 #include "morepucks/model/snapshot.hpp"
+#include "morepucks/vision/marker_preview.hpp"
 
 #include "param_form.hpp"
 
 namespace morepucks::gui {
 
-/// The widgets of one virtual robot: communication (port, link state, round-trip time), odometry
-/// (marker, pose, visibility) and control (function and its parameter form, applied while running).
+/// The widgets of one virtual robot: communication (port, link state, round-trip time, jog),
+/// odometry (its marker colour, the match mask and measured triangle, the pose) and control (function
+/// and its parameter form, applied while running). Each widget is added or removed per robot.
 class RobotPanel : public QWidget {
   Q_OBJECT
 
@@ -28,6 +35,18 @@ class RobotPanel : public QWidget {
   void clearRobot();
   void updateLink(const nlohmann::json& link);
   void updatePose(const RobotObservation* observation, const std::string& gate);
+  /// The odometry widget's picture: the image around the marker, matched pixels tinted, the
+  /// measured triangle drawn. nullopt: the robot was never seen.
+  void updatePreview(const std::optional<vision::MarkerPreview>& preview);
+  /// The marker colour (mean and std RGB) the robot is linked to.
+  void setColour(const vision::ColorModel& colour);
+  /// Shows exactly these widgets ("communication", "odometry", "control").
+  void setWidgets(const std::vector<std::string>& widgets);
+  std::vector<std::string> widgets() const;
+  bool odometryShown() const;
+  /// The last preview picture (for tests and the user guide).
+  const QImage& previewImage() const { return preview_image_; }
+  int previewMatchedPixels() const { return preview_matched_; }
   ParamForm* form() { return form_; }
   QComboBox* controllerBox() { return controller_; }
   QPushButton* applyButton() { return apply_; }
@@ -41,6 +60,10 @@ class RobotPanel : public QWidget {
   void jog(RobotId id, std::optional<control::WheelSpeeds> wheels);
   void connectRequested(RobotId id, std::string port);
   void disconnectRequested(RobotId id);
+  /// The next click on the live view should sample this robot's marker colour.
+  void sampleColourRequested(RobotId id);
+  /// The user added or removed one of this robot's widgets.
+  void widgetsChanged(RobotId id, std::vector<std::string> widgets);
 
  private:
   RobotId robot_{-1};
@@ -48,6 +71,13 @@ class RobotPanel : public QWidget {
   QComboBox* port_;
   QLabel* link_;
   QLabel* pose_;
+  QLabel* colour_;
+  QLabel* preview_;
+  QLabel* preview_text_;
+  QImage preview_image_;
+  int preview_matched_ = 0;
+  std::map<std::string, QGroupBox*> groups_;
+  std::map<std::string, QPushButton*> toggles_;
   QComboBox* controller_;
   ParamForm* form_;
   QPushButton* apply_;

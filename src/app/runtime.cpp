@@ -416,6 +416,15 @@ void Runtime::start(double connect_timeout_s) {
   m.watchdog = std::thread([&m]() { m.watchdogLoop(); });
 }
 
+bool Runtime::setCameraSettings(const vision::CameraSettings& settings) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  if (impl_->state != RuntimeState::Ready) {
+    return false;
+  }
+  experiment_.camera = settings;
+  return true;
+}
+
 bool Runtime::setRecordVideo(bool video, bool overlay) {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
   if (impl_->state != RuntimeState::Ready) {

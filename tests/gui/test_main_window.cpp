@@ -14,6 +14,7 @@
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/vision/calibration.hpp"
 
+#include "camera_dialog.hpp"
 #include "main_window.hpp"
 #include "support/test_support.hpp"
 
@@ -182,11 +183,17 @@ TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
     EXPECT_NEAR(sampled[c], configured[c], 25.0) << "channel " << c;
   }
   EXPECT_TRUE(w.experiment().document["vision"]["robots"][1].contains("color"));
+  EXPECT_EQ(w.runtime().visionConfig().robots[1].color.mean, sampled) << "the tracker uses the sample at once";
+  spin(0.5);
+  const auto after = w.runtime().latestSnapshot();
+  ASSERT_TRUE(after);
+  EXPECT_TRUE(after->find(RobotId{2})->visible) << "still tracked with the sampled colour";
   w.startCornerCalibration();
   for (const Vec2 corner : {Vec2{21, 464}, Vec2{619, 466}, Vec2{621, 14}, Vec2{19, 16}}) {
     w.onImageClicked(corner.x, corner.y);
   }
   EXPECT_EQ(w.experiment().vision.image_corners_px[1].x, 619);
+  EXPECT_EQ(w.runtime().visionConfig().image_corners_px[1].x, 619) << "the tracker uses the clicked corners";
   EXPECT_EQ(w.experiment().document["vision"]["arena"]["image_corners_px"][3][1].get<double>(), 16.0);
   w.stopExperiment();
   ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("calibrated.json"))));
@@ -221,6 +228,133 @@ TEST_F(Gui, VideoRecordingIsChosenBeforeStart) {
   spin(1.0);
   w.stopExperiment();
   EXPECT_GT(std::filesystem::file_size(dir.file("run/video.avi")), 10000U);
+}
+
+TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
+  morepucks::test::TempDir dir;
+  auto e = app::loadExperiment(morepucks::test::sourcePath("config/experiments/sim-formation.json"));
+  e.duration_s = 0;
+  MainWindow w(e, dir.file("run"));
+  w.show();
+  w.startExperiment();
+  spin(2.5);
+  PlotPanel* p = w.plots();
+  ASSERT_NE(p, nullptr);
+  EXPECT_GT(p->chart("group")->history("λ2 of the sensing graph").size(), 10) << "lambda_2 at every control step";
+  EXPECT_GT(p->chart("group")->history("spread (m)").size(), 1);
+  EXPECT_GT(p->chart("commands")->history("robot 1").size(), 10);
+  EXPECT_GT(p->chart("tracking")->history("robot 2").size(), 10);
+  EXPECT_GT(p->chart("error")->history("robot 3 formation_error_m").size(), 10) << "the formation error per robot";
+  EXPECT_GE(p->chart("links")->seriesNames().size(), static_cast<int>(e.robots.size()));
+  for (const QPointF& pt : p->chart("tracking")->history("robot 2")) {
+    EXPECT_LT(pt.y(), 10.0) << "tracking error in mm";
+  }
+  // Pause: nothing is added; resume: it grows again.
+  p->setPaused(true);
+  const int before = p->chart("commands")->history("robot 1").size();
+  spin(0.8);
+  EXPECT_EQ(p->chart("commands")->history("robot 1").size(), before);
+  p->setPaused(false);
+  spin(0.8);
+  EXPECT_GT(p->chart("commands")->history("robot 1").size(), before);
+  w.stopExperiment();
+  ASSERT_TRUE(w.exportPlotCsv(QString::fromStdString(dir.file("plots.csv"))));
+  const std::string csv = morepucks::test::readFile(dir.file("plots.csv"));
+  EXPECT_EQ(csv.rfind("plot,series,t_s,value\n", 0), 0U);
+  EXPECT_NE(csv.find("group,\"λ2 of the sensing graph\","), std::string::npos);
+  EXPECT_NE(csv.find("error,\"robot 3 formation_error_m\","), std::string::npos);
+  p->setCurrentIndex(0);
+  ASSERT_TRUE(p->exportPng(QString::fromStdString(dir.file("plot.png"))));
+  EXPECT_GT(std::filesystem::file_size(dir.file("plot.png")), 1000U);
+}
+
+TEST_F(Gui, OdometryWidgetShowsTheMatchMaskAndTriangle) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  w.startExperiment();
+  w.selectRobot(2);
+  spin(1.5);
+  EXPECT_GT(w.robotPanel()->previewMatchedPixels(), 40) << "pixels of robot 2's colour around its marker";
+  EXPECT_FALSE(w.robotPanel()->previewImage().isNull());
+  // Removing the odometry widget stops the preview; adding it back restarts it.
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"communication", "control"}));
+  EXPECT_FALSE(w.robotPanel()->odometryShown());
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"communication", "odometry", "control"}));
+  EXPECT_TRUE(w.robotPanel()->odometryShown());
+  w.stopExperiment();
+}
+
+TEST_F(Gui, WidgetsAreAddedAndRemovedWhileRunningAndSaved) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.show();
+  w.startExperiment();
+  spin(0.5);
+  w.selectRobot(3);
+  auto* toggle = w.robotPanel()->findChild<QPushButton*>("widget-toggle-communication");
+  ASSERT_NE(toggle, nullptr);
+  toggle->click();  // remove robot 3's communication widget, as the user would
+  spin(0.2);
+  QTreeWidgetItem* item = nullptr;
+  for (int i = 0; i < w.robotTree()->topLevelItemCount(); ++i) {
+    if (w.robotTree()->topLevelItem(i)->text(0) == "3") item = w.robotTree()->topLevelItem(i);
+  }
+  ASSERT_NE(item, nullptr);
+  EXPECT_EQ(item->childCount(), 2) << "odometry and control remain";
+  EXPECT_FALSE(w.setRobotWidgets(RobotId{42}, {}));
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{1}, {"odometry"}));
+  spin(0.3);
+  EXPECT_EQ(w.runtime().state(), app::RuntimeState::Running) << "widgets change while the experiment runs";
+  w.stopExperiment();
+  ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("widgets.json"))));
+  const auto back = app::loadExperiment(dir.file("widgets.json"));
+  EXPECT_EQ(back.robots[0].widgets, std::vector<std::string>{"odometry"});
+  EXPECT_EQ(back.robots[2].widgets, (std::vector<std::string>{"odometry", "control"}));
+  EXPECT_EQ(back.robots[1].widgets.size(), 3U);
+}
+
+TEST_F(Gui, OutputFolderIsChosenBeforeStart) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("first"));
+  ASSERT_TRUE(w.addNextRobot());  // a fourth robot, kept when the runtime is rebuilt
+  ASSERT_TRUE(w.setOutputFolder(QString::fromStdString(dir.file("chosen"))));
+  EXPECT_EQ(w.runtime().outputDir(), dir.file("chosen"));
+  EXPECT_EQ(w.runtime().robots().size(), 4U);
+  w.startExperiment();
+  EXPECT_FALSE(w.setOutputFolder(QString::fromStdString(dir.file("late")))) << "too late once running";
+  spin(1.0);
+  w.stopExperiment();
+  EXPECT_GT(std::filesystem::file_size(dir.file("chosen/poses.csv")), 100U);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("late")));
+}
+
+TEST_F(Gui, CameraSettingsAreKeptForStartAndSaved) {
+  morepucks::test::TempDir dir;
+  auto cam = app::loadExperiment(morepucks::test::sourcePath("config/experiments/real-arena-template.json"));
+  MainWindow w(cam, dir.file("cam"));
+  vision::CameraSettings s = w.experiment().camera;
+  s.auto_white_balance = false;
+  s.white_balance_k = 4300;
+  s.exposure = 120;
+  s.auto_exposure = false;
+  EXPECT_TRUE(w.applyCameraSettings(s));
+  EXPECT_EQ(w.experiment().camera.white_balance_k, 4300);
+  ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("camera.json"))));
+  const auto back = app::loadExperiment(dir.file("camera.json"));
+  EXPECT_EQ(back.camera.white_balance_k, 4300);
+  EXPECT_EQ(back.camera.auto_white_balance, false);
+  EXPECT_EQ(back.camera.exposure, 120);
+  // The simulated arena has no camera settings to apply, and its dialog says what it renders.
+  MainWindow sim(threeRobots(), dir.file("sim"));
+  EXPECT_FALSE(sim.applyCameraSettings(s));
+  sim.startExperiment();
+  spin(0.5);
+  CameraDialog dialog(sim.experiment().camera, CameraDialog::Mode::NotACamera);
+  dialog.showReport(sim.runtime().cameraReport());
+  EXPECT_TRUE(dialog.reportText().contains("simulated camera")) << dialog.reportText().toStdString();
+  EXPECT_TRUE(dialog.reportText().contains("640 × 480")) << dialog.reportText().toStdString();
+  sim.stopExperiment();
 }
 
 }  // namespace

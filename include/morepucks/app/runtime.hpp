@@ -65,6 +65,8 @@ class Runtime {
   /// Recording options, before start(): video.avi on or off, with or without overlays. false when
   /// already started (the CSV logs are always written).
   bool setRecordVideo(bool video, bool overlay);
+  /// Camera settings (device, resolution, fps, exposure, ...) for start(). false when already started.
+  bool setCameraSettings(const vision::CameraSettings& settings);
   /// Paused: tracking and recording go on, every robot is held still.
   void pause();
   void resume();
