@@ -15,11 +15,11 @@ namespace morepucks::vision {
 
 namespace {
 /// Triangle pixels as separate coordinate and weight arrays (padded to a multiple of 4 with pixels far
-/// away and of weight 0, which add nothing to the cost).
+/// away and of weight 0, which add nothing to any sum, moment or cost).
 struct PixelArrays {
-  const float* x;
-  const float* y;
-  const float* w;
+  float* x;
+  float* y;
+  float* w;
   std::size_t n;  ///< multiple of 4
 };
 
@@ -115,6 +115,15 @@ double refineHeading(const PixelArrays& pix, double cx, double cy, double theta,
 // operations per row, and a flood fill a few sweeps over the rows.
 using Word = std::uint64_t;
 
+/// Number of set bits (portable: the baseline x86-64 target has no popcount instruction, and the
+/// builtin would call a library function).
+inline int popcount(Word v) {
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((v * 0x0101010101010101ull) >> 56);
+}
+
 template <int NW>
 struct BitRow {
   Word w[NW];
@@ -165,7 +174,7 @@ struct BitRow {
   }
   int count() const {
     int n = 0;
-    for (int k = 0; k < NW; ++k) n += __builtin_popcountll(w[k]);
+    for (int k = 0; k < NW; ++k) n += popcount(w[k]);
     return n;
   }
   /// Pixel x moved to x + 1; pixel 0 becomes `in` (0 or 1).
@@ -186,18 +195,14 @@ struct BitRow {
   BitRow dilated() const { return *this | shiftedRight() | shiftedLeft(); }
 };
 
-/// Spreads the bits of s (a subset of f) over their runs of consecutive set bits of f, towards
-/// higher and then lower bits (Kogge-Stone: log2(64) steps each way).
+/// Spreads the bits of s (a subset of f) over their runs of consecutive set bits of f: towards
+/// higher bits with one addition (the carry runs from the lowest seed of a run to its end), towards
+/// lower bits by doubling steps (Kogge-Stone).
 inline Word fillRunsOfWord(Word s, Word f) {
-  Word g = f;
+  s |= f & ~(f + s);
   for (int k = 1; k < 64; k *= 2) {
-    s |= (s << k) & g;
-    g &= g << k;
-  }
-  g = f;
-  for (int k = 1; k < 64; k *= 2) {
-    s |= (s >> k) & g;
-    g &= g >> k;
+    s |= (s >> k) & f;
+    f &= f >> k;
   }
   return s;
 }
@@ -214,8 +219,9 @@ BitRow<NW> fillRuns(BitRow<NW> s, const BitRow<NW>& f) {
 }
 
 /// Grows the seeds in `r` (a subset of `f`; rows [lo, hi] may hold seeds, the others are 0) into
-/// the components of `f` that contain them, 4- or 8-connected. Sweeps down and up over the rows
-/// next to the grown region until a sweep changes nothing; [lo, hi] becomes the grown row range.
+/// the components of `f` that contain them, 4- or 8-connected. Sweeps down and up, each sweep over
+/// the rows next to those the previous one changed, until a sweep changes nothing; [lo, hi] becomes
+/// the grown row range.
 template <int NW, bool kEightConnected>
 void flood(const Word* f, Word* r, int h, int& lo, int& hi) {
   using Row = BitRow<NW>;
@@ -233,13 +239,29 @@ void flood(const Word* f, Word* r, int h, int& lo, int& hi) {
     hi = std::max(hi, y);
     return true;
   };
-  for (;;) {
-    bool changed = false;
-    for (int y = std::max(0, lo - 1); y <= std::min(h - 1, hi + 1); ++y) changed |= grow(y);
-    if (!changed) return;
-    changed = false;
-    for (int y = std::min(h - 1, hi + 1); y >= std::max(0, lo - 1); --y) changed |= grow(y);
-    if (!changed) return;
+  int a = std::max(0, lo - 1), b = std::min(h - 1, hi + 1);  // rows to visit
+  for (bool down = true;; down = !down) {
+    int changed_lo = h, changed_hi = -1;
+    const auto changed = [&](int y) {
+      changed_lo = std::min(changed_lo, y);
+      changed_hi = std::max(changed_hi, y);
+    };
+    if (down) {
+      for (int y = a; y <= b; ++y) {
+        if (!grow(y)) continue;
+        changed(y);
+        b = std::max(b, std::min(h - 1, y + 1));  // the next row sees the change in this sweep
+      }
+    } else {
+      for (int y = b; y >= a; --y) {
+        if (!grow(y)) continue;
+        changed(y);
+        a = std::min(a, std::max(0, y - 1));
+      }
+    }
+    if (changed_hi < 0) return;
+    a = std::max(0, changed_lo - 1);  // the rows already passed see the changes in the next sweep
+    b = std::min(h - 1, changed_hi + 1);
   }
 }
 
@@ -418,7 +440,6 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
       const auto m = static_cast<Word>(cv::v_signmask(hit));
       bits[x0 / 64] |= m << (x0 % 64);
       if (x0 % 64 > 48) bits[x0 / 64 + 1] |= m >> (64 - x0 % 64);
-      count += __builtin_popcountll(m);
       cv::v_uint16x8 e0, e1;
       cv::v_expand(b & hit, e0, e1);
       sb += e0 + e1;
@@ -432,6 +453,7 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
     sum[0] += cv::v_reduce_sum(sb);
     sum[1] += cv::v_reduce_sum(sg);
     sum[2] += cv::v_reduce_sum(sr);
+    for (int k = 0; k < (w + 63) / 64; ++k) count += popcount(bits[k]);
     x = w;
   }
 #endif
@@ -444,6 +466,67 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
     sum[1] += px[1];
     sum[2] += px[2];
   }
+}
+
+/// Coordinate of the padding pixels of PixelArrays: far from any marker.
+constexpr float kFarAway = 1e4f;
+
+/// Sums of w, w x and w y of the pixels within `radius` of (cx, cy) (all pixels when radius < 0),
+/// and whether a pixel of non-zero weight lay outside. Single precision, four pixels at a time.
+struct WeightSums {
+  double s0, sx, sy;
+  bool dropped;
+};
+WeightSums weightSums(const PixelArrays& pix, double cx, double cy, double radius) {
+  const cv::v_float32x4 vcx = cv::v_setall_f32(static_cast<float>(cx)), vcy = cv::v_setall_f32(static_cast<float>(cy));
+  const cv::v_float32x4 r2 = cv::v_setall_f32(radius < 0 ? 3e38f : static_cast<float>(radius * radius));
+  const cv::v_float32x4 zero = cv::v_setzero_f32();
+  cv::v_float32x4 s0 = cv::v_setzero_f32(), sx = s0, sy = s0, out = s0;
+  for (std::size_t i = 0; i < pix.n; i += 4) {
+    const cv::v_float32x4 x = cv::v_load(pix.x + i), y = cv::v_load(pix.y + i), w = cv::v_load(pix.w + i);
+    const cv::v_float32x4 dx = x - vcx, dy = y - vcy;
+    const cv::v_float32x4 inside = cv::v_muladd(dx, dx, dy * dy) <= r2;
+    const cv::v_float32x4 wi = w & inside;
+    s0 += wi;
+    sx = cv::v_muladd(wi, x, sx);
+    sy = cv::v_muladd(wi, y, sy);
+    out = out | ((w != zero) & ~inside);
+  }
+  return {cv::v_reduce_sum(s0), cv::v_reduce_sum(sx), cv::v_reduce_sum(sy), cv::v_signmask(out) != 0};
+}
+
+/// Drops (weight 0, moved far away) the pixels farther than `radius` from (cx, cy).
+void dropOutside(const PixelArrays& pix, double cx, double cy, double radius) {
+  for (std::size_t i = 0; i < pix.n; ++i) {
+    const float dx = pix.x[i] - static_cast<float>(cx), dy = pix.y[i] - static_cast<float>(cy);
+    if (dx * dx + dy * dy <= static_cast<float>(radius * radius)) continue;
+    pix.x[i] = pix.y[i] = kFarAway;
+    pix.w[i] = 0.0f;
+  }
+}
+
+/// Weighted central moments of order 2 and 3 about (cx, cy).
+struct CentralMoments {
+  double mu20, mu02, mu11, mu30, mu21, mu12, mu03;
+};
+CentralMoments centralMoments(const PixelArrays& pix, double cx, double cy) {
+  const cv::v_float32x4 vcx = cv::v_setall_f32(static_cast<float>(cx)), vcy = cv::v_setall_f32(static_cast<float>(cy));
+  cv::v_float32x4 m20 = cv::v_setzero_f32(), m02 = m20, m11 = m20, m30 = m20, m21 = m20, m12 = m20, m03 = m20;
+  for (std::size_t i = 0; i < pix.n; i += 4) {
+    const cv::v_float32x4 w = cv::v_load(pix.w + i);
+    const cv::v_float32x4 dx = cv::v_load(pix.x + i) - vcx, dy = cv::v_load(pix.y + i) - vcy;
+    const cv::v_float32x4 wx = w * dx, wy = w * dy;
+    const cv::v_float32x4 wxx = wx * dx, wyy = wy * dy, wxy = wx * dy;
+    m20 += wxx;
+    m02 += wyy;
+    m11 += wxy;
+    m30 = cv::v_muladd(wxx, dx, m30);
+    m21 = cv::v_muladd(wxx, dy, m21);
+    m12 = cv::v_muladd(wyy, dx, m12);
+    m03 = cv::v_muladd(wyy, dy, m03);
+  }
+  return {cv::v_reduce_sum(m20), cv::v_reduce_sum(m02), cv::v_reduce_sum(m11), cv::v_reduce_sum(m30),
+          cv::v_reduce_sum(m21), cv::v_reduce_sum(m12), cv::v_reduce_sum(m03)};
 }
 
 /// Largest ROI side (pixels) the bit rows support.
@@ -571,76 +654,64 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
 
   // 4. Soft triangle weights: position of each pixel colour on the segment marker -> triangle, which is
   //    the fraction of the pixel covered by the triangle (anti-aliasing gives sub-pixel precision).
-  //    Coordinates and weights are kept as separate arrays, padded to a multiple of 4 for the model fit.
-  const std::size_t padded = (static_cast<std::size_t>(support_pixels) + 3) / 4 * 4;
-  for (auto* v : {&ax_, &ay_, &aw_, &fx_, &fy_, &fw_}) {
-    if (v->size() < padded) v->resize(padded);
+  //    Coordinates and weights are separate arrays, padded to a multiple of 4 (see PixelArrays).
+  const std::size_t n4 = (static_cast<std::size_t>(support_pixels) + 3) / 4 * 4;
+  for (auto* v : {&fx_, &fy_, &fw_}) {
+    if (v->size() < n4) v->resize(n4);
   }
-  float *const ax = ax_.data(), *const ay = ay_.data(), *const aw = aw_.data();
+  float *const ax = fx_.data(), *const ay = fy_.data(), *const aw = fw_.data();
   std::size_t na = 0;
-  double s0 = 0, sx = 0, sy = 0;
   cv::Mat weight_image;
   if (method == LocalizerMethod::kCorners) weight_image = cv::Mat::zeros(h, w, CV_32F);
+  const float ym_f = static_cast<float>(ym), inv_contrast = static_cast<float>(1.0 / contrast);
   forEachPixel(pl.support, nw, tri.support_lo, tri.support_hi, [&](int x, int y) {
     const std::uint8_t* src = pixel(x, y);
-    const double y_px = 0.114 * src[0] + 0.587 * src[1] + 0.299 * src[2];
-    const double wt = std::clamp((y_px - ym) / contrast, -0.25, 1.25);
+    const float y_px = 0.114f * src[0] + 0.587f * src[1] + 0.299f * src[2];
+    const float wt = std::clamp((y_px - ym_f) * inv_contrast, -0.25f, 1.25f);
     ax[na] = static_cast<float>(x);
     ay[na] = static_cast<float>(y);
-    aw[na] = static_cast<float>(wt);
+    aw[na] = wt;
     ++na;
-    s0 += wt;
-    sx += wt * x;
-    sy += wt * y;
-    if (!weight_image.empty()) weight_image.at<float>(y, x) = static_cast<float>(std::clamp(wt, 0.0, 1.0));
   });
-  if (!(s0 > 0.3 * expected_triangle_px_)) {
+  std::fill(ax + na, ax + n4, kFarAway);
+  std::fill(ay + na, ay + n4, kFarAway);
+  std::fill(aw + na, aw + n4, 0.0f);
+  const PixelArrays pix{ax, ay, aw, n4};
+  if (!weight_image.empty()) {
+    for (std::size_t k = 0; k < na; ++k) {
+      weight_image.at<float>(static_cast<int>(ay[k]), static_cast<int>(ax[k])) = std::clamp(aw[k], 0.0f, 1.0f);
+    }
+  }
+  WeightSums sums = weightSums(pix, 0, 0, -1);
+  if (!(sums.s0 > 0.3 * expected_triangle_px_)) {
     out.reject_reason = "triangle area does not match the marker geometry";
     return out;
   }
   // Pixels farther from the barycentre than the apex (plus blur) cannot belong to the triangle:
-  // restrict the support to that disc (twice, as the barycentre moves; the second time the pixels
-  // kept are copied for the moments and the model fit).
+  // restrict the support to that disc (twice, as the barycentre moves; the pixels outside the second
+  // disc are then dropped).
   const double tri_h_px = config_.marker.triangle_height_m * pixels_per_m_;
   const double tri_b_px = config_.marker.triangle_base_m * pixels_per_m_;
   const double reach = 2.0 / 3.0 * tri_h_px + 2.0;
-  double cx = sx / s0, cy = sy / s0;
-  float *const px = fx_.data(), *const py = fy_.data(), *const pw = fw_.data();
-  std::size_t np = 0;
+  double cx = sums.sx / sums.s0, cy = sums.sy / sums.s0;
   for (int pass = 0; pass < 2; ++pass) {
-    s0 = sx = sy = 0;
-    np = 0;
-    for (std::size_t k = 0; k < na; ++k) {
-      if ((ax[k] - cx) * (ax[k] - cx) + (ay[k] - cy) * (ay[k] - cy) > reach * reach) continue;
-      if (pass == 1) {
-        px[np] = ax[k];
-        py[np] = ay[k];
-        pw[np] = aw[k];
-        ++np;
-      }
-      s0 += aw[k];
-      sx += aw[k] * ax[k];
-      sy += aw[k] * ay[k];
-    }
-    if (!(s0 > 0.3 * expected_triangle_px_)) {
+    sums = weightSums(pix, cx, cy, reach);
+    if (!(sums.s0 > 0.3 * expected_triangle_px_)) {
       out.reject_reason = "triangle area does not match the marker geometry";
       return out;
     }
-    cx = sx / s0;
-    cy = sy / s0;
+    if (pass == 1 && sums.dropped) dropOutside(pix, cx, cy, reach);
+    cx = sums.sx / sums.s0;
+    cy = sums.sy / sums.s0;
   }
+  const double s0 = sums.s0;
   out.triangle_area_px = s0;
   if (!(s0 > 0.5 * expected_triangle_px_ && s0 < 1.8 * expected_triangle_px_)) {
     out.reject_reason = "triangle area does not match the marker geometry";
     return out;
   }
-  double mu20 = 0, mu02 = 0, mu11 = 0;
-  for (std::size_t k = 0; k < np; ++k) {
-    const double dx = px[k] - cx, dy = py[k] - cy;
-    mu20 += pw[k] * dx * dx;
-    mu02 += pw[k] * dy * dy;
-    mu11 += pw[k] * dx * dy;
-  }
+  const CentralMoments mo = centralMoments(pix, cx, cy);
+  const double mu20 = mo.mu20, mu02 = mo.mu02, mu11 = mo.mu11;
   const double tr = mu20 + mu02, det = mu20 * mu02 - mu11 * mu11;
   const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
   const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
@@ -660,11 +731,9 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       std::swap(ux, uy);
       ux = -ux;
     }
-    double m3 = 0;
-    for (std::size_t k = 0; k < np; ++k) {
-      const double s = (px[k] - cx) * ux + (py[k] - cy) * uy;
-      m3 += pw[k] * s * s * s;
-    }
+    // Third moment along the axis: sum of w ((x - cx) ux + (y - cy) uy)^3.
+    const double m3 =
+        ux * ux * ux * mo.mu30 + 3.0 * ux * ux * uy * mo.mu21 + 3.0 * ux * uy * uy * mo.mu12 + uy * uy * uy * mo.mu03;
     if (m3 < 0) {  // the thin apex is the long tail of the distribution
       ux = -ux;
       uy = -uy;
@@ -673,12 +742,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     if (method == LocalizerMethod::kModelFit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
-      // Padding: pixels far away with weight 0.
-      const std::size_t np4 = (np + 3) / 4 * 4;
-      std::fill(px + np, px + np4, 1e4f);
-      std::fill(py + np, py + np4, 1e4f);
-      std::fill(pw + np, pw + np4, 0.0f);
-      theta = refineHeading(PixelArrays{px, py, pw, np4}, cx, cy, theta, tri_h_px, tri_b_px);
+      theta = refineHeading(pix, cx, cy, theta, tri_h_px, tri_b_px);
     }
     out.barycentre_px = {roi.x + cx, roi.y + cy};
     out.heading_px = {std::cos(theta), std::sin(theta)};

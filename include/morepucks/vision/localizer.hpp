@@ -53,9 +53,9 @@ class Localizer {
   double expected_triangle_px_;
   double expected_color_px_;
   // Scratch buffers reused between calls: bit planes of the ROI, and coordinates and weights of the
-  // triangle's support (a*) and of the pixels kept for the fit (f*).
+  // triangle's support.
   mutable std::vector<std::uint64_t> bits_;
-  mutable std::vector<float> ax_, ay_, aw_, fx_, fy_, fw_;
+  mutable std::vector<float> fx_, fy_, fw_;
 };
 
 }  // namespace morepucks::vision
