@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::vision {
@@ -90,22 +92,43 @@ void ColorScan::scanOne(const ColorClassifier& classifier, const cv::Mat& bgr, c
 }
 
 ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start_px, double radius_px) {
+  // Single precision, four samples at a time: the sums of the integer coordinates inside the disc are
+  // exact (far below 2^24 per lane), only the disc test is rounded to float.
+  static_assert(sizeof(cv::Point) == 2 * sizeof(int), "cv::Point is two ints");
+  const int* xy = reinterpret_cast<const int*>(samples.data());
+  const std::size_t n = samples.size();
+  const float r2 = static_cast<float>(radius_px * radius_px);
   ColorBlob blob{start_px, 0};
-  const double r2 = radius_px * radius_px;
   for (int iter = 0; iter < 8; ++iter) {
-    double sx = 0.0, sy = 0.0;
-    int n = 0;
-    for (const auto& p : samples) {
-      const double dx = p.x - blob.center_px.x, dy = p.y - blob.center_px.y;
+    const float cx = static_cast<float>(blob.center_px.x), cy = static_cast<float>(blob.center_px.y);
+    const cv::v_float32x4 vcx = cv::v_setall_f32(cx), vcy = cv::v_setall_f32(cy), vr2 = cv::v_setall_f32(r2);
+    cv::v_float32x4 vsx = cv::v_setzero_f32(), vsy = cv::v_setzero_f32();
+    cv::v_int32x4 vn = cv::v_setzero_s32();
+    std::size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+      cv::v_int32x4 xi, yi;
+      cv::v_load_deinterleave(xy + 2 * i, xi, yi);
+      const cv::v_float32x4 x = cv::v_cvt_f32(xi), y = cv::v_cvt_f32(yi);
+      const cv::v_float32x4 dx = x - vcx, dy = y - vcy;
+      const cv::v_float32x4 inside = cv::v_muladd(dx, dx, dy * dy) <= vr2;
+      vsx += x & inside;
+      vsy += y & inside;
+      vn -= cv::v_reinterpret_as_s32(inside);  // inside lanes are all ones, i.e. -1
+    }
+    double sx = cv::v_reduce_sum(vsx), sy = cv::v_reduce_sum(vsy);
+    int count = cv::v_reduce_sum(vn);
+    for (; i < n; ++i) {
+      const float x = static_cast<float>(xy[2 * i]), y = static_cast<float>(xy[2 * i + 1]);
+      const float dx = x - cx, dy = y - cy;
       if (dx * dx + dy * dy <= r2) {
-        sx += p.x;
-        sy += p.y;
-        ++n;
+        sx += x;
+        sy += y;
+        ++count;
       }
     }
-    blob.count = n;
-    if (n == 0) return blob;
-    const cv::Point2d next(sx / n, sy / n);
+    blob.count = count;
+    if (count == 0) return blob;
+    const cv::Point2d next(sx / count, sy / count);
     const double moved = std::hypot(next.x - blob.center_px.x, next.y - blob.center_px.y);
     blob.center_px = next;
     if (moved < 0.05) break;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
 
@@ -13,6 +15,39 @@ namespace morepucks::vision {
 namespace {
 double scaleAtHeight(const VisionConfig& c, double floor_px_per_m) {
   return floor_px_per_m * c.camera.height_m / (c.camera.height_m - c.marker.height_m);
+}
+
+/// Bounding box of the samples with lo <= sample <= hi (both axes); empty when there are none.
+/// Four samples at a time.
+cv::Rect sampleBox(const std::vector<cv::Point>& samples, cv::Point lo, cv::Point hi) {
+  static_assert(sizeof(cv::Point) == 2 * sizeof(int), "cv::Point is two ints");
+  const int* xy = reinterpret_cast<const int*>(samples.data());
+  const std::size_t n = samples.size();
+  constexpr int kBig = std::numeric_limits<int>::max();
+  const cv::v_int32x4 vlx = cv::v_setall_s32(lo.x), vly = cv::v_setall_s32(lo.y);
+  const cv::v_int32x4 vhx = cv::v_setall_s32(hi.x), vhy = cv::v_setall_s32(hi.y);
+  const cv::v_int32x4 big = cv::v_setall_s32(kBig), small = cv::v_setall_s32(-kBig);
+  cv::v_int32x4 x0 = big, y0 = big, x1 = small, y1 = small;
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    cv::v_int32x4 x, y;
+    cv::v_load_deinterleave(xy + 2 * i, x, y);
+    const cv::v_int32x4 in = (x >= vlx) & (x <= vhx) & (y >= vly) & (y <= vhy);
+    x0 = cv::v_min(x0, cv::v_select(in, x, big));
+    y0 = cv::v_min(y0, cv::v_select(in, y, big));
+    x1 = cv::v_max(x1, cv::v_select(in, x, small));
+    y1 = cv::v_max(y1, cv::v_select(in, y, small));
+  }
+  int bx0 = cv::v_reduce_min(x0), by0 = cv::v_reduce_min(y0), bx1 = cv::v_reduce_max(x1), by1 = cv::v_reduce_max(y1);
+  for (; i < n; ++i) {
+    const cv::Point& q = samples[i];
+    if (q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y) continue;
+    bx0 = std::min(bx0, q.x);
+    by0 = std::min(by0, q.y);
+    bx1 = std::max(bx1, q.x);
+    by1 = std::max(by1, q.y);
+  }
+  return bx1 < bx0 ? cv::Rect() : cv::Rect(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
 }
 }  // namespace
 
@@ -33,17 +68,13 @@ bool Tracker::tryBlob(const cv::Mat& bgr, std::size_t i, cv::Point2d center, Tim
   // The colour filter's samples of this robot near the blob bound the marker to within the sampling
   // step; the localizer then analyses only that box (plus a margin for blur and unsampled edges).
   const double half = localizer_.roiHalfPx();
-  int x0 = bgr.cols, y0 = bgr.rows, x1 = -1, y1 = -1;
-  for (const auto& q : scan_.samples(i)) {
-    if (std::abs(q.x - center.x) > half || std::abs(q.y - center.y) > half) continue;
-    x0 = std::min(x0, q.x);
-    y0 = std::min(y0, q.y);
-    x1 = std::max(x1, q.x);
-    y1 = std::max(y1, q.y);
-  }
+  const cv::Rect box = sampleBox(
+      scan_.samples(i), {static_cast<int>(std::ceil(center.x - half)), static_cast<int>(std::ceil(center.y - half))},
+      {static_cast<int>(std::floor(center.x + half)), static_cast<int>(std::floor(center.y + half))});
   constexpr int kMargin = 3;  // sampling step 2, plus blur
   const cv::Rect bounds =
-      x1 < 0 ? cv::Rect() : cv::Rect(x0 - kMargin, y0 - kMargin, x1 - x0 + 1 + 2 * kMargin, y1 - y0 + 1 + 2 * kMargin);
+      box.empty() ? cv::Rect()
+                  : cv::Rect(box.x - kMargin, box.y - kMargin, box.width + 2 * kMargin, box.height + 2 * kMargin);
   const MarkerMeasurement m = localizer_.measure(bgr, i, center, config_.tracking.localizer, bounds);
   if (!m.ok) {
     ++counters_.rejected_markers;
