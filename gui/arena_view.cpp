@@ -92,6 +92,21 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
       }
     }
   }
+  // desired positions (formation slots, goals): an orange cross, a thin line from the robot
+  for (const auto& [id, target] : targets_) {
+    if (!std::isfinite(target.x) || !std::isfinite(target.y)) {
+      continue;
+    }
+    const QPointF t = toWidget(target);
+    p.setPen(QPen(QColor(255, 140, 0, 220), 2.0));
+    p.drawLine(t + QPointF(-6, -6), t + QPointF(6, 6));
+    p.drawLine(t + QPointF(-6, 6), t + QPointF(6, -6));
+    const RobotObservation* o = snapshot_.find(RobotId{id});
+    if (o != nullptr && o->visible) {
+      p.setPen(QPen(QColor(255, 140, 0, 120), 1.0, Qt::DotLine));
+      p.drawLine(toWidget(o->pose.position()), t);
+    }
+  }
   // robots
   for (const auto& o : snapshot_.robots) {
     if (!o.visible) {

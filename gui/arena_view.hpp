@@ -23,6 +23,10 @@ class ArenaView : public QWidget {
   void setFrame(const QImage& image);
   void setSnapshot(const WorldSnapshot& snapshot);
   void setStopped(const std::set<int>& robot_ids) { stopped_ = robot_ids; }
+  /// Desired positions the controllers report (diagnostics target_x_m / target_y_m): the robot's
+  /// place in the formation, its goal, its point on the curve. Drawn as crosses linked to the robot.
+  void setTargets(const std::map<int, Vec2>& targets_m) { targets_ = targets_m; }
+  const std::map<int, Vec2>& targets() const { return targets_; }
   /// New calibration (arena corners clicked, colours sampled): overlays follow it; trails restart.
   void setVisionConfig(const vision::VisionConfig& config);
   std::uint64_t framesShown() const { return frames_; }
@@ -53,6 +57,7 @@ class ArenaView : public QWidget {
   WorldSnapshot snapshot_;
   std::map<int, std::deque<QPointF>> trails_;  // image pixels
   std::set<int> stopped_;
+  std::map<int, Vec2> targets_;
   double zoom_ = 1.0;
   std::uint64_t frames_ = 0;
 };

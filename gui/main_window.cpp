@@ -668,6 +668,19 @@ void MainWindow::onPlotTick() {
     return;
   }
   const double metres_per_step = EpuckGeometry{}.metresPerStep();
+  if (!reports.empty()) {
+    std::map<int, Vec2> targets;
+    for (const auto& c : reports.back().tick.commands) {
+      std::optional<double> x;
+      std::optional<double> y;
+      for (const auto& d : c.diagnostics) {
+        if (d.name == "target_x_m") x = d.value;
+        if (d.name == "target_y_m") y = d.value;
+      }
+      if (x && y) targets[c.id.value] = {*x, *y};
+    }
+    view_->setTargets(targets);
+  }
   for (const auto& r : reports) {
     const double t = toSeconds(r.tick.stamp);
     if (r.tick.sensing_lambda2) {
@@ -678,6 +691,9 @@ void MainWindow::onPlotTick() {
       plots_->append("commands", robot, t, 0.5 * (c.wheels.left_steps_s + c.wheels.right_steps_s) * metres_per_step);
       for (const auto& d : c.diagnostics) {
         const QString name = QString::fromStdString(d.name);
+        if (name.startsWith("target_")) {
+          continue;  // positions: drawn in the live view
+        }
         if (name.contains("lambda", Qt::CaseInsensitive)) {
           plots_->append("group", robot + " " + name, t, d.value);
         } else if (name.endsWith("error_m") || name == "distance_to_goal_m") {

@@ -34,6 +34,8 @@ class GoToGoal final : public control::ControlFunction {
     const double dist = norm(error);
     control::ControlOutput out;
     out.diagnostics.push_back({"distance_to_goal_m", dist});
+    out.diagnostics.push_back({"target_x_m", goal_.x});
+    out.diagnostics.push_back({"target_y_m", goal_.y});
     if (dist <= tolerance_) {
       out.command = control::Command::velocity({0.0, 0.0});
       return out;

@@ -54,10 +54,13 @@ class ConsensusFormation final : public control::ControlFunction {
     const Vec2 pbar_i = offsetOf(in.self);
     Vec2 u = drift_;
     double error = 0.0;
+    Vec2 target{0.0, 0.0};  // where the errors to every neighbour would vanish (their mean)
     for (const auto& n : in.neighbours) {
-      const Vec2 e = (p - in.controlledPoint(n.pose)) - (pbar_i - offsetOf(n.id));
+      const Vec2 pj = in.controlledPoint(n.pose);
+      const Vec2 e = (p - pj) - (pbar_i - offsetOf(n.id));
       u -= e * gain_;
       error += norm(e);
+      target += pj + pbar_i - offsetOf(n.id);
     }
     const double speed = norm(u);
     if (speed > max_speed_) {
@@ -66,6 +69,11 @@ class ConsensusFormation final : public control::ControlFunction {
     control::ControlOutput out;
     out.command = control::Command::velocity(u);
     out.diagnostics.push_back({"formation_error_m", in.neighbours.empty() ? 0.0 : error / in.neighbours.size()});
+    if (!in.neighbours.empty()) {  // the live view draws it: the robot's place in the formation
+      const double n = static_cast<double>(in.neighbours.size());
+      out.diagnostics.push_back({"target_x_m", target.x / n});
+      out.diagnostics.push_back({"target_y_m", target.y / n});
+    }
     return out;
   }
 

@@ -100,6 +100,39 @@ TEST(ConsensusFormation, RingFormsWithTheDesiredRelativePositions) {
   }
 }
 
+double diagnostic(const control::ControlOutput& out, const std::string& name) {
+  for (const auto& d : out.diagnostics) {
+    if (d.name == name) return d.value;
+  }
+  ADD_FAILURE() << "no diagnostic " << name;
+  return std::nan("");
+}
+
+TEST(ConsensusFormation, ReportsTheTargetWhereItsFormationErrorVanishes) {
+  const auto& reg = control::ControllerRegistry::instance();
+  auto f = reg.create("consensus_formation",
+                      reg.resolve("consensus_formation", {{"shape", std::string("line")}, {"spacing_m", 0.2}}));
+  control::ResetContext ctx;
+  ctx.self = RobotId{1};
+  ctx.group = {RobotId{1}, RobotId{2}, RobotId{3}};
+  f->reset(ctx);
+  control::ControlInput in;
+  in.self = RobotId{1};
+  in.pose = {0.5, 0.5, 0.3};
+  in.lookahead_m = 0.03;
+  in.group_size = 3;
+  in.neighbours = {{RobotId{2}, {1.0, 0.9, 1.0}, {}, 0.0, 0.6}, {RobotId{3}, {1.3, 0.6, -2.0}, {}, 0.0, 0.8}};
+  const auto first = f->step(in);
+  EXPECT_GT(diagnostic(first, "formation_error_m"), 0.1);
+  const Vec2 target{diagnostic(first, "target_x_m"), diagnostic(first, "target_y_m")};
+  // Put the robot's controlled point on the target: no error, no command.
+  in.pose = {target.x - 0.03 * std::cos(0.3), target.y - 0.03 * std::sin(0.3), 0.3};
+  in.step = 1;
+  const auto second = f->step(in);
+  EXPECT_NEAR(diagnostic(second, "target_x_m"), target.x, 1e-12);
+  EXPECT_NEAR(norm(second.command.planar), 0.0, 1e-9);
+}
+
 TEST(ConsensusFormation, CustomShapeNeedsOneOffsetPerRobot) {
   const auto s = sim::parseScenario(scenarioText("single_integrator", "consensus_formation",
                                                  R"({"shape": "custom", "offsets_m": [0, 0, 1, 1]})", 10.0, 1.0),

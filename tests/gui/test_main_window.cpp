@@ -246,6 +246,8 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   EXPECT_GT(p->chart("tracking")->history("robot 2").size(), 10);
   EXPECT_GT(p->chart("error")->history("robot 3 formation_error_m").size(), 10) << "the formation error per robot";
   EXPECT_GE(p->chart("links")->seriesNames().size(), static_cast<int>(e.robots.size()));
+  EXPECT_EQ(w.arenaView()->targets().size(), e.robots.size()) << "each robot's place in the formation is drawn";
+  EXPECT_TRUE(p->chart("diagnostics")->seriesNames().filter("target_").isEmpty()) << "positions are not plotted";
   for (const QPointF& pt : p->chart("tracking")->history("robot 2")) {
     EXPECT_LT(pt.y(), 10.0) << "tracking error in mm";
   }
