@@ -115,11 +115,19 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     const QPointF c = toWidget(o.pose.position());
     const QPointF tip =
         toWidget(o.pose.position() + Vec2{std::cos(o.pose.theta_rad), std::sin(o.pose.theta_rad)} * 0.05);
-    const bool stopped = stopped_.count(o.id.value) != 0;
+    const auto reason = stopped_.find(o.id.value);
+    const bool stopped = reason != stopped_.end() || stopped_.count(0) != 0;
     p.setPen(QPen(stopped ? QColor(255, 40, 40) : QColor(0, 255, 120), 2.0));
     p.drawEllipse(c, 10.0 * zoom_, 10.0 * zoom_);
     p.drawLine(c, tip);
     p.drawText(c + QPointF(12, -12), QString::number(o.id.value));
+    if (reason != stopped_.end()) {
+      p.drawText(c + QPointF(12, 4), QString::fromStdString(reason->second));  // why the gate holds it
+    }
+  }
+  if (const auto all = stopped_.find(0); all != stopped_.end()) {
+    p.setPen(QColor(255, 60, 60));
+    p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));
   }
 }
 

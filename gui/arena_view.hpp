@@ -22,7 +22,9 @@ class ArenaView : public QWidget {
   ArenaView(const vision::VisionConfig& config, double sensing_range_m, QWidget* parent = nullptr);
   void setFrame(const QImage& image);
   void setSnapshot(const WorldSnapshot& snapshot);
-  void setStopped(const std::set<int>& robot_ids) { stopped_ = robot_ids; }
+  /// Robots the safety gate holds, with the reason (drawn in red beside them); id 0: every robot.
+  void setStopped(const std::map<int, std::string>& reasons) { stopped_ = reasons; }
+  const std::map<int, std::string>& stopped() const { return stopped_; }
   /// Desired positions the controllers report (diagnostics target_x_m / target_y_m): the robot's
   /// place in the formation, its goal, its point on the curve. Drawn as crosses linked to the robot.
   void setTargets(const std::map<int, Vec2>& targets_m) { targets_ = targets_m; }
@@ -56,7 +58,7 @@ class ArenaView : public QWidget {
   QImage image_;
   WorldSnapshot snapshot_;
   std::map<int, std::deque<QPointF>> trails_;  // image pixels
-  std::set<int> stopped_;
+  std::map<int, std::string> stopped_;
   std::map<int, Vec2> targets_;
   double zoom_ = 1.0;
   std::uint64_t frames_ = 0;

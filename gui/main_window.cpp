@@ -728,14 +728,14 @@ void MainWindow::onPreviewTick() {
 
 void MainWindow::onSnapshot(const WorldSnapshot& s) {
   ++snapshots_;
-  std::set<int> stopped;
+  std::map<int, std::string> stopped;
   std::map<int, std::string> gates;
   {
     std::lock_guard<std::mutex> lock(gates_mutex_);
     gates = gates_;
   }
   for (const auto& [id, g] : gates) {
-    if (g != "none") stopped.insert(id);
+    if (g != "none") stopped[id] = g;
   }
   view_->setStopped(stopped);
   view_->setSnapshot(s);

@@ -13,9 +13,10 @@ namespace morepucks::gui {
 
 using namespace QtCharts;
 
+// The chart goes to the view's constructor: setChart() would orphan the view's default chart.
 TimeChart::TimeChart(const QString& title, const QString& y_label, QWidget* parent)
-    : QChartView(parent), title_(title), y_label_(y_label) {
-  auto* chart = new QChart;
+    : QChartView(new QChart, parent), title_(title), y_label_(y_label) {
+  QChart* chart = this->chart();
   chart->setTitle(title);
   x_ = new QValueAxis;
   x_->setTitleText("t (s)");
@@ -28,7 +29,6 @@ TimeChart::TimeChart(const QString& title, const QString& y_label, QWidget* pare
   chart->addAxis(x_, Qt::AlignBottom);
   chart->addAxis(y_, Qt::AlignLeft);
   chart->legend()->setAlignment(Qt::AlignRight);
-  setChart(chart);
   setRenderHint(QPainter::Antialiasing, false);
   setRubberBand(QChartView::RectangleRubberBand);  // drag to zoom; double click to follow again
   setMinimumHeight(250);

@@ -4,8 +4,11 @@
 #include <QElapsedTimer>
 #include <QLineEdit>
 #include <QPushButton>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 
 #include <QtTest/QTest>
 
@@ -137,6 +140,27 @@ TEST_F(Gui, EmergencyStopHoldsEveryRobot) {
   }
   EXPECT_GT(after, 0U);
   EXPECT_EQ(after, held) << "every command after the emergency stop is a stop";
+  // It reached every link: the emulated e-pucks themselves stood still (simulator truth), once
+  // the stop had crossed the emulated Bluetooth latency.
+  std::map<std::string, std::pair<double, double>> first_after;
+  std::map<std::string, double> moved;
+  std::ifstream truth(dir.file("run/truth.csv"));
+  std::getline(truth, line);
+  while (std::getline(truth, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() < 4 || std::stod(f[0]) < t_stop + 0.15) continue;
+    const double x = std::stod(f[2]);
+    const double y = std::stod(f[3]);
+    if (!first_after.count(f[1])) first_after[f[1]] = {x, y};
+    moved[f[1]] = std::max(moved[f[1]], std::hypot(x - first_after[f[1]].first, y - first_after[f[1]].second));
+  }
+  EXPECT_EQ(moved.size(), 3U);
+  for (const auto& [robot, m] : moved) {
+    EXPECT_LT(m, 1e-4) << "robot " << robot << " kept moving after the emergency stop";
+  }
+  EXPECT_EQ(w.arenaView()->stopped().size(), 3U) << "the live view shows every robot held";
 }
 
 TEST_F(Gui, SaveThenLoadGivesTheSameSetup) {
