@@ -232,7 +232,9 @@ void flood(const Word* f, Word* r, int h, int& lo, int& hi) {
     if (y + 1 < h) seeds = seeds | Row::load(r + static_cast<std::size_t>(y + 1) * NW);
     if (kEightConnected) seeds = seeds.dilated();
     const Row fy = Row::load(f + static_cast<std::size_t>(y) * NW);
-    const Row next = fillRuns(seeds & fy, fy);
+    seeds = seeds & fy;
+    if (!seeds.andNot(cur).any()) return false;  // no new seed: the row's runs are already filled
+    const Row next = fillRuns(seeds, fy);
     if (next == cur) return false;
     next.store(r + static_cast<std::size_t>(y) * NW);
     lo = std::min(lo, y);
@@ -378,10 +380,14 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   t.core_lo = best_lo;
   t.core_hi = best_hi;
   bool any_core = false;
+  Row above = eroded(best_lo - 1), here = eroded(best_lo);
   for (int y = best_lo; y <= best_hi; ++y) {
-    const Row e = get(best, y) & eroded(y - 1) & eroded(y) & eroded(y + 1);
+    const Row below = eroded(y + 1);
+    const Row e = get(best, y) & above & here & below;
     any_core |= e.any();
     e.store(row(pl.core, y));
+    above = here;
+    here = below;
   }
   if (!any_core) std::copy(row(best, best_lo), row(best, best_hi + 1), row(pl.core, best_lo));
   return t;
@@ -580,7 +586,13 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return (p[static_cast<std::size_t>(y) * nw + x / 64] >> (x % 64)) & 1;
   };
 
-  // 1. Robot colour mask at full resolution, with the colour sum of its pixels.
+  // 1. Robot colour mask at full resolution, with the colour sum of its pixels. The frame rows of the
+  //    ROI are requested first, all at once: half of them (the odd rows) were not read by the
+  //    full-frame scan and may not be in the cache.
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < 3 * w; x += 64) __builtin_prefetch(pixel(0, y) + x);
+    __builtin_prefetch(pixel(w - 1, y));
+  }
   std::fill(pl.mask, pl.mask + plane, 0);
   int count = 0;
   std::int64_t msum[3] = {0, 0, 0};
