@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The README's main job, checked from its screenshots: `morepucks --demo` opens its window on the
 // simulated arena and the robots move between two captures. Runs the real executable offscreen.
+#include <cstdlib>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -15,8 +16,12 @@ TEST(GuiDemo, WindowAppearsAndRobotsMoveBetweenTwoScreenshots) {
   morepucks::test::TempDir dir;
   const std::string a = dir.file("a.png");
   const std::string b = dir.file("b.png");
-  const std::string cmd = "QT_QPA_PLATFORM=offscreen " + morepucks::test::binaryPath("morepucks") + " --demo --out " +
-                          dir.file("run") + " --after 3 --every 3 --screenshot " + a + " --screenshot " + b + " 2>&1";
+  // Under ASan, full allocation stacks let the leak suppressions recognise Qt's offscreen plugin.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  const std::string env = "ASAN_OPTIONS='" + std::string(asan == nullptr ? "" : asan) + ":fast_unwind_on_malloc=0' ";
+  const std::string cmd = env + "QT_QPA_PLATFORM=offscreen " + morepucks::test::binaryPath("morepucks") +
+                          " --demo --out " + dir.file("run") + " --after 3 --every 3 --screenshot " + a +
+                          " --screenshot " + b + " 2>&1";
   const auto r = morepucks::test::runCommand(cmd);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat first = cv::imread(a);
