@@ -441,6 +441,7 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
       cv::v_expand(high0, hh[0], hh[1]);
       cv::v_expand(high1, hh[2], hh[3]);
       for (int q = 0; q < 4; ++q) cv::v_store_aligned(idx + 4 * q, cv::v_shl<12>(hh[q]) | l[q]);
+#pragma GCC unroll 16
       for (int j = 0; j < 16; ++j) lab[j] = lut[idx[j]];
       const cv::v_uint8x16 hit = (cv::v_load_aligned(lab) == vwant) & cv::v_load(kLanesFrom + 16 - (done - x0));
       const auto m = static_cast<Word>(cv::v_signmask(hit));
@@ -626,16 +627,32 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
 
   // 3. Local marker and triangle colours (illumination differs across the arena and in time): the
   //    marker colour over mask & !support, the triangle colour over the core.
+  //    The same pass over the support collects its coordinates and luma for step 4, in separate
+  //    arrays padded to a multiple of 4 (see PixelArrays).
+  int support_pixels = 0;
+  for (std::size_t i = static_cast<std::size_t>(tri.support_lo) * nw;
+       i < static_cast<std::size_t>(tri.support_hi + 1) * nw; ++i) {
+    support_pixels += popcount(pl.support[i]);
+  }
+  const std::size_t n4 = (static_cast<std::size_t>(support_pixels) + 3) / 4 * 4;
+  for (auto* v : {&fx_, &fy_, &fw_}) {
+    if (v->size() < n4) v->resize(n4);
+  }
+  float *const ax = fx_.data(), *const ay = fy_.data(), *const aw = fw_.data();
+  std::size_t na = 0;
   std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
-  int support_colour = 0, support_pixels = 0, core = 0;
+  int support_colour = 0, core = 0;
   forEachPixel(pl.support, nw, tri.support_lo, tri.support_hi, [&](int x, int y) {
-    ++support_pixels;
-    if (!bit(pl.mask, x, y)) return;
     const std::uint8_t* px = pixel(x, y);
-    ssum[0] += px[0];
-    ssum[1] += px[1];
-    ssum[2] += px[2];
-    ++support_colour;
+    ax[na] = static_cast<float>(x);
+    ay[na] = static_cast<float>(y);
+    aw[na] = 0.114f * px[0] + 0.587f * px[1] + 0.299f * px[2];  // luma for now
+    ++na;
+    const int colour = -static_cast<int>(bit(pl.mask, x, y));  // all ones for a marker-colour pixel
+    ssum[0] += px[0] & colour;  // branch-free: colour and triangle pixels alternate unpredictably
+    ssum[1] += px[1] & colour;
+    ssum[2] += px[2] & colour;
+    support_colour -= colour;
   });
   forEachPixel(pl.core, nw, tri.core_lo, tri.core_hi, [&](int x, int y) {
     const std::uint8_t* px = pixel(x, y);
@@ -666,30 +683,21 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
 
   // 4. Soft triangle weights: position of each pixel colour on the segment marker -> triangle, which is
   //    the fraction of the pixel covered by the triangle (anti-aliasing gives sub-pixel precision).
-  //    Coordinates and weights are separate arrays, padded to a multiple of 4 (see PixelArrays).
-  const std::size_t n4 = (static_cast<std::size_t>(support_pixels) + 3) / 4 * 4;
-  for (auto* v : {&fx_, &fy_, &fw_}) {
-    if (v->size() < n4) v->resize(n4);
-  }
-  float *const ax = fx_.data(), *const ay = fy_.data(), *const aw = fw_.data();
-  std::size_t na = 0;
-  cv::Mat weight_image;
-  if (method == LocalizerMethod::kCorners) weight_image = cv::Mat::zeros(h, w, CV_32F);
   const float ym_f = static_cast<float>(ym), inv_contrast = static_cast<float>(1.0 / contrast);
-  forEachPixel(pl.support, nw, tri.support_lo, tri.support_hi, [&](int x, int y) {
-    const std::uint8_t* src = pixel(x, y);
-    const float y_px = 0.114f * src[0] + 0.587f * src[1] + 0.299f * src[2];
-    const float wt = std::clamp((y_px - ym_f) * inv_contrast, -0.25f, 1.25f);
-    ax[na] = static_cast<float>(x);
-    ay[na] = static_cast<float>(y);
-    aw[na] = wt;
-    ++na;
-  });
+  {
+    const cv::v_float32x4 vym = cv::v_setall_f32(ym_f), vinv = cv::v_setall_f32(inv_contrast);
+    const cv::v_float32x4 lo = cv::v_setall_f32(-0.25f), hi = cv::v_setall_f32(1.25f);
+    for (std::size_t k = 0; k < n4; k += 4) {  // the padding is overwritten below
+      cv::v_store(aw + k, cv::v_min(hi, cv::v_max(lo, (cv::v_load(aw + k) - vym) * vinv)));
+    }
+  }
+  cv::Mat weight_image;
   std::fill(ax + na, ax + n4, kFarAway);
   std::fill(ay + na, ay + n4, kFarAway);
   std::fill(aw + na, aw + n4, 0.0f);
   const PixelArrays pix{ax, ay, aw, n4};
-  if (!weight_image.empty()) {
+  if (method == LocalizerMethod::kCorners) {
+    weight_image = cv::Mat::zeros(h, w, CV_32F);
     for (std::size_t k = 0; k < na; ++k) {
       weight_image.at<float>(static_cast<int>(ay[k]), static_cast<int>(ax[k])) = std::clamp(aw[k], 0.0f, 1.0f);
     }
