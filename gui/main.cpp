@@ -69,6 +69,12 @@ int main(int argc, char** argv) {
         }
         last_ns = now;
       });
+      // With robot 1 selected, its odometry preview and every plot run as they would for a user.
+      // The Commands plot (a series per robot at the control rate) is the busiest one to show.
+      QTimer::singleShot(500, &window, [&window]() {
+        window.selectRobot(1);
+        window.plots()->setCurrentWidget(window.plots()->chart("commands"));
+      });
       QTimer::singleShot(2000, [&]() { probe.start(5); });  // after start-up
       QTimer::singleShot(static_cast<int>((2.0 + parser.value(stalls).toDouble()) * 1000), [&]() {
         nlohmann::json j;

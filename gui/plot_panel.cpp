@@ -38,31 +38,12 @@ void TimeChart::append(const QString& name, double t_s, double value) {
   if (!std::isfinite(value) || !std::isfinite(t_s)) {
     return;  // a gap, never a made-up point
   }
-  auto it = series_.find(name);
-  if (it == series_.end()) {
-    auto* s = new QLineSeries;
-    s->setName(name);
-    s->setUseOpenGL(false);
-    chart()->addSeries(s);
-    s->attachAxis(x_);
-    s->attachAxis(y_);
-    it = series_.insert(name, s);
-  }
-  (*it)->append(t_s, value);
-  // The plotted series keep the window (plus a margin); the history keeps everything, bounded.
-  const auto points = (*it)->pointsVector();
-  int old = 0;
-  while (old < points.size() && points[old].x() < t_s - 1.5 * kWindowS) {
-    ++old;
-  }
-  if (old > 0) {
-    (*it)->removePoints(0, old);
-  }
   auto& h = history_[name];
   h.append(QPointF(t_s, value));
   if (h.size() > kMaxHistory) {
     h.remove(0, h.size() - kMaxHistory);
   }
+  dirty_ = true;
 }
 
 const QVector<QPointF>& TimeChart::history(const QString& series) const {
@@ -72,29 +53,54 @@ const QVector<QPointF>& TimeChart::history(const QString& series) const {
 }
 
 void TimeChart::follow(double t_s) {
-  if (zoomed_ || chart()->isZoomed()) {
-    zoomed_ = true;
+  last_t_s_ = t_s;
+  if (!dirty_) {
     return;
   }
+  dirty_ = false;
+  // One replace() per series and refresh: QtCharts recomputes a series' geometry on every change,
+  // so appending point by point would cost O(points) each time.
   const double from = std::max(0.0, t_s - kWindowS);
-  x_->setRange(from, std::max(from + 10.0, t_s));
   double lo = 0.0;
   double hi = 0.0;
   bool any = false;
-  for (auto* s : series_) {
-    for (const QPointF& p : s->pointsVector()) {
+  for (auto it = history_.begin(); it != history_.end(); ++it) {
+    const QVector<QPointF>& h = it.value();
+    const auto first = std::lower_bound(h.begin(), h.end(), from - 0.5 * kWindowS,
+                                        [](const QPointF& p, double x) { return p.x() < x; });
+    QVector<QPointF> shown(first, h.end());
+    for (const QPointF& p : shown) {
       if (p.x() < from) continue;
       lo = any ? std::min(lo, p.y()) : p.y();
       hi = any ? std::max(hi, p.y()) : p.y();
       any = true;
     }
+    auto s = series_.find(it.key());
+    if (s == series_.end()) {
+      auto* line = new QLineSeries;
+      line->setName(it.key());
+      chart()->addSeries(line);
+      line->attachAxis(x_);
+      line->attachAxis(y_);
+      s = series_.insert(it.key(), line);
+    }
+    (*s)->replace(shown);
   }
-  if (!any) {
+  if (zoomed_ || chart()->isZoomed()) {
+    zoomed_ = true;  // the user looks at something: leave the axes alone
     return;
   }
-  lo = std::min(lo, 0.0);  // magnitudes and errors read best from zero
-  const double pad = std::max(1e-6, 0.08 * (hi - lo));
-  y_->setRange(lo, hi + pad);
+  x_->setRange(from, std::max(from + 10.0, t_s));
+  if (any) {
+    lo = std::min(lo, 0.0);  // magnitudes and errors read best from zero
+    const double pad = std::max(1e-6, 0.08 * (hi - lo));
+    y_->setRange(lo, hi + pad);
+  }
+}
+
+void TimeChart::refresh() {
+  dirty_ = true;
+  follow(last_t_s_);
 }
 
 void TimeChart::mouseDoubleClickEvent(QMouseEvent* event) {
@@ -129,6 +135,11 @@ PlotPanel::PlotPanel(QWidget* parent) : QTabWidget(parent) {
     charts_.insert(c.key, chart);
     addTab(chart, c.tab);
   }
+  connect(this, &QTabWidget::currentChanged, this, [this](int) {
+    if (auto* shown = qobject_cast<TimeChart*>(currentWidget())) {
+      shown->follow(last_t_s_);
+    }
+  });
 }
 
 void PlotPanel::append(const QString& chart, const QString& series, double t_s, double value) {
@@ -144,9 +155,11 @@ void PlotPanel::follow(double t_s) {
   if (paused_) {
     return;
   }
-  for (auto* c : charts_) {
-    c->follow(t_s);
+  // Only the chart on screen is redrawn; the others catch up when their tab is shown.
+  if (auto* shown = qobject_cast<TimeChart*>(currentWidget())) {
+    shown->follow(t_s);
   }
+  last_t_s_ = t_s;
 }
 
 bool PlotPanel::exportCsv(const QString& path) const {

@@ -19,10 +19,13 @@ class TimeChart : public QtCharts::QChartView {
 
  public:
   TimeChart(const QString& title, const QString& y_label, QWidget* parent = nullptr);
-  /// Adds a point; the series is created on first use.
+  /// Adds a point to a series' history (created on first use); shown at the next follow().
   void append(const QString& series, double t_s, double value);
-  /// Scrolls to [t - window, t] and fits the y axis (unless the user zoomed in).
+  /// Shows the points added since the last call, scrolls to [t - window, t] and fits the y axis
+  /// (unless the user zoomed in).
   void follow(double t_s);
+  /// Redraws from the history (after a change of what is shown).
+  void refresh();
   QStringList seriesNames() const { return history_.keys(); }
   const QVector<QPointF>& history(const QString& series) const;
   QString title() const { return title_; }
@@ -43,6 +46,8 @@ class TimeChart : public QtCharts::QChartView {
   QMap<QString, QtCharts::QLineSeries*> series_;
   QMap<QString, QVector<QPointF>> history_;
   bool zoomed_ = false;
+  bool dirty_ = false;
+  double last_t_s_ = 0.0;
 };
 
 /// The plots of the main window, one tab each: group (spread, sensing-graph lambda_2 and
@@ -69,6 +74,7 @@ class PlotPanel : public QTabWidget {
  private:
   QMap<QString, TimeChart*> charts_;
   bool paused_ = false;
+  double last_t_s_ = 0.0;
 };
 
 }  // namespace morepucks::gui
