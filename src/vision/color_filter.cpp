@@ -153,9 +153,10 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
   // search would first meet them, so ties are broken as if every sample were visited).
   thread_local std::vector<cv::Point> cells;
   cells.clear();
+  const double inv_cell = 1.0 / cell;
   for (const auto& p : samples) {
-    const int cx = std::clamp(static_cast<int>(p.x / cell), 0, gw - 2);
-    const int cy = std::clamp(static_cast<int>(p.y / cell), 0, gh - 2);
+    const int cx = std::clamp(static_cast<int>(p.x * inv_cell), 0, gw - 2);
+    const int cy = std::clamp(static_cast<int>(p.y * inv_cell), 0, gh - 2);
     if (at(cx, cy)++ == 0) cells.emplace_back(cx, cy);
   }
   for (int k = 0; k < max_blobs; ++k) {

@@ -23,32 +23,48 @@ struct PixelArrays {
   std::size_t n;  ///< multiple of 4
 };
 
-/// Sum of squared differences between the weights and the coverage of an ideal triangle with its
-/// barycentre at (cx, cy), pointing along theta, edges ramped over ~1 px (pixel size plus blur).
-/// Single precision (coordinates are relative to the ROI, so well within float's resolution).
-double templateCost(const PixelArrays& pix, double cx, double cy, double theta, double h, double b) {
-  const double ux = std::cos(theta), uy = std::sin(theta);
-  // Marker coordinates (s along u, t along v) of pixel (x, y): s = x ux + y uy + s0, t = y ux - x uy + t0.
-  const double s0 = -(cx * ux + cy * uy), t0 = -(cy * ux - cx * uy);
-  // Edges: apex (2h/3, 0), base corners (-h/3, +-b/2). The two long edges have inward normals
-  // (ns, -+nt) and offset c (n . p + c = 0 on the edge); the distance to the nearer of them is
-  // ns s + c - nt |t|. The base edge has inward normal +u: distance s + h/3.
-  const double ls = std::hypot(h, 0.5 * b);
-  const double ns = -0.5 * b / ls, nt = h / ls;
-  const double c = -(ns * (2.0 * h / 3.0));
-  // Coverage f = clamp(0.5 + d / 1.2, 0, 1) of the signed distance d = min(edge distances), with the
-  // ramp folded into the coefficients.
-  const float k = static_cast<float>(1.0 / 1.2);
-  const float aux = static_cast<float>(ux), auy = static_cast<float>(uy);
-  const float as0 = static_cast<float>(s0), at0 = static_cast<float>(t0);
-  const float ans = static_cast<float>(ns) * k, ant = static_cast<float>(nt) * k;
-  const float ac = static_cast<float>(0.5 + c / 1.2), ab = static_cast<float>(0.5 + h / 3.0 / 1.2);
-  double cost = 0;
-#if CV_SIMD128
-  const cv::v_float32x4 vux = cv::v_setall_f32(aux), vuy = cv::v_setall_f32(auy);
-  const cv::v_float32x4 vs0 = cv::v_setall_f32(as0), vt0 = cv::v_setall_f32(at0);
-  const cv::v_float32x4 vns = cv::v_setall_f32(ans), vnt = cv::v_setall_f32(ant);
-  const cv::v_float32x4 vc = cv::v_setall_f32(ac), vb = cv::v_setall_f32(ab), vk = cv::v_setall_f32(k);
+/// The ideal triangle of height h and base b in marker coordinates (s along the axis towards the
+/// apex, t across), edges ramped over ~1 px (pixel size plus blur). Edges: apex (2h/3, 0), base corners
+/// (-h/3, +-b/2). The two long edges have inward normals (ns, -+nt) and offset c (n . p + c = 0 on the
+/// edge); the distance to the nearer of them is ns s + c - nt |t|. The base edge has inward normal +u:
+/// distance s + h/3. The coverage is f = clamp(0.5 + d / 1.2, 0, 1) of the signed distance
+/// d = min(edge distances); the ramp is folded into the single-precision coefficients.
+struct TriangleShape {
+  float ns, nt, c, k, base;
+
+  TriangleShape(double h, double b) {
+    const double ls = std::hypot(h, 0.5 * b);
+    const double n_s = -0.5 * b / ls, n_t = h / ls;
+    const double offset = -(n_s * (2.0 * h / 3.0));
+    k = static_cast<float>(1.0 / 1.2);
+    ns = static_cast<float>(n_s) * k;
+    nt = static_cast<float>(n_t) * k;
+    c = static_cast<float>(0.5 + offset / 1.2);
+    base = static_cast<float>(0.5 + h / 3.0 / 1.2);
+  }
+};
+
+/// A heading with its cosine and sine; turning it by a fixed angle needs no trigonometric call.
+struct Heading {
+  double theta, ux, uy;
+
+  static Heading of(double theta) { return {theta, std::cos(theta), std::sin(theta)}; }
+  /// Turned by d, with cd = cos d and sd = sin d.
+  Heading turned(double d, double cd, double sd) const { return {theta + d, ux * cd - uy * sd, uy * cd + ux * sd}; }
+};
+
+/// Sum of squared differences between the weights and the coverage of the ideal triangle with its
+/// barycentre at (cx, cy), pointing along u. Single precision, four pixels at a time (coordinates
+/// are relative to the ROI, so well within float's resolution).
+double templateCost(const PixelArrays& pix, const TriangleShape& shape, double cx, double cy, const Heading& u) {
+  // Marker coordinates of pixel (x, y): s = x ux + y uy + s0, t = y ux - x uy + t0.
+  const double s0 = -(cx * u.ux + cy * u.uy), t0 = -(cy * u.ux - cx * u.uy);
+  const cv::v_float32x4 vux = cv::v_setall_f32(static_cast<float>(u.ux)),
+                        vuy = cv::v_setall_f32(static_cast<float>(u.uy));
+  const cv::v_float32x4 vs0 = cv::v_setall_f32(static_cast<float>(s0)), vt0 = cv::v_setall_f32(static_cast<float>(t0));
+  const cv::v_float32x4 vns = cv::v_setall_f32(shape.ns), vnt = cv::v_setall_f32(shape.nt);
+  const cv::v_float32x4 vc = cv::v_setall_f32(shape.c), vb = cv::v_setall_f32(shape.base);
+  const cv::v_float32x4 vk = cv::v_setall_f32(shape.k);
   const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f);
   cv::v_float32x4 acc = cv::v_setzero_f32();
   for (std::size_t i = 0; i < pix.n; i += 4) {
@@ -61,53 +77,49 @@ double templateCost(const PixelArrays& pix, double cx, double cy, double theta, 
     const cv::v_float32x4 e = f - cv::v_load(pix.w + i);
     acc = cv::v_muladd(e, e, acc);
   }
-  cost = cv::v_reduce_sum(acc);
-#else
-  for (std::size_t i = 0; i < pix.n; ++i) {
-    const float sv = pix.x[i] * aux + pix.y[i] * auy + as0;
-    const float tv = pix.y[i] * aux - pix.x[i] * auy + at0;
-    const float d = std::min(sv * ans + ac - ant * std::abs(tv), sv * k + ab);
-    const float e = std::clamp(d, 0.0f, 1.0f) - pix.w[i];
-    cost += e * e;
-  }
-#endif
-  return cost;
+  return cv::v_reduce_sum(acc);
 }
 
 double refineHeading(const PixelArrays& pix, double cx, double cy, double theta, double h, double b) {
   const double pi = 3.14159265358979323846;
-  double c0 = templateCost(pix, cx, cy, theta, h, b);
-  const double flipped = templateCost(pix, cx, cy, theta + pi, h, b);
-  if (flipped < c0) {
-    theta += pi;
-    c0 = flipped;
+  const TriangleShape shape(h, b);
+  Heading u = Heading::of(theta);
+  double c0 = templateCost(pix, shape, cx, cy, u);
+  const Heading flipped{theta + pi, -u.ux, -u.uy};
+  const double cf = templateCost(pix, shape, cx, cy, flipped);
+  if (cf < c0) {
+    u = flipped;
+    c0 = cf;
   }
   // Two rounds of parabolic interpolation on a bracket (3 deg, then 0.75 deg), walking the bracket
   // (at most a few steps) when the minimum lies outside it.
   for (const double step_deg : {3.0, 0.75}) {
-    const double d = step_deg * pi / 180.0;
-    double cm = templateCost(pix, cx, cy, theta - d, h, b), cp = templateCost(pix, cx, cy, theta + d, h, b);
+    const double d = step_deg * pi / 180.0, cd = std::cos(d), sd = std::sin(d);
+    double cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
+    double cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
     for (int walk = 0; walk < 4 && (cm < c0 || cp < c0); ++walk) {
       if (cm < cp) {
-        theta -= d;
+        u = u.turned(-d, cd, -sd);
         cp = c0;
         c0 = cm;
-        cm = templateCost(pix, cx, cy, theta - d, h, b);
+        cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
       } else {
-        theta += d;
+        u = u.turned(d, cd, sd);
         cm = c0;
         c0 = cp;
-        cp = templateCost(pix, cx, cy, theta + d, h, b);
+        cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
       }
     }
     const double denom = cm - 2.0 * c0 + cp;
     if (denom > 1e-12) {
       const double offset = 0.5 * d * (cm - cp) / denom;
-      theta += std::clamp(offset, -d, d);
-      if (step_deg > 1.0) c0 = templateCost(pix, cx, cy, theta, h, b);  // the last round needs no cost
+      const double next = u.theta + std::clamp(offset, -d, d);
+      if (step_deg < 1.0) return next;  // the last round needs no cost
+      u = Heading::of(next);
+      c0 = templateCost(pix, shape, cx, cy, u);
     }
   }
-  return theta;
+  return u.theta;
 }
 
 // Binary images of the ROI are kept as bit rows: pixel x of row y is bit x % 64 of word x / 64 of the
