@@ -9,11 +9,13 @@
 
 namespace morepucks::gui {
 
-ArenaView::ArenaView(const vision::VisionConfig& config, double sensing_range_m, QWidget* parent)
+ArenaView::ArenaView(const vision::VisionConfig& config, double sensing_range_m, double communication_range_m,
+                     QWidget* parent)
     : QWidget(parent),
       calibration_(config),
       image_size_(config.camera.width_px, config.camera.height_px),
-      range_m_(sensing_range_m) {
+      range_m_(sensing_range_m),
+      comm_range_m_(communication_range_m) {
   setMouseTracking(true);
   setMinimumSize(320, 240);
 }
@@ -105,6 +107,19 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     if (o != nullptr && o->visible) {
       p.setPen(QPen(QColor(255, 140, 0, 120), 1.0, Qt::DotLine));
       p.drawLine(toWidget(o->pose.position()), t);
+    }
+  }
+  // communication graph, when it is not the sensing graph
+  if (comm_range_m_ != range_m_) {
+    p.setPen(QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
+    for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {
+      for (std::size_t j = i + 1; j < snapshot_.robots.size(); ++j) {
+        const auto& a = snapshot_.robots[i];
+        const auto& b = snapshot_.robots[j];
+        if (a.visible && b.visible && distance(a.pose.position(), b.pose.position()) <= comm_range_m_) {
+          p.drawLine(toWidget(a.pose.position()), toWidget(b.pose.position()));
+        }
+      }
     }
   }
   // robots

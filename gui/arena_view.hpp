@@ -19,7 +19,10 @@ class ArenaView : public QWidget {
   Q_OBJECT
 
  public:
-  ArenaView(const vision::VisionConfig& config, double sensing_range_m, QWidget* parent = nullptr);
+  /// The sensing graph is drawn within `sensing_range_m`; the communication graph too (dotted)
+  /// when `communication_range_m` differs.
+  ArenaView(const vision::VisionConfig& config, double sensing_range_m, double communication_range_m,
+            QWidget* parent = nullptr);
   void setFrame(const QImage& image);
   void setSnapshot(const WorldSnapshot& snapshot);
   /// Robots the safety gate holds, with the reason (drawn in red beside them); id 0: every robot.
@@ -55,6 +58,7 @@ class ArenaView : public QWidget {
   vision::Calibration calibration_;
   QSize image_size_;
   double range_m_;
+  double comm_range_m_;
   QImage image_;
   WorldSnapshot snapshot_;
   std::map<int, std::deque<QPointF>> trails_;  // image pixels

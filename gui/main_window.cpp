@@ -107,7 +107,8 @@ MainWindow::~MainWindow() {
 
 void MainWindow::buildUi() {
   setWindowTitle(QString("MORE-pucks: %1").arg(QString::fromStdString(experiment_.name)));
-  view_ = new ArenaView(experiment_.vision, experiment_.channel.sensing_range_m);
+  view_ =
+      new ArenaView(experiment_.vision, experiment_.channel.sensing_range_m, experiment_.channel.communication_range_m);
   setCentralWidget(view_);
 
   auto* file = menuBar()->addMenu("&File");
