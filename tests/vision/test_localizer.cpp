@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
 #include "morepucks/vision/localizer.hpp"
 #include "morepucks/vision/mock_camera.hpp"
 #include "morepucks/vision/tracker.hpp"
@@ -118,6 +119,54 @@ TEST(Localizer, SurvivesLightingChanges) {
     EXPECT_LT(e.pos_rmse_m, 0.0015) << "gain " << gain;
     EXPECT_LT(radToDeg(e.head_rmse_rad), 3.0) << "gain " << gain;
   }
+}
+
+// The ROI's bit rows span 1, 2 or 4 words depending on its width; the result must not depend on it.
+// Without bounds the default square is 67 px wide at 1280x960 (2 words) and 143 px at 2880x2160
+// (4 words); the tracker's bounds (the box of the filter's samples) shrink it to 1 and 2 words.
+TEST(Localizer, SameResultWhateverTheRoiWidth) {
+  for (const int width : {1280, 2880}) {
+    const auto cfg = test::makeConfig(width, width * 3 / 4, 4);
+    const MockCamera cam(cfg);
+    std::vector<MarkerPose> poses;
+    for (int i = 0; i < 4; ++i) poses.push_back({RobotId{i + 1}, {0.4 + 0.4 * i, 0.5 + 0.2 * i, -2.0 + 1.3 * i}});
+    RenderEffects fx = camerish();
+    const cv::Mat frame = cam.render(poses, fx);
+    const ColorClassifier classifier(cfg.robots, cfg.tracking);
+    const Localizer loc(cfg, classifier, cam.calibration().pixelsPerMetre());
+    ColorScan scan(cfg.robots.size());
+    scan.scanAll(classifier, frame, cv::Rect(0, 0, frame.cols, frame.rows));
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      SCOPED_TRACE(testing::Message() << width << " px, robot " << i + 1);
+      const Vec2 c = cam.calibration().toImage(poses[i].pose.position(), 0.0);
+      const MarkerMeasurement square = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::kModelFit);
+      cv::Rect box;
+      for (const auto& q : scan.samples(i)) {
+        if (std::abs(q.x - c.x) <= loc.roiHalfPx() && std::abs(q.y - c.y) <= loc.roiHalfPx())
+          box |= cv::Rect(q, q + cv::Point(1, 1));
+      }
+      const MarkerMeasurement bounded = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::kModelFit,
+                                                    cv::Rect(box.x - 3, box.y - 3, box.width + 6, box.height + 6));
+      ASSERT_TRUE(square.ok) << square.reject_reason;
+      ASSERT_TRUE(bounded.ok) << bounded.reject_reason;
+      EXPECT_GT(square.roi.width, width == 1280 ? 64 : 128);
+      EXPECT_GT(square.roi.width, bounded.roi.width);
+      EXPECT_NEAR(square.barycentre_px.x, c.x, 0.5);
+      EXPECT_NEAR(square.barycentre_px.y, c.y, 0.5);
+      EXPECT_NEAR(square.barycentre_px.x, bounded.barycentre_px.x, 1e-3);
+      EXPECT_NEAR(square.barycentre_px.y, bounded.barycentre_px.y, 1e-3);
+      EXPECT_NEAR(square.heading_px.x, bounded.heading_px.x, 1e-4);
+      EXPECT_NEAR(square.heading_px.y, bounded.heading_px.y, 1e-4);
+      EXPECT_EQ(square.color_pixels, bounded.color_pixels);
+    }
+  }
+}
+
+TEST(Localizer, RejectsAMarkerTooLargeForItsBitRows) {
+  const auto cfg = test::makeConfig(640, 480, 1);
+  const ColorClassifier classifier(cfg.robots, cfg.tracking);
+  EXPECT_NO_THROW(Localizer(cfg, classifier, 4000.0));                // a 240 px marker
+  EXPECT_THROW(Localizer(cfg, classifier, 6000.0), InvalidArgument);  // 360 px: ROI over 512 px
 }
 
 TEST(Localizer, RejectsAMarkerWithoutTriangle) {

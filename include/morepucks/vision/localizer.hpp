@@ -32,7 +32,8 @@ struct MarkerMeasurement {
 /// Localizer per thread.
 class Localizer {
  public:
-  /// `pixels_per_m` is the image scale at the marker height.
+  /// `pixels_per_m` is the image scale at the marker height. @throws InvalidArgument when the marker
+  /// is so large in the image (over ~290 px) that its ROI exceeds the 512 px the bit rows hold.
   Localizer(const VisionConfig& config, const ColorClassifier& classifier, double pixels_per_m);
 
   /// Localises robot `index`'s triangle in the ROI around `center_px` of a BGR frame. A non-empty
