@@ -750,15 +750,23 @@ void MainWindow::onStatusTick() {
   const auto m = runtime_->metrics();
   const double t = runtime_->elapsedSeconds();
   const auto& lat = m["latency"]["capture_to_written"];
-  status_->setText(
-      QString("%1 | t %2 s | frames %3 (dropped %4, view dropped %5) | capture→command p99 %6 ms | safety stops %7")
-          .arg(app::toString(runtime_->state()))
-          .arg(t, 0, 'f', 1)
-          .arg(m.value("frames_captured", 0))
-          .arg(m.value("dropped_frames", 0))
-          .arg(frames_dropped_.load())
-          .arg(lat.value("p99_ms", 0.0), 0, 'f', 2)
-          .arg(m.value("safety_stops", 0)));
+  // Camera rate over the last status period, from the frames captured.
+  const auto frames = m.value("frames_captured", std::uint64_t{0});
+  if (t > fps_t_s_ + 1e-3) {
+    fps_ = frames >= fps_frames_ ? static_cast<double>(frames - fps_frames_) / (t - fps_t_s_) : 0.0;
+  }
+  fps_frames_ = frames;
+  fps_t_s_ = t;
+  status_->setText(QString("%1 | t %2 s | %3 fps | frames %4 (dropped %5, view dropped %6) | capture→command p99 %7 "
+                           "ms | safety stops %8")
+                       .arg(app::toString(runtime_->state()))
+                       .arg(t, 0, 'f', 1)
+                       .arg(fps_, 0, 'f', 1)
+                       .arg(frames)
+                       .arg(m.value("dropped_frames", 0))
+                       .arg(frames_dropped_.load())
+                       .arg(lat.value("p99_ms", 0.0), 0, 'f', 2)
+                       .arg(m.value("safety_stops", 0)));
   std::map<int, std::string> gates;
   {
     std::lock_guard<std::mutex> lock(gates_mutex_);

@@ -38,6 +38,9 @@ class MainWindow : public QMainWindow {
   PlotPanel* plots() { return plots_; }
   std::uint64_t snapshotsShown() const { return snapshots_; }
   std::uint64_t framesDropped() const { return frames_dropped_.load(); }
+  /// The status bar's text (state, time, fps, frames and drops, latency, safety stops).
+  QString statusText() const { return status_->text(); }
+  double cameraFps() const { return fps_; }
 
  public slots:
   void startExperiment();
@@ -99,7 +102,10 @@ class MainWindow : public QMainWindow {
   PlotPanel* plots_ = nullptr;
   QLabel* folder_ = nullptr;
   QCheckBox* record_ = nullptr;
-  bool out_dir_made_here_ = false;  // removed again when another folder is chosen before Start
+  bool out_dir_made_here_ = false;
+  double fps_ = 0.0;  // camera rate shown in the status bar
+  double fps_t_s_ = 0.0;
+  std::uint64_t fps_frames_ = 0;  // removed again when another folder is chosen before Start
   QTimer status_timer_;
   QTimer plot_timer_;
   QTimer preview_timer_;
