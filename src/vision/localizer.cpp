@@ -435,8 +435,10 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
     const cv::v_uint16x8 keep6 = cv::v_setall_u16(0xfc);
     const cv::v_uint8x16 vwant = cv::v_setall_u8(want);
     cv::v_uint16x8 sb = cv::v_setzero_u16(), sg = cv::v_setzero_u16(), sr = cv::v_setzero_u16();
-    for (int done = 0; done < w;) {
-      const int x0 = std::min(done, w - 16);
+    // A short remainder is cheaper pixel by pixel than as an overlapping block.
+    const int simd_end = w % 16 != 0 && w % 16 <= 8 ? w / 16 * 16 : w;
+    for (int done = 0; done < simd_end;) {
+      const int x0 = std::min(done, simd_end - 16);
       cv::v_uint8x16 b, g, r;
       cv::v_load_deinterleave(src + 3 * x0, b, g, r);
       cv::v_uint16x8 b0, b1, g0, g1, r0, r1;
@@ -473,7 +475,7 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
     sum[1] += cv::v_reduce_sum(sg);
     sum[2] += cv::v_reduce_sum(sr);
     for (int k = 0; k < (w + 63) / 64; ++k) count += popcount(bits[k]);
-    x = w;
+    x = simd_end;
   }
 #endif
   for (; x < w; ++x) {
