@@ -83,6 +83,11 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     p.setPen(QPen(QColor(255, 220, 0, 140), 1.5));
     p.drawPath(path);
   }
+  // localisation ROIs
+  p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
+  for (const auto& [id, roi] : rois_) {
+    p.drawRect(QRectF(r.left() + roi.left() * sx, r.top() + roi.top() * sx, roi.width() * sx, roi.height() * sx));
+  }
   // sensing graph
   p.setPen(QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));
   for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {

@@ -32,6 +32,9 @@ class ArenaView : public QWidget {
   /// place in the formation, its goal, its point on the curve. Drawn as crosses linked to the robot.
   void setTargets(const std::map<int, Vec2>& targets_m) { targets_ = targets_m; }
   const std::map<int, Vec2>& targets() const { return targets_; }
+  /// The regions the localizer analysed in the latest frame, in image pixels, by robot id.
+  void setRois(const std::map<int, QRectF>& rois_px) { rois_ = rois_px; }
+  const std::map<int, QRectF>& rois() const { return rois_; }
   /// New calibration (arena corners clicked, colours sampled): overlays follow it; trails restart.
   void setVisionConfig(const vision::VisionConfig& config);
   std::uint64_t framesShown() const { return frames_; }
@@ -64,6 +67,7 @@ class ArenaView : public QWidget {
   std::map<int, std::deque<QPointF>> trails_;  // image pixels
   std::map<int, std::string> stopped_;
   std::map<int, Vec2> targets_;
+  std::map<int, QRectF> rois_;
   double zoom_ = 1.0;
   std::uint64_t frames_ = 0;
 };

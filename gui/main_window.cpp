@@ -739,6 +739,15 @@ void MainWindow::onSnapshot(const WorldSnapshot& s) {
     if (g != "none") stopped[id] = g;
   }
   view_->setStopped(stopped);
+  std::map<int, QRectF> rois;
+  if (const auto track = runtime_->latestTrack()) {
+    for (const auto& r : track->robots) {
+      if (!r.roi_px.empty()) {
+        rois[r.id.value] = QRectF(r.roi_px.x, r.roi_px.y, r.roi_px.width, r.roi_px.height);
+      }
+    }
+  }
+  view_->setRois(rois);
   view_->setSnapshot(s);
   if (panel_->robot().value >= 0) {
     panel_->updatePose(s.find(panel_->robot()),

@@ -646,6 +646,11 @@ std::optional<WorldSnapshot> Runtime::latestSnapshot() const {
   return impl_->latest;
 }
 
+std::optional<vision::TrackResult> Runtime::latestTrack() const {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  return impl_->latest_track;
+}
+
 void Runtime::onSnapshot(SnapshotCallback cb) {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
   impl_->snapshot_callbacks.push_back(std::move(cb));

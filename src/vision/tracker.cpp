@@ -75,6 +75,11 @@ bool Tracker::tryBlob(const cv::Mat& bgr, std::size_t i, cv::Point2d center, Tim
   const cv::Rect bounds =
       box.empty() ? cv::Rect()
                   : cv::Rect(box.x - kMargin, box.y - kMargin, box.width + 2 * kMargin, box.height + 2 * kMargin);
+  out.roi_px = bounds.empty() ? cv::Rect(static_cast<int>(std::floor(center.x - half)),
+                                         static_cast<int>(std::floor(center.y - half)), static_cast<int>(2 * half) + 1,
+                                         static_cast<int>(2 * half) + 1)
+                              : bounds;
+  out.roi_px &= cv::Rect(0, 0, bgr.cols, bgr.rows);
   const MarkerMeasurement m = localizer_.measure(bgr, i, center, config_.tracking.localizer, bounds);
   if (!m.ok) {
     ++counters_.rejected_markers;

@@ -271,6 +271,7 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   EXPECT_GT(p->chart("error")->history("robot 3 formation_error_m").size(), 10) << "the formation error per robot";
   EXPECT_GE(p->chart("links")->seriesNames().size(), static_cast<int>(e.robots.size()));
   EXPECT_EQ(w.arenaView()->targets().size(), e.robots.size()) << "each robot's place in the formation is drawn";
+  EXPECT_GE(w.arenaView()->rois().size(), e.robots.size() - 1) << "the localisation ROIs are drawn";
   // The simulated camera renders at 30 fps (less on a machine loaded by a sanitizer build).
   EXPECT_GT(w.cameraFps(), 10.0) << w.statusText().toStdString();
   EXPECT_LT(w.cameraFps(), 36.0) << w.statusText().toStdString();

@@ -35,6 +35,13 @@ TEST(Tracker, FollowsMovingRobotsWithLocalSearch) {
       ASSERT_TRUE(r.robots[i].visible) << "frame " << k << " robot " << i << ": " << r.robots[i].reason;
       EXPECT_LT(distance(r.robots[i].pose.position(), poses[i].pose.position()), 0.002);
       EXPECT_LT(std::abs(angleDifference(r.robots[i].pose.theta_rad, poses[i].pose.theta_rad)), degToRad(4.0));
+      // The localisation ROI (drawn by the GUI) holds the marker and little more.
+      const cv::Rect roi = r.robots[i].roi_px;
+      const double side_px = cfg.marker.side_m * tracker.calibration().pixelsPerMetre();
+      EXPECT_TRUE(
+          roi.contains(cv::Point(static_cast<int>(r.robots[i].image_px.x), static_cast<int>(r.robots[i].image_px.y))));
+      EXPECT_GE(roi.width, side_px * 0.9);
+      EXPECT_LE(roi.width, side_px * 3.0);
     }
   }
   EXPECT_EQ(full_scans, 1) << "only the first frame should need the full-frame pass";

@@ -21,6 +21,7 @@
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/marker_preview.hpp"
+#include "morepucks/vision/tracker.hpp"
 #include "morepucks/vision/vision_config.hpp"
 
 namespace morepucks::app {
@@ -95,6 +96,8 @@ class Runtime {
   /// True once duration_s has passed (never for duration 0) or the frame source ended.
   bool finished() const;
   std::optional<WorldSnapshot> latestSnapshot() const;
+  /// The tracker's result for the latest processed frame (image positions, localisation ROIs).
+  std::optional<vision::TrackResult> latestTrack() const;
   void onSnapshot(SnapshotCallback cb);
   void onEvent(EventCallback cb);
   /// Register before start(). Keep the callback short: it runs on the capture thread.

@@ -26,6 +26,7 @@ struct TrackedRobot {
   bool visible = false;
   Pose2D pose;         ///< arena frame; NaN when not visible
   Vec2 image_px{};     ///< barycentre in the image (meaningful when visible)
+  cv::Rect roi_px;     ///< the region the localizer analysed this frame (empty when none was)
   std::string reason;  ///< why it is not visible ("" when visible)
 };
 
