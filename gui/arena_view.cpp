@@ -13,6 +13,7 @@ ArenaView::ArenaView(const vision::VisionConfig& config, double sensing_range_m,
                      QWidget* parent)
     : QWidget(parent),
       calibration_(config),
+      obstacles_(config.arena.obstacles),
       image_size_(config.camera.width_px, config.camera.height_px),
       range_m_(sensing_range_m),
       comm_range_m_(communication_range_m) {
@@ -22,6 +23,7 @@ ArenaView::ArenaView(const vision::VisionConfig& config, double sensing_range_m,
 
 void ArenaView::setVisionConfig(const vision::VisionConfig& config) {
   calibration_ = vision::Calibration(config);
+  obstacles_ = config.arena.obstacles;
   image_size_ = QSize(config.camera.width_px, config.camera.height_px);
   trails_.clear();
   update();
@@ -83,6 +85,24 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     p.setPen(QPen(QColor(255, 220, 0, 140), 1.5));
     p.drawPath(path);
   }
+  // obstacles of the arena (what the controllers see in ControlInput::arena)
+  p.setPen(QPen(QColor(200, 40, 40, 200), 1.5));
+  p.setBrush(QColor(220, 40, 40, 90));
+  for (const auto& o : obstacles_) {
+    QPolygonF poly;
+    if (const auto* c = std::get_if<CircleObstacle>(&o)) {
+      for (int k = 0; k < 48; ++k) {
+        const double a = 2.0 * M_PI * k / 48.0;
+        poly << toWidget(c->center_m + Vec2{std::cos(a), std::sin(a)} * c->radius_m);
+      }
+    } else {
+      for (const Vec2& v : std::get<PolygonObstacle>(o).polygon.vertices) {
+        poly << toWidget(v);
+      }
+    }
+    p.drawPolygon(poly);
+  }
+  p.setBrush(Qt::NoBrush);
   // localisation ROIs
   p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
   for (const auto& [id, roi] : rois_) {

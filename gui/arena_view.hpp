@@ -6,14 +6,17 @@
 #include <deque>
 #include <map>
 #include <set>
+#include <vector>
 
+#include "morepucks/model/arena.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/calibration.hpp"
 
 namespace morepucks::gui {
 
-/// The live arena: the camera image (or the simulated render) with overlays: poses and ids,
-/// trails, the sensing graph, stopped robots in red. Shows the mouse position in arena metres.
+/// The live arena: the camera image (or the simulated render) with overlays: obstacles, ROIs,
+/// poses and ids, trails, the sensing and communication graphs, desired positions, stopped robots
+/// in red. Shows the mouse position in arena metres.
 /// Zoom with the wheel. GUI thread only.
 class ArenaView : public QWidget {
   Q_OBJECT
@@ -59,6 +62,7 @@ class ArenaView : public QWidget {
   QRectF imageRect() const;
 
   vision::Calibration calibration_;
+  std::vector<Obstacle> obstacles_;  // of the arena, from the vision config
   QSize image_size_;
   double range_m_;
   double comm_range_m_;

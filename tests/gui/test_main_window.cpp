@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/model/arena.hpp"
 #include "morepucks/vision/calibration.hpp"
 
 #include "camera_dialog.hpp"
@@ -386,6 +387,28 @@ TEST_F(Gui, CameraSettingsAreKeptForStartAndSaved) {
   EXPECT_TRUE(dialog.reportText().contains("simulated camera")) << dialog.reportText().toStdString();
   EXPECT_TRUE(dialog.reportText().contains("640 × 480")) << dialog.reportText().toStdString();
   sim.stopExperiment();
+}
+
+TEST_F(Gui, LiveViewDrawsTheArenaObstacles) {
+  morepucks::test::TempDir dir;
+  auto e = threeRobots();
+  CircleObstacle post{{1.6, 1.1}, 0.08};
+  e.vision.arena.obstacles.emplace_back(post);
+  MainWindow w(e, dir.file("run"));
+  w.resize(1400, 1000);
+  w.show();
+  w.startExperiment();
+  spin(1.0);
+  ArenaView* view = w.arenaView();
+  const QImage shot = view->grab().toImage();
+  const vision::Calibration cal(e.vision);
+  const QPointF inside = view->imageToWidget(cal.toImage(post.center_m, 0.0));
+  const QPointF outside = view->imageToWidget(cal.toImage(Vec2{1.6, 0.3}, 0.0));
+  const QColor in = shot.pixelColor(inside.toPoint());
+  const QColor out = shot.pixelColor(outside.toPoint());
+  EXPECT_GT(in.red() - in.green(), 40) << "the obstacle is tinted red";
+  EXPECT_LT(std::abs(out.red() - out.green()), 25) << "the floor elsewhere is not";
+  w.stopExperiment();
 }
 
 }  // namespace
