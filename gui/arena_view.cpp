@@ -64,6 +64,19 @@ QPointF ArenaView::toWidget(Vec2 arena_m) const {
   return {r.left() + px.x * r.width() / image_size_.width(), r.top() + px.y * r.height() / image_size_.height()};
 }
 
+void ArenaView::drawDiskGraph(QPainter& p, double range_m, const QPen& pen) const {
+  p.setPen(pen);
+  for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {
+    for (std::size_t j = i + 1; j < snapshot_.robots.size(); ++j) {
+      const auto& a = snapshot_.robots[i];
+      const auto& b = snapshot_.robots[j];
+      if (a.visible && b.visible && distance(a.pose.position(), b.pose.position()) <= range_m) {
+        p.drawLine(toWidget(a.pose.position()), toWidget(b.pose.position()));
+      }
+    }
+  }
+}
+
 void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   QPainter p(this);
   p.fillRect(rect(), QColor(40, 40, 40));
@@ -108,17 +121,7 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   for (const auto& [id, roi] : rois_) {
     p.drawRect(QRectF(r.left() + roi.left() * sx, r.top() + roi.top() * sx, roi.width() * sx, roi.height() * sx));
   }
-  // sensing graph
-  p.setPen(QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));
-  for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {
-    for (std::size_t j = i + 1; j < snapshot_.robots.size(); ++j) {
-      const auto& a = snapshot_.robots[i];
-      const auto& b = snapshot_.robots[j];
-      if (a.visible && b.visible && distance(a.pose.position(), b.pose.position()) <= range_m_) {
-        p.drawLine(toWidget(a.pose.position()), toWidget(b.pose.position()));
-      }
-    }
-  }
+  drawDiskGraph(p, range_m_, QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));  // sensing graph
   // desired positions (formation slots, goals): an orange cross, a thin line from the robot
   for (const auto& [id, target] : targets_) {
     if (!std::isfinite(target.x) || !std::isfinite(target.y)) {
@@ -134,18 +137,8 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
       p.drawLine(toWidget(o->pose.position()), t);
     }
   }
-  // communication graph, when it is not the sensing graph
-  if (comm_range_m_ != range_m_) {
-    p.setPen(QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
-    for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {
-      for (std::size_t j = i + 1; j < snapshot_.robots.size(); ++j) {
-        const auto& a = snapshot_.robots[i];
-        const auto& b = snapshot_.robots[j];
-        if (a.visible && b.visible && distance(a.pose.position(), b.pose.position()) <= comm_range_m_) {
-          p.drawLine(toWidget(a.pose.position()), toWidget(b.pose.position()));
-        }
-      }
-    }
+  if (comm_range_m_ != range_m_) {  // the communication graph, when it is not the sensing graph
+    drawDiskGraph(p, comm_range_m_, QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
   }
   // robots
   for (const auto& o : snapshot_.robots) {

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <QImage>
+#include <QPainter>
+#include <QPen>
 #include <QWidget>
 #include <deque>
 #include <map>
@@ -59,6 +61,8 @@ class ArenaView : public QWidget {
 
  private:
   QPointF toWidget(Vec2 arena_m) const;
+  /// Edges between visible robots at most range_m apart.
+  void drawDiskGraph(QPainter& painter, double range_m, const QPen& pen) const;
   QRectF imageRect() const;
 
   vision::Calibration calibration_;

@@ -284,14 +284,19 @@ void MainWindow::rememberRecent(const QString& path) {
   settings.setValue("recent", list);
 }
 
-bool MainWindow::saveExperimentTo(const QString& path) {
+app::Experiment MainWindow::currentSetup() const {
   app::Experiment current = experiment_;
-  const auto ids = runtime_->robots();
+  const auto ids = runtime_->robots();  // robots removed while running are gone from the setup
   current.robots.erase(std::remove_if(current.robots.begin(), current.robots.end(),
                                       [&](const app::ExperimentRobot& r) {
                                         return std::find(ids.begin(), ids.end(), r.id) == ids.end();
                                       }),
                        current.robots.end());
+  return current;
+}
+
+bool MainWindow::saveExperimentTo(const QString& path) {
+  app::Experiment current = currentSetup();
   try {
     app::saveExperiment(current, path.toStdString());
   } catch (const std::exception& e) {
@@ -540,13 +545,7 @@ bool MainWindow::setOutputFolder(const QString& dir) {
   }
   const std::string previous = runtime_->outputDir();
   std::unique_ptr<app::Runtime> next;
-  app::Experiment current = experiment_;
-  const auto ids = runtime_->robots();
-  current.robots.erase(std::remove_if(current.robots.begin(), current.robots.end(),
-                                      [&](const app::ExperimentRobot& r) {
-                                        return std::find(ids.begin(), ids.end(), r.id) == ids.end();
-                                      }),
-                       current.robots.end());
+  app::Experiment current = currentSetup();
   try {
     next = std::make_unique<app::Runtime>(current, dir.toStdString());
   } catch (const std::exception& e) {

@@ -88,6 +88,8 @@ class MainWindow : public QMainWindow {
   void onPlotTick();
   void onPreviewTick();
   void attachRuntime();
+  /// The experiment with only the robots the runtime still has.
+  app::Experiment currentSetup() const;
   /// The tracker and the live view take the current vision config (after a calibration click).
   void applyVisionConfig(const QString& what);
   void samplingFor(RobotId id);
