@@ -274,12 +274,18 @@ void RobotPanel::updateLink(const nlohmann::json& link) {
     link_->setText("no link");
     return;
   }
-  link_->setText(QString("%1, RTT %2 ms (p99 %3), %4 motor writes, %5 timeouts")
+  QString text = QString("%1, RTT %2 ms (p99 %3), %4 motor writes, %5 timeouts; battery %6")
                      .arg(QString::fromStdString(link.value("state", "?")))
                      .arg(link.value("rtt_mean_ms", 0.0), 0, 'f', 1)
                      .arg(link.value("rtt_p99_ms", 0.0), 0, 'f', 1)
                      .arg(link.value("motor_writes", 0))
-                     .arg(link.value("timeouts", 0)));
+                     .arg(link.value("timeouts", 0))
+                     .arg(QString::fromStdString(link.value("battery", std::string("not read yet"))));
+  const std::string error = link.value("last_error", std::string());
+  if (!error.empty()) {
+    text += "\nlast error: " + QString::fromStdString(error);
+  }
+  link_->setText(text);
 }
 
 void RobotPanel::updatePose(const RobotObservation* o, const std::string& gate) {

@@ -47,6 +47,8 @@ class RobotPanel : public QWidget {
   /// The last preview picture (for tests and the user guide).
   const QImage& previewImage() const { return preview_image_; }
   int previewMatchedPixels() const { return preview_matched_; }
+  /// The communication widget's link line (state, RTT, writes, timeouts, battery, last error).
+  QString linkText() const { return link_->text(); }
   ParamForm* form() { return form_; }
   QComboBox* controllerBox() { return controller_; }
   QPushButton* applyButton() { return apply_; }

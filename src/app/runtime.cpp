@@ -13,6 +13,7 @@
 #include "morepucks/app/latency.hpp"
 #include "morepucks/app/recorder.hpp"
 #include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/codec.hpp"
 #include "morepucks/comm/port.hpp"
 #include "morepucks/comm/robot_link.hpp"
 #include "morepucks/log/atomic_file.hpp"
@@ -152,6 +153,36 @@ struct Runtime::Impl {
 
   std::thread watchdog;
   std::atomic<bool> stop_watchdog{false};
+  std::mutex battery_mutex;
+  std::map<RobotId, std::string> battery;  // the last battery reply of each robot ("3650 (87%)")
+
+  // Asks every ready link for its battery state (ASCII b, between two polls); replies on the io thread.
+  void queryBatteries() {
+    std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
+    {
+      std::lock_guard<std::mutex> lock(links_mutex);
+      copy = links;
+    }
+    for (const auto& [id, l] : copy) {
+      if (l->state() != comm::LinkState::ready) {
+        continue;
+      }
+      const RobotId robot = id;
+      l->queryAscii(comm::ascii::battery(), 'b', [this, robot](std::optional<std::string> reply) {
+        if (!reply) {
+          return;
+        }
+        std::string text = *reply;
+        if (text.rfind("b,", 0) == 0) {
+          text = text.substr(2);
+        } else if (text.rfind("z,", 0) == 0) {
+          text = "not reported by this firmware";
+        }
+        std::lock_guard<std::mutex> lock(battery_mutex);
+        battery[robot] = text;
+      });
+    }
+  }
 
   void event(Timestamp stamp, RobotId robot, const std::string& kind, const std::string& message) {
     recorder.event(stamp, robot, kind, message);
@@ -297,8 +328,13 @@ struct Runtime::Impl {
     // No control step for longer than the pose-age limit (camera stalled, processing died): stop all.
     bool tripped = false;
     const auto limit = fromSeconds(loop.experiment().safety.max_pose_age_s);
+    auto next_battery = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
     while (!stop_watchdog.load()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (std::chrono::steady_clock::now() >= next_battery) {
+        queryBatteries();
+        next_battery += std::chrono::seconds(10);
+      }
       const Timestamp last{last_tick_ns.load()};
       if (last == Timestamp{0}) {
         continue;
@@ -710,6 +746,11 @@ nlohmann::json Runtime::metrics() const {
                               {"heading_error", m.heading_error_deg.summary("deg")}};
   }
   nlohmann::json links = nlohmann::json::object();
+  std::map<RobotId, std::string> battery;
+  {
+    std::lock_guard<std::mutex> lock(m.battery_mutex);
+    battery = m.battery;
+  }
   std::lock_guard<std::mutex> lock(m.links_mutex);
   for (const auto& [id, l] : m.links) {
     const auto st = l->stats();
@@ -719,7 +760,11 @@ nlohmann::json Runtime::metrics() const {
                                        {"timeouts", st.timeouts},
                                        {"motor_writes", st.motor_writes},
                                        {"rtt_mean_ms", st.rtt_mean_ms},
-                                       {"rtt_p99_ms", st.rttPercentile(99)}};
+                                       {"rtt_p99_ms", st.rttPercentile(99)},
+                                       {"last_error", l->lastError()}};
+    if (auto b = battery.find(id); b != battery.end()) {
+      links[std::to_string(id.value)]["battery"] = b->second;
+    }
   }
   j["links"] = links;
   return j;

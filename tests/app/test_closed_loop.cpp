@@ -236,6 +236,11 @@ TEST(ClosedLoop, ControlReportsCarryCommandsConnectivityAndTrackingError) {
   for (const auto& [id, err] : last.position_error_m) {
     EXPECT_LT(err, 0.01) << "robot " << id.value;
   }
+  const auto links = rt.metrics().at("links");
+  ASSERT_EQ(links.size(), e.robots.size());
+  for (const auto& [id, link] : links.items()) {
+    EXPECT_EQ(link.value("battery", std::string()), "3650 (87%)") << "robot " << id << ": the emulator's battery reply";
+  }
   const auto camera = rt.cameraReport();
   ASSERT_TRUE(camera);
   EXPECT_EQ(camera->width_px, e.vision.camera.width_px);

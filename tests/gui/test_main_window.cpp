@@ -309,6 +309,7 @@ TEST_F(Gui, OdometryWidgetShowsTheMatchMaskAndTriangle) {
   spin(1.5);
   EXPECT_GT(w.robotPanel()->previewMatchedPixels(), 40) << "pixels of robot 2's colour around its marker";
   EXPECT_FALSE(w.robotPanel()->previewImage().isNull());
+  EXPECT_TRUE(w.robotPanel()->linkText().contains("battery 3650 (87%)")) << w.robotPanel()->linkText().toStdString();
   // Removing the odometry widget stops the preview; adding it back restarts it.
   ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"communication", "control"}));
   EXPECT_FALSE(w.robotPanel()->odometryShown());
