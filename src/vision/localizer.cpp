@@ -91,35 +91,29 @@ double refineHeading(const PixelArrays& pix, double cx, double cy, double theta,
     u = flipped;
     c0 = cf;
   }
-  // Two rounds of parabolic interpolation on a bracket (3 deg, then 0.75 deg), walking the bracket
-  // (at most a few steps) when the minimum lies outside it.
-  for (const double step_deg : {3.0, 0.75}) {
-    const double d = step_deg * pi / 180.0, cd = std::cos(d), sd = std::sin(d);
-    double cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
-    double cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
-    for (int walk = 0; walk < 4 && (cm < c0 || cp < c0); ++walk) {
-      if (cm < cp) {
-        u = u.turned(-d, cd, -sd);
-        cp = c0;
-        c0 = cm;
-        cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
-      } else {
-        u = u.turned(d, cd, sd);
-        cm = c0;
-        c0 = cp;
-        cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
-      }
-    }
-    const double denom = cm - 2.0 * c0 + cp;
-    if (denom > 1e-12) {
-      const double offset = 0.5 * d * (cm - cp) / denom;
-      const double next = u.theta + std::clamp(offset, -d, d);
-      if (step_deg < 1.0) return next;  // the last round needs no cost
-      u = Heading::of(next);
-      c0 = templateCost(pix, shape, cx, cy, u);
+  // One parabolic interpolation on a 3 deg bracket, walking the bracket (at most a few steps) when
+  // the minimum lies outside it. (A second round on a 0.75 deg bracket cost three more evaluations and
+  // made the replay heading RMSE worse, not better: so close to the minimum the cost is dominated by
+  // the pixel quantisation of the weights, and the narrow parabola fits that noise.)
+  const double d = 3.0 * pi / 180.0, cd = std::cos(d), sd = std::sin(d);
+  double cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
+  double cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
+  for (int walk = 0; walk < 4 && (cm < c0 || cp < c0); ++walk) {
+    if (cm < cp) {
+      u = u.turned(-d, cd, -sd);
+      cp = c0;
+      c0 = cm;
+      cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
+    } else {
+      u = u.turned(d, cd, sd);
+      cm = c0;
+      c0 = cp;
+      cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
     }
   }
-  return u.theta;
+  const double denom = cm - 2.0 * c0 + cp;
+  if (!(denom > 1e-12)) return u.theta;
+  return u.theta + std::clamp(0.5 * d * (cm - cp) / denom, -d, d);
 }
 
 // Binary images of the ROI are kept as bit rows: pixel x of row y is bit x % 64 of word x / 64 of the
@@ -417,6 +411,25 @@ void forEachPixel(const Word* plane, int nw, int y0, int y1, F&& f) {
   }
 }
 
+/// Bit j of the result: byte j of `v` equals byte j of `want` (exact: no carry crosses bytes).
+inline Word byteMatches(Word v, Word want) {
+  const Word x = v ^ want;  // zero bytes where equal
+  const Word low7 = 0x7f7f7f7f7f7f7f7full;
+  const Word zero_high = ~(((x & low7) + low7) | x | low7);  // 0x80 in the zero bytes
+  return ((zero_high >> 7) * 0x0102040810204080ull) >> 56;   // gathers bit 8j to bit j
+}
+
+/// For each 8-bit lane mask, its 8 lanes as bytes 0x00 / 0xff.
+struct ByteMasks {
+  std::uint8_t bytes[256][8];
+  constexpr ByteMasks() : bytes{} {
+    for (int m = 0; m < 256; ++m) {
+      for (int j = 0; j < 8; ++j) bytes[m][j] = (m >> j) & 1 ? 0xff : 0;
+    }
+  }
+};
+constexpr ByteMasks kByteMasks{};
+
 /// Colour mask of one ROI row: sets bit x of `bits` (zeroed by the caller) for every pixel whose
 /// table label is `want`, and adds their count and B, G, R sums.
 void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
@@ -428,12 +441,8 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
     // comparison, the bit mask and the masked sums in vector registers. The last block may overlap the
     // previous one; its already counted lanes are masked out.
     alignas(16) std::uint32_t idx[16];
-    alignas(16) std::uint8_t lab[16];
-    static const std::uint8_t kLanesFrom[32] = {0,    0,    0,    0,    0,    0,    0,    0,    0,    0,    0,
-                                                0,    0,    0,    0,    0,    0xff, 0xff, 0xff, 0xff, 0xff, 0xff,
-                                                0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff};
+    const Word want_bytes = Word{want} * 0x0101010101010101ull;
     const cv::v_uint16x8 keep6 = cv::v_setall_u16(0xfc);
-    const cv::v_uint8x16 vwant = cv::v_setall_u8(want);
     cv::v_uint16x8 sb = cv::v_setzero_u16(), sg = cv::v_setzero_u16(), sr = cv::v_setzero_u16();
     // A short remainder is cheaper pixel by pixel than as an overlapping block.
     const int simd_end = w % 16 != 0 && w % 16 <= 8 ? w / 16 * 16 : w;
@@ -455,10 +464,18 @@ void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::u
       cv::v_expand(high0, hh[0], hh[1]);
       cv::v_expand(high1, hh[2], hh[3]);
       for (int q = 0; q < 4; ++q) cv::v_store_aligned(idx + 4 * q, cv::v_shl<12>(hh[q]) | l[q]);
-#pragma GCC unroll 16
-      for (int j = 0; j < 16; ++j) lab[j] = lut[idx[j]];
-      const cv::v_uint8x16 hit = (cv::v_load_aligned(lab) == vwant) & cv::v_load(kLanesFrom + 16 - (done - x0));
-      const auto m = static_cast<Word>(cv::v_signmask(hit));
+      // The labels are packed into two words and compared there (SWAR): assembling them into a
+      // vector through memory would stall on store forwarding. The lane mask of the hits is then
+      // expanded back to bytes from a table.
+      Word lab_lo = 0, lab_hi = 0;
+#pragma GCC unroll 8
+      for (int j = 0; j < 8; ++j) {
+        lab_lo |= Word{lut[idx[j]]} << (8 * j);
+        lab_hi |= Word{lut[idx[8 + j]]} << (8 * j);
+      }
+      const Word m = (byteMatches(lab_lo, want_bytes) | byteMatches(lab_hi, want_bytes) << 8) &
+                     (Word{0xffff} << (done - x0) & 0xffff);
+      const cv::v_uint8x16 hit = cv::v_load_halves(kByteMasks.bytes[m & 0xff], kByteMasks.bytes[m >> 8]);
       bits[x0 / 64] |= m << (x0 % 64);
       if (x0 % 64 > 48) bits[x0 / 64 + 1] |= m >> (64 - x0 % 64);
       cv::v_uint16x8 e0, e1;
