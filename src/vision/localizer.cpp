@@ -399,18 +399,6 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   return t;
 }
 
-/// Calls f(x, y) for every set pixel of rows [y0, y1] of a bit plane of `nw` words per row, in
-/// raster order.
-template <class F>
-void forEachPixel(const Word* plane, int nw, int y0, int y1, F&& f) {
-  for (int y = y0; y <= y1; ++y) {
-    const Word* r = plane + static_cast<std::size_t>(y) * nw;
-    for (int k = 0; k < nw; ++k) {
-      for (Word b = r[k]; b != 0; b &= b - 1) f(64 * k + __builtin_ctzll(b), y);
-    }
-  }
-}
-
 /// Bit j of the result: byte j of `v` equals byte j of `want` (exact: no carry crosses bytes).
 inline Word byteMatches(Word v, Word want) {
   const Word x = v ^ want;  // zero bytes where equal
@@ -614,9 +602,6 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       bits_.data() + 3 * plane,
       {bits_.data() + 4 * plane, bits_.data() + 5 * plane, bits_.data() + 6 * plane, bits_.data() + 7 * plane}};
   const auto pixel = [&](int x, int y) { return bgr.ptr<std::uint8_t>(roi.y + y) + 3 * (roi.x + x); };
-  const auto bit = [&](const Word* p, int x, int y) {
-    return (p[static_cast<std::size_t>(y) * nw + x / 64] >> (x % 64)) & 1;
-  };
 
   // 1. Robot colour mask at full resolution, with the colour sum of its pixels. The frame rows of the
   //    ROI are requested first, all at once: half of them (the odd rows) were not read by the
@@ -673,25 +658,42 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   std::size_t na = 0;
   std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
   int support_colour = 0, core = 0;
-  forEachPixel(pl.support, nw, tri.support_lo, tri.support_hi, [&](int x, int y) {
-    const std::uint8_t* px = pixel(x, y);
-    ax[na] = static_cast<float>(x);
-    ay[na] = static_cast<float>(y);
-    aw[na] = 0.114f * px[0] + 0.587f * px[1] + 0.299f * px[2];  // luma for now
-    ++na;
-    const int colour = -static_cast<int>(bit(pl.mask, x, y));  // all ones for a marker-colour pixel
-    ssum[0] += px[0] & colour;  // branch-free: colour and triangle pixels alternate unpredictably
-    ssum[1] += px[1] & colour;
-    ssum[2] += px[2] & colour;
-    support_colour -= colour;
-  });
-  forEachPixel(pl.core, nw, tri.core_lo, tri.core_hi, [&](int x, int y) {
-    const std::uint8_t* px = pixel(x, y);
-    tsum[0] += px[0];
-    tsum[1] += px[1];
-    tsum[2] += px[2];
-    ++core;
-  });
+  // Row pointers and mask words are taken once per row, not per pixel.
+  for (int y = tri.support_lo; y <= tri.support_hi; ++y) {
+    const std::uint8_t* const src = pixel(0, y);
+    const Word* const srow = pl.support + static_cast<std::size_t>(y) * nw;
+    const Word* const mrow = pl.mask + static_cast<std::size_t>(y) * nw;
+    const auto fy = static_cast<float>(y);
+    for (int k = 0; k < nw; ++k) {
+      const Word mk = mrow[k];
+      for (Word b = srow[k]; b != 0; b &= b - 1) {
+        const int bx = __builtin_ctzll(b), x = 64 * k + bx;
+        const std::uint8_t* px = src + 3 * x;
+        ax[na] = static_cast<float>(x);
+        ay[na] = fy;
+        aw[na] = 0.114f * px[0] + 0.587f * px[1] + 0.299f * px[2];  // luma for now
+        ++na;
+        const int colour = -static_cast<int>((mk >> bx) & 1);  // all ones for a marker-colour pixel
+        ssum[0] += px[0] & colour;  // branch-free: colour and triangle pixels alternate unpredictably
+        ssum[1] += px[1] & colour;
+        ssum[2] += px[2] & colour;
+        support_colour -= colour;
+      }
+    }
+  }
+  for (int y = tri.core_lo; y <= tri.core_hi; ++y) {
+    const std::uint8_t* const src = pixel(0, y);
+    const Word* const crow = pl.core + static_cast<std::size_t>(y) * nw;
+    for (int k = 0; k < nw; ++k) {
+      for (Word b = crow[k]; b != 0; b &= b - 1) {
+        const std::uint8_t* px = src + 3 * (64 * k + __builtin_ctzll(b));
+        tsum[0] += px[0];
+        tsum[1] += px[1];
+        tsum[2] += px[2];
+        ++core;
+      }
+    }
+  }
   const int nm = count - support_colour, nt = core;
   if (nm == 0 || nt == 0) {
     out.reject_reason = "marker too small to separate colour and triangle";
