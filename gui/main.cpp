@@ -34,7 +34,8 @@ int main(int argc, char** argv) {
                             "Run the experiment for S seconds while measuring GUI event-loop stalls, print them "
                             "as JSON and quit",
                             "S");
-  parser.addOptions({demo, experiment, out, screenshot, after, every, stalls});
+  QCommandLineOption size("window-size", "Window size in pixels, e.g. 1600x1200 (screenshots for the docs)", "WxH");
+  parser.addOptions({demo, experiment, out, screenshot, after, every, stalls, size});
   parser.process(app);
 
   std::string path = parser.value(experiment).toStdString();
@@ -50,6 +51,15 @@ int main(int argc, char** argv) {
       e.duration_s = 0;
     }
     morepucks::gui::MainWindow window(e, parser.value(out).toStdString());
+    if (parser.isSet(size)) {
+      const QStringList wh = parser.value(size).split('x');
+      if (wh.size() != 2 || wh[0].toInt() < 320 || wh[1].toInt() < 240) {
+        std::cerr << "morepucks: --window-size expects WxH (at least 320x240), got " << parser.value(size).toStdString()
+                  << "\n";
+        return 2;
+      }
+      window.resize(wh[0].toInt(), wh[1].toInt());
+    }
     window.show();
     if (parser.isSet(demo) || parser.isSet(screenshot) || parser.isSet(stalls)) {
       QTimer::singleShot(0, &window, &morepucks::gui::MainWindow::startExperiment);

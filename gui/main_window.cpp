@@ -11,6 +11,7 @@
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSettings>
 #include <QShortcut>
 #include <QStatusBar>
@@ -206,7 +207,10 @@ void MainWindow::buildUi() {
   auto* panel_dock = new QDockWidget("Robot", this);
   panel_dock->setObjectName("robot-dock");
   panel_ = new RobotPanel;
-  panel_dock->setWidget(panel_);
+  auto* panel_scroll = new QScrollArea;  // on a small screen the widgets scroll instead of overlapping
+  panel_scroll->setWidgetResizable(true);
+  panel_scroll->setWidget(panel_);
+  panel_dock->setWidget(panel_scroll);
   addDockWidget(Qt::RightDockWidgetArea, panel_dock);
   connect(tree_, &QTreeWidget::currentItemChanged, this, [this](QTreeWidgetItem* item, QTreeWidgetItem*) {
     if (item != nullptr) {
@@ -258,6 +262,9 @@ void MainWindow::buildUi() {
   });
   refreshTree();
   resize(1400, 900);
+  // First layout (before any saved one): the live view gets the space, the docks what they need.
+  resizeDocks({plot_dock}, {280}, Qt::Vertical);
+  resizeDocks({robots_dock, panel_dock}, {260, 520}, Qt::Horizontal);
   QSettings settings;
   restoreGeometry(settings.value("window/geometry").toByteArray());
   restoreState(settings.value("window/state").toByteArray());

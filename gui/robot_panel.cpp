@@ -92,7 +92,7 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   ol->addRow("Colour", colour_);
   ol->addRow("", sample);
   preview_ = new QLabel;
-  preview_->setFixedSize(200, 200);
+  preview_->setFixedSize(160, 160);
   preview_->setAlignment(Qt::AlignCenter);
   preview_->setStyleSheet("background: #202020");
   preview_->setToolTip(
@@ -225,7 +225,7 @@ void RobotPanel::updatePreview(const std::optional<vision::MarkerPreview>& p) {
       }
     }
   }
-  const int scale = std::max(1, 192 / std::max(img.width(), img.height()));
+  const int scale = std::max(1, 156 / std::max(img.width(), img.height()));
   QImage big = img.scaled(img.width() * scale, img.height() * scale, Qt::KeepAspectRatio, Qt::FastTransformation);
   if (p->triangle_px) {
     QPainter painter(&big);
