@@ -14,4 +14,7 @@ endforeach()
 if(TARGET bench_vision)
   find_package(OpenCV 4 REQUIRED COMPONENTS aruco)
   target_link_libraries(bench_vision PRIVATE morepucks::vision opencv_aruco opencv_imgproc)
+  # The vision tests' config builder (no GoogleTest in it).
+  target_sources(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision/vision_config_builder.cpp)
+  target_include_directories(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision)
 endif()

@@ -23,36 +23,16 @@
 #include "morepucks/vision/mock_camera.hpp"
 #include "morepucks/vision/tracker.hpp"
 
+#include "vision_config_builder.hpp"
+
 namespace {
 
 using namespace morepucks;
 using namespace morepucks::vision;
 
-struct Palette {
-  const char* name;
-  double r, g, b;
-  const char* triangle;
-};
-const Palette kPalette[12] = {
-    {"red", 200, 38, 36, "white"},     {"green", 40, 160, 56, "white"},    {"blue", 40, 68, 194, "white"},
-    {"yellow", 230, 205, 37, "black"}, {"magenta", 204, 48, 176, "white"}, {"cyan", 47, 186, 198, "black"},
-    {"orange", 228, 126, 27, "black"}, {"purple", 104, 38, 134, "white"},  {"lime", 158, 223, 57, "black"},
-    {"brown", 117, 71, 38, "white"},   {"pink", 227, 134, 165, "black"},   {"navy", 20, 30, 98, "white"}};
-
+// The vision tests' palette of 12 colours, with a slightly wider colour spread (std 5).
 VisionConfig makeConfig(int width, int robots) {
-  const int height = width * 3 / 4;
-  const double sx = width / 640.0, sy = height / 480.0;
-  std::string text = fmt::format(
-      R"({{"arena": {{"width_m": 2.0, "height_m": 1.5, "image_corners_px": [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]}},
-  "camera": {{"width_px": {}, "height_px": {}, "fps": 30}}, "robots": [)",
-      26 * sx, 458 * sy, 616 * sx, 462 * sy, 620 * sx, 20 * sy, 22 * sx, 16 * sy, width, height);
-  for (int i = 0; i < robots; ++i) {
-    const auto& p = kPalette[i];
-    text += fmt::format(R"({}{{"id": {}, "triangle": "{}", "color": {{"mean": [{}, {}, {}], "std": [5, 5, 5]}}}})",
-                        i ? "," : "", i + 1, p.triangle, p.r, p.g, p.b);
-  }
-  text += "]}";
-  return visionConfigFromJson(JsonDocument::parse(text, "<bench>").root());
+  return test::makeConfig(width, width * 3 / 4, robots, 0.0, 5.0);
 }
 
 std::vector<MarkerPose> poses(int robots) {

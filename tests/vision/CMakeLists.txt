@@ -12,5 +12,6 @@ morepucks_add_test(test_vision
     test_track_cli.cpp
     test_marker_preview.cpp
     vision_test_util.cpp
+    vision_config_builder.cpp
   LIBS morepucks::vision opencv_imgproc opencv_imgcodecs opencv_videoio
   LABELS vision)

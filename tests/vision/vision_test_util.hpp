@@ -9,13 +9,9 @@
 
 #include "morepucks/vision/vision_config.hpp"
 
-namespace morepucks::vision::test {
+#include "vision_config_builder.hpp"
 
-/// A config for a W x H px camera over the 2.0 x 1.5 m arena (slightly perspective corners) with the
-/// first `robots` of a fixed palette of 12 well-separated colours.
-VisionConfig makeConfig(int width_px, int height_px, int robots, double marker_height_m = 0.0);
-/// The same as JSON text (for loader and CLI tests).
-std::string makeConfigJson(int width_px, int height_px, int robots);
+namespace morepucks::vision::test {
 
 /// One row of a pose CSV (frame,t,robot,x_m,y_m,theta_rad,visible).
 struct PoseRow {
