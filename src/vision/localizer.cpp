@@ -299,6 +299,13 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   using Row = BitRow<NW>;
   const auto row = [](Word* plane, int y) { return plane + static_cast<std::size_t>(y) * NW; };
   const auto get = [](const Word* plane, int y) { return Row::load(plane + static_cast<std::size_t>(y) * NW); };
+  // Row y OR its neighbours above and below: with horizontally dilated rows, the 3x3 dilation.
+  const auto vertical3 = [&get, h](const Word* plane, int y) {
+    Row r = get(plane, y);
+    if (y > 0) r = r | get(plane, y - 1);
+    if (y + 1 < h) r = r | get(plane, y + 1);
+    return r;
+  };
   Row valid;
   for (int k = 0; k < NW; ++k) {
     const int bits = std::clamp(w - 64 * k, 0, 64);
@@ -314,10 +321,7 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   edges.w[0] |= 1;
   edges.w[(w - 1) / 64] |= Word{1} << ((w - 1) % 64);
   for (int y = 0; y < h; ++y) {
-    Row closed = get(hdil, y);
-    if (y > 0) closed = closed | get(hdil, y - 1);
-    if (y + 1 < h) closed = closed | get(hdil, y + 1);
-    const Row free = valid.andNot(closed);
+    const Row free = valid.andNot(vertical3(hdil, y));
     free.store(row(pl.filled, y));
     (y == 0 || y == h - 1 ? free : free & edges).store(row(reach, y));
   }
@@ -327,10 +331,7 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   Word* const cand = hdil;
   for (int y = 0; y < h; ++y) get(reach, y).dilated().store(row(comp, y));
   for (int y = 0; y < h; ++y) {
-    Row grown = get(comp, y);
-    if (y > 0) grown = grown | get(comp, y - 1);
-    if (y + 1 < h) grown = grown | get(comp, y + 1);
-    const Row footprint = valid.andNot(grown);
+    const Row footprint = valid.andNot(vertical3(comp, y));
     footprint.store(row(pl.filled, y));
     footprint.andNot(get(pl.mask, y)).store(row(cand, y));
   }
