@@ -12,7 +12,7 @@
 namespace morepucks::vision {
 
 ColorClassifier::ColorClassifier(const std::vector<RobotVisionConfig>& robots, const TrackingVisionConfig& tuning)
-    : tuning_(tuning), lut_(std::size_t{1} << 18, kNoRobot) {
+    : tuning_(tuning), lut_((std::size_t{1} << 18) + kTablePadding, kNoRobot) {
   MOREPUCKS_THROW_UNLESS(!robots.empty() && robots.size() <= 254, "between 1 and 254 robot colours are needed");
   for (const auto& r : robots) models_.push_back(r.color);
   for (unsigned b = 0; b < 64; ++b) {

@@ -11,6 +11,8 @@
 
 #include "morepucks/model/error.hpp"
 
+#include "row_classify.hpp"
+
 namespace morepucks::vision {
 
 namespace {
@@ -119,16 +121,8 @@ double refineHeading(const PixelArrays& pix, double cx, double cy, double theta,
 // Binary images of the ROI are kept as bit rows: pixel x of row y is bit x % 64 of word x / 64 of the
 // row's NW words; bits at and beyond the ROI width are 0. Morphology then costs a few word
 // operations per row, and a flood fill a few sweeps over the rows.
-using Word = std::uint64_t;
-
-/// Number of set bits (portable: the baseline x86-64 target has no popcount instruction, and the
-/// builtin would call a library function).
-inline int popcount(Word v) {
-  v = v - ((v >> 1) & 0x5555555555555555ull);
-  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
-  v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
-  return static_cast<int>((v * 0x0101010101010101ull) >> 56);
-}
+using detail::popcount;
+using detail::Word;
 
 template <int NW>
 struct BitRow {
@@ -400,101 +394,6 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   return t;
 }
 
-/// Bit j of the result: byte j of `v` equals byte j of `want` (exact: no carry crosses bytes).
-inline Word byteMatches(Word v, Word want) {
-  const Word x = v ^ want;  // zero bytes where equal
-  const Word low7 = 0x7f7f7f7f7f7f7f7full;
-  const Word zero_high = ~(((x & low7) + low7) | x | low7);  // 0x80 in the zero bytes
-  return ((zero_high >> 7) * 0x0102040810204080ull) >> 56;   // gathers bit 8j to bit j
-}
-
-/// For each 8-bit lane mask, its 8 lanes as bytes 0x00 / 0xff.
-struct ByteMasks {
-  std::uint8_t bytes[256][8];
-  constexpr ByteMasks() : bytes{} {
-    for (int m = 0; m < 256; ++m) {
-      for (int j = 0; j < 8; ++j) bytes[m][j] = (m >> j) & 1 ? 0xff : 0;
-    }
-  }
-};
-constexpr ByteMasks kByteMasks{};
-
-/// Colour mask of one ROI row: sets bit x of `bits` (zeroed by the caller) for every pixel whose
-/// table label is `want`, and adds their count and B, G, R sums.
-void classifyRow(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
-                 std::int64_t sum[3]) {
-  int x = 0;
-#if CV_SIMD128
-  if (w >= 16) {
-    // 16 pixels at a time: table indices in vector registers, scalar table look-ups, then the
-    // comparison, the bit mask and the masked sums in vector registers. The last block may overlap the
-    // previous one; its already counted lanes are masked out.
-    alignas(16) std::uint32_t idx[16];
-    const Word want_bytes = Word{want} * 0x0101010101010101ull;
-    const cv::v_uint16x8 keep6 = cv::v_setall_u16(0xfc);
-    cv::v_uint16x8 sb = cv::v_setzero_u16(), sg = cv::v_setzero_u16(), sr = cv::v_setzero_u16();
-    // A short remainder is cheaper pixel by pixel than as an overlapping block.
-    const int simd_end = w % 16 != 0 && w % 16 <= 8 ? w / 16 * 16 : w;
-    for (int done = 0; done < simd_end;) {
-      const int x0 = std::min(done, simd_end - 16);
-      cv::v_uint8x16 b, g, r;
-      cv::v_load_deinterleave(src + 3 * x0, b, g, r);
-      cv::v_uint16x8 b0, b1, g0, g1, r0, r1;
-      cv::v_expand(b, b0, b1);
-      cv::v_expand(g, g0, g1);
-      cv::v_expand(r, r0, r1);
-      // tableIndex = (b >> 2) << 12 | (g >> 2) << 6 | r >> 2; the low 12 bits fit 16-bit lanes.
-      const cv::v_uint16x8 low0 = cv::v_shl<4>(g0 & keep6) | cv::v_shr<2>(r0);
-      const cv::v_uint16x8 low1 = cv::v_shl<4>(g1 & keep6) | cv::v_shr<2>(r1);
-      const cv::v_uint16x8 high0 = cv::v_shr<2>(b0), high1 = cv::v_shr<2>(b1);
-      cv::v_uint32x4 l[4], hh[4];
-      cv::v_expand(low0, l[0], l[1]);
-      cv::v_expand(low1, l[2], l[3]);
-      cv::v_expand(high0, hh[0], hh[1]);
-      cv::v_expand(high1, hh[2], hh[3]);
-      for (int q = 0; q < 4; ++q) cv::v_store_aligned(idx + 4 * q, cv::v_shl<12>(hh[q]) | l[q]);
-      // The labels are packed into two words and compared there (SWAR): assembling them into a
-      // vector through memory would stall on store forwarding. The lane mask of the hits is then
-      // expanded back to bytes from a table.
-      Word lab_lo = 0, lab_hi = 0;
-#pragma GCC unroll 8
-      for (int j = 0; j < 8; ++j) {
-        lab_lo |= Word{lut[idx[j]]} << (8 * j);
-        lab_hi |= Word{lut[idx[8 + j]]} << (8 * j);
-      }
-      const Word m = (byteMatches(lab_lo, want_bytes) | byteMatches(lab_hi, want_bytes) << 8) &
-                     (Word{0xffff} << (done - x0) & 0xffff);
-      const cv::v_uint8x16 hit = cv::v_load_halves(kByteMasks.bytes[m & 0xff], kByteMasks.bytes[m >> 8]);
-      bits[x0 / 64] |= m << (x0 % 64);
-      if (x0 % 64 > 48) bits[x0 / 64 + 1] |= m >> (64 - x0 % 64);
-      cv::v_uint16x8 e0, e1;
-      cv::v_expand(b & hit, e0, e1);
-      sb += e0 + e1;
-      cv::v_expand(g & hit, e0, e1);
-      sg += e0 + e1;
-      cv::v_expand(r & hit, e0, e1);
-      sr += e0 + e1;
-      done = x0 + 16;
-    }
-    // At most 2 * 255 per lane and block; rows are far shorter than 128 blocks.
-    sum[0] += cv::v_reduce_sum(sb);
-    sum[1] += cv::v_reduce_sum(sg);
-    sum[2] += cv::v_reduce_sum(sr);
-    for (int k = 0; k < (w + 63) / 64; ++k) count += popcount(bits[k]);
-    x = simd_end;
-  }
-#endif
-  for (; x < w; ++x) {
-    const std::uint8_t* px = src + 3 * x;
-    if (lut[ColorClassifier::tableIndex(px[0], px[1], px[2])] != want) continue;
-    bits[x / 64] |= Word{1} << (x % 64);
-    ++count;
-    sum[0] += px[0];
-    sum[1] += px[1];
-    sum[2] += px[2];
-  }
-}
-
 /// Coordinate of the padding pixels of PixelArrays: far from any marker.
 constexpr float kFarAway = 1e4f;
 
@@ -561,7 +460,7 @@ constexpr int kMaxRoiSide = 64 * 8;
 }  // namespace
 
 Localizer::Localizer(const VisionConfig& config, const ColorClassifier& classifier, double pixels_per_m)
-    : config_(config), classifier_(classifier), pixels_per_m_(pixels_per_m) {
+    : config_(config), classifier_(classifier), pixels_per_m_(pixels_per_m), simd_(defaultSimdPath()) {
   const double side_px = config.marker.side_m * pixels_per_m;
   roi_half_px_ = static_cast<int>(std::ceil(side_px * (0.5 * std::sqrt(2.0) + 0.15) + 2.0));
   MOREPUCKS_THROW_UNLESS(2 * roi_half_px_ + 1 <= kMaxRoiSide,
@@ -569,6 +468,11 @@ Localizer::Localizer(const VisionConfig& config, const ColorClassifier& classifi
   const double b = config.marker.triangle_base_m * pixels_per_m, h = config.marker.triangle_height_m * pixels_per_m;
   expected_triangle_px_ = 0.5 * b * h;
   expected_color_px_ = side_px * side_px - expected_triangle_px_;
+}
+
+void Localizer::setSimdPath(SimdPath path) {
+  MOREPUCKS_THROW_UNLESS(simdPathSupported(path), "this CPU cannot run the requested SIMD path");
+  simd_ = path;
 }
 
 MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px,
@@ -615,8 +519,9 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   int count = 0;
   std::int64_t msum[3] = {0, 0, 0};
   const auto want = static_cast<std::uint8_t>(index + 1);
+  const detail::ClassifyRowFn classify_row = detail::classifyRowFor(simd_);
   for (int y = 0; y < h; ++y) {
-    classifyRow(classifier_.table(), pixel(0, y), w, want, pl.mask + static_cast<std::size_t>(y) * nw, count, msum);
+    classify_row(classifier_.table(), pixel(0, y), w, want, pl.mask + static_cast<std::size_t>(y) * nw, count, msum);
   }
   out.color_pixels = count;
   if (count < 0.4 * expected_color_px_) {

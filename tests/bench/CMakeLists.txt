@@ -16,5 +16,6 @@ if(TARGET bench_vision)
   target_link_libraries(bench_vision PRIVATE morepucks::vision opencv_aruco opencv_imgproc)
   # The vision tests' config builder (no GoogleTest in it).
   target_sources(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision/vision_config_builder.cpp)
-  target_include_directories(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision)
+  # ... and the localizer's internal row classifier (BM_ClassifyRoi).
+  target_include_directories(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision ${PROJECT_SOURCE_DIR}/src/vision)
 endif()

@@ -7,6 +7,7 @@
 //   Aruco/<width>/<markers>           baseline (b): cv::aruco::detectMarkers on as many 4x4 markers
 //   SumFloor/<width>                  baseline (c): one cv::sum over the frame
 //   BuildLut/<robots>                 rebuilding the colour lookup table
+//   ClassifyRoi/<path>                the localizer's colour mask of one 640x480 marker ROI (0 baseline, 1 AVX2)
 // Results and ratios: docs/benchmarks.md, section "Vision".
 #include <cmath>
 #include <map>
@@ -23,6 +24,7 @@
 #include "morepucks/vision/mock_camera.hpp"
 #include "morepucks/vision/tracker.hpp"
 
+#include "row_classify.hpp"
 #include "vision_config_builder.hpp"
 
 namespace {
@@ -204,6 +206,33 @@ void BM_SumFloor(benchmark::State& state) {
   }
 }
 
+void BM_ClassifyRoi(benchmark::State& state) {
+  const auto path = state.range(0) == 0 ? SimdPath::kBaseline : SimdPath::kAvx2;
+  if (!simdPathSupported(path)) {
+    state.SkipWithError("this CPU cannot run the AVX2 path");
+    return;
+  }
+  const Scene& s = scene(640, 12);
+  Tracker tracker(s.config);
+  const cv::Rect roi = tracker.process(s.frame, Timestamp{0}).robots[0].roi_px;
+  const auto classify = vision::detail::classifyRowFor(path);
+  std::vector<vision::detail::Word> bits(static_cast<std::size_t>(roi.height) * 8);
+  int count = 0;
+  for (auto _ : state) {
+    std::fill(bits.begin(), bits.end(), 0);
+    count = 0;
+    std::int64_t sum[3] = {0, 0, 0};
+    for (int y = 0; y < roi.height; ++y) {
+      classify(tracker.classifier().table(), s.frame.ptr<std::uint8_t>(roi.y + y) + 3 * roi.x, roi.width, 1,
+               bits.data() + 8 * y, count, sum);
+    }
+    benchmark::DoNotOptimize(sum);
+    benchmark::DoNotOptimize(bits.data());
+  }
+  state.counters["pixels"] = roi.area();
+  state.counters["colour"] = count;
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   for (int w : {640, 1280}) {
     for (int n : {2, 8, 12}) b->Args({w, n});
@@ -216,6 +245,7 @@ BENCHMARK(BM_FilterOnly)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_InRangeContours)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aruco)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BuildLut)->Arg(2)->Arg(12)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClassifyRoi)->Arg(0)->Arg(1);
 BENCHMARK(BM_SumFloor)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -11,7 +11,10 @@ morepucks_add_test(test_vision
     test_replay.cpp
     test_track_cli.cpp
     test_marker_preview.cpp
+    test_simd_paths.cpp
     vision_test_util.cpp
     vision_config_builder.cpp
   LIBS morepucks::vision opencv_imgproc opencv_imgcodecs opencv_videoio
   LABELS vision)
+# test_simd_paths.cpp checks the localizer's internal row classifier directly.
+target_include_directories(test_vision PRIVATE ${PROJECT_SOURCE_DIR}/src/vision)

@@ -39,7 +39,10 @@ class ColorClassifier {
   static unsigned tableIndex(unsigned b, unsigned g, unsigned r) {
     return ((b >> 2) << 12) | ((g >> 2) << 6) | (r >> 2);
   }
-  /// The lookup table: robot index + 1, or kNoRobot, for each tableIndex.
+  /// Bytes of kNoRobot after the table's 2^18 entries, so that it can be read as 32-bit words at any
+  /// index (the localizer's AVX2 gathers).
+  static constexpr std::size_t kTablePadding = 3;
+  /// The lookup table: robot index + 1, or kNoRobot, for each tableIndex (then kTablePadding bytes).
   const std::uint8_t* table() const { return lut_.data(); }
   /// Table look-up for one BGR pixel: robot index + 1, or kNoRobot.
   std::uint8_t label(const std::uint8_t* bgr) const { return lut_[tableIndex(bgr[0], bgr[1], bgr[2])]; }

@@ -11,6 +11,7 @@
 
 #include "morepucks/model/types.hpp"
 #include "morepucks/vision/color_filter.hpp"
+#include "morepucks/vision/simd.hpp"
 #include "morepucks/vision/vision_config.hpp"
 
 namespace morepucks::vision {
@@ -43,6 +44,11 @@ class Localizer {
   MarkerMeasurement measure(const cv::Mat& bgr, std::size_t index, cv::Point2d center_px, LocalizerMethod method,
                             cv::Rect bounds = cv::Rect()) const;
 
+  /// Instruction-set path of the ROI colour classification (default: defaultSimdPath()). Both paths
+  /// give identical measurements. @throws InvalidArgument when this CPU cannot run `path`.
+  void setSimdPath(SimdPath path);
+  SimdPath simdPath() const { return simd_; }
+
   /// Half side of the square ROI, pixels.
   int roiHalfPx() const { return roi_half_px_; }
 
@@ -53,6 +59,7 @@ class Localizer {
   int roi_half_px_;
   double expected_triangle_px_;
   double expected_color_px_;
+  SimdPath simd_;
   // Scratch buffers reused between calls: bit planes of the ROI, and coordinates and weights of the
   // triangle's support.
   mutable std::vector<std::uint64_t> bits_;

@@ -66,6 +66,9 @@ class Tracker {
   const Calibration& calibration() const { return calibration_; }
   const ColorClassifier& classifier() const { return classifier_; }
   const TrackerCounters& counters() const { return counters_; }
+  /// Instruction-set path of the localizer (see Localizer::setSimdPath).
+  void setSimdPath(SimdPath path) { localizer_.setSimdPath(path); }
+  SimdPath simdPath() const { return localizer_.simdPath(); }
 
  private:
   struct State {

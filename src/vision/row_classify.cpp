@@ -1,0 +1,248 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "row_classify.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <string>
+
+#include <opencv2/core/hal/intrin.hpp>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define MOREPUCKS_HAVE_AVX2_PATH 1
+#else
+#define MOREPUCKS_HAVE_AVX2_PATH 0
+#endif
+
+#include "morepucks/model/error.hpp"
+#include "morepucks/vision/color_filter.hpp"
+
+namespace morepucks::vision {
+
+bool simdPathSupported(SimdPath path) {
+  switch (path) {
+    case SimdPath::kBaseline: return true;
+    case SimdPath::kAvx2:
+#if MOREPUCKS_HAVE_AVX2_PATH
+      return __builtin_cpu_supports("avx2") != 0;
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+SimdPath defaultSimdPath() {
+  const char* env = std::getenv("MOREPUCKS_VISION_SIMD");
+  const std::string want = env != nullptr ? env : "";
+  if (want.empty() || want == "auto") {
+    return simdPathSupported(SimdPath::kAvx2) ? SimdPath::kAvx2 : SimdPath::kBaseline;
+  }
+  SimdPath path = SimdPath::kBaseline;
+  if (want == "avx2") {
+    path = SimdPath::kAvx2;
+  } else if (want != "baseline") {
+    throw InvalidArgument("MOREPUCKS_VISION_SIMD must be auto, baseline or avx2, not '" + want + "'");
+  }
+  if (!simdPathSupported(path)) {
+    throw InvalidArgument("MOREPUCKS_VISION_SIMD=" + want + ": this CPU cannot run that path");
+  }
+  return path;
+}
+
+std::string_view toString(SimdPath path) {
+  return path == SimdPath::kAvx2 ? "avx2" : "baseline";
+}
+
+namespace detail {
+
+namespace {
+/// Bit j of the result: byte j of `v` equals byte j of `want` (exact: no carry crosses bytes).
+inline Word byteMatches(Word v, Word want) {
+  const Word x = v ^ want;  // zero bytes where equal
+  const Word low7 = 0x7f7f7f7f7f7f7f7full;
+  const Word zero_high = ~(((x & low7) + low7) | x | low7);  // 0x80 in the zero bytes
+  return ((zero_high >> 7) * 0x0102040810204080ull) >> 56;   // gathers bit 8j to bit j
+}
+
+/// For each 8-bit lane mask, its 8 lanes as bytes 0x00 / 0xff.
+struct ByteMasks {
+  std::uint8_t bytes[256][8];
+  constexpr ByteMasks() : bytes{} {
+    for (int m = 0; m < 256; ++m) {
+      for (int j = 0; j < 8; ++j) bytes[m][j] = (m >> j) & 1 ? 0xff : 0;
+    }
+  }
+};
+constexpr ByteMasks kByteMasks{};
+
+}  // namespace
+
+void classifyRowBaseline(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits,
+                         int& count, std::int64_t sum[3]) {
+  int x = 0;
+#if CV_SIMD128
+  if (w >= 16) {
+    // 16 pixels at a time: table indices in vector registers, scalar table look-ups, then the
+    // comparison, the bit mask and the masked sums in vector registers. The last block may overlap the
+    // previous one; its already counted lanes are masked out.
+    alignas(16) std::uint32_t idx[16];
+    const Word want_bytes = Word{want} * 0x0101010101010101ull;
+    const cv::v_uint16x8 keep6 = cv::v_setall_u16(0xfc);
+    cv::v_uint16x8 sb = cv::v_setzero_u16(), sg = cv::v_setzero_u16(), sr = cv::v_setzero_u16();
+    // A short remainder is cheaper pixel by pixel than as an overlapping block.
+    const int simd_end = w % 16 != 0 && w % 16 <= 8 ? w / 16 * 16 : w;
+    for (int done = 0; done < simd_end;) {
+      const int x0 = std::min(done, simd_end - 16);
+      cv::v_uint8x16 b, g, r;
+      cv::v_load_deinterleave(src + 3 * x0, b, g, r);
+      cv::v_uint16x8 b0, b1, g0, g1, r0, r1;
+      cv::v_expand(b, b0, b1);
+      cv::v_expand(g, g0, g1);
+      cv::v_expand(r, r0, r1);
+      // tableIndex = (b >> 2) << 12 | (g >> 2) << 6 | r >> 2; the low 12 bits fit 16-bit lanes.
+      const cv::v_uint16x8 low0 = cv::v_shl<4>(g0 & keep6) | cv::v_shr<2>(r0);
+      const cv::v_uint16x8 low1 = cv::v_shl<4>(g1 & keep6) | cv::v_shr<2>(r1);
+      const cv::v_uint16x8 high0 = cv::v_shr<2>(b0), high1 = cv::v_shr<2>(b1);
+      cv::v_uint32x4 l[4], hh[4];
+      cv::v_expand(low0, l[0], l[1]);
+      cv::v_expand(low1, l[2], l[3]);
+      cv::v_expand(high0, hh[0], hh[1]);
+      cv::v_expand(high1, hh[2], hh[3]);
+      for (int q = 0; q < 4; ++q) cv::v_store_aligned(idx + 4 * q, cv::v_shl<12>(hh[q]) | l[q]);
+      // The labels are packed into two words and compared there (SWAR): assembling them into a
+      // vector through memory would stall on store forwarding. The lane mask of the hits is then
+      // expanded back to bytes from a table.
+      Word lab_lo = 0, lab_hi = 0;
+#pragma GCC unroll 8
+      for (int j = 0; j < 8; ++j) {
+        lab_lo |= Word{lut[idx[j]]} << (8 * j);
+        lab_hi |= Word{lut[idx[8 + j]]} << (8 * j);
+      }
+      const Word m = (byteMatches(lab_lo, want_bytes) | byteMatches(lab_hi, want_bytes) << 8) &
+                     (Word{0xffff} << (done - x0) & 0xffff);
+      const cv::v_uint8x16 hit = cv::v_load_halves(kByteMasks.bytes[m & 0xff], kByteMasks.bytes[m >> 8]);
+      bits[x0 / 64] |= m << (x0 % 64);
+      if (x0 % 64 > 48) bits[x0 / 64 + 1] |= m >> (64 - x0 % 64);
+      cv::v_uint16x8 e0, e1;
+      cv::v_expand(b & hit, e0, e1);
+      sb += e0 + e1;
+      cv::v_expand(g & hit, e0, e1);
+      sg += e0 + e1;
+      cv::v_expand(r & hit, e0, e1);
+      sr += e0 + e1;
+      done = x0 + 16;
+    }
+    // At most 2 * 255 per lane and block; rows are far shorter than 128 blocks.
+    sum[0] += cv::v_reduce_sum(sb);
+    sum[1] += cv::v_reduce_sum(sg);
+    sum[2] += cv::v_reduce_sum(sr);
+    for (int k = 0; k < (w + 63) / 64; ++k) count += popcount(bits[k]);
+    x = simd_end;
+  }
+#endif
+  for (; x < w; ++x) {
+    const std::uint8_t* px = src + 3 * x;
+    if (lut[ColorClassifier::tableIndex(px[0], px[1], px[2])] != want) continue;
+    bits[x / 64] |= Word{1} << (x % 64);
+    ++count;
+    sum[0] += px[0];
+    sum[1] += px[1];
+    sum[2] += px[2];
+  }
+}
+
+#if MOREPUCKS_HAVE_AVX2_PATH
+namespace {
+/// B | G << 8 | R << 16 in the 32-bit lanes, for the 8 pixels at p. Pixels 0-3 come from bytes 0-11
+/// of a first 16-byte load, pixels 4-7 from bytes 4-15 of a second one at p + 8: exactly the 24 bytes
+/// of the 8 pixels are read.
+__attribute__((target("avx2"))) inline __m256i loadPixels8(const std::uint8_t* p) {
+  const __m256i spread = _mm256_setr_epi8(0, 1, 2, -1, 3, 4, 5, -1, 6, 7, 8, -1, 9, 10, 11, -1,  //
+                                          4, 5, 6, -1, 7, 8, 9, -1, 10, 11, 12, -1, 13, 14, 15, -1);
+  const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+  const __m128i hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 8));
+  return _mm256_shuffle_epi8(_mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1), spread);
+}
+
+/// tableIndex = (B >> 2) << 12 | (G >> 2) << 6 | R >> 2 of pixel lanes from loadPixels8.
+__attribute__((target("avx2"))) inline __m256i tableIndex8(__m256i v) {
+  const __m256i b_bits = _mm256_set1_epi32(0x3f << 12), g_bits = _mm256_set1_epi32(0x3f << 6);
+  return _mm256_or_si256(_mm256_or_si256(_mm256_and_si256(_mm256_slli_epi32(v, 10), b_bits),
+                                         _mm256_and_si256(_mm256_srli_epi32(v, 4), g_bits)),
+                         _mm256_srli_epi32(v, 18));
+}
+}  // namespace
+
+// Eight pixels per step: their table indices are computed in 32-bit lanes, the labels fetched by one
+// gather (the table is read as 32-bit words at byte offsets, hence its padding) and compared in the
+// lanes; the hit lanes give the mask bits and the masked sums. The last step may overlap the previous
+// one; its already counted lanes are masked out. The row's mask words are accumulated in registers.
+__attribute__((target("avx2,popcnt"))) void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w,
+                                                            std::uint8_t want, Word* bits, int& count,
+                                                            std::int64_t sum[3]) {
+  if (w < 8) {
+    classifyRowBaseline(lut, src, w, want, bits, count, sum);
+    return;
+  }
+  const __m256i byte = _mm256_set1_epi32(0xff);
+  const __m256i vwant = _mm256_set1_epi32(want);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const int* const table = reinterpret_cast<const int*>(lut);
+  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  int n = 0;
+  Word word = 0;  // mask bits of pixels [64 k, 64 k + 64)
+  int k = 0;
+  for (int done = 0; done < w;) {
+    const int x0 = std::min(done, w - 8);
+    const __m256i v = loadPixels8(src + 3 * x0);
+    const __m256i label = _mm256_and_si256(_mm256_i32gather_epi32(table, tableIndex8(v), 1), byte);
+    const __m256i fresh = _mm256_cmpgt_epi32(lane, _mm256_set1_epi32(done - x0 - 1));
+    const __m256i hit = _mm256_and_si256(_mm256_cmpeq_epi32(label, vwant), fresh);
+    const auto m = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(hit)));
+    n += _mm_popcnt_u32(m);
+    int shift = x0 - 64 * k;  // in [-7, 64]: -7 for an overlapping last step
+    if (shift == 64) {        // the step starts the next word
+      bits[k] |= word;
+      ++k;
+      word = 0;
+      shift = 0;
+    }
+    word |= shift >= 0 ? Word{m} << shift : Word{m} >> -shift;
+    if (shift > 56) {  // the step crosses into the next word
+      bits[k] |= word;
+      ++k;
+      word = Word{m} >> (64 - shift);
+    }
+    const __m256i hv = _mm256_and_si256(v, hit);
+    sb = _mm256_add_epi32(sb, _mm256_and_si256(hv, byte));
+    sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
+    sr = _mm256_add_epi32(sr, _mm256_srli_epi32(hv, 16));
+    done = x0 + 8;
+  }
+  bits[k] |= word;
+  count += n;
+  // At most 255 per lane and step: far from overflowing 32 bits.
+  alignas(32) std::int32_t lanes[3][8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
+  for (int c = 0; c < 3; ++c) {
+    for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
+  }
+}
+#else
+void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
+                     std::int64_t sum[3]) {
+  classifyRowBaseline(lut, src, w, want, bits, count, sum);
+}
+#endif
+
+ClassifyRowFn classifyRowFor(SimdPath path) {
+  MOREPUCKS_THROW_UNLESS(simdPathSupported(path), "this CPU cannot run the requested SIMD path");
+  return path == SimdPath::kAvx2 ? &classifyRowAvx2 : &classifyRowBaseline;
+}
+
+}  // namespace detail
+
+}  // namespace morepucks::vision

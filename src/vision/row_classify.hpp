@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Internal: colour mask of one ROI row from the classifier's lookup table (the localizer's first step,
+// and its costliest per robot), in a baseline and an AVX2 version with identical results.
+#pragma once
+
+#include <cstdint>
+
+#include "morepucks/vision/simd.hpp"
+
+namespace morepucks::vision::detail {
+
+using Word = std::uint64_t;
+
+/// Number of set bits (portable: the baseline x86-64 target has no popcount instruction, and the
+/// builtin would call a library function).
+inline int popcount(Word v) {
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((v * 0x0101010101010101ull) >> 56);
+}
+
+/// Sets bit x of `bits` (bit x % 64 of word x / 64, zeroed by the caller) for every pixel x < w of the
+/// BGR row `src` whose label in `lut` (ColorClassifier::table(), indexed by tableIndex) is `want`,
+/// and adds their number to `count` and their B, G, R values to `sum`. Reads exactly the 3 w bytes of
+/// the row. The AVX2 version reads up to 3 bytes past the table's last entry: the table is padded.
+using ClassifyRowFn = void (*)(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits,
+                               int& count, std::int64_t sum[3]);
+
+void classifyRowBaseline(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits,
+                         int& count, std::int64_t sum[3]);
+void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
+                     std::int64_t sum[3]);
+
+/// The implementation of `path` (which must be supported).
+ClassifyRowFn classifyRowFor(SimdPath path);
+
+}  // namespace morepucks::vision::detail
