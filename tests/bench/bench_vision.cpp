@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Vision benchmarks (one core: cv::setNumThreads(1)). Frames come from the mock camera.
 //   FilterLocalize/<width>/<robots>   full-frame single-pass filter + ROI localisation (cold tracker)
+//   FilterLocalizeBaseline/...        the same with the localizer's baseline (SSE2) path instead of AVX2
 //   TrackWarm/<width>/<robots>        steady-state tracking (local windows around the last poses)
 //   FilterOnly/<width>/<robots>       the single-pass colour filter + blob search alone
 //   InRangeContours/<width>/<robots>  baseline (a): cv::inRange per colour + findContours + moments
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
@@ -70,10 +72,11 @@ void oneCore() {
   cv::setNumThreads(1);
 }
 
-void BM_FilterLocalize(benchmark::State& state) {
+void filterLocalize(benchmark::State& state, std::optional<SimdPath> path) {
   oneCore();
   const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   Tracker tracker(s.config);
+  if (path) tracker.setSimdPath(*path);
   int visible = 0;
   for (auto _ : state) {
     tracker.reset();  // no history: full-frame filter, then localisation in every ROI
@@ -83,6 +86,14 @@ void BM_FilterLocalize(benchmark::State& state) {
     for (const auto& x : r.robots) visible += x.visible ? 1 : 0;
   }
   state.counters["visible"] = visible;
+}
+
+void BM_FilterLocalize(benchmark::State& state) {
+  filterLocalize(state, std::nullopt);  // the default: the fastest path this CPU supports
+}
+
+void BM_FilterLocalizeBaseline(benchmark::State& state) {
+  filterLocalize(state, SimdPath::kBaseline);
 }
 
 void BM_TrackWarm(benchmark::State& state) {
@@ -240,6 +251,7 @@ void sizes(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(BM_FilterLocalize)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FilterLocalizeBaseline)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackWarm)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FilterOnly)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_InRangeContours)->Apply(sizes)->Unit(benchmark::kMillisecond);
