@@ -558,7 +558,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   }
   const std::size_t n4 = (static_cast<std::size_t>(support_pixels) + 3) / 4 * 4;
   for (auto* v : {&fx_, &fy_, &fw_}) {
-    if (v->size() < n4) v->resize(n4);
+    if (v->size() < n4 + 8) v->resize(n4 + 8);  // + the AVX2 run gather's overshoot
   }
   float *const ax = fx_.data(), *const ay = fy_.data(), *const aw = fw_.data();
   std::size_t na = 0;
@@ -570,6 +570,24 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     const Word* const srow = pl.support + static_cast<std::size_t>(y) * nw;
     const Word* const mrow = pl.mask + static_cast<std::size_t>(y) * nw;
     const auto fy = static_cast<float>(y);
+    if (simd_ == SimdPath::kAvx2) {
+      // A row whose support is one run without holes (the usual case) is gathered 8 pixels at a time.
+      int first = -1, last = -1, bits = 0;
+      for (int k = 0; k < nw; ++k) {
+        const Word b = srow[k];
+        if (b == 0) continue;
+        if (first < 0) first = 64 * k + __builtin_ctzll(b);
+        last = 64 * k + 63 - __builtin_clzll(b);
+        bits += popcount(b);
+      }
+      if (bits == 0) continue;
+      const int len = last - first + 1;
+      if (bits == len && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
+        support_colour += detail::gatherRunAvx2(src, mrow, nw, first, len, fy, ax + na, ay + na, aw + na, ssum);
+        na += static_cast<std::size_t>(len);
+        continue;
+      }
+    }
     for (int k = 0; k < nw; ++k) {
       const Word mk = mrow[k];
       for (Word b = srow[k]; b != 0; b &= b - 1) {

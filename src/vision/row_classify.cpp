@@ -24,6 +24,7 @@ bool simdPathSupported(SimdPath path) {
     case SimdPath::kBaseline: return true;
     case SimdPath::kAvx2:
 #if MOREPUCKS_HAVE_AVX2_PATH
+      __builtin_cpu_init();  // harmless when already done; needed if called during static initialisation
       return __builtin_cpu_supports("avx2") != 0;
 #else
       return false;
@@ -231,7 +232,54 @@ __attribute__((target("avx2,popcnt"))) void classifyRowAvx2(const std::uint8_t* 
     for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
   }
 }
+__attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first,
+                                                         int len, float y, float* ax, float* ay, float* aw,
+                                                         std::int64_t sum[3]) {
+  const __m256 kb = _mm256_set1_ps(0.114f), kg = _mm256_set1_ps(0.587f), kr = _mm256_set1_ps(0.299f);
+  const __m256i byte = _mm256_set1_epi32(0xff);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  const __m256 vy = _mm256_set1_ps(y);
+  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  int n = 0;
+  for (int i = 0; i < len; i += 8) {
+    const int x0 = first + i;
+    const __m256i v = loadPixels8(src + 3 * x0);
+    const __m256 b = _mm256_cvtepi32_ps(_mm256_and_si256(v, byte));
+    const __m256 g = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
+    const __m256 r = _mm256_cvtepi32_ps(_mm256_srli_epi32(v, 16));
+    // No FMA (not in this function's target): the same roundings as the scalar expression.
+    _mm256_storeu_ps(aw + i,
+                     _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(kb, b), _mm256_mul_ps(kg, g)), _mm256_mul_ps(kr, r)));
+    _mm256_storeu_ps(ax + i, _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(x0), lane)));
+    _mm256_storeu_ps(ay + i, vy);
+    const int k = x0 / 64, s = x0 % 64;
+    Word c = colour[k] >> s;
+    if (s > 56 && k + 1 < nw) c |= colour[k + 1] << (64 - s);
+    const auto c8 = static_cast<unsigned>(c & (len - i >= 8 ? 0xffu : (1u << (len - i)) - 1u));
+    n += _mm_popcnt_u32(c8);
+    const __m256i cm =
+        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(c8)), lane_bit), lane_bit);
+    const __m256i hv = _mm256_and_si256(v, cm);
+    sb = _mm256_add_epi32(sb, _mm256_and_si256(hv, byte));
+    sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
+    sr = _mm256_add_epi32(sr, _mm256_srli_epi32(hv, 16));
+  }
+  alignas(32) std::int32_t lanes[3][8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
+  for (int ch = 0; ch < 3; ++ch) {
+    for (int j = 0; j < 8; ++j) sum[ch] += lanes[ch][j];
+  }
+  return n;
+}
 #else
+int gatherRunAvx2(const std::uint8_t*, const Word*, int, int, int, float, float*, float*, float*, std::int64_t*) {
+  MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
+  return 0;
+}
+
 void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
                      std::int64_t sum[3]) {
   classifyRowBaseline(lut, src, w, want, bits, count, sum);

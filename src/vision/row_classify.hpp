@@ -32,6 +32,15 @@ void classifyRowBaseline(const std::uint8_t* lut, const std::uint8_t* src, int w
 void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
                      std::int64_t sum[3]);
 
+/// One row of the triangle's support when its pixels form one run [first, first + len) without holes:
+/// appends their coordinates (x, y) and luma (0.114 B + 0.587 G + 0.299 R in single precision, in that
+/// order, as the per-pixel loop computes it) to ax, ay, aw, and adds the B, G, R of those whose bit is
+/// set in `colour` (the row's colour mask, nw words) to `sum`; returns how many had the bit. Writes up
+/// to 7 entries past the run (the arrays must have room) and reads the pixels [first, first + len)
+/// rounded up to whole steps of 8: the caller checks that those lie in the frame row.
+int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first, int len, float y, float* ax,
+                  float* ay, float* aw, std::int64_t sum[3]);
+
 /// The implementation of `path` (which must be supported).
 ClassifyRowFn classifyRowFor(SimdPath path);
 

@@ -52,6 +52,7 @@ std::string statsToJson(const TrackVideoStats& s) {
   j["rejected_jumps"] = s.rejected_jumps;
   j["wall_time_s"] = s.wall_time_s;
   j["interrupted"] = s.interrupted;
+  j["simd_path"] = s.simd_path;
   return j.dump(2) + "\n";
 }
 
@@ -134,6 +135,7 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
     stats.processing_ms_max = sorted.back();
     stats.decode_ms_mean = decode_ms / static_cast<double>(times_ms.size());
   }
+  stats.simd_path = std::string(toString(tracker.simdPath()));
   stats.full_scans = tracker.counters().full_scans;
   stats.rejected_jumps = tracker.counters().rejected_jumps;
   stats.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();

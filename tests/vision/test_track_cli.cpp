@@ -10,6 +10,7 @@
 
 #include "morepucks/vision/calibration.hpp"
 #include "morepucks/vision/mock_camera.hpp"
+#include "morepucks/vision/simd.hpp"
 
 #include "support/test_support.hpp"
 #include "vision_test_util.hpp"
@@ -61,6 +62,8 @@ TEST(TrackCli, WritesOneRowPerFrameAndRobotAndStats) {
   EXPECT_GT(stats.at("processing_ms_mean").get<double>(), 0.0);
   EXPECT_GE(stats.at("processing_ms_p99").get<double>(), stats.at("processing_ms_mean").get<double>() * 0.5);
   EXPECT_EQ(stats.at("dropped_frames").get<int>(), 0);
+  const std::string simd = stats.at("simd_path").get<std::string>();
+  EXPECT_EQ(simd, std::string(vision::toString(vision::defaultSimdPath()))) << simd;
   // A second run refuses to replace the outputs without --force.
   const auto again =
       mt::runCommand(track(mt::dataPath("arena640-8.mp4"), mt::dataPath("arena640-8.json"), dir.file("p.csv")));

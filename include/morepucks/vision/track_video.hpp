@@ -32,6 +32,7 @@ struct TrackVideoStats {
   std::uint64_t rejected_jumps = 0;
   double wall_time_s = 0;
   bool interrupted = false;
+  std::string simd_path;  ///< the localizer's instruction-set path ("avx2" or "baseline")
 };
 
 /// Tracks every frame of a video. The CSV is written under a temporary name and renamed only when
