@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <opencv2/core/hal/intrin.hpp>
 
@@ -136,14 +137,64 @@ ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start
   return blob;
 }
 
+namespace {
+/// The centroid of all samples when every one lies within `radius_px` of it (the same float disc
+/// test as meanShiftBlob); otherwise nothing.
+std::optional<cv::Point2d> compactCentroid(const std::vector<cv::Point>& samples, double radius_px) {
+  const int* xy = reinterpret_cast<const int*>(samples.data());
+  const std::size_t n = samples.size();
+  cv::v_int32x4 vsx = cv::v_setzero_s32(), vsy = cv::v_setzero_s32();
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    cv::v_int32x4 x, y;
+    cv::v_load_deinterleave(xy + 2 * i, x, y);
+    vsx += x;
+    vsy += y;
+  }
+  std::int64_t sx = cv::v_reduce_sum(vsx), sy = cv::v_reduce_sum(vsy);  // exact: far below 2^31 per lane
+  for (; i < n; ++i) {
+    sx += xy[2 * i];
+    sy += xy[2 * i + 1];
+  }
+  const cv::Point2d c(static_cast<double>(sx) / static_cast<double>(n),
+                      static_cast<double>(sy) / static_cast<double>(n));
+  const float cx = static_cast<float>(c.x), cy = static_cast<float>(c.y);
+  const float r2 = static_cast<float>(radius_px * radius_px);
+  const cv::v_float32x4 vcx = cv::v_setall_f32(cx), vcy = cv::v_setall_f32(cy), vr2 = cv::v_setall_f32(r2);
+  cv::v_float32x4 outside = cv::v_setzero_f32();
+  for (i = 0; i + 4 <= n; i += 4) {
+    cv::v_int32x4 xi, yi;
+    cv::v_load_deinterleave(xy + 2 * i, xi, yi);
+    const cv::v_float32x4 dx = cv::v_cvt_f32(xi) - vcx, dy = cv::v_cvt_f32(yi) - vcy;
+    outside = outside | (cv::v_muladd(dx, dx, dy * dy) > vr2);
+  }
+  if (cv::v_signmask(outside) != 0) return std::nullopt;
+  for (; i < n; ++i) {
+    const float dx = static_cast<float>(xy[2 * i]) - cx, dy = static_cast<float>(xy[2 * i + 1]) - cy;
+    if (!(dx * dx + dy * dy <= r2)) return std::nullopt;
+  }
+  return c;
+}
+}  // namespace
+
 std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count,
                                  int max_blobs) {
   std::vector<ColorBlob> blobs;
   if (samples.empty()) return blobs;
+  const double cell = std::max(2.0, cell_px);
+  // The usual case, one marker of this colour in view: when every sample lies within the mean-shift
+  // disc around their centroid, that centroid is where the search below ends (the mean shift's fixed
+  // point once its disc holds every sample), with all the samples, and nothing is left for a second
+  // blob. Checking that costs two passes over the samples instead of the cell counts and the search.
+  if (max_blobs >= 1) {
+    if (const auto c = compactCentroid(samples, 0.75 * cell)) {
+      if (static_cast<int>(samples.size()) >= min_count) blobs.push_back({*c, static_cast<int>(samples.size())});
+      return blobs;
+    }
+  }
   // Counts per cell of about a marker's size. Only the cells that hold samples are visited, so the
   // cost is proportional to the number of matched samples, not to the frame size (this keeps the
   // whole identification stage flat in the number of robots).
-  const double cell = std::max(2.0, cell_px);
   const int gw = static_cast<int>(std::ceil(frame.width / cell)) + 2;
   const int gh = static_cast<int>(std::ceil(frame.height / cell)) + 2;
   thread_local std::vector<int> grid;
