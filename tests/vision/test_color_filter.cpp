@@ -1,4 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+#include <algorithm>
+#include <random>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "morepucks/model/error.hpp"
@@ -84,6 +88,38 @@ TEST(ColorScan, SamplesEvenLatticeAndFindsEachMarker) {
   const Vec2 p0 = cam.calibration().toImage(poses[0].pose.position(), 0.0);
   scan.scanOne(classifier, frame, cv::Rect(static_cast<int>(p0.x) - 20, static_cast<int>(p0.y) - 20, 41, 41), 0);
   EXPECT_FALSE(scan.samples(0).empty());
+}
+
+TEST(FindBlobs, CompactClusterEndsWhereTheMeanShiftEnds) {
+  // Random lattice samples of one disc-shaped marker-sized cluster (sometimes with a stray sample far
+  // away): the densest blob holds all the cluster's samples and is where the mean shift from the
+  // cluster's edge ends.
+  std::mt19937 rng(3);
+  const double cell = 19.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<cv::Point> samples;
+    const cv::Point c(100 + 2 * static_cast<int>(rng() % 200), 80 + 2 * static_cast<int>(rng() % 150));
+    const int reach = 4 + static_cast<int>(rng() % 3);  // cluster radius in samples (8-12 px)
+    for (int dy = -reach; dy <= reach; ++dy) {
+      for (int dx = -reach; dx <= reach; ++dx) {
+        if (dx * dx + dy * dy <= reach * reach && rng() % 5 != 0) samples.emplace_back(c.x + 2 * dx, c.y + 2 * dy);
+      }
+    }
+    const bool stray = trial % 3 == 0;
+    if (stray) samples.emplace_back(c.x + 300 > 640 ? c.x - 300 : c.x + 300, c.y);
+    std::sort(samples.begin(), samples.end(), [](const cv::Point& a, const cv::Point& b) {
+      return a.y != b.y ? a.y < b.y : a.x < b.x;  // scan order
+    });
+    const auto blobs = findBlobs(samples, cv::Size(640, 480), cell, 5, 4);
+    ASSERT_FALSE(blobs.empty()) << "trial " << trial;
+    const std::size_t cluster = samples.size() - (stray ? 1 : 0);
+    EXPECT_EQ(blobs[0].count, static_cast<int>(cluster)) << "trial " << trial;
+    const ColorBlob shifted = meanShiftBlob(samples, cv::Point2d(c.x + 2 * reach, c.y - 2 * reach), 0.75 * cell);
+    EXPECT_EQ(shifted.count, blobs[0].count) << "trial " << trial;
+    EXPECT_NEAR(blobs[0].center_px.x, shifted.center_px.x, 0.05) << "trial " << trial;
+    EXPECT_NEAR(blobs[0].center_px.y, shifted.center_px.y, 0.05) << "trial " << trial;
+    if (::testing::Test::HasFailure()) return;
+  }
 }
 
 TEST(ColorCalibration, SamplesTheMarkerColourAndIgnoresTheTriangle) {
