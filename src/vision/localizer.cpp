@@ -58,9 +58,22 @@ struct Heading {
 /// Sum of squared differences between the weights and the coverage of the ideal triangle with its
 /// barycentre at (cx, cy), pointing along u. Single precision, four pixels at a time (coordinates
 /// are relative to the ROI, so well within float's resolution).
-double templateCost(const PixelArrays& pix, const TriangleShape& shape, double cx, double cy, const Heading& u) {
+double templateCost(const PixelArrays& pix, const TriangleShape& shape, double cx, double cy, const Heading& u,
+                    SimdPath simd) {
   // Marker coordinates of pixel (x, y): s = x ux + y uy + s0, t = y ux - x uy + t0.
   const double s0 = -(cx * u.ux + cy * u.uy), t0 = -(cy * u.ux - cx * u.uy);
+  if (simd == SimdPath::kAvx2) {
+    const float k[9] = {static_cast<float>(u.ux),
+                        static_cast<float>(u.uy),
+                        static_cast<float>(s0),
+                        static_cast<float>(t0),
+                        shape.ns,
+                        shape.nt,
+                        shape.c,
+                        shape.base,
+                        shape.k};
+    return detail::templateCostAvx2(pix.x, pix.y, pix.w, pix.n, k);
+  }
   const cv::v_float32x4 vux = cv::v_setall_f32(static_cast<float>(u.ux)),
                         vuy = cv::v_setall_f32(static_cast<float>(u.uy));
   const cv::v_float32x4 vs0 = cv::v_setall_f32(static_cast<float>(s0)), vt0 = cv::v_setall_f32(static_cast<float>(t0));
@@ -82,13 +95,13 @@ double templateCost(const PixelArrays& pix, const TriangleShape& shape, double c
   return cv::v_reduce_sum(acc);
 }
 
-double refineHeading(const PixelArrays& pix, double cx, double cy, double theta, double h, double b) {
+double refineHeading(const PixelArrays& pix, double cx, double cy, double theta, double h, double b, SimdPath simd) {
   const double pi = 3.14159265358979323846;
   const TriangleShape shape(h, b);
   Heading u = Heading::of(theta);
-  double c0 = templateCost(pix, shape, cx, cy, u);
+  double c0 = templateCost(pix, shape, cx, cy, u, simd);
   const Heading flipped{theta + pi, -u.ux, -u.uy};
-  const double cf = templateCost(pix, shape, cx, cy, flipped);
+  const double cf = templateCost(pix, shape, cx, cy, flipped, simd);
   if (cf < c0) {
     u = flipped;
     c0 = cf;
@@ -98,19 +111,19 @@ double refineHeading(const PixelArrays& pix, double cx, double cy, double theta,
   // made the replay heading RMSE worse, not better: so close to the minimum the cost is dominated by
   // the pixel quantisation of the weights, and the narrow parabola fits that noise.)
   const double d = 3.0 * pi / 180.0, cd = std::cos(d), sd = std::sin(d);
-  double cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
-  double cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
+  double cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd), simd);
+  double cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd), simd);
   for (int walk = 0; walk < 4 && (cm < c0 || cp < c0); ++walk) {
     if (cm < cp) {
       u = u.turned(-d, cd, -sd);
       cp = c0;
       c0 = cm;
-      cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd));
+      cm = templateCost(pix, shape, cx, cy, u.turned(-d, cd, -sd), simd);
     } else {
       u = u.turned(d, cd, sd);
       cm = c0;
       c0 = cp;
-      cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd));
+      cp = templateCost(pix, shape, cx, cy, u.turned(d, cd, sd), simd);
     }
   }
   const double denom = cm - 2.0 * c0 + cp;
@@ -719,7 +732,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     if (method == LocalizerMethod::kModelFit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
-      theta = refineHeading(pix, cx, cy, theta, tri_h_px, tri_b_px);
+      theta = refineHeading(pix, cx, cy, theta, tri_h_px, tri_b_px, simd_);
     }
     out.barycentre_px = {roi.x + cx, roi.y + cy};
     out.heading_px = {std::cos(theta), std::sin(theta)};

@@ -274,7 +274,51 @@ __attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src
   }
   return n;
 }
+namespace {
+struct CostCoefficients {
+  __m256 ux, uy, s0, t0, ns, nt, c, base, k;
+};
+
+/// Squared error of eight pixels against the ideal triangle (the terms of templateCostAvx2).
+__attribute__((target("avx2,fma"))) inline __m256 costTerms(const CostCoefficients& q, __m256 x, __m256 y, __m256 w) {
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256 sv = _mm256_fmadd_ps(x, q.ux, _mm256_fmadd_ps(y, q.uy, q.s0));
+  const __m256 tv = _mm256_fmadd_ps(y, q.ux, _mm256_fnmadd_ps(x, q.uy, q.t0));
+  const __m256 long_edges = _mm256_fnmadd_ps(q.nt, _mm256_and_ps(tv, abs_mask), _mm256_fmadd_ps(sv, q.ns, q.c));
+  const __m256 f = _mm256_min_ps(one, _mm256_max_ps(zero, _mm256_min_ps(long_edges, _mm256_fmadd_ps(sv, q.k, q.base))));
+  const __m256 e = _mm256_sub_ps(f, w);
+  return _mm256_mul_ps(e, e);
+}
+}  // namespace
+
+__attribute__((target("avx2,fma"))) double templateCostAvx2(const float* x, const float* y, const float* w,
+                                                            std::size_t n, const float k[9]) {
+  const CostCoefficients q{_mm256_set1_ps(k[0]), _mm256_set1_ps(k[1]), _mm256_set1_ps(k[2]),
+                           _mm256_set1_ps(k[3]), _mm256_set1_ps(k[4]), _mm256_set1_ps(k[5]),
+                           _mm256_set1_ps(k[6]), _mm256_set1_ps(k[7]), _mm256_set1_ps(k[8])};
+  __m256 acc = _mm256_setzero_ps();
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    acc = _mm256_add_ps(acc, costTerms(q, _mm256_loadu_ps(x + i), _mm256_loadu_ps(y + i), _mm256_loadu_ps(w + i)));
+  }
+  if (i < n) {  // four left (n is a multiple of 4): the upper lanes' terms are dropped
+    const __m256 keep = _mm256_castsi256_ps(_mm256_setr_epi32(-1, -1, -1, -1, 0, 0, 0, 0));
+    const __m256 terms =
+        costTerms(q, _mm256_castps128_ps256(_mm_loadu_ps(x + i)), _mm256_castps128_ps256(_mm_loadu_ps(y + i)),
+                  _mm256_castps128_ps256(_mm_loadu_ps(w + i)));
+    acc = _mm256_add_ps(acc, _mm256_and_ps(terms, keep));
+  }
+  const __m128 s4 = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps(acc, 1));
+  const __m128 s2 = _mm_add_ps(s4, _mm_movehl_ps(s4, s4));
+  return _mm_cvtss_f32(_mm_add_ss(s2, _mm_shuffle_ps(s2, s2, 1)));
+}
 #else
+double templateCostAvx2(const float*, const float*, const float*, std::size_t, const float*) {
+  MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
+  return 0;
+}
+
 int gatherRunAvx2(const std::uint8_t*, const Word*, int, int, int, float, float*, float*, float*, std::int64_t*) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
   return 0;

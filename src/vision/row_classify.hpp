@@ -41,6 +41,12 @@ void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, st
 int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first, int len, float y, float* ax,
                   float* ay, float* aw, std::int64_t sum[3]);
 
+/// The localizer's model-fit cost (see templateCost in localizer.cpp) over n pixels (n a multiple of 4),
+/// eight at a time with fused multiply-adds: the same sum up to single-precision rounding. `k` holds
+/// ux, uy, s0, t0 (the heading and offsets of the marker coordinates) and the triangle's ns, nt, c,
+/// base, k coefficients.
+double templateCostAvx2(const float* x, const float* y, const float* w, std::size_t n, const float k[9]);
+
 /// The implementation of `path` (which must be supported).
 ClassifyRowFn classifyRowFor(SimdPath path);
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The instruction-set paths of the localizer's colour classification: the AVX2 path gives exactly
-// the baseline's masks, counts and sums, hence the same measurements; the environment override.
+// The instruction-set paths of the localizer: the AVX2 colour classification gives exactly the
+// baseline's masks, counts and sums, the AVX2 support gather the same pixels and sums, hence the same
+// positions; the AVX2 model fit the same headings up to float rounding. The environment override.
 #include <algorithm>
 #include <cstdlib>
 #include <optional>
@@ -103,7 +104,7 @@ TEST(SimdPaths, Avx2RowClassifierMatchesThePixelLabels) {
   checkPath(SimdPath::kAvx2);
 }
 
-TEST(SimdPaths, BothPathsMeasureTheSamePoses) {
+TEST(SimdPaths, BothPathsMeasureTheSamePosesAndNearlyTheSameHeadings) {
   if (!simdPathSupported(SimdPath::kAvx2)) GTEST_SKIP() << "this CPU has no AVX2";
   const VisionConfig config = test::makeConfig(640, 480, 12);
   const MockCamera camera(config);
@@ -125,7 +126,9 @@ TEST(SimdPaths, BothPathsMeasureTheSamePoses) {
     EXPECT_EQ(a.robots[i].visible, b.robots[i].visible) << "robot " << i + 1;
     EXPECT_EQ(a.robots[i].pose.x_m, b.robots[i].pose.x_m) << "robot " << i + 1;
     EXPECT_EQ(a.robots[i].pose.y_m, b.robots[i].pose.y_m) << "robot " << i + 1;
-    EXPECT_EQ(a.robots[i].pose.theta_rad, b.robots[i].pose.theta_rad) << "robot " << i + 1;
+    // The AVX2 model fit sums its cost eight pixels at a time with fused multiply-adds: the same
+    // heading up to single-precision rounding of the cost.
+    EXPECT_NEAR(a.robots[i].pose.theta_rad, b.robots[i].pose.theta_rad, 1e-5) << "robot " << i + 1;
   }
 }
 
