@@ -68,13 +68,42 @@ void ColorScan::scanAll(const ColorClassifier& classifier, const cv::Mat& bgr, c
   MOREPUCKS_THROW_UNLESS(bgr.type() == CV_8UC3 && step >= 1, "scan needs an 8-bit BGR frame");
   for (auto& s : samples_) s.clear();
   const cv::Rect r = alignedRect(rect, bgr, step);
+  const std::size_t per_row = static_cast<std::size_t>((r.width + step - 1) / step);
+  const std::size_t most = per_row * static_cast<std::size_t>((r.height + step - 1) / step);
+  if (staged_xy_.size() < most) {
+    staged_xy_.resize(most);
+    staged_label_.resize(most);
+  }
+  // Matched samples are first staged in scan order, branch-free: a branch per sample would be
+  // mispredicted at every edge of every marker, which made the scan's cost grow with the number of
+  // robots. Groups of eight samples that are all background (nearly all of them) are skipped at once.
+  cv::Point* const xy = staged_xy_.data();
+  std::uint8_t* const label = staged_label_.data();
+  std::size_t n = 0;
+  const auto stage = [&](int x, int y, std::uint8_t l) {
+    xy[n] = cv::Point(x, y);
+    label[n] = l;
+    n += l != kNoRobot ? 1 : 0;
+  };
+  const int end = r.x + r.width;
   for (int y = r.y; y < r.y + r.height; y += step) {
     const std::uint8_t* row = bgr.ptr<std::uint8_t>(y);
-    for (int x = r.x; x < r.x + r.width; x += step) {
-      const std::uint8_t l = classifier.label(row + 3 * x);
-      if (l != kNoRobot) samples_[l - 1].emplace_back(x, y);
+    int x = r.x;
+    for (; x + 7 * step < end; x += 8 * step) {
+      std::uint8_t l[8];
+      unsigned any = 0;
+#pragma GCC unroll 8
+      for (int j = 0; j < 8; ++j) {
+        l[j] = classifier.label(row + 3 * (x + j * step));
+        any |= l[j];
+      }
+      if (any == 0) continue;
+#pragma GCC unroll 8
+      for (int j = 0; j < 8; ++j) stage(x + j * step, y, l[j]);
     }
+    for (; x < end; x += step) stage(x, y, classifier.label(row + 3 * x));
   }
+  for (std::size_t i = 0; i < n; ++i) samples_[label[i] - 1].push_back(xy[i]);
 }
 
 void ColorScan::scanOne(const ColorClassifier& classifier, const cv::Mat& bgr, cv::Rect rect, std::size_t index,

@@ -70,6 +70,9 @@ class ColorScan {
 
  private:
   std::vector<std::vector<cv::Point>> samples_;
+  // scanAll's staging area: matched samples and their labels in scan order.
+  std::vector<cv::Point> staged_xy_;
+  std::vector<std::uint8_t> staged_label_;
 };
 
 /// A compact group of samples of one colour: a candidate marker.
