@@ -216,7 +216,7 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
   // point once its disc holds every sample), with all the samples, and nothing is left for a second
   // blob. Checking that costs two passes over the samples instead of the cell counts and the search.
   if (max_blobs >= 1) {
-    if (const auto c = compactCentroid(samples, 0.75 * cell)) {
+    if (const auto c = compactCentroid(samples, kBlobRadiusPerSide * cell)) {
       if (static_cast<int>(samples.size()) >= min_count) blobs.push_back({*c, static_cast<int>(samples.size())});
       return blobs;
     }
@@ -257,7 +257,8 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
       }
     }
     if (bx < 0 || best < min_count) break;
-    const ColorBlob blob = meanShiftBlob(samples, cv::Point2d((bx + 1) * cell, (by + 1) * cell), 0.75 * cell);
+    const ColorBlob blob =
+        meanShiftBlob(samples, cv::Point2d((bx + 1) * cell, (by + 1) * cell), kBlobRadiusPerSide * cell);
     if (blob.count >= min_count) blobs.push_back(blob);
     // Suppress the cells around this candidate before looking for the next one.
     const int cx = blob.count > 0 ? static_cast<int>(blob.center_px.x / cell) : bx + 1;

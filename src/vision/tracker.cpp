@@ -148,7 +148,8 @@ TrackResult Tracker::process(const cv::Mat& bgr, Timestamp stamp) {
     const cv::Rect window(static_cast<int>(s.last_px.x) - half, static_cast<int>(s.last_px.y) - half, 2 * half + 1,
                           2 * half + 1);
     scan_.scanOne(classifier_, bgr, window, i);
-    const ColorBlob blob = meanShiftBlob(scan_.samples(i), cv::Point2d(s.last_px.x, s.last_px.y), 0.75 * side_px);
+    const ColorBlob blob =
+        meanShiftBlob(scan_.samples(i), cv::Point2d(s.last_px.x, s.last_px.y), kBlobRadiusPerSide * side_px);
     if (blob.count >= min_samples && blob.count <= 2.0 * expected_samples &&
         tryBlob(bgr, i, blob.center_px, stamp, result.robots[i])) {
       pending[i] = false;

@@ -81,12 +81,18 @@ struct ColorBlob {
   int count = 0;
 };
 
+/// Radius of the mean-shift disc of a blob, as a fraction of the marker side: the marker's half
+/// diagonal (0.71) plus the sampling step and blur, so that the disc around a marker's centre holds
+/// all its samples.
+inline constexpr double kBlobRadiusPerSide = 0.8;
+
 /// Mean-shift of the samples from `start_px` with a disc of `radius_px`; returns the converged blob
 /// (count = samples inside the final disc).
 ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start_px, double radius_px);
 
 /// Up to `max_blobs` separated candidate blobs in a full-frame sample set, densest first, each with
-/// at least `min_count` samples. `cell_px` is the expected marker size.
+/// at least `min_count` samples. `cell_px` is the expected marker size (the mean-shift disc has a radius
+/// of kBlobRadiusPerSide times that).
 std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count,
                                  int max_blobs = 4);
 
