@@ -6,7 +6,7 @@ add_library(morepucks_vision STATIC
   calibration.cpp
   color_filter.cpp
   localizer.cpp
-  row_classify.cpp
+  localizer_simd.cpp
   tracker.cpp
   frame_source.cpp
   track_video.cpp

@@ -11,7 +11,7 @@
 
 #include "morepucks/model/error.hpp"
 
-#include "row_classify.hpp"
+#include "localizer_simd.hpp"
 
 namespace morepucks::vision {
 
@@ -416,7 +416,14 @@ struct WeightSums {
   double s0, sx, sy;
   bool dropped;
 };
-WeightSums weightSums(const PixelArrays& pix, double cx, double cy, double radius) {
+WeightSums weightSums(const PixelArrays& pix, double cx, double cy, double radius, SimdPath simd) {
+  if (simd == SimdPath::kAvx2) {
+    double sums[3];
+    const bool dropped =
+        detail::weightSumsAvx2(pix.x, pix.y, pix.w, pix.n, static_cast<float>(cx), static_cast<float>(cy),
+                               radius < 0 ? 3e38f : static_cast<float>(radius * radius), sums);
+    return {sums[0], sums[1], sums[2], dropped};
+  }
   const cv::v_float32x4 vcx = cv::v_setall_f32(static_cast<float>(cx)), vcy = cv::v_setall_f32(static_cast<float>(cy));
   const cv::v_float32x4 r2 = cv::v_setall_f32(radius < 0 ? 3e38f : static_cast<float>(radius * radius));
   const cv::v_float32x4 zero = cv::v_setzero_f32();
@@ -448,7 +455,12 @@ void dropOutside(const PixelArrays& pix, double cx, double cy, double radius) {
 struct CentralMoments {
   double mu20, mu02, mu11, mu30, mu21, mu12, mu03;
 };
-CentralMoments centralMoments(const PixelArrays& pix, double cx, double cy) {
+CentralMoments centralMoments(const PixelArrays& pix, double cx, double cy, SimdPath simd) {
+  if (simd == SimdPath::kAvx2) {
+    double m[7];
+    detail::centralMomentsAvx2(pix.x, pix.y, pix.w, pix.n, static_cast<float>(cx), static_cast<float>(cy), m);
+    return {m[0], m[1], m[2], m[3], m[4], m[5], m[6]};
+  }
   const cv::v_float32x4 vcx = cv::v_setall_f32(static_cast<float>(cx)), vcy = cv::v_setall_f32(static_cast<float>(cy));
   cv::v_float32x4 m20 = cv::v_setzero_f32(), m02 = m20, m11 = m20, m30 = m20, m21 = m20, m12 = m20, m03 = m20;
   for (std::size_t i = 0; i < pix.n; i += 4) {
@@ -672,7 +684,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       weight_image.at<float>(static_cast<int>(ay[k]), static_cast<int>(ax[k])) = std::clamp(aw[k], 0.0f, 1.0f);
     }
   }
-  WeightSums sums = weightSums(pix, 0, 0, -1);
+  WeightSums sums = weightSums(pix, 0, 0, -1, simd_);
   if (!(sums.s0 > 0.3 * expected_triangle_px_)) {
     out.reject_reason = "triangle area does not match the marker geometry";
     return out;
@@ -685,7 +697,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   const double reach = 2.0 / 3.0 * tri_h_px + 2.0;
   double cx = sums.sx / sums.s0, cy = sums.sy / sums.s0;
   for (int pass = 0; pass < 2; ++pass) {
-    sums = weightSums(pix, cx, cy, reach);
+    sums = weightSums(pix, cx, cy, reach, simd_);
     if (!(sums.s0 > 0.3 * expected_triangle_px_)) {
       out.reject_reason = "triangle area does not match the marker geometry";
       return out;
@@ -700,7 +712,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     out.reject_reason = "triangle area does not match the marker geometry";
     return out;
   }
-  const CentralMoments mo = centralMoments(pix, cx, cy);
+  const CentralMoments mo = centralMoments(pix, cx, cy, simd_);
   const double mu20 = mo.mu20, mu02 = mo.mu02, mu11 = mo.mu11;
   const double tr = mu20 + mu02, det = mu20 * mu02 - mu11 * mu11;
   const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));

@@ -26,7 +26,7 @@
 #include "morepucks/vision/mock_camera.hpp"
 #include "morepucks/vision/tracker.hpp"
 
-#include "row_classify.hpp"
+#include "localizer_simd.hpp"
 #include "vision_config_builder.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The instruction-set paths of the localizer: the AVX2 colour classification gives exactly the
-// baseline's masks, counts and sums, the AVX2 support gather the same pixels and sums, hence the same
-// positions; the AVX2 model fit the same headings up to float rounding. The environment override.
+// baseline's masks, counts and sums, the AVX2 support gather the same pixels and sums; the AVX2 float
+// sums give the same poses up to rounding. The environment override.
 #include <algorithm>
 #include <cstdlib>
 #include <optional>
@@ -17,7 +17,7 @@
 #include "morepucks/vision/simd.hpp"
 #include "morepucks/vision/tracker.hpp"
 
-#include "row_classify.hpp"
+#include "localizer_simd.hpp"
 #include "vision_config_builder.hpp"
 
 namespace {
@@ -104,7 +104,7 @@ TEST(SimdPaths, Avx2RowClassifierMatchesThePixelLabels) {
   checkPath(SimdPath::kAvx2);
 }
 
-TEST(SimdPaths, BothPathsMeasureTheSamePosesAndNearlyTheSameHeadings) {
+TEST(SimdPaths, BothPathsMeasureTheSamePosesUpToRounding) {
   if (!simdPathSupported(SimdPath::kAvx2)) GTEST_SKIP() << "this CPU has no AVX2";
   const VisionConfig config = test::makeConfig(640, 480, 12);
   const MockCamera camera(config);
@@ -124,10 +124,10 @@ TEST(SimdPaths, BothPathsMeasureTheSamePosesAndNearlyTheSameHeadings) {
   for (std::size_t i = 0; i < a.robots.size(); ++i) {
     EXPECT_TRUE(a.robots[i].visible) << "robot " << i + 1;
     EXPECT_EQ(a.robots[i].visible, b.robots[i].visible) << "robot " << i + 1;
-    EXPECT_EQ(a.robots[i].pose.x_m, b.robots[i].pose.x_m) << "robot " << i + 1;
-    EXPECT_EQ(a.robots[i].pose.y_m, b.robots[i].pose.y_m) << "robot " << i + 1;
-    // The AVX2 model fit sums its cost eight pixels at a time with fused multiply-adds: the same
-    // heading up to single-precision rounding of the cost.
+    EXPECT_NEAR(a.robots[i].pose.x_m, b.robots[i].pose.x_m, 1e-7) << "robot " << i + 1;
+    EXPECT_NEAR(a.robots[i].pose.y_m, b.robots[i].pose.y_m, 1e-7) << "robot " << i + 1;
+    // The AVX2 weight sums, moments and model-fit cost add eight pixels at a time with fused
+    // multiply-adds: the same pose up to single-precision rounding (far below a micrometre).
     EXPECT_NEAR(a.robots[i].pose.theta_rad, b.robots[i].pose.theta_rad, 1e-5) << "robot " << i + 1;
   }
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Internal: colour mask of one ROI row from the classifier's lookup table (the localizer's first step,
-// and its costliest per robot), in a baseline and an AVX2 version with identical results.
+// Internal: the localizer's per-robot hot loops, with AVX2 versions chosen at run time (SimdPath): the
+// colour mask of an ROI row (identical results), the gather of the triangle's support (identical), and
+// the float sums of the weights, moments and model-fit cost (equal up to single-precision rounding).
 #pragma once
 
 #include <cstdint>
@@ -46,6 +47,16 @@ int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first
 /// ux, uy, s0, t0 (the heading and offsets of the marker coordinates) and the triangle's ns, nt, c,
 /// base, k coefficients.
 double templateCostAvx2(const float* x, const float* y, const float* w, std::size_t n, const float k[9]);
+
+/// The localizer's weight sums (see weightSums in localizer.cpp) eight pixels at a time with fused
+/// multiply-adds: out = {sum w, sum w x, sum w y} over the pixels within sqrt(r2) of (cx, cy); returns
+/// whether a pixel of non-zero weight lay outside. n is a multiple of 4.
+bool weightSumsAvx2(const float* x, const float* y, const float* w, std::size_t n, float cx, float cy, float r2,
+                    double out[3]);
+/// The localizer's central moments (see centralMoments in localizer.cpp): out = {mu20, mu02, mu11,
+/// mu30, mu21, mu12, mu03} about (cx, cy). n is a multiple of 4.
+void centralMomentsAvx2(const float* x, const float* y, const float* w, std::size_t n, float cx, float cy,
+                        double out[7]);
 
 /// The implementation of `path` (which must be supported).
 ClassifyRowFn classifyRowFor(SimdPath path);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "row_classify.hpp"
+#include "localizer_simd.hpp"
 
 #include <algorithm>
 #include <cstdlib>
@@ -275,6 +275,20 @@ __attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src
   return n;
 }
 namespace {
+/// Sum of the eight lanes.
+__attribute__((target("avx2"))) inline double sum8(__m256 v) {
+  const __m128 s4 = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  const __m128 s2 = _mm_add_ps(s4, _mm_movehl_ps(s4, s4));
+  return _mm_cvtss_f32(_mm_add_ss(s2, _mm_shuffle_ps(s2, s2, 1)));
+}
+
+/// Eight floats from p, or four and four zeros when only four are left.
+__attribute__((target("avx2"))) inline __m256 load8(const float* p, bool four) {
+  return four ? _mm256_insertf128_ps(_mm256_setzero_ps(), _mm_loadu_ps(p), 0) : _mm256_loadu_ps(p);
+}
+}  // namespace
+
+namespace {
 struct CostCoefficients {
   __m256 ux, uy, s0, t0, ns, nt, c, base, k;
 };
@@ -309,11 +323,62 @@ __attribute__((target("avx2,fma"))) double templateCostAvx2(const float* x, cons
                   _mm256_castps128_ps256(_mm_loadu_ps(w + i)));
     acc = _mm256_add_ps(acc, _mm256_and_ps(terms, keep));
   }
-  const __m128 s4 = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps(acc, 1));
-  const __m128 s2 = _mm_add_ps(s4, _mm_movehl_ps(s4, s4));
-  return _mm_cvtss_f32(_mm_add_ss(s2, _mm_shuffle_ps(s2, s2, 1)));
+  return sum8(acc);
+}
+
+__attribute__((target("avx2,fma"))) bool weightSumsAvx2(const float* x, const float* y, const float* w, std::size_t n,
+                                                        float cx, float cy, float r2, double out[3]) {
+  const __m256 vcx = _mm256_set1_ps(cx), vcy = _mm256_set1_ps(cy), vr2 = _mm256_set1_ps(r2);
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 s0 = zero, sx = zero, sy = zero, outside = zero;
+  for (std::size_t i = 0; i < n; i += 8) {
+    const bool four = i + 8 > n;  // zero weights in the upper lanes add nothing
+    const __m256 vx = load8(x + i, four), vy = load8(y + i, four), vw = load8(w + i, four);
+    const __m256 dx = _mm256_sub_ps(vx, vcx), dy = _mm256_sub_ps(vy, vcy);
+    const __m256 inside = _mm256_cmp_ps(_mm256_fmadd_ps(dx, dx, _mm256_mul_ps(dy, dy)), vr2, _CMP_LE_OQ);
+    const __m256 wi = _mm256_and_ps(vw, inside);
+    s0 = _mm256_add_ps(s0, wi);
+    sx = _mm256_fmadd_ps(wi, vx, sx);
+    sy = _mm256_fmadd_ps(wi, vy, sy);
+    outside = _mm256_or_ps(outside, _mm256_andnot_ps(inside, _mm256_cmp_ps(vw, zero, _CMP_NEQ_UQ)));
+  }
+  out[0] = sum8(s0);
+  out[1] = sum8(sx);
+  out[2] = sum8(sy);
+  return _mm256_movemask_ps(outside) != 0;
+}
+
+__attribute__((target("avx2,fma"))) void centralMomentsAvx2(const float* x, const float* y, const float* w,
+                                                            std::size_t n, float cx, float cy, double out[7]) {
+  const __m256 vcx = _mm256_set1_ps(cx), vcy = _mm256_set1_ps(cy);
+  __m256 m20 = _mm256_setzero_ps(), m02 = m20, m11 = m20, m30 = m20, m21 = m20, m12 = m20, m03 = m20;
+  for (std::size_t i = 0; i < n; i += 8) {
+    const bool four = i + 8 > n;  // zero weights in the upper lanes add nothing
+    const __m256 vw = load8(w + i, four);
+    const __m256 dx = _mm256_sub_ps(load8(x + i, four), vcx), dy = _mm256_sub_ps(load8(y + i, four), vcy);
+    const __m256 wx = _mm256_mul_ps(vw, dx), wy = _mm256_mul_ps(vw, dy);
+    const __m256 wxx = _mm256_mul_ps(wx, dx), wyy = _mm256_mul_ps(wy, dy);
+    m20 = _mm256_add_ps(m20, wxx);
+    m02 = _mm256_add_ps(m02, wyy);
+    m11 = _mm256_fmadd_ps(wx, dy, m11);
+    m30 = _mm256_fmadd_ps(wxx, dx, m30);
+    m21 = _mm256_fmadd_ps(wxx, dy, m21);
+    m12 = _mm256_fmadd_ps(wyy, dx, m12);
+    m03 = _mm256_fmadd_ps(wyy, dy, m03);
+  }
+  const __m256 m[7] = {m20, m02, m11, m30, m21, m12, m03};
+  for (int k = 0; k < 7; ++k) out[k] = sum8(m[k]);
 }
 #else
+bool weightSumsAvx2(const float*, const float*, const float*, std::size_t, float, float, float, double*) {
+  MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
+  return false;
+}
+
+void centralMomentsAvx2(const float*, const float*, const float*, std::size_t, float, float, double*) {
+  MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
+}
+
 double templateCostAvx2(const float*, const float*, const float*, std::size_t, const float*) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
   return 0;
