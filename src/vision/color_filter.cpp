@@ -128,7 +128,7 @@ ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start
   const int* xy = reinterpret_cast<const int*>(samples.data());
   const std::size_t n = samples.size();
   const float r2 = static_cast<float>(radius_px * radius_px);
-  ColorBlob blob{start_px, 0};
+  ColorBlob blob{start_px, 0, cv::Rect()};
   for (int iter = 0; iter < 8; ++iter) {
     const float cx = static_cast<float>(blob.center_px.x), cy = static_cast<float>(blob.center_px.y);
     const cv::v_float32x4 vcx = cv::v_setall_f32(cx), vcy = cv::v_setall_f32(cy), vr2 = cv::v_setall_f32(r2);
@@ -168,23 +168,35 @@ ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start
 
 namespace {
 /// The centroid of all samples when every one lies within `radius_px` of it (the same float disc
-/// test as meanShiftBlob); otherwise nothing.
-std::optional<cv::Point2d> compactCentroid(const std::vector<cv::Point>& samples, double radius_px) {
+/// test as meanShiftBlob); otherwise nothing. `box` becomes the bounding box of the samples.
+std::optional<cv::Point2d> compactCentroid(const std::vector<cv::Point>& samples, double radius_px, cv::Rect& box) {
   const int* xy = reinterpret_cast<const int*>(samples.data());
   const std::size_t n = samples.size();
+  constexpr int kBig = std::numeric_limits<int>::max();
   cv::v_int32x4 vsx = cv::v_setzero_s32(), vsy = cv::v_setzero_s32();
+  cv::v_int32x4 x0 = cv::v_setall_s32(kBig), y0 = x0, x1 = cv::v_setall_s32(-kBig), y1 = x1;
   std::size_t i = 0;
   for (; i + 4 <= n; i += 4) {
     cv::v_int32x4 x, y;
     cv::v_load_deinterleave(xy + 2 * i, x, y);
     vsx += x;
     vsy += y;
+    x0 = cv::v_min(x0, x);
+    y0 = cv::v_min(y0, y);
+    x1 = cv::v_max(x1, x);
+    y1 = cv::v_max(y1, y);
   }
   std::int64_t sx = cv::v_reduce_sum(vsx), sy = cv::v_reduce_sum(vsy);  // exact: far below 2^31 per lane
+  int bx0 = cv::v_reduce_min(x0), by0 = cv::v_reduce_min(y0), bx1 = cv::v_reduce_max(x1), by1 = cv::v_reduce_max(y1);
   for (; i < n; ++i) {
     sx += xy[2 * i];
     sy += xy[2 * i + 1];
+    bx0 = std::min(bx0, xy[2 * i]);
+    by0 = std::min(by0, xy[2 * i + 1]);
+    bx1 = std::max(bx1, xy[2 * i]);
+    by1 = std::max(by1, xy[2 * i + 1]);
   }
+  box = cv::Rect(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
   const cv::Point2d c(static_cast<double>(sx) / static_cast<double>(n),
                       static_cast<double>(sy) / static_cast<double>(n));
   const float cx = static_cast<float>(c.x), cy = static_cast<float>(c.y);
@@ -209,16 +221,24 @@ std::optional<cv::Point2d> compactCentroid(const std::vector<cv::Point>& samples
 std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count,
                                  int max_blobs) {
   std::vector<ColorBlob> blobs;
-  if (samples.empty()) return blobs;
+  findBlobs(samples, frame, cell_px, min_count, max_blobs, blobs);
+  return blobs;
+}
+
+void findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count, int max_blobs,
+               std::vector<ColorBlob>& blobs) {
+  blobs.clear();
+  if (samples.empty()) return;
   const double cell = std::max(2.0, cell_px);
   // The usual case, one marker of this colour in view: when every sample lies within the mean-shift
   // disc around their centroid, that centroid is where the search below ends (the mean shift's fixed
   // point once its disc holds every sample), with all the samples, and nothing is left for a second
   // blob. Checking that costs two passes over the samples instead of the cell counts and the search.
   if (max_blobs >= 1) {
-    if (const auto c = compactCentroid(samples, kBlobRadiusPerSide * cell)) {
-      if (static_cast<int>(samples.size()) >= min_count) blobs.push_back({*c, static_cast<int>(samples.size())});
-      return blobs;
+    cv::Rect box;
+    if (const auto c = compactCentroid(samples, kBlobRadiusPerSide * cell, box)) {
+      if (static_cast<int>(samples.size()) >= min_count) blobs.push_back({*c, static_cast<int>(samples.size()), box});
+      return;
     }
   }
   // Counts per cell of about a marker's size. Only the cells that hold samples are visited, so the
@@ -272,7 +292,6 @@ std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size
   }
   for (const auto& c : cells) at(c.x, c.y) = 0;  // leave the grid zeroed for the next call
   std::sort(blobs.begin(), blobs.end(), [](const ColorBlob& a, const ColorBlob& b) { return a.count > b.count; });
-  return blobs;
 }
 
 }  // namespace morepucks::vision

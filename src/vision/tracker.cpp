@@ -64,13 +64,18 @@ void Tracker::reset() {
   for (auto& s : states_) s = State{};
 }
 
-bool Tracker::tryBlob(const cv::Mat& bgr, std::size_t i, cv::Point2d center, Timestamp stamp, TrackedRobot& out) {
+bool Tracker::tryBlob(const cv::Mat& bgr, std::size_t i, const ColorBlob& blob, Timestamp stamp, TrackedRobot& out) {
   // The colour filter's samples of this robot near the blob bound the marker to within the sampling
-  // step; the localizer then analyses only that box (plus a margin for blur and unsampled edges).
+  // step; the localizer then analyses only that box (plus a margin for blur and unsampled edges). A
+  // compact blob comes with the box of all its samples, which all lie within the ROI's half side.
+  const cv::Point2d center = blob.center_px;
   const double half = localizer_.roiHalfPx();
-  const cv::Rect box = sampleBox(
-      scan_.samples(i), {static_cast<int>(std::ceil(center.x - half)), static_cast<int>(std::ceil(center.y - half))},
-      {static_cast<int>(std::floor(center.x + half)), static_cast<int>(std::floor(center.y + half))});
+  const cv::Rect box =
+      !blob.box_px.empty() && kBlobRadiusPerSide * config_.marker.side_m * image_px_per_m_ < half
+          ? blob.box_px
+          : sampleBox(scan_.samples(i),
+                      {static_cast<int>(std::ceil(center.x - half)), static_cast<int>(std::ceil(center.y - half))},
+                      {static_cast<int>(std::floor(center.x + half)), static_cast<int>(std::floor(center.y + half))});
   constexpr int kMargin = 3;  // sampling step 2, plus blur
   const cv::Rect bounds =
       box.empty() ? cv::Rect()
@@ -151,7 +156,7 @@ TrackResult Tracker::process(const cv::Mat& bgr, Timestamp stamp) {
     const ColorBlob blob =
         meanShiftBlob(scan_.samples(i), cv::Point2d(s.last_px.x, s.last_px.y), kBlobRadiusPerSide * side_px);
     if (blob.count >= min_samples && blob.count <= 2.0 * expected_samples &&
-        tryBlob(bgr, i, blob.center_px, stamp, result.robots[i])) {
+        tryBlob(bgr, i, blob, stamp, result.robots[i])) {
       pending[i] = false;
     }
   }
@@ -164,7 +169,8 @@ TrackResult Tracker::process(const cv::Mat& bgr, Timestamp stamp) {
     scan_.scanAll(classifier_, bgr, cv::Rect(0, 0, bgr.cols, bgr.rows));
     for (std::size_t i = 0; i < n; ++i) {
       if (!pending[i]) continue;
-      auto blobs = findBlobs(scan_.samples(i), bgr.size(), side_px, min_samples, 4);
+      std::vector<ColorBlob>& blobs = blobs_;
+      findBlobs(scan_.samples(i), bgr.size(), side_px, min_samples, 4, blobs);
       const State& s = states_[i];
       if (s.has_track) {
         std::stable_sort(blobs.begin(), blobs.end(), [&](const ColorBlob& a, const ColorBlob& b) {
@@ -174,7 +180,7 @@ TrackResult Tracker::process(const cv::Mat& bgr, Timestamp stamp) {
       }
       for (const auto& blob : blobs) {
         if (blob.count > 2.0 * expected_samples) continue;
-        if (tryBlob(bgr, i, blob.center_px, stamp, result.robots[i])) {
+        if (tryBlob(bgr, i, blob, stamp, result.robots[i])) {
           pending[i] = false;
           break;
         }
@@ -184,22 +190,24 @@ TrackResult Tracker::process(const cv::Mat& bgr, Timestamp stamp) {
   for (std::size_t i = 0; i < n; ++i) {
     if (pending[i]) ++states_[i].lost_frames;
   }
-  last_ = result;
+  last_stamp_ = result.stamp;
+  last_sequence_ = result.sequence;
+  for (std::size_t i = 0; i < n; ++i) states_[i].visible = result.robots[i].visible;
   return result;
 }
 
 WorldSnapshot Tracker::snapshot() const {
   WorldSnapshot snap;
-  snap.stamp = last_.stamp;
-  snap.sequence = last_.sequence;
+  snap.stamp = last_stamp_;
+  snap.sequence = last_sequence_;
   for (std::size_t i = 0; i < states_.size(); ++i) {
     const State& s = states_[i];
     RobotObservation o;
     o.id = config_.robots[i].id;
-    o.visible = i < last_.robots.size() && last_.robots[i].visible;
+    o.visible = s.visible;
     if (s.has_track) {
       o.pose = s.last_pose;
-      o.age_s = toSeconds(last_.stamp - s.last_seen);
+      o.age_s = toSeconds(last_stamp_ - s.last_seen);
       if (s.has_prev) {
         const double dt = toSeconds(s.last_seen - s.prev_seen);
         if (dt > 0) {

@@ -79,6 +79,7 @@ class ColorScan {
 struct ColorBlob {
   cv::Point2d center_px;
   int count = 0;
+  cv::Rect box_px;  ///< bounding box of its samples when findBlobs had it for free (a compact cluster), else empty
 };
 
 /// Radius of the mean-shift disc of a blob, as a fraction of the marker side: the marker's half
@@ -95,5 +96,8 @@ ColorBlob meanShiftBlob(const std::vector<cv::Point>& samples, cv::Point2d start
 /// of kBlobRadiusPerSide times that).
 std::vector<ColorBlob> findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count,
                                  int max_blobs = 4);
+/// The same into `out` (cleared first; its storage is reused between calls).
+void findBlobs(const std::vector<cv::Point>& samples, cv::Size frame, double cell_px, int min_count, int max_blobs,
+               std::vector<ColorBlob>& out);
 
 }  // namespace morepucks::vision

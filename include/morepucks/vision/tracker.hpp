@@ -80,8 +80,9 @@ class Tracker {
     Timestamp prev_seen{0};
     bool has_prev = false;
     int lost_frames = 0;
+    bool visible = false;  ///< in the last processed frame
   };
-  bool tryBlob(const cv::Mat& bgr, std::size_t i, cv::Point2d center, Timestamp stamp, TrackedRobot& out);
+  bool tryBlob(const cv::Mat& bgr, std::size_t i, const ColorBlob& blob, Timestamp stamp, TrackedRobot& out);
 
   VisionConfig config_;
   Calibration calibration_;
@@ -90,7 +91,9 @@ class Tracker {
   Localizer localizer_;
   ColorScan scan_;
   std::vector<State> states_;
-  TrackResult last_;
+  Timestamp last_stamp_{0};
+  std::uint64_t last_sequence_ = 0;
+  std::vector<ColorBlob> blobs_;  // findBlobs' output, reused
   TrackerCounters counters_;
 };
 
