@@ -480,6 +480,23 @@ CentralMoments centralMoments(const PixelArrays& pix, double cx, double cy, Simd
           cv::v_reduce_sum(m21), cv::v_reduce_sum(m12), cv::v_reduce_sum(m03)};
 }
 
+/// Whether bit row `row` (nw words) has any pixel; if its pixels form one run, that run's first pixel
+/// and length (len = 0 when they do not).
+bool singleRun(const Word* row, int nw, int& first, int& len) {
+  int lo = -1, hi = -1, bits = 0;
+  for (int k = 0; k < nw; ++k) {
+    const Word b = row[k];
+    if (b == 0) continue;
+    if (lo < 0) lo = 64 * k + __builtin_ctzll(b);
+    hi = 64 * k + 63 - __builtin_clzll(b);
+    bits += popcount(b);
+  }
+  if (bits == 0) return false;
+  first = lo;
+  len = bits == hi - lo + 1 ? bits : 0;
+  return true;
+}
+
 /// Largest ROI side (pixels) the bit rows support.
 constexpr int kMaxRoiSide = 64 * 8;
 }  // namespace
@@ -597,17 +614,9 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     const auto fy = static_cast<float>(y);
     if (simd_ == SimdPath::kAvx2) {
       // A row whose support is one run without holes (the usual case) is gathered 8 pixels at a time.
-      int first = -1, last = -1, bits = 0;
-      for (int k = 0; k < nw; ++k) {
-        const Word b = srow[k];
-        if (b == 0) continue;
-        if (first < 0) first = 64 * k + __builtin_ctzll(b);
-        last = 64 * k + 63 - __builtin_clzll(b);
-        bits += popcount(b);
-      }
-      if (bits == 0) continue;
-      const int len = last - first + 1;
-      if (bits == len && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
+      int first = 0, len = 0;
+      if (!singleRun(srow, nw, first, len)) continue;  // an empty row
+      if (len > 0 && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
         support_colour += detail::gatherRunAvx2(src, mrow, nw, first, len, fy, ax + na, ay + na, aw + na, ssum);
         na += static_cast<std::size_t>(len);
         continue;
@@ -633,6 +642,15 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   for (int y = tri.core_lo; y <= tri.core_hi; ++y) {
     const std::uint8_t* const src = pixel(0, y);
     const Word* const crow = pl.core + static_cast<std::size_t>(y) * nw;
+    if (simd_ == SimdPath::kAvx2) {
+      int first = 0, len = 0;
+      if (!singleRun(crow, nw, first, len)) continue;  // an empty row
+      if (len > 0 && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
+        detail::sumRunAvx2(src, first, len, tsum);
+        core += len;
+        continue;
+      }
+    }
     for (int k = 0; k < nw; ++k) {
       for (Word b = crow[k]; b != 0; b &= b - 1) {
         const std::uint8_t* px = src + 3 * (64 * k + __builtin_ctzll(b));

@@ -274,6 +274,26 @@ __attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src
   }
   return n;
 }
+__attribute__((target("avx2"))) void sumRunAvx2(const std::uint8_t* src, int first, int len, std::int64_t sum[3]) {
+  const __m256i byte = _mm256_set1_epi32(0xff);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  for (int i = 0; i < len; i += 8) {
+    const __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(len - i), lane);
+    const __m256i v = _mm256_and_si256(loadPixels8(src + 3 * (first + i)), keep);
+    sb = _mm256_add_epi32(sb, _mm256_and_si256(v, byte));
+    sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
+    sr = _mm256_add_epi32(sr, _mm256_srli_epi32(v, 16));
+  }
+  alignas(32) std::int32_t lanes[3][8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
+  for (int ch = 0; ch < 3; ++ch) {
+    for (int j = 0; j < 8; ++j) sum[ch] += lanes[ch][j];
+  }
+}
+
 namespace {
 /// Sum of the eight lanes.
 __attribute__((target("avx2"))) inline double sum8(__m256 v) {
@@ -370,6 +390,10 @@ __attribute__((target("avx2,fma"))) void centralMomentsAvx2(const float* x, cons
   for (int k = 0; k < 7; ++k) out[k] = sum8(m[k]);
 }
 #else
+void sumRunAvx2(const std::uint8_t*, int, int, std::int64_t*) {
+  MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
+}
+
 bool weightSumsAvx2(const float*, const float*, const float*, std::size_t, float, float, float, double*) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
   return false;

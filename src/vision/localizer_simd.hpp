@@ -42,6 +42,10 @@ void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, st
 int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first, int len, float y, float* ax,
                   float* ay, float* aw, std::int64_t sum[3]);
 
+/// Adds the B, G, R of the pixels [first, first + len) of a row to `sum`, eight at a time; reads the
+/// pixels rounded up to whole steps of 8 (the caller checks that those lie in the frame row).
+void sumRunAvx2(const std::uint8_t* src, int first, int len, std::int64_t sum[3]);
+
 /// The localizer's model-fit cost (see templateCost in localizer.cpp) over n pixels (n a multiple of 4),
 /// eight at a time with fused multiply-adds: the same sum up to single-precision rounding. `k` holds
 /// ux, uy, s0, t0 (the heading and offsets of the marker coordinates) and the triangle's ns, nt, c,
