@@ -204,6 +204,32 @@ struct BitRow {
     r.w[NW - 1] = (w[NW - 1] >> 1) | (in << 63);
     return r;
   }
+  /// The pixels before the first set pixel and after the last one (all pixels when none is set).
+  BitRow outsideSpan() const {
+    BitRow r;
+    int first = NW, last = -1;
+    for (int k = 0; k < NW; ++k) {
+      if (w[k] == 0) continue;
+      if (first == NW) first = k;
+      last = k;
+    }
+    for (int k = 0; k < NW; ++k) {
+      if (k < first) {
+        r.w[k] = ~Word{0};
+      } else if (k == first) {
+        r.w[k] = (w[k] & (~w[k] + 1)) - 1;  // below the lowest set bit
+      } else {
+        r.w[k] = 0;
+      }
+      if (k > last) {
+        r.w[k] |= ~Word{0};
+      } else if (k == last) {
+        const Word high = Word{1} << (63 - __builtin_clzll(w[k]));
+        r.w[k] |= ~(high | (high - 1));  // above the highest set bit
+      }
+    }
+    return r;
+  }
   /// Horizontal 3-pixel dilation (pixels outside the row count as 0).
   BitRow dilated() const { return *this | shiftedRight() | shiftedLeft(); }
 };
@@ -323,17 +349,31 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   Word* comp = pl.scratch[2];
   Word* best = pl.scratch[3];
   // Free = !dilate3x3(mask) (kept in `filled` for now); reach = flood from the free border pixels.
+  // Usually the outside is simply, in each row, the free pixels left of the row's first dilated colour
+  // pixel and right of its last one (all of the first and last rows): those are reached from the
+  // border directly, and if no other free pixel touches them from the rows above or below, nothing
+  // else is reached. That check replaces the flood; when it fails (an outline open at the top or
+  // bottom, a concave footprint) the flood runs as before.
   for (int y = 0; y < h; ++y) get(pl.mask, y).dilated().store(row(hdil, y));
-  Row edges = Row::filled(0);
-  edges.w[0] |= 1;
-  edges.w[(w - 1) / 64] |= Word{1} << ((w - 1) % 64);
   for (int y = 0; y < h; ++y) {
-    const Row free = valid.andNot(vertical3(hdil, y));
+    const Row colour = valid & vertical3(hdil, y);
+    const Row free = valid.andNot(colour);
     free.store(row(pl.filled, y));
-    (y == 0 || y == h - 1 ? free : free & edges).store(row(reach, y));
+    (y == 0 || y == h - 1 || !colour.any() ? free : free & colour.outsideSpan()).store(row(reach, y));
   }
-  int lo = 0, hi = h - 1;
-  flood<NW, false>(pl.filled, reach, h, lo, hi);
+  bool closed = true;
+  for (int y = 1; y + 1 < h && closed; ++y) {
+    const Row inner = get(pl.filled, y).andNot(get(reach, y));
+    closed = !(inner & (get(reach, y - 1) | get(reach, y + 1))).any();
+  }
+  if (!closed) {
+    Row edges = Row::filled(0);
+    edges.w[0] |= 1;
+    edges.w[(w - 1) / 64] |= Word{1} << ((w - 1) % 64);
+    for (int y = 1; y + 1 < h; ++y) (get(pl.filled, y) & edges).store(row(reach, y));
+    int lo = 0, hi = h - 1;
+    flood<NW, false>(pl.filled, reach, h, lo, hi);
+  }
   // Footprint = !dilate3x3(reach); triangle candidates = footprint & !mask (into hdil).
   Word* const cand = hdil;
   for (int y = 0; y < h; ++y) get(reach, y).dilated().store(row(comp, y));
