@@ -50,7 +50,6 @@ struct TriangleShape {
 struct Heading {
   double theta, ux, uy;
 
-  static Heading of(double theta) { return {theta, std::cos(theta), std::sin(theta)}; }
   /// Turned by d, with cd = cos d and sd = sin d.
   Heading turned(double d, double cd, double sd) const { return {theta + d, ux * cd - uy * sd, uy * cd + ux * sd}; }
 };
@@ -95,12 +94,15 @@ double templateCost(const PixelArrays& pix, const TriangleShape& shape, double c
   return cv::v_reduce_sum(acc);
 }
 
-double refineHeading(const PixelArrays& pix, double cx, double cy, double theta, double h, double b, SimdPath simd) {
+/// The refined unit heading, from the unit axis (ux, uy) of the moments. Angles are kept as turns of
+/// that vector (no trigonometric call but the final sub-bracket turn).
+Vec2 refineHeading(const PixelArrays& pix, double cx, double cy, double ux, double uy, double h, double b,
+                   SimdPath simd) {
   const double pi = 3.14159265358979323846;
   const TriangleShape shape(h, b);
-  Heading u = Heading::of(theta);
+  Heading u{0.0, ux, uy};  // theta: the turn from (ux, uy)
   double c0 = templateCost(pix, shape, cx, cy, u, simd);
-  const Heading flipped{theta + pi, -u.ux, -u.uy};
+  const Heading flipped{pi, -u.ux, -u.uy};
   const double cf = templateCost(pix, shape, cx, cy, flipped, simd);
   if (cf < c0) {
     u = flipped;
@@ -127,8 +129,10 @@ double refineHeading(const PixelArrays& pix, double cx, double cy, double theta,
     }
   }
   const double denom = cm - 2.0 * c0 + cp;
-  if (!(denom > 1e-12)) return u.theta;
-  return u.theta + std::clamp(0.5 * d * (cm - cp) / denom, -d, d);
+  if (!(denom > 1e-12)) return {u.ux, u.uy};
+  const double delta = std::clamp(0.5 * d * (cm - cp) / denom, -d, d);
+  const Heading refined = u.turned(delta, std::cos(delta), std::sin(delta));
+  return {refined.ux, refined.uy};
 }
 
 // Binary images of the ROI are kept as bit rows: pixel x of row y is bit x % 64 of word x / 64 of the
@@ -798,14 +802,14 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       ux = -ux;
       uy = -uy;
     }
-    double theta = std::atan2(uy, ux);
+    Vec2 heading{ux, uy};
     if (method == LocalizerMethod::kModelFit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
-      theta = refineHeading(pix, cx, cy, theta, tri_h_px, tri_b_px, simd_);
+      heading = refineHeading(pix, cx, cy, ux, uy, tri_h_px, tri_b_px, simd_);
     }
     out.barycentre_px = {roi.x + cx, roi.y + cy};
-    out.heading_px = {std::cos(theta), std::sin(theta)};
+    out.heading_px = heading;
     out.ok = true;
     return out;
   }
