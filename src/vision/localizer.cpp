@@ -605,10 +605,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   int count = 0;
   std::int64_t msum[3] = {0, 0, 0};
   const auto want = static_cast<std::uint8_t>(index + 1);
-  const detail::ClassifyRowFn classify_row = detail::classifyRowFor(simd_);
-  for (int y = 0; y < h; ++y) {
-    classify_row(classifier_.table(), pixel(0, y), w, want, pl.mask + static_cast<std::size_t>(y) * nw, count, msum);
-  }
+  detail::classifyRoiFor(simd_)(classifier_.table(), pixel(0, 0), bgr.step[0], w, h, want, pl.mask, nw, count, msum);
   out.color_pixels = count;
   if (count < 0.4 * expected_color_px_) {
     out.reject_reason = "too few marker-colour pixels";

@@ -173,65 +173,86 @@ __attribute__((target("avx2"))) inline __m256i tableIndex8(__m256i v) {
                                          _mm256_and_si256(_mm256_srli_epi32(v, 4), g_bits)),
                          _mm256_srli_epi32(v, 18));
 }
+struct RoiSums {
+  __m256i sb, sg, sr;
+  int n;
+};
+
+/// One step of classifyRoiAvx2: the 8 pixels at x0 of `row`, `fresh` the lanes not counted yet; the
+/// mask bits go to `word` (bits [64 k, 64 k + 64) of the row), full words to `out`.
+__attribute__((target("avx2,popcnt"))) inline void classifyStep(const int* table, const std::uint8_t* row, int x0,
+                                                                __m256i fresh, __m256i vwant, RoiSums& acc, Word* out,
+                                                                Word& word, int& k) {
+  const __m256i byte = _mm256_set1_epi32(0xff);
+  const __m256i v = loadPixels8(row + 3 * x0);
+  const __m256i label = _mm256_and_si256(_mm256_i32gather_epi32(table, tableIndex8(v), 1), byte);
+  const __m256i hit = _mm256_and_si256(_mm256_cmpeq_epi32(label, vwant), fresh);
+  const auto m = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(hit)));
+  acc.n += _mm_popcnt_u32(m);
+  int shift = x0 - 64 * k;  // in [-7, 64]: negative for an overlapping last step
+  if (shift == 64) {        // the step starts the next word
+    out[k] |= word;
+    ++k;
+    word = 0;
+    shift = 0;
+  }
+  word |= shift >= 0 ? Word{m} << shift : Word{m} >> -shift;
+  if (shift > 56) {  // the step crosses into the next word
+    out[k] |= word;
+    ++k;
+    word = Word{m} >> (64 - shift);
+  }
+  const __m256i hv = _mm256_and_si256(v, hit);
+  acc.sb = _mm256_add_epi32(acc.sb, _mm256_and_si256(hv, byte));
+  acc.sg = _mm256_add_epi32(acc.sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
+  acc.sr = _mm256_add_epi32(acc.sr, _mm256_srli_epi32(hv, 16));
+}
 }  // namespace
 
 // Eight pixels per step: their table indices are computed in 32-bit lanes, the labels fetched by one
 // gather (the table is read as 32-bit words at byte offsets, hence its padding) and compared in the
 // lanes; the hit lanes give the mask bits and the masked sums. The last step may overlap the previous
 // one; its already counted lanes are masked out. The row's mask words are accumulated in registers.
-__attribute__((target("avx2,popcnt"))) void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w,
-                                                            std::uint8_t want, Word* bits, int& count,
-                                                            std::int64_t sum[3]) {
+__attribute__((target("avx2,popcnt"))) void classifyRoiAvx2(const std::uint8_t* lut, const std::uint8_t* src,
+                                                            std::size_t stride, int w, int h, std::uint8_t want,
+                                                            Word* bits, int nw, int& count, std::int64_t sum[3]) {
   if (w < 8) {
-    classifyRowBaseline(lut, src, w, want, bits, count, sum);
+    for (int y = 0; y < h; ++y) {
+      classifyRowBaseline(lut, src + y * stride, w, want, bits + static_cast<std::size_t>(y) * nw, count, sum);
+    }
     return;
   }
-  const __m256i byte = _mm256_set1_epi32(0xff);
   const __m256i vwant = _mm256_set1_epi32(want);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const int* const table = reinterpret_cast<const int*>(lut);
-  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
-  int n = 0;
-  Word word = 0;  // mask bits of pixels [64 k, 64 k + 64)
-  int k = 0;
-  for (int done = 0; done < w;) {
-    const int x0 = std::min(done, w - 8);
-    const __m256i v = loadPixels8(src + 3 * x0);
-    const __m256i label = _mm256_and_si256(_mm256_i32gather_epi32(table, tableIndex8(v), 1), byte);
-    const __m256i fresh = _mm256_cmpgt_epi32(lane, _mm256_set1_epi32(done - x0 - 1));
-    const __m256i hit = _mm256_and_si256(_mm256_cmpeq_epi32(label, vwant), fresh);
-    const auto m = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(hit)));
-    n += _mm_popcnt_u32(m);
-    int shift = x0 - 64 * k;  // in [-7, 64]: -7 for an overlapping last step
-    if (shift == 64) {        // the step starts the next word
-      bits[k] |= word;
-      ++k;
-      word = 0;
-      shift = 0;
+  // The sums stay in vector registers over the whole ROI: at most 255 per lane and step, and far
+  // fewer than 2^23 steps.
+  RoiSums acc{_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256(), 0};
+  const int last = w - 8;  // start of the last step, which may overlap the one before
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* const row = src + y * stride;
+    Word* const out = bits + static_cast<std::size_t>(y) * nw;
+    Word word = 0;  // mask bits of pixels [64 k, 64 k + 64)
+    int k = 0;
+    const __m256i all = _mm256_set1_epi32(-1);
+    int x0 = 0;
+    for (; x0 <= last; x0 += 8) classifyStep(table, row, x0, all, vwant, acc, out, word, k);
+    if (x0 < w) {
+      classifyStep(table, row, last, _mm256_cmpgt_epi32(lane, _mm256_set1_epi32(x0 - last - 1)), vwant, acc, out, word,
+                   k);
     }
-    word |= shift >= 0 ? Word{m} << shift : Word{m} >> -shift;
-    if (shift > 56) {  // the step crosses into the next word
-      bits[k] |= word;
-      ++k;
-      word = Word{m} >> (64 - shift);
-    }
-    const __m256i hv = _mm256_and_si256(v, hit);
-    sb = _mm256_add_epi32(sb, _mm256_and_si256(hv, byte));
-    sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
-    sr = _mm256_add_epi32(sr, _mm256_srli_epi32(hv, 16));
-    done = x0 + 8;
+    out[k] |= word;
   }
-  bits[k] |= word;
-  count += n;
-  // At most 255 per lane and step: far from overflowing 32 bits.
+  count += acc.n;
   alignas(32) std::int32_t lanes[3][8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), acc.sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), acc.sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), acc.sr);
   for (int c = 0; c < 3; ++c) {
     for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
   }
 }
+
 __attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first,
                                                          int len, float y, float* ax, float* ay, float* aw,
                                                          std::int64_t sum[3]) {
@@ -413,15 +434,22 @@ int gatherRunAvx2(const std::uint8_t*, const Word*, int, int, int, float, float*
   return 0;
 }
 
-void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
-                     std::int64_t sum[3]) {
-  classifyRowBaseline(lut, src, w, want, bits, count, sum);
+void classifyRoiAvx2(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
+                     std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]) {
+  classifyRoiBaseline(lut, src, stride, w, h, want, bits, nw, count, sum);
 }
 #endif
 
-ClassifyRowFn classifyRowFor(SimdPath path) {
+void classifyRoiBaseline(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
+                         std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]) {
+  for (int y = 0; y < h; ++y) {
+    classifyRowBaseline(lut, src + y * stride, w, want, bits + static_cast<std::size_t>(y) * nw, count, sum);
+  }
+}
+
+ClassifyRoiFn classifyRoiFor(SimdPath path) {
   MOREPUCKS_THROW_UNLESS(simdPathSupported(path), "this CPU cannot run the requested SIMD path");
-  return path == SimdPath::kAvx2 ? &classifyRowAvx2 : &classifyRowBaseline;
+  return path == SimdPath::kAvx2 ? &classifyRoiAvx2 : &classifyRoiBaseline;
 }
 
 }  // namespace detail

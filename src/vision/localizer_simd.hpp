@@ -25,13 +25,18 @@ inline int popcount(Word v) {
 /// BGR row `src` whose label in `lut` (ColorClassifier::table(), indexed by tableIndex) is `want`,
 /// and adds their number to `count` and their B, G, R values to `sum`. Reads exactly the 3 w bytes of
 /// the row. The AVX2 version reads up to 3 bytes past the table's last entry: the table is padded.
-using ClassifyRowFn = void (*)(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits,
-                               int& count, std::int64_t sum[3]);
-
 void classifyRowBaseline(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits,
                          int& count, std::int64_t sum[3]);
-void classifyRowAvx2(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits, int& count,
-                     std::int64_t sum[3]);
+
+/// The same for the h rows of an ROI (row y at src + y stride, its mask at bits + y nw), with one count
+/// and one set of sums. The AVX2 version reads up to 3 bytes past the table's last entry (the table is
+/// padded) and keeps the sums in vector registers over the whole ROI.
+using ClassifyRoiFn = void (*)(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
+                               std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]);
+void classifyRoiBaseline(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
+                         std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]);
+void classifyRoiAvx2(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
+                     std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]);
 
 /// One row of the triangle's support when its pixels form one run [first, first + len) without holes:
 /// appends their coordinates (x, y) and luma (0.114 B + 0.587 G + 0.299 R in single precision, in that
@@ -63,6 +68,6 @@ void centralMomentsAvx2(const float* x, const float* y, const float* w, std::siz
                         double out[7]);
 
 /// The implementation of `path` (which must be supported).
-ClassifyRowFn classifyRowFor(SimdPath path);
+ClassifyRoiFn classifyRoiFor(SimdPath path);
 
 }  // namespace morepucks::vision::detail

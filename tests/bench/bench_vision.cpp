@@ -226,17 +226,15 @@ void BM_ClassifyRoi(benchmark::State& state) {
   const Scene& s = scene(640, 12);
   Tracker tracker(s.config);
   const cv::Rect roi = tracker.process(s.frame, Timestamp{0}).robots[0].roi_px;
-  const auto classify = vision::detail::classifyRowFor(path);
+  const auto classify = vision::detail::classifyRoiFor(path);
   std::vector<vision::detail::Word> bits(static_cast<std::size_t>(roi.height) * 8);
   int count = 0;
   for (auto _ : state) {
     std::fill(bits.begin(), bits.end(), 0);
     count = 0;
     std::int64_t sum[3] = {0, 0, 0};
-    for (int y = 0; y < roi.height; ++y) {
-      classify(tracker.classifier().table(), s.frame.ptr<std::uint8_t>(roi.y + y) + 3 * roi.x, roi.width, 1,
-               bits.data() + 8 * y, count, sum);
-    }
+    classify(tracker.classifier().table(), s.frame.ptr<std::uint8_t>(roi.y) + 3 * roi.x, s.frame.step[0], roi.width,
+             roi.height, 1, bits.data(), 8, count, sum);
     benchmark::DoNotOptimize(sum);
     benchmark::DoNotOptimize(bits.data());
   }

@@ -31,11 +31,11 @@ struct RowResult {
   std::int64_t sum[3] = {0, 0, 0};
 };
 
-RowResult classify(vision::detail::ClassifyRowFn fn, const ColorClassifier& c, const std::vector<std::uint8_t>& row,
+RowResult classify(vision::detail::ClassifyRoiFn fn, const ColorClassifier& c, const std::vector<std::uint8_t>& row,
                    int offset, int w, std::uint8_t want) {
   RowResult r;
   r.bits.assign(8, 0);
-  fn(c.table(), row.data() + 3 * offset, w, want, r.bits.data(), r.count, r.sum);
+  fn(c.table(), row.data() + 3 * offset, row.size(), w, 1, want, r.bits.data(), 8, r.count, r.sum);
   return r;
 }
 
@@ -65,7 +65,7 @@ void expectSame(const RowResult& a, const RowResult& b, const std::string& where
 void checkPath(SimdPath path) {
   const VisionConfig config = test::makeConfig(640, 480, 12);
   const ColorClassifier classifier(config.robots, config.tracking);
-  const auto fn = vision::detail::classifyRowFor(path);
+  const auto fn = vision::detail::classifyRoiFor(path);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> gain(0.7, 1.3);
   std::normal_distribution<double> noise(0.0, 6.0);
