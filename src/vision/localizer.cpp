@@ -646,6 +646,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   float *const ax = fx_.data(), *const ay = fy_.data(), *const aw = fw_.data();
   std::size_t na = 0;
   std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
+  detail::LaneSums tlanes, slanes;  // the AVX2 run kernels' sums
   int support_colour = 0, core = 0;
   // Row pointers and mask words are taken once per row, not per pixel.
   for (int y = tri.support_lo; y <= tri.support_hi; ++y) {
@@ -658,7 +659,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       int first = 0, len = 0;
       if (!singleRun(srow, nw, first, len)) continue;  // an empty row
       if (len > 0 && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
-        support_colour += detail::gatherRunAvx2(src, mrow, nw, first, len, fy, ax + na, ay + na, aw + na, ssum);
+        support_colour += detail::gatherRunAvx2(src, mrow, nw, first, len, fy, ax + na, ay + na, aw + na, slanes);
         na += static_cast<std::size_t>(len);
         continue;
       }
@@ -687,7 +688,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       int first = 0, len = 0;
       if (!singleRun(crow, nw, first, len)) continue;  // an empty row
       if (len > 0 && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
-        detail::sumRunAvx2(src, first, len, tsum);
+        detail::sumRunAvx2(src, first, len, tlanes);
         core += len;
         continue;
       }
@@ -702,6 +703,8 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       }
     }
   }
+  slanes.addTo(ssum);
+  tlanes.addTo(tsum);
   const int nm = count - support_colour, nt = core;
   if (nm == 0 || nt == 0) {
     out.reject_reason = "marker too small to separate colour and triangle";

@@ -255,13 +255,15 @@ __attribute__((target("avx2,popcnt"))) void classifyRoiAvx2(const std::uint8_t* 
 
 __attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first,
                                                          int len, float y, float* ax, float* ay, float* aw,
-                                                         std::int64_t sum[3]) {
+                                                         LaneSums& sum) {
   const __m256 kb = _mm256_set1_ps(0.114f), kg = _mm256_set1_ps(0.587f), kr = _mm256_set1_ps(0.299f);
   const __m256i byte = _mm256_set1_epi32(0xff);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
   const __m256 vy = _mm256_set1_ps(y);
-  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  __m256i sb = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[0])),
+          sg = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[1])),
+          sr = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[2]));
   int n = 0;
   for (int i = 0; i < len; i += 8) {
     const int x0 = first + i;
@@ -286,19 +288,17 @@ __attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src
     sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
     sr = _mm256_add_epi32(sr, _mm256_srli_epi32(hv, 16));
   }
-  alignas(32) std::int32_t lanes[3][8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
-  for (int ch = 0; ch < 3; ++ch) {
-    for (int j = 0; j < 8; ++j) sum[ch] += lanes[ch][j];
-  }
+  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[2]), sr);
   return n;
 }
-__attribute__((target("avx2"))) void sumRunAvx2(const std::uint8_t* src, int first, int len, std::int64_t sum[3]) {
+__attribute__((target("avx2"))) void sumRunAvx2(const std::uint8_t* src, int first, int len, LaneSums& sum) {
   const __m256i byte = _mm256_set1_epi32(0xff);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  __m256i sb = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[0])),
+          sg = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[1])),
+          sr = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[2]));
   for (int i = 0; i < len; i += 8) {
     const __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(len - i), lane);
     const __m256i v = _mm256_and_si256(loadPixels8(src + 3 * (first + i)), keep);
@@ -306,13 +306,9 @@ __attribute__((target("avx2"))) void sumRunAvx2(const std::uint8_t* src, int fir
     sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
     sr = _mm256_add_epi32(sr, _mm256_srli_epi32(v, 16));
   }
-  alignas(32) std::int32_t lanes[3][8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
-  for (int ch = 0; ch < 3; ++ch) {
-    for (int j = 0; j < 8; ++j) sum[ch] += lanes[ch][j];
-  }
+  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[2]), sr);
 }
 
 namespace {
@@ -411,7 +407,7 @@ __attribute__((target("avx2,fma"))) void centralMomentsAvx2(const float* x, cons
   for (int k = 0; k < 7; ++k) out[k] = sum8(m[k]);
 }
 #else
-void sumRunAvx2(const std::uint8_t*, int, int, std::int64_t*) {
+void sumRunAvx2(const std::uint8_t*, int, int, LaneSums&) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
 }
 
@@ -429,7 +425,7 @@ double templateCostAvx2(const float*, const float*, const float*, std::size_t, c
   return 0;
 }
 
-int gatherRunAvx2(const std::uint8_t*, const Word*, int, int, int, float, float*, float*, float*, std::int64_t*) {
+int gatherRunAvx2(const std::uint8_t*, const Word*, int, int, int, float, float*, float*, float*, LaneSums&) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
   return 0;
 }

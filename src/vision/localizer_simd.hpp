@@ -38,18 +38,30 @@ void classifyRoiBaseline(const std::uint8_t* lut, const std::uint8_t* src, std::
 void classifyRoiAvx2(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
                      std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]);
 
+/// B, G, R sums in eight 32-bit lanes each, kept between calls of the run kernels below (one reduction
+/// at the end instead of one per row); at most 255 per lane and pixel step.
+struct alignas(32) LaneSums {
+  std::int32_t lanes[3][8] = {};
+  /// Adds the lanes to sum (B, G, R).
+  void addTo(std::int64_t sum[3]) const {
+    for (int c = 0; c < 3; ++c) {
+      for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
+    }
+  }
+};
+
 /// One row of the triangle's support when its pixels form one run [first, first + len) without holes:
 /// appends their coordinates (x, y) and luma (0.114 B + 0.587 G + 0.299 R in single precision, in that
 /// order, as the per-pixel loop computes it) to ax, ay, aw, and adds the B, G, R of those whose bit is
-/// set in `colour` (the row's colour mask, nw words) to `sum`; returns how many had the bit. Writes up
+/// set in `colour` (the row's colour mask, nw words) to the lanes of `sum`; returns how many had the bit. Writes up
 /// to 7 entries past the run (the arrays must have room) and reads the pixels [first, first + len)
 /// rounded up to whole steps of 8: the caller checks that those lie in the frame row.
 int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first, int len, float y, float* ax,
-                  float* ay, float* aw, std::int64_t sum[3]);
+                  float* ay, float* aw, LaneSums& sum);
 
-/// Adds the B, G, R of the pixels [first, first + len) of a row to `sum`, eight at a time; reads the
+/// Adds the B, G, R of the pixels [first, first + len) of a row to the lanes of `sum`; reads the
 /// pixels rounded up to whole steps of 8 (the caller checks that those lie in the frame row).
-void sumRunAvx2(const std::uint8_t* src, int first, int len, std::int64_t sum[3]);
+void sumRunAvx2(const std::uint8_t* src, int first, int len, LaneSums& sum);
 
 /// The localizer's model-fit cost (see templateCost in localizer.cpp) over n pixels (n a multiple of 4),
 /// eight at a time with fused multiply-adds: the same sum up to single-precision rounding. `k` holds
