@@ -524,23 +524,6 @@ CentralMoments centralMoments(const PixelArrays& pix, double cx, double cy, Simd
           cv::v_reduce_sum(m21), cv::v_reduce_sum(m12), cv::v_reduce_sum(m03)};
 }
 
-/// Whether bit row `row` (nw words) has any pixel; if its pixels form one run, that run's first pixel
-/// and length (len = 0 when they do not).
-bool singleRun(const Word* row, int nw, int& first, int& len) {
-  int lo = -1, hi = -1, bits = 0;
-  for (int k = 0; k < nw; ++k) {
-    const Word b = row[k];
-    if (b == 0) continue;
-    if (lo < 0) lo = 64 * k + __builtin_ctzll(b);
-    hi = 64 * k + 63 - __builtin_clzll(b);
-    bits += popcount(b);
-  }
-  if (bits == 0) return false;
-  first = lo;
-  len = bits == hi - lo + 1 ? bits : 0;
-  return true;
-}
-
 /// Largest ROI side (pixels) the bit rows support.
 constexpr int kMaxRoiSide = 64 * 8;
 }  // namespace
@@ -647,65 +630,24 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   float *const ax = fx_.data(), *const ay = fy_.data(), *const aw = fw_.data();
   std::size_t na = 0;
   std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
-  detail::LaneSums tlanes, slanes;  // the AVX2 run kernels' sums
   int support_colour = 0, core = 0;
-  // Row pointers and mask words are taken once per row, not per pixel.
-  for (int y = tri.support_lo; y <= tri.support_hi; ++y) {
-    const std::uint8_t* const src = pixel(0, y);
-    const Word* const srow = pl.support + static_cast<std::size_t>(y) * nw;
-    const Word* const mrow = pl.mask + static_cast<std::size_t>(y) * nw;
-    const auto fy = static_cast<float>(y);
-    if (simd_ == SimdPath::kAvx2) {
-      // A row whose support is one run without holes (the usual case) is gathered 8 pixels at a time.
-      int first = 0, len = 0;
-      if (!singleRun(srow, nw, first, len)) continue;  // an empty row
-      if (len > 0 && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
-        support_colour += detail::gatherRunAvx2(src, mrow, nw, first, len, fy, ax + na, ay + na, aw + na, slanes);
-        na += static_cast<std::size_t>(len);
-        continue;
-      }
+  const std::uint8_t* const roi0 = pixel(0, 0);
+  if (simd_ == SimdPath::kAvx2) {
+    const int readable = bgr.cols - roi.x;
+    detail::gatherSupportAvx2(roi0, bgr.step[0], readable, nw, pl.support, pl.mask, tri.support_lo, tri.support_hi, ax,
+                              ay, aw, na, support_colour, ssum);
+    detail::sumCoreAvx2(roi0, bgr.step[0], readable, nw, pl.core, tri.core_lo, tri.core_hi, core, tsum);
+  } else {
+    // Row pointers and mask words are taken once per row, not per pixel.
+    for (int y = tri.support_lo; y <= tri.support_hi; ++y) {
+      detail::gatherSupportRow(pixel(0, y), pl.support + static_cast<std::size_t>(y) * nw,
+                               pl.mask + static_cast<std::size_t>(y) * nw, nw, static_cast<float>(y), ax, ay, aw, na,
+                               support_colour, ssum);
     }
-    for (int k = 0; k < nw; ++k) {
-      const Word mk = mrow[k];
-      for (Word b = srow[k]; b != 0; b &= b - 1) {
-        const int bx = __builtin_ctzll(b), x = 64 * k + bx;
-        const std::uint8_t* px = src + 3 * x;
-        ax[na] = static_cast<float>(x);
-        ay[na] = fy;
-        aw[na] = 0.114f * px[0] + 0.587f * px[1] + 0.299f * px[2];  // luma for now
-        ++na;
-        const int colour = -static_cast<int>((mk >> bx) & 1);  // all ones for a marker-colour pixel
-        ssum[0] += px[0] & colour;  // branch-free: colour and triangle pixels alternate unpredictably
-        ssum[1] += px[1] & colour;
-        ssum[2] += px[2] & colour;
-        support_colour -= colour;
-      }
+    for (int y = tri.core_lo; y <= tri.core_hi; ++y) {
+      detail::sumCoreRow(pixel(0, y), pl.core + static_cast<std::size_t>(y) * nw, nw, core, tsum);
     }
   }
-  for (int y = tri.core_lo; y <= tri.core_hi; ++y) {
-    const std::uint8_t* const src = pixel(0, y);
-    const Word* const crow = pl.core + static_cast<std::size_t>(y) * nw;
-    if (simd_ == SimdPath::kAvx2) {
-      int first = 0, len = 0;
-      if (!singleRun(crow, nw, first, len)) continue;  // an empty row
-      if (len > 0 && roi.x + first + (len + 7) / 8 * 8 <= bgr.cols) {
-        detail::sumRunAvx2(src, first, len, tlanes);
-        core += len;
-        continue;
-      }
-    }
-    for (int k = 0; k < nw; ++k) {
-      for (Word b = crow[k]; b != 0; b &= b - 1) {
-        const std::uint8_t* px = src + 3 * (64 * k + __builtin_ctzll(b));
-        tsum[0] += px[0];
-        tsum[1] += px[1];
-        tsum[2] += px[2];
-        ++core;
-      }
-    }
-  }
-  slanes.addTo(ssum);
-  tlanes.addTo(tsum);
   const int nm = count - support_colour, nt = core;
   if (nm == 0 || nt == 0) {
     out.reject_reason = "marker too small to separate colour and triangle";

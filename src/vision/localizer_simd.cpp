@@ -253,62 +253,111 @@ __attribute__((target("avx2,popcnt"))) void classifyRoiAvx2(const std::uint8_t* 
   }
 }
 
-__attribute__((target("avx2,popcnt"))) int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first,
-                                                         int len, float y, float* ax, float* ay, float* aw,
-                                                         LaneSums& sum) {
+namespace {
+/// The pixels of bit row `row` (nw words): false when there are none; otherwise `first` and, when they
+/// form one run, its length (else 0).
+__attribute__((target("avx2,popcnt,bmi,lzcnt"))) inline bool runOf(const Word* row, int nw, int& first, int& len) {
+  int lo = -1, hi = -1, bits = 0;
+  for (int k = 0; k < nw; ++k) {
+    const Word b = row[k];
+    if (b == 0) continue;
+    if (lo < 0) lo = 64 * k + static_cast<int>(_tzcnt_u64(b));
+    hi = 64 * k + 63 - static_cast<int>(_lzcnt_u64(b));
+    bits += static_cast<int>(_mm_popcnt_u64(b));
+  }
+  if (bits == 0) return false;
+  first = lo;
+  len = bits == hi - lo + 1 ? bits : 0;
+  return true;
+}
+
+__attribute__((target("avx2"))) inline void addLanes(__m256i sb, __m256i sg, __m256i sr, std::int64_t sum[3]) {
+  alignas(32) std::int32_t lanes[3][8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
+  for (int c = 0; c < 3; ++c) {
+    for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
+  }
+}
+}  // namespace
+
+__attribute__((target("avx2,popcnt,bmi,lzcnt"))) void gatherSupportAvx2(const std::uint8_t* roi0, std::size_t stride,
+                                                                        int readable_px, int nw, const Word* support,
+                                                                        const Word* colour, int lo, int hi, float* ax,
+                                                                        float* ay, float* aw, std::size_t& na,
+                                                                        int& colour_pixels, std::int64_t sum[3]) {
   const __m256 kb = _mm256_set1_ps(0.114f), kg = _mm256_set1_ps(0.587f), kr = _mm256_set1_ps(0.299f);
   const __m256i byte = _mm256_set1_epi32(0xff);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  const __m256 vy = _mm256_set1_ps(y);
-  __m256i sb = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[0])),
-          sg = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[1])),
-          sr = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[2]));
-  int n = 0;
-  for (int i = 0; i < len; i += 8) {
-    const int x0 = first + i;
-    const __m256i v = loadPixels8(src + 3 * x0);
-    const __m256 b = _mm256_cvtepi32_ps(_mm256_and_si256(v, byte));
-    const __m256 g = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
-    const __m256 r = _mm256_cvtepi32_ps(_mm256_srli_epi32(v, 16));
-    // No FMA (not in this function's target): the same roundings as the scalar expression.
-    _mm256_storeu_ps(aw + i,
-                     _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(kb, b), _mm256_mul_ps(kg, g)), _mm256_mul_ps(kr, r)));
-    _mm256_storeu_ps(ax + i, _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(x0), lane)));
-    _mm256_storeu_ps(ay + i, vy);
-    const int k = x0 / 64, s = x0 % 64;
-    Word c = colour[k] >> s;
-    if (s > 56 && k + 1 < nw) c |= colour[k + 1] << (64 - s);
-    const auto c8 = static_cast<unsigned>(c & (len - i >= 8 ? 0xffu : (1u << (len - i)) - 1u));
-    n += _mm_popcnt_u32(c8);
-    const __m256i cm =
-        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(c8)), lane_bit), lane_bit);
-    const __m256i hv = _mm256_and_si256(v, cm);
-    sb = _mm256_add_epi32(sb, _mm256_and_si256(hv, byte));
-    sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
-    sr = _mm256_add_epi32(sr, _mm256_srli_epi32(hv, 16));
+  // At most 255 per lane and step: far from overflowing 32 bits.
+  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  for (int y = lo; y <= hi; ++y) {
+    const std::uint8_t* const src = roi0 + static_cast<std::size_t>(y) * stride;
+    const Word* const srow = support + static_cast<std::size_t>(y) * nw;
+    const Word* const crow = colour + static_cast<std::size_t>(y) * nw;
+    const auto fy = static_cast<float>(y);
+    int first = 0, len = 0;
+    if (!runOf(srow, nw, first, len)) continue;
+    if (len == 0 || first + (len + 7) / 8 * 8 > readable_px) {
+      gatherSupportRow(src, srow, crow, nw, fy, ax, ay, aw, na, colour_pixels, sum);
+      continue;
+    }
+    const __m256 vy = _mm256_set1_ps(fy);
+    for (int i = 0; i < len; i += 8) {
+      const int x0 = first + i;
+      const __m256i v = loadPixels8(src + 3 * x0);
+      const __m256 b = _mm256_cvtepi32_ps(_mm256_and_si256(v, byte));
+      const __m256 g = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
+      const __m256 r = _mm256_cvtepi32_ps(_mm256_srli_epi32(v, 16));
+      // No FMA (not in this function's target): the same roundings as the scalar expression.
+      _mm256_storeu_ps(aw + na + i,
+                       _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(kb, b), _mm256_mul_ps(kg, g)), _mm256_mul_ps(kr, r)));
+      _mm256_storeu_ps(ax + na + i, _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(x0), lane)));
+      _mm256_storeu_ps(ay + na + i, vy);
+      const int k = x0 / 64, s = x0 % 64;
+      Word c = crow[k] >> s;
+      if (s > 56 && k + 1 < nw) c |= crow[k + 1] << (64 - s);
+      const auto c8 = static_cast<unsigned>(c & (len - i >= 8 ? 0xffu : (1u << (len - i)) - 1u));
+      colour_pixels += static_cast<int>(_mm_popcnt_u32(c8));
+      const __m256i cm =
+          _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(c8)), lane_bit), lane_bit);
+      const __m256i hv = _mm256_and_si256(v, cm);
+      sb = _mm256_add_epi32(sb, _mm256_and_si256(hv, byte));
+      sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
+      sr = _mm256_add_epi32(sr, _mm256_srli_epi32(hv, 16));
+    }
+    na += static_cast<std::size_t>(len);
   }
-  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[0]), sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[1]), sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[2]), sr);
-  return n;
+  addLanes(sb, sg, sr, sum);
 }
-__attribute__((target("avx2"))) void sumRunAvx2(const std::uint8_t* src, int first, int len, LaneSums& sum) {
+
+__attribute__((target("avx2,popcnt,bmi,lzcnt"))) void sumCoreAvx2(const std::uint8_t* roi0, std::size_t stride,
+                                                                  int readable_px, int nw, const Word* core, int lo,
+                                                                  int hi, int& pixels, std::int64_t sum[3]) {
   const __m256i byte = _mm256_set1_epi32(0xff);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  __m256i sb = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[0])),
-          sg = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[1])),
-          sr = _mm256_load_si256(reinterpret_cast<const __m256i*>(sum.lanes[2]));
-  for (int i = 0; i < len; i += 8) {
-    const __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(len - i), lane);
-    const __m256i v = _mm256_and_si256(loadPixels8(src + 3 * (first + i)), keep);
-    sb = _mm256_add_epi32(sb, _mm256_and_si256(v, byte));
-    sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
-    sr = _mm256_add_epi32(sr, _mm256_srli_epi32(v, 16));
+  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  for (int y = lo; y <= hi; ++y) {
+    const std::uint8_t* const src = roi0 + static_cast<std::size_t>(y) * stride;
+    const Word* const crow = core + static_cast<std::size_t>(y) * nw;
+    int first = 0, len = 0;
+    if (!runOf(crow, nw, first, len)) continue;
+    if (len == 0 || first + (len + 7) / 8 * 8 > readable_px) {
+      sumCoreRow(src, crow, nw, pixels, sum);
+      continue;
+    }
+    for (int i = 0; i < len; i += 8) {
+      const __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(len - i), lane);
+      const __m256i v = _mm256_and_si256(loadPixels8(src + 3 * (first + i)), keep);
+      sb = _mm256_add_epi32(sb, _mm256_and_si256(v, byte));
+      sg = _mm256_add_epi32(sg, _mm256_and_si256(_mm256_srli_epi32(v, 8), byte));
+      sr = _mm256_add_epi32(sr, _mm256_srli_epi32(v, 16));
+    }
+    pixels += len;
   }
-  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[0]), sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[1]), sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(sum.lanes[2]), sr);
+  addLanes(sb, sg, sr, sum);
 }
 
 namespace {
@@ -407,7 +456,7 @@ __attribute__((target("avx2,fma"))) void centralMomentsAvx2(const float* x, cons
   for (int k = 0; k < 7; ++k) out[k] = sum8(m[k]);
 }
 #else
-void sumRunAvx2(const std::uint8_t*, int, int, LaneSums&) {
+void sumCoreAvx2(const std::uint8_t*, std::size_t, int, int, const Word*, int, int, int&, std::int64_t*) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
 }
 
@@ -425,9 +474,9 @@ double templateCostAvx2(const float*, const float*, const float*, std::size_t, c
   return 0;
 }
 
-int gatherRunAvx2(const std::uint8_t*, const Word*, int, int, int, float, float*, float*, float*, LaneSums&) {
+void gatherSupportAvx2(const std::uint8_t*, std::size_t, int, int, const Word*, const Word*, int, int, float*, float*,
+                       float*, std::size_t&, int&, std::int64_t*) {
   MOREPUCKS_THROW_UNLESS(false, "the AVX2 path is not built for this target");
-  return 0;
 }
 
 void classifyRoiAvx2(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,

@@ -4,6 +4,7 @@
 // the float sums of the weights, moments and model-fit cost (equal up to single-precision rounding).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "morepucks/vision/simd.hpp"
@@ -38,30 +39,55 @@ void classifyRoiBaseline(const std::uint8_t* lut, const std::uint8_t* src, std::
 void classifyRoiAvx2(const std::uint8_t* lut, const std::uint8_t* src, std::size_t stride, int w, int h,
                      std::uint8_t want, Word* bits, int nw, int& count, std::int64_t sum[3]);
 
-/// B, G, R sums in eight 32-bit lanes each, kept between calls of the run kernels below (one reduction
-/// at the end instead of one per row); at most 255 per lane and pixel step.
-struct alignas(32) LaneSums {
-  std::int32_t lanes[3][8] = {};
-  /// Adds the lanes to sum (B, G, R).
-  void addTo(std::int64_t sum[3]) const {
-    for (int c = 0; c < 3; ++c) {
-      for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
+/// One row y of the triangle's support, pixel by pixel: appends each support pixel's coordinates and
+/// luma (0.114 B + 0.587 G + 0.299 R in single precision, in that order) to ax, ay, aw at `na`, and
+/// adds the B, G, R of those in the colour mask to `sum` (branch-free: colour and triangle pixels
+/// alternate unpredictably) and their number to `colour_pixels`.
+inline void gatherSupportRow(const std::uint8_t* src, const Word* support, const Word* colour, int nw, float y,
+                             float* ax, float* ay, float* aw, std::size_t& na, int& colour_pixels,
+                             std::int64_t sum[3]) {
+  for (int k = 0; k < nw; ++k) {
+    const Word mk = colour[k];
+    for (Word b = support[k]; b != 0; b &= b - 1) {
+      const int bx = __builtin_ctzll(b), x = 64 * k + bx;
+      const std::uint8_t* px = src + 3 * x;
+      ax[na] = static_cast<float>(x);
+      ay[na] = y;
+      aw[na] = 0.114f * px[0] + 0.587f * px[1] + 0.299f * px[2];
+      ++na;
+      const int c = -static_cast<int>((mk >> bx) & 1);  // all ones for a marker-colour pixel
+      sum[0] += px[0] & c;
+      sum[1] += px[1] & c;
+      sum[2] += px[2] & c;
+      colour_pixels -= c;
     }
   }
-};
+}
 
-/// One row of the triangle's support when its pixels form one run [first, first + len) without holes:
-/// appends their coordinates (x, y) and luma (0.114 B + 0.587 G + 0.299 R in single precision, in that
-/// order, as the per-pixel loop computes it) to ax, ay, aw, and adds the B, G, R of those whose bit is
-/// set in `colour` (the row's colour mask, nw words) to the lanes of `sum`; returns how many had the bit. Writes up
-/// to 7 entries past the run (the arrays must have room) and reads the pixels [first, first + len)
-/// rounded up to whole steps of 8: the caller checks that those lie in the frame row.
-int gatherRunAvx2(const std::uint8_t* src, const Word* colour, int nw, int first, int len, float y, float* ax,
-                  float* ay, float* aw, LaneSums& sum);
+/// One row of the triangle's core, pixel by pixel: adds its pixels' B, G, R to `sum` and their number
+/// to `pixels`.
+inline void sumCoreRow(const std::uint8_t* src, const Word* core, int nw, int& pixels, std::int64_t sum[3]) {
+  for (int k = 0; k < nw; ++k) {
+    for (Word b = core[k]; b != 0; b &= b - 1) {
+      const std::uint8_t* px = src + 3 * (64 * k + __builtin_ctzll(b));
+      sum[0] += px[0];
+      sum[1] += px[1];
+      sum[2] += px[2];
+      ++pixels;
+    }
+  }
+}
 
-/// Adds the B, G, R of the pixels [first, first + len) of a row to the lanes of `sum`; reads the
-/// pixels rounded up to whole steps of 8 (the caller checks that those lie in the frame row).
-void sumRunAvx2(const std::uint8_t* src, int first, int len, LaneSums& sum);
+/// The ROI rows [lo, hi] of the support (row y at roi0 + y stride, its bit rows at support + y nw and
+/// colour + y nw) gathered as gatherSupportRow does, with the same values; a row that is one run
+/// without holes (the usual case) eight pixels at a time. `readable_px`: pixels of each frame row from
+/// the ROI's first column on. The arrays need 7 entries of room past the support.
+void gatherSupportAvx2(const std::uint8_t* roi0, std::size_t stride, int readable_px, int nw, const Word* support,
+                       const Word* colour, int lo, int hi, float* ax, float* ay, float* aw, std::size_t& na,
+                       int& colour_pixels, std::int64_t sum[3]);
+/// The core rows [lo, hi] summed as sumCoreRow does, runs eight pixels at a time.
+void sumCoreAvx2(const std::uint8_t* roi0, std::size_t stride, int readable_px, int nw, const Word* core, int lo,
+                 int hi, int& pixels, std::int64_t sum[3]);
 
 /// The localizer's model-fit cost (see templateCost in localizer.cpp) over n pixels (n a multiple of 4),
 /// eight at a time with fused multiply-adds: the same sum up to single-precision rounding. `k` holds
