@@ -103,6 +103,18 @@ Vec2 Calibration::toImage(Vec2 arena_m, double height_m) const {
 double Calibration::headingToArena(Vec2 pixel, Vec2 dir_px) const {
   const double n = norm(dir_px);
   if (!(n > 0.0)) return std::nan("");
+  if (!has_lens_) {
+    // The direction through the derivative of the floor homography at the pixel (the parallax
+    // correction scales about the nadir and keeps directions): exact, and one projection instead of
+    // the two a finite difference needs.
+    const cv::Matx33d& h = image_to_floor_;
+    const double x = pixel.x + kPixelOffset, y = pixel.y + kPixelOffset;
+    const double w = h(2, 0) * x + h(2, 1) * y + h(2, 2);
+    const double fx = (h(0, 0) * x + h(0, 1) * y + h(0, 2)) / w, fy = (h(1, 0) * x + h(1, 1) * y + h(1, 2)) / w;
+    const double dx = (h(0, 0) - fx * h(2, 0)) * dir_px.x + (h(0, 1) - fx * h(2, 1)) * dir_px.y;
+    const double dy = (h(1, 0) - fy * h(2, 0)) * dir_px.x + (h(1, 1) - fy * h(2, 1)) * dir_px.y;
+    return std::atan2(dy / w, dx / w);
+  }
   const Vec2 step = dir_px * (2.0 / n);
   const Vec2 a = toArena(pixel - step), b = toArena(pixel + step);
   return std::atan2(b.y - a.y, b.x - a.x);

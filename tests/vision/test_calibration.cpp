@@ -26,6 +26,23 @@ TEST(Calibration, ArenaCornersMapToTheConfiguredPixels) {
   EXPECT_NEAR(cal.pixelsPerMetre(), 295.0, 15.0);
 }
 
+TEST(Calibration, HeadingIsTheDirectionOfTheMappedStep) {
+  // The heading of an image direction is that of the arena step a tiny image step maps to (the
+  // derivative of the perspective map), with and without parallax correction.
+  for (const double marker_height_m : {0.0, 0.05}) {
+    const auto cfg = test::makeConfig(640, 480, 1, marker_height_m);
+    const Calibration cal(cfg);
+    for (const Vec2 px : {Vec2{20.0, 30.0}, Vec2{320.0, 240.0}, Vec2{610.0, 455.0}}) {
+      for (double a = -3.0; a < 3.2; a += 0.7) {
+        const Vec2 dir{std::cos(a), std::sin(a)};
+        const Vec2 p0 = cal.toArena(px - dir * 1e-4), p1 = cal.toArena(px + dir * 1e-4);
+        EXPECT_NEAR(cal.headingToArena(px, dir * 3.0), std::atan2(p1.y - p0.y, p1.x - p0.x), 1e-6)
+            << px.x << "," << px.y << " at " << a << ", marker height " << marker_height_m;
+      }
+    }
+  }
+}
+
 TEST(Calibration, RoundTripsAndKeepsHeadings) {
   const auto cfg = test::makeConfig(1280, 960, 1);
   const Calibration cal(cfg);
