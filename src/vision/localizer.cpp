@@ -234,6 +234,18 @@ struct BitRow {
     }
     return r;
   }
+  /// Whether the set pixels (at least one) form one run; its first and last pixel.
+  bool oneRun(int& lo, int& hi) const {
+    lo = -1;
+    int bits = 0;
+    for (int k = 0; k < NW; ++k) {
+      if (w[k] == 0) continue;
+      if (lo < 0) lo = 64 * k + __builtin_ctzll(w[k]);
+      hi = 64 * k + 63 - __builtin_clzll(w[k]);
+      bits += popcount(w[k]);
+    }
+    return bits > 0 && bits == hi - lo + 1;
+  }
   /// Horizontal 3-pixel dilation (pixels outside the row count as 0).
   BitRow dilated() const { return *this | shiftedRight() | shiftedLeft(); }
 };
@@ -388,10 +400,33 @@ TriangleRows findTriangle(const Planes& pl, int w, int h) {
   }
   std::fill(comp, comp + static_cast<std::size_t>(h) * NW, 0);
   std::fill(best, best + static_cast<std::size_t>(h) * NW, 0);
-  // Largest 8-connected candidate component, removing each component from the candidates in turn.
+  // Largest 8-connected candidate component. Usually the candidates are a single one: one run per row
+  // on consecutive rows, each touching (diagonally counts) the run above; then that is the triangle.
+  // Otherwise each component is flooded and removed from the candidates in turn.
   TriangleRows t;
   int best_lo = 0, best_hi = -1;
-  for (int y = 0;;) {
+  {
+    int first = -1, last = -1, prev_lo = 0, prev_hi = 0, pixels = 0;
+    bool single = true;
+    for (int y = 0; y < h && single; ++y) {
+      const Row c = get(cand, y);
+      if (!c.any()) continue;
+      int lo = 0, hi = 0;
+      single = c.oneRun(lo, hi) && (first < 0 || (last == y - 1 && lo <= prev_hi + 1 && prev_lo <= hi + 1));
+      if (first < 0) first = y;
+      last = y;
+      prev_lo = lo;
+      prev_hi = hi;
+      pixels += hi - lo + 1;
+    }
+    if (single && first >= 0) {
+      std::copy(row(cand, first), row(cand, last + 1), row(best, first));
+      t.pixels = pixels;
+      best_lo = first;
+      best_hi = last;
+    }
+  }
+  for (int y = t.pixels > 0 ? h : 0;;) {
     while (y < h && !get(cand, y).any()) ++y;
     if (y == h) break;
     Row seed = Row::filled(0);
