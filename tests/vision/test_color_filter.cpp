@@ -114,7 +114,8 @@ TEST(FindBlobs, CompactClusterEndsWhereTheMeanShiftEnds) {
     ASSERT_FALSE(blobs.empty()) << "trial " << trial;
     const std::size_t cluster = samples.size() - (stray ? 1 : 0);
     EXPECT_EQ(blobs[0].count, static_cast<int>(cluster)) << "trial " << trial;
-    const ColorBlob shifted = meanShiftBlob(samples, cv::Point2d(c.x + 2 * reach, c.y - 2 * reach), kBlobRadiusPerSide * cell);
+    const ColorBlob shifted =
+        meanShiftBlob(samples, cv::Point2d(c.x + 2 * reach, c.y - 2 * reach), kBlobRadiusPerSide * cell);
     EXPECT_EQ(shifted.count, blobs[0].count) << "trial " << trial;
     EXPECT_NEAR(blobs[0].center_px.x, shifted.center_px.x, 0.05) << "trial " << trial;
     EXPECT_NEAR(blobs[0].center_px.y, shifted.center_px.y, 0.05) << "trial " << trial;
