@@ -623,8 +623,8 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   int count = 0;
   std::int64_t msum[3] = {0, 0, 0};
   const auto want = static_cast<std::uint8_t>(index + 1);
-  (simd_ == SimdPath::kAvx2 ? detail::classifyRoiAvx2 : detail::classifyRoiBaseline)(
-      classifier_.table(), pixel(0, 0), bgr.step[0], w, h, want, pl.mask, nw, count, msum);  // path checked when set
+  detail::classifyRoiFor(simd_)(classifier_.table(), pixel(0, 0), bgr.step[0], w, h, want, pl.mask, nw, count,
+                                msum);  // simd_ was checked when set
   out.color_pixels = count;
   if (count < 0.4 * expected_color_px_) {
     out.reject_reason = "too few marker-colour pixels";

@@ -207,6 +207,17 @@ __attribute__((target("avx2,popcnt"))) inline void classifyStep(const int* table
   acc.sg = _mm256_add_epi32(acc.sg, _mm256_and_si256(_mm256_srli_epi32(hv, 8), byte));
   acc.sr = _mm256_add_epi32(acc.sr, _mm256_srli_epi32(hv, 16));
 }
+
+/// Adds the eight lanes of each of the B, G, R sums to `sum`.
+__attribute__((target("avx2"))) inline void addLanes(__m256i sb, __m256i sg, __m256i sr, std::int64_t sum[3]) {
+  alignas(32) std::int32_t lanes[3][8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
+  for (int c = 0; c < 3; ++c) {
+    for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
+  }
+}
 }  // namespace
 
 // Eight pixels per step: their table indices are computed in 32-bit lanes, the labels fetched by one
@@ -244,13 +255,7 @@ __attribute__((target("avx2,popcnt"))) void classifyRoiAvx2(const std::uint8_t* 
     out[k] |= word;
   }
   count += acc.n;
-  alignas(32) std::int32_t lanes[3][8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), acc.sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), acc.sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), acc.sr);
-  for (int c = 0; c < 3; ++c) {
-    for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
-  }
+  addLanes(acc.sb, acc.sg, acc.sr, sum);
 }
 
 namespace {
@@ -271,15 +276,6 @@ __attribute__((target("avx2,popcnt,bmi,lzcnt"))) inline bool runOf(const Word* r
   return true;
 }
 
-__attribute__((target("avx2"))) inline void addLanes(__m256i sb, __m256i sg, __m256i sr, std::int64_t sum[3]) {
-  alignas(32) std::int32_t lanes[3][8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sb);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sg);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), sr);
-  for (int c = 0; c < 3; ++c) {
-    for (int j = 0; j < 8; ++j) sum[c] += lanes[c][j];
-  }
-}
 }  // namespace
 
 __attribute__((target("avx2,popcnt,bmi,lzcnt"))) void gatherSupportAvx2(const std::uint8_t* roi0, std::size_t stride,
@@ -372,9 +368,7 @@ __attribute__((target("avx2"))) inline double sum8(__m256 v) {
 __attribute__((target("avx2"))) inline __m256 load8(const float* p, bool four) {
   return four ? _mm256_insertf128_ps(_mm256_setzero_ps(), _mm_loadu_ps(p), 0) : _mm256_loadu_ps(p);
 }
-}  // namespace
 
-namespace {
 struct CostCoefficients {
   __m256 ux, uy, s0, t0, ns, nt, c, base, k;
 };
@@ -493,7 +487,6 @@ void classifyRoiBaseline(const std::uint8_t* lut, const std::uint8_t* src, std::
 }
 
 ClassifyRoiFn classifyRoiFor(SimdPath path) {
-  MOREPUCKS_THROW_UNLESS(simdPathSupported(path), "this CPU cannot run the requested SIMD path");
   return path == SimdPath::kAvx2 ? &classifyRoiAvx2 : &classifyRoiBaseline;
 }
 

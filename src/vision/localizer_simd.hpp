@@ -25,7 +25,7 @@ inline int popcount(Word v) {
 /// Sets bit x of `bits` (bit x % 64 of word x / 64, zeroed by the caller) for every pixel x < w of the
 /// BGR row `src` whose label in `lut` (ColorClassifier::table(), indexed by tableIndex) is `want`,
 /// and adds their number to `count` and their B, G, R values to `sum`. Reads exactly the 3 w bytes of
-/// the row. The AVX2 version reads up to 3 bytes past the table's last entry: the table is padded.
+/// the row.
 void classifyRowBaseline(const std::uint8_t* lut, const std::uint8_t* src, int w, std::uint8_t want, Word* bits,
                          int& count, std::int64_t sum[3]);
 
@@ -105,7 +105,7 @@ bool weightSumsAvx2(const float* x, const float* y, const float* w, std::size_t 
 void centralMomentsAvx2(const float* x, const float* y, const float* w, std::size_t n, float cx, float cy,
                         double out[7]);
 
-/// The implementation of `path` (which must be supported).
+/// The ROI classifier of `path`; the caller has checked that this CPU supports it (simdPathSupported).
 ClassifyRoiFn classifyRoiFor(SimdPath path);
 
 }  // namespace morepucks::vision::detail
