@@ -62,14 +62,14 @@ std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
   std::size_t n = 1;
   while (std::getline(in, line)) {
     ++n;
+    if (in.eof()) {
+      break;  // no newline: the unfinished last line of a run killed mid-write (docs/architecture.md, Logging)
+    }
     if (line.empty()) {
       continue;
     }
     const auto f = split(line);
     if (f.size() != 11) {
-      if (in.peek() == std::char_traits<char>::eof()) {
-        break;  // a run killed mid-write may leave a partial last line
-      }
       throw ConfigError(path, fmt::format("line {}", n), fmt::format("expected 11 columns, got {}", f.size()));
     }
     const auto frame = static_cast<std::uint64_t>(number(f[0], path, n, "frame"));

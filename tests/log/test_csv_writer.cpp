@@ -41,7 +41,9 @@ TEST(CsvWriter, FieldsWithSeparatorsAreQuoted) {
 }
 
 // A child process writes rows as fast as it can and is killed with SIGKILL: every line of what it
-// left must be complete (header + rows of the expected shape), and batches must have reached the file.
+// left must be complete (header + rows of the expected shape) except that the very last one may be
+// unfinished (Linux can stop a write(2) to a regular file between pages when the process is killed);
+// batches must have reached the file.
 TEST(CsvWriter, SurvivesSigkillWithOnlyCompleteLines) {
   test::TempDir dir;
   const std::string path = dir.file("killed.csv");
@@ -66,11 +68,15 @@ TEST(CsvWriter, SurvivesSigkillWithOnlyCompleteLines) {
   EXPECT_EQ(line, "i,a,b,c");
   long expected = 0;
   while (std::getline(in, line)) {
-    EXPECT_EQ(line, std::to_string(expected) + ",1.234567,2.345678,3.456789");
+    const std::string row = std::to_string(expected) + ",1.234567,2.345678,3.456789";
+    if (in.eof()) {  // no newline: only the last line can be cut, and only as a prefix of its row
+      EXPECT_EQ(row.compare(0, line.size(), line), 0) << "unfinished last line \"" << line << "\"";
+      break;
+    }
+    EXPECT_EQ(line, row);
     ++expected;
   }
   EXPECT_GT(expected, 100) << "batches should have been flushed while running";
-  EXPECT_EQ(content.back(), '\n') << "whole-line writes never leave a partial last line";
 }
 
 }  // namespace

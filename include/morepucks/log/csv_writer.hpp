@@ -8,8 +8,11 @@
 namespace morepucks::log {
 
 /// Append-only CSV writer that is safe against crashes: rows are buffered in memory and handed to
-/// the kernel only as whole lines (one write(2) per batch), so a process killed at any instant,
-/// even with SIGKILL, leaves a file in which every line is complete. Batches are flushed when
+/// the kernel only as whole lines (one write(2) per batch), so a process killed at any instant, even
+/// with SIGKILL, leaves a file in which every line is complete except possibly the last: Linux can
+/// stop a write to a regular file between two pages when the process is killed, which cuts the
+/// batch. An unfinished last line has no newline; readers drop it (app::readPosesCsv does). Batches
+/// are flushed when
 /// `batch_bytes` are pending, when `max_delay` has passed since the oldest pending row, on
 /// flush() and on destruction.
 ///
