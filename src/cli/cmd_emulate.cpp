@@ -44,7 +44,7 @@ int runEmulate(const EmulateOptions& o) {
     c.jitter_ms = o.jitter_ms;
     c.noise_probability = o.noise;
     c.streaming_extension = o.streaming;
-    c.first_command_lost = !o.no_first_lost;
+    if (o.no_first_lost) c.initial_parser = comm::ParserState::idle;
     c.seed = static_cast<std::uint32_t>(i + 1);
     if (!o.link_dir.empty()) c.link_path = (std::filesystem::path(o.link_dir) / fmt::format("epuck{}", i)).string();
     robots.push_back(std::make_unique<comm::EmulatedEpuck>(c));
@@ -77,7 +77,9 @@ void addEmulateCommand(CLI::App& app, CommandList& commands) {
   sub->add_option("--jitter-ms", opts->jitter_ms, "Extra random delay 0..J per burst")->capture_default_str();
   sub->add_option("--noise", opts->noise, "Probability that an outgoing byte is corrupted")->capture_default_str();
   sub->add_flag("--streaming", opts->streaming, "Answer the MORE-pucks streaming extension (default: stock firmware)");
-  sub->add_flag("--no-first-command-lost", opts->no_first_lost, "Do not drop the first command after connect");
+  sub->add_flag("--no-first-command-lost", opts->no_first_lost,
+                "Start with an idle parser (default: a stale half line left by a previous host, so the first command "
+                "after connecting is answered z)");
   sub->add_option("--link-dir", opts->link_dir, "Also create symlinks DIR/epuck0, DIR/epuck1, ...");
   sub->add_option("--seconds", opts->seconds, "Stop after this long (0 = until SIGINT/SIGTERM)");
   commands.push_back({sub, [opts] { return runEmulate(*opts); }});

@@ -4,6 +4,7 @@ add_library(morepucks_comm STATIC
   codec.cpp
   port.cpp
   robot_link.cpp
+  firmware.cpp
   emulator.cpp)
 add_library(morepucks::comm ALIAS morepucks_comm)
 target_link_libraries(morepucks_comm

@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/comm/codec.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cstdio>
 #include <limits>
+
+#include "morepucks/model/epuck.hpp"
 
 namespace morepucks::comm {
 namespace {
@@ -36,6 +39,10 @@ bool parseIntList(std::string_view s, std::vector<int>& out) {
     pos = end + 1;
   }
   return true;
+}
+
+std::int16_t saturateInt16(int v) {
+  return static_cast<std::int16_t>(std::clamp(v, -32768, 32767));
 }
 
 template <std::size_t N>
@@ -94,6 +101,14 @@ void LineSplitter::feed(const std::uint8_t* data, std::size_t size, std::vector<
   }
 }
 
+std::vector<std::uint8_t> stopFromAnyState() {
+  std::vector<std::uint8_t> b(6, 0x00);
+  b.push_back('\r');
+  const std::string s = ascii::stop();
+  b.insert(b.end(), s.begin(), s.end());
+  return b;
+}
+
 AsciiReply parseAsciiLine(std::string_view line, char command, int expected_values) {
   AsciiReply r;
   if (line.empty()) return r;
@@ -144,10 +159,17 @@ bool storeAsciiValues(char command, const AsciiReply& reply, SensorValues& value
   if (reply.status != LineStatus::ok) return false;
   switch (command) {
     case 'A': return toArray<3>(reply.values, values.accel);
-    case 'E': return toArray<2>(reply.values, values.speed_steps_s);
+    case 'E':  // the last D as parsed: e-puck2 prints it from a 32-bit int
+      if (reply.values.size() != 2) return false;
+      values.speed_steps_s =
+          std::array<std::int16_t, 2>{saturateInt16(reply.values[0]), saturateInt16(reply.values[1])};
+      return true;
     case 'N': return toArray<8>(reply.values, values.proximity);
     case 'O': return toArray<8>(reply.values, values.ambient);
-    case 'Q': return toArray<2>(reply.values, values.steps);
+    case 'Q':  // e-puck2 prints 32-bit positions: wrap them like the 16-bit binary counters
+      if (reply.values.size() != 2) return false;
+      values.steps = std::array<std::int16_t, 2>{wrapStepCounter(reply.values[0]), wrapStepCounter(reply.values[1])};
+      return true;
     case 'U': return toArray<3>(reply.values, values.microphone);
     case 'C':
       if (reply.values.size() != 1 || reply.values[0] < 0 || reply.values[0] > 15) return false;

@@ -7,7 +7,7 @@
 #include <termios.h>
 #include <unistd.h>
 
-#include <cctype>
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <deque>
@@ -17,7 +17,6 @@
 #include <thread>
 #include <vector>
 
-#include "morepucks/comm/codec.hpp"
 #include "morepucks/log/logging.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/epuck_model.hpp"
@@ -25,80 +24,57 @@
 namespace morepucks::comm {
 namespace {
 using Clock = std::chrono::steady_clock;
-constexpr std::size_t kRingBytes = 64;
-constexpr const char* kVersion = "Version 1.2.2 August 2008 GCtronic";
-constexpr const char* kHwVersion = "HW version: 1300";
 
 struct Timed {
   Clock::time_point t;
   std::uint8_t b;
 };
 
-std::vector<int> parseArgs(const std::string& line) {
-  // "X,1,-2,3": integers after the commas; unparsable fields count as 0 (sscanf-like).
-  std::vector<int> out;
-  std::size_t pos = line.find(',');
-  while (pos != std::string::npos) {
-    const std::size_t next = line.find(',', pos + 1);
-    const std::string f = line.substr(pos + 1, next == std::string::npos ? std::string::npos : next - pos - 1);
-    char* end = nullptr;
-    const long v = std::strtol(f.c_str(), &end, 10);
-    out.push_back(static_cast<int>(v));
-    pos = next;
+/// The firmware's 64-byte UART receive ring. The interrupt writes without checking for room and
+/// the main loop reads while its count says bytes are waiting, so once more than 64 bytes wait,
+/// the reader meets bytes that newer ones overwrote, some of them twice: overflow does not just
+/// drop the oldest bytes, it re-reads stale ones.
+class RxRing {
+ public:
+  static constexpr std::size_t kBytes = 64;
+  bool empty() const { return read_ == written_; }
+  void push(std::uint8_t b) {
+    if (written_ - read_ >= kBytes) ++overflows_;
+    buf_[written_ % kBytes] = b;
+    ++written_;
   }
-  return out;
-}
+  std::uint8_t pop() { return buf_[read_++ % kBytes]; }
+  std::uint64_t overflows() const { return overflows_; }
+  void clear() { read_ = written_; }
 
-// Help text in the shape of the firmware's (a bare LF first, no 'h' echo, one line per command);
-// wording is the emulator's own.
-std::string helpText() {
-  static const char* const kLines[] = {"\"A\"               Accelerometer",
-                                       "\"B,#\"             Body led 0=off 1=on 2=inverse",
-                                       "\"b\"               Battery state",
-                                       "\"C\"               Selector position",
-                                       "\"D,#,#\"           Set motor speed left,right",
-                                       "\"E\"               Get motor speed left,right",
-                                       "\"F,#\"             Front led 0=off 1=on 2=inverse",
-                                       "\"H\"               Help",
-                                       "\"L,#,#\"           Led number,0=off 1=on 2=inverse",
-                                       "\"N\"               Proximity",
-                                       "\"O\"               Light sensors",
-                                       "\"P,#,#\"           Set motor position left,right",
-                                       "\"Q\"               Get motor position left,right",
-                                       "\"R\"               Reset e-puck",
-                                       "\"S\"               Stop e-puck and turn off leds",
-                                       "\"T,#\"             Play sound 1-5 else stop",
-                                       "\"U\"               Microphone amplitudes",
-                                       "\"V\"               Version of the firmware",
-                                       "\"#\"               MORE-pucks streaming extension (emulator only)"};
-  std::string s = "\n";
-  for (const char* l : kLines) s += std::string(l) + "\r\n";
-  return s;
-}
-
-std::string joinInts(char letter, const std::vector<int>& v) {
-  std::string s(1, letter);
-  for (int x : v) s += "," + std::to_string(x);
-  return s + "\r\n";
-}
+ private:
+  std::array<std::uint8_t, kBytes> buf_{};
+  std::uint64_t written_ = 0;
+  std::uint64_t read_ = 0;
+  std::uint64_t overflows_ = 0;
+};
 
 }  // namespace
 
 struct EmulatedEpuck::Impl {
-  explicit Impl(EmulatorConfig c) : cfg(std::move(c)), rng(cfg.seed), body({}, cfg.pose) {}
+  explicit Impl(EmulatorConfig c)
+      : cfg(std::move(c)), rng(cfg.seed), body({}, cfg.pose), firmware(body, cfg.streaming_extension) {
+    firmware.leaveParserIn(cfg.initial_parser);
+  }
 
   EmulatorConfig cfg;
   mutable std::mutex m;
   std::mt19937 rng;
   sim::EpuckBody body;
+  EpuckFirmware firmware;
+  FirmwareOutput fw_out;
   int master = -1;
   std::string pts;
   std::thread thread;
   std::atomic<bool> quit{false};
   bool silent = false;
+  int lose_replies = 0;
   SpeedCallback speed_cb;
-  std::array<std::int16_t, 8> proximity{{30, 12, 6, 3, 3, 6, 12, 30}};
-  std::array<std::int16_t, 8> ambient{{3890, 3901, 3912, 3895, 3880, 3899, 3905, 3893}};
   Status st;
 
   // link model
@@ -107,26 +83,8 @@ struct EmulatedEpuck::Impl {
   Clock::time_point last_rx_avail{};
   Clock::time_point last_tx_deliver{};
   Clock::time_point busy_until{};
-  std::deque<std::uint8_t> ring;
+  RxRing ring;
   bool hup = true;
-
-  // firmware parser
-  enum class P { top, ascii, bin_cmd, bin_args } ps = P::top;
-  bool drop_until_eol = false;
-  std::string line;
-  std::uint8_t bin_cmd = 0;
-  std::vector<std::uint8_t> bin_args;
-  std::size_t bin_need = 0;
-  std::vector<std::uint8_t> bin_reply;
-
-  // streaming extension
-  unsigned sub_mask = 0;
-  int sub_period_ms = 0;
-  struct Sent {
-    std::vector<int> v;
-    Clock::time_point t{};
-  };
-  std::array<Sent, 5> last_sent{};
 
   double byteSeconds() const { return cfg.baud == 0 ? 0.0 : 10.0 / static_cast<double>(cfg.baud); }
   Clock::duration byteTime() const {
@@ -139,14 +97,22 @@ struct EmulatedEpuck::Impl {
   }
 
   // ---- replies --------------------------------------------------------------------------------
-  void send(const std::string& s) { send(std::vector<std::uint8_t>(s.begin(), s.end())); }
+  /// Schedules one reply burst: the firmware transmits it byte by byte (and reads nothing
+  /// meanwhile); the radio may lose it whole.
   void send(const std::vector<std::uint8_t>& bytes) {
     if (bytes.empty()) return;
     const auto now = Clock::now();
     const auto start = std::max(now, busy_until);
     const auto bt = byteTime();
-    const auto air = oneWay();
+    busy_until = start + bt * static_cast<long>(bytes.size());  // the firmware waits for the TX
     std::uniform_real_distribution<double> u(0.0, 1.0);
+    const bool lost = lose_replies > 0 || (cfg.reply_loss_probability > 0 && u(rng) < cfg.reply_loss_probability);
+    if (lost) {
+      lose_replies = std::max(0, lose_replies - 1);
+      ++st.replies_lost;
+      return;
+    }
+    const auto air = oneWay();
     for (std::size_t j = 0; j < bytes.size(); ++j) {
       const auto leaves = start + bt * static_cast<long>(j + 1);
       auto arrive = std::max(leaves + air, last_tx_deliver);
@@ -155,220 +121,19 @@ struct EmulatedEpuck::Impl {
       if (cfg.noise_probability > 0 && u(rng) < cfg.noise_probability) b = static_cast<std::uint8_t>(rng());
       to_pc.push_back({arrive, b});
     }
-    busy_until = start + bt * static_cast<long>(bytes.size());  // the firmware waits for the TX
   }
 
-  // ---- firmware -------------------------------------------------------------------------------
-  void applySpeed(int l, int r) {
-    body.setSpeedCommand(l, r);
-    ++st.speed_commands;
-    if (speed_cb) speed_cb(body.leftCommand(), body.rightCommand(), Clock::now());
-  }
-
-  std::vector<int> sensorValues(unsigned bit) const {
-    switch (bit) {
-      case stream::proximity: return {proximity.begin(), proximity.end()};
-      case stream::steps: return {body.leftSteps(), body.rightSteps()};
-      case stream::ambient: return {ambient.begin(), ambient.end()};
-      case stream::speed: return {body.leftCommand(), body.rightCommand()};
-      case stream::accel: return {2048, 2048, 2848};
-      default: return {};
+  /// Carries out what the firmware did: replies scheduled (after any busy time), speed callbacks.
+  void drainFirmwareOutput() {
+    if (fw_out.empty()) return;
+    for (const auto& [l, r] : fw_out.speeds_set) {
+      if (speed_cb) speed_cb(l, r, Clock::now());
     }
-  }
-  static char streamLetter(unsigned bit) {
-    switch (bit) {
-      case stream::proximity: return 'n';
-      case stream::steps: return 'q';
-      case stream::ambient: return 'o';
-      case stream::speed: return 'e';
-      default: return 'a';
+    for (const auto& chunk : fw_out.replies) {
+      if (chunk.pause_before.count() > 0) busy_until = std::max(busy_until, Clock::now()) + chunk.pause_before;
+      send(chunk.bytes);
     }
-  }
-
-  void executeAscii(const std::string& l) {
-    ++st.commands;
-    char c = l[0];
-    if (c != 'b' && c != 'g') c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    const std::vector<int> a = parseArgs(l);
-    auto arg = [&](std::size_t i, int def) { return i < a.size() ? a[i] : def; };
-    switch (c) {
-      case 'A': send(joinInts('a', {2048, 2048, 2848})); break;
-      case 'B': send("b\r\n"); break;
-      case 'b': send("b,3650 (87%)\r\n"); break;
-      case 'C': send("c,3\r\n"); break;
-      case 'D':
-        applySpeed(arg(0, body.leftCommand()), arg(1, body.rightCommand()));
-        send("d\r\n");
-        break;
-      case 'E': send(joinInts('e', {body.leftCommand(), body.rightCommand()})); break;
-      case 'F': send("f\r\n"); break;
-      case 'H': send(helpText()); break;
-      case 'K':
-        send("k, Starting calibration - Remove any object in sensors range\r\n");
-        busy_until = std::max(busy_until, Clock::now()) + std::chrono::milliseconds(150);  // sampling
-        send("k, Calibration finished\r\n");
-        break;
-      case 'L': send("l\r\n"); break;
-      case 'N': send(joinInts('n', {proximity.begin(), proximity.end()})); break;
-      case 'O': send(joinInts('o', {ambient.begin(), ambient.end()})); break;
-      case 'P':
-        body.setStepCounters(static_cast<std::int16_t>(arg(0, 0)), static_cast<std::int16_t>(arg(1, 0)));
-        send("p\r\n");
-        break;
-      case 'Q': send(joinInts('q', {body.leftSteps(), body.rightSteps()})); break;
-      case 'R':
-        send("r\r\n");
-        body.setSpeedCommand(0, 0);
-        body.setStepCounters(0, 0);
-        sub_mask = 0;
-        send("\f\aWELCOME to the SerCom protocol on e-Puck\r\nthe EPFL education robot type \"H\" for help\r\n");
-        break;
-      case 'S':
-        applySpeed(0, 0);
-        send("s\r\n");
-        break;
-      case 'T': send("t\r\n"); break;
-      case 'U': send("u,12,15,9\r\n"); break;
-      case 'V': send(std::string("v,") + kVersion + "\r\n" + kHwVersion + "\r\n"); break;
-      case '#':
-        if (!cfg.streaming_extension) {
-          send("z,Command not found\r\n");
-        } else if (l.rfind("#,S,", 0) == 0) {
-          sub_mask = static_cast<unsigned>(arg(1, 0)) & stream::all_sensors;
-          sub_period_ms = std::max(0, arg(2, 20));
-          for (auto& s : last_sent) s = Sent{};
-          send("#,s," + std::to_string(sub_mask) + "," + std::to_string(sub_period_ms) + "\r\n");
-        } else {
-          send("#,MP,1," + std::to_string(stream::all_sensors) + "\r\n");
-        }
-        break;
-      default: send("z,Command not found\r\n"); break;
-    }
-  }
-
-  static std::size_t binaryArgBytes(std::uint8_t c) {
-    if (c == binaryCommandByte('D') || c == binaryCommandByte('P')) return 4;
-    if (c == binaryCommandByte('L')) return 2;
-    if (c == binaryCommandByte('W')) return 3;
-    return 0;
-  }
-
-  void appendInts(const std::vector<int>& v) {
-    for (int x : v) appendInt16(bin_reply, static_cast<std::int16_t>(x));
-  }
-
-  void executeBinary(std::uint8_t c) {
-    ++st.commands;
-    if (c == binaryCommandByte('D')) {
-      applySpeed(readInt16(bin_args.data()), readInt16(bin_args.data() + 2));
-    } else if (c == binaryCommandByte('P')) {
-      body.setStepCounters(readInt16(bin_args.data()), readInt16(bin_args.data() + 2));
-    } else if (c == binaryCommandByte('L') || c == binaryCommandByte('W')) {
-      // LEDs / I2C: no visible effect in the emulator
-    } else if (c == binaryCommandByte('a')) {
-      appendInts({2048, 2048, 2848});
-    } else if (c == binaryCommandByte('A')) {
-      bin_reply.insert(bin_reply.end(), 12, 0);
-    } else if (c == binaryCommandByte('b')) {
-      appendInts({3650});
-    } else if (c == binaryCommandByte('E')) {
-      appendInts({body.leftCommand(), body.rightCommand()});
-    } else if (c == binaryCommandByte('M')) {
-      bin_reply.insert(bin_reply.end(), 6, 0);
-    } else if (c == binaryCommandByte('N')) {
-      appendInts({proximity.begin(), proximity.end()});
-    } else if (c == binaryCommandByte('O')) {
-      appendInts({ambient.begin(), ambient.end()});
-    } else if (c == binaryCommandByte('Q')) {
-      appendInts({body.leftSteps(), body.rightSteps()});
-    } else if (c == binaryCommandByte('u')) {
-      appendInts({12, 15, 9});
-    } else {
-      --st.commands;  // unknown binary commands are silently ignored
-    }
-  }
-
-  void firmwareByte(std::uint8_t b) {
-    if (drop_until_eol) {
-      ++st.dropped_first;
-      if (b == '\r' || b == '\n') drop_until_eol = false;
-      return;
-    }
-    switch (ps) {
-      case P::top:
-        if (b == 0 || b == '\r' || b == '\n') return;
-        if (b & 0x80U) {
-          ps = P::bin_cmd;
-          bin_reply.clear();
-          binaryCommand(b);
-        } else {
-          line.assign(1, static_cast<char>(b));
-          ps = P::ascii;
-        }
-        return;
-      case P::ascii:
-        if (b == '\r' || b == '\n') {
-          ps = P::top;
-          executeAscii(line);
-          line.clear();
-        } else if (line.size() < 4096) {
-          line += static_cast<char>(b);
-        }
-        return;
-      case P::bin_cmd:
-        if (b == 0) {
-          ps = P::top;
-          send(bin_reply);
-          bin_reply.clear();
-        } else if (b & 0x80U) {
-          binaryCommand(b);
-        }  // positive bytes inside a binary sequence are ignored
-        return;
-      case P::bin_args:
-        bin_args.push_back(b);
-        if (bin_args.size() >= bin_need) {
-          ps = P::bin_cmd;
-          executeBinary(bin_cmd);
-        }
-        return;
-    }
-  }
-
-  void binaryCommand(std::uint8_t c) {
-    bin_cmd = c;
-    bin_need = binaryArgBytes(c);
-    bin_args.clear();
-    if (bin_need > 0) {
-      ps = P::bin_args;
-    } else {
-      executeBinary(c);
-    }
-  }
-
-  void streamUpdates(Clock::time_point now) {
-    if (sub_mask == 0 || ps != P::top || !ring.empty() || now < busy_until) return;
-    for (unsigned i = 0; i < 5; ++i) {
-      const unsigned bit = 1U << i;
-      if (!(sub_mask & bit)) continue;
-      Sent& s = last_sent[i];
-      if (now - s.t < std::chrono::milliseconds(sub_period_ms)) continue;
-      std::vector<int> v = sensorValues(bit);
-      if (v == s.v && s.t != Clock::time_point{}) continue;
-      send(stream::formatStreamFrame(streamLetter(bit), v));
-      s.v = std::move(v);
-      s.t = now;
-    }
-  }
-
-  void resetConnection() {
-    to_robot.clear();
-    to_pc.clear();
-    ring.clear();
-    ps = P::top;
-    line.clear();
-    bin_reply.clear();
-    sub_mask = 0;
-    busy_until = last_rx_avail = last_tx_deliver = Clock::time_point{};
+    fw_out.clear();
   }
 
   // ---- main loop ------------------------------------------------------------------------------
@@ -411,17 +176,17 @@ struct EmulatedEpuck::Impl {
         processFirmware(now);
         to_pc.clear();
         if (to_robot.empty() && ring.empty()) {
-          sub_mask = 0;
+          firmware.endSubscription();
           lockedSleep();
         }
         continue;
       }
-      if (hup) {  // a client opened the device
+      if (hup) {  // a client opened the device: the firmware does not notice (its parser keeps its state)
         hup = false;
         st.connected = true;
         ++st.connects;
-        resetConnection();
-        drop_until_eol = cfg.first_command_lost;
+        to_pc.clear();
+        busy_until = last_rx_avail = last_tx_deliver = Clock::time_point{};
       }
       if (pr > 0 && (pfd.revents & POLLIN)) {
         const ssize_t n = ::read(master, buf.data(), buf.size());
@@ -450,22 +215,18 @@ struct EmulatedEpuck::Impl {
   }
 
   void processFirmware(Clock::time_point now) {
-    // UART ISR: bytes that arrived go into the 64-byte ring (overwriting the oldest).
+    // UART interrupt: bytes that arrived go into the 64-byte ring.
     while (!to_robot.empty() && to_robot.front().t <= now) {
-      if (ring.size() >= kRingBytes) {
-        ring.pop_front();
-        ++st.ring_overflows;
-      }
-      ring.push_back(to_robot.front().b);
+      ring.push(to_robot.front().b);
       to_robot.pop_front();
     }
     // Firmware main loop: reads only when it is not transmitting.
     while (!ring.empty() && now >= busy_until) {
-      const std::uint8_t b = ring.front();
-      ring.pop_front();
-      firmwareByte(b);
+      firmware.feed(ring.pop(), fw_out);
+      drainFirmwareOutput();
     }
-    streamUpdates(now);
+    if (ring.empty() && now >= busy_until) firmware.streamUpdates(now, fw_out);
+    drainFirmwareOutput();
   }
 
   void lockedSleep() {
@@ -571,7 +332,23 @@ void EmulatedEpuck::injectNoise(std::size_t n) {
 
 void EmulatedEpuck::setProximity(const std::array<std::int16_t, 8>& values) {
   std::lock_guard<std::mutex> lock(impl_->m);
-  impl_->proximity = values;
+  impl_->firmware.setProximity(values);
+}
+
+void EmulatedEpuck::loseReplies(int n) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  impl_->lose_replies = std::max(0, n);
+}
+
+void EmulatedEpuck::leaveParserIn(ParserState s) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  impl_->firmware.leaveParserIn(s);
+}
+
+void EmulatedEpuck::remoteControl(int left_steps_s, int right_steps_s) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  impl_->firmware.remoteControl(left_steps_s, right_steps_s, impl_->fw_out);
+  impl_->drainFirmwareOutput();
 }
 
 EmulatedEpuck::Status EmulatedEpuck::status() const {
@@ -582,7 +359,11 @@ EmulatedEpuck::Status EmulatedEpuck::status() const {
   s.pose = impl_->body.pose();
   s.left_steps = impl_->body.leftSteps();
   s.right_steps = impl_->body.rightSteps();
-  s.streaming = impl_->sub_mask != 0;
+  s.streaming = impl_->firmware.streaming();
+  s.commands = impl_->firmware.commands();
+  s.speed_commands = impl_->firmware.speedCommands();
+  s.ring_overflows = impl_->ring.overflows();
+  s.parser = impl_->firmware.parserState();
   return s;
 }
 

@@ -47,9 +47,6 @@ namespace {
 std::vector<std::uint8_t> bytesOf(const std::string& s) {
   return {s.begin(), s.end()};
 }
-std::vector<std::uint8_t> stopBytes() {
-  return BinaryRequest().setSpeed(0, 0).encode();
-}
 constexpr std::size_t kRttWindow = 4096;
 }  // namespace
 
@@ -99,6 +96,9 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   std::string last_error_;
   bool streaming_ = false;
   std::optional<std::pair<int, int>> pending_motor_;
+  // The speed the robot was last told (a D, or 0 by a stop). setSpeed() with this value sends
+  // nothing: on e-puck 1 every D restarts the step period, so re-sending slows the wheels.
+  std::pair<int, int> last_motor_sent_{0, 0};
   std::deque<Query> queries_;
   bool stop_requested_ = false;
   bool started_ = false;
@@ -226,10 +226,14 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     writes_.clear();
     writing_ = false;
     startRead();
-    beginSync(false);
+    beginSync();
   }
 
-  void beginSync(bool send_stop) {
+  /// Stops the wheels and resynchronises: the stop that works from any parser state (it also
+  /// closes a half line or an open binary sequence), then a drain, then V. Runs at every connect,
+  /// reconnect and resync: the firmware has no watchdog, so a robot keeps the last speed it got
+  /// until the host stops it.
+  void beginSync() {
     phase_ = Phase::draining;
     inflight_.reset();
     request_timer_.cancel();
@@ -240,14 +244,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     }
     reader_.clear();
     reader_.expectNothing();
-    // Zeros complete pending binary arguments and close an open sequence; CR ends a half line.
-    std::vector<std::uint8_t> sync(6, 0x00);
-    sync.push_back('\r');
-    if (send_stop) {
-      const auto s = stopBytes();
-      sync.insert(sync.end(), s.begin(), s.end());
-    }
-    write(std::move(sync));
+    writeStop(stopFromAnyState());
     sync_attempt_ = 0;
     phase_timer_.expires_after(milliseconds(cfg_.drain_ms));
     phase_timer_.async_wait(guarded([this, seq = ++sync_seq_](const boost::system::error_code& ec) {
@@ -347,6 +344,16 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void write(std::vector<std::uint8_t> bytes, std::function<void()> done = {}) {
     writes_.push_back(PendingWrite{std::move(bytes), std::move(done)});
     if (!writing_) doWrite();
+  }
+
+  /// Writes a stop sequence; from then on the robot's wheels are at 0 as far as the link knows.
+  void writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done = {}) {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      ++stats_.stops_sent;
+      last_motor_sent_ = std::make_pair(0, 0);
+    }
+    write(std::move(bytes), std::move(done));
   }
 
   void doWrite() {
@@ -734,7 +741,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     }
     if (phase_ != Phase::running) {
       if (++failed_rounds_ < cfg_.sync_attempts) {
-        beginSync(false);
+        beginSync();
       } else {
         failConnection("robot stopped answering during the connection sequence");
       }
@@ -748,7 +755,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       pending_motor_.reset();  // safety: the stop wins over older commands
     }
     setState(LinkState::degraded);
-    beginSync(true);
+    beginSync();
   }
 
   void desync(const std::string& why) {
@@ -761,7 +768,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     request_timer_.cancel();
     inflight_.reset();
     setState(LinkState::degraded);
-    beginSync(true);
+    beginSync();
   }
 
   // ---- scheduling -----------------------------------------------------------------------------
@@ -843,6 +850,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void takeMotor(const std::pair<int, int>& m, Clock::time_point now) {
     std::lock_guard<std::mutex> lock(m_);
     if (pending_motor_ == m) pending_motor_.reset();
+    last_motor_sent_ = m;
     ++stats_.motor_writes;
     last_motor_write_ = now;
   }
@@ -871,9 +879,9 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         const auto u = bytesOf(stream::subscribe(0, 0));
         b.insert(b.end(), u.begin(), u.end());
       }
-      const auto s = stopBytes();
+      const auto s = stopFromAnyState();
       b.insert(b.end(), s.begin(), s.end());
-      write(std::move(b), finish);
+      writeStop(std::move(b), finish);
       // If the write never completes (port wedged), close anyway.
       ++sync_seq_;  // a queued drain completion must not start a V now
       phase_timer_.expires_after(milliseconds(300));
@@ -935,8 +943,12 @@ void RobotLink::setSpeed(double left_steps_s, double right_steps_s) {
   {
     std::lock_guard<std::mutex> lock(impl_->m_);
     if (impl_->stop_requested_) return;
-    impl_->pending_motor_ = std::make_pair(l, r);
     ++impl_->stats_.motor_commands;
+    if (impl_->last_motor_sent_ == std::make_pair(l, r)) {
+      impl_->pending_motor_.reset();  // the robot already runs at this speed
+      return;
+    }
+    impl_->pending_motor_ = std::make_pair(l, r);
   }
   impl_->io_.post([impl = impl_] { impl->pump(); });
 }

@@ -80,10 +80,31 @@ TEST(AsciiCodec, RejectsGarbageAndWrongReplies) {
   EXPECT_EQ(parseAsciiLine("n1,2", 'N').status, LineStatus::malformed);
   EXPECT_EQ(parseAsciiLine("q,1,,2", 'Q').status, LineStatus::malformed);
   EXPECT_EQ(parseAsciiLine("", 'Q').status, LineStatus::malformed);
-  EXPECT_FALSE(storeAsciiValues('Q', parseAsciiLine("q,70000,1", 'Q', 2), v));  // not int16
   EXPECT_FALSE(storeAsciiValues('C', parseAsciiLine("c,16", 'C', 1), v));
   EXPECT_FALSE(storeAsciiValues('b', parseAsciiLine("b,12 (87%", 'b'), v));
   EXPECT_FALSE(v.steps.has_value());
+  EXPECT_FALSE(storeAsciiValues('Q', parseAsciiLine("q,1", 'Q'), v));  // one counter only
+  EXPECT_FALSE(storeAsciiValues('Q', parseAsciiLine("q,1,2,3", 'Q'), v));
+  EXPECT_FALSE(storeAsciiValues('Q', parseAsciiLine("q,99999999999,1", 'Q'), v));  // beyond 32 bits
+}
+
+TEST(AsciiCodec, TextCountersAre32BitWrappedTo16) {
+  // e-puck2 prints its 32-bit motor positions; the link sees them as the 16-bit binary counters.
+  SensorValues v;
+  ASSERT_TRUE(storeAsciiValues('Q', parseAsciiLine("q,70000,-40000", 'Q', 2), v));
+  EXPECT_EQ((*v.steps)[0], static_cast<std::int16_t>(70000 - 65536));
+  EXPECT_EQ((*v.steps)[1], static_cast<std::int16_t>(-40000 + 65536));
+  ASSERT_TRUE(storeAsciiValues('Q', parseAsciiLine("q,-2147483648,2147483647", 'Q', 2), v));
+  EXPECT_EQ((*v.steps)[0], 0);
+  EXPECT_EQ((*v.steps)[1], -1);
+  ASSERT_TRUE(storeAsciiValues('E', parseAsciiLine("e,40000,-40000", 'E', 2), v));
+  EXPECT_EQ((*v.speed_steps_s)[0], 32767);  // a speed echo saturates, it does not wrap
+  EXPECT_EQ((*v.speed_steps_s)[1], -32768);
+}
+
+TEST(AsciiCodec, StopFromAnyStateEndsWithTheTextStop) {
+  const std::vector<std::uint8_t> expected{0, 0, 0, 0, 0, 0, '\r', 'S', '\r'};
+  EXPECT_EQ(stopFromAnyState(), expected);
 }
 
 TEST(LineSplitter, HandlesFragmentsMixedTerminatorsAndOverflow) {

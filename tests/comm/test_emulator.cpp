@@ -6,9 +6,11 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -70,6 +72,7 @@ class RawTty {
 EmulatorConfig fastEmu() {
   EmulatorConfig c;
   c.latency_ms = 1.0;
+  c.initial_parser = ParserState::idle;  // byte-level tests start from a clean parser
   return c;
 }
 
@@ -95,13 +98,15 @@ bool eventually(Pred p, int timeout_ms = 8000) {
   return p();
 }
 
-TEST(Emulator, FirstCommandAfterConnectIsLostThenAsciiWorks) {
-  EmulatedEpuck emu(fastEmu());
+TEST(Emulator, FirstCommandAfterConnectMeetsTheStaleLineThenAsciiWorks) {
+  EmulatorConfig c = fastEmu();
+  c.initial_parser = ParserState::mid_line;  // the default: a previous host left half a line
+  EmulatedEpuck emu(c);
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
   std::this_thread::sleep_for(20ms);  // the emulator notices the open
   tty.write("V\r");
-  EXPECT_EQ(tty.readText(1, 100ms), "");  // swallowed
+  EXPECT_EQ(tty.readText(21, 500ms), "z,Command not found\r\n");  // V ended the stale line
   tty.write("V\r");
   const std::string v = "v,Version 1.2.2 August 2008 GCtronic\r\nHW version: 1300\r\n";
   EXPECT_EQ(tty.readText(v.size(), 500ms), v);
@@ -119,7 +124,7 @@ TEST(Emulator, FirstCommandAfterConnectIsLostThenAsciiWorks) {
   EXPECT_EQ(tty.readText(3, 500ms), "s\r\n");
   EXPECT_EQ(emu.status().left_command, 0);
   EXPECT_EQ(emu.status().connects, 1);
-  EXPECT_EQ(emu.status().dropped_first, 2U);
+  EXPECT_EQ(emu.status().parser, ParserState::idle);
 }
 
 TEST(Emulator, BinaryModeRepliesAfterTheTerminator) {
@@ -127,7 +132,6 @@ TEST(Emulator, BinaryModeRepliesAfterTheTerminator) {
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
   std::this_thread::sleep_for(20ms);
-  tty.write("\r");  // absorbs the first-command-lost quirk
   // §4.2: D 300 -300, then proximity + step counters in one sequence.
   tty.write(Bytes{0xBC, 0x2C, 0x01, 0xD4, 0xFE, 0xB2, 0xAF, 0x00});
   const Bytes r = tty.read(20, 500ms);
@@ -151,29 +155,41 @@ TEST(Emulator, BinaryModeRepliesAfterTheTerminator) {
   EXPECT_TRUE(tty.read(1, 50ms).empty());
 }
 
-TEST(Emulator, ReceiveRingOverwritesWhenFlooded) {
+TEST(Emulator, FloodedReceiveRingReReadsStaleBytes) {
   EmulatedEpuck emu(fastEmu());
+  std::mutex m;
+  std::vector<int> applied;
+  emu.onSpeedApplied([&](int left, int, std::chrono::steady_clock::time_point) {
+    std::lock_guard<std::mutex> lock(m);
+    applied.push_back(left);
+  });
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
   std::this_thread::sleep_for(20ms);
-  tty.write("\r");
-  // H produces a long reply; while the robot transmits it, 100 more bytes arrive.
+  // H produces a long reply (about 60 ms at 115200 baud); while the robot transmits it, twenty
+  // distinct speed commands (about 150 bytes) arrive in its 64-byte ring.
   std::string flood = "H\r";
-  for (int i = 0; i < 50; ++i) flood += "Q\r";
+  for (int i = 1; i <= 20; ++i) flood += "D," + std::to_string(100 + i) + ",0\r";
   tty.write(flood);
-  const std::string out = tty.readText(4000, 600ms);
-  const auto replies = static_cast<std::size_t>(std::count(out.begin(), out.end(), 'q'));
+  tty.readText(8000, 800ms);
   EXPECT_GT(emu.status().ring_overflows, 0U);
-  EXPECT_LT(replies, 50U);  // some commands were overwritten
+  std::lock_guard<std::mutex> lock(m);
+  std::vector<int> in_order(20);
+  for (int i = 0; i < 20; ++i) in_order[static_cast<std::size_t>(i)] = 101 + i;
+  EXPECT_NE(applied, in_order) << "some commands were overwritten";
+  // The ring does not just drop the oldest bytes: the reader's count runs past the overwritten
+  // slots, so the newest bytes are read more than once and their commands run again.
+  const auto repeats = std::count(applied.begin(), applied.end(), 120);
+  EXPECT_GE(repeats, 2) << "the last command is re-read from stale slots";
 }
 
 TEST(Emulator, ByteRateIs115200Baud) {
   EmulatorConfig c;  // no latency, pacing only
+  c.initial_parser = ParserState::idle;
   EmulatedEpuck emu(c);
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
   std::this_thread::sleep_for(20ms);
-  tty.write("\r");
   const auto t0 = std::chrono::steady_clock::now();
   tty.write("H\r");
   const std::string out = tty.readText(4000, 300ms);

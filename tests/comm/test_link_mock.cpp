@@ -116,6 +116,9 @@ struct ScriptedRobot {
       respond(mp, "#,s," + l.substr(4) + "\r\n");
     } else if (l == "Q") {
       respond(mp, "q," + std::to_string(left_steps) + "," + std::to_string(right_steps) + "\r\n");
+    } else if (l == "S") {
+      speeds.emplace_back(0, 0);
+      respond(mp, "s\r\n");
     } else {
       respond(mp, "z,Command not found\r\n");
     }
@@ -165,8 +168,9 @@ TEST(RobotLinkMock, ConnectSequenceResyncsThenChecksVersion) {
   ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
   EXPECT_EQ(link->version(), "Version 1.2.2 August 2008 GCtronic");
   EXPECT_FALSE(link->streaming());
-  // Golden connection bytes: 6 zeros + CR (resync), then V, the capability query, then Q.
-  Bytes expected{0, 0, 0, 0, 0, 0, '\r', 'V', '\r', '#', '\r', 'Q', '\r'};
+  // Golden connection bytes: 6 zeros + CR + the text stop (resync and stop from any parser state),
+  // then V, the capability query, then Q.
+  Bytes expected{0, 0, 0, 0, 0, 0, '\r', 'S', '\r', 'V', '\r', '#', '\r', 'Q', '\r'};
   std::promise<Bytes> written;
   io.post([&] { written.set_value(robot.port->written()); });
   const Bytes w = written.get_future().get();
@@ -366,9 +370,12 @@ TEST(RobotLinkMock, StreamingExtensionIsNegotiatedAndReplacesPolling) {
   ASSERT_TRUE(
       eventually([&] { return !robot.speedLog().empty() && robot.speedLog().back() == std::make_pair(100, 200); }));
   link->stop();
-  // The subscription is cancelled on the way out.
+  // The subscription is cancelled on the way out, then the wheels are stopped.
   const auto after = robot.lines();
-  EXPECT_EQ(after.back(), "#,S,0,0");
+  ASSERT_GE(after.size(), 2U);
+  EXPECT_EQ(after[after.size() - 2], "#,S,0,0");
+  EXPECT_EQ(after.back(), "S");
+  EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
 }
 
 TEST(RobotLinkMock, GarbageTextTriggersAResync) {
@@ -414,13 +421,38 @@ TEST(RobotLinkMock, StopSendsAStopCommand) {
   link->start();
   ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
   link->setSpeed(300, 300);
-  ASSERT_TRUE(eventually([&] { return !robot.speedLog().empty(); }));
+  ASSERT_TRUE(eventually([&] { return robot.speedLog().back() == std::make_pair(300, 300); }));
   link->stop();
   EXPECT_EQ(link->state(), LinkState::stopped);
   EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
   link->setSpeed(100, 100);  // ignored after stop
   std::this_thread::sleep_for(20ms);
   EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
+}
+
+TEST(RobotLinkMock, SpeedIsSentOnlyWhenItChanges) {
+  IoThread io;
+  ScriptedRobot robot;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  // The connection's stop is the first speed the robot got.
+  ASSERT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}}));
+  link->setSpeed(0, 0);  // what the robot already runs: nothing to send
+  for (int i = 0; i < 50; ++i) link->setSpeed(300, -300);
+  ASSERT_TRUE(eventually([&] { return robot.speedLog().back() == std::make_pair(300, -300); }));
+  // Let many polls go by: an unchanged command rides on none of them.
+  const auto replies = link->stats().replies;
+  for (int i = 0; i < 50; ++i) link->setSpeed(300.2, -299.8);  // the same integer command
+  ASSERT_TRUE(eventually([&] { return link->stats().replies >= replies + 20; }));
+  link->setSpeed(100, 100);
+  ASSERT_TRUE(eventually([&] { return robot.speedLog().back() == std::make_pair(100, 100); }));
+  EXPECT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}, {300, -300}, {100, 100}}));
+  EXPECT_EQ(link->stats().motor_commands, 102U);
+  EXPECT_EQ(link->stats().motor_writes, 2U);
+  EXPECT_EQ(link->stats().stops_sent, 1U);
+  link->stop();
+  EXPECT_EQ(link->stats().stops_sent, 2U);
 }
 
 TEST(RobotLinkMock, GettersTheFirmwareLacksAreNotPolled) {

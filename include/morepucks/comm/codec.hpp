@@ -104,6 +104,14 @@ inline std::string calibrateProximity() {
 }
 }  // namespace ascii
 
+/// The stop that works whatever state the firmware's parser is in (docs/protocol.md, "How the
+/// firmware reads bytes"): six 0x00 complete a binary setter's missing argument bytes and close an
+/// open binary sequence (at top level they are ignored), a CR ends a half-received text line (or
+/// enters text mode), and the text command "S\r" then stops the wheels. A binary stop must never
+/// follow a bare CR: the firmware would take it as the first letter of a text line. The robot
+/// answers with at most one line for the stray state, then "s".
+std::vector<std::uint8_t> stopFromAnyState();
+
 /// Splits a byte stream into lines ended by CR, LF or CR LF (empty lines are dropped). Lines
 /// longer than max_line bytes are discarded and counted as overflows. Not thread-safe.
 class LineSplitter {

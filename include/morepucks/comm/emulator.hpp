@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// An emulated e-puck (GCtronic "advanced sercom" 1.2.2 behaviour, e-puck 1) serving the ASCII and
-// binary protocol on a pseudo-terminal, driving a sim::EpuckBody. It models the Bluetooth latency
-// and jitter, the 115200-baud byte rate in both directions, the robot's 64-byte receive ring that
-// overwrites when flooded (the firmware does not read while it transmits), the "first command
-// after connect is lost" behaviour, optional line noise and the MORE-pucks streaming extension.
+// An emulated e-puck on a pseudo-terminal: the firmware's byte interpreter (EpuckFirmware, GCtronic
+// "advanced sercom" 1.2.2, e-puck 1) driving a sim::EpuckBody, behind a model of the radio and the
+// robot's UART: Bluetooth latency and jitter, the 115200-baud byte rate in both directions, the
+// 64-byte receive ring that the firmware does not read while it transmits (and that re-reads stale
+// bytes when flooded), a parser that keeps its state across connections, lost replies, line noise
+// and the MORE-pucks streaming extension.
 #pragma once
 
 #include <array>
@@ -14,17 +15,22 @@
 #include <memory>
 #include <string>
 
+#include "morepucks/comm/firmware.hpp"
 #include "morepucks/model/types.hpp"
 
 namespace morepucks::comm {
 
 struct EmulatorConfig {
-  double latency_ms = 0.0;           ///< one-way delay added in each direction
-  double jitter_ms = 0.0;            ///< uniform extra delay 0..jitter per burst (order kept)
-  unsigned baud = 115200;            ///< byte pacing (10 bits per byte); 0 = no pacing
-  bool first_command_lost = true;    ///< after each connect, input up to the first CR/LF is dropped
-  double noise_probability = 0.0;    ///< per outgoing byte: replaced by a random byte
-  bool streaming_extension = false;  ///< answer the MORE-pucks '#' commands (else stock firmware)
+  double latency_ms = 0.0;  ///< one-way delay added in each direction
+  double jitter_ms = 0.0;   ///< uniform extra delay 0..jitter per burst (order kept)
+  unsigned baud = 115200;   ///< byte pacing (10 bits per byte); 0 = no pacing
+  /// Where a previous host left the parser before the first connect (later connects find what the
+  /// previous one left: the firmware never resets it). mid_line is what clients meet as "the first
+  /// command after connecting is lost": it ends in the stale line, answered "z,Command not found".
+  ParserState initial_parser = ParserState::mid_line;
+  double reply_loss_probability = 0.0;  ///< per reply burst: lost on the way to the PC
+  double noise_probability = 0.0;       ///< per outgoing byte: replaced by a random byte
+  bool streaming_extension = false;     ///< answer the MORE-pucks '#' commands (else stock firmware)
   std::uint32_t seed = 1;
   std::string link_path;  ///< if set, a symlink to the device is created there
   Pose2D pose{};          ///< initial pose of the body
@@ -51,6 +57,12 @@ class EmulatedEpuck {
   void setNoiseProbability(double p);
   /// Sends `n` random bytes to the PC now.
   void injectNoise(std::size_t n);
+  /// The next `n` reply bursts (a line, a binary reply) are lost on the way to the PC.
+  void loseReplies(int n);
+  /// Puts the firmware's parser in `s` now, as stray or lost bytes could have left it.
+  void leaveParserIn(ParserState s);
+  /// Wheel speeds set by the RC5 TV remote (no message to the PC).
+  void remoteControl(int left_steps_s, int right_steps_s);
   void setProximity(const std::array<std::int16_t, 8>& values);
 
   struct Status {
@@ -63,9 +75,10 @@ class EmulatedEpuck {
     std::uint64_t speed_commands = 0;  ///< D commands executed (ASCII or binary)
     std::uint64_t bytes_in = 0;
     std::uint64_t bytes_out = 0;
-    std::uint64_t ring_overflows = 0;  ///< bytes overwritten in the 64-byte ring
-    std::uint64_t dropped_first = 0;   ///< bytes dropped by the first-command-lost quirk
-    int connects = 0;                  ///< times a client opened the device
+    std::uint64_t ring_overflows = 0;  ///< bytes overwritten in the 64-byte ring before being read
+    std::uint64_t replies_lost = 0;    ///< reply bursts lost (loseReplies, reply_loss_probability)
+    ParserState parser = ParserState::idle;
+    int connects = 0;  ///< times a client opened the device
     bool connected = false;
     bool streaming = false;  ///< a subscription is active
   };

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// One e-puck link: connection/resync sequence, a single outstanding request, coalesced motor
-// commands, sensor polling or streaming (MORE-pucks extension), timeouts, retries, reconnect with
-// backoff and statistics. All protocol work runs on a shared IoThread; the public API is
-// thread-safe and never blocks on the robot (except stop(), which waits a bounded time).
+// One e-puck link: connection/resync sequence (each one stops the wheels), a single outstanding
+// request, coalesced motor commands sent only when the speed changes, sensor polling or streaming (MORE-pucks
+// extension), timeouts, retries, reconnect with backoff and statistics. All protocol work runs on a shared IoThread;
+// the public API is thread-safe and never blocks on the robot (except stop(), which waits a bounded time).
 #pragma once
 
 #include <array>
@@ -61,7 +61,8 @@ struct LinkStats {
   std::uint64_t connects = 0;  ///< times the link became ready (connections and resyncs)
   std::uint64_t connect_failures = 0;
   std::uint64_t motor_commands = 0;  ///< setSpeed() calls
-  std::uint64_t motor_writes = 0;    ///< speed commands really sent
+  std::uint64_t motor_writes = 0;    ///< speed commands really sent (only when the speed changes)
+  std::uint64_t stops_sent = 0;      ///< stop sequences written (every connect and resync, stop())
   std::uint64_t stream_frames = 0;
   std::uint64_t bytes_sent = 0;
   std::uint64_t bytes_received = 0;
@@ -105,11 +106,13 @@ class RobotLink {
 
   /// Starts connecting. Thread-safe.
   void start();
-  /// Sends a stop command if the link still works, closes the port and stays stopped. Waits up to
+  /// Sends a stop that works whatever state the robot's parser is in (stopFromAnyState(), after an
+  /// unsubscribe when streaming) if the port is open, closes the port and stays stopped. Waits up to
   /// timeout_ms for the stop to be written. Thread-safe; idempotent. Must not be called on the io
   /// thread with a non-zero timeout.
   void stop(int timeout_ms = 500);
-  /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest pending command is sent.
+  /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest pending command is sent, and
+  /// only if it differs from the speed the robot was last told (a D, or 0 by a stop).
   void setSpeed(double left_steps_s, double right_steps_s);
 
   /// Queues a one-off ASCII command line (e.g. ascii::battery()) whose reply lines start with the

@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The byte interpreter of the GCtronic e-puck firmware's main loop (advanced sercom 1.2.2, e-puck 1)
+// as its public source behaves (docs/protocol.md, "How the firmware reads bytes"): the CR rule,
+// binary setters acting as their argument bytes arrive, getters answered after the terminator, E
+// echoing the last D as parsed, P keeping missing arguments, R rebooting — plus the MORE-pucks
+// streaming extension when enabled. No clock and no I/O: the emulator feeds it the bytes its main
+// loop reads and schedules what it answers; tests can drive it directly.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "morepucks/sim/epuck_model.hpp"
+
+namespace morepucks::comm {
+
+/// Where the firmware's parser stands between two bytes.
+enum class ParserState {
+  idle,         ///< top level: 0x00 is ignored, a negative byte starts binary, any other byte text
+  after_cr,     ///< text mode entered on a bare CR/LF: CR/LF are skipped, then the next byte,
+                ///< whatever its value, is the first letter of a line
+  mid_line,     ///< inside a text line, which runs to the next CR/LF
+  binary,       ///< inside a binary sequence, which runs to its 0x00 terminator
+  binary_args,  ///< a binary setter waits for its argument bytes
+};
+const char* toString(ParserState s);
+
+/// What the firmware did for the bytes fed since the output was last cleared.
+struct FirmwareOutput {
+  struct Chunk {
+    std::chrono::milliseconds pause_before{0};  ///< time the firmware is busy first (K, R)
+    std::vector<std::uint8_t> bytes;
+  };
+  std::vector<Chunk> replies;                   ///< in order
+  std::vector<std::pair<int, int>> speeds_set;  ///< motor speeds applied (D, S, binary D, R), in order
+  bool empty() const { return replies.empty() && speeds_set.empty(); }
+  void clear() {
+    replies.clear();
+    speeds_set.clear();
+  }
+};
+
+class EpuckFirmware {
+ public:
+  /// `body` (motors and step counters) must outlive the firmware.
+  EpuckFirmware(sim::EpuckBody& body, bool streaming_extension);
+
+  /// One byte read by the main loop.
+  void feed(std::uint8_t b, FirmwareOutput& out);
+  ParserState parserState() const { return state_; }
+  /// Puts the parser where a previous host could have left it: idle; after a bare CR; mid_line
+  /// with a stray byte received (the line will be answered "z,Command not found"); binary with an
+  /// open sequence; binary_args with -'D' and one of its four argument bytes received.
+  void leaveParserIn(ParserState s);
+
+  /// Wheel speeds set from outside the protocol (the RC5 TV remote): E then reports them.
+  void remoteControl(int left_steps_s, int right_steps_s, FirmwareOutput& out);
+  void setProximity(const std::array<std::int16_t, 8>& v) { proximity_ = v; }
+
+  /// Streaming extension: frames that are due at `now` (only while the parser is idle).
+  void streamUpdates(std::chrono::steady_clock::time_point now, FirmwareOutput& out);
+  bool streaming() const { return sub_mask_ != 0; }
+  /// The extension's own rule: a subscription ends when the host hangs up.
+  void endSubscription() { sub_mask_ = 0; }
+
+  std::uint64_t commands() const { return commands_; }  ///< complete commands executed
+  std::uint64_t speedCommands() const { return speed_commands_; }
+
+ private:
+  void startLine(std::uint8_t first);
+  void executeText(const std::string& line, FirmwareOutput& out);
+  void executeTextSensor(char c, FirmwareOutput& out);
+  void executeStreaming(const std::string& line, FirmwareOutput& out);
+  void beginBinaryCommand(std::uint8_t c, FirmwareOutput& out);
+  void executeBinary(std::uint8_t c, FirmwareOutput& out);
+  void setSpeed(int left, int right, FirmwareOutput& out);
+  void reboot(FirmwareOutput& out);
+  static void reply(FirmwareOutput& out, const std::string& s, std::chrono::milliseconds pause = {});
+
+  sim::EpuckBody& body_;
+  bool streaming_extension_;
+  ParserState state_ = ParserState::idle;
+  std::string line_;
+  std::uint8_t bin_cmd_ = 0;
+  std::vector<std::uint8_t> bin_args_;
+  std::size_t bin_need_ = 0;
+  std::vector<std::uint8_t> bin_reply_;
+  int echo_left_ = 0;  ///< the last D as parsed (E reports these, even after S)
+  int echo_right_ = 0;
+  std::array<std::int16_t, 8> proximity_{{30, 12, 6, 3, 3, 6, 12, 30}};
+  std::array<std::int16_t, 8> ambient_{{3890, 3901, 3912, 3895, 3880, 3899, 3905, 3893}};
+  std::uint64_t commands_ = 0;
+  std::uint64_t speed_commands_ = 0;
+  // streaming extension
+  unsigned sub_mask_ = 0;
+  int sub_period_ms_ = 0;
+  struct Sent {
+    std::vector<int> v;
+    std::chrono::steady_clock::time_point t{};
+  };
+  std::array<Sent, 5> last_sent_{};
+};
+
+}  // namespace morepucks::comm

@@ -1,0 +1,160 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Every way the link stops a robot, against the emulated GCtronic firmware on a pseudo-terminal:
+// connect, timeout resync, stop() during a drain, stop() (Ctrl-C), the link's destructor (host
+// exit) and a reconnect after the link died — each with the robot's parser left in every state
+// a lost or stray byte can leave it in. The wheels must be at 0 afterwards.
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "morepucks/comm/emulator.hpp"
+#include "morepucks/comm/robot_link.hpp"
+
+namespace morepucks::comm {
+namespace {
+
+using namespace std::chrono_literals;
+
+// Deadlines only catch hangs; they are generous so that a loaded machine is slow, not failing.
+template <class Pred>
+bool eventually(Pred p, std::chrono::milliseconds deadline = 20s) {
+  const auto end = std::chrono::steady_clock::now() + deadline;
+  while (std::chrono::steady_clock::now() < end) {
+    if (p()) return true;
+    std::this_thread::sleep_for(2ms);
+  }
+  return p();
+}
+
+LinkConfig quickLink() {
+  LinkConfig c;
+  c.name = "stops";
+  c.reply_timeout_ms = 1000;  // long enough that a loaded machine causes no spurious resync
+  c.drain_ms = 30;
+  c.backoff_initial_ms = 30;
+  c.backoff_max_ms = 120;
+  c.heartbeat_ms = 200;
+  return c;
+}
+
+/// One emulated robot (declared first: it outlives the link, which stops it on destruction).
+struct Rig {
+  explicit Rig(ParserState initial = ParserState::idle, LinkConfig lc = quickLink()) : emu(config(initial)) {
+    link = RobotLink::create(io, serialPortFactory(emu.devicePath()), std::move(lc));
+  }
+  static EmulatorConfig config(ParserState initial) {
+    EmulatorConfig c;
+    c.latency_ms = 1.0;
+    c.initial_parser = initial;
+    return c;
+  }
+  bool wheelsAt(int left, int right) const {
+    const auto s = emu.status();
+    return s.left_command == left && s.right_command == right;
+  }
+  /// Connects and drives the wheels at (300, -300) through the link.
+  void connectAndDrive() {
+    link->start();
+    ASSERT_TRUE(link->waitFor(LinkState::ready, 20000)) << link->lastError();
+    link->setSpeed(300, -300);
+    ASSERT_TRUE(eventually([&] { return wheelsAt(300, -300); }));
+  }
+
+  EmulatedEpuck emu;
+  IoThread io;
+  std::shared_ptr<RobotLink> link;
+};
+
+class LinkStops : public ::testing::TestWithParam<ParserState> {};
+
+TEST_P(LinkStops, ConnectingStopsWheelsLeftTurningByAPreviousHost) {
+  Rig rig(GetParam());
+  rig.emu.remoteControl(400, 400);  // whatever the previous host (or the remote) left running
+  rig.link->start();
+  ASSERT_TRUE(rig.link->waitFor(LinkState::ready, 20000)) << rig.link->lastError();
+  // The firmware runs commands in order: the stop ran before the V that made the link ready.
+  EXPECT_TRUE(rig.wheelsAt(0, 0));
+  EXPECT_GE(rig.link->stats().stops_sent, 1U);
+}
+
+TEST_P(LinkStops, ATimeoutResyncStopsTheWheels) {
+  Rig rig;
+  rig.connectAndDrive();
+  const auto connects = rig.link->stats().connects;
+  rig.emu.leaveParserIn(GetParam());  // what the next request lands in
+  rig.emu.loseReplies(1);             // and its reply is lost: the link times out
+  ASSERT_TRUE(eventually([&] { return rig.link->stats().connects > connects; })) << rig.link->lastError();
+  EXPECT_GE(rig.link->stats().timeouts + rig.link->stats().protocol_errors, 1U);
+  EXPECT_TRUE(rig.wheelsAt(0, 0));
+}
+
+TEST_P(LinkStops, StopDuringTheDrainStopsTheWheels) {
+  LinkConfig lc = quickLink();
+  lc.drain_ms = 3000;  // the resync's drain lasts long enough to stop in it (connecting drains too)
+  Rig rig(ParserState::idle, lc);
+  rig.connectAndDrive();
+  rig.emu.loseReplies(1);
+  ASSERT_TRUE(rig.link->waitFor(LinkState::degraded, 20000));
+  ASSERT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));  // the resync's own stop
+  rig.emu.remoteControl(300, 300);                              // the wheels turn again during the drain ...
+  rig.emu.leaveParserIn(GetParam());                            // ... and the parser is anywhere
+  ASSERT_EQ(rig.link->state(), LinkState::degraded);
+  rig.link->stop(5000);
+  EXPECT_EQ(rig.link->state(), LinkState::stopped);
+  EXPECT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));
+}
+
+TEST_P(LinkStops, StopStopsTheWheels) {  // what Ctrl-C in `morepucks-cli link` and the runtime call
+  Rig rig;
+  rig.connectAndDrive();
+  rig.emu.leaveParserIn(GetParam());
+  rig.link->stop(5000);
+  EXPECT_EQ(rig.link->state(), LinkState::stopped);
+  EXPECT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));
+}
+
+TEST_P(LinkStops, DestroyingTheLinkStopsTheWheels) {  // the host shutting down
+  Rig rig;
+  rig.connectAndDrive();
+  rig.emu.leaveParserIn(GetParam());
+  rig.link.reset();
+  EXPECT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));
+}
+
+TEST_P(LinkStops, AReconnectAfterTheLinkDiedStopsTheWheels) {
+  Rig rig;
+  rig.connectAndDrive();
+  rig.emu.setSilent(true);  // the radio is gone: nothing the link sends arrives
+  ASSERT_TRUE(rig.link->waitFor(LinkState::disconnected, 20000));
+  // No watchdog in the firmware: the last speed holds while the link is down.
+  EXPECT_TRUE(rig.wheelsAt(300, -300));
+  const auto stops = rig.link->stats().stops_sent;
+  rig.emu.leaveParserIn(GetParam());
+  rig.emu.setSilent(false);
+  ASSERT_TRUE(rig.link->waitFor(LinkState::ready, 20000)) << rig.link->lastError();
+  EXPECT_TRUE(rig.wheelsAt(0, 0));
+  EXPECT_GT(rig.link->stats().stops_sent, stops);
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryParserState, LinkStops,
+                         ::testing::Values(ParserState::idle, ParserState::after_cr, ParserState::mid_line,
+                                           ParserState::binary, ParserState::binary_args),
+                         [](const ::testing::TestParamInfo<ParserState>& p) { return toString(p.param); });
+
+TEST(LinkStopsStats, AnUnchangedSpeedIsNotResentToTheRobot) {
+  Rig rig;
+  rig.connectAndDrive();
+  const auto applied = rig.emu.status().speed_commands;
+  const auto replies = rig.link->stats().replies;
+  for (int i = 0; i < 200; ++i) rig.link->setSpeed(300, -300);
+  ASSERT_TRUE(eventually([&] { return rig.link->stats().replies >= replies + 20; }));  // polls went by
+  EXPECT_EQ(rig.emu.status().speed_commands, applied);
+  rig.link->setSpeed(-100, 100);
+  ASSERT_TRUE(eventually([&] { return rig.wheelsAt(-100, 100); }));
+  EXPECT_EQ(rig.emu.status().speed_commands, applied + 1);
+}
+
+}  // namespace
+}  // namespace morepucks::comm
