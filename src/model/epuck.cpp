@@ -31,4 +31,17 @@ double firmwareRealSpeed(int command_steps_s) {
   return command_steps_s > 0 ? rate : -rate;
 }
 
+double firmwareRealSpeed(int command_steps_s, double resend_period_s) {
+  const double once = firmwareRealSpeed(command_steps_s);
+  constexpr int kPowerSaveBelow = 601;  // steps/s: the motor library's POWERSAVE threshold
+  if (resend_period_s <= 0.0 || command_steps_s == 0 || std::abs(command_steps_s) >= kPowerSaveBelow) {
+    return once;
+  }
+  const int period_ticks = std::max(10000 / std::abs(command_steps_s), 1);
+  const auto resend_ticks = static_cast<long>(std::floor(resend_period_s * 10000.0 + 1e-9));
+  const double steps_per_resend = std::floor(static_cast<double>(resend_ticks) / period_ticks);
+  const double rate = std::min(std::abs(once), steps_per_resend / resend_period_s);
+  return command_steps_s > 0 ? rate : -rate;
+}
+
 }  // namespace morepucks

@@ -7,6 +7,8 @@
 //    "D + N + Q" then a blocking read of the 20 reply bytes.
 //  - streaming: the same with the MORE-pucks extension (robot pushes step-counter frames at most
 //    every 20 ms; the "polls" column then counts stream frames).
+// Then, for the same N, a constant command (300 steps/s) at 50 Hz: how many D commands reach the
+// robot, and what that does to the wheel speed on e-puck 1 (firmwareRealSpeed with re-sends).
 // Usage: bench_comm [seconds_per_case=3] [latency_ms=30] [max_robots=16] [streaming=1]
 #include <fcntl.h>
 #include <poll.h>
@@ -28,6 +30,7 @@
 #include "morepucks/comm/emulator.hpp"
 #include "morepucks/comm/robot_link.hpp"
 #include "morepucks/log/logging.hpp"
+#include "morepucks/model/epuck.hpp"
 
 using namespace morepucks;
 using namespace morepucks::comm;
@@ -71,7 +74,8 @@ struct LatencyProbe {
   }
 };
 
-Result runAsync(int n, double seconds, double latency_ms, bool streaming = false) {
+/// `constant`: the control thread commands the same speed every time (a robot holding its course).
+Result runAsync(int n, double seconds, double latency_ms, bool streaming = false, bool constant = false) {
   std::vector<std::unique_ptr<LatencyProbe>> probes;  // outlives the emulators that call it
   std::vector<std::unique_ptr<EmulatedEpuck>> emus;
   for (int i = 0; i < n; ++i) {
@@ -116,7 +120,7 @@ Result runAsync(int n, double seconds, double latency_ms, bool streaming = false
     auto next = Clock::now();
     while (run.load()) {
       for (int i = 0; i < n; ++i) {
-        const int v = 100 + (k * 7 + i) % 800;
+        const int v = constant ? 300 : 100 + (k * 7 + i) % 800;
         probes[i]->issue(v);
         links[i]->setSpeed(v, -v);
       }
@@ -176,11 +180,12 @@ Result runBlocking(int n, double seconds, double latency_ms) {
     fds.push_back(fd);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  for (int fd : fds) {  // resync (absorbs the first-command-lost quirk)
-    const std::uint8_t sync[] = {0, 0, 0, 0, 0, 0, '\r'};
-    if (::write(fd, sync, sizeof sync) != sizeof sync) std::exit(2);
+  for (int fd : fds) {  // the link's resync: ends any stale parser state, stops the wheels
+    const auto sync = stopFromAnyState();
+    if (::write(fd, sync.data(), sync.size()) != static_cast<ssize_t>(sync.size())) std::exit(2);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  for (int fd : fds) tcflush(fd, TCIFLUSH);  // the drain: the stop's "s" (and a stale line's "z")
   std::vector<std::uint64_t> cycles(static_cast<std::size_t>(n), 0);
   std::vector<double> rtts;
   std::uint64_t timeouts = 0;
@@ -269,5 +274,17 @@ int main(int argc, char** argv) {
                 a.motor_hz_per_robot / b.motor_hz_per_robot);
     std::fflush(stdout);
   }
+  std::printf(
+      "\n| robots | constant 300 steps/s at 50 Hz | setSpeed calls/robot/s | D executed on the robot/robot/s | wheel "
+      "speed with that re-send rate (steps/s) |\n|---|---|---|---|---|\n");
+  for (int n : {1, 16}) {
+    if (n > max_robots) break;
+    const Result k = runAsync(n, seconds, latency_ms, false, true);
+    const double resend_s = k.motor_hz_per_robot > 1.0 ? 1.0 / k.motor_hz_per_robot : 0.0;
+    std::printf("| %d | D only on change | 50 | %.2f | %.1f |\n", n, k.motor_hz_per_robot,
+                firmwareRealSpeed(300, resend_s));
+  }
+  std::printf("| - | re-sent at 50 Hz (the previous link) | 50 | 50 | %.1f |\n", firmwareRealSpeed(300, 0.020));
+  std::printf("| - | re-sent every 5 ms (min_motor_interval) | 200 | 200 | %.1f |\n", firmwareRealSpeed(300, 0.005));
   return 0;
 }

@@ -5,6 +5,7 @@
 // a lost or stray byte can leave it in. The wheels must be at 0 afterwards.
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -124,7 +125,9 @@ TEST_P(LinkStops, DestroyingTheLinkStopsTheWheels) {  // the host shutting down
 }
 
 TEST_P(LinkStops, AReconnectAfterTheLinkDiedStopsTheWheels) {
-  Rig rig;
+  LinkConfig lc = quickLink();
+  lc.sync_attempts = 1;  // give up on a silent robot after one V
+  Rig rig(ParserState::idle, lc);
   rig.connectAndDrive();
   rig.emu.setSilent(true);  // the radio is gone: nothing the link sends arrives
   ASSERT_TRUE(rig.link->waitFor(LinkState::disconnected, 20000));
@@ -154,6 +157,42 @@ TEST(LinkStopsStats, AnUnchangedSpeedIsNotResentToTheRobot) {
   rig.link->setSpeed(-100, 100);
   ASSERT_TRUE(eventually([&] { return rig.wheelsAt(-100, 100); }));
   EXPECT_EQ(rig.emu.status().speed_commands, applied + 1);
+}
+
+TEST(LinkStopsStats, EveryStopRunsWhenManyRepliesAreLost) {
+  // The report's case: a robot that follows the firmware's main loop and loses 15 % of its
+  // replies. Every stop the link sends (each resync's, and stop()'s) must run on the robot.
+  EmulatorConfig ec = Rig::config(ParserState::mid_line);
+  ec.reply_loss_probability = 0.15;
+  ec.seed = 7;
+  EmulatedEpuck emu(ec);
+  std::mutex m;
+  int zeros_applied = 0;
+  emu.onSpeedApplied([&](int left, int right, std::chrono::steady_clock::time_point) {
+    std::lock_guard<std::mutex> lock(m);
+    zeros_applied += left == 0 && right == 0 ? 1 : 0;
+  });
+  IoThread io;
+  LinkConfig lc = quickLink();
+  lc.reply_timeout_ms = 200;
+  lc.reconnect = true;
+  auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), lc);
+  link->start();
+  // The controller keeps commanding (300, -300); after each resync the link sends it again.
+  ASSERT_TRUE(eventually(
+      [&] {
+        link->setSpeed(300, -300);
+        return link->stats().stops_sent >= 5;
+      },
+      120s));
+  link->stop(5000);
+  const auto stops = link->stats().stops_sent;
+  // A stop sent while the port was being closed may not have reached the robot yet.
+  EXPECT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(m);
+    return static_cast<std::uint64_t>(zeros_applied) == stops;
+  })) << zeros_applied << " of " << stops << " stops ran";
+  EXPECT_EQ(emu.status().left_command, 0);
 }
 
 }  // namespace

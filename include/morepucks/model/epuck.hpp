@@ -27,6 +27,14 @@ int clampSpeedCommand(double requested_steps_s, double max_speed_steps_s = 1000)
 /// steps/s with the command's sign (700 -> 714.29, 600 -> 625, 300 -> 303.03). 0 -> 0.
 double firmwareRealSpeed(int command_steps_s);
 
+/// The speed an e-puck 1 wheel really runs at when the same command is re-sent every
+/// resend_period_s. Below 601 steps/s the motor library (power-save stepping) restarts the step
+/// period at every D without counting the step in progress, so only floor(T / P) steps happen per
+/// re-send period T, with P the step period (both in 0.1 ms ticks): 300 steps/s re-sent every 5 ms
+/// runs at 200. Derived from the library's code (docs/protocol.md). resend_period_s <= 0 (the
+/// command sent once, as the link does) or |command| >= 601 gives firmwareRealSpeed(command).
+double firmwareRealSpeed(int command_steps_s, double resend_period_s);
+
 /// Wraps a step count the way the firmware's 16-bit counters do.
 inline std::int16_t wrapStepCounter(std::int64_t steps) {
   return static_cast<std::int16_t>(static_cast<std::uint16_t>(static_cast<std::uint64_t>(steps) & 0xFFFFU));
