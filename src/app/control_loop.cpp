@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/control/control_step.hpp"
 #include "morepucks/control/graph.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
@@ -184,21 +185,17 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
     in.arena = &experiment_.vision.arena;
     in.group_size = slots_.size();
     in.lookahead_m = slot.setup.lookahead_m;
-    try {
-      control::ControlOutput result = slot.function->step(in);
-      out.command = result.command;
-      out.diagnostics = std::move(result.diagnostics);
-      outbox = std::move(result.outbox);
-      if (!result.command.isFinite()) {
-        slot.latched = GateReason::NonFinite;
-        gate = GateReason::NonFinite;
-        detail = fmt::format("controller {}", slot.setup.controller);
-      }
-    } catch (const std::exception& e) {
-      slot.latched = GateReason::ControllerError;
-      gate = GateReason::ControllerError;
-      detail = fmt::format("controller {} threw: {}", slot.setup.controller, e.what());
-      out.command = control::Command::stop();
+    control::StepOutcome step = control::runControlStep(*slot.function, in, slot.setup.controller);
+    for (auto& line : step.dropped_messages) {
+      events_.push_back({snapshot.stamp, slot.setup.id, "message_dropped", std::move(line)});
+    }
+    out.command = step.output.command;
+    out.diagnostics = std::move(step.output.diagnostics);
+    outbox = std::move(step.output.outbox);
+    if (step.fault != control::StepFault::none) {
+      slot.latched = step.fault == control::StepFault::threw ? GateReason::ControllerError : GateReason::NonFinite;
+      gate = slot.latched;
+      detail = step.detail;
     }
   }
   // 3. adapter: command -> wheel speeds (feedback linearisation of the point ahead)

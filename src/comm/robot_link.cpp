@@ -397,6 +397,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     inflight_ = f;
     reader_.expectLines();
     last_request_ = f.sent;
+    setters_in_flight_ = 0;  // the motor-only writes allowed behind this request (streaming heartbeats too)
     {
       std::lock_guard<std::mutex> lock(m_);
       ++stats_.requests;

@@ -3,6 +3,7 @@ add_library(morepucks_control STATIC
   parameters.cpp
   registry.cpp
   feedback_linearization.cpp
-  graph.cpp)
+  graph.cpp
+  control_step.cpp)
 add_library(morepucks::control ALIAS morepucks_control)
 target_link_libraries(morepucks_control PUBLIC morepucks::model Eigen3::Eigen)

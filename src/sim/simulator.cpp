@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/control/control_step.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/geometry.hpp"
@@ -80,25 +81,21 @@ void Simulator::controlTick() {
     in.arena = &scenario_.arena;
     in.group_size = robots_.size();
     in.lookahead_m = r.body.config().kind == ModelKind::Epuck ? r.body.config().lookahead_m : 0.0;
-    try {
-      control::ControlOutput out = r.controller->step(in);
-      if (!out.command.isFinite()) {
-        r.halted = true;
-        r.halt_reason = fmt::format("controller \"{}\" returned a non-finite command", r.spec.controller);
-        events_.push_back({t, r.spec.id, "non_finite_command", r.halt_reason + "; robot stopped"});
-        r.body.halt();
-        continue;
-      }
-      r.last_command = out.command;
-      r.diagnostics = std::move(out.diagnostics);
-      r.body.applyCommand(out.command, dt);
-      outboxes[i] = std::move(out.outbox);
-    } catch (const std::exception& e) {
-      r.halted = true;
-      r.halt_reason = fmt::format("controller \"{}\" threw: {}", r.spec.controller, e.what());
-      events_.push_back({t, r.spec.id, "controller_error", r.halt_reason + "; robot stopped"});
-      r.body.halt();
+    control::StepOutcome step = control::runControlStep(*r.controller, in, r.spec.controller);
+    for (auto& line : step.dropped_messages) {
+      events_.push_back({t, r.spec.id, "message_dropped", std::move(line)});
     }
+    if (step.fault != control::StepFault::none) {
+      r.halted = true;
+      r.halt_reason = step.detail;
+      events_.push_back({t, r.spec.id, control::toString(step.fault), r.halt_reason + "; robot stopped"});
+      r.body.halt();
+      continue;
+    }
+    r.last_command = step.output.command;
+    r.diagnostics = std::move(step.output.diagnostics);
+    r.body.applyCommand(step.output.command, dt);
+    outboxes[i] = std::move(step.output.outbox);
   }
   // 3. messages leave after everybody stepped: delivery never depends on stepping order
   for (std::size_t i = 0; i < robots_.size(); ++i) {

@@ -37,9 +37,33 @@ class Thrower final : public control::ControlFunction {
     throw std::runtime_error("singular matrix");
   }
 };
+class ThrowsAnInt final : public control::ControlFunction {
+ public:
+  explicit ThrowsAnInt(const control::ParamSet& /*p*/) {}
+  static control::ControllerInfo describe() {
+    return {"test_app_throw_int",          "test", "throws an int", {}, control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+  control::ControlOutput step(const control::ControlInput& /*in*/) override { throw 42; }
+};
+class NanMessage final : public control::ControlFunction {
+ public:
+  explicit NanMessage(const control::ParamSet& /*p*/) {}
+  static control::ControllerInfo describe() {
+    return {"test_app_nan_message",        "test", "sends NaN in a message", {}, control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+  control::ControlOutput step(const control::ControlInput& /*in*/) override {
+    control::ControlOutput out{control::Command::velocity({0.05, 0.0}), {}, {}};
+    out.outbox.push_back({std::nullopt, 1, {1.0, std::nan("")}});
+    return out;
+  }
+};
 }  // namespace morepucks::app_test_controllers
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::NanAfterTwo);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::Thrower);
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::ThrowsAnInt);
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::NanMessage);
 
 namespace morepucks::app {
 namespace {
@@ -170,12 +194,18 @@ TEST(ControlLoop, NonFiniteCommandAndExceptionsStopOnlyThatRobot) {
   ControlLoop loop(test::simExperiment(R"([
     {"id": 1, "initial_pose": [0.5, 0.5, 0], "controller": {"name": "test_app_nan"}},
     {"id": 2, "initial_pose": [1.0, 1.0, 0], "controller": {"name": "test_app_throw"}},
-    {"id": 3, "initial_pose": [1.5, 1.0, 0], "controller": {"name": "constant_wheel_speeds"}}])"));
+    {"id": 3, "initial_pose": [1.5, 1.0, 0], "controller": {"name": "constant_wheel_speeds"}},
+    {"id": 4, "initial_pose": [0.5, 1.0, 0], "controller": {"name": "test_app_throw_int"}},
+    {"id": 5, "initial_pose": [1.0, 0.5, 0], "controller": {"name": "test_app_nan_message"}}])"));
   std::optional<TickResult> t;
   for (int k = 0; k < 4; ++k) {
-    t = loop.process(snap(0.05 * k, static_cast<std::uint64_t>(k), {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1)}),
+    t = loop.process(snap(0.05 * k, static_cast<std::uint64_t>(k),
+                          {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1), seen(4, 0.5, 1), seen(5, 1, 0.5)}),
                      {});
   }
+  EXPECT_EQ(commandFor(*t, 4).gate, GateReason::ControllerError) << "a throw that is not a std::exception";
+  EXPECT_EQ(commandFor(*t, 5).gate, GateReason::NonFinite) << "NaN in a message";
+  EXPECT_EQ(commandFor(*t, 5).wheels.left_steps_s, 0.0);
   EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NonFinite);
   EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
   EXPECT_EQ(commandFor(*t, 2).gate, GateReason::ControllerError);

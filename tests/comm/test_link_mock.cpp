@@ -455,6 +455,36 @@ TEST(RobotLinkMock, SpeedIsSentOnlyWhenItChanges) {
   EXPECT_EQ(link->stats().stops_sent, 2U);
 }
 
+TEST(RobotLinkMock, StreamingHeartbeatsNeverHoldBackMotorCommands) {
+  // While streaming, the only requests are ASCII heartbeats; the motor-only writes allowed behind
+  // an outstanding request must be counted per request there too, or after the first few every
+  // command waits for a heartbeat's reply.
+  IoThread io;
+  ScriptedRobot robot;
+  robot.streaming = true;
+  robot.delay = 150ms;  // slow replies ...
+  auto cfg = fastConfig();
+  cfg.reply_timeout_ms = 5000;
+  cfg.heartbeat_ms = 10;  // ... and a heartbeat nearly always outstanding
+  cfg.min_motor_interval_ms = 0;
+  auto link = RobotLink::create(io, robot.factory(), cfg);
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, 20000)) << link->lastError();
+  ASSERT_TRUE(link->streaming());
+  int waited_for_a_reply = 0;
+  for (int i = 1; i <= 12; ++i) {
+    // Each command is issued just after a fresh heartbeat went out (it stays outstanding 150 ms).
+    const auto requests = link->stats().requests;
+    ASSERT_TRUE(eventually([&] { return link->stats().requests > requests; }, 20000));
+    const auto replies = link->stats().replies;
+    link->setSpeed(10 * i, -10 * i);
+    ASSERT_TRUE(eventually([&] { return robot.speedLog().back() == std::make_pair(10 * i, -10 * i); }, 20000));
+    waited_for_a_reply += link->stats().replies > replies ? 1 : 0;
+  }
+  // Counted once per connection instead of per request, commands 5 to 12 each wait (8 of 12).
+  EXPECT_LT(waited_for_a_reply, 6) << waited_for_a_reply << " of 12 commands waited for a heartbeat's reply";
+}
+
 TEST(RobotLinkMock, GettersTheFirmwareLacksAreNotPolled) {
   IoThread io;
   ScriptedRobot robot;

@@ -191,7 +191,8 @@ TEST(LinkStopsStats, EveryStopRunsWhenManyRepliesAreLost) {
   EXPECT_TRUE(eventually([&] {
     std::lock_guard<std::mutex> lock(m);
     return static_cast<std::uint64_t>(zeros_applied) == stops;
-  })) << zeros_applied << " of " << stops << " stops ran";
+  })) << zeros_applied
+      << " of " << stops << " stops ran";
   EXPECT_EQ(emu.status().left_command, 0);
 }
 

@@ -24,10 +24,10 @@ TEST(EpuckFirmwareSpeed, ReSendingDBelow601StepsPerSecondSlowsTheWheel) {
   // Each D restarts the 33-tick step period of 300 steps/s: one step per 5 ms re-send period.
   EXPECT_NEAR(firmwareRealSpeed(300, 0.005), 200.0, 1e-9);
   EXPECT_NEAR(firmwareRealSpeed(-300, 0.005), -200.0, 1e-9);
-  EXPECT_NEAR(firmwareRealSpeed(300, 0.020), 300.0, 1e-9);  // 6 steps of 3.3 ms in 20 ms
-  EXPECT_NEAR(firmwareRealSpeed(300, 0.0), firmwareRealSpeed(300), 1e-12);  // sent once
-  EXPECT_NEAR(firmwareRealSpeed(300, 10.0), firmwareRealSpeed(300), 0.05);  // rare re-sends: no cost
-  EXPECT_DOUBLE_EQ(firmwareRealSpeed(100, 0.005), 0.0);  // a 10 ms step never completes
+  EXPECT_NEAR(firmwareRealSpeed(300, 0.020), 300.0, 1e-9);                    // 6 steps of 3.3 ms in 20 ms
+  EXPECT_NEAR(firmwareRealSpeed(300, 0.0), firmwareRealSpeed(300), 1e-12);    // sent once
+  EXPECT_NEAR(firmwareRealSpeed(300, 10.0), firmwareRealSpeed(300), 0.05);    // rare re-sends: no cost
+  EXPECT_DOUBLE_EQ(firmwareRealSpeed(100, 0.005), 0.0);                       // a 10 ms step never completes
   EXPECT_NEAR(firmwareRealSpeed(700, 0.005), firmwareRealSpeed(700), 1e-12);  // no power-save stepping
 }
 
