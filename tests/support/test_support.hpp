@@ -1,10 +1,18 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <sys/types.h>
 
 namespace morepucks::test {
 
@@ -40,6 +48,68 @@ struct CommandResult {
   std::string output;  ///< stdout and stderr, interleaved
 };
 CommandResult runCommand(const std::string& command);
+
+/// Deadline for waiting on an event that should come within milliseconds: only a hang reaches it,
+/// never a slow (loaded, sanitized) machine. Tests wait for events, they never sleep and hope.
+inline constexpr std::chrono::seconds kDeadline{60};
+inline constexpr int kDeadlineMs = 60000;
+
+/// Polls `pred` (every millisecond or so) until it returns true or `deadline` has passed; returns
+/// the last result. The one wait-for-a-condition helper of the suite: `pred` may also do work
+/// between polls (e.g. process Qt events).
+template <class Pred, class Rep, class Period>
+bool waitFor(Pred&& pred, std::chrono::duration<Rep, Period> deadline) {
+  const auto end = std::chrono::steady_clock::now() + deadline;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() >= end) {
+      return pred();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+template <class Pred>
+bool waitFor(Pred&& pred) {
+  return waitFor(std::forward<Pred>(pred), kDeadline);
+}
+
+/// Number of complete lines ('\n'-terminated) in a file; 0 if it does not exist.
+std::size_t countLines(const std::string& path);
+
+/// A child process (argv[0] is the executable's path) whose stdout and stderr go to one pipe that a
+/// thread drains into output(). Lets a test signal the child only after an event it printed.
+/// The destructor kills (SIGKILL) and reaps a child that is still running.
+class ChildProcess {
+ public:
+  explicit ChildProcess(std::vector<std::string> argv);
+  ~ChildProcess();
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
+  pid_t pid() const { return pid_; }
+  /// Waits until `text` appears in the output; false if the child closed its output first or the
+  /// deadline passed.
+  bool waitForOutput(const std::string& text, std::chrono::milliseconds deadline = kDeadline);
+  void signal(int sig) const;
+  /// Waits for the child to end: its exit code, 128 + the signal that killed it, or nullopt if it
+  /// was still running at the deadline (it is then killed).
+  std::optional<int> wait(std::chrono::milliseconds deadline = kDeadline);
+  /// True if the child ended by a signal (valid after wait() returned a value).
+  bool signaled() const { return signaled_; }
+  /// Everything the child printed so far.
+  std::string output() const;
+
+ private:
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+  bool signaled_ = false;
+  int exit_ = -1;
+  int fd_ = -1;
+  std::thread reader_;
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  std::string output_;
+  bool eof_ = false;
+};
 
 }  // namespace morepucks::test
 
