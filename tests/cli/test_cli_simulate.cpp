@@ -1,14 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // End-to-end tests of the morepucks-cli executable.
 #include <signal.h>
-#include <unistd.h>
 
 #include <fstream>
 #include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 #include "support/test_support.hpp"
 
@@ -125,18 +123,13 @@ TEST(Cli, SigkillLeavesAParseableTrajectory) {
   test::writeFile(dir.file("long.json"), R"({"duration_s": 3600, "log_period_s": 0.001, "collisions": false,
       "defaults": {"controller": {"name": "constant_wheel_speeds", "params": {"left_steps_s": 100, "right_steps_s": 120}}},
       "random_start": {"count": 64, "min_separation_m": 0.05}})");
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::execl(cli().c_str(), "morepucks-cli", "simulate", "--scenario", dir.file("long.json").c_str(), "--out",
-            dir.file("k").c_str(), "--no-progress", "--no-plot", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::usleep(1500 * 1000);
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "the run should still have been going";
+  test::ChildProcess child(
+      {cli(), "simulate", "--scenario", dir.file("long.json"), "--out", dir.file("k"), "--no-progress", "--no-plot"});
+  // Killed once batches of rows have reached the file (not after a guessed time).
+  ASSERT_TRUE(test::waitFor([&] { return test::countLines(dir.file("k/trajectory.csv")) > 100; })) << child.output();
+  child.signal(SIGKILL);
+  ASSERT_TRUE(child.wait().has_value());
+  ASSERT_TRUE(child.signaled()) << "the run should still have been going";
   const auto rows = lines(test::readFile(dir.file("k/trajectory.csv")));
   ASSERT_GT(rows.size(), 100U) << "rows are flushed in batches while running";
   for (std::size_t i = 1; i + 1 < rows.size(); ++i) {
@@ -152,19 +145,18 @@ TEST(Cli, SigintStopsCleanlyAndWritesMetrics) {
   test::TempDir dir;
   test::writeFile(dir.file("long.json"), R"({"duration_s": 36000,
       "defaults": {"controller": {"name": "constant_wheel_speeds"}}, "random_start": {"count": 8}})");
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::execl(cli().c_str(), "morepucks-cli", "simulate", "--scenario", dir.file("long.json").c_str(), "--out",
-            dir.file("i").c_str(), "--no-progress", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::usleep(700 * 1000);
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
+  test::ChildProcess child(
+      {cli(), "simulate", "--scenario", dir.file("long.json"), "--out", dir.file("i"), "--no-progress"});
+  // The CLI installs its SIGINT handler before the simulation creates trajectory.csv, so rows in
+  // that file prove the handler is in place (a SIGINT sent earlier would kill the child), and
+  // rows past the first record (8 robots at t = 0) prove the simulation has stepped.
+  ASSERT_TRUE(test::waitFor([&] { return test::countLines(dir.file("i/trajectory.csv")) > 1 + 2 * 8; }))
+      << child.output();
+  child.signal(SIGINT);
+  const auto code = child.wait();
+  ASSERT_TRUE(code.has_value()) << "the run did not end after SIGINT";
+  ASSERT_FALSE(child.signaled()) << child.output();
+  EXPECT_EQ(*code, 130) << child.output();
   const auto m = nlohmann::json::parse(test::readFile(dir.file("i/metrics.json")));
   EXPECT_TRUE(m.at("interrupted").get<bool>());
   EXPECT_GT(m.at("duration_s").get<double>(), 0.0);

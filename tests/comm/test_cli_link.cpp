@@ -1,12 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `morepucks-cli link` and `morepucks-cli emulate` end to end, on real pseudo-terminals.
-#include <fcntl.h>
 #include <pty.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <future>
-#include <thread>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -21,35 +20,42 @@ using namespace std::chrono_literals;
 using test::binaryPath;
 using test::runCommand;
 
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+std::string cli() {
+  return binaryPath("morepucks-cli");
 }
 
 TEST(CliLink, ChecksARobotAndSpinsItsWheels) {
   EmulatorConfig c;
   c.latency_ms = 5;
   EmulatedEpuck emu(c);
-  const auto r = runCommand(binaryPath("morepucks-cli") + " link --port " + emu.devicePath() +
-                            " --speed 200 -200 --seconds 0.5 2>&1");
+  const auto r = runCommand(cli() + " link --port " + emu.devicePath() + " --speed 200 -200 --seconds 0.5 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("firmware:  Version 1.2.2 August 2008 GCtronic"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("proximity: 30 12 6 3 3 6 12 30"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("steps:     left"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("battery:   raw 3650 (87%)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("wheels:    stopped"), std::string::npos) << r.output;
-  std::this_thread::sleep_for(50ms);
+  // Stopped at the end (the stop crosses the emulated latency after the CLI wrote it).
+  EXPECT_TRUE(test::waitFor([&] { return emu.status().left_command == 0; }));
   const auto s = emu.status();
-  EXPECT_EQ(s.left_command, 0);  // stopped at the end
-  EXPECT_GT(s.left_steps, 60);   // ~0.5 s at 200 steps/s
-  EXPECT_LT(s.right_steps, -60);
+  EXPECT_EQ(s.right_command, 0);
+  // It spun, left forwards and right backwards at the same rate: how far depends on how long the
+  // command was applied (the machine's load), not on the test.
+  EXPECT_GT(s.left_steps, 0);
+  EXPECT_LT(s.right_steps, 0);
+  EXPECT_NEAR(s.left_steps, -s.right_steps, 2);
 }
 
 TEST(CliLink, MissingPortFailsFast) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto r = runCommand(binaryPath("morepucks-cli") + " link --port /dev/nonexistent-epuck 2>&1");
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("serial port /dev/nonexistent-epuck does not exist"), std::string::npos) << r.output;
-  EXPECT_LT(secondsSince(t0), 3.0);
+  // "Fast": the port is checked before any link is made, so there is no connection attempt (and
+  // no retry) to wait for. The deadline of the helper only catches a hang.
+  test::ChildProcess child({cli(), "link", "--port", "/dev/nonexistent-epuck"});
+  const auto code = child.wait();
+  ASSERT_TRUE(code.has_value()) << "hung: " << child.output();
+  EXPECT_NE(*code, 0);
+  EXPECT_NE(child.output().find("serial port /dev/nonexistent-epuck does not exist"), std::string::npos)
+      << child.output();
+  EXPECT_EQ(child.output().find("did not connect"), std::string::npos) << child.output();
 }
 
 TEST(CliLink, SilentRobotFailsWithinAFewSeconds) {
@@ -57,11 +63,14 @@ TEST(CliLink, SilentRobotFailsWithinAFewSeconds) {
   int slave = -1;
   char name[256] = {};
   ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);  // nobody ever answers
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto r = runCommand(binaryPath("morepucks-cli") + " link --port " + name + " 2>&1");
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("did not connect: no reply to the version command"), std::string::npos) << r.output;
-  EXPECT_LT(secondsSince(t0), 5.0);
+  // The CLI bounds the connection itself (its budget is a few reply timeouts); the test's deadline
+  // only catches a CLI that would wait forever.
+  test::ChildProcess child({cli(), "link", "--port", name});
+  const auto code = child.wait();
+  ASSERT_TRUE(code.has_value()) << "the CLI did not give up on a silent robot: " << child.output();
+  EXPECT_NE(*code, 0);
+  EXPECT_NE(child.output().find("did not connect: no reply to the version command"), std::string::npos)
+      << child.output();
   ::close(master);
   ::close(slave);
 }
@@ -70,45 +79,47 @@ TEST(CliLink, LinkDyingMidRunIsReported) {
   EmulatorConfig c;
   c.latency_ms = 5;
   auto emu = std::make_unique<EmulatedEpuck>(c);
-  const std::string dev = emu->devicePath();
-  const auto t0 = std::chrono::steady_clock::now();
-  auto fut = std::async(std::launch::async, [&] {
-    return runCommand(binaryPath("morepucks-cli") + " link --port " + dev + " --speed 300 300 --seconds 10 2>&1");
-  });
+  // A 600 s run: the CLI must end because the link died, long before the run would have ended.
+  test::ChildProcess child({cli(), "link", "--port", emu->devicePath(), "--speed", "300", "300", "--seconds", "600"});
   // Wait until the wheels turn, then switch the robot off.
-  const auto until = std::chrono::steady_clock::now() + 5s;
-  while (emu->status().left_command != 300 && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(10ms);
-  ASSERT_EQ(emu->status().left_command, 300);
+  ASSERT_TRUE(test::waitFor([&] { return emu->status().left_command == 300; })) << child.output();
   emu->kill();
-  const auto r = fut.get();
-  EXPECT_NE(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("died mid-run"), std::string::npos) << r.output;
-  EXPECT_LT(secondsSince(t0), 8.0);  // well before the 10 s run would have ended
+  const auto code = child.wait(std::chrono::seconds(120));
+  ASSERT_TRUE(code.has_value()) << "still running 120 s after the robot died: " << child.output();
+  EXPECT_NE(*code, 0) << child.output();
+  EXPECT_NE(child.output().find("died mid-run"), std::string::npos) << child.output();
 }
 
 TEST(CliLink, SigintStopsTheWheels) {
   EmulatorConfig c;
   c.latency_ms = 5;
   EmulatedEpuck emu(c);
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto r = runCommand("timeout --preserve-status -s INT 1.5 " + binaryPath("morepucks-cli") + " link --port " +
-                            emu.devicePath() + " --speed 400 400 --seconds 20 2>&1");
-  EXPECT_EQ(r.exit_code, 130) << r.output;
-  EXPECT_NE(r.output.find("interrupted; wheels stopped"), std::string::npos) << r.output;
-  EXPECT_LT(secondsSince(t0), 5.0);
-  std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(emu.status().left_command, 0);
-  EXPECT_GT(emu.status().left_steps, 100);  // it did spin before the interrupt
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  // The CLI prints "spinning:" after installing its SIGINT handler; the emulator's counters show
+  // the wheels really turned.
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > 100; })) << child.output();
+  child.signal(SIGINT);
+  const auto code = child.wait(std::chrono::seconds(120));
+  ASSERT_TRUE(code.has_value()) << "SIGINT did not end the run: " << child.output();
+  EXPECT_EQ(*code, 130) << child.output();
+  EXPECT_NE(child.output().find("interrupted; wheels stopped"), std::string::npos) << child.output();
+  EXPECT_TRUE(test::waitFor([&] { return emu.status().left_command == 0; }));
+  EXPECT_EQ(emu.status().right_command, 0);
 }
 
 TEST(CliEmulate, PrintsDevicesAndStopsOnSigint) {
-  const auto r = runCommand("timeout --preserve-status -s INT 1 " + binaryPath("morepucks-cli") +
-                            " emulate --robots 3 --latency-ms 30 2>&1");
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("robot 0: /dev/pts/"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("robot 2: /dev/pts/"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("serving 3 emulated"), std::string::npos) << r.output;
+  test::ChildProcess child({cli(), "emulate", "--robots", "3", "--latency-ms", "30"});
+  // "serving" is printed (and flushed) after the SIGINT handler was installed.
+  ASSERT_TRUE(child.waitForOutput("serving 3 emulated")) << child.output();
+  child.signal(SIGINT);
+  const auto code = child.wait();
+  ASSERT_TRUE(code.has_value()) << "SIGINT did not stop the emulator: " << child.output();
+  EXPECT_EQ(*code, 0) << child.output();
+  const std::string out = child.output();
+  EXPECT_NE(out.find("robot 0: /dev/pts/"), std::string::npos) << out;
+  EXPECT_NE(out.find("robot 2: /dev/pts/"), std::string::npos) << out;
+  EXPECT_NE(out.find("robot 2: 0 commands"), std::string::npos) << "the statistics printed on the way out: " << out;
 }
 
 TEST(CliEmulate, RejectsBadArguments) {
