@@ -62,6 +62,21 @@ class RawTty {
     const Bytes b = read(n, timeout);
     return {b.begin(), b.end()};
   }
+  /// Reads until the text received ends with `suffix` or `timeout` passed.
+  std::string readUntil(const std::string& suffix, std::chrono::milliseconds timeout) {
+    std::string out;
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (out.size() < suffix.size() || out.compare(out.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+      if (left.count() <= 0) break;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+      char c = 0;
+      if (::read(fd_, &c, 1) != 1) break;
+      out += c;
+    }
+    return out;
+  }
 
  private:
   int fd_ = -1;
@@ -73,10 +88,13 @@ EmulatorConfig fastEmu() {
   return c;
 }
 
+// Short drain and backoff keep the tests quick; the reply timeout is long because a reply that is
+// merely late on a loaded machine must not count as a timeout (a timeout stops the wheels and
+// resyncs, which would break assertions that have nothing to do with timeouts).
 LinkConfig fastLink(const std::string& name) {
   LinkConfig c;
   c.name = name;
-  c.reply_timeout_ms = 150;
+  c.reply_timeout_ms = 5000;
   c.drain_ms = 30;
   c.backoff_initial_ms = 30;
   c.backoff_max_ms = 120;
@@ -84,39 +102,41 @@ LinkConfig fastLink(const std::string& name) {
   return c;
 }
 
-// Upper bounds only: generous so that a loaded CI machine does not turn slowness into failures.
-template <class Pred>
-bool eventually(Pred p, int timeout_ms = 8000) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (p()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return p();
+constexpr auto kReply = test::kDeadline;  // a reply that is due; only a hang reaches this
+constexpr auto kNoReply = 80ms;           // how long "no reply" is looked for (passes trivially when slow)
+
+using test::kDeadlineMs;
+using test::waitFor;
+
+/// Waits until the emulator has noticed that a client opened its device.
+bool opened(const EmulatedEpuck& emu) {
+  return waitFor([&] { return emu.status().connected; });
 }
 
 TEST(Emulator, FirstCommandAfterConnectIsLostThenAsciiWorks) {
   EmulatedEpuck emu(fastEmu());
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
-  std::this_thread::sleep_for(20ms);  // the emulator notices the open
+  ASSERT_TRUE(opened(emu));
   tty.write("V\r");
-  EXPECT_EQ(tty.readText(1, 100ms), "");  // swallowed
+  // Swallowed: the emulator drops it (both bytes counted) and answers nothing.
+  ASSERT_TRUE(waitFor([&] { return emu.status().dropped_first == 2U; }));
+  EXPECT_EQ(emu.status().commands, 0U);
   tty.write("V\r");
   const std::string v = "v,Version 1.2.2 August 2008 GCtronic\r\nHW version: 1300\r\n";
-  EXPECT_EQ(tty.readText(v.size(), 500ms), v);
+  EXPECT_EQ(tty.readText(v.size(), kReply), v) << "one reply: the first V was not answered";
   tty.write("D,300,-300\r");
-  EXPECT_EQ(tty.readText(3, 500ms), "d\r\n");
+  EXPECT_EQ(tty.readText(3, kReply), "d\r\n");
   tty.write("E\r");
-  EXPECT_EQ(tty.readText(12, 500ms), "e,300,-300\r\n");
+  EXPECT_EQ(tty.readText(12, kReply), "e,300,-300\r\n");
   tty.write("X9\r");
-  EXPECT_EQ(tty.readText(21, 500ms), "z,Command not found\r\n");
+  EXPECT_EQ(tty.readText(21, kReply), "z,Command not found\r\n");
   tty.write("n\r");  // case-folded
-  EXPECT_EQ(tty.readText(23, 500ms), "n,30,12,6,3,3,6,12,30\r\n");
+  EXPECT_EQ(tty.readText(23, kReply), "n,30,12,6,3,3,6,12,30\r\n");
   tty.write("b\r");  // lower-case b is the battery
-  EXPECT_EQ(tty.readText(14, 500ms), "b,3650 (87%)\r\n");
+  EXPECT_EQ(tty.readText(14, kReply), "b,3650 (87%)\r\n");
   tty.write("S\r");
-  EXPECT_EQ(tty.readText(3, 500ms), "s\r\n");
+  EXPECT_EQ(tty.readText(3, kReply), "s\r\n");
   EXPECT_EQ(emu.status().left_command, 0);
   EXPECT_EQ(emu.status().connects, 1);
   EXPECT_EQ(emu.status().dropped_first, 2U);
@@ -126,45 +146,53 @@ TEST(Emulator, BinaryModeRepliesAfterTheTerminator) {
   EmulatedEpuck emu(fastEmu());
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
-  std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(opened(emu));
   tty.write("\r");  // absorbs the first-command-lost quirk
   // §4.2: D 300 -300, then proximity + step counters in one sequence.
   tty.write(Bytes{0xBC, 0x2C, 0x01, 0xD4, 0xFE, 0xB2, 0xAF, 0x00});
-  const Bytes r = tty.read(20, 500ms);
+  const Bytes r = tty.read(20, kReply);
   ASSERT_EQ(r.size(), 20U);
   EXPECT_EQ(readInt16(&r[0]), 30);  // proximity 0
   EXPECT_EQ(emu.status().left_command, 300);
   EXPECT_EQ(emu.status().right_command, -300);
-  // Setters only: no reply bytes at all; a 0 byte argument is not a terminator.
-  tty.write(Bytes{0xB0, 0x00, 0x00, 0x10, 0x00, 0x00});  // P 0 16
-  EXPECT_TRUE(tty.read(1, 80ms).empty());
-  tty.write(Bytes{0xBC, 0, 0, 0, 0, 0x00, 0xAF, 0x00});
-  const Bytes q = tty.read(4, 500ms);
-  ASSERT_EQ(q.size(), 4U);
-  EXPECT_NEAR(readInt16(&q[0]), 0, 40);  // counters were reset by P (robot moves a little)
-  EXPECT_NEAR(readInt16(&q[2]), 16, 40);
+  // Setters only: no reply bytes at all; a 0 byte argument is not a terminator. D 0 0 first, so
+  // that the counters P sets do not move on (however late the next command is).
+  tty.write(Bytes{0xBC, 0, 0, 0, 0, 0xB0, 0x00, 0x00, 0x10, 0x00, 0x00});  // D 0 0, P 0 16
+  EXPECT_TRUE(tty.read(1, kNoReply).empty());
+  tty.write(Bytes{0xAF, 0x00});
+  const Bytes q = tty.read(4, kReply);
+  ASSERT_EQ(q.size(), 4U) << "a reply to the setters would have shifted this one";
+  EXPECT_EQ(readInt16(&q[0]), 0);  // the counters P set, exactly
+  EXPECT_EQ(readInt16(&q[2]), 16);
+  EXPECT_EQ(emu.status().left_command, 0);
   // Unknown binary commands and ASCII letters inside a binary sequence are ignored.
   tty.write(Bytes{0xC5, 'N', 0xBB, 0x00});
-  const Bytes e = tty.read(4, 500ms);
+  const Bytes e = tty.read(4, kReply);
   ASSERT_EQ(e.size(), 4U);
   EXPECT_EQ(readInt16(&e[0]), 0);
-  EXPECT_TRUE(tty.read(1, 50ms).empty());
+  EXPECT_TRUE(tty.read(1, kNoReply).empty());
 }
 
 TEST(Emulator, ReceiveRingOverwritesWhenFlooded) {
   EmulatedEpuck emu(fastEmu());
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
-  std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(opened(emu));
   tty.write("\r");
   // H produces a long reply; while the robot transmits it, 100 more bytes arrive.
   std::string flood = "H\r";
   for (int i = 0; i < 50; ++i) flood += "Q\r";
   tty.write(flood);
-  const std::string out = tty.readText(4000, 600ms);
-  const auto replies = static_cast<std::size_t>(std::count(out.begin(), out.end(), 'q'));
-  EXPECT_GT(emu.status().ring_overflows, 0U);
+  ASSERT_TRUE(waitFor([&] { return emu.status().ring_overflows > 0U; }));
+  // A V written after the overflow is the last command; its reply marks the end of the output.
+  tty.write("V\r");
+  const std::string out = tty.readUntil("HW version: 1300\r\n", kReply);
+  ASSERT_NE(out.find("HW version: 1300"), std::string::npos) << out;
+  std::size_t replies = 0;
+  for (auto at = out.find("q,"); at != std::string::npos; at = out.find("q,", at + 1)) ++replies;
   EXPECT_LT(replies, 50U);  // some commands were overwritten
+  EXPECT_GT(replies, 0U);   // the ones that survived were answered
+  EXPECT_EQ(emu.status().commands, replies + 2U) << "H, the surviving Qs and V";
 }
 
 TEST(Emulator, ByteRateIs115200Baud) {
@@ -172,15 +200,17 @@ TEST(Emulator, ByteRateIs115200Baud) {
   EmulatedEpuck emu(c);
   RawTty tty(emu.devicePath());
   ASSERT_TRUE(tty.ok());
-  std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(opened(emu));
   tty.write("\r");
   const auto t0 = std::chrono::steady_clock::now();
   tty.write("H\r");
-  const std::string out = tty.readText(4000, 300ms);
+  const std::string out = tty.readUntil("(emulator only)\r\n", kReply);
   ASSERT_GT(out.size(), 600U);
-  // The reply takes out.size() * 86.8 us; we waited at least that long to read it all.
+  // The reply takes out.size() * 86.8 us; we waited at least that long to read it all. A lower
+  // bound only: load can only make it longer. (The throughput figure is in bench_comm.)
   tty.write("V\r");
-  const auto v = tty.readText(56, 300ms);
+  const auto v = tty.readText(56, kReply);
+  ASSERT_EQ(v.size(), 56U);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GT(ms, static_cast<double>(out.size() + v.size()) * 10.0 / 115.2 * 0.9);
 }
@@ -195,25 +225,35 @@ TEST(EmulatorLink, ThreeRobotsOnOneIoThread) {
         RobotLink::create(io, serialPortFactory(emus.back()->devicePath()), fastLink("r" + std::to_string(i))));
     links.back()->start();
   }
-  for (auto& l : links) ASSERT_TRUE(l->waitFor(LinkState::ready, 3000)) << l->lastError();
+  for (auto& l : links) ASSERT_TRUE(l->waitFor(LinkState::ready, kDeadlineMs)) << l->lastError();
   for (int i = 0; i < 3; ++i) links[i]->setSpeed(100 * (i + 1), -100 * (i + 1));
   for (int i = 0; i < 3; ++i) {
-    ASSERT_TRUE(eventually([&] { return emus[i]->status().left_command == 100 * (i + 1); }));
+    ASSERT_TRUE(waitFor([&] { return emus[i]->status().left_command == 100 * (i + 1); }));
     EXPECT_EQ(emus[i]->status().right_command, -100 * (i + 1));
   }
-  std::this_thread::sleep_for(300ms);
   for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(waitFor([&] { return links[i]->sensors().left_steps_total > 0; })) << "steps are polled";
+  }
+  // Unwrapped steps follow the emulator's counters: with the wheels held, the polled totals reach
+  // the emulator's counters exactly.
+  for (int i = 0; i < 3; ++i) links[i]->setSpeed(0, 0);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(waitFor([&] { return emus[i]->status().left_command == 0; }));
+    EXPECT_TRUE(waitFor([&] { return links[i]->sensors().left_steps_total == emus[i]->status().left_steps; }))
+        << "link " << links[i]->sensors().left_steps_total << ", robot " << emus[i]->status().left_steps;
     const auto s = links[i]->sensors();
     ASSERT_TRUE(s.values.proximity.has_value());
     EXPECT_EQ((*s.values.proximity)[0], 30);
-    // Unwrapped steps follow the emulator's counters (robot keeps moving: within 40 ms of motion).
-    EXPECT_NEAR(static_cast<double>(s.left_steps_total), emus[i]->status().left_steps, 0.04 * 100 * (i + 1) + 5);
     EXPECT_GT(s.left_steps_total, 0);
     EXPECT_EQ(links[i]->stats().timeouts, 0U);
   }
-  for (auto& l : links) l->stop();
+  for (int i = 0; i < 3; ++i) links[i]->setSpeed(100 * (i + 1), -100 * (i + 1));
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(waitFor([&] { return emus[i]->status().left_command == 100 * (i + 1); }));
+  }
+  for (auto& l : links) l->stop(kDeadlineMs);
   for (int i = 0; i < 3; ++i) {  // stopped on shutdown
-    EXPECT_TRUE(eventually([&] { return emus[i]->status().left_command == 0; }));
+    EXPECT_TRUE(waitFor([&] { return emus[i]->status().left_command == 0; }));
     EXPECT_EQ(emus[i]->status().right_command, 0);
   }
 }
@@ -226,18 +266,19 @@ TEST(EmulatorLink, KilledRobotDoesNotDisturbTheOthers) {
   auto lb = RobotLink::create(io, serialPortFactory(b.devicePath()), fastLink("b"));
   la->start();
   lb->start();
-  ASSERT_TRUE(la->waitFor(LinkState::ready, 3000));
-  ASSERT_TRUE(lb->waitFor(LinkState::ready, 3000));
+  ASSERT_TRUE(la->waitFor(LinkState::ready, kDeadlineMs));
+  ASSERT_TRUE(lb->waitFor(LinkState::ready, kDeadlineMs));
   lb->setSpeed(200, 200);
+  ASSERT_TRUE(waitFor([&] { return b.status().left_command == 200; }));
   a->kill();  // mid-run: its pseudo-terminal disappears
-  ASSERT_TRUE(eventually([&] { return la->state() == LinkState::disconnected; }, 8000)) << toString(la->state());
+  ASSERT_TRUE(waitFor([&] { return la->state() == LinkState::disconnected; })) << toString(la->state());
   const auto before = lb->stats().replies;
-  std::this_thread::sleep_for(300ms);
+  EXPECT_TRUE(waitFor([&] { return lb->stats().replies > before + 10; })) << "b keeps answering";
   EXPECT_EQ(lb->state(), LinkState::ready);
-  EXPECT_GT(lb->stats().replies, before + 10);
+  EXPECT_EQ(lb->stats().timeouts, 0U);
   EXPECT_EQ(b.status().left_command, 200);
   // The dead link keeps trying to reopen a device that no longer exists.
-  ASSERT_TRUE(eventually([&] { return la->stats().connect_failures >= 2; }, 8000));
+  ASSERT_TRUE(waitFor([&] { return la->stats().connect_failures >= 2; }));
   EXPECT_NE(la->lastError().find("cannot open"), std::string::npos) << la->lastError();
 }
 
@@ -250,14 +291,14 @@ TEST(EmulatorLink, VanishedPortComesBackAndTheLinkReconnects) {
   IoThread io;
   auto link = RobotLink::create(io, serialPortFactory(path), fastLink("v"));
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   emu.reset();  // robot switched off: device gone
-  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::disconnected; }, 8000));
+  ASSERT_TRUE(waitFor([&] { return link->state() == LinkState::disconnected; }));
   emu = std::make_unique<EmulatedEpuck>(c);  // switched on again (new /dev/pts, same link)
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   EXPECT_EQ(link->stats().connects, 2U);
   link->setSpeed(-150, 150);
-  ASSERT_TRUE(eventually([&] { return emu->status().left_command == -150; }));
+  ASSERT_TRUE(waitFor([&] { return emu->status().left_command == -150; }));
 }
 
 TEST(EmulatorLink, SlowRobotDoesNotSlowDownFastOnes) {
@@ -268,21 +309,25 @@ TEST(EmulatorLink, SlowRobotDoesNotSlowDownFastOnes) {
   EmulatedEpuck fast1(fastEmu());
   EmulatedEpuck fast2(fastEmu());
   auto cfg = fastLink("slow");
-  cfg.reply_timeout_ms = 600;
   auto ls = RobotLink::create(io, serialPortFactory(slow.devicePath()), cfg);
   auto l1 = RobotLink::create(io, serialPortFactory(fast1.devicePath()), fastLink("f1"));
   auto l2 = RobotLink::create(io, serialPortFactory(fast2.devicePath()), fastLink("f2"));
   for (auto* l : {&ls, &l1, &l2}) (*l)->start();
-  for (auto* l : {&ls, &l1, &l2}) ASSERT_TRUE((*l)->waitFor(LinkState::ready, 4000)) << (*l)->lastError();
+  for (auto* l : {&ls, &l1, &l2}) ASSERT_TRUE((*l)->waitFor(LinkState::ready, kDeadlineMs)) << (*l)->lastError();
+  // Counted against the slow robot's own round trips (each at least 200 ms of emulated latency)
+  // rather than against the clock: while the slow one completes 5, each fast one, whose round
+  // trips take ~5 ms, completes several times more. If the slow robot held up the io thread, the
+  // fast ones would do about one round trip per slow one.
   const auto s0 = ls->stats().replies, a0 = l1->stats().replies, b0 = l2->stats().replies;
-  std::this_thread::sleep_for(600ms);
+  ASSERT_TRUE(waitFor([&] { return ls->stats().replies >= s0 + 5; }));
   const auto ds = ls->stats().replies - s0, da = l1->stats().replies - a0, db = l2->stats().replies - b0;
-  EXPECT_LE(ds, 4U);   // ~200 ms round trips
-  EXPECT_GT(da, 40U);  // ~5 ms round trips, unaffected by the slow one
-  EXPECT_GT(db, 40U);
+  EXPECT_GE(da, 4 * ds) << "slow " << ds << ", fast " << da;
+  EXPECT_GE(db, 4 * ds) << "slow " << ds << ", fast " << db;
+  // Lower bounds only (the emulated latency is a floor; load only adds to it). The fast links'
+  // RTT percentiles are measured by bench_comm (docs/benchmarks.md), not asserted here.
   EXPECT_GT(l1->stats().rttPercentile(50), 1.0);
-  EXPECT_LT(l1->stats().rttPercentile(99), 30.0);
   EXPECT_GT(ls->stats().rttPercentile(50), 190.0);
+  for (auto* l : {&ls, &l1, &l2}) EXPECT_EQ((*l)->stats().timeouts, 0U);
 }
 
 TEST(EmulatorLink, StreamingExtensionWithExtendedFirmware) {
@@ -292,20 +337,18 @@ TEST(EmulatorLink, StreamingExtensionWithExtendedFirmware) {
   EmulatedEpuck emu(c);
   auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), fastLink("s"));
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   EXPECT_TRUE(link->streaming());
   EXPECT_TRUE(emu.status().streaming);
   link->setSpeed(400, 400);
-  ASSERT_TRUE(eventually([&] { return link->stats().stream_frames > 10; }));
-  std::this_thread::sleep_for(200ms);
-  const auto s = link->sensors();
-  EXPECT_GT(s.left_steps_total, 20);  // streamed while moving
+  ASSERT_TRUE(waitFor([&] { return link->stats().stream_frames > 10; }));
+  EXPECT_TRUE(waitFor([&] { return link->sensors().left_steps_total > 20; })) << "streamed while moving";
   emu.setProximity({{100, 0, 0, 0, 0, 0, 0, 0}});
-  ASSERT_TRUE(eventually([&] { return (*link->sensors().values.proximity)[0] == 100; }));
+  ASSERT_TRUE(waitFor([&] { return (*link->sensors().values.proximity)[0] == 100; }));
   EXPECT_EQ(link->stats().timeouts, 0U);
-  link->stop();  // the stop reaches the robot one latency later
-  EXPECT_TRUE(eventually([&] { return emu.status().left_command == 0; }));
-  ASSERT_TRUE(eventually([&] { return !emu.status().streaming; }));
+  link->stop(kDeadlineMs);  // the stop reaches the robot one latency later
+  EXPECT_TRUE(waitFor([&] { return emu.status().left_command == 0; }));
+  ASSERT_TRUE(waitFor([&] { return !emu.status().streaming; }));
 }
 
 TEST(EmulatorLink, MultiLineAndUnsupportedQueries) {
@@ -313,18 +356,18 @@ TEST(EmulatorLink, MultiLineAndUnsupportedQueries) {
   EmulatedEpuck emu(fastEmu());
   auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), fastLink("k"));
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   std::promise<std::optional<std::string>> k, z;
   // K answers with two lines, the second after the calibration (150 ms in the emulator).
   link->queryAscii(
-      ascii::calibrateProximity(), 'K', [&](std::optional<std::string> r) { k.set_value(r); }, 2, 1000);
+      ascii::calibrateProximity(), 'K', [&](std::optional<std::string> r) { k.set_value(r); }, 2, 10000);
   link->queryAscii("G\r", 'G', [&](std::optional<std::string> r) { z.set_value(r); });
   auto kf = k.get_future();
-  ASSERT_EQ(kf.wait_for(2s), std::future_status::ready);
+  ASSERT_EQ(kf.wait_for(test::kDeadline), std::future_status::ready);
   EXPECT_EQ(kf.get().value_or("none"),
             "k, Starting calibration - Remove any object in sensors range\nk, Calibration finished");
   auto zf = z.get_future();
-  ASSERT_EQ(zf.wait_for(2s), std::future_status::ready);
+  ASSERT_EQ(zf.wait_for(test::kDeadline), std::future_status::ready);
   EXPECT_EQ(zf.get().value_or("none"), "z,Command not found");
   EXPECT_EQ(link->stats().timeouts, 0U);
   EXPECT_EQ(link->state(), LinkState::ready);
@@ -335,9 +378,9 @@ TEST(EmulatorLink, StockFirmwareFallsBackToPolling) {
   EmulatedEpuck emu(fastEmu());  // stock: '#' -> z,Command not found
   auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), fastLink("p"));
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   EXPECT_FALSE(link->streaming());
-  ASSERT_TRUE(eventually([&] { return link->stats().replies > 20; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies > 20; }));
   EXPECT_EQ(link->stats().stream_frames, 0U);
 }
 
@@ -346,18 +389,27 @@ TEST(EmulatorLink, LineNoiseIsSurvived) {
   EmulatorConfig c = fastEmu();
   c.noise_probability = 0.01;
   EmulatedEpuck emu(c);
-  auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), fastLink("n"));
+  // A corrupted reply can end in a timeout: a short one keeps the test quick, and a spurious one
+  // (a loaded machine) is just one more fault the link survives.
+  auto cfg = fastLink("n");
+  cfg.reply_timeout_ms = 300;
+  auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 5000)) << link->lastError();
-  std::this_thread::sleep_for(800ms);
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
+  // Some traffic under 1 % noise (counted in bytes received, not in time), then a burst of noise.
+  const auto noisy0 = link->stats().bytes_received;
+  ASSERT_TRUE(waitFor([&] { return link->stats().bytes_received > noisy0 + 2000; }));
+  const auto burst0 = link->stats().bytes_received;
   emu.injectNoise(30);
-  std::this_thread::sleep_for(400ms);
+  // The emulator sends in order, and at most a reply or two was queued before the burst: 500
+  // bytes more than the burst means it has been delivered, and traffic went on after it.
+  ASSERT_TRUE(waitFor([&] { return link->stats().bytes_received >= burst0 + 30 + 500; }));
   emu.setNoiseProbability(0.0);
-  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::ready; }, 8000));
+  ASSERT_TRUE(waitFor([&] { return link->state() == LinkState::ready; }));
   const auto r0 = link->stats().replies;
-  ASSERT_TRUE(eventually([&] { return link->stats().replies > r0 + 10; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies > r0 + 10; }));
   link->setSpeed(250, 250);
-  ASSERT_TRUE(eventually([&] { return emu.status().left_command == 250; }));
+  ASSERT_TRUE(waitFor([&] { return emu.status().left_command == 250; }));
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 #include <atomic>
 #include <future>
 #include <mutex>
-#include <thread>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -136,10 +136,13 @@ struct ScriptedRobot {
   }
 };
 
+// Short drain and backoff keep the tests quick. The reply timeout is long: on a loaded machine a
+// reply can be late, and a timeout (wheels stopped, resync) would break tests that are not about
+// timeouts. The tests that are use timeoutConfig().
 LinkConfig fastConfig() {
   LinkConfig c;
   c.name = "mock";
-  c.reply_timeout_ms = 80;
+  c.reply_timeout_ms = 5000;
   c.drain_ms = 10;
   c.backoff_initial_ms = 20;
   c.backoff_max_ms = 80;
@@ -147,14 +150,21 @@ LinkConfig fastConfig() {
   return c;
 }
 
-template <class Pred>
-bool eventually(Pred p, int timeout_ms = 6000) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (p()) return true;
-    std::this_thread::sleep_for(2ms);
-  }
-  return p();
+/// For the tests of timeouts themselves: a silent robot times out after 80 ms.
+LinkConfig timeoutConfig() {
+  LinkConfig c = fastConfig();
+  c.reply_timeout_ms = 80;
+  return c;
+}
+
+using test::kDeadlineMs;
+using test::waitFor;
+
+/// Returns once every handler posted to the io thread before the call has run.
+void drain(IoThread& io) {
+  std::promise<void> done;
+  io.post([&] { done.set_value(); });
+  done.get_future().wait();
 }
 
 TEST(RobotLinkMock, ConnectSequenceResyncsThenChecksVersion) {
@@ -162,7 +172,7 @@ TEST(RobotLinkMock, ConnectSequenceResyncsThenChecksVersion) {
   ScriptedRobot robot;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   EXPECT_EQ(link->version(), "Version 1.2.2 August 2008 GCtronic");
   EXPECT_FALSE(link->streaming());
   // Golden connection bytes: 6 zeros + CR (resync), then V, the capability query, then Q.
@@ -173,8 +183,8 @@ TEST(RobotLinkMock, ConnectSequenceResyncsThenChecksVersion) {
   ASSERT_GE(w.size(), expected.size());
   EXPECT_EQ(Bytes(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(expected.size())), expected);
   EXPECT_EQ(link->stats().timeouts, 0U);
-  link->stop();
-  EXPECT_EQ(link->state(), LinkState::stopped);
+  link->stop(kDeadlineMs);
+  EXPECT_TRUE(waitFor([&] { return link->state() == LinkState::stopped; }));
 }
 
 TEST(RobotLinkMock, SurvivesSwallowedVersionCommands) {
@@ -183,7 +193,7 @@ TEST(RobotLinkMock, SurvivesSwallowedVersionCommands) {
   robot.swallow_v = 2;  // first-command-lost, twice
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   const auto lines = robot.lines();
   EXPECT_EQ(std::count(lines.begin(), lines.end(), "V"), 3);
   EXPECT_EQ(robot.portsMade(), 1);
@@ -193,14 +203,29 @@ TEST(RobotLinkMock, SilentRobotFailsQuicklyAndReconnectsWithBackoff) {
   IoThread io;
   ScriptedRobot robot;
   robot.silent = true;
-  auto link = RobotLink::create(io, robot.factory(), fastConfig());
-  const auto t0 = std::chrono::steady_clock::now();
+  // "Quickly" is counted in attempts, not in seconds: the link gives up on the port after its 3 V
+  // tries (each one reply timeout), it does not wait longer.
+  std::mutex sm;
+  std::optional<long> v_tries_at_disconnect;
+  auto link = RobotLink::create(io, robot.factory(), timeoutConfig());
+  link->onStateChange([&](LinkState s) {
+    std::lock_guard<std::mutex> lock(sm);
+    if (s == LinkState::disconnected && !v_tries_at_disconnect) {
+      const auto lines = robot.lines();
+      v_tries_at_disconnect = std::count(lines.begin(), lines.end(), "V");
+    }
+  });
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::disconnected, 2000));
-  const auto dt = std::chrono::steady_clock::now() - t0;
-  EXPECT_LT(dt, 1s);  // 3 V tries x 80 ms + drain
+  ASSERT_TRUE(waitFor([&] {
+    std::lock_guard<std::mutex> lock(sm);
+    return v_tries_at_disconnect.has_value();
+  }));
+  {
+    std::lock_guard<std::mutex> lock(sm);
+    EXPECT_EQ(*v_tries_at_disconnect, link->config().sync_attempts);
+  }
   EXPECT_NE(link->lastError().find("no reply to the version command"), std::string::npos) << link->lastError();
-  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3; }, 8000));
+  ASSERT_TRUE(waitFor([&] { return robot.portsMade() >= 3; }));
   EXPECT_GE(link->stats().timeouts, 6U);
   link->stop();
 }
@@ -211,7 +236,7 @@ TEST(RobotLinkMock, MissingPortIsReportedAndRetried) {
   robot.fail_open = true;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(eventually([&] { return robot.portsMade() >= 3 && link->state() == LinkState::disconnected; }));
+  ASSERT_TRUE(waitFor([&] { return robot.portsMade() >= 3 && link->state() == LinkState::disconnected; }));
   EXPECT_NE(link->lastError().find("No such file"), std::string::npos);
   EXPECT_GE(link->stats().connect_failures, 3U);
   // The port appears: the link connects on its own.
@@ -219,7 +244,7 @@ TEST(RobotLinkMock, MissingPortIsReportedAndRetried) {
     std::lock_guard<std::mutex> lock(robot.m);
     robot.fail_open = false;
   }
-  EXPECT_TRUE(link->waitFor(LinkState::ready, 2000));
+  EXPECT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
 }
 
 TEST(RobotLinkMock, FragmentedDelayedRepliesAreReassembled) {
@@ -232,8 +257,8 @@ TEST(RobotLinkMock, FragmentedDelayedRepliesAreReassembled) {
   cfg.poll_period_ms = 0;
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
-  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 10; }));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies >= 10; }));
   const SensorSnapshot s = link->sensors();
   ASSERT_TRUE(s.values.proximity.has_value());
   EXPECT_EQ((*s.values.proximity)[7], 70);
@@ -255,8 +280,8 @@ TEST(RobotLinkMock, StepCountersAreUnwrappedAcross16Bits) {
   cfg.poll = {Getter::steps};
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
-  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 20; }));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies >= 20; }));
   link->stop();
   const SensorSnapshot s = link->sensors();
   std::int16_t raw_left;
@@ -275,21 +300,26 @@ TEST(RobotLinkMock, MotorCommandsAreCoalescedWhileARequestIsOutstanding) {
   ScriptedRobot robot;
   robot.delay = 60ms;  // slow replies: the poll stays outstanding
   auto cfg = fastConfig();
-  cfg.reply_timeout_ms = 500;
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 3000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   const auto before = robot.speedLog().size();
+  const auto requests_before = link->stats().requests;
   for (int i = 1; i <= 200; ++i) {
     link->setSpeed(i, -i);
-    std::this_thread::sleep_for(100us);
   }
-  ASSERT_TRUE(eventually([&] {
+  ASSERT_TRUE(waitFor([&] {
     const auto log = robot.speedLog();
     return !log.empty() && log.back() == std::make_pair(200, -200);
   }));
   const auto sent = robot.speedLog().size() - before;
-  EXPECT_LT(sent, 20U);  // 200 commands, a handful of writes
+  // 200 commands, a handful of writes: while one getter is outstanding at most
+  // max_setters_in_flight motor-only writes go out, plus one with the next getter. Bounded by the
+  // getters sent meanwhile, not by the clock (a loaded machine stretches the loop).
+  const auto getters = link->stats().requests - requests_before + 1;
+  EXPECT_LE(sent, (static_cast<std::uint64_t>(cfg.max_setters_in_flight) + 1) * getters)
+      << sent << " writes for " << getters << " getters";
+  EXPECT_LT(sent, 200U);
   EXPECT_EQ(link->stats().motor_commands, 200U);
   EXPECT_EQ(link->stats().timeouts, 0U);
 }
@@ -297,31 +327,31 @@ TEST(RobotLinkMock, MotorCommandsAreCoalescedWhileARequestIsOutstanding) {
 TEST(RobotLinkMock, TimeoutStopsTheWheelsAndResyncs) {
   IoThread io;
   ScriptedRobot robot;
-  auto link = RobotLink::create(io, robot.factory(), fastConfig());
-  std::vector<LinkState> states;
+  std::vector<LinkState> states;  // before the link: its callback may run until the link is gone
   std::mutex sm;
+  auto link = RobotLink::create(io, robot.factory(), timeoutConfig());
   link->onStateChange([&](LinkState s) {
     std::lock_guard<std::mutex> lock(sm);
     states.push_back(s);
   });
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   link->setSpeed(500, 500);
-  ASSERT_TRUE(eventually([&] { return !robot.speedLog().empty() && robot.speedLog().back().first == 500; }));
+  ASSERT_TRUE(waitFor([&] { return !robot.speedLog().empty() && robot.speedLog().back().first == 500; }));
   {
     std::lock_guard<std::mutex> lock(robot.m);
     robot.silent = true;  // the next poll times out
   }
-  ASSERT_TRUE(link->waitFor(LinkState::degraded, 1000));
+  ASSERT_TRUE(link->waitFor(LinkState::degraded, kDeadlineMs));
   // The resync carries a stop command.
-  ASSERT_TRUE(eventually([&] { return robot.speedLog().back() == std::make_pair(0, 0); }));
+  ASSERT_TRUE(waitFor([&] { return robot.speedLog().back() == std::make_pair(0, 0); }));
   {
     std::lock_guard<std::mutex> lock(robot.m);
     robot.silent = false;
   }
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   EXPECT_GE(link->stats().timeouts, 1U);
-  ASSERT_TRUE(eventually([&] {
+  ASSERT_TRUE(waitFor([&] {
     std::lock_guard<std::mutex> lock(sm);
     return states.size() >= 3U;
   }));
@@ -336,11 +366,11 @@ TEST(RobotLinkMock, PortFailureReconnects) {
   ScriptedRobot robot;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   io.post([&] { robot.port->fail(); });
-  ASSERT_TRUE(link->waitFor(LinkState::disconnected, 1000));
+  ASSERT_TRUE(link->waitFor(LinkState::disconnected, kDeadlineMs));
   EXPECT_NE(link->lastError().find("read failed"), std::string::npos) << link->lastError();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   EXPECT_EQ(robot.portsMade(), 2);
   EXPECT_EQ(link->stats().connects, 2U);
 }
@@ -351,21 +381,21 @@ TEST(RobotLinkMock, StreamingExtensionIsNegotiatedAndReplacesPolling) {
   robot.streaming = true;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   EXPECT_TRUE(link->streaming());
   const auto lines = robot.lines();
   EXPECT_NE(std::find(lines.begin(), lines.end(), "#,S,3,20"), lines.end());
   // The robot pushes frames; the link publishes them without any request.
   io.post([&] { robot.port->reply(std::string("!n,9,8,7,6,5,4,3,2\r\n!q,11,12\r\n")); });
-  ASSERT_TRUE(eventually([&] { return link->stats().stream_frames >= 2; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().stream_frames >= 2; }));
   const auto s = link->sensors();
   EXPECT_EQ((*s.values.proximity)[0], 9);
   EXPECT_EQ((*s.values.steps)[1], 12);
   EXPECT_EQ(robot.binary_getters, 0);
   link->setSpeed(100, 200);
   ASSERT_TRUE(
-      eventually([&] { return !robot.speedLog().empty() && robot.speedLog().back() == std::make_pair(100, 200); }));
-  link->stop();
+      waitFor([&] { return !robot.speedLog().empty() && robot.speedLog().back() == std::make_pair(100, 200); }));
+  link->stop(kDeadlineMs);
   // The subscription is cancelled on the way out.
   const auto after = robot.lines();
   EXPECT_EQ(after.back(), "#,S,0,0");
@@ -378,11 +408,11 @@ TEST(RobotLinkMock, GarbageTextTriggersAResync) {
   cfg.poll_period_ms = -1;  // no polling: the link is idle
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   io.post([&] { robot.port->reply(std::string("%%noise%%\r\n")); });
-  ASSERT_TRUE(eventually([&] { return link->stats().protocol_errors >= 1; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().protocol_errors >= 1; }));
   // Text in binary mode means the stream cannot be trusted: resync, then ready again.
-  ASSERT_TRUE(eventually([&] { return link->stats().connects == 2 && link->state() == LinkState::ready; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().connects == 2 && link->state() == LinkState::ready; }));
   const auto lines = robot.lines();
   EXPECT_EQ(std::count(lines.begin(), lines.end(), "V"), 2);  // connect + resync
 }
@@ -394,13 +424,13 @@ TEST(RobotLinkMock, StrayBytesBeforeABinaryReplyTriggerAResync) {
   cfg.poll_period_ms = 50;
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
-  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 3; }));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies >= 3; }));
   // A reply completes; then three stray bytes without a line end arrive before the next poll.
   io.post([&] { robot.port->reply(Bytes{0x55, 0x66, 0x77}, std::chrono::milliseconds(20)); });
-  ASSERT_TRUE(eventually([&] { return link->stats().protocol_errors >= 1; }));
-  ASSERT_TRUE(eventually([&] { return link->state() == LinkState::ready; }));
-  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 8; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().protocol_errors >= 1; }));
+  ASSERT_TRUE(waitFor([&] { return link->state() == LinkState::ready; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies >= 8; }));
   const auto s = link->sensors();
   EXPECT_EQ((*s.values.proximity)[7], 70);  // values are not shifted
   const auto lines = robot.lines();
@@ -412,14 +442,14 @@ TEST(RobotLinkMock, StopSendsAStopCommand) {
   ScriptedRobot robot;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   link->setSpeed(300, 300);
-  ASSERT_TRUE(eventually([&] { return !robot.speedLog().empty(); }));
-  link->stop();
-  EXPECT_EQ(link->state(), LinkState::stopped);
+  ASSERT_TRUE(waitFor([&] { return !robot.speedLog().empty(); }));
+  link->stop(kDeadlineMs);
+  ASSERT_TRUE(waitFor([&] { return link->state() == LinkState::stopped; }));
   EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
   link->setSpeed(100, 100);  // ignored after stop
-  std::this_thread::sleep_for(20ms);
+  drain(io);                 // anything it could have posted has run
   EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
 }
 
@@ -431,9 +461,9 @@ TEST(RobotLinkMock, GettersTheFirmwareLacksAreNotPolled) {
   cfg.poll = {Getter::proximity, Getter::battery};
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   EXPECT_EQ(link->firmware(), FirmwareVariant::btcom);
-  ASSERT_TRUE(eventually([&] { return link->stats().replies >= 10; }));
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies >= 10; }));
   EXPECT_EQ(link->stats().timeouts, 0U);
   EXPECT_TRUE(link->sensors().values.proximity.has_value());
   EXPECT_FALSE(link->sensors().values.battery_raw.has_value());
