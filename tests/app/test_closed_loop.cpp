@@ -2,19 +2,18 @@
 // Closed-loop runs on the simulated arena: rendered camera frames, the real tracker, emulated
 // e-pucks on pseudo-terminals behind the real serial links. These take real time (seconds each).
 #include <signal.h>
-#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
-#include <sys/wait.h>
 
 #include "morepucks/app/replay.hpp"
 #include "morepucks/app/runtime.hpp"
@@ -44,12 +43,36 @@ std::vector<std::vector<std::string>> csv(const std::string& path) {
   return rows;
 }
 
-void runFor(Runtime& rt, double seconds) {
-  const double until = rt.elapsedSeconds() + seconds;
-  while (rt.elapsedSeconds() < until) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+using morepucks::test::waitFor;
+
+/// Counts the runtime's control steps and keeps the stamp of the latest: the tests wait for the
+/// loop's own progress (which load slows down but never skips), not for wall-clock time. Declare
+/// it before the Runtime, so that it outlives the callback.
+class Ticks {
+ public:
+  void attach(Runtime& rt) {
+    rt.onControl([this](const ControlReport& r) {
+      last_stamp_s_.store(toSeconds(r.tick.stamp));
+      count_.fetch_add(1);
+    });
   }
-}
+  std::uint64_t count() const { return count_.load(); }
+  /// Stamp (runtime clock, s) of the latest control step; -1 before the first.
+  double lastStamp() const { return last_stamp_s_.load(); }
+  /// Waits until `n` more control steps have run.
+  bool waitMore(std::uint64_t n) const {
+    const std::uint64_t target = count_.load() + n;
+    return waitFor([&] { return count_.load() >= target; });
+  }
+  /// Waits until `n` control steps have run on snapshots stamped after `t_s` (runtime clock).
+  bool waitAfter(double t_s, std::uint64_t n) const {
+    return waitFor([&] { return lastStamp() > t_s; }) && waitMore(n);
+  }
+
+ private:
+  std::atomic<std::uint64_t> count_{0};
+  std::atomic<double> last_stamp_s_{-1.0};
+};
 
 double spreadAt(const std::vector<std::vector<std::string>>& truth, const std::string& t) {
   std::vector<Vec2> p;
@@ -68,9 +91,7 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
   {
     Runtime rt(e, dir.file("run"));
     rt.start();
-    while (!rt.finished()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    ASSERT_TRUE(waitFor([&] { return rt.finished(); }, std::chrono::seconds(150)));
     rt.stop();
     EXPECT_EQ(rt.safetyStops(), 0U) << "no safety stop fires on the shipped simulated rendezvous";
     const auto m = rt.metrics();
@@ -125,17 +146,29 @@ TEST(ClosedLoop, KillingOneEmulatedRobotStopsOnlyThatRobot) {
   Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-formation.json"));
   e.robots.resize(4);
   e.duration_s = 0;
+  Ticks ticks;
+  std::atomic<bool> killed{false};
+  std::atomic<double> stopped_at{-1.0};  // stamp of robot 2's safety stop after the kill
   Runtime rt(e, dir.file("run"));
+  ticks.attach(rt);
+  rt.onEvent([&](const RuntimeEvent& ev) {
+    if (killed.load() && ev.kind == "safety_stop" && ev.robot == RobotId{2} && stopped_at.load() < 0) {
+      stopped_at.store(toSeconds(ev.stamp));
+    }
+  });
   rt.start();
-  runFor(rt, 1.5);
+  ASSERT_TRUE(ticks.waitMore(20));
+  killed.store(true);
   ASSERT_TRUE(rt.killSimulatedRobot(RobotId{2}));
-  const double killed_at = rt.elapsedSeconds();
-  runFor(rt, 2.5);
+  // The link notices the vanished port and the gate stops the robot: that event, not a guessed
+  // delay, marks where "after the kill" starts. Then 30 more control steps.
+  ASSERT_TRUE(waitFor([&] { return stopped_at.load() >= 0; })) << "robot 2 was never stopped";
+  ASSERT_TRUE(ticks.waitAfter(stopped_at.load(), 30));
   rt.stop();
-  // After the kill (and the link noticing it), robot 2's commands are gated, the others' are not.
+  // After the stop of robot 2, its commands are gated, the others' are not.
   std::map<std::string, std::size_t> late_gates;
   for (const auto& r : csv(dir.file("run/commands.csv"))) {
-    if (std::stod(r[0]) > killed_at + 1.5 && r.back() != "halted") {
+    if (std::stod(r[0]) > stopped_at.load() && r.back() != "halted") {
       late_gates[r[3] + ":" + r.back()] += 1;
     }
   }
@@ -158,24 +191,29 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   ExperimentRobot fourth = e.robots[3];
   e.robots.resize(3);
   e.duration_s = 0;
+  Ticks ticks;
   Runtime rt(e, dir.file("run"));
+  ticks.attach(rt);
   EXPECT_EQ(rt.state(), RuntimeState::Ready);
   rt.start();
   EXPECT_EQ(rt.state(), RuntimeState::Running);
   EXPECT_THROW(rt.start(), Error);
-  runFor(rt, 1.0);
+  ASSERT_TRUE(ticks.waitMore(10));
   rt.addRobot(fourth);
-  runFor(rt, 1.5);
+  ASSERT_TRUE(ticks.waitMore(20));
   EXPECT_TRUE(rt.removeRobot(RobotId{1}));
   EXPECT_FALSE(rt.removeRobot(RobotId{1}));
   const double removed_at = rt.elapsedSeconds();
-  runFor(rt, 1.0);
+  ASSERT_TRUE(ticks.waitAfter(removed_at, 10));
   rt.pause();
   EXPECT_EQ(rt.state(), RuntimeState::Paused);
+  // Snapshots stamped after pause() returned were taken, hence processed, while paused; those
+  // processed before resume() is called are the ones up to the latest control step seen now.
   const double paused_at = rt.elapsedSeconds();
-  runFor(rt, 0.5);
+  ASSERT_TRUE(ticks.waitAfter(paused_at + 0.1, 5));
+  const double last_paused_tick = ticks.lastStamp();
   rt.resume();
-  runFor(rt, 0.5);
+  ASSERT_TRUE(ticks.waitMore(5));
   rt.stop();
   rt.stop();  // idempotent
   EXPECT_EQ(rt.state(), RuntimeState::Stopped);
@@ -187,7 +225,7 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
     const double t = std::stod(r[0]);
     robot4_commanded = robot4_commanded || (r[3] == "4" && r.back() == "none");
     robot1_after_removal = robot1_after_removal || (r[3] == "1" && t > removed_at + 0.1);
-    if (t > paused_at + 0.1 && t < paused_at + 0.4) {
+    if (t > paused_at + 0.1 && t <= last_paused_tick) {
       ++paused_rows;
       paused_halted += r.back() == "halted" ? 1 : 0;
     }
@@ -217,7 +255,19 @@ TEST(ClosedLoop, ControlReportsCarryCommandsConnectivityAndTrackingError) {
     reports.push_back(r);
   });
   rt.start();
-  runFor(rt, 2.0);
+  const auto reported = [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return reports.size();
+  };
+  // Enough control steps, and every link has answered the battery query made at connect.
+  const auto batteries = [&] {
+    const auto links = rt.metrics().at("links");
+    for (const auto& link : links) {
+      if (!link.contains("battery")) return false;
+    }
+    return links.size() == e.robots.size();
+  };
+  EXPECT_TRUE(waitFor([&] { return reported() > 20U && batteries(); }));
   rt.stop();
   std::lock_guard<std::mutex> lock(mutex);
   ASSERT_GT(reports.size(), 20U);
@@ -251,7 +301,9 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
   morepucks::test::TempDir dir;
   Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
   e.duration_s = 0;
+  Ticks ticks;
   Runtime rt(e, dir.file("v"));
+  ticks.attach(rt);
   std::mutex frame_mutex;
   cv::Mat frame;
   rt.onFrame([&](const cv::Mat& bgr, Timestamp /*stamp*/) {
@@ -259,8 +311,16 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
     bgr.copyTo(frame);
   });
   rt.start();
-  runFor(rt, 1.0);
   const RobotId first = e.robots.front().id;
+  auto visible = [&]() {
+    const auto s = rt.latestSnapshot();
+    const RobotObservation* o = s ? s->find(first) : nullptr;
+    return o != nullptr && o->visible;
+  };
+  ASSERT_TRUE(waitFor([&] {
+    std::lock_guard<std::mutex> lock(frame_mutex);
+    return !frame.empty() && visible();
+  }));
   {
     std::lock_guard<std::mutex> lock(frame_mutex);
     const auto preview = rt.markerPreview(frame, first, 20);
@@ -269,11 +329,6 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
     EXPECT_TRUE(preview->triangle_px);
     EXPECT_FALSE(rt.markerPreview(frame, RobotId{99}));
   }
-  auto visible = [&]() {
-    const auto s = rt.latestSnapshot();
-    const RobotObservation* o = s ? s->find(first) : nullptr;
-    return o != nullptr && o->visible;
-  };
   ASSERT_TRUE(visible());
   // Give the first robot a colour nobody wears: it is no longer found (and the gate holds it).
   vision::VisionConfig wrong = rt.visionConfig();
@@ -283,18 +338,17 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
   wrong.robots[static_cast<std::size_t>(index)].color.mean = {120.0, 80.0, 60.0};
   wrong.robots[static_cast<std::size_t>(index)].color.std = {2.0, 2.0, 2.0};
   rt.setVisionConfig(wrong);
-  runFor(rt, 0.7);
-  EXPECT_FALSE(visible());
+  EXPECT_TRUE(waitFor([&] { return !visible(); })) << "lost with a colour nobody wears";
   rt.setVisionConfig(right);
-  runFor(rt, 0.7);
-  EXPECT_TRUE(visible()) << "reacquired with its real colour";
+  EXPECT_TRUE(waitFor(visible)) << "reacquired with its real colour";
   // A config for another frame size is refused, and the running one stays.
   vision::VisionConfig other = right;
   other.camera.width_px = 1280;
   other.camera.height_px = 960;
   EXPECT_THROW(rt.setVisionConfig(other), ConfigError);
-  runFor(rt, 0.3);
+  ASSERT_TRUE(ticks.waitMore(10));
   EXPECT_TRUE(visible());
+  EXPECT_TRUE(waitFor([&] { return rt.metrics().at("frames_processed").get<double>() > 60.0; }));
   rt.stop();
   EXPECT_GT(rt.metrics().at("frames_processed").get<double>(), 60.0) << "frames of both trackers are counted";
   EXPECT_THROW(rt.setVisionConfig(right), InvalidArgument);
@@ -305,26 +359,28 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
   EXPECT_NE(kinds.find("vision_reconfigured"), std::string::npos);
 }
 
-pid_t spawnRun(const std::string& out, const std::string& experiment) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const std::string cli = morepucks::test::binaryPath("morepucks-cli");
-    ::execl(cli.c_str(), "morepucks-cli", "--log-level", "warn", "run", "--experiment", experiment.c_str(), "--out",
-            out.c_str(), "--no-progress", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  return pid;
+std::unique_ptr<morepucks::test::ChildProcess> spawnRun(const std::string& out, const std::string& experiment) {
+  return std::make_unique<morepucks::test::ChildProcess>(
+      std::vector<std::string>{morepucks::test::binaryPath("morepucks-cli"), "--log-level", "warn", "run",
+                               "--experiment", experiment, "--out", out, "--no-progress"});
+}
+
+/// True once `file` in `dir` has more than `rows` rows (after its header).
+bool hasRows(const std::string& dir, const char* file, std::size_t rows) {
+  return morepucks::test::countLines(dir + "/" + file) > rows + 1;
 }
 
 TEST(ClosedLoop, SigkillLeavesParseableLogs) {
   morepucks::test::TempDir dir;
-  const pid_t pid = spawnRun(dir.file("k"), morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
-  ASSERT_GT(pid, 0);
-  std::this_thread::sleep_for(std::chrono::seconds(3));
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status));
+  const std::string out = dir.file("k");
+  auto child = spawnRun(out, morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  // Killed while running, once both logs have rows on disk (not after a guessed time).
+  // (poses.csv has one row per robot and frame: 8 robots, so 200 rows are about 25 snapshots.)
+  ASSERT_TRUE(waitFor([&] { return hasRows(out, "poses.csv", 200) && hasRows(out, "commands.csv", 11); }))
+      << child->output();
+  child->signal(SIGKILL);
+  ASSERT_TRUE(child->wait().has_value());
+  ASSERT_TRUE(child->signaled()) << child->output();
   for (const char* file : {"poses.csv", "commands.csv"}) {
     const auto rows = csv(dir.file(std::string("k/") + file));
     ASSERT_GT(rows.size(), 10U) << file;
@@ -338,14 +394,16 @@ TEST(ClosedLoop, SigkillLeavesParseableLogs) {
 
 TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
   morepucks::test::TempDir dir;
-  const pid_t pid = spawnRun(dir.file("i"), morepucks::test::sourcePath("config/experiments/sim-formation.json"));
-  ASSERT_GT(pid, 0);
-  std::this_thread::sleep_for(std::chrono::seconds(3));
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string out = dir.file("i");
+  auto child = spawnRun(out, morepucks::test::sourcePath("config/experiments/sim-formation.json"));
+  // The CLI installs its SIGINT handler before the run starts; commands on disk prove the control
+  // loop is running (and that there is a capture-to-written latency to report).
+  ASSERT_TRUE(waitFor([&] { return hasRows(out, "commands.csv", 11); })) << child->output();
+  child->signal(SIGINT);
+  const auto code = child->wait();
+  ASSERT_TRUE(code.has_value()) << "SIGINT did not end the run: " << child->output();
+  ASSERT_FALSE(child->signaled()) << child->output();
+  EXPECT_EQ(*code, 130) << child->output();
   const std::string metrics = morepucks::test::readFile(dir.file("i/metrics.json"));
   EXPECT_NE(metrics.find("capture_to_written"), std::string::npos);
   const auto events = csv(dir.file("i/events.csv"));
@@ -365,10 +423,7 @@ TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
   const Experiment e = parseExperiment(text, "video.json", "");
   Runtime rt(e, dir.file("run"));
   rt.start();
-  for (int i = 0; i < 600 && !rt.finished(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  EXPECT_TRUE(rt.finished()) << "the video ended";
+  EXPECT_TRUE(waitFor([&] { return rt.finished(); })) << "the video ended";
   rt.stop();
   const auto poses = readPosesCsv(dir.file("run/poses.csv"));
   EXPECT_GT(poses.size(), 100U);

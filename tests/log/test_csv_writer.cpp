@@ -2,6 +2,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -55,7 +56,12 @@ TEST(CsvWriter, SurvivesSigkillWithOnlyCompleteLines) {
       w.writeRow(std::to_string(i) + ",1.234567,2.345678,3.456789");
     }
   }
-  ::usleep(200 * 1000);
+  // Killed while writing, once several batches have reached the file (not after a guessed time).
+  EXPECT_TRUE(test::waitFor([&] {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    return !ec && size > 4 * 4096;
+  }));
   ::kill(pid, SIGKILL);
   int status = 0;
   ::waitpid(pid, &status, 0);

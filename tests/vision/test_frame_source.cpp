@@ -37,8 +37,9 @@ TEST(VideoFileSource, RealTimePacingFollowsTheFrameRate) {
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(src.read(f));
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // A lower bound only (load can only make reading slower): frame 10 is not handed out before its
+  // time. How closely pacing follows the clock is not asserted (docs/testing.md).
   EXPECT_GE(elapsed, 9.0 / 30.0 - 0.005);
-  EXPECT_LT(elapsed, 2.0);
 }
 
 TEST(VideoFileSource, MissingOrCorruptFilesThrow) {

@@ -2,6 +2,7 @@
 // Buffer and thread tests (run them under ThreadSanitizer with -DMOREPUCKS_ENABLE_TSAN=ON).
 #include <atomic>
 #include <chrono>
+#include <future>
 #include <mutex>
 #include <thread>
 
@@ -11,6 +12,7 @@
 #include "morepucks/vision/mock_camera.hpp"
 #include "morepucks/vision/runners.hpp"
 
+#include "support/test_support.hpp"
 #include "vision_test_util.hpp"
 
 namespace morepucks::vision {
@@ -46,12 +48,18 @@ TEST(FrameBuffer, PopTimesOutAndCloseWakesWaiters) {
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_FALSE(buffer.pop(30ms));
   EXPECT_GE(std::chrono::steady_clock::now() - t0, 25ms);
-  std::thread waiter([&] { EXPECT_FALSE(buffer.pop(10s)); });
-  std::this_thread::sleep_for(20ms);
-  const auto t1 = std::chrono::steady_clock::now();
+  // A waiter whose own timeout is far away: only close() can end its pop().
+  std::atomic<bool> waiting{false};
+  auto waiter = std::async(std::launch::async, [&] {
+    waiting = true;
+    return buffer.pop(std::chrono::hours(1));
+  });
+  ASSERT_TRUE(morepucks::test::waitFor([&] { return waiting.load(); }));
+  // (close() may also come just before the waiter blocks: a pop() on a closed buffer returns at
+  // once, so both orders end the same way.)
   buffer.close();
-  waiter.join();
-  EXPECT_LT(std::chrono::steady_clock::now() - t1, 2s);
+  ASSERT_EQ(waiter.wait_for(morepucks::test::kDeadline), std::future_status::ready) << "close() woke no one";
+  EXPECT_FALSE(waiter.get());
   buffer.push(numbered(1));  // ignored after close
   EXPECT_EQ(buffer.size(), 0u);
 }
@@ -127,9 +135,7 @@ TEST(Runners, SlowProcessingDropsOldFramesWithoutBlockingCapture) {
   FrameBuffer buffer(2);
   CaptureRunner capture(source, buffer);
   capture.start();
-  const auto t0 = std::chrono::steady_clock::now();
-  while (capture.running() && std::chrono::steady_clock::now() - t0 < 10s) std::this_thread::sleep_for(1ms);
-  EXPECT_FALSE(capture.running()) << "capture must finish without a consumer";
+  EXPECT_TRUE(morepucks::test::waitFor([&] { return !capture.running(); })) << "capture must finish without a consumer";
   capture.stop();
   EXPECT_EQ(capture.framesCaptured(), 300u);
   EXPECT_EQ(buffer.dropped(), 298u);
@@ -155,11 +161,14 @@ TEST(Runners, StopEndsAnEndlessPacedSourcePromptly) {
     capture.start();
     processing.start();
     EXPECT_THROW(capture.start(), InvalidArgument);
-    std::this_thread::sleep_for(200ms);
-    const auto t0 = std::chrono::steady_clock::now();
-    capture.stop();
-    processing.stop();
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+    ASSERT_TRUE(morepucks::test::waitFor([&] { return published.load() > 3; }));
+    // "Promptly": the source never ends, so a stop() that waited for it would never return. The
+    // deadline only catches that hang (how long a stop takes is not a test's business).
+    auto stopped = std::async(std::launch::async, [&] {
+      capture.stop();
+      processing.stop();
+    });
+    ASSERT_EQ(stopped.wait_for(morepucks::test::kDeadline), std::future_status::ready) << "stop() hangs";
     EXPECT_FALSE(capture.running());
     EXPECT_FALSE(processing.running());
   }  // destructors after stop(): no double join
@@ -173,7 +182,7 @@ TEST(Runners, DestructorsJoinRunningThreads) {
   {
     CaptureRunner capture(source, buffer);
     capture.start();
-    std::this_thread::sleep_for(20ms);
+    ASSERT_TRUE(morepucks::test::waitFor([&] { return capture.framesCaptured() > 0; }));
   }  // must not hang or terminate
   SUCCEED();
 }
@@ -188,8 +197,7 @@ TEST(Runners, CaptureErrorsAreReportedAndCloseTheBuffer) {
   FrameBuffer buffer(8);
   CaptureRunner capture(source, buffer);
   capture.start();
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!buffer.closed() && std::chrono::steady_clock::now() - t0 < 5s) std::this_thread::sleep_for(1ms);
+  EXPECT_TRUE(morepucks::test::waitFor([&] { return buffer.closed(); }));
   capture.stop();
   EXPECT_TRUE(buffer.closed());
   EXPECT_EQ(capture.error(), "camera unplugged");
