@@ -8,6 +8,10 @@
 //  - streaming: the same with the MORE-pucks extension (robot pushes step-counter frames at most
 //    every 20 ms; the "polls" column then counts stream frames).
 // Usage: bench_comm [seconds_per_case=3] [latency_ms=30] [max_robots=16] [streaming=1]
+//        bench_comm faults [repetitions=20]
+// The second form times the fault paths whose durations the tests no longer assert (they assert the
+// behaviour, see docs/testing.md): a silent robot given up, a killed robot noticed, stop() reaching
+// the wheels, and the poll round trip at 1 ms latency.
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
@@ -230,9 +234,99 @@ Result runBlocking(int n, double seconds, double latency_ms) {
   return r;
 }
 
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+template <class Pred>
+bool pollUntil(Pred p, std::chrono::seconds deadline = std::chrono::seconds(30)) {
+  const auto end = Clock::now() + deadline;
+  while (!p()) {
+    if (Clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return true;
+}
+
+void printRow(const char* what, const char* ideal, std::vector<double> v) {
+  std::printf("| %s | %s | %zu | %.1f | %.1f | %.1f |\n", what, ideal, v.size(), percentile(v, 50), percentile(v, 99),
+              v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
+  std::fflush(stdout);
+}
+
+/// Fault-path durations, `reps` times each, with the link settings of the comm tests' timeout cases
+/// (80 ms reply timeout, 10 ms drain) and 1 ms one-way latency.
+int runFaults(int reps) {
+  LinkConfig base;
+  base.name = "fault";
+  base.reply_timeout_ms = 80;
+  base.drain_ms = 10;
+  base.backoff_initial_ms = 20;
+  base.backoff_max_ms = 80;
+  base.heartbeat_ms = 200;
+  EmulatorConfig ec;
+  ec.latency_ms = 1.0;
+  std::printf("# bench_comm faults: %d repetitions, reply timeout %d ms, drain %d ms, 1 ms one-way latency\n\n", reps,
+              base.reply_timeout_ms, base.drain_ms);
+  std::printf("| fault path | ideal | n | p50 ms | p99 ms | max ms |\n|---|---|---:|---:|---:|---:|\n");
+  std::vector<double> silent, killed, stopped, rtt;
+  IoThread io;
+  for (int i = 0; i < reps; ++i) {
+    {  // a robot that never answers: start() -> disconnected (3 V tries)
+      EmulatedEpuck emu(ec);
+      emu.setSilent(true);
+      LinkConfig cfg = base;
+      cfg.reconnect = false;
+      auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), cfg);
+      const auto t0 = Clock::now();
+      link->start();
+      if (pollUntil([&] {
+            const auto s = link->state();
+            return s == LinkState::disconnected || s == LinkState::stopped;
+          })) {
+        silent.push_back(msSince(t0));
+      }
+      link->stop(0);
+    }
+    {  // a robot switched off mid-run: kill() -> disconnected; then stop() -> wheels at 0
+      auto emu = std::make_unique<EmulatedEpuck>(ec);
+      EmulatedEpuck other(ec);
+      auto link = RobotLink::create(io, serialPortFactory(emu->devicePath()), base);
+      auto link2 = RobotLink::create(io, serialPortFactory(other.devicePath()), base);
+      link->start();
+      link2->start();
+      if (!link->waitFor(LinkState::ready, 30000) || !link2->waitFor(LinkState::ready, 30000)) {
+        std::fprintf(stderr, "link did not connect\n");
+        return 2;
+      }
+      link2->setSpeed(300, 300);
+      pollUntil([&] { return other.status().left_command == 300; });
+      pollUntil([&] { return link2->stats().replies > 20; });
+      const auto r = link2->stats().rtt_recent_ms;
+      rtt.insert(rtt.end(), r.begin(), r.end());
+      auto t0 = Clock::now();
+      emu->kill();
+      if (pollUntil([&] { return link->state() == LinkState::disconnected; })) killed.push_back(msSince(t0));
+      t0 = Clock::now();
+      link2->stop(30000);
+      if (pollUntil([&] { return other.status().left_command == 0; })) stopped.push_back(msSince(t0));
+      link->stop(0);
+    }
+  }
+  printRow("silent robot: start() -> disconnected", "3 x 80 ms + drains", silent);
+  printRow("robot killed: kill() -> link disconnected", "~0 (read error)", killed);
+  printRow("stop(): call -> wheels at 0 on the robot", "1 ms + 6 bytes", stopped);
+  printRow("poll round trip, 1 ms latency (all samples)", "2 + 2.4 ms", rtt);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "faults") {
+    log::setLevel("error");
+    return runFaults(argc > 2 ? std::atoi(argv[2]) : 20);
+  }
   const double seconds = argc > 1 ? std::atof(argv[1]) : 3.0;
   const double latency_ms = argc > 2 ? std::atof(argv[2]) : 30.0;
   const int max_robots = argc > 3 ? std::atoi(argv[3]) : 16;
