@@ -192,15 +192,22 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   e.robots.resize(3);
   e.duration_s = 0;
   Ticks ticks;
+  std::atomic<bool> fourth_commanded{false};  // robot 4 controlled, not gated (its link is up)
   Runtime rt(e, dir.file("run"));
   ticks.attach(rt);
+  rt.onControl([&](const ControlReport& r) {
+    for (const auto& c : r.tick.commands) {
+      if (c.id == RobotId{4} && c.gate == GateReason::None) fourth_commanded = true;
+    }
+  });
   EXPECT_EQ(rt.state(), RuntimeState::Ready);
   rt.start();
   EXPECT_EQ(rt.state(), RuntimeState::Running);
   EXPECT_THROW(rt.start(), Error);
   ASSERT_TRUE(ticks.waitMore(10));
   rt.addRobot(fourth);
-  ASSERT_TRUE(ticks.waitMore(20));
+  ASSERT_TRUE(waitFor([&] { return fourth_commanded.load(); })) << "the added robot was never controlled";
+  ASSERT_TRUE(ticks.waitMore(10));
   EXPECT_TRUE(rt.removeRobot(RobotId{1}));
   EXPECT_FALSE(rt.removeRobot(RobotId{1}));
   const double removed_at = rt.elapsedSeconds();

@@ -329,7 +329,11 @@ TEST(RobotLinkMock, TimeoutStopsTheWheelsAndResyncs) {
   ScriptedRobot robot;
   std::vector<LinkState> states;  // before the link: its callback may run until the link is gone
   std::mutex sm;
-  auto link = RobotLink::create(io, robot.factory(), timeoutConfig());
+  // 1 s reply timeout: the resync after the timeout (3 V tries) then lasts seconds, so the test
+  // answers again well before the link would give up on the port, however slow the machine.
+  auto cfg = timeoutConfig();
+  cfg.reply_timeout_ms = 1000;
+  auto link = RobotLink::create(io, robot.factory(), cfg);
   link->onStateChange([&](LinkState s) {
     std::lock_guard<std::mutex> lock(sm);
     states.push_back(s);
@@ -342,7 +346,10 @@ TEST(RobotLinkMock, TimeoutStopsTheWheelsAndResyncs) {
     std::lock_guard<std::mutex> lock(robot.m);
     robot.silent = true;  // the next poll times out
   }
-  ASSERT_TRUE(link->waitFor(LinkState::degraded, kDeadlineMs));
+  ASSERT_TRUE(waitFor([&] {
+    std::lock_guard<std::mutex> lock(sm);
+    return std::find(states.begin(), states.end(), LinkState::degraded) != states.end();
+  }));
   // The resync carries a stop command.
   ASSERT_TRUE(waitFor([&] { return robot.speedLog().back() == std::make_pair(0, 0); }));
   {
