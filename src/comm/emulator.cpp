@@ -45,6 +45,7 @@ class RxRing {
   }
   std::uint8_t pop() { return buf_[read_++ % kBytes]; }
   std::uint64_t overflows() const { return overflows_; }
+  std::size_t pending() const { return static_cast<std::size_t>(written_ - read_); }
   void clear() { read_ = written_; }
 
  private:
@@ -364,6 +365,7 @@ EmulatedEpuck::Status EmulatedEpuck::status() const {
   s.speed_commands = impl_->firmware.speedCommands();
   s.ring_overflows = impl_->ring.overflows();
   s.parser = impl_->firmware.parserState();
+  s.rx_pending = impl_->to_robot.size() + impl_->ring.pending();
   return s;
 }
 

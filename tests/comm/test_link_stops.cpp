@@ -13,21 +13,14 @@
 #include "morepucks/comm/emulator.hpp"
 #include "morepucks/comm/robot_link.hpp"
 
+#include "support/test_support.hpp"
+
 namespace morepucks::comm {
 namespace {
 
 using namespace std::chrono_literals;
 
-// Deadlines only catch hangs; they are generous so that a loaded machine is slow, not failing.
-template <class Pred>
-bool eventually(Pred p, std::chrono::milliseconds deadline = 20s) {
-  const auto end = std::chrono::steady_clock::now() + deadline;
-  while (std::chrono::steady_clock::now() < end) {
-    if (p()) return true;
-    std::this_thread::sleep_for(2ms);
-  }
-  return p();
-}
+using test::waitFor;
 
 LinkConfig quickLink() {
   LinkConfig c;
@@ -58,9 +51,9 @@ struct Rig {
   /// Connects and drives the wheels at (300, -300) through the link.
   void connectAndDrive() {
     link->start();
-    ASSERT_TRUE(link->waitFor(LinkState::ready, 20000)) << link->lastError();
+    ASSERT_TRUE(link->waitFor(LinkState::ready, test::kDeadlineMs)) << link->lastError();
     link->setSpeed(300, -300);
-    ASSERT_TRUE(eventually([&] { return wheelsAt(300, -300); }));
+    ASSERT_TRUE(waitFor([&] { return wheelsAt(300, -300); }));
   }
 
   EmulatedEpuck emu;
@@ -74,7 +67,7 @@ TEST_P(LinkStops, ConnectingStopsWheelsLeftTurningByAPreviousHost) {
   Rig rig(GetParam());
   rig.emu.remoteControl(400, 400);  // whatever the previous host (or the remote) left running
   rig.link->start();
-  ASSERT_TRUE(rig.link->waitFor(LinkState::ready, 20000)) << rig.link->lastError();
+  ASSERT_TRUE(rig.link->waitFor(LinkState::ready, test::kDeadlineMs)) << rig.link->lastError();
   // The firmware runs commands in order: the stop ran before the V that made the link ready.
   EXPECT_TRUE(rig.wheelsAt(0, 0));
   EXPECT_GE(rig.link->stats().stops_sent, 1U);
@@ -86,7 +79,7 @@ TEST_P(LinkStops, ATimeoutResyncStopsTheWheels) {
   const auto connects = rig.link->stats().connects;
   rig.emu.leaveParserIn(GetParam());  // what the next request lands in
   rig.emu.loseReplies(1);             // and its reply is lost: the link times out
-  ASSERT_TRUE(eventually([&] { return rig.link->stats().connects > connects; })) << rig.link->lastError();
+  ASSERT_TRUE(waitFor([&] { return rig.link->stats().connects > connects; })) << rig.link->lastError();
   EXPECT_GE(rig.link->stats().timeouts + rig.link->stats().protocol_errors, 1U);
   EXPECT_TRUE(rig.wheelsAt(0, 0));
 }
@@ -97,14 +90,14 @@ TEST_P(LinkStops, StopDuringTheDrainStopsTheWheels) {
   Rig rig(ParserState::idle, lc);
   rig.connectAndDrive();
   rig.emu.loseReplies(1);
-  ASSERT_TRUE(rig.link->waitFor(LinkState::degraded, 20000));
-  ASSERT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));  // the resync's own stop
-  rig.emu.remoteControl(300, 300);                              // the wheels turn again during the drain ...
-  rig.emu.leaveParserIn(GetParam());                            // ... and the parser is anywhere
+  ASSERT_TRUE(rig.link->waitFor(LinkState::degraded, test::kDeadlineMs));
+  ASSERT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));  // the resync's own stop
+  rig.emu.remoteControl(300, 300);                           // the wheels turn again during the drain ...
+  rig.emu.leaveParserIn(GetParam());                         // ... and the parser is anywhere
   ASSERT_EQ(rig.link->state(), LinkState::degraded);
   rig.link->stop(5000);
   EXPECT_EQ(rig.link->state(), LinkState::stopped);
-  EXPECT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));
+  EXPECT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));
 }
 
 TEST_P(LinkStops, StopStopsTheWheels) {  // what Ctrl-C in `morepucks-cli link` and the runtime call
@@ -113,7 +106,7 @@ TEST_P(LinkStops, StopStopsTheWheels) {  // what Ctrl-C in `morepucks-cli link` 
   rig.emu.leaveParserIn(GetParam());
   rig.link->stop(5000);
   EXPECT_EQ(rig.link->state(), LinkState::stopped);
-  EXPECT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));
+  EXPECT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));
 }
 
 TEST_P(LinkStops, DestroyingTheLinkStopsTheWheels) {  // the host shutting down
@@ -121,7 +114,7 @@ TEST_P(LinkStops, DestroyingTheLinkStopsTheWheels) {  // the host shutting down
   rig.connectAndDrive();
   rig.emu.leaveParserIn(GetParam());
   rig.link.reset();
-  EXPECT_TRUE(eventually([&] { return rig.wheelsAt(0, 0); }));
+  EXPECT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));
 }
 
 TEST_P(LinkStops, AReconnectAfterTheLinkDiedStopsTheWheels) {
@@ -130,13 +123,13 @@ TEST_P(LinkStops, AReconnectAfterTheLinkDiedStopsTheWheels) {
   Rig rig(ParserState::idle, lc);
   rig.connectAndDrive();
   rig.emu.setSilent(true);  // the radio is gone: nothing the link sends arrives
-  ASSERT_TRUE(rig.link->waitFor(LinkState::disconnected, 20000));
+  ASSERT_TRUE(rig.link->waitFor(LinkState::disconnected, test::kDeadlineMs));
   // No watchdog in the firmware: the last speed holds while the link is down.
   EXPECT_TRUE(rig.wheelsAt(300, -300));
   const auto stops = rig.link->stats().stops_sent;
   rig.emu.leaveParserIn(GetParam());
   rig.emu.setSilent(false);
-  ASSERT_TRUE(rig.link->waitFor(LinkState::ready, 20000)) << rig.link->lastError();
+  ASSERT_TRUE(rig.link->waitFor(LinkState::ready, test::kDeadlineMs)) << rig.link->lastError();
   EXPECT_TRUE(rig.wheelsAt(0, 0));
   EXPECT_GT(rig.link->stats().stops_sent, stops);
 }
@@ -152,10 +145,10 @@ TEST(LinkStopsStats, AnUnchangedSpeedIsNotResentToTheRobot) {
   const auto applied = rig.emu.status().speed_commands;
   const auto replies = rig.link->stats().replies;
   for (int i = 0; i < 200; ++i) rig.link->setSpeed(300, -300);
-  ASSERT_TRUE(eventually([&] { return rig.link->stats().replies >= replies + 20; }));  // polls went by
+  ASSERT_TRUE(waitFor([&] { return rig.link->stats().replies >= replies + 20; }));  // polls went by
   EXPECT_EQ(rig.emu.status().speed_commands, applied);
   rig.link->setSpeed(-100, 100);
-  ASSERT_TRUE(eventually([&] { return rig.wheelsAt(-100, 100); }));
+  ASSERT_TRUE(waitFor([&] { return rig.wheelsAt(-100, 100); }));
   EXPECT_EQ(rig.emu.status().speed_commands, applied + 1);
 }
 
@@ -179,16 +172,14 @@ TEST(LinkStopsStats, EveryStopRunsWhenManyRepliesAreLost) {
   auto link = RobotLink::create(io, serialPortFactory(emu.devicePath()), lc);
   link->start();
   // The controller keeps commanding (300, -300); after each resync the link sends it again.
-  ASSERT_TRUE(eventually(
-      [&] {
-        link->setSpeed(300, -300);
-        return link->stats().stops_sent >= 5;
-      },
-      120s));
+  ASSERT_TRUE(waitFor([&] {
+    link->setSpeed(300, -300);
+    return link->stats().stops_sent >= 5;
+  }));
   link->stop(5000);
   const auto stops = link->stats().stops_sent;
   // A stop sent while the port was being closed may not have reached the robot yet.
-  EXPECT_TRUE(eventually([&] {
+  EXPECT_TRUE(waitFor([&] {
     std::lock_guard<std::mutex> lock(m);
     return static_cast<std::uint64_t>(zeros_applied) == stops;
   })) << zeros_applied

@@ -77,6 +77,7 @@ class EmulatedEpuck {
     std::uint64_t bytes_out = 0;
     std::uint64_t ring_overflows = 0;  ///< bytes overwritten in the 64-byte ring before being read
     std::uint64_t replies_lost = 0;    ///< reply bursts lost (loseReplies, reply_loss_probability)
+    std::size_t rx_pending = 0;        ///< bytes received from the PC that the firmware has not read yet
     ParserState parser = ParserState::idle;
     int connects = 0;  ///< times a client opened the device
     bool connected = false;
