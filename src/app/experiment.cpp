@@ -92,7 +92,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
                      "simulation", "robots"});
   Experiment e;
   e.source_file = source;
-  e.name = root.string("name", "experiment");
+  e.name = root.pathComponent("name", "experiment");
   nlohmann::json document = root.raw();
 
   const JsonNode src = root.at("source");

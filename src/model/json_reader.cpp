@@ -2,6 +2,7 @@
 #include "morepucks/model/json_reader.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -290,6 +291,22 @@ std::string JsonNode::string(std::string_view key) const {
 std::string JsonNode::string(std::string_view key, std::string fallback) const {
   auto n = find(key);
   return n ? n->asString() : fallback;
+}
+
+std::string JsonNode::pathComponent(std::string_view key, std::string fallback) const {
+  auto n = find(key);
+  if (!n) {
+    return fallback;
+  }
+  const std::string s = n->asString();
+  const bool safe_chars = std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 ||
+           std::string_view("._-+@ ").find(c) != std::string_view::npos;
+  });
+  if (s.empty() || s == "." || s == ".." || !safe_chars || s.size() > 100) {
+    n->fail("a name usable as one folder name (letters, digits, ._-+@ and spaces; no / or ..; at most 100 characters)");
+  }
+  return s;
 }
 
 }  // namespace morepucks

@@ -94,7 +94,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   Scenario s;
   s.source = source;
   s.document = root.raw();
-  s.name = root.string("name", "scenario");
+  s.name = root.pathComponent("name", "scenario");
   s.description = root.string("description", "");
   if (auto a = root.find("arena")) {
     s.arena = arenaFromJson(*a);

@@ -45,6 +45,12 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("duratoin_s": 5)",
             "test.json: /duratoin_s: unknown field"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("name": "../x")",
+            "test.json: /name: expected a name usable as one folder name"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("name": "/tmp/x")",
+            "test.json: /name: expected a name usable as one folder name"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("name": "..")",
+            "test.json: /name: expected a name usable as one folder name"},
         Bad{R"([{"id": 42, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", "",
             "/robots/0/id: robot 42 has no marker colour"},
         Bad{R"([{"id": 1, "controller": {"name": "stop"}}])", "",

@@ -52,6 +52,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadCase{R"({"duraton_s": 5})", "bad.json: /duraton_s: unknown field \"duraton_s\""},
         BadCase{R"({"dt_s": -1})", "/dt_s: expected a number in"},
+        BadCase{R"({"name": "../../etc"})", "bad.json: /name: expected a name usable as one folder name"},
+        BadCase{R"({"name": ""})", "bad.json: /name: expected a name usable as one folder name"},
         BadCase{R"({"robots": []})", "the scenario has no robots"},
         BadCase{R"({"robots": [{"id": 1, "pose": [0.5, 0.5, 0]}]})", "robot has no controller"},
         BadCase{R"({"defaults": {"controller": {"name": "warp_drive"}}, "robots": [{"id": 1, "pose": [1, 1, 0]}]})",

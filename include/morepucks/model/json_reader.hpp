@@ -86,6 +86,9 @@ class JsonNode {
   bool boolean(std::string_view key, bool fallback) const;
   std::string string(std::string_view key) const;
   std::string string(std::string_view key, std::string fallback) const;
+  /// A string that names a file or folder (a run's name becomes its folder under runs/): one path
+  /// component of letters, digits and "._-+@ ", not "." or ".."; absent: fallback.
+  std::string pathComponent(std::string_view key, std::string fallback) const;
 
   /// Throws a ConfigError for this node: "<source>: <pointer>: expected <what>, got <value>".
   [[noreturn]] void fail(const std::string& expected) const;
