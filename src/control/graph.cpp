@@ -2,6 +2,7 @@
 #include "morepucks/control/graph.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include <Eigen/Eigenvalues>
@@ -18,6 +19,27 @@ Eigen::MatrixXd diskAdjacency(const std::vector<Vec2>& positions, double range_m
       const double d = distance(positions[static_cast<std::size_t>(i)], positions[static_cast<std::size_t>(j)]);
       if (d <= range_m) {
         a(i, j) = a(j, i) = 1.0;
+      }
+    }
+  }
+  return a;
+}
+
+double weightSigma(double range_m, double weight_threshold) {
+  MOREPUCKS_THROW_UNLESS(range_m > 0.0 && std::isfinite(range_m), "the sensing range must be positive");
+  MOREPUCKS_THROW_UNLESS(weight_threshold > 0.0 && weight_threshold < 1.0, "the weight threshold must lie in (0, 1)");
+  return range_m / std::sqrt(-2.0 * std::log(weight_threshold));
+}
+
+Eigen::MatrixXd weightedAdjacency(const std::vector<Vec2>& positions, double range_m, double weight_threshold) {
+  const double sigma = weightSigma(range_m, weight_threshold);
+  const auto n = static_cast<Eigen::Index>(positions.size());
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = i + 1; j < n; ++j) {
+      const double d = distance(positions[static_cast<std::size_t>(i)], positions[static_cast<std::size_t>(j)]);
+      if (d <= range_m) {
+        a(i, j) = a(j, i) = std::exp(-d * d / (2.0 * sigma * sigma));
       }
     }
   }

@@ -5,10 +5,34 @@
 
 #include "morepucks/control/graph.hpp"
 #include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
 
 namespace morepucks::control {
 namespace {
+
+TEST(Graph, WeightedGraphFallsToTheThresholdAtTheRange) {
+  const double r = 0.3;
+  const double delta = 0.1;
+  const double sigma = weightSigma(r, delta);
+  EXPECT_NEAR(std::exp(-r * r / (2 * sigma * sigma)), delta, 1e-12);
+  EXPECT_NEAR(sigma, 0.3 / std::sqrt(2.0 * std::log(10.0)), 1e-12);
+  // Two robots: L = [[a, -a], [-a, a]], lambda_2 = 2a.
+  for (double d : {0.05, 0.2, 0.3}) {
+    const auto a = weightedAdjacency({{0, 0}, {d, 0}}, r, delta);
+    EXPECT_NEAR(fiedler(laplacian(a)).lambda2, 2.0 * std::exp(-d * d / (2 * sigma * sigma)), 1e-12) << d;
+  }
+  EXPECT_NEAR(fiedler(laplacian(weightedAdjacency({{0, 0}, {r, 0}}, r, delta))).lambda2, 2.0 * delta, 1e-12);
+  EXPECT_NEAR(fiedler(laplacian(weightedAdjacency({{0, 0}, {r + 1e-6, 0}}, r, delta))).lambda2, 0.0, 1e-12);
+  // An equilateral triangle of side s: the complete graph K3 with weight w, lambda_2 = 3w.
+  const Polygon tri = regularPolygon({1, 1}, 0.1, 3);
+  const double side = distance(tri.vertices[0], tri.vertices[1]);
+  const double w = std::exp(-side * side / (2 * sigma * sigma));
+  EXPECT_NEAR(fiedler(laplacian(weightedAdjacency(tri.vertices, r, delta))).lambda2, 3.0 * w, 1e-9);
+  EXPECT_THROW(weightSigma(0.0, 0.1), InvalidArgument);
+  EXPECT_THROW(weightSigma(0.3, 1.0), InvalidArgument);
+  EXPECT_THROW(weightedAdjacency({{0, 0}}, 0.3, 0.0), InvalidArgument);
+}
 
 TEST(Graph, CycleAndPathLambda2MatchClosedForms) {
   for (int n : {4, 5, 6, 8, 10}) {
