@@ -11,18 +11,26 @@
 
 namespace morepucks::control {
 
-Eigen::MatrixXd diskAdjacency(const std::vector<Vec2>& positions, double range_m) {
+namespace {
+/// Symmetric adjacency with a_ij = weight(d) for pairs within range_m (d = their distance).
+template <class Weight>
+Eigen::MatrixXd rangeAdjacency(const std::vector<Vec2>& positions, double range_m, Weight weight) {
   const auto n = static_cast<Eigen::Index>(positions.size());
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = i + 1; j < n; ++j) {
       const double d = distance(positions[static_cast<std::size_t>(i)], positions[static_cast<std::size_t>(j)]);
       if (d <= range_m) {
-        a(i, j) = a(j, i) = 1.0;
+        a(i, j) = a(j, i) = weight(d);
       }
     }
   }
   return a;
+}
+}  // namespace
+
+Eigen::MatrixXd diskAdjacency(const std::vector<Vec2>& positions, double range_m) {
+  return rangeAdjacency(positions, range_m, [](double) { return 1.0; });
 }
 
 double weightSigma(double range_m, double weight_threshold) {
@@ -33,17 +41,7 @@ double weightSigma(double range_m, double weight_threshold) {
 
 Eigen::MatrixXd weightedAdjacency(const std::vector<Vec2>& positions, double range_m, double weight_threshold) {
   const double sigma = weightSigma(range_m, weight_threshold);
-  const auto n = static_cast<Eigen::Index>(positions.size());
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = i + 1; j < n; ++j) {
-      const double d = distance(positions[static_cast<std::size_t>(i)], positions[static_cast<std::size_t>(j)]);
-      if (d <= range_m) {
-        a(i, j) = a(j, i) = std::exp(-d * d / (2.0 * sigma * sigma));
-      }
-    }
-  }
-  return a;
+  return rangeAdjacency(positions, range_m, [sigma](double d) { return std::exp(-d * d / (2.0 * sigma * sigma)); });
 }
 
 Eigen::MatrixXd laplacian(const Eigen::MatrixXd& adjacency) {

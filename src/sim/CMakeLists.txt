@@ -6,6 +6,7 @@ add_library(morepucks_sim STATIC
   scenario.cpp
   simulator.cpp
   sim_runner.cpp
+  group_diagnostics.cpp
   benchmark_scenarios.cpp)
 add_library(morepucks::sim ALIAS morepucks_sim)
 target_link_libraries(morepucks_sim PUBLIC morepucks::control morepucks::log)

@@ -12,12 +12,13 @@ constexpr double kTimeEpsilon = 1e-9;
 }
 
 ChannelConfig channelConfigFromJson(const JsonNode& c) {
-  c.expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability"});
+  c.expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability", "weight_threshold"});
   ChannelConfig config;
   config.sensing_range_m = c.number("sensing_range_m", config.sensing_range_m, 0.0, 1e6);
   config.communication_range_m = c.number("communication_range_m", config.sensing_range_m, 0.0, 1e6);
   config.delay_s = c.number("delay_s", 0.0, 0.0, 10.0);
   config.loss_probability = c.number("loss_probability", 0.0, 0.0, 1.0);
+  config.weight_threshold = c.number("weight_threshold", config.weight_threshold, 1e-9, 1.0 - 1e-9);
   return config;
 }
 

@@ -15,6 +15,7 @@
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/progress.hpp"
 #include "morepucks/log/trajectory_plot.hpp"
+#include "morepucks/sim/group_diagnostics.hpp"
 #include "morepucks/sim/simulator.hpp"
 
 namespace morepucks::sim {
@@ -36,6 +37,10 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
                       "t,robot,x_m,y_m,theta_rad,vx_m_s,vy_m_s,omega_rad_s,left_cmd_steps_s,right_cmd_steps_s,halted",
                       options.overwrite);
   log::CsvWriter events(path("events.csv"), "t,robot,kind,message", options.overwrite);
+  DiagnosticsRecorder diagnostics(path("diagnostics.csv"), options.overwrite);
+  const double control_dt =
+      static_cast<double>(std::max<std::int64_t>(1, std::llround(scenario.control_period_s / scenario.dt_s))) *
+      scenario.dt_s;
 
   std::map<int, log::TrajectorySeries> series;
   for (const auto& r : sim.robots()) {
@@ -92,7 +97,24 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
       logger->warn("interrupted at t={:.3f} s; writing what was simulated", sim.time_s());
       break;
     }
+    const bool tick = sim.controlTickDue();
+    const double tick_t = sim.time_s();
+    std::vector<Vec2> positions;  // the group at the tick, before the step moves it
+    if (tick) {
+      for (const auto& r : sim.robots()) {
+        positions.push_back(r.body.pose().position());
+      }
+    }
     sim.step();
+    if (tick) {
+      std::vector<DiagnosticsRecorder::RobotDiagnostics> reported;
+      for (const auto& r : sim.robots()) {
+        if (!r.halted) {
+          reported.emplace_back(r.spec.id, &r.diagnostics);
+        }
+      }
+      diagnostics.tick(tick_t, control_dt, reported, groupGraph(positions, scenario.channel));
+    }
     drainEvents();
     if (sim.steps() % log_every == 0 || sim.finished()) {
       record();
@@ -107,6 +129,7 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   }
   traj.flush();
   events.flush();
+  diagnostics.flush();
   m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   m.duration_s = sim.time_s();
   m.steps = sim.steps();
@@ -144,6 +167,7 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   j["messages"] = {{"sent", sim.channel().messagesSent()},
                    {"delivered", sim.channel().messagesDelivered()},
                    {"lost", sim.channel().messagesLost()}};
+  diagnostics.addToMetrics(j);
   j["interrupted"] = m.interrupted;
   j["stop_condition_met"] = m.stop_condition_met;
   log::writeFileAtomically(path("metrics.json"), j.dump(2) + "\n");

@@ -23,10 +23,13 @@ struct ChannelConfig {
   double communication_range_m = std::numeric_limits<double>::infinity();
   double delay_s = 0.0;           ///< applied to both perceived poses and messages
   double loss_probability = 0.0;  ///< per (receiver, sender, step) for poses, per delivery for messages
+  /// Delta of chapter 4's weighted graph: the weight exp(-d^2 / 2 sigma^2) falls to it at the
+  /// sensing range (control::weightedAdjacency).
+  double weight_threshold = 0.1;
 };
 
 /// Reads {"sensing_range_m", "communication_range_m" (default: the sensing range), "delay_s",
-/// "loss_probability"}; absent ranges are unlimited. @throws ConfigError
+/// "loss_probability", "weight_threshold"}; absent ranges are unlimited. @throws ConfigError
 ChannelConfig channelConfigFromJson(const JsonNode& node);
 
 /// Deterministic for a given seed and call sequence. Not thread-safe.

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Runs a scenario headless, as fast as possible, and records it in an output folder:
-// trajectory.csv, events.csv, metrics.json, scenario.json, trajectory.png and log.txt.
+// trajectory.csv, events.csv, diagnostics.csv, metrics.json, scenario.json, trajectory.png and
+// log.txt.
 #pragma once
 
 #include <atomic>

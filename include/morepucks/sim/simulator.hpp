@@ -51,6 +51,8 @@ class Simulator {
   double time_s() const { return static_cast<double>(steps_) * scenario_.dt_s; }
   std::uint64_t steps() const { return steps_; }
   std::uint64_t controlSteps() const { return control_steps_; }
+  /// True if the next step() starts with a control tick.
+  bool controlTickDue() const { return steps_ % steps_per_control_ == 0; }
   const Scenario& scenario() const { return scenario_; }
   const std::vector<SimRobot>& robots() const { return robots_; }
   /// Ground truth as a snapshot (every robot visible, age 0).

@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// What a run records about its control ticks beyond the poses: every diagnostic the controllers
+// report and the group's graph (thesis chapter 4: the true weighted lambda_2, connectivity), as
+// diagnostics.csv rows and as the aggregates of metrics.json.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "morepucks/control/controller.hpp"
+#include "morepucks/log/csv_writer.hpp"
+#include "morepucks/model/types.hpp"
+#include "morepucks/sim/channel.hpp"
+
+namespace morepucks::sim {
+
+/// The group's graph at one control tick.
+struct GroupGraph {
+  /// lambda_2 of the weighted sensing graph (control::weightedAdjacency); nullopt with fewer than
+  /// 2 robots or an unlimited sensing range (the weight law needs a range).
+  std::optional<double> lambda2_true;
+  int components = 1;  ///< of the disk graph within the sensing range (0 without robots)
+};
+GroupGraph groupGraph(const std::vector<Vec2>& positions, const ChannelConfig& channel);
+
+/// Writes diagnostics.csv (`t,robot,name,value`; group values with an empty robot) and keeps, per
+/// diagnostic name, its mean over robots and ticks, maximum, final value (mean over the robots
+/// that reported it at its last tick) and time integral summed over robots.
+class DiagnosticsRecorder {
+ public:
+  /// @throws IoError when the file cannot be created.
+  DiagnosticsRecorder(const std::string& csv_path, bool overwrite);
+
+  using RobotDiagnostics = std::pair<RobotId, const std::vector<control::Diagnostic>*>;
+  /// One control tick at t_s, period dt_s (the integral's step).
+  void tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, const GroupGraph& group);
+  void flush() { csv_.flush(); }
+
+  /// Adds "lambda2_min" (null if never defined), "disconnected_at_s" (first tick with more than one
+  /// component; null if never) and "diagnostics": {name: {mean, max, final, integral}} to `metrics`.
+  void addToMetrics(nlohmann::json& metrics) const;
+
+ private:
+  struct Stats {
+    double sum = 0.0;
+    std::size_t count = 0;
+    double max = 0.0;
+    double integral = 0.0;
+    double final = 0.0;
+    double last_tick_t = -1.0;
+    double last_tick_sum = 0.0;
+    std::size_t last_tick_count = 0;
+  };
+  void add(double t_s, double dt_s, const std::string& robot, const std::string& name, double value);
+
+  log::CsvWriter csv_;
+  std::map<std::string, Stats> stats_;
+  std::optional<double> lambda2_min_;
+  std::optional<double> disconnected_at_s_;
+};
+
+}  // namespace morepucks::sim

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "morepucks/sim/group_diagnostics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "morepucks/control/graph.hpp"
+
+namespace morepucks::sim {
+
+GroupGraph groupGraph(const std::vector<Vec2>& positions, const ChannelConfig& channel) {
+  GroupGraph g;
+  if (positions.empty()) {
+    g.components = 0;
+    return g;
+  }
+  const double r = channel.sensing_range_m;
+  if (!std::isfinite(r)) {
+    return g;  // everyone perceives everyone: one component, no weight law
+  }
+  g.components = control::connectedComponents(control::diskAdjacency(positions, r));
+  if (positions.size() >= 2) {
+    g.lambda2_true =
+        control::fiedler(control::laplacian(control::weightedAdjacency(positions, r, channel.weight_threshold)))
+            .lambda2;
+  }
+  return g;
+}
+
+DiagnosticsRecorder::DiagnosticsRecorder(const std::string& csv_path, bool overwrite)
+    : csv_(csv_path, "t,robot,name,value", overwrite) {}
+
+void DiagnosticsRecorder::add(double t_s, double dt_s, const std::string& robot, const std::string& name,
+                              double value) {
+  csv_.writeRow(fmt::format("{:.4f},{},{},{:.9g}", t_s, robot, log::csvField(name), value));
+  if (!std::isfinite(value)) {
+    return;  // logged as it is, kept out of the aggregates
+  }
+  Stats& s = stats_[name];
+  s.max = s.count == 0 ? value : std::max(s.max, value);
+  s.sum += value;
+  ++s.count;
+  s.integral += value * dt_s;
+  if (s.last_tick_t != t_s) {
+    s.last_tick_t = t_s;
+    s.last_tick_sum = 0.0;
+    s.last_tick_count = 0;
+  }
+  s.last_tick_sum += value;
+  ++s.last_tick_count;
+  s.final = s.last_tick_sum / static_cast<double>(s.last_tick_count);
+}
+
+void DiagnosticsRecorder::tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots,
+                               const GroupGraph& group) {
+  for (const auto& [id, diagnostics] : robots) {
+    for (const auto& d : *diagnostics) {
+      add(t_s, dt_s, std::to_string(id.value), d.name, d.value);
+    }
+  }
+  if (group.lambda2_true) {
+    add(t_s, dt_s, "", "lambda2_true", *group.lambda2_true);
+    lambda2_min_ = lambda2_min_ ? std::min(*lambda2_min_, *group.lambda2_true) : *group.lambda2_true;
+  }
+  if (group.components > 1 && !disconnected_at_s_) {
+    disconnected_at_s_ = t_s;
+  }
+}
+
+void DiagnosticsRecorder::addToMetrics(nlohmann::json& metrics) const {
+  metrics["lambda2_min"] = lambda2_min_ ? nlohmann::json(*lambda2_min_) : nlohmann::json(nullptr);
+  metrics["disconnected_at_s"] = disconnected_at_s_ ? nlohmann::json(*disconnected_at_s_) : nlohmann::json(nullptr);
+  nlohmann::json d = nlohmann::json::object();
+  for (const auto& [name, s] : stats_) {
+    d[name] = {
+        {"mean", s.sum / static_cast<double>(s.count)}, {"max", s.max}, {"final", s.final}, {"integral", s.integral}};
+  }
+  metrics["diagnostics"] = std::move(d);
+}
+
+}  // namespace morepucks::sim
