@@ -68,7 +68,7 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
                         if (m.halted_robots > 0) {
                           fmt::print("{} robot(s) were stopped by the framework; see events.csv\n", m.halted_robots);
                         }
-                        fmt::print("logs:       {}/trajectory.csv, events.csv, log.txt\n", options.out_dir);
+                        fmt::print("logs:       {}/trajectory.csv, diagnostics.csv, events.csv, log.txt\n", options.out_dir);
                         fmt::print("metrics:    {}/metrics.json\n", options.out_dir);
                         if (options.plot) {
                           fmt::print("plot:       {}/trajectory.png\n", options.out_dir);
