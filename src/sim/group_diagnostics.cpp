@@ -20,11 +20,12 @@ GroupGraph groupGraph(const std::vector<Vec2>& positions, const ChannelConfig& c
   if (!std::isfinite(r)) {
     return g;  // everyone perceives everyone: one component, no weight law
   }
-  g.components = control::connectedComponents(control::diskAdjacency(positions, r));
+  // Every weight within the range is at least the threshold (> 0): the weighted graph has the disk
+  // graph's edges, so one adjacency serves both.
+  const Eigen::MatrixXd a = control::weightedAdjacency(positions, r, channel.weight_threshold);
+  g.components = control::connectedComponents(a);
   if (positions.size() >= 2) {
-    g.lambda2_true =
-        control::fiedler(control::laplacian(control::weightedAdjacency(positions, r, channel.weight_threshold)))
-            .lambda2;
+    g.lambda2_true = control::fiedler(control::laplacian(a)).lambda2;
   }
   return g;
 }

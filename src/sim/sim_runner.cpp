@@ -38,9 +38,6 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
                       options.overwrite);
   log::CsvWriter events(path("events.csv"), "t,robot,kind,message", options.overwrite);
   DiagnosticsRecorder diagnostics(path("diagnostics.csv"), options.overwrite);
-  const double control_dt =
-      static_cast<double>(std::max<std::int64_t>(1, std::llround(scenario.control_period_s / scenario.dt_s))) *
-      scenario.dt_s;
 
   std::map<int, log::TrajectorySeries> series;
   for (const auto& r : sim.robots()) {
@@ -113,7 +110,7 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
           reported.emplace_back(r.spec.id, &r.diagnostics);
         }
       }
-      diagnostics.tick(tick_t, control_dt, reported, groupGraph(positions, scenario.channel));
+      diagnostics.tick(tick_t, sim.controlPeriod_s(), reported, groupGraph(positions, scenario.channel));
     }
     drainEvents();
     if (sim.steps() % log_every == 0 || sim.finished()) {

@@ -54,7 +54,7 @@ Pose2D Simulator::measure(const Pose2D& truth) {
 
 void Simulator::controlTick() {
   const double t = time_s();
-  const double dt = static_cast<double>(steps_per_control_) * scenario_.dt_s;
+  const double dt = controlPeriod_s();
   // 1. what the sensors measure now
   std::vector<RobotObservation> measured;
   measured.reserve(robots_.size());

@@ -53,6 +53,8 @@ class Simulator {
   std::uint64_t controlSteps() const { return control_steps_; }
   /// True if the next step() starts with a control tick.
   bool controlTickDue() const { return steps_ % steps_per_control_ == 0; }
+  /// Time between two control ticks: control_period_s rounded to whole physics steps.
+  double controlPeriod_s() const { return static_cast<double>(steps_per_control_) * scenario_.dt_s; }
   const Scenario& scenario() const { return scenario_; }
   const std::vector<SimRobot>& robots() const { return robots_; }
   /// Ground truth as a snapshot (every robot visible, age 0).
