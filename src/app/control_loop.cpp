@@ -38,9 +38,7 @@ ControlLoop::ControlLoop(const Experiment& experiment)
 }
 
 void ControlLoop::build(Slot& slot) {
-  const auto& registry = control::ControllerRegistry::instance();
-  slot.function = registry.create(slot.setup.controller, slot.setup.params);
-  slot.scope = registry.find(slot.setup.controller)->scope;
+  slot.control = std::make_unique<control::RobotControl>(slot.setup.controller, slot.setup.params, slot.setup.model);
   slot.reset_done = false;
   slot.latched = GateReason::None;
 }
@@ -53,10 +51,8 @@ void ControlLoop::addRobot(const ExperimentRobot& robot, Timestamp now) {
   slot.setup = robot;
   build(slot);
   slots_.emplace(robot.id, std::move(slot));
-  // Everyone's group changed: formation ranks etc. are recomputed at the next step.
-  for (auto& [id, s] : slots_) {
-    s.reset_done = false;
-  }
+  // Only the newcomer is reset (at its first step); the others keep their state and see the new
+  // group in ControlInput::active.
   events_.push_back(
       {now, robot.id, "robot_added",
        fmt::format("robot {} ({}) added with controller {}", robot.id.value, robot.name, robot.controller)});
@@ -67,9 +63,6 @@ bool ControlLoop::removeRobot(RobotId id, Timestamp now) {
     return false;
   }
   channel_.remove(id);
-  for (auto& [rid, s] : slots_) {
-    s.reset_done = false;
-  }
   events_.push_back({now, id, "robot_removed", fmt::format("robot {} removed", id.value)});
   return true;
 }
@@ -134,98 +127,109 @@ void ControlLoop::gateEvent(Slot& slot, GateReason reason, Timestamp stamp, cons
   slot.last_gate = reason;
 }
 
+GateReason ControlLoop::gateFor(Slot& slot, const RobotObservation* self, LinkHealth link, std::string& detail) {
+  if (halted_) {
+    return GateReason::Halted;
+  }
+  if (slot.latched != GateReason::None) {
+    return slot.latched;
+  }
+  if (self == nullptr || !self->visible) {
+    return GateReason::NotVisible;
+  }
+  if (self->age_s > experiment_.safety.max_pose_age_s) {
+    detail = fmt::format("pose {:.0f} ms old", self->age_s * 1000.0);
+    return GateReason::StalePose;
+  }
+  if (link == LinkHealth::Down || (link == LinkHealth::Degraded && experiment_.safety.stop_on_degraded_link)) {
+    return GateReason::LinkDown;
+  }
+  if (!experiment_.vision.arena.inside(self->pose.position(), experiment_.safety.arena_margin_m)) {
+    detail = fmt::format("at ({:.3f}, {:.3f}) m", self->pose.x_m, self->pose.y_m);
+    slot.latched = GateReason::OutsideArena;
+    return slot.latched;
+  }
+  return GateReason::None;
+}
+
+void ControlLoop::resetIfNeeded(Slot& slot, const RobotObservation& self, double t_s) {
+  if (slot.reset_done) {
+    return;
+  }
+  control::ResetContext ctx;
+  ctx.self = slot.setup.id;
+  for (const auto& [id, s] : slots_) {
+    ctx.group.push_back(id);
+  }
+  ctx.initial_pose = self.pose;
+  ctx.arena = &experiment_.vision.arena;
+  ctx.seed = experiment_.simulation.seed * 1000003ULL + static_cast<std::uint64_t>(slot.setup.id.value);
+  ctx.t_s = t_s;
+  slot.control->reset(ctx);
+  slot.reset_done = true;
+}
+
+control::ControlInput ControlLoop::inputFor(const Slot& slot, const RobotObservation& self, double t_s, double dt_s) {
+  control::ControlInput in;
+  in.self = slot.setup.id;
+  in.step = control_step_;
+  in.t_s = t_s;
+  in.dt_s = dt_s;
+  in.pose = self.pose;
+  in.velocity = self.velocity;
+  in.neighbours = channel_.view(slot.setup.id, t_s, slot.control->scope());
+  in.inbox = channel_.inbox(slot.setup.id, t_s);
+  in.arena = &experiment_.vision.arena;
+  in.group_size = slots_.size();
+  in.sensing_range_m = experiment_.channel.sensing_range_m;
+  in.communication_range_m = experiment_.channel.communication_range_m;
+  return in;
+}
+
 RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self,
                                     double dt_s, LinkHealth link, std::vector<control::OutgoingMessage>& outbox) {
   RobotCommand out;
   out.id = slot.setup.id;
   const double t_s = toSeconds(snapshot.stamp);
-  GateReason gate = GateReason::None;
   std::string detail;
   // 1. preconditions that make a command unsafe whatever the controller says
-  if (halted_) {
-    gate = GateReason::Halted;
-  } else if (slot.latched != GateReason::None) {
-    gate = slot.latched;
-  } else if (self == nullptr || !self->visible) {
-    gate = GateReason::NotVisible;
-  } else if (self->age_s > experiment_.safety.max_pose_age_s) {
-    gate = GateReason::StalePose;
-    detail = fmt::format("pose {:.0f} ms old", self->age_s * 1000.0);
-  } else if (link == LinkHealth::Down || (link == LinkHealth::Degraded && experiment_.safety.stop_on_degraded_link)) {
-    gate = GateReason::LinkDown;
-  } else if (!experiment_.vision.arena.inside(self->pose.position(), experiment_.safety.arena_margin_m)) {
-    gate = GateReason::OutsideArena;
-    detail = fmt::format("at ({:.3f}, {:.3f}) m", self->pose.x_m, self->pose.y_m);
-    slot.latched = gate;
-  }
+  GateReason gate = gateFor(slot, self, link, detail);
   // 2. the control function (run even while gated by transient reasons, so estimators keep up)
   const bool can_run = self != nullptr && self->visible && slot.latched == GateReason::None;
   if (can_run) {
-    if (!slot.reset_done) {
-      control::ResetContext ctx;
-      ctx.self = slot.setup.id;
-      for (const auto& [id, s] : slots_) {
-        ctx.group.push_back(id);
-      }
-      ctx.initial_pose = self->pose;
-      ctx.arena = &experiment_.vision.arena;
-      ctx.seed = experiment_.simulation.seed * 1000003ULL + static_cast<std::uint64_t>(slot.setup.id.value);
-      slot.function->reset(ctx);
-      slot.reset_done = true;
-    }
-    control::ControlInput in;
-    in.self = slot.setup.id;
-    in.step = control_step_;
-    in.t_s = t_s;
-    in.dt_s = dt_s;
-    in.pose = self->pose;
-    in.velocity = self->velocity;
-    in.neighbours = channel_.view(slot.setup.id, t_s, slot.scope);
-    in.inbox = channel_.inbox(slot.setup.id, t_s);
-    in.arena = &experiment_.vision.arena;
-    in.group_size = slots_.size();
-    in.lookahead_m = slot.setup.lookahead_m;
-    control::StepOutcome step = control::runControlStep(*slot.function, in, slot.setup.controller);
-    for (auto& line : step.dropped_messages) {
+    resetIfNeeded(slot, *self, t_s);
+    control::ControlInput in = inputFor(slot, *self, t_s, dt_s);
+    in.active = active_;
+    control::ControlResult res = slot.control->step(std::move(in));
+    for (auto& line : res.step.dropped_messages) {
       events_.push_back({snapshot.stamp, slot.setup.id, "message_dropped", std::move(line)});
     }
-    out.command = step.output.command;
-    out.diagnostics = std::move(step.output.diagnostics);
-    outbox = std::move(step.output.outbox);
-    if (step.fault != control::StepFault::none) {
-      slot.latched = step.fault == control::StepFault::threw ? GateReason::ControllerError : GateReason::NonFinite;
+    out.command = res.step.output.command;
+    out.actuation = res.actuation;
+    out.diagnostics = std::move(res.step.output.diagnostics);
+    outbox = std::move(res.step.output.outbox);
+    if (res.step.fault != control::StepFault::none) {
+      slot.latched =
+          res.step.fault == control::StepFault::threw || res.step.fault == control::StepFault::refused_command
+              ? GateReason::ControllerError
+              : GateReason::NonFinite;
       gate = slot.latched;
-      detail = step.detail;
+      detail = res.step.detail;
     }
   }
-  // 3. adapter: command -> wheel speeds (feedback linearisation of the point ahead)
+  // 3. what the wheels get: the adapter's wheel speeds, a manual drive, or a stop
   if (gate == GateReason::None && slot.manual) {
     out.command = control::Command::wheels(slot.manual->left_steps_s, slot.manual->right_steps_s);
-    out.wheels = control::saturateWheels(*slot.manual, geometry_.max_speed_steps_s);
+    out.wheels = control::saturateWheels(*slot.manual, slot.setup.model.epuck.max_speed_steps_s);
+    out.actuation.kind = control::Actuation::Kind::Wheels;
+    out.actuation.wheels = out.wheels;
+    slot.control->stopped();  // an acceleration law restarts from rest when the hand lets go
   } else if (gate == GateReason::None) {
-    using control::CommandKind;
-    const double theta = self->pose.theta_rad;
-    switch (out.command.kind) {
-      case CommandKind::Velocity:
-        out.wheels = control::pointVelocityToWheels(out.command.planar, theta, slot.setup.lookahead_m, geometry_);
-        break;
-      case CommandKind::Acceleration:
-        // Hardware has no force input: integrate the acceleration over one period onto the measured velocity.
-        out.wheels = control::pointVelocityToWheels(self->velocity.linear() + out.command.planar * dt_s, theta,
-                                                    slot.setup.lookahead_m, geometry_);
-        break;
-      case CommandKind::Unicycle:
-        out.wheels =
-            control::saturateWheels(control::unicycleToWheels({out.command.v_m_s, out.command.omega_rad_s}, geometry_),
-                                    geometry_.max_speed_steps_s);
-        break;
-      case CommandKind::WheelSpeeds:
-        out.wheels =
-            control::saturateWheels({out.command.left_steps_s, out.command.right_steps_s}, geometry_.max_speed_steps_s);
-        break;
-    }
+    out.wheels = out.actuation.kind == control::Actuation::Kind::Wheels ? out.actuation.wheels : control::WheelSpeeds{};
   } else {
     out.wheels = {};
+    out.actuation = control::Actuation::stop();
+    slot.control->stopped();
   }
   out.gate = gate;
   gateEvent(slot, gate, snapshot.stamp, detail);
@@ -238,18 +242,33 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
   if (next_tick_s_ && t + 1e-9 < *next_tick_s_) {
     return std::nullopt;
   }
-  const double dt = last_tick_s_ ? t - *last_tick_s_ : period_s_;
+  const double dt = last_tick_stamp_ ? toSeconds(snapshot.stamp - *last_tick_stamp_) : period_s_;
   last_tick_s_ = t;
+  last_tick_stamp_ = snapshot.stamp;
   next_tick_s_ = next_tick_s_ ? *next_tick_s_ + period_s_ : t + period_s_;
   if (*next_tick_s_ <= t) {
     next_tick_s_ = t + period_s_;  // fell behind: do not try to catch up with a burst
   }
   // What the camera measured, shared through the emulated channel.
+  // The velocities are the control loop's own estimates (the same estimator as the simulator's).
   std::vector<RobotObservation> measured;
+  active_.clear();
   for (const auto& obs : snapshot.robots) {
-    if (slots_.count(obs.id) != 0) {
-      measured.push_back(obs);
+    auto slot = slots_.find(obs.id);
+    if (slot == slots_.end()) {
+      continue;
     }
+    RobotObservation o = obs;
+    if (o.visible) {
+      o.velocity = slot->second.control->observe(snapshot.stamp, o.pose);
+    } else {
+      slot->second.control->lostSight();
+      o.velocity = {};
+    }
+    measured.push_back(o);
+  }
+  for (const auto& [id, slot] : slots_) {
+    active_.push_back(id);  // every robot of the experiment is present, seen or not (a std::map: sorted)
   }
   channel_.publish(t, measured);
   TickResult result;
@@ -261,7 +280,11 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
     const auto link_it = links.find(id);
     const LinkHealth link = link_it == links.end() ? LinkHealth::Ready : link_it->second;
     std::vector<control::OutgoingMessage> outbox;
-    result.commands.push_back(stepRobot(slot, snapshot, snapshot.find(id), dt, link, outbox));
+    const RobotObservation* self = nullptr;
+    for (const auto& o : measured) {
+      self = o.id == id ? &o : self;
+    }
+    result.commands.push_back(stepRobot(slot, snapshot, self, dt, link, outbox));
     if (!outbox.empty()) {
       outboxes.emplace_back(id, std::move(outbox));
     }

@@ -81,7 +81,7 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
       pose->failWith("initial pose lies outside the arena (or closer than 4 cm to a wall)");
     }
   }
-  robot.lookahead_m = r.number("lookahead_m", 0.03, 0.001, 0.5);
+  robot.model.lookahead_m = r.number("lookahead_m", 0.03, 0.001, 0.5);
   return robot;
 }
 
@@ -190,7 +190,7 @@ nlohmann::json experimentToJson(const Experiment& e) {
     if (r.initial_pose) {
       j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
     }
-    j["lookahead_m"] = r.lookahead_m;
+    j["lookahead_m"] = r.model.lookahead_m;
     j["widgets"] = r.widgets;
     robots.push_back(j);
   }

@@ -4,6 +4,10 @@ add_library(morepucks_control STATIC
   registry.cpp
   feedback_linearization.cpp
   graph.cpp
-  control_step.cpp)
+  control_step.cpp
+  robot_model.cpp
+  command_adapter.cpp
+  velocity_estimator.cpp
+  robot_control.cpp)
 add_library(morepucks::control ALIAS morepucks_control)
 target_link_libraries(morepucks_control PUBLIC morepucks::model Eigen3::Eigen)

@@ -55,6 +55,7 @@ const char* toString(StepFault fault) {
     case StepFault::threw: return "controller_error";
     case StepFault::non_finite_command: return "non_finite_command";
     case StepFault::non_finite_message: return "non_finite_message";
+    case StepFault::refused_command: return "refused_command";
   }
   return "?";
 }

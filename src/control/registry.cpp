@@ -13,6 +13,7 @@ const char* toString(CommandKind kind) {
     case CommandKind::Acceleration: return "acceleration";
     case CommandKind::Unicycle: return "unicycle";
     case CommandKind::WheelSpeeds: return "wheel_speeds";
+    case CommandKind::Force: return "force";
   }
   return "?";
 }

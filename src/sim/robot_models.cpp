@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// Integration of the simulated bodies (see robot_models.hpp).
 #include "morepucks/sim/robot_models.hpp"
 
 #include <cmath>
@@ -14,147 +15,126 @@ Vec2 clampNorm(Vec2 v, double max) {
   return (n > max && n > 0.0) ? v * (max / n) : v;
 }
 
-}  // namespace
-
-const char* toString(ModelKind kind) {
-  switch (kind) {
-    case ModelKind::SingleIntegrator: return "single_integrator";
-    case ModelKind::DoubleIntegrator: return "double_integrator";
-    case ModelKind::Epuck: return "epuck";
-  }
-  return "?";
+/// One RK4 step of (p, v)' = (v, acc(p, v)) with the input held.
+template <class Acc>
+void rk4(Vec2& p, Vec2& v, double dt, Acc acc) {
+  const Vec2 p0 = p;
+  const Vec2 v0 = v;
+  const Vec2 k1p = v0, k1v = acc(p0, v0);
+  const Vec2 k2p = v0 + k1v * (0.5 * dt), k2v = acc(p0 + k1p * (0.5 * dt), v0 + k1v * (0.5 * dt));
+  const Vec2 k3p = v0 + k2v * (0.5 * dt), k3v = acc(p0 + k2p * (0.5 * dt), v0 + k2v * (0.5 * dt));
+  const Vec2 k4p = v0 + k3v * dt, k4v = acc(p0 + k3p * dt, v0 + k3v * dt);
+  p = p0 + (k1p + k2p * 2.0 + k3p * 2.0 + k4p) * (dt / 6.0);
+  v = v0 + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
 }
+
+}  // namespace
 
 RobotBody::RobotBody(const ModelConfig& config, const Pose2D& pose)
     : config_(config), pose_(pose), epuck_(config.epuck, pose) {}
 
 void RobotBody::halt() {
-  velocity_cmd_ = {};
   accel_cmd_ = {};
+  force_ = {};
   omega_cmd_ = 0.0;
-  virtual_velocity_ = {};
+  velocity_ = {};
+  halted_ = true;
   if (config_.kind == ModelKind::Epuck) {
     epuck_.setSpeedCommand(0.0, 0.0);
-  } else if (config_.kind == ModelKind::SingleIntegrator) {
-    velocity_ = {};
-  } else {
-    // A point mass cannot stop instantly: brake as hard as allowed.
-    accel_cmd_ = {};
   }
 }
 
-void RobotBody::applyCommand(const control::Command& command, double dt_s) {
-  using control::CommandKind;
-  if (!command.isFinite()) {
-    halt();
+void RobotBody::apply(const control::Actuation& a) {
+  using Kind = control::Actuation::Kind;
+  halted_ = false;
+  switch (config_.kind) {
+    case ModelKind::Epuck:
+      epuck_.setSpeedCommand(a.kind == Kind::Wheels ? a.wheels.left_steps_s : 0.0,
+                             a.kind == Kind::Wheels ? a.wheels.right_steps_s : 0.0);
+      break;
+    case ModelKind::SingleIntegrator:
+      velocity_ = a.kind == Kind::VelocitySetpoint ? a.planar : Vec2{};
+      omega_cmd_ = a.turn ? a.omega_rad_s : 0.0;
+      break;
+    case ModelKind::DoubleIntegrator: applyDoubleIntegrator(a); break;
+    case ModelKind::Lagrangian: applyLagrangian(a); break;
+  }
+}
+
+void RobotBody::applyDoubleIntegrator(const control::Actuation& a) {
+  using Kind = control::Actuation::Kind;
+  omega_cmd_ = 0.0;
+  if (a.kind == Kind::VelocitySetpoint) {
+    // The body's own velocity loop: track the set-point, compensating the damping.
+    accel_cmd_ = clampNorm((a.planar - velocity_) * config_.velocity_gain_1_s + velocity_ * config_.damping_1_s,
+                           config_.max_accel_m_s2);
+    omega_cmd_ = a.turn ? a.omega_rad_s : 0.0;
+  } else {
+    accel_cmd_ = a.kind == Kind::Acceleration ? a.planar : Vec2{};
+  }
+}
+
+void RobotBody::applyLagrangian(const control::Actuation& a) {
+  using Kind = control::Actuation::Kind;
+  const auto& L = config_.lagrangian;
+  const double m = config_.mass_kg;
+  if (a.kind == Kind::Force) {
+    force_ = a.planar;
     return;
   }
-  const double heading = pose_.theta_rad;
-  switch (config_.kind) {
-    case ModelKind::SingleIntegrator: {
-      omega_cmd_ = 0.0;
-      switch (command.kind) {
-        case CommandKind::Velocity: velocity_cmd_ = command.planar; break;
-        case CommandKind::Acceleration: velocity_cmd_ = velocity_cmd_ + command.planar * dt_s; break;
-        case CommandKind::Unicycle:
-          velocity_cmd_ = headingVector(heading) * command.v_m_s;
-          omega_cmd_ = command.omega_rad_s;
-          break;
-        case CommandKind::WheelSpeeds: {
-          const auto u = control::wheelsToUnicycle({command.left_steps_s, command.right_steps_s}, config_.epuck);
-          velocity_cmd_ = headingVector(heading) * u.v_m_s;
-          omega_cmd_ = u.omega_rad_s;
-          break;
-        }
-      }
-      velocity_cmd_ = clampNorm(velocity_cmd_, config_.max_speed_m_s);
-      velocity_ = velocity_cmd_;
-      break;
-    }
-    case ModelKind::DoubleIntegrator: {
-      omega_cmd_ = 0.0;
-      Vec2 a;
-      switch (command.kind) {
-        case CommandKind::Acceleration: a = command.planar; break;
-        case CommandKind::Velocity:
-          a = (clampNorm(command.planar, config_.max_speed_m_s) - velocity_) * config_.velocity_gain_1_s +
-              velocity_ * config_.damping_1_s;
-          break;
-        case CommandKind::Unicycle:
-          a = (headingVector(heading) * command.v_m_s - velocity_) * config_.velocity_gain_1_s +
-              velocity_ * config_.damping_1_s;
-          omega_cmd_ = command.omega_rad_s;
-          break;
-        case CommandKind::WheelSpeeds: {
-          const auto u = control::wheelsToUnicycle({command.left_steps_s, command.right_steps_s}, config_.epuck);
-          a = (headingVector(heading) * u.v_m_s - velocity_) * config_.velocity_gain_1_s +
-              velocity_ * config_.damping_1_s;
-          omega_cmd_ = u.omega_rad_s;
-          break;
-        }
-      }
-      accel_cmd_ = clampNorm(a, config_.max_accel_m_s2);
-      break;
-    }
-    case ModelKind::Epuck: {
-      control::WheelSpeeds w;
-      switch (command.kind) {
-        case CommandKind::Velocity:
-          w = control::pointVelocityToWheels(command.planar, heading, config_.lookahead_m, config_.epuck);
-          break;
-        case CommandKind::Acceleration: {
-          virtual_velocity_ += (command.planar - virtual_velocity_ * config_.damping_1_s) * dt_s;
-          virtual_velocity_ = clampNorm(virtual_velocity_, config_.epuck.maxWheelSpeed_m_s());
-          w = control::pointVelocityToWheels(virtual_velocity_, heading, config_.lookahead_m, config_.epuck);
-          break;
-        }
-        case CommandKind::Unicycle:
-          w = control::saturateWheels(control::unicycleToWheels({command.v_m_s, command.omega_rad_s}, config_.epuck),
-                                      config_.epuck.max_speed_steps_s);
-          break;
-        case CommandKind::WheelSpeeds: w = {command.left_steps_s, command.right_steps_s}; break;
-      }
-      epuck_.setSpeedCommand(w.left_steps_s, w.right_steps_s);
-      break;
-    }
+  Vec2 acc;
+  if (a.kind == Kind::VelocitySetpoint) {
+    acc = (a.planar - velocity_) * config_.velocity_gain_1_s;
+  } else if (a.kind == Kind::Acceleration) {
+    acc = a.planar;
   }
+  // Computed force: the body accelerates at `acc` as long as the force limit allows.
+  force_ = clampNorm(acc * m + L.coriolis(velocity_, m) + L.dissipation(velocity_) + L.gravity(pose_.position()),
+                     config_.max_force_n);
+}
+
+void RobotBody::headingFromMotion(double dt_s) {
+  if (omega_cmd_ != 0.0) {
+    pose_.theta_rad = wrapToPi(pose_.theta_rad + omega_cmd_ * dt_s);
+  } else if (norm(velocity_) > 1e-6) {
+    pose_.theta_rad = std::atan2(velocity_.y, velocity_.x);
+  }
+}
+
+void RobotBody::advanceDoubleIntegrator(double dt_s) {
+  const double c = config_.damping_1_s;
+  const Vec2 u = accel_cmd_;
+  Vec2 p = pose_.position();
+  rk4(p, velocity_, dt_s, [&](Vec2, Vec2 v) { return u - v * c; });
+  pose_.x_m = p.x;
+  pose_.y_m = p.y;
+  headingFromMotion(dt_s);
+}
+
+void RobotBody::advanceLagrangian(double dt_s) {
+  const auto& L = config_.lagrangian;
+  const double m = config_.mass_kg;
+  const Vec2 u = force_;
+  Vec2 p = pose_.position();
+  rk4(p, velocity_, dt_s, [&](Vec2 q, Vec2 v) { return (u - L.coriolis(v, m) - L.dissipation(v) - L.gravity(q)) / m; });
+  pose_.x_m = p.x;
+  pose_.y_m = p.y;
+  headingFromMotion(dt_s);
 }
 
 void RobotBody::advance(double dt_s) {
+  if (halted_ && config_.kind != ModelKind::Epuck) {
+    return;  // held where it stopped
+  }
   switch (config_.kind) {
-    case ModelKind::SingleIntegrator: {
-      // Constant velocity over the step: RK4 reduces to the exact update.
+    case ModelKind::SingleIntegrator:
+      // Constant velocity over the step: exact.
       pose_.x_m += velocity_.x * dt_s;
       pose_.y_m += velocity_.y * dt_s;
-      if (omega_cmd_ != 0.0) {
-        pose_.theta_rad = wrapToPi(pose_.theta_rad + omega_cmd_ * dt_s);
-      } else if (norm(velocity_) > 1e-6) {
-        pose_.theta_rad = std::atan2(velocity_.y, velocity_.x);
-      }
+      headingFromMotion(dt_s);
       break;
-    }
-    case ModelKind::DoubleIntegrator: {
-      // RK4 on (p, v)' = (v, u - c v) with u held.
-      const double c = config_.damping_1_s;
-      const Vec2 u = accel_cmd_;
-      auto acc = [&](Vec2 v) { return u - v * c; };
-      const Vec2 p0 = pose_.position();
-      const Vec2 v0 = velocity_;
-      const Vec2 k1p = v0, k1v = acc(v0);
-      const Vec2 k2p = v0 + k1v * (0.5 * dt_s), k2v = acc(v0 + k1v * (0.5 * dt_s));
-      const Vec2 k3p = v0 + k2v * (0.5 * dt_s), k3v = acc(v0 + k2v * (0.5 * dt_s));
-      const Vec2 k4p = v0 + k3v * dt_s, k4v = acc(v0 + k3v * dt_s);
-      const Vec2 p1 = p0 + (k1p + k2p * 2.0 + k3p * 2.0 + k4p) * (dt_s / 6.0);
-      velocity_ = v0 + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt_s / 6.0);
-      pose_.x_m = p1.x;
-      pose_.y_m = p1.y;
-      if (omega_cmd_ != 0.0) {
-        pose_.theta_rad = wrapToPi(pose_.theta_rad + omega_cmd_ * dt_s);
-      } else if (norm(velocity_) > 1e-6) {
-        pose_.theta_rad = std::atan2(velocity_.y, velocity_.x);
-      }
-      break;
-    }
+    case ModelKind::DoubleIntegrator: advanceDoubleIntegrator(dt_s); break;
+    case ModelKind::Lagrangian: advanceLagrangian(dt_s); break;
     case ModelKind::Epuck:
       epuck_.advance(dt_s);
       pose_ = epuck_.pose();

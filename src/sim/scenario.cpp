@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/sim/scenario.hpp"
 
+#include <cmath>
 #include <random>
 #include <set>
 
 #include <fmt/format.h>
 
+#include "morepucks/control/graph.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -13,17 +15,35 @@
 namespace morepucks::sim {
 namespace {
 
+control::LagrangianParams readLagrangian(const JsonNode& node, control::LagrangianParams p) {
+  node.expectObject(
+      {"gravity_mass_kg", "nu_dot_rad_s", "nu_ddot_rad_s2", "mu_over_r3_1_s2", "damping_n_s_m", "origin_m"});
+  p.gravity_mass_kg = node.number("gravity_mass_kg", p.gravity_mass_kg, 0.0, 1e6);
+  p.nu_dot_rad_s = node.number("nu_dot_rad_s", p.nu_dot_rad_s, -100.0, 100.0);
+  p.nu_ddot_rad_s2 = node.number("nu_ddot_rad_s2", p.nu_ddot_rad_s2, -100.0, 100.0);
+  p.mu_over_r3_1_s2 = node.number("mu_over_r3_1_s2", p.mu_over_r3_1_s2, 0.0, 1e4);
+  p.damping_n_s_m = node.number("damping_n_s_m", p.damping_n_s_m, 0.0, 1e6);
+  if (auto o = node.find("origin_m")) {
+    p.origin_m = o->asVec2();
+  }
+  return p;
+}
+
 ModelConfig readModel(const JsonNode& node, ModelConfig m) {
-  node.expectObject({"type", "max_speed_m_s", "max_accel_m_s2", "damping_1_s", "velocity_gain_1_s", "lookahead_m",
-                     "body_radius_m", "wheel_diameter_m", "axle_m", "max_speed_steps_s"});
+  node.expectObject({"type", "max_speed_m_s", "max_accel_m_s2", "max_force_n", "mass_kg", "damping_1_s",
+                     "velocity_gain_1_s", "lookahead_m", "body_radius_m", "wheel_diameter_m", "axle_m",
+                     "max_speed_steps_s", "lagrangian"});
   if (auto t = node.find("type")) {
-    const std::string type = t->asChoice({"epuck", "single_integrator", "double_integrator"});
+    const std::string type = t->asChoice({"epuck", "single_integrator", "double_integrator", "lagrangian"});
     m.kind = type == "epuck"               ? ModelKind::Epuck
              : type == "single_integrator" ? ModelKind::SingleIntegrator
-                                           : ModelKind::DoubleIntegrator;
+             : type == "double_integrator" ? ModelKind::DoubleIntegrator
+                                           : ModelKind::Lagrangian;
   }
   m.max_speed_m_s = node.number("max_speed_m_s", m.max_speed_m_s, 1e-4, 10.0);
-  m.max_accel_m_s2 = node.number("max_accel_m_s2", m.max_accel_m_s2, 1e-4, 100.0);
+  m.max_accel_m_s2 = node.number("max_accel_m_s2", m.max_accel_m_s2, 1e-4, 1e6);
+  m.max_force_n = node.number("max_force_n", m.max_force_n, 1e-6, 1e6);
+  m.mass_kg = node.number("mass_kg", m.mass_kg, 1e-6, 1e6);
   m.damping_1_s = node.number("damping_1_s", m.damping_1_s, 0.0, 1000.0);
   m.velocity_gain_1_s = node.number("velocity_gain_1_s", m.velocity_gain_1_s, 0.0, 1000.0);
   m.lookahead_m = node.number("lookahead_m", m.lookahead_m, 1e-3, 0.5);
@@ -32,6 +52,12 @@ ModelConfig readModel(const JsonNode& node, ModelConfig m) {
   m.epuck.axle_m = node.number("axle_m", m.epuck.axle_m, 0.01, 0.5);
   m.epuck.max_speed_steps_s = node.number("max_speed_steps_s", m.epuck.max_speed_steps_s, 1.0, 1000.0);
   m.epuck.body_radius_m = m.body_radius_m;
+  if (auto l = node.find("lagrangian")) {
+    if (m.kind != ModelKind::Lagrangian) {
+      l->failWith("\"lagrangian\" parameters need \"type\": \"lagrangian\"");
+    }
+    m.lagrangian = readLagrangian(*l, m.lagrangian);
+  }
   return m;
 }
 
@@ -82,6 +108,158 @@ bool isConnected(const std::vector<Vec2>& points, double range_m) {
     }
   }
   return reached == points.size();
+}
+
+void readActiveWindow(const JsonNode& node, RobotSpec& spec) {
+  spec.active_from_s = node.number("active_from_s", 0.0, 0.0, 1e7);
+  if (auto u = node.find("active_until_s")) {
+    spec.active_until_s = u->asNumber(0.0, 1e7);
+    if (*spec.active_until_s <= spec.active_from_s) {
+      u->failWith(fmt::format("active_until_s ({} s) must be after active_from_s ({} s)", *spec.active_until_s,
+                              spec.active_from_s));
+    }
+  }
+}
+
+/// A robot already placed, for the separation and connectivity checks of later groups.
+struct Placed {
+  Vec2 position;
+  double from_s = 0.0;
+  std::optional<double> until_s;
+  bool activeAt(double t) const { return from_s <= t && (!until_s || t < *until_s); }
+};
+
+/// One group of random_start: how many robots, where, when.
+struct StartGroup {
+  std::int64_t count = 8;
+  double min_separation_m = 0.2;
+  double x_min = 0, y_min = 0, x_max = 0, y_max = 0;  ///< where the robots may start
+  int first_id = 1;
+  bool require_connected = false;
+  std::optional<double> min_lambda2;  ///< the weighted lambda_2 at the start must exceed it
+  RobotSpec window;                   ///< active_from_s / active_until_s of every robot of the group
+};
+
+StartGroup readStartGroup(const JsonNode& g, const Scenario& s, const std::set<int>& ids) {
+  g.expectObject({"count", "min_separation_m", "margin_m", "region_m", "first_id", "require_connected", "min_lambda2",
+                  "active_from_s", "active_until_s"});
+  StartGroup group;
+  group.count = g.integer("count", 8, 1, 1000);
+  group.min_separation_m = g.number("min_separation_m", 0.2, 0.0, 10.0);
+  const double margin = g.number("margin_m", 0.15, 0.0, 10.0);
+  group.x_min = margin;
+  group.y_min = margin;
+  group.x_max = s.arena.width_m - margin;
+  group.y_max = s.arena.height_m - margin;
+  if (auto r = g.find("region_m")) {
+    if (g.has("margin_m")) {
+      r->failWith("give region_m or margin_m, not both");
+    }
+    const auto v = r->asNumbers(4);
+    if (!(v[0] < v[2] && v[1] < v[3])) {
+      r->failWith("expected [x_min, y_min, x_max, y_max] with x_min < x_max and y_min < y_max");
+    }
+    if (!s.arena.inside({v[0], v[1]}) || !s.arena.inside({v[2], v[3]})) {
+      r->failWith("the region must lie inside the arena");
+    }
+    group.x_min = v[0];
+    group.y_min = v[1];
+    group.x_max = v[2];
+    group.y_max = v[3];
+  }
+  if (!(group.x_min < group.x_max && group.y_min < group.y_max)) {
+    g.failWith("margin_m leaves no room in the arena");
+  }
+  group.first_id = static_cast<int>(g.integer("first_id", ids.empty() ? 1 : *ids.rbegin() + 1, 0, 1000000));
+  group.require_connected = g.boolean("require_connected", false);
+  if (auto l = g.find("min_lambda2")) {
+    if (!std::isfinite(s.channel.sensing_range_m)) {
+      l->failWith("min_lambda2 needs a finite channel.sensing_range_m (the weighted graph is defined within it)");
+    }
+    group.min_lambda2 = l->asNumber(0.0, 1e6);
+  }
+  readActiveWindow(g, group.window);
+  return group;
+}
+
+/// Whether the robots active when the group joins (the earlier ones and the new layout) meet the
+/// group's connectivity requirements.
+bool layoutAccepted(const StartGroup& group, const std::vector<Placed>& placed, const Scenario& s) {
+  if (!group.require_connected && !group.min_lambda2) {
+    return true;
+  }
+  std::vector<Vec2> active;
+  for (const Placed& p : placed) {
+    if (p.activeAt(group.window.active_from_s)) {
+      active.push_back(p.position);
+    }
+  }
+  if (group.require_connected && !isConnected(active, s.channel.sensing_range_m)) {
+    return false;
+  }
+  if (group.min_lambda2 && active.size() >= 2) {
+    const double l2 = control::fiedler(control::laplacian(control::weightedAdjacency(active, s.channel.sensing_range_m,
+                                                                                     s.channel.weight_threshold)))
+                          .lambda2;
+    return l2 > *group.min_lambda2;
+  }
+  return true;
+}
+
+std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where, const Scenario& s,
+                                  const ModelConfig& model, std::vector<Placed>& placed, std::mt19937_64& rng,
+                                  std::set<int>& ids) {
+  std::uniform_real_distribution<double> ux(group.x_min, group.x_max);
+  std::uniform_real_distribution<double> uy(group.y_min, group.y_max);
+  std::uniform_real_distribution<double> ut(-kPi, kPi);
+  const std::size_t before = placed.size();
+  std::vector<double> headings;
+  bool accepted = false;
+  for (int layout = 0; layout < 1000 && !accepted; ++layout) {
+    placed.resize(before);
+    headings.clear();
+    for (std::int64_t k = 0; k < group.count; ++k) {
+      Vec2 candidate;
+      bool ok = false;
+      for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
+        candidate = {ux(rng), uy(rng)};
+        ok = s.arena.distanceToObstacles(candidate) > model.body_radius_m + 0.01;
+        for (const Placed& q : placed) {
+          ok = ok && distance(candidate, q.position) >= group.min_separation_m;
+        }
+      }
+      if (!ok) {
+        where.failWith(fmt::format("cannot place {} robots {} m apart in the region; lower count or min_separation_m",
+                                   group.count, group.min_separation_m));
+      }
+      placed.push_back({candidate, group.window.active_from_s, group.window.active_until_s});
+      headings.push_back(ut(rng));
+    }
+    accepted = layoutAccepted(group, placed, s);
+  }
+  if (!accepted) {
+    where.failWith(fmt::format(
+        "no {} layout found in 1000 tries for sensing range {} m; raise the range or lower "
+        "min_separation_m",
+        group.min_lambda2 ? fmt::format("weighted lambda2 > {}", *group.min_lambda2) : std::string("connected"),
+        s.channel.sensing_range_m));
+  }
+  std::vector<RobotSpec> out;
+  int next_id = group.first_id;
+  for (std::size_t k = 0; k < headings.size(); ++k) {
+    while (ids.count(next_id) != 0) {
+      ++next_id;
+    }
+    ids.insert(next_id);
+    const Vec2 c = placed[before + k].position;
+    RobotSpec spec = group.window;
+    spec.id = RobotId{next_id};
+    spec.name = fmt::format("epuck-{}", next_id);
+    spec.initial_pose = {c.x, c.y, headings[k]};
+    spec.model = model;
+    out.push_back(std::move(spec));
+  }
+  return out;
 }
 
 }  // namespace
@@ -147,7 +325,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   std::set<int> ids;
   if (auto robots = root.find("robots")) {
     for (const auto& r : robots->elements()) {
-      r.expectObject({"id", "name", "pose", "model", "controller"});
+      r.expectObject({"id", "name", "pose", "model", "controller", "active_from_s", "active_until_s"});
       Pending p;
       const JsonNode id = r.at("id");
       p.spec.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
@@ -167,75 +345,30 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
       } else {
         r.failWith("robot has no controller and there is no defaults/controller");
       }
+      readActiveWindow(r, p.spec);
       p.where = r.pointer();
       pending.push_back(std::move(p));
     }
   }
   if (auto rs = root.find("random_start")) {
-    rs->expectObject({"count", "min_separation_m", "margin_m", "first_id", "require_connected"});
-    const bool require_connected = rs->boolean("require_connected", false);
-    const auto count = rs->integer("count", 8, 1, 1000);
-    const double sep = rs->number("min_separation_m", 0.2, 0.0, 10.0);
-    const double margin = rs->number("margin_m", 0.15, 0.0, 10.0);
-    int next_id = static_cast<int>(rs->integer("first_id", ids.empty() ? 1 : *ids.rbegin() + 1, 0, 1000000));
     if (!default_controller) {
       rs->failWith("random_start needs defaults/controller");
     }
+    std::vector<JsonNode> groups = rs->isArray() ? rs->elements(1) : std::vector<JsonNode>{*rs};
     std::mt19937_64 rng(s.seed ^ 0x5DEECE66DULL);
-    std::uniform_real_distribution<double> ux(margin, s.arena.width_m - margin);
-    std::uniform_real_distribution<double> uy(margin, s.arena.height_m - margin);
-    std::uniform_real_distribution<double> ut(-kPi, kPi);
-    std::vector<Vec2> fixed;
+    std::vector<Placed> placed;
     for (const auto& p : pending) {
-      fixed.push_back(p.spec.initial_pose.position());
+      placed.push_back({p.spec.initial_pose.position(), p.spec.active_from_s, p.spec.active_until_s});
     }
-    std::vector<Vec2> placed;
-    std::vector<double> headings;
-    bool connected = false;
-    for (int layout = 0; layout < 1000 && !connected; ++layout) {
-      placed = fixed;
-      headings.clear();
-      for (std::int64_t k = 0; k < count; ++k) {
-        Vec2 candidate;
-        bool ok = false;
-        for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
-          candidate = {ux(rng), uy(rng)};
-          ok = s.arena.distanceToObstacles(candidate) > default_model.body_radius_m + 0.01;
-          for (const Vec2& q : placed) {
-            ok = ok && distance(candidate, q) >= sep;
-          }
-        }
-        if (!ok) {
-          rs->failWith(
-              fmt::format("cannot place {} robots {} m apart inside the margin; lower count or "
-                          "min_separation_m",
-                          count, sep));
-        }
-        placed.push_back(candidate);
-        headings.push_back(ut(rng));
+    for (const JsonNode& g : groups) {
+      const StartGroup group = readStartGroup(g, s, ids);
+      for (const RobotSpec& spec : placeGroup(group, g, s, default_model, placed, rng, ids)) {
+        Pending p;
+        p.spec = spec;
+        p.controller = *default_controller;
+        p.where = g.pointer();
+        pending.push_back(std::move(p));
       }
-      connected = !require_connected || isConnected(placed, s.channel.sensing_range_m);
-    }
-    if (!connected) {
-      rs->failWith(
-          fmt::format("no connected layout found for sensing range {} m in 1000 tries; "
-                      "raise the range or lower min_separation_m",
-                      s.channel.sensing_range_m));
-    }
-    for (std::size_t k = 0; k < headings.size(); ++k) {
-      while (ids.count(next_id) != 0) {
-        ++next_id;
-      }
-      ids.insert(next_id);
-      const Vec2 c = placed[fixed.size() + k];
-      Pending p;
-      p.spec.id = RobotId{next_id};
-      p.spec.name = fmt::format("epuck-{}", next_id);
-      p.spec.initial_pose = {c.x, c.y, headings[k]};
-      p.spec.model = default_model;
-      p.controller = *default_controller;
-      p.where = rs->pointer();
-      pending.push_back(std::move(p));
     }
   }
   if (pending.empty()) {

@@ -17,26 +17,68 @@ Simulator::Simulator(const Scenario& scenario)
     : scenario_(scenario), channel_(scenario.channel, scenario.seed * 2 + 1), noise_rng_(scenario.seed * 2 + 2) {
   steps_per_control_ =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(scenario_.control_period_s / scenario_.dt_s)));
-  const auto& registry = control::ControllerRegistry::instance();
-  std::vector<RobotId> group;
   for (const auto& spec : scenario_.robots) {
-    group.push_back(spec.id);
+    group_.push_back(spec.id);
   }
-  std::sort(group.begin(), group.end());
+  std::sort(group_.begin(), group_.end());
   robots_.reserve(scenario_.robots.size());
   for (const auto& spec : scenario_.robots) {
-    SimRobot r{spec,
-               RobotBody(spec.model, spec.initial_pose),
-               registry.create(spec.controller, spec.params),
-               registry.find(spec.controller)->scope,
-               control::Command{},
-               {},
-               false,
-               {}};
-    control::ResetContext ctx{spec.id, group, spec.initial_pose, &scenario_.arena,
-                              scenario_.seed * 1000003ULL + static_cast<std::uint64_t>(spec.id.value)};
-    r.controller->reset(ctx);
-    robots_.push_back(std::move(r));
+    robots_.emplace_back(spec);
+  }
+  updateGroup();
+}
+
+void Simulator::activate(SimRobot& r, double t_s) {
+  r.body = RobotBody(r.spec.model, r.spec.initial_pose);
+  sweep_order_.clear();
+  r.active = true;
+  r.waiting_for_spot = false;
+  r.joined_at_s = t_s;
+  control::ResetContext ctx{r.spec.id, group_, r.spec.initial_pose, &scenario_.arena,
+                            scenario_.seed * 1000003ULL + static_cast<std::uint64_t>(r.spec.id.value)};
+  ctx.t_s = t_s;
+  r.control->reset(ctx);
+  if (t_s > 0.0) {
+    events_.push_back({t_s, r.spec.id, "robot_joined",
+                       fmt::format("robot {} joins at ({:.3f}, {:.3f}) m", r.spec.id.value, r.spec.initial_pose.x_m,
+                                   r.spec.initial_pose.y_m)});
+  }
+}
+
+bool Simulator::spotFree(const SimRobot& r) const {
+  for (const auto& o : robots_) {
+    if (o.active && &o != &r &&
+        distance(o.body.pose().position(), r.spec.initial_pose.position()) <
+            o.body.config().body_radius_m + r.spec.model.body_radius_m) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void Simulator::updateGroup() {
+  const double t = time_s();
+  const double eps = 0.5 * scenario_.dt_s;
+  for (auto& r : robots_) {
+    if (r.active && r.spec.active_until_s && t + eps >= *r.spec.active_until_s) {
+      r.active = false;
+      r.left = true;
+      r.left_at_s = t;
+      sweep_order_.clear();
+      channel_.remove(r.spec.id);
+      events_.push_back({t, r.spec.id, "robot_left", fmt::format("robot {} leaves", r.spec.id.value)});
+    } else if (!r.active && !r.left && t + eps >= r.spec.active_from_s) {
+      // The robots there from the start may overlap (the collisions separate them); a robot that
+      // joins later waits for its spot.
+      if (r.spec.active_from_s <= 0.0 || spotFree(r)) {
+        activate(r, t);
+      } else if (!r.waiting_for_spot) {
+        r.waiting_for_spot = true;
+        events_.push_back({t, r.spec.id, "join_delayed",
+                           fmt::format("robot {} cannot join yet: its start spot ({:.3f}, {:.3f}) m is occupied",
+                                       r.spec.id.value, r.spec.initial_pose.x_m, r.spec.initial_pose.y_m)});
+      }
+    }
   }
 }
 
@@ -52,55 +94,75 @@ Pose2D Simulator::measure(const Pose2D& truth) {
   return p;
 }
 
+control::ControlInput Simulator::inputFor(const SimRobot& r, const RobotObservation& self, Timestamp stamp,
+                                          double dt_s) {
+  const double t = toSeconds(stamp);
+  control::ControlInput in;
+  in.self = r.spec.id;
+  in.step = control_steps_;
+  in.t_s = t;
+  in.dt_s = dt_s;
+  in.pose = self.pose;
+  in.velocity = self.velocity;
+  in.neighbours = channel_.view(r.spec.id, t, r.control->scope());
+  in.inbox = channel_.inbox(r.spec.id, t);
+  in.arena = &scenario_.arena;
+  in.group_size = robots_.size();
+  in.sensing_range_m = scenario_.channel.sensing_range_m;
+  in.communication_range_m = scenario_.channel.communication_range_m;
+  return in;
+}
+
 void Simulator::controlTick() {
-  const double t = time_s();
-  const double dt = controlPeriod_s();
-  // 1. what the sensors measure now
+  // The control tick's time, rounded to the nanosecond like a camera stamp: the experiment loop fed
+  // the same poses computes the same dt.
+  const Timestamp stamp = fromSeconds(time_s());
+  const double t = toSeconds(stamp);
+  const double dt = last_tick_ ? toSeconds(stamp - *last_tick_) : controlPeriod_s();
+  last_tick_ = stamp;
+  // 1. what the sensors measure now, and the velocity estimates from it
   std::vector<RobotObservation> measured;
-  measured.reserve(robots_.size());
-  for (const auto& r : robots_) {
-    measured.push_back({r.spec.id, measure(r.body.pose()), r.body.twist(), true, 0.0});
+  std::vector<SimRobot*> present;
+  for (auto& r : robots_) {
+    if (r.active) {
+      const Pose2D p = measure(r.body.pose());
+      measured.push_back({r.spec.id, p, r.control->observe(stamp, p), true, 0.0});
+      present.push_back(&r);
+    }
   }
   channel_.publish(t, measured);
+  last_measured_ = measured;
+  const std::vector<RobotId> active = activeIds();
   // 2. every controller sees its neighbourhood and the messages that arrived
-  std::vector<std::vector<control::OutgoingMessage>> outboxes(robots_.size());
-  for (std::size_t i = 0; i < robots_.size(); ++i) {
-    auto& r = robots_[i];
+  std::vector<std::vector<control::OutgoingMessage>> outboxes(present.size());
+  for (std::size_t i = 0; i < present.size(); ++i) {
+    SimRobot& r = *present[i];
     if (r.halted) {
       continue;
     }
-    control::ControlInput in;
-    in.self = r.spec.id;
-    in.step = control_steps_;
-    in.t_s = t;
-    in.dt_s = dt;
-    in.pose = measured[i].pose;
-    in.velocity = measured[i].velocity;
-    in.neighbours = channel_.view(r.spec.id, t, r.scope);
-    in.inbox = channel_.inbox(r.spec.id, t);
-    in.arena = &scenario_.arena;
-    in.group_size = robots_.size();
-    in.lookahead_m = r.body.config().kind == ModelKind::Epuck ? r.body.config().lookahead_m : 0.0;
-    control::StepOutcome step = control::runControlStep(*r.controller, in, r.spec.controller);
-    for (auto& line : step.dropped_messages) {
+    control::ControlInput in = inputFor(r, measured[i], stamp, dt);
+    in.active = active;
+    control::ControlResult res = r.control->step(std::move(in));
+    for (auto& line : res.step.dropped_messages) {
       events_.push_back({t, r.spec.id, "message_dropped", std::move(line)});
     }
-    if (step.fault != control::StepFault::none) {
+    r.diagnostics = std::move(res.step.output.diagnostics);
+    if (res.step.fault != control::StepFault::none) {
       r.halted = true;
-      r.halt_reason = step.detail;
-      events_.push_back({t, r.spec.id, control::toString(step.fault), r.halt_reason + "; robot stopped"});
+      r.halt_reason = res.step.detail;
+      events_.push_back({t, r.spec.id, control::toString(res.step.fault), r.halt_reason + "; robot stopped"});
       r.body.halt();
       continue;
     }
-    r.last_command = step.output.command;
-    r.diagnostics = std::move(step.output.diagnostics);
-    r.body.applyCommand(step.output.command, dt);
-    outboxes[i] = std::move(step.output.outbox);
+    r.last_command = res.step.output.command;
+    r.last_actuation = res.actuation;
+    r.body.apply(res.actuation);
+    outboxes[i] = std::move(res.step.output.outbox);
   }
   // 3. messages leave after everybody stepped: delivery never depends on stepping order
-  for (std::size_t i = 0; i < robots_.size(); ++i) {
+  for (std::size_t i = 0; i < present.size(); ++i) {
     if (!outboxes[i].empty()) {
-      channel_.send(robots_[i].spec.id, t, outboxes[i]);
+      channel_.send(present[i]->spec.id, t, outboxes[i]);
     }
   }
   ++control_steps_;
@@ -110,13 +172,18 @@ void Simulator::controlTick() {
 }
 
 void Simulator::resolveCollisions() {
-  // Sweep and prune along x: robots stay nearly sorted between steps, so the insertion sort is
-  // linear and only pairs closer than the largest diameter in x are examined.
-  const std::size_t n = robots_.size();
+  // Sweep and prune along x over the active robots: they stay nearly sorted between steps, so the
+  // insertion sort is linear and only pairs closer than the largest diameter in x are examined.
+  std::size_t n = 0;
+  for (const auto& r : robots_) {
+    n += r.active ? 1 : 0;
+  }
   if (sweep_order_.size() != n) {
-    sweep_order_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      sweep_order_[i] = i;
+    sweep_order_.clear();
+    for (std::size_t i = 0; i < robots_.size(); ++i) {
+      if (robots_[i].active) {
+        sweep_order_.push_back(i);
+      }
     }
   }
   const auto x_of = [&](std::size_t i) { return robots_[i].body.pose().x_m; };
@@ -132,6 +199,9 @@ void Simulator::resolveCollisions() {
   }
   double max_radius = 0.0;
   for (const auto& r : robots_) {
+    if (!r.active) {
+      continue;
+    }
     max_radius = std::max(max_radius, r.body.config().body_radius_m);
   }
   // Discs push each other apart symmetrically, then walls and obstacles push them back in.
@@ -158,6 +228,9 @@ void Simulator::resolveCollisions() {
     }
   }
   for (auto& r : robots_) {
+    if (!r.active) {
+      continue;
+    }
     const Vec2 p = r.body.pose().position();
     const Vec2 q = scenario_.arena.pushOut(p, r.body.config().body_radius_m);
     if (q != p) {
@@ -175,6 +248,9 @@ void Simulator::step() {
       scenario_.noise.process_position_m_sqrt_s > 0.0 || scenario_.noise.process_theta_rad_sqrt_s > 0.0;
   const double sq = std::sqrt(dt);
   for (auto& r : robots_) {
+    if (!r.active) {
+      continue;
+    }
     r.body.advance(dt);
     if (process_noise) {
       Pose2D p = r.body.pose();
@@ -188,6 +264,7 @@ void Simulator::step() {
     resolveCollisions();
   }
   ++steps_;
+  updateGroup();
 }
 
 void Simulator::runUntil(double t_s) {
@@ -205,7 +282,9 @@ WorldSnapshot Simulator::truth() const {
   s.stamp = fromSeconds(time_s());
   s.sequence = steps_;
   for (const auto& r : robots_) {
-    s.robots.push_back({r.spec.id, r.body.pose(), r.body.twist(), true, 0.0});
+    if (r.active) {
+      s.robots.push_back({r.spec.id, r.body.pose(), r.body.twist(), true, 0.0});
+    }
   }
   return s;
 }
@@ -216,22 +295,42 @@ std::vector<SimEvent> Simulator::takeEvents() {
   return out;
 }
 
-double Simulator::spread() const {
+std::vector<RobotId> Simulator::activeIds() const {
+  std::vector<RobotId> ids;
+  for (const auto& r : robots_) {
+    if (r.active) {
+      ids.push_back(r.spec.id);
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+std::size_t Simulator::activeCount() const {
+  std::size_t n = 0;
+  for (const auto& r : robots_) {
+    n += r.active ? 1 : 0;
+  }
+  return n;
+}
+
+std::vector<Vec2> Simulator::activePositions() const {
   std::vector<Vec2> pts;
   pts.reserve(robots_.size());
   for (const auto& r : robots_) {
-    pts.push_back(r.body.pose().position());
+    if (r.active) {
+      pts.push_back(r.body.pose().position());
+    }
   }
-  return morepucks::spread(pts);
+  return pts;
+}
+
+double Simulator::spread() const {
+  return morepucks::spread(activePositions());
 }
 
 double Simulator::minimumDistance() const {
-  std::vector<Vec2> pts;
-  pts.reserve(robots_.size());
-  for (const auto& r : robots_) {
-    pts.push_back(r.body.pose().position());
-  }
-  return minimumPairwiseDistance(pts);
+  return minimumPairwiseDistance(activePositions());
 }
 
 }  // namespace morepucks::sim

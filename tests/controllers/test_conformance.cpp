@@ -8,6 +8,7 @@
 
 #include "morepucks/control/feedback_linearization.hpp"
 #include "morepucks/control/registry.hpp"
+#include "morepucks/control/robot_model.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
 
@@ -59,11 +60,31 @@ ControlInput inputFor(const World& w, std::size_t i, std::uint64_t step, const A
   return in;
 }
 
-bool bounded(const Command& c) {
+/// The models a controller is checked on: every one that accepts its output kind, with limits a
+/// researcher would configure (a unit-mass double integrator or Lagrangian body takes the thesis's
+/// gains, up to 1000 m/s² and 1000 N).
+std::vector<ModelConfig> modelsFor(CommandKind output) {
+  std::vector<ModelConfig> out;
+  for (ModelKind kind :
+       {ModelKind::SingleIntegrator, ModelKind::DoubleIntegrator, ModelKind::Lagrangian, ModelKind::Epuck}) {
+    if (accepts(kind, output)) {
+      ModelConfig m;
+      m.kind = kind;
+      m.max_accel_m_s2 = kind == ModelKind::Epuck || kind == ModelKind::SingleIntegrator ? 1.0 : 1000.0;
+      m.max_force_n = 1000.0;
+      out.push_back(m);
+    }
+  }
+  return out;
+}
+
+/// Commands beyond ten times what the model can do are a bug, not a gain.
+bool bounded(const Command& c, const ModelConfig& model) {
   const EpuckGeometry g;
   switch (c.kind) {
     case CommandKind::Velocity: return norm(c.planar) <= 1.0;
-    case CommandKind::Acceleration: return norm(c.planar) <= 10.0;
+    case CommandKind::Acceleration: return norm(c.planar) <= 10.0 * std::max(1.0, model.max_accel_m_s2);
+    case CommandKind::Force: return norm(c.planar) <= 10.0 * model.max_force_n;
     case CommandKind::Unicycle: return std::abs(c.v_m_s) <= 1.0 && std::abs(c.omega_rad_s) <= 100.0;
     case CommandKind::WheelSpeeds:
       return std::abs(c.left_steps_s) <= g.max_speed_steps_s && std::abs(c.right_steps_s) <= g.max_speed_steps_s;
@@ -79,8 +100,11 @@ TEST_P(EveryController, FiniteBoundedDeterministicOnRandomWorlds) {
   ASSERT_NE(info, nullptr);
   const ParamSet params = registry.resolve(info->name, {});
   const Arena arena;
+  const auto models = modelsFor(info->output);
+  ASSERT_FALSE(models.empty()) << "no model accepts " << toString(info->output);
   std::mt19937_64 rng(42);
   for (int trial = 0; trial < 20; ++trial) {
+    const ModelConfig& model = models[static_cast<std::size_t>(trial) % models.size()];
     const std::size_t n = 1 + static_cast<std::size_t>(trial % 12);
     const World w = randomWorld(rng, n);
     std::vector<std::unique_ptr<ControlFunction>> a;
@@ -94,12 +118,16 @@ TEST_P(EveryController, FiniteBoundedDeterministicOnRandomWorlds) {
     }
     for (std::uint64_t step = 0; step < 5; ++step) {
       for (std::size_t i = 0; i < n; ++i) {
-        const ControlInput in = inputFor(w, i, step, arena, 0.8);
+        ControlInput in = inputFor(w, i, step, arena, 0.8);
+        in.model = &model;
+        in.lookahead_m = model.controlledPointOffset_m();
+        in.sensing_range_m = 0.8;
+        in.active = w.group;
         const ControlOutput oa = a[i]->step(in);
         const ControlOutput ob = b[i]->step(in);
         EXPECT_EQ(oa.command.kind, info->output) << "declared output kind differs";
         EXPECT_TRUE(oa.command.isFinite()) << info->name << " trial " << trial;
-        EXPECT_TRUE(bounded(oa.command)) << info->name << " trial " << trial;
+        EXPECT_TRUE(bounded(oa.command, model)) << info->name << " trial " << trial << " on " << toString(model.kind);
         EXPECT_LE(oa.outbox.size(), kMaxMessagesPerStep);
         for (const auto& m : oa.outbox) {
           EXPECT_LE(m.data.size(), kMaxMessageValues);

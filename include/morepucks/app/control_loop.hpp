@@ -15,6 +15,7 @@
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/control/controller.hpp"
 #include "morepucks/control/feedback_linearization.hpp"
+#include "morepucks/control/robot_control.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/sim/channel.hpp"
 
@@ -28,8 +29,9 @@ enum class LinkHealth { Ready, Degraded, Down };
 
 struct RobotCommand {
   RobotId id;
-  control::Command command;     ///< what the control function returned (zero when it did not run)
-  control::WheelSpeeds wheels;  ///< what is sent: zero when gated
+  control::Command command;      ///< what the control function returned (zero when it did not run)
+  control::Actuation actuation;  ///< what the model's command adapter made of it (stop when gated)
+  control::WheelSpeeds wheels;   ///< what is sent: zero when gated
   GateReason gate = GateReason::None;
   std::vector<control::Diagnostic> diagnostics;
 };
@@ -80,8 +82,7 @@ class ControlLoop {
  private:
   struct Slot {
     ExperimentRobot setup;
-    std::unique_ptr<control::ControlFunction> function;
-    control::ViewScope scope = control::ViewScope::Neighbourhood;
+    std::unique_ptr<control::RobotControl> control;
     GateReason last_gate = GateReason::None;
     GateReason latched = GateReason::None;  ///< stays until the controller is replaced
     bool reset_done = false;
@@ -90,6 +91,9 @@ class ControlLoop {
   void build(Slot& slot);
   RobotCommand stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self, double dt_s,
                          LinkHealth link, std::vector<control::OutgoingMessage>& outbox);
+  GateReason gateFor(Slot& slot, const RobotObservation* self, LinkHealth link, std::string& detail);
+  void resetIfNeeded(Slot& slot, const RobotObservation& self, double t_s);
+  control::ControlInput inputFor(const Slot& slot, const RobotObservation& self, double t_s, double dt_s);
   void gateEvent(Slot& slot, GateReason reason, Timestamp stamp, const std::string& detail);
 
   Experiment experiment_;
@@ -98,10 +102,11 @@ class ControlLoop {
   double period_s_;
   std::optional<double> next_tick_s_;
   std::optional<double> last_tick_s_;
+  std::optional<Timestamp> last_tick_stamp_;
   std::uint64_t control_step_ = 0;
   bool halted_ = false;
   std::vector<ControlEvent> events_;
-  EpuckGeometry geometry_;
+  std::vector<RobotId> active_;  // the robots of the experiment at this tick, sorted
 };
 
 }  // namespace morepucks::app

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "morepucks/control/parameters.hpp"
+#include "morepucks/control/robot_model.hpp"
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/vision/frame_source.hpp"
@@ -45,7 +46,8 @@ struct ExperimentRobot {
   std::string controller;
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts
-  double lookahead_m = 0.03;
+  /// An e-puck (the lab has no other robot); its look-ahead is the experiment file's lookahead_m.
+  control::ModelConfig model;
   /// The GUI widgets this virtual robot shows ("communication", "odometry", "control"); the CLI
   /// ignores them.
   std::vector<std::string> widgets{"communication", "odometry", "control"};

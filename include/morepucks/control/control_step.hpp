@@ -17,6 +17,7 @@ enum class StepFault {
   threw,               ///< the function threw (a std::exception or anything else)
   non_finite_command,  ///< NaN or infinity in the command
   non_finite_message,  ///< NaN or infinity in an outgoing message
+  refused_command,     ///< a command kind the robot's model does not accept (set by RobotControl)
 };
 const char* toString(StepFault fault);
 

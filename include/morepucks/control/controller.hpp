@@ -6,8 +6,10 @@
 // hardware.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -17,7 +19,13 @@
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/types.hpp"
 
+namespace morepucks {
+class GeometrySet;
+}
+
 namespace morepucks::control {
+
+struct ModelConfig;
 
 /// What a command means; the dynamics adapter of the robot model turns it into actuation.
 enum class CommandKind {
@@ -25,13 +33,14 @@ enum class CommandKind {
   Acceleration,  ///< planar acceleration of the controlled point, m/s² (double integrator laws)
   Unicycle,      ///< forward speed (m/s) and turn rate (rad/s)
   WheelSpeeds,   ///< e-puck wheel speeds, steps/s
+  Force,         ///< planar force on the body, N (Lagrangian and double-integrator laws)
 };
 
 const char* toString(CommandKind kind);
 
 struct Command {
   CommandKind kind = CommandKind::Velocity;
-  Vec2 planar;                 ///< Velocity: m/s; Acceleration: m/s²
+  Vec2 planar;                 ///< Velocity: m/s; Acceleration: m/s²; Force: N
   double v_m_s = 0.0;          ///< Unicycle
   double omega_rad_s = 0.0;    ///< Unicycle
   double left_steps_s = 0.0;   ///< WheelSpeeds
@@ -47,6 +56,12 @@ struct Command {
     Command c;
     c.kind = CommandKind::Acceleration;
     c.planar = a_m_s2;
+    return c;
+  }
+  static Command force(Vec2 f_n) {
+    Command c;
+    c.kind = CommandKind::Force;
+    c.planar = f_n;
     return c;
   }
   static Command unicycle(double v, double omega) {
@@ -115,6 +130,19 @@ struct ControlInput {
   /// Distance of the feedback-linearised point ahead of the axle (0 for point robots). A planar
   /// velocity command moves that point, so position laws should be written on controlledPoint().
   double lookahead_m = 0.0;
+  /// Velocity estimate of the controlled point (the point a planar command moves), m/s.
+  Vec2 point_velocity;
+  /// The robot model this function drives: its kind, limits and parameters (never null when the
+  /// framework calls step(); include morepucks/control/robot_model.hpp to read it).
+  const ModelConfig* model = nullptr;
+  /// The ranges of the emulated channel (infinity: unlimited).
+  double sensing_range_m = std::numeric_limits<double>::infinity();
+  double communication_range_m = std::numeric_limits<double>::infinity();
+  /// The robots active now (joined and not yet left), self included, sorted.
+  std::vector<RobotId> active;
+  /// E-pucks: the eight IR proximity readings (firmware units, offset-calibrated; larger is closer),
+  /// sensors 0..7 clockwise from the front right. Empty when the robot has none or none is known yet.
+  std::optional<std::array<double, 8>> proximity;
 
   /// The point a Velocity/Acceleration command moves, for any pose (own or a neighbour's).
   Vec2 controlledPoint(const Pose2D& p) const {
@@ -139,10 +167,14 @@ struct ControlOutput {
 /// Context given to reset(): who the function controls and the group it belongs to.
 struct ResetContext {
   RobotId self;
-  std::vector<RobotId> group;  ///< every robot of the experiment, sorted
+  std::vector<RobotId> group;  ///< every robot declared in the experiment (active or not), sorted
   Pose2D initial_pose;
   const Arena* arena = nullptr;
   std::uint64_t seed = 0;  ///< for controllers that need randomness: seed a local generator
+  /// The named curves, polygons and point sets the scenario or experiment declares (never null when
+  /// the framework calls reset(); empty when none is declared). Parameters refer to them by name.
+  const GeometrySet* geometry = nullptr;
+  double t_s = 0.0;  ///< when the robot joins (0 for robots active from the start)
 };
 
 /// Base class of every control function. One instance controls one robot.

@@ -1,46 +1,32 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Simulated robot bodies and the dynamics adapters that turn a control command into actuation.
+// Simulated robot bodies: they integrate the actuation the command adapter (control/command_adapter)
+// derived from a control function's command, at the physics step.
 #pragma once
 
-#include <string>
-
-#include "morepucks/control/controller.hpp"
-#include "morepucks/control/feedback_linearization.hpp"
+#include "morepucks/control/command_adapter.hpp"
+#include "morepucks/control/robot_model.hpp"
 #include "morepucks/model/epuck.hpp"
 #include "morepucks/sim/epuck_model.hpp"
 
 namespace morepucks::sim {
 
-enum class ModelKind {
-  SingleIntegrator,  ///< p' = u
-  DoubleIntegrator,  ///< p'' = u - damping * p'  (point mass)
-  Epuck,             ///< differential drive, firmware-quantised wheel speeds
-};
+using control::ModelConfig;
+using control::ModelKind;
+using control::toString;
 
-const char* toString(ModelKind kind);
-
-struct ModelConfig {
-  ModelKind kind = ModelKind::Epuck;
-  double max_speed_m_s = 0.13;     ///< speed limit of the integrator models
-  double max_accel_m_s2 = 1.0;     ///< acceleration limit of the double integrator
-  double damping_1_s = 1.0;        ///< viscous damping of the double integrator (and the virtual one)
-  double velocity_gain_1_s = 8.0;  ///< tracking gain when a double integrator gets a velocity command
-  double lookahead_m = 0.03;       ///< e-puck: feedback-linearised point ahead of the axle
-  double body_radius_m = 0.035;    ///< for collisions
-  EpuckGeometry epuck;
-};
-
-/// One simulated robot. Commands are applied at the control rate and held (zero-order hold);
+/// One simulated robot. Actuation is applied at the control rate and held (zero-order hold);
 /// advance() integrates the body at the physics step: RK4 for the continuous models, the exact arc
 /// for the e-puck.
 class RobotBody {
  public:
   RobotBody(const ModelConfig& config, const Pose2D& pose);
 
-  /// Converts a control command into actuation held until the next command. `dt_s` is the control
-  /// period (used by the virtual integrator when an e-puck follows an acceleration law).
-  void applyCommand(const control::Command& command, double dt_s);
-  /// Stops the robot (zero actuation, virtual velocity cleared).
+  /// Drives the body with `actuation` until the next call. A velocity set-point is tracked by the
+  /// body's own loop (velocity_gain_1_s); an acceleration of a Lagrangian body is realised by the
+  /// computed force M a + C v + D v + g(p) at this instant (within max_force_n).
+  void apply(const control::Actuation& actuation);
+  /// Stops the robot where it is (zero actuation and velocity, for every model: a halted point mass
+  /// does not coast and a halted Lagrangian body does not fall) until the next apply().
   void halt();
   void advance(double dt_s);
 
@@ -49,18 +35,27 @@ class RobotBody {
   void setPose(const Pose2D& pose);
   Twist2D twist() const;
   const ModelConfig& config() const { return config_; }
+  bool halted() const { return halted_; }
   /// Wheel speed commands actually sent (e-puck; zero for the other models).
   control::WheelSpeeds wheelCommands() const;
+  /// The force or acceleration input the body holds now (Lagrangian: N; double integrator: m/s²).
+  Vec2 input() const { return config_.kind == ModelKind::Lagrangian ? force_ : accel_cmd_; }
   const EpuckBody* epuck() const { return config_.kind == ModelKind::Epuck ? &epuck_ : nullptr; }
 
  private:
+  void applyDoubleIntegrator(const control::Actuation& a);
+  void applyLagrangian(const control::Actuation& a);
+  void advanceDoubleIntegrator(double dt_s);
+  void advanceLagrangian(double dt_s);
+  void headingFromMotion(double dt_s);
+
   ModelConfig config_;
   Pose2D pose_;
-  Vec2 velocity_;           // integrator models: current velocity
-  Vec2 velocity_cmd_;       // single integrator: commanded velocity
-  Vec2 accel_cmd_;          // double integrator: commanded input
-  double omega_cmd_ = 0.0;  // integrator models given unicycle commands
-  Vec2 virtual_velocity_;   // e-puck following an acceleration law
+  Vec2 velocity_;           // continuous models: current velocity
+  Vec2 accel_cmd_;          // double integrator: commanded acceleration
+  Vec2 force_;              // Lagrangian: commanded force
+  double omega_cmd_ = 0.0;  // continuous models given unicycle commands
+  bool halted_ = false;
   EpuckBody epuck_;
 };
 

@@ -30,6 +30,8 @@ struct RobotSpec {
   ModelConfig model;
   std::string controller;
   control::ParamSet params;
+  double active_from_s = 0.0;            ///< joins the world then (or as soon as its start spot is free)
+  std::optional<double> active_until_s;  ///< leaves the world then; never when empty
 };
 
 struct Scenario {

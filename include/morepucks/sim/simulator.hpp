@@ -2,11 +2,13 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "morepucks/control/controller.hpp"
+#include "morepucks/control/robot_control.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/sim/robot_models.hpp"
@@ -14,23 +16,38 @@
 
 namespace morepucks::sim {
 
-/// A simulated robot with its control function.
+/// A simulated robot with its control (function, velocity estimator, command adapter).
 struct SimRobot {
+  /// @throws Error when the controller cannot be built.
+  explicit SimRobot(const RobotSpec& s)
+      : spec(s),
+        body(s.model, s.initial_pose),
+        control(std::make_unique<control::RobotControl>(s.controller, s.params, s.model)) {}
+
   RobotSpec spec;
-  RobotBody body;
-  std::unique_ptr<control::ControlFunction> controller;
-  control::ViewScope scope = control::ViewScope::Neighbourhood;
+  RobotBody body;  ///< meaningful while active
+  std::unique_ptr<control::RobotControl> control;
   control::Command last_command;
+  control::Actuation last_actuation;
   std::vector<control::Diagnostic> diagnostics;
-  bool halted = false;  ///< stopped by the framework (controller threw or returned non-finite)
+  bool halted = false;  ///< stopped by the framework (controller threw, returned non-finite, refused kind)
   std::string halt_reason;
+  /// Present in the world: joined (active_from_s reached and its start spot free) and not yet left.
+  /// An inactive robot has no body in the world, is not perceived, gets no messages and no rows.
+  bool active = false;
+  bool left = false;
+  bool waiting_for_spot = false;  ///< active_from_s reached, start spot occupied
+  std::optional<double> joined_at_s;
+  std::optional<double> left_at_s;
 };
 
-/// Something the simulator reports (controller failures, robots halted).
+/// Something the simulator reports: controller faults ("controller_error", "non_finite_command",
+/// "non_finite_message", "refused_command"), "message_dropped", and the group changes
+/// ("robot_joined", "join_delayed", "robot_left").
 struct SimEvent {
   double t_s = 0.0;
   RobotId robot;
-  std::string kind;  ///< "controller_error", "non_finite_command"
+  std::string kind;
   std::string message;
 };
 
@@ -53,22 +70,37 @@ class Simulator {
   std::uint64_t controlSteps() const { return control_steps_; }
   /// True if the next step() starts with a control tick.
   bool controlTickDue() const { return steps_ % steps_per_control_ == 0; }
+  /// What the sensors measured at the last control tick (active robots, by id, with the velocity
+  /// estimates), and its stamp: the poses the controllers acted on.
+  const std::vector<RobotObservation>& lastMeasured() const { return last_measured_; }
+  std::optional<Timestamp> lastTickStamp() const { return last_tick_; }
   /// Time between two control ticks: control_period_s rounded to whole physics steps.
   double controlPeriod_s() const { return static_cast<double>(steps_per_control_) * scenario_.dt_s; }
   const Scenario& scenario() const { return scenario_; }
+  /// Every declared robot, by id; check `active` before reading its body.
   const std::vector<SimRobot>& robots() const { return robots_; }
-  /// Ground truth as a snapshot (every robot visible, age 0).
+  /// The ids of the robots active now, sorted.
+  std::vector<RobotId> activeIds() const;
+  std::size_t activeCount() const;
+  /// Ground truth of the active robots as a snapshot (every robot visible, age 0).
   WorldSnapshot truth() const;
   /// Events since the last call.
   std::vector<SimEvent> takeEvents();
   const Channel& channel() const { return channel_; }
-  /// Largest distance of a robot to the group's centroid, now.
+  /// Largest distance of an active robot to the active group's centroid, now.
   double spread() const;
-  /// Smallest distance between two robots, now.
+  /// Smallest distance between two active robots, now.
   double minimumDistance() const;
+  /// Positions of the active robots, by id.
+  std::vector<Vec2> activePositions() const;
 
  private:
   void controlTick();
+  /// Activates the robots whose time came (start spot free) and removes those whose time is over.
+  void updateGroup();
+  void activate(SimRobot& r, double t_s);
+  bool spotFree(const SimRobot& r) const;
+  control::ControlInput inputFor(const SimRobot& r, const RobotObservation& self, Timestamp stamp, double dt_s);
   void resolveCollisions();
   Pose2D measure(const Pose2D& truth);
 
@@ -81,6 +113,9 @@ class Simulator {
   std::uint64_t control_steps_ = 0;
   std::uint64_t steps_per_control_ = 1;
   std::vector<SimEvent> events_;
+  std::vector<RobotId> group_;            // every declared robot, sorted
+  std::optional<Timestamp> last_tick_;    // stamp of the previous control tick
+  std::vector<RobotObservation> last_measured_;
   std::vector<std::size_t> sweep_order_;  // robots sorted by x, for collision checks
   bool stop_condition_met_ = false;
 };

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// One robot's control tick, shared by the simulator and the experiment loop (see robot_control.hpp).
+#include "morepucks/control/robot_control.hpp"
+
+#include <fmt/format.h>
+
+#include "morepucks/control/registry.hpp"
+
+namespace morepucks::control {
+
+RobotControl::RobotControl(std::string controller, const ParamSet& params, const ModelConfig& model)
+    : controller_(std::move(controller)), adapter_(model) {
+  const auto& registry = ControllerRegistry::instance();
+  function_ = registry.create(controller_, params);
+  scope_ = registry.find(controller_)->scope;
+}
+
+void RobotControl::reset(const ResetContext& context) {
+  function_->reset(context);
+  adapter_.reset();
+}
+
+ControlResult RobotControl::step(ControlInput input) {
+  const ModelConfig& model = adapter_.model();
+  input.model = &model;
+  input.lookahead_m = model.controlledPointOffset_m();
+  input.point_velocity = estimator_.pointVelocity(input.lookahead_m);
+  ControlResult r;
+  r.step = runControlStep(*function_, input, controller_);
+  if (r.step.fault != StepFault::none) {
+    adapter_.reset();
+    return r;
+  }
+  const Adapted adapted = adapter_.adapt(r.step.output.command, input.pose, input.dt_s);
+  if (adapted.refused) {
+    r.step.fault = StepFault::refused_command;
+    r.step.detail = fmt::format("controller \"{}\" returned {}", controller_, adapted.reason);
+    r.step.output.command = Command::stop();
+    r.step.output.outbox.clear();
+    r.step.dropped_messages.clear();
+    adapter_.reset();
+    return r;
+  }
+  r.actuation = adapted.actuation;
+  return r;
+}
+
+}  // namespace morepucks::control
