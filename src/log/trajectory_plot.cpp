@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/log/trajectory_plot.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -20,10 +21,82 @@ cv::Scalar paletteColor(std::size_t i) {
   return kColors[i % (sizeof kColors / sizeof kColors[0])];
 }
 
+// Shared geometry: thin, dashed and dark teal, unlike the filled grey obstacles and the robots'
+// solid palette paths.
+const cv::Scalar kGeometryColor(110, 110, 0);
+
+/// Draws a dashed polyline (6 px dashes, 4 px gaps), continuing the dash pattern across vertices.
+void drawDashed(cv::Mat& img, const std::vector<cv::Point>& pts, bool closed) {
+  const double dash = 6.0;
+  const double period = 10.0;
+  double phase = 0.0;
+  const std::size_t n = closed ? pts.size() : pts.size() - 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const cv::Point2d a = pts[i];
+    const cv::Point2d b = pts[(i + 1) % pts.size()];
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    double t = 0.0;
+    while (t < len) {
+      const bool on = phase < dash;
+      const double step = std::min((on ? dash : period) - phase, len - t);
+      if (on) {
+        const cv::Point2d from = a + (b - a) * (t / len);
+        const cv::Point2d to = a + (b - a) * ((t + step) / len);
+        cv::line(img, cv::Point(cvRound(from.x), cvRound(from.y)), cv::Point(cvRound(to.x), cvRound(to.y)),
+                 kGeometryColor, 1, cv::LINE_AA);
+      }
+      t += step;
+      phase = std::fmod(phase + step, period);
+    }
+  }
+}
+
+/// The points that outline a closed curve: a polyline's own vertices, else about one sample per
+/// 2 px of length.
+std::vector<Vec2> outline(const ClosedCurve& curve, double px_per_m) {
+  if (curve.kind() == CurveKind::kPolyline) {
+    return curve.definingPoints();
+  }
+  const double n = std::clamp(curve.length_m() * px_per_m / 2.0, 64.0, 4000.0);
+  return curve.sample(static_cast<int>(n));
+}
+
+template <class ToPixel>
+void drawGeometry(cv::Mat& img, const GeometrySet& geometry, double px_per_m, const ToPixel& px) {
+  for (const auto& [name, shape] : geometry) {
+    std::vector<Vec2> pts;
+    if (const auto* curve = std::get_if<ClosedCurve>(&shape)) {
+      pts = outline(*curve, px_per_m);
+    } else if (const auto* poly = std::get_if<Polygon>(&shape)) {
+      pts = poly->vertices;
+    } else {
+      pts = std::get<PointSet>(shape);
+    }
+    std::vector<cv::Point> pixels;
+    for (const Vec2& p : pts) {
+      pixels.push_back(px(p.x, p.y));
+    }
+    if (std::holds_alternative<PointSet>(shape)) {
+      for (const cv::Point& q : pixels) {
+        cv::drawMarker(img, q, kGeometryColor, cv::MARKER_TILTED_CROSS, 9, 1, cv::LINE_AA);
+      }
+    } else {
+      drawDashed(img, pixels, true);
+    }
+    cv::putText(img, name, pixels.front() + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.4, kGeometryColor, 1,
+                cv::LINE_AA);
+  }
+}
+
 }  // namespace
 
 void writeTrajectoryPlot(const std::string& path, const Arena& arena, const std::vector<TrajectorySeries>& series,
                          const std::string& title, int width_px) {
+  writeTrajectoryPlot(path, arena, GeometrySet{}, series, title, width_px);
+}
+
+void writeTrajectoryPlot(const std::string& path, const Arena& arena, const GeometrySet& geometry,
+                         const std::vector<TrajectorySeries>& series, const std::string& title, int width_px) {
   const int margin_l = 70;
   const int margin_r = 170;
   const int margin_t = 50;
@@ -66,6 +139,7 @@ void writeTrajectoryPlot(const std::string& path, const Arena& arena, const std:
       cv::fillPoly(img, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(150, 150, 150), cv::LINE_AA);
     }
   }
+  drawGeometry(img, geometry, scale, px);
   // trajectories
   for (std::size_t i = 0; i < series.size(); ++i) {
     const auto& s = series[i];

@@ -2,6 +2,8 @@
 add_library(morepucks_model STATIC
   angles.cpp
   geometry.cpp
+  curves.cpp
+  geometry_set.cpp
   arena.cpp
   epuck.cpp
   json_reader.cpp
