@@ -690,8 +690,8 @@ void MainWindow::onPlotTick() {
   }
   for (const auto& r : reports) {
     const double t = toSeconds(r.tick.stamp);
-    if (r.tick.sensing_lambda2) {
-      plots_->append("group", "λ2 of the sensing graph", t, *r.tick.sensing_lambda2);
+    if (r.tick.lambda2_true) {
+      plots_->append("group", "λ2 true (weighted sensing graph)", t, *r.tick.lambda2_true);
     }
     for (const auto& c : r.tick.commands) {
       const QString robot = QString("robot %1").arg(c.id.value);

@@ -10,6 +10,7 @@
 #include "morepucks/control/graph.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
+#include "morepucks/sim/group_diagnostics.hpp"
 
 namespace morepucks::app {
 
@@ -165,8 +166,16 @@ void ControlLoop::resetIfNeeded(Slot& slot, const RobotObservation& self, double
   ctx.arena = &experiment_.vision.arena;
   ctx.seed = experiment_.simulation.seed * 1000003ULL + static_cast<std::uint64_t>(slot.setup.id.value);
   ctx.t_s = t_s;
-  slot.control->reset(ctx);
+  ctx.geometry = &experiment_.geometry;
   slot.reset_done = true;
+  try {
+    slot.control->reset(ctx);
+  } catch (const std::exception& e) {
+    slot.latched = GateReason::ControllerError;
+    events_.push_back(
+        {fromSeconds(t_s), slot.setup.id, "controller_error",
+         fmt::format("controller \"{}\" failed to reset: {}; robot stopped", slot.setup.controller, e.what())});
+  }
 }
 
 control::ControlInput ControlLoop::inputFor(const Slot& slot, const RobotObservation& self, double t_s, double dt_s) {
@@ -198,6 +207,10 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
   const bool can_run = self != nullptr && self->visible && slot.latched == GateReason::None;
   if (can_run) {
     resetIfNeeded(slot, *self, t_s);
+  }
+  if (can_run && slot.latched != GateReason::None) {
+    gate = slot.latched;
+  } else if (can_run) {
     control::ControlInput in = inputFor(slot, *self, t_s, dt_s);
     in.active = active_;
     control::ControlResult res = slot.control->step(std::move(in));
@@ -298,10 +311,13 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
       seen.push_back(obs.pose.position());
     }
   }
-  if (seen.size() >= 2) {
-    result.sensing_lambda2 =
-        control::fiedler(control::laplacian(control::diskAdjacency(seen, experiment_.channel.sensing_range_m))).lambda2;
-  }
+  const sim::GroupGraph group = sim::groupGraph(seen, experiment_.channel);
+  result.lambda2_true = group.lambda2_true;
+  result.components = group.components;
+  result.obstacle_clearance_m = sim::obstacleClearance(
+      experiment_.vision.arena, seen,
+      experiment_.robots.empty() ? EpuckGeometry{}.body_radius_m : experiment_.robots[0].model.body_radius_m);
+  result.dt_s = dt;
   ++control_step_;
   return result;
 }

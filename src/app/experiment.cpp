@@ -27,6 +27,27 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
   return (fs::path(base_dir) / path).lexically_normal().string();
 }
 
+/// Resets every robot's controller once in the whole group, so that what only reset() checks (a
+/// parameter naming geometry the experiment does not declare, a shape for another group size) fails
+/// when the file is read, naming the robot's controller entry.
+void checkControllers(const Experiment& e, const std::vector<JsonNode>& nodes) {
+  std::vector<RobotId> group;
+  for (const auto& r : e.robots) {
+    group.push_back(r.id);
+  }
+  std::sort(group.begin(), group.end());
+  for (std::size_t i = 0; i < e.robots.size(); ++i) {
+    const ExperimentRobot& robot = e.robots[i];
+    control::ResetContext ctx{robot.id, group, robot.initial_pose.value_or(Pose2D{1.0, 0.75, 0.0}), &e.vision.arena, 0};
+    ctx.geometry = &e.geometry;
+    try {
+      control::ControllerRegistry::instance().check(robot.controller, robot.params, ctx);
+    } catch (const ParameterError& err) {
+      nodes[i].at("controller").failWith(err.what());
+    }
+  }
+}
+
 }  // namespace
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
@@ -89,12 +110,15 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
-                     "simulation", "robots"});
+                     "simulation", "robots", "geometry"});
   Experiment e;
   e.source_file = source;
   e.name = root.pathComponent("name", "experiment");
   nlohmann::json document = root.raw();
 
+  if (auto g = root.find("geometry")) {
+    e.geometry = geometrySetFromJson(*g);
+  }
   const JsonNode src = root.at("source");
   src.expectObject({"type", "device", "width_px", "height_px", "fps", "fourcc", "auto_exposure", "exposure", "gain",
                     "auto_white_balance", "white_balance_k", "path", "pacing"});
@@ -167,6 +191,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     }
     e.robots.push_back(std::move(robot));
   }
+  checkControllers(e, root.at("robots").elements());
   if (e.source == SourceKind::Simulated) {
     for (std::size_t i = 0; i < e.robots.size(); ++i) {
       if (!e.robots[i].initial_pose) {

@@ -21,6 +21,7 @@
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
+#include "morepucks/sim/group_diagnostics.hpp"
 #include "morepucks/vision/marker_preview.hpp"
 #include "morepucks/vision/runners.hpp"
 #include "morepucks/vision/tracker.hpp"
@@ -103,9 +104,29 @@ struct Runtime::Impl {
       : self(owner),
         tracker(std::make_unique<vision::Tracker>(e.vision)),
         loop(e),
-        recorder(dir, e.source == SourceKind::Simulated) {}
+        recorder(dir, e.source == SourceKind::Simulated),
+        diagnostics((std::filesystem::path(dir) / "diagnostics.csv").string(), false) {}
 
   Runtime& self;
+  /// diagnostics.csv rows and the metrics aggregates of one control step (robots that the gate let
+  /// through: a stopped robot reports nothing and spends no effort).
+  void recordDiagnostics(const TickResult& tick) {
+    std::vector<sim::DiagnosticsRecorder::RobotDiagnostics> reported;
+    std::lock_guard<std::mutex> lock(diagnostics_mutex);
+    for (const auto& c : tick.commands) {
+      if (c.gate == GateReason::None) {
+        reported.emplace_back(c.id, &c.diagnostics);
+        diagnostics.effort(c.command, tick.dt_s);
+      }
+    }
+    sim::GroupGraph group;
+    group.lambda2_true = tick.lambda2_true;
+    group.components = tick.components;
+    diagnostics.tick(toSeconds(tick.stamp), tick.dt_s, reported, group);
+    if (tick.obstacle_clearance_m) {
+      diagnostics.clearance(*tick.obstacle_clearance_m);
+    }
+  }
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   Timestamp clock() const { return std::chrono::duration_cast<Timestamp>(std::chrono::steady_clock::now() - t0); }
 
@@ -128,6 +149,8 @@ struct Runtime::Impl {
   mutable std::mutex control_mutex;
   ControlLoop loop;
   Recorder recorder;
+  mutable std::mutex diagnostics_mutex;
+  sim::DiagnosticsRecorder diagnostics;  // diagnostics.csv and the aggregates of metrics.json
 
   LatencyStats to_processed;
   LatencyStats to_commanded;
@@ -270,6 +293,7 @@ struct Runtime::Impl {
         }
       }
       recorder.commands(*tick);
+      recordDiagnostics(*tick);
       const Timestamp written = clock();
       to_commanded.add(toSeconds(commanded - s.stamp) * 1000.0);
       to_written.add(toSeconds(written - s.stamp) * 1000.0);
@@ -511,6 +535,10 @@ void Runtime::stop() {
     if (m.state == RuntimeState::Ready) {
       m.state = RuntimeState::Stopped;
       m.recorder.flush();
+      {
+        std::lock_guard<std::mutex> dlock(m.diagnostics_mutex);
+        m.diagnostics.flush();
+      }
       return;
     }
   }
@@ -553,6 +581,10 @@ void Runtime::stop() {
   }
   m.recorder.closeVideo();
   m.recorder.flush();
+  {
+    std::lock_guard<std::mutex> lock(m.diagnostics_mutex);
+    m.diagnostics.flush();
+  }
   log::writeFileAtomically((std::filesystem::path(out_dir_) / "metrics.json").string(), metrics().dump(2) + "\n");
 }
 
@@ -767,6 +799,10 @@ nlohmann::json Runtime::metrics() const {
     }
   }
   j["links"] = links;
+  {
+    std::lock_guard<std::mutex> dlock(m.diagnostics_mutex);
+    m.diagnostics.addToMetrics(j);
+  }
   return j;
 }
 

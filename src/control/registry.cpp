@@ -18,6 +18,10 @@ const char* toString(CommandKind kind) {
   return "?";
 }
 
+void ControllerRegistry::check(const std::string& name, const ParamSet& params, const ResetContext& context) const {
+  create(name, params)->reset(context);
+}
+
 ControllerRegistry& ControllerRegistry::instance() {
   static ControllerRegistry registry;
   return registry;

@@ -3,7 +3,9 @@
 // "geometry" object.
 #include "morepucks/model/geometry_set.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -13,6 +15,21 @@
 #include "curve_checks.hpp"
 
 namespace morepucks {
+
+double distanceToShape(const Shape& shape, Vec2 p) {
+  if (const auto* c = std::get_if<ClosedCurve>(&shape)) {
+    return c->closest(p).distance_m;
+  }
+  if (const auto* poly = std::get_if<Polygon>(&shape)) {
+    return distanceToBoundary(*poly, p);
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (const Vec2& q : std::get<PointSet>(shape)) {
+    best = std::min(best, distance(p, q));
+  }
+  return best;
+}
+
 namespace {
 
 template <class T>

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -70,7 +71,43 @@ void DiagnosticsRecorder::tick(double t_s, double dt_s, const std::vector<RobotD
   }
 }
 
+void DiagnosticsRecorder::effort(const control::Command& c, double dt_s) {
+  using control::CommandKind;
+  double magnitude = 0.0;
+  switch (c.kind) {
+    case CommandKind::Velocity:
+    case CommandKind::Acceleration:
+    case CommandKind::Force: magnitude = norm(c.planar); break;
+    case CommandKind::Unicycle: magnitude = std::abs(c.v_m_s); break;
+    case CommandKind::WheelSpeeds: magnitude = 0.5 * (std::abs(c.left_steps_s) + std::abs(c.right_steps_s)); break;
+  }
+  if (std::isfinite(magnitude)) {
+    effort_[control::toString(c.kind)] += magnitude * dt_s;
+  }
+}
+
+void DiagnosticsRecorder::clearance(double min_clearance_m) {
+  min_clearance_m_ = min_clearance_m_ ? std::min(*min_clearance_m_, min_clearance_m) : min_clearance_m;
+}
+
+std::optional<double> obstacleClearance(const Arena& arena, const std::vector<Vec2>& positions, double body_radius_m) {
+  if (arena.obstacles.empty() || positions.empty()) {
+    return std::nullopt;
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (const Vec2& p : positions) {
+    best = std::min(best, arena.distanceToObstacles(p) - body_radius_m);
+  }
+  return best;
+}
+
 void DiagnosticsRecorder::addToMetrics(nlohmann::json& metrics) const {
+  nlohmann::json effort = nlohmann::json::object();
+  for (const auto& [kind, value] : effort_) {
+    effort[kind] = value;
+  }
+  metrics["control_effort"] = std::move(effort);
+  metrics["min_obstacle_clearance_m"] = min_clearance_m_ ? nlohmann::json(*min_clearance_m_) : nlohmann::json(nullptr);
   metrics["lambda2_min"] = lambda2_min_ ? nlohmann::json(*lambda2_min_) : nlohmann::json(nullptr);
   metrics["disconnected_at_s"] = disconnected_at_s_ ? nlohmann::json(*disconnected_at_s_) : nlohmann::json(nullptr);
   nlohmann::json d = nlohmann::json::object();

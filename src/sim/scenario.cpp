@@ -137,7 +137,9 @@ struct StartGroup {
   int first_id = 1;
   bool require_connected = false;
   std::optional<double> min_lambda2;  ///< the weighted lambda_2 at the start must exceed it
-  RobotSpec window;                   ///< active_from_s / active_until_s of every robot of the group
+  const Shape* clear_of = nullptr;    ///< robots start at least clear_of_m from this shape
+  double clear_of_m = 0.0;
+  RobotSpec window;  ///< active_from_s / active_until_s of every robot of the group
 };
 
 StartGroup readStartGroup(const JsonNode& g, const Scenario& s, const std::set<int>& ids) {
@@ -177,6 +179,17 @@ StartGroup readStartGroup(const JsonNode& g, const Scenario& s, const std::set<i
       l->failWith("min_lambda2 needs a finite channel.sensing_range_m (the weighted graph is defined within it)");
     }
     group.min_lambda2 = l->asNumber(0.0, 1e6);
+  }
+  if (auto c = g.find("clear_of")) {
+    c->expectObject({"geometry", "distance_m"});
+    const JsonNode name = c->at("geometry");
+    group.clear_of = s.geometry.find(name.asString());
+    if (group.clear_of == nullptr) {
+      name.failWith(fmt::format(
+          "no geometry named \"{}\" in the scenario's \"geometry\" ({})", name.asString(),
+          s.geometry.empty() ? std::string("none declared") : fmt::format("{}", fmt::join(s.geometry.names(), ", "))));
+    }
+    group.clear_of_m = c->number("distance_m", 0.0, 10.0);
   }
   readActiveWindow(g, group.window);
   return group;
@@ -223,7 +236,8 @@ std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where
       bool ok = false;
       for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
         candidate = {ux(rng), uy(rng)};
-        ok = s.arena.distanceToObstacles(candidate) > model.body_radius_m + 0.01;
+        ok = s.arena.distanceToObstacles(candidate) > model.body_radius_m + 0.01 &&
+             (group.clear_of == nullptr || distanceToShape(*group.clear_of, candidate) >= group.clear_of_m);
         for (const Placed& q : placed) {
           ok = ok && distance(candidate, q.position) >= group.min_separation_m;
         }
@@ -268,7 +282,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
-                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start"});
+                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry"});
   Scenario s;
   s.source = source;
   s.document = root.raw();
@@ -276,6 +290,9 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   s.description = root.string("description", "");
   if (auto a = root.find("arena")) {
     s.arena = arenaFromJson(*a);
+  }
+  if (auto g = root.find("geometry")) {
+    s.geometry = geometrySetFromJson(*g);
   }
   s.duration_s = root.number("duration_s", s.duration_s, 1e-3, 86400.0);
   s.dt_s = root.number("dt_s", s.dt_s, 1e-5, 0.1);
@@ -375,6 +392,11 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
     root.failWith("the scenario has no robots (give \"robots\" or \"random_start\")");
   }
   const auto& registry = control::ControllerRegistry::instance();
+  std::vector<RobotId> group;
+  for (const auto& p : pending) {
+    group.push_back(p.spec.id);
+  }
+  std::sort(group.begin(), group.end());
   for (auto& p : pending) {
     p.spec.controller = p.controller.name;
     const auto* info = registry.find(p.controller.name);
@@ -382,6 +404,13 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
       p.spec.params = control::ParamSet::fromJson(info->params, *p.controller.params, info->name);
     } else {
       p.spec.params = control::ParamSet::resolve(info->params, {}, info->name);
+    }
+    control::ResetContext ctx{p.spec.id, group, p.spec.initial_pose, &s.arena, 0};
+    ctx.geometry = &s.geometry;
+    try {
+      registry.check(p.controller.name, p.spec.params, ctx);
+    } catch (const ParameterError& e) {
+      (p.controller.params ? *p.controller.params : root).failWith(e.what());
     }
     s.robots.push_back(std::move(p.spec));
   }

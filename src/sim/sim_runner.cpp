@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -59,6 +60,9 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   auto record = [&]() {
     const double t = sim.time_s();
     for (const auto& r : sim.robots()) {
+      if (!r.active) {
+        continue;  // absent robots have no rows
+      }
       const Pose2D& p = r.body.pose();
       const Twist2D v = r.body.twist();
       const auto w = r.body.wheelCommands();
@@ -68,7 +72,9 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
     }
     if (t + 1e-9 >= next_plot_t) {
       for (const auto& r : sim.robots()) {
-        series[r.spec.id.value].poses.push_back(r.body.pose());
+        if (r.active) {
+          series[r.spec.id.value].poses.push_back(r.body.pose());
+        }
       }
       next_plot_t += plot_period_s;
     }
@@ -96,21 +102,30 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
     }
     const bool tick = sim.controlTickDue();
     const double tick_t = sim.time_s();
-    std::vector<Vec2> positions;  // the group at the tick, before the step moves it
+    std::vector<Vec2> positions;  // the active group at the tick, before the step moves it
+    std::optional<double> clearance;
     if (tick) {
+      positions = sim.activePositions();
       for (const auto& r : sim.robots()) {
-        positions.push_back(r.body.pose().position());
+        if (r.active) {
+          const auto c = obstacleClearance(scenario.arena, {r.body.pose().position()}, r.body.config().body_radius_m);
+          clearance = c && (!clearance || *c < *clearance) ? c : clearance;
+        }
       }
     }
     sim.step();
     if (tick) {
       std::vector<DiagnosticsRecorder::RobotDiagnostics> reported;
       for (const auto& r : sim.robots()) {
-        if (!r.halted) {
+        if (r.active && !r.halted) {
           reported.emplace_back(r.spec.id, &r.diagnostics);
+          diagnostics.effort(r.last_command, sim.controlPeriod_s());
         }
       }
       diagnostics.tick(tick_t, sim.controlPeriod_s(), reported, groupGraph(positions, scenario.channel));
+      if (clearance) {
+        diagnostics.clearance(*clearance);
+      }
     }
     drainEvents();
     if (sim.steps() % log_every == 0 || sim.finished()) {
@@ -165,6 +180,13 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
                    {"delivered", sim.channel().messagesDelivered()},
                    {"lost", sim.channel().messagesLost()}};
   diagnostics.addToMetrics(j);
+  nlohmann::json times = nlohmann::json::object();
+  for (const auto& r : sim.robots()) {
+    times[std::to_string(r.spec.id.value)] = {
+        {"joined_s", r.joined_at_s ? nlohmann::json(*r.joined_at_s) : nlohmann::json(nullptr)},
+        {"left_s", r.left_at_s ? nlohmann::json(*r.left_at_s) : nlohmann::json(nullptr)}};
+  }
+  j["robot_times"] = std::move(times);
   j["interrupted"] = m.interrupted;
   j["stop_condition_met"] = m.stop_condition_met;
   log::writeFileAtomically(path("metrics.json"), j.dump(2) + "\n");
@@ -175,7 +197,7 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
       list.push_back(std::move(s));
     }
     log::writeTrajectoryPlot(
-        path("trajectory.png"), scenario.arena, list,
+        path("trajectory.png"), scenario.arena, scenario.geometry, list,
         fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario.name, m.robots, m.duration_s, scenario.seed));
   }
   logger->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m.duration_s,

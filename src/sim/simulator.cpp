@@ -25,6 +25,14 @@ Simulator::Simulator(const Scenario& scenario)
   for (const auto& spec : scenario_.robots) {
     robots_.emplace_back(spec);
   }
+  // Every controller is reset once now, so that a parameter naming geometry that does not exist is
+  // an error at the start, not when a late robot joins; each is reset again when it joins.
+  for (auto& r : robots_) {
+    control::ResetContext ctx{r.spec.id, group_, r.spec.initial_pose, &scenario_.arena, 0};
+    ctx.geometry = &scenario_.geometry;
+    ctx.t_s = r.spec.active_from_s;
+    r.control->reset(ctx);
+  }
   updateGroup();
 }
 
@@ -37,6 +45,7 @@ void Simulator::activate(SimRobot& r, double t_s) {
   control::ResetContext ctx{r.spec.id, group_, r.spec.initial_pose, &scenario_.arena,
                             scenario_.seed * 1000003ULL + static_cast<std::uint64_t>(r.spec.id.value)};
   ctx.t_s = t_s;
+  ctx.geometry = &scenario_.geometry;
   r.control->reset(ctx);
   if (t_s > 0.0) {
     events_.push_back({t_s, r.spec.id, "robot_joined",

@@ -280,8 +280,8 @@ TEST(ClosedLoop, ControlReportsCarryCommandsConnectivityAndTrackingError) {
   ASSERT_GT(reports.size(), 20U);
   const ControlReport& last = reports.back();
   EXPECT_EQ(last.tick.commands.size(), e.robots.size());
-  ASSERT_TRUE(last.tick.sensing_lambda2);
-  EXPECT_GT(*last.tick.sensing_lambda2, 0.0) << "the shipped formation starts connected";
+  ASSERT_TRUE(last.tick.lambda2_true);
+  EXPECT_GT(*last.tick.lambda2_true, 0.0) << "the shipped formation starts connected";
   bool formation_error = false;
   for (const auto& c : last.tick.commands) {
     for (const auto& d : c.diagnostics) {

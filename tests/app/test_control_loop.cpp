@@ -116,24 +116,29 @@ TEST(ControlLoop, PassesCommandsThroughFeedbackLinearisation) {
   EXPECT_NEAR(commandFor(*t, 2).wheels.left_steps_s, 200.0, 1e-9);
 }
 
-TEST(ControlLoop, ReportsTheAlgebraicConnectivityOfTheSensingGraph) {
+TEST(ControlLoop, ReportsTheWeightedAlgebraicConnectivityOfTheSensingGraph) {
   const char* three = R"([
     {"id": 1, "initial_pose": [0.5, 0.5, 0], "controller": {"name": "stop"}},
     {"id": 2, "initial_pose": [0.8, 0.5, 0], "controller": {"name": "stop"}},
     {"id": 3, "initial_pose": [1.1, 0.5, 0], "controller": {"name": "stop"}}])";
   ControlLoop loop(test::simExperiment(three, R"("channel": {"sensing_range_m": 0.4}, "control": {"rate_hz": 20})"));
-  // A path 1-2-3 (only neighbours within 0.4 m): lambda_2 = 1.
+  // Chapter 4's weight with the default threshold 0.1 at R = 0.4 m: w(d) = 10^(-d²/R²).
+  const auto w = [](double d) { return std::pow(10.0, -d * d / (0.4 * 0.4)); };
+  // A path 1-2-3 with equal weights w: Laplacian eigenvalues 0, w, 3w.
   auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 0.8, 0.5), seen(3, 1.1, 0.5)}), {});
-  ASSERT_TRUE(t && t->sensing_lambda2);
-  EXPECT_NEAR(*t->sensing_lambda2, 1.0, 1e-9);
-  // All within range: the complete graph K3, lambda_2 = 3.
+  ASSERT_TRUE(t && t->lambda2_true);
+  EXPECT_NEAR(*t->lambda2_true, w(0.3), 1e-9);
+  EXPECT_EQ(t->components, 1);
+  // A triangle with weights a, b, c: lambda_2 = a + b + c - sqrt(a² + b² + c² - ab - bc - ca).
   t = loop.process(snap(0.1, 3, {seen(1, 0.5, 0.5), seen(2, 0.6, 0.5), seen(3, 0.7, 0.5)}), {});
-  ASSERT_TRUE(t && t->sensing_lambda2);
-  EXPECT_NEAR(*t->sensing_lambda2, 3.0, 1e-9);
-  // Robot 3 out of range: disconnected, lambda_2 = 0.
+  ASSERT_TRUE(t && t->lambda2_true);
+  const double a = w(0.1), b = w(0.1), c = w(0.2);
+  EXPECT_NEAR(*t->lambda2_true, a + b + c - std::sqrt(a * a + b * b + c * c - a * b - b * c - c * a), 1e-9);
+  // Robot 3 out of range: disconnected, lambda_2 = 0, two components.
   t = loop.process(snap(0.2, 6, {seen(1, 0.5, 0.5), seen(2, 0.6, 0.5), seen(3, 1.5, 0.5)}), {});
-  ASSERT_TRUE(t && t->sensing_lambda2);
-  EXPECT_NEAR(*t->sensing_lambda2, 0.0, 1e-9);
+  ASSERT_TRUE(t && t->lambda2_true);
+  EXPECT_NEAR(*t->lambda2_true, 0.0, 1e-9);
+  EXPECT_EQ(t->components, 2);
   // Only one robot seen: no graph to speak of.
   RobotObservation hidden = seen(2, 0.6, 0.5);
   hidden.visible = false;
@@ -141,7 +146,7 @@ TEST(ControlLoop, ReportsTheAlgebraicConnectivityOfTheSensingGraph) {
   hidden3.visible = false;
   t = loop.process(snap(0.3, 9, {seen(1, 0.5, 0.5), hidden, hidden3}), {});
   ASSERT_TRUE(t);
-  EXPECT_FALSE(t->sensing_lambda2);
+  EXPECT_FALSE(t->lambda2_true);
 }
 
 TEST(ControlLoop, GateStopsInvisibleAndStaleRobotsAndResumes) {

@@ -134,10 +134,12 @@ TEST(ConsensusFormation, ReportsTheTargetWhereItsFormationErrorVanishes) {
 }
 
 TEST(ConsensusFormation, CustomShapeNeedsOneOffsetPerRobot) {
-  const auto s = sim::parseScenario(scenarioText("single_integrator", "consensus_formation",
-                                                 R"({"shape": "custom", "offsets_m": [0, 0, 1, 1]})", 10.0, 1.0),
-                                    "t");
-  MOREPUCKS_EXPECT_THROW_WITH(sim::Simulator{s}, ParameterError, "needs 12 values in offsets_m");
+  // Caught when the scenario is read (every controller is reset once there), naming where.
+  MOREPUCKS_EXPECT_THROW_WITH(
+      sim::parseScenario(scenarioText("single_integrator", "consensus_formation",
+                                      R"({"shape": "custom", "offsets_m": [0, 0, 1, 1]})", 10.0, 1.0),
+                         "t"),
+      ConfigError, "t: /defaults/controller/params: formation shape \"custom\" needs 12 values");
 }
 
 TEST(GoToGoal, EpuckReachesTheGoal) {

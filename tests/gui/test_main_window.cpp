@@ -293,7 +293,7 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   PlotPanel* p = w.plots();
   ASSERT_NE(p, nullptr);
   ASSERT_TRUE(spinUntil([&] {
-    return p->chart("group")->history("λ2 of the sensing graph").size() > 10 &&
+    return p->chart("group")->history("λ2 true (weighted sensing graph)").size() > 10 &&
            p->chart("group")->history("spread (m)").size() > 1 &&
            p->chart("commands")->history("robot 1").size() > 10 &&
            p->chart("tracking")->history("robot 2").size() > 10 &&
@@ -301,7 +301,7 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
            p->chart("links")->seriesNames().size() >= static_cast<int>(e.robots.size()) &&
            w.arenaView()->rois().size() + 1 >= e.robots.size() && w.cameraFps() > 0.0;
   }));
-  EXPECT_GT(p->chart("group")->history("λ2 of the sensing graph").size(), 10) << "lambda_2 at every control step";
+  EXPECT_GT(p->chart("group")->history("λ2 true (weighted sensing graph)").size(), 10) << "lambda_2 at every control step";
   EXPECT_GT(p->chart("group")->history("spread (m)").size(), 1);
   EXPECT_GT(p->chart("commands")->history("robot 1").size(), 10);
   EXPECT_GT(p->chart("tracking")->history("robot 2").size(), 10);
@@ -328,7 +328,7 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   ASSERT_TRUE(w.exportPlotCsv(QString::fromStdString(dir.file("plots.csv"))));
   const std::string csv = morepucks::test::readFile(dir.file("plots.csv"));
   EXPECT_EQ(csv.rfind("plot,series,t_s,value\n", 0), 0U);
-  EXPECT_NE(csv.find("group,\"λ2 of the sensing graph\","), std::string::npos);
+  EXPECT_NE(csv.find("group,\"λ2 true (weighted sensing graph)\","), std::string::npos);
   EXPECT_NE(csv.find("error,\"robot 3 formation_error_m\","), std::string::npos);
   p->setCurrentIndex(0);
   ASSERT_TRUE(p->exportPng(QString::fromStdString(dir.file("plot.png"))));

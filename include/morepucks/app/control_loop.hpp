@@ -48,9 +48,14 @@ struct TickResult {
   std::uint64_t sequence = 0;  ///< the snapshot's sequence number
   std::uint64_t control_step = 0;
   std::vector<RobotCommand> commands;  ///< one per robot, by id
-  /// Algebraic connectivity (lambda_2 of the Laplacian) of the sensing graph of the robots seen in
-  /// this snapshot: disk graph of the channel's sensing range. Unset with fewer than two robots seen.
-  std::optional<double> sensing_lambda2;
+  double dt_s = 0.0;                   ///< time since the previous control step (the nominal period at the first)
+  /// The group diagnostic lambda2_true: algebraic connectivity of chapter 4's weighted sensing graph
+  /// (channel.sensing_range_m, channel.weight_threshold) of the robots seen in this snapshot. Unset
+  /// with fewer than two robots seen or an unlimited sensing range.
+  std::optional<double> lambda2_true;
+  int components = 1;  ///< of the disk graph of the robots seen, within the sensing range
+  /// Smallest clearance between a seen robot's body and an obstacle (unset without obstacles).
+  std::optional<double> obstacle_clearance_m;
 };
 
 class ControlLoop {

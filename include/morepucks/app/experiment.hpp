@@ -12,6 +12,7 @@
 
 #include "morepucks/control/parameters.hpp"
 #include "morepucks/control/robot_model.hpp"
+#include "morepucks/model/geometry_set.hpp"
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/vision/frame_source.hpp"
@@ -63,6 +64,7 @@ struct Experiment {
   vision::VisionConfig vision;
   double control_rate_hz = 20.0;
   sim::ChannelConfig channel;
+  GeometrySet geometry;  ///< named curves, polygons and point sets the controllers may refer to
   SafetyLimits safety;
   double duration_s = 60.0;  ///< 0 = until stopped
   RecordOptions record;

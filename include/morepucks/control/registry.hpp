@@ -47,6 +47,10 @@ class ControllerRegistry {
   ParamSet resolve(const std::string& name, const std::map<std::string, ParamValue>& given) const;
   /// @throws Error when the name is unknown.
   std::unique_ptr<ControlFunction> create(const std::string& name, const ParamSet& params) const;
+  /// Builds the controller and resets it once in `context`, so that what only reset() can check (a
+  /// parameter naming geometry that is not declared) fails when the file is read.
+  /// @throws what reset() throws (ParameterError), Error when the name is unknown.
+  void check(const std::string& name, const ParamSet& params, const ResetContext& context) const;
 
  private:
   ControllerRegistry() = default;

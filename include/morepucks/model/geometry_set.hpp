@@ -23,6 +23,8 @@ using Shape = std::variant<ClosedCurve, Polygon, PointSet>;
 
 /// "closed curve", "polygon" or "point set": how errors and drawings name a shape's kind.
 const char* shapeKindName(const Shape& shape);
+/// Distance from p to a shape: to the curve, to the polygon's boundary, to the nearest point of the set.
+double distanceToShape(const Shape& shape, Vec2 p);
 
 /// Named shapes, iterated in name order. An empty set is valid (a scenario without geometry).
 class GeometrySet {

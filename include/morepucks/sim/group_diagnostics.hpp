@@ -14,6 +14,7 @@
 
 #include "morepucks/control/controller.hpp"
 #include "morepucks/log/csv_writer.hpp"
+#include "morepucks/model/arena.hpp"
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
 
@@ -39,10 +40,17 @@ class DiagnosticsRecorder {
   using RobotDiagnostics = std::pair<RobotId, const std::vector<control::Diagnostic>*>;
   /// One control tick at t_s, period dt_s (the integral's step).
   void tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, const GroupGraph& group);
+  /// Adds one robot's command over one control period to the control effort: the integral of the
+  /// command's norm per kind (velocity, acceleration, force: |planar|; unicycle: |v|; wheel_speeds:
+  /// the mean of |left| and |right|, steps/s).
+  void effort(const control::Command& command, double dt_s);
+  /// Records the smallest clearance (body surface to obstacle surface) of the group at a tick.
+  void clearance(double min_clearance_m);
   void flush() { csv_.flush(); }
 
   /// Adds "lambda2_min" (null if never defined), "disconnected_at_s" (first tick with more than one
-  /// component; null if never) and "diagnostics": {name: {mean, max, final, integral}} to `metrics`.
+  /// component; null if never), "control_effort": {kind: integral}, "min_obstacle_clearance_m" (null
+  /// if never recorded) and "diagnostics": {name: {mean, max, final, integral}} to `metrics`.
   void addToMetrics(nlohmann::json& metrics) const;
 
  private:
@@ -62,6 +70,12 @@ class DiagnosticsRecorder {
   std::map<std::string, Stats> stats_;
   std::optional<double> lambda2_min_;
   std::optional<double> disconnected_at_s_;
+  std::map<std::string, double> effort_;
+  std::optional<double> min_clearance_m_;
 };
+
+/// Smallest clearance between the bodies at `positions` (radius body_radius_m) and the arena's
+/// obstacles; nullopt without obstacles or robots.
+std::optional<double> obstacleClearance(const Arena& arena, const std::vector<Vec2>& positions, double body_radius_m);
 
 }  // namespace morepucks::sim

@@ -11,6 +11,7 @@
 
 #include "morepucks/control/parameters.hpp"
 #include "morepucks/model/arena.hpp"
+#include "morepucks/model/geometry_set.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/sim/robot_models.hpp"
 
@@ -39,6 +40,7 @@ struct Scenario {
   std::string description;
   std::string source;  ///< file it was read from (or a label)
   Arena arena;
+  GeometrySet geometry;  ///< named curves, polygons and point sets the controllers may refer to
   double duration_s = 60.0;
   double dt_s = 0.001;             ///< physics step
   double control_period_s = 0.05;  ///< controllers run every control period

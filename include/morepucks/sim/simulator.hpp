@@ -113,8 +113,8 @@ class Simulator {
   std::uint64_t control_steps_ = 0;
   std::uint64_t steps_per_control_ = 1;
   std::vector<SimEvent> events_;
-  std::vector<RobotId> group_;            // every declared robot, sorted
-  std::optional<Timestamp> last_tick_;    // stamp of the previous control tick
+  std::vector<RobotId> group_;          // every declared robot, sorted
+  std::optional<Timestamp> last_tick_;  // stamp of the previous control tick
   std::vector<RobotObservation> last_measured_;
   std::vector<std::size_t> sweep_order_;  // robots sorted by x, for collision checks
   bool stop_condition_met_ = false;
