@@ -144,7 +144,7 @@ struct StartGroup {
 
 StartGroup readStartGroup(const JsonNode& g, const Scenario& s, const std::set<int>& ids) {
   g.expectObject({"count", "min_separation_m", "margin_m", "region_m", "first_id", "require_connected", "min_lambda2",
-                  "active_from_s", "active_until_s"});
+                  "active_from_s", "active_until_s", "clear_of"});
   StartGroup group;
   group.count = g.integer("count", 8, 1, 1000);
   group.min_separation_m = g.number("min_separation_m", 0.2, 0.0, 10.0);
