@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(morepucks_sim STATIC
   epuck_model.cpp
+  proximity.cpp
   robot_models.cpp
   channel.cpp
   scenario.cpp
