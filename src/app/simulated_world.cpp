@@ -5,11 +5,13 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/model/epuck.hpp"
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::app {
 
-SimulatedWorld::SimulatedWorld(const Experiment& experiment) : experiment_(experiment) {
+SimulatedWorld::SimulatedWorld(const Experiment& experiment)
+    : experiment_(experiment), body_radius_m_(EpuckGeometry{}.body_radius_m) {
   for (const auto& r : experiment.robots) {
     if (r.port == "emulated") {
       addRobot(r);
@@ -75,7 +77,29 @@ std::vector<RobotObservation> SimulatedWorld::truth() const {
   return out;
 }
 
-SimulatedCameraSource::SimulatedCameraSource(const SimulatedWorld& world, const vision::VisionConfig& config,
+std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> SimulatedWorld::refreshProximity(
+    const std::vector<RobotObservation>& truth) {
+  std::vector<sim::ProximityBody> bodies;
+  bodies.reserve(truth.size());
+  for (const auto& t : truth) {
+    bodies.push_back({t.pose, body_radius_m_});
+  }
+  const auto readings = sim::emulateGroupProximity(bodies, experiment_.vision.arena, proximity_model_);
+  std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> out;
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    auto it = robots_.find(truth[i].id);
+    if (it == robots_.end()) {
+      continue;
+    }
+    const auto values = sim::toFirmwareReadings(readings[i]);
+    it->second->setProximity(values);
+    out.emplace(truth[i].id, values);
+  }
+  return out;
+}
+
+SimulatedCameraSource::SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config,
                                              double noise_sigma, Clock clock, TruthSink on_truth)
     : world_(world),
       camera_(config),
@@ -104,6 +128,7 @@ bool SimulatedCameraSource::read(vision::Frame& frame) {
     return false;
   }
   const auto truth = world_.truth();
+  world_.refreshProximity(truth);
   frame.stamp = clock_();
   std::vector<vision::MarkerPose> markers;
   markers.reserve(truth.size());

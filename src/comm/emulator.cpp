@@ -361,6 +361,7 @@ EmulatedEpuck::Status EmulatedEpuck::status() const {
   s.left_steps = impl_->body.leftSteps();
   s.right_steps = impl_->body.rightSteps();
   s.streaming = impl_->firmware.streaming();
+  s.proximity = impl_->firmware.proximity();
   s.commands = impl_->firmware.commands();
   s.speed_commands = impl_->firmware.speedCommands();
   s.ring_overflows = impl_->ring.overflows();

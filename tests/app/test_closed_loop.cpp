@@ -17,6 +17,8 @@
 
 #include "morepucks/app/replay.hpp"
 #include "morepucks/app/runtime.hpp"
+#include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/robot_link.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
@@ -447,6 +449,47 @@ TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
   cv::VideoCapture video(dir.file("run/video.avi"));
   ASSERT_TRUE(video.isOpened());
   EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 100.0);
+}
+
+TEST(ClosedLoop, SimulatedArenaSetsTheIrValuesTheLinkPolls) {
+  // Robot 1: its body 15 mm from the left wall, IR0 square to it (axis -0.30 rad from the heading).
+  // Robot 2: alone in the middle. Robots 3 and 4: face to face, bodies 10 mm apart.
+  const Experiment e = test::simExperiment(R"([
+    {"id": 1, "initial_pose": [0.05, 0.75, 3.4415926535897931], "controller": {"name": "stop"}},
+    {"id": 2, "initial_pose": [1.0, 0.4, 0.0], "controller": {"name": "stop"}},
+    {"id": 3, "initial_pose": [1.0, 1.0, 0.0], "controller": {"name": "stop"}},
+    {"id": 4, "initial_pose": [1.08, 1.0, 3.1415926535897931], "controller": {"name": "stop"}}])");
+  SimulatedWorld world(e);
+  SimulatedCameraSource source(
+      world, e.vision, 0.0, [] { return Timestamp{0}; }, nullptr);
+  vision::Frame frame;
+  ASSERT_TRUE(source.read(frame));  // a frame refreshes the IR values
+  // The closed form of the default curve 3500 (e^{-d/0.01} - e^{-6}) / (1 - e^{-6}) at d = 15 mm.
+  const double f = std::exp(-6.0);
+  const auto wall = static_cast<std::int16_t>(std::lround(3500 * (std::exp(-1.5) - f) / (1 - f)));
+  ASSERT_EQ(wall, 774);
+  comm::IoThread io;
+  std::map<int, std::shared_ptr<comm::RobotLink>> links;
+  for (int id : {1, 2, 3, 4}) {
+    comm::LinkConfig c;
+    c.name = "r" + std::to_string(id);
+    c.reply_timeout_ms = 5000;
+    links[id] = comm::RobotLink::create(io, comm::serialPortFactory(world.devicePath(RobotId{id})), c);
+    links[id]->start();
+  }
+  const auto polled = [&](int id) {
+    return links[id]->sensors().values.proximity.value_or(
+        std::array<std::int16_t, 8>{{-1, -1, -1, -1, -1, -1, -1, -1}});
+  };
+  ASSERT_TRUE(waitFor([&] { return polled(1)[0] == wall; })) << "robot 1 polls " << polled(1)[0];
+  EXPECT_EQ(polled(1)[3], 0);
+  EXPECT_EQ(polled(1)[4], 0);
+  ASSERT_TRUE(waitFor([&] { return polled(2) == std::array<std::int16_t, 8>{}; }));
+  ASSERT_TRUE(waitFor([&] { return polled(3)[0] > 0 && polled(4)[0] > 0; }));
+  EXPECT_EQ(polled(3)[0], polled(3)[7]);
+  EXPECT_EQ(polled(3)[0], polled(4)[0]);  // the mirror image of each other
+  EXPECT_EQ(polled(3)[3], 0);
+  for (auto& [id, link] : links) link->stop(morepucks::test::kDeadlineMs);
 }
 
 }  // namespace

@@ -2,7 +2,9 @@
 // Simulated hardware: every robot is an emulated e-puck on a pseudo-terminal (it integrates its own
 // kinematic body from the wheel commands it receives over the real serial protocol), and an overhead
 // camera renders what it would see. The tracker, the control loop and the robot links then run
-// exactly as on the real arena, and the emulators' bodies are the ground truth.
+// exactly as on the real arena, and the emulators' bodies are the ground truth. Each camera frame
+// also sets every emulator's IR proximity values (what its N command reports) to the readings
+// sim::emulateProximity gives its body against the arena's walls, obstacles and the other robots.
 #pragma once
 
 #include <chrono>
@@ -10,10 +12,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <vector>
 
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/comm/emulator.hpp"
 #include "morepucks/model/snapshot.hpp"
+#include "morepucks/sim/proximity.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/mock_camera.hpp"
 
@@ -31,29 +35,37 @@ class SimulatedWorld {
   std::string devicePath(RobotId id) const;
   /// Current true poses of every robot.
   std::vector<RobotObservation> truth() const;
+  /// Sets every emulated robot's IR proximity values to the noiseless emulated readings of its body
+  /// at the poses in `truth` (the arena of the experiment's vision configuration, the other robots
+  /// of `truth`); returns what it set, by robot. Robots of `truth` no longer simulated are skipped.
+  std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> refreshProximity(
+      const std::vector<RobotObservation>& truth);
 
  private:
   Experiment experiment_;
+  sim::ProximityModel proximity_model_;
+  double body_radius_m_;
   mutable std::mutex mutex_;
   std::map<RobotId, std::unique_ptr<comm::EmulatedEpuck>> robots_;
 };
 
 /// A frame source that renders the simulated world at the camera's frame rate, in real time.
 /// Frames are stamped with the runtime clock (`clock()` = time since the run started); each frame's
-/// ground truth is handed to `on_truth` with the same stamp.
+/// ground truth is handed to `on_truth` with the same stamp. Every frame refreshes the robots' IR
+/// proximity values from that ground truth (SimulatedWorld::refreshProximity).
 class SimulatedCameraSource : public vision::FrameSource {
  public:
   using Clock = std::function<Timestamp()>;
   using TruthSink = std::function<void(Timestamp, const std::vector<RobotObservation>&)>;
-  SimulatedCameraSource(const SimulatedWorld& world, const vision::VisionConfig& config, double noise_sigma,
-                        Clock clock, TruthSink on_truth);
+  SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config, double noise_sigma, Clock clock,
+                        TruthSink on_truth);
   bool read(vision::Frame& frame) override;
   vision::SourceInfo info() const override;
   /// Makes read() return false (end of stream) from now on.
   void close() { closed_ = true; }
 
  private:
-  const SimulatedWorld& world_;
+  SimulatedWorld& world_;
   vision::MockCamera camera_;
   double noise_sigma_;
   Clock clock_;

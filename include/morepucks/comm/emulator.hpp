@@ -81,7 +81,8 @@ class EmulatedEpuck {
     ParserState parser = ParserState::idle;
     int connects = 0;  ///< times a client opened the device
     bool connected = false;
-    bool streaming = false;  ///< a subscription is active
+    bool streaming = false;                   ///< a subscription is active
+    std::array<std::int16_t, 8> proximity{};  ///< what N reports now (setProximity)
   };
   Status status() const;
 

@@ -59,6 +59,8 @@ class EpuckFirmware {
   /// Wheel speeds set from outside the protocol (the RC5 TV remote): E then reports them.
   void remoteControl(int left_steps_s, int right_steps_s, FirmwareOutput& out);
   void setProximity(const std::array<std::int16_t, 8>& v) { proximity_ = v; }
+  /// What N reports now.
+  const std::array<std::int16_t, 8>& proximity() const { return proximity_; }
 
   /// Streaming extension: frames that are due at `now` (only while the parser is idle).
   void streamUpdates(std::chrono::steady_clock::time_point now, FirmwareOutput& out);
