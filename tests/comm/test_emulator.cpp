@@ -355,7 +355,9 @@ TEST(EmulatorLink, StreamingExtensionWithExtendedFirmware) {
   link->setSpeed(400, 400);
   ASSERT_TRUE(waitFor([&] { return link->stats().stream_frames > 10; }));
   EXPECT_TRUE(waitFor([&] { return link->sensors().left_steps_total > 20; })) << "streamed while moving";
+  EXPECT_EQ(emu.status().proximity[0], 30);  // the firmware's default values until set
   emu.setProximity({{100, 0, 0, 0, 0, 0, 0, 0}});
+  EXPECT_EQ(emu.status().proximity[0], 100);
   ASSERT_TRUE(waitFor([&] { return (*link->sensors().values.proximity)[0] == 100; }));
   EXPECT_EQ(link->stats().timeouts, 0U);
   link->stop(kDeadlineMs);  // the stop reaches the robot one latency later
