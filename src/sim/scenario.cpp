@@ -121,6 +121,49 @@ void readActiveWindow(const JsonNode& node, RobotSpec& spec) {
   }
 }
 
+/// Adds {"count", "radius_m": [min, max], "clearance_m", "margin_m"} random circle obstacles to the
+/// arena: each clear of the walls by margin_m, of the other obstacles and of the given robot starts
+/// by clearance_m (surface to centre). Returns clearance_m, which random starts then keep too.
+/// Drawn from their own generator, so adding them does not move the random starts.
+double addRandomObstacles(const JsonNode& node, Scenario& s, const std::vector<Vec2>& starts) {
+  node.expectObject({"count", "radius_m", "clearance_m", "margin_m"});
+  const auto count = node.integer("count", 5, 0, 1000);
+  std::vector<double> radius{0.05, 0.1};
+  if (auto r = node.find("radius_m")) {
+    radius = r->asNumbers(2);
+    if (!(radius[0] > 0.0 && radius[0] <= radius[1] && radius[1] < 0.5 * std::min(s.arena.width_m, s.arena.height_m))) {
+      r->failWith("expected [min, max] radii with 0 < min <= max, smaller than half the arena");
+    }
+  }
+  const double clearance = node.number("clearance_m", 0.15, 0.0, 10.0);
+  const double margin = node.number("margin_m", 0.0, 0.0, 10.0);
+  std::mt19937_64 rng(s.seed ^ 0x0B57AC1E5ULL);
+  std::uniform_real_distribution<double> ur(radius[0], radius[1]);
+  for (std::int64_t k = 0; k < count; ++k) {
+    bool ok = false;
+    for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
+      const double r = ur(rng);
+      std::uniform_real_distribution<double> ux(margin + r, s.arena.width_m - margin - r);
+      std::uniform_real_distribution<double> uy(margin + r, s.arena.height_m - margin - r);
+      const Vec2 c{ux(rng), uy(rng)};
+      ok = s.arena.distanceToObstacles(c) >= r + clearance;
+      for (const Vec2& p : starts) {
+        ok = ok && distance(c, p) >= r + clearance;
+      }
+      if (ok) {
+        s.arena.obstacles.push_back(CircleObstacle{c, r});
+      }
+    }
+    if (!ok) {
+      node.failWith(
+          fmt::format("cannot place {} obstacles {} m clear of each other and the starts; lower count, "
+                      "radius_m or clearance_m",
+                      count, clearance));
+    }
+  }
+  return clearance;
+}
+
 /// A robot already placed, for the separation and connectivity checks of later groups.
 struct Placed {
   Vec2 position;
@@ -220,8 +263,8 @@ bool layoutAccepted(const StartGroup& group, const std::vector<Placed>& placed, 
 }
 
 std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where, const Scenario& s,
-                                  const ModelConfig& model, std::vector<Placed>& placed, std::mt19937_64& rng,
-                                  std::set<int>& ids) {
+                                  const ModelConfig& model, double obstacle_clearance_m, std::vector<Placed>& placed,
+                                  std::mt19937_64& rng, std::set<int>& ids) {
   std::uniform_real_distribution<double> ux(group.x_min, group.x_max);
   std::uniform_real_distribution<double> uy(group.y_min, group.y_max);
   std::uniform_real_distribution<double> ut(-kPi, kPi);
@@ -236,7 +279,7 @@ std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where
       bool ok = false;
       for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
         candidate = {ux(rng), uy(rng)};
-        ok = s.arena.distanceToObstacles(candidate) > model.body_radius_m + 0.01 &&
+        ok = s.arena.distanceToObstacles(candidate) > std::max(model.body_radius_m + 0.01, obstacle_clearance_m) &&
              (group.clear_of == nullptr || distanceToShape(*group.clear_of, candidate) >= group.clear_of_m);
         for (const Placed& q : placed) {
           ok = ok && distance(candidate, q.position) >= group.min_separation_m;
@@ -282,7 +325,8 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
-                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry"});
+                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
+                     "random_obstacles"});
   Scenario s;
   s.source = source;
   s.document = root.raw();
@@ -322,6 +366,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   }
 
   ModelConfig default_model;
+  double start_clearance_m = 0.0;  // random starts keep at least this from obstacle surfaces
   std::optional<ControllerChoice> default_controller;
   if (auto d = root.find("defaults")) {
     d->expectObject({"model", "controller"});
@@ -367,6 +412,13 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
       pending.push_back(std::move(p));
     }
   }
+  if (auto ro = root.find("random_obstacles")) {
+    std::vector<Vec2> starts;
+    for (const auto& p : pending) {
+      starts.push_back(p.spec.initial_pose.position());
+    }
+    start_clearance_m = addRandomObstacles(*ro, s, starts);
+  }
   if (auto rs = root.find("random_start")) {
     if (!default_controller) {
       rs->failWith("random_start needs defaults/controller");
@@ -379,7 +431,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
     }
     for (const JsonNode& g : groups) {
       const StartGroup group = readStartGroup(g, s, ids);
-      for (const RobotSpec& spec : placeGroup(group, g, s, default_model, placed, rng, ids)) {
+      for (const RobotSpec& spec : placeGroup(group, g, s, default_model, start_clearance_m, placed, rng, ids)) {
         Pending p;
         p.spec = spec;
         p.controller = *default_controller;

@@ -251,6 +251,37 @@ TEST(GroupChanges, AModelThatRefusesTheCommandKindStopsTheRobotWithAnEvent) {
   EXPECT_EQ(sim.robots()[0].body.pose().x_m, 1.0);
 }
 
+TEST(GroupChanges, RandomObstaclesKeepTheirRadiiAndClearOfEveryStart) {
+  const char* text = R"({"seed": 9, "defaults": {"controller": {"name": "stop"}},
+      "robots": [{"id": 1, "pose": [1.0, 0.75, 0]}],
+      "random_obstacles": {"count": 6, "radius_m": [0.04, 0.08], "clearance_m": 0.12},
+      "random_start": {"count": 5, "min_separation_m": 0.1}})";
+  const Scenario s = parseScenario(text, "t.json");
+  ASSERT_EQ(s.arena.obstacles.size(), 6U);
+  for (std::size_t k = 0; k < s.arena.obstacles.size(); ++k) {
+    const auto& c = std::get<CircleObstacle>(s.arena.obstacles[k]);
+    EXPECT_GE(c.radius_m, 0.04);
+    EXPECT_LE(c.radius_m, 0.08);
+    EXPECT_TRUE(s.arena.inside(c.center_m, c.radius_m)) << "inside the walls";
+    for (const auto& r : s.robots) {
+      EXPECT_GE(distance(c.center_m, r.initial_pose.position()) - c.radius_m, 0.12 - 1e-12)
+          << "obstacle " << k << " vs robot " << r.id.value;
+    }
+    for (std::size_t j = 0; j < k; ++j) {
+      const auto& o = std::get<CircleObstacle>(s.arena.obstacles[j]);
+      EXPECT_GE(distance(c.center_m, o.center_m) - o.radius_m - c.radius_m, 0.12 - 1e-12);
+    }
+  }
+  const Scenario again = parseScenario(text, "t.json");
+  EXPECT_EQ(std::get<CircleObstacle>(again.arena.obstacles[3]).center_m,
+            std::get<CircleObstacle>(s.arena.obstacles[3]).center_m)
+      << "the same seed gives the same obstacles";
+  MOREPUCKS_EXPECT_THROW_WITH(parseScenario(R"({"defaults": {"controller": {"name": "stop"}},
+      "robots": [{"id": 1, "pose": [1.0, 0.75, 0]}], "random_obstacles": {"count": 2, "radius_m": [0.1, 0.05]}})",
+                                            "t.json"),
+                              ConfigError, "t.json: /random_obstacles/radius_m: expected [min, max] radii");
+}
+
 TEST(RunMetrics, ControlEffortAndObstacleClearanceMatchHandComputedValues) {
   test::TempDir dir;
   SimulationOptions o;
