@@ -196,7 +196,8 @@ control::ControlInput ControlLoop::inputFor(const Slot& slot, const RobotObserva
 }
 
 RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self,
-                                    double dt_s, LinkHealth link, std::vector<control::OutgoingMessage>& outbox) {
+                                    double dt_s, LinkHealth link, std::vector<control::OutgoingMessage>& outbox,
+                                    const std::array<double, 8>* proximity) {
   RobotCommand out;
   out.id = slot.setup.id;
   const double t_s = toSeconds(snapshot.stamp);
@@ -213,6 +214,9 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
   } else if (can_run) {
     control::ControlInput in = inputFor(slot, *self, t_s, dt_s);
     in.active = active_;
+    if (proximity != nullptr) {
+      in.proximity = *proximity;
+    }
     control::ControlResult res = slot.control->step(std::move(in));
     for (auto& line : res.step.dropped_messages) {
       events_.push_back({snapshot.stamp, slot.setup.id, "message_dropped", std::move(line)});
@@ -250,7 +254,8 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
 }
 
 std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
-                                               const std::map<RobotId, LinkHealth>& links) {
+                                               const std::map<RobotId, LinkHealth>& links,
+                                               const std::map<RobotId, std::array<double, 8>>& proximity) {
   const double t = toSeconds(snapshot.stamp);
   if (next_tick_s_ && t + 1e-9 < *next_tick_s_) {
     return std::nullopt;
@@ -297,7 +302,9 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
     for (const auto& o : measured) {
       self = o.id == id ? &o : self;
     }
-    result.commands.push_back(stepRobot(slot, snapshot, self, dt, link, outbox));
+    const auto px = proximity.find(id);
+    result.commands.push_back(
+        stepRobot(slot, snapshot, self, dt, link, outbox, px == proximity.end() ? nullptr : &px->second));
     if (!outbox.empty()) {
       outboxes.emplace_back(id, std::move(outbox));
     }

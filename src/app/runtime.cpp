@@ -277,11 +277,23 @@ struct Runtime::Impl {
     for (const auto& [id, l] : link_copy) {
       health[id] = healthOf(l->state());
     }
+    // The IR readings the links polled, when fresh (under half a second old).
+    std::map<RobotId, std::array<double, 8>> proximity;
+    for (const auto& [id, l] : link_copy) {
+      const comm::SensorSnapshot sensors = l->sensors();
+      if (sensors.values.proximity && comm::steadyNow() - sensors.proximity_time < std::chrono::milliseconds(500)) {
+        std::array<double, 8> p{};
+        for (std::size_t k = 0; k < 8; ++k) {
+          p[k] = (*sensors.values.proximity)[k];
+        }
+        proximity[id] = p;
+      }
+    }
     std::optional<TickResult> tick;
     std::vector<ControlEvent> control_events;
     {
       std::lock_guard<std::mutex> lock(control_mutex);
-      tick = loop.process(s, health);
+      tick = loop.process(s, health, proximity);
       control_events = loop.takeEvents();
     }
     if (tick) {

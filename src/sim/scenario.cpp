@@ -358,6 +358,9 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
     s.noise.measurement_position_m = n->number("measurement_position_m", 0.0, 0.0, 1.0);
     s.noise.measurement_theta_rad = n->number("measurement_theta_rad", 0.0, 0.0, 10.0);
   }
+  if (auto px = root.find("proximity")) {
+    s.proximity = proximityModelFromJson(*px);
+  }
   if (auto st = root.find("stop_when")) {
     st->expectObject({"spread_below_m"});
     if (st->has("spread_below_m")) {

@@ -14,7 +14,10 @@
 namespace morepucks::sim {
 
 Simulator::Simulator(const Scenario& scenario)
-    : scenario_(scenario), channel_(scenario.channel, scenario.seed * 2 + 1), noise_rng_(scenario.seed * 2 + 2) {
+    : scenario_(scenario),
+      channel_(scenario.channel, scenario.seed * 2 + 1),
+      noise_rng_(scenario.seed * 2 + 2),
+      proximity_rng_(scenario.seed * 2 + 3) {
   steps_per_control_ =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(scenario_.control_period_s / scenario_.dt_s)));
   for (const auto& spec : scenario_.robots) {
@@ -122,6 +125,53 @@ control::ControlInput Simulator::inputFor(const SimRobot& r, const RobotObservat
   return in;
 }
 
+std::vector<std::optional<ProximityReadings>> Simulator::emulateProximity() {
+  std::vector<std::optional<ProximityReadings>> out(robots_.size());
+  if (!scenario_.proximity.enabled) {
+    return out;
+  }
+  // A sweep along x finds the robots within a sensor's reach: near-linear in the group size.
+  proximity_order_.clear();
+  double max_radius = 0.0;
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    if (robots_[i].active) {
+      proximity_order_.push_back(i);
+      max_radius = std::max(max_radius, robots_[i].body.config().body_radius_m);
+    }
+  }
+  const auto x_of = [&](std::size_t i) { return robots_[i].body.pose().x_m; };
+  std::sort(proximity_order_.begin(), proximity_order_.end(),
+            [&](std::size_t a, std::size_t b) { return x_of(a) < x_of(b); });
+  std::vector<ProximityTarget> others;
+  for (std::size_t a = 0; a < proximity_order_.size(); ++a) {
+    const SimRobot& r = robots_[proximity_order_[a]];
+    if (r.body.config().kind != ModelKind::Epuck) {
+      continue;
+    }
+    const double radius = r.body.config().body_radius_m;
+    const double reach = scenario_.proximity.reach_m(radius) + max_radius;
+    others.clear();
+    const double x = r.body.pose().x_m;
+    const auto consider = [&](std::size_t b) {
+      const SimRobot& o = robots_[proximity_order_[b]];
+      if (distance(o.body.pose().position(), r.body.pose().position()) < reach) {
+        others.push_back({o.body.pose().position(), o.body.config().body_radius_m});
+      }
+    };
+    for (std::size_t b = a; b-- > 0 && x - x_of(proximity_order_[b]) < reach;) {
+      consider(b);
+    }
+    for (std::size_t b = a + 1; b < proximity_order_.size() && x_of(proximity_order_[b]) - x < reach; ++b) {
+      consider(b);
+    }
+    ProximityReadings readings =
+        sim::emulateProximity(r.body.pose(), radius, scenario_.arena, others, scenario_.proximity);
+    addProximityNoise(readings, scenario_.proximity, proximity_rng_);
+    out[proximity_order_[a]] = readings;
+  }
+  return out;
+}
+
 void Simulator::controlTick() {
   // The control tick's time, rounded to the nanosecond like a camera stamp: the experiment loop fed
   // the same poses computes the same dt.
@@ -142,6 +192,7 @@ void Simulator::controlTick() {
   channel_.publish(t, measured);
   last_measured_ = measured;
   const std::vector<RobotId> active = activeIds();
+  const auto proximity = emulateProximity();
   // 2. every controller sees its neighbourhood and the messages that arrived
   std::vector<std::vector<control::OutgoingMessage>> outboxes(present.size());
   for (std::size_t i = 0; i < present.size(); ++i) {
@@ -151,6 +202,7 @@ void Simulator::controlTick() {
     }
     control::ControlInput in = inputFor(r, measured[i], stamp, dt);
     in.active = active;
+    in.proximity = proximity[static_cast<std::size_t>(present[i] - robots_.data())];
     control::ControlResult res = r.control->step(std::move(in));
     for (auto& line : res.step.dropped_messages) {
       events_.push_back({t, r.spec.id, "message_dropped", std::move(line)});

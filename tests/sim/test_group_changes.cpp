@@ -64,8 +64,29 @@ class ForceOnly final : public control::ControlFunction {
   }
 };
 
+/// Reports the IR readings it is given (or -1 when it has none).
+class IrProbe final : public control::ControlFunction {
+ public:
+  explicit IrProbe(const control::ParamSet& /*p*/) {}
+  static control::ControllerInfo describe() {
+    return {"test_ir_probe",
+            "test",
+            "reports IR0 and IR3",
+            {},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+  control::ControlOutput step(const control::ControlInput& in) override {
+    control::ControlOutput out{control::Command::velocity({0.0, 0.0}), {}, {}};
+    out.diagnostics = {{"ir0", in.proximity ? (*in.proximity)[0] : -1.0},
+                       {"ir3", in.proximity ? (*in.proximity)[3] : -1.0}};
+    return out;
+  }
+};
+
 }  // namespace morepucks::group_test
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::StepCounter);
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::IrProbe);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::ForceOnly);
 
 namespace morepucks::sim {
@@ -280,6 +301,23 @@ TEST(GroupChanges, RandomObstaclesKeepTheirRadiiAndClearOfEveryStart) {
       "robots": [{"id": 1, "pose": [1.0, 0.75, 0]}], "random_obstacles": {"count": 2, "radius_m": [0.1, 0.05]}})",
                                             "t.json"),
                               ConfigError, "t.json: /random_obstacles/radius_m: expected [min, max] radii");
+}
+
+TEST(Proximity, AnEpuckFacingAWallSeesItsIrReadingsAndAPointRobotNone) {
+  // Robot 1 faces the right wall with 10 mm between body and wall; robot 2 is a single integrator.
+  Simulator sim(parseScenario(R"({"duration_s": 1, "defaults": {"controller": {"name": "test_ir_probe"}},
+      "robots": [{"id": 1, "pose": [1.955, 0.75, 0]},
+                 {"id": 2, "pose": [0.5, 0.5, 0], "model": {"type": "single_integrator"}}]})",
+                              "t.json"));
+  sim.runUntil(0.2);
+  const ProximityModel model;
+  // IR0 points 0.30 rad right of the heading: its ray meets the wall at 10 mm / cos(0.30) - the
+  // gap along the axis from a sensor on the body circle (independent closed form of the geometry).
+  const double sensor_x = 1.955 + 0.035 * std::cos(-0.30);
+  const double along_axis = (2.0 - sensor_x) / std::cos(0.30);
+  EXPECT_NEAR(diagnostic(sim.robots()[0], "ir0"), model.response(along_axis), 1.0);
+  EXPECT_EQ(diagnostic(sim.robots()[0], "ir3"), 0.0) << "the back sensors see nothing";
+  EXPECT_EQ(diagnostic(sim.robots()[1], "ir0"), -1.0) << "a point robot has no IR sensors";
 }
 
 TEST(RunMetrics, ControlEffortAndObstacleClearanceMatchHandComputedValues) {

@@ -6,6 +6,7 @@
 // `replay` calls it on logged poses, with identical results.
 #pragma once
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -78,7 +79,9 @@ class ControlLoop {
   /// Runs a control step if one is due at the snapshot's stamp (the first snapshot at or after each
   /// multiple of the control period), else returns nothing. `links` gives each robot's link health
   /// (missing = ready).
-  std::optional<TickResult> process(const WorldSnapshot& snapshot, const std::map<RobotId, LinkHealth>& links);
+  /// `proximity` gives the e-pucks' latest IR readings (missing: none known), passed to the controllers.
+  std::optional<TickResult> process(const WorldSnapshot& snapshot, const std::map<RobotId, LinkHealth>& links,
+                                    const std::map<RobotId, std::array<double, 8>>& proximity = {});
   /// Events since the last call.
   std::vector<ControlEvent> takeEvents();
   std::vector<RobotId> robots() const;
@@ -95,7 +98,8 @@ class ControlLoop {
   };
   void build(Slot& slot);
   RobotCommand stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self, double dt_s,
-                         LinkHealth link, std::vector<control::OutgoingMessage>& outbox);
+                         LinkHealth link, std::vector<control::OutgoingMessage>& outbox,
+                         const std::array<double, 8>* proximity);
   GateReason gateFor(Slot& slot, const RobotObservation* self, LinkHealth link, std::string& detail);
   void resetIfNeeded(Slot& slot, const RobotObservation& self, double t_s);
   control::ControlInput inputFor(const Slot& slot, const RobotObservation& self, double t_s, double dt_s);

@@ -13,6 +13,7 @@
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/geometry_set.hpp"
 #include "morepucks/sim/channel.hpp"
+#include "morepucks/sim/proximity.hpp"
 #include "morepucks/sim/robot_models.hpp"
 
 namespace morepucks::sim {
@@ -49,6 +50,7 @@ struct Scenario {
   bool collisions = true;  ///< bodies and walls push robots apart
   ChannelConfig channel;
   NoiseConfig noise;
+  ProximityModel proximity;                   ///< how e-pucks' IR readings are emulated ("enabled": false turns it off)
   std::optional<double> stop_spread_below_m;  ///< ends the run early once the group is this tight
   std::vector<RobotSpec> robots;
   nlohmann::json document;  ///< the document as read, recorded with the run

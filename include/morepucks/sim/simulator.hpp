@@ -101,6 +101,8 @@ class Simulator {
   void activate(SimRobot& r, double t_s);
   bool spotFree(const SimRobot& r) const;
   control::ControlInput inputFor(const SimRobot& r, const RobotObservation& self, Timestamp stamp, double dt_s);
+  /// The emulated IR readings of every active e-puck (by robot index), from the true poses.
+  std::vector<std::optional<ProximityReadings>> emulateProximity();
   void resolveCollisions();
   Pose2D measure(const Pose2D& truth);
 
@@ -116,7 +118,9 @@ class Simulator {
   std::vector<RobotId> group_;          // every declared robot, sorted
   std::optional<Timestamp> last_tick_;  // stamp of the previous control tick
   std::vector<RobotObservation> last_measured_;
-  std::vector<std::size_t> sweep_order_;  // robots sorted by x, for collision checks
+  std::mt19937_64 proximity_rng_;
+  std::vector<std::size_t> proximity_order_;  // active e-pucks sorted by x, for the neighbour sweep
+  std::vector<std::size_t> sweep_order_;      // robots sorted by x, for collision checks
   bool stop_condition_met_ = false;
 };
 
