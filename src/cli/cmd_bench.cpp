@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-cli bench sim [--robots 8,32,128] [--seconds S] [--json FILE]
 // Simulation speed: steps per second, real-time factor and cost per robot-step for several group
-// sizes, with controllers at 20 Hz (the lab's rate) and at every 1 ms step (worst case).
+// sizes at one density (sim::benchmarkScenario grows the arena with N), with controllers at 20 Hz
+// (the lab's rate) and at every 1 ms step (worst case).
 #include <chrono>
 #include <memory>
 
@@ -47,7 +48,7 @@ Sample measure(std::size_t n, double control_period_s, double seconds) {
 
 void addBenchCommand(CLI::App& app, CommandList& commands) {
   auto* bench = app.add_subcommand("bench", "Measure performance (see docs/benchmarks.md)");
-  auto* simb = bench->add_subcommand("sim", "Simulation speed for several group sizes");
+  auto* simb = bench->add_subcommand("sim", "Simulation speed for several group sizes at constant density");
   bench->require_subcommand(1);
   auto a = std::make_shared<BenchArgs>();
   simb->add_option("--robots", a->robots, "Group sizes")->delimiter(',')->capture_default_str();

@@ -3,6 +3,7 @@ add_library(morepucks_sim STATIC
   epuck_model.cpp
   robot_models.cpp
   channel.cpp
+  spatial_grid.cpp
   scenario.cpp
   simulator.cpp
   sim_runner.cpp

@@ -2,6 +2,7 @@
 #include "morepucks/sim/channel.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "morepucks/model/json_reader.hpp"
 
@@ -24,11 +25,22 @@ ChannelConfig channelConfigFromJson(const JsonNode& c) {
 
 Channel::Channel(const ChannelConfig& config, std::uint64_t seed) : config_(config), rng_(seed) {}
 
+void Channel::setConfig(const ChannelConfig& config) {
+  config_ = config;
+  invalidate();
+}
+
 bool Channel::lose() {
   return config_.loss_probability > 0.0 && uniform_(rng_) < config_.loss_probability;
 }
 
+void Channel::invalidate() {
+  view_index_.valid = false;
+  latest_index_.valid = false;
+}
+
 void Channel::publish(double t_s, const std::vector<RobotObservation>& measured) {
+  invalidate();
   for (const auto& obs : measured) {
     auto& h = history_[obs.id];
     h.push_back({t_s, obs});
@@ -44,22 +56,90 @@ const RobotObservation* Channel::latestState(RobotId id) const {
   return (it == history_.end() || it->second.empty()) ? nullptr : &it->second.back().state;
 }
 
+const Channel::Sample* Channel::sampleAt(const std::deque<Sample>& samples, double when_s) {
+  // Newest sample not younger than the delay (samples are in time order; scan from the back).
+  for (auto it = samples.rbegin(); it != samples.rend(); ++it) {
+    if (it->t_s <= when_s) {
+      return &*it;
+    }
+  }
+  return nullptr;
+}
+
+const Channel::Index& Channel::viewIndex(double t_s) {
+  Index& index = view_index_;
+  if (index.valid && index.t_s == t_s) {
+    return index;
+  }
+  const double when = t_s - config_.delay_s + kTimeEpsilon;
+  index.ids.clear();
+  index.samples.clear();
+  std::vector<Vec2> positions;
+  for (const auto& [id, samples] : history_) {
+    const Sample* s = sampleAt(samples, when);
+    if (s != nullptr && s->state.visible) {
+      index.ids.push_back(id);
+      index.samples.push_back(s);
+      positions.push_back(s->state.pose.position());
+    }
+  }
+  index.grid = SpatialGrid(positions, config_.sensing_range_m);
+  index.t_s = t_s;
+  index.valid = true;
+  return index;
+}
+
+const Channel::Index& Channel::latestIndex() {
+  Index& index = latest_index_;
+  if (index.valid) {
+    return index;
+  }
+  index.ids.clear();
+  index.samples.clear();
+  std::vector<Vec2> positions;
+  for (const auto& [id, samples] : history_) {
+    if (!samples.empty()) {
+      index.ids.push_back(id);
+      index.samples.push_back(&samples.back());
+      positions.push_back(samples.back().state.pose.position());
+    }
+  }
+  index.grid = SpatialGrid(positions, config_.communication_range_m);
+  index.valid = true;
+  return index;
+}
+
 std::vector<control::Neighbour> Channel::view(RobotId self, double t_s, control::ViewScope scope) {
+  const RobotObservation* me = latestState(self);
+  if (scope == control::ViewScope::WholeGroup || me == nullptr || !std::isfinite(config_.sensing_range_m)) {
+    return viewEveryRobot(self, t_s, scope);
+  }
+  std::vector<control::Neighbour> out;
+  const Index& index = viewIndex(t_s);
+  index.grid.query(me->pose.position(), hits_);  // ascending index = ascending id
+  for (const std::size_t k : hits_) {
+    if (index.ids[k] == self) {
+      continue;
+    }
+    const Sample* s = index.samples[k];
+    const double d = distance(me->pose.position(), s->state.pose.position());
+    if (lose()) {
+      continue;
+    }
+    out.push_back({index.ids[k], s->state.pose, s->state.velocity, s->state.age_s + (t_s - s->t_s), d});
+  }
+  return out;
+}
+
+std::vector<control::Neighbour> Channel::viewEveryRobot(RobotId self, double t_s, control::ViewScope scope) {
   std::vector<control::Neighbour> out;
   const RobotObservation* me = latestState(self);
   const double when = t_s - config_.delay_s + kTimeEpsilon;
   for (const auto& [id, samples] : history_) {
-    if (id == self || samples.empty()) {
+    if (id == self) {
       continue;
     }
-    // Newest sample not younger than the delay (samples are in time order; scan from the back).
-    const Sample* s = nullptr;
-    for (auto it = samples.rbegin(); it != samples.rend(); ++it) {
-      if (it->t_s <= when) {
-        s = &*it;
-        break;
-      }
-    }
+    const Sample* s = sampleAt(samples, when);
     if (s == nullptr || !s->state.visible) {
       continue;
     }
@@ -103,28 +183,69 @@ void Channel::send(RobotId sender, double t_s, const std::vector<control::Outgoi
       ++lost_;
       continue;
     }
-    for (const auto& [id, samples] : history_) {
-      if (id == sender || samples.empty() || (m.recipient && *m.recipient != id)) {
-        continue;
+    if (m.recipient) {
+      const RobotObservation* to = latestState(*m.recipient);
+      if (*m.recipient != sender && to != nullptr) {
+        offer(sender, *from, *m.recipient, *to, t_s, m);
       }
-      const double d = distance(from->pose.position(), samples.back().state.pose.position());
-      ++sent_;
-      if (!(d <= config_.communication_range_m) || lose()) {
-        ++lost_;
-        continue;
+    } else if (std::isfinite(config_.communication_range_m)) {
+      broadcastInRange(sender, *from, t_s, m);
+    } else {
+      for (const auto& [id, samples] : history_) {
+        if (id != sender && !samples.empty()) {
+          offer(sender, *from, id, samples.back().state, t_s, m);
+        }
       }
-      control::Message msg{sender, m.recipient, m.topic, m.data, t_s};
-      auto& q = queues_[id];
-      const double when = t_s + config_.delay_s;
-      // Queues stay sorted by delivery time (constant delay keeps insertion order).
-      auto pos =
-          std::upper_bound(q.begin(), q.end(), when, [](double w, const InFlight& f) { return w < f.deliver_t_s; });
-      q.insert(pos, InFlight{when, std::move(msg)});
     }
   }
 }
 
+void Channel::broadcastInRange(RobotId sender, const RobotObservation& from, double t_s,
+                               const control::OutgoingMessage& m) {
+  // Every other robot counts as one delivery attempt; those out of range are lost without a draw.
+  const Index& index = latestIndex();
+  index.grid.query(from.pose.position(), hits_);
+  std::uint64_t in_range = 0;
+  for (const std::size_t k : hits_) {
+    const RobotId to = index.ids[k];
+    if (to == sender) {
+      continue;
+    }
+    ++in_range;
+    ++sent_;
+    if (lose()) {
+      ++lost_;
+      continue;
+    }
+    enqueue(sender, to, t_s, m);
+  }
+  const std::uint64_t out_of_range = index.ids.size() - 1 - in_range;  // the sender is in the index
+  sent_ += out_of_range;
+  lost_ += out_of_range;
+}
+
+void Channel::offer(RobotId sender, const RobotObservation& from, RobotId to, const RobotObservation& to_state,
+                    double t_s, const control::OutgoingMessage& m) {
+  ++sent_;
+  const double d = distance(from.pose.position(), to_state.pose.position());
+  if (!(d <= config_.communication_range_m) || lose()) {
+    ++lost_;
+    return;
+  }
+  enqueue(sender, to, t_s, m);
+}
+
+void Channel::enqueue(RobotId sender, RobotId to, double t_s, const control::OutgoingMessage& m) {
+  control::Message msg{sender, m.recipient, m.topic, m.data, t_s};
+  auto& q = queues_[to];
+  const double when = t_s + config_.delay_s;
+  // Queues stay sorted by delivery time (constant delay keeps insertion order).
+  auto pos = std::upper_bound(q.begin(), q.end(), when, [](double w, const InFlight& f) { return w < f.deliver_t_s; });
+  q.insert(pos, InFlight{when, std::move(msg)});
+}
+
 void Channel::remove(RobotId id) {
+  invalidate();
   history_.erase(id);
   queues_.erase(id);
 }

@@ -1,2 +1,3 @@
 morepucks_add_test(test_sim SOURCES test_epuck_model.cpp test_robot_models.cpp test_channel.cpp test_scenario.cpp
-                   test_simulator.cpp test_group_diagnostics.cpp LIBS morepucks::controllers morepucks::sim LABELS sim)
+                   test_simulator.cpp test_group_diagnostics.cpp
+                   test_spatial_grid.cpp test_channel_reference.cpp LIBS morepucks::controllers morepucks::sim LABELS sim)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "morepucks/model/error.hpp"
+#include "morepucks/sim/benchmark_scenarios.hpp"
 #include "morepucks/sim/scenario.hpp"
 
 #include "support/test_support.hpp"
@@ -78,6 +79,24 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Scenario, MissingFileIsNamed) {
   MOREPUCKS_EXPECT_THROW_WITH(loadScenario("/no/such/scenario.json"), ConfigError, "/no/such/scenario.json");
+}
+
+TEST(BenchmarkScenario, KeepsTheDensityOfEightRobotsInTheLabArena) {
+  const BenchmarkArenaSize base = benchmarkArenaSize(8);
+  EXPECT_DOUBLE_EQ(base.width_m, 2.0);
+  EXPECT_DOUBLE_EQ(base.height_m, 1.5);
+  for (std::size_t n : {1U, 128U, 1000U}) {
+    const Scenario s = benchmarkScenario(n, 0.05, 1.0);
+    ASSERT_EQ(s.robots.size(), n);
+    EXPECT_NEAR(s.arena.width_m * s.arena.height_m / static_cast<double>(n), 3.0 / 8.0, 1e-9) << n;
+    EXPECT_NEAR(s.arena.width_m / s.arena.height_m, 2.0 / 1.5, 1e-9) << n;
+    EXPECT_EQ(s.channel.sensing_range_m, 0.3);
+    EXPECT_EQ(s.dt_s, 0.001);
+    for (const auto& r : s.robots) {
+      EXPECT_TRUE(s.arena.inside(r.initial_pose.position(), 0.1)) << n;
+      EXPECT_EQ(r.model.kind, ModelKind::Epuck);
+    }
+  }
 }
 
 }  // namespace

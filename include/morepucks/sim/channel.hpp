@@ -11,6 +11,7 @@
 
 #include "morepucks/control/controller.hpp"
 #include "morepucks/model/snapshot.hpp"
+#include "morepucks/sim/spatial_grid.hpp"
 
 namespace morepucks {
 class JsonNode;
@@ -34,6 +35,10 @@ ChannelConfig channelConfigFromJson(const JsonNode& node);
 
 /// Deterministic for a given seed and call sequence. Not thread-safe.
 ///
+/// With finite ranges, neighbourhoods are looked up in a spatial grid rebuilt once per step, so a
+/// step costs about O(N) for N robots at a given density; the answers, their order (by id) and the
+/// random draws for losses are those of testing every pair (one draw per pair in range, in id order).
+///
 /// Per control step the owner calls, in this order: publish() with every robot's measured state,
 /// then for each robot view() and inbox(), then send() with what the robots emitted. Messages sent at
 /// step k arrive at step k+1 at the earliest (plus the configured delay), so the outcome does not
@@ -43,7 +48,7 @@ class Channel {
   Channel(const ChannelConfig& config, std::uint64_t seed);
 
   const ChannelConfig& config() const { return config_; }
-  void setConfig(const ChannelConfig& config) { config_ = config; }
+  void setConfig(const ChannelConfig& config);
 
   /// Records the measured state of every robot at time t_s.
   void publish(double t_s, const std::vector<RobotObservation>& measured);
@@ -71,8 +76,27 @@ class Channel {
     double deliver_t_s;
     control::Message message;
   };
+  /// The robots' states a step's queries look at, indexed by position: the samples views see at
+  /// one time (visible ones) or the latest ones (for messages). Rebuilt after publish() or remove().
+  struct Index {
+    bool valid = false;
+    double t_s = 0.0;
+    std::vector<RobotId> ids;  ///< ascending
+    std::vector<const Sample*> samples;
+    SpatialGrid grid;
+  };
   const RobotObservation* latestState(RobotId id) const;
+  static const Sample* sampleAt(const std::deque<Sample>& samples, double when_s);
   bool lose();
+  void invalidate();
+  const Index& viewIndex(double t_s);
+  const Index& latestIndex();
+  std::vector<control::Neighbour> viewEveryRobot(RobotId self, double t_s, control::ViewScope scope);
+  void broadcastInRange(RobotId sender, const RobotObservation& from, double t_s, const control::OutgoingMessage& m);
+  /// Counts a delivery attempt to `to`; delivers it unless out of range or lost.
+  void offer(RobotId sender, const RobotObservation& from, RobotId to, const RobotObservation& to_state, double t_s,
+             const control::OutgoingMessage& m);
+  void enqueue(RobotId sender, RobotId to, double t_s, const control::OutgoingMessage& m);
 
   ChannelConfig config_;
   std::mt19937_64 rng_;
@@ -82,6 +106,9 @@ class Channel {
   std::uint64_t sent_ = 0;
   std::uint64_t delivered_ = 0;
   std::uint64_t lost_ = 0;
+  Index view_index_;
+  Index latest_index_;
+  std::vector<std::size_t> hits_;  ///< scratch for grid queries
 };
 
 }  // namespace morepucks::sim

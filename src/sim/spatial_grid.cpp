@@ -1,0 +1,122 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Uniform-grid fixed-radius neighbourhood queries (a counting sort of the points into cells).
+#include "morepucks/sim/spatial_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace morepucks::sim {
+
+namespace {
+
+/// Cells along one side: floor(extent / cell) + 1, in double so that it cannot overflow.
+double cellsAlong(double extent_m, double cell_m) {
+  return std::floor(extent_m / cell_m) + 1.0;
+}
+
+/// Index of the cell holding coordinate v (clamped to the grid, so outside positions map to the border).
+std::size_t cellIndex(double v, double origin, double cell_m, std::size_t count) {
+  const double i = std::floor((v - origin) / cell_m);
+  return static_cast<std::size_t>(std::clamp(i, 0.0, static_cast<double>(count - 1)));
+}
+
+}  // namespace
+
+SpatialGrid::SpatialGrid(const std::vector<Vec2>& points, double range_m) : points_(points), range_m_(range_m) {
+  if (!(range_m > 0.0) || !std::isfinite(range_m)) {
+    return;  // no cells: every query tests every point
+  }
+  Vec2 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  Vec2 hi = -lo;
+  for (const Vec2& q : points_) {
+    if (isFinite(q)) {
+      lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
+      hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
+    }
+  }
+  const Vec2 extent = hi - lo;
+  if (!isFinite(extent)) {
+    return;  // no finite point, or a box too large for doubles
+  }
+  // Cells of side range_m, unless that makes far more cells than points (one robot far away).
+  const double max_cells = 16.0 * static_cast<double>(points_.size()) + 64.0;
+  double cell = range_m;
+  while (cellsAlong(extent.x, cell) * cellsAlong(extent.y, cell) > max_cells) {
+    cell *= 2.0;
+  }
+  cell_m_ = cell;
+  origin_ = lo;
+  columns_ = static_cast<std::size_t>(cellsAlong(extent.x, cell));
+  rows_ = static_cast<std::size_t>(cellsAlong(extent.y, cell));
+  // Counting sort by cell; filling in index order keeps each cell ascending.
+  std::vector<std::size_t> cell_of(points_.size(), columns_ * rows_);
+  cell_start_.assign(columns_ * rows_ + 1, 0);
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (isFinite(points_[i])) {
+      cell_of[i] = row(points_[i].y) * columns_ + column(points_[i].x);
+      ++cell_start_[cell_of[i] + 1];
+    }
+  }
+  for (std::size_t c = 0; c < columns_ * rows_; ++c) {
+    cell_start_[c + 1] += cell_start_[c];
+  }
+  items_.resize(cell_start_.back());
+  std::vector<std::size_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (cell_of[i] < columns_ * rows_) {
+      items_[fill[cell_of[i]]++] = i;
+    }
+  }
+}
+
+std::size_t SpatialGrid::column(double x) const {
+  return cellIndex(x, origin_.x, cell_m_, columns_);
+}
+
+std::size_t SpatialGrid::row(double y) const {
+  return cellIndex(y, origin_.y, cell_m_, rows_);
+}
+
+void SpatialGrid::bruteForce(Vec2 p, std::vector<std::size_t>& out) const {
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (distance(p, points_[i]) <= range_m_) {
+      out.push_back(i);
+    }
+  }
+}
+
+void SpatialGrid::query(Vec2 p, std::vector<std::size_t>& out) const {
+  out.clear();
+  if (columns_ == 0 || !isFinite(p)) {
+    bruteForce(p, out);
+    return;
+  }
+  // Widen the searched box by far more than the rounding of the coordinates and of distance(), so
+  // a point that passes the exact test always lies in an examined cell (cell indices are monotone).
+  const double wx = range_m_ + 1e-9 * (std::abs(p.x) + range_m_);
+  const double wy = range_m_ + 1e-9 * (std::abs(p.y) + range_m_);
+  const std::size_t c0 = column(p.x - wx);
+  const std::size_t c1 = column(p.x + wx);
+  const std::size_t r0 = row(p.y - wy);
+  const std::size_t r1 = row(p.y + wy);
+  for (std::size_t r = r0; r <= r1; ++r) {
+    for (std::size_t c = c0; c <= c1; ++c) {
+      const std::size_t cell = r * columns_ + c;
+      for (std::size_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+        if (distance(p, points_[items_[k]]) <= range_m_) {
+          out.push_back(items_[k]);
+        }
+      }
+    }
+  }
+  std::sort(out.begin(), out.end());
+}
+
+std::vector<std::size_t> SpatialGrid::query(Vec2 p) const {
+  std::vector<std::size_t> out;
+  query(p, out);
+  return out;
+}
+
+}  // namespace morepucks::sim
