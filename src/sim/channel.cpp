@@ -74,16 +74,16 @@ const Channel::Index& Channel::viewIndex(double t_s) {
   const double when = t_s - config_.delay_s + kTimeEpsilon;
   index.ids.clear();
   index.samples.clear();
-  std::vector<Vec2> positions;
+  index.positions.clear();
   for (const auto& [id, samples] : history_) {
     const Sample* s = sampleAt(samples, when);
     if (s != nullptr && s->state.visible) {
       index.ids.push_back(id);
       index.samples.push_back(s);
-      positions.push_back(s->state.pose.position());
+      index.positions.push_back(s->state.pose.position());
     }
   }
-  index.grid = SpatialGrid(positions, config_.sensing_range_m);
+  index.grid.assign(index.positions, config_.sensing_range_m);
   index.t_s = t_s;
   index.valid = true;
   return index;
@@ -96,15 +96,15 @@ const Channel::Index& Channel::latestIndex() {
   }
   index.ids.clear();
   index.samples.clear();
-  std::vector<Vec2> positions;
+  index.positions.clear();
   for (const auto& [id, samples] : history_) {
     if (!samples.empty()) {
       index.ids.push_back(id);
       index.samples.push_back(&samples.back());
-      positions.push_back(samples.back().state.pose.position());
+      index.positions.push_back(samples.back().state.pose.position());
     }
   }
-  index.grid = SpatialGrid(positions, config_.communication_range_m);
+  index.grid.assign(index.positions, config_.communication_range_m);
   index.valid = true;
   return index;
 }

@@ -23,7 +23,12 @@ std::size_t cellIndex(double v, double origin, double cell_m, std::size_t count)
 
 }  // namespace
 
-SpatialGrid::SpatialGrid(const std::vector<Vec2>& points, double range_m) : points_(points), range_m_(range_m) {
+void SpatialGrid::assign(const std::vector<Vec2>& points, double range_m) {
+  points_.assign(points.begin(), points.end());
+  range_m_ = range_m;
+  cell_m_ = 0.0;
+  columns_ = 0;
+  rows_ = 0;
   if (!(range_m > 0.0) || !std::isfinite(range_m)) {
     return;  // no cells: every query tests every point
   }
@@ -49,25 +54,34 @@ SpatialGrid::SpatialGrid(const std::vector<Vec2>& points, double range_m) : poin
   origin_ = lo;
   columns_ = static_cast<std::size_t>(cellsAlong(extent.x, cell));
   rows_ = static_cast<std::size_t>(cellsAlong(extent.y, cell));
+  fill();
+}
+
+void SpatialGrid::fill() {
   // Counting sort by cell; filling in index order keeps each cell ascending.
-  std::vector<std::size_t> cell_of(points_.size(), columns_ * rows_);
-  cell_start_.assign(columns_ * rows_ + 1, 0);
+  const std::size_t cells = columns_ * rows_;
+  cell_of_.assign(points_.size(), cells);  // `cells`: not placed (non-finite)
+  cell_start_.assign(cells + 1, 0);
   for (std::size_t i = 0; i < points_.size(); ++i) {
     if (isFinite(points_[i])) {
-      cell_of[i] = row(points_[i].y) * columns_ + column(points_[i].x);
-      ++cell_start_[cell_of[i] + 1];
+      cell_of_[i] = row(points_[i].y) * columns_ + column(points_[i].x);
+      ++cell_start_[cell_of_[i] + 1];
     }
   }
-  for (std::size_t c = 0; c < columns_ * rows_; ++c) {
+  for (std::size_t c = 0; c < cells; ++c) {
     cell_start_[c + 1] += cell_start_[c];
   }
   items_.resize(cell_start_.back());
-  std::vector<std::size_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  // cell_start_[c] serves as cell c's write position, then is shifted back by one cell.
   for (std::size_t i = 0; i < points_.size(); ++i) {
-    if (cell_of[i] < columns_ * rows_) {
-      items_[fill[cell_of[i]]++] = i;
+    if (cell_of_[i] < cells) {
+      items_[cell_start_[cell_of_[i]]++] = i;
     }
   }
+  for (std::size_t c = cells; c > 0; --c) {
+    cell_start_[c] = cell_start_[c - 1];
+  }
+  cell_start_[0] = 0;
 }
 
 std::size_t SpatialGrid::column(double x) const {

@@ -151,5 +151,28 @@ TEST(SpatialGrid, ReusedOutputVectorIsCleared) {
   EXPECT_EQ(out, (std::vector<std::size_t>{1}));
 }
 
+TEST(SpatialGrid, ReassignedGridForgetsTheOldPoints) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 10.0);
+  std::vector<Vec2> many;
+  for (int i = 0; i < 300; ++i) {
+    many.push_back({u(rng), u(rng)});
+  }
+  const std::vector<Vec2> few{{1.0, 1.0}, {1.2, 1.0}, {9.0, 9.0}};
+  SpatialGrid grid(many, 0.4);
+  grid.assign(few, 0.3);
+  EXPECT_EQ(grid.size(), 3U);
+  EXPECT_EQ(grid.query({1.1, 1.0}), (std::vector<std::size_t>{0, 1}));
+  grid.assign(many, kInf);
+  EXPECT_EQ(grid.query({5.0, 5.0}).size(), 300U);
+  grid.assign(few, 0.1);
+  EXPECT_EQ(grid.query({1.0, 1.0}), (std::vector<std::size_t>{0}));
+  grid.assign(many, 0.7);
+  for (int k = 0; k < 50; ++k) {
+    const Vec2 q{u(rng), u(rng)};
+    EXPECT_EQ(grid.query(q), within(many, q, 0.7));
+  }
+}
+
 }  // namespace
 }  // namespace morepucks::sim

@@ -83,6 +83,7 @@ class Channel {
     double t_s = 0.0;
     std::vector<RobotId> ids;  ///< ascending
     std::vector<const Sample*> samples;
+    std::vector<Vec2> positions;  ///< the samples' positions, as the grid holds them
     SpatialGrid grid;
   };
   const RobotObservation* latestState(RobotId id) const;

@@ -16,11 +16,14 @@ namespace morepucks::sim {
 /// `distance(p, point) <= range_m`, so the answer is the brute-force one for every input: a query
 /// position outside the box (it sees the border cells), non-finite points (never within a finite
 /// range of a finite position), and a non-finite query position, an infinite, zero or negative
-/// range (these fall back to testing every point). Immutable; build a new grid when points move.
+/// range (these fall back to testing every point). Rebuild it (assign) when points move.
 class SpatialGrid {
  public:
   SpatialGrid() = default;
-  SpatialGrid(const std::vector<Vec2>& points, double range_m);
+  SpatialGrid(const std::vector<Vec2>& points, double range_m) { assign(points, range_m); }
+
+  /// Rebuilds the grid over new points (reusing its storage: no allocation once it is large enough).
+  void assign(const std::vector<Vec2>& points, double range_m);
 
   /// Indices i, ascending, of the points with distance(p, points[i]) <= range_m. `out` is cleared
   /// first (pass the same vector again to reuse its storage).
@@ -35,6 +38,7 @@ class SpatialGrid {
   std::size_t rows() const { return rows_; }
 
  private:
+  void fill();
   std::size_t column(double x) const;
   std::size_t row(double y) const;
   void bruteForce(Vec2 p, std::vector<std::size_t>& out) const;
@@ -47,6 +51,7 @@ class SpatialGrid {
   std::size_t rows_ = 0;
   std::vector<std::size_t> cell_start_;  ///< cell c holds items_[cell_start_[c] .. cell_start_[c + 1])
   std::vector<std::size_t> items_;       ///< point indices, ascending within a cell
+  std::vector<std::size_t> cell_of_;     ///< scratch of assign(): each point's cell
 };
 
 }  // namespace morepucks::sim
