@@ -4,6 +4,7 @@ add_library(morepucks_sim STATIC
   proximity.cpp
   robot_models.cpp
   channel.cpp
+  spatial_grid.cpp
   scenario.cpp
   simulator.cpp
   sim_runner.cpp
