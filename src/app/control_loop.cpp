@@ -178,23 +178,6 @@ void ControlLoop::resetIfNeeded(Slot& slot, const RobotObservation& self, double
   }
 }
 
-control::ControlInput ControlLoop::inputFor(const Slot& slot, const RobotObservation& self, double t_s, double dt_s) {
-  control::ControlInput in;
-  in.self = slot.setup.id;
-  in.step = control_step_;
-  in.t_s = t_s;
-  in.dt_s = dt_s;
-  in.pose = self.pose;
-  in.velocity = self.velocity;
-  in.neighbours = channel_.view(slot.setup.id, t_s, slot.control->scope());
-  in.inbox = channel_.inbox(slot.setup.id, t_s);
-  in.arena = &experiment_.vision.arena;
-  in.group_size = slots_.size();
-  in.sensing_range_m = experiment_.channel.sensing_range_m;
-  in.communication_range_m = experiment_.channel.communication_range_m;
-  return in;
-}
-
 RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, const RobotObservation* self,
                                     double dt_s, LinkHealth link, std::vector<control::OutgoingMessage>& outbox,
                                     const std::array<double, 8>* proximity) {
@@ -212,7 +195,11 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
   if (can_run && slot.latched != GateReason::None) {
     gate = slot.latched;
   } else if (can_run) {
-    control::ControlInput in = inputFor(slot, *self, t_s, dt_s);
+    control::ControlInput in = channel_.perceive(*self, t_s, slot.control->scope());
+    in.step = control_step_;
+    in.dt_s = dt_s;
+    in.arena = &experiment_.vision.arena;
+    in.group_size = slots_.size();
     in.active = active_;
     if (proximity != nullptr) {
       in.proximity = *proximity;
@@ -298,10 +285,9 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
     const auto link_it = links.find(id);
     const LinkHealth link = link_it == links.end() ? LinkHealth::Ready : link_it->second;
     std::vector<control::OutgoingMessage> outbox;
-    const RobotObservation* self = nullptr;
-    for (const auto& o : measured) {
-      self = o.id == id ? &o : self;
-    }
+    const auto seen =
+        std::find_if(measured.begin(), measured.end(), [&](const RobotObservation& o) { return o.id == id; });
+    const RobotObservation* self = seen == measured.end() ? nullptr : &*seen;
     const auto px = proximity.find(id);
     result.commands.push_back(
         stepRobot(slot, snapshot, self, dt, link, outbox, px == proximity.end() ? nullptr : &px->second));

@@ -250,4 +250,17 @@ void Channel::remove(RobotId id) {
   queues_.erase(id);
 }
 
+control::ControlInput Channel::perceive(const RobotObservation& own, double t_s, control::ViewScope scope) {
+  control::ControlInput in;
+  in.self = own.id;
+  in.t_s = t_s;
+  in.pose = own.pose;
+  in.velocity = own.velocity;
+  in.neighbours = view(own.id, t_s, scope);
+  in.inbox = inbox(own.id, t_s);
+  in.sensing_range_m = config_.sensing_range_m;
+  in.communication_range_m = config_.communication_range_m;
+  return in;
+}
+
 }  // namespace morepucks::sim

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/sim/sim_runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <limits>
@@ -107,9 +108,9 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
     if (tick) {
       positions = sim.activePositions();
       for (const auto& r : sim.robots()) {
-        if (r.active) {
-          const auto c = obstacleClearance(scenario.arena, {r.body.pose().position()}, r.body.config().body_radius_m);
-          clearance = c && (!clearance || *c < *clearance) ? c : clearance;
+        if (r.active && !scenario.arena.obstacles.empty()) {
+          const double c = scenario.arena.distanceToObstacles(r.body.pose().position()) - r.body.config().body_radius_m;
+          clearance = clearance ? std::min(*clearance, c) : c;
         }
       }
     }

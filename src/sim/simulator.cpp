@@ -28,14 +28,6 @@ Simulator::Simulator(const Scenario& scenario)
   for (const auto& spec : scenario_.robots) {
     robots_.emplace_back(spec);
   }
-  // Every controller is reset once now, so that a parameter naming geometry that does not exist is
-  // an error at the start, not when a late robot joins; each is reset again when it joins.
-  for (auto& r : robots_) {
-    control::ResetContext ctx{r.spec.id, group_, r.spec.initial_pose, &scenario_.arena, 0};
-    ctx.geometry = &scenario_.geometry;
-    ctx.t_s = r.spec.active_from_s;
-    r.control->reset(ctx);
-  }
   updateGroup();
 }
 
@@ -104,25 +96,6 @@ Pose2D Simulator::measure(const Pose2D& truth) {
     p.theta_rad = wrapToPi(p.theta_rad + scenario_.noise.measurement_theta_rad * normal_(noise_rng_));
   }
   return p;
-}
-
-control::ControlInput Simulator::inputFor(const SimRobot& r, const RobotObservation& self, Timestamp stamp,
-                                          double dt_s) {
-  const double t = toSeconds(stamp);
-  control::ControlInput in;
-  in.self = r.spec.id;
-  in.step = control_steps_;
-  in.t_s = t;
-  in.dt_s = dt_s;
-  in.pose = self.pose;
-  in.velocity = self.velocity;
-  in.neighbours = channel_.view(r.spec.id, t, r.control->scope());
-  in.inbox = channel_.inbox(r.spec.id, t);
-  in.arena = &scenario_.arena;
-  in.group_size = robots_.size();
-  in.sensing_range_m = scenario_.channel.sensing_range_m;
-  in.communication_range_m = scenario_.channel.communication_range_m;
-  return in;
 }
 
 std::vector<std::optional<ProximityReadings>> Simulator::emulateProximity() {
@@ -200,7 +173,11 @@ void Simulator::controlTick() {
     if (r.halted) {
       continue;
     }
-    control::ControlInput in = inputFor(r, measured[i], stamp, dt);
+    control::ControlInput in = channel_.perceive(measured[i], t, r.control->scope());
+    in.step = control_steps_;
+    in.dt_s = dt;
+    in.arena = &scenario_.arena;
+    in.group_size = robots_.size();
     in.active = active;
     in.proximity = proximity[static_cast<std::size_t>(present[i] - robots_.data())];
     control::ControlResult res = r.control->step(std::move(in));

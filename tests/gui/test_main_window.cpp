@@ -301,7 +301,8 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
            p->chart("links")->seriesNames().size() >= static_cast<int>(e.robots.size()) &&
            w.arenaView()->rois().size() + 1 >= e.robots.size() && w.cameraFps() > 0.0;
   }));
-  EXPECT_GT(p->chart("group")->history("λ2 true (weighted sensing graph)").size(), 10) << "lambda_2 at every control step";
+  EXPECT_GT(p->chart("group")->history("λ2 true (weighted sensing graph)").size(), 10)
+      << "lambda_2 at every control step";
   EXPECT_GT(p->chart("group")->history("spread (m)").size(), 1);
   EXPECT_GT(p->chart("commands")->history("robot 1").size(), 10);
   EXPECT_GT(p->chart("tracking")->history("robot 2").size(), 10);

@@ -102,7 +102,6 @@ class ControlLoop {
                          const std::array<double, 8>* proximity);
   GateReason gateFor(Slot& slot, const RobotObservation* self, LinkHealth link, std::string& detail);
   void resetIfNeeded(Slot& slot, const RobotObservation& self, double t_s);
-  control::ControlInput inputFor(const Slot& slot, const RobotObservation& self, double t_s, double dt_s);
   void gateEvent(Slot& slot, GateReason reason, Timestamp stamp, const std::string& detail);
 
   Experiment experiment_;

@@ -55,6 +55,9 @@ class Channel {
   /// The neighbours robot `self` perceives at t_s: the states published delay_s ago, within the
   /// sensing range of its own current state (any range for ViewScope::WholeGroup), minus losses.
   std::vector<control::Neighbour> view(RobotId self, double t_s, control::ViewScope scope);
+  /// What robot `own.id` perceives at t_s, as a ControlInput: its own measured state, view(),
+  /// inbox() and the channel's ranges (the closed loops add time, step, arena, group and model).
+  control::ControlInput perceive(const RobotObservation& own, double t_s, control::ViewScope scope);
   /// Messages for `self` that have arrived by t_s.
   std::vector<control::Message> inbox(RobotId self, double t_s);
   /// Queues messages sent by `sender` at t_s to every robot in communication range (or to the

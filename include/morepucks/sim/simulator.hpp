@@ -100,7 +100,6 @@ class Simulator {
   void updateGroup();
   void activate(SimRobot& r, double t_s);
   bool spotFree(const SimRobot& r) const;
-  control::ControlInput inputFor(const SimRobot& r, const RobotObservation& self, Timestamp stamp, double dt_s);
   /// The emulated IR readings of every active e-puck (by robot index), from the true poses.
   std::vector<std::optional<ProximityReadings>> emulateProximity();
   void resolveCollisions();
