@@ -77,6 +77,29 @@ void ArenaView::drawDiskGraph(QPainter& p, double range_m, const QPen& pen) cons
   }
 }
 
+void ArenaView::drawGeometry(QPainter& p) const {
+  p.setPen(QPen(QColor(60, 220, 90, 220), 1.5));
+  p.setBrush(Qt::NoBrush);
+  for (const auto& [name, shape] : geometry_) {
+    QPolygonF poly;
+    if (const auto* c = std::get_if<ClosedCurve>(&shape)) {
+      for (const Vec2& q : c->sample(200)) {
+        poly << toWidget(q);
+      }
+    } else if (const auto* g = std::get_if<Polygon>(&shape)) {
+      for (const Vec2& v : g->vertices) {
+        poly << toWidget(v);
+      }
+    } else {
+      for (const Vec2& q : std::get<PointSet>(shape)) {
+        p.drawEllipse(toWidget(q), 4.0, 4.0);
+      }
+      continue;
+    }
+    p.drawPolygon(poly);
+  }
+}
+
 void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   QPainter p(this);
   p.fillRect(rect(), QColor(40, 40, 40));
@@ -116,6 +139,7 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     p.drawPolygon(poly);
   }
   p.setBrush(Qt::NoBrush);
+  drawGeometry(p);
   // localisation ROIs
   p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
   for (const auto& [id, roi] : rois_) {

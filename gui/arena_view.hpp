@@ -11,12 +11,14 @@
 #include <vector>
 
 #include "morepucks/model/arena.hpp"
+#include "morepucks/model/geometry_set.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/calibration.hpp"
 
 namespace morepucks::gui {
 
-/// The live arena: the camera image (or the simulated render) with overlays: obstacles, ROIs,
+/// The live arena: the camera image (or the simulated render) with overlays: obstacles, the
+/// experiment's shared geometry (curves, polygons, point sets), ROIs,
 /// poses and ids, trails, the sensing and communication graphs, desired positions, stopped robots
 /// in red. Shows the mouse position in arena metres.
 /// Zoom with the wheel. GUI thread only.
@@ -37,6 +39,8 @@ class ArenaView : public QWidget {
   /// place in the formation, its goal, its point on the curve. Drawn as crosses linked to the robot.
   void setTargets(const std::map<int, Vec2>& targets_m) { targets_ = targets_m; }
   const std::map<int, Vec2>& targets() const { return targets_; }
+  /// The named geometry the controllers refer to (the experiment's "geometry"): drawn in green.
+  void setGeometry(const GeometrySet& geometry) { geometry_ = geometry; }
   /// The regions the localizer analysed in the latest frame, in image pixels, by robot id.
   void setRois(const std::map<int, QRectF>& rois_px) { rois_ = rois_px; }
   const std::map<int, QRectF>& rois() const { return rois_; }
@@ -64,9 +68,11 @@ class ArenaView : public QWidget {
   /// Edges between visible robots at most range_m apart.
   void drawDiskGraph(QPainter& painter, double range_m, const QPen& pen) const;
   QRectF imageRect() const;
+  void drawGeometry(QPainter& painter) const;
 
   vision::Calibration calibration_;
   std::vector<Obstacle> obstacles_;  // of the arena, from the vision config
+  GeometrySet geometry_;
   QSize image_size_;
   double range_m_;
   double comm_range_m_;

@@ -110,6 +110,7 @@ void MainWindow::buildUi() {
   setWindowTitle(QString("MORE-pucks: %1").arg(QString::fromStdString(experiment_.name)));
   view_ =
       new ArenaView(experiment_.vision, experiment_.channel.sensing_range_m, experiment_.channel.communication_range_m);
+  view_->setGeometry(experiment_.geometry);
   setCentralWidget(view_);
 
   auto* file = menuBar()->addMenu("&File");

@@ -13,25 +13,43 @@ constexpr double kTimeEpsilon = 1e-9;
 }
 
 ChannelConfig channelConfigFromJson(const JsonNode& c) {
-  c.expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability", "weight_threshold"});
+  c.expectObject({"sensing_range_m", "communication_range_m", "delay_s", "loss_probability", "symmetric_loss",
+                  "weight_threshold"});
   ChannelConfig config;
   config.sensing_range_m = c.number("sensing_range_m", config.sensing_range_m, 0.0, 1e6);
   config.communication_range_m = c.number("communication_range_m", config.sensing_range_m, 0.0, 1e6);
   config.delay_s = c.number("delay_s", 0.0, 0.0, 10.0);
   config.loss_probability = c.number("loss_probability", 0.0, 0.0, 1.0);
+  config.symmetric_loss = c.boolean("symmetric_loss", false);
   config.weight_threshold = c.number("weight_threshold", config.weight_threshold, 1e-9, 1.0 - 1e-9);
   return config;
 }
 
-Channel::Channel(const ChannelConfig& config, std::uint64_t seed) : config_(config), rng_(seed) {}
+Channel::Channel(const ChannelConfig& config, std::uint64_t seed) : config_(config), rng_(seed), seed_(seed) {}
 
 void Channel::setConfig(const ChannelConfig& config) {
   config_ = config;
   invalidate();
 }
 
-bool Channel::lose() {
-  return config_.loss_probability > 0.0 && uniform_(rng_) < config_.loss_probability;
+bool Channel::lose(RobotId a, RobotId b, double t_s) {
+  if (!(config_.loss_probability > 0.0)) {
+    return false;
+  }
+  if (!config_.symmetric_loss) {
+    return uniform_(rng_) < config_.loss_probability;
+  }
+  // The link {a, b} is down at this instant or not, in both directions and for poses and messages
+  // alike: a draw that depends only on the seed, the unordered pair and the time.
+  const auto lo = static_cast<std::uint64_t>(std::min(a, b).value);
+  const auto hi = static_cast<std::uint64_t>(std::max(a, b).value);
+  std::uint64_t h = seed_ ^ (lo * 0x9E3779B97F4A7C15ULL) ^ (hi * 0xC2B2AE3D27D4EB4FULL) ^
+                    static_cast<std::uint64_t>(std::llround(t_s * 1e6));
+  // splitmix64 finaliser
+  h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  h = (h ^ (h >> 27)) * 0x94D049BB133111EBULL;
+  h ^= h >> 31;
+  return static_cast<double>(h >> 11) * 0x1.0p-53 < config_.loss_probability;
 }
 
 void Channel::invalidate() {
@@ -123,7 +141,7 @@ std::vector<control::Neighbour> Channel::view(RobotId self, double t_s, control:
     }
     const Sample* s = index.samples[k];
     const double d = distance(me->pose.position(), s->state.pose.position());
-    if (lose()) {
+    if (lose(self, index.ids[k], t_s)) {
       continue;
     }
     out.push_back({index.ids[k], s->state.pose, s->state.velocity, s->state.age_s + (t_s - s->t_s), d});
@@ -148,7 +166,7 @@ std::vector<control::Neighbour> Channel::viewEveryRobot(RobotId self, double t_s
     if (scope == control::ViewScope::Neighbourhood && !(d <= config_.sensing_range_m)) {
       continue;
     }
-    if (lose()) {
+    if (lose(self, id, t_s)) {
       continue;
     }
     out.push_back({id, s->state.pose, s->state.velocity, s->state.age_s + (t_s - s->t_s), d});
@@ -213,7 +231,7 @@ void Channel::broadcastInRange(RobotId sender, const RobotObservation& from, dou
     }
     ++in_range;
     ++sent_;
-    if (lose()) {
+    if (lose(sender, to, t_s)) {
       ++lost_;
       continue;
     }
@@ -228,7 +246,7 @@ void Channel::offer(RobotId sender, const RobotObservation& from, RobotId to, co
                     double t_s, const control::OutgoingMessage& m) {
   ++sent_;
   const double d = distance(from.pose.position(), to_state.pose.position());
-  if (!(d <= config_.communication_range_m) || lose()) {
+  if (!(d <= config_.communication_range_m) || lose(sender, to, t_s)) {
     ++lost_;
     return;
   }

@@ -451,5 +451,30 @@ TEST_F(Gui, LiveViewDrawsTheArenaObstacles) {
   w.stopExperiment();
 }
 
+TEST_F(Gui, LiveViewDrawsTheSharedGeometry) {
+  morepucks::test::TempDir dir;
+  auto e = threeRobots();
+  e.geometry.add("ring", ClosedCurve::circle({1.0, 0.75}, 0.5));
+  MainWindow w(e, dir.file("run"));
+  w.resize(1400, 1000);
+  w.show();
+  w.startExperiment();
+  ASSERT_TRUE(spinUntil([&] { return w.arenaView()->framesShown() > 5U; }));
+  ArenaView* view = w.arenaView();
+  const QImage shot = view->grab().toImage();
+  const vision::Calibration cal(e.vision);
+  // On the circle (closed form), at four angles away from the robots: green; well inside it: not.
+  int green = 0;
+  for (double a : {0.3, 1.9, 3.5, 5.1}) {
+    const Vec2 on{1.0 + 0.5 * std::cos(a), 0.75 + 0.5 * std::sin(a)};
+    const QColor c = shot.pixelColor(view->imageToWidget(cal.toImage(on, 0.0)).toPoint());
+    green += c.green() - std::max(c.red(), c.blue()) > 60 ? 1 : 0;
+  }
+  EXPECT_GE(green, 3) << "the curve is drawn where its closed form says";
+  const QColor off = shot.pixelColor(view->imageToWidget(cal.toImage(Vec2{1.0, 1.0}, 0.0)).toPoint());
+  EXPECT_LT(off.green() - std::max(off.red(), off.blue()), 40) << "and only there";
+  w.stopExperiment();
+}
+
 }  // namespace
 }  // namespace morepucks::gui

@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+#include <algorithm>
+#include <map>
 #include <numeric>
 
 #include <gtest/gtest.h>
@@ -81,6 +83,54 @@ TEST(Channel, LossRateIsRespectedAndSeeded) {
   EXPECT_NE(a, c);
   const double kept = std::accumulate(a.begin(), a.end(), 0.0) / static_cast<double>(a.size());
   EXPECT_NEAR(kept, 0.7, 0.04);
+}
+
+}  // namespace
+}  // namespace morepucks::sim
+
+namespace morepucks::sim {
+namespace {
+
+TEST(Channel, SymmetricLossCutsLinksInBothDirectionsForPosesAndMessages) {
+  ChannelConfig c;
+  c.sensing_range_m = 1.0;
+  c.communication_range_m = 1.0;
+  c.loss_probability = 0.4;
+  c.symmetric_loss = true;
+  Channel ch(c, 11);
+  const std::vector<RobotObservation> group = {{RobotId{1}, {0.2, 0.2, 0}, {}, true, 0.0},
+                                               {RobotId{2}, {0.5, 0.2, 0}, {}, true, 0.0},
+                                               {RobotId{3}, {0.4, 0.6, 0}, {}, true, 0.0}};
+  const auto sees = [](const std::vector<control::Neighbour>& v, int id) {
+    return std::any_of(v.begin(), v.end(), [&](const control::Neighbour& n) { return n.id.value == id; });
+  };
+  int cut = 0, links = 0;
+  for (int step = 0; step < 400; ++step) {
+    const double t = 0.05 * step;
+    ch.publish(t, group);
+    std::map<int, std::vector<control::Neighbour>> views;
+    for (int i = 1; i <= 3; ++i) {
+      views[i] = ch.view(RobotId{i}, t, control::ViewScope::Neighbourhood);
+      ch.inbox(RobotId{i}, t);
+    }
+    for (int i = 1; i <= 3; ++i) {
+      for (int j = i + 1; j <= 3; ++j) {
+        EXPECT_EQ(sees(views[i], j), sees(views[j], i)) << "step " << step << ": " << i << "-" << j;
+        ++links;
+        cut += sees(views[i], j) ? 0 : 1;
+      }
+    }
+    // Messages sent this step cross exactly the links that are up in this step's views.
+    for (int i = 1; i <= 3; ++i) {
+      ch.send(RobotId{i}, t, {{std::nullopt, 0, {static_cast<double>(i)}}});
+    }
+    for (int j = 1; j <= 3; ++j) {
+      for (const auto& m : ch.inbox(RobotId{j}, t + 0.05)) {
+        EXPECT_TRUE(sees(views[j], m.sender.value)) << "a message crossed a cut link at step " << step;
+      }
+    }
+  }
+  EXPECT_NEAR(static_cast<double>(cut) / links, 0.4, 0.06) << "the loss rate per link";
 }
 
 }  // namespace

@@ -24,6 +24,9 @@ struct ChannelConfig {
   double communication_range_m = std::numeric_limits<double>::infinity();
   double delay_s = 0.0;           ///< applied to both perceived poses and messages
   double loss_probability = 0.0;  ///< per (receiver, sender, step) for poses, per delivery for messages
+  /// Loss per link instead: the pair {i, j} is cut at a step in both directions, for poses and for
+  /// messages sent then (an undirected graph, as the lambda_2 estimator of chapter 4 assumes).
+  bool symmetric_loss = false;
   /// Delta of chapter 4's weighted graph: the weight exp(-d^2 / 2 sigma^2) falls to it at the
   /// sensing range (control::weightedAdjacency).
   double weight_threshold = 0.1;
@@ -91,7 +94,9 @@ class Channel {
   };
   const RobotObservation* latestState(RobotId id) const;
   static const Sample* sampleAt(const std::deque<Sample>& samples, double when_s);
-  bool lose();
+  /// Whether what goes between a and b at t_s is lost (an independent draw, or the pair's shared
+  /// draw with symmetric_loss).
+  bool lose(RobotId a, RobotId b, double t_s);
   void invalidate();
   const Index& viewIndex(double t_s);
   const Index& latestIndex();
@@ -104,6 +109,7 @@ class Channel {
 
   ChannelConfig config_;
   std::mt19937_64 rng_;
+  std::uint64_t seed_;
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
   std::map<RobotId, std::deque<Sample>> history_;
   std::map<RobotId, std::deque<InFlight>> queues_;
