@@ -59,7 +59,39 @@ class NanMessage final : public control::ControlFunction {
     return out;
   }
 };
+/// Counts its steps since reset (a stand-in for an estimator's state) and looks up a curve by name.
+class CountsSteps final : public control::ControlFunction {
+ public:
+  explicit CountsSteps(const control::ParamSet& p) : curve_name_(p.text("curve")) {}
+  static control::ControllerInfo describe() {
+    return {"test_app_counts_steps",
+            "test",
+            "counts its steps; needs the curve its parameter names",
+            {control::ParamSpec::text("curve", "track", {}, "a closed curve of the experiment's geometry")},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+  void reset(const control::ResetContext& ctx) override {
+    length_m_ =
+        ctx.geometry->curve(curve_name_, "controller \"test_app_counts_steps\": parameter \"curve\"").length_m();
+    steps_ = 0;
+  }
+  control::ControlOutput step(const control::ControlInput& in) override {
+    ++steps_;
+    return {control::Command::velocity({0.0, 0.0}),
+            {},
+            {{"steps", static_cast<double>(steps_)},
+             {"active", static_cast<double>(in.active.size())},
+             {"curve_length_m", length_m_}}};
+  }
+
+ private:
+  std::string curve_name_;
+  double length_m_ = 0.0;
+  int steps_ = 0;
+};
 }  // namespace morepucks::app_test_controllers
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::CountsSteps);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::NanAfterTwo);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::Thrower);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::app_test_controllers::ThrowsAnInt);
@@ -221,6 +253,50 @@ TEST(ControlLoop, NonFiniteCommandAndExceptionsStopOnlyThatRobot) {
     saw_throw_message = saw_throw_message || e.message.find("singular matrix") != std::string::npos;
   }
   EXPECT_TRUE(saw_throw_message);
+}
+
+double diagnosticOf(const RobotCommand& c, const std::string& name) {
+  for (const auto& d : c.diagnostics) {
+    if (d.name == name) {
+      return d.value;
+    }
+  }
+  return std::nan("");
+}
+
+TEST(ControlLoop, RobotsAddedOrRemovedLeaveTheOthersStateAlone) {
+  const char* robots = R"([
+    {"id": 1, "initial_pose": [0.5, 0.5, 0], "controller": {"name": "test_app_counts_steps"}},
+    {"id": 2, "initial_pose": [1.0, 1.0, 0], "controller": {"name": "test_app_counts_steps"}}])";
+  auto e = test::simExperiment(robots,
+                               R"("geometry": {"track": {"type": "circle", "center_m": [1, 0.75], "radius_m": 0.5}})");
+  ControlLoop loop(e);
+  for (int k = 0; k < 3; ++k) {
+    loop.process(snap(0.05 * k, static_cast<std::uint64_t>(k), {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
+  }
+  ExperimentRobot third = e.robots[1];
+  third.id = RobotId{3};
+  loop.addRobot(third, fromSeconds(0.15));
+  auto t = loop.process(snap(0.15, 3, {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1)}), {});
+  EXPECT_EQ(diagnosticOf(commandFor(*t, 1), "steps"), 4.0) << "robot 1 was not reset when robot 3 came";
+  EXPECT_EQ(diagnosticOf(commandFor(*t, 3), "steps"), 1.0) << "the newcomer starts from its reset";
+  EXPECT_EQ(diagnosticOf(commandFor(*t, 1), "active"), 3.0);
+  EXPECT_NEAR(diagnosticOf(commandFor(*t, 3), "curve_length_m"), 2.0 * M_PI * 0.5, 1e-9) << "geometry at reset";
+  ASSERT_TRUE(loop.removeRobot(RobotId{2}, fromSeconds(0.2)));
+  t = loop.process(snap(0.2, 4, {seen(1, 0.5, 0.5), seen(3, 1.5, 1)}), {});
+  EXPECT_EQ(diagnosticOf(commandFor(*t, 1), "steps"), 5.0) << "nor when robot 2 left";
+  EXPECT_EQ(diagnosticOf(commandFor(*t, 1), "active"), 2.0);
+}
+
+TEST(ControlLoop, AParameterNamingMissingGeometryFailsWhenTheExperimentIsRead) {
+  const char* robots = R"([{"id": 1, "initial_pose": [0.5, 0.5, 0],
+    "controller": {"name": "test_app_counts_steps", "params": {"curve": "trak"}}}])";
+  MOREPUCKS_EXPECT_THROW_WITH(
+      test::simExperiment(robots,
+                          R"("geometry": {"track": {"type": "circle", "center_m": [1, 0.75], "radius_m": 0.5}})"),
+      ConfigError,
+      "test.json: /robots/0/controller: controller \"test_app_counts_steps\": parameter \"curve\": no geometry named "
+      "\"trak\"");
 }
 
 TEST(ControlLoop, AddAndRemoveRobotsWhileRunning) {
