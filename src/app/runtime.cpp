@@ -105,7 +105,11 @@ struct Runtime::Impl {
         tracker(std::make_unique<vision::Tracker>(e.vision)),
         loop(e),
         recorder(dir, e.source == SourceKind::Simulated),
-        diagnostics((std::filesystem::path(dir) / "diagnostics.csv").string(), false) {}
+        diagnostics((std::filesystem::path(dir) / "diagnostics.csv").string(), false) {
+    for (const auto& r : e.robots) {
+      robot_times[r.id] = {0.0, std::nullopt};  // part of the run from its start
+    }
+  }
 
   Runtime& self;
   /// diagnostics.csv rows and the metrics aggregates of one control step (robots that the gate let
@@ -149,6 +153,8 @@ struct Runtime::Impl {
   mutable std::mutex control_mutex;
   ControlLoop loop;
   Recorder recorder;
+  /// When each robot joined (start or added) and left (removed), seconds on the run's clock (state_mutex).
+  std::map<RobotId, std::pair<std::optional<double>, std::optional<double>>> robot_times;
   mutable std::mutex diagnostics_mutex;
   sim::DiagnosticsRecorder diagnostics;  // diagnostics.csv and the aggregates of metrics.json
 
@@ -220,6 +226,11 @@ struct Runtime::Impl {
       std::lock_guard<std::mutex> lock(state_mutex);
       ++events;
       cbs = event_callbacks;
+      if (kind == "robot_added") {
+        robot_times[robot] = {toSeconds(stamp), std::nullopt};
+      } else if (kind == "robot_removed") {
+        robot_times[robot].second = toSeconds(stamp);
+      }
     }
     for (const auto& cb : cbs) {
       cb({stamp, robot, kind, message});
@@ -781,6 +792,12 @@ nlohmann::json Runtime::metrics() const {
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     j["events"] = m.events;
+    nlohmann::json times = nlohmann::json::object();
+    for (const auto& [id, t] : m.robot_times) {
+      times[std::to_string(id.value)] = {{"joined_s", t.first ? nlohmann::json(*t.first) : nlohmann::json(nullptr)},
+                                         {"left_s", t.second ? nlohmann::json(*t.second) : nlohmann::json(nullptr)}};
+    }
+    j["robot_times"] = std::move(times);
   }
   j["latency"] = {{"capture_to_processed", m.to_processed.summary()},
                   {"capture_to_commanded", m.to_commanded.summary()},

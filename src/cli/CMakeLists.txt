@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # morepucks-cli: thin subcommands over the core. Each subcommand lives in its own cmd_*.cpp and is
 # listed in commands.hpp / main.cpp.
-set(MOREPUCKS_CLI_SOURCES main.cpp cli_common.cpp cmd_controllers.cpp cmd_simulate.cpp cmd_bench.cpp)
+set(MOREPUCKS_CLI_SOURCES main.cpp cli_common.cpp cmd_controllers.cpp cmd_simulate.cpp cmd_bench.cpp cmd_study.cpp)
 foreach(extra cmd_track.cpp cmd_calibrate.cpp cmd_link.cpp cmd_emulate.cpp cmd_run.cpp cmd_replay.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra})
     list(APPEND MOREPUCKS_CLI_SOURCES ${extra})

@@ -20,6 +20,7 @@ using CommandList = std::vector<Command>;
 void addControllersCommand(CLI::App& app, CommandList& commands);
 void addSimulateCommand(CLI::App& app, CommandList& commands);
 void addBenchCommand(CLI::App& app, CommandList& commands);
+void addStudyCommand(CLI::App& app, CommandList& commands);
 // Added by the vision, communication and runtime layers (compiled when their files exist):
 void addTrackCommand(CLI::App& app, CommandList& commands);
 void addCalibrateCommand(CLI::App& app, CommandList& commands);

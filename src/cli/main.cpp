@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   cli::addControllersCommand(app, commands);
   cli::addSimulateCommand(app, commands);
   cli::addBenchCommand(app, commands);
+  cli::addStudyCommand(app, commands);
 #ifdef MOREPUCKS_HAVE_CMD_TRACK
   cli::addTrackCommand(app, commands);
 #endif

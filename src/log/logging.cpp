@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <vector>
 
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -31,14 +32,7 @@ State& state() {
   return s;
 }
 
-}  // namespace
-
-std::shared_ptr<spdlog::logger> logger() {
-  return state().logger;
-}
-
-void addLogFile(const std::string& path) {
-  auto& s = state();
+std::shared_ptr<spdlog::sinks::sink> fileSink(const std::string& path) {
   std::shared_ptr<spdlog::sinks::sink> file;
   try {
     file = std::make_shared<spdlog::sinks::basic_file_sink_mt>(path, false);
@@ -47,8 +41,32 @@ void addLogFile(const std::string& path) {
   }
   file->set_pattern("%Y-%m-%dT%H:%M:%S.%f %l %v");
   file->set_level(spdlog::level::trace);
+  return file;
+}
+
+}  // namespace
+
+std::shared_ptr<spdlog::logger> logger() {
+  return state().logger;
+}
+
+void addLogFile(const std::string& path) {
+  auto& s = state();
+  auto file = fileSink(path);
   std::lock_guard<std::mutex> lock(s.mutex);
   s.logger->sinks().push_back(file);
+}
+
+std::shared_ptr<spdlog::logger> runLogger(const std::string& path, bool console) {
+  auto& s = state();
+  std::vector<spdlog::sink_ptr> sinks{fileSink(path)};
+  if (console) {
+    sinks.push_back(s.console);
+  }
+  auto l = std::make_shared<spdlog::logger>("run", sinks.begin(), sinks.end());
+  l->set_level(s.logger->level());
+  l->flush_on(spdlog::level::warn);
+  return l;
 }
 
 void closeLogFiles() {

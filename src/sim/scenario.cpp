@@ -326,7 +326,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
                      "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
-                     "random_obstacles"});
+                     "random_obstacles", "proximity", "success"});
   Scenario s;
   s.source = source;
   s.document = root.raw();
@@ -357,6 +357,11 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
     s.noise.process_theta_rad_sqrt_s = n->number("process_theta_rad_sqrt_s", 0.0, 0.0, 10.0);
     s.noise.measurement_position_m = n->number("measurement_position_m", 0.0, 0.0, 1.0);
     s.noise.measurement_theta_rad = n->number("measurement_theta_rad", 0.0, 0.0, 10.0);
+  }
+  if (auto su = root.find("success")) {
+    su->expectObject({"metric", "op", "value"});
+    s.success =
+        SuccessCriterion{su->string("metric"), su->at("op").asChoice({"<", "<=", ">", ">="}), su->number("value")};
   }
   if (auto px = root.find("proximity")) {
     s.proximity = proximityModelFromJson(*px);
@@ -471,6 +476,28 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   }
   std::sort(s.robots.begin(), s.robots.end(), [](const RobotSpec& a, const RobotSpec& b) { return a.id < b.id; });
   return s;
+}
+
+bool SuccessCriterion::met(const nlohmann::json& metrics) const {
+  const nlohmann::json* v = &metrics;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = metric.find('.', start);
+    const std::string key = metric.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!v->is_object() || !v->contains(key)) {
+      return false;
+    }
+    v = &v->at(key);
+    if (dot == std::string::npos) {
+      break;
+    }
+    start = dot + 1;
+  }
+  if (!v->is_number()) {
+    return false;
+  }
+  const double x = v->get<double>();
+  return op == "<" ? x < value : op == "<=" ? x <= value : op == ">" ? x > value : x >= value;
 }
 
 Scenario loadScenario(const std::string& path, std::optional<std::uint64_t> seed_override) {

@@ -27,8 +27,8 @@ namespace fs = std::filesystem;
 SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options) {
   log::prepareOutputDir(options.out_dir, "trajectory.csv", options.overwrite);
   const auto path = [&](const char* name) { return (fs::path(options.out_dir) / name).string(); };
-  log::addLogFile(path("log.txt"));
-  auto logger = log::logger();
+  // This run's own logger: studies run simulations on parallel threads.
+  auto logger = log::runLogger(path("log.txt"), options.console_log);
   logger->info("scenario \"{}\" from {}: {} robots, {:.1f} s, dt {} s, control every {} s, seed {}", scenario.name,
                scenario.source, scenario.robots.size(), scenario.duration_s, scenario.dt_s, scenario.control_period_s,
                scenario.seed);
@@ -188,6 +188,9 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
         {"left_s", r.left_at_s ? nlohmann::json(*r.left_at_s) : nlohmann::json(nullptr)}};
   }
   j["robot_times"] = std::move(times);
+  if (scenario.success) {
+    j["success"] = scenario.success->met(j);
+  }
   j["interrupted"] = m.interrupted;
   j["stop_condition_met"] = m.stop_condition_met;
   log::writeFileAtomically(path("metrics.json"), j.dump(2) + "\n");
@@ -203,7 +206,7 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   }
   logger->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m.duration_s,
                m.wall_time_s, m.real_time_factor, m.final_spread_m);
-  log::closeLogFiles();
+  logger->flush();
   return m;
 }
 

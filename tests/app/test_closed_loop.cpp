@@ -250,6 +250,15 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   EXPECT_NE(kinds.find("robot_added"), std::string::npos);
   EXPECT_NE(kinds.find("robot_removed"), std::string::npos);
   EXPECT_NE(kinds.find("stopped"), std::string::npos);
+  const auto m = nlohmann::json::parse(morepucks::test::readFile(dir.file("run/metrics.json")));
+  const auto& times = m.at("robot_times");
+  EXPECT_DOUBLE_EQ(times.at("2").at("joined_s").get<double>(), 0.0);
+  EXPECT_TRUE(times.at("2").at("left_s").is_null());
+  EXPECT_GT(times.at("4").at("joined_s").get<double>(), 0.0) << "added while running";
+  EXPECT_GT(times.at("1").at("left_s").get<double>(), times.at("4").at("joined_s").get<double>());
+  EXPECT_LE(times.at("1").at("left_s").get<double>(), removed_at);
+  EXPECT_TRUE(m.at("diagnostics").is_object());
+  EXPECT_TRUE(m.at("control_effort").contains("velocity")) << "the rendezvous spent velocity effort";
 }
 
 TEST(ClosedLoop, ControlReportsCarryCommandsConnectivityAndTrackingError) {

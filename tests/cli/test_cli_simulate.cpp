@@ -28,7 +28,7 @@ std::vector<std::string> lines(const std::string& text) {
 }
 
 TEST(Cli, HelpOnEverySubcommand) {
-  for (const char* sub : {"", "controllers", "simulate", "bench", "bench sim"}) {
+  for (const char* sub : {"", "controllers", "simulate", "bench", "bench sim", "study", "study merge"}) {
     const auto r = test::runCommand(cli() + " " + sub + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
@@ -115,6 +115,30 @@ TEST(Cli, BadInputGivesOneClearLineAndNonZeroExit) {
   EXPECT_EQ(again.exit_code, 1);
   EXPECT_NE(again.output.find("--force"), std::string::npos);
   EXPECT_EQ(test::readFile(dir.file("same/trajectory.csv")), first);
+}
+
+TEST(Cli, StudyRunsShardsMergesAndRefusesABadSetInOneLine) {
+  test::TempDir dir;
+  const std::string base = cli() + " study --no-progress --scenario " +
+                           test::sourcePath("config/scenarios/formation.json") +
+                           " --seeds 3 --set '/duration_s=[5,10]'";
+  const auto whole = test::runCommand(base + " --jobs 2 --out " + dir.file("whole"));
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  EXPECT_NE(whole.output.find("6 runs: 6 done now"), std::string::npos) << whole.output;
+  for (const char* k : {"1", "2"}) {
+    const auto r = test::runCommand(base + " --shard " + k + "/2 --jobs 1 --out " + dir.file(std::string("s") + k));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const auto merged =
+      test::runCommand(cli() + " study merge " + dir.file("s1") + " " + dir.file("s2") + " --out " + dir.file("m"));
+  ASSERT_EQ(merged.exit_code, 0) << merged.output;
+  EXPECT_EQ(lines(test::readFile(dir.file("m/runs.csv"))).size(), 7U) << "a header and 6 rows";
+  EXPECT_EQ(lines(test::readFile(dir.file("m/runs.csv")))[0], lines(test::readFile(dir.file("whole/runs.csv")))[0]);
+  const auto bad = test::runCommand(cli() + " study --scenario " + test::sourcePath("config/scenarios/formation.json") +
+                                    " --set '/defaults/controler/name=[\"stop\"]' --out " + dir.file("bad"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_EQ(lines(bad.output).size(), 1U) << bad.output;
+  EXPECT_NE(bad.output.find("--set /defaults/controler/name:"), std::string::npos) << bad.output;
 }
 
 TEST(Cli, SigkillLeavesAParseableTrajectory) {

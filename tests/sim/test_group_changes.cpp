@@ -318,6 +318,11 @@ TEST(Proximity, AnEpuckFacingAWallSeesItsIrReadingsAndAPointRobotNone) {
   EXPECT_NEAR(diagnostic(sim.robots()[0], "ir0"), model.response(along_axis), 1.0);
   EXPECT_EQ(diagnostic(sim.robots()[0], "ir3"), 0.0) << "the back sensors see nothing";
   EXPECT_EQ(diagnostic(sim.robots()[1], "ir0"), -1.0) << "a point robot has no IR sensors";
+  Simulator off(parseScenario(R"({"duration_s": 1, "proximity": {"enabled": false},
+      "defaults": {"controller": {"name": "test_ir_probe"}}, "robots": [{"id": 1, "pose": [1.955, 0.75, 0]}]})",
+                              "t.json"));
+  off.runUntil(0.2);
+  EXPECT_EQ(diagnostic(off.robots()[0], "ir0"), -1.0) << "\"proximity\": {\"enabled\": false} turns it off";
 }
 
 TEST(RunMetrics, ControlEffortAndObstacleClearanceMatchHandComputedValues) {

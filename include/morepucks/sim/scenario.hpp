@@ -36,6 +36,16 @@ struct RobotSpec {
   std::optional<double> active_until_s;  ///< leaves the world then; never when empty
 };
 
+/// What success means for a run of the scenario: a metric of metrics.json (dotted key, e.g.
+/// "diagnostics.formation_error_m.final"), a comparison and a bound. A null or missing metric fails.
+struct SuccessCriterion {
+  std::string metric;
+  std::string op;  ///< "<", "<=", ">", ">="
+  double value = 0.0;
+  /// Whether `metrics` (a metrics.json document) meets the criterion.
+  bool met(const nlohmann::json& metrics) const;
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -52,6 +62,7 @@ struct Scenario {
   NoiseConfig noise;
   ProximityModel proximity;                   ///< how e-pucks' IR readings are emulated ("enabled": false turns it off)
   std::optional<double> stop_spread_below_m;  ///< ends the run early once the group is this tight
+  std::optional<SuccessCriterion> success;    ///< metrics.json then says "success": true/false
   std::vector<RobotSpec> robots;
   nlohmann::json document;  ///< the document as read, recorded with the run
 };

@@ -15,6 +15,7 @@ namespace morepucks::sim {
 struct SimulationOptions {
   std::string out_dir;
   bool progress = true;                          ///< progress bar on stderr
+  bool console_log = true;                       ///< the run's log lines also on stderr (log.txt has them all)
   bool plot = true;                              ///< trajectory.png
   bool overwrite = false;                        ///< allow replacing an earlier run's files in out_dir
   const std::atomic<bool>* interrupt = nullptr;  ///< set from a signal handler to stop early

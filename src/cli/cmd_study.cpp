@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// morepucks-cli study --scenario FILE [--seeds A-B|N] [--set POINTER=VALUES]... [--compare FILE2]
+//                     [--jobs J] [--shard K/N] [--keep-runs] [--resume] [--out DIR]
+// morepucks-cli study merge DIR... --out DIR
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "morepucks/log/output_dir.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/study/study.hpp"
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace morepucks::cli {
+
+namespace {
+struct StudyArgs {
+  std::string scenario;
+  std::string compare;
+  std::string seeds = "10";
+  std::vector<std::string> sets;
+  unsigned jobs = 0;
+  std::string shard;
+  std::string out;
+  bool keep_runs = false;
+  bool resume = false;
+  bool no_progress = false;
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+};
+
+int runStudyCommand(const StudyArgs& a) {
+  if (a.scenario.empty()) {
+    throw InvalidArgument("--scenario is required (or use `study merge`)");
+  }
+  study::StudyOptions o;
+  o.scenario_path = a.scenario;
+  if (!a.compare.empty()) {
+    o.compare_path = a.compare;
+  }
+  o.seeds = study::parseSeeds(a.seeds);
+  for (const auto& s : a.sets) {
+    o.grid.push_back(study::parseSet(s));
+  }
+  o.jobs = a.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : a.jobs;
+  if (!a.shard.empty()) {
+    o.shard = study::parseShard(a.shard);
+  }
+  o.out_dir = a.out.empty() ? log::createUniqueRunDir("runs", "study") : a.out;
+  o.keep_runs = a.keep_runs;
+  o.resume = a.resume;
+  o.progress = !a.no_progress;
+  o.interrupt = &interruptRequested();
+  const auto r = study::runStudy(o);
+  fmt::print("{} runs: {} done now, {} already done, {} failed\n", r.runs, r.done, r.skipped, r.failed);
+  fmt::print("tables:     {}/runs.csv, summary.json, summary.md\n", o.out_dir);
+  if (r.interrupted) {
+    fmt::print("interrupted: the finished runs are kept; run the same command with --resume --out {} to finish\n",
+               o.out_dir);
+    return 130;
+  }
+  return 0;
+}
+}  // namespace
+
+void addStudyCommand(CLI::App& app, CommandList& commands) {
+  auto* sub = app.add_subcommand("study", "Run a scenario over many seeds and a parameter grid; statistics");
+  auto a = std::make_shared<StudyArgs>();
+  sub->add_option("--scenario", a->scenario, "Scenario JSON")->check(CLI::ExistingFile);
+  sub->add_option("--seeds", a->seeds, "Seeds: A-B (inclusive) or N (1..N)")->capture_default_str();
+  sub->add_option("--set", a->sets, "POINTER=[values]: a grid axis (JSON pointer into the scenario); repeatable");
+  sub->add_option("--compare", a->compare, "A second scenario run on the same seeds and grid (paired results)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--jobs", a->jobs, "Parallel runs (default: all cores)");
+  sub->add_option("--shard", a->shard, "K/N: run the K-th of N interleaved slices (merge them with `study merge`)");
+  sub->add_option("--out", a->out, "Output folder (default: a new runs/study-<time>)");
+  sub->add_flag("--keep-runs", a->keep_runs, "Keep every run's folder under runs/");
+  sub->add_flag("--resume", a->resume, "Finish an interrupted study in --out (skips finished runs)");
+  sub->add_flag("--no-progress", a->no_progress, "No progress bar");
+  sub->footer("Writes runs.jsonl, runs.csv, summary.json, summary.md and study.json; see docs/studies.md.");
+  commands.push_back({sub, [a]() { return runStudyCommand(*a); }});
+
+  auto* merge = sub->add_subcommand("merge", "Combine the folders of a study's shards");
+  merge->add_option("dirs", a->merge_dirs, "Shard folders")->required()->check(CLI::ExistingDirectory);
+  merge->add_option("--out", a->merge_out, "Output folder")->required();
+  commands.push_back({merge, [a]() {
+                        study::mergeStudies(a->merge_dirs, a->merge_out);
+                        fmt::print("merged {} folders into {}/runs.csv, summary.json, summary.md\n",
+                                   a->merge_dirs.size(), a->merge_out);
+                        return 0;
+                      }});
+}
+
+}  // namespace morepucks::cli

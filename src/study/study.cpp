@@ -1,0 +1,270 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Running a study's runs on a pool of threads, resuming, writing the tables, merging shards.
+#include "morepucks/study/study.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "morepucks/log/atomic_file.hpp"
+#include "morepucks/log/progress.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/json_reader.hpp"
+#include "morepucks/sim/sim_runner.hpp"
+#include "morepucks/study/run_record.hpp"
+#include "morepucks/study/summary.hpp"
+
+namespace morepucks::study {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Loaded {
+  std::string path;
+  nlohmann::json document;
+};
+
+/// What identifies a study (shards and resumed runs must agree on it).
+nlohmann::json describeStudy(const StudyOptions& o, const std::vector<Loaded>& scenarios) {
+  nlohmann::json grid = nlohmann::json::array();
+  for (const auto& a : o.grid) {
+    grid.push_back({{"pointer", a.pointer}, {"values", a.values}});
+  }
+  nlohmann::json docs = nlohmann::json::array();
+  for (const auto& s : scenarios) {
+    docs.push_back({{"path", s.path}, {"document", s.document}});
+  }
+  return {{"scenarios", docs}, {"seeds", o.seeds}, {"grid", grid}};
+}
+
+RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector<GridAxis>& grid,
+                  const std::string& run_dir, const std::atomic<bool>* interrupt, bool& interrupted) {
+  RunRecord r;
+  r.spec = spec;
+  r.scenario = scenario.document.value("name", "scenario");
+  try {
+    const nlohmann::json doc = applyPoint(scenario.document, grid, spec.values);
+    const sim::Scenario s = sim::parseScenario(doc.dump(), scenario.path, spec.seed);
+    r.scenario = s.name;
+    sim::SimulationOptions o;
+    o.out_dir = run_dir;
+    o.progress = false;
+    o.plot = false;
+    o.overwrite = true;
+    o.console_log = false;
+    o.interrupt = interrupt;
+    const sim::SimulationMetrics m = sim::runSimulation(s, o);
+    interrupted = m.interrupted;
+    const auto metrics = JsonDocument::loadFile((fs::path(run_dir) / "metrics.json").string()).root().raw();
+    r.metrics = flattenMetrics(metrics);
+    if (metrics.contains("success") && metrics.at("success").is_boolean()) {
+      r.success = metrics.at("success").get<bool>();
+    }
+    r.ok = true;
+  } catch (const std::exception& e) {
+    r.ok = false;
+    r.error = e.what();
+    r.metrics.clear();
+  }
+  return r;
+}
+
+void writeTables(const std::string& out, const std::vector<GridAxis>& grid, const std::vector<RunRecord>& records) {
+  writeRunsCsv((fs::path(out) / "runs.csv").string(), grid, records);
+  const nlohmann::json summary = summarize(grid, records);
+  log::writeFileAtomically((fs::path(out) / "summary.json").string(), summary.dump(2) + "\n");
+  log::writeFileAtomically((fs::path(out) / "summary.md").string(), summaryMarkdown(summary));
+}
+
+/// A pointer to a field the scenario format does not have (a typo) is an error of the study; a
+/// value the reader refuses only fails the runs that use it.
+void checkField(const GridAxis& axis, const nlohmann::json& document, const std::string& path) {
+  try {
+    (void)sim::parseScenario(applyPoint(document, {axis}, {axis.values.front()}).dump(), path);
+  } catch (const ConfigError& e) {
+    const bool on_the_way = axis.pointer.compare(0, e.pointer().size(), e.pointer()) == 0;
+    if (on_the_way && e.problem().rfind("unknown field", 0) == 0) {
+      throw InvalidArgument(fmt::format("--set {}: {}", axis.pointer, e.what()));
+    }
+  }
+}
+
+std::vector<Loaded> loadScenarios(const StudyOptions& o) {
+  std::vector<Loaded> out;
+  for (const std::string& path : {o.scenario_path, o.compare_path.value_or("")}) {
+    if (path.empty()) {
+      continue;
+    }
+    Loaded l{path, JsonDocument::loadFile(path).root().raw()};
+    (void)sim::parseScenario(l.document.dump(), path);  // a broken scenario stops the study at once
+    for (const auto& axis : o.grid) {
+      checkAxis(axis, l.document, path);
+      checkField(axis, l.document, path);
+    }
+    out.push_back(std::move(l));
+  }
+  return out;
+}
+
+/// Creates the folder or, with --resume, checks it holds this very study.
+void prepareFolder(const StudyOptions& o, const nlohmann::json& study) {
+  const fs::path spec = fs::path(o.out_dir) / "study.json";
+  if (fs::exists(spec)) {
+    if (!o.resume) {
+      throw InvalidArgument(
+          fmt::format("{} already holds a study; give --resume to finish it, or another --out", o.out_dir));
+    }
+    const auto before = JsonDocument::loadFile(spec.string()).root().raw();
+    if (before.at("study") != study) {
+      throw InvalidArgument(
+          fmt::format("--resume: {} holds another study (scenario, seeds or grid differ)", o.out_dir));
+    }
+    return;
+  }
+  fs::create_directories(o.out_dir);
+  nlohmann::json j{{"study", study}};
+  if (o.shard) {
+    j["shard"] = {o.shard->first, o.shard->second};
+  }
+  log::writeFileAtomically(spec.string(), j.dump(2) + "\n");
+}
+
+}  // namespace
+
+StudyOutcome runStudy(const StudyOptions& o) {
+  const std::vector<Loaded> scenarios = loadScenarios(o);
+  const nlohmann::json study = describeStudy(o, scenarios);
+  std::vector<RunSpec> runs = enumerateRuns(o.grid, o.seeds, static_cast<int>(scenarios.size()));
+  if (o.shard) {
+    runs = shardOf(runs, *o.shard);
+  }
+  prepareFolder(o, study);
+  const std::string jsonl = (fs::path(o.out_dir) / "runs.jsonl").string();
+  std::vector<RunRecord> records = readRecords(jsonl);
+  std::set<std::size_t> finished;
+  for (const auto& r : records) {
+    finished.insert(r.spec.index);
+  }
+  StudyOutcome out;
+  out.runs = runs.size();
+  std::vector<RunSpec> todo;
+  for (const auto& r : runs) {
+    if (finished.count(r.index) == 0) {
+      todo.push_back(r);
+    }
+  }
+  out.skipped = runs.size() - todo.size();
+
+  std::mutex mutex;  // records, the jsonl file, the counters
+  std::ofstream file(jsonl, std::ios::app);
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stopped{false};
+  const auto worker = [&]() {
+    for (std::size_t i = next++; i < todo.size() && !stopped; i = next++) {
+      const RunSpec& spec = todo[i];
+      const std::string dir = (fs::path(o.out_dir) / "runs" / std::to_string(spec.index)).string();
+      bool interrupted = false;
+      RunRecord r =
+          execute(spec, scenarios[static_cast<std::size_t>(spec.scenario)], o.grid, dir, o.interrupt, interrupted);
+      if (!o.keep_runs) {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+      }
+      if (o.interrupt != nullptr && o.interrupt->load()) {
+        stopped = true;  // Ctrl-C: no new runs
+      }
+      if (interrupted) {
+        continue;  // cut short: not finished, --resume runs it again
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      file << toJson(r).dump() << "\n" << std::flush;
+      out.done += 1;
+      records.push_back(std::move(r));
+    }
+  };
+  std::vector<std::thread> pool;
+  const unsigned jobs =
+      std::max(1U, std::min<unsigned>(o.jobs, static_cast<unsigned>(std::max<std::size_t>(1, todo.size()))));
+  for (unsigned k = 0; k < jobs; ++k) {
+    pool.emplace_back(worker);
+  }
+  {
+    log::ProgressBar bar(fmt::format("study {} runs", todo.size()));
+    const auto start = std::chrono::steady_clock::now();
+    while (true) {
+      std::size_t done = 0;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        done = out.done;
+      }
+      if (done >= todo.size() || stopped) {
+        break;
+      }
+      if (o.progress && done > 0) {
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        bar.update(static_cast<double>(done) / static_cast<double>(todo.size()),
+                   fmt::format("{}/{} runs, ETA {:.0f} s", done, todo.size(),
+                               elapsed / static_cast<double>(done) * static_cast<double>(todo.size() - done)));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    for (auto& t : pool) {
+      t.join();
+    }
+    if (o.progress) {
+      bar.finish(fmt::format("{} runs", out.done));
+    }
+  }
+  file.close();
+  out.interrupted = stopped;
+  for (const auto& r : records) {
+    out.failed += r.ok ? 0 : 1;
+  }
+  writeTables(o.out_dir, o.grid, records);
+  return out;
+}
+
+void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir) {
+  if (dirs.empty()) {
+    throw InvalidArgument("study merge: give the shard folders");
+  }
+  std::optional<nlohmann::json> study;
+  std::vector<RunRecord> records;
+  std::set<std::size_t> seen;
+  for (const auto& d : dirs) {
+    const auto spec = JsonDocument::loadFile((fs::path(d) / "study.json").string()).root().raw();
+    if (study && spec.at("study") != *study) {
+      throw InvalidArgument(fmt::format("study merge: {} holds another study than {}", d, dirs.front()));
+    }
+    study = spec.at("study");
+    for (auto& r : readRecords((fs::path(d) / "runs.jsonl").string())) {
+      if (!seen.insert(r.spec.index).second) {
+        throw InvalidArgument(fmt::format("study merge: run {} is in two folders ({} among them)", r.spec.index, d));
+      }
+      records.push_back(std::move(r));
+    }
+  }
+  std::vector<GridAxis> grid;
+  for (const auto& a : study->at("grid")) {
+    grid.push_back({a.at("pointer").get<std::string>(), a.at("values").get<std::vector<nlohmann::json>>()});
+  }
+  fs::create_directories(out_dir);
+  log::writeFileAtomically((fs::path(out_dir) / "study.json").string(),
+                           nlohmann::json{{"study", *study}}.dump(2) + "\n");
+  std::string lines;
+  std::sort(records.begin(), records.end(),
+            [](const RunRecord& a, const RunRecord& b) { return a.spec.index < b.spec.index; });
+  for (const auto& r : records) {
+    lines += toJson(r).dump() + "\n";
+  }
+  log::writeFileAtomically((fs::path(out_dir) / "runs.jsonl").string(), lines);
+  writeTables(out_dir, grid, records);
+}
+
+}  // namespace morepucks::study
