@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -162,9 +163,11 @@ StudyOutcome runStudy(const StudyOptions& o) {
   out.skipped = runs.size() - todo.size();
 
   std::mutex mutex;  // records, the jsonl file, the counters
+  std::condition_variable changed;
   std::ofstream file(jsonl, std::ios::app);
   std::atomic<std::size_t> next{0};
   std::atomic<bool> stopped{false};
+  unsigned idle = 0;  // workers that have finished (mutex)
   const auto worker = [&]() {
     for (std::size_t i = next++; i < todo.size() && !stopped; i = next++) {
       const RunSpec& spec = todo[i];
@@ -186,7 +189,11 @@ StudyOutcome runStudy(const StudyOptions& o) {
       file << toJson(r).dump() << "\n" << std::flush;
       out.done += 1;
       records.push_back(std::move(r));
+      changed.notify_all();
     }
+    std::lock_guard<std::mutex> lock(mutex);
+    ++idle;
+    changed.notify_all();
   };
   std::vector<std::thread> pool;
   const unsigned jobs =
@@ -197,23 +204,18 @@ StudyOutcome runStudy(const StudyOptions& o) {
   {
     log::ProgressBar bar(fmt::format("study {} runs", todo.size()));
     const auto start = std::chrono::steady_clock::now();
-    while (true) {
-      std::size_t done = 0;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        done = out.done;
-      }
-      if (done >= todo.size() || stopped) {
-        break;
-      }
+    std::unique_lock<std::mutex> lock(mutex);
+    while (idle < pool.size()) {
+      changed.wait_for(lock, std::chrono::seconds(1));  // a run finished, a worker ended, or the bar's ETA
+      const std::size_t done = out.done;
       if (o.progress && done > 0) {
         const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         bar.update(static_cast<double>(done) / static_cast<double>(todo.size()),
                    fmt::format("{}/{} runs, ETA {:.0f} s", done, todo.size(),
                                elapsed / static_cast<double>(done) * static_cast<double>(todo.size() - done)));
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
+    lock.unlock();
     for (auto& t : pool) {
       t.join();
     }
