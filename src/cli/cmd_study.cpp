@@ -9,6 +9,7 @@
 
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/model/error.hpp"
+#include "morepucks/study/plan.hpp"
 #include "morepucks/study/study.hpp"
 
 #include "cli_common.hpp"
@@ -28,13 +29,40 @@ struct StudyArgs {
   bool keep_runs = false;
   bool resume = false;
   bool no_progress = false;
+  std::string plan;
+  std::string report;
   std::vector<std::string> merge_dirs;
   std::string merge_out;
 };
 
+int runPlanCommand(const StudyArgs& a) {
+  if (!a.scenario.empty() || !a.sets.empty() || !a.compare.empty() || !a.shard.empty()) {
+    throw InvalidArgument(
+        "--plan takes its scenarios, seeds and grids from the plan file; give only --out, --report, --jobs");
+  }
+  const study::Plan plan = study::loadPlan(a.plan);
+  study::PlanOptions o;
+  o.out_dir = a.out.empty() ? log::createUniqueRunDir("runs", "plan") : a.out;
+  o.report_path = a.report;
+  o.command = fmt::format("morepucks-cli study --plan {} --out {}{}", a.plan, o.out_dir,
+                          a.report.empty() ? std::string() : " --report " + a.report);
+  o.jobs = a.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : a.jobs;
+  o.progress = !a.no_progress;
+  o.interrupt = &interruptRequested();
+  if (!study::runPlan(plan, o)) {
+    fmt::print("interrupted: run the same command again to finish (finished runs are kept)\n");
+    return 130;
+  }
+  fmt::print("report:     {}\n", a.report.empty() ? o.out_dir + "/report.md" : a.report);
+  return 0;
+}
+
 int runStudyCommand(const StudyArgs& a) {
+  if (!a.plan.empty()) {
+    return runPlanCommand(a);
+  }
   if (a.scenario.empty()) {
-    throw InvalidArgument("--scenario is required (or use `study merge`)");
+    throw InvalidArgument("--scenario (or --plan) is required (or use `study merge`)");
   }
   study::StudyOptions o;
   o.scenario_path = a.scenario;
@@ -70,6 +98,9 @@ void addStudyCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("study", "Run a scenario over many seeds and a parameter grid; statistics");
   auto a = std::make_shared<StudyArgs>();
   sub->add_option("--scenario", a->scenario, "Scenario JSON")->check(CLI::ExistingFile);
+  sub->add_option("--plan", a->plan, "A plan of studies (config/studies/*.json): runs them all, writes one report")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--report", a->report, "With --plan: where the Markdown report goes (default: <out>/report.md)");
   sub->add_option("--seeds", a->seeds, "Seeds: A-B (inclusive) or N (1..N)")->capture_default_str();
   sub->add_option("--set", a->sets, "POINTER=[values]: a grid axis (JSON pointer into the scenario); repeatable");
   sub->add_option("--compare", a->compare, "A second scenario run on the same seeds and grid (paired results)")

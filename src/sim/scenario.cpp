@@ -493,10 +493,10 @@ bool SuccessCriterion::met(const nlohmann::json& metrics) const {
     }
     start = dot + 1;
   }
-  if (!v->is_number()) {
-    return false;
+  if (!v->is_number() && !v->is_boolean()) {
+    return false;  // null: never happened
   }
-  const double x = v->get<double>();
+  const double x = v->is_boolean() ? (v->get<bool>() ? 1.0 : 0.0) : v->get<double>();
   return op == "<" ? x < value : op == "<=" ? x <= value : op == ">" ? x > value : x >= value;
 }
 

@@ -188,11 +188,11 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
         {"left_s", r.left_at_s ? nlohmann::json(*r.left_at_s) : nlohmann::json(nullptr)}};
   }
   j["robot_times"] = std::move(times);
-  if (scenario.success) {
-    j["success"] = scenario.success->met(j);
-  }
   j["interrupted"] = m.interrupted;
   j["stop_condition_met"] = m.stop_condition_met;
+  if (scenario.success) {
+    j["success"] = scenario.success->met(j);  // last: it may judge any metric above
+  }
   log::writeFileAtomically(path("metrics.json"), j.dump(2) + "\n");
 
   if (options.plot) {

@@ -3,6 +3,7 @@ add_library(morepucks_study STATIC
   study_spec.cpp
   run_record.cpp
   summary.cpp
-  study.cpp)
+  study.cpp
+  plan.cpp)
 add_library(morepucks::study ALIAS morepucks_study)
 target_link_libraries(morepucks_study PUBLIC morepucks::sim)
