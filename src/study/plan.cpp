@@ -63,19 +63,32 @@ PlannedStudy readStudy(const JsonNode& n, const std::string& base) {
   return s;
 }
 
-std::string gitCommit(const std::string& dir) {
+/// The first line a shell command prints ("" when it fails).
+std::string firstLine(const std::string& command) {
   std::string out;
-  if (FILE* p = ::popen(fmt::format("git -C '{}' rev-parse --short HEAD 2>/dev/null", dir).c_str(), "r")) {
+  if (FILE* p = ::popen(command.c_str(), "r")) {
     char buf[64];
     while (std::fgets(buf, sizeof buf, p) != nullptr) {
       out += buf;
     }
     ::pclose(p);
   }
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) {
+  out = out.substr(0, out.find('\n'));
+  while (!out.empty() && out.back() == ' ') {
     out.pop_back();
   }
-  return out.empty() ? "unknown" : out;
+  return out;
+}
+
+/// The commit of the plan's checkout, "-dirty" with uncommitted changes to tracked files.
+std::string gitCommit(const std::string& dir) {
+  const std::string commit = firstLine(fmt::format("git -C '{}' rev-parse --short HEAD 2>/dev/null", dir));
+  if (commit.empty()) {
+    return "unknown";
+  }
+  const bool dirty =
+      !firstLine(fmt::format("git -C '{}' status --porcelain --untracked-files=no 2>/dev/null", dir)).empty();
+  return dirty ? commit + "-dirty" : commit;
 }
 
 std::string machine() {
@@ -114,9 +127,9 @@ std::string studyTables(const PlannedStudy& s, const nlohmann::json& summary) {
     for (const auto& m : s.metrics) {
       const auto& metrics = p.at("metrics");
       if (!metrics.contains(m)) {
-        md += fmt::format("| {} | {} | {} | {} | {} | `{}` | null in every run | | |\n", p.at("scenario").get<std::string>(),
-                          pointLabel(summary.at("grid"), p.at("values")), p.at("runs").get<int>(),
-                          p.at("failed").get<int>(), success, m);
+        md += fmt::format("| {} | {} | {} | {} | {} | `{}` | null in every run | | |\n",
+                          p.at("scenario").get<std::string>(), pointLabel(summary.at("grid"), p.at("values")),
+                          p.at("runs").get<int>(), p.at("failed").get<int>(), success, m);
         continue;
       }
       const auto& st = metrics.at(m);
