@@ -4,6 +4,7 @@ add_library(morepucks_log STATIC
   atomic_file.cpp
   logging.cpp
   trajectory_plot.cpp
+  chart.cpp
   progress.cpp
   output_dir.cpp)
 add_library(morepucks::log ALIAS morepucks_log)

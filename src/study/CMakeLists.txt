@@ -4,6 +4,7 @@ add_library(morepucks_study STATIC
   run_record.cpp
   summary.cpp
   study.cpp
-  plan.cpp)
+  plan.cpp
+  plots.cpp)
 add_library(morepucks::study ALIAS morepucks_study)
 target_link_libraries(morepucks_study PUBLIC morepucks::sim)

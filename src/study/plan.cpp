@@ -13,6 +13,7 @@
 
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/json_reader.hpp"
+#include "morepucks/study/plots.hpp"
 #include "morepucks/study/summary.hpp"
 
 namespace morepucks::study {
@@ -25,7 +26,7 @@ std::string resolve(const std::string& base, const std::string& path) {
 }
 
 PlannedStudy readStudy(const JsonNode& n, const std::string& base) {
-  n.expectObject({"name", "title", "text", "scenario", "compare", "seeds", "grid", "metrics"});
+  n.expectObject({"name", "title", "text", "scenario", "compare", "seeds", "grid", "metrics", "series"});
   PlannedStudy s;
   s.name = n.pathComponent("name", "");
   if (s.name.empty()) {
@@ -59,6 +60,11 @@ PlannedStudy readStudy(const JsonNode& n, const std::string& base) {
   }
   for (const auto& m : n.at("metrics").elements(1)) {
     s.metrics.push_back(m.asString());
+  }
+  if (auto se = n.find("series")) {
+    for (const auto& m : se->elements()) {
+      s.series.push_back(m.asString());
+    }
   }
   return s;
 }
@@ -159,6 +165,42 @@ std::string studyTables(const PlannedStudy& s, const nlohmann::json& summary) {
   return md;
 }
 
+std::string reportPath(const PlanOptions& o) {
+  return o.report_path.empty() ? (fs::path(o.out_dir) / "report.md").string() : o.report_path;
+}
+
+/// Copies the plots the report shows next to it and returns their Markdown.
+std::string studyFigures(const PlannedStudy& s, const PlanOptions& o) {
+  const fs::path report = reportPath(o);
+  const fs::path folder = report.parent_path() / report.stem() / s.name;
+  const fs::path plots = fs::path(o.out_dir) / s.name / "plots";
+  std::vector<fs::path> shown;
+  for (const auto& m : s.metrics) {
+    shown.push_back(plots / "dist" / (fileStem(m) + ".png"));
+    for (const auto& a : s.options.grid) {
+      shown.push_back(plots / "vs" / fileStem(a.pointer.substr(a.pointer.rfind('/') + 1)) / (fileStem(m) + ".png"));
+    }
+  }
+  for (const auto& d : s.series) {
+    for (std::size_t p = 0; fs::exists(plots / "time" / fmt::format("{}-p{}.png", fileStem(d), p)); ++p) {
+      shown.push_back(plots / "time" / fmt::format("{}-p{}.png", fileStem(d), p));
+    }
+  }
+  std::string md;
+  std::error_code ec;
+  fs::remove_all(folder, ec);
+  for (const auto& f : shown) {
+    if (!fs::exists(f)) {
+      continue;
+    }
+    const fs::path to = folder / fs::relative(f, plots);
+    fs::create_directories(to.parent_path());
+    fs::copy_file(f, to, fs::copy_options::overwrite_existing);
+    md += fmt::format("![{}]({})\n", fs::relative(f, plots).string(), fs::relative(to, report.parent_path()).string());
+  }
+  return md.empty() ? md : md + "\n";
+}
+
 }  // namespace
 
 Plan loadPlan(const std::string& path) {
@@ -194,8 +236,7 @@ bool runPlan(const Plan& plan, const PlanOptions& o) {
       return false;
     }
   }
-  const std::string report = o.report_path.empty() ? (fs::path(o.out_dir) / "report.md").string() : o.report_path;
-  log::writeFileAtomically(report, planReport(plan, o));
+  log::writeFileAtomically(reportPath(o), planReport(plan, o));
   return true;
 }
 
@@ -224,6 +265,7 @@ std::string planReport(const Plan& plan, const PlanOptions& o) {
         s.options.seeds.front(), s.options.seeds.back(), s.options.seeds.size());
     const auto summary = JsonDocument::loadFile((fs::path(o.out_dir) / s.name / "summary.json").string()).root().raw();
     md += studyTables(s, summary) + "\n";
+    md += studyFigures(s, o);
   }
   return md;
 }

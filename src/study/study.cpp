@@ -18,6 +18,7 @@
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
 #include "morepucks/sim/sim_runner.hpp"
+#include "morepucks/study/plots.hpp"
 #include "morepucks/study/run_record.hpp"
 #include "morepucks/study/summary.hpp"
 
@@ -45,7 +46,8 @@ nlohmann::json describeStudy(const StudyOptions& o, const std::vector<Loaded>& s
 }
 
 RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector<GridAxis>& grid,
-                  const std::string& run_dir, const std::atomic<bool>* interrupt, bool& interrupted) {
+                  const std::string& run_dir, const std::string& series_csv, const std::atomic<bool>* interrupt,
+                  bool& interrupted) {
   RunRecord r;
   r.spec = spec;
   r.scenario = scenario.document.value("name", "scenario");
@@ -64,6 +66,7 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
     interrupted = m.interrupted;
     const auto metrics = JsonDocument::loadFile((fs::path(run_dir) / "metrics.json").string()).root().raw();
     r.metrics = flattenMetrics(metrics);
+    writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);
     if (metrics.contains("success") && metrics.at("success").is_boolean()) {
       r.success = metrics.at("success").get<bool>();
     }
@@ -76,8 +79,12 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
   return r;
 }
 
-void writeTables(const std::string& out, const std::vector<GridAxis>& grid, const std::vector<RunRecord>& records) {
+void writeTables(const std::string& out, const std::vector<GridAxis>& grid, const std::vector<RunRecord>& records,
+                 const std::string& series_dir) {
   writeRunsCsv((fs::path(out) / "runs.csv").string(), grid, records);
+  std::error_code ec;
+  fs::remove_all(fs::path(out) / "plots", ec);  // plots of runs that are no longer there go too
+  writeStudyPlots(out, grid, records, series_dir);
   const nlohmann::json summary = summarize(grid, records);
   log::writeFileAtomically((fs::path(out) / "summary.json").string(), summary.dump(2) + "\n");
   log::writeFileAtomically((fs::path(out) / "summary.md").string(), summaryMarkdown(summary));
@@ -128,7 +135,7 @@ void prepareFolder(const StudyOptions& o, const nlohmann::json& study) {
     }
     return;
   }
-  fs::create_directories(o.out_dir);
+  fs::create_directories(fs::path(o.out_dir) / "series");
   nlohmann::json j{{"study", study}};
   if (o.shard) {
     j["shard"] = {o.shard->first, o.shard->second};
@@ -173,8 +180,9 @@ StudyOutcome runStudy(const StudyOptions& o) {
       const RunSpec& spec = todo[i];
       const std::string dir = (fs::path(o.out_dir) / "runs" / std::to_string(spec.index)).string();
       bool interrupted = false;
-      RunRecord r =
-          execute(spec, scenarios[static_cast<std::size_t>(spec.scenario)], o.grid, dir, o.interrupt, interrupted);
+      RunRecord r = execute(spec, scenarios[static_cast<std::size_t>(spec.scenario)], o.grid, dir,
+                            (fs::path(o.out_dir) / "series" / (std::to_string(spec.index) + ".csv")).string(),
+                            o.interrupt, interrupted);
       if (!o.keep_runs) {
         std::error_code ec;
         fs::remove_all(dir, ec);
@@ -228,7 +236,7 @@ StudyOutcome runStudy(const StudyOptions& o) {
   for (const auto& r : records) {
     out.failed += r.ok ? 0 : 1;
   }
-  writeTables(o.out_dir, o.grid, records);
+  writeTables(o.out_dir, o.grid, records, (fs::path(o.out_dir) / "series").string());
   return out;
 }
 
@@ -266,7 +274,13 @@ void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
     lines += toJson(r).dump() + "\n";
   }
   log::writeFileAtomically((fs::path(out_dir) / "runs.jsonl").string(), lines);
-  writeTables(out_dir, grid, records);
+  fs::create_directories(fs::path(out_dir) / "series");
+  for (const auto& d : dirs) {
+    for (const auto& f : fs::directory_iterator(fs::path(d) / "series")) {
+      fs::copy_file(f.path(), fs::path(out_dir) / "series" / f.path().filename(), fs::copy_options::overwrite_existing);
+    }
+  }
+  writeTables(out_dir, grid, records, (fs::path(out_dir) / "series").string());
 }
 
 }  // namespace morepucks::study

@@ -4,6 +4,7 @@
 // resume, paired comparisons checked against the rows, success rates.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/scenario.hpp"
 #include "morepucks/study/plan.hpp"
+#include "morepucks/study/plots.hpp"
 #include "morepucks/study/run_record.hpp"
 #include "morepucks/study/study.hpp"
 #include "morepucks/study/summary.hpp"
@@ -281,7 +283,7 @@ TEST(StudyPlan, APlanRunsItsStudiesWritesOneReportAndResumes) {
   writeScenario(dir, "s.json", kScenario);
   writeScenario(dir, "plan.json", R"({"title": "Tiny results", "studies": [
       {"name": "tiny", "title": "Tiny rendezvous", "text": "What it shows.", "scenario": "s.json", "seeds": "3",
-       "grid": {"/defaults/controller/params/gain_1_s": [0.5, 2.0]}, "metrics": ["final_spread_m", "disconnected_at_s"]}]})");
+       "grid": {"/defaults/controller/params/gain_1_s": [0.5, 2.0]}, "metrics": ["final_spread_m", "disconnected_at_s"], "series": ["neighbours"]}]})");
   const Plan plan = loadPlan(dir.file("plan.json"));
   ASSERT_EQ(plan.studies.size(), 1U);
   PlanOptions o;
@@ -297,6 +299,12 @@ TEST(StudyPlan, APlanRunsItsStudiesWritesOneReportAndResumes) {
             std::string::npos)
       << report;
   EXPECT_NE(report.find("`disconnected_at_s` | null in every run"), std::string::npos) << report;
+  EXPECT_NE(report.find("![dist/final_spread_m.png](report/tiny/dist/final_spread_m.png)"), std::string::npos)
+      << report;
+  EXPECT_NE(report.find("](report/tiny/vs/gain_1_s/final_spread_m.png)"), std::string::npos) << report;
+  EXPECT_NE(report.find("](report/tiny/time/neighbours-p1.png)"), std::string::npos) << report;
+  EXPECT_TRUE(std::filesystem::exists(dir.file("out/report/tiny/time/neighbours-p1.png")))
+      << "copied beside the report";
   const std::string csv = morepucks::test::readFile(dir.file("out/tiny/runs.csv"));
   ASSERT_TRUE(runPlan(plan, o)) << "a second run resumes: nothing to do";
   EXPECT_EQ(morepucks::test::readFile(dir.file("out/tiny/runs.csv")), csv);
@@ -314,6 +322,25 @@ TEST(StudyPlan, ABadPlanIsAOneLineErrorNamingTheField) {
       {"name": "x", "scenario": "s.json", "metrics": ["a"]}]})");
   MOREPUCKS_EXPECT_THROW_WITH(loadPlan(dir.file("c.json")), ConfigError,
                               "c.json: /studies/1/name: study name \"x\" is used twice");
+}
+
+TEST(StudyPlots, RunSeriesAreTheMeanOverRobotsAndEveryKindOfPlotIsWritten) {
+  morepucks::test::TempDir dir;
+  std::ofstream(dir.file("d.csv"))
+      << "t,robot,name,value\n0.0000,1,err_m,1.0\n0.0000,2,err_m,3.0\n0.0000,,lambda2_true,0.5\n"
+         "0.1000,1,err_m,0.5\n0.1000,2,err_m,nan\n";
+  writeRunSeries(dir.file("d.csv"), dir.file("s.csv"));
+  EXPECT_EQ(morepucks::test::readFile(dir.file("s.csv")),
+            "t,name,value\n0,err_m,2\n0,lambda2_true,0.5\n0.1,err_m,0.5\n")
+      << "per tick the mean over the robots that reported a finite value";
+  StudyOptions o = options(writeScenario(dir, "s.json", kScenario), dir.file("out"));
+  o.seeds = parseSeeds("3");
+  runStudy(o);
+  namespace fs = std::filesystem;
+  EXPECT_TRUE(fs::exists(dir.file("out/plots/dist/final_spread_m.png")));
+  EXPECT_TRUE(fs::exists(dir.file("out/plots/vs/gain_1_s/final_spread_m.png"))) << "a metric against the grid axis";
+  EXPECT_TRUE(fs::exists(dir.file("out/plots/time/neighbours-p1.png"))) << "a diagnostic over time, grid point 1";
+  EXPECT_TRUE(fs::exists(dir.file("out/series/0.csv")));
 }
 
 }  // namespace

@@ -17,7 +17,8 @@ struct PlannedStudy {
   std::string title;
   std::string text;                  ///< what it reproduces and what to read in its tables (Markdown)
   StudyOptions options;              ///< scenario, compare, seeds, grid (paths resolved)
-  std::vector<std::string> metrics;  ///< the dotted metric keys its report tables show
+  std::vector<std::string> metrics;  ///< the dotted metric keys its report tables (and plots) show
+  std::vector<std::string> series;   ///< diagnostics whose mean +/- std over time the report plots
 };
 
 struct Plan {
@@ -39,7 +40,9 @@ struct PlanOptions {
   const std::atomic<bool>* interrupt = nullptr;
 };
 
-/// Runs every study (resuming what an earlier run of the plan finished) and writes the report.
+/// Runs every study (resuming what an earlier run of the plan finished) and writes the report; its
+/// plots are copied next to it, into a folder named after the report (docs/thesis-results/ for
+/// docs/thesis-results.md), and linked from it.
 /// Returns false when interrupted (the report is then not written).
 bool runPlan(const Plan& plan, const PlanOptions& options);
 
