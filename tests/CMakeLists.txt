@@ -53,3 +53,12 @@ if(MOREPUCKS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+if(MOREPUCKS_BUILD_TESTS)
+  # A study as a Slurm job array on a single-node Slurm started by the script (skipped, exit 2, where
+  # the machine cannot run Slurm: not root, packages missing).
+  add_test(NAME Slurm.StudyArrayMergesToTheUnshardedResult
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_study_test.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(Slurm.StudyArrayMergesToTheUnshardedResult PROPERTIES
+                       LABELS study SKIP_RETURN_CODE 2 TIMEOUT 600 RESOURCE_LOCK slurm)
+endif()
