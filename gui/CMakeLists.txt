@@ -8,11 +8,12 @@ add_library(morepucks_gui_lib STATIC
   robot_panel.cpp robot_panel.hpp
   config_paths.cpp config_paths.hpp
   plot_panel.cpp plot_panel.hpp
-  camera_dialog.cpp camera_dialog.hpp)
+  camera_dialog.cpp camera_dialog.hpp
+  studies_window.cpp studies_window.hpp)
 set_target_properties(morepucks_gui_lib PROPERTIES AUTOMOC ON)
 target_include_directories(morepucks_gui_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(morepucks_gui_lib PRIVATE MOREPUCKS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-target_link_libraries(morepucks_gui_lib PUBLIC morepucks::app morepucks::settings Qt5::Widgets Qt5::Charts)
+target_link_libraries(morepucks_gui_lib PUBLIC morepucks::app morepucks::study morepucks::settings Qt5::Widgets Qt5::Charts)
 
 add_executable(morepucks_gui main.cpp)
 set_target_properties(morepucks_gui PROPERTIES OUTPUT_NAME morepucks)

@@ -29,6 +29,7 @@
 #include "morepucks/vision/color_calibration.hpp"
 
 #include "camera_dialog.hpp"
+#include "studies_window.hpp"
 
 namespace morepucks::gui {
 
@@ -130,6 +131,12 @@ void MainWindow::buildUi() {
     if (!dir.isEmpty()) setOutputFolder(dir);
   });
   file->addSeparator();
+  file->addAction("&Studies...", this, [this]() {
+    auto* w = new StudiesWindow;
+    w->setAttribute(Qt::WA_DeleteOnClose);
+    w->resize(1200, 850);
+    w->show();
+  });
   file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
 
   auto* calib = menuBar()->addMenu("&Calibration");

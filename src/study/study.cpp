@@ -216,6 +216,9 @@ StudyOutcome runStudy(const StudyOptions& o) {
     while (idle < pool.size()) {
       changed.wait_for(lock, std::chrono::seconds(1));  // a run finished, a worker ended, or the bar's ETA
       const std::size_t done = out.done;
+      if (o.on_progress) {
+        o.on_progress(done, todo.size());
+      }
       if (o.progress && done > 0) {
         const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         bar.update(static_cast<double>(done) / static_cast<double>(todo.size()),

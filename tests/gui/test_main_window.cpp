@@ -20,6 +20,7 @@
 
 #include "camera_dialog.hpp"
 #include "main_window.hpp"
+#include "studies_window.hpp"
 #include "support/test_support.hpp"
 
 namespace morepucks::gui {
@@ -474,6 +475,30 @@ TEST_F(Gui, LiveViewDrawsTheSharedGeometry) {
   const QColor off = shot.pixelColor(view->imageToWidget(cal.toImage(Vec2{1.0, 1.0}, 0.0)).toPoint());
   EXPECT_LT(off.green() - std::max(off.red(), off.blue()), 40) << "and only there";
   w.stopExperiment();
+}
+
+TEST_F(Gui, StudiesWindowRunsAStudyAndShowsItsSummaryAndPlots) {
+  morepucks::test::TempDir dir;
+  StudiesWindow w;
+  w.show();
+  EXPECT_FALSE(w.run()) << "no scenario yet";
+  EXPECT_TRUE(w.status().contains("Cannot run")) << w.status().toStdString();
+  w.setScenario(QString::fromStdString(morepucks::test::sourcePath("config/scenarios/formation.json")));
+  w.setSeeds("3");
+  w.setGrid("/duration_s=[5, 10]");
+  w.setOutput(QString::fromStdString(dir.file("study")));
+  ASSERT_TRUE(w.run());
+  ASSERT_TRUE(spinUntil([&] { return !w.running() && w.status().startsWith("Study in"); })) << w.status().toStdString();
+  EXPECT_TRUE(w.summaryText().contains("diagnostics.formation_error_m.final")) << w.summaryText().toStdString();
+  EXPECT_TRUE(w.summaryText().contains("3 runs, 0 failed"));
+  EXPECT_GT(w.plotCount(), 10);
+  StudiesWindow other;
+  EXPECT_TRUE(other.openStudy(QString::fromStdString(dir.file("study")))) << "an existing study folder opens";
+  EXPECT_EQ(other.plotCount(), w.plotCount());
+  EXPECT_FALSE(other.openStudy(QString::fromStdString(dir.file("nothing"))));
+  w.setGrid("duration_s=[5]");
+  EXPECT_FALSE(w.run());
+  EXPECT_TRUE(w.status().contains("is not a JSON pointer")) << w.status().toStdString();
 }
 
 }  // namespace

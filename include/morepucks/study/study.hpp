@@ -5,6 +5,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -26,6 +27,8 @@ struct StudyOptions {
   bool resume = false;     ///< skip the runs runs.jsonl already holds
   bool progress = true;
   const std::atomic<bool>* interrupt = nullptr;
+  /// Called (from the calling thread) as runs finish: finished now, to run now.
+  std::function<void(std::size_t done, std::size_t total)> on_progress;
 };
 
 struct StudyOutcome {
