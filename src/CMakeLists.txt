@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The core: one static library per area, aggregated as morepucks::core. No Qt anywhere below here.
-set(MOREPUCKS_CORE_AREAS model log control sim study vision comm app)
+set(MOREPUCKS_CORE_AREAS model log control sim vision comm app study)
 set(MOREPUCKS_CORE_TARGETS "")
 foreach(area IN LISTS MOREPUCKS_CORE_AREAS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)

@@ -20,6 +20,7 @@ namespace morepucks::cli {
 namespace {
 struct StudyArgs {
   std::string scenario;
+  std::string experiment;
   std::string compare;
   std::string seeds = "10";
   std::vector<std::string> sets;
@@ -36,7 +37,7 @@ struct StudyArgs {
 };
 
 int runPlanCommand(const StudyArgs& a) {
-  if (!a.scenario.empty() || !a.sets.empty() || !a.compare.empty() || !a.shard.empty()) {
+  if (!a.scenario.empty() || !a.experiment.empty() || !a.sets.empty() || !a.compare.empty() || !a.shard.empty()) {
     throw InvalidArgument(
         "--plan takes its scenarios, seeds and grids from the plan file; give only --out, --report, --jobs");
   }
@@ -61,11 +62,12 @@ int runStudyCommand(const StudyArgs& a) {
   if (!a.plan.empty()) {
     return runPlanCommand(a);
   }
-  if (a.scenario.empty()) {
-    throw InvalidArgument("--scenario (or --plan) is required (or use `study merge`)");
+  if (a.scenario.empty() == a.experiment.empty()) {
+    throw InvalidArgument("give --scenario or --experiment (or --plan, or use `study merge`)");
   }
   study::StudyOptions o;
-  o.scenario_path = a.scenario;
+  o.scenario_path = a.scenario.empty() ? a.experiment : a.scenario;
+  o.experiments = !a.experiment.empty();
   if (!a.compare.empty()) {
     o.compare_path = a.compare;
   }
@@ -98,6 +100,9 @@ void addStudyCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("study", "Run a scenario over many seeds and a parameter grid; statistics");
   auto a = std::make_shared<StudyArgs>();
   sub->add_option("--scenario", a->scenario, "Scenario JSON")->check(CLI::ExistingFile);
+  sub->add_option("--experiment", a->experiment,
+                  "Or an experiment on the simulated arena, run in real time once per seed (--compare: another one)")
+      ->check(CLI::ExistingFile);
   sub->add_option("--plan", a->plan, "A plan of studies (config/studies/*.json): runs them all, writes one report")
       ->check(CLI::ExistingFile);
   sub->add_option("--report", a->report, "With --plan: where the Markdown report goes (default: <out>/report.md)");

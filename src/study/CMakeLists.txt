@@ -5,6 +5,7 @@ add_library(morepucks_study STATIC
   summary.cpp
   study.cpp
   plan.cpp
-  plots.cpp)
+  plots.cpp
+  experiment_runs.cpp)
 add_library(morepucks::study ALIAS morepucks_study)
-target_link_libraries(morepucks_study PUBLIC morepucks::sim)
+target_link_libraries(morepucks_study PUBLIC morepucks::sim morepucks::app)

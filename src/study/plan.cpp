@@ -26,7 +26,7 @@ std::string resolve(const std::string& base, const std::string& path) {
 }
 
 PlannedStudy readStudy(const JsonNode& n, const std::string& base) {
-  n.expectObject({"name", "title", "text", "scenario", "compare", "seeds", "grid", "metrics", "series"});
+  n.expectObject({"name", "title", "text", "scenario", "experiment", "compare", "seeds", "grid", "metrics", "series"});
   PlannedStudy s;
   s.name = n.pathComponent("name", "");
   if (s.name.empty()) {
@@ -34,7 +34,11 @@ PlannedStudy readStudy(const JsonNode& n, const std::string& base) {
   }
   s.title = n.string("title", s.name);
   s.text = n.string("text", "");
-  const JsonNode scenario = n.at("scenario");
+  if (n.has("scenario") == n.has("experiment")) {
+    n.failWith("give \"scenario\" (the simulator) or \"experiment\" (the simulated arena, in real time)");
+  }
+  s.options.experiments = n.has("experiment");
+  const JsonNode scenario = n.at(s.options.experiments ? "experiment" : "scenario");
   s.options.scenario_path = resolve(base, scenario.asString());
   if (!fs::exists(s.options.scenario_path)) {
     scenario.failWith(fmt::format("no such file: {}", s.options.scenario_path));

@@ -22,6 +22,8 @@
 #include "morepucks/study/run_record.hpp"
 #include "morepucks/study/summary.hpp"
 
+#include "experiment_runs.hpp"
+
 namespace morepucks::study {
 namespace fs = std::filesystem;
 
@@ -30,7 +32,17 @@ namespace {
 struct Loaded {
   std::string path;
   nlohmann::json document;
+  bool experiment = false;  ///< an experiment on the simulated arena, not a scenario
 };
+
+/// Reads the document as what it is (a broken file stops the study at once).
+void parse(const Loaded& l, const nlohmann::json& doc, std::uint64_t seed) {
+  if (l.experiment) {
+    (void)studyExperiment(doc, l.path, seed);
+  } else {
+    (void)sim::parseScenario(doc.dump(), l.path, seed);
+  }
+}
 
 /// What identifies a study (shards and resumed runs must agree on it).
 nlohmann::json describeStudy(const StudyOptions& o, const std::vector<Loaded>& scenarios) {
@@ -42,7 +54,7 @@ nlohmann::json describeStudy(const StudyOptions& o, const std::vector<Loaded>& s
   for (const auto& s : scenarios) {
     docs.push_back({{"path", s.path}, {"document", s.document}});
   }
-  return {{"scenarios", docs}, {"seeds", o.seeds}, {"grid", grid}};
+  return {{"scenarios", docs}, {"experiments", o.experiments}, {"seeds", o.seeds}, {"grid", grid}};
 }
 
 RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector<GridAxis>& grid,
@@ -50,7 +62,21 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
                   bool& interrupted) {
   RunRecord r;
   r.spec = spec;
-  r.scenario = scenario.document.value("name", "scenario");
+  r.scenario = scenario.document.value("name", scenario.experiment ? "experiment" : "scenario");
+  if (scenario.experiment) {
+    try {
+      const app::Experiment e =
+          studyExperiment(applyPoint(scenario.document, grid, spec.values), scenario.path, spec.seed);
+      r.scenario = e.name;
+      r.metrics = flattenMetrics(runExperiment(e, run_dir, interrupt, interrupted));
+      writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);
+      r.ok = true;
+    } catch (const std::exception& e) {
+      r.error = e.what();
+      r.metrics.clear();
+    }
+    return r;
+  }
   try {
     const nlohmann::json doc = applyPoint(scenario.document, grid, spec.values);
     const sim::Scenario s = sim::parseScenario(doc.dump(), scenario.path, spec.seed);
@@ -92,9 +118,9 @@ void writeTables(const std::string& out, const std::vector<GridAxis>& grid, cons
 
 /// A pointer to a field the scenario format does not have (a typo) is an error of the study; a
 /// value the reader refuses only fails the runs that use it.
-void checkField(const GridAxis& axis, const nlohmann::json& document, const std::string& path) {
+void checkField(const GridAxis& axis, const Loaded& l) {
   try {
-    (void)sim::parseScenario(applyPoint(document, {axis}, {axis.values.front()}).dump(), path);
+    parse(l, applyPoint(l.document, {axis}, {axis.values.front()}), 1);
   } catch (const ConfigError& e) {
     const bool on_the_way = axis.pointer.compare(0, e.pointer().size(), e.pointer()) == 0;
     if (on_the_way && e.problem().rfind("unknown field", 0) == 0) {
@@ -109,11 +135,11 @@ std::vector<Loaded> loadScenarios(const StudyOptions& o) {
     if (path.empty()) {
       continue;
     }
-    Loaded l{path, JsonDocument::loadFile(path).root().raw()};
-    (void)sim::parseScenario(l.document.dump(), path);  // a broken scenario stops the study at once
+    Loaded l{path, JsonDocument::loadFile(path).root().raw(), o.experiments};
+    parse(l, l.document, 1);
     for (const auto& axis : o.grid) {
       checkAxis(axis, l.document, path);
-      checkField(axis, l.document, path);
+      checkField(axis, l);
     }
     out.push_back(std::move(l));
   }
@@ -204,8 +230,11 @@ StudyOutcome runStudy(const StudyOptions& o) {
     changed.notify_all();
   };
   std::vector<std::thread> pool;
+  // Experiments run in real time on emulated robots: one at a time, so none slows another down.
   const unsigned jobs =
-      std::max(1U, std::min<unsigned>(o.jobs, static_cast<unsigned>(std::max<std::size_t>(1, todo.size()))));
+      o.experiments
+          ? 1U
+          : std::max(1U, std::min<unsigned>(o.jobs, static_cast<unsigned>(std::max<std::size_t>(1, todo.size()))));
   for (unsigned k = 0; k < jobs; ++k) {
     pool.emplace_back(worker);
   }

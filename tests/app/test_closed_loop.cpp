@@ -22,6 +22,8 @@
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
+#include "morepucks/study/run_record.hpp"
+#include "morepucks/study/study.hpp"
 
 #include "app_test_util.hpp"
 
@@ -499,6 +501,45 @@ TEST(ClosedLoop, SimulatedArenaSetsTheIrValuesTheLinkPolls) {
   EXPECT_EQ(polled(3)[0], polled(4)[0]);  // the mirror image of each other
   EXPECT_EQ(polled(3)[3], 0);
   for (auto& [id, link] : links) link->stop(morepucks::test::kDeadlineMs);
+}
+
+TEST(ClosedLoop, AStudyRunsAnExperimentOnTheSimulatedArenaOncePerSeed) {
+  morepucks::test::TempDir dir;
+  study::StudyOptions o;
+  o.scenario_path = morepucks::test::sourcePath("config/experiments/sim-rendezvous.json");
+  o.experiments = true;
+  o.seeds = study::parseSeeds("2");
+  o.grid = {study::parseSet("/duration_s=[1.5]")};
+  o.jobs = 4;  // ignored: experiments run one at a time, in real time
+  o.out_dir = dir.file("study");
+  o.progress = false;
+  const auto r = study::runStudy(o);
+  EXPECT_EQ(r.done, 2U);
+  EXPECT_EQ(r.failed, 0U);
+  const auto records = study::readRecords(dir.file("study/runs.jsonl"));
+  ASSERT_EQ(records.size(), 2U);
+  for (const auto& rec : records) {
+    EXPECT_TRUE(rec.ok) << rec.error;
+    ASSERT_TRUE(rec.metrics.count("frames_captured"));
+    EXPECT_GT(*rec.metrics.at("frames_captured"), 10.0) << "the rendered camera ran";
+    ASSERT_TRUE(rec.metrics.count("control_steps"));
+    EXPECT_GT(*rec.metrics.at("control_steps"), 5.0) << "the control loop ran";
+    EXPECT_TRUE(rec.metrics.count("tracking_vs_truth.position_error.p50_mm")) << "the real tracker ran";
+  }
+  EXPECT_EQ(records[0].spec.seed, 1U);
+  EXPECT_EQ(records[1].spec.seed, 2U);
+  MOREPUCKS_EXPECT_THROW_WITH(
+      [&] {
+        study::StudyOptions video = o;
+        video.out_dir = dir.file("video");
+        video.scenario_path = dir.file("video.json");
+        std::ofstream(video.scenario_path)
+            << R"({"name": "v", "source": {"type": "video", "path": "x.avi"}, "vision": ")"
+            << morepucks::test::sourcePath("config/arenas/sim-arena-640.json")
+            << R"(", "robots": [{"id": 1, "port": "none", "controller": {"name": "stop"}}]})";
+        study::runStudy(video);
+      }(),
+      InvalidArgument, "a study runs experiments on the simulated arena");
 }
 
 }  // namespace

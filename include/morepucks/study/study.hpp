@@ -16,8 +16,11 @@
 namespace morepucks::study {
 
 struct StudyOptions {
-  std::string scenario_path;
+  std::string scenario_path;                ///< or an experiment file, with `experiments`
   std::optional<std::string> compare_path;  ///< --compare: the paired scenario B
+  /// The files are experiments on the simulated arena (emulated e-pucks, rendered camera, real
+  /// tracker and links), run one at a time in real time, instead of scenarios.
+  bool experiments = false;
   std::vector<std::uint64_t> seeds{1};
   std::vector<GridAxis> grid;
   unsigned jobs = 1;
