@@ -262,11 +262,13 @@ std::string planReport(const Plan& plan, const PlanOptions& o) {
     if (!s.text.empty()) {
       md += s.text + "\n\n";
     }
-    md += fmt::format(
-        "Scenario `{}`{}, seeds {}–{} ({} per grid point).\n\n", fs::path(s.options.scenario_path).filename().string(),
-        s.options.compare_path ? fmt::format(" against `{}`", fs::path(*s.options.compare_path).filename().string())
-                               : std::string(),
-        s.options.seeds.front(), s.options.seeds.back(), s.options.seeds.size());
+    md += fmt::format("{} `{}`{}, seeds {}–{} ({} per grid point).\n\n",
+                      s.options.experiments ? "Experiment on the simulated arena, in real time," : "Scenario",
+                      fs::path(s.options.scenario_path).filename().string(),
+                      s.options.compare_path
+                          ? fmt::format(" against `{}`", fs::path(*s.options.compare_path).filename().string())
+                          : std::string(),
+                      s.options.seeds.front(), s.options.seeds.back(), s.options.seeds.size());
     const auto summary = JsonDocument::loadFile((fs::path(o.out_dir) / s.name / "summary.json").string()).root().raw();
     md += studyTables(s, summary) + "\n";
     md += studyFigures(s, o);
