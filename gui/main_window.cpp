@@ -790,6 +790,9 @@ void MainWindow::onStatusTick() {
                        .arg(frames_dropped_.load())
                        .arg(lat.value("p99_ms", 0.0), 0, 'f', 2)
                        .arg(m.value("safety_stops", 0)));
+  if (const std::string failure = runtime_->failure(); !failure.empty()) {
+    status_->setText(QString::fromStdString(failure) + " | " + status_->text());  // robots already stopped
+  }
   std::map<int, std::string> gates;
   {
     std::lock_guard<std::mutex> lock(gates_mutex_);

@@ -47,8 +47,8 @@ nlohmann::json LatencyStats::summary(const std::string& unit) const {
     s = samples_;
     total = total_;
   }
-  nlohmann::json j = {
-      {"count", total}, {"mean_" + unit, 0.0}, {"p50_" + unit, 0.0}, {"p99_" + unit, 0.0}, {"max_" + unit, 0.0}};
+  nlohmann::json j = {{"count", total},     {"mean_" + unit, 0.0}, {"min_" + unit, 0.0},
+                      {"p50_" + unit, 0.0}, {"p99_" + unit, 0.0},  {"max_" + unit, 0.0}};
   if (s.empty()) {
     return j;
   }
@@ -60,6 +60,7 @@ nlohmann::json LatencyStats::summary(const std::string& unit) const {
     return s[lo] + (s[hi] - s[lo]) * (rank - static_cast<double>(lo));
   };
   j["mean_" + unit] = std::accumulate(s.begin(), s.end(), 0.0) / static_cast<double>(s.size());
+  j["min_" + unit] = s.front();
   j["p50_" + unit] = pct(50);
   j["p99_" + unit] = pct(99);
   j["max_" + unit] = s.back();

@@ -88,6 +88,7 @@ class RecordingSource : public vision::FrameSource {
     return true;
   }
   vision::SourceInfo info() const override { return inner_.info(); }
+  std::string endProblem() const override { return inner_.endProblem(); }
 
  private:
   vision::FrameSource& inner_;
@@ -275,10 +276,21 @@ struct Runtime::Impl {
     }
   }
 
+  /// When the frame was captured, on the run's clock: the moment the capture thread received it.
+  /// (A file's frame stamps are presentation times, far from the run's clock when it is read
+  /// faster than real time.) Frames without that moment fall back to their stamp.
+  Timestamp capturedAt(const WorldSnapshot& s, const vision::TrackResult& track) const {
+    if (track.received == std::chrono::steady_clock::time_point{}) {
+      return s.stamp;
+    }
+    return std::chrono::duration_cast<Timestamp>(track.received - t0);
+  }
+
   void onSnapshot(const WorldSnapshot& s, const vision::TrackResult& track) {
     const Timestamp processed = clock();
     recorder.poses(s);
-    to_processed.add(toSeconds(processed - s.stamp) * 1000.0);
+    const Timestamp captured = capturedAt(s, track);
+    to_processed.add(toSeconds(processed - captured) * 1000.0);
     std::map<RobotId, LinkHealth> health;
     std::map<RobotId, std::shared_ptr<comm::RobotLink>> link_copy;
     {
@@ -318,8 +330,8 @@ struct Runtime::Impl {
       recorder.commands(*tick);
       recordDiagnostics(*tick);
       const Timestamp written = clock();
-      to_commanded.add(toSeconds(commanded - s.stamp) * 1000.0);
-      to_written.add(toSeconds(written - s.stamp) * 1000.0);
+      to_commanded.add(toSeconds(commanded - captured) * 1000.0);
+      to_written.add(toSeconds(written - captured) * 1000.0);
       last_tick_ns.store(written.count());
     }
     for (const auto& e : control_events) {
@@ -371,9 +383,21 @@ struct Runtime::Impl {
     }
   }
 
+  /// Capture ended with an error (a camera failing, a truncated file): stop every robot, say so.
+  void checkCapture(bool& reported) {
+    if (reported || !capture || capture->running() || capture->error().empty()) {
+      return;
+    }
+    reported = true;
+    stopAllLinks(true);
+    event(clock(), RobotId{0}, "capture_failed",
+          fmt::format("capture failed: {}; all robots stopped", capture->error()));
+  }
+
   void watchdogLoop() {
     // No control step for longer than the pose-age limit (camera stalled, processing died): stop all.
     bool tripped = false;
+    bool capture_reported = false;
     const auto limit = fromSeconds(loop.experiment().safety.max_pose_age_s);
     auto next_battery = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
     while (!stop_watchdog.load()) {
@@ -382,6 +406,7 @@ struct Runtime::Impl {
         queryBatteries();
         next_battery += std::chrono::seconds(10);
       }
+      checkCapture(capture_reported);
       const Timestamp last{last_tick_ns.load()};
       if (last == Timestamp{0}) {
         continue;
@@ -712,6 +737,10 @@ bool Runtime::killSimulatedRobot(RobotId id) {
   return impl_->world && impl_->world->killRobot(id);
 }
 
+std::map<RobotId, std::pair<int, int>> Runtime::simulatedWheelCommands() const {
+  return impl_->world ? impl_->world->wheelCommands() : std::map<RobotId, std::pair<int, int>>{};
+}
+
 RuntimeState Runtime::state() const {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
   return impl_->state;
@@ -726,10 +755,23 @@ double Runtime::elapsedSeconds() const {
 }
 
 bool Runtime::finished() const {
-  if (impl_->capture && !impl_->capture->running() && impl_->capture->framesCaptured() > 0) {
+  const auto& capture = impl_->capture;
+  if (capture && !capture->running() && (capture->framesCaptured() > 0 || !capture->error().empty())) {
     return true;  // the source ended (video file) or failed
   }
   return experiment_.duration_s > 0.0 && elapsedSeconds() >= experiment_.duration_s;
+}
+
+std::string Runtime::failure() const {
+  auto& m = *impl_;
+  if (m.capture && !m.capture->running() && !m.capture->error().empty()) {
+    return "capture failed: " + m.capture->error();
+  }
+  std::lock_guard<std::mutex> lock(m.pipeline_mutex);
+  if (m.processing && !m.processing->error().empty()) {
+    return "processing failed: " + m.processing->error();
+  }
+  return {};
 }
 
 std::optional<WorldSnapshot> Runtime::latestSnapshot() const {
@@ -771,6 +813,9 @@ nlohmann::json Runtime::metrics() const {
                                                             : "video";
   j["duration_s"] = elapsedSeconds();
   j["frames_captured"] = m.capture ? m.capture->framesCaptured() : 0;
+  j["capture_error"] = m.capture && !m.capture->running() && !m.capture->error().empty()
+                           ? nlohmann::json(m.capture->error())
+                           : nlohmann::json(nullptr);
   j["dropped_frames"] = m.buffer.dropped();
   {
     std::lock_guard<std::mutex> lock(m.pipeline_mutex);

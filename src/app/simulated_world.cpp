@@ -77,6 +77,16 @@ std::vector<RobotObservation> SimulatedWorld::truth() const {
   return out;
 }
 
+std::map<RobotId, std::pair<int, int>> SimulatedWorld::wheelCommands() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::map<RobotId, std::pair<int, int>> out;
+  for (const auto& [id, emu] : robots_) {
+    const auto st = emu->status();
+    out[id] = {st.left_command, st.right_command};
+  }
+  return out;
+}
+
 std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> SimulatedWorld::refreshProximity(
     const std::vector<RobotObservation>& truth) {
   std::vector<sim::ProximityBody> bodies;

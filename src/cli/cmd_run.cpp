@@ -11,6 +11,7 @@
 #include "morepucks/log/logging.hpp"
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/progress.hpp"
+#include "morepucks/model/error.hpp"
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -76,6 +77,10 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
                       m["tracking_vs_truth"]["position_error"].value("p99_mm", 0.0));
          }
          fmt::print("logs: {}/ (poses.csv, commands.csv, events.csv, metrics.json, log.txt)\n", out);
+         if (const std::string failure = runtime.failure(); !failure.empty()) {
+           throw IoError(fmt::format("experiment \"{}\" ended early: {}; every robot was stopped; logs in {}", e.name,
+                                     failure, out));
+         }
          return interrupted ? 130 : 0;
        }});
 }

@@ -41,6 +41,9 @@ nlohmann::json runExperiment(const app::Experiment& experiment, const std::strin
   }
   interrupted = !runtime.finished();
   runtime.stop();
+  if (const std::string failure = runtime.failure(); !failure.empty()) {
+    throw IoError(fmt::format("{}: {}", run_dir, failure));  // a failed run, not a result
+  }
   return runtime.metrics();
 }
 

@@ -219,6 +219,14 @@ bool VideoFileSource::truncated() const {
   return ended_ && info_.frame_count > 0 && static_cast<std::int64_t>(next_index_) + 1 < info_.frame_count;
 }
 
+std::string VideoFileSource::endProblem() const {
+  if (!truncated()) {
+    return {};
+  }
+  return fmt::format("video \"{}\" is truncated: {} of {} frames could be decoded", path_, next_index_,
+                     info_.frame_count);
+}
+
 // ---- GeneratedSource ---------------------------------------------------------------------------
 
 GeneratedSource::GeneratedSource(Generator generator, double fps, std::int64_t frame_count, Pacing pacing,

@@ -91,11 +91,25 @@ std::string CaptureRunner::error() const {
   return error_;
 }
 
+void CaptureRunner::recordEndProblem() {
+  std::string problem = source_.endProblem();
+  if (problem.empty()) {
+    return;
+  }
+  log::logger()->error("capture stopped: {}", problem);
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  error_ = std::move(problem);
+}
+
 void CaptureRunner::loop() {
   try {
     Frame frame;
     while (!stop_.load()) {
-      if (!source_.read(frame)) break;
+      if (!source_.read(frame)) {
+        recordEndProblem();
+        break;
+      }
+      frame.received = std::chrono::steady_clock::now();
       buffer_.push(std::move(frame));
       frame = Frame{};
       captured_.fetch_add(1);
@@ -154,7 +168,8 @@ void ProcessingRunner::loop() {
         continue;
       }
       const auto t0 = Clock::now();
-      const TrackResult result = tracker_.process(frame->image, frame->stamp);
+      TrackResult result = tracker_.process(frame->image, frame->stamp);
+      result.received = frame->received;
       const WorldSnapshot snapshot = tracker_.snapshot();
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       if (publish_) publish_(snapshot, result);

@@ -119,8 +119,7 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
     csv.sync();
   }
   if (!stats.interrupted && source.truncated()) {
-    throw IoError(fmt::format("video \"{}\" is truncated: {} of {} frames could be decoded", o.video_path,
-                              source.framesRead(), info.frame_count));
+    throw IoError(source.endProblem());
   }
   if (stats.frames == 0) throw IoError(fmt::format("video \"{}\" delivered no frames", o.video_path));
 

@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <sstream>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
@@ -26,6 +28,69 @@
 #include "morepucks/study/study.hpp"
 
 #include "app_test_util.hpp"
+
+namespace morepucks::closed_loop_test {
+
+/// A gate the stall test closes: while closed, the controller below blocks inside step() (as a
+/// controller that never returns would), freezing the control loop. Opens on its own after a
+/// minute, so a failing test cannot hang the suite.
+class Gate {
+ public:
+  void close() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+  }
+  void open() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      closed_ = false;
+    }
+    cv_.notify_all();
+  }
+  void passOrBlock() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (closed_) {
+      blocked_ = true;
+    }
+    cv_.wait_for(lock, std::chrono::seconds(60), [this] { return !closed_; });
+  }
+  bool blocked() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return blocked_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  bool closed_ = false;
+  bool blocked_ = false;
+};
+
+Gate& gate() {
+  static Gate g;
+  return g;
+}
+
+/// Drives straight on, slowly, unless the gate is closed.
+class Freezable final : public control::ControlFunction {
+ public:
+  explicit Freezable(const control::ParamSet& /*params*/) {}
+  static control::ControllerInfo describe() {
+    return {"test_closed_loop_freezable",
+            "test",
+            "drives on slowly; blocks in step() while the test's gate is closed",
+            {},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::WheelSpeeds};
+  }
+  control::ControlOutput step(const control::ControlInput& /*input*/) override {
+    gate().passOrBlock();
+    return {control::Command::wheels(150.0, 150.0), {}, {}};
+  }
+};
+
+}  // namespace morepucks::closed_loop_test
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::closed_loop_test::Freezable);
 
 namespace morepucks::app {
 namespace {
@@ -47,6 +112,7 @@ std::vector<std::vector<std::string>> csv(const std::string& path) {
   return rows;
 }
 
+using closed_loop_test::gate;
 using morepucks::test::waitFor;
 
 /// Counts the runtime's control steps and keeps the stamp of the latest: the tests wait for the
@@ -460,6 +526,112 @@ TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
   cv::VideoCapture video(dir.file("run/video.avi"));
   ASSERT_TRUE(video.isOpened());
   EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 100.0);
+  // Read as fast as it decodes, the file's presentation times run ahead of the run's clock: the
+  // latency is measured from when each frame was captured, never negative.
+  const auto m = nlohmann::json::parse(morepucks::test::readFile(dir.file("run/metrics.json")));
+  for (const char* stage : {"capture_to_processed", "capture_to_commanded", "capture_to_written"}) {
+    EXPECT_GE(m.at("latency").at(stage).at("min_ms").get<double>(), 0.0) << stage;
+  }
+  EXPECT_TRUE(m.at("capture_error").is_null()) << "a complete video is no failure";
+}
+
+TEST(ClosedLoop, AFrozenControlLoopStopsEveryRobot) {
+  // The stall watchdog: a controller that never returns freezes the control loop; every robot must
+  // then be sent a stop (the emulators' wheel speeds are the ground truth), and the loop resumes
+  // when the controller does.
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  e.robots.resize(3);
+  e.duration_s = 0;
+  for (auto& r : e.robots) {
+    r.controller = "test_closed_loop_freezable";
+    r.params = control::ParamSet{};
+  }
+  Ticks ticks;
+  std::atomic<double> last_before_freeze_s{-1.0};
+  std::atomic<double> stopped_at_s{-1.0};
+  std::atomic<bool> cleared{false};
+  Runtime rt(e, dir.file("run"));
+  ticks.attach(rt);
+  rt.onEvent([&](const RuntimeEvent& ev) {
+    if (ev.kind == "safety_stop" && ev.robot == RobotId{0} && gate().blocked() && stopped_at_s.load() < 0) {
+      stopped_at_s.store(toSeconds(ev.stamp));
+    }
+    if (ev.kind == "safety_clear" && stopped_at_s.load() >= 0) {
+      cleared = true;
+    }
+  });
+  const auto allDriving = [&](bool driving) {
+    const auto wheels = rt.simulatedWheelCommands();
+    return wheels.size() == 3 && std::all_of(wheels.begin(), wheels.end(), [&](const auto& w) {
+             return (w.second.first != 0 && w.second.second != 0) == driving;
+           });
+  };
+  rt.start();
+  ASSERT_TRUE(ticks.waitMore(5));
+  ASSERT_TRUE(waitFor([&] { return allDriving(true); })) << "the robots never drove";
+  gate().close();
+  ASSERT_TRUE(waitFor([&] { return gate().blocked(); })) << "the controller was never called again";
+  last_before_freeze_s.store(ticks.lastStamp());
+  ASSERT_TRUE(waitFor([&] { return stopped_at_s.load() >= 0; })) << "the watchdog never tripped";
+  EXPECT_TRUE(waitFor([&] { return allDriving(false); })) << "a robot kept driving after the safety stop";
+  // Not before the limit: the last control step was at least max_pose_age_s earlier.
+  EXPECT_GE(stopped_at_s.load() - last_before_freeze_s.load(), e.safety.max_pose_age_s);
+  RecordProperty("stall_to_stop_s", std::to_string(stopped_at_s.load() - last_before_freeze_s.load()));
+  gate().open();
+  EXPECT_TRUE(waitFor([&] { return cleared.load(); })) << "control steps resumed without a safety_clear";
+  EXPECT_TRUE(ticks.waitMore(5));
+  rt.stop();
+  std::string kinds;
+  for (const auto& r : csv(dir.file("run/events.csv"))) {
+    kinds += r[2] + " ";
+  }
+  EXPECT_NE(kinds.find("safety_stop"), std::string::npos);
+  EXPECT_NE(kinds.find("safety_clear"), std::string::npos);
+}
+
+TEST(ClosedLoop, ATruncatedVideoEndsTheRunAsAFailure) {
+  // A video cut in half ends early: the run says why (failure(), a capture_failed event,
+  // metrics.json) instead of passing for a complete run, and `run` exits non-zero. The cut needs
+  // the index at the start of the file (so the container still announces every frame):
+  // arena640-8-faststart.mp4 is arena640-8.mp4 with its moov box moved ahead of mdat and the chunk
+  // offsets shifted by the box's size; the frames are the same bytes.
+  morepucks::test::TempDir dir;
+  const std::string bytes = morepucks::test::readFile(morepucks::test::dataPath("arena640-8-faststart.mp4"));
+  {
+    std::ofstream out(dir.file("cut.mp4"), std::ios::binary);
+    out << bytes.substr(0, bytes.size() / 2);
+  }
+  const std::string text = R"({"name": "cut-video", "source": {"type": "video", "path": ")" + dir.file("cut.mp4") +
+                           R"(", "pacing": "fast"}, "vision": ")" + morepucks::test::dataPath("arena640-8.json") +
+                           R"(", "duration_s": 0,
+      "robots": [{"id": 1, "port": "none", "controller": {"name": "consensus_rendezvous"}}]})";
+  morepucks::test::writeFile(dir.file("cut.json"), text);
+  const Experiment e = parseExperiment(text, "cut.json", "");
+  Runtime rt(e, dir.file("run"));
+  rt.start();
+  ASSERT_TRUE(waitFor([&] { return rt.finished(); })) << "the cut video never ended";
+  ASSERT_TRUE(waitFor([&] {
+    for (const auto& r : csv(dir.file("run/events.csv"))) {
+      if (r.size() > 2 && r[2] == "capture_failed") return true;
+    }
+    return false;
+  })) << "no capture_failed event";
+  rt.stop();
+  EXPECT_NE(rt.failure().find("is truncated: "), std::string::npos) << rt.failure();
+  const auto m = nlohmann::json::parse(morepucks::test::readFile(dir.file("run/metrics.json")));
+  ASSERT_TRUE(m.at("capture_error").is_string());
+  EXPECT_NE(m.at("capture_error").get<std::string>().find("cut.mp4"), std::string::npos);
+  EXPECT_GT(m.at("frames_captured").get<int>(), 0);
+
+  const auto r =
+      morepucks::test::runCommand(morepucks::test::binaryPath("morepucks-cli") + " run --no-progress --experiment " +
+                                  dir.file("cut.json") + " --out " + dir.file("cli-run"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("ended early: capture failed: video"), std::string::npos) << r.output;
+  EXPECT_TRUE(nlohmann::json::parse(morepucks::test::readFile(dir.file("cli-run/metrics.json")))
+                  .at("capture_error")
+                  .is_string());
 }
 
 TEST(ClosedLoop, SimulatedArenaSetsTheIrValuesTheLinkPolls) {

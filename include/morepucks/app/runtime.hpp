@@ -89,12 +89,18 @@ class Runtime {
   bool jog(RobotId id, std::optional<control::WheelSpeeds> wheels);
   /// Fault injection for tests and demos: kills a simulated robot's emulator.
   bool killSimulatedRobot(RobotId id);
+  /// What every emulated robot drives at now (steps/s, left and right; empty without the simulated
+  /// arena): the ground truth of whether a stop reached the robots.
+  std::map<RobotId, std::pair<int, int>> simulatedWheelCommands() const;
 
   RuntimeState state() const;
   /// Seconds since start() (the clock of every stamp in the logs; it includes connecting).
   double elapsedSeconds() const;
-  /// True once duration_s has passed (never for duration 0) or the frame source ended.
+  /// True once duration_s has passed (never for duration 0) or the frame source ended or failed.
   bool finished() const;
+  /// Why the run cannot go on ("capture failed: ...", "processing failed: ..."), "" while it can.
+  /// The robots were stopped when it happened (the "capture_failed" event).
+  std::string failure() const;
   std::optional<WorldSnapshot> latestSnapshot() const;
   /// The tracker's result for the latest processed frame (image positions, localisation ROIs).
   std::optional<vision::TrackResult> latestTrack() const;

@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include "morepucks/app/experiment.hpp"
@@ -35,6 +36,8 @@ class SimulatedWorld {
   std::string devicePath(RobotId id) const;
   /// Current true poses of every robot.
   std::vector<RobotObservation> truth() const;
+  /// The wheel speeds (steps/s) each emulated robot is driving at now, by robot: left, right.
+  std::map<RobotId, std::pair<int, int>> wheelCommands() const;
   /// Sets every emulated robot's IR proximity values to the noiseless emulated readings of its body
   /// at the poses in `truth` (the arena of the experiment's vision configuration, the other robots
   /// of `truth`); returns what it set, by robot. Robots of `truth` no longer simulated are skipped.

@@ -22,6 +22,9 @@ struct Frame {
   cv::Mat image;  ///< 8-bit BGR
   Timestamp stamp{0};
   std::uint64_t index = 0;
+  /// When the capture thread received the frame from its source (the epoch until it did). Latency
+  /// is measured from here: `stamp` is on the source's own time base (file presentation time).
+  std::chrono::steady_clock::time_point received{};
 };
 
 /// Describes what a source delivers.
@@ -40,6 +43,9 @@ class FrameSource {
   /// Next frame; false at the end of the stream. @throws IoError when the device fails.
   virtual bool read(Frame& frame) = 0;
   virtual SourceInfo info() const = 0;
+  /// After read() returned false: why the stream ended before its announced end (a truncated
+  /// file), or "" when it ended as expected.
+  virtual std::string endProblem() const { return {}; }
 };
 
 /// Settings for a V4L2/UVC camera. Unset optionals leave the camera's own value. Disable the
@@ -113,6 +119,8 @@ class VideoFileSource : public FrameSource {
   SourceInfo info() const override;
   /// True when the stream ended before the frame count announced by the container.
   bool truncated() const;
+  /// "video \"<path>\" is truncated: N of M frames could be decoded" when truncated(), else "".
+  std::string endProblem() const override;
   std::uint64_t framesRead() const { return next_index_; }
 
  private:

@@ -65,11 +65,13 @@ class CaptureRunner {
   void stop();
   bool running() const { return running_.load(); }
   std::uint64_t framesCaptured() const { return captured_.load(); }
-  /// Message of the exception that ended capture ("" if none). Valid after the thread ended.
+  /// Why capture ended early: the exception that ended it, or the source's end problem (a
+  /// truncated file); "" if none. Valid after the thread ended.
   std::string error() const;
 
  private:
   void loop();
+  void recordEndProblem();
 
   FrameSource& source_;
   FrameBuffer& buffer_;

@@ -36,6 +36,8 @@ struct TrackResult {
   std::uint64_t sequence = 0;
   std::vector<TrackedRobot> robots;  ///< in config order
   bool full_scan = false;            ///< a full-frame colour pass was needed
+  /// When the capture thread received the frame (Frame::received; the epoch when unknown).
+  std::chrono::steady_clock::time_point received{};
 };
 
 struct TrackerCounters {
