@@ -867,6 +867,7 @@ nlohmann::json Runtime::metrics() const {
                                        {"motor_writes", st.motor_writes},
                                        {"rtt_mean_ms", st.rtt_mean_ms},
                                        {"rtt_p99_ms", st.rttPercentile(99)},
+                                       {"motor_watchdog_ms", l->motorWatchdogMs()},
                                        {"last_error", l->lastError()}};
     if (auto b = battery.find(id); b != battery.end()) {
       links[std::to_string(id.value)]["battery"] = b->second;

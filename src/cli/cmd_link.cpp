@@ -79,6 +79,11 @@ int runLink(const LinkOptions& o) {
   fmt::print("port:      {} ({} baud)\n", o.port, o.baud);
   fmt::print("firmware:  {} ({}){}\n", link->version(), comm::toString(link->firmware()),
              link->streaming() ? " [MORE-pucks streaming extension]" : "");
+  if (link->motorWatchdogMs() > 0) {
+    fmt::print("watchdog:  the robot stops its wheels after {} ms without a command\n", link->motorWatchdogMs());
+  } else {
+    fmt::print("watchdog:  none (stock firmware): if this program dies, the robot keeps its last speed\n");
+  }
 
   std::promise<std::optional<std::string>> battery;
   link->queryAscii(comm::ascii::battery(), 'b', [&battery](std::optional<std::string> l) { battery.set_value(l); });

@@ -332,6 +332,16 @@ std::optional<stream::Capability> stream::parseCapability(std::string_view line)
   return Capability{v[0], static_cast<unsigned>(v[1])};
 }
 
+std::string stream::armWatchdog(int timeout_ms) {
+  return "#,W," + std::to_string(timeout_ms) + "\r";
+}
+
+bool stream::isWatchdogConfirmation(std::string_view line, int timeout_ms) {
+  if (line.rfind("#,w,", 0) != 0) return false;
+  std::vector<int> v;
+  return parseIntList(line.substr(4), v) && v.size() == 1 && v[0] == timeout_ms;
+}
+
 bool stream::isSubscribeConfirmation(std::string_view line, unsigned mask) {
   if (line.rfind("#,s,", 0) != 0) return false;
   std::vector<int> v;

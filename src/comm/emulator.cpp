@@ -227,6 +227,10 @@ struct EmulatedEpuck::Impl {
       drainFirmwareOutput();
     }
     if (ring.empty() && now >= busy_until) firmware.streamUpdates(now, fw_out);
+    if (firmware.checkWatchdog(now, fw_out)) {
+      log::logger()->warn("emulated e-puck {}: motor watchdog: no command for {} ms, wheels stopped",
+                          cfg.link_path.empty() ? pts : cfg.link_path, firmware.watchdogMs());
+    }
     drainFirmwareOutput();
   }
 
@@ -364,6 +368,8 @@ EmulatedEpuck::Status EmulatedEpuck::status() const {
   s.proximity = impl_->firmware.proximity();
   s.commands = impl_->firmware.commands();
   s.speed_commands = impl_->firmware.speedCommands();
+  s.watchdog_ms = impl_->firmware.watchdogMs();
+  s.watchdog_stops = impl_->firmware.watchdogStops();
   s.ring_overflows = impl_->ring.overflows();
   s.parser = impl_->firmware.parserState();
   s.rx_pending = impl_->to_robot.size() + impl_->ring.pending();

@@ -189,6 +189,7 @@ void EpuckFirmware::reboot(FirmwareOutput& out) {
   out.speeds_set.emplace_back(0, 0);
   echo_left_ = echo_right_ = 0;
   sub_mask_ = 0;
+  watchdog_ms_ = 0;
   leaveParserIn(ParserState::idle);
   reply(out, "Selector pos 3\r\n", kRebootBusy);  // the e-puck 1 demo prints its selector first
   reply(out, "\f\aWELCOME to the SerCom protocol on e-Puck\r\nthe EPFL education robot type \"H\" for help\r\n");
@@ -256,13 +257,18 @@ void EpuckFirmware::executeStreaming(const std::string& l, FirmwareOutput& out) 
     return;
   }
   const std::vector<int> a = parseArgs(l);
-  if (l.rfind("#,S,", 0) == 0) {
+  if (l.rfind("#,W,", 0) == 0) {
+    watchdog_ms_ = std::max(0, a.size() > 1 ? a[1] : 0);  // a[0] is the W
+    watchdog_since_ = {};  // the timer starts at the next check
+    watchdog_tripped_ = false;
+    reply(out, "#,w," + std::to_string(watchdog_ms_) + "\r\n");
+  } else if (l.rfind("#,S,", 0) == 0) {
     sub_mask_ = static_cast<unsigned>(a.size() > 1 ? a[1] : 0) & stream::all_sensors;
     sub_period_ms_ = std::max(0, a.size() > 2 ? a[2] : 20);
     for (auto& s : last_sent_) s = Sent{};
     reply(out, "#,s," + std::to_string(sub_mask_) + "," + std::to_string(sub_period_ms_) + "\r\n");
   } else {
-    reply(out, "#,MP,1," + std::to_string(stream::all_sensors) + "\r\n");
+    reply(out, "#,MP," + std::to_string(stream::kWatchdogVersion) + "," + std::to_string(stream::all_sensors) + "\r\n");
   }
 }
 
@@ -312,6 +318,23 @@ void EpuckFirmware::executeBinary(std::uint8_t c, FirmwareOutput& out) {
 }
 
 // ---- streaming extension --------------------------------------------------------------------
+bool EpuckFirmware::checkWatchdog(std::chrono::steady_clock::time_point now, FirmwareOutput& out) {
+  if (watchdog_ms_ <= 0) return false;
+  if (watchdog_since_ == std::chrono::steady_clock::time_point{} || commands_ != watchdog_seen_commands_) {
+    watchdog_seen_commands_ = commands_;  // a command arrived: the silence starts again
+    watchdog_since_ = now;
+    watchdog_tripped_ = false;
+    return false;
+  }
+  if (watchdog_tripped_ || now - watchdog_since_ < milliseconds(watchdog_ms_)) return false;
+  watchdog_tripped_ = true;
+  if (body_.leftCommand() == 0 && body_.rightCommand() == 0) return false;
+  body_.setSpeedCommand(0, 0);  // like S: E still echoes the last D
+  out.speeds_set.emplace_back(0, 0);
+  ++watchdog_stops_;
+  return true;
+}
+
 void EpuckFirmware::streamUpdates(std::chrono::steady_clock::time_point now, FirmwareOutput& out) {
   if (sub_mask_ == 0 || state_ != ParserState::idle) return;
   for (unsigned i = 0; i < last_sent_.size(); ++i) {

@@ -51,8 +51,8 @@ constexpr std::size_t kRttWindow = 4096;
 }  // namespace
 
 struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
-  enum class Phase { idle, draining, version, capability, subscribe, init, running };
-  enum class Purpose { version, capability, subscribe, init, poll, heartbeat, query };
+  enum class Phase { idle, draining, version, capability, subscribe, watchdog, init, running };
+  enum class Purpose { version, capability, subscribe, watchdog, init, poll, heartbeat, query };
   struct Query {
     std::string line;
     char letter;
@@ -95,6 +95,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   FirmwareVariant firmware_ = FirmwareVariant::unknown;
   std::string last_error_;
   bool streaming_ = false;
+  int watchdog_ms_ = 0;  // the robot's motor watchdog timeout, 0 when it has none
   std::optional<std::pair<int, int>> pending_motor_;
   // The speed the robot was last told (a D, or 0 by a stop). setSpeed() with this value sends
   // nothing: on e-puck 1 every D restarts the step period, so re-sending slows the wheels.
@@ -231,16 +232,18 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
 
   /// Stops the wheels and resynchronises: the stop that works from any parser state (it also
   /// closes a half line or an open binary sequence), then a drain, then V. Runs at every connect,
-  /// reconnect and resync: the firmware has no watchdog, so a robot keeps the last speed it got
+  /// reconnect and resync: stock firmware has no watchdog, so a robot keeps the last speed it got
   /// until the host stops it.
   void beginSync() {
     phase_ = Phase::draining;
     inflight_.reset();
     request_timer_.cancel();
     stream_active_ = false;
+    watchdog_active_ = false;
     {
       std::lock_guard<std::mutex> lock(m_);
       streaming_ = false;
+      watchdog_ms_ = 0;
     }
     reader_.clear();
     reader_.expectNothing();
@@ -269,6 +272,16 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     }
   }
 
+  /// Extension version 2: ask the robot to stop its own wheels when the host falls silent.
+  void armWatchdogOrInit() {
+    if (cap_version_ < stream::kWatchdogVersion || cfg_.motor_watchdog_ms <= 0) {
+      startInit();
+      return;
+    }
+    phase_ = Phase::watchdog;
+    sendAscii(stream::armWatchdog(cfg_.motor_watchdog_ms), '#', Purpose::watchdog);
+  }
+
   void startInit() {
     phase_ = Phase::init;
     sendAscii(ascii::getStepCounters(), 'Q', Purpose::init);
@@ -282,6 +295,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       std::lock_guard<std::mutex> lock(m_);
       ++stats_.connects;
       streaming_ = stream_active_;
+      watchdog_ms_ = watchdog_active_ ? cfg_.motor_watchdog_ms : 0;
     }
     log::logger()->info("link {}: ready ({}{})", cfg_.name, version(), stream_active_ ? ", streaming extension" : "");
     setState(LinkState::ready);
@@ -303,6 +317,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     writing_ = false;
     phase_ = Phase::idle;
     stream_active_ = false;
+    watchdog_active_ = false;
     if (port_) {
       port_->close();
       port_.reset();
@@ -542,9 +557,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       case Purpose::capability: {
         if (auto cap = stream::parseCapability(line)) {
           completeRequest();
+          cap_version_ = cap->version;
           const unsigned mask = streamMask() & cap->mask;
           if (mask == 0) {
-            startInit();
+            armWatchdogOrInit();
             return;
           }
           phase_ = Phase::subscribe;
@@ -562,12 +578,25 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
         if (stream::isSubscribeConfirmation(line, subscribe_mask_)) {
           completeRequest();
           stream_active_ = true;
-          startInit();
+          armWatchdogOrInit();
         } else if (parseAsciiLine(line, '#').status == LineStatus::not_found) {
           completeRequest();
           startInit();
         } else {
           countProtocolError("bad subscribe reply '" + escapeBytes(line) + "'");
+        }
+        return;
+      }
+      case Purpose::watchdog: {
+        if (stream::isWatchdogConfirmation(line, cfg_.motor_watchdog_ms)) {
+          completeRequest();
+          watchdog_active_ = true;
+          startInit();
+        } else if (parseAsciiLine(line, '#').status == LineStatus::not_found) {
+          completeRequest();
+          startInit();
+        } else {
+          countProtocolError("bad watchdog reply '" + escapeBytes(line) + "'");
         }
         return;
       }
@@ -631,6 +660,8 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     return m;
   }
   unsigned subscribe_mask_ = 0;
+  int cap_version_ = 0;               // extension version the robot reported (0: stock)
+  bool watchdog_active_ = false;      // the robot confirmed the motor watchdog (io thread)
   std::vector<Getter> poll_getters_;  // cfg_.poll minus what the firmware does not answer
 
   void onStreamFrame(const std::string& line) {
@@ -823,7 +854,11 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       sendMotorOnly(*motor, now);
     }
     const auto since = std::max(last_rx_, last_request_);
-    const auto next_heartbeat = since + milliseconds(cfg_.heartbeat_ms);
+    auto next_heartbeat = since + milliseconds(cfg_.heartbeat_ms);
+    if (watchdog_active_) {  // the robot must hear a command well within its watchdog timeout
+      next_heartbeat = std::min(next_heartbeat,
+                                std::max(last_request_, last_motor_write_) + milliseconds(cfg_.motor_watchdog_ms / 3));
+    }
     if (now >= next_heartbeat) {
       if (stream_active_) {
         sendAscii(ascii::getStepCounters(), 'Q', Purpose::heartbeat);
@@ -873,8 +908,9 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
       self->failAllQueries();
       self->setState(LinkState::stopped);
     };
-    if (port_ && (phase_ == Phase::running || phase_ == Phase::init || phase_ == Phase::version ||
-                  phase_ == Phase::capability || phase_ == Phase::subscribe || phase_ == Phase::draining)) {
+    if (port_ &&
+        (phase_ == Phase::running || phase_ == Phase::init || phase_ == Phase::version || phase_ == Phase::capability ||
+         phase_ == Phase::subscribe || phase_ == Phase::watchdog || phase_ == Phase::draining)) {
       std::vector<std::uint8_t> b;
       if (stream_active_) {
         const auto u = bytesOf(stream::subscribe(0, 0));
@@ -908,6 +944,8 @@ std::shared_ptr<RobotLink> RobotLink::create(IoThread& io, PortFactory factory, 
                          "link backoff must be positive and max >= initial");
   MOREPUCKS_THROW_UNLESS(config.heartbeat_ms > 0 && config.min_motor_interval_ms >= 0 && config.stream_period_ms >= 0,
                          "link periods must not be negative");
+  MOREPUCKS_THROW_UNLESS(config.motor_watchdog_ms == 0 || config.motor_watchdog_ms >= 60,
+                         "the motor watchdog timeout must be 0 (off) or at least 60 ms");
   return std::shared_ptr<RobotLink>(new RobotLink(io, std::move(factory), std::move(config)));
 }
 
@@ -995,6 +1033,11 @@ std::string RobotLink::version() const {
 FirmwareVariant RobotLink::firmware() const {
   std::lock_guard<std::mutex> lock(impl_->m_);
   return impl_->firmware_;
+}
+
+int RobotLink::motorWatchdogMs() const {
+  std::lock_guard<std::mutex> lock(impl_->m_);
+  return impl_->watchdog_ms_;
 }
 
 bool RobotLink::streaming() const {

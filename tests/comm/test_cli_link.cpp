@@ -108,6 +108,51 @@ TEST(CliLink, SigintStopsTheWheels) {
   EXPECT_EQ(emu.status().right_command, 0);
 }
 
+TEST(CliLink, AKilledHostStopsARobotWithTheMotorWatchdog) {
+  // The host process dies outright (SIGKILL: no handler, no stop sent); the robot (extended
+  // firmware, in this process) stops its own wheels once no command has arrived for the watchdog
+  // timeout the link negotiated. While the host lives, its keep-alive holds the watchdog off.
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  c.streaming_extension = true;
+  EmulatedEpuck emu(c);
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  EXPECT_NE(child.output().find("watchdog:  the robot stops its wheels after 600 ms without a command"),
+            std::string::npos)
+      << child.output();
+  // Over four watchdog timeouts of driving (1000 steps at 400 steps/s), never stopped by it.
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > 1000; })) << child.output();
+  EXPECT_EQ(emu.status().watchdog_ms, 600);
+  EXPECT_EQ(emu.status().watchdog_stops, 0U) << "the live host's keep-alive failed";
+  EXPECT_EQ(emu.status().left_command, 400);
+  child.signal(SIGKILL);
+  ASSERT_TRUE(child.wait().has_value());
+  EXPECT_TRUE(test::waitFor([&] { return emu.status().left_command == 0; })) << "the robot drove on";
+  const auto s = emu.status();
+  EXPECT_EQ(s.right_command, 0);
+  EXPECT_EQ(s.watchdog_stops, 1U);
+}
+
+TEST(CliLink, AKilledHostLeavesAStockFirmwareRobotDriving) {
+  // The documented risk of stock firmware (no watchdog): the robot keeps its last speed.
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  EmulatedEpuck emu(c);
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  EXPECT_NE(child.output().find("watchdog:  none (stock firmware)"), std::string::npos) << child.output();
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > 100; })) << child.output();
+  child.signal(SIGKILL);
+  ASSERT_TRUE(child.wait().has_value());
+  ASSERT_TRUE(test::waitFor([&] { return !emu.status().connected; }));
+  // Well past any watchdog time (1.5 s of driving after the hang-up), still driving.
+  const int after_kill = emu.status().left_steps;
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > after_kill + 600; }));
+  EXPECT_EQ(emu.status().left_command, 400);
+  EXPECT_EQ(emu.status().watchdog_stops, 0U);
+}
+
 TEST(CliEmulate, PrintsDevicesAndStopsOnSigint) {
   test::ChildProcess child({cli(), "emulate", "--robots", "3", "--latency-ms", "30"});
   // "serving" is printed (and flushed) after the SIGINT handler was installed.

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The firmware's byte interpreter on its own, byte by byte: the CR rule, what each stop does from
 // every parser state, and the smaller facts of docs/protocol.md ("How the firmware reads bytes").
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -188,6 +189,67 @@ TEST(Firmware, TheRemoteControlChangesSpeedsWithoutAMessage) {
   EXPECT_TRUE(r.replies().empty());
   r.feed("E\r");
   EXPECT_EQ(r.replies(), "e,600,600\r\n");
+}
+
+/// The motor watchdog on its own clock: the test says what time it is.
+TEST(Firmware, TheMotorWatchdogStopsTheWheelsAfterItsTimeoutOfSilence) {
+  sim::EpuckBody body;
+  EpuckFirmware fw(body, true);
+  FirmwareOutput out;
+  auto send = [&](const std::string& s) {
+    for (char c : s) fw.feed(static_cast<std::uint8_t>(c), out);
+  };
+  auto replies = [&] {
+    std::string s;
+    for (const auto& c : out.replies) s.append(c.bytes.begin(), c.bytes.end());
+    out.clear();
+    return s;
+  };
+  using std::chrono::milliseconds;
+  const auto t0 = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
+  send("#\r");
+  EXPECT_EQ(replies(), "#,MP,2,31\r\n") << "version 2: the watchdog";
+  send("D,300,300\r");
+  replies();
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(5000), out)) << "disarmed: never";
+  send("#,W,500\r");
+  EXPECT_EQ(replies(), "#,w,500\r\n");
+  EXPECT_FALSE(fw.checkWatchdog(t0, out));  // the silence starts
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(499), out));
+  send("Q\r");  // any complete command restarts it
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(600), out));
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(1099), out));
+  EXPECT_EQ(body.leftCommand(), 300);
+  EXPECT_TRUE(fw.checkWatchdog(t0 + milliseconds(1100), out));
+  EXPECT_EQ(body.leftCommand(), 0);
+  EXPECT_EQ(body.rightCommand(), 0);
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(1200), out)) << "once per silence";
+  EXPECT_EQ(fw.watchdogStops(), 1U);
+  replies();
+  send("E\r");
+  EXPECT_EQ(replies(), "e,300,300\r\n") << "like S: E echoes the last D";
+  // Driving again, then disarmed: no more stops.
+  send("D,200,200\r");
+  send("#,W,0\r");
+  EXPECT_NE(replies().find("#,w,0\r\n"), std::string::npos);
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(10000), out));
+  EXPECT_EQ(body.leftCommand(), 200);
+  // A reset disarms it too.
+  send("#,W,100\r");
+  send("R\r");
+  EXPECT_FALSE(fw.checkWatchdog(t0 + milliseconds(20000), out));
+  EXPECT_EQ(fw.watchdogMs(), 0);
+}
+
+TEST(Firmware, StockFirmwareHasNoWatchdog) {
+  sim::EpuckBody body;
+  EpuckFirmware fw(body, false);
+  FirmwareOutput out;
+  for (char c : std::string("#,W,500\r")) fw.feed(static_cast<std::uint8_t>(c), out);
+  std::string s;
+  for (const auto& c : out.replies) s.append(c.bytes.begin(), c.bytes.end());
+  EXPECT_EQ(s, "z,Command not found\r\n");
+  EXPECT_EQ(fw.watchdogMs(), 0);
 }
 
 }  // namespace

@@ -233,6 +233,14 @@ std::string capabilityQuery();
 /// Subscribe "#,S,<mask>,<period_ms>\r"; confirmed by "#,s,<mask>,<period_ms>". mask 0 = stop.
 std::string subscribe(unsigned mask, int period_ms);
 
+/// Extension version 2 adds the motor watchdog.
+inline constexpr int kWatchdogVersion = 2;
+/// Arm the motor watchdog "#,W,<timeout_ms>\r" (0 disarms); confirmed by "#,w,<timeout_ms>". An
+/// armed robot stops its wheels when no complete command has arrived for timeout_ms.
+std::string armWatchdog(int timeout_ms);
+/// True if `line` confirms the watchdog with exactly `timeout_ms`.
+bool isWatchdogConfirmation(std::string_view line, int timeout_ms);
+
 struct Capability {
   int version = 0;
   unsigned mask = 0;

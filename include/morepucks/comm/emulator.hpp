@@ -73,6 +73,8 @@ class EmulatedEpuck {
     std::int16_t right_steps = 0;
     std::uint64_t commands = 0;        ///< complete commands executed
     std::uint64_t speed_commands = 0;  ///< D commands executed (ASCII or binary)
+    int watchdog_ms = 0;               ///< motor watchdog timeout armed by the host (0: disarmed)
+    std::uint64_t watchdog_stops = 0;  ///< times the watchdog stopped the wheels
     std::uint64_t bytes_in = 0;
     std::uint64_t bytes_out = 0;
     std::uint64_t ring_overflows = 0;  ///< bytes overwritten in the 64-byte ring before being read

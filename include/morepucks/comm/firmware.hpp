@@ -67,6 +67,12 @@ class EpuckFirmware {
   bool streaming() const { return sub_mask_ != 0; }
   /// The extension's own rule: a subscription ends when the host hangs up.
   void endSubscription() { sub_mask_ = 0; }
+  /// Motor watchdog (extension version 2): when armed and no complete command has been executed
+  /// for its timeout, the wheels stop (once per silence). Call regularly, hung up or not: the
+  /// robot's timer runs whatever happened to the host. Returns true when it stopped the wheels.
+  bool checkWatchdog(std::chrono::steady_clock::time_point now, FirmwareOutput& out);
+  int watchdogMs() const { return watchdog_ms_; }
+  std::uint64_t watchdogStops() const { return watchdog_stops_; }
 
   std::uint64_t commands() const { return commands_; }  ///< complete commands executed
   std::uint64_t speedCommands() const { return speed_commands_; }
@@ -104,6 +110,12 @@ class EpuckFirmware {
     std::chrono::steady_clock::time_point t{};
   };
   std::array<Sent, 5> last_sent_{};
+  // motor watchdog
+  int watchdog_ms_ = 0;                       ///< 0: disarmed
+  std::uint64_t watchdog_seen_commands_ = 0;  ///< commands_ when the silence started
+  std::chrono::steady_clock::time_point watchdog_since_{};
+  bool watchdog_tripped_ = false;  ///< stopped for the current silence
+  std::uint64_t watchdog_stops_ = 0;
 };
 
 }  // namespace morepucks::comm

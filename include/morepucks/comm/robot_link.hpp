@@ -43,11 +43,14 @@ struct LinkConfig {
   bool reconnect = true;         ///< reconnect automatically after the port died
   int poll_period_ms = 0;        ///< sensor poll period; 0 = back to back; < 0 = no polling
   std::vector<Getter> poll = {Getter::proximity, Getter::steps};
-  int heartbeat_ms = 500;           ///< probe (Q) when nothing else was received for this long
-  int min_motor_interval_ms = 5;    ///< minimum spacing of motor-only writes
-  int max_setters_in_flight = 4;    ///< motor-only writes (6 B each) allowed while a getter is outstanding
-  bool use_streaming = true;        ///< negotiate the MORE-pucks streaming extension
-  int stream_period_ms = 20;        ///< minimum spacing of streamed updates per sensor
+  int heartbeat_ms = 500;         ///< probe (Q) when nothing else was received for this long
+  int min_motor_interval_ms = 5;  ///< minimum spacing of motor-only writes
+  int max_setters_in_flight = 4;  ///< motor-only writes (6 B each) allowed while a getter is outstanding
+  bool use_streaming = true;      ///< negotiate the MORE-pucks streaming extension
+  int stream_period_ms = 20;      ///< minimum spacing of streamed updates per sensor
+  /// Ask an extended robot (version >= 2) to stop its wheels when no command reached it for this
+  /// long (0: don't). While armed the link sends a command at least every third of it.
+  int motor_watchdog_ms = 600;
   double max_speed_steps_s = 1000;  ///< commands are clamped to this
 };
 
@@ -134,6 +137,9 @@ class RobotLink {
   FirmwareVariant firmware() const;
   /// True if the robot accepted the streaming extension on the current connection.
   bool streaming() const;
+  /// The timeout of the robot's motor watchdog (extension version 2) while ready, 0 when the robot
+  /// has none (stock firmware): only then does a host that dies leave the robot driving.
+  int motorWatchdogMs() const;
   /// Last error message (for operators).
   std::string lastError() const;
   const LinkConfig& config() const { return config_; }
