@@ -20,6 +20,7 @@
 #include "morepucks/app/replay.hpp"
 #include "morepucks/app/runtime.hpp"
 #include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/emulator.hpp"
 #include "morepucks/comm/robot_link.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
@@ -495,6 +496,39 @@ TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
   const auto events = csv(dir.file("i/events.csv"));
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back()[2], "stopped");
+}
+
+TEST(ClosedLoop, SigintAndSigtermOfRunStopRobotsOfAnotherProcess) {
+  // The robots live in this process (stock firmware: nothing but the host can stop them), the host
+  // `run` in a child driven by a recorded video. Each signal must reach the robots as a stop.
+  for (const int sig : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    morepucks::test::TempDir dir;
+    comm::EmulatorConfig c;
+    c.latency_ms = 5;
+    comm::EmulatedEpuck robot1(c);
+    comm::EmulatedEpuck robot2(c);
+    const std::string text = R"({"name": "two-robots", "source": {"type": "video", "path": ")" +
+                             morepucks::test::dataPath("arena640-8.mp4") + R"(", "pacing": "realtime"}, "vision": ")" +
+                             morepucks::test::dataPath("arena640-8.json") +
+                             R"(", "duration_s": 0, "robots": [
+          {"id": 1, "port": ")" +
+                             robot1.devicePath() + R"(", "controller": {"name": "consensus_rendezvous"}},
+          {"id": 2, "port": ")" +
+                             robot2.devicePath() + R"(", "controller": {"name": "consensus_rendezvous"}}]})";
+    morepucks::test::writeFile(dir.file("two.json"), text);
+    auto child = spawnRun(dir.file("run"), dir.file("two.json"));
+    const auto driving = [&](const comm::EmulatedEpuck& r) {
+      const auto s = r.status();
+      return s.left_command != 0 || s.right_command != 0;
+    };
+    ASSERT_TRUE(waitFor([&] { return driving(robot1) && driving(robot2); })) << child->output();
+    child->signal(sig);
+    const auto code = child->wait();
+    ASSERT_TRUE(code.has_value()) << child->output();
+    EXPECT_EQ(*code, 130) << child->output();
+    EXPECT_TRUE(waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
+  }
 }
 
 TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {

@@ -90,6 +90,21 @@ TEST(CliLink, LinkDyingMidRunIsReported) {
   EXPECT_NE(child.output().find("died mid-run"), std::string::npos) << child.output();
 }
 
+TEST(CliLink, SigtermStopsTheWheels) {
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  EmulatedEpuck emu(c);
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_command == 400; })) << child.output();
+  child.signal(SIGTERM);
+  const auto code = child.wait(std::chrono::seconds(120));
+  ASSERT_TRUE(code.has_value()) << "SIGTERM did not end the run: " << child.output();
+  EXPECT_EQ(*code, 130) << child.output();
+  EXPECT_TRUE(test::waitFor([&] { return emu.status().left_command == 0; }));
+  EXPECT_EQ(emu.status().right_command, 0);
+}
+
 TEST(CliLink, SigintStopsTheWheels) {
   EmulatorConfig c;
   c.latency_ms = 5;
