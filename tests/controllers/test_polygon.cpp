@@ -1,0 +1,432 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Thesis §3.2: the polygon potentials, the bijective shape transformation and polygon_apf in closed
+// loop on double integrators and e-pucks.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/geometry.hpp"
+#include "morepucks/sim/scenario.hpp"
+#include "morepucks/sim/simulator.hpp"
+
+#include "polygon/polygon_potentials.hpp"
+#include "polygon/shape_transform.hpp"
+#include "support/test_support.hpp"
+
+namespace morepucks {
+namespace {
+
+using controllers::polygon::PolygonGains;
+using controllers::polygon::PolygonGoal;
+using controllers::polygon::ShapeTransform;
+
+Vec2 polar(Vec2 c, double r, double a) {
+  return {c.x + r * std::cos(a), c.y + r * std::sin(a)};
+}
+
+std::vector<Vec2> pairsToPoints(const std::vector<double>& xy, Vec2 shift) {
+  std::vector<Vec2> out;
+  for (std::size_t k = 0; k + 1 < xy.size(); k += 2) {
+    out.push_back(shift + Vec2{xy[k], xy[k + 1]});
+  }
+  return out;
+}
+
+// Largest distance from a point of one set to the other set (Hausdorff).
+double hausdorff(const std::vector<Vec2>& a, const std::vector<Vec2>& b) {
+  auto one = [](const std::vector<Vec2>& p, const std::vector<Vec2>& q) {
+    double worst = 0.0;
+    for (const Vec2& x : p) {
+      double best = 1e9;
+      for (const Vec2& y : q) best = std::min(best, distance(x, y));
+      worst = std::max(worst, best);
+    }
+    return worst;
+  };
+  return std::max(one(a, b), one(b, a));
+}
+
+std::vector<Vec2> positions(const sim::Simulator& sim) {
+  std::vector<Vec2> out;
+  for (const auto& r : sim.robots()) {
+    if (r.active) out.push_back(r.body.pose().position());
+  }
+  return out;
+}
+
+double lastDiagnostic(const sim::SimRobot& r, const std::string& name) {
+  for (const auto& d : r.diagnostics) {
+    if (d.name == name) return d.value;
+  }
+  ADD_FAILURE() << "no diagnostic " << name;
+  return std::nan("");
+}
+
+nlohmann::json shipped(const std::string& name) {
+  return nlohmann::json::parse(test::readFile(test::sourcePath("config/scenarios/thesis/" + name)));
+}
+
+sim::Scenario scenarioOf(const nlohmann::json& doc, std::uint64_t seed) {
+  return sim::parseScenario(doc.dump(), "test", seed);
+}
+
+// ---------------------------------------------------------------- potentials
+
+TEST(PolygonPotentials, OrientationRegionMeetsTheCircumcircleOneSideApart) {
+  for (std::size_t n = 2; n <= 12; ++n) {  // n = 2: a segment of length L = 2R
+    const PolygonGoal g{{1.0, 0.75}, 0.3, 0.4, n};
+    const double R = g.circumradius_m();
+    // Eq. 3.2 against the vertices of a regular polygon built elsewhere.
+    if (n >= 3) {
+      const auto poly = regularPolygon(g.center_m, R, static_cast<int>(n));
+      EXPECT_NEAR(distance(poly.vertices[0], poly.vertices[1]), 0.3, 1e-12) << n;
+    } else {
+      EXPECT_NEAR(2.0 * R, 0.3, 1e-12);
+    }
+    // Circle-circle intersection of |x - x*| = L* with |x - x_c| = R: the two points are L apart
+    // (the definition of L* before Eq. 3.17), and x_1 is one of them.
+    const double d = R, r = g.orientationRadius_m();
+    const double along = (r * r - R * R + d * d) / (2.0 * d);
+    const double h = std::sqrt(r * r - along * along);
+    EXPECT_NEAR(2.0 * h, 0.3, 1e-12) << n;
+    EXPECT_NEAR(distance(g.borderPoint(), g.vertexTarget()), r, 1e-12) << n;
+    EXPECT_NEAR(distance(g.borderPoint(), g.center_m), R, 1e-12) << n;
+    EXPECT_TRUE(g.inOrientationRegion(g.borderPoint()));
+    // Just past x_2 (the border point S* leaves out) and just inside x_1.
+    const double step = kPi / static_cast<double>(n);
+    EXPECT_FALSE(g.inOrientationRegion(polar(g.center_m, R, 0.4 - step - 1e-6))) << n;
+    EXPECT_TRUE(g.inOrientationRegion(polar(g.center_m, R, 0.4 + step - 1e-6))) << n;
+  }
+}
+
+TEST(PolygonPotentials, ForcesAreTheNegativeGradientOfTheEnergy) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.6, 1.4);
+  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
+  const PolygonGains k;
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<Vec2> x(5), v(5);
+    for (auto& p : x) p = {u(rng), u(rng) - 0.25};
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (std::abs(distance(x[i], g.vertexTarget()) - g.orientationRadius_m()) < 1e-4) continue;
+      Vec2 f = controllers::polygon::centreForce(x[i], g, k.kc) + controllers::polygon::orientationForce(x[i], g, k.ko);
+      for (std::size_t j = 0; j < x.size(); ++j) {
+        if (j != i) f += controllers::polygon::repulsionForce(x[i], x[j], g.side_m, k.ka);
+      }
+      const double h = 1e-6;
+      Vec2 grad;
+      for (int axis = 0; axis < 2; ++axis) {
+        auto plus = x, minus = x;
+        (axis == 0 ? plus[i].x : plus[i].y) += h;
+        (axis == 0 ? minus[i].x : minus[i].y) -= h;
+        const double dv =
+            (controllers::polygon::totalEnergy(plus, v, g, k) - controllers::polygon::totalEnergy(minus, v, g, k)) /
+            (2.0 * h);
+        (axis == 0 ? grad.x : grad.y) = dv;
+      }
+      EXPECT_NEAR(f.x, -grad.x, 1e-4);
+      EXPECT_NEAR(f.y, -grad.y, 1e-4);
+    }
+  }
+}
+
+TEST(PolygonPotentials, FormedNeedsTheShapeAndTheOrientation) {
+  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
+  std::vector<Vec2> x;
+  for (int k = 0; k < 5; ++k) x.push_back(polar(g.center_m, g.circumradius_m(), kTwoPi * k / 5.0));
+  std::shuffle(x.begin(), x.end(), std::mt19937(1));
+  EXPECT_TRUE(controllers::polygon::polygonFormed(x, g, 0.01));
+  auto rotated = x;
+  for (auto& p : rotated) p = g.center_m + rotate(p - g.center_m, 0.2);
+  EXPECT_TRUE(controllers::polygon::polygonShaped(rotated, g, 0.01));
+  EXPECT_FALSE(controllers::polygon::polygonFormed(rotated, g, 0.01));
+  auto off = x;
+  off[2] = g.center_m + (off[2] - g.center_m) * 1.06;  // 1.5 cm outwards
+  EXPECT_FALSE(controllers::polygon::polygonShaped(off, g, 0.01));
+}
+
+// ---------------------------------------------------------------- transformation
+
+std::vector<Vec2> arrowPlaces() {
+  return pairsToPoints(shipped("shape-arrow.json")["defaults"]["controller"]["params"]["offsets_m"], {1.0, 0.75});
+}
+
+std::vector<Vec2> linePlaces() {
+  std::vector<Vec2> p;
+  for (int k = 0; k < 7; ++k) p.push_back({0.7 + 0.1 * k, 0.75});
+  return p;
+}
+
+std::vector<Vec2> irregularPlaces() {
+  return {{0.8, 0.6}, {1.25, 0.62}, {1.1, 0.95}, {0.72, 1.02}, {1.32, 0.85}, {0.95, 0.78}};
+}
+
+void checkRoundTrip(const ShapeTransform& T) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const std::size_t n = T.vertices().size();
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_NEAR(distance(T.toShape(T.vertices()[k]), T.places()[k]), 0.0, 1e-12);
+    EXPECT_NEAR(distance(T.toPolygon(T.places()[k]), T.vertices()[k]), 0.0, 1e-12);
+  }
+  std::vector<int> hits(T.zoneCount(), 0);
+  for (int trial = 0; trial < 4000; ++trial) {
+    // Random points all around x_c at up to twice the polygon's radius.
+    const Vec2 uv = polar(T.center(), 2.0 * T.radius_m() * unit(rng), kTwoPi * unit(rng));
+    const std::size_t zone = T.zoneOfPolygonPoint(uv);
+    ++hits[zone];
+    const Vec2 wz = T.toShape(uv);
+    EXPECT_LT(distance(T.toPolygon(wz), uv), 1e-9);
+    EXPECT_EQ(T.zoneOfShapePoint(wz), zone) << "zone k maps into zone k";
+    const Vec2 back = polar(T.center(), 0.5 * unit(rng), kTwoPi * unit(rng));
+    EXPECT_LT(distance(T.toShape(T.toPolygon(back)), back), 1e-9);
+  }
+  for (std::size_t z = 0; z < hits.size(); ++z) EXPECT_GT(hits[z], 0) << "zone " << z << " sampled";
+  // Continuity across every ray: points 1e-9 rad on either side map 1e-8 m apart at most.
+  for (std::size_t k = 0; k < n; ++k) {
+    const double a = std::atan2(T.vertices()[k].y - T.center().y, T.vertices()[k].x - T.center().x);
+    const Vec2 p = T.toShape(polar(T.center(), 0.7 * T.radius_m(), a - 1e-9));
+    const Vec2 q = T.toShape(polar(T.center(), 0.7 * T.radius_m(), a + 1e-9));
+    EXPECT_LT(distance(p, q), 1e-8);
+  }
+}
+
+double smallestSineAt(const std::vector<Vec2>& places, Vec2 c) {
+  double best = 1.0;
+  for (std::size_t i = 0; i < places.size(); ++i) {
+    for (std::size_t j = i + 1; j < places.size(); ++j) {
+      const double ai = std::atan2(places[i].y - c.y, places[i].x - c.x);
+      const double aj = std::atan2(places[j].y - c.y, places[j].x - c.x);
+      best = std::min(best, std::abs(std::sin(ai - aj)));
+    }
+  }
+  return best;
+}
+
+TEST(ShapeTransform, InverseOfForwardIsTheIdentityInEveryZone) {
+  for (const auto& places : {arrowPlaces(), linePlaces(), irregularPlaces()}) {
+    const Vec2 c = ShapeTransform::chooseCenter(places);
+    EXPECT_GE(smallestSineAt(places, c), 0.099) << "no two places collinear with x'_c (Prop. 3.2)";
+    const ShapeTransform T(places, c, 0.25);
+    checkRoundTrip(T);
+  }
+}
+
+TEST(ShapeTransform, AZoneWiderThanPiIsSplit) {
+  // Places on a 150-degree fan: the zone closing the fan spans 210 degrees.
+  std::vector<Vec2> fan;
+  for (int k = 0; k < 6; ++k) fan.push_back(polar({1.0, 0.75}, 0.2 + 0.03 * k, degToRad(30.0 * k)));
+  const ShapeTransform T(fan, {1.0, 0.75}, 0.25);
+  EXPECT_TRUE(T.split());
+  EXPECT_EQ(T.zoneCount(), 7u);
+  checkRoundTrip(T);
+  // The auxiliary rays lie in the middle of the wide zone in (w, z) and at alpha_h + pi/n in (u, v)
+  // (Eqs. 3.35-3.36): the image of the ray at +pi/n from the last vertex has the mid angle.
+  const double last = std::atan2(T.vertices().back().y - 0.75, T.vertices().back().x - 1.0);
+  const Vec2 img = T.toShape(polar({1.0, 0.75}, 0.25, last + kPi / 6.0));
+  EXPECT_NEAR(std::remainder(std::atan2(img.y - 0.75, img.x - 1.0) - degToRad(150.0 + 105.0), kTwoPi), 0.0, 1e-9);
+  // A line seen from an internal point off it, and two places, split too.
+  EXPECT_TRUE(ShapeTransform(linePlaces(), ShapeTransform::chooseCenter(linePlaces()), 0.25).split());
+  const std::vector<Vec2> two{{0.9, 0.7}, {1.2, 0.8}};
+  const ShapeTransform T2(two, ShapeTransform::chooseCenter(two), 0.2);
+  EXPECT_EQ(T2.zoneCount(), 4u);
+  checkRoundTrip(T2);
+}
+
+TEST(ShapeTransform, RefusesPlacesCollinearWithTheCentre) {
+  MOREPUCKS_EXPECT_THROW_WITH(ShapeTransform({{1.0, 0.5}, {1.0, 0.6}, {0.5, 0.5}}, {1.0, 0.4}, 0.2), ParameterError,
+                              "collinear");
+}
+
+// ---------------------------------------------------------------- closed loop
+
+// Every agent at R from x_c and one at each vertex of the polygon oriented by x* (to tol).
+void expectPolygon(const std::vector<Vec2>& x, Vec2 c, double side, double tol) {
+  const std::size_t n = x.size();
+  const double R = n == 1 ? 0.0 : side / (2.0 * std::sin(kPi / static_cast<double>(n)));
+  std::vector<Vec2> vertices;
+  for (std::size_t k = 0; k < n; ++k) vertices.push_back(polar(c, R, kTwoPi * k / static_cast<double>(n)));
+  EXPECT_LT(hausdorff(x, vertices), tol);
+}
+
+TEST(PolygonApf, ShippedPentagonFormsWithinTwentySeconds) {
+  const auto doc = shipped("polygon-5.json");
+  for (std::uint64_t seed : {1u, 11u, 34u}) {
+    sim::Simulator sim(scenarioOf(doc, seed));
+    sim.runUntil(30.0);
+    expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
+    EXPECT_EQ(lastDiagnostic(sim.robots()[0], "formed"), 1.0) << seed;
+    EXPECT_LT(lastDiagnostic(sim.robots()[0], "formed_at_s"), 20.0) << seed;
+  }
+}
+
+TEST(PolygonApf, TheThesisOrientationTermCanDeformThePolygon) {
+  // The faithful law (f_o on every agent in S*) with the thesis's gains: seed 11 ends at rest with
+  // two agents inside S*, pulled towards x* and held apart by the repulsion.
+  auto doc = shipped("polygon-5.json");
+  doc["defaults"]["controller"]["params"]["orientation"] = "all";
+  sim::Simulator sim(scenarioOf(doc, 11));
+  sim.runUntil(30.0);
+  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
+  int inside = 0;
+  for (const Vec2& p : positions(sim)) inside += distance(p, g.vertexTarget()) < g.orientationRadius_m() ? 1 : 0;
+  EXPECT_EQ(inside, 2);
+  EXPECT_EQ(lastDiagnostic(sim.robots()[0], "formed"), 0.0);
+  for (const auto& r : sim.robots()) EXPECT_LT(norm(r.body.twist().linear()), 1e-4) << "an equilibrium";
+}
+
+TEST(PolygonApf, EnergyDoesNotIncreaseWithoutThePerturbation) {
+  auto doc = shipped("polygon-5.json");
+  auto& p = doc["defaults"]["controller"]["params"];
+  p["orientation"] = "all";
+  p["perturbation_m_s2"] = 0.0;
+  doc["control_period_s"] = 0.001;
+  const auto s = scenarioOf(doc, 5);
+  sim::Simulator sim(s);
+  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
+  const PolygonGains k;
+  auto energy = [&] {
+    std::vector<Vec2> x, v;
+    for (const auto& r : sim.robots()) {
+      x.push_back(r.body.pose().position());
+      v.push_back(r.body.twist().linear());
+    }
+    return controllers::polygon::totalEnergy(x, v, g, k);
+  };
+  auto dissipation = [&] {  // b sum |v|^2
+    double d = 0.0;
+    for (const auto& r : sim.robots()) d += k.b * dot(r.body.twist().linear(), r.body.twist().linear());
+    return d;
+  };
+  sim.step();  // the first tick has no velocity estimate yet
+  const double v0 = energy();
+  double prev = v0, worst_rise = 0.0, predicted = 0.0, d_prev = dissipation();
+  while (sim.time_s() < 10.0) {
+    sim.step();
+    const double e = energy();
+    const double d = dissipation();
+    predicted += 0.5 * (d + d_prev) * s.dt_s;  // Eq. 3.11 integrated (trapezoid)
+    worst_rise = std::max(worst_rise, e - prev);
+    prev = e;
+    d_prev = d;
+  }
+  EXPECT_GT(v0, 1.0);
+  EXPECT_LT(prev, 0.5 * v0);
+  // The sampled law (held 1 ms, velocity from the last two poses) lets V rise by at most 1e-4 of its
+  // start in one step, and the total decrease matches the integral of b |v|^2 to 2 %.
+  EXPECT_LT(worst_rise, 1e-4 * v0);
+  EXPECT_NEAR(v0 - prev, predicted, 0.02 * predicted);
+}
+
+TEST(PolygonApf, TheGroupSizeFollowsTheActiveRobots) {
+  // Five robots, one leaves at 8 s: the four left make the square of side L.
+  auto doc = shipped("polygon-5.json");
+  doc["random_start"] =
+      nlohmann::json::array({{{"count", 4}, {"min_separation_m", 0.05}, {"margin_m", 0.05}},
+                             {{"count", 1}, {"min_separation_m", 0.05}, {"margin_m", 0.05}, {"active_until_s", 8.0}}});
+  sim::Simulator sim(scenarioOf(doc, 2));
+  sim.runUntil(30.0);
+  ASSERT_EQ(positions(sim).size(), 4u);
+  expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
+}
+
+TEST(PolygonApf, OneAndTwoRobots) {
+  auto doc = shipped("polygon-5.json");
+  doc["random_start"]["count"] = 1;
+  sim::Simulator one(scenarioOf(doc, 3));
+  one.runUntil(30.0);
+  EXPECT_LT(distance(positions(one)[0], {1.0, 0.75}), 1e-3) << "R = 0: the robot goes to x_c";
+  // Two robots: a segment of length L = 2R through x_c, one end at x*. The repulsion vanishes at L, so
+  // near the diametrical pair only a second-order force turns the segment: the 1 cm criterion
+  // (on the circle, the side L, one robot at x*) is what is met, checked here from the positions.
+  doc["random_start"]["count"] = 2;
+  sim::Simulator two(scenarioOf(doc, 3));
+  two.runUntil(30.0);
+  const auto x = positions(two);
+  for (const Vec2& p : x) EXPECT_NEAR(distance(p, {1.0, 0.75}), 0.15, 0.01);
+  EXPECT_NEAR(distance(x[0], x[1]), 0.3, 0.01);
+  EXPECT_LT(std::min(distance(x[0], {1.15, 0.75}), distance(x[1], {1.15, 0.75})), 0.01);
+  EXPECT_EQ(lastDiagnostic(two.robots()[0], "formed"), 1.0);
+}
+
+nlohmann::json shapeScenario(const std::vector<Vec2>& places) {
+  auto doc = shipped("shape-arrow.json");
+  std::vector<double> xy;
+  for (const Vec2& p : places) {
+    xy.push_back(p.x - 1.0);
+    xy.push_back(p.y - 0.75);
+  }
+  doc["defaults"]["controller"]["params"]["offsets_m"] = xy;
+  doc["random_start"]["count"] = places.size();
+  return doc;
+}
+
+TEST(PolygonApf, ArrowLineAndIrregularShapesAreReached) {
+  for (const auto& places : {arrowPlaces(), linePlaces(), irregularPlaces()}) {
+    sim::Simulator sim(scenarioOf(shapeScenario(places), 4));
+    sim.runUntil(40.0);
+    EXPECT_LT(hausdorff(positions(sim), places), 0.01) << places.size() << " places";
+    EXPECT_EQ(lastDiagnostic(sim.robots()[0], "formed"), 1.0);
+  }
+}
+
+TEST(PolygonApf, TheShapeIsKeptWhileItMoves) {
+  auto doc = shipped("shape-arrow.json");
+  auto& p = doc["defaults"]["controller"]["params"];
+  p["velocity_x_m_s"] = 0.01;
+  p["velocity_y_m_s"] = -0.005;
+  p["move_from_s"] = 25.0;
+  doc["duration_s"] = 45.0;
+  sim::Simulator sim(scenarioOf(doc, 2));
+  const auto places = arrowPlaces();
+  for (double t : {25.0, 30.0, 35.0, 40.0, 45.0}) {
+    sim.runUntil(t);
+    const Vec2 moved{0.01 * (t - 25.0), -0.005 * (t - 25.0)};
+    std::vector<Vec2> target;
+    for (const Vec2& q : places) target.push_back(q + moved);
+    EXPECT_LT(hausdorff(positions(sim), target), 0.01) << "t = " << t;
+  }
+}
+
+TEST(PolygonApf, AGroupOfAnotherSizeThanThePlacesIsRefused) {
+  auto doc = shipped("shape-arrow.json");
+  doc["random_start"]["count"] = 6;
+  try {
+    scenarioOf(doc, 1);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("/defaults/controller/params"), std::string::npos) << what;
+    EXPECT_NE(what.find("offsets_m gives 7 places for a group of 6 robots"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos);
+  }
+}
+
+TEST(PolygonApf, EpucksOfTheShippedExperimentFormThePentagon) {
+  // The experiment's robots and gains in the simulator (e-puck model, 20 Hz, virtual-velocity damping
+  // 1 1/s as in the lab): the controlled points 3 cm ahead of the axles make the pentagon.
+  const auto exp = nlohmann::json::parse(test::readFile(test::sourcePath("config/experiments/thesis-polygon.json")));
+  nlohmann::json doc = {{"duration_s", 40.0},
+                        {"control_period_s", 0.05},
+                        {"channel", {{"sensing_range_m", 3.0}}},
+                        {"defaults", {{"model", {{"type", "epuck"}, {"lookahead_m", 0.03}}}}},
+                        {"robots", nlohmann::json::array()}};
+  for (const auto& r : exp["robots"]) {
+    doc["robots"].push_back({{"id", r["id"]}, {"pose", r["initial_pose"]}, {"controller", r["controller"]}});
+  }
+  sim::Simulator sim(scenarioOf(doc, 1));
+  sim.runUntil(40.0);
+  std::vector<Vec2> ahead;
+  for (const auto& r : sim.robots()) {
+    ahead.push_back(r.body.pose().position() + headingVector(r.body.pose().theta_rad) * 0.03);
+  }
+  expectPolygon(ahead, {1.0, 0.75}, 0.3, 0.01);
+}
+
+}  // namespace
+}  // namespace morepucks
