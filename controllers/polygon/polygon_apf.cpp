@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "morepucks/control/registry.hpp"
+#include "morepucks/control/robot_model.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
 
@@ -114,11 +115,13 @@ class PolygonApf final : public control::ControlFunction {
       others.push_back(in.controlledPoint(nb.pose));
     }
     const Vec2 self = in.controlledPoint();
-    control::ControlOutput out;
-    if (transform_) {
-      out = stepShape(in, self, others, shift, v_f);
-    } else {
-      out = stepPolygon(in, self, others, shift, v_f);
+    control::ControlOutput out =
+        transform_ ? stepShape(in, self, others, shift, v_f) : stepPolygon(in, self, others, shift, v_f);
+    if (in.model != nullptr) {  // the model's acceleration cap, direction kept
+      const double a = norm(out.command.planar);
+      if (a > in.model->max_accel_m_s2) {
+        out.command.planar = out.command.planar * (in.model->max_accel_m_s2 / a);
+      }
     }
     return out;
   }
