@@ -147,6 +147,12 @@ class PolygonApf final : public control::ControlFunction {
     all.push_back(self);
     const bool formed = all.size() == goal.n && polygon::polygonFormed(all, goal, formed_tol_);
     reportFormed(out, formed, in.t_s);
+    std::vector<Vec2> vertices;
+    for (std::size_t k = 0; k < goal.n; ++k) {
+      const double a = goal.vertex_angle_rad + kTwoPi * static_cast<double>(k) / static_cast<double>(goal.n);
+      vertices.push_back(goal.center_m + Vec2{std::cos(a), std::sin(a)} * goal.circumradius_m());
+    }
+    reportTarget(out, self, vertices);
     return out;
   }
 
@@ -183,6 +189,11 @@ class PolygonApf final : public control::ControlFunction {
     }
     out.diagnostics.push_back({"shape_error_m", err});
     reportFormed(out, all.size() == T.places().size() && err <= formed_tol_, in.t_s);
+    std::vector<Vec2> places;
+    for (const Vec2& q : T.places()) {
+      places.push_back(q + shift);
+    }
+    reportTarget(out, self, places);
     return out;
   }
 
@@ -241,6 +252,16 @@ class PolygonApf final : public control::ControlFunction {
     }
     const Vec2 side = norm(a) < 1e-9 ? Vec2{1.0, 0.0} : Vec2{-a.y, a.x} / norm(a);
     return side * (push_sign_ * perturbation_);
+  }
+
+  // The live view draws the nearest desired position as the robot's target (any robot may take any).
+  static void reportTarget(control::ControlOutput& out, Vec2 self, const std::vector<Vec2>& targets) {
+    const auto it = std::min_element(targets.begin(), targets.end(),
+                                     [&](Vec2 a, Vec2 b) { return distance(a, self) < distance(b, self); });
+    if (it != targets.end()) {
+      out.diagnostics.push_back({"target_x_m", it->x});
+      out.diagnostics.push_back({"target_y_m", it->y});
+    }
   }
 
   void reportFormed(control::ControlOutput& out, bool formed, double t_s) {

@@ -262,6 +262,9 @@ TEST(PolygonApf, ShippedPentagonFormsWithinTwentySeconds) {
     expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
     EXPECT_EQ(lastDiagnostic(sim.robots()[0], "formed"), 1.0) << seed;
     EXPECT_LT(lastDiagnostic(sim.robots()[0], "formed_at_s"), 20.0) << seed;
+    const auto& r = sim.robots()[3];  // its target (drawn in the live view) is the vertex it took
+    EXPECT_LT(distance({lastDiagnostic(r, "target_x_m"), lastDiagnostic(r, "target_y_m")}, r.body.pose().position()),
+              0.01);
   }
 }
 
