@@ -42,6 +42,7 @@ void DiagnosticsRecorder::add(double t_s, double dt_s, const std::string& robot,
   }
   Stats& s = stats_[name];
   s.max = s.count == 0 ? value : std::max(s.max, value);
+  s.min = s.count == 0 ? value : std::min(s.min, value);
   s.sum += value;
   ++s.count;
   s.integral += value * dt_s;
@@ -113,7 +114,7 @@ void DiagnosticsRecorder::addToMetrics(nlohmann::json& metrics) const {
   nlohmann::json d = nlohmann::json::object();
   for (const auto& [name, s] : stats_) {
     d[name] = {
-        {"mean", s.sum / static_cast<double>(s.count)}, {"max", s.max}, {"final", s.final}, {"integral", s.integral}};
+        {"mean", s.sum / static_cast<double>(s.count)}, {"max", s.max}, {"min", s.min}, {"final", s.final}, {"integral", s.integral}};
   }
   metrics["diagnostics"] = std::move(d);
 }

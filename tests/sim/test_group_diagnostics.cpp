@@ -53,6 +53,7 @@ TEST(DiagnosticsRecorder, AggregatesByHand) {
   const auto& err = m.at("diagnostics").at("err");
   EXPECT_DOUBLE_EQ(err.at("mean").get<double>(), 4.0);
   EXPECT_DOUBLE_EQ(err.at("max").get<double>(), 7.0);
+  EXPECT_DOUBLE_EQ(err.at("min").get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(err.at("final").get<double>(), 6.0);  // the two robots at the last tick
   EXPECT_NEAR(err.at("integral").get<double>(), (1.0 + 3.0 + 5.0 + 7.0) * 0.05, 1e-12);
   EXPECT_DOUBLE_EQ(m.at("diagnostics").at("uc_norm").at("final").get<double>(), 2.0);  // its last tick

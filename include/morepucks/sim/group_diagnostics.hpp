@@ -30,7 +30,7 @@ struct GroupGraph {
 GroupGraph groupGraph(const std::vector<Vec2>& positions, const ChannelConfig& channel);
 
 /// Writes diagnostics.csv (`t,robot,name,value`; group values with an empty robot) and keeps, per
-/// diagnostic name, its mean over robots and ticks, maximum, final value (mean over the robots
+/// diagnostic name, its mean over robots and ticks, maximum, minimum, final value (mean over the robots
 /// that reported it at its last tick) and time integral summed over robots.
 class DiagnosticsRecorder {
  public:
@@ -50,7 +50,7 @@ class DiagnosticsRecorder {
 
   /// Adds "lambda2_min" (null if never defined), "disconnected_at_s" (first tick with more than one
   /// component; null if never), "control_effort": {kind: integral}, "min_obstacle_clearance_m" (null
-  /// if never recorded) and "diagnostics": {name: {mean, max, final, integral}} to `metrics`.
+  /// if never recorded) and "diagnostics": {name: {mean, max, min, final, integral}} to `metrics`.
   void addToMetrics(nlohmann::json& metrics) const;
 
  private:
@@ -58,6 +58,7 @@ class DiagnosticsRecorder {
     double sum = 0.0;
     std::size_t count = 0;
     double max = 0.0;
+    double min = 0.0;
     double integral = 0.0;
     double final = 0.0;
     double last_tick_t = -1.0;
