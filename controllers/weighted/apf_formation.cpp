@@ -30,7 +30,8 @@ class ApfFormation final : public control::ControlFunction {
         drift_{p.real("drift_x_m_s"), p.real("drift_y_m_s")},
         drift_start_(p.real("drift_start_s")),
         drift_end_(p.real("drift_end_s")),
-        snapshot_(p.boolean("same_snapshot")) {}
+        snapshot_(p.boolean("same_snapshot")),
+        settled_from_(p.real("settled_from_s")) {}
 
   static control::ControllerInfo describe() {
     using control::ParamSpec;
@@ -52,6 +53,8 @@ class ApfFormation final : public control::ControlFunction {
              ParamSpec::real("drift_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y"),
              ParamSpec::real("drift_start_s", 0.0, 0.0, 1e6, "s", "the common velocity applies from this time"),
              ParamSpec::real("drift_end_s", 1e6, 0.0, 1e6, "s", "... until this time"),
+             ParamSpec::real("settled_from_s", 1e6, 0.0, 1e6, "s",
+                             "from this time shape_error_m is also reported as shape_error_settled_m"),
              ParamSpec::boolean("same_snapshot", false,
                                 "relative positions from one snapshot: own point as old as the neighbour's")},
             control::ViewScope::Neighbourhood,
@@ -89,6 +92,7 @@ class ApfFormation final : public control::ControlFunction {
     control::ControlOutput out;
     out.command = control::Command::velocity(u);
     out.diagnostics.push_back({"shape_error_m", worst});
+    if (in.t_s >= settled_from_) out.diagnostics.push_back({"shape_error_settled_m", worst});
     if (!in.neighbours.empty()) {
       out.diagnostics.push_back({"pair_distance_mse_m2", squares / static_cast<double>(in.neighbours.size())});
     }
@@ -115,6 +119,7 @@ class ApfFormation final : public control::ControlFunction {
   double drift_start_;
   double drift_end_;
   bool snapshot_;
+  double settled_from_;
   std::vector<RobotId> group_;
   std::vector<Vec2> places_;
   OwnHistory history_;

@@ -29,12 +29,21 @@ Vec2 closestSurfacePoint(const Obstacle& obstacle, Vec2 p) {
 
 }  // namespace
 
-std::vector<VirtualAgent> perceiveObstacles(const Arena& arena, Vec2 p, double sensing_m) {
+std::vector<VirtualAgent> perceiveObstacles(const Arena& arena, Vec2 p, double sensing_m, bool walls) {
   std::vector<VirtualAgent> out;
   for (const auto& o : arena.obstacles) {
     const double d = signedDistance(o, p);
     if (d <= sensing_m) {
       out.push_back({closestSurfacePoint(o, p), d});
+    }
+  }
+  if (walls) {
+    const VirtualAgent feet[] = {{{0.0, p.y}, p.x},
+                                 {{arena.width_m, p.y}, arena.width_m - p.x},
+                                 {{p.x, 0.0}, p.y},
+                                 {{p.x, arena.height_m}, arena.height_m - p.y}};
+    for (const auto& f : feet) {
+      if (f.distance_m <= sensing_m) out.push_back(f);
     }
   }
   return out;

@@ -17,7 +17,8 @@ struct VirtualAgent {
   double distance_m;  ///< signed: negative when the point is inside the obstacle
 };
 
-/// One virtual agent per obstacle whose surface is within sensing_m of p.
-std::vector<VirtualAgent> perceiveObstacles(const Arena& arena, Vec2 p, double sensing_m);
+/// One virtual agent per obstacle whose surface is within sensing_m of p, and with walls = true one
+/// per wall within sensing_m (the wall's foot point).
+std::vector<VirtualAgent> perceiveObstacles(const Arena& arena, Vec2 p, double sensing_m, bool walls = false);
 
 }  // namespace morepucks::controllers

@@ -44,7 +44,9 @@ class WeightedGraphFormation final : public control::ControlFunction {
         hysteresis_(p.real("relabel_hysteresis_m2")),
         broadcast_(p.boolean("broadcast")),
         broadcast_age_(p.real("broadcast_max_age_s")),
-        snapshot_(p.boolean("same_snapshot")) {
+        snapshot_(p.boolean("same_snapshot")),
+        settled_from_(p.real("settled_from_s")),
+        walls_(p.boolean("walls_as_obstacles")) {
     if (obstacle_.k_m <= 0.0) {  // auto: the weight reaches zero exactly at the sensing distance
       obstacle_.k_m = std::max(sensing_ - obstacle_.delta_m, 1e-3) / kTensionZeroArgument;
     }
@@ -78,11 +80,14 @@ class WeightedGraphFormation final : public control::ControlFunction {
              ParamSpec::real("obstacle_k_m", 0.0, 0.0, 5.0, "m",
                              "K_v (Eq. 3.96); 0: (d_sens - delta_o)/asinh(1), the weight vanishing at d_sens"),
              ParamSpec::real("alpha_obstacle", 1.0, 0.0, 1000.0, "", "alpha_pv: weight of the virtual edges"),
+             ParamSpec::boolean("walls_as_obstacles", true, "the arena walls are perceived like obstacle surfaces"),
              ParamSpec::boolean("relabeling", true, "virtual relabeling (Table 3.1) once every teammate is known"),
              ParamSpec::real("relabel_hysteresis_m2", 0.001, 0.0, 10.0, "m^2",
                              "relabel only when the fit residual drops by more than this"),
              ParamSpec::boolean("broadcast", true, "hop-count data broadcasting of known relative positions"),
              ParamSpec::real("broadcast_max_age_s", 0.5, 0.0, 60.0, "s", "a relayed position is dropped after this"),
+             ParamSpec::real("settled_from_s", 1e6, 0.0, 1e6, "s",
+                             "from this time shape_error_m is also reported as shape_error_settled_m"),
              ParamSpec::boolean("same_snapshot", false,
                                 "relative positions from one snapshot: own point as old as the neighbour's")},
             control::ViewScope::Neighbourhood,
@@ -137,12 +142,12 @@ class WeightedGraphFormation final : public control::ControlFunction {
     }
     double obstacle_distance = std::numeric_limits<double>::infinity();
     if (in.arena != nullptr) {
-      for (const auto& v : perceiveObstacles(*in.arena, p, sensing_)) {
+      if (!in.arena->obstacles.empty()) obstacle_distance = in.arena->distanceToObstacles(p);  // walls aside
+      for (const auto& v : perceiveObstacles(*in.arena, p, sensing_, walls_)) {
         Vec2 rel = v.position_m - p;
         if (v.distance_m < 0.0) rel = rel * -1.0;  // inside: the mirrored agent pushes towards the surface
         const double w = std::min(0.0, edgeWeight(obstacle_, std::abs(v.distance_m)));
         u += rel * (gain_ * w);
-        obstacle_distance = std::min(obstacle_distance, v.distance_m);
       }
     }
     if (in.t_s >= drift_start_ && in.t_s < drift_end_) {
@@ -211,9 +216,11 @@ class WeightedGraphFormation final : public control::ControlFunction {
     if (!drifting) latched_error_ = worst;
     auto& d = out.diagnostics;
     d.push_back({"shape_error_m", worst});
+    if (in.t_s >= settled_from_) d.push_back({"shape_error_settled_m", worst});
     d.push_back({"pair_distance_mse_m2", pairs > 0 ? squares / static_cast<double>(pairs) : 0.0});
     d.push_back({"tension_energy", energy});
     if (norm(drift_) > 0.0 && latched_error_) d.push_back({"shape_error_before_drift_m", *latched_error_});
+    if (drifting && in.t_s < drift_end_) d.push_back({"shape_error_moving_m", worst});
     if (std::isfinite(closest)) d.push_back({"closest_teammate_m", closest});
     if (std::isfinite(obstacle_distance)) d.push_back({"closest_obstacle_m", obstacle_distance});
     d.push_back({"known_teammates", static_cast<double>(known.size())});
@@ -239,6 +246,8 @@ class WeightedGraphFormation final : public control::ControlFunction {
   bool broadcast_;
   double broadcast_age_;
   bool snapshot_;
+  double settled_from_;
+  bool walls_;
   RobotId self_;
   std::vector<RobotId> group_;
   std::vector<Vec2> places_;

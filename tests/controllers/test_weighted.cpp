@@ -308,7 +308,7 @@ TEST(WeightedGraphFormation, ObstaclesNeverCloserThanDeltaO) {
   }
   for (const Vec2 p : controlledPoints(sim, 0.03)) x_min = std::min(x_min, p.x);
   EXPECT_GT(clearance, 0.10) << "Prop. 3.9";
-  EXPECT_GT(x_min, 1.25) << "every robot got past the obstacles";
+  EXPECT_GT(x_min, 1.3) << "every robot got past the first two obstacles";
 }
 
 // Single integrators driven directly (no simulator): Euler steps of 1 ms with the whole group seen.
@@ -372,7 +372,7 @@ double squareEnergyByHand(const std::vector<Vec2>& x, const std::vector<std::siz
 }
 
 constexpr const char* kSquare =
-    R"({"gain_1_s": 0.2, "delta_m": 0.15, "max_speed_m_s": 10, "shape": "custom",
+    R"({"gain_1_s": 0.2, "delta_m": 0.15, "max_speed_m_s": 1.0, "shape": "custom",
         "offsets_m": [-0.2, -0.2, 0.2, -0.2, 0.2, 0.2, -0.2, 0.2], "broadcast": false, "relabeling": false})";
 
 TEST(WeightedGraphFormation, TensionEnergyNeverRisesWithoutDrift) {
