@@ -412,6 +412,43 @@ TEST(WeightedGraphFormation, RelabelingEscapesTheSwappedSquare) {
   EXPECT_LT(squareError(escapes.x, 0.4), 1e-3) << "the square with relabeling";
 }
 
+TEST(WeightedGraphFormation, BroadcastingOnAChainGraphCompletesEveryView) {
+  // Five single integrators 0.3 m apart on a line, sensing and communication range 0.35 m: a chain.
+  // The line is the desired shape, so nobody moves much. A message sent at one control tick arrives
+  // at the next: hop distance h is known from the h-th tick on (ticks counted from 1), so every robot
+  // knows all 4 teammates at tick 4, and the two ends know only 3 at tick 3.
+  const auto s = sim::parseScenario(
+      R"({"duration_s": 2, "collisions": false, "channel": {"sensing_range_m": 0.35},
+          "defaults": {"model": {"type": "single_integrator"}, "controller": {"name": "weighted_graph_formation",
+            "params": {"shape": "line", "spacing_m": 0.3, "delta_m": 0.1}}},
+          "robots": [{"id": 1, "pose": [0.4, 0.7, 0]}, {"id": 2, "pose": [0.7, 0.7, 0]}, {"id": 3, "pose": [1.0, 0.7, 0]},
+                     {"id": 4, "pose": [1.3, 0.7, 0]}, {"id": 5, "pose": [1.6, 0.7, 0]}]})",
+      "t");
+  sim::Simulator sim(s);
+  auto known = [&](std::size_t k) {
+    for (const auto& d : sim.robots()[k].diagnostics)
+      if (d.name == "known_teammates") return d.value;
+    return -1.0;
+  };
+  std::vector<std::vector<double>> by_tick;
+  while (by_tick.size() < 6) {
+    const bool tick = sim.controlTickDue();
+    sim.step();
+    if (!tick) continue;
+    by_tick.emplace_back();
+    for (std::size_t k = 0; k < 5; ++k) by_tick.back().push_back(known(k));
+  }
+  EXPECT_EQ(by_tick[0], (std::vector<double>{1, 2, 2, 2, 1})) << "tick 1: the chain neighbours";
+  EXPECT_EQ(by_tick[1], (std::vector<double>{2, 3, 4, 3, 2}));
+  EXPECT_EQ(by_tick[2], (std::vector<double>{3, 4, 4, 4, 3}));
+  for (std::size_t t = 3; t < by_tick.size(); ++t) EXPECT_EQ(by_tick[t], (std::vector<double>(5, 4.0))) << t;
+  // The relayed view is the true shape: the robots stay on the line, 0.3 m apart.
+  sim.runUntil(2.0);
+  for (std::size_t k = 0; k + 1 < 5; ++k)
+    EXPECT_NEAR(distance(sim.robots()[k].body.pose().position(), sim.robots()[k + 1].body.pose().position()), 0.3,
+                1e-3);
+}
+
 TEST(WeightedGraphFormation, DelayedTriangleConverges) {
   const auto s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/weighted-delay.json"), 1);
   sim::Simulator sim(s);
