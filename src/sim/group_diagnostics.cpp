@@ -113,8 +113,11 @@ void DiagnosticsRecorder::addToMetrics(nlohmann::json& metrics) const {
   metrics["disconnected_at_s"] = disconnected_at_s_ ? nlohmann::json(*disconnected_at_s_) : nlohmann::json(nullptr);
   nlohmann::json d = nlohmann::json::object();
   for (const auto& [name, s] : stats_) {
-    d[name] = {
-        {"mean", s.sum / static_cast<double>(s.count)}, {"max", s.max}, {"min", s.min}, {"final", s.final}, {"integral", s.integral}};
+    d[name] = {{"mean", s.sum / static_cast<double>(s.count)},
+               {"max", s.max},
+               {"min", s.min},
+               {"final", s.final},
+               {"integral", s.integral}};
   }
   metrics["diagnostics"] = std::move(d);
 }
