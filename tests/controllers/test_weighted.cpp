@@ -449,6 +449,42 @@ TEST(WeightedGraphFormation, BroadcastingOnAChainGraphCompletesEveryView) {
                 1e-3);
 }
 
+TEST(WeightedGraphFormation, StifferEdgesKeepTheShapePastTheObstacles) {
+  // Fig. 3.26: the same seed with alpha_ij = 1 and alpha_ij = 10; the mean of the worst pair error
+  // while the formation moves (10-80 s) is several times smaller for the stiffer graph.
+  // The 15 distances of a regular hexagon of radius 0.2 m, sorted: 6 sides, 6 short diagonals, 3
+  // long ones; compared sorted with the true controlled points, whatever robot stands where.
+  std::vector<double> want;
+  for (int k = 0; k < 6; ++k) want.push_back(0.2);
+  for (int k = 0; k < 6; ++k) want.push_back(0.2 * std::sqrt(3.0));
+  for (int k = 0; k < 3; ++k) want.push_back(0.4);
+  auto movingError = [&](const char* file) {
+    const auto s = sim::loadScenario(test::sourcePath(std::string("config/scenarios/thesis/") + file), 3);
+    sim::Simulator sim(s);
+    double sum = 0.0;
+    int n = 0;
+    while (!sim.finished()) {
+      const bool tick = sim.controlTickDue();
+      sim.step();
+      if (!tick || sim.time_s() < 10.0 || sim.time_s() >= 80.0) continue;
+      const auto x = controlledPoints(sim, 0.03);
+      std::vector<double> d;
+      for (std::size_t i = 0; i < x.size(); ++i)
+        for (std::size_t j = i + 1; j < x.size(); ++j) d.push_back(distance(x[i], x[j]));
+      std::sort(d.begin(), d.end());
+      double worst = 0.0;
+      for (std::size_t k = 0; k < d.size(); ++k) worst = std::max(worst, std::abs(d[k] - want[k]));
+      sum += worst;
+      ++n;
+    }
+    return sum / n;
+  };
+  const double flexible = movingError("weighted-obstacles.json");
+  const double rigid = movingError("weighted-obstacles-rigid.json");
+  EXPECT_GT(flexible, 3.0 * rigid) << flexible << " vs " << rigid;
+  EXPECT_LT(rigid, 0.03);
+}
+
 TEST(WeightedGraphFormation, DelayedTriangleConverges) {
   const auto s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/weighted-delay.json"), 1);
   sim::Simulator sim(s);
