@@ -11,7 +11,13 @@ add_library(morepucks_controllers OBJECT
   consensus/formation_shapes.cpp
   polygon/polygon_potentials.cpp
   polygon/shape_transform.cpp
-  polygon/polygon_apf.cpp)
+  polygon/polygon_apf.cpp
+  weighted/apf_formation.cpp
+  weighted/broadcast.cpp
+  weighted/edge_tension.cpp
+  weighted/obstacle_points.cpp
+  weighted/relabeling.cpp
+  weighted/weighted_graph_formation.cpp)
 add_library(morepucks::controllers ALIAS morepucks_controllers)
 target_include_directories(morepucks_controllers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(morepucks_controllers PUBLIC morepucks::control morepucks::settings)
