@@ -77,6 +77,13 @@ void ArenaView::drawDiskGraph(QPainter& p, double range_m, const QPen& pen) cons
   }
 }
 
+QColor ArenaView::curveColour(int index) {
+  static const QColor palette[] = {QColor(0, 200, 255),   QColor(255, 120, 200), QColor(255, 200, 0),
+                                   QColor(160, 120, 255), QColor(0, 230, 160),   QColor(255, 120, 60),
+                                   QColor(120, 200, 60),  QColor(255, 255, 255)};
+  return palette[static_cast<std::size_t>(std::abs(index)) % 8];
+}
+
 void ArenaView::drawGeometry(QPainter& p) const {
   p.setPen(QPen(QColor(60, 220, 90, 220), 1.5));
   p.setBrush(Qt::NoBrush);
@@ -178,6 +185,13 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     p.drawEllipse(c, 10.0 * zoom_, 10.0 * zoom_);
     p.drawLine(c, tip);
     p.drawText(c + QPointF(12, -12), QString::number(o.id.value));
+    if (const auto curve = curves_.find(o.id.value); curve != curves_.end()) {
+      const QColor colour = curve->second >= 0 ? curveColour(curve->second) : QColor(160, 160, 160);
+      p.setPen(QPen(colour, 2.0));
+      p.drawEllipse(c, 14.0 * zoom_, 14.0 * zoom_);
+      p.drawText(c + QPointF(12, 18), curve->second >= 0 ? QString("curve %1").arg(curve->second) : "off curve");
+      p.setPen(QPen(stopped ? QColor(255, 40, 40) : QColor(0, 255, 120), 2.0));
+    }
     if (reason != stopped_.end()) {
       p.drawText(c + QPointF(12, 4), QString::fromStdString(reason->second));  // why the gate holds it
     }

@@ -39,6 +39,12 @@ class ArenaView : public QWidget {
   /// place in the formation, its goal, its point on the curve. Drawn as crosses linked to the robot.
   void setTargets(const std::map<int, Vec2>& targets_m) { targets_ = targets_m; }
   const std::map<int, Vec2>& targets() const { return targets_; }
+  /// Which curve each robot tracks (a curve-tracking controller's `curve_index` diagnostic; -1: on
+  /// none): drawn as a ring in the curve's colour and a label.
+  void setCurveMembership(const std::map<int, int>& curve_by_robot) { curves_ = curve_by_robot; }
+  const std::map<int, int>& curveMembership() const { return curves_; }
+  /// The colour of curve `index` in the view (a fixed palette, repeating after eight).
+  static QColor curveColour(int index);
   /// The named geometry the controllers refer to (the experiment's "geometry"): drawn in green.
   void setGeometry(const GeometrySet& geometry) { geometry_ = geometry; }
   /// The regions the localizer analysed in the latest frame, in image pixels, by robot id.
@@ -81,6 +87,7 @@ class ArenaView : public QWidget {
   std::map<int, std::deque<QPointF>> trails_;  // image pixels
   std::map<int, std::string> stopped_;
   std::map<int, Vec2> targets_;
+  std::map<int, int> curves_;
   std::map<int, QRectF> rois_;
   double zoom_ = 1.0;
   std::uint64_t frames_ = 0;

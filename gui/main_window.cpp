@@ -685,16 +685,19 @@ void MainWindow::onPlotTick() {
   const double metres_per_step = EpuckGeometry{}.metresPerStep();
   if (!reports.empty()) {
     std::map<int, Vec2> targets;
+    std::map<int, int> curves;
     for (const auto& c : reports.back().tick.commands) {
       std::optional<double> x;
       std::optional<double> y;
       for (const auto& d : c.diagnostics) {
         if (d.name == "target_x_m") x = d.value;
         if (d.name == "target_y_m") y = d.value;
+        if (d.name == "curve_index" && std::isfinite(d.value)) curves[c.id.value] = static_cast<int>(d.value);
       }
       if (x && y) targets[c.id.value] = {*x, *y};
     }
     view_->setTargets(targets);
+    view_->setCurveMembership(curves);
   }
   for (const auto& r : reports) {
     const double t = toSeconds(r.tick.stamp);
