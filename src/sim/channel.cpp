@@ -278,6 +278,7 @@ control::ControlInput Channel::perceive(const RobotObservation& own, double t_s,
   in.inbox = inbox(own.id, t_s);
   in.sensing_range_m = config_.sensing_range_m;
   in.communication_range_m = config_.communication_range_m;
+  in.weight_threshold = config_.weight_threshold;
   return in;
 }
 

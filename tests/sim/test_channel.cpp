@@ -135,3 +135,23 @@ TEST(Channel, SymmetricLossCutsLinksInBothDirectionsForPosesAndMessages) {
 
 }  // namespace
 }  // namespace morepucks::sim
+
+namespace morepucks::sim {
+namespace {
+
+TEST(Channel, PerceiveCarriesTheRangesAndTheWeightThreshold) {
+  ChannelConfig c;
+  c.sensing_range_m = 0.6;
+  c.communication_range_m = 0.7;
+  c.weight_threshold = 0.25;
+  Channel ch(c, 3);
+  const RobotObservation me{RobotId{1}, {0.2, 0.2, 0}, {}, true, 0.0};
+  ch.publish(0.0, {me});
+  const control::ControlInput in = ch.perceive(me, 0.0, control::ViewScope::Neighbourhood);
+  EXPECT_EQ(in.sensing_range_m, 0.6);
+  EXPECT_EQ(in.communication_range_m, 0.7);
+  EXPECT_EQ(in.weight_threshold, 0.25);
+}
+
+}  // namespace
+}  // namespace morepucks::sim

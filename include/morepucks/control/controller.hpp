@@ -138,6 +138,9 @@ struct ControlInput {
   /// The ranges of the emulated channel (infinity: unlimited).
   double sensing_range_m = std::numeric_limits<double>::infinity();
   double communication_range_m = std::numeric_limits<double>::infinity();
+  /// Delta of chapter 4's weighted sensing graph (the channel's weight_threshold): the weight
+  /// exp(-d^2 / 2 sigma^2) has fallen to it at sensing_range_m (control::weightSigma).
+  double weight_threshold = 0.1;
   /// The robots active now (joined and not yet left), self included, sorted.
   std::vector<RobotId> active;
   /// E-pucks: the eight IR proximity readings (firmware units, offset-calibrated; larger is closer),
