@@ -8,7 +8,11 @@ add_library(morepucks_controllers OBJECT
   basic/go_to_goal.cpp
   consensus/consensus_rendezvous.cpp
   consensus/consensus_formation.cpp
-  consensus/formation_shapes.cpp)
+  consensus/formation_shapes.cpp
+  connectivity/lambda2_estimator.cpp
+  connectivity/connectivity_math.cpp
+  connectivity/connectivity_term.cpp
+  connectivity/connectivity_maintenance.cpp)
 add_library(morepucks::controllers ALIAS morepucks_controllers)
 target_include_directories(morepucks_controllers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(morepucks_controllers PUBLIC morepucks::control morepucks::settings)

@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Robust csch^2, critical agents (Algorithm 3), the disconnecting law and obstacle repulsion.
+#include "connectivity/connectivity_math.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "morepucks/model/geometry.hpp"
+
+namespace morepucks::controllers::connectivity {
+
+double robustCsch2(double x, double max_value) {
+  if (!(x > 0.0)) {
+    return max_value;
+  }
+  const double s = std::sinh(x);
+  return std::min(max_value, 1.0 / (s * s));
+}
+
+std::vector<std::size_t> isolatedNeighbours(Vec2 self, const std::vector<Vec2>& neighbours, double range_m,
+                                            double delta) {
+  const double close = delta * range_m;
+  std::vector<std::size_t> isolated;
+  for (std::size_t j = 0; j < neighbours.size(); ++j) {
+    if (!(distance(self, neighbours[j]) > close)) {
+      continue;  // a close neighbour is never isolated
+    }
+    bool bridged = false;
+    for (std::size_t k = 0; k < neighbours.size() && !bridged; ++k) {
+      bridged = k != j && distance(self, neighbours[k]) <= close && distance(neighbours[k], neighbours[j]) <= close;
+    }
+    if (!bridged) {
+      isolated.push_back(j);
+    }
+  }
+  return isolated;
+}
+
+bool isCritical(Vec2 self, const std::vector<Vec2>& neighbours, double range_m, double delta) {
+  return !isolatedNeighbours(self, neighbours, range_m, delta).empty();
+}
+
+Vec2 disconnectingVelocity(std::size_t rank, std::size_t count, double speed_m_s) {
+  const double a = 2.0 * M_PI * static_cast<double>(rank) / static_cast<double>(count + 1);
+  return {speed_m_s * std::cos(a), speed_m_s * std::sin(a)};
+}
+
+Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain) {
+  Vec2 u;
+  if (!(influence_m > 0.0)) {
+    return u;
+  }
+  const double h = 1e-5;
+  for (const Obstacle& o : arena.obstacles) {
+    const double d = signedDistance(o, p);
+    if (d >= influence_m) {
+      continue;
+    }
+    // Outward normal: the gradient of the signed distance (central differences).
+    Vec2 n{signedDistance(o, p + Vec2{h, 0.0}) - signedDistance(o, p - Vec2{h, 0.0}),
+           signedDistance(o, p + Vec2{0.0, h}) - signedDistance(o, p - Vec2{0.0, h})};
+    const double len = norm(n);
+    if (len < 1e-12) {
+      continue;
+    }
+    u += n * (gain * std::min(1.0, (influence_m - d) / influence_m) / len);
+  }
+  const double m = norm(u);
+  return m > gain ? u * (gain / m) : u;
+}
+
+}  // namespace morepucks::controllers::connectivity

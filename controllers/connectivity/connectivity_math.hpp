@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The pieces of chapter 4's connectivity laws that are plain geometry or scalar maths: the robust
+// csch^2 factor (Eq. 4.30), critical agents (Definitions 4.2-4.3, Algorithm 3), the disconnecting
+// external law (Eq. 4.130) and a bounded repulsion from the arena's obstacles.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "morepucks/model/arena.hpp"
+#include "morepucks/model/types.hpp"
+
+namespace morepucks::controllers::connectivity {
+
+/// csch^2(x) made safe for a discrete loop: min(csch^2(x), max_value) for x > 0, and max_value for
+/// x <= 0 (an estimate at or below the threshold gets the largest push; csch^2 taken literally is
+/// even and would push less the further the estimate fell).
+double robustCsch2(double x, double max_value);
+
+/// Indices of the neighbours that agent `self` sees as isolated (Definition 4.2): far neighbours
+/// (distance > delta * range_m) that no close neighbour of `self` has as a close neighbour.
+/// `neighbours` are the positions of the agents within range_m of `self`.
+std::vector<std::size_t> isolatedNeighbours(Vec2 self, const std::vector<Vec2>& neighbours, double range_m,
+                                            double delta);
+/// Algorithm 3: `self` is critical when at least one neighbour is isolated (Definition 4.3).
+bool isCritical(Vec2 self, const std::vector<Vec2>& neighbours, double range_m, double delta);
+
+/// Eq. 4.130: u_i = k [cos(2 pi i / (N + 1)), sin(2 pi i / (N + 1))] for the rank i = 1..N.
+Vec2 disconnectingVelocity(std::size_t rank, std::size_t count, double speed_m_s);
+
+/// Bounded repulsion from the obstacles of `arena`: each obstacle closer than influence_m pushes
+/// along the outward normal with gain * (influence_m - d) / influence_m; the sum is capped at gain.
+Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain);
+
+}  // namespace morepucks::controllers::connectivity

@@ -1,0 +1,294 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Chapter 4's connectivity family: the decentralised lambda_2 estimator against an eigen-solver on
+// fixed graphs, the csch^2 factor, critical agents (Algorithm 3), the external laws, and the shipped
+// scenarios run through the simulator (disconnecting law with and without maintenance).
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "morepucks/control/graph.hpp"
+#include "morepucks/model/geometry.hpp"
+#include "morepucks/sim/scenario.hpp"
+#include "morepucks/sim/simulator.hpp"
+
+#include "connectivity/connectivity_math.hpp"
+#include "connectivity/lambda2_estimator.hpp"
+#include "support/test_support.hpp"
+
+namespace morepucks {
+namespace {
+
+using namespace controllers::connectivity;
+
+/// Runs one estimator per node on a fixed weighted graph, exchanging states with the channel's
+/// one-step latency (each node integrates with the neighbours' states of the previous step).
+std::vector<Lambda2Estimator> runEstimators(const Eigen::MatrixXd& a, const EstimatorGains& g, double dt_s,
+                                            double duration_s, std::uint64_t seed) {
+  const auto n = static_cast<std::size_t>(a.rows());
+  std::vector<Lambda2Estimator> est(n, Lambda2Estimator(g));
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (auto& e : est) {
+    e.reset(u(rng));
+  }
+  for (int k = 0; k < static_cast<int>(duration_s / dt_s); ++k) {
+    std::vector<EstimatorState> sent;
+    for (const auto& e : est) {
+      sent.push_back(e.state());
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<NeighbourState> nb;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) > 0.0) {
+          nb.push_back({a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)), sent[j]});
+        }
+      }
+      est[i].advance(dt_s, nb);
+    }
+  }
+  return est;
+}
+
+/// The gains and the control period of the shipped scenarios: the defaults (tuned at 20 Hz) with
+/// every rate five times faster at 100 Hz (the same K_p deg dt).
+EstimatorGains scenarioGains() {
+  EstimatorGains g;
+  g.k1 = g.k3 = g.gamma = 105.0;
+  g.k2 = 15.0;
+  g.kp = 50.0;
+  g.ki = 15.0;
+  return g;
+}
+constexpr double kScenarioPeriod_s = 0.01;
+
+std::vector<Vec2> randomConnectedLayout(std::mt19937_64& rng, std::size_t n, double side_m, double range_m,
+                                        double min_lambda2) {
+  std::uniform_real_distribution<double> u(0.0, side_m);
+  for (;;) {
+    std::vector<Vec2> p;
+    for (std::size_t i = 0; i < n; ++i) {
+      p.push_back({u(rng), u(rng)});
+    }
+    const auto a = control::weightedAdjacency(p, range_m, 0.1);
+    if (control::fiedler(control::laplacian(a)).lambda2 > min_lambda2) {
+      return p;
+    }
+  }
+}
+
+TEST(Lambda2Estimator, WithoutTheK4TermEveryNodeFindsLambda2AndTheNormOfEq41) {
+  // Five robots of a weighted disk graph (R = 0.6 m, Delta = 0.1); the oracle is the eigen-solver.
+  const auto a = control::weightedAdjacency({{0, 0}, {0.3, 0}, {0.3, 0.3}, {0.6, 0.2}, {0.1, 0.35}}, 0.6, 0.1);
+  const double lambda2 = control::fiedler(control::laplacian(a)).lambda2;
+  EstimatorGains g;
+  g.k4 = 0.0;
+  const auto est = runEstimators(a, g, 0.05, 60.0, 1);
+  double norm2 = 0.0;
+  for (const auto& e : est) {
+    EXPECT_NEAR(e.lambda2(), lambda2, 1e-3 * lambda2);
+    norm2 += e.state().v * e.state().v;
+  }
+  // At equilibrium |v|^2 = N (1 - k2 lambda2 / k3), not 1.
+  EXPECT_NEAR(norm2, 5.0 * (1.0 - g.k2 * lambda2 / g.k3), 1e-2);
+}
+
+TEST(Lambda2Estimator, TracksTheEigenSolverOnRandomWeightedGraphsWithTheK4Term) {
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 6; ++trial) {
+    // Sparse and dense groups of 6 in a 0.6 m disk graph with Delta = 0.1.
+    const double side = trial % 2 == 0 ? 0.7 : 0.45;
+    const auto p = randomConnectedLayout(rng, 6, side, 0.6, trial % 2 == 0 ? 0.3 : 2.0);
+    const auto a = control::weightedAdjacency(p, 0.6, 0.1);
+    const double truth = control::fiedler(control::laplacian(a)).lambda2;
+    for (const auto& e :
+         runEstimators(a, scenarioGains(), kScenarioPeriod_s, 30.0, static_cast<std::uint64_t>(trial))) {
+      // Measured: within 12 % on sparse graphs, up to 21 % on a dense one (the k4 term and the
+      // one-step latency bias the equilibrium); 25 % bounds both.
+      EXPECT_NEAR(e.lambda2(), truth, 0.25 * truth) << "trial " << trial;
+    }
+  }
+}
+
+TEST(Lambda2Estimator, SubStepsMakeTheResultIndependentOfTheirLength) {
+  const auto a = control::weightedAdjacency({{0, 0}, {0.3, 0}, {0.3, 0.3}, {0.6, 0.2}}, 0.6, 0.1);
+  EstimatorGains fine;
+  fine.max_substep_s = 2e-4;
+  const auto x = runEstimators(a, EstimatorGains{}, 0.05, 5.0, 3);
+  const auto y = runEstimators(a, fine, 0.05, 5.0, 3);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(x[i].lambda2(), y[i].lambda2(), 1e-6);
+  }
+}
+
+TEST(Lambda2Estimator, PackAndUnpackRoundTripAndRejectMalformedMessages) {
+  const EstimatorState s{0.1, -0.2, 0.3, 0.4, -0.5};
+  const auto back = unpack(pack(s));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->w2, -0.5);
+  EXPECT_FALSE(unpack({1.0, 2.0}));
+  EXPECT_FALSE(unpack({1.0, 2.0, NAN, 0.0, 0.0}));
+}
+
+TEST(RobustCsch2, IsCsch2AboveTheThresholdAndTheCapAtOrBelowIt) {
+  EXPECT_NEAR(robustCsch2(0.5, 100.0), 1.0 / std::pow(std::sinh(0.5), 2), 1e-12);
+  EXPECT_EQ(robustCsch2(0.01, 100.0), 100.0);
+  EXPECT_EQ(robustCsch2(0.0, 100.0), 100.0);
+  EXPECT_EQ(robustCsch2(-2.0, 100.0), 100.0) << "an estimate far below the threshold must push hardest";
+  double last = robustCsch2(0.001, 100.0);
+  for (double x = 0.01; x < 5.0; x += 0.01) {
+    EXPECT_LE(robustCsch2(x, 100.0), last);
+    last = robustCsch2(x, 100.0);
+  }
+}
+
+TEST(CriticalAgents, Figure46Examples) {
+  const double r = 0.6, delta = 0.8;  // close within 0.48 m
+  // (a) j far and alone: i and j both critical.
+  EXPECT_TRUE(isCritical({0, 0}, {{0.55, 0}, {-0.2, 0}}, r, delta));
+  EXPECT_TRUE(isCritical({0.55, 0}, {{0, 0}}, r, delta));
+  // (e) j far but a common close neighbour k bridges them: neither is critical.
+  EXPECT_FALSE(isCritical({0, 0}, {{0.55, 0}, {0.27, 0.1}}, r, delta));
+  EXPECT_FALSE(isCritical({0.55, 0}, {{0, 0}, {0.27, 0.1}}, r, delta));
+  // Only close neighbours: never critical.
+  EXPECT_FALSE(isCritical({0, 0}, {{0.3, 0}, {0, 0.4}}, r, delta));
+}
+
+TEST(CriticalAgents, IsolationIsSymmetricOnRandomLayouts) {
+  // Definition 4.3's symmetry: i sees j isolated exactly when j sees i isolated; checked against a
+  // brute-force reading of Definition 4.2 on the whole layout.
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(0.0, 1.2);
+  const double r = 0.6, delta = 0.8;
+  int isolated_pairs = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<Vec2> p;
+    for (int i = 0; i < 7; ++i) {
+      p.push_back({u(rng), u(rng)});
+    }
+    const auto seen = [&](std::size_t i) {
+      std::vector<std::size_t> ids;
+      std::vector<Vec2> pos;
+      for (std::size_t j = 0; j < p.size(); ++j) {
+        if (j != i && distance(p[i], p[j]) <= r) {
+          ids.push_back(j);
+          pos.push_back(p[j]);
+        }
+      }
+      std::vector<std::size_t> iso;
+      for (std::size_t k : isolatedNeighbours(p[i], pos, r, delta)) {
+        iso.push_back(ids[k]);
+      }
+      return iso;
+    };
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto iso = seen(i);
+      for (std::size_t j = 0; j < p.size(); ++j) {
+        if (j == i || distance(p[i], p[j]) > r) {
+          continue;
+        }
+        bool brute = distance(p[i], p[j]) > delta * r;
+        for (std::size_t k = 0; k < p.size() && brute; ++k) {
+          brute = !(k != i && k != j && distance(p[k], p[i]) <= delta * r && distance(p[k], p[j]) <= delta * r);
+        }
+        const bool got = std::find(iso.begin(), iso.end(), j) != iso.end();
+        EXPECT_EQ(got, brute) << "trial " << trial;
+        const auto back = seen(j);
+        EXPECT_EQ(got, std::find(back.begin(), back.end(), i) != back.end()) << "trial " << trial;
+        isolated_pairs += got ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(isolated_pairs, 20) << "the layouts must exercise isolation";
+}
+
+TEST(ExternalLaws, DisconnectingLawPointsAtEquallySpacedAngles) {
+  for (std::size_t i = 1; i <= 6; ++i) {
+    const Vec2 u = disconnectingVelocity(i, 6, 0.05);
+    EXPECT_NEAR(norm(u), 0.05, 1e-12);
+    EXPECT_NEAR(std::atan2(u.y, u.x), std::remainder(2.0 * M_PI * static_cast<double>(i) / 7.0, 2.0 * M_PI), 1e-12);
+  }
+}
+
+TEST(ExternalLaws, ObstacleRepulsionIsOutwardAndBounded) {
+  Arena arena;
+  arena.obstacles.push_back(CircleObstacle{{1.0, 0.75}, 0.05});
+  arena.obstacles.push_back(CircleObstacle{{1.2, 0.75}, 0.05});
+  EXPECT_EQ(norm(obstacleRepulsion(arena, {0.5, 0.5}, 0.1, 0.1)), 0.0) << "out of influence";
+  const Vec2 u = obstacleRepulsion(arena, {1.0, 0.83}, 0.1, 0.1);
+  EXPECT_NEAR(u.x, 0.0, 1e-6);
+  EXPECT_NEAR(u.y, 0.1 * (0.1 - 0.03) / 0.1, 1e-6);
+  EXPECT_LE(norm(obstacleRepulsion(arena, {1.1, 0.75}, 0.1, 0.1)), 0.1 + 1e-12);
+  EXPECT_LE(norm(obstacleRepulsion(arena, {1.0, 0.801}, 0.1, 0.1)), 0.1 + 1e-12);
+}
+
+struct RunSummary {
+  double lambda2_min = 1e9;
+  double disconnected_at_s = -1.0;
+  std::vector<double> relative_errors;  ///< every robot's |estimate - truth| / truth from 5 s on
+};
+
+/// Runs a shipped scenario, computing the true weighted lambda_2 from the true positions (an oracle
+/// independent of the estimator) and comparing every robot's lambda2_estimate to it.
+RunSummary runShipped(const std::string& name, std::uint64_t seed) {
+  const sim::Scenario s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/" + name), seed);
+  sim::Simulator sim(s);
+  RunSummary out;
+  while (!sim.finished()) {
+    const bool tick = sim.controlTickDue();
+    sim.step();
+    if (!tick) {
+      continue;
+    }
+    const auto a = control::weightedAdjacency(sim.activePositions(), 0.6, 0.1);
+    const double truth = control::fiedler(control::laplacian(a)).lambda2;
+    out.lambda2_min = std::min(out.lambda2_min, truth);
+    if (control::connectedComponents(a) > 1 && out.disconnected_at_s < 0.0) {
+      out.disconnected_at_s = sim.time_s();
+    }
+    if (sim.time_s() >= 5.0 && truth > 1e-9) {
+      for (const auto& r : sim.robots()) {
+        for (const auto& d : r.diagnostics) {
+          if (d.name == "lambda2_estimate") {
+            out.relative_errors.push_back(std::abs(d.value - truth) / truth);
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? NAN : v[v.size() / 2];
+}
+
+TEST(ConnectivityScenarios, WithoutMaintenanceTheDisconnectingLawSplitsTheGroup) {
+  for (std::uint64_t seed : {1, 2}) {
+    const auto r = runShipped("connectivity-disconnecting-off.json", seed);
+    EXPECT_GT(r.disconnected_at_s, 0.0) << "seed " << seed;
+    EXPECT_LT(r.disconnected_at_s, 20.0) << "seed " << seed;
+  }
+}
+
+TEST(ConnectivityScenarios, StandardMaintenanceKeepsLambda2AndTheEstimateFollowsIt) {
+  for (std::uint64_t seed : {1, 2}) {
+    const auto r = runShipped("connectivity-disconnecting.json", seed);
+    EXPECT_LT(r.disconnected_at_s, 0.0) << "seed " << seed;
+    EXPECT_GT(r.lambda2_min, 0.5) << "seed " << seed;
+    EXPECT_LE(median(r.relative_errors), 0.2) << "seed " << seed;
+  }
+}
+
+TEST(ConnectivityScenarios, SelectiveMaintenanceKeepsTheGroupConnected) {
+  for (std::uint64_t seed : {1, 2}) {
+    const auto r = runShipped("connectivity-disconnecting-selective.json", seed);
+    EXPECT_LT(r.disconnected_at_s, 0.0) << "seed " << seed;
+    EXPECT_GT(r.lambda2_min, 0.0) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace morepucks
