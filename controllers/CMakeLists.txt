@@ -12,7 +12,8 @@ add_library(morepucks_controllers OBJECT
   connectivity/lambda2_estimator.cpp
   connectivity/connectivity_math.cpp
   connectivity/connectivity_term.cpp
-  connectivity/connectivity_maintenance.cpp)
+  connectivity/connectivity_maintenance.cpp
+  connectivity/connectivity_lagrangian.cpp)
 add_library(morepucks::controllers ALIAS morepucks_controllers)
 target_include_directories(morepucks_controllers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(morepucks_controllers PUBLIC morepucks::control morepucks::settings)

@@ -290,5 +290,30 @@ TEST(ConnectivityScenarios, SelectiveMaintenanceKeepsTheGroupConnected) {
   }
 }
 
+TEST(ConnectivityScenarios, LagrangianAgentsMeetAndStayConnected) {
+  const sim::Scenario s =
+      sim::loadScenario(test::sourcePath("config/scenarios/thesis/connectivity-lagrangian.json"), 1);
+  sim::Simulator sim(s);
+  const double start = sim.spread();
+  double lambda2_min = 1e9;
+  while (!sim.finished()) {
+    sim.step();
+    const auto a = control::weightedAdjacency(sim.activePositions(), 0.6, 0.1);
+    lambda2_min = std::min(lambda2_min, control::fiedler(control::laplacian(a)).lambda2);
+  }
+  EXPECT_LT(sim.spread(), 0.5 * start) << "Fig. 4.16: the largest distance to the centroid halves";
+  EXPECT_GT(lambda2_min, 0.0);
+}
+
+TEST(ConnectivityScenarios, RendezvousAmongObstaclesMeetsConnected) {
+  const auto r = runShipped("connectivity-rendezvous-obstacles.json", 2);
+  EXPECT_LT(r.disconnected_at_s, 0.0);
+  const sim::Scenario s =
+      sim::loadScenario(test::sourcePath("config/scenarios/thesis/connectivity-rendezvous-obstacles.json"), 2);
+  sim::Simulator sim(s);
+  sim.runUntil(s.duration_s);
+  EXPECT_LT(sim.spread(), 0.15);
+}
+
 }  // namespace
 }  // namespace morepucks
