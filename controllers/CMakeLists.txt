@@ -17,7 +17,12 @@ add_library(morepucks_controllers OBJECT
   weighted/edge_tension.cpp
   weighted/obstacle_points.cpp
   weighted/relabeling.cpp
-  weighted/weighted_graph_formation.cpp)
+  weighted/weighted_graph_formation.cpp
+  connectivity/lambda2_estimator.cpp
+  connectivity/connectivity_math.cpp
+  connectivity/connectivity_term.cpp
+  connectivity/connectivity_maintenance.cpp
+  connectivity/connectivity_lagrangian.cpp)
 add_library(morepucks::controllers ALIAS morepucks_controllers)
 target_include_directories(morepucks_controllers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(morepucks_controllers PUBLIC morepucks::control morepucks::settings)
