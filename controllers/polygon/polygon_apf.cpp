@@ -201,7 +201,7 @@ class PolygonApf final : public control::ControlFunction {
   Vec2 law(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others, Vec2 v) {
     Vec2 u = polygon::centreForce(x, goal, gains_.kc) - v * gains_.b;
     for (const Vec2& o : others) {
-      u += polygon::repulsionForce(x, o, goal.side_m, gains_.ka);
+      u += polygon::pairForce(x, o, goal, gains_.ka);
     }
     if (orientationApplies(goal, x, others)) {
       u += polygon::orientationForce(x, goal, gains_.ko);
@@ -228,17 +228,18 @@ class PolygonApf final : public control::ControlFunction {
     return true;
   }
 
-  // §3.2.1: an agent aligned with x_c and with an agent it interacts with pushes itself sideways, with
-  // a random sign drawn when the alignment begins.
+  // §3.2.1: an agent aligned with x_c and with an agent it interacts with, on the same side of x_c,
+  // pushes itself sideways, with a random sign drawn when the alignment begins.
   Vec2 perturbation(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others) {
-    if (perturbation_ <= 0.0) {
+    if (perturbation_ <= 0.0 || goal.n <= 1) {  // n = 1: x_c is the goal, nothing to break
       return {};
     }
     const Vec2 a = x - goal.center_m;
     bool aligned = norm(a) < 1e-9;
     for (const Vec2& o : others) {
       const Vec2 b = o - goal.center_m;
-      if (distance(x, o) < goal.side_m &&
+      // The same side of x_c only: agents on opposite sides (the n = 2 goal) are not stuck.
+      if (distance(x, o) < goal.side_m && dot(a, b) > 0.0 &&
           std::abs(cross(a, b)) <= std::sin(alignment_tol_) * norm(a) * norm(b) + 1e-12) {
         aligned = true;
       }

@@ -38,7 +38,11 @@ Vec2 PolygonGoal::borderPoint() const {
 }
 
 bool PolygonGoal::inOrientationRegion(Vec2 x) const {
-  return distance(x, vertexTarget()) < orientationRadius_m() || distance(x, borderPoint()) <= 1e-9;
+  const double d = distance(x, vertexTarget());
+  if (n == 2) {
+    return d <= orientationRadius_m() + 1e-9;
+  }
+  return d < orientationRadius_m() || distance(x, borderPoint()) <= 1e-9;
 }
 
 Vec2 centreForce(Vec2 x, const PolygonGoal& goal, double kc) {
@@ -57,6 +61,11 @@ Vec2 repulsionForce(Vec2 xi, Vec2 xj, double side_m, double ka) {
     return {};
   }
   return r * (-ka * (d - side_m) / d);
+}
+
+Vec2 pairForce(Vec2 xi, Vec2 xj, const PolygonGoal& goal, double ka) {
+  const Vec2 f = repulsionForce(xi, xj, goal.side_m, ka);
+  return goal.n == 2 ? f - (xi + xj - goal.center_m * 2.0) * ka : f;
 }
 
 Vec2 orientationForce(Vec2 x, const PolygonGoal& goal, double ko) {
@@ -79,6 +88,10 @@ double totalEnergy(const std::vector<Vec2>& x, const std::vector<Vec2>& v, const
       const double d = distance(x[i], x[j]);
       if (d < goal.side_m) {
         e += 0.5 * gains.ka * (d - goal.side_m) * (d - goal.side_m);
+      }
+      if (goal.n == 2) {
+        const Vec2 s = x[i] + x[j] - goal.center_m * 2.0;
+        e += 0.5 * gains.ka * dot(s, s);
       }
     }
   }

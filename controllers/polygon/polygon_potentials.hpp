@@ -28,7 +28,9 @@ struct PolygonGoal {
   Vec2 vertexTarget() const;
   /// x_1 of Eq. 3.18: the border point of S* at +pi/n from x* on the circumcircle.
   Vec2 borderPoint() const;
-  /// Eq. 3.18: |x - x*| < L*, or x = x_1 (to within 1e-9 m).
+  /// Eq. 3.18: |x - x*| < L*, or x = x_1 (to within 1e-9 m). For n = 2 the closed disk
+  /// |x - x*| <= L*: its border meets the circle at x_1 and x_2 = the two ends of the diameter
+  /// perpendicular to x*, and a pair resting there (neither end in the open disk) would never turn.
   bool inOrientationRegion(Vec2 x) const;
 };
 
@@ -43,12 +45,18 @@ struct PolygonGains {
 Vec2 centreForce(Vec2 x, const PolygonGoal& goal, double kc);
 /// f_aij = -grad_xi V_aij (Eqs. 3.6-3.7): repulsion only while |x_i - x_j| < L; zero at coincidence.
 Vec2 repulsionForce(Vec2 xi, Vec2 xj, double side_m, double ka);
+/// The pair force the law uses: Eq. 3.7 for n >= 3. For n = 2, Eq. 3.7 plus -K_a (x_i + x_j - 2 x_c),
+/// the gradient of K_a/2 |x_i + x_j - 2 x_c|^2 (the pair's midpoint at x_c): near the diameter no
+/// distance term turns the pair (the diameter is the longest chord, so d - L is second order in the
+/// angle off it, and even a spring acting both ways leaves a restoring force of third order); this
+/// term is linear in it. It vanishes on the goal (the two ends of a diameter).
+Vec2 pairForce(Vec2 xi, Vec2 xj, const PolygonGoal& goal, double ka);
 /// f_oi = -grad V_oi (Eqs. 3.20-3.21): -K_o (x - x*) inside S*, zero outside.
 Vec2 orientationForce(Vec2 x, const PolygonGoal& goal, double ko);
 
-/// V of Eq. 3.8 with each pair counted once (the law's forces are the gradient of that sum; Eq. 3.8
-/// as printed counts each pair twice, which Eq. 3.9 does not), plus sum_i V_oi when `ko` > 0 with
-/// K* = K_o L*^2 / 2 (V_oi continuous). Unit masses.
+/// V of Eq. 3.8 (pair terms as pairForce: for n = 2 with K_a/2 |x_i + x_j - 2 x_c|^2) with each pair counted once (the
+/// law's forces are the gradient of that sum; Eq. 3.8 as printed counts each pair twice, which Eq. 3.9 does not), plus
+/// sum_i V_oi when `ko` > 0 with K* = K_o L*^2 / 2 (V_oi continuous). Unit masses.
 double totalEnergy(const std::vector<Vec2>& x, const std::vector<Vec2>& v, const PolygonGoal& goal,
                    const PolygonGains& gains);
 

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
@@ -107,16 +108,17 @@ TEST(PolygonPotentials, OrientationRegionMeetsTheCircumcircleOneSideApart) {
 TEST(PolygonPotentials, ForcesAreTheNegativeGradientOfTheEnergy) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(0.6, 1.4);
-  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
   const PolygonGains k;
-  for (int trial = 0; trial < 50; ++trial) {
-    std::vector<Vec2> x(5), v(5);
+  for (int trial = 0; trial < 100; ++trial) {
+    const std::size_t n = trial % 2 == 0 ? 5 : 2;  // n = 2: the pair term of the diameter guard
+    const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, n};
+    std::vector<Vec2> x(n), v(n);
     for (auto& p : x) p = {u(rng), u(rng) - 0.25};
     for (std::size_t i = 0; i < x.size(); ++i) {
       if (std::abs(distance(x[i], g.vertexTarget()) - g.orientationRadius_m()) < 1e-4) continue;
       Vec2 f = controllers::polygon::centreForce(x[i], g, k.kc) + controllers::polygon::orientationForce(x[i], g, k.ko);
       for (std::size_t j = 0; j < x.size(); ++j) {
-        if (j != i) f += controllers::polygon::repulsionForce(x[i], x[j], g.side_m, k.ka);
+        if (j != i) f += controllers::polygon::pairForce(x[i], x[j], g, k.ka);
       }
       const double h = 1e-6;
       Vec2 grad;
@@ -148,6 +150,20 @@ TEST(PolygonPotentials, FormedNeedsTheShapeAndTheOrientation) {
   auto off = x;
   off[2] = g.center_m + (off[2] - g.center_m) * 1.06;  // 1.5 cm outwards
   EXPECT_FALSE(controllers::polygon::polygonShaped(off, g, 0.01));
+}
+
+TEST(PolygonPotentials, UnevenSpacingOnTheCircleIsNotFormed) {
+  // Every agent on the circumcircle and one at x*, but the sides (chords 2R sin(gap/2)) differ from L.
+  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
+  const double R = g.circumradius_m();
+  std::vector<Vec2> x;
+  for (double deg : {0.0, 60.0, 150.0, 220.0, 290.0}) x.push_back(polar(g.center_m, R, degToRad(deg)));
+  EXPECT_GT(std::abs(2.0 * R * std::sin(degToRad(30.0)) - 0.3), 0.01);
+  EXPECT_FALSE(controllers::polygon::polygonShaped(x, g, 0.01));
+  EXPECT_FALSE(controllers::polygon::polygonFormed(x, g, 0.01));
+  // The same agents evenly spaced (72 degrees) are formed: only the spacing was wrong.
+  for (int k = 0; k < 5; ++k) x[static_cast<std::size_t>(k)] = polar(g.center_m, R, degToRad(72.0 * k));
+  EXPECT_TRUE(controllers::polygon::polygonFormed(x, g, 0.01));
 }
 
 // ---------------------------------------------------------------- transformation
@@ -338,23 +354,34 @@ TEST(PolygonApf, TheGroupSizeFollowsTheActiveRobots) {
   expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
 }
 
-TEST(PolygonApf, OneAndTwoRobots) {
+TEST(PolygonApf, OneRobotGoesToTheCentre) {
   auto doc = shipped("polygon-5.json");
   doc["random_start"]["count"] = 1;
   sim::Simulator one(scenarioOf(doc, 3));
   one.runUntil(30.0);
   EXPECT_LT(distance(positions(one)[0], {1.0, 0.75}), 1e-3) << "R = 0: the robot goes to x_c";
-  // Two robots: a segment of length L = 2R through x_c, one end at x*. The repulsion vanishes at L, so
-  // near the diametrical pair only a second-order force turns the segment: the 1 cm criterion
-  // (on the circle, the side L, one robot at x*) is what is met, checked here from the positions.
+}
+
+TEST(PolygonApf, TwoRobotsMakeADiameterThroughTheCentre) {
+  // n = 2: a segment of length L = 2R through x_c, one end at x*. Without the diameter guard
+  // (pairForce) seed 2 ended on the diameter perpendicular to x* (x_1 and x_2 of Eq. 3.18, neither
+  // end inside S*), seeds 1 and 3-6 about 12 degrees off the diameter; a spring acting both ways
+  // instead of the guard left them 5-13 degrees off.
+  auto doc = shipped("polygon-5.json");
   doc["random_start"]["count"] = 2;
-  sim::Simulator two(scenarioOf(doc, 3));
-  two.runUntil(30.0);
-  const auto x = positions(two);
-  for (const Vec2& p : x) EXPECT_NEAR(distance(p, {1.0, 0.75}), 0.15, 0.01);
-  EXPECT_NEAR(distance(x[0], x[1]), 0.3, 0.01);
-  EXPECT_LT(std::min(distance(x[0], {1.15, 0.75}), distance(x[1], {1.15, 0.75})), 0.01);
-  EXPECT_EQ(lastDiagnostic(two.robots()[0], "formed"), 1.0);
+  const Vec2 c{1.0, 0.75};
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    sim::Simulator two(scenarioOf(doc, seed));
+    two.runUntil(30.0);
+    const auto x = positions(two);
+    ASSERT_EQ(x.size(), 2u);
+    const double gap = std::abs(
+        std::remainder(std::atan2(x[0].y - c.y, x[0].x - c.x) - std::atan2(x[1].y - c.y, x[1].x - c.x), kTwoPi));
+    EXPECT_NEAR(gap, kPi, degToRad(1.0)) << "seed " << seed;
+    for (const Vec2& p : x) EXPECT_NEAR(distance(p, c), 0.15, 0.01) << seed;
+    EXPECT_LT(std::min(distance(x[0], {1.15, 0.75}), distance(x[1], {1.15, 0.75})), 0.01) << seed;
+    for (const auto& r : two.robots()) EXPECT_EQ(lastDiagnostic(r, "formed"), 1.0) << seed;
+  }
 }
 
 nlohmann::json shapeScenario(const std::vector<Vec2>& places) {
@@ -429,6 +456,82 @@ TEST(PolygonApf, EpucksOfTheShippedExperimentFormThePentagon) {
     ahead.push_back(r.body.pose().position() + headingVector(r.body.pose().theta_rad) * 0.03);
   }
   expectPolygon(ahead, {1.0, 0.75}, 0.3, 0.01);
+}
+
+// Five agents on one ray from x_c, (1.0, 0.80 + 0.05 k): every force is along the ray.
+nlohmann::json rayScenario(double perturbation_m_s2) {
+  auto doc = shipped("polygon-5.json");
+  doc.erase("random_start");
+  doc["defaults"]["controller"]["params"]["perturbation_m_s2"] = perturbation_m_s2;
+  doc["robots"] = nlohmann::json::array();
+  for (int k = 0; k < 5; ++k) {
+    doc["robots"].push_back({{"id", k + 1}, {"pose", {1.0, 0.80 + 0.05 * k, 0.0}}});
+  }
+  return doc;
+}
+
+TEST(PolygonApf, ThePerturbationBreaksAnAlignmentWithTheCentre) {
+  sim::Simulator still(scenarioOf(rayScenario(0.0), 1));
+  still.runUntil(30.0);
+  for (const Vec2& p : positions(still)) EXPECT_NEAR(p.x, 1.0, 1e-9) << "no force leaves the ray";
+  EXPECT_EQ(lastDiagnostic(still.robots()[0], "formed"), 0.0);
+  sim::Simulator pushed(scenarioOf(rayScenario(0.05), 1));
+  pushed.runUntil(30.0);
+  expectPolygon(positions(pushed), {1.0, 0.75}, 0.3, 0.01);
+  EXPECT_EQ(lastDiagnostic(pushed.robots()[0], "formed"), 1.0);
+  EXPECT_LT(lastDiagnostic(pushed.robots()[0], "formed_at_s"), 20.0);
+}
+
+TEST(PolygonApf, ThePerturbationFollowsTheSeed) {
+  auto at = [](std::uint64_t seed) {
+    sim::Simulator sim(scenarioOf(rayScenario(0.05), seed));
+    sim.runUntil(1.0);
+    return positions(sim);
+  };
+  const auto a = at(1), again = at(1), other = at(2);
+  double same = 0.0, apart = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    same = std::max(same, distance(a[i], again[i]));
+    apart = std::max(apart, distance(a[i], other[i]));
+  }
+  EXPECT_EQ(same, 0.0);
+  EXPECT_GT(apart, 1e-3);
+}
+
+// The command of a polygon_apf with only the perturbation on (every gain 0), for `self` among `others`.
+Vec2 perturbationOnly(Vec2 self, const std::vector<Vec2>& others) {
+  const auto& reg = control::ControllerRegistry::instance();
+  auto f = reg.create(
+      "polygon_apf",
+      reg.resolve(
+          "polygon_apf",
+          {{"kc_1_s2", 0.0}, {"ka_1_s2", 0.0}, {"ko_1_s2", 0.0}, {"damping_1_s", 0.0}, {"perturbation_m_s2", 0.05}}));
+  control::ResetContext ctx;
+  ctx.self = RobotId{1};
+  for (std::size_t k = 0; k <= others.size(); ++k) ctx.group.push_back(RobotId{static_cast<int>(k + 1)});
+  f->reset(ctx);
+  control::ControlInput in;
+  in.self = RobotId{1};
+  in.pose = {self.x, self.y, 0.0};
+  in.group_size = others.size() + 1;
+  for (std::size_t k = 0; k < others.size(); ++k) {
+    in.neighbours.push_back(
+        {RobotId{static_cast<int>(k + 2)}, {others[k].x, others[k].y, 0.0}, {}, 0.0, distance(self, others[k])});
+  }
+  return f->step(in).command.planar;
+}
+
+TEST(PolygonApf, ThePerturbationFiresOnlyForAgentsOnTheSameSideOfTheCentre) {
+  const Vec2 c{1.0, 0.75};
+  // Same side, within L: pushed perpendicular to x - x_c with the configured magnitude.
+  const Vec2 u = perturbationOnly(c + Vec2{0.1, 0.0}, {c + Vec2{0.2, 0.0}});
+  EXPECT_NEAR(norm(u), 0.05, 1e-12);
+  EXPECT_NEAR(u.x, 0.0, 1e-12);
+  // Opposite sides (the n = 2 goal, the diameter): no push.
+  EXPECT_EQ(norm(perturbationOnly(c + Vec2{0.1, 0.0}, {c - Vec2{0.1, 0.0}})), 0.0);
+  EXPECT_EQ(norm(perturbationOnly(c + Vec2{0.15, 0.0}, {c - Vec2{0.1, 0.0}, c + Vec2{0.0, 0.3}})), 0.0);
+  // One robot on its goal x_c: no push.
+  EXPECT_EQ(norm(perturbationOnly(c, {})), 0.0);
 }
 
 }  // namespace
