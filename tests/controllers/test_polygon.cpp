@@ -299,13 +299,17 @@ TEST(PolygonApf, TheThesisOrientationTermCanDeformThePolygon) {
   for (const auto& r : sim.robots()) EXPECT_LT(norm(r.body.twist().linear()), 1e-4) << "an equilibrium";
 }
 
-TEST(PolygonApf, EnergyDoesNotIncreaseWithoutThePerturbation) {
+// V along a run without the perturbation: for `all` the energy of Eq. 3.8 with every V_oi (a
+// gradient law), for `nearest` its centre, pair and kinetic terms plus K_o/2 min(d_min, L*)^2 with
+// d_min the distance to x* of the agent nearest it (the potential whose gradient is f_o on that
+// agent only, while it is in S*).
+void expectEnergyDecreases(const std::string& orientation, std::uint64_t seed) {
   auto doc = shipped("polygon-5.json");
   auto& p = doc["defaults"]["controller"]["params"];
-  p["orientation"] = "all";
+  p["orientation"] = orientation;
   p["perturbation_m_s2"] = 0.0;
   doc["control_period_s"] = 0.001;
-  const auto s = scenarioOf(doc, 5);
+  const auto s = scenarioOf(doc, seed);
   sim::Simulator sim(s);
   const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
   const PolygonGains k;
@@ -315,7 +319,13 @@ TEST(PolygonApf, EnergyDoesNotIncreaseWithoutThePerturbation) {
       x.push_back(r.body.pose().position());
       v.push_back(r.body.twist().linear());
     }
-    return controllers::polygon::totalEnergy(x, v, g, k);
+    if (orientation == "all") return controllers::polygon::totalEnergy(x, v, g, k);
+    PolygonGains no_o = k;
+    no_o.ko = 0.0;
+    double d_min = 1e9;
+    for (const Vec2& q : x) d_min = std::min(d_min, distance(q, g.vertexTarget()));
+    const double d = std::min(d_min, g.orientationRadius_m());
+    return controllers::polygon::totalEnergy(x, v, g, no_o) + 0.5 * k.ko * d * d;
   };
   auto dissipation = [&] {  // b sum |v|^2
     double d = 0.0;
@@ -334,12 +344,52 @@ TEST(PolygonApf, EnergyDoesNotIncreaseWithoutThePerturbation) {
     prev = e;
     d_prev = d;
   }
-  EXPECT_GT(v0, 1.0);
-  EXPECT_LT(prev, 0.5 * v0);
+  EXPECT_GT(v0, 1.0) << orientation;
+  EXPECT_LT(prev, 0.5 * v0) << orientation;
   // The sampled law (held 1 ms, velocity from the last two poses) lets V rise by at most 1e-4 of its
   // start in one step, and the total decrease matches the integral of b |v|^2 to 2 %.
-  EXPECT_LT(worst_rise, 1e-4 * v0);
-  EXPECT_NEAR(v0 - prev, predicted, 0.02 * predicted);
+  EXPECT_LT(worst_rise, 1e-4 * v0) << orientation;
+  EXPECT_NEAR(v0 - prev, predicted, 0.02 * predicted) << orientation;
+}
+
+TEST(PolygonApf, EnergyDoesNotIncreaseWithoutThePerturbation) {
+  expectEnergyDecreases("all", 5);
+  expectEnergyDecreases("nearest", 5);
+}
+
+TEST(PolygonApf, GatedOrientationFormsWhereTheThesisLawDeforms) {
+  auto doc = shipped("polygon-5.json");
+  doc["defaults"]["controller"]["params"]["orientation"] = "gated";
+  sim::Simulator sim(scenarioOf(doc, 11));
+  sim.runUntil(30.0);
+  expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
+  for (const auto& r : sim.robots()) EXPECT_EQ(lastDiagnostic(r, "formed"), 1.0);
+}
+
+TEST(PolygonApf, ARotatedPentagonStaysWithoutOrientationAndTurnsOnceGated) {
+  // At rest on the vertices of the pentagon turned by 0.3 rad: no centre force (on the circle), no
+  // repulsion (sides exactly L), so only f_o can turn it.
+  const PolygonGoal g{{1.0, 0.75}, 0.3, 0.0, 5};
+  auto doc = shipped("polygon-5.json");
+  doc.erase("random_start");
+  doc["robots"] = nlohmann::json::array();
+  std::vector<Vec2> start;
+  for (int k = 0; k < 5; ++k) {
+    start.push_back(polar(g.center_m, g.circumradius_m(), 0.3 + kTwoPi * k / 5.0));
+    doc["robots"].push_back({{"id", k + 1}, {"pose", {start.back().x, start.back().y, 0.0}}});
+  }
+  for (const std::string mode : {"off", "gated"}) {
+    doc["defaults"]["controller"]["params"]["orientation"] = mode;
+    sim::Simulator sim(scenarioOf(doc, 1));
+    sim.runUntil(20.0);
+    if (mode == "off") {
+      EXPECT_LT(hausdorff(positions(sim), start), 1e-6) << "off: nothing turns it";
+      EXPECT_EQ(lastDiagnostic(sim.robots()[0], "formed"), 0.0);
+    } else {
+      expectPolygon(positions(sim), g.center_m, 0.3, 0.01);
+      EXPECT_EQ(lastDiagnostic(sim.robots()[0], "formed"), 1.0);
+    }
+  }
 }
 
 TEST(PolygonApf, TheGroupSizeFollowsTheActiveRobots) {
@@ -352,6 +402,22 @@ TEST(PolygonApf, TheGroupSizeFollowsTheActiveRobots) {
   sim.runUntil(30.0);
   ASSERT_EQ(positions(sim).size(), 4u);
   expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
+}
+
+TEST(PolygonApf, ARobotJoiningTurnsTheSquareIntoThePentagon) {
+  // Four robots from the start, a fifth joins at 12 s: the square of side L, then the pentagon.
+  auto doc = shipped("polygon-5.json");
+  doc["random_start"] =
+      nlohmann::json::array({{{"count", 4}, {"min_separation_m", 0.05}, {"margin_m", 0.05}},
+                             {{"count", 1}, {"min_separation_m", 0.05}, {"margin_m", 0.05}, {"active_from_s", 12.0}}});
+  sim::Simulator sim(scenarioOf(doc, 4));
+  sim.runUntil(11.9);
+  ASSERT_EQ(positions(sim).size(), 4u);
+  expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
+  sim.runUntil(40.0);
+  ASSERT_EQ(positions(sim).size(), 5u);
+  expectPolygon(positions(sim), {1.0, 0.75}, 0.3, 0.01);
+  for (const auto& r : sim.robots()) EXPECT_EQ(lastDiagnostic(r, "formed"), 1.0);
 }
 
 TEST(PolygonApf, OneRobotGoesToTheCentre) {
@@ -505,7 +571,7 @@ Vec2 perturbationOnly(Vec2 self, const std::vector<Vec2>& others) {
       "polygon_apf",
       reg.resolve(
           "polygon_apf",
-          {{"kc_1_s2", 0.0}, {"ka_1_s2", 0.0}, {"ko_1_s2", 0.0}, {"damping_1_s", 0.0}, {"perturbation_m_s2", 0.05}}));
+          {{"kc_1_s2", 0.0}, {"ka_1_s2", 0.0}, {"ko_1_s2", 0.0}, {"b_1_s", 0.0}, {"perturbation_m_s2", 0.05}}));
   control::ResetContext ctx;
   ctx.self = RobotId{1};
   for (std::size_t k = 0; k <= others.size(); ++k) ctx.group.push_back(RobotId{static_cast<int>(k + 1)});
