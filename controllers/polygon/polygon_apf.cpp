@@ -31,7 +31,7 @@ class PolygonApf final : public control::ControlFunction {
       : center_{p.real("center_x_m"), p.real("center_y_m")},
         side_(p.real("side_m")),
         vertex_angle_(p.real("vertex_angle_rad")),
-        gains_{p.real("kc_1_s2"), p.real("ka_1_s2"), p.real("ko_1_s2"), p.real("damping_1_s")},
+        gains_{p.real("kc_1_s2"), p.real("ka_1_s2"), p.real("ko_1_s2"), p.real("b_1_s")},
         orientation_(p.text("orientation")),
         perturbation_(p.real("perturbation_m_s2")),
         alignment_tol_(p.real("alignment_tol_rad")),
@@ -50,9 +50,9 @@ class PolygonApf final : public control::ControlFunction {
         "polygon_apf",
         "polygon",
         "Regular polygon by artificial potentials, oriented, deformed to any shape (thesis §3.2, Eqs. 3.3, 3.19, "
-        "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, damping_1_s = b, side_m = L, "
-        "(center_x_m, center_y_m) = x_c (or x'_c's reference of the places), x* = x_c + R (cos, "
-        "sin)(vertex_angle_rad), "
+        "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, b_1_s = b, side_m = L, "
+        "(center_x_m, center_y_m) = x_c (shapes: only the reference of offsets_m; x'_c is chosen automatically), "
+        "x* = x_c + R (cos, sin)(vertex_angle_rad), "
         "S_R = the channel's sensing range; n = the active group (shape: the number of places).",
         {ParamSpec::real("center_x_m", 1.0, -10.0, 10.0, "m", "x_c: circumcentre, x (shape: reference of offsets_m)"),
          ParamSpec::real("center_y_m", 0.75, -10.0, 10.0, "m", "x_c: circumcentre, y"),
@@ -62,7 +62,8 @@ class PolygonApf final : public control::ControlFunction {
          ParamSpec::real("kc_1_s2", 80.0, 0.0, 1e4, "1/s^2", "K_c: centre potential (Eq. 3.5), unit mass"),
          ParamSpec::real("ka_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K_a: inter-agent repulsion within L (Eq. 3.7)"),
          ParamSpec::real("ko_1_s2", 30.0, 0.0, 1e4, "1/s^2", "K_o: orientation potential in S* (Eq. 3.21)"),
-         ParamSpec::real("damping_1_s", 10.0, 0.0, 1e3, "1/s", "b: damping (Eq. 3.3)"),
+         ParamSpec::real("b_1_s", 10.0, 0.0, 1e3, "1/s",
+                         "b: damping of the law (Eq. 3.3); not the model's damping_1_s"),
          ParamSpec::text("orientation", "nearest", {"all", "nearest", "gated", "off"},
                          "all: f_o on every agent in S* (the thesis); nearest: only on the agent in S* nearest x*; "
                          "gated: only once the polygon has formed up to its orientation; off: no f_o"),
