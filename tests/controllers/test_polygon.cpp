@@ -569,9 +569,8 @@ Vec2 perturbationOnly(Vec2 self, const std::vector<Vec2>& others) {
   const auto& reg = control::ControllerRegistry::instance();
   auto f = reg.create(
       "polygon_apf",
-      reg.resolve(
-          "polygon_apf",
-          {{"kc_1_s2", 0.0}, {"ka_1_s2", 0.0}, {"ko_1_s2", 0.0}, {"b_1_s", 0.0}, {"perturbation_m_s2", 0.05}}));
+      reg.resolve("polygon_apf",
+                  {{"kc_1_s2", 0.0}, {"ka_1_s2", 0.0}, {"ko_1_s2", 0.0}, {"b_1_s", 0.0}, {"perturbation_m_s2", 0.05}}));
   control::ResetContext ctx;
   ctx.self = RobotId{1};
   for (std::size_t k = 0; k <= others.size(); ++k) ctx.group.push_back(RobotId{static_cast<int>(k + 1)});
