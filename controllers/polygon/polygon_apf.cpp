@@ -31,7 +31,7 @@ class PolygonApf final : public control::ControlFunction {
       : center_{p.real("center_x_m"), p.real("center_y_m")},
         side_(p.real("side_m")),
         vertex_angle_(p.real("vertex_angle_rad")),
-        gains_{p.real("kc_1_s2"), p.real("ka_1_s2"), p.real("ko_1_s2"), p.real("damping_1_s")},
+        gains_{p.real("kc_1_s2"), p.real("ka_1_s2"), p.real("ko_1_s2"), p.real("b_1_s")},
         orientation_(p.text("orientation")),
         perturbation_(p.real("perturbation_m_s2")),
         alignment_tol_(p.real("alignment_tol_rad")),
@@ -50,9 +50,9 @@ class PolygonApf final : public control::ControlFunction {
         "polygon_apf",
         "polygon",
         "Regular polygon by artificial potentials, oriented, deformed to any shape (thesis §3.2, Eqs. 3.3, 3.19, "
-        "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, damping_1_s = b, side_m = L, "
-        "(center_x_m, center_y_m) = x_c (or x'_c's reference of the places), x* = x_c + R (cos, "
-        "sin)(vertex_angle_rad), "
+        "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, b_1_s = b, side_m = L, "
+        "(center_x_m, center_y_m) = x_c (shapes: only the reference of offsets_m; x'_c is chosen automatically), "
+        "x* = x_c + R (cos, sin)(vertex_angle_rad), "
         "S_R = the channel's sensing range; n = the active group (shape: the number of places).",
         {ParamSpec::real("center_x_m", 1.0, -10.0, 10.0, "m", "x_c: circumcentre, x (shape: reference of offsets_m)"),
          ParamSpec::real("center_y_m", 0.75, -10.0, 10.0, "m", "x_c: circumcentre, y"),
@@ -62,7 +62,8 @@ class PolygonApf final : public control::ControlFunction {
          ParamSpec::real("kc_1_s2", 80.0, 0.0, 1e4, "1/s^2", "K_c: centre potential (Eq. 3.5), unit mass"),
          ParamSpec::real("ka_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K_a: inter-agent repulsion within L (Eq. 3.7)"),
          ParamSpec::real("ko_1_s2", 30.0, 0.0, 1e4, "1/s^2", "K_o: orientation potential in S* (Eq. 3.21)"),
-         ParamSpec::real("damping_1_s", 10.0, 0.0, 1e3, "1/s", "b: damping (Eq. 3.3)"),
+         ParamSpec::real("b_1_s", 10.0, 0.0, 1e3, "1/s",
+                         "b: damping of the law (Eq. 3.3); not the model's damping_1_s"),
          ParamSpec::text("orientation", "nearest", {"all", "nearest", "gated", "off"},
                          "all: f_o on every agent in S* (the thesis); nearest: only on the agent in S* nearest x*; "
                          "gated: only once the polygon has formed up to its orientation; off: no f_o"),
@@ -201,7 +202,7 @@ class PolygonApf final : public control::ControlFunction {
   Vec2 law(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others, Vec2 v) {
     Vec2 u = polygon::centreForce(x, goal, gains_.kc) - v * gains_.b;
     for (const Vec2& o : others) {
-      u += polygon::repulsionForce(x, o, goal.side_m, gains_.ka);
+      u += polygon::pairForce(x, o, goal, gains_.ka);
     }
     if (orientationApplies(goal, x, others)) {
       u += polygon::orientationForce(x, goal, gains_.ko);
@@ -228,17 +229,18 @@ class PolygonApf final : public control::ControlFunction {
     return true;
   }
 
-  // §3.2.1: an agent aligned with x_c and with an agent it interacts with pushes itself sideways, with
-  // a random sign drawn when the alignment begins.
+  // §3.2.1: an agent aligned with x_c and with an agent it interacts with, on the same side of x_c,
+  // pushes itself sideways, with a random sign drawn when the alignment begins.
   Vec2 perturbation(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others) {
-    if (perturbation_ <= 0.0) {
+    if (perturbation_ <= 0.0 || goal.n <= 1) {  // n = 1: x_c is the goal, nothing to break
       return {};
     }
     const Vec2 a = x - goal.center_m;
     bool aligned = norm(a) < 1e-9;
     for (const Vec2& o : others) {
       const Vec2 b = o - goal.center_m;
-      if (distance(x, o) < goal.side_m &&
+      // The same side of x_c only: agents on opposite sides (the n = 2 goal) are not stuck.
+      if (distance(x, o) < goal.side_m && dot(a, b) > 0.0 &&
           std::abs(cross(a, b)) <= std::sin(alignment_tol_) * norm(a) * norm(b) + 1e-12) {
         aligned = true;
       }
