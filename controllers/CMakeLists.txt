@@ -8,7 +8,10 @@ add_library(morepucks_controllers OBJECT
   basic/go_to_goal.cpp
   consensus/consensus_rendezvous.cpp
   consensus/consensus_formation.cpp
-  consensus/formation_shapes.cpp)
+  consensus/formation_shapes.cpp
+  curve/curve_admission.cpp
+  curve/curve_law.cpp
+  curve/curve_tracking.cpp)
 add_library(morepucks::controllers ALIAS morepucks_controllers)
 target_include_directories(morepucks_controllers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(morepucks_controllers PUBLIC morepucks::control morepucks::settings)

@@ -1,0 +1,231 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// curve_tracking: coordinated tracking of closed curves (thesis §3.3) with admission by message
+// passing (§3.3.5): a robot asks to join the first curve of its task list, tries the next when
+// refused, and once admitted tracks its curve with the law of curve_law.hpp, spaced from the robots
+// on the same curve by their curve abscissae, computed locally from their perceived poses.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include "morepucks/control/registry.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/geometry.hpp"
+#include "morepucks/model/geometry_set.hpp"
+
+#include "curve_admission.hpp"
+#include "curve_law.hpp"
+
+namespace morepucks::controllers {
+namespace {
+
+using curve::AdmissionRule;
+using curve::CurveVariant;
+using curve::SpacingLaw;
+
+std::vector<std::string> splitNames(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto b = item.find_first_not_of(' ');
+    const auto e = item.find_last_not_of(' ');
+    if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
+  }
+  return out;
+}
+
+CurveVariant variantOf(const std::string& s) {
+  if (s == "implicit") return CurveVariant::kImplicit;
+  if (s == "parametric") return CurveVariant::kParametric;
+  return CurveVariant::kDiscretised;
+}
+
+}  // namespace
+
+class CurveTracking final : public control::ControlFunction {
+ public:
+  explicit CurveTracking(const control::ParamSet& p)
+      : names_(splitNames(p.text("curves"))),
+        variant_(variantOf(p.text("variant"))),
+        points_(static_cast<int>(p.integer("points"))),
+        b_(p.real("damping_1_s")),
+        max_speed_(p.real("max_speed_m_s")),
+        rotation_(p.real("curve_rotation_rad_s")),
+        center_{p.realList("rotation_center_m")[0], p.realList("rotation_center_m")[1]},
+        tolerance_(p.real("on_curve_tolerance_m")),
+        settle_(p.real("settle_time_s")) {
+    gains_.k_1_s2 = p.real("attraction_gain_1_s2");
+    gains_.kr_1_s2 = p.real("collision_gain_1_s2");
+    gains_.ku_1_s2 = p.real("spacing_gain_1_s2");
+    gains_.omega_m_s2 = p.real("omega_m_s2");
+    gains_.omega_points = static_cast<int>(p.integer("omega_points"));
+    gains_.ds_m = p.real("safety_distance_m");
+    gains_.ud_m = p.real("spacing_m");
+    gains_.on_curve_m = tolerance_;
+    gains_.spacing = p.text("spacing_law") == "thesis" ? SpacingLaw::kThesis : SpacingLaw::kContinuous;
+    const std::string& a = p.text("admission");
+    admission_ = a == "none"
+                     ? std::nullopt
+                     : std::optional<AdmissionRule>(a == "thesis" ? AdmissionRule::kThesis : AdmissionRule::kCounting);
+  }
+
+  static control::ControllerInfo describe() {
+    using control::ParamSpec;
+    return {"curve_tracking",
+            "curve",
+            "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
+            {ParamSpec::text("curves", "", {},
+                             "task list: comma-separated names of closed curves of the scenario's geometry, "
+                             "asked in order; empty: the thesis's ellipse, centre (1, 0.75), semi-axes 0.6 x 0.45 m"),
+             ParamSpec::text("variant", "discretised", {"implicit", "parametric", "discretised"},
+                             "implicit f(x) = 0 (Eq. 3.45, circles and ellipses), parametric (Eq. 3.69) or the "
+                             "discretised law with the ω look-ahead (Eqs. 3.73-3.78)"),
+             ParamSpec::integer("points", 400, 3, 100000,
+                                "discretised: points sampled on the curve, equally spaced (a polyline keeps its own)"),
+             ParamSpec::real("attraction_gain_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K (Eqs. 3.45, 3.75)"),
+             ParamSpec::real("collision_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_r (Eq. 3.52)"),
+             ParamSpec::real("spacing_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_u (Eq. 3.53)"),
+             ParamSpec::real("damping_1_s", 15.0, 0.1, 1e4, "1/s",
+                             "b: the command is the damped law's steady velocity, (sum of the terms) / b"),
+             ParamSpec::real("omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
+                             "ω of Eq. 3.46 (implicit, parametric): speed along the curve ω/b, > 0 counter-clockwise"),
+             ParamSpec::integer("omega_points", 5, -1000, 1000,
+                                "ω of Eq. 3.78 (discretised): look-ahead in points, > 0 counter-clockwise"),
+             ParamSpec::real("safety_distance_m", 0.15, 0.0, 2.0, "m", "d_s: f_r acts below this distance"),
+             ParamSpec::real("spacing_m", 0.4, 0.01, 10.0, "m",
+                             "u_d: f_q acts below this curvilinear distance; capacity floor(L / u_d)"),
+             ParamSpec::text("spacing_law", "continuous", {"continuous", "thesis"},
+                             "f_q: thesis Ku (u_i - u_j) inside u_d (jumps at u_d), or continuous "
+                             "Ku sign (u_d - |u_i - u_j|)"),
+             ParamSpec::real("on_curve_tolerance_m", 0.05, 0.001, 1.0, "m",
+                             "a robot this close to a curve is on it (f_q, the ring of the admission protocol)"),
+             ParamSpec::text("admission", "counting", {"counting", "thesis", "none"},
+                             "counting: the request counts members and reservations around the ring (exact); "
+                             "thesis: Algorithms 1-2 as written; none: track the first curve, no messages"),
+             ParamSpec::real("max_speed_m_s", 0.1, 0.0, 10.0, "m/s", "speed limit (direction kept)"),
+             ParamSpec::real("curve_rotation_rad_s", 0.0, -10.0, 10.0, "rad/s",
+                             "the curve rotates as M(t) of Eq. 3.44 about rotation_center_m"),
+             ParamSpec::realList("rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation"),
+             ParamSpec::real("settle_time_s", 15.0, 0.0, 1e4, "s",
+                             "settled_curve_error_m is reported from this long after the robot joined")},
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
+  }
+
+  void reset(const control::ResetContext& ctx) override {
+    self_ = ctx.self;
+    joined_t_s_ = ctx.t_s;
+    curves_.clear();
+    if (names_.empty()) {
+      curves_.emplace_back(ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45), variant_, points_, center_, rotation_);
+    }
+    for (const auto& name : names_) {
+      if (ctx.geometry == nullptr) {
+        throw ParameterError("controller \"curve_tracking\": parameter \"curves\": no geometry is declared");
+      }
+      const ClosedCurve& c = ctx.geometry->curve(name, "controller \"curve_tracking\": parameter \"curves\"");
+      if (variant_ == CurveVariant::kImplicit && !c.isImplicit()) {
+        throw ParameterError(
+            "controller \"curve_tracking\": parameter \"variant\": \"implicit\" needs circles or "
+            "ellipses; \"" +
+            name + "\" is not one");
+      }
+      curves_.emplace_back(c, variant_, points_, center_, rotation_);
+    }
+    curve::AdmissionConfig config;
+    config.rule = admission_.value_or(AdmissionRule::kCounting);
+    config.u_d_m = gains_.ud_m;
+    for (const auto& c : curves_) config.capacities.push_back(c.capacity(gains_.ud_m));
+    agent_ = std::make_unique<curve::AdmissionAgent>(self_, config);
+    last_command_.reset();
+  }
+
+  control::ControlOutput step(const control::ControlInput& in) override {
+    control::ControlOutput out;
+    const Vec2 p = in.controlledPoint();
+    std::vector<curve::CurveNeighbour> others;
+    for (const auto& n : in.neighbours) others.push_back({n.id.value, in.controlledPoint(n.pose)});
+    int index = 0;
+    if (admission_) {
+      std::vector<curve::RingView> views;
+      for (const auto& c : curves_) views.push_back(ringView(c, p, in.t_s, others));
+      out.outbox = agent_->step(in.t_s, in.inbox, views);
+      if (out.outbox.size() > control::kMaxMessagesPerStep) out.outbox.resize(control::kMaxMessagesPerStep);
+      index = agent_->curveIndex();
+    }
+    Vec2 v;
+    if (index >= 0) {
+      const auto& c = curves_[static_cast<std::size_t>(index)];
+      v = c.force(self_.value, p, in.t_s, others, gains_) / b_ + c.frameVelocity(p);
+      const double speed = norm(v);
+      if (speed > max_speed_) v = v * (max_speed_ / speed);
+      report(out, c, p, in);
+    }
+    out.command = control::Command::velocity(v);
+    out.diagnostics.push_back({"curve_index", static_cast<double>(index)});
+    out.diagnostics.push_back({"command_change_m_s", last_command_ ? distance(v, *last_command_) : 0.0});
+    last_command_ = v;
+    return out;
+  }
+
+ private:
+  curve::RingView ringView(const curve::TrackedCurve& c, Vec2 p, double t,
+                           const std::vector<curve::CurveNeighbour>& others) const {
+    curve::RingView view;
+    view.self_on_curve = c.distance_m(p, t) <= tolerance_;
+    const double s = c.abscissaCcw_m(p, t);
+    view.gap_next_m = view.gap_prev_m = c.length_m();
+    std::vector<std::pair<double, RobotId>> near;
+    for (const auto& n : others) {
+      if (c.distance_m(n.p_m, t) > tolerance_) continue;
+      near.push_back({distance(p, n.p_m), RobotId{n.id}});
+      double ahead = c.arcCcw_m(s, c.abscissaCcw_m(n.p_m, t));
+      if (ahead <= 0.0 && ahead > -1e-12) ahead = 0.0;
+      if (ahead > 0.0 && ahead < view.gap_next_m) {
+        view.gap_next_m = ahead;
+        view.next = RobotId{n.id};
+      }
+      if (ahead <= 0.0 && -ahead < view.gap_prev_m) {
+        view.gap_prev_m = -ahead;
+        view.prev = RobotId{n.id};
+      }
+    }
+    std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& e : near) view.on_curve.push_back(e.second);
+    return view;
+  }
+
+  void report(control::ControlOutput& out, const curve::TrackedCurve& c, Vec2 p,
+              const control::ControlInput& in) const {
+    const double error = c.distance_m(p, in.t_s);
+    out.diagnostics.push_back({"curve_error_m", error});
+    if (in.t_s - joined_t_s_ >= settle_) out.diagnostics.push_back({"settled_curve_error_m", error});
+    const double s0 = c.abscissaCcw_m(p, in.t_s);
+    const double s1 = c.abscissaCcw_m(p + (in.point_velocity - c.frameVelocity(p)) * 1e-3, in.t_s);
+    out.diagnostics.push_back({"curve_speed_m_s", c.arcCcw_m(s0, s1) / 1e-3});
+  }
+
+  std::vector<std::string> names_;
+  CurveVariant variant_;
+  int points_;
+  curve::CurveGains gains_;
+  double b_;
+  double max_speed_;
+  double rotation_;
+  Vec2 center_;
+  double tolerance_;
+  double settle_;
+  std::optional<AdmissionRule> admission_;
+  RobotId self_{0};
+  double joined_t_s_ = 0.0;
+  std::vector<curve::TrackedCurve> curves_;
+  std::unique_ptr<curve::AdmissionAgent> agent_;
+  std::optional<Vec2> last_command_;
+};
+
+}  // namespace morepucks::controllers
+
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::controllers::CurveTracking);
