@@ -21,6 +21,24 @@ RobotId idOf(double v) {
   return RobotId{static_cast<int>(std::lround(v))};
 }
 
+// Counting token: [curve, k, j, t0, number visited, visited ids..., counted ids...].
+std::vector<double> tokenData(int c, RobotId k, RobotId j, double t0, const std::set<int>& visited,
+                              const std::set<int>& ids) {
+  std::vector<double> d{static_cast<double>(c), static_cast<double>(k.value), static_cast<double>(j.value), t0,
+                        static_cast<double>(visited.size())};
+  for (int v : visited) d.push_back(static_cast<double>(v));
+  for (int id : ids) d.push_back(static_cast<double>(id));
+  return d;
+}
+
+bool readToken(const std::vector<double>& d, std::set<int>& visited, std::set<int>& ids) {
+  if (d.size() < 5) return false;
+  const auto nv = static_cast<std::size_t>(std::lround(d[4]));
+  if (5 + nv > d.size()) return false;
+  for (std::size_t i = 5; i < d.size(); ++i) (i < 5 + nv ? visited : ids).insert(static_cast<int>(std::lround(d[i])));
+  return true;
+}
+
 }  // namespace
 
 AdmissionAgent::AdmissionAgent(RobotId self, AdmissionConfig config) : self_(self), config_(std::move(config)) {}
@@ -65,7 +83,8 @@ std::vector<control::OutgoingMessage> AdmissionAgent::step(double t_s, const std
     }
     case State::kAdmitted: maintain(t_s, views[static_cast<std::size_t>(admitted_)], out); break;
     case State::kRefused:
-      if (t_s - since_t_s_ >= config_.retry_period_s) {
+      // Staggered by id, so that robots refused together (a conservative count) do not ask together again.
+      if (t_s - since_t_s_ >= config_.retry_period_s * (1.0 + 0.07 * static_cast<double>(self_.value % 13))) {
         state_ = State::kSeeking;
         curve_ = 0;
       }
@@ -113,15 +132,14 @@ void AdmissionAgent::onRequest(double t_s, RobotId k, int c, const RingView& vie
   reservations_[k.value] = Reservation{t_s, true, std::nullopt};
   std::set<int> ids;
   addMemberIds(ids);
-  const auto hop = nextHop(view, self_, ids, t_s);
+  const std::set<int> visited{self_.value};
+  const auto hop = nextHop(view, self_, visited, t_s);
   if (!hop) {
     finishCount(k, c, ids, out);
     return;
   }
   pending_[k.value] = Pending{t_s};
-  std::vector<double> data{cd, static_cast<double>(k.value), static_cast<double>(self_.value), t_s};
-  for (int id : ids) data.push_back(static_cast<double>(id));
-  out.push_back(to(*hop, kToken, std::move(data)));
+  out.push_back(to(*hop, kToken, tokenData(c, k, self_, t_s, visited, ids)));
 }
 
 void AdmissionAgent::onToken(double t_s, const control::Message& m, const RingView& view,
@@ -149,8 +167,9 @@ void AdmissionAgent::onToken(double t_s, const control::Message& m, const RingVi
     }
     return;
   }
+  std::set<int> visited;
   std::set<int> ids;
-  for (std::size_t i = 4; i < m.data.size(); ++i) ids.insert(static_cast<int>(std::lround(m.data[i])));
+  if (!readToken(m.data, visited, ids)) return;
   if (j == self_) {
     const auto p = pending_.find(k.value);
     if (p == pending_.end() || p->second.t0_s != m.data[3]) return;  // timed out meanwhile
@@ -158,11 +177,11 @@ void AdmissionAgent::onToken(double t_s, const control::Message& m, const RingVi
     finishCount(k, c, ids, out);
     return;
   }
-  if (admitted_ != c || t_s - m.data[3] > config_.token_timeout_s || ids.count(self_.value) != 0) return;
+  if (admitted_ != c || t_s - m.data[3] > config_.token_timeout_s || visited.count(self_.value) != 0) return;
   addMemberIds(ids);
-  const auto hop = nextHop(view, j, ids, t_s);
-  std::vector<double> data(m.data.begin(), m.data.begin() + 4);
-  for (int id : ids) data.push_back(static_cast<double>(id));
+  visited.insert(self_.value);
+  const auto hop = nextHop(view, j, visited, t_s);
+  auto data = tokenData(c, k, j, m.data[3], visited, ids);
   if (data.size() > control::kMaxMessageValues) return;  // more members than a message can count
   out.push_back(to(hop.value_or(j), kToken, std::move(data)));
 }
@@ -248,7 +267,7 @@ void AdmissionAgent::maintain(double t_s, const RingView& view, std::vector<cont
 
 std::optional<RobotId> AdmissionAgent::nextHop(const RingView& view, RobotId origin, const std::set<int>& visited,
                                                double t_s) const {
-  if (view.next && visited.count(view.next->value) == 0) return view.next;
+  if (view.next && *view.next != origin && visited.count(view.next->value) == 0) return view.next;
   const auto c = claims_.find(admitted_);
   if (c != claims_.end()) {
     for (const auto& [id, claim] : c->second) {

@@ -25,8 +25,9 @@ enum class AdmissionRule { kThesis, kCounting };
 enum AdmissionTopic : std::uint32_t {
   kRequest = 3301,  ///< [curve, k]                      seeker k -> contact j
   kReply = 3302,    ///< [a, b, curve]                   j -> k: [0,0] j not on it, [1,0] full, [1,1] admitted
-  kToken = 3303,    ///< thesis: [curve, k, j, m]; counting: [curve, k, j, t0, ids...]   around the ring
-  kClaim = 3304,    ///< [curve, founded]                broadcast: claiming (0) or founded (1) an empty curve
+  kToken =
+      3303,  ///< thesis: [curve, k, j, m]; counting: [curve, k, j, t0, nv, visited..., counted...]   around the ring
+  kClaim = 3304,  ///< [curve, founded]                broadcast: claiming (0) or founded (1) an empty curve
 };
 
 /// What a robot knows of one curve this step, from the poses it perceives.

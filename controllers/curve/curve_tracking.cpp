@@ -182,14 +182,16 @@ class CurveTracking final : public control::ControlFunction {
     for (const auto& n : others) {
       if (c.distance_m(n.p_m, t) > tolerance_) continue;
       near.push_back({distance(p, n.p_m), RobotId{n.id}});
-      double ahead = c.arcCcw_m(s, c.abscissaCcw_m(n.p_m, t));
-      if (ahead <= 0.0 && ahead > -1e-12) ahead = 0.0;
+      // How far ahead counter-clockwise, in [0, L): the ring's successor is the nearest ahead and its
+      // predecessor the nearest behind, however far round the curve they are.
+      const double l = c.length_m();
+      const double ahead = std::fmod(c.arcCcw_m(s, c.abscissaCcw_m(n.p_m, t)) + l, l);
       if (ahead > 0.0 && ahead < view.gap_next_m) {
         view.gap_next_m = ahead;
         view.next = RobotId{n.id};
       }
-      if (ahead <= 0.0 && -ahead < view.gap_prev_m) {
-        view.gap_prev_m = -ahead;
+      if (l - ahead < view.gap_prev_m) {
+        view.gap_prev_m = l - ahead;
         view.prev = RobotId{n.id};
       }
     }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -159,6 +160,119 @@ TEST(CurveAdmission, FirstRobotFoundsAnEmptyCurveAndAdmitsTheNext) {
   ASSERT_EQ(ring.replies.size(), 1u);
   EXPECT_EQ(ring.replies[0].a, 1.0);
   EXPECT_EQ(ring.replies[0].b, 1.0);
+}
+
+// Runs a ring for `steps` steps, checking after each that no curve holds more than its capacity.
+void runChecked(Ring& ring, int steps, const std::vector<int>& capacities) {
+  for (int s = 0; s < steps; ++s) {
+    ring.step();
+    for (std::size_t c = 0; c < capacities.size(); ++c) {
+      ASSERT_LE(ring.admittedCount(static_cast<int>(c)), capacities[c]) << "curve " << c << " step " << s;
+    }
+  }
+}
+
+TEST(CurveAdmission, OneAtATimeTheReplyIsOneOneExactlyWhileThereIsRoom) {
+  // Members land anywhere (not spread out): the counting rule still answers from the true count.
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int capacity = 2 + trial % 6;
+    const double ud = 0.3;
+    const double length = capacity * ud + 0.05;
+    Ring ring(AdmissionRule::kCounting, {length}, ud, capacity + 3, 5);
+    std::uniform_real_distribution<double> where(0.0, length);
+    for (int i = 1; i <= capacity + 3; ++i) {
+      ring.activate(i, where(rng));
+      runChecked(ring, 120, {capacity});  // long enough for the reply and the landing
+    }
+    EXPECT_EQ(ring.admittedCount(0), capacity);
+    ASSERT_GE(ring.replies.size(), static_cast<std::size_t>(capacity + 2));  // robot 1 founded the curve
+    for (const auto& r : ring.replies) {
+      EXPECT_EQ(r.a, 1.0);
+      EXPECT_EQ(r.b, r.members_when_asked < capacity ? 1.0 : 0.0) << "members " << r.members_when_asked;
+      EXPECT_LE(r.messages, 2 * r.members_when_asked) << "members " << r.members_when_asked;
+    }
+  }
+}
+
+TEST(CurveAdmission, RandomJoinOrdersNeverOverfillAndStayWithinTwoNMessages) {
+  std::mt19937_64 rng(11);
+  int requests = 0;
+  int worst_ratio_hits = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int capacity = 2 + trial % 7;
+    const double ud = 0.25;
+    const double length = capacity * ud + 0.01 * (trial % 5);
+    const int robots = capacity + 1 + trial % 4;
+    for (AdmissionRule rule : {AdmissionRule::kCounting}) {
+      Ring ring(rule, {length}, ud, robots, 1 + trial % 30);
+      std::uniform_real_distribution<double> where(0.0, length);
+      std::uniform_int_distribution<int> gap(0, 12);  // several robots often ask in the same step
+      std::vector<int> order(static_cast<std::size_t>(robots));
+      std::iota(order.begin(), order.end(), 1);
+      std::shuffle(order.begin(), order.end(), rng);
+      for (int i : order) {
+        ring.activate(i, where(rng));
+        runChecked(ring, gap(rng), {capacity});
+      }
+      runChecked(ring, 1200, {capacity});  // refused robots ask again after 10 s: still never more
+      EXPECT_EQ(ring.admittedCount(0), capacity) << "trial " << trial;
+      for (const auto& r : ring.replies) {
+        ++requests;
+        EXPECT_LE(r.messages, 2 * std::max(1, r.members_when_asked)) << "trial " << trial;
+        worst_ratio_hits += r.messages == 2 * r.members_when_asked ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(requests, 300);
+  EXPECT_GT(worst_ratio_hits, 0);  // the bound is reached (n = 1 and 2), so it is the right bound
+}
+
+TEST(CurveAdmission, ThesisRuleAdmitsAFifthWhileTheFourAreBunchedCountingRefuses) {
+  // Capacity 4 (L = 2, u_d = 0.5). Four members bunched at 0, 0.1, 0.2, 0.3: the last one's gap
+  // ahead is 1.7 > u_d, so Algorithm 2 says "room" although n = L / u_d.
+  for (AdmissionRule rule : {AdmissionRule::kThesis, AdmissionRule::kCounting}) {
+    Ring ring(rule, {2.0}, 0.5, 5, 0);
+    for (int i = 1; i <= 4; ++i) {
+      ring.activate(i, 0.1 * (i - 1));
+      for (int s = 0; s < 100; ++s) ring.step();
+    }
+    ASSERT_EQ(ring.admittedCount(0), 4);
+    ring.activate(5, 1.0);
+    for (int s = 0; s < 100; ++s) ring.step();
+    EXPECT_EQ(ring.admittedCount(0), rule == AdmissionRule::kThesis ? 5 : 4);
+    EXPECT_EQ(ring.replies.back().b, rule == AdmissionRule::kThesis ? 1.0 : 0.0);
+  }
+}
+
+TEST(CurveAdmission, TwoRequestsForTheLastPlaceOnlyOneGetsIt) {
+  // Capacity 3 (L = 1.5, u_d = 0.5), two members spread out, two robots ask in the same step and
+  // take 40 steps to land: the thesis's rule admits both, the reservation only one.
+  for (AdmissionRule rule : {AdmissionRule::kThesis, AdmissionRule::kCounting}) {
+    Ring ring(rule, {1.5}, 0.5, 4, 40);
+    ring.activate(1, 0.0);
+    for (int s = 0; s < 60; ++s) ring.step();
+    ring.activate(2, 0.75);
+    for (int s = 0; s < 100; ++s) ring.step();
+    ASSERT_EQ(ring.admittedCount(0), 2);
+    ring.activate(3, 0.375);
+    ring.activate(4, 1.125);
+    runChecked(ring, 100, {rule == AdmissionRule::kThesis ? 4 : 3});
+    // Counted together, both may be refused; asking again (staggered) one of them gets the place.
+    runChecked(ring, 600, {rule == AdmissionRule::kThesis ? 4 : 3});
+    EXPECT_EQ(ring.admittedCount(0), rule == AdmissionRule::kThesis ? 4 : 3);
+  }
+}
+
+TEST(CurveAdmission, RefusedByAFullCurveTriesTheNextThenStops) {
+  // Task list: capacities 2 and 3; seven robots, one after another.
+  Ring ring(AdmissionRule::kCounting, {1.0, 1.5}, 0.5, 7, 5);
+  for (int i = 1; i <= 7; ++i) {
+    ring.activate(i, 0.13 * i);
+    runChecked(ring, 80, {2, 3});
+  }
+  EXPECT_EQ(ring.admittedCount(0), 2);
+  EXPECT_EQ(ring.admittedCount(1), 3);
 }
 
 }  // namespace
