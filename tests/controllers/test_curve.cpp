@@ -275,5 +275,218 @@ TEST(CurveAdmission, RefusedByAFullCurveTriesTheNextThenStops) {
   EXPECT_EQ(ring.admittedCount(1), 3);
 }
 
+// ---------------------------------------------------------------------------------------------
+// The law's terms against closed forms.
+
+using controllers::curve::CurveGains;
+using controllers::curve::CurveNeighbour;
+using controllers::curve::CurveVariant;
+using controllers::curve::SpacingLaw;
+using controllers::curve::TrackedCurve;
+
+TEST(CurveLaw, ImplicitOnTheEllipseMovesAlongTheCounterClockwiseTangent) {
+  const double a = 0.6, b = 0.45;
+  const TrackedCurve c(ClosedCurve::ellipse({1.0, 0.75}, a, b), CurveVariant::kImplicit, 0, {}, 0.0);
+  CurveGains g;
+  g.omega_m_s2 = 2.0;
+  for (double phi : {0.0, 0.7, 2.0, 3.5, 5.1}) {
+    const Vec2 on{1.0 + a * std::cos(phi), 0.75 + b * std::sin(phi)};
+    Vec2 t{-a * std::sin(phi), b * std::cos(phi)};  // d/dphi of the parametrisation: counter-clockwise
+    t = t / norm(t);
+    const Vec2 f = c.force(1, on, 0.0, {}, g);
+    EXPECT_NEAR(f.x, 2.0 * t.x, 1e-9);
+    EXPECT_NEAR(f.y, 2.0 * t.y, 1e-9);
+    // Outside along the normal, the attraction points back in: -K f grad f / |grad f|^2.
+    const Vec2 n{std::cos(phi) / a, std::sin(phi) / b};
+    const Vec2 out = on + n / norm(n) * 0.05;
+    const Vec2 fo = c.force(1, out, 0.0, {}, g);
+    EXPECT_LT(dot(fo - t * 2.0, n), 0.0);
+  }
+}
+
+TEST(CurveLaw, DiscretisedPullsToThePointOmegaAheadAChordOfTheCircle) {
+  const double r = 0.4;
+  const int n = 400, omega = 5;
+  const TrackedCurve c(ClosedCurve::circle({1.0, 0.75}, r), CurveVariant::kDiscretised, n, {}, 0.0);
+  CurveGains g;
+  g.k_1_s2 = 100.0;
+  g.omega_points = omega;
+  const Vec2 p{1.0 + r, 0.75};  // vertex 0
+  const Vec2 f = c.force(1, p, 0.0, {}, g);
+  const double chord = 2.0 * r * std::sin(kPi * omega / n);
+  EXPECT_NEAR(norm(f), 100.0 * chord, 1e-9);
+  EXPECT_GT(f.y, 0.0);  // counter-clockwise from (R, 0)
+  EXPECT_EQ(c.capacity(0.4), static_cast<int>(std::floor(kTwoPi * r / 0.4)));
+}
+
+TEST(CurveLaw, SpacingTermThesisJumpsAtUdContinuousVanishesThere) {
+  const double r = 0.5;
+  const TrackedCurve c(ClosedCurve::circle({1.0, 0.75}, r), CurveVariant::kParametric, 0, {}, 0.0);
+  CurveGains g;
+  g.omega_m_s2 = 0.0;
+  g.kr_1_s2 = 0.0;
+  g.ku_1_s2 = 10.0;
+  g.ud_m = 0.3;
+  const Vec2 me{1.0 + r, 0.75};
+  auto along = [&](double arc, SpacingLaw law) {
+    g.spacing = law;
+    const Vec2 other{1.0 + r * std::cos(-arc / r), 0.75 + r * std::sin(-arc / r)};  // behind by arc
+    return c.force(1, me, 0.0, {CurveNeighbour{2, other}}, g).y;                    // tangent at (R, 0) is +y
+  };
+  EXPECT_NEAR(along(0.1, SpacingLaw::kThesis), 10.0 * 0.1, 1e-9);
+  EXPECT_NEAR(along(0.2999, SpacingLaw::kThesis), 10.0 * 0.2999, 1e-9);
+  EXPECT_NEAR(along(0.3001, SpacingLaw::kThesis), 0.0, 1e-12);
+  EXPECT_NEAR(along(0.1, SpacingLaw::kContinuous), 10.0 * 0.2, 1e-9);
+  EXPECT_NEAR(along(0.2999, SpacingLaw::kContinuous), 10.0 * 0.0001, 1e-9);
+  EXPECT_NEAR(along(0.3001, SpacingLaw::kContinuous), 0.0, 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Closed loop through the simulator.
+
+std::string pointScenario(const std::string& geometry, const std::string& params, const std::string& model,
+                          double duration) {
+  return R"({"duration_s": )" + std::to_string(duration) + R"(, "collisions": false, "geometry": )" + geometry +
+         R"(, "defaults": {"model": )" + model + R"(, "controller": {"name": "curve_tracking", "params": )" + params +
+         R"(}},
+         "robots": [{"id": 1, "pose": [0.3, 0.2, 0]}, {"id": 2, "pose": [1.8, 0.3, 0]}, {"id": 3, "pose": [1.0, 1.4, 0]}]})";
+}
+
+double diag(const sim::SimRobot& r, const std::string& name) {
+  for (const auto& d : r.diagnostics) {
+    if (d.name == name) return d.value;
+  }
+  return std::nan("");
+}
+
+constexpr const char* kEllipse = R"({"c": {"type": "ellipse", "center_m": [1.0, 0.75], "semi_axes_m": [0.6, 0.45]}})";
+constexpr const char* kSpline =
+    R"({"c": {"type": "bspline", "control_points_m": [[0.4, 0.5], [0.7, 0.35], [1.5, 0.4], [1.7, 0.8], [1.4, 1.15], [0.6, 1.1]]}})";
+constexpr const char* kPointMass = R"({"type": "double_integrator", "max_speed_m_s": 1.0, "max_accel_m_s2": 50})";
+
+TEST(CurveTracking, PointMassesConvergeAndMoveAtOmegaOverB) {
+  // Continuous laws: along the curve the thesis's steady speed is omega / b (Eq. 3.64).
+  for (const char* variant : {"implicit", "parametric"}) {
+    const auto s = sim::parseScenario(
+        pointScenario(
+            kEllipse,
+            std::string(
+                R"({"curves": "c", "admission": "none", "omega_m_s2": 1.2, "max_speed_m_s": 1.0, "variant": ")") +
+                variant + R"("})",
+            kPointMass, 25.0),
+        "t");
+    sim::Simulator sim(s);
+    sim.runUntil(25.0);
+    const ClosedCurve e = ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45);
+    for (const auto& r : sim.robots()) {
+      EXPECT_LT(e.closest(r.body.pose().position()).distance_m, 2e-3) << variant;
+      EXPECT_NEAR(diag(r, "curve_speed_m_s"), 1.2 / 15.0, 0.004) << variant;
+    }
+  }
+}
+
+TEST(CurveTracking, EveryVariantConvergesOnANonUniformBSpline) {
+  for (const char* variant : {"parametric", "discretised"}) {
+    const auto s = sim::parseScenario(
+        pointScenario(
+            kSpline,
+            std::string(R"({"curves": "c", "admission": "none", "omega_points": 2, "variant": ")") + variant + R"("})",
+            R"({"type": "single_integrator"})", 40.0),
+        "t");
+    sim::Simulator sim(s);
+    sim.runUntil(40.0);
+    const ClosedCurve spline =
+        ClosedCurve::bspline({{0.4, 0.5}, {0.7, 0.35}, {1.5, 0.4}, {1.7, 0.8}, {1.4, 1.15}, {0.6, 1.1}});
+    for (const auto& r : sim.robots()) {
+      EXPECT_LT(spline.closest(r.body.pose().position()).distance_m, 3e-3) << variant;
+      EXPECT_GT(diag(r, "curve_speed_m_s"), 0.01) << variant;  // counter-clockwise for omega > 0
+    }
+  }
+}
+
+TEST(CurveTracking, DiscretisedRobotIsFasterWhereThePointsAreSparser) {
+  // A circle sampled with 300 points on its upper half and 60 on its lower half: the look-ahead of
+  // omega points spans five times the arc below, so the speed there is about five times higher.
+  std::string pts = "[";
+  for (int i = 0; i < 360; ++i) {
+    const double phi = i < 300 ? kPi * i / 300.0 : kPi + kPi * (i - 300) / 60.0;
+    pts += (i ? "," : "") + std::string("[") + std::to_string(1.0 + 0.4 * std::cos(phi)) + "," +
+           std::to_string(0.75 + 0.4 * std::sin(phi)) + "]";
+  }
+  pts += "]";
+  const auto s = sim::parseScenario(
+      R"({"duration_s": 60, "collisions": false, "geometry": {"c": {"type": "polyline", "points_m": )" + pts +
+          R"(}}, "defaults": {"model": {"type": "single_integrator", "max_speed_m_s": 1.0}, "controller": {"name": "curve_tracking",
+          "params": {"curves": "c", "admission": "none", "variant": "discretised", "omega_points": 2, "attraction_gain_1_s2": 100, "max_speed_m_s": 1.0}}},
+          "robots": [{"id": 1, "pose": [1.4, 0.75, 0]}]})",
+      "t");
+  sim::Simulator sim(s);
+  double upper = 0.0, lower = 0.0;
+  int nu = 0, nl = 0;
+  for (double t = 5.0; t <= 60.0; t += 0.05) {
+    sim.runUntil(t);
+    const auto& r = sim.robots()[0];
+    const double y = r.body.pose().y_m - 0.75;
+    const double v = diag(r, "curve_speed_m_s");
+    if (y > 0.2) upper += v, ++nu;
+    if (y < -0.2) lower += v, ++nl;
+  }
+  ASSERT_GT(nu, 10);
+  ASSERT_GT(nl, 10);
+  const double ratio = (lower / nl) / (upper / nu);
+  EXPECT_NEAR(ratio, 5.0, 0.75);
+  // Dense half: the chord of 2 points (2 R sin(pi / 300)) at K / b = 100 / 15 per second.
+  EXPECT_NEAR(upper / nu, 100.0 / 15.0 * 2.0 * 0.4 * std::sin(kPi / 300.0), 0.003);
+}
+
+TEST(CurveTracking, ShippedEllipseEpucksTrackWithinACentimetreAndKeepApart) {
+  auto s = sim::loadScenario(std::string(MOREPUCKS_SOURCE_DIR) + "/config/scenarios/thesis/curve-ellipse.json", 2);
+  sim::Simulator sim(s);
+  double closest = 1.0;
+  for (double t = 0.05; t <= 60.0; t += 0.05) {
+    sim.runUntil(t);
+    closest = std::min(closest, sim.minimumDistance());
+  }
+  EXPECT_GT(closest, 0.075);
+  int on = 0;
+  for (const auto& r : sim.robots()) {
+    if (!r.active) continue;
+    EXPECT_EQ(diag(r, "curve_index"), 0.0);
+    if (r.joined_at_s && 60.0 - *r.joined_at_s >= 15.0) {
+      EXPECT_LT(diag(r, "curve_error_m"), 0.01) << r.spec.id.value;
+      EXPECT_GT(diag(r, "curve_speed_m_s"), 0.05);
+      ++on;
+    }
+  }
+  EXPECT_EQ(on, 7);
+}
+
+TEST(CurveTracking, ShippedAdmissionFillsTheFirstCurveThenTheSecondAndStopsTheRest) {
+  auto s = sim::loadScenario(std::string(MOREPUCKS_SOURCE_DIR) + "/config/scenarios/thesis/curve-admission.json", 1);
+  sim::Simulator sim(s);
+  for (double t = 0.5; t <= 45.0; t += 0.5) {
+    sim.runUntil(t);
+    int first = 0, second = 0;
+    for (const auto& r : sim.robots()) {
+      if (!r.active) continue;
+      first += diag(r, "curve_index") == 0.0 ? 1 : 0;
+      second += diag(r, "curve_index") == 1.0 ? 1 : 0;
+    }
+    ASSERT_LE(first, 4) << t;
+    ASSERT_LE(second, 4) << t;
+  }
+  std::vector<int> count(3, 0);
+  for (const auto& r : sim.robots()) {
+    const double c = diag(r, "curve_index");
+    ++count[static_cast<std::size_t>(c + 1)];
+    if (c < 0) {
+      EXPECT_LT(norm(Vec2{r.body.twist().vx_m_s, r.body.twist().vy_m_s}), 1e-3);  // stopped
+    }
+  }
+  EXPECT_EQ(count[1], 4);
+  EXPECT_EQ(count[2], 4);
+  EXPECT_EQ(count[0], 2);
+}
+
 }  // namespace
 }  // namespace morepucks
