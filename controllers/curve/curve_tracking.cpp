@@ -56,6 +56,7 @@ class CurveTracking final : public control::ControlFunction {
         rotation_(p.real("curve_rotation_rad_s")),
         center_{p.realList("rotation_center_m")[0], p.realList("rotation_center_m")[1]},
         tolerance_(p.real("on_curve_tolerance_m")),
+        ring_tolerance_(p.real("ring_tolerance_m")),
         settle_(p.real("settle_time_s")) {
     gains_.k_1_s2 = p.real("attraction_gain_1_s2");
     gains_.kr_1_s2 = p.real("collision_gain_1_s2");
@@ -74,45 +75,48 @@ class CurveTracking final : public control::ControlFunction {
 
   static control::ControllerInfo describe() {
     using control::ParamSpec;
-    return {"curve_tracking",
-            "curve",
-            "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
-            {ParamSpec::text("curves", "", {},
-                             "task list: comma-separated names of closed curves of the scenario's geometry, "
-                             "asked in order; empty: the thesis's ellipse, centre (1, 0.75), semi-axes 0.6 x 0.45 m"),
-             ParamSpec::text("variant", "discretised", {"implicit", "parametric", "discretised"},
-                             "implicit f(x) = 0 (Eq. 3.45, circles and ellipses), parametric (Eq. 3.69) or the "
-                             "discretised law with the ω look-ahead (Eqs. 3.73-3.78)"),
-             ParamSpec::integer("points", 400, 3, 100000,
-                                "discretised: points sampled on the curve, equally spaced (a polyline keeps its own)"),
-             ParamSpec::real("attraction_gain_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K (Eqs. 3.45, 3.75)"),
-             ParamSpec::real("collision_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_r (Eq. 3.52)"),
-             ParamSpec::real("spacing_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_u (Eq. 3.53)"),
-             ParamSpec::real("damping_1_s", 15.0, 0.1, 1e4, "1/s",
-                             "b: the command is the damped law's steady velocity, (sum of the terms) / b"),
-             ParamSpec::real("omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
-                             "ω of Eq. 3.46 (implicit, parametric): speed along the curve ω/b, > 0 counter-clockwise"),
-             ParamSpec::integer("omega_points", 5, -1000, 1000,
-                                "ω of Eq. 3.78 (discretised): look-ahead in points, > 0 counter-clockwise"),
-             ParamSpec::real("safety_distance_m", 0.15, 0.0, 2.0, "m", "d_s: f_r acts below this distance"),
-             ParamSpec::real("spacing_m", 0.4, 0.01, 10.0, "m",
-                             "u_d: f_q acts below this curvilinear distance; capacity floor(L / u_d)"),
-             ParamSpec::text("spacing_law", "continuous", {"continuous", "thesis"},
-                             "f_q: thesis Ku (u_i - u_j) inside u_d (jumps at u_d), or continuous "
-                             "Ku sign (u_d - |u_i - u_j|)"),
-             ParamSpec::real("on_curve_tolerance_m", 0.05, 0.001, 1.0, "m",
-                             "a robot this close to a curve is on it (f_q, the ring of the admission protocol)"),
-             ParamSpec::text("admission", "counting", {"counting", "thesis", "none"},
-                             "counting: the request counts members and reservations around the ring (exact); "
-                             "thesis: Algorithms 1-2 as written; none: track the first curve, no messages"),
-             ParamSpec::real("max_speed_m_s", 0.1, 0.0, 10.0, "m/s", "speed limit (direction kept)"),
-             ParamSpec::real("curve_rotation_rad_s", 0.0, -10.0, 10.0, "rad/s",
-                             "the curve rotates as M(t) of Eq. 3.44 about rotation_center_m"),
-             ParamSpec::realList("rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation"),
-             ParamSpec::real("settle_time_s", 15.0, 0.0, 1e4, "s",
-                             "settled_curve_error_m is reported from this long after the robot joined")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+    return {
+        "curve_tracking",
+        "curve",
+        "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
+        {ParamSpec::text("curves", "", {},
+                         "task list: comma-separated names of closed curves of the scenario's geometry, "
+                         "asked in order; empty: the thesis's ellipse, centre (1, 0.75), semi-axes 0.6 x 0.45 m"),
+         ParamSpec::text("variant", "discretised", {"implicit", "parametric", "discretised"},
+                         "implicit f(x) = 0 (Eq. 3.45, circles and ellipses), parametric (Eq. 3.69) or the "
+                         "discretised law with the ω look-ahead (Eqs. 3.73-3.78)"),
+         ParamSpec::integer("points", 400, 3, 100000,
+                            "discretised: points sampled on the curve, equally spaced (a polyline keeps its own)"),
+         ParamSpec::real("attraction_gain_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K (Eqs. 3.45, 3.75)"),
+         ParamSpec::real("collision_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_r (Eq. 3.52)"),
+         ParamSpec::real("spacing_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_u (Eq. 3.53)"),
+         ParamSpec::real("damping_1_s", 15.0, 0.1, 1e4, "1/s",
+                         "b: the command is the damped law's steady velocity, (sum of the terms) / b"),
+         ParamSpec::real("omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
+                         "ω of Eq. 3.46 (implicit, parametric): speed along the curve ω/b, > 0 counter-clockwise"),
+         ParamSpec::integer("omega_points", 5, -1000, 1000,
+                            "ω of Eq. 3.78 (discretised): look-ahead in points, > 0 counter-clockwise"),
+         ParamSpec::real("safety_distance_m", 0.15, 0.0, 2.0, "m", "d_s: f_r acts below this distance"),
+         ParamSpec::real("spacing_m", 0.4, 0.01, 10.0, "m",
+                         "u_d: f_q acts below this curvilinear distance; capacity floor(L / u_d)"),
+         ParamSpec::text("spacing_law", "continuous", {"continuous", "thesis"},
+                         "f_q: thesis Ku (u_i - u_j) inside u_d (jumps at u_d), or continuous "
+                         "Ku sign (u_d - |u_i - u_j|)"),
+         ParamSpec::real("on_curve_tolerance_m", 0.05, 0.001, 1.0, "m",
+                         "a robot this close to a curve is on it (f_q, the ring of the admission protocol)"),
+         ParamSpec::real("ring_tolerance_m", 0.12, 0.001, 1.0, "m",
+                         "admission: robots this close to a curve form its ring (members pushed aside stay counted)"),
+         ParamSpec::text("admission", "counting", {"counting", "thesis", "none"},
+                         "counting: the request counts members and reservations around the ring (exact); "
+                         "thesis: Algorithms 1-2 as written; none: track the first curve, no messages"),
+         ParamSpec::real("max_speed_m_s", 0.1, 0.0, 10.0, "m/s", "speed limit (direction kept)"),
+         ParamSpec::real("curve_rotation_rad_s", 0.0, -10.0, 10.0, "rad/s",
+                         "the curve rotates as M(t) of Eq. 3.44 about rotation_center_m"),
+         ParamSpec::realList("rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation"),
+         ParamSpec::real("settle_time_s", 15.0, 0.0, 1e4, "s",
+                         "settled_curve_error_m is reported from this long after the robot joined")},
+        control::ViewScope::Neighbourhood,
+        control::CommandKind::Velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {
@@ -175,12 +179,12 @@ class CurveTracking final : public control::ControlFunction {
   curve::RingView ringView(const curve::TrackedCurve& c, Vec2 p, double t,
                            const std::vector<curve::CurveNeighbour>& others) const {
     curve::RingView view;
-    view.self_on_curve = c.distance_m(p, t) <= tolerance_;
+    view.self_on_curve = c.distance_m(p, t) <= ring_tolerance_;
     const double s = c.abscissaCcw_m(p, t);
     view.gap_next_m = view.gap_prev_m = c.length_m();
     std::vector<std::pair<double, RobotId>> near;
     for (const auto& n : others) {
-      if (c.distance_m(n.p_m, t) > tolerance_) continue;
+      if (c.distance_m(n.p_m, t) > ring_tolerance_) continue;
       near.push_back({distance(p, n.p_m), RobotId{n.id}});
       // How far ahead counter-clockwise, in [0, L): the ring's successor is the nearest ahead and its
       // predecessor the nearest behind, however far round the curve they are.
@@ -219,6 +223,7 @@ class CurveTracking final : public control::ControlFunction {
   double rotation_;
   Vec2 center_;
   double tolerance_;
+  double ring_tolerance_;
   double settle_;
   std::optional<AdmissionRule> admission_;
   RobotId self_{0};
