@@ -125,10 +125,12 @@ Vec2 TrackedCurve::force(int self_id, Vec2 p_m, double t_s, const std::vector<Cu
   for (const auto& n : neighbours) {
     const Vec2 qj = toCurveFrame(n.p_m, t_s);
     const double d = distance(q, qj);
-    if (d < g.ds_m && d > 1e-12) {  // f_r, Eqs. 3.51-3.52
+    const bool other_on = polyline_.closest(qj).distance_m <= g.on_curve_m;
+    // f_r, Eqs. 3.51-3.52; with yield_to_curve a robot on the curve leaves the avoiding to newcomers.
+    if (d < g.ds_m && d > 1e-12 && !(g.yield_to_curve && self_on && !other_on)) {
       f += (q - qj) * (g.kr_1_s2 * (g.ds_m - d) / d);
     }
-    if (!self_on || polyline_.closest(qj).distance_m > g.on_curve_m) continue;
+    if (!self_on || !other_on) continue;
     const double u = arcCcw_m(abscissaCcw_m(n.p_m, t_s), s_i);  // u_i - u_j, counter-clockwise
     if (std::abs(u) > g.ud_m) continue;
     const double sign = u > 0.0 ? 1.0 : u < 0.0 ? -1.0 : (self_id > n.id ? 1.0 : -1.0);

@@ -27,6 +27,7 @@ struct CurveGains {
   double ud_m = 0.4;         ///< u_d
   double on_curve_m = 0.05;  ///< f_q acts between robots both this close to the curve
   SpacingLaw spacing = SpacingLaw::kContinuous;
+  bool yield_to_curve = false;  ///< f_r only on the robot that is not on the curve (pairs on/off)
 };
 
 /// A neighbour as the law sees it: its controlled point, its id (ties of f_q) and whether f_q applies.

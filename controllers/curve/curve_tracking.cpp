@@ -66,6 +66,7 @@ class CurveTracking final : public control::ControlFunction {
     gains_.ds_m = p.real("safety_distance_m");
     gains_.ud_m = p.real("spacing_m");
     gains_.on_curve_m = tolerance_;
+    gains_.yield_to_curve = p.boolean("yield_to_curve");
     gains_.spacing = p.text("spacing_law") == "thesis" ? SpacingLaw::kThesis : SpacingLaw::kContinuous;
     const std::string& a = p.text("admission");
     admission_ = a == "none"
@@ -102,6 +103,9 @@ class CurveTracking final : public control::ControlFunction {
          ParamSpec::text("spacing_law", "continuous", {"continuous", "thesis"},
                          "f_q: thesis Ku (u_i - u_j) inside u_d (jumps at u_d), or continuous "
                          "Ku sign (u_d - |u_i - u_j|)"),
+         ParamSpec::boolean("yield_to_curve", true,
+                            "f_r between a robot on the curve and one off it acts only on the one off it (the "
+                            "thesis: on both; false)"),
          ParamSpec::real("on_curve_tolerance_m", 0.05, 0.001, 1.0, "m",
                          "a robot this close to a curve is on it (f_q, the ring of the admission protocol)"),
          ParamSpec::real("ring_tolerance_m", 0.12, 0.001, 1.0, "m",
