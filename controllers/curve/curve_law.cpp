@@ -120,6 +120,8 @@ Vec2 TrackedCurve::force(int self_id, Vec2 p_m, double t_s, const std::vector<Cu
   const Vec2 q = toCurveFrame(p_m, t_s);
   Vec2 tangent_ccw;
   Vec2 f = attractionAndMotion(q, g, tangent_ccw);
+  const double pull = norm(f);
+  if (pull > g.attraction_cap_m_s2) f = f * (g.attraction_cap_m_s2 / pull);  // f_r and f_q stay stronger
   const bool self_on = polyline_.closest(q).distance_m <= g.on_curve_m;
   const double s_i = abscissaCcw_m(p_m, t_s);
   for (const auto& n : neighbours) {

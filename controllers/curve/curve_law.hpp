@@ -5,6 +5,7 @@
 // (Eqs. 3.73-3.78), on a curve that may rotate as M(t) of Eq. 3.44.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "morepucks/model/curves.hpp"
@@ -27,7 +28,11 @@ struct CurveGains {
   double ud_m = 0.4;         ///< u_d
   double on_curve_m = 0.05;  ///< f_q acts between robots both this close to the curve
   SpacingLaw spacing = SpacingLaw::kContinuous;
-  bool yield_to_curve = false;  ///< f_r only on the robot that is not on the curve (pairs on/off)
+  bool yield_to_curve = false;
+  /// Cap on the attraction and motion terms (m/s², infinity: none), so that near a neighbour f_r
+  /// outweighs them however far the curve is (the thesis assumes f_r, f_q >> the rest).
+  double attraction_cap_m_s2 =
+      std::numeric_limits<double>::infinity();  ///< f_r only on the robot that is not on the curve (pairs on/off)
 };
 
 /// A neighbour as the law sees it: its controlled point, its id (ties of f_q) and whether f_q applies.

@@ -67,6 +67,8 @@ class CurveTracking final : public control::ControlFunction {
     gains_.ud_m = p.real("spacing_m");
     gains_.on_curve_m = tolerance_;
     gains_.yield_to_curve = p.boolean("yield_to_curve");
+    // The attraction never asks for more than the speed limit, so f_r near a neighbour wins.
+    gains_.attraction_cap_m_s2 = b_ * max_speed_;
     gains_.spacing = p.text("spacing_law") == "thesis" ? SpacingLaw::kThesis : SpacingLaw::kContinuous;
     const std::string& a = p.text("admission");
     admission_ = a == "none"
