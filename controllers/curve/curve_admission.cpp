@@ -11,7 +11,10 @@ namespace morepucks::controllers::curve {
 namespace {
 
 constexpr double kClaimFreshness_s = 1.0;  // a claim heard longer ago than this is stale
-constexpr double kExclusion_s = 10.0;      // a contact that answered [0,0] is not asked again for this long
+constexpr double kExclusion_s = 10.0;
+constexpr double kAnnouncePeriod_s = 0.5;   // an admitted robot says so this often (counting rule)
+constexpr double kMemberFreshness_s = 1.5;  // and is forgotten this long after its last word (it left)      // a
+                                            // contact that answered [0,0] is not asked again for this long
 
 control::OutgoingMessage to(RobotId r, std::uint32_t topic, std::vector<double> data) {
   return {r, topic, std::move(data)};
@@ -106,6 +109,7 @@ void AdmissionAgent::handle(double t_s, const control::Message& m, const std::ve
   switch (m.topic) {
     case kRequest: onRequest(t_s, m.sender, c, view, out); break;
     case kToken: onToken(t_s, m, view, out); break;
+    case kMember: members_[c][m.sender.value] = t_s; break;
     case kClaim: claims_[c][m.sender.value] = {t_s, m.data.size() > 1 && m.data[1] > 0.5}; break;
     default: break;
   }
@@ -249,8 +253,10 @@ void AdmissionAgent::seek(double t_s, const std::vector<RingView>& views, std::v
 void AdmissionAgent::maintain(double t_s, const RingView& view, std::vector<control::OutgoingMessage>& out) {
   for (auto it = reservations_.begin(); it != reservations_.end();) {
     Reservation& r = it->second;
-    if (!r.tentative && !r.seen_t_s &&
-        std::find(view.on_curve.begin(), view.on_curve.end(), RobotId{it->first}) != view.on_curve.end()) {
+    const bool known = config_.rule == AdmissionRule::kCounting ? heardMember(admitted_, RobotId{it->first}, t_s)
+                                                                : std::find(view.on_curve.begin(), view.on_curve.end(),
+                                                                            RobotId{it->first}) != view.on_curve.end();
+    if (!r.tentative && !r.seen_t_s && known) {
       r.seen_t_s = t_s;
     }
     const bool arrived = r.seen_t_s && t_s - *r.seen_t_s > config_.reservation_hold_s;
@@ -263,6 +269,17 @@ void AdmissionAgent::maintain(double t_s, const RingView& view, std::vector<cont
   if (founder_) {
     out.push_back({std::nullopt, kClaim, {static_cast<double>(admitted_), 1.0}});
   }
+  if (config_.rule == AdmissionRule::kCounting && t_s - last_announce_t_s_ >= kAnnouncePeriod_s - 1e-9) {
+    last_announce_t_s_ = t_s;
+    out.push_back({std::nullopt, kMember, {static_cast<double>(admitted_)}});
+  }
+}
+
+bool AdmissionAgent::heardMember(int curve, RobotId id, double t_s) const {
+  const auto c = members_.find(curve);
+  if (c == members_.end()) return false;
+  const auto m = c->second.find(id.value);
+  return m != c->second.end() && t_s - m->second <= kMemberFreshness_s;
 }
 
 std::optional<RobotId> AdmissionAgent::nextHop(const RingView& view, RobotId origin, const std::set<int>& visited,

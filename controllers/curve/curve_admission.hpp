@@ -27,7 +27,8 @@ enum AdmissionTopic : std::uint32_t {
   kReply = 3302,    ///< [a, b, curve]                   j -> k: [0,0] j not on it, [1,0] full, [1,1] admitted
   kToken =
       3303,  ///< thesis: [curve, k, j, m]; counting: [curve, k, j, t0, nv, visited..., counted...]   around the ring
-  kClaim = 3304,  ///< [curve, founded]                broadcast: claiming (0) or founded (1) an empty curve
+  kMember = 3305,  ///< [curve]                         broadcast every 0.5 s by an admitted robot (counting)
+  kClaim = 3304,   ///< [curve, founded]                broadcast: claiming (0) or founded (1) an empty curve
 };
 
 /// What a robot knows of one curve this step, from the poses it perceives.
@@ -66,6 +67,9 @@ class AdmissionAgent {
   int curveIndex() const { return admitted_; }
   /// True once every curve of the list refused it (until it retries).
   bool refused() const { return state_ == State::kRefused; }
+  /// Counting rule: whether `id` announced itself as a member of `curve` in the last 1.5 s. The
+  /// ring of a curve is its announced members (wherever they are), not the robots its pose test sees.
+  bool heardMember(int curve, RobotId id, double t_s) const;
   /// Places this member holds for admitted robots that are not yet on the curve (and tentative ones).
   std::size_t reservations() const { return reservations_.size(); }
 
@@ -105,9 +109,11 @@ class AdmissionAgent {
     double t_s = 0.0;
     bool founded = false;
   };
-  std::map<int, std::map<int, Claim>> claims_;  ///< curve -> claimer id -> last heard
-  std::map<int, Reservation> reservations_;     ///< robot id -> its place (members)
-  std::map<int, Pending> pending_;              ///< requests this member started (counting)
+  std::map<int, std::map<int, Claim>> claims_;    ///< curve -> claimer id -> last heard
+  std::map<int, std::map<int, double>> members_;  ///< curve -> member id -> last announcement
+  double last_announce_t_s_ = -1e9;
+  std::map<int, Reservation> reservations_;  ///< robot id -> its place (members)
+  std::map<int, Pending> pending_;           ///< requests this member started (counting)
 };
 
 }  // namespace morepucks::controllers::curve

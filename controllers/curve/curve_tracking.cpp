@@ -92,7 +92,8 @@ class CurveTracking final : public control::ControlFunction {
                             "discretised: points sampled on the curve, equally spaced (a polyline keeps its own)"),
          ParamSpec::real("attraction_gain_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K (Eqs. 3.45, 3.75)"),
          ParamSpec::real("collision_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_r (Eq. 3.52)"),
-         ParamSpec::real("spacing_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_u (Eq. 3.53)"),
+         ParamSpec::real("spacing_gain_1_s2", 100.0, 0.0, 1e5, "1/s^2",
+                         "K_u (Eq. 3.53; the thesis: 500, unstable sampled at 20 Hz: 4 dt K_u / b must stay < 2)"),
          ParamSpec::real("damping_1_s", 15.0, 0.1, 1e4, "1/s",
                          "b: the command is the damped law's steady velocity, (sum of the terms) / b"),
          ParamSpec::real("omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
@@ -161,7 +162,9 @@ class CurveTracking final : public control::ControlFunction {
     int index = 0;
     if (admission_) {
       std::vector<curve::RingView> views;
-      for (const auto& c : curves_) views.push_back(ringView(c, p, in.t_s, others));
+      for (std::size_t ci = 0; ci < curves_.size(); ++ci) {
+        views.push_back(ringView(static_cast<int>(ci), p, in.t_s, others));
+      }
       out.outbox = agent_->step(in.t_s, in.inbox, views);
       if (out.outbox.size() > control::kMaxMessagesPerStep) out.outbox.resize(control::kMaxMessagesPerStep);
       index = agent_->curveIndex();
@@ -182,15 +185,20 @@ class CurveTracking final : public control::ControlFunction {
   }
 
  private:
-  curve::RingView ringView(const curve::TrackedCurve& c, Vec2 p, double t,
-                           const std::vector<curve::CurveNeighbour>& others) const {
+  // The ring of curve ci as this robot sees it. Thesis rule: the robots within ring_tolerance_m of
+  // the curve (by their poses). Counting rule: the robots that announced they are its members.
+  curve::RingView ringView(int ci, Vec2 p, double t, const std::vector<curve::CurveNeighbour>& others) const {
+    const auto& c = curves_[static_cast<std::size_t>(ci)];
+    const bool counting = *admission_ == AdmissionRule::kCounting;
     curve::RingView view;
-    view.self_on_curve = c.distance_m(p, t) <= ring_tolerance_;
+    view.self_on_curve = counting ? agent_->curveIndex() == ci : c.distance_m(p, t) <= ring_tolerance_;
     const double s = c.abscissaCcw_m(p, t);
     view.gap_next_m = view.gap_prev_m = c.length_m();
     std::vector<std::pair<double, RobotId>> near;
     for (const auto& n : others) {
-      if (c.distance_m(n.p_m, t) > ring_tolerance_) continue;
+      const bool member =
+          counting ? agent_->heardMember(ci, RobotId{n.id}, t) : c.distance_m(n.p_m, t) <= ring_tolerance_;
+      if (!member) continue;
       near.push_back({distance(p, n.p_m), RobotId{n.id}});
       // How far ahead counter-clockwise, in [0, L): the ring's successor is the nearest ahead and its
       // predecessor the nearest behind, however far round the curve they are.

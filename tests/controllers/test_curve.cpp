@@ -42,12 +42,13 @@ struct Reply {
   double a, b;
   int members_when_asked;  // robots admitted (on the curve or approaching) when the request left
   int messages;            // request, tokens and reply for this k since its request
+  int members_most;        // the most members there were between the request and the reply
 };
 
 class Ring {
  public:
   Ring(AdmissionRule rule, std::vector<double> lengths, double ud, int robots, int travel_steps)
-      : lengths_(std::move(lengths)), travel_(travel_steps) {
+      : lengths_(std::move(lengths)), travel_(travel_steps), counting_(rule == AdmissionRule::kCounting) {
     AdmissionConfig c;
     c.rule = rule;
     c.u_d_m = ud;
@@ -96,15 +97,20 @@ class Ring {
       RingView v;
       const double l = lengths_[c];
       const auto& me = robots_.at(i);
-      const bool mine = me.s_m && curve_of_[static_cast<std::size_t>(i)] == static_cast<int>(c);
+      // Counting rule: the ring is the announced members, landed or not (on the robots, from kMember
+      // broadcasts); the thesis's rule: the robots on the curve.
+      auto in_ring = [&](const RingRobot& r, int id) {
+        return (counting_ || r.s_m) && curve_of_[static_cast<std::size_t>(id)] == static_cast<int>(c);
+      };
+      const bool mine = in_ring(me, i);
       v.self_on_curve = mine;
       v.gap_next_m = v.gap_prev_m = l;
       for (int j : active_) {
         const auto& o = robots_.at(j);
-        if (j == i || !o.s_m || curve_of_[static_cast<std::size_t>(j)] != static_cast<int>(c)) continue;
+        if (j == i || !in_ring(o, j)) continue;
         v.on_curve.push_back(RobotId{j});
         if (!mine) continue;
-        const double ahead = std::fmod(*o.s_m - *me.s_m + 2.0 * l, l);
+        const double ahead = std::fmod(o.landing_s_m - me.landing_s_m + 2.0 * l, l);
         if (ahead > 0.0 && ahead < v.gap_next_m) {
           v.gap_next_m = ahead;
           v.next = RobotId{j};
@@ -136,12 +142,17 @@ class Ring {
     }
     const int k = o.topic == kReply ? to : static_cast<int>(o.data[1]);
     ++asked_[k].second;
-    if (o.topic == kReply) replies.push_back({k, o.data[0], o.data[1], asked_[k].first, asked_[k].second});
+    if (o.topic == kReply) {
+      int now = 0;  // others may have been admitted while the request went round
+      for (int j : active_) now += curve_of_[static_cast<std::size_t>(j)] == static_cast<int>(o.data[2]) ? 1 : 0;
+      replies.push_back({k, o.data[0], o.data[1], asked_[k].first, asked_[k].second, std::max(now, asked_[k].first)});
+    }
     in_flight_.push_back({to, control::Message{RobotId{from}, o.recipient, o.topic, o.data, t}});
   }
 
   std::vector<double> lengths_;
   int travel_;
+  bool counting_;
   AdmissionConfig config_;
   std::map<int, RingRobot> robots_;
   std::vector<int> active_;
@@ -219,8 +230,8 @@ TEST(CurveAdmission, RandomJoinOrdersNeverOverfillAndStayWithinTwoNMessages) {
       EXPECT_EQ(ring.admittedCount(0), capacity) << "trial " << trial;
       for (const auto& r : ring.replies) {
         ++requests;
-        EXPECT_LE(r.messages, 2 * std::max(1, r.members_when_asked)) << "trial " << trial;
-        worst_ratio_hits += r.messages == 2 * r.members_when_asked ? 1 : 0;
+        EXPECT_LE(r.messages, 2 * std::max(1, r.members_most)) << "trial " << trial;
+        worst_ratio_hits += r.messages == 2 * r.members_most ? 1 : 0;
       }
     }
   }
