@@ -352,6 +352,28 @@ TEST(CurveLaw, SpacingTermThesisJumpsAtUdContinuousVanishesThere) {
   EXPECT_NEAR(along(0.3001, SpacingLaw::kContinuous), 0.0, 1e-12);
 }
 
+TEST(CurveLaw, RotatingCurveIsTheFixedLawSeenInTheTurningFrame) {
+  // Eq. 3.44: at time t the curve is M(Omega t) applied to it about the centre; the law there is the
+  // fixed law rotated, plus the frame's velocity in the command.
+  const Vec2 c{1.0, 0.75};
+  const double w = 0.3;
+  const TrackedCurve fixed(ClosedCurve::ellipse(c, 0.6, 0.45), CurveVariant::kParametric, 0, c, 0.0);
+  const TrackedCurve turning(ClosedCurve::ellipse(c, 0.6, 0.45), CurveVariant::kParametric, 0, c, w);
+  CurveGains g;
+  const double t = 2.0;
+  for (const Vec2 p : {Vec2{1.5, 0.9}, Vec2{0.7, 0.3}, Vec2{1.0, 1.3}}) {
+    const Vec2 pt = c + rotate(p - c, w * t);
+    const Vec2 expected = rotate(fixed.force(1, p, 0.0, {}, g), w * t);
+    const Vec2 got = turning.force(1, pt, t, {}, g);
+    EXPECT_NEAR(got.x, expected.x, 1e-9);
+    EXPECT_NEAR(got.y, expected.y, 1e-9);
+    EXPECT_NEAR(turning.distance_m(pt, t), fixed.distance_m(p, 0.0), 1e-12);
+    const Vec2 v = turning.frameVelocity(pt);
+    EXPECT_NEAR(dot(v, pt - c), 0.0, 1e-12);
+    EXPECT_NEAR(norm(v), w * norm(pt - c), 1e-12);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Closed loop through the simulator.
 
