@@ -19,9 +19,9 @@ namespace {
 
 TEST(Registry, EveryShippedControllerIsRegistered) {
   const auto names = ControllerRegistry::instance().names();
-  for (const char* expected :
-       {"stop", "constant_wheel_speeds", "go_to_goal", "consensus_rendezvous", "consensus_formation", "polygon_apf",
-        "weighted_graph_formation", "apf_formation", "connectivity_maintenance", "connectivity_lagrangian"}) {
+  for (const char* expected : {"stop", "constant_wheel_speeds", "go_to_goal", "consensus_rendezvous",
+                               "consensus_formation", "polygon_apf", "weighted_graph_formation", "apf_formation",
+                               "connectivity_maintenance", "connectivity_lagrangian", "curve_tracking"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected << " was dropped";
   }
 }
