@@ -3,6 +3,7 @@
 #include <QApplication>
 #include <QLineEdit>
 #include <QPushButton>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "morepucks/model/arena.hpp"
 #include "morepucks/vision/calibration.hpp"
 
+#include "arena_view.hpp"
 #include "camera_dialog.hpp"
 #include "main_window.hpp"
 #include "studies_window.hpp"
@@ -282,6 +284,30 @@ TEST_F(Gui, VideoRecordingIsChosenBeforeStart) {
   ASSERT_TRUE(spinSnapshots(w, 30));
   w.stopExperiment();
   EXPECT_GT(std::filesystem::file_size(dir.file("run/video.avi")), 10000U);
+}
+
+TEST_F(Gui, TheLiveViewShowsWhoTracksWhichCurve) {
+  // The curve experiment: the robots ask to join the ellipse by message passing; the view rings
+  // each robot in its curve's colour from the controller's curve_index, and plots its error.
+  morepucks::test::TempDir dir;
+  auto e = app::loadExperiment(morepucks::test::sourcePath("config/experiments/thesis-curve.json"));
+  e.duration_s = 0;
+  MainWindow w(e, dir.file("run"));
+  w.show();
+  w.startExperiment();
+  const auto onCurve = [&] {
+    const auto& m = w.arenaView()->curveMembership();
+    return m.size() == e.robots.size() && std::any_of(m.begin(), m.end(), [](const auto& r) { return r.second == 0; });
+  };
+  ASSERT_TRUE(spinUntil(onCurve)) << "no robot was ever shown on the curve";
+  for (const auto& [id, curve] : w.arenaView()->curveMembership()) {
+    EXPECT_GE(curve, -1) << "robot " << id;
+    EXPECT_LE(curve, 0) << "robot " << id << ": the experiment has one curve";
+  }
+  EXPECT_TRUE(spinUntil([&] { return !w.plots()->chart("error")->history("robot 1 curve_error_m").empty(); }));
+  EXPECT_EQ(ArenaView::curveColour(0), ArenaView::curveColour(8)) << "the palette repeats after eight";
+  EXPECT_NE(ArenaView::curveColour(0), ArenaView::curveColour(1));
+  w.stopExperiment();
 }
 
 TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
