@@ -49,6 +49,7 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
   m.robots = sim.robots().size();
   m.initial_spread_m = sim.spread();
   m.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
+  m.min_controlled_point_distance_m = sim.minimumControlledPointDistance();
 
   const auto log_every =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(scenario.log_period_s / scenario.dt_s)));
@@ -115,6 +116,8 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
       }
     }
     sim.step();
+    m.min_controlled_point_distance_m =
+        std::min(m.min_controlled_point_distance_m, sim.minimumControlledPointDistance());
     if (tick) {
       std::vector<DiagnosticsRecorder::RobotDiagnostics> reported;
       for (const auto& r : sim.robots()) {
@@ -173,6 +176,9 @@ SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOption
                                         ? nlohmann::json(m.min_inter_robot_distance_m)
                                         : nlohmann::json(nullptr);
   j["min_inter_robot_distance_t_s"] = m.min_inter_robot_distance_t_s;
+  j["min_controlled_point_distance_m"] = std::isfinite(m.min_controlled_point_distance_m)
+                                             ? nlohmann::json(m.min_controlled_point_distance_m)
+                                             : nlohmann::json(nullptr);
   j["initial_spread_m"] = m.initial_spread_m;
   j["final_spread_m"] = m.final_spread_m;
   j["halted_robots"] = m.halted_robots;

@@ -353,5 +353,23 @@ TEST(RunMetrics, ControlEffortAndObstacleClearanceMatchHandComputedValues) {
   EXPECT_TRUE(m2.at("min_obstacle_clearance_m").is_null()) << "no obstacles";
 }
 
+TEST(RunMetrics, MinControlledPointDistanceUsesEachRobotsLookahead) {
+  test::TempDir dir;
+  SimulationOptions o;
+  o.out_dir = dir.file("out");
+  o.progress = false;
+  o.plot = false;
+  // Two e-pucks at rest 0.3 m apart (lookahead 0.03 m), one facing +x, the other +y: controlled
+  // points (1.03, 0.75) and (1.3, 0.78), by hand sqrt(0.27^2 + 0.03^2); the centres stay 0.3 m apart.
+  runSimulation(parseScenario(R"({"duration_s": 0.5,
+      "defaults": {"model": {"type": "epuck", "lookahead_m": 0.03}, "controller": {"name": "test_step_counter"}},
+      "robots": [{"id": 1, "pose": [1.0, 0.75, 0]}, {"id": 2, "pose": [1.3, 0.75, 1.5707963267948966]}]})",
+                              "t.json"),
+                o);
+  const auto m = nlohmann::json::parse(test::readFile(dir.file("out/metrics.json")));
+  EXPECT_NEAR(m.at("min_controlled_point_distance_m").get<double>(), std::hypot(0.27, 0.03), 1e-6);
+  EXPECT_NEAR(m.at("min_inter_robot_distance_m").get<double>(), 0.3, 1e-6);
+}
+
 }  // namespace
 }  // namespace morepucks::sim

@@ -29,6 +29,7 @@ struct SimulationMetrics {
   double real_time_factor = 0.0;
   double min_inter_robot_distance_m = 0.0;
   double min_inter_robot_distance_t_s = 0.0;
+  double min_controlled_point_distance_m = 0.0;  ///< ground truth, every physics step
   double initial_spread_m = 0.0;
   double final_spread_m = 0.0;
   std::size_t robots = 0;
