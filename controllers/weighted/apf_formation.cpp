@@ -19,7 +19,7 @@ class ApfFormation final : public control::ControlFunction {
  public:
   explicit ApfFormation(const control::ParamSet& p)
       : gain_(p.real("gain_1_s")),
-        repulsion_(p.real("repulsion_gain_m3_s")),
+        repulsion_(p.real("repulsion_gain_m4_s")),
         range_(p.real("repulsion_range_m")),
         max_speed_(p.real("max_speed_m_s")),
         shape_(p.text("shape")),
@@ -40,7 +40,8 @@ class ApfFormation final : public control::ControlFunction {
             "Baseline of thesis Fig. 3.27: offset consensus (ref. [69], Eq. 4.90) plus repulsive potentials "
             "(ref. [70]): u_i = -k sum_j ((x_i-x_j)-(p_i-p_j)) + k_r sum_j (1/d-1/d0)/d^2 (x_i-x_j)/d for d < d0.",
             {ParamSpec::real("gain_1_s", 0.5, 0.0, 50.0, "1/s", "k: consensus gain"),
-             ParamSpec::real("repulsion_gain_m3_s", 0.002, 0.0, 10.0, "m^3/s", "k_r: repulsive potential gain"),
+             ParamSpec::real("repulsion_gain_m4_s", 0.002, 0.0, 10.0, "m^4/s",
+                             "k_r: repulsive potential gain, u = k_r l (1/d - 1/d_0) / d^3"),
              ParamSpec::real("repulsion_range_m", 0.3, 0.0, 5.0, "m", "d_0: range of the repulsive potential"),
              ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)"),
              ParamSpec::text("shape", "ring", {"ring", "line", "grid", "custom"}, "desired shape"),

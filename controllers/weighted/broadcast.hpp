@@ -25,6 +25,7 @@ struct KnownTeammate {
   Vec2 relative_m;   ///< teammate minus self, arena frame
   int hops = 1;      ///< 1: measured directly; h: relayed over h - 1 robots
   double t_s = 0.0;  ///< when this entry was last refreshed
+  RobotId via;       ///< the teammate that relayed it (the teammate itself when measured directly)
 };
 
 class BroadcastTable {
@@ -34,10 +35,16 @@ class BroadcastTable {
   /// This step's direct measurements (teammate minus self): hop 1; drops stale entries first.
   void observe(double t_s, const std::vector<std::pair<RobotId, Vec2>>& measured);
   /// Merges a received packet; ignores other topics and packets from senders whose position is
-  /// unknown. Malformed packets throw InvalidArgument.
+  /// unknown. A relayed entry is refreshed at an equal hop count only by the relay it came from.
+  /// Malformed packets (sender mismatch, a count that is not a non-negative integer matching the
+  /// length, non-finite values, hop counts below 1) are dropped and counted in dropped().
   void receive(double t_s, const control::Message& message);
   /// The packets to broadcast this step (every known teammate, at most kMaxMessagesPerStep messages).
   std::vector<control::OutgoingMessage> packets() const;
+  /// Malformed packets dropped since reset.
+  std::size_t dropped() const { return dropped_; }
+  /// Known teammates that do not fit into one step's packets (left out of packets()).
+  std::size_t unsent() const;
 
   const std::map<RobotId, KnownTeammate>& known() const { return known_; }
   std::optional<Vec2> relative(RobotId id) const;
@@ -46,6 +53,7 @@ class BroadcastTable {
   RobotId self_;
   double max_age_s_ = 1.0;
   std::map<RobotId, KnownTeammate> known_;
+  std::size_t dropped_ = 0;
 };
 
 }  // namespace morepucks::controllers

@@ -5,6 +5,10 @@
 // the mirror image, which the distance-based law accepts as well) whose places fit the robots best up
 // to a translation, rotation and reflection; ties keep as many current places as possible. Every robot
 // that sees the same relative positions computes the same places.
+// Limitation: only the 2N cyclic shifts of the clockwise order (and their mirrors) are tried, not all
+// N! assignments. That is Table 3.1 and suits places on a convex ring (a polygon, a circle); for a
+// shape with places inside its hull (a grid, an arrow) the clockwise orders can interleave interior
+// and outer places, and a better-fitting assignment outside the shifts is never found.
 #pragma once
 
 #include <cstddef>

@@ -9,10 +9,14 @@
 // hop-count data broadcasting (§3.4.3). v_0 is the common velocity over [drift_start_s, drift_end_s).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 
+#include <fmt/format.h>
+
 #include "morepucks/control/registry.hpp"
+#include "morepucks/model/error.hpp"
 
 #include "consensus/formation_shapes.hpp"
 #include "weighted/broadcast.hpp"
@@ -98,6 +102,7 @@ class WeightedGraphFormation final : public control::ControlFunction {
     self_ = ctx.self;
     group_ = ctx.group;
     places_ = formationOffsets(shape_, group_.size(), radius_, spacing_, phase_, custom_);
+    requirePlacesApart();
     assignment_.resize(group_.size());
     for (std::size_t k = 0; k < assignment_.size(); ++k) {
       assignment_[k] = k;
@@ -171,9 +176,30 @@ class WeightedGraphFormation final : public control::ControlFunction {
     return distance(places_[assignment_[i]], places_[assignment_[j]]);
   }
 
-  EdgeTension edge(std::size_t i, std::size_t j) const {
-    const double d = desired(i, j);
-    return d > delta_ ? edgeForDistance(alpha_, d, delta_) : EdgeTension{alpha_, delta_, 1e-3};
+  EdgeTension edge(std::size_t i, std::size_t j) const { return edgeForDistance(alpha_, desired(i, j), delta_); }
+
+  // Eq. 3.83 needs D_ij > δ for every pair: a shape with two places within δ cannot be formed.
+  void requirePlacesApart() const {
+    for (std::size_t a = 0; a < places_.size(); ++a) {
+      for (std::size_t b = a + 1; b < places_.size(); ++b) {
+        const double d = distance(places_[a], places_[b]);
+        if (!(d > delta_)) {
+          throw ParameterError(fmt::format(
+              "shape (offsets_m / radius_m / spacing_m): places {} and {} are {:.4g} m apart, not more than delta_m = "
+              "{:.4g} m",
+              a, b, d, delta_));
+        }
+      }
+    }
+  }
+
+  // Same value on every robot that holds the same assignment (rank -> place), exact in a double.
+  double labelHash() const {
+    std::uint64_t h = 0;
+    for (const std::size_t place : assignment_) {
+      h = (h * 1000003u + place + 1u) % 2147483647u;
+    }
+    return static_cast<double>(h);
   }
 
   // Every teammate known (self at the origin of the relative frame): relabel them all.
@@ -219,12 +245,18 @@ class WeightedGraphFormation final : public control::ControlFunction {
     if (in.t_s >= settled_from_) d.push_back({"shape_error_settled_m", worst});
     d.push_back({"pair_distance_mse_m2", pairs > 0 ? squares / static_cast<double>(pairs) : 0.0});
     d.push_back({"tension_energy", energy});
-    if (norm(drift_) > 0.0 && latched_error_) d.push_back({"shape_error_before_drift_m", *latched_error_});
+    // From the drift's start on: its max over robots and ticks is the worst view just before the move.
+    if (drifting && latched_error_) d.push_back({"shape_error_before_drift_m", *latched_error_});
     if (drifting && in.t_s < drift_end_) d.push_back({"shape_error_moving_m", worst});
     if (std::isfinite(closest)) d.push_back({"closest_teammate_m", closest});
     if (std::isfinite(obstacle_distance)) d.push_back({"closest_obstacle_m", obstacle_distance});
     d.push_back({"known_teammates", static_cast<double>(known.size())});
     d.push_back({"relabels", static_cast<double>(relabels_)});
+    d.push_back({"label_hash", labelHash()});
+    if (broadcast_) {
+      d.push_back({"broadcast_dropped", static_cast<double>(table_.dropped())});
+      d.push_back({"broadcast_unsent", static_cast<double>(table_.unsent())});
+    }
   }
 
   double gain_;

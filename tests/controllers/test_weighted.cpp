@@ -4,6 +4,7 @@
 // δ, the square forms and moves, obstacles, the energy never rises, relabeling escapes the swap).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <random>
@@ -220,8 +221,84 @@ TEST(Broadcast, LongTablesAreSplitAndKeepTheLowestHopCount) {
   EXPECT_EQ(receiver.known().at(RobotId{7}).hops, 2);
   EXPECT_NEAR(receiver.known().at(RobotId{7}).relative_m.x, 1.07, 1e-12);
   EXPECT_NEAR(receiver.known().at(RobotId{7}).relative_m.y, 1.0 - 0.14, 1e-12);
-  EXPECT_THROW(receiver.receive(0.0, {RobotId{1}, std::nullopt, controllers::kBroadcastTopic, {1, 2, 3}, 0.0}),
-               InvalidArgument);
+}
+
+TEST(Broadcast, MalformedPacketsAreDroppedAndCounted) {
+  controllers::BroadcastTable t;
+  t.reset(RobotId{1}, 1.0);
+  t.observe(0.0, {{RobotId{2}, Vec2{0.3, 0.0}}});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::vector<double>> bad{{},                         // no header
+                                             {3, 1, 5, 0.1, 0.2, 1},     // claims another sender
+                                             {2, -1},                    // negative count (was cast to size_t)
+                                             {2, -1, 5, 0.1, 0.2, 1},    //   ... with an entry
+                                             {2, 0.5, 5, 0.1},           // count not an integer
+                                             {2, nan},                   // count not a number
+                                             {2, 2, 5, 0.1, 0.2, 1},     // count 2, one entry
+                                             {2, 1, 5, 0.1, 0.2, 1, 7},  // trailing value
+                                             {2, 1, 5, nan, 0.2, 1},     // non-finite position
+                                             {2, 1, 5, 0.1, 0.2, 0},     // hop count 0
+                                             {2, 1, 5.5, 0.1, 0.2, 1},   // id not an integer
+                                             {2, 1, -5, 0.1, 0.2, 1}};   // negative id
+  for (const auto& d : bad) {
+    EXPECT_NO_THROW(t.receive(0.0, {RobotId{2}, std::nullopt, controllers::kBroadcastTopic, d, 0.0}));
+  }
+  EXPECT_EQ(t.dropped(), bad.size());
+  EXPECT_EQ(t.known().size(), 1U) << "nothing learned from a malformed packet";
+  t.receive(0.0, {RobotId{2}, std::nullopt, controllers::kBroadcastTopic, {2, 1, 5, 0.1, 0.2, 1}, 0.0});
+  EXPECT_EQ(t.dropped(), bad.size()) << "a good packet is not counted";
+  ASSERT_TRUE(t.relative(RobotId{5}));
+  EXPECT_NEAR(t.relative(RobotId{5})->x, 0.4, 1e-12);
+  EXPECT_NEAR(t.relative(RobotId{5})->y, 0.2, 1e-12);
+  t.reset(RobotId{1}, 1.0);
+  EXPECT_EQ(t.dropped(), 0U);
+}
+
+TEST(Broadcast, AnEqualHopCountRefreshesOnlyThroughTheSameRelay) {
+  // Robot 1 sees relays 2 and 3; both report robot 9 one hop away. The copy via 2 is not refreshed by
+  // 3 at the same hop count, so when 2 stops reporting it expires after max_age (0.5 s).
+  controllers::BroadcastTable t;
+  t.reset(RobotId{1}, 0.5);
+  const std::vector<std::pair<RobotId, Vec2>> relays{{RobotId{2}, Vec2{0.3, 0.0}}, {RobotId{3}, Vec2{0.0, 0.3}}};
+  auto from = [](int sender, double t_s) {
+    return control::Message{RobotId{sender},
+                            std::nullopt,
+                            controllers::kBroadcastTopic,
+                            {static_cast<double>(sender), 1, 9, 0.1, 0.0, 1},
+                            t_s};
+  };
+  t.observe(0.0, relays);
+  t.receive(0.0, from(2, 0.0));
+  ASSERT_TRUE(t.relative(RobotId{9}));
+  EXPECT_NEAR(t.relative(RobotId{9})->x, 0.4, 1e-12) << "via 2";
+  t.observe(0.4, relays);
+  t.receive(0.4, from(3, 0.4));
+  EXPECT_NEAR(t.relative(RobotId{9})->x, 0.4, 1e-12) << "3 does not refresh 2's copy";
+  EXPECT_NEAR(t.known().at(RobotId{9}).t_s, 0.0, 1e-12);
+  t.observe(0.6, relays);
+  EXPECT_FALSE(t.relative(RobotId{9})) << "2's copy expired";
+  t.receive(0.6, from(3, 0.6));
+  ASSERT_TRUE(t.relative(RobotId{9}));
+  EXPECT_NEAR(t.relative(RobotId{9})->y, 0.3, 1e-12) << "now via 3";
+  t.receive(0.9, from(3, 0.9));  // the same relay refreshes
+  t.observe(1.3, relays);
+  ASSERT_TRUE(t.relative(RobotId{9})) << "refreshed at 0.9 s by its own relay";
+  EXPECT_EQ(t.known().at(RobotId{9}).hops, 2);
+}
+
+TEST(Broadcast, TeammatesBeyondOneStepsPacketsAreCountedAsUnsent) {
+  const std::size_t capacity = control::kMaxMessagesPerStep * controllers::kBroadcastEntriesPerMessage;
+  for (const std::size_t n : {capacity, capacity + 7}) {
+    controllers::BroadcastTable t;
+    t.reset(RobotId{1}, 1.0);
+    std::vector<std::pair<RobotId, Vec2>> seen;
+    for (std::size_t k = 0; k < n; ++k) seen.emplace_back(RobotId{static_cast<int>(k + 2)}, Vec2{0.001 * k, 0.0});
+    t.observe(0.0, seen);
+    std::size_t sent = 0;
+    for (const auto& p : t.packets()) sent += static_cast<std::size_t>(p.data[1]);
+    EXPECT_EQ(sent, std::min(n, capacity));
+    EXPECT_EQ(t.unsent(), n - sent) << n;
+  }
 }
 
 TEST(ObstaclePerception, ClosestSurfacePointsWithinTheSensingDistance) {
@@ -272,6 +349,12 @@ double squareError(const std::vector<Vec2>& pts, double side) {
   return worst;
 }
 
+double diagnostic(const sim::SimRobot& r, const std::string& name) {
+  for (const auto& d : r.diagnostics)
+    if (d.name == name) return d.value;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 TEST(WeightedGraphFormation, ShippedSquareFormsNeverBelowDeltaAndMoves) {
   for (std::uint64_t seed : {1u, 2u}) {
     const auto s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/weighted-square.json"), seed);
@@ -294,6 +377,15 @@ TEST(WeightedGraphFormation, ShippedSquareFormsNeverBelowDeltaAndMoves) {
     EXPECT_LT(squareError(pts, 0.4), 0.01) << "formed at the end, seed " << seed;
     EXPECT_NEAR(centroid(pts).x - c20.x, 0.02 * 30.0, 0.03) << "moved 0.6 m along +x, seed " << seed;
     EXPECT_NEAR(centroid(pts).y - c20.y, 0.0, 0.03);
+    // Every robot sees all three teammates and holds the same labels (Table 3.1 computed alike).
+    std::vector<double> hashes;
+    for (const auto& r : sim.robots()) {
+      EXPECT_EQ(diagnostic(r, "known_teammates"), 3.0) << "seed " << seed;
+      EXPECT_EQ(diagnostic(r, "broadcast_dropped"), 0.0);
+      hashes.push_back(diagnostic(r, "label_hash"));
+    }
+    EXPECT_GT(hashes[0], 0.0);
+    for (const double h : hashes) EXPECT_EQ(h, hashes[0]) << "the same assignment on every robot, seed " << seed;
   }
 }
 
@@ -341,6 +433,8 @@ struct DirectRun {
         if (j != k) in.neighbours.push_back({group[j], {x[j].x, x[j].y, 0.0}, {}, 0.0, distance(x[j], x[k])});
       const auto out = f[k]->step(in);
       u[k] = out.command.planar;
+      last[k].clear();
+      for (const auto& d : out.diagnostics) last[k][d.name] = d.value;
       if (k == 0)
         for (const auto& d : out.diagnostics)
           if (d.name == "tension_energy") energy = d.value;
@@ -352,6 +446,7 @@ struct DirectRun {
   std::vector<Vec2> x;
   std::vector<RobotId> group;
   std::vector<std::unique_ptr<control::ControlFunction>> f;
+  std::vector<std::map<std::string, double>> last = std::vector<std::map<std::string, double>>(x.size());
   double t = 0.0;
 };
 
@@ -485,8 +580,9 @@ TEST(WeightedGraphFormation, StifferEdgesKeepTheShapePastTheObstacles) {
   EXPECT_LT(rigid, 0.03);
 }
 
-TEST(WeightedGraphFormation, DelayedTriangleConverges) {
-  const auto s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/weighted-delay.json"), 1);
+// Worst |distance - 0.40 m| over the three pairs of true positions (single integrators) over the
+// last 10 s (50-60 s): the issue's convergence measure for Fig. 3.27.
+double settledTriangleError(const sim::Scenario& s) {
   sim::Simulator sim(s);
   double worst = 0.0;
   while (!sim.finished()) {
@@ -496,7 +592,63 @@ TEST(WeightedGraphFormation, DelayedTriangleConverges) {
     for (std::size_t i = 0; i < 3; ++i)
       for (std::size_t j = i + 1; j < 3; ++j) worst = std::max(worst, std::abs(distance(x[i], x[j]) - 0.4));
   }
-  EXPECT_LT(worst, 0.01) << "every distance within 1 cm of 0.40 m over the last 10 s";
+  return worst;
+}
+
+sim::Scenario delayScenario(const std::string& file, std::uint64_t seed, bool delayed) {
+  std::string text = test::readFile(test::sourcePath("config/scenarios/thesis/" + file));
+  if (!delayed) {
+    const std::string from = R"("delay_s": 0.5)";
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos);
+    text.replace(at, from.size(), R"("delay_s": 0.0)");
+  }
+  return sim::parseScenario(text, file, seed);
+}
+
+TEST(ApfFormation, BaselineConvergesWithoutDelay) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    EXPECT_LT(settledTriangleError(delayScenario("apf-delay.json", seed, false)), 0.005) << "seed " << seed;
+  }
+}
+
+TEST(ApfFormation, WithTheDelayTheBaselineDoesNotConvergeAndTheWeightedLawDoes) {
+  // The issue's definition: "does not converge" = worst error over the last 10 s at least 3 times
+  // the weighted law's and at least 1.5 cm; the weighted law converges within 1 cm.
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const double weighted = settledTriangleError(delayScenario("weighted-delay.json", seed, true));
+    const double baseline = settledTriangleError(delayScenario("apf-delay.json", seed, true));
+    EXPECT_LT(weighted, 0.01) << "seed " << seed;
+    EXPECT_GE(baseline, 3.0 * weighted) << "seed " << seed;
+    EXPECT_GE(baseline, 0.015) << "seed " << seed;
+  }
+}
+
+TEST(WeightedGraphFormation, LabelHashDiffersForDifferentAssignments) {
+  // Four robots in the swapped square relabel; a fifth run keeps the places fixed: different labels
+  // give different hashes, the same labels the same hash.
+  const std::vector<Vec2> swapped{{0.8, 0.6}, {1.2, 0.6}, {0.8, 1.0}, {1.2, 1.0}};
+  std::string relabel = kSquare;
+  relabel.replace(relabel.find(R"("relabeling": false)"), 19, R"("relabeling": true)");
+  DirectRun fixed(kSquare, swapped), relabelled(relabel, swapped);
+  fixed.step(0.001);
+  relabelled.step(0.001);
+  auto hash = [](DirectRun& run, std::size_t k) { return run.last.at(k).at("label_hash"); };
+  EXPECT_EQ(hash(fixed, 0), hash(fixed, 3));
+  EXPECT_EQ(hash(relabelled, 0), hash(relabelled, 3));
+  EXPECT_NE(hash(fixed, 0), hash(relabelled, 0)) << "relabelled on its first step";
+}
+
+TEST(WeightedGraphFormation, PlacesWithinDeltaAreRefusedAtReset) {
+  // Places 0.1 m apart with delta 0.15 m: Eq. 3.83 has no K_ij; the controller refuses the shape.
+  MOREPUCKS_EXPECT_THROW_WITH(DirectRun(R"({"shape": "custom", "offsets_m": [0, 0, 0.1, 0, 0.5, 0], "delta_m": 0.15})",
+                                        {{0.5, 0.5}, {1.0, 0.5}, {1.5, 0.5}}),
+                              ParameterError, "delta_m");
+  MOREPUCKS_EXPECT_THROW_WITH(DirectRun(R"({"shape": "custom", "offsets_m": [0, 0, 0.15, 0, 0.5, 0], "delta_m": 0.15})",
+                                        {{0.5, 0.5}, {1.0, 0.5}, {1.5, 0.5}}),
+                              ParameterError, "offsets_m");
+  EXPECT_NO_THROW(DirectRun(R"({"shape": "custom", "offsets_m": [0, 0, 0.16, 0, 0.5, 0], "delta_m": 0.15})",
+                            {{0.5, 0.5}, {1.0, 0.5}, {1.5, 0.5}}));
 }
 
 }  // namespace

@@ -68,6 +68,25 @@ TEST(DiagnosticsRecorder, AggregatesByHand) {
       << csv;
 }
 
+TEST(DiagnosticsRecorder, MinAndMaxFollowLaterValuesBelowAndAboveTheFirst) {
+  test::TempDir dir;
+  nlohmann::json m;
+  {
+    DiagnosticsRecorder rec(dir.file("d.csv"), false);
+    const double values[] = {3.0, 5.0, 0.5, 2.0, 9.0, 4.0};
+    for (int k = 0; k < 6; ++k) {
+      const std::vector<control::Diagnostic> d{{"gap", values[k]}};
+      rec.tick(0.05 * k, 0.05, {{RobotId{1}, &d}}, GroupGraph{});
+    }
+    rec.flush();
+    rec.addToMetrics(m);
+  }
+  const auto& gap = m.at("diagnostics").at("gap");
+  EXPECT_DOUBLE_EQ(gap.at("min").get<double>(), 0.5) << "the third value, below the first";
+  EXPECT_DOUBLE_EQ(gap.at("max").get<double>(), 9.0) << "the fifth value, above the first";
+  EXPECT_DOUBLE_EQ(gap.at("final").get<double>(), 4.0);
+}
+
 TEST(DiagnosticsRecorder, NothingDefinedGivesNulls) {
   test::TempDir dir;
   nlohmann::json m;
