@@ -4,9 +4,11 @@
 // connectivity term of Eq. 4.46 (standard) or 4.67 (selective), combined with an external law u^d:
 // none, the disconnecting law (Eq. 4.130), consensus rendezvous (Eq. 4.87) or consensus formation
 // with the modified bias (Eqs. 4.90, 4.94-4.95) moving at a common velocity; plus a bounded
-// repulsion from the arena's obstacles.
+// repulsion from the arena's obstacles and an optional bounded short-range repulsion between robots.
+// The formation law reports formation_error_m, its distance from p = p-bar + alpha 1.
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
@@ -32,6 +34,8 @@ class ConnectivityMaintenance final : public control::ControlFunction {
         bias_k_(p.real("bias_k")),
         obstacle_influence_(p.real("obstacle_influence_m")),
         obstacle_speed_(p.real("obstacle_speed_m_s")),
+        separation_(p.real("separation_m")),
+        separation_speed_(p.real("separation_speed_m_s")),
         max_speed_(p.real("max_speed_m_s")) {}
 
   static control::ControllerInfo describe() {
@@ -52,6 +56,10 @@ class ConnectivityMaintenance final : public control::ControlFunction {
         ParamSpec::real("bias_k", 2.0, 1.0, 100.0, "", "k > 1 of Eq. 4.95: below k eps~ the bias uses k eps~"),
         ParamSpec::real("obstacle_influence_m", 0.12, 0.0, 1.0, "m", "obstacles closer than this push back"),
         ParamSpec::real("obstacle_speed_m_s", 0.1, 0.0, 1.0, "m/s", "largest push of the obstacles (bounded)"),
+        ParamSpec::real("separation_m", 0.0, 0.0, 1.0, "m",
+                        "robots whose centres are closer than this push apart (not in the thesis; 0: off): keeps "
+                        "bodies and camera markers apart at a rendezvous"),
+        ParamSpec::real("separation_speed_m_s", 0.05, 0.0, 1.0, "m/s", "largest push between robots (bounded)"),
         ParamSpec::real("max_speed_m_s", 0.2, 0.0, 1.0, "m/s",
                         "cap of the connectivity term and of the whole command (direction kept)"),
     };
@@ -81,6 +89,16 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     if (in.arena != nullptr) {
       u += connectivity::obstacleRepulsion(*in.arena, in.controlledPoint(), obstacle_influence_, obstacle_speed_);
     }
+    if (separation_ > 0.0) {
+      std::vector<Vec2> others;
+      for (const auto& nb : in.neighbours) {
+        others.push_back(nb.pose.position());
+      }
+      u += connectivity::separationRepulsion(in.pose.position(), others, separation_, separation_speed_);
+    }
+    if (external_ == "formation") {
+      out.diagnostics.push_back({"formation_error_m", formationError(in, term)});
+    }
     const double s = norm(u);
     if (s > max_speed_) {
       u = u * (max_speed_ / s);
@@ -93,6 +111,18 @@ class ConnectivityMaintenance final : public control::ControlFunction {
   Vec2 slotOf(RobotId id) const {
     const auto it = std::find(group_.begin(), group_.end(), id);
     return it == group_.end() ? Vec2{} : slots_[static_cast<std::size_t>(it - group_.begin())];
+  }
+
+  /// The largest |(p_i - pbar_i) - (p_j - pbar_j)| over the neighbours: 0 exactly when every
+  /// neighbour sits at its slot shifted by the same alpha as this robot (p = pbar + alpha 1 on a
+  /// connected graph).
+  double formationError(const control::ControlInput& in, const connectivity::TermResult& term) const {
+    const Vec2 offset = in.controlledPoint() - slotOf(in.self);
+    double worst = 0.0;
+    for (const auto& e : term.edges) {
+      worst = std::max(worst, distance(offset, e.position - slotOf(e.id)));
+    }
+    return worst;
   }
 
   Vec2 external(const control::ControlInput& in, const connectivity::TermResult& term) const {
@@ -132,6 +162,8 @@ class ConnectivityMaintenance final : public control::ControlFunction {
   double bias_k_;
   double obstacle_influence_;
   double obstacle_speed_;
+  double separation_;
+  double separation_speed_;
   double max_speed_;
   std::size_t rank_ = 0;
   std::vector<RobotId> group_;

@@ -69,4 +69,20 @@ Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double ga
   return m > gain ? u * (gain / m) : u;
 }
 
+Vec2 separationRepulsion(Vec2 self, const std::vector<Vec2>& others, double range_m, double gain) {
+  Vec2 u;
+  if (!(range_m > 0.0)) {
+    return u;
+  }
+  for (const Vec2& q : others) {
+    const double d = distance(self, q);
+    if (d >= range_m || d < 1e-12) {
+      continue;
+    }
+    u += (self - q) * (gain * (range_m - d) / (range_m * d));
+  }
+  const double m = norm(u);
+  return m > gain ? u * (gain / m) : u;
+}
+
 }  // namespace morepucks::controllers::connectivity

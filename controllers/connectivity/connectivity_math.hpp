@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The pieces of chapter 4's connectivity laws that are plain geometry or scalar maths: the robust
 // csch^2 factor (Eq. 4.30), critical agents (Definitions 4.2-4.3, Algorithm 3), the disconnecting
-// external law (Eq. 4.130) and a bounded repulsion from the arena's obstacles.
+// external law (Eq. 4.130), a bounded repulsion from the arena's obstacles and a bounded short-range
+// repulsion between robots (not in the thesis: it keeps the bodies and markers apart).
 #pragma once
 
 #include <cstddef>
@@ -31,5 +32,10 @@ Vec2 disconnectingVelocity(std::size_t rank, std::size_t count, double speed_m_s
 /// Bounded repulsion from the obstacles of `arena`: each obstacle closer than influence_m pushes
 /// along the outward normal with gain * (influence_m - d) / influence_m; the sum is capped at gain.
 Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain);
+
+/// Bounded short-range repulsion between robots: every other robot closer than range_m pushes `self`
+/// away along the line of centres with gain * (range_m - d) / range_m; the sum is capped at gain.
+/// Coincident robots (no direction) do not push. Zero when range_m <= 0.
+Vec2 separationRepulsion(Vec2 self, const std::vector<Vec2>& others, double range_m, double gain);
 
 }  // namespace morepucks::controllers::connectivity

@@ -9,12 +9,14 @@
 #include <gtest/gtest.h>
 
 #include "morepucks/control/graph.hpp"
+#include "morepucks/control/registry.hpp"
 #include "morepucks/model/geometry.hpp"
 #include "morepucks/sim/scenario.hpp"
 #include "morepucks/sim/simulator.hpp"
 
 #include "connectivity/connectivity_math.hpp"
 #include "connectivity/lambda2_estimator.hpp"
+#include "consensus/formation_shapes.hpp"
 #include "support/test_support.hpp"
 
 namespace morepucks {
@@ -221,6 +223,53 @@ TEST(ExternalLaws, ObstacleRepulsionIsOutwardAndBounded) {
   EXPECT_NEAR(u.y, 0.1 * (0.1 - 0.03) / 0.1, 1e-6);
   EXPECT_LE(norm(obstacleRepulsion(arena, {1.1, 0.75}, 0.1, 0.1)), 0.1 + 1e-12);
   EXPECT_LE(norm(obstacleRepulsion(arena, {1.0, 0.801}, 0.1, 0.1)), 0.1 + 1e-12);
+}
+
+TEST(ExternalLaws, SeparationRepulsionIsAlongTheCentresLinearAndBounded) {
+  EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.3, 1.0}}, 0.2, 0.1)), 0.0) << "beyond the range";
+  EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.05, 1.0}}, 0.0, 0.1)), 0.0) << "off";
+  const Vec2 u = separationRepulsion({1.0, 1.0}, {{1.0, 1.05}}, 0.2, 0.1);
+  EXPECT_NEAR(u.x, 0.0, 1e-12);
+  EXPECT_NEAR(u.y, -0.1 * (0.2 - 0.05) / 0.2, 1e-12);
+  // Two robots on opposite sides at equal distance cancel; three crowding from one side are capped.
+  EXPECT_NEAR(norm(separationRepulsion({1.0, 1.0}, {{1.1, 1.0}, {0.9, 1.0}}, 0.2, 0.1)), 0.0, 1e-12);
+  const Vec2 crowd = separationRepulsion({1.0, 1.0}, {{1.01, 1.0}, {1.01, 1.01}, {1.01, 0.99}}, 0.2, 0.1);
+  EXPECT_NEAR(norm(crowd), 0.1, 1e-12);
+  EXPECT_LT(crowd.x, 0.0);
+  EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.0, 1.0}}, 0.2, 0.1)), 0.0) << "coincident: no direction";
+}
+
+double formationErrorOf(const Vec2 shift_of_2, const Vec2 alpha) {
+  const auto& reg = control::ControllerRegistry::instance();
+  auto f = reg.create(
+      "connectivity_maintenance",
+      reg.resolve("connectivity_maintenance", {{"external", std::string("formation")}, {"formation_radius_m", 0.2}}));
+  control::ResetContext ctx;
+  ctx.self = RobotId{1};
+  ctx.group = {RobotId{1}, RobotId{2}, RobotId{3}};
+  f->reset(ctx);
+  const auto slots = controllers::formationOffsets("ring", 3, 0.2, 0.0, 0.0, {});
+  const Vec2 p1 = slots[0] + alpha, p2 = slots[1] + alpha + shift_of_2, p3 = slots[2] + alpha;
+  control::ControlInput in;
+  in.self = RobotId{1};
+  in.pose = {p1.x, p1.y, 0.0};
+  in.sensing_range_m = 0.6;
+  in.weight_threshold = 0.1;
+  in.neighbours = {{RobotId{2}, {p2.x, p2.y, 0.0}, {}, 0.0, distance(p1, p2)},
+                   {RobotId{3}, {p3.x, p3.y, 0.0}, {}, 0.0, distance(p1, p3)}};
+  for (const auto& d : f->step(in).diagnostics) {
+    if (d.name == "formation_error_m") {
+      return d.value;
+    }
+  }
+  ADD_FAILURE() << "no formation_error_m";
+  return NAN;
+}
+
+TEST(ExternalLaws, FormationErrorVanishesAtTheShapeShiftedByAlphaAndMeasuresADisplacement) {
+  EXPECT_NEAR(formationErrorOf({0.0, 0.0}, {1.0, 0.7}), 0.0, 1e-12) << "p = pbar + alpha 1";
+  EXPECT_NEAR(formationErrorOf({0.0, 0.0}, {0.4, 1.1}), 0.0, 1e-12);
+  EXPECT_NEAR(formationErrorOf({0.03, -0.04}, {1.0, 0.7}), 0.05, 1e-12) << "one neighbour 5 cm off its slot";
 }
 
 struct RunSummary {
