@@ -354,6 +354,57 @@ TEST(ConnectivityScenarios, LagrangianAgentsMeetAndStayConnected) {
   EXPECT_GT(lambda2_min, 0.0);
 }
 
+/// Sorted pairwise distances of the robots, against the closed form of a regular hexagon of radius r
+/// (6 sides r, 6 short diagonals r sqrt 3, 3 long diagonals 2 r): independent of the slot order,
+/// the phase and the common offset alpha.
+double hexagonShapeError(const std::vector<Vec2>& p, double r) {
+  std::vector<double> d;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      d.push_back(distance(p[i], p[j]));
+    }
+  }
+  std::sort(d.begin(), d.end());
+  std::vector<double> want(6, r);
+  want.insert(want.end(), 6, r * std::sqrt(3.0));
+  want.insert(want.end(), 3, 2.0 * r);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < d.size() && k < want.size(); ++k) {
+    worst = std::max(worst, std::abs(d[k] - want[k]));
+  }
+  return d.size() == want.size() ? worst : INFINITY;
+}
+
+TEST(ConnectivityScenarios, HexagonFormationReachesPbarPlusAlphaAndStaysConnected) {
+  // Eqs. 4.90/4.95 with the standard maintenance among obstacles: the bias b must cancel the
+  // connectivity term at the shape so that p -> pbar + alpha 1 (the formation goal).
+  for (std::uint64_t seed : {1, 2}) {
+    sim::Scenario s =
+        sim::loadScenario(test::sourcePath("config/scenarios/thesis/connectivity-hexagon.json"), seed);
+    s.duration_s = 15.0;
+    sim::Simulator sim(s);
+    const double start = hexagonShapeError(sim.activePositions(), 0.25);
+    double lambda2_min = 1e9;
+    while (!sim.finished()) {
+      sim.step();
+      const auto a = control::weightedAdjacency(sim.activePositions(), 0.6, 0.1);
+      lambda2_min = std::min(lambda2_min, control::fiedler(control::laplacian(a)).lambda2);
+    }
+    double reported = 0.0;
+    for (const auto& r : sim.robots()) {
+      for (const auto& d : r.diagnostics) {
+        if (d.name == "formation_error_m") {
+          reported = std::max(reported, d.value);
+        }
+      }
+    }
+    EXPECT_GT(lambda2_min, 0.0) << "seed " << seed;
+    EXPECT_GT(start, 0.05) << "seed " << seed << ": the start is not already the hexagon";
+    EXPECT_LT(hexagonShapeError(sim.activePositions(), 0.25), 0.01) << "seed " << seed;
+    EXPECT_LT(reported, 0.01) << "seed " << seed;
+  }
+}
+
 TEST(ConnectivityScenarios, RendezvousAmongObstaclesMeetsConnected) {
   const auto r = runShipped("connectivity-rendezvous-obstacles.json", 2);
   EXPECT_LT(r.disconnected_at_s, 0.0);
