@@ -379,8 +379,7 @@ TEST(ConnectivityScenarios, HexagonFormationReachesPbarPlusAlphaAndStaysConnecte
   // Eqs. 4.90/4.95 with the standard maintenance among obstacles: the bias b must cancel the
   // connectivity term at the shape so that p -> pbar + alpha 1 (the formation goal).
   for (std::uint64_t seed : {1, 2}) {
-    sim::Scenario s =
-        sim::loadScenario(test::sourcePath("config/scenarios/thesis/connectivity-hexagon.json"), seed);
+    sim::Scenario s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/connectivity-hexagon.json"), seed);
     s.duration_s = 15.0;
     sim::Simulator sim(s);
     const double start = hexagonShapeError(sim.activePositions(), 0.25);
