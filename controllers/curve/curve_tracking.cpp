@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <string>
 
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
@@ -179,6 +180,12 @@ class CurveTracking final : public control::ControlFunction {
     }
     out.command = control::Command::velocity(v);
     out.diagnostics.push_back({"curve_index", static_cast<double>(index)});
+    // One 0/1 diagnostic per curve of the task list (its mean over robots times N counts the
+    // members), and on_no_curve = 1 while admitted to none (seeking, refused or retrying).
+    for (std::size_t ci = 0; ci < curves_.size(); ++ci) {
+      out.diagnostics.push_back({"on_curve_" + std::to_string(ci), index == static_cast<int>(ci) ? 1.0 : 0.0});
+    }
+    out.diagnostics.push_back({"on_no_curve", index < 0 ? 1.0 : 0.0});
     out.diagnostics.push_back({"command_change_m_s", last_command_ ? distance(v, *last_command_) : 0.0});
     last_command_ = v;
     return out;

@@ -521,5 +521,28 @@ TEST(CurveTracking, ShippedAdmissionFillsTheFirstCurveThenTheSecondAndStopsTheRe
   EXPECT_EQ(count[0], 2);
 }
 
+TEST(CurveTracking, ShippedAdmissionPerCurveDiagnosticsCountFourFourAndTwoOnNone) {
+  // The per-robot on_curve_i / on_no_curve diagnostics give the exact counts, not only a mean index.
+  for (const std::uint64_t seed : {3u, 7u}) {
+    auto s =
+        sim::loadScenario(std::string(MOREPUCKS_SOURCE_DIR) + "/config/scenarios/thesis/curve-admission.json", seed);
+    sim::Simulator sim(s);
+    sim.runUntil(45.0);
+    int first = 0, second = 0, refused = 0;
+    for (const auto& r : sim.robots()) {
+      first += diag(r, "on_curve_0") == 1.0 ? 1 : 0;
+      second += diag(r, "on_curve_1") == 1.0 ? 1 : 0;
+      if (diag(r, "on_no_curve") == 1.0) {
+        ++refused;
+        EXPECT_EQ(diag(r, "curve_index"), -1.0);
+        EXPECT_LT(norm(Vec2{r.body.twist().vx_m_s, r.body.twist().vy_m_s}), 1e-3) << seed;  // stopped
+      }
+    }
+    EXPECT_EQ(first, 4) << seed;
+    EXPECT_EQ(second, 4) << seed;
+    EXPECT_EQ(refused, 2) << seed;
+  }
+}
+
 }  // namespace
 }  // namespace morepucks
