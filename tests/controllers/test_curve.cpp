@@ -399,7 +399,8 @@ constexpr const char* kPointMass = R"({"type": "double_integrator", "max_speed_m
 
 TEST(CurveTracking, PointMassesConvergeAndMoveAtOmegaOverB) {
   // Continuous laws: along the curve the thesis's steady speed is omega / b (Eq. 3.64).
-  for (const char* variant : {"implicit", "parametric"}) {
+  // The discretised variant (omega in points) is shown converging on the same ellipse.
+  for (const std::string variant : {"implicit", "parametric", "discretised"}) {
     const auto s = sim::parseScenario(
         pointScenario(
             kEllipse,
@@ -413,7 +414,10 @@ TEST(CurveTracking, PointMassesConvergeAndMoveAtOmegaOverB) {
     const ClosedCurve e = ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45);
     for (const auto& r : sim.robots()) {
       EXPECT_LT(e.closest(r.body.pose().position()).distance_m, 2e-3) << variant;
-      EXPECT_NEAR(diag(r, "curve_speed_m_s"), 1.2 / 15.0, 0.004) << variant;
+      if (variant != "discretised") {
+        EXPECT_NEAR(diag(r, "curve_speed_m_s"), 1.2 / 15.0, 0.004) << variant;
+      }
+      EXPECT_GT(diag(r, "curve_speed_m_s"), 0.01) << variant;
     }
   }
 }
