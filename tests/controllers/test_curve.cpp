@@ -399,7 +399,8 @@ constexpr const char* kPointMass = R"({"type": "double_integrator", "max_speed_m
 
 TEST(CurveTracking, PointMassesConvergeAndMoveAtOmegaOverB) {
   // Continuous laws: along the curve the thesis's steady speed is omega / b (Eq. 3.64).
-  for (const char* variant : {"implicit", "parametric"}) {
+  // The discretised variant (omega in points) is shown converging on the same ellipse.
+  for (const std::string variant : {"implicit", "parametric", "discretised"}) {
     const auto s = sim::parseScenario(
         pointScenario(
             kEllipse,
@@ -413,7 +414,10 @@ TEST(CurveTracking, PointMassesConvergeAndMoveAtOmegaOverB) {
     const ClosedCurve e = ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45);
     for (const auto& r : sim.robots()) {
       EXPECT_LT(e.closest(r.body.pose().position()).distance_m, 2e-3) << variant;
-      EXPECT_NEAR(diag(r, "curve_speed_m_s"), 1.2 / 15.0, 0.004) << variant;
+      if (variant != "discretised") {
+        EXPECT_NEAR(diag(r, "curve_speed_m_s"), 1.2 / 15.0, 0.004) << variant;
+      }
+      EXPECT_GT(diag(r, "curve_speed_m_s"), 0.01) << variant;
     }
   }
 }
@@ -519,6 +523,29 @@ TEST(CurveTracking, ShippedAdmissionFillsTheFirstCurveThenTheSecondAndStopsTheRe
   EXPECT_EQ(count[1], 4);
   EXPECT_EQ(count[2], 4);
   EXPECT_EQ(count[0], 2);
+}
+
+TEST(CurveTracking, ShippedAdmissionPerCurveDiagnosticsCountFourFourAndTwoOnNone) {
+  // The per-robot on_curve_i / on_no_curve diagnostics give the exact counts, not only a mean index.
+  for (const std::uint64_t seed : {3u, 7u}) {
+    auto s =
+        sim::loadScenario(std::string(MOREPUCKS_SOURCE_DIR) + "/config/scenarios/thesis/curve-admission.json", seed);
+    sim::Simulator sim(s);
+    sim.runUntil(45.0);
+    int first = 0, second = 0, refused = 0;
+    for (const auto& r : sim.robots()) {
+      first += diag(r, "on_curve_0") == 1.0 ? 1 : 0;
+      second += diag(r, "on_curve_1") == 1.0 ? 1 : 0;
+      if (diag(r, "on_no_curve") == 1.0) {
+        ++refused;
+        EXPECT_EQ(diag(r, "curve_index"), -1.0);
+        EXPECT_LT(norm(Vec2{r.body.twist().vx_m_s, r.body.twist().vy_m_s}), 1e-3) << seed;  // stopped
+      }
+    }
+    EXPECT_EQ(first, 4) << seed;
+    EXPECT_EQ(second, 4) << seed;
+    EXPECT_EQ(refused, 2) << seed;
+  }
 }
 
 }  // namespace
