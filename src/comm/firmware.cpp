@@ -259,7 +259,7 @@ void EpuckFirmware::executeStreaming(const std::string& l, FirmwareOutput& out) 
   const std::vector<int> a = parseArgs(l);
   if (l.rfind("#,W,", 0) == 0) {
     watchdog_ms_ = std::max(0, a.size() > 1 ? a[1] : 0);  // a[0] is the W
-    watchdog_since_ = {};  // the timer starts at the next check
+    watchdog_since_ = {};                                 // the timer starts at the next check
     watchdog_tripped_ = false;
     reply(out, "#,w," + std::to_string(watchdog_ms_) + "\r\n");
   } else if (l.rfind("#,S,", 0) == 0) {
