@@ -1,5 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 cmake_minimum_required(VERSION 3.25)
+# RelWithDebInfo keeps line tables only (-g1: backtraces and sanitizer reports name file:line) — full
+# -g costs a third of the compile time. For a debugger session with locals, configure with
+# -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g -DNDEBUG" (or use a Debug build).
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO_INIT "-O2 -g1 -DNDEBUG")
 project(morepucks VERSION 0.1.0 DESCRIPTION "Multi-robot e-puck lab platform" LANGUAGES CXX)
 
 include(FeatureSummary)
