@@ -86,11 +86,11 @@ void MainWindow::attachRuntime() {
   });
   runtime_->onEvent([this](const app::RuntimeEvent& e) {
     std::lock_guard<std::mutex> lock(gates_mutex_);
-    if (e.kind == "safety_stop") {
-      gates_[e.robot.value] = e.message.substr(e.message.find(':') + 2);
-    } else if (e.kind == "safety_clear" || e.kind == "resumed") {
+    if (e.kind == EventKind::safety_stop) {
+      gates_[e.robot.value] = e.reason;
+    } else if (e.kind == EventKind::safety_clear || e.kind == EventKind::resumed) {
       gates_[e.robot.value] = "none";
-    } else if (e.kind == "halted") {
+    } else if (e.kind == EventKind::halted) {
       gates_[e.robot.value] = "halted";
     }
   });
@@ -773,11 +773,10 @@ void MainWindow::onSnapshot(const WorldSnapshot& s) {
 }
 
 void MainWindow::onStatusTick() {
-  const auto m = runtime_->metrics();
+  const app::RuntimeMetrics m = runtime_->collectMetrics();
   const double t = runtime_->elapsedSeconds();
-  const auto& lat = m["latency"]["capture_to_written"];
   // Camera rate over the last status period, from the frames captured.
-  const auto frames = m.value("frames_captured", std::uint64_t{0});
+  const std::uint64_t frames = m.frames_captured;
   if (t > fps_t_s_ + 1e-3) {
     fps_ = frames >= fps_frames_ ? static_cast<double>(frames - fps_frames_) / (t - fps_t_s_) : 0.0;
   }
@@ -789,10 +788,10 @@ void MainWindow::onStatusTick() {
                        .arg(t, 0, 'f', 1)
                        .arg(fps_, 0, 'f', 1)
                        .arg(frames)
-                       .arg(m.value("dropped_frames", 0))
+                       .arg(m.dropped_frames)
                        .arg(frames_dropped_.load())
-                       .arg(lat.value("p99_ms", 0.0), 0, 'f', 2)
-                       .arg(m.value("safety_stops", 0)));
+                       .arg(m.capture_to_written.p99, 0, 'f', 2)
+                       .arg(m.safety_stops));
   if (const std::string failure = runtime_->failure(); !failure.empty()) {
     status_->setText(QString::fromStdString(failure) + " | " + status_->text());  // robots already stopped
   }

@@ -7,6 +7,7 @@ add_library(morepucks_app STATIC
   recorder.cpp
   simulated_world.cpp
   runtime.cpp
+  runtime_metrics.cpp
   replay.cpp
   latency.cpp)
 add_library(morepucks::app ALIAS morepucks_app)

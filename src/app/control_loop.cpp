@@ -55,7 +55,7 @@ void ControlLoop::addRobot(const ExperimentRobot& robot, Timestamp now) {
   // Only the newcomer is reset (at its first step); the others keep their state and see the new
   // group in ControlInput::active.
   events_.push_back(
-      {now, robot.id, "robot_added",
+      {now, robot.id, EventKind::robot_added,
        fmt::format("robot {} ({}) added with controller {}", robot.id.value, robot.name, robot.controller)});
 }
 
@@ -64,7 +64,7 @@ bool ControlLoop::removeRobot(RobotId id, Timestamp now) {
     return false;
   }
   channel_.remove(id);
-  events_.push_back({now, id, "robot_removed", fmt::format("robot {} removed", id.value)});
+  events_.push_back({now, id, EventKind::robot_removed, fmt::format("robot {} removed", id.value)});
   return true;
 }
 
@@ -77,7 +77,7 @@ bool ControlLoop::setController(RobotId id, const std::string& name, const contr
   slot.setup.controller = name;
   slot.setup.params = params;
   build(slot);
-  events_.push_back({now, id, "controller_changed", fmt::format("robot {} now runs {}", id.value, name)});
+  events_.push_back({now, id, EventKind::controller_changed, fmt::format("robot {} now runs {}", id.value, name)});
   return true;
 }
 
@@ -87,7 +87,7 @@ bool ControlLoop::setManual(RobotId id, std::optional<control::WheelSpeeds> whee
     return false;
   }
   it->second.manual = wheels;
-  events_.push_back({now, id, wheels ? "manual" : "automatic",
+  events_.push_back({now, id, wheels ? EventKind::manual : EventKind::automatic,
                      wheels ? fmt::format("robot {} driven by hand ({:.0f}, {:.0f}) steps/s", id.value,
                                           wheels->left_steps_s, wheels->right_steps_s)
                             : fmt::format("robot {} back to its controller", id.value)});
@@ -102,8 +102,8 @@ std::vector<RobotId> ControlLoop::robots() const {
   return out;
 }
 
-std::vector<ControlEvent> ControlLoop::takeEvents() {
-  std::vector<ControlEvent> out;
+std::vector<Event> ControlLoop::takeEvents() {
+  std::vector<Event> out;
   out.swap(events_);
   return out;
 }
@@ -113,17 +113,20 @@ void ControlLoop::gateEvent(Slot& slot, GateReason reason, Timestamp stamp, cons
     return;  // report transitions only
   }
   if (reason == GateReason::None && slot.last_gate == GateReason::Halted) {
-    events_.push_back({stamp, slot.setup.id, "resumed", fmt::format("robot {} resumes", slot.setup.id.value)});
+    events_.push_back({stamp, slot.setup.id, EventKind::resumed, fmt::format("robot {} resumes", slot.setup.id.value)});
   } else if (reason == GateReason::None) {
-    events_.push_back({stamp, slot.setup.id, "safety_clear",
+    events_.push_back({stamp, slot.setup.id, EventKind::safety_clear,
                        fmt::format("robot {} resumes ({} cleared)", slot.setup.id.value, toString(slot.last_gate))});
   } else if (reason == GateReason::Halted) {
-    events_.push_back(
-        {stamp, slot.setup.id, "halted", fmt::format("robot {} held still (paused or stopping)", slot.setup.id.value)});
+    events_.push_back({stamp, slot.setup.id, EventKind::halted,
+                       fmt::format("robot {} held still (paused or stopping)", slot.setup.id.value)});
   } else {
-    events_.push_back({stamp, slot.setup.id, "safety_stop",
-                       fmt::format("robot {} stopped: {}{}", slot.setup.id.value, toString(reason),
-                                   detail.empty() ? "" : " (" + detail + ")")});
+    std::string cause = toString(reason);
+    if (!detail.empty()) {
+      cause += " (" + detail + ")";
+    }
+    events_.push_back({stamp, slot.setup.id, EventKind::safety_stop,
+                       fmt::format("robot {} stopped: {}", slot.setup.id.value, cause), cause});
   }
   slot.last_gate = reason;
 }
@@ -206,7 +209,7 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
     }
     control::ControlResult res = slot.control->step(std::move(in));
     for (auto& line : res.step.dropped_messages) {
-      events_.push_back({snapshot.stamp, slot.setup.id, "message_dropped", std::move(line)});
+      events_.push_back({snapshot.stamp, slot.setup.id, EventKind::message_dropped, std::move(line)});
     }
     out.command = res.step.output.command;
     out.actuation = res.actuation;

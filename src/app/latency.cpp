@@ -39,18 +39,21 @@ double LatencyStats::percentile(double p) const {
   return s[lo] + (s[hi] - s[lo]) * (rank - static_cast<double>(lo));
 }
 
-nlohmann::json LatencyStats::summary(const std::string& unit) const {
+nlohmann::json toJson(const SampleSummary& s, const std::string& unit) {
+  return {{"count", s.count},     {"mean_" + unit, s.mean}, {"min_" + unit, s.min},
+          {"p50_" + unit, s.p50}, {"p99_" + unit, s.p99},   {"max_" + unit, s.max}};
+}
+
+SampleSummary LatencyStats::summarize() const {
   std::vector<double> s;
-  std::size_t total = 0;
+  SampleSummary out;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     s = samples_;
-    total = total_;
+    out.count = total_;
   }
-  nlohmann::json j = {{"count", total},     {"mean_" + unit, 0.0}, {"min_" + unit, 0.0},
-                      {"p50_" + unit, 0.0}, {"p99_" + unit, 0.0},  {"max_" + unit, 0.0}};
   if (s.empty()) {
-    return j;
+    return out;
   }
   std::sort(s.begin(), s.end());
   auto pct = [&](double p) {
@@ -59,12 +62,12 @@ nlohmann::json LatencyStats::summary(const std::string& unit) const {
     const auto hi = std::min(lo + 1, s.size() - 1);
     return s[lo] + (s[hi] - s[lo]) * (rank - static_cast<double>(lo));
   };
-  j["mean_" + unit] = std::accumulate(s.begin(), s.end(), 0.0) / static_cast<double>(s.size());
-  j["min_" + unit] = s.front();
-  j["p50_" + unit] = pct(50);
-  j["p99_" + unit] = pct(99);
-  j["max_" + unit] = s.back();
-  return j;
+  out.mean = std::accumulate(s.begin(), s.end(), 0.0) / static_cast<double>(s.size());
+  out.min = s.front();
+  out.p50 = pct(50);
+  out.p99 = pct(99);
+  out.max = s.back();
+  return out;
 }
 
 }  // namespace morepucks::app

@@ -32,7 +32,7 @@ Recorder::Recorder(const std::string& dir, bool truth, bool flush_every_row) : d
   const auto delay = std::chrono::milliseconds(flush_every_row ? 0 : 200);
   poses_ = std::make_unique<log::CsvWriter>(path("poses.csv"), kPosesHeader, false, batch, delay);
   commands_ = std::make_unique<log::CsvWriter>(path("commands.csv"), kCommandsHeader, false, batch, delay);
-  events_ = std::make_unique<log::CsvWriter>(path("events.csv"), "t,robot,kind,message", false, 1, delay);
+  events_ = std::make_unique<log::EventLog>(path("events.csv"), false, delay);
   if (truth) {
     truth_ = std::make_unique<log::CsvWriter>(path("truth.csv"), "t,robot,x_m,y_m,theta_rad", false, batch, delay);
   }
@@ -63,10 +63,9 @@ void Recorder::commands(const TickResult& tick) {
   }
 }
 
-void Recorder::event(Timestamp stamp, RobotId robot, const std::string& kind, const std::string& message) {
+void Recorder::event(const Event& event) {
   std::lock_guard<std::mutex> lock(mutex_);
-  events_->writeRow(fmt::format("{:.6f},{},{},{}", toSeconds(stamp), robot.value, kind, log::csvField(message)));
-  events_->flush();
+  events_->write(event);
 }
 
 void Recorder::frame(const cv::Mat& bgr, double fps) {

@@ -9,7 +9,7 @@
 #include <fmt/format.h>
 
 #include "morepucks/app/recorder.hpp"
-#include "morepucks/log/csv_writer.hpp"
+#include "morepucks/log/event_log.hpp"
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::app {
@@ -96,9 +96,9 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
                     const std::string& commands_out, const std::string& events_out) {
   ControlLoop loop(experiment);
   log::CsvWriter commands(commands_out, kCommandsHeader, true);
-  std::unique_ptr<log::CsvWriter> events;
+  std::unique_ptr<log::EventLog> events;
   if (!events_out.empty()) {
-    events = std::make_unique<log::CsvWriter>(events_out, "t,robot,kind,message", true);
+    events = std::make_unique<log::EventLog>(events_out, true);
   }
   ReplayResult r;
   for (const auto& s : snapshots) {
@@ -112,8 +112,7 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
     }
     if (events) {
       for (const auto& e : loop.takeEvents()) {
-        events->writeRow(
-            fmt::format("{:.6f},{},{},{}", toSeconds(e.stamp), e.robot.value, e.kind, log::csvField(e.message)));
+        events->write(e);
       }
     }
   }

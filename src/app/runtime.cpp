@@ -214,27 +214,27 @@ struct Runtime::Impl {
     }
   }
 
-  void event(Timestamp stamp, RobotId robot, const std::string& kind, const std::string& message) {
-    recorder.event(stamp, robot, kind, message);
-    if (kind == "safety_stop") {
+  void event(const Event& e) {
+    recorder.event(e);
+    if (e.kind == EventKind::safety_stop) {
       ++self.safety_stops_;
-      log::logger()->warn("t={:.3f} s: {}", toSeconds(stamp), message);
+      log::logger()->warn("t={:.3f} s: {}", toSeconds(e.stamp), e.message);
     } else {
-      log::logger()->info("t={:.3f} s: {}", toSeconds(stamp), message);
+      log::logger()->info("t={:.3f} s: {}", toSeconds(e.stamp), e.message);
     }
     std::vector<EventCallback> cbs;
     {
       std::lock_guard<std::mutex> lock(state_mutex);
       ++events;
       cbs = event_callbacks;
-      if (kind == "robot_added") {
-        robot_times[robot] = {toSeconds(stamp), std::nullopt};
-      } else if (kind == "robot_removed") {
-        robot_times[robot].second = toSeconds(stamp);
+      if (e.kind == EventKind::robot_added) {
+        robot_times[e.robot] = {toSeconds(e.stamp), std::nullopt};
+      } else if (e.kind == EventKind::robot_removed) {
+        robot_times[e.robot].second = toSeconds(e.stamp);
       }
     }
     for (const auto& cb : cbs) {
-      cb({stamp, robot, kind, message});
+      cb(e);
     }
   }
 
@@ -255,7 +255,7 @@ struct Runtime::Impl {
     auto link = comm::RobotLink::create(*io, comm::serialPortFactory(port), cfg);
     const RobotId id = r.id;
     link->onStateChange([this, id](comm::LinkState s) {
-      event(clock(), id, "link_state", fmt::format("robot {} link {}", id.value, comm::toString(s)));
+      event({clock(), id, EventKind::link_state, fmt::format("robot {} link {}", id.value, comm::toString(s))});
     });
     link->start();
     std::lock_guard<std::mutex> lock(links_mutex);
@@ -335,7 +335,7 @@ struct Runtime::Impl {
       last_tick_ns.store(written.count());
     }
     for (const auto& e : control_events) {
-      event(e.stamp, e.robot, e.kind, e.message);
+      event(e);
     }
     // Tracking error against the simulator's ground truth of the same frame.
     {
@@ -390,8 +390,8 @@ struct Runtime::Impl {
     }
     reported = true;
     stopAllLinks(true);
-    event(clock(), RobotId{0}, "capture_failed",
-          fmt::format("capture failed: {}; all robots stopped", capture->error()));
+    event({clock(), RobotId{0}, EventKind::capture_failed,
+           fmt::format("capture failed: {}; all robots stopped", capture->error())});
   }
 
   void watchdogLoop() {
@@ -414,10 +414,10 @@ struct Runtime::Impl {
       const bool stale = clock() - last > limit + fromSeconds(1.0 / loop.experiment().control_rate_hz);
       if (stale && !tripped) {
         stopAllLinks(true);
-        event(clock(), RobotId{0}, "safety_stop",
-              "no control step for too long (camera or processing stalled); all robots stopped");
+        event({clock(), RobotId{0}, EventKind::safety_stop,
+               "no control step for too long (camera or processing stalled); all robots stopped", "no_control_step"});
       } else if (!stale && tripped) {
-        event(clock(), RobotId{0}, "safety_clear", "control steps resumed");
+        event({clock(), RobotId{0}, EventKind::safety_clear, "control steps resumed"});
       }
       tripped = stale;
     }
@@ -466,9 +466,9 @@ void Runtime::start(double connect_timeout_s) {
     const auto left =
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (!link->waitFor(comm::LinkState::ready, static_cast<int>(std::max<std::int64_t>(0, left.count())))) {
-      m.event(
-          m.clock(), id, "link_timeout",
-          fmt::format("robot {} did not connect within {:.1f} s: {}", id.value, connect_timeout_s, link->lastError()));
+      m.event({m.clock(), id, EventKind::link_timeout,
+               fmt::format("robot {} did not connect within {:.1f} s: {}", id.value, connect_timeout_s,
+                           link->lastError())});
     }
   }
   // Frame source.
@@ -516,9 +516,9 @@ void Runtime::start(double connect_timeout_s) {
     m.state = RuntimeState::Running;
     m.started = m.clock();
   }
-  m.event(m.clock(), RobotId{0}, "started",
-          fmt::format("experiment \"{}\" started with {} robots ({})", experiment_.name, experiment_.robots.size(),
-                      info.description));
+  m.event({m.clock(), RobotId{0}, EventKind::started,
+           fmt::format("experiment \"{}\" started with {} robots ({})", experiment_.name, experiment_.robots.size(),
+                       info.description)});
   m.processing->start();
   m.capture->start();
   m.watchdog = std::thread([&m]() { m.watchdogLoop(); });
@@ -570,7 +570,7 @@ void Runtime::resume() {
 
 void Runtime::emergencyStop() {
   pause();
-  impl_->event(impl_->clock(), RobotId{0}, "emergency_stop", "emergency stop: every robot stopped");
+  impl_->event({impl_->clock(), RobotId{0}, EventKind::emergency_stop, "emergency stop: every robot stopped"});
 }
 
 void Runtime::stop() {
@@ -622,7 +622,7 @@ void Runtime::stop() {
     l->stop(300);
     l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
   }
-  m.event(m.clock(), RobotId{0}, "stopped", "experiment stopped; every robot was sent a stop command");
+  m.event({m.clock(), RobotId{0}, EventKind::stopped, "experiment stopped; every robot was sent a stop command"});
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     m.state = RuntimeState::Stopped;
@@ -679,7 +679,7 @@ bool Runtime::removeRobot(RobotId id) {
     events = m.loop.takeEvents();
   }
   for (const auto& e : events) {
-    m.event(e.stamp, e.robot, e.kind, e.message);
+    m.event(e);
   }
   return removed;
 }
@@ -805,80 +805,80 @@ std::vector<RobotId> Runtime::robots() const {
 }
 
 nlohmann::json Runtime::metrics() const {
+  return toJson(collectMetrics());
+}
+
+RuntimeMetrics Runtime::collectMetrics() const {
   auto& m = *impl_;
-  nlohmann::json j;
-  j["experiment"] = experiment_.name;
-  j["source"] = experiment_.source == SourceKind::Simulated ? "simulated"
-                : experiment_.source == SourceKind::Camera  ? "camera"
-                                                            : "video";
-  j["duration_s"] = elapsedSeconds();
-  j["frames_captured"] = m.capture ? m.capture->framesCaptured() : 0;
-  j["capture_error"] = m.capture && !m.capture->running() && !m.capture->error().empty()
-                           ? nlohmann::json(m.capture->error())
-                           : nlohmann::json(nullptr);
-  j["dropped_frames"] = m.buffer.dropped();
+  RuntimeMetrics r;
+  r.experiment = experiment_.name;
+  r.source = experiment_.source == SourceKind::Simulated ? "simulated"
+             : experiment_.source == SourceKind::Camera  ? "camera"
+                                                         : "video";
+  r.duration_s = elapsedSeconds();
+  r.frames_captured = m.capture ? m.capture->framesCaptured() : 0;
+  if (m.capture && !m.capture->running() && !m.capture->error().empty()) {
+    r.capture_error = m.capture->error();
+  }
+  r.dropped_frames = m.buffer.dropped();
   {
     std::lock_guard<std::mutex> lock(m.pipeline_mutex);
     if (m.processing) {
       const auto ps = m.processing->stats();
       const auto& before = m.processed_before;
-      const std::uint64_t frames = before.frames + ps.frames;
-      j["frames_processed"] = frames;
-      j["processing_ms_mean"] = frames == 0 ? 0.0
-                                            : (before.processing_ms_mean * static_cast<double>(before.frames) +
-                                               ps.processing_ms_mean * static_cast<double>(ps.frames)) /
-                                                  static_cast<double>(frames);
-      j["processing_ms_max"] = std::max(before.processing_ms_max, ps.processing_ms_max);
-      j["processing_error"] = m.processing->error();
+      ProcessingMetrics p;
+      p.frames = before.frames + ps.frames;
+      p.ms_mean = p.frames == 0 ? 0.0
+                                : (before.processing_ms_mean * static_cast<double>(before.frames) +
+                                   ps.processing_ms_mean * static_cast<double>(ps.frames)) /
+                                      static_cast<double>(p.frames);
+      p.ms_max = std::max(before.processing_ms_max, ps.processing_ms_max);
+      p.error = m.processing->error();
+      r.processing = p;
     }
   }
-  j["control_steps"] = m.to_written.count();
-  j["safety_stops"] = safety_stops_.load();
+  r.control_steps = m.to_written.count();
+  r.safety_stops = safety_stops_.load();
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    j["events"] = m.events;
-    nlohmann::json times = nlohmann::json::object();
+    r.events = m.events;
     for (const auto& [id, t] : m.robot_times) {
-      times[std::to_string(id.value)] = {{"joined_s", t.first ? nlohmann::json(*t.first) : nlohmann::json(nullptr)},
-                                         {"left_s", t.second ? nlohmann::json(*t.second) : nlohmann::json(nullptr)}};
+      r.robot_times[id] = {t.first, t.second};
     }
-    j["robot_times"] = std::move(times);
   }
-  j["latency"] = {{"capture_to_processed", m.to_processed.summary()},
-                  {"capture_to_commanded", m.to_commanded.summary()},
-                  {"capture_to_written", m.to_written.summary()}};
+  r.capture_to_processed = m.to_processed.summarize();
+  r.capture_to_commanded = m.to_commanded.summarize();
+  r.capture_to_written = m.to_written.summarize();
   if (experiment_.source == SourceKind::Simulated) {
-    j["tracking_vs_truth"] = {{"position_error", m.position_error_mm.summary("mm")},
-                              {"heading_error", m.heading_error_deg.summary("deg")}};
+    r.tracking_vs_truth = std::make_pair(m.position_error_mm.summarize(), m.heading_error_deg.summarize());
   }
-  nlohmann::json links = nlohmann::json::object();
   std::map<RobotId, std::string> battery;
   {
     std::lock_guard<std::mutex> lock(m.battery_mutex);
     battery = m.battery;
   }
-  std::lock_guard<std::mutex> lock(m.links_mutex);
-  for (const auto& [id, l] : m.links) {
-    const auto st = l->stats();
-    links[std::to_string(id.value)] = {{"state", comm::toString(l->state())},
-                                       {"requests", st.requests},
-                                       {"replies", st.replies},
-                                       {"timeouts", st.timeouts},
-                                       {"motor_writes", st.motor_writes},
-                                       {"rtt_mean_ms", st.rtt_mean_ms},
-                                       {"rtt_p99_ms", st.rttPercentile(99)},
-                                       {"motor_watchdog_ms", l->motorWatchdogMs()},
-                                       {"last_error", l->lastError()}};
-    if (auto b = battery.find(id); b != battery.end()) {
-      links[std::to_string(id.value)]["battery"] = b->second;
+  {
+    std::lock_guard<std::mutex> lock(m.links_mutex);
+    for (const auto& [id, l] : m.links) {
+      const auto st = l->stats();
+      LinkMetrics& lm = r.links[id];
+      lm.state = comm::toString(l->state());
+      lm.requests = st.requests;
+      lm.replies = st.replies;
+      lm.timeouts = st.timeouts;
+      lm.motor_writes = st.motor_writes;
+      lm.rtt_mean_ms = st.rtt_mean_ms;
+      lm.rtt_p99_ms = st.rttPercentile(99);
+      lm.motor_watchdog_ms = l->motorWatchdogMs();
+      lm.last_error = l->lastError();
+      if (auto b = battery.find(id); b != battery.end()) {
+        lm.battery = b->second;
+      }
     }
   }
-  j["links"] = links;
-  {
-    std::lock_guard<std::mutex> dlock(m.diagnostics_mutex);
-    m.diagnostics.addToMetrics(j);
-  }
-  return j;
+  std::lock_guard<std::mutex> dlock(m.diagnostics_mutex);
+  m.diagnostics.addToMetrics(r.group);
+  return r;
 }
 
 void Runtime::onControl(ControlCallback cb) {
@@ -919,7 +919,8 @@ void Runtime::setVisionConfig(const vision::VisionConfig& config) {
   m.processing = std::make_unique<vision::ProcessingRunner>(
       m.buffer, *m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
   m.processing->start();
-  m.event(m.clock(), RobotId{0}, "vision_reconfigured", "tracker reconfigured (marker colours or arena corners)");
+  m.event({m.clock(), RobotId{0}, EventKind::vision_reconfigured,
+           "tracker reconfigured (marker colours or arena corners)"});
 }
 
 vision::VisionConfig Runtime::visionConfig() const {
@@ -952,7 +953,8 @@ bool Runtime::applyCameraImageSettings(const vision::CameraImageSettings& settin
     return false;
   }
   camera->requestImageSettings(settings);
-  m.event(m.clock(), RobotId{0}, "camera_settings", "camera exposure / gain / white balance change requested");
+  m.event(
+      {m.clock(), RobotId{0}, EventKind::camera_settings, "camera exposure / gain / white balance change requested"});
   return true;
 }
 

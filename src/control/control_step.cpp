@@ -60,6 +60,17 @@ const char* toString(StepFault fault) {
   return "?";
 }
 
+EventKind eventKindOf(StepFault fault) {
+  switch (fault) {
+    case StepFault::none:
+    case StepFault::threw: return EventKind::controller_error;
+    case StepFault::non_finite_command: return EventKind::non_finite_command;
+    case StepFault::non_finite_message: return EventKind::non_finite_message;
+    case StepFault::refused_command: return EventKind::refused_command;
+  }
+  return EventKind::controller_error;
+}
+
 StepOutcome runControlStep(ControlFunction& function, const ControlInput& input, std::string_view controller) {
   StepOutcome o;
   try {

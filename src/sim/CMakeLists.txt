@@ -2,6 +2,7 @@
 add_library(morepucks_sim STATIC
   epuck_model.cpp
   proximity.cpp
+  run_metrics.cpp
   robot_models.cpp
   channel.cpp
   spatial_grid.cpp

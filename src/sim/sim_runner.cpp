@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// Runs a scenario headless and writes its output folder (see sim_runner.hpp).
 #include "morepucks/sim/sim_runner.hpp"
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/csv_writer.hpp"
+#include "morepucks/log/event_log.hpp"
 #include "morepucks/log/logging.hpp"
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/progress.hpp"
@@ -24,196 +26,217 @@ namespace morepucks::sim {
 
 namespace fs = std::filesystem;
 
-SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options) {
-  log::prepareOutputDir(options.out_dir, "trajectory.csv", options.overwrite);
-  const auto path = [&](const char* name) { return (fs::path(options.out_dir) / name).string(); };
-  // This run's own logger: studies run simulations on parallel threads.
-  auto logger = log::runLogger(path("log.txt"), options.console_log);
-  logger->info("scenario \"{}\" from {}: {} robots, {:.1f} s, dt {} s, control every {} s, seed {}", scenario.name,
-               scenario.source, scenario.robots.size(), scenario.duration_s, scenario.dt_s, scenario.control_period_s,
-               scenario.seed);
+namespace {
 
-  Simulator sim(scenario);
-  log::writeFileAtomically(path("scenario.json"), scenario.document.dump(2) + "\n");
-  log::CsvWriter traj(path("trajectory.csv"),
-                      "t,robot,x_m,y_m,theta_rad,vx_m_s,vy_m_s,omega_rad_s,left_cmd_steps_s,right_cmd_steps_s,halted",
-                      options.overwrite);
-  log::CsvWriter events(path("events.csv"), "t,robot,kind,message", options.overwrite);
-  DiagnosticsRecorder diagnostics(path("diagnostics.csv"), options.overwrite);
+constexpr const char* kTrajectoryHeader =
+    "t,robot,x_m,y_m,theta_rad,vx_m_s,vy_m_s,omega_rad_s,left_cmd_steps_s,right_cmd_steps_s,halted";
 
-  std::map<int, log::TrajectorySeries> series;
-  for (const auto& r : sim.robots()) {
-    series[r.spec.id.value] = {r.spec.id, r.spec.name, {}};
+/// One simulation with its output files: the rows, events and aggregates as the run goes.
+class SimulationRun {
+ public:
+  SimulationRun(const Scenario& scenario, const SimulationOptions& options)
+      : scenario_(scenario),
+        options_(options),
+        logger_(log::runLogger(path("log.txt"), options.console_log)),
+        sim_(scenario),
+        traj_(path("trajectory.csv"), kTrajectoryHeader, options.overwrite),
+        events_(path("events.csv"), options.overwrite),
+        diagnostics_(path("diagnostics.csv"), options.overwrite),
+        log_every_(std::max<std::uint64_t>(
+            1, static_cast<std::uint64_t>(std::llround(scenario.log_period_s / scenario.dt_s)))),
+        plot_period_s_(std::max(scenario.log_period_s, scenario.duration_s / 2000.0)),  // <= ~2000 points per robot
+        bar_(fmt::format("simulate {}", scenario.name)) {
+    log::writeFileAtomically(path("scenario.json"), scenario.document.dump(2) + "\n");
+    for (const auto& r : sim_.robots()) {
+      series_[r.spec.id.value] = {r.spec.id, r.spec.name, {}};
+    }
+    m_.scenario = scenario.name;
+    m_.source = scenario.source;
+    m_.seed = scenario.seed;
+    m_.requested_duration_s = scenario.duration_s;
+    m_.dt_s = scenario.dt_s;
+    m_.robots = sim_.robots().size();
+    m_.initial_spread_m = sim_.spread();
+    m_.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
+    m_.min_controlled_point_distance_m = sim_.minimumControlledPointDistance();
   }
-  SimulationMetrics m;
-  m.robots = sim.robots().size();
-  m.initial_spread_m = sim.spread();
-  m.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
-  m.min_controlled_point_distance_m = sim.minimumControlledPointDistance();
 
-  const auto log_every =
-      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(scenario.log_period_s / scenario.dt_s)));
-  // Plot at most ~2000 points per robot.
-  const double plot_period_s = std::max(scenario.log_period_s, scenario.duration_s / 2000.0);
-  double next_plot_t = 0.0;
-  log::ProgressBar bar(fmt::format("simulate {}", scenario.name));
-  const auto wall_start = std::chrono::steady_clock::now();
+  std::string path(const char* name) const { return (fs::path(options_.out_dir) / name).string(); }
 
-  auto record = [&]() {
-    const double t = sim.time_s();
-    for (const auto& r : sim.robots()) {
+  SimulationMetrics run() {
+    logger_->info("scenario \"{}\" from {}: {} robots, {:.1f} s, dt {} s, control every {} s, seed {}", scenario_.name,
+                  scenario_.source, scenario_.robots.size(), scenario_.duration_s, scenario_.dt_s,
+                  scenario_.control_period_s, scenario_.seed);
+    const auto wall_start = std::chrono::steady_clock::now();
+    record();
+    while (!sim_.finished()) {
+      if (options_.interrupt != nullptr && options_.interrupt->load()) {
+        m_.interrupted = true;
+        logger_->warn("interrupted at t={:.3f} s; writing what was simulated", sim_.time_s());
+        break;
+      }
+      step();
+    }
+    if (sim_.steps() % log_every_ != 0 && !m_.interrupted) {
+      record();
+    }
+    traj_.flush();
+    events_.flush();
+    diagnostics_.flush();
+    m_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    finishMetrics();
+    writeOutputs();
+    return m_;
+  }
+
+ private:
+  /// One physics step, with the diagnostics of a control tick, the events and the rows it brings.
+  void step() {
+    const bool tick = sim_.controlTickDue();
+    const double tick_t = sim_.time_s();
+    std::vector<Vec2> positions;  // the active group at the tick, before the step moves it
+    std::optional<double> clearance;
+    if (tick) {
+      positions = sim_.activePositions();
+      clearance = obstacleClearance();
+    }
+    sim_.step();
+    m_.min_controlled_point_distance_m =
+        std::min(m_.min_controlled_point_distance_m, sim_.minimumControlledPointDistance());
+    if (tick) {
+      recordTick(tick_t, positions, clearance);
+    }
+    drainEvents();
+    if (sim_.steps() % log_every_ == 0 || sim_.finished()) {
+      record();
+    }
+    if (options_.progress && (sim_.steps() & 1023U) == 0) {
+      bar_.update(sim_.time_s() / scenario_.duration_s,
+                  fmt::format("t={:.1f}s spread={:.3f}m", sim_.time_s(), sim_.spread()));
+    }
+  }
+
+  std::optional<double> obstacleClearance() const {
+    std::optional<double> clearance;
+    for (const auto& r : sim_.robots()) {
+      if (r.active && !scenario_.arena.obstacles.empty()) {
+        const double c = scenario_.arena.distanceToObstacles(r.body.pose().position()) - r.body.config().body_radius_m;
+        clearance = clearance ? std::min(*clearance, c) : c;
+      }
+    }
+    return clearance;
+  }
+
+  void recordTick(double tick_t, const std::vector<Vec2>& positions, std::optional<double> clearance) {
+    std::vector<DiagnosticsRecorder::RobotDiagnostics> reported;
+    for (const auto& r : sim_.robots()) {
+      if (r.active && !r.halted) {
+        reported.emplace_back(r.spec.id, &r.diagnostics);
+        diagnostics_.effort(r.last_command, sim_.controlPeriod_s());
+      }
+    }
+    diagnostics_.tick(tick_t, sim_.controlPeriod_s(), reported, groupGraph(positions, scenario_.channel));
+    if (clearance) {
+      diagnostics_.clearance(*clearance);
+    }
+  }
+
+  void record() {
+    const double t = sim_.time_s();
+    for (const auto& r : sim_.robots()) {
       if (!r.active) {
         continue;  // absent robots have no rows
       }
       const Pose2D& p = r.body.pose();
       const Twist2D v = r.body.twist();
       const auto w = r.body.wheelCommands();
-      traj.writeRow(fmt::format("{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.0f},{:.0f},{}", t,
-                                r.spec.id.value, p.x_m, p.y_m, p.theta_rad, v.vx_m_s, v.vy_m_s, v.omega_rad_s,
-                                w.left_steps_s, w.right_steps_s, r.halted ? 1 : 0));
+      traj_.writeRow(fmt::format("{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.0f},{:.0f},{}", t,
+                                 r.spec.id.value, p.x_m, p.y_m, p.theta_rad, v.vx_m_s, v.vy_m_s, v.omega_rad_s,
+                                 w.left_steps_s, w.right_steps_s, r.halted ? 1 : 0));
     }
-    if (t + 1e-9 >= next_plot_t) {
-      for (const auto& r : sim.robots()) {
+    if (t + 1e-9 >= next_plot_t_) {
+      for (const auto& r : sim_.robots()) {
         if (r.active) {
-          series[r.spec.id.value].poses.push_back(r.body.pose());
+          series_[r.spec.id.value].poses.push_back(r.body.pose());
         }
       }
-      next_plot_t += plot_period_s;
+      next_plot_t_ += plot_period_s_;
     }
-    const double dmin = sim.minimumDistance();
-    if (dmin < m.min_inter_robot_distance_m) {
-      m.min_inter_robot_distance_m = dmin;
-      m.min_inter_robot_distance_t_s = t;
+    const double dmin = sim_.minimumDistance();
+    if (dmin < m_.min_inter_robot_distance_m) {
+      m_.min_inter_robot_distance_m = dmin;
+      m_.min_inter_robot_distance_t_s = t;
     }
-  };
-  auto drainEvents = [&]() {
-    for (const auto& e : sim.takeEvents()) {
-      ++m.events;
-      logger->warn("t={:.3f} s robot {}: {}", e.t_s, e.robot.value, e.message);
-      events.writeRow(fmt::format("{:.4f},{},{},{}", e.t_s, e.robot.value, e.kind, log::csvField(e.message)));
-      events.flush();
-    }
-  };
-
-  record();
-  while (!sim.finished()) {
-    if (options.interrupt != nullptr && options.interrupt->load()) {
-      m.interrupted = true;
-      logger->warn("interrupted at t={:.3f} s; writing what was simulated", sim.time_s());
-      break;
-    }
-    const bool tick = sim.controlTickDue();
-    const double tick_t = sim.time_s();
-    std::vector<Vec2> positions;  // the active group at the tick, before the step moves it
-    std::optional<double> clearance;
-    if (tick) {
-      positions = sim.activePositions();
-      for (const auto& r : sim.robots()) {
-        if (r.active && !scenario.arena.obstacles.empty()) {
-          const double c = scenario.arena.distanceToObstacles(r.body.pose().position()) - r.body.config().body_radius_m;
-          clearance = clearance ? std::min(*clearance, c) : c;
-        }
-      }
-    }
-    sim.step();
-    m.min_controlled_point_distance_m =
-        std::min(m.min_controlled_point_distance_m, sim.minimumControlledPointDistance());
-    if (tick) {
-      std::vector<DiagnosticsRecorder::RobotDiagnostics> reported;
-      for (const auto& r : sim.robots()) {
-        if (r.active && !r.halted) {
-          reported.emplace_back(r.spec.id, &r.diagnostics);
-          diagnostics.effort(r.last_command, sim.controlPeriod_s());
-        }
-      }
-      diagnostics.tick(tick_t, sim.controlPeriod_s(), reported, groupGraph(positions, scenario.channel));
-      if (clearance) {
-        diagnostics.clearance(*clearance);
-      }
-    }
-    drainEvents();
-    if (sim.steps() % log_every == 0 || sim.finished()) {
-      record();
-    }
-    if (options.progress && (sim.steps() & 1023U) == 0) {
-      bar.update(sim.time_s() / scenario.duration_s,
-                 fmt::format("t={:.1f}s spread={:.3f}m", sim.time_s(), sim.spread()));
-    }
-  }
-  if (sim.steps() % log_every != 0 && !m.interrupted) {
-    record();
-  }
-  traj.flush();
-  events.flush();
-  diagnostics.flush();
-  m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  m.duration_s = sim.time_s();
-  m.steps = sim.steps();
-  m.control_steps = sim.controlSteps();
-  m.real_time_factor = m.wall_time_s > 0.0 ? m.duration_s / m.wall_time_s : 0.0;
-  m.final_spread_m = sim.spread();
-  m.stop_condition_met = sim.finished() && m.duration_s + 0.5 * scenario.dt_s < scenario.duration_s;
-  for (const auto& r : sim.robots()) {
-    m.halted_robots += r.halted ? 1 : 0;
-  }
-  if (options.progress) {
-    bar.finish(fmt::format("t={:.1f}s spread={:.3f}m", m.duration_s, m.final_spread_m));
   }
 
-  nlohmann::json j;
-  j["scenario"] = scenario.name;
-  j["source"] = scenario.source;
-  j["seed"] = scenario.seed;
-  j["robots"] = m.robots;
-  j["duration_s"] = m.duration_s;
-  j["requested_duration_s"] = scenario.duration_s;
-  j["dt_s"] = scenario.dt_s;
-  j["steps"] = m.steps;
-  j["control_steps"] = m.control_steps;
-  j["wall_time_s"] = m.wall_time_s;
-  j["real_time_factor"] = m.real_time_factor;
-  j["min_inter_robot_distance_m"] = std::isfinite(m.min_inter_robot_distance_m)
-                                        ? nlohmann::json(m.min_inter_robot_distance_m)
-                                        : nlohmann::json(nullptr);
-  j["min_inter_robot_distance_t_s"] = m.min_inter_robot_distance_t_s;
-  j["min_controlled_point_distance_m"] = std::isfinite(m.min_controlled_point_distance_m)
-                                             ? nlohmann::json(m.min_controlled_point_distance_m)
-                                             : nlohmann::json(nullptr);
-  j["initial_spread_m"] = m.initial_spread_m;
-  j["final_spread_m"] = m.final_spread_m;
-  j["halted_robots"] = m.halted_robots;
-  j["events"] = m.events;
-  j["messages"] = {{"sent", sim.channel().messagesSent()},
-                   {"delivered", sim.channel().messagesDelivered()},
-                   {"lost", sim.channel().messagesLost()}};
-  diagnostics.addToMetrics(j);
-  nlohmann::json times = nlohmann::json::object();
-  for (const auto& r : sim.robots()) {
-    times[std::to_string(r.spec.id.value)] = {
-        {"joined_s", r.joined_at_s ? nlohmann::json(*r.joined_at_s) : nlohmann::json(nullptr)},
-        {"left_s", r.left_at_s ? nlohmann::json(*r.left_at_s) : nlohmann::json(nullptr)}};
-  }
-  j["robot_times"] = std::move(times);
-  j["interrupted"] = m.interrupted;
-  j["stop_condition_met"] = m.stop_condition_met;
-  if (scenario.success) {
-    j["success"] = scenario.success->met(j);  // last: it may judge any metric above
-  }
-  log::writeFileAtomically(path("metrics.json"), j.dump(2) + "\n");
-
-  if (options.plot) {
-    std::vector<log::TrajectorySeries> list;
-    for (auto& [id, s] : series) {
-      list.push_back(std::move(s));
+  void drainEvents() {
+    for (const auto& e : sim_.takeEvents()) {
+      ++m_.events;
+      logger_->warn("t={:.3f} s robot {}: {}", toSeconds(e.stamp), e.robot.value, e.message);
+      events_.write(e);
     }
-    log::writeTrajectoryPlot(
-        path("trajectory.png"), scenario.arena, scenario.geometry, list,
-        fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario.name, m.robots, m.duration_s, scenario.seed));
   }
-  logger->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m.duration_s,
-               m.wall_time_s, m.real_time_factor, m.final_spread_m);
-  logger->flush();
-  return m;
+
+  void finishMetrics() {
+    m_.duration_s = sim_.time_s();
+    m_.steps = sim_.steps();
+    m_.control_steps = sim_.controlSteps();
+    m_.real_time_factor = m_.wall_time_s > 0.0 ? m_.duration_s / m_.wall_time_s : 0.0;
+    m_.final_spread_m = sim_.spread();
+    m_.stop_condition_met = sim_.finished() && m_.duration_s + 0.5 * scenario_.dt_s < scenario_.duration_s;
+    for (const auto& r : sim_.robots()) {
+      m_.halted_robots += r.halted ? 1 : 0;
+      m_.robot_times[r.spec.id] = {r.joined_at_s, r.left_at_s};
+    }
+    m_.messages_sent = sim_.channel().messagesSent();
+    m_.messages_delivered = sim_.channel().messagesDelivered();
+    m_.messages_lost = sim_.channel().messagesLost();
+    diagnostics_.addToMetrics(m_.group);
+    if (scenario_.success) {
+      m_.success = scenario_.success->met(toJson(m_));  // it may judge any other metric
+    }
+  }
+
+  void writeOutputs() {
+    if (options_.progress) {
+      bar_.finish(fmt::format("t={:.1f}s spread={:.3f}m", m_.duration_s, m_.final_spread_m));
+    }
+    log::writeFileAtomically(path("metrics.json"), toJson(m_).dump(2) + "\n");
+    if (options_.plot) {
+      std::vector<log::TrajectorySeries> list;
+      for (auto& [id, s] : series_) {
+        list.push_back(std::move(s));
+      }
+      log::writeTrajectoryPlot(
+          path("trajectory.png"), scenario_.arena, scenario_.geometry, list,
+          fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario_.name, m_.robots, m_.duration_s, scenario_.seed));
+    }
+    logger_->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m_.duration_s,
+                  m_.wall_time_s, m_.real_time_factor, m_.final_spread_m);
+    logger_->flush();
+  }
+
+  const Scenario& scenario_;
+  const SimulationOptions& options_;
+  std::shared_ptr<spdlog::logger> logger_;  // this run's own logger: studies run simulations in parallel
+  Simulator sim_;
+  log::CsvWriter traj_;
+  log::EventLog events_;
+  DiagnosticsRecorder diagnostics_;
+  std::map<int, log::TrajectorySeries> series_;
+  std::uint64_t log_every_;
+  double plot_period_s_;
+  double next_plot_t_ = 0.0;
+  log::ProgressBar bar_;
+  SimulationMetrics m_;
+};
+
+}  // namespace
+
+SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options) {
+  log::prepareOutputDir(options.out_dir, "trajectory.csv", options.overwrite);
+  SimulationRun run(scenario, options);
+  return run.run();
 }
 
 }  // namespace morepucks::sim

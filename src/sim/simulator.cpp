@@ -43,7 +43,7 @@ void Simulator::activate(SimRobot& r, double t_s) {
   ctx.geometry = &scenario_.geometry;
   r.control->reset(ctx);
   if (t_s > 0.0) {
-    events_.push_back({t_s, r.spec.id, "robot_joined",
+    events_.push_back({fromSeconds(t_s), r.spec.id, EventKind::robot_joined,
                        fmt::format("robot {} joins at ({:.3f}, {:.3f}) m", r.spec.id.value, r.spec.initial_pose.x_m,
                                    r.spec.initial_pose.y_m)});
   }
@@ -70,7 +70,8 @@ void Simulator::updateGroup() {
       r.left_at_s = t;
       sweep_order_.clear();
       channel_.remove(r.spec.id);
-      events_.push_back({t, r.spec.id, "robot_left", fmt::format("robot {} leaves", r.spec.id.value)});
+      events_.push_back(
+          {fromSeconds(t), r.spec.id, EventKind::robot_left, fmt::format("robot {} leaves", r.spec.id.value)});
     } else if (!r.active && !r.left && t + eps >= r.spec.active_from_s) {
       // The robots there from the start may overlap (the collisions separate them); a robot that
       // joins later waits for its spot.
@@ -78,7 +79,7 @@ void Simulator::updateGroup() {
         activate(r, t);
       } else if (!r.waiting_for_spot) {
         r.waiting_for_spot = true;
-        events_.push_back({t, r.spec.id, "join_delayed",
+        events_.push_back({fromSeconds(t), r.spec.id, EventKind::join_delayed,
                            fmt::format("robot {} cannot join yet: its start spot ({:.3f}, {:.3f}) m is occupied",
                                        r.spec.id.value, r.spec.initial_pose.x_m, r.spec.initial_pose.y_m)});
       }
@@ -182,13 +183,14 @@ void Simulator::controlTick() {
     in.proximity = proximity[static_cast<std::size_t>(present[i] - robots_.data())];
     control::ControlResult res = r.control->step(std::move(in));
     for (auto& line : res.step.dropped_messages) {
-      events_.push_back({t, r.spec.id, "message_dropped", std::move(line)});
+      events_.push_back({fromSeconds(t), r.spec.id, EventKind::message_dropped, std::move(line)});
     }
     r.diagnostics = std::move(res.step.output.diagnostics);
     if (res.step.fault != control::StepFault::none) {
       r.halted = true;
       r.halt_reason = res.step.detail;
-      events_.push_back({t, r.spec.id, control::toString(res.step.fault), r.halt_reason + "; robot stopped"});
+      events_.push_back({fromSeconds(t), r.spec.id, control::eventKindOf(res.step.fault),
+                         r.halt_reason + "; robot stopped", r.halt_reason});
       r.body.halt();
       continue;
     }
@@ -327,8 +329,8 @@ WorldSnapshot Simulator::truth() const {
   return s;
 }
 
-std::vector<SimEvent> Simulator::takeEvents() {
-  std::vector<SimEvent> out;
+std::vector<Event> Simulator::takeEvents() {
+  std::vector<Event> out;
   out.swap(events_);
   return out;
 }

@@ -223,7 +223,7 @@ TEST(ClosedLoop, KillingOneEmulatedRobotStopsOnlyThatRobot) {
   Runtime rt(e, dir.file("run"));
   ticks.attach(rt);
   rt.onEvent([&](const RuntimeEvent& ev) {
-    if (killed.load() && ev.kind == "safety_stop" && ev.robot == RobotId{2} && stopped_at.load() < 0) {
+    if (killed.load() && ev.kind == EventKind::safety_stop && ev.robot == RobotId{2} && stopped_at.load() < 0) {
       stopped_at.store(toSeconds(ev.stamp));
     }
   });
@@ -588,10 +588,10 @@ TEST(ClosedLoop, AFrozenControlLoopStopsEveryRobot) {
   Runtime rt(e, dir.file("run"));
   ticks.attach(rt);
   rt.onEvent([&](const RuntimeEvent& ev) {
-    if (ev.kind == "safety_stop" && ev.robot == RobotId{0} && gate().blocked() && stopped_at_s.load() < 0) {
+    if (ev.kind == EventKind::safety_stop && ev.robot == RobotId{0} && gate().blocked() && stopped_at_s.load() < 0) {
       stopped_at_s.store(toSeconds(ev.stamp));
     }
-    if (ev.kind == "safety_clear" && stopped_at_s.load() >= 0) {
+    if (ev.kind == EventKind::safety_clear && stopped_at_s.load() >= 0) {
       cleared = true;
     }
   });

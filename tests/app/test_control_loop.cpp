@@ -197,9 +197,9 @@ TEST(ControlLoop, GateStopsInvisibleAndStaleRobotsAndResumes) {
   EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
   const auto events = loop.takeEvents();
   ASSERT_EQ(events.size(), 3U);  // stop (not visible), stop (stale), clear
-  EXPECT_EQ(events[0].kind, "safety_stop");
+  EXPECT_EQ(events[0].kind, EventKind::safety_stop);
   EXPECT_NE(events[1].message.find("stale_pose (pose 350 ms old)"), std::string::npos) << events[1].message;
-  EXPECT_EQ(events[2].kind, "safety_clear");
+  EXPECT_EQ(events[2].kind, EventKind::safety_clear);
 }
 
 TEST(ControlLoop, GateStopsRobotsWhoseLinkIsDownOrDegraded) {
@@ -315,8 +315,8 @@ TEST(ControlLoop, AddAndRemoveRobotsWhileRunning) {
   EXPECT_EQ(t->commands[0].id, RobotId{2});
   const auto events = loop.takeEvents();
   ASSERT_EQ(events.size(), 2U);
-  EXPECT_EQ(events[0].kind, "robot_added");
-  EXPECT_EQ(events[1].kind, "robot_removed");
+  EXPECT_EQ(events[0].kind, EventKind::robot_added);
+  EXPECT_EQ(events[1].kind, EventKind::robot_removed);
 }
 
 TEST(ControlLoop, HaltHoldsEveryRobot) {

@@ -128,10 +128,10 @@ TEST(GroupChanges, AnInactiveRobotIsAbsentAndTheOthersKeepTheirState) {
   EXPECT_EQ(sim.truth().robots.size(), 1U);
   const auto events = sim.takeEvents();
   ASSERT_EQ(events.size(), 2U);
-  EXPECT_EQ(events[0].kind, "robot_joined");
-  EXPECT_NEAR(events[0].t_s, 1.0, 1e-9);
-  EXPECT_EQ(events[1].kind, "robot_left");
-  EXPECT_NEAR(events[1].t_s, 2.0, 1e-9);
+  EXPECT_EQ(events[0].kind, EventKind::robot_joined);
+  EXPECT_NEAR(toSeconds(events[0].stamp), 1.0, 1e-9);
+  EXPECT_EQ(events[1].kind, EventKind::robot_left);
+  EXPECT_NEAR(toSeconds(events[1].stamp), 2.0, 1e-9);
 }
 
 TEST(GroupChanges, TrajectoryRowsCoverExactlyTheActiveWindowAndMetricsGiveTheTimes) {
@@ -173,11 +173,11 @@ TEST(GroupChanges, ARobotWhoseSpotIsTakenJoinsWhenItIsFree) {
   EXPECT_TRUE(sim.robots()[1].active);
   const auto events = sim.takeEvents();
   ASSERT_EQ(events.size(), 3U);
-  EXPECT_EQ(events[0].kind, "join_delayed");
-  EXPECT_NEAR(events[0].t_s, 0.5, 1e-9);
-  EXPECT_EQ(events[1].kind, "robot_left");
-  EXPECT_EQ(events[2].kind, "robot_joined");
-  EXPECT_NEAR(events[2].t_s, 1.0, 1e-9);
+  EXPECT_EQ(events[0].kind, EventKind::join_delayed);
+  EXPECT_NEAR(toSeconds(events[0].stamp), 0.5, 1e-9);
+  EXPECT_EQ(events[1].kind, EventKind::robot_left);
+  EXPECT_EQ(events[2].kind, EventKind::robot_joined);
+  EXPECT_NEAR(toSeconds(events[2].stamp), 1.0, 1e-9);
   EXPECT_NEAR(*sim.robots()[1].joined_at_s, 1.0, 1e-9);
 }
 
@@ -264,7 +264,7 @@ TEST(GroupChanges, AModelThatRefusesTheCommandKindStopsTheRobotWithAnEvent) {
   EXPECT_TRUE(sim.robots()[0].halted);
   const auto events = sim.takeEvents();
   ASSERT_EQ(events.size(), 1U);
-  EXPECT_EQ(events[0].kind, "refused_command");
+  EXPECT_EQ(events[0].kind, EventKind::refused_command);
   EXPECT_NE(events[0].message.find("a force command, which model single_integrator does not accept (it takes "
                                    "velocity, acceleration, unicycle, wheel_speeds)"),
             std::string::npos)

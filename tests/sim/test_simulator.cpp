@@ -119,8 +119,8 @@ TEST(Simulator, NonFiniteCommandStopsOnlyThatRobot) {
   const auto events = sim.takeEvents();
   ASSERT_EQ(events.size(), 1U);
   EXPECT_EQ(events[0].robot, RobotId{1});
-  EXPECT_EQ(events[0].kind, "non_finite_command");
-  EXPECT_NEAR(events[0].t_s, 1.0, 1e-9);
+  EXPECT_EQ(events[0].kind, EventKind::non_finite_command);
+  EXPECT_NEAR(toSeconds(events[0].stamp), 1.0, 1e-9);
   EXPECT_TRUE(sim.robots()[0].halted);
   const double x_at_halt = sim.robots()[0].body.pose().x_m;
   sim.runUntil(3.0);
@@ -137,7 +137,7 @@ TEST(Simulator, ThrowingControllerIsReportedWithItsMessage) {
   sim.step();
   const auto events = sim.takeEvents();
   ASSERT_EQ(events.size(), 1U);
-  EXPECT_EQ(events[0].kind, "controller_error");
+  EXPECT_EQ(events[0].kind, EventKind::controller_error);
   EXPECT_NE(events[0].message.find("division by zero in my estimator"), std::string::npos);
 }
 

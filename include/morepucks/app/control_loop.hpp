@@ -17,6 +17,7 @@
 #include "morepucks/control/controller.hpp"
 #include "morepucks/control/feedback_linearization.hpp"
 #include "morepucks/control/robot_control.hpp"
+#include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/sim/channel.hpp"
 
@@ -35,13 +36,6 @@ struct RobotCommand {
   control::WheelSpeeds wheels;   ///< what is sent: zero when gated
   GateReason gate = GateReason::None;
   std::vector<control::Diagnostic> diagnostics;
-};
-
-struct ControlEvent {
-  Timestamp stamp{0};
-  RobotId robot;
-  std::string kind;  ///< "safety_stop", "safety_clear", "robot_added", "robot_removed", "controller_changed"
-  std::string message;
 };
 
 struct TickResult {
@@ -82,8 +76,9 @@ class ControlLoop {
   /// `proximity` gives the e-pucks' latest IR readings (missing: none known), passed to the controllers.
   std::optional<TickResult> process(const WorldSnapshot& snapshot, const std::map<RobotId, LinkHealth>& links,
                                     const std::map<RobotId, std::array<double, 8>>& proximity = {});
-  /// Events since the last call.
-  std::vector<ControlEvent> takeEvents();
+  /// Events since the last call (safety_stop, safety_clear, halted, resumed, robot_added,
+  /// robot_removed, controller_changed, manual, automatic, message_dropped).
+  std::vector<Event> takeEvents();
   std::vector<RobotId> robots() const;
   const Experiment& experiment() const { return experiment_; }
 
@@ -113,7 +108,7 @@ class ControlLoop {
   std::optional<Timestamp> last_tick_stamp_;
   std::uint64_t control_step_ = 0;
   bool halted_ = false;
-  std::vector<ControlEvent> events_;
+  std::vector<Event> events_;
   std::vector<RobotId> active_;  // the robots of the experiment at this tick, sorted
 };
 

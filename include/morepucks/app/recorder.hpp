@@ -14,6 +14,7 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/log/csv_writer.hpp"
+#include "morepucks/log/event_log.hpp"
 #include "morepucks/model/snapshot.hpp"
 
 namespace morepucks::app {
@@ -36,7 +37,7 @@ class Recorder {
   void poses(const WorldSnapshot& snapshot);
   void truth(Timestamp stamp, const std::vector<RobotObservation>& robots);
   void commands(const TickResult& tick);
-  void event(Timestamp stamp, RobotId robot, const std::string& kind, const std::string& message);
+  void event(const Event& event);
   /// Opens video.avi at the first frame. @throws IoError
   void frame(const cv::Mat& bgr, double fps);
   void flush();
@@ -49,7 +50,7 @@ class Recorder {
   std::mutex mutex_;
   std::unique_ptr<log::CsvWriter> poses_;
   std::unique_ptr<log::CsvWriter> commands_;
-  std::unique_ptr<log::CsvWriter> events_;
+  std::unique_ptr<log::EventLog> events_;
   std::unique_ptr<log::CsvWriter> truth_;
   cv::VideoWriter video_;
   bool video_closed_ = false;

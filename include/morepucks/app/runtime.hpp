@@ -18,6 +18,8 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/app/runtime_metrics.hpp"
+#include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/marker_preview.hpp"
@@ -29,12 +31,8 @@ namespace morepucks::app {
 enum class RuntimeState { Ready, Running, Paused, Stopped, Failed };
 const char* toString(RuntimeState state);
 
-struct RuntimeEvent {
-  Timestamp stamp{0};
-  RobotId robot;
-  std::string kind;
-  std::string message;
-};
+/// What the runtime reports to onEvent() and events.csv (model/event.hpp).
+using RuntimeEvent = Event;
 
 /// One control step as it happened, for plots: every robot's command, gate and diagnostics, the
 /// sensing graph's lambda_2 and, with the simulated source, each robot's tracking error.
@@ -126,6 +124,8 @@ class Runtime {
   /// the source is not a camera or not started.
   bool applyCameraImageSettings(const vision::CameraImageSettings& settings);
   /// Latency per stage, frames, drops, link statistics.
+  RuntimeMetrics collectMetrics() const;
+  /// collectMetrics() as metrics.json has it.
   nlohmann::json metrics() const;
   const std::string& outputDir() const { return out_dir_; }
   const Experiment& experiment() const { return experiment_; }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "morepucks/control/controller.hpp"
+#include "morepucks/model/event.hpp"
 
 namespace morepucks::control {
 
@@ -20,6 +21,8 @@ enum class StepFault {
   refused_command,     ///< a command kind the robot's model does not accept (set by RobotControl)
 };
 const char* toString(StepFault fault);
+/// The event that reports a fault (`fault` is not none).
+EventKind eventKindOf(StepFault fault);
 
 struct StepOutcome {
   ControlOutput output;  ///< on a fault: a stop command, no messages (diagnostics kept when returned)

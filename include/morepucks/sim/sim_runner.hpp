@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 
+#include "morepucks/sim/run_metrics.hpp"
 #include "morepucks/sim/scenario.hpp"
 
 namespace morepucks::sim {
@@ -19,24 +20,6 @@ struct SimulationOptions {
   bool plot = true;                              ///< trajectory.png
   bool overwrite = false;                        ///< allow replacing an earlier run's files in out_dir
   const std::atomic<bool>* interrupt = nullptr;  ///< set from a signal handler to stop early
-};
-
-struct SimulationMetrics {
-  double duration_s = 0.0;  ///< simulated
-  std::uint64_t steps = 0;
-  std::uint64_t control_steps = 0;
-  double wall_time_s = 0.0;
-  double real_time_factor = 0.0;
-  double min_inter_robot_distance_m = 0.0;
-  double min_inter_robot_distance_t_s = 0.0;
-  double min_controlled_point_distance_m = 0.0;  ///< ground truth, every physics step
-  double initial_spread_m = 0.0;
-  double final_spread_m = 0.0;
-  std::size_t robots = 0;
-  std::size_t halted_robots = 0;
-  std::size_t events = 0;
-  bool interrupted = false;
-  bool stop_condition_met = false;
 };
 
 /// @throws IoError when the output cannot be written, Error for a broken scenario.

@@ -9,6 +9,7 @@
 
 #include "morepucks/control/controller.hpp"
 #include "morepucks/control/robot_control.hpp"
+#include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/sim/robot_models.hpp"
@@ -39,16 +40,6 @@ struct SimRobot {
   bool waiting_for_spot = false;  ///< active_from_s reached, start spot occupied
   std::optional<double> joined_at_s;
   std::optional<double> left_at_s;
-};
-
-/// Something the simulator reports: controller faults ("controller_error", "non_finite_command",
-/// "non_finite_message", "refused_command"), "message_dropped", and the group changes
-/// ("robot_joined", "join_delayed", "robot_left").
-struct SimEvent {
-  double t_s = 0.0;
-  RobotId robot;
-  std::string kind;
-  std::string message;
 };
 
 /// Fixed-step simulation of a scenario. Deterministic: the same scenario and seed give the same
@@ -84,8 +75,10 @@ class Simulator {
   std::size_t activeCount() const;
   /// Ground truth of the active robots as a snapshot (every robot visible, age 0).
   WorldSnapshot truth() const;
-  /// Events since the last call.
-  std::vector<SimEvent> takeEvents();
+  /// Events since the last call: controller faults (controller_error, non_finite_command,
+  /// non_finite_message, refused_command), message_dropped and the group changes (robot_joined,
+  /// join_delayed, robot_left), stamped with the simulated time.
+  std::vector<Event> takeEvents();
   const Channel& channel() const { return channel_; }
   /// Largest distance of an active robot to the active group's centroid, now.
   double spread() const;
@@ -116,7 +109,7 @@ class Simulator {
   std::uint64_t steps_ = 0;
   std::uint64_t control_steps_ = 0;
   std::uint64_t steps_per_control_ = 1;
-  std::vector<SimEvent> events_;
+  std::vector<Event> events_;
   std::vector<RobotId> group_;          // every declared robot, sorted
   std::optional<Timestamp> last_tick_;  // stamp of the previous control tick
   std::vector<RobotObservation> last_measured_;
