@@ -663,7 +663,7 @@ bool MainWindow::setRobotWidgets(RobotId id, const std::vector<std::string>& wid
 void MainWindow::applyVisionConfig(const QString& what) {
   view_->setVisionConfig(experiment_.vision);
   try {
-    if (runtime_->state() != app::RuntimeState::Stopped && runtime_->state() != app::RuntimeState::Failed) {
+    if (runtime_->state() != app::RuntimeState::Stopped) {
       runtime_->setVisionConfig(experiment_.vision);
     }
   } catch (const std::exception& e) {

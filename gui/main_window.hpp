@@ -118,7 +118,6 @@ class MainWindow : public QMainWindow {
   std::uint64_t snapshots_ = 0;
   std::map<int, std::string> gates_;
   std::mutex gates_mutex_;
-  bool paused_ = false;
   enum class ClickMode { None, SampleColour, Corners } click_mode_ = ClickMode::None;
   std::vector<Vec2> corner_clicks_;
   mutable std::mutex frame_mutex_;

@@ -7,6 +7,12 @@ add_library(morepucks_app STATIC
   recorder.cpp
   simulated_world.cpp
   runtime.cpp
+  link_pool.cpp
+  recording_source.cpp
+  control_stage.cpp
+  truth_comparison.cpp
+  safety_watchdog.cpp
+  vision_pipeline.cpp
   runtime_metrics.cpp
   replay.cpp
   latency.cpp)

@@ -1,30 +1,25 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The experiment runtime: wires the link pool, the vision pipeline, the control stage, the
+// ground-truth comparison and the safety watchdog of one run, and keeps its state, its latest
+// snapshot and its subscribers; every event goes through here to events.csv, the log and onEvent.
 #include "morepucks/app/runtime.hpp"
 
-#include <cmath>
-#include <condition_variable>
-#include <deque>
 #include <filesystem>
-#include <thread>
 
 #include <fmt/format.h>
-#include <opencv2/imgproc.hpp>
 
-#include "morepucks/app/latency.hpp"
 #include "morepucks/app/recorder.hpp"
 #include "morepucks/app/simulated_world.hpp"
-#include "morepucks/comm/codec.hpp"
-#include "morepucks/comm/port.hpp"
-#include "morepucks/comm/robot_link.hpp"
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/logging.hpp"
 #include "morepucks/log/output_dir.hpp"
-#include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
-#include "morepucks/sim/group_diagnostics.hpp"
-#include "morepucks/vision/marker_preview.hpp"
-#include "morepucks/vision/runners.hpp"
-#include "morepucks/vision/tracker.hpp"
+
+#include "control_stage.hpp"
+#include "link_pool.hpp"
+#include "safety_watchdog.hpp"
+#include "truth_comparison.hpp"
+#include "vision_pipeline.hpp"
 
 namespace morepucks::app {
 
@@ -34,140 +29,57 @@ const char* toString(RuntimeState state) {
     case RuntimeState::Running: return "running";
     case RuntimeState::Paused: return "paused";
     case RuntimeState::Stopped: return "stopped";
-    case RuntimeState::Failed: return "failed";
   }
   return "?";
 }
 
 namespace {
 
-LinkHealth healthOf(comm::LinkState s) {
-  switch (s) {
-    case comm::LinkState::ready: return LinkHealth::Ready;
-    case comm::LinkState::connecting:
-    case comm::LinkState::degraded: return LinkHealth::Degraded;
-    case comm::LinkState::disconnected:
-    case comm::LinkState::stopped: return LinkHealth::Down;
+const char* sourceName(SourceKind source) {
+  switch (source) {
+    case SourceKind::Simulated: return "simulated";
+    case SourceKind::Camera: return "camera";
+    case SourceKind::Video: return "video";
   }
-  return LinkHealth::Down;
+  return "?";
 }
 
-/// Passes frames through, hands them to the frame subscribers and records them (optionally with
-/// the latest tracking overlaid).
-class RecordingSource : public vision::FrameSource {
- public:
-  RecordingSource(vision::FrameSource& inner, Recorder* recorder, bool overlay,
-                  std::function<std::optional<vision::TrackResult>()> latest, std::vector<Runtime::FrameCallback> taps)
-      : inner_(inner), recorder_(recorder), overlay_(overlay), latest_(std::move(latest)), taps_(std::move(taps)) {}
-  bool read(vision::Frame& frame) override {
-    if (!inner_.read(frame)) {
-      return false;
-    }
-    for (const auto& tap : taps_) {
-      tap(frame.image, frame.stamp);
-    }
-    if (recorder_ == nullptr) {
-      return true;
-    }
-    if (!overlay_) {
-      recorder_->frame(frame.image, inner_.info().fps);
-      return true;
-    }
-    cv::Mat img = frame.image.clone();
-    if (auto t = latest_()) {
-      for (const auto& r : t->robots) {
-        if (r.visible) {
-          const cv::Point p(static_cast<int>(r.image_px.x), static_cast<int>(r.image_px.y));
-          cv::circle(img, p, 12, cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
-          cv::putText(img, std::to_string(r.id.value), p + cv::Point(10, -10), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                      cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
-        }
-      }
-    }
-    recorder_->frame(img, inner_.info().fps);
-    return true;
+/// When the frame was captured, on the run's clock: the moment the capture thread received it.
+/// (A file's frame stamps are presentation times, far from the run's clock when it is read
+/// faster than real time.) Frames without that moment fall back to their stamp.
+Timestamp capturedAt(const RunClock& clock, const WorldSnapshot& s, const vision::TrackResult& track) {
+  if (track.received == std::chrono::steady_clock::time_point{}) {
+    return s.stamp;
   }
-  vision::SourceInfo info() const override { return inner_.info(); }
-  std::string endProblem() const override { return inner_.endProblem(); }
-
- private:
-  vision::FrameSource& inner_;
-  Recorder* recorder_;
-  bool overlay_;
-  std::function<std::optional<vision::TrackResult>()> latest_;
-  std::vector<Runtime::FrameCallback> taps_;
-};
+  return std::chrono::duration_cast<Timestamp>(track.received - clock.t0);
+}
 
 }  // namespace
 
 struct Runtime::Impl {
-  explicit Impl(Runtime& owner, const Experiment& e, const std::string& dir)
+  Impl(Runtime& owner, const Experiment& e, const std::string& dir)
       : self(owner),
-        tracker(std::make_unique<vision::Tracker>(e.vision)),
-        loop(e),
         recorder(dir, e.source == SourceKind::Simulated),
-        diagnostics((std::filesystem::path(dir) / "diagnostics.csv").string(), false) {
+        links([this](RobotId id, comm::LinkState s) {
+          event({clock.now(), id, EventKind::link_state, fmt::format("robot {} link {}", id.value, comm::toString(s))});
+        }),
+        control(e, dir, clock, recorder, links),
+        vision(e.vision) {
     for (const auto& r : e.robots) {
       robot_times[r.id] = {0.0, std::nullopt};  // part of the run from its start
     }
   }
 
+  // Declared in the order they are needed; destroyed in reverse (threads before what they use).
   Runtime& self;
-  /// diagnostics.csv rows and the metrics aggregates of one control step (robots that the gate let
-  /// through: a stopped robot reports nothing and spends no effort).
-  void recordDiagnostics(const TickResult& tick) {
-    std::vector<sim::DiagnosticsRecorder::RobotDiagnostics> reported;
-    std::lock_guard<std::mutex> lock(diagnostics_mutex);
-    for (const auto& c : tick.commands) {
-      if (c.gate == GateReason::None) {
-        reported.emplace_back(c.id, &c.diagnostics);
-        diagnostics.effort(c.command, tick.dt_s);
-      }
-    }
-    sim::GroupGraph group;
-    group.lambda2_true = tick.lambda2_true;
-    group.components = tick.components;
-    diagnostics.tick(toSeconds(tick.stamp), tick.dt_s, reported, group);
-    if (tick.obstacle_clearance_m) {
-      diagnostics.clearance(*tick.obstacle_clearance_m);
-    }
-  }
-  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-  Timestamp clock() const { return std::chrono::duration_cast<Timestamp>(std::chrono::steady_clock::now() - t0); }
-
-  std::unique_ptr<comm::IoThread> io;
-  std::unique_ptr<SimulatedWorld> world;
-  mutable std::mutex links_mutex;
-  std::map<RobotId, std::shared_ptr<comm::RobotLink>> links;
-  std::map<RobotId, ExperimentRobot> setups;  // what each link was opened with
-
-  std::unique_ptr<vision::FrameSource> source;
-  SimulatedCameraSource* sim_source = nullptr;
-  std::unique_ptr<RecordingSource> recording_source;
-  vision::FrameBuffer buffer{2};
-  std::unique_ptr<vision::Tracker> tracker;  // replaced by setVisionConfig (pipeline_mutex)
-  std::unique_ptr<vision::CaptureRunner> capture;
-  std::unique_ptr<vision::ProcessingRunner> processing;
-  std::mutex pipeline_mutex;                 // the processing runner and the tracker it uses
-  vision::ProcessingStats processed_before;  // by processing runners retired by setVisionConfig
-
-  mutable std::mutex control_mutex;
-  ControlLoop loop;
+  RunClock clock;
   Recorder recorder;
-  /// When each robot joined (start or added) and left (removed), seconds on the run's clock (state_mutex).
-  std::map<RobotId, std::pair<std::optional<double>, std::optional<double>>> robot_times;
-  mutable std::mutex diagnostics_mutex;
-  sim::DiagnosticsRecorder diagnostics;  // diagnostics.csv and the aggregates of metrics.json
+  std::unique_ptr<SimulatedWorld> world;
+  LinkPool links;
+  ControlStage control;
+  TruthComparison truth;
 
-  LatencyStats to_processed;
-  LatencyStats to_commanded;
-  LatencyStats to_written;
-  LatencyStats position_error_mm;
-  LatencyStats heading_error_deg;
-  std::mutex truth_mutex;
-  std::deque<std::pair<Timestamp, std::vector<RobotObservation>>> truth_frames;
-  std::map<RobotId, double> last_position_error_m;  // guarded by truth_mutex
-
+  // The run's state, latest results and subscribers (state_mutex).
   mutable std::mutex state_mutex;
   RuntimeState state = RuntimeState::Ready;
   std::optional<WorldSnapshot> latest;
@@ -177,42 +89,11 @@ struct Runtime::Impl {
   std::vector<FrameCallback> frame_callbacks;
   std::vector<ControlCallback> control_callbacks;
   std::size_t events = 0;
-  Timestamp started{0};
-  std::atomic<bool> source_ended{false};
-  std::atomic<Timestamp::rep> last_tick_ns{0};
+  std::map<RobotId, sim::RobotTimes> robot_times;  ///< seconds on the run's clock
 
-  std::thread watchdog;
-  std::atomic<bool> stop_watchdog{false};
-  std::mutex battery_mutex;
-  std::map<RobotId, std::string> battery;  // the last battery reply of each robot ("3650 (87%)")
-
-  // Asks every ready link for its battery state (ASCII b, between two polls); replies on the io thread.
-  void queryBatteries() {
-    std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
-    {
-      std::lock_guard<std::mutex> lock(links_mutex);
-      copy = links;
-    }
-    for (const auto& [id, l] : copy) {
-      if (l->state() != comm::LinkState::ready) {
-        continue;
-      }
-      const RobotId robot = id;
-      l->queryAscii(comm::ascii::battery(), 'b', [this, robot](std::optional<std::string> reply) {
-        if (!reply) {
-          return;
-        }
-        std::string text = *reply;
-        if (text.rfind("b,", 0) == 0) {
-          text = text.substr(2);
-        } else if (text.rfind("z,", 0) == 0) {
-          text = "not reported by this firmware";
-        }
-        std::lock_guard<std::mutex> lock(battery_mutex);
-        battery[robot] = text;
-      });
-    }
-  }
+  VisionPipeline vision;
+  std::unique_ptr<SafetyWatchdog> watchdog;
+  bool capture_reported = false;  // the watchdog thread's: a failed capture was reported
 
   void event(const Event& e) {
     recorder.event(e);
@@ -230,7 +111,7 @@ struct Runtime::Impl {
       if (e.kind == EventKind::robot_added) {
         robot_times[e.robot] = {toSeconds(e.stamp), std::nullopt};
       } else if (e.kind == EventKind::robot_removed) {
-        robot_times[e.robot].second = toSeconds(e.stamp);
+        robot_times[e.robot].left_s = toSeconds(e.stamp);
       }
     }
     for (const auto& cb : cbs) {
@@ -238,124 +119,32 @@ struct Runtime::Impl {
     }
   }
 
-  void connect(const ExperimentRobot& r) {
-    if (r.port == "none") {
-      return;  // dry run: commands are computed and logged, never sent
-    }
-    std::string port = r.port;
-    if (port == "emulated") {
-      port = world->devicePath(r.id);
-      if (port.empty()) {
-        port = world->addRobot(r);
-      }
-    }
-    comm::LinkConfig cfg;
-    cfg.name = r.name;
-    cfg.poll_period_ms = 100;
-    auto link = comm::RobotLink::create(*io, comm::serialPortFactory(port), cfg);
-    const RobotId id = r.id;
-    link->onStateChange([this, id](comm::LinkState s) {
-      event({clock(), id, EventKind::link_state, fmt::format("robot {} link {}", id.value, comm::toString(s))});
-    });
-    link->start();
-    std::lock_guard<std::mutex> lock(links_mutex);
-    links[r.id] = std::move(link);
-    setups[r.id] = r;
-  }
-
-  void stopAllLinks(bool zero_first) {
-    std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
-    {
-      std::lock_guard<std::mutex> lock(links_mutex);
-      copy = links;
-    }
-    if (zero_first) {
-      for (auto& [id, l] : copy) {
-        l->setSpeed(0, 0);
-      }
-    }
-  }
-
-  /// When the frame was captured, on the run's clock: the moment the capture thread received it.
-  /// (A file's frame stamps are presentation times, far from the run's clock when it is read
-  /// faster than real time.) Frames without that moment fall back to their stamp.
-  Timestamp capturedAt(const WorldSnapshot& s, const vision::TrackResult& track) const {
-    if (track.received == std::chrono::steady_clock::time_point{}) {
-      return s.stamp;
-    }
-    return std::chrono::duration_cast<Timestamp>(track.received - t0);
-  }
-
-  void onSnapshot(const WorldSnapshot& s, const vision::TrackResult& track) {
-    const Timestamp processed = clock();
-    recorder.poses(s);
-    const Timestamp captured = capturedAt(s, track);
-    to_processed.add(toSeconds(processed - captured) * 1000.0);
-    std::map<RobotId, LinkHealth> health;
-    std::map<RobotId, std::shared_ptr<comm::RobotLink>> link_copy;
-    {
-      std::lock_guard<std::mutex> lock(links_mutex);
-      link_copy = links;
-    }
-    for (const auto& [id, l] : link_copy) {
-      health[id] = healthOf(l->state());
-    }
-    // The IR readings the links polled, when fresh (under half a second old).
-    std::map<RobotId, std::array<double, 8>> proximity;
-    for (const auto& [id, l] : link_copy) {
-      const comm::SensorSnapshot sensors = l->sensors();
-      if (sensors.values.proximity && comm::steadyNow() - sensors.proximity_time < std::chrono::milliseconds(500)) {
-        std::array<double, 8> p{};
-        for (std::size_t k = 0; k < 8; ++k) {
-          p[k] = (*sensors.values.proximity)[k];
-        }
-        proximity[id] = p;
-      }
-    }
-    std::optional<TickResult> tick;
-    std::vector<ControlEvent> control_events;
-    {
-      std::lock_guard<std::mutex> lock(control_mutex);
-      tick = loop.process(s, health, proximity);
-      control_events = loop.takeEvents();
-    }
-    if (tick) {
-      const Timestamp commanded = clock();
-      for (const auto& c : tick->commands) {
-        auto it = link_copy.find(c.id);
-        if (it != link_copy.end()) {
-          it->second->setSpeed(c.wheels.left_steps_s, c.wheels.right_steps_s);
-        }
-      }
-      recorder.commands(*tick);
-      recordDiagnostics(*tick);
-      const Timestamp written = clock();
-      to_commanded.add(toSeconds(commanded - captured) * 1000.0);
-      to_written.add(toSeconds(written - captured) * 1000.0);
-      last_tick_ns.store(written.count());
-    }
-    for (const auto& e : control_events) {
+  void events_of(const std::vector<Event>& list) {
+    for (const auto& e : list) {
       event(e);
     }
-    // Tracking error against the simulator's ground truth of the same frame.
-    {
-      std::lock_guard<std::mutex> lock(truth_mutex);
-      while (!truth_frames.empty() && truth_frames.front().first < s.stamp) {
-        truth_frames.pop_front();
-      }
-      if (!truth_frames.empty() && truth_frames.front().first == s.stamp) {
-        last_position_error_m.clear();
-        for (const auto& t : truth_frames.front().second) {
-          const RobotObservation* o = s.find(t.id);
-          if (o != nullptr && o->visible) {
-            const double error_m = distance(o->pose.position(), t.pose.position());
-            last_position_error_m[t.id] = error_m;
-            position_error_mm.add(error_m * 1000.0);
-            heading_error_deg.add(std::abs(radToDeg(angleDifference(o->pose.theta_rad, t.pose.theta_rad))));
-          }
-        }
-      }
-    }
+  }
+
+  void takeLoopEvents() {
+    events_of(control.withLoop([](ControlLoop& loop) { return loop.takeEvents(); }));
+  }
+
+  void halt(bool on) {
+    control.withLoop([on](ControlLoop& loop) { loop.haltAll(on); });
+  }
+
+  /// Every processed frame: poses, the control step, the truth comparison, the subscribers.
+  void onSnapshot(const WorldSnapshot& s, const vision::TrackResult& track) {
+    const Timestamp processed = clock.now();
+    recorder.poses(s);
+    std::vector<Event> loop_events;
+    const std::optional<TickResult> tick = control.step(s, capturedAt(clock, s, track), processed, loop_events);
+    events_of(loop_events);
+    truth.compare(s);
+    publish(s, track, tick);
+  }
+
+  void publish(const WorldSnapshot& s, const vision::TrackResult& track, const std::optional<TickResult>& tick) {
     std::vector<SnapshotCallback> cbs;
     std::vector<ControlCallback> control_cbs;
     {
@@ -373,10 +162,7 @@ struct Runtime::Impl {
     if (!control_cbs.empty()) {
       ControlReport report;
       report.tick = *tick;
-      {
-        std::lock_guard<std::mutex> lock(truth_mutex);
-        report.position_error_m = last_position_error_m;
-      }
+      report.position_error_m = truth.lastErrors();
       for (const auto& cb : control_cbs) {
         cb(report);
       }
@@ -384,43 +170,84 @@ struct Runtime::Impl {
   }
 
   /// Capture ended with an error (a camera failing, a truncated file): stop every robot, say so.
-  void checkCapture(bool& reported) {
-    if (reported || !capture || capture->running() || capture->error().empty()) {
+  void checkCapture() {
+    if (capture_reported) {
       return;
     }
-    reported = true;
-    stopAllLinks(true);
-    event({clock(), RobotId{0}, EventKind::capture_failed,
-           fmt::format("capture failed: {}; all robots stopped", capture->error())});
+    const std::string error = vision.captureError();
+    if (error.empty()) {
+      return;
+    }
+    capture_reported = true;
+    links.stopAllWheels();
+    event({clock.now(), RobotId{0}, EventKind::capture_failed,
+           fmt::format("capture failed: {}; all robots stopped", error), error});
   }
 
-  void watchdogLoop() {
-    // No control step for longer than the pose-age limit (camera stalled, processing died): stop all.
-    bool tripped = false;
-    bool capture_reported = false;
-    const auto limit = fromSeconds(loop.experiment().safety.max_pose_age_s);
-    auto next_battery = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
-    while (!stop_watchdog.load()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      if (std::chrono::steady_clock::now() >= next_battery) {
-        queryBatteries();
-        next_battery += std::chrono::seconds(10);
-      }
-      checkCapture(capture_reported);
-      const Timestamp last{last_tick_ns.load()};
-      if (last == Timestamp{0}) {
-        continue;
-      }
-      const bool stale = clock() - last > limit + fromSeconds(1.0 / loop.experiment().control_rate_hz);
-      if (stale && !tripped) {
-        stopAllLinks(true);
-        event({clock(), RobotId{0}, EventKind::safety_stop,
-               "no control step for too long (camera or processing stalled); all robots stopped", "no_control_step"});
-      } else if (!stale && tripped) {
-        event({clock(), RobotId{0}, EventKind::safety_clear, "control steps resumed"});
-      }
-      tripped = stale;
+  void onStall(bool stale) {
+    if (stale) {
+      links.stopAllWheels();
+      event({clock.now(), RobotId{0}, EventKind::safety_stop,
+             "no control step for too long (camera or processing stalled); all robots stopped", "no_control_step"});
+    } else {
+      event({clock.now(), RobotId{0}, EventKind::safety_clear, "control steps resumed"});
     }
+  }
+
+  void startWatchdog(const Experiment& e) {
+    // No control step for longer than the pose-age limit (camera stalled, processing died): stop all.
+    const Timestamp limit = fromSeconds(e.safety.max_pose_age_s) + fromSeconds(1.0 / e.control_rate_hz);
+    SafetyWatchdog::Hooks hooks;
+    hooks.clock = [this]() { return clock.now(); };
+    hooks.last_tick = [this]() { return control.lastTick(); };
+    hooks.check_capture = [this]() { checkCapture(); };
+    hooks.poll_batteries = [this]() { links.pollBatteries(); };
+    hooks.on_change = [this](bool stale) { onStall(stale); };
+    watchdog = std::make_unique<SafetyWatchdog>(limit, std::move(hooks));
+    watchdog->start();
+  }
+
+  std::unique_ptr<vision::FrameSource> makeSource(const Experiment& e, SimulatedCameraSource*& simulated) {
+    if (e.source == SourceKind::Simulated) {
+      auto sim = std::make_unique<SimulatedCameraSource>(
+          *world, e.vision, e.simulation.noise_sigma, [this]() { return clock.now(); },
+          [this](Timestamp stamp, const std::vector<RobotObservation>& robots) {
+            recorder.truth(stamp, robots);
+            truth.addTruth(stamp, robots);
+          });
+      simulated = sim.get();
+      return sim;
+    }
+    if (e.source == SourceKind::Camera) {
+      return std::make_unique<vision::CameraSource>(e.camera);
+    }
+    return std::make_unique<vision::VideoFileSource>(e.video_path, e.video_pacing);
+  }
+
+  /// The frame source behind the recording tap (when recording video or someone subscribed).
+  void openVision(const Experiment& e) {
+    SimulatedCameraSource* simulated = nullptr;
+    vision.open(makeSource(e, simulated), simulated, e.vision);
+    std::vector<FrameCallback> taps;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex);
+      taps = frame_callbacks;
+    }
+    if (e.record.video || !taps.empty()) {
+      vision.tap(
+          e.record.video ? &recorder : nullptr, e.record.video_overlay,
+          [this]() {
+            std::lock_guard<std::mutex> lock(state_mutex);
+            return latest_track;
+          },
+          std::move(taps));
+    }
+    vision.build([this](const WorldSnapshot& s, const vision::TrackResult& t) { onSnapshot(s, t); });
+  }
+
+  void flushRecords() {
+    recorder.flush();
+    control.flush();
   }
 };
 
@@ -447,81 +274,30 @@ void Runtime::start(double connect_timeout_s) {
       throw InvalidArgument(fmt::format("cannot start a runtime that is {}", toString(m.state)));
     }
   }
-  m.t0 = std::chrono::steady_clock::now();
-  m.io = std::make_unique<comm::IoThread>();
+  m.clock.t0 = std::chrono::steady_clock::now();
   if (experiment_.source == SourceKind::Simulated) {
     m.world = std::make_unique<SimulatedWorld>(experiment_);
   }
+  m.links.start(m.world.get());
   for (const auto& r : experiment_.robots) {
-    m.connect(r);
+    m.links.open(r);
   }
-  // Wait for the links: a robot that does not connect in time stays gated (link_down) and is logged.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(connect_timeout_s);
-  std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
-  {
-    std::lock_guard<std::mutex> lock(m.links_mutex);
-    copy = m.links;
-  }
-  for (const auto& [id, link] : copy) {
-    const auto left =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (!link->waitFor(comm::LinkState::ready, static_cast<int>(std::max<std::int64_t>(0, left.count())))) {
-      m.event({m.clock(), id, EventKind::link_timeout,
-               fmt::format("robot {} did not connect within {:.1f} s: {}", id.value, connect_timeout_s,
-                           link->lastError())});
-    }
-  }
-  // Frame source.
-  if (experiment_.source == SourceKind::Simulated) {
-    auto sim = std::make_unique<SimulatedCameraSource>(
-        *m.world, experiment_.vision, experiment_.simulation.noise_sigma, [&m]() { return m.clock(); },
-        [&m](Timestamp stamp, const std::vector<RobotObservation>& truth) {
-          m.recorder.truth(stamp, truth);
-          std::lock_guard<std::mutex> lock(m.truth_mutex);
-          m.truth_frames.emplace_back(stamp, truth);
-          while (m.truth_frames.size() > 30) {
-            m.truth_frames.pop_front();
-          }
-        });
-    m.sim_source = sim.get();
-    m.source = std::move(sim);
-  } else if (experiment_.source == SourceKind::Camera) {
-    m.source = std::make_unique<vision::CameraSource>(experiment_.camera);
-  } else {
-    m.source = std::make_unique<vision::VideoFileSource>(experiment_.video_path, experiment_.video_pacing);
-  }
-  const auto info = m.source->info();
-  vision::checkFrameSize(experiment_.vision, info.width_px, info.height_px);
-  vision::FrameSource* feed = m.source.get();
-  std::vector<FrameCallback> taps;
-  {
-    std::lock_guard<std::mutex> lock(m.state_mutex);
-    taps = m.frame_callbacks;
-  }
-  if (experiment_.record.video || !taps.empty()) {
-    m.recording_source = std::make_unique<RecordingSource>(
-        *m.source, experiment_.record.video ? &m.recorder : nullptr, experiment_.record.video_overlay,
-        [&m]() {
-          std::lock_guard<std::mutex> lock(m.state_mutex);
-          return m.latest_track;
-        },
-        std::move(taps));
-    feed = m.recording_source.get();
-  }
-  m.capture = std::make_unique<vision::CaptureRunner>(*feed, m.buffer);
-  m.processing = std::make_unique<vision::ProcessingRunner>(
-      m.buffer, *m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
+  // A robot that does not connect in time stays gated (link_down) and is logged.
+  m.links.waitReady(connect_timeout_s, [&](RobotId id, const comm::RobotLink& link) {
+    m.event(
+        {m.clock.now(), id, EventKind::link_timeout,
+         fmt::format("robot {} did not connect within {:.1f} s: {}", id.value, connect_timeout_s, link.lastError())});
+  });
+  m.openVision(experiment_);
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     m.state = RuntimeState::Running;
-    m.started = m.clock();
   }
-  m.event({m.clock(), RobotId{0}, EventKind::started,
+  m.event({m.clock.now(), RobotId{0}, EventKind::started,
            fmt::format("experiment \"{}\" started with {} robots ({})", experiment_.name, experiment_.robots.size(),
-                       info.description)});
-  m.processing->start();
-  m.capture->start();
-  m.watchdog = std::thread([&m]() { m.watchdogLoop(); });
+                       m.vision.info().description)});
+  m.vision.run();
+  m.startWatchdog(experiment_);
 }
 
 bool Runtime::setCameraSettings(const vision::CameraSettings& settings) {
@@ -545,11 +321,8 @@ bool Runtime::setRecordVideo(bool video, bool overlay) {
 
 void Runtime::pause() {
   auto& m = *impl_;
-  {
-    std::lock_guard<std::mutex> lock(m.control_mutex);
-    m.loop.haltAll(true);
-  }
-  m.stopAllLinks(true);
+  m.halt(true);
+  m.links.stopAllWheels();
   std::lock_guard<std::mutex> lock(m.state_mutex);
   if (m.state == RuntimeState::Running) {
     m.state = RuntimeState::Paused;
@@ -558,10 +331,7 @@ void Runtime::pause() {
 
 void Runtime::resume() {
   auto& m = *impl_;
-  {
-    std::lock_guard<std::mutex> lock(m.control_mutex);
-    m.loop.haltAll(false);
-  }
+  m.halt(false);
   std::lock_guard<std::mutex> lock(m.state_mutex);
   if (m.state == RuntimeState::Paused) {
     m.state = RuntimeState::Running;
@@ -570,7 +340,7 @@ void Runtime::resume() {
 
 void Runtime::emergencyStop() {
   pause();
-  impl_->event({impl_->clock(), RobotId{0}, EventKind::emergency_stop, "emergency stop: every robot stopped"});
+  impl_->event({impl_->clock.now(), RobotId{0}, EventKind::emergency_stop, "emergency stop: every robot stopped"});
 }
 
 void Runtime::stop() {
@@ -582,155 +352,77 @@ void Runtime::stop() {
     }
     if (m.state == RuntimeState::Ready) {
       m.state = RuntimeState::Stopped;
-      m.recorder.flush();
-      {
-        std::lock_guard<std::mutex> dlock(m.diagnostics_mutex);
-        m.diagnostics.flush();
-      }
+      m.flushRecords();
       return;
     }
   }
-  {
-    std::lock_guard<std::mutex> lock(m.control_mutex);
-    m.loop.haltAll(true);
+  m.halt(true);
+  if (m.watchdog) {
+    m.watchdog->stop();
   }
-  m.stop_watchdog = true;
-  if (m.watchdog.joinable()) {
-    m.watchdog.join();
-  }
-  // Robots first: stop them while the links are still up, then give the writes time to leave.
-  m.stopAllLinks(true);
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
-  if (m.sim_source != nullptr) {
-    m.sim_source->close();
-  }
-  if (m.capture) {
-    m.capture->stop();
-  }
-  {
-    std::lock_guard<std::mutex> lock(m.pipeline_mutex);
-    if (m.processing) {
-      m.processing->stop();
-    }
-  }
-  std::map<RobotId, std::shared_ptr<comm::RobotLink>> copy;
-  {
-    std::lock_guard<std::mutex> lock(m.links_mutex);
-    copy = m.links;
-  }
-  for (auto& [id, l] : copy) {
-    l->stop(300);
-    l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
-  }
-  m.event({m.clock(), RobotId{0}, EventKind::stopped, "experiment stopped; every robot was sent a stop command"});
+  // Robots first: stop them while the links are still up, and wait until the stops are written.
+  m.links.stopAllWheels();
+  m.links.waitWheelCommandsSent(150);
+  m.vision.stop();
+  m.links.closeAll();
+  m.event({m.clock.now(), RobotId{0}, EventKind::stopped, "experiment stopped; every robot was sent a stop command"});
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     m.state = RuntimeState::Stopped;
   }
   m.recorder.closeVideo();
-  m.recorder.flush();
-  {
-    std::lock_guard<std::mutex> lock(m.diagnostics_mutex);
-    m.diagnostics.flush();
-  }
+  m.flushRecords();
   log::writeFileAtomically((std::filesystem::path(out_dir_) / "metrics.json").string(), metrics().dump(2) + "\n");
 }
 
 void Runtime::addRobot(const ExperimentRobot& robot) {
   auto& m = *impl_;
-  {
-    std::lock_guard<std::mutex> lock(m.control_mutex);
-    m.loop.addRobot(robot, m.clock());
-  }
+  m.control.withLoop([&](ControlLoop& loop) { loop.addRobot(robot, m.clock.now()); });
   if (robot.port == "emulated" && m.world) {
     m.world->addRobot(robot);
   }
-  if (m.io) {
-    m.connect(robot);
+  if (m.links.started()) {
+    m.links.open(robot);
   }
 }
 
 bool Runtime::removeRobot(RobotId id) {
   auto& m = *impl_;
-  bool removed = false;
-  {
-    std::lock_guard<std::mutex> lock(m.control_mutex);
-    removed = m.loop.removeRobot(id, m.clock());
-  }
-  std::shared_ptr<comm::RobotLink> link;
-  {
-    std::lock_guard<std::mutex> lock(m.links_mutex);
-    auto it = m.links.find(id);
-    if (it != m.links.end()) {
-      link = it->second;
-      m.links.erase(it);
-    }
-  }
-  if (link) {
-    link->setSpeed(0, 0);
-    link->stop(300);
-  }
+  const bool removed = m.control.withLoop([&](ControlLoop& loop) { return loop.removeRobot(id, m.clock.now()); });
+  m.links.remove(id);
   if (m.world) {
     m.world->removeRobot(id);
   }
-  std::vector<ControlEvent> events;
-  {
-    std::lock_guard<std::mutex> lock(m.control_mutex);
-    events = m.loop.takeEvents();
-  }
-  for (const auto& e : events) {
-    m.event(e);
-  }
+  m.takeLoopEvents();
   return removed;
 }
 
 bool Runtime::setController(RobotId id, const std::string& name, const control::ParamSet& params) {
   auto& m = *impl_;
-  std::lock_guard<std::mutex> lock(m.control_mutex);
-  return m.loop.setController(id, name, params, m.clock());
+  return m.control.withLoop([&](ControlLoop& loop) { return loop.setController(id, name, params, m.clock.now()); });
 }
 
 bool Runtime::disconnectRobot(RobotId id) {
-  auto& m = *impl_;
-  std::shared_ptr<comm::RobotLink> link;
-  {
-    std::lock_guard<std::mutex> lock(m.links_mutex);
-    auto it = m.links.find(id);
-    if (it == m.links.end()) {
-      return false;
-    }
-    link = it->second;
-  }
-  link->setSpeed(0, 0);
-  link->stop(300);
-  return true;
+  return impl_->links.close(id);
 }
 
 bool Runtime::connectRobot(RobotId id, const std::string& port) {
   auto& m = *impl_;
-  std::optional<ExperimentRobot> robot;
-  {
-    std::lock_guard<std::mutex> lock(m.links_mutex);
-    auto it = m.setups.find(id);
-    if (it != m.setups.end()) {
-      robot = it->second;
-    }
-  }
-  if (!robot || !m.io) {
+  std::optional<ExperimentRobot> robot = m.links.setup(id);
+  if (!robot || !m.links.started()) {
     return false;
   }
   if (!port.empty()) {
     robot->port = port;
   }
-  disconnectRobot(id);
-  m.connect(*robot);
+  m.links.close(id);
+  m.links.open(*robot);
   return true;
 }
 
 bool Runtime::jog(RobotId id, std::optional<control::WheelSpeeds> wheels) {
   auto& m = *impl_;
-  std::lock_guard<std::mutex> lock(m.control_mutex);
-  return m.loop.setManual(id, wheels, m.clock());
+  return m.control.withLoop([&](ControlLoop& loop) { return loop.setManual(id, wheels, m.clock.now()); });
 }
 
 bool Runtime::killSimulatedRobot(RobotId id) {
@@ -751,27 +443,18 @@ double Runtime::elapsedSeconds() const {
   if (impl_->state == RuntimeState::Ready) {
     return 0.0;
   }
-  return toSeconds(impl_->clock());  // the run's clock: every logged stamp uses it too
+  return toSeconds(impl_->clock.now());  // the run's clock: every logged stamp uses it too
 }
 
 bool Runtime::finished() const {
-  const auto& capture = impl_->capture;
-  if (capture && !capture->running() && (capture->framesCaptured() > 0 || !capture->error().empty())) {
+  if (impl_->vision.captureEnded()) {
     return true;  // the source ended (video file) or failed
   }
   return experiment_.duration_s > 0.0 && elapsedSeconds() >= experiment_.duration_s;
 }
 
 std::string Runtime::failure() const {
-  auto& m = *impl_;
-  if (m.capture && !m.capture->running() && !m.capture->error().empty()) {
-    return "capture failed: " + m.capture->error();
-  }
-  std::lock_guard<std::mutex> lock(m.pipeline_mutex);
-  if (m.processing && !m.processing->error().empty()) {
-    return "processing failed: " + m.processing->error();
-  }
-  return {};
+  return impl_->vision.failure();
 }
 
 std::optional<WorldSnapshot> Runtime::latestSnapshot() const {
@@ -799,9 +482,13 @@ void Runtime::onEvent(EventCallback cb) {
   impl_->event_callbacks.push_back(std::move(cb));
 }
 
+void Runtime::onControl(ControlCallback cb) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  impl_->control_callbacks.push_back(std::move(cb));
+}
+
 std::vector<RobotId> Runtime::robots() const {
-  std::lock_guard<std::mutex> lock(impl_->control_mutex);
-  return impl_->loop.robots();
+  return impl_->control.withLoop([](const ControlLoop& loop) { return loop.robots(); });
 }
 
 nlohmann::json Runtime::metrics() const {
@@ -812,149 +499,60 @@ RuntimeMetrics Runtime::collectMetrics() const {
   auto& m = *impl_;
   RuntimeMetrics r;
   r.experiment = experiment_.name;
-  r.source = experiment_.source == SourceKind::Simulated ? "simulated"
-             : experiment_.source == SourceKind::Camera  ? "camera"
-                                                         : "video";
+  r.source = sourceName(experiment_.source);
   r.duration_s = elapsedSeconds();
-  r.frames_captured = m.capture ? m.capture->framesCaptured() : 0;
-  if (m.capture && !m.capture->running() && !m.capture->error().empty()) {
-    r.capture_error = m.capture->error();
+  r.frames_captured = m.vision.framesCaptured();
+  if (const std::string e = m.vision.captureError(); !e.empty()) {
+    r.capture_error = e;
   }
-  r.dropped_frames = m.buffer.dropped();
-  {
-    std::lock_guard<std::mutex> lock(m.pipeline_mutex);
-    if (m.processing) {
-      const auto ps = m.processing->stats();
-      const auto& before = m.processed_before;
-      ProcessingMetrics p;
-      p.frames = before.frames + ps.frames;
-      p.ms_mean = p.frames == 0 ? 0.0
-                                : (before.processing_ms_mean * static_cast<double>(before.frames) +
-                                   ps.processing_ms_mean * static_cast<double>(ps.frames)) /
-                                      static_cast<double>(p.frames);
-      p.ms_max = std::max(before.processing_ms_max, ps.processing_ms_max);
-      p.error = m.processing->error();
-      r.processing = p;
-    }
-  }
-  r.control_steps = m.to_written.count();
+  r.dropped_frames = m.vision.droppedFrames();
+  r.processing = m.vision.processing();
+  r.control_steps = m.control.steps();
   r.safety_stops = safety_stops_.load();
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     r.events = m.events;
-    for (const auto& [id, t] : m.robot_times) {
-      r.robot_times[id] = {t.first, t.second};
-    }
+    r.robot_times = m.robot_times;
   }
-  r.capture_to_processed = m.to_processed.summarize();
-  r.capture_to_commanded = m.to_commanded.summarize();
-  r.capture_to_written = m.to_written.summarize();
+  m.control.latencies(r.capture_to_processed, r.capture_to_commanded, r.capture_to_written);
   if (experiment_.source == SourceKind::Simulated) {
-    r.tracking_vs_truth = std::make_pair(m.position_error_mm.summarize(), m.heading_error_deg.summarize());
+    r.tracking_vs_truth = m.truth.summaries();
   }
-  std::map<RobotId, std::string> battery;
-  {
-    std::lock_guard<std::mutex> lock(m.battery_mutex);
-    battery = m.battery;
-  }
-  {
-    std::lock_guard<std::mutex> lock(m.links_mutex);
-    for (const auto& [id, l] : m.links) {
-      const auto st = l->stats();
-      LinkMetrics& lm = r.links[id];
-      lm.state = comm::toString(l->state());
-      lm.requests = st.requests;
-      lm.replies = st.replies;
-      lm.timeouts = st.timeouts;
-      lm.motor_writes = st.motor_writes;
-      lm.rtt_mean_ms = st.rtt_mean_ms;
-      lm.rtt_p99_ms = st.rttPercentile(99);
-      lm.motor_watchdog_ms = l->motorWatchdogMs();
-      lm.last_error = l->lastError();
-      if (auto b = battery.find(id); b != battery.end()) {
-        lm.battery = b->second;
-      }
-    }
-  }
-  std::lock_guard<std::mutex> dlock(m.diagnostics_mutex);
-  m.diagnostics.addToMetrics(r.group);
+  r.links = m.links.metrics();
+  m.control.addGroupMetrics(r.group);
   return r;
-}
-
-void Runtime::onControl(ControlCallback cb) {
-  std::lock_guard<std::mutex> lock(impl_->state_mutex);
-  impl_->control_callbacks.push_back(std::move(cb));
 }
 
 void Runtime::setVisionConfig(const vision::VisionConfig& config) {
   auto& m = *impl_;
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    if (m.state == RuntimeState::Stopped || m.state == RuntimeState::Failed) {
+    if (m.state == RuntimeState::Stopped) {
       throw InvalidArgument(fmt::format("cannot reconfigure the tracker of a runtime that is {}", toString(m.state)));
     }
   }
-  if (m.source) {
-    const auto info = m.source->info();
-    vision::checkFrameSize(config, info.width_px, info.height_px);
+  if (m.vision.reconfigure(config)) {
+    m.event({m.clock.now(), RobotId{0}, EventKind::vision_reconfigured,
+             "tracker reconfigured (marker colours or arena corners)"});
   }
-  auto next = std::make_unique<vision::Tracker>(config);  // builds the colour table off the lock
-  std::lock_guard<std::mutex> lock(m.pipeline_mutex);
-  if (!m.processing) {
-    m.tracker = std::move(next);  // not started yet
-    return;
-  }
-  m.processing->stop();
-  const auto ps = m.processing->stats();
-  auto& before = m.processed_before;
-  const std::uint64_t frames = before.frames + ps.frames;
-  if (frames > 0) {
-    before.processing_ms_mean = (before.processing_ms_mean * static_cast<double>(before.frames) +
-                                 ps.processing_ms_mean * static_cast<double>(ps.frames)) /
-                                static_cast<double>(frames);
-  }
-  before.frames = frames;
-  before.processing_ms_max = std::max(before.processing_ms_max, ps.processing_ms_max);
-  m.tracker = std::move(next);
-  m.processing = std::make_unique<vision::ProcessingRunner>(
-      m.buffer, *m.tracker, [&m](const WorldSnapshot& s, const vision::TrackResult& t) { m.onSnapshot(s, t); });
-  m.processing->start();
-  m.event({m.clock(), RobotId{0}, EventKind::vision_reconfigured,
-           "tracker reconfigured (marker colours or arena corners)"});
 }
 
 vision::VisionConfig Runtime::visionConfig() const {
-  std::lock_guard<std::mutex> lock(impl_->pipeline_mutex);
-  return impl_->tracker->config();
+  return impl_->vision.config();
 }
 
 std::optional<vision::CameraReport> Runtime::cameraReport() const {
-  auto& m = *impl_;
-  if (!m.source) {
-    return std::nullopt;
-  }
-  if (const auto* camera = dynamic_cast<const vision::CameraSource*>(m.source.get())) {
-    return camera->report();
-  }
-  const auto info = m.source->info();
-  vision::CameraReport r;
-  r.width_px = info.width_px;
-  r.height_px = info.height_px;
-  r.fps = info.fps;
-  r.backend = experiment_.source == SourceKind::Simulated ? "simulated camera (rendered frames)" : "video file";
-  r.warnings.push_back("not a camera: exposure, gain and white balance do not apply");
-  return r;
+  return impl_->vision.cameraReport(experiment_.source == SourceKind::Simulated ? "simulated camera (rendered frames)"
+                                                                                : "video file");
 }
 
 bool Runtime::applyCameraImageSettings(const vision::CameraImageSettings& settings) {
   auto& m = *impl_;
-  auto* camera = dynamic_cast<vision::CameraSource*>(m.source.get());
-  if (camera == nullptr) {
+  if (!m.vision.applyImageSettings(settings)) {
     return false;
   }
-  camera->requestImageSettings(settings);
-  m.event(
-      {m.clock(), RobotId{0}, EventKind::camera_settings, "camera exposure / gain / white balance change requested"});
+  m.event({m.clock.now(), RobotId{0}, EventKind::camera_settings,
+           "camera exposure / gain / white balance change requested"});
   return true;
 }
 
@@ -970,33 +568,7 @@ std::optional<vision::MarkerPreview> Runtime::markerPreview(const cv::Mat& frame
   if (frame.empty() || !snapshot) {
     return std::nullopt;
   }
-  const RobotObservation* o = snapshot->find(id);
-  std::optional<Pose2D> pose;
-  if (o != nullptr && o->visible) {
-    pose = o->pose;
-  }
-  std::lock_guard<std::mutex> lock(m.pipeline_mutex);
-  const vision::Tracker& tracker = *m.tracker;
-  const int index = tracker.config().indexOf(id);
-  if (index < 0) {
-    return std::nullopt;
-  }
-  std::optional<Vec2> centre;
-  if (track) {
-    for (const auto& r : track->robots) {
-      if (r.id == id && r.visible) {
-        centre = r.image_px;
-      }
-    }
-  }
-  if (!centre && o != nullptr && std::isfinite(o->pose.x_m) && std::isfinite(o->pose.y_m)) {
-    centre = tracker.calibration().toImage(o->pose.position(), tracker.config().marker.height_m);  // last seen
-  }
-  if (!centre) {
-    return std::nullopt;
-  }
-  return vision::previewMarker(frame, tracker.classifier(), tracker.calibration(), tracker.config(),
-                               static_cast<std::size_t>(index), *centre, half_px, pose);
+  return m.vision.preview(frame, id, half_px, track, *snapshot);
 }
 
 }  // namespace morepucks::app

@@ -4,6 +4,9 @@ add_library(morepucks_comm STATIC
   codec.cpp
   port.cpp
   robot_link.cpp
+  link_session.cpp
+  link_scheduler.cpp
+  sensor_aggregator.cpp
   firmware.cpp
   emulator.cpp)
 add_library(morepucks::comm ALIAS morepucks_comm)

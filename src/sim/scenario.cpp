@@ -319,17 +319,8 @@ std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where
   return out;
 }
 
-}  // namespace
-
-Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
-  const JsonDocument doc = JsonDocument::parse(text, source);
-  const JsonNode root = doc.root();
-  root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
-                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
-                     "random_obstacles", "proximity", "success"});
-  Scenario s;
-  s.source = source;
-  s.document = root.raw();
+/// The scenario-wide settings: name, arena, geometry, times, seed, channel, noise, success, proximity, stop.
+void readSettings(const JsonNode& root, Scenario& s, std::optional<std::uint64_t> seed_override) {
   s.name = root.pathComponent("name", "scenario");
   s.description = root.string("description", "");
   if (auto a = root.find("arena")) {
@@ -372,85 +363,96 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
       s.stop_spread_below_m = st->number("spread_below_m", 0.0, 100.0);
     }
   }
+}
 
-  ModelConfig default_model;
-  double start_clearance_m = 0.0;  // random starts keep at least this from obstacle surfaces
-  std::optional<ControllerChoice> default_controller;
+/// A robot before its controller is resolved: its spec, its controller choice and where it was given.
+struct PendingRobot {
+  RobotSpec spec;
+  ControllerChoice controller;
+  std::string where;
+};
+
+/// The "defaults" block: the model and controller of robots that give none.
+struct RobotDefaults {
+  ModelConfig model;
+  std::optional<ControllerChoice> controller;
+};
+
+RobotDefaults readDefaults(const JsonNode& root) {
+  RobotDefaults out;
   if (auto d = root.find("defaults")) {
     d->expectObject({"model", "controller"});
     if (auto m = d->find("model")) {
-      default_model = readModel(*m, default_model);
+      out.model = readModel(*m, out.model);
     }
     if (auto c = d->find("controller")) {
-      default_controller = readController(*c);
+      out.controller = readController(*c);
     }
   }
+  return out;
+}
 
-  struct Pending {
-    RobotSpec spec;
-    ControllerChoice controller;
-    std::string where;
-  };
-  std::vector<Pending> pending;
-  std::set<int> ids;
-  if (auto robots = root.find("robots")) {
-    for (const auto& r : robots->elements()) {
-      r.expectObject({"id", "name", "pose", "model", "controller", "active_from_s", "active_until_s"});
-      Pending p;
-      const JsonNode id = r.at("id");
-      p.spec.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
-      if (!ids.insert(p.spec.id.value).second) {
-        id.failWith(fmt::format("robot id {} is used twice", p.spec.id.value));
-      }
-      p.spec.name = r.string("name", fmt::format("epuck-{}", p.spec.id.value));
-      p.spec.initial_pose = readPose(r.at("pose"));
-      if (!s.arena.inside(p.spec.initial_pose.position())) {
-        r.at("pose").failWith("initial pose lies outside the arena");
-      }
-      p.spec.model = r.has("model") ? readModel(r.at("model"), default_model) : default_model;
-      if (r.has("controller")) {
-        p.controller = readController(r.at("controller"));
-      } else if (default_controller) {
-        p.controller = *default_controller;
-      } else {
-        r.failWith("robot has no controller and there is no defaults/controller");
-      }
-      readActiveWindow(r, p.spec);
-      p.where = r.pointer();
+/// The robots listed one by one ("robots").
+void readRobots(const JsonNode& root, const Scenario& s, const RobotDefaults& defaults,
+                std::vector<PendingRobot>& pending, std::set<int>& ids) {
+  auto robots = root.find("robots");
+  if (!robots) {
+    return;
+  }
+  for (const auto& r : robots->elements()) {
+    r.expectObject({"id", "name", "pose", "model", "controller", "active_from_s", "active_until_s"});
+    PendingRobot p;
+    const JsonNode id = r.at("id");
+    p.spec.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
+    if (!ids.insert(p.spec.id.value).second) {
+      id.failWith(fmt::format("robot id {} is used twice", p.spec.id.value));
+    }
+    p.spec.name = r.string("name", fmt::format("epuck-{}", p.spec.id.value));
+    p.spec.initial_pose = readPose(r.at("pose"));
+    if (!s.arena.inside(p.spec.initial_pose.position())) {
+      r.at("pose").failWith("initial pose lies outside the arena");
+    }
+    p.spec.model = r.has("model") ? readModel(r.at("model"), defaults.model) : defaults.model;
+    if (r.has("controller")) {
+      p.controller = readController(r.at("controller"));
+    } else if (defaults.controller) {
+      p.controller = *defaults.controller;
+    } else {
+      r.failWith("robot has no controller and there is no defaults/controller");
+    }
+    readActiveWindow(r, p.spec);
+    p.where = r.pointer();
+    pending.push_back(std::move(p));
+  }
+}
+
+/// The robots placed at random ("random_start", one group or a list), clear of `start_clearance_m`.
+void addRandomStarts(const JsonNode& rs, const Scenario& s, const RobotDefaults& defaults, double start_clearance_m,
+                     std::vector<PendingRobot>& pending, std::set<int>& ids) {
+  if (!defaults.controller) {
+    rs.failWith("random_start needs defaults/controller");
+  }
+  std::vector<JsonNode> groups = rs.isArray() ? rs.elements(1) : std::vector<JsonNode>{rs};
+  std::mt19937_64 rng(s.seed ^ 0x5DEECE66DULL);
+  std::vector<Placed> placed;
+  for (const auto& p : pending) {
+    placed.push_back({p.spec.initial_pose.position(), p.spec.active_from_s, p.spec.active_until_s});
+  }
+  for (const JsonNode& g : groups) {
+    const StartGroup group = readStartGroup(g, s, ids);
+    for (const RobotSpec& spec : placeGroup(group, g, s, defaults.model, start_clearance_m, placed, rng, ids)) {
+      PendingRobot p;
+      p.spec = spec;
+      p.controller = *defaults.controller;
+      p.where = g.pointer();
       pending.push_back(std::move(p));
     }
   }
-  if (auto ro = root.find("random_obstacles")) {
-    std::vector<Vec2> starts;
-    for (const auto& p : pending) {
-      starts.push_back(p.spec.initial_pose.position());
-    }
-    start_clearance_m = addRandomObstacles(*ro, s, starts);
-  }
-  if (auto rs = root.find("random_start")) {
-    if (!default_controller) {
-      rs->failWith("random_start needs defaults/controller");
-    }
-    std::vector<JsonNode> groups = rs->isArray() ? rs->elements(1) : std::vector<JsonNode>{*rs};
-    std::mt19937_64 rng(s.seed ^ 0x5DEECE66DULL);
-    std::vector<Placed> placed;
-    for (const auto& p : pending) {
-      placed.push_back({p.spec.initial_pose.position(), p.spec.active_from_s, p.spec.active_until_s});
-    }
-    for (const JsonNode& g : groups) {
-      const StartGroup group = readStartGroup(g, s, ids);
-      for (const RobotSpec& spec : placeGroup(group, g, s, default_model, start_clearance_m, placed, rng, ids)) {
-        Pending p;
-        p.spec = spec;
-        p.controller = *default_controller;
-        p.where = g.pointer();
-        pending.push_back(std::move(p));
-      }
-    }
-  }
-  if (pending.empty()) {
-    root.failWith("the scenario has no robots (give \"robots\" or \"random_start\")");
-  }
+}
+
+/// Resolves every robot's controller parameters, checks them against the group, and adds the
+/// robots to the scenario in id order.
+void resolveControllers(const JsonNode& root, std::vector<PendingRobot>& pending, Scenario& s) {
   const auto& registry = control::ControllerRegistry::instance();
   std::vector<RobotId> group;
   for (const auto& p : pending) {
@@ -475,6 +477,39 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
     s.robots.push_back(std::move(p.spec));
   }
   std::sort(s.robots.begin(), s.robots.end(), [](const RobotSpec& a, const RobotSpec& b) { return a.id < b.id; });
+}
+
+}  // namespace
+
+Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
+  const JsonDocument doc = JsonDocument::parse(text, source);
+  const JsonNode root = doc.root();
+  root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
+                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
+                     "random_obstacles", "proximity", "success"});
+  Scenario s;
+  s.source = source;
+  s.document = root.raw();
+  readSettings(root, s, seed_override);
+  const RobotDefaults defaults = readDefaults(root);
+  std::vector<PendingRobot> pending;
+  std::set<int> ids;
+  readRobots(root, s, defaults, pending, ids);
+  double start_clearance_m = 0.0;  // random starts keep at least this from obstacle surfaces
+  if (auto ro = root.find("random_obstacles")) {
+    std::vector<Vec2> starts;
+    for (const auto& p : pending) {
+      starts.push_back(p.spec.initial_pose.position());
+    }
+    start_clearance_m = addRandomObstacles(*ro, s, starts);
+  }
+  if (auto rs = root.find("random_start")) {
+    addRandomStarts(*rs, s, defaults, start_clearance_m, pending, ids);
+  }
+  if (pending.empty()) {
+    root.failWith("the scenario has no robots (give \"robots\" or \"random_start\")");
+  }
+  resolveControllers(root, pending, s);
   return s;
 }
 

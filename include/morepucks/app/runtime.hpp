@@ -28,7 +28,7 @@
 
 namespace morepucks::app {
 
-enum class RuntimeState { Ready, Running, Paused, Stopped, Failed };
+enum class RuntimeState { Ready, Running, Paused, Stopped };
 const char* toString(RuntimeState state);
 
 /// What the runtime reports to onEvent() and events.csv (model/event.hpp).

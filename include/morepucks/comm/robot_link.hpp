@@ -19,6 +19,7 @@
 
 #include "morepucks/comm/codec.hpp"
 #include "morepucks/comm/port.hpp"
+#include "morepucks/comm/sensor_aggregator.hpp"
 #include "morepucks/model/types.hpp"
 
 namespace morepucks::comm {
@@ -76,22 +77,6 @@ struct LinkStats {
   double rttPercentile(double p) const;
 };
 
-/// Latest sensor values, each with the steady-clock time it was received (Timestamp since the
-/// steady_clock epoch; zero = never).
-struct SensorSnapshot {
-  SensorValues values;
-  Timestamp proximity_time{0};
-  Timestamp steps_time{0};
-  Timestamp ambient_time{0};
-  Timestamp speed_time{0};
-  Timestamp accel_time{0};
-  Timestamp battery_time{0};
-  /// Step counters unwrapped from the 16-bit values since the link first saw them (steps).
-  std::int64_t left_steps_total = 0;
-  std::int64_t right_steps_total = 0;
-  std::uint64_t updates = 0;
-};
-
 /// Current steady-clock time as a Timestamp.
 Timestamp steadyNow();
 
@@ -117,6 +102,9 @@ class RobotLink {
   /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest pending command is sent, and
   /// only if it differs from the speed the robot was last told (a D, or 0 by a stop).
   void setSpeed(double left_steps_s, double right_steps_s);
+  /// Blocks until no speed command is pending (the last setSpeed() was handed to the port, or
+  /// dropped by a stop or resync) or the link is not ready, at most `timeout_ms`; true if so.
+  bool waitMotorCommandSent(int timeout_ms) const;
 
   /// Queues a one-off ASCII command line (e.g. ascii::battery()) whose reply lines start with the
   /// lower-case `letter` (or is "z,Command not found"). `done` runs on the io thread with the reply
@@ -142,7 +130,7 @@ class RobotLink {
   int motorWatchdogMs() const;
   /// Last error message (for operators).
   std::string lastError() const;
-  const LinkConfig& config() const { return config_; }
+  const LinkConfig& config() const;
 
   /// Callbacks run on the io thread; they must be quick and must not call stop(). The destructor
   /// clears them first and waits for a running one to return, so none runs after ~RobotLink.
@@ -153,7 +141,6 @@ class RobotLink {
   RobotLink(IoThread& io, PortFactory factory, LinkConfig config);
   struct Impl;
   std::shared_ptr<Impl> impl_;
-  LinkConfig config_;
 };
 
 }  // namespace morepucks::comm

@@ -1,0 +1,78 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The control tick of a run (see control_stage.hpp).
+#include "control_stage.hpp"
+
+#include <filesystem>
+
+namespace morepucks::app {
+
+ControlStage::ControlStage(const Experiment& experiment, const std::string& dir, const RunClock& clock,
+                           Recorder& recorder, LinkPool& links)
+    : clock_(clock),
+      recorder_(recorder),
+      links_(links),
+      loop_(experiment),
+      diagnostics_((std::filesystem::path(dir) / "diagnostics.csv").string(), false) {}
+
+std::optional<TickResult> ControlStage::step(const WorldSnapshot& s, Timestamp captured, Timestamp processed,
+                                             std::vector<Event>& events) {
+  to_processed_.add(toSeconds(processed - captured) * 1000.0);
+  const auto health = links_.health();
+  const auto proximity = links_.freshProximity();
+  std::optional<TickResult> tick;
+  {
+    std::lock_guard<std::mutex> lock(loop_mutex_);
+    tick = loop_.process(s, health, proximity);
+    for (auto& e : loop_.takeEvents()) {
+      events.push_back(std::move(e));
+    }
+  }
+  if (!tick) {
+    return tick;
+  }
+  const Timestamp commanded = clock_.now();
+  links_.send(*tick);
+  recorder_.commands(*tick);
+  recordDiagnostics(*tick);
+  const Timestamp written = clock_.now();
+  to_commanded_.add(toSeconds(commanded - captured) * 1000.0);
+  to_written_.add(toSeconds(written - captured) * 1000.0);
+  last_tick_ns_.store(written.count());
+  return tick;
+}
+
+void ControlStage::recordDiagnostics(const TickResult& tick) {
+  std::vector<sim::DiagnosticsRecorder::RobotDiagnostics> reported;
+  std::lock_guard<std::mutex> lock(diagnostics_mutex_);
+  for (const auto& c : tick.commands) {
+    if (c.gate == GateReason::None) {
+      reported.emplace_back(c.id, &c.diagnostics);
+      diagnostics_.effort(c.command, tick.dt_s);
+    }
+  }
+  sim::GroupGraph group;
+  group.lambda2_true = tick.lambda2_true;
+  group.components = tick.components;
+  diagnostics_.tick(toSeconds(tick.stamp), tick.dt_s, reported, group);
+  if (tick.obstacle_clearance_m) {
+    diagnostics_.clearance(*tick.obstacle_clearance_m);
+  }
+}
+
+void ControlStage::latencies(SampleSummary& processed, SampleSummary& commanded, SampleSummary& written) const {
+  processed = to_processed_.summarize();
+  commanded = to_commanded_.summarize();
+  written = to_written_.summarize();
+}
+
+void ControlStage::addGroupMetrics(nlohmann::json& j) const {
+  std::lock_guard<std::mutex> lock(diagnostics_mutex_);
+  diagnostics_.addToMetrics(j);
+}
+
+void ControlStage::flush() {
+  std::lock_guard<std::mutex> lock(diagnostics_mutex_);
+  diagnostics_.flush();
+}
+
+}  // namespace morepucks::app

@@ -1,0 +1,213 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The robot links of a run (see link_pool.hpp).
+#include "link_pool.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "morepucks/comm/codec.hpp"
+
+namespace morepucks::app {
+
+namespace {
+
+LinkHealth healthOf(comm::LinkState s) {
+  switch (s) {
+    case comm::LinkState::ready: return LinkHealth::Ready;
+    case comm::LinkState::connecting:
+    case comm::LinkState::degraded: return LinkHealth::Degraded;
+    case comm::LinkState::disconnected:
+    case comm::LinkState::stopped: return LinkHealth::Down;
+  }
+  return LinkHealth::Down;
+}
+
+/// A battery reply as the metrics show it: "b,3650 (87%)" -> "3650 (87%)".
+std::string batteryText(std::string reply) {
+  if (reply.rfind("b,", 0) == 0) {
+    return reply.substr(2);
+  }
+  if (reply.rfind("z,", 0) == 0) {
+    return "not reported by this firmware";
+  }
+  return reply;
+}
+
+/// What is left until `deadline`, in whole milliseconds, never negative.
+int millisecondsUntil(std::chrono::steady_clock::time_point deadline) {
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+  return static_cast<int>(std::max<std::int64_t>(0, left.count()));
+}
+
+}  // namespace
+
+void LinkPool::start(SimulatedWorld* world) {
+  world_ = world;
+  io_ = std::make_unique<comm::IoThread>();
+}
+
+void LinkPool::open(const ExperimentRobot& r) {
+  if (r.port == "none") {
+    return;  // dry run: commands are computed and logged, never sent
+  }
+  std::string port = r.port;
+  if (port == "emulated" && world_ != nullptr) {
+    port = world_->devicePath(r.id);
+    if (port.empty()) {
+      port = world_->addRobot(r);
+    }
+  }
+  comm::LinkConfig cfg;
+  cfg.name = r.name;
+  cfg.poll_period_ms = 100;
+  auto link = comm::RobotLink::create(*io_, comm::serialPortFactory(port), cfg);
+  const RobotId id = r.id;
+  link->onStateChange([this, id](comm::LinkState s) { on_state_(id, s); });
+  link->start();
+  std::lock_guard<std::mutex> lock(mutex_);
+  links_[r.id] = std::move(link);
+  setups_[r.id] = r;
+}
+
+void LinkPool::waitReady(double timeout_s, const std::function<void(RobotId, const comm::RobotLink&)>& late) const {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (const auto& [id, link] : links()) {
+    if (!link->waitFor(comm::LinkState::ready, millisecondsUntil(deadline))) {
+      late(id, *link);
+    }
+  }
+}
+
+std::optional<ExperimentRobot> LinkPool::setup(RobotId id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = setups_.find(id);
+  return it == setups_.end() ? std::nullopt : std::optional<ExperimentRobot>(it->second);
+}
+
+bool LinkPool::close(RobotId id) {
+  std::shared_ptr<comm::RobotLink> link;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = links_.find(id);
+    if (it == links_.end()) {
+      return false;
+    }
+    link = it->second;
+  }
+  link->setSpeed(0, 0);
+  link->stop(300);
+  return true;
+}
+
+void LinkPool::remove(RobotId id) {
+  std::shared_ptr<comm::RobotLink> link;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = links_.find(id);
+    if (it != links_.end()) {
+      link = it->second;
+      links_.erase(it);
+    }
+  }
+  if (link) {
+    link->setSpeed(0, 0);
+    link->stop(300);
+  }
+}
+
+void LinkPool::stopAllWheels() const {
+  for (const auto& [id, l] : links()) {
+    l->setSpeed(0, 0);
+  }
+}
+
+void LinkPool::waitWheelCommandsSent(int timeout_ms) const {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  for (const auto& [id, l] : links()) {
+    l->waitMotorCommandSent(millisecondsUntil(deadline));
+  }
+}
+
+void LinkPool::closeAll() {
+  for (const auto& [id, l] : links()) {
+    l->stop(300);
+    l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
+  }
+}
+
+void LinkPool::send(const TickResult& tick) const {
+  const Links copy = links();
+  for (const auto& c : tick.commands) {
+    auto it = copy.find(c.id);
+    if (it != copy.end()) {
+      it->second->setSpeed(c.wheels.left_steps_s, c.wheels.right_steps_s);
+    }
+  }
+}
+
+std::map<RobotId, LinkHealth> LinkPool::health() const {
+  std::map<RobotId, LinkHealth> out;
+  for (const auto& [id, l] : links()) {
+    out[id] = healthOf(l->state());
+  }
+  return out;
+}
+
+std::map<RobotId, std::array<double, 8>> LinkPool::freshProximity() const {
+  std::map<RobotId, std::array<double, 8>> out;
+  for (const auto& [id, l] : links()) {
+    const comm::SensorSnapshot sensors = l->sensors();
+    if (sensors.values.proximity && comm::steadyNow() - sensors.proximity_time < std::chrono::milliseconds(500)) {
+      std::array<double, 8> p{};
+      for (std::size_t k = 0; k < 8; ++k) {
+        p[k] = (*sensors.values.proximity)[k];
+      }
+      out[id] = p;
+    }
+  }
+  return out;
+}
+
+void LinkPool::pollBatteries() {
+  for (const auto& [id, l] : links()) {
+    if (l->state() != comm::LinkState::ready) {
+      continue;
+    }
+    const RobotId robot = id;
+    l->queryAscii(comm::ascii::battery(), 'b', [this, robot](std::optional<std::string> reply) {
+      if (reply) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        battery_[robot] = batteryText(*reply);
+      }
+    });
+  }
+}
+
+std::map<RobotId, LinkMetrics> LinkPool::metrics() const {
+  std::map<RobotId, LinkMetrics> out;
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& [id, l] : links_) {
+    const auto st = l->stats();
+    LinkMetrics& m = out[id];
+    m.state = comm::toString(l->state());
+    m.requests = st.requests;
+    m.replies = st.replies;
+    m.timeouts = st.timeouts;
+    m.motor_writes = st.motor_writes;
+    m.rtt_mean_ms = st.rtt_mean_ms;
+    m.rtt_p99_ms = st.rttPercentile(99);
+    m.motor_watchdog_ms = l->motorWatchdogMs();
+    m.last_error = l->lastError();
+    if (auto b = battery_.find(id); b != battery_.end()) {
+      m.battery = b->second;
+    }
+  }
+  return out;
+}
+
+LinkPool::Links LinkPool::links() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return links_;
+}
+
+}  // namespace morepucks::app

@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The robot links of a run: one I/O thread and a link per robot (on its serial port, or on an
+// emulated e-puck of the simulated arena), what each was opened with, their health and fresh IR
+// readings for the control step, the wheel commands, battery polling and the link metrics.
+// Thread-safe.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "morepucks/app/control_loop.hpp"
+#include "morepucks/app/experiment.hpp"
+#include "morepucks/app/runtime_metrics.hpp"
+#include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/port.hpp"
+#include "morepucks/comm/robot_link.hpp"
+
+namespace morepucks::app {
+
+class LinkPool {
+ public:
+  /// Runs on the io thread at every state change of a robot's link.
+  using StateHandler = std::function<void(RobotId, comm::LinkState)>;
+  explicit LinkPool(StateHandler on_state) : on_state_(std::move(on_state)) {}
+  LinkPool(const LinkPool&) = delete;
+  LinkPool& operator=(const LinkPool&) = delete;
+
+  /// Starts the io thread; `world` (may be null) gives "emulated" robots their device.
+  void start(SimulatedWorld* world);
+  bool started() const { return io_ != nullptr; }
+  /// Opens (or reopens) the link of `r`; nothing for port "none" (dry run). Needs start().
+  void open(const ExperimentRobot& r);
+  /// Waits for every link to be ready, at most `timeout_s` in all; `late` hears of each that is not.
+  void waitReady(double timeout_s, const std::function<void(RobotId, const comm::RobotLink&)>& late) const;
+  /// What robot `id`'s link was last opened with.
+  std::optional<ExperimentRobot> setup(RobotId id) const;
+  /// Stops the wheels of robot `id` and closes its link (it stays known). false when unknown.
+  bool close(RobotId id);
+  /// Closes the link of robot `id` and forgets it.
+  void remove(RobotId id);
+  /// Every robot's wheels to 0 (the links stay open).
+  void stopAllWheels() const;
+  /// Waits until every link has handed its last speed command to the port (or is not ready), at
+  /// most `timeout_ms` in all.
+  void waitWheelCommandsSent(int timeout_ms) const;
+  /// Closes every link (each sends its stop first) and silences their state changes.
+  void closeAll();
+  /// Sends every command of the tick to its robot's link.
+  void send(const TickResult& tick) const;
+  std::map<RobotId, LinkHealth> health() const;
+  /// The IR readings the links polled, when under half a second old.
+  std::map<RobotId, std::array<double, 8>> freshProximity() const;
+  /// Asks every ready link for its battery state; the replies come on the io thread.
+  void pollBatteries();
+  std::map<RobotId, LinkMetrics> metrics() const;
+
+ private:
+  using Links = std::map<RobotId, std::shared_ptr<comm::RobotLink>>;
+  Links links() const;
+
+  StateHandler on_state_;
+  SimulatedWorld* world_ = nullptr;
+  std::unique_ptr<comm::IoThread> io_;  // declared before the links: it outlives them
+  mutable std::mutex mutex_;
+  Links links_;
+  std::map<RobotId, ExperimentRobot> setups_;
+  std::map<RobotId, std::string> battery_;  // the last battery reply of each robot ("3650 (87%)")
+};
+
+}  // namespace morepucks::app

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Tracking error against the simulator's ground truth of the same frame.
+#include "truth_comparison.hpp"
+
+#include <cmath>
+
+#include "morepucks/model/angles.hpp"
+
+namespace morepucks::app {
+
+void TruthComparison::addTruth(Timestamp stamp, const std::vector<RobotObservation>& truth) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  frames_.emplace_back(stamp, truth);
+  while (frames_.size() > 30) {
+    frames_.pop_front();
+  }
+}
+
+void TruthComparison::compare(const WorldSnapshot& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  while (!frames_.empty() && frames_.front().first < s.stamp) {
+    frames_.pop_front();
+  }
+  if (frames_.empty() || frames_.front().first != s.stamp) {
+    return;
+  }
+  last_error_m_.clear();
+  for (const auto& t : frames_.front().second) {
+    const RobotObservation* o = s.find(t.id);
+    if (o != nullptr && o->visible) {
+      const double error_m = distance(o->pose.position(), t.pose.position());
+      last_error_m_[t.id] = error_m;
+      position_error_mm_.add(error_m * 1000.0);
+      heading_error_deg_.add(std::abs(radToDeg(angleDifference(o->pose.theta_rad, t.pose.theta_rad))));
+    }
+  }
+}
+
+std::map<RobotId, double> TruthComparison::lastErrors() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_error_m_;
+}
+
+std::pair<SampleSummary, SampleSummary> TruthComparison::summaries() const {
+  return {position_error_mm_.summarize(), heading_error_deg_.summarize()};
+}
+
+}  // namespace morepucks::app

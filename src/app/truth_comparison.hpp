@@ -1,0 +1,37 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Ground-truth comparison on the simulated arena: the simulator's true poses of recent frames, and
+// the tracking error (position, heading) of every processed snapshot against the truth of its frame.
+// Thread-safe.
+#pragma once
+
+#include <deque>
+#include <map>
+#include <mutex>
+#include <utility>
+#include <vector>
+
+#include "morepucks/app/latency.hpp"
+#include "morepucks/model/snapshot.hpp"
+
+namespace morepucks::app {
+
+class TruthComparison {
+ public:
+  /// The true poses of the frame stamped `stamp` (the last 30 frames are kept).
+  void addTruth(Timestamp stamp, const std::vector<RobotObservation>& truth);
+  /// Compares the visible robots of `s` with the truth of the same frame, when it is still kept.
+  void compare(const WorldSnapshot& s);
+  /// Tracked vs true position of each robot of the last compared frame (m).
+  std::map<RobotId, double> lastErrors() const;
+  /// Position error (mm) and heading error (deg) over the run.
+  std::pair<SampleSummary, SampleSummary> summaries() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::deque<std::pair<Timestamp, std::vector<RobotObservation>>> frames_;
+  std::map<RobotId, double> last_error_m_;
+  LatencyStats position_error_mm_;
+  LatencyStats heading_error_deg_;
+};
+
+}  // namespace morepucks::app

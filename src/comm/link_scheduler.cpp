@@ -1,0 +1,200 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The scheduler of a RobotLink (io thread): what to send next (one reply-bearing request at a
+// time: a queued query, a sensor poll with the pending speed, a heartbeat; coalesced motor-only
+// writes behind it), the write queue to the port, and the request timer with the RTT statistics.
+#include <algorithm>
+
+#include "robot_link_impl.hpp"
+
+namespace morepucks::comm {
+using std::chrono::milliseconds;
+using Impl = RobotLink::Impl;
+
+namespace {
+constexpr std::size_t kRttWindow = 4096;
+}  // namespace
+
+// ---- write queue ------------------------------------------------------------------------------
+
+void Impl::write(std::vector<std::uint8_t> bytes, std::function<void()> done) {
+  writes_.push_back(PendingWrite{std::move(bytes), std::move(done)});
+  if (!writing_) doWrite();
+}
+
+void Impl::writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done) {
+  guarded_state_.with([](LinkShared& sh) {
+    ++sh.stats.stops_sent;
+    sh.last_motor_sent = std::make_pair(0, 0);
+  });
+  write(std::move(bytes), std::move(done));
+}
+
+void Impl::doWrite() {
+  if (!port_ || writes_.empty()) return;
+  writing_ = true;
+  const std::size_t n = writes_.front().bytes.size();
+  port_->asyncWrite(writes_.front().bytes, guarded([this, n](const std::error_code& ec) {
+                      writing_ = false;
+                      if (ec) {
+                        guarded_state_.count(&LinkStats::io_errors);
+                        failConnection("serial write failed (" + ec.message() + ")");
+                        return;
+                      }
+                      guarded_state_.count(&LinkStats::bytes_sent, n);
+                      auto done = std::move(writes_.front().done);
+                      writes_.pop_front();
+                      if (done) done();
+                      if (!writes_.empty()) doWrite();
+                    }));
+}
+
+// ---- requests ---------------------------------------------------------------------------------
+
+void Impl::startRequestTimer(int timeout_ms) {
+  inflight_->seq = ++req_seq_;
+  request_timer_.expires_after(milliseconds(timeout_ms > 0 ? timeout_ms : cfg_.reply_timeout_ms));
+  request_timer_.async_wait(guarded([this, seq = req_seq_](const boost::system::error_code& ec) {
+    // cancel() cannot recall a completion that is already queued: check it is still ours.
+    if (!ec && inflight_ && inflight_->seq == seq) onTimeout();
+  }));
+}
+
+void Impl::sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms) {
+  Inflight f{purpose, false, {}, letter, LinkClock::now()};
+  inflight_ = f;
+  reader_.expectLines();
+  last_request_ = f.sent;
+  setters_in_flight_ = 0;  // the motor-only writes allowed behind this request (streaming heartbeats too)
+  guarded_state_.count(&LinkStats::requests);
+  write(bytesOf(text));
+  startRequestTimer(timeout_ms);
+}
+
+void Impl::sendBinary(BinaryRequest req, Purpose purpose) {
+  if (req.replyLength() > 0 && reader_.bufferedBytes() > 0) {
+    // Leftover bytes would shift the reply (FS §5.4: drain and resync on a bad read).
+    countProtocolError(std::to_string(reader_.bufferedBytes()) + " stray bytes before a binary request");
+    desync("stray bytes from the robot");
+    return;
+  }
+  const std::size_t len = req.replyLength();
+  Inflight f{purpose, true, std::move(req), 0, LinkClock::now()};
+  auto bytes = f.request.encode();
+  inflight_ = std::move(f);
+  reader_.expectBinary(len);
+  last_request_ = inflight_->sent;
+  setters_in_flight_ = 0;
+  guarded_state_.count(&LinkStats::requests);
+  write(std::move(bytes));
+  startRequestTimer();
+}
+
+void Impl::completeRequest() {
+  const double rtt_ms = std::chrono::duration<double, std::milli>(LinkClock::now() - inflight_->sent).count();
+  guarded_state_.with([rtt_ms](LinkShared& sh) {
+    LinkStats& st = sh.stats;
+    ++st.replies;
+    st.rtt_last_ms = rtt_ms;
+    st.rtt_mean_ms += (rtt_ms - st.rtt_mean_ms) / static_cast<double>(st.replies);
+    if (st.rtt_recent_ms.size() >= kRttWindow) st.rtt_recent_ms.erase(st.rtt_recent_ms.begin());
+    st.rtt_recent_ms.push_back(rtt_ms);
+  });
+  request_timer_.cancel();
+  inflight_.reset();
+  reader_.expectNothing();
+}
+
+// ---- scheduling -------------------------------------------------------------------------------
+
+void Impl::pump() {
+  if (phase_ != Phase::running || !port_) return;
+  const auto now = LinkClock::now();
+  const std::optional<std::pair<int, int>> motor =
+      guarded_state_.with([](const LinkShared& sh) { return sh.pending_motor; });
+  const bool motor_ok = motor && (now - last_motor_write_ >= milliseconds(cfg_.min_motor_interval_ms));
+  if (!inflight_) {
+    pumpIdle(now, motor, motor_ok);
+    return;
+  }
+  // One reply-bearing request at a time; a few tiny motor-only writes may follow it (they
+  // queue in the robot's 64-byte ring while it answers and need no reply).
+  if (motor_ok && setters_in_flight_ < cfg_.max_setters_in_flight) {
+    ++setters_in_flight_;
+    sendMotorOnly(*motor, now);
+  } else if (motor && setters_in_flight_ < cfg_.max_setters_in_flight) {
+    armPump(last_motor_write_ + milliseconds(cfg_.min_motor_interval_ms));
+  }  // else: the reply's completion pumps again
+}
+
+void Impl::pumpIdle(LinkClock::time_point now, const std::optional<std::pair<int, int>>& motor, bool motor_ok) {
+  const std::optional<LinkQuery> query = guarded_state_.with([](const LinkShared& sh) -> std::optional<LinkQuery> {
+    if (sh.queries.empty()) return std::nullopt;
+    const LinkQuery& q = sh.queries.front();
+    return LinkQuery{q.line, q.letter, {}, q.lines, q.timeout_ms, {}, 0};
+  });
+  if (query) {
+    if (motor_ok) sendMotorOnly(*motor, now);
+    sendAscii(query->line, query->letter, Purpose::query, query->timeout_ms);
+    return;
+  }
+  const bool polling = !stream_active_ && cfg_.poll_period_ms >= 0 && !poll_getters_.empty();
+  const auto next_poll = last_poll_ + milliseconds(std::max(0, cfg_.poll_period_ms));
+  if (polling && now >= next_poll) {
+    BinaryRequest req;
+    if (motor) {
+      takeMotor(*motor, now);
+      req.setSpeed(motor->first, motor->second);
+    }
+    for (Getter g : poll_getters_) req.get(g);
+    last_poll_ = now;
+    sendBinary(std::move(req), Purpose::poll);
+    return;
+  }
+  if (motor_ok) {
+    sendMotorOnly(*motor, now);
+  }
+  const auto since = std::max(last_rx_, last_request_);
+  auto next_heartbeat = since + milliseconds(cfg_.heartbeat_ms);
+  if (watchdog_active_) {  // the robot must hear a command well within its watchdog timeout
+    next_heartbeat =
+        std::min(next_heartbeat, std::max(last_request_, last_motor_write_) + milliseconds(cfg_.motor_watchdog_ms / 3));
+  }
+  if (now >= next_heartbeat) {
+    if (stream_active_) {
+      sendAscii(ascii::getStepCounters(), 'Q', Purpose::heartbeat);
+    } else {
+      sendBinary(BinaryRequest().getStepCounters(), Purpose::heartbeat);
+    }
+    return;
+  }
+  auto next = next_heartbeat;
+  if (polling) next = std::min(next, next_poll);
+  if (guarded_state_.with([](const LinkShared& sh) { return sh.pending_motor.has_value(); })) {
+    next = std::min(next, last_motor_write_ + milliseconds(cfg_.min_motor_interval_ms));
+  }
+  armPump(next);
+}
+
+void Impl::armPump(LinkClock::time_point when) {
+  pump_timer_.expires_at(when);
+  pump_timer_.async_wait(guarded([this](const boost::system::error_code& ec) {
+    if (!ec) pump();
+  }));
+}
+
+void Impl::takeMotor(const std::pair<int, int>& m, LinkClock::time_point now) {
+  guarded_state_.with([&](LinkShared& sh) {
+    if (sh.pending_motor == m) sh.pending_motor.reset();
+    sh.last_motor_sent = m;
+    ++sh.stats.motor_writes;
+  });
+  last_motor_write_ = now;
+  guarded_state_.notify();
+}
+
+void Impl::sendMotorOnly(const std::pair<int, int>& m, LinkClock::time_point now) {
+  takeMotor(m, now);
+  write(BinaryRequest().setSpeed(m.first, m.second).encode());
+}
+
+}  // namespace morepucks::comm

@@ -1,0 +1,216 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The inside of a RobotLink, shared by its three source files: the state behind the link's one
+// mutex (LinkShared), the io-thread state of the session (connection, handshake, the request in
+// flight) and of the scheduler (what to send next, the write queue). link_session.cpp holds the
+// session, link_scheduler.cpp the scheduler, robot_link.cpp the public facade and its callbacks.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <boost/asio/steady_timer.hpp>
+
+#include "morepucks/comm/robot_link.hpp"
+#include "morepucks/comm/sensor_aggregator.hpp"
+
+namespace morepucks::comm {
+
+using LinkClock = std::chrono::steady_clock;
+
+/// A one-off ASCII query queued by RobotLink::queryAscii.
+struct LinkQuery {
+  std::string line;
+  char letter = 0;
+  std::function<void(std::optional<std::string>)> done;
+  int lines = 1;       // reply lines to collect (K sends two)
+  int timeout_ms = 0;  // 0: the link's reply timeout
+  std::string collected;
+  int got = 0;
+};
+
+/// Everything both the public API and the io thread touch.
+struct LinkShared {
+  LinkState state = LinkState::disconnected;
+  LinkStats stats;
+  SensorAggregator sensors;
+  std::string version;
+  FirmwareVariant firmware = FirmwareVariant::unknown;
+  std::string last_error;
+  bool streaming = false;
+  int watchdog_ms = 0;  // the robot's motor watchdog timeout, 0 when it has none
+  std::optional<std::pair<int, int>> pending_motor;
+  // The speed the robot was last told (a D, or 0 by a stop). setSpeed() with this value sends
+  // nothing: on e-puck 1 every D restarts the step period, so re-sending slows the wheels.
+  std::pair<int, int> last_motor_sent{0, 0};
+  std::deque<LinkQuery> queries;
+  bool stop_requested = false;
+  bool started = false;
+  bool stop_delivered = false;  // the stopped callback has returned
+  RobotLink::StateCallback state_cb;
+  RobotLink::SensorCallback sensor_cb;
+};
+
+/// LinkShared behind its mutex, with the condition that announces state changes.
+class GuardedLinkState {
+ public:
+  template <class F>
+  auto with(F&& f) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f(shared_);
+  }
+  template <class F>
+  auto with(F&& f) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f(shared_);
+  }
+  /// Waits until `done(state)` or the timeout; returns done's last value.
+  template <class P>
+  bool waitFor(P&& done, std::chrono::milliseconds timeout) const {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return changed_.wait_for(lock, timeout, [&]() { return done(shared_); });
+  }
+  void notify() const { changed_.notify_all(); }
+  void count(std::uint64_t LinkStats::*field, std::uint64_t n = 1) {
+    with([&](LinkShared& s) { s.stats.*field += n; });
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  LinkShared shared_;
+};
+
+struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
+  enum class Phase { idle, draining, version, capability, subscribe, watchdog, init, running };
+  enum class Purpose { version, capability, subscribe, watchdog, init, poll, heartbeat, query };
+  struct Inflight {
+    Purpose purpose;
+    bool binary = false;
+    BinaryRequest request;
+    char letter = 0;
+    LinkClock::time_point sent;
+    std::uint64_t seq = 0;  // a timer completion already queued for an older request is ignored
+  };
+  struct PendingWrite {
+    std::vector<std::uint8_t> bytes;
+    std::function<void()> done;
+  };
+
+  Impl(IoThread& io, PortFactory factory, LinkConfig config);
+
+  // ---- shared state (one mutex) ----
+  GuardedLinkState guarded_state_;
+  // Held while a callback runs, so that ~RobotLink can clear the callbacks and be sure none is
+  // still running afterwards (recursive: a callback may destroy the link on the io thread).
+  std::recursive_mutex cb_m_;
+
+  // ---- session (io thread): connection, handshake, the request in flight ----
+  IoThread& io_;
+  PortFactory factory_;
+  const LinkConfig cfg_;
+  std::unique_ptr<Port> port_;
+  std::uint64_t gen_ = 0;
+  ReplyReader reader_;
+  Phase phase_ = Phase::idle;
+  std::optional<Inflight> inflight_;
+  boost::asio::steady_timer request_timer_;
+  boost::asio::steady_timer phase_timer_;
+  boost::asio::steady_timer reconnect_timer_;
+  std::uint64_t req_seq_ = 0;
+  std::uint64_t sync_seq_ = 0;
+  int sync_attempt_ = 0;
+  int failed_rounds_ = 0;  // connection sequences that failed after V
+  int backoff_ms_ = 0;
+  unsigned subscribe_mask_ = 0;
+  int cap_version_ = 0;           // extension version the robot reported (0: stock)
+  bool stream_active_ = false;    // io-thread copy of streaming
+  bool watchdog_active_ = false;  // the robot confirmed the motor watchdog
+  LinkClock::time_point last_rx_{};
+
+  // ---- scheduler (io thread): what to send next, the write queue ----
+  std::deque<PendingWrite> writes_;
+  bool writing_ = false;
+  boost::asio::steady_timer pump_timer_;
+  int setters_in_flight_ = 0;
+  std::vector<Getter> poll_getters_;  // cfg_.poll minus what the firmware does not answer
+  LinkClock::time_point last_request_{};
+  LinkClock::time_point last_poll_{};
+  LinkClock::time_point last_motor_write_{};
+
+  // ---- facade helpers (robot_link.cpp) ----
+  void setState(LinkState s);
+  void invokeStateCallback(LinkState s);
+  void invokeSensorCallback(const SensorSnapshot& snap);
+  void clearCallbacks();
+  void setError(const std::string& msg);
+  bool stopRequested() const;
+  std::string version() const;
+  template <class F>
+  auto guarded(F&& f) {  // handler wrapper: holds the impl alive and ignores stale generations
+    return [self = shared_from_this(), g = gen_, f = std::forward<F>(f)](auto&&... args) mutable {
+      if (g != self->gen_) return;
+      f(std::forward<decltype(args)>(args)...);
+    };
+  }
+
+  // ---- session (link_session.cpp) ----
+  void connect();
+  void beginSync();
+  void sendVersion();
+  void afterVersion();
+  void armWatchdogOrInit();
+  void startInit();
+  void goReady();
+  void closePort();
+  void failConnection(const std::string& msg);
+  void startRead();
+  void onBytes(const std::uint8_t* data, std::size_t n);
+  void countProtocolError(const std::string& what);
+  void onBinaryReply(const std::vector<std::uint8_t>& bytes);
+  void onLine(const std::string& line);
+  void onVersionLine(const std::string& line);
+  void onCapabilityLine(const std::string& line);
+  void onSubscribeLine(const std::string& line);
+  void onWatchdogLine(const std::string& line);
+  void onQueryLine(const std::string& line);
+  void onValuesLine(const std::string& line, Purpose p);
+  unsigned streamMask() const;
+  void onStreamFrame(const std::string& line);
+  void publish(const SensorValues& v);
+  void finishQuery(std::optional<std::string> reply);
+  void failAllQueries();
+  void onTimeout();
+  void desync(const std::string& why);
+  void requestStop();
+
+  // ---- scheduler (link_scheduler.cpp) ----
+  void write(std::vector<std::uint8_t> bytes, std::function<void()> done = {});
+  /// Writes a stop sequence; from then on the robot's wheels are at 0 as far as the link knows.
+  void writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done = {});
+  void doWrite();
+  void startRequestTimer(int timeout_ms = 0);
+  void sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms = 0);
+  void sendBinary(BinaryRequest req, Purpose purpose);
+  void completeRequest();
+  void pump();
+  /// The next query, heartbeat or poll when no request is in flight.
+  void pumpIdle(LinkClock::time_point now, const std::optional<std::pair<int, int>>& motor, bool motor_ok);
+  void armPump(LinkClock::time_point when);
+  void takeMotor(const std::pair<int, int>& m, LinkClock::time_point now);
+  void sendMotorOnly(const std::pair<int, int>& m, LinkClock::time_point now);
+};
+
+/// The bytes of a text.
+inline std::vector<std::uint8_t> bytesOf(const std::string& s) {
+  return {s.begin(), s.end()};
+}
+
+}  // namespace morepucks::comm
