@@ -98,9 +98,9 @@ CameraDialog::CameraDialog(const vision::CameraSettings& s, Mode mode, QWidget* 
   il->addRow("White balance (K)", w);
   layout->addWidget(image);
 
-  report_ = new QLabel(mode == Mode::BeforeStart ? "not started: the camera reports its settings once the "
-                                                   "experiment starts"
-                                                 : "-");
+  report_ = new QLabel(mode == Mode::before_start ? "not started: the camera reports its settings once the "
+                                                    "experiment starts"
+                                                  : "-");
   report_->setWordWrap(true);
   report_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   auto* rg = new QGroupBox("What the source reports");
@@ -110,15 +110,15 @@ CameraDialog::CameraDialog(const vision::CameraSettings& s, Mode mode, QWidget* 
 
   auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close);
   auto* apply =
-      buttons->addButton(mode == Mode::RunningCamera ? "Apply now" : "Apply at Start", QDialogButtonBox::ApplyRole);
+      buttons->addButton(mode == Mode::running_camera ? "Apply now" : "Apply at Start", QDialogButtonBox::ApplyRole);
   apply->setObjectName("camera-apply");
   connect(apply, &QPushButton::clicked, this, [this]() { emit applyRequested(settings()); });
   connect(buttons, &QDialogButtonBox::rejected, this, &QDialog::reject);
   layout->addWidget(buttons);
 
-  format->setEnabled(mode == Mode::BeforeStart);
-  image->setEnabled(mode != Mode::NotACamera);
-  apply->setEnabled(mode != Mode::NotACamera);
+  format->setEnabled(mode == Mode::before_start);
+  image->setEnabled(mode != Mode::not_a_camera);
+  apply->setEnabled(mode != Mode::not_a_camera);
 }
 
 vision::CameraSettings CameraDialog::settings() const {

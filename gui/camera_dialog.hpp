@@ -22,9 +22,9 @@ class CameraDialog : public QDialog {
 
  public:
   enum class Mode {
-    BeforeStart,    ///< every setting can change; applied when the experiment starts
-    RunningCamera,  ///< only exposure / gain / white balance; applied now
-    NotACamera      ///< nothing to set: the simulated arena or a video file
+    before_start,    ///< every setting can change; applied when the experiment starts
+    running_camera,  ///< only exposure / gain / white balance; applied now
+    not_a_camera     ///< nothing to set: the simulated arena or a video file
   };
   CameraDialog(const vision::CameraSettings& settings, Mode mode, QWidget* parent = nullptr);
   /// What the source reports (after start); refreshed by the owner after an apply.

@@ -387,7 +387,7 @@ void MainWindow::selectRobot(int id) {
 }
 
 void MainWindow::startExperiment() {
-  if (runtime_->state() != app::RuntimeState::Ready) {
+  if (runtime_->state() != app::RuntimeState::ready) {
     return;
   }
   try {
@@ -398,9 +398,9 @@ void MainWindow::startExperiment() {
 }
 
 void MainWindow::togglePause() {
-  if (runtime_->state() == app::RuntimeState::Running) {
+  if (runtime_->state() == app::RuntimeState::running) {
     runtime_->pause();
-  } else if (runtime_->state() == app::RuntimeState::Paused) {
+  } else if (runtime_->state() == app::RuntimeState::paused) {
     runtime_->resume();
   }
 }
@@ -423,7 +423,7 @@ bool MainWindow::addNextRobot() {
     app::ExperimentRobot robot = experiment_.robots.empty() ? app::ExperimentRobot{} : experiment_.robots.front();
     robot.id = colour.id;
     robot.name = colour.name;
-    if (experiment_.source == app::SourceKind::Simulated) {
+    if (experiment_.source == app::SourceKind::simulated) {
       robot.port = "emulated";
       // A free spot: the arena point farthest from every robot on a coarse grid.
       std::vector<Vec2> taken;
@@ -478,7 +478,7 @@ void MainWindow::startColourSampling() {
     statusBar()->showMessage("select a robot first, then click its marker in the live view", 5000);
     return;
   }
-  click_mode_ = ClickMode::SampleColour;
+  click_mode_ = ClickMode::sample_colour;
   statusBar()->showMessage(QString("click the marker of robot %1").arg(panel_->robot().value), 10000);
 }
 
@@ -488,14 +488,14 @@ void MainWindow::samplingFor(RobotId id) {
 }
 
 void MainWindow::startCornerCalibration() {
-  click_mode_ = ClickMode::Corners;
+  click_mode_ = ClickMode::corners;
   corner_clicks_.clear();
   statusBar()->showMessage("click the arena corner (0,0) (then (W,0), (W,H), (0,H))", 20000);
 }
 
 void MainWindow::onImageClicked(double x_px, double y_px) {
-  if (click_mode_ == ClickMode::SampleColour) {
-    click_mode_ = ClickMode::None;
+  if (click_mode_ == ClickMode::sample_colour) {
+    click_mode_ = ClickMode::none;
     cv::Mat frame;
     {
       std::lock_guard<std::mutex> lock(frame_mutex_);
@@ -531,14 +531,14 @@ void MainWindow::onImageClicked(double x_px, double y_px) {
     applyVisionConfig(text);
     return;
   }
-  if (click_mode_ == ClickMode::Corners) {
+  if (click_mode_ == ClickMode::corners) {
     corner_clicks_.push_back({x_px, y_px});
     static const char* kNames[] = {"(0,0)", "(W,0)", "(W,H)", "(0,H)"};
     if (corner_clicks_.size() < 4) {
       statusBar()->showMessage(QString("click the arena corner %1").arg(kNames[corner_clicks_.size()]), 20000);
       return;
     }
-    click_mode_ = ClickMode::None;
+    click_mode_ = ClickMode::none;
     nlohmann::json corners = nlohmann::json::array();
     for (std::size_t k = 0; k < 4; ++k) {
       experiment_.vision.image_corners_px[k] = corner_clicks_[k];
@@ -554,7 +554,7 @@ bool MainWindow::exportPlotCsv(const QString& path) const {
 }
 
 bool MainWindow::setOutputFolder(const QString& dir) {
-  if (runtime_->state() != app::RuntimeState::Ready) {
+  if (runtime_->state() != app::RuntimeState::ready) {
     statusBar()->showMessage("the output folder is chosen before Start", 5000);
     return false;
   }
@@ -584,10 +584,10 @@ bool MainWindow::setOutputFolder(const QString& dir) {
 
 void MainWindow::openCameraSettings() {
   using Mode = CameraDialog::Mode;
-  const bool started = runtime_->state() != app::RuntimeState::Ready;
-  const Mode mode = experiment_.source != app::SourceKind::Camera ? Mode::NotACamera
-                    : started                                     ? Mode::RunningCamera
-                                                                  : Mode::BeforeStart;
+  const bool started = runtime_->state() != app::RuntimeState::ready;
+  const Mode mode = experiment_.source != app::SourceKind::camera ? Mode::not_a_camera
+                    : started                                     ? Mode::running_camera
+                                                                  : Mode::before_start;
   auto* dialog = new CameraDialog(experiment_.camera, mode, this);
   dialog->setAttribute(Qt::WA_DeleteOnClose);
   dialog->showReport(runtime_->cameraReport());
@@ -600,11 +600,11 @@ void MainWindow::openCameraSettings() {
 }
 
 bool MainWindow::applyCameraSettings(const vision::CameraSettings& settings) {
-  if (experiment_.source != app::SourceKind::Camera) {
+  if (experiment_.source != app::SourceKind::camera) {
     statusBar()->showMessage("the source is not a camera: nothing to set", 5000);
     return false;
   }
-  const bool started = runtime_->state() != app::RuntimeState::Ready;
+  const bool started = runtime_->state() != app::RuntimeState::ready;
   vision::CameraSettings next = settings;
   if (started) {  // only what can change between two frames
     const auto& was = experiment_.camera;
@@ -663,7 +663,7 @@ bool MainWindow::setRobotWidgets(RobotId id, const std::vector<std::string>& wid
 void MainWindow::applyVisionConfig(const QString& what) {
   view_->setVisionConfig(experiment_.vision);
   try {
-    if (runtime_->state() != app::RuntimeState::Stopped) {
+    if (runtime_->state() != app::RuntimeState::stopped) {
       runtime_->setVisionConfig(experiment_.vision);
     }
   } catch (const std::exception& e) {
@@ -679,7 +679,7 @@ void MainWindow::onPlotTick() {
     std::lock_guard<std::mutex> lock(reports_mutex_);
     reports.swap(reports_);
   }
-  if (runtime_->state() == app::RuntimeState::Ready) {
+  if (runtime_->state() == app::RuntimeState::ready) {
     return;
   }
   const double metres_per_step = EpuckGeometry{}.metresPerStep();
@@ -731,7 +731,7 @@ void MainWindow::onPlotTick() {
 }
 
 void MainWindow::onPreviewTick() {
-  if (!panel_->odometryShown() || runtime_->state() == app::RuntimeState::Ready) {
+  if (!panel_->odometryShown() || runtime_->state() == app::RuntimeState::ready) {
     return;
   }
   std::optional<vision::MarkerPreview> preview;
@@ -802,19 +802,16 @@ void MainWindow::onStatusTick() {
   }
   for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
     auto* item = tree_->topLevelItem(i);
-    const std::string id = item->text(0).toStdString();
-    std::string state = "-";
-    if (m["links"].contains(id)) {
-      state = m["links"][id].value("state", "?");
-    }
-    const int rid = std::stoi(id);
+    const int rid = std::stoi(item->text(0).toStdString());
+    const auto link = m.links.find(RobotId{rid});
+    std::string state = link != m.links.end() ? link->second.state : "-";
     if (gates.count(rid) && gates[rid] != "none") state += " / " + gates[rid];
     item->setText(4, QString::fromStdString(state));
     if (panel_->robot().value == rid) {
-      panel_->updateLink(m["links"].contains(id) ? m["links"][id] : nlohmann::json());
+      panel_->updateLink(link != m.links.end() ? app::toJson(link->second) : nlohmann::json());
     }
   }
-  if (runtime_->state() != app::RuntimeState::Ready) {
+  if (runtime_->state() != app::RuntimeState::ready) {
     if (auto s = runtime_->latestSnapshot()) {
       std::vector<Vec2> pts;
       for (const auto& o : s->robots) {
@@ -824,9 +821,8 @@ void MainWindow::onStatusTick() {
         plots_->append("group", "spread (m)", t, spread(pts));
       }
     }
-    for (auto it = m["links"].begin(); it != m["links"].end(); ++it) {
-      plots_->append("links", QString("robot %1").arg(QString::fromStdString(it.key())), t,
-                     it.value().value("rtt_mean_ms", std::nan("")));
+    for (const auto& [id, link] : m.links) {
+      plots_->append("links", QString("robot %1").arg(id.value), t, link.rtt_mean_ms);
     }
   }
 }

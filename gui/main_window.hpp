@@ -118,7 +118,7 @@ class MainWindow : public QMainWindow {
   std::uint64_t snapshots_ = 0;
   std::map<int, std::string> gates_;
   std::mutex gates_mutex_;
-  enum class ClickMode { None, SampleColour, Corners } click_mode_ = ClickMode::None;
+  enum class ClickMode { none, sample_colour, corners } click_mode_ = ClickMode::none;
   std::vector<Vec2> corner_clicks_;
   mutable std::mutex frame_mutex_;
   cv::Mat last_frame_;

@@ -31,7 +31,7 @@ void ParamForm::setController(const control::ControllerInfo& info, const control
     const control::ParamValue value =
         values != nullptr && values->values().count(spec.name) ? values->values().at(spec.name) : spec.default_value;
     std::string text = control::formatValue(value);
-    if (spec.type == control::ParamType::Text && text.size() >= 2) {
+    if (spec.type == control::ParamType::text && text.size() >= 2) {
       text = text.substr(1, text.size() - 2);
     }
     edit->setText(QString::fromStdString(text));
@@ -59,22 +59,22 @@ std::optional<control::ParamSet> ParamForm::values() const {
     const std::string text = fields_.at(spec.name)->text().trimmed().toStdString();
     bool ok = true;
     switch (spec.type) {
-      case control::ParamType::Real: {
+      case control::ParamType::real: {
         double v = QString::fromStdString(text).toDouble(&ok);
         given[spec.name] = v;
         break;
       }
-      case control::ParamType::Integer: {
+      case control::ParamType::integer: {
         const qlonglong v = QString::fromStdString(text).toLongLong(&ok);
         given[spec.name] = static_cast<std::int64_t>(v);
         break;
       }
-      case control::ParamType::Boolean:
+      case control::ParamType::boolean:
         ok = text == "true" || text == "false";
         given[spec.name] = text == "true";
         break;
-      case control::ParamType::Text: given[spec.name] = text; break;
-      case control::ParamType::RealList: {
+      case control::ParamType::text: given[spec.name] = text; break;
+      case control::ParamType::real_list: {
         std::vector<double> list;
         std::string inner = text;
         if (!inner.empty() && inner.front() == '[') inner.erase(0, 1);

@@ -16,8 +16,8 @@ class ConstantWheelSpeeds final : public control::ControlFunction {
             "Open loop: both wheels at fixed speeds (steps/s, firmware-quantised).",
             {ParamSpec::real("left_steps_s", 200.0, -1000.0, 1000.0, "steps/s", "left wheel speed"),
              ParamSpec::real("right_steps_s", 200.0, -1000.0, 1000.0, "steps/s", "right wheel speed")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::WheelSpeeds};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::wheel_speeds};
   }
 
   control::ControlOutput step(const control::ControlInput& /*input*/) override {

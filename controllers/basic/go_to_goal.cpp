@@ -25,8 +25,8 @@ class GoToGoal final : public control::ControlFunction {
              ParamSpec::real("gain_1_s", 1.0, 0.0, 100.0, "1/s", "proportional gain"),
              ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit of the commanded point"),
              ParamSpec::real("tolerance_m", 0.01, 0.0, 1.0, "m", "stop when this close to the goal")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {

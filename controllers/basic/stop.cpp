@@ -12,8 +12,8 @@ class Stop final : public control::ControlFunction {
             "basic",
             "Zero wheel speeds: the robot stays where it is.",
             {},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::WheelSpeeds};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::wheel_speeds};
   }
   control::ControlOutput step(const control::ControlInput& /*input*/) override {
     return {control::Command::stop(), {}, {}};

@@ -44,8 +44,8 @@ class ConnectivityLagrangian final : public control::ControlFunction {
             "Connectivity maintenance for Lagrangian agents with gravity compensation and a rendezvous potential "
             "(thesis §4.4, Eqs. 4.105-4.106, 4.114-4.115).",
             params,
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Force};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::force};
   }
 
   void reset(const control::ResetContext& ctx) override { term_.reset(ctx); }
@@ -61,7 +61,7 @@ class ConnectivityLagrangian final : public control::ControlFunction {
     if (in.arena != nullptr) {
       u += connectivity::obstacleRepulsion(*in.arena, p, obstacle_influence_, obstacle_force_);
     }
-    if (gravity_compensation_ && in.model != nullptr && in.model->kind == control::ModelKind::Lagrangian) {
+    if (gravity_compensation_ && in.model != nullptr && in.model->kind == control::ModelKind::lagrangian) {
       u += in.model->lagrangian.gravity(p);
     }
     const double f = norm(u);

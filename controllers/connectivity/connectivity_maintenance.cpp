@@ -70,8 +70,8 @@ class ConnectivityMaintenance final : public control::ControlFunction {
         "Decentralised connectivity maintenance (lambda2 estimation, csch^2 gradient; standard or selective) with an "
         "external law: disconnecting, rendezvous or formation (thesis ch. 4).",
         params,
-        control::ViewScope::Neighbourhood,
-        control::CommandKind::Velocity};
+        control::ViewScope::neighbourhood,
+        control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

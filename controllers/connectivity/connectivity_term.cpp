@@ -47,7 +47,7 @@ std::vector<ParamSpec> termParams(double default_gain, const std::string& gain_u
 TermConfig termConfig(const control::ParamSet& p, double term_limit) {
   TermConfig c;
   const std::string& m = p.text("maintenance");
-  c.maintenance = m == "off" ? Maintenance::Off : m == "selective" ? Maintenance::Selective : Maintenance::Standard;
+  c.maintenance = m == "off" ? Maintenance::off : m == "selective" ? Maintenance::selective : Maintenance::standard;
   c.epsilon_tilde = p.real("epsilon_tilde");
   c.gain = p.real("connectivity_gain");
   c.csch2_max = p.real("csch2_max");
@@ -121,11 +121,11 @@ TermResult ConnectivityTerm::step(const control::ControlInput& in, control::Cont
     }
     r.edges.push_back(e);
   }
-  if (config_.maintenance == Maintenance::Selective) {
+  if (config_.maintenance == Maintenance::selective) {
     r.critical = isCritical(p, positions, in.sensing_range_m, config_.delta) ||
                  (config_.critical_below_threshold && r.lambda2 <= config_.epsilon_tilde);
   }
-  const double gamma_i = config_.maintenance == Maintenance::Off ? 0.0 : r.critical ? 1.0 : config_.rho;
+  const double gamma_i = config_.maintenance == Maintenance::off ? 0.0 : r.critical ? 1.0 : config_.rho;
   r.gain_gamma = config_.gain * gamma_i;
   r.coefficient = r.gain_gamma * robustCsch2(r.lambda2 - config_.epsilon_tilde, config_.csch2_max) / s2;
   for (EdgeTerm& e : r.edges) {

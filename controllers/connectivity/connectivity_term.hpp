@@ -19,10 +19,10 @@ namespace morepucks::controllers::connectivity {
 /// Message topic of the estimator state.
 inline constexpr std::uint32_t kEstimatorTopic = 0x4c32;  // "L2"
 
-enum class Maintenance { Off, Standard, Selective };
+enum class Maintenance { off, standard, selective };
 
 struct TermConfig {
-  Maintenance maintenance = Maintenance::Standard;
+  Maintenance maintenance = Maintenance::standard;
   double epsilon_tilde = 1.0;  ///< eps~ of Eq. 4.46
   double gain = 0.02;          ///< scales d(lambda)/dp (1/m) to the command (m^2/s, or N m for forces)
   double csch2_max = 100.0;    ///< cap of csch^2, reached at and below eps~

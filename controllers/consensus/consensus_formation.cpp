@@ -40,8 +40,8 @@ class ConsensusFormation final : public control::ControlFunction {
                                  "custom shape: x0, y0, x1, y1, ... by robot rank (robots sorted by id)"),
              ParamSpec::real("drift_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x"),
              ParamSpec::real("drift_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

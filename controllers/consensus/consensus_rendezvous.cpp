@@ -30,8 +30,8 @@ class ConsensusRendezvous final : public control::ControlFunction {
              ParamSpec::real("separation_m", 0.0, 0.0, 1.0, "m",
                              "0: the pure law; > 0: neighbours closer than this push back (bodies stay apart)"),
              ParamSpec::real("separation_gain_1_s", 20.0, 0.0, 1000.0, "1/s", "strength of that push")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {

@@ -61,22 +61,22 @@ std::vector<control::OutgoingMessage> AdmissionAgent::step(double t_s, const std
     }
   }
   switch (state_) {
-    case State::kSeeking: seek(t_s, views, out); break;
-    case State::kWaiting:
+    case State::seeking: seek(t_s, views, out); break;
+    case State::waiting:
       if (t_s - since_t_s_ > config_.reply_timeout_s) {
-        state_ = State::kSeeking;
+        state_ = State::seeking;
         seek(t_s, views, out);
       }
       break;
-    case State::kClaiming: {
+    case State::claiming: {
       bool abort = !views[static_cast<std::size_t>(curve_)].on_curve.empty();
       for (const auto& [id, c] : claims_[curve_]) {
         if (t_s - c.t_s <= kClaimFreshness_s && (c.founded || id < self_.value)) abort = true;
       }
       if (abort) {
-        state_ = State::kSeeking;
+        state_ = State::seeking;
       } else if (t_s - since_t_s_ >= config_.claim_wait_s) {
-        state_ = State::kAdmitted;
+        state_ = State::admitted;
         admitted_ = curve_;
         founder_ = true;
       } else {
@@ -84,11 +84,11 @@ std::vector<control::OutgoingMessage> AdmissionAgent::step(double t_s, const std
       }
       break;
     }
-    case State::kAdmitted: maintain(t_s, views[static_cast<std::size_t>(admitted_)], out); break;
-    case State::kRefused:
+    case State::admitted: maintain(t_s, views[static_cast<std::size_t>(admitted_)], out); break;
+    case State::refused:
       // Staggered by id, so that robots refused together (a conservative count) do not ask together again.
       if (t_s - since_t_s_ >= config_.retry_period_s * (1.0 + 0.07 * static_cast<double>(self_.value % 13))) {
-        state_ = State::kSeeking;
+        state_ = State::seeking;
         curve_ = 0;
       }
       break;
@@ -118,11 +118,11 @@ void AdmissionAgent::handle(double t_s, const control::Message& m, const std::ve
 void AdmissionAgent::onRequest(double t_s, RobotId k, int c, const RingView& view,
                                std::vector<control::OutgoingMessage>& out) {
   const double cd = static_cast<double>(c);
-  if (admitted_ != c || (!view.self_on_curve && !(founder_ && config_.rule == AdmissionRule::kCounting))) {
+  if (admitted_ != c || (!view.self_on_curve && !(founder_ && config_.rule == AdmissionRule::counting))) {
     out.push_back(to(k, kReply, {0.0, 0.0, cd}));  // Algorithm 1, line 2
     return;
   }
-  if (config_.rule == AdmissionRule::kThesis) {
+  if (config_.rule == AdmissionRule::thesis) {
     if (view.gap_next_m > config_.u_d_m && view.gap_prev_m > config_.u_d_m) {
       out.push_back(to(k, kReply, {1.0, 1.0, cd}));  // Algorithm 1, line 5
     } else if (!view.next) {
@@ -152,7 +152,7 @@ void AdmissionAgent::onToken(double t_s, const control::Message& m, const RingVi
   const int c = static_cast<int>(std::lround(m.data[0]));
   const RobotId k = idOf(m.data[1]);
   const RobotId j = idOf(m.data[2]);
-  if (config_.rule == AdmissionRule::kThesis) {  // Algorithm 2
+  if (config_.rule == AdmissionRule::thesis) {  // Algorithm 2
     const double flag = m.data[3];
     if (j == self_) {
       out.push_back(to(k, kReply, {1.0, flag, static_cast<double>(c)}));
@@ -205,17 +205,17 @@ void AdmissionAgent::finishCount(RobotId k, int c, const std::set<int>& counted,
 }
 
 void AdmissionAgent::onReply(double t_s, const control::Message& m) {
-  if (state_ != State::kWaiting || m.sender != contact_ || m.data.size() < 3) return;
+  if (state_ != State::waiting || m.sender != contact_ || m.data.size() < 3) return;
   if (static_cast<int>(std::lround(m.data[2])) != curve_) return;
   if (m.data[0] > 0.5 && m.data[1] > 0.5) {
-    state_ = State::kAdmitted;
+    state_ = State::admitted;
     admitted_ = curve_;
     founder_ = false;
   } else if (m.data[0] > 0.5) {
     nextCurve(t_s);
   } else {
     excluded_[contact_.value] = t_s + kExclusion_s;
-    state_ = State::kSeeking;
+    state_ = State::seeking;
   }
 }
 
@@ -240,11 +240,11 @@ void AdmissionAgent::seek(double t_s, const std::vector<RingView>& views, std::v
   }
   if (contact) {
     contact_ = *contact;
-    state_ = State::kWaiting;
+    state_ = State::waiting;
     since_t_s_ = t_s;
     out.push_back(to(*contact, kRequest, {static_cast<double>(curve_), static_cast<double>(self_.value)}));
   } else if (!founded && view.on_curve.empty()) {
-    state_ = State::kClaiming;  // nobody on this curve: found it, unless a lower id claims it too
+    state_ = State::claiming;  // nobody on this curve: found it, unless a lower id claims it too
     since_t_s_ = t_s;
     out.push_back({std::nullopt, kClaim, {static_cast<double>(curve_), 0.0}});
   }
@@ -253,9 +253,9 @@ void AdmissionAgent::seek(double t_s, const std::vector<RingView>& views, std::v
 void AdmissionAgent::maintain(double t_s, const RingView& view, std::vector<control::OutgoingMessage>& out) {
   for (auto it = reservations_.begin(); it != reservations_.end();) {
     Reservation& r = it->second;
-    const bool known = config_.rule == AdmissionRule::kCounting ? heardMember(admitted_, RobotId{it->first}, t_s)
-                                                                : std::find(view.on_curve.begin(), view.on_curve.end(),
-                                                                            RobotId{it->first}) != view.on_curve.end();
+    const bool known = config_.rule == AdmissionRule::counting ? heardMember(admitted_, RobotId{it->first}, t_s)
+                                                               : std::find(view.on_curve.begin(), view.on_curve.end(),
+                                                                           RobotId{it->first}) != view.on_curve.end();
     if (!r.tentative && !r.seen_t_s && known) {
       r.seen_t_s = t_s;
     }
@@ -269,7 +269,7 @@ void AdmissionAgent::maintain(double t_s, const RingView& view, std::vector<cont
   if (founder_) {
     out.push_back({std::nullopt, kClaim, {static_cast<double>(admitted_), 1.0}});
   }
-  if (config_.rule == AdmissionRule::kCounting && t_s - last_announce_t_s_ >= kAnnouncePeriod_s - 1e-9) {
+  if (config_.rule == AdmissionRule::counting && t_s - last_announce_t_s_ >= kAnnouncePeriod_s - 1e-9) {
     last_announce_t_s_ = t_s;
     out.push_back({std::nullopt, kMember, {static_cast<double>(admitted_)}});
   }
@@ -305,9 +305,9 @@ void AdmissionAgent::addMemberIds(std::set<int>& ids) const {
 void AdmissionAgent::nextCurve(double t_s) {
   if (curve_ + 1 < static_cast<int>(config_.capacities.size())) {
     ++curve_;
-    state_ = State::kSeeking;
+    state_ = State::seeking;
   } else {
-    state_ = State::kRefused;
+    state_ = State::refused;
     since_t_s_ = t_s;
     curve_ = 0;
   }

@@ -16,20 +16,20 @@
 
 namespace morepucks::controllers::curve {
 
-/// kThesis: Algorithms 1-2 as written (a free gap > u_d next to some member means "room"), no
-/// reservation. kCounting (the remedy): the request travels once around the ring and counts the
+/// thesis: Algorithms 1-2 as written (a free gap > u_d next to some member means "room"), no
+/// reservation. counting (the remedy): the request travels once around the ring and counts the
 /// members and the places they reserved for admitted robots still approaching; the answer is exact.
-enum class AdmissionRule { kThesis, kCounting };
+enum class AdmissionRule { thesis, counting };
 
-/// Message topics of the protocol (ControlOutput::outbox / ControlInput::inbox).
-enum AdmissionTopic : std::uint32_t {
-  kRequest = 3301,  ///< [curve, k]                      seeker k -> contact j
-  kReply = 3302,    ///< [a, b, curve]                   j -> k: [0,0] j not on it, [1,0] full, [1,1] admitted
-  kToken =
-      3303,  ///< thesis: [curve, k, j, m]; counting: [curve, k, j, t0, nv, visited..., counted...]   around the ring
-  kMember = 3305,  ///< [curve]                         broadcast every 0.5 s by an admitted robot (counting)
-  kClaim = 3304,   ///< [curve, founded]                broadcast: claiming (0) or founded (1) an empty curve
-};
+/// Message topics of the protocol (ControlOutput::outbox / ControlInput::inbox), plain integers.
+inline constexpr std::uint32_t kRequest = 3301;  ///< [curve, k]   seeker k -> contact j
+inline constexpr std::uint32_t kReply =
+    3302;  ///< [a, b, curve]   j -> k: [0,0] j not on it, [1,0] full, [1,1] admitted
+/// thesis: [curve, k, j, m]; counting: [curve, k, j, t0, nv, visited..., counted...]   around the ring
+inline constexpr std::uint32_t kToken = 3303;
+inline constexpr std::uint32_t kMember = 3305;  ///< [curve]   broadcast every 0.5 s by an admitted robot (counting)
+inline constexpr std::uint32_t kClaim =
+    3304;  ///< [curve, founded]   broadcast: claiming (0) or founded (1) an empty curve
 
 /// What a robot knows of one curve this step, from the poses it perceives.
 struct RingView {
@@ -42,7 +42,7 @@ struct RingView {
 };
 
 struct AdmissionConfig {
-  AdmissionRule rule = AdmissionRule::kCounting;
+  AdmissionRule rule = AdmissionRule::counting;
   std::vector<int> capacities;  ///< per curve of the task list: floor(L / u_d)
   double u_d_m = 0.4;
   double reply_timeout_s = 3.0;         ///< a seeker asks again after this
@@ -66,7 +66,7 @@ class AdmissionAgent {
   /// The curve this robot is admitted to, -1 while on none (seeking or refused).
   int curveIndex() const { return admitted_; }
   /// True once every curve of the list refused it (until it retries).
-  bool refused() const { return state_ == State::kRefused; }
+  bool refused() const { return state_ == State::refused; }
   /// Counting rule: whether `id` announced itself as a member of `curve` in the last 1.5 s. The
   /// ring of a curve is its announced members (wherever they are), not the robots its pose test sees.
   bool heardMember(int curve, RobotId id, double t_s) const;
@@ -74,7 +74,7 @@ class AdmissionAgent {
   std::size_t reservations() const { return reservations_.size(); }
 
  private:
-  enum class State { kSeeking, kWaiting, kClaiming, kAdmitted, kRefused };
+  enum class State { seeking, waiting, claiming, admitted, refused };
   struct Reservation {
     double since_t_s = 0.0;
     bool tentative = true;
@@ -98,9 +98,9 @@ class AdmissionAgent {
 
   RobotId self_;
   AdmissionConfig config_;
-  State state_ = State::kSeeking;
-  int curve_ = 0;      ///< the curve being sought (kSeeking, kWaiting, kClaiming)
-  int admitted_ = -1;  ///< kAdmitted: the curve
+  State state_ = State::seeking;
+  int curve_ = 0;      ///< the curve being sought (seeking, waiting, claiming)
+  int admitted_ = -1;  ///< admitted: the curve
   bool founder_ = false;
   RobotId contact_{0};
   double since_t_s_ = 0.0;

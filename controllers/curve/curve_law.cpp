@@ -12,8 +12,8 @@ namespace morepucks::controllers::curve {
 namespace {
 
 std::vector<Vec2> discretise(const ClosedCurve& c, CurveVariant variant, int points) {
-  if (variant != CurveVariant::kDiscretised) return {};
-  if (c.kind() == CurveKind::kPolyline) return c.definingPoints();
+  if (variant != CurveVariant::discretised) return {};
+  if (c.kind() == CurveKind::polyline) return c.definingPoints();
   return c.sample(points);
 }
 
@@ -36,7 +36,7 @@ TrackedCurve::TrackedCurve(ClosedCurve curve, CurveVariant variant, int points, 
       orientation_(polyline_.counterClockwise() ? 1.0 : -1.0),
       center_m_(rotation_center_m),
       rotation_rad_s_(rotation_rad_s) {
-  if (variant == CurveVariant::kImplicit && !curve_.isImplicit()) {
+  if (variant == CurveVariant::implicit && !curve_.isImplicit()) {
     throw InvalidArgument("the implicit variant needs a circle or an ellipse (f(x) = 0)");
   }
 }
@@ -74,7 +74,7 @@ double TrackedCurve::arcCcw_m(double from_m, double to_m) const {
 
 Vec2 TrackedCurve::attractionAndMotion(Vec2 q, const CurveGains& g, Vec2& tangent_ccw) const {
   switch (variant_) {
-    case CurveVariant::kImplicit: {
+    case CurveVariant::implicit: {
       // -K grad f^2 scaled by 1/(2 |grad f|^2): the same direction, and -K d n near the curve, so
       // that K has one unit (1/s^2) in every variant. f_t = ω R_θ (-grad f^2 / |grad f^2|) is the
       // counter-clockwise tangent on both sides (Eqs. 3.46-3.48).
@@ -89,12 +89,12 @@ Vec2 TrackedCurve::attractionAndMotion(Vec2 q, const CurveGains& g, Vec2& tangen
       tangent_ccw = leftNormal(grad / std::sqrt(n2));
       return grad * (-g.k_1_s2 * f / n2) + tangent_ccw * g.omega_m_s2;
     }
-    case CurveVariant::kParametric: {  // Eqs. 3.65-3.67, -K d n = -grad(K d^2 / 2)
+    case CurveVariant::parametric: {  // Eqs. 3.65-3.67, -K d n = -grad(K d^2 / 2)
       const auto pr = curve_.closest(q);
       tangent_ccw = pr.tangent * orientation_;
       return (pr.point_m - q) * g.k_1_s2 + tangent_ccw * g.omega_m_s2;
     }
-    case CurveVariant::kDiscretised: {  // Eqs. 3.73-3.78: attraction to g((u* + ω) mod L)
+    case CurveVariant::discretised: {  // Eqs. 3.73-3.78: attraction to g((u* + ω) mod L)
       std::size_t best = 0;
       double best_d2 = std::numeric_limits<double>::infinity();
       for (std::size_t i = 0; i < points_.size(); ++i) {
@@ -137,7 +137,7 @@ Vec2 TrackedCurve::force(int self_id, Vec2 p_m, double t_s, const std::vector<Cu
     if (std::abs(u) > g.ud_m) continue;
     const double sign = u > 0.0 ? 1.0 : u < 0.0 ? -1.0 : (self_id > n.id ? 1.0 : -1.0);
     const double magnitude =
-        g.spacing == SpacingLaw::kThesis ? g.ku_1_s2 * u : g.ku_1_s2 * sign * (g.ud_m - std::abs(u));
+        g.spacing == SpacingLaw::thesis ? g.ku_1_s2 * u : g.ku_1_s2 * sign * (g.ud_m - std::abs(u));
     f += tangent_ccw * magnitude;  // f_q, Eqs. 3.53 and 3.68
   }
   return fromCurveFrame(f, t_s);

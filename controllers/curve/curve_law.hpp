@@ -13,10 +13,10 @@
 
 namespace morepucks::controllers::curve {
 
-enum class CurveVariant { kImplicit, kParametric, kDiscretised };
-/// kThesis: Eq. 3.53, Ku (u_i - u_j) inside u_d, 0 outside (jumps by Ku u_d at u_d).
-/// kContinuous: Ku sign(u_i - u_j) (u_d - |u_i - u_j|), the same support, zero at u_d.
-enum class SpacingLaw { kThesis, kContinuous };
+enum class CurveVariant { implicit, parametric, discretised };
+/// thesis: Eq. 3.53, Ku (u_i - u_j) inside u_d, 0 outside (jumps by Ku u_d at u_d).
+/// continuous: Ku sign(u_i - u_j) (u_d - |u_i - u_j|), the same support, zero at u_d.
+enum class SpacingLaw { thesis, continuous };
 
 struct CurveGains {
   double k_1_s2 = 100.0;     ///< K: attraction
@@ -27,7 +27,7 @@ struct CurveGains {
   double ds_m = 0.15;        ///< d_s
   double ud_m = 0.4;         ///< u_d
   double on_curve_m = 0.05;  ///< f_q acts between robots both this close to the curve
-  SpacingLaw spacing = SpacingLaw::kContinuous;
+  SpacingLaw spacing = SpacingLaw::continuous;
   bool yield_to_curve = false;
   /// Cap on the attraction and motion terms (m/s², infinity: none), so that near a neighbour f_r
   /// outweighs them however far the curve is (the thesis assumes f_r, f_q >> the rest).
@@ -44,9 +44,9 @@ struct CurveNeighbour {
 /// One curve as a robot tracks it: the named curve, its variant, its rotation.
 class TrackedCurve {
  public:
-  /// `points` is the discretisation (kDiscretised): a polyline keeps its own vertices (any
+  /// `points` is the discretisation (discretised): a polyline keeps its own vertices (any
   /// spacing), any other curve is sampled at `points` points equally spaced in arc length.
-  /// @throws InvalidArgument for kImplicit on a curve that is not a circle or an ellipse.
+  /// @throws InvalidArgument for implicit on a curve that is not a circle or an ellipse.
   TrackedCurve(ClosedCurve curve, CurveVariant variant, int points, Vec2 rotation_center_m, double rotation_rad_s);
 
   double length_m() const { return curve_.length_m(); }
@@ -72,8 +72,8 @@ class TrackedCurve {
 
   ClosedCurve curve_;
   CurveVariant variant_;
-  std::vector<Vec2> points_;  ///< discretisation (kDiscretised)
-  ClosedCurve polyline_;      ///< through points_ (kDiscretised), else the curve itself
+  std::vector<Vec2> points_;  ///< discretisation (discretised)
+  ClosedCurve polyline_;      ///< through points_ (discretised), else the curve itself
   double orientation_ = 1.0;  ///< +1 when the curve's abscissa runs counter-clockwise
   Vec2 center_m_;
   double rotation_rad_s_ = 0.0;

@@ -39,9 +39,9 @@ std::vector<std::string> splitNames(const std::string& text) {
 }
 
 CurveVariant variantOf(const std::string& s) {
-  if (s == "implicit") return CurveVariant::kImplicit;
-  if (s == "parametric") return CurveVariant::kParametric;
-  return CurveVariant::kDiscretised;
+  if (s == "implicit") return CurveVariant::implicit;
+  if (s == "parametric") return CurveVariant::parametric;
+  return CurveVariant::discretised;
 }
 
 }  // namespace
@@ -70,11 +70,11 @@ class CurveTracking final : public control::ControlFunction {
     gains_.yield_to_curve = p.boolean("yield_to_curve");
     // The attraction never asks for more than the speed limit, so f_r near a neighbour wins.
     gains_.attraction_cap_m_s2 = b_ * max_speed_;
-    gains_.spacing = p.text("spacing_law") == "thesis" ? SpacingLaw::kThesis : SpacingLaw::kContinuous;
+    gains_.spacing = p.text("spacing_law") == "thesis" ? SpacingLaw::thesis : SpacingLaw::continuous;
     const std::string& a = p.text("admission");
     admission_ = a == "none"
                      ? std::nullopt
-                     : std::optional<AdmissionRule>(a == "thesis" ? AdmissionRule::kThesis : AdmissionRule::kCounting);
+                     : std::optional<AdmissionRule>(a == "thesis" ? AdmissionRule::thesis : AdmissionRule::counting);
   }
 
   static control::ControllerInfo describe() {
@@ -123,8 +123,8 @@ class CurveTracking final : public control::ControlFunction {
          ParamSpec::realList("rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation"),
          ParamSpec::real("settle_time_s", 15.0, 0.0, 1e4, "s",
                          "settled_curve_error_m is reported from this long after the robot joined")},
-        control::ViewScope::Neighbourhood,
-        control::CommandKind::Velocity};
+        control::ViewScope::neighbourhood,
+        control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {
@@ -139,7 +139,7 @@ class CurveTracking final : public control::ControlFunction {
         throw ParameterError("controller \"curve_tracking\": parameter \"curves\": no geometry is declared");
       }
       const ClosedCurve& c = ctx.geometry->curve(name, "controller \"curve_tracking\": parameter \"curves\"");
-      if (variant_ == CurveVariant::kImplicit && !c.isImplicit()) {
+      if (variant_ == CurveVariant::implicit && !c.isImplicit()) {
         throw ParameterError(
             "controller \"curve_tracking\": parameter \"variant\": \"implicit\" needs circles or "
             "ellipses; \"" +
@@ -148,7 +148,7 @@ class CurveTracking final : public control::ControlFunction {
       curves_.emplace_back(c, variant_, points_, center_, rotation_);
     }
     curve::AdmissionConfig config;
-    config.rule = admission_.value_or(AdmissionRule::kCounting);
+    config.rule = admission_.value_or(AdmissionRule::counting);
     config.u_d_m = gains_.ud_m;
     for (const auto& c : curves_) config.capacities.push_back(c.capacity(gains_.ud_m));
     agent_ = std::make_unique<curve::AdmissionAgent>(self_, config);
@@ -196,7 +196,7 @@ class CurveTracking final : public control::ControlFunction {
   // the curve (by their poses). Counting rule: the robots that announced they are its members.
   curve::RingView ringView(int ci, Vec2 p, double t, const std::vector<curve::CurveNeighbour>& others) const {
     const auto& c = curves_[static_cast<std::size_t>(ci)];
-    const bool counting = *admission_ == AdmissionRule::kCounting;
+    const bool counting = *admission_ == AdmissionRule::counting;
     curve::RingView view;
     view.self_on_curve = counting ? agent_->curveIndex() == ci : c.distance_m(p, t) <= ring_tolerance_;
     const double s = c.abscissaCcw_m(p, t);

@@ -76,8 +76,8 @@ class PolygonApf final : public control::ControlFunction {
          ParamSpec::real("velocity_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x"),
          ParamSpec::real("velocity_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y"),
          ParamSpec::real("move_from_s", 0.0, 0.0, 1e5, "s", "when the common velocity starts")},
-        control::ViewScope::Neighbourhood,
-        control::CommandKind::Acceleration};
+        control::ViewScope::neighbourhood,
+        control::CommandKind::acceleration};
   }
 
   void reset(const control::ResetContext& ctx) override {

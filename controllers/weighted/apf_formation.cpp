@@ -58,8 +58,8 @@ class ApfFormation final : public control::ControlFunction {
                              "from this time shape_error_m is also reported as shape_error_settled_m"),
              ParamSpec::boolean("same_snapshot", false,
                                 "relative positions from one snapshot: own point as old as the neighbour's")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

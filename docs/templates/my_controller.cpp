@@ -35,8 +35,8 @@ class MyController final : public control::ControlFunction {
              ParamSpec::real("safety_distance_m", 0.12, 0.0, 1.0, "m", "separation acts below this distance"),
              ParamSpec::real("alignment_speed_m_s", 0.03, 0.0, 0.5, "m/s", "speed along the mean heading"),
              ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
 
   // 3. Clear per-robot state. Called before the first step and whenever a run restarts.

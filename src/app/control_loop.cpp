@@ -16,14 +16,14 @@ namespace morepucks::app {
 
 const char* toString(GateReason reason) {
   switch (reason) {
-    case GateReason::None: return "none";
-    case GateReason::NotVisible: return "not_visible";
-    case GateReason::StalePose: return "stale_pose";
-    case GateReason::LinkDown: return "link_down";
-    case GateReason::OutsideArena: return "outside_arena";
-    case GateReason::ControllerError: return "controller_error";
-    case GateReason::NonFinite: return "non_finite_command";
-    case GateReason::Halted: return "halted";
+    case GateReason::none: return "none";
+    case GateReason::not_visible: return "not_visible";
+    case GateReason::stale_pose: return "stale_pose";
+    case GateReason::link_down: return "link_down";
+    case GateReason::outside_arena: return "outside_arena";
+    case GateReason::controller_error: return "controller_error";
+    case GateReason::non_finite: return "non_finite_command";
+    case GateReason::halted: return "halted";
   }
   return "?";
 }
@@ -41,7 +41,7 @@ ControlLoop::ControlLoop(const Experiment& experiment)
 void ControlLoop::build(Slot& slot) {
   slot.control = std::make_unique<control::RobotControl>(slot.setup.controller, slot.setup.params, slot.setup.model);
   slot.reset_done = false;
-  slot.latched = GateReason::None;
+  slot.latched = GateReason::none;
 }
 
 void ControlLoop::addRobot(const ExperimentRobot& robot, Timestamp now) {
@@ -112,12 +112,12 @@ void ControlLoop::gateEvent(Slot& slot, GateReason reason, Timestamp stamp, cons
   if (reason == slot.last_gate) {
     return;  // report transitions only
   }
-  if (reason == GateReason::None && slot.last_gate == GateReason::Halted) {
+  if (reason == GateReason::none && slot.last_gate == GateReason::halted) {
     events_.push_back({stamp, slot.setup.id, EventKind::resumed, fmt::format("robot {} resumes", slot.setup.id.value)});
-  } else if (reason == GateReason::None) {
+  } else if (reason == GateReason::none) {
     events_.push_back({stamp, slot.setup.id, EventKind::safety_clear,
                        fmt::format("robot {} resumes ({} cleared)", slot.setup.id.value, toString(slot.last_gate))});
-  } else if (reason == GateReason::Halted) {
+  } else if (reason == GateReason::halted) {
     events_.push_back({stamp, slot.setup.id, EventKind::halted,
                        fmt::format("robot {} held still (paused or stopping)", slot.setup.id.value)});
   } else {
@@ -133,27 +133,27 @@ void ControlLoop::gateEvent(Slot& slot, GateReason reason, Timestamp stamp, cons
 
 GateReason ControlLoop::gateFor(Slot& slot, const RobotObservation* self, LinkHealth link, std::string& detail) {
   if (halted_) {
-    return GateReason::Halted;
+    return GateReason::halted;
   }
-  if (slot.latched != GateReason::None) {
+  if (slot.latched != GateReason::none) {
     return slot.latched;
   }
   if (self == nullptr || !self->visible) {
-    return GateReason::NotVisible;
+    return GateReason::not_visible;
   }
   if (self->age_s > experiment_.safety.max_pose_age_s) {
     detail = fmt::format("pose {:.0f} ms old", self->age_s * 1000.0);
-    return GateReason::StalePose;
+    return GateReason::stale_pose;
   }
-  if (link == LinkHealth::Down || (link == LinkHealth::Degraded && experiment_.safety.stop_on_degraded_link)) {
-    return GateReason::LinkDown;
+  if (link == LinkHealth::down || (link == LinkHealth::degraded && experiment_.safety.stop_on_degraded_link)) {
+    return GateReason::link_down;
   }
   if (!experiment_.vision.arena.inside(self->pose.position(), experiment_.safety.arena_margin_m)) {
     detail = fmt::format("at ({:.3f}, {:.3f}) m", self->pose.x_m, self->pose.y_m);
-    slot.latched = GateReason::OutsideArena;
+    slot.latched = GateReason::outside_arena;
     return slot.latched;
   }
-  return GateReason::None;
+  return GateReason::none;
 }
 
 void ControlLoop::resetIfNeeded(Slot& slot, const RobotObservation& self, double t_s) {
@@ -174,9 +174,9 @@ void ControlLoop::resetIfNeeded(Slot& slot, const RobotObservation& self, double
   try {
     slot.control->reset(ctx);
   } catch (const std::exception& e) {
-    slot.latched = GateReason::ControllerError;
+    slot.latched = GateReason::controller_error;
     events_.push_back(
-        {fromSeconds(t_s), slot.setup.id, "controller_error",
+        {fromSeconds(t_s), slot.setup.id, EventKind::controller_error,
          fmt::format("controller \"{}\" failed to reset: {}; robot stopped", slot.setup.controller, e.what())});
   }
 }
@@ -191,11 +191,11 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
   // 1. preconditions that make a command unsafe whatever the controller says
   GateReason gate = gateFor(slot, self, link, detail);
   // 2. the control function (run even while gated by transient reasons, so estimators keep up)
-  const bool can_run = self != nullptr && self->visible && slot.latched == GateReason::None;
+  const bool can_run = self != nullptr && self->visible && slot.latched == GateReason::none;
   if (can_run) {
     resetIfNeeded(slot, *self, t_s);
   }
-  if (can_run && slot.latched != GateReason::None) {
+  if (can_run && slot.latched != GateReason::none) {
     gate = slot.latched;
   } else if (can_run) {
     control::ControlInput in = channel_.perceive(*self, t_s, slot.control->scope());
@@ -218,21 +218,21 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
     if (res.step.fault != control::StepFault::none) {
       slot.latched =
           res.step.fault == control::StepFault::threw || res.step.fault == control::StepFault::refused_command
-              ? GateReason::ControllerError
-              : GateReason::NonFinite;
+              ? GateReason::controller_error
+              : GateReason::non_finite;
       gate = slot.latched;
       detail = res.step.detail;
     }
   }
   // 3. what the wheels get: the adapter's wheel speeds, a manual drive, or a stop
-  if (gate == GateReason::None && slot.manual) {
+  if (gate == GateReason::none && slot.manual) {
     out.command = control::Command::wheels(slot.manual->left_steps_s, slot.manual->right_steps_s);
     out.wheels = control::saturateWheels(*slot.manual, slot.setup.model.epuck.max_speed_steps_s);
-    out.actuation.kind = control::Actuation::Kind::Wheels;
+    out.actuation.kind = control::Actuation::Kind::wheels;
     out.actuation.wheels = out.wheels;
     slot.control->stopped();  // an acceleration law restarts from rest when the hand lets go
-  } else if (gate == GateReason::None) {
-    out.wheels = out.actuation.kind == control::Actuation::Kind::Wheels ? out.actuation.wheels : control::WheelSpeeds{};
+  } else if (gate == GateReason::none) {
+    out.wheels = out.actuation.kind == control::Actuation::Kind::wheels ? out.actuation.wheels : control::WheelSpeeds{};
   } else {
     out.wheels = {};
     out.actuation = control::Actuation::stop();
@@ -286,7 +286,7 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
   std::vector<std::pair<RobotId, std::vector<control::OutgoingMessage>>> outboxes;
   for (auto& [id, slot] : slots_) {
     const auto link_it = links.find(id);
-    const LinkHealth link = link_it == links.end() ? LinkHealth::Ready : link_it->second;
+    const LinkHealth link = link_it == links.end() ? LinkHealth::ready : link_it->second;
     std::vector<control::OutgoingMessage> outbox;
     const auto seen =
         std::find_if(measured.begin(), measured.end(), [&](const RobotObservation& o) { return o.id == id; });

@@ -19,14 +19,13 @@ std::optional<TickResult> ControlStage::step(const WorldSnapshot& s, Timestamp c
   to_processed_.add(toSeconds(processed - captured) * 1000.0);
   const auto health = links_.health();
   const auto proximity = links_.freshProximity();
-  std::optional<TickResult> tick;
-  {
-    std::lock_guard<std::mutex> lock(loop_mutex_);
-    tick = loop_.process(s, health, proximity);
-    for (auto& e : loop_.takeEvents()) {
+  const std::optional<TickResult> tick = loop_.with([&](ControlLoop& loop) {
+    auto t = loop.process(s, health, proximity);
+    for (auto& e : loop.takeEvents()) {
       events.push_back(std::move(e));
     }
-  }
+    return t;
+  });
   if (!tick) {
     return tick;
   }
@@ -45,7 +44,7 @@ void ControlStage::recordDiagnostics(const TickResult& tick) {
   std::vector<sim::DiagnosticsRecorder::RobotDiagnostics> reported;
   std::lock_guard<std::mutex> lock(diagnostics_mutex_);
   for (const auto& c : tick.commands) {
-    if (c.gate == GateReason::None) {
+    if (c.gate == GateReason::none) {
       reported.emplace_back(c.id, &c.diagnostics);
       diagnostics_.effort(c.command, tick.dt_s);
     }

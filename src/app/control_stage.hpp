@@ -15,6 +15,7 @@
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/latency.hpp"
 #include "morepucks/app/recorder.hpp"
+#include "morepucks/model/guarded.hpp"
 #include "morepucks/sim/group_diagnostics.hpp"
 
 #include "link_pool.hpp"
@@ -36,13 +37,11 @@ class ControlStage {
   /// Runs `f(loop)` under the loop's lock.
   template <class F>
   auto withLoop(F&& f) {
-    std::lock_guard<std::mutex> lock(loop_mutex_);
-    return f(loop_);
+    return loop_.with(std::forward<F>(f));
   }
   template <class F>
   auto withLoop(F&& f) const {
-    std::lock_guard<std::mutex> lock(loop_mutex_);
-    return f(loop_);
+    return loop_.with(std::forward<F>(f));
   }
 
   /// One control step on `s`, whose frame was captured at `captured` and tracked by `processed`
@@ -67,8 +66,7 @@ class ControlStage {
   const RunClock& clock_;
   Recorder& recorder_;
   LinkPool& links_;
-  mutable std::mutex loop_mutex_;
-  ControlLoop loop_;
+  Guarded<ControlLoop> loop_;
   mutable std::mutex diagnostics_mutex_;
   sim::DiagnosticsRecorder diagnostics_;
   LatencyStats to_processed_;

@@ -61,15 +61,15 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
         fmt::format("robot {} has no marker colour in the vision configuration ({})", robot.id.value, e.vision.source));
   }
   robot.name = r.string("name", e.vision.robots[static_cast<std::size_t>(index)].name);
-  robot.port = r.string("port", e.source == SourceKind::Simulated ? "emulated" : "");
+  robot.port = r.string("port", e.source == SourceKind::simulated ? "emulated" : "");
   if (robot.port.empty()) {
     r.failWith("a serial port is required (\"port\": \"/dev/rfcomm0\", say)");
   }
-  if (robot.port == "none" && e.source == SourceKind::Simulated) {
+  if (robot.port == "none" && e.source == SourceKind::simulated) {
     r.at("port").failWith(
         "simulated robots are \"emulated\"; \"none\" (no robot link) is for camera and video sources");
   }
-  if (robot.port == "emulated" && e.source != SourceKind::Simulated) {
+  if (robot.port == "emulated" && e.source != SourceKind::simulated) {
     r.at("port").failWith("\"emulated\" robots need the simulated source");
   }
   if (auto w = r.find("widgets")) {
@@ -124,9 +124,9 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
                     "auto_white_balance", "white_balance_k", "path", "pacing"});
   const std::string type = src.at("type").asChoice({"simulated", "camera", "video"});
   if (type == "simulated") {
-    e.source = SourceKind::Simulated;
+    e.source = SourceKind::simulated;
   } else if (type == "camera") {
-    e.source = SourceKind::Camera;
+    e.source = SourceKind::camera;
     e.camera.device = src.string("device", "0");
     e.camera.width_px = static_cast<int>(src.integer("width_px", 640, 16, 8192));
     e.camera.height_px = static_cast<int>(src.integer("height_px", 480, 16, 8192));
@@ -138,10 +138,10 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     if (src.has("auto_white_balance")) e.camera.auto_white_balance = src.at("auto_white_balance").asBool();
     if (src.has("white_balance_k")) e.camera.white_balance_k = src.number("white_balance_k", 1000.0, 20000.0);
   } else {
-    e.source = SourceKind::Video;
+    e.source = SourceKind::video;
     e.video_path = resolve(base_dir, src.string("path"));
     const std::string pacing = src.find("pacing") ? src.at("pacing").asChoice({"realtime", "fast"}) : "realtime";
-    e.video_pacing = pacing == "fast" ? vision::Pacing::kAsFastAsPossible : vision::Pacing::kRealTime;
+    e.video_pacing = pacing == "fast" ? vision::Pacing::as_fast_as_possible : vision::Pacing::real_time;
   }
 
   const JsonNode v = root.at("vision");
@@ -192,7 +192,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     e.robots.push_back(std::move(robot));
   }
   checkControllers(e, root.at("robots").elements());
-  if (e.source == SourceKind::Simulated) {
+  if (e.source == SourceKind::simulated) {
     for (std::size_t i = 0; i < e.robots.size(); ++i) {
       if (!e.robots[i].initial_pose) {
         root.at("robots").elements()[i].failWith("simulated robots need an \"initial_pose\" [x_m, y_m, theta_rad]");

@@ -13,13 +13,13 @@ namespace {
 
 LinkHealth healthOf(comm::LinkState s) {
   switch (s) {
-    case comm::LinkState::ready: return LinkHealth::Ready;
+    case comm::LinkState::ready: return LinkHealth::ready;
     case comm::LinkState::connecting:
-    case comm::LinkState::degraded: return LinkHealth::Degraded;
+    case comm::LinkState::degraded: return LinkHealth::degraded;
     case comm::LinkState::disconnected:
-    case comm::LinkState::stopped: return LinkHealth::Down;
+    case comm::LinkState::stopped: return LinkHealth::down;
   }
-  return LinkHealth::Down;
+  return LinkHealth::down;
 }
 
 /// A battery reply as the metrics show it: "b,3650 (87%)" -> "3650 (87%)".
@@ -70,7 +70,9 @@ void LinkPool::open(const ExperimentRobot& r) {
 }
 
 void LinkPool::waitReady(double timeout_s, const std::function<void(RobotId, const comm::RobotLink&)>& late) const {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() +
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
   for (const auto& [id, link] : links()) {
     if (!link->waitFor(comm::LinkState::ready, millisecondsUntil(deadline))) {
       late(id, *link);

@@ -107,7 +107,7 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
       ++r.ticks;
       for (const auto& c : tick->commands) {
         commands.writeRow(formatCommandRow(*tick, c));
-        r.gated_commands += c.gate == GateReason::None ? 0 : 1;
+        r.gated_commands += c.gate == GateReason::none ? 0 : 1;
       }
     }
     if (events) {

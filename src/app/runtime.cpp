@@ -25,10 +25,10 @@ namespace morepucks::app {
 
 const char* toString(RuntimeState state) {
   switch (state) {
-    case RuntimeState::Ready: return "ready";
-    case RuntimeState::Running: return "running";
-    case RuntimeState::Paused: return "paused";
-    case RuntimeState::Stopped: return "stopped";
+    case RuntimeState::ready: return "ready";
+    case RuntimeState::running: return "running";
+    case RuntimeState::paused: return "paused";
+    case RuntimeState::stopped: return "stopped";
   }
   return "?";
 }
@@ -37,9 +37,9 @@ namespace {
 
 const char* sourceName(SourceKind source) {
   switch (source) {
-    case SourceKind::Simulated: return "simulated";
-    case SourceKind::Camera: return "camera";
-    case SourceKind::Video: return "video";
+    case SourceKind::simulated: return "simulated";
+    case SourceKind::camera: return "camera";
+    case SourceKind::video: return "video";
   }
   return "?";
 }
@@ -59,7 +59,7 @@ Timestamp capturedAt(const RunClock& clock, const WorldSnapshot& s, const vision
 struct Runtime::Impl {
   Impl(Runtime& owner, const Experiment& e, const std::string& dir)
       : self(owner),
-        recorder(dir, e.source == SourceKind::Simulated),
+        recorder(dir, e.source == SourceKind::simulated),
         links([this](RobotId id, comm::LinkState s) {
           event({clock.now(), id, EventKind::link_state, fmt::format("robot {} link {}", id.value, comm::toString(s))});
         }),
@@ -81,7 +81,7 @@ struct Runtime::Impl {
 
   // The run's state, latest results and subscribers (state_mutex).
   mutable std::mutex state_mutex;
-  RuntimeState state = RuntimeState::Ready;
+  RuntimeState state = RuntimeState::ready;
   std::optional<WorldSnapshot> latest;
   std::optional<vision::TrackResult> latest_track;
   std::vector<SnapshotCallback> snapshot_callbacks;
@@ -119,14 +119,14 @@ struct Runtime::Impl {
     }
   }
 
-  void events_of(const std::vector<Event>& list) {
+  void reportEvents(const std::vector<Event>& list) {
     for (const auto& e : list) {
       event(e);
     }
   }
 
   void takeLoopEvents() {
-    events_of(control.withLoop([](ControlLoop& loop) { return loop.takeEvents(); }));
+    reportEvents(control.withLoop([](ControlLoop& loop) { return loop.takeEvents(); }));
   }
 
   void halt(bool on) {
@@ -139,7 +139,7 @@ struct Runtime::Impl {
     recorder.poses(s);
     std::vector<Event> loop_events;
     const std::optional<TickResult> tick = control.step(s, capturedAt(clock, s, track), processed, loop_events);
-    events_of(loop_events);
+    reportEvents(loop_events);
     truth.compare(s);
     publish(s, track, tick);
   }
@@ -208,7 +208,7 @@ struct Runtime::Impl {
   }
 
   std::unique_ptr<vision::FrameSource> makeSource(const Experiment& e, SimulatedCameraSource*& simulated) {
-    if (e.source == SourceKind::Simulated) {
+    if (e.source == SourceKind::simulated) {
       auto sim = std::make_unique<SimulatedCameraSource>(
           *world, e.vision, e.simulation.noise_sigma, [this]() { return clock.now(); },
           [this](Timestamp stamp, const std::vector<RobotObservation>& robots) {
@@ -218,7 +218,7 @@ struct Runtime::Impl {
       simulated = sim.get();
       return sim;
     }
-    if (e.source == SourceKind::Camera) {
+    if (e.source == SourceKind::camera) {
       return std::make_unique<vision::CameraSource>(e.camera);
     }
     return std::make_unique<vision::VideoFileSource>(e.video_path, e.video_pacing);
@@ -270,12 +270,12 @@ void Runtime::start(double connect_timeout_s) {
   auto& m = *impl_;
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    if (m.state != RuntimeState::Ready) {
+    if (m.state != RuntimeState::ready) {
       throw InvalidArgument(fmt::format("cannot start a runtime that is {}", toString(m.state)));
     }
   }
   m.clock.t0 = std::chrono::steady_clock::now();
-  if (experiment_.source == SourceKind::Simulated) {
+  if (experiment_.source == SourceKind::simulated) {
     m.world = std::make_unique<SimulatedWorld>(experiment_);
   }
   m.links.start(m.world.get());
@@ -291,7 +291,7 @@ void Runtime::start(double connect_timeout_s) {
   m.openVision(experiment_);
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    m.state = RuntimeState::Running;
+    m.state = RuntimeState::running;
   }
   m.event({m.clock.now(), RobotId{0}, EventKind::started,
            fmt::format("experiment \"{}\" started with {} robots ({})", experiment_.name, experiment_.robots.size(),
@@ -302,7 +302,7 @@ void Runtime::start(double connect_timeout_s) {
 
 bool Runtime::setCameraSettings(const vision::CameraSettings& settings) {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
-  if (impl_->state != RuntimeState::Ready) {
+  if (impl_->state != RuntimeState::ready) {
     return false;
   }
   experiment_.camera = settings;
@@ -311,7 +311,7 @@ bool Runtime::setCameraSettings(const vision::CameraSettings& settings) {
 
 bool Runtime::setRecordVideo(bool video, bool overlay) {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
-  if (impl_->state != RuntimeState::Ready) {
+  if (impl_->state != RuntimeState::ready) {
     return false;
   }
   experiment_.record.video = video;
@@ -324,8 +324,8 @@ void Runtime::pause() {
   m.halt(true);
   m.links.stopAllWheels();
   std::lock_guard<std::mutex> lock(m.state_mutex);
-  if (m.state == RuntimeState::Running) {
-    m.state = RuntimeState::Paused;
+  if (m.state == RuntimeState::running) {
+    m.state = RuntimeState::paused;
   }
 }
 
@@ -333,8 +333,8 @@ void Runtime::resume() {
   auto& m = *impl_;
   m.halt(false);
   std::lock_guard<std::mutex> lock(m.state_mutex);
-  if (m.state == RuntimeState::Paused) {
-    m.state = RuntimeState::Running;
+  if (m.state == RuntimeState::paused) {
+    m.state = RuntimeState::running;
   }
 }
 
@@ -347,11 +347,11 @@ void Runtime::stop() {
   auto& m = *impl_;
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    if (m.state == RuntimeState::Stopped) {
+    if (m.state == RuntimeState::stopped) {
       return;
     }
-    if (m.state == RuntimeState::Ready) {
-      m.state = RuntimeState::Stopped;
+    if (m.state == RuntimeState::ready) {
+      m.state = RuntimeState::stopped;
       m.flushRecords();
       return;
     }
@@ -368,7 +368,7 @@ void Runtime::stop() {
   m.event({m.clock.now(), RobotId{0}, EventKind::stopped, "experiment stopped; every robot was sent a stop command"});
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    m.state = RuntimeState::Stopped;
+    m.state = RuntimeState::stopped;
   }
   m.recorder.closeVideo();
   m.flushRecords();
@@ -440,7 +440,7 @@ RuntimeState Runtime::state() const {
 
 double Runtime::elapsedSeconds() const {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
-  if (impl_->state == RuntimeState::Ready) {
+  if (impl_->state == RuntimeState::ready) {
     return 0.0;
   }
   return toSeconds(impl_->clock.now());  // the run's clock: every logged stamp uses it too
@@ -515,7 +515,7 @@ RuntimeMetrics Runtime::collectMetrics() const {
     r.robot_times = m.robot_times;
   }
   m.control.latencies(r.capture_to_processed, r.capture_to_commanded, r.capture_to_written);
-  if (experiment_.source == SourceKind::Simulated) {
+  if (experiment_.source == SourceKind::simulated) {
     r.tracking_vs_truth = m.truth.summaries();
   }
   r.links = m.links.metrics();
@@ -527,7 +527,7 @@ void Runtime::setVisionConfig(const vision::VisionConfig& config) {
   auto& m = *impl_;
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
-    if (m.state == RuntimeState::Stopped) {
+    if (m.state == RuntimeState::stopped) {
       throw InvalidArgument(fmt::format("cannot reconfigure the tracker of a runtime that is {}", toString(m.state)));
     }
   }
@@ -542,7 +542,7 @@ vision::VisionConfig Runtime::visionConfig() const {
 }
 
 std::optional<vision::CameraReport> Runtime::cameraReport() const {
-  return impl_->vision.cameraReport(experiment_.source == SourceKind::Simulated ? "simulated camera (rendered frames)"
+  return impl_->vision.cameraReport(experiment_.source == SourceKind::simulated ? "simulated camera (rendered frames)"
                                                                                 : "video file");
 }
 

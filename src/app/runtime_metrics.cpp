@@ -4,8 +4,6 @@
 
 namespace morepucks::app {
 
-namespace {
-
 nlohmann::json toJson(const LinkMetrics& l) {
   nlohmann::json j = {{"state", l.state},
                       {"requests", l.requests},
@@ -21,8 +19,6 @@ nlohmann::json toJson(const LinkMetrics& l) {
   }
   return j;
 }
-
-}  // namespace
 
 nlohmann::json toJson(const RuntimeMetrics& m) {
   nlohmann::json j = m.group;

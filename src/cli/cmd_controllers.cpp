@@ -16,10 +16,10 @@ namespace {
 
 std::string rangeText(const control::ParamSpec& s) {
   using control::ParamType;
-  if (s.type == ParamType::Boolean) {
+  if (s.type == ParamType::boolean) {
     return "";
   }
-  if (s.type == ParamType::Text) {
+  if (s.type == ParamType::text) {
     return s.choices.empty() ? "" : fmt::format("one of {}", fmt::join(s.choices, "|"));
   }
   const auto bound = [](double v) {
@@ -44,7 +44,7 @@ void addControllersCommand(CLI::App& app, CommandList& commands) {
              c["name"] = info.name;
              c["family"] = info.family;
              c["summary"] = info.summary;
-             c["scope"] = info.scope == control::ViewScope::WholeGroup ? "whole_group" : "neighbourhood";
+             c["scope"] = info.scope == control::ViewScope::whole_group ? "whole_group" : "neighbourhood";
              c["output"] = control::toString(info.output);
              c["params"] = nlohmann::json::array();
              for (const auto& p : info.params) {
@@ -57,7 +57,7 @@ void addControllersCommand(CLI::App& app, CommandList& commands) {
          }
          for (const auto& info : all) {
            fmt::print("{}  [{}; output: {}{}]\n  {}\n", info.name, info.family, control::toString(info.output),
-                      info.scope == control::ViewScope::WholeGroup ? "; sees the whole group" : "", info.summary);
+                      info.scope == control::ViewScope::whole_group ? "; sees the whole group" : "", info.summary);
            for (const auto& p : info.params) {
              fmt::print("    {:<16} {:<9} default {:<10} {:<16} {:<8} {}\n", p.name, control::toString(p.type),
                         control::formatValue(p.default_value), rangeText(p), p.unit, p.doc);

@@ -8,7 +8,6 @@
 
 namespace morepucks::comm {
 using std::chrono::milliseconds;
-using Impl = RobotLink::Impl;
 
 namespace {
 constexpr std::size_t kRttWindow = 4096;
@@ -16,12 +15,12 @@ constexpr std::size_t kRttWindow = 4096;
 
 // ---- write queue ------------------------------------------------------------------------------
 
-void Impl::write(std::vector<std::uint8_t> bytes, std::function<void()> done) {
+void RobotLink::Impl::write(std::vector<std::uint8_t> bytes, std::function<void()> done) {
   writes_.push_back(PendingWrite{std::move(bytes), std::move(done)});
   if (!writing_) doWrite();
 }
 
-void Impl::writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done) {
+void RobotLink::Impl::writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done) {
   guarded_state_.with([](LinkShared& sh) {
     ++sh.stats.stops_sent;
     sh.last_motor_sent = std::make_pair(0, 0);
@@ -29,7 +28,7 @@ void Impl::writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done
   write(std::move(bytes), std::move(done));
 }
 
-void Impl::doWrite() {
+void RobotLink::Impl::doWrite() {
   if (!port_ || writes_.empty()) return;
   writing_ = true;
   const std::size_t n = writes_.front().bytes.size();
@@ -50,7 +49,7 @@ void Impl::doWrite() {
 
 // ---- requests ---------------------------------------------------------------------------------
 
-void Impl::startRequestTimer(int timeout_ms) {
+void RobotLink::Impl::startRequestTimer(int timeout_ms) {
   inflight_->seq = ++req_seq_;
   request_timer_.expires_after(milliseconds(timeout_ms > 0 ? timeout_ms : cfg_.reply_timeout_ms));
   request_timer_.async_wait(guarded([this, seq = req_seq_](const boost::system::error_code& ec) {
@@ -59,7 +58,7 @@ void Impl::startRequestTimer(int timeout_ms) {
   }));
 }
 
-void Impl::sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms) {
+void RobotLink::Impl::sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms) {
   Inflight f{purpose, false, {}, letter, LinkClock::now()};
   inflight_ = f;
   reader_.expectLines();
@@ -70,7 +69,7 @@ void Impl::sendAscii(const std::string& text, char letter, Purpose purpose, int 
   startRequestTimer(timeout_ms);
 }
 
-void Impl::sendBinary(BinaryRequest req, Purpose purpose) {
+void RobotLink::Impl::sendBinary(BinaryRequest req, Purpose purpose) {
   if (req.replyLength() > 0 && reader_.bufferedBytes() > 0) {
     // Leftover bytes would shift the reply (FS §5.4: drain and resync on a bad read).
     countProtocolError(std::to_string(reader_.bufferedBytes()) + " stray bytes before a binary request");
@@ -89,7 +88,7 @@ void Impl::sendBinary(BinaryRequest req, Purpose purpose) {
   startRequestTimer();
 }
 
-void Impl::completeRequest() {
+void RobotLink::Impl::completeRequest() {
   const double rtt_ms = std::chrono::duration<double, std::milli>(LinkClock::now() - inflight_->sent).count();
   guarded_state_.with([rtt_ms](LinkShared& sh) {
     LinkStats& st = sh.stats;
@@ -106,7 +105,7 @@ void Impl::completeRequest() {
 
 // ---- scheduling -------------------------------------------------------------------------------
 
-void Impl::pump() {
+void RobotLink::Impl::pump() {
   if (phase_ != Phase::running || !port_) return;
   const auto now = LinkClock::now();
   const std::optional<std::pair<int, int>> motor =
@@ -126,7 +125,8 @@ void Impl::pump() {
   }  // else: the reply's completion pumps again
 }
 
-void Impl::pumpIdle(LinkClock::time_point now, const std::optional<std::pair<int, int>>& motor, bool motor_ok) {
+void RobotLink::Impl::pumpIdle(LinkClock::time_point now, const std::optional<std::pair<int, int>>& motor,
+                               bool motor_ok) {
   const std::optional<LinkQuery> query = guarded_state_.with([](const LinkShared& sh) -> std::optional<LinkQuery> {
     if (sh.queries.empty()) return std::nullopt;
     const LinkQuery& q = sh.queries.front();
@@ -175,14 +175,14 @@ void Impl::pumpIdle(LinkClock::time_point now, const std::optional<std::pair<int
   armPump(next);
 }
 
-void Impl::armPump(LinkClock::time_point when) {
+void RobotLink::Impl::armPump(LinkClock::time_point when) {
   pump_timer_.expires_at(when);
   pump_timer_.async_wait(guarded([this](const boost::system::error_code& ec) {
     if (!ec) pump();
   }));
 }
 
-void Impl::takeMotor(const std::pair<int, int>& m, LinkClock::time_point now) {
+void RobotLink::Impl::takeMotor(const std::pair<int, int>& m, LinkClock::time_point now) {
   guarded_state_.with([&](LinkShared& sh) {
     if (sh.pending_motor == m) sh.pending_motor.reset();
     sh.last_motor_sent = m;
@@ -192,7 +192,7 @@ void Impl::takeMotor(const std::pair<int, int>& m, LinkClock::time_point now) {
   guarded_state_.notify();
 }
 
-void Impl::sendMotorOnly(const std::pair<int, int>& m, LinkClock::time_point now) {
+void RobotLink::Impl::sendMotorOnly(const std::pair<int, int>& m, LinkClock::time_point now) {
   takeMotor(m, now);
   write(BinaryRequest().setSpeed(m.first, m.second).encode());
 }

@@ -11,11 +11,10 @@
 
 namespace morepucks::comm {
 using std::chrono::milliseconds;
-using Impl = RobotLink::Impl;
 
 // ---- connection -----------------------------------------------------------------------------
 
-void Impl::connect() {
+void RobotLink::Impl::connect() {
   if (stopRequested()) return;
   setState(LinkState::connecting);
   std::string err;
@@ -43,7 +42,7 @@ void Impl::connect() {
 /// closes a half line or an open binary sequence), then a drain, then V. Runs at every connect,
 /// reconnect and resync: stock firmware has no watchdog, so a robot keeps the last speed it got
 /// until the host stops it.
-void Impl::beginSync() {
+void RobotLink::Impl::beginSync() {
   phase_ = Phase::draining;
   inflight_.reset();
   request_timer_.cancel();
@@ -65,13 +64,13 @@ void Impl::beginSync() {
   }));
 }
 
-void Impl::sendVersion() {
+void RobotLink::Impl::sendVersion() {
   phase_ = Phase::version;
   ++sync_attempt_;
   sendAscii(ascii::version(), 'V', Purpose::version);
 }
 
-void Impl::afterVersion() {
+void RobotLink::Impl::afterVersion() {
   if (cfg_.use_streaming) {
     phase_ = Phase::capability;
     sendAscii(stream::capabilityQuery(), '#', Purpose::capability);
@@ -81,7 +80,7 @@ void Impl::afterVersion() {
 }
 
 /// Extension version 2: ask the robot to stop its own wheels when the host falls silent.
-void Impl::armWatchdogOrInit() {
+void RobotLink::Impl::armWatchdogOrInit() {
   if (cap_version_ < stream::kWatchdogVersion || cfg_.motor_watchdog_ms <= 0) {
     startInit();
     return;
@@ -90,12 +89,12 @@ void Impl::armWatchdogOrInit() {
   sendAscii(stream::armWatchdog(cfg_.motor_watchdog_ms), '#', Purpose::watchdog);
 }
 
-void Impl::startInit() {
+void RobotLink::Impl::startInit() {
   phase_ = Phase::init;
   sendAscii(ascii::getStepCounters(), 'Q', Purpose::init);
 }
 
-void Impl::goReady() {
+void RobotLink::Impl::goReady() {
   phase_ = Phase::running;
   backoff_ms_ = 0;
   failed_rounds_ = 0;
@@ -109,7 +108,7 @@ void Impl::goReady() {
   pump();
 }
 
-void Impl::closePort() {
+void RobotLink::Impl::closePort() {
   ++gen_;
   request_timer_.cancel();
   phase_timer_.cancel();
@@ -126,7 +125,7 @@ void Impl::closePort() {
   }
 }
 
-void Impl::failConnection(const std::string& msg) {
+void RobotLink::Impl::failConnection(const std::string& msg) {
   setError(msg);
   log::logger()->warn("link {}: {}", cfg_.name, msg);
   closePort();
@@ -142,7 +141,7 @@ void Impl::failConnection(const std::string& msg) {
 
 // ---- replies ----------------------------------------------------------------------------------
 
-void Impl::startRead() {
+void RobotLink::Impl::startRead() {
   if (!port_) return;
   port_->asyncReadSome(guarded([this](const std::error_code& ec, const std::uint8_t* data, std::size_t n) {
     if (ec) {
@@ -156,7 +155,7 @@ void Impl::startRead() {
   }));
 }
 
-void Impl::onBytes(const std::uint8_t* data, std::size_t n) {
+void RobotLink::Impl::onBytes(const std::uint8_t* data, std::size_t n) {
   last_rx_ = LinkClock::now();
   guarded_state_.count(&LinkStats::bytes_received, n);
   if (phase_ == Phase::draining) return;  // discarded
@@ -183,12 +182,12 @@ void Impl::onBytes(const std::uint8_t* data, std::size_t n) {
   }
 }
 
-void Impl::countProtocolError(const std::string& what) {
+void RobotLink::Impl::countProtocolError(const std::string& what) {
   guarded_state_.count(&LinkStats::protocol_errors);
   log::logger()->debug("link {}: {}", cfg_.name, what);
 }
 
-void Impl::onBinaryReply(const std::vector<std::uint8_t>& bytes) {
+void RobotLink::Impl::onBinaryReply(const std::vector<std::uint8_t>& bytes) {
   if (!inflight_ || !inflight_->binary) {
     countProtocolError("binary bytes without a request");
     return;
@@ -205,7 +204,7 @@ void Impl::onBinaryReply(const std::vector<std::uint8_t>& bytes) {
   pump();
 }
 
-void Impl::onLine(const std::string& line) {
+void RobotLink::Impl::onLine(const std::string& line) {
   if (!inflight_ || inflight_->binary) {
     if (!isHardwareVersionLine(line)) countProtocolError("unexpected line '" + escapeBytes(line) + "'");
     return;
@@ -224,7 +223,7 @@ void Impl::onLine(const std::string& line) {
   }
 }
 
-void Impl::onVersionLine(const std::string& line) {
+void RobotLink::Impl::onVersionLine(const std::string& line) {
   AsciiReply r = parseAsciiLine(line, 'V');
   if (r.status == LineStatus::ok && r.text.rfind("Version", 0) == 0) {
     const FirmwareVariant fw = detectFirmware(r.text);
@@ -256,7 +255,7 @@ void Impl::onVersionLine(const std::string& line) {
   }
 }
 
-void Impl::onCapabilityLine(const std::string& line) {
+void RobotLink::Impl::onCapabilityLine(const std::string& line) {
   if (auto cap = stream::parseCapability(line)) {
     completeRequest();
     cap_version_ = cap->version;
@@ -276,33 +275,34 @@ void Impl::onCapabilityLine(const std::string& line) {
   }
 }
 
-void Impl::onSubscribeLine(const std::string& line) {
-  if (stream::isSubscribeConfirmation(line, subscribe_mask_)) {
-    completeRequest();
+void RobotLink::Impl::onSubscribeLine(const std::string& line) {
+  onOptionalConfirmation(line, stream::isSubscribeConfirmation(line, subscribe_mask_), "subscribe", [this]() {
     stream_active_ = true;
     armWatchdogOrInit();
-  } else if (parseAsciiLine(line, '#').status == LineStatus::not_found) {
-    completeRequest();
-    startInit();
-  } else {
-    countProtocolError("bad subscribe reply '" + escapeBytes(line) + "'");
-  }
+  });
 }
 
-void Impl::onWatchdogLine(const std::string& line) {
-  if (stream::isWatchdogConfirmation(line, cfg_.motor_watchdog_ms)) {
-    completeRequest();
+void RobotLink::Impl::onWatchdogLine(const std::string& line) {
+  onOptionalConfirmation(line, stream::isWatchdogConfirmation(line, cfg_.motor_watchdog_ms), "watchdog", [this]() {
     watchdog_active_ = true;
     startInit();
-  } else if (parseAsciiLine(line, '#').status == LineStatus::not_found) {
+  });
+}
+
+void RobotLink::Impl::onOptionalConfirmation(const std::string& line, bool confirmed, const char* what,
+                                             const std::function<void()>& accepted) {
+  if (confirmed) {
     completeRequest();
+    accepted();
+  } else if (parseAsciiLine(line, '#').status == LineStatus::not_found) {
+    completeRequest();  // the robot lacks the feature: go on without it
     startInit();
   } else {
-    countProtocolError("bad watchdog reply '" + escapeBytes(line) + "'");
+    countProtocolError(std::string("bad ") + what + " reply '" + escapeBytes(line) + "'");
   }
 }
 
-void Impl::onQueryLine(const std::string& line) {
+void RobotLink::Impl::onQueryLine(const std::string& line) {
   const char want = static_cast<char>(std::tolower(static_cast<unsigned char>(inflight_->letter)));
   const bool not_found = parseAsciiLine(line, inflight_->letter).status == LineStatus::not_found;
   if (line.front() != want && !not_found) {
@@ -325,7 +325,7 @@ void Impl::onQueryLine(const std::string& line) {
   pump();
 }
 
-void Impl::onValuesLine(const std::string& line, Purpose p) {
+void RobotLink::Impl::onValuesLine(const std::string& line, Purpose p) {
   AsciiReply r = parseAsciiLine(line, inflight_->letter, 2);
   SensorValues v;
   if (!storeAsciiValues(inflight_->letter, r, v)) {
@@ -341,7 +341,7 @@ void Impl::onValuesLine(const std::string& line, Purpose p) {
   }
 }
 
-unsigned Impl::streamMask() const {
+unsigned RobotLink::Impl::streamMask() const {
   unsigned m = 0;
   for (Getter g : cfg_.poll) {
     switch (g) {
@@ -356,7 +356,7 @@ unsigned Impl::streamMask() const {
   return m;
 }
 
-void Impl::onStreamFrame(const std::string& line) {
+void RobotLink::Impl::onStreamFrame(const std::string& line) {
   SensorValues v;
   if (!stream::parseStreamFrame(line, v)) {
     countProtocolError("bad stream frame '" + escapeBytes(line) + "'");
@@ -366,7 +366,7 @@ void Impl::onStreamFrame(const std::string& line) {
   publish(v);
 }
 
-void Impl::publish(const SensorValues& v) {
+void RobotLink::Impl::publish(const SensorValues& v) {
   const Timestamp now = steadyNow();
   bool has_callback = false;
   const SensorSnapshot copy = guarded_state_.with([&](LinkShared& sh) {
@@ -376,7 +376,7 @@ void Impl::publish(const SensorValues& v) {
   if (has_callback) invokeSensorCallback(copy);
 }
 
-void Impl::finishQuery(std::optional<std::string> reply) {
+void RobotLink::Impl::finishQuery(std::optional<std::string> reply) {
   std::optional<LinkQuery> q = guarded_state_.with([](LinkShared& sh) -> std::optional<LinkQuery> {
     if (sh.queries.empty()) return std::nullopt;
     LinkQuery front = std::move(sh.queries.front());
@@ -386,7 +386,7 @@ void Impl::finishQuery(std::optional<std::string> reply) {
   if (q && q->done) q->done(std::move(reply));
 }
 
-void Impl::failAllQueries() {
+void RobotLink::Impl::failAllQueries() {
   std::deque<LinkQuery> qs;
   guarded_state_.with([&](LinkShared& sh) { qs.swap(sh.queries); });
   for (auto& q : qs) {
@@ -396,7 +396,7 @@ void Impl::failAllQueries() {
 
 // ---- timeouts and resync ----------------------------------------------------------------------
 
-void Impl::onTimeout() {
+void RobotLink::Impl::onTimeout() {
   if (!inflight_) return;
   const Purpose p = inflight_->purpose;
   if (p == Purpose::query) finishQuery(std::nullopt);
@@ -430,7 +430,7 @@ void Impl::onTimeout() {
   beginSync();
 }
 
-void Impl::desync(const std::string& why) {
+void RobotLink::Impl::desync(const std::string& why) {
   log::logger()->warn("link {}: {}; stopping the wheels and resynchronising", cfg_.name, why);
   setError(why);
   guarded_state_.with([](LinkShared& sh) { sh.pending_motor.reset(); });
@@ -441,7 +441,7 @@ void Impl::desync(const std::string& why) {
   beginSync();
 }
 
-void Impl::requestStop() {
+void RobotLink::Impl::requestStop() {
   guarded_state_.with([](LinkShared& sh) {
     sh.stop_requested = true;
     sh.pending_motor.reset();

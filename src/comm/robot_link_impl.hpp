@@ -20,6 +20,7 @@
 
 #include "morepucks/comm/robot_link.hpp"
 #include "morepucks/comm/sensor_aggregator.hpp"
+#include "morepucks/model/guarded.hpp"
 
 namespace morepucks::comm {
 
@@ -59,33 +60,11 @@ struct LinkShared {
 };
 
 /// LinkShared behind its mutex, with the condition that announces state changes.
-class GuardedLinkState {
+class GuardedLinkState : public Guarded<LinkShared> {
  public:
-  template <class F>
-  auto with(F&& f) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return f(shared_);
-  }
-  template <class F>
-  auto with(F&& f) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return f(shared_);
-  }
-  /// Waits until `done(state)` or the timeout; returns done's last value.
-  template <class P>
-  bool waitFor(P&& done, std::chrono::milliseconds timeout) const {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return changed_.wait_for(lock, timeout, [&]() { return done(shared_); });
-  }
-  void notify() const { changed_.notify_all(); }
   void count(std::uint64_t LinkStats::*field, std::uint64_t n = 1) {
     with([&](LinkShared& s) { s.stats.*field += n; });
   }
-
- private:
-  mutable std::mutex mutex_;
-  mutable std::condition_variable changed_;
-  LinkShared shared_;
 };
 
 struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
@@ -180,6 +159,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void onCapabilityLine(const std::string& line);
   void onSubscribeLine(const std::string& line);
   void onWatchdogLine(const std::string& line);
+  /// A reply to an optional extension request: `accepted` when confirmed, plain init when the
+  /// robot does not know the request, a protocol error otherwise.
+  void onOptionalConfirmation(const std::string& line, bool confirmed, const char* what,
+                              const std::function<void()>& accepted);
   void onQueryLine(const std::string& line);
   void onValuesLine(const std::string& line, Purpose p);
   unsigned streamMask() const;

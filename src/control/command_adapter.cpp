@@ -18,24 +18,24 @@ Vec2 clampNorm(Vec2 v, double max) {
 
 const char* toString(Actuation::Kind kind) {
   switch (kind) {
-    case Actuation::Kind::Wheels: return "wheels";
-    case Actuation::Kind::VelocitySetpoint: return "velocity_setpoint";
-    case Actuation::Kind::Acceleration: return "acceleration";
-    case Actuation::Kind::Force: return "force";
+    case Actuation::Kind::wheels: return "wheels";
+    case Actuation::Kind::velocity_setpoint: return "velocity_setpoint";
+    case Actuation::Kind::acceleration: return "acceleration";
+    case Actuation::Kind::force: return "force";
   }
   return "?";
 }
 
 Actuation CommandAdapter::wheels(WheelSpeeds w) const {
   Actuation a;
-  a.kind = Actuation::Kind::Wheels;
+  a.kind = Actuation::Kind::wheels;
   a.wheels = w;
   return a;
 }
 
 Actuation CommandAdapter::velocitySetpoint(Vec2 v, double omega, bool turn) const {
   Actuation a;
-  a.kind = Actuation::Kind::VelocitySetpoint;
+  a.kind = Actuation::Kind::velocity_setpoint;
   a.planar = v;
   a.omega_rad_s = omega;
   a.turn = turn;
@@ -51,7 +51,7 @@ Adapted CommandAdapter::adapt(const Command& command, const Pose2D& pose, double
             fmt::format("a {} command, which model {} does not accept (it takes {})", toString(command.kind),
                         toString(model_.kind), acceptedCommands(model_.kind))};
   }
-  return model_.kind == ModelKind::Epuck ? adaptEpuck(command, pose, dt_s) : adaptPoint(command, pose, dt_s);
+  return model_.kind == ModelKind::epuck ? adaptEpuck(command, pose, dt_s) : adaptPoint(command, pose, dt_s);
 }
 
 Adapted CommandAdapter::adaptEpuck(const Command& command, const Pose2D& pose, double dt_s) {
@@ -59,61 +59,61 @@ Adapted CommandAdapter::adaptEpuck(const Command& command, const Pose2D& pose, d
   const EpuckGeometry& g = model_.epuck;
   Adapted out;
   switch (command.kind) {
-    case CommandKind::Velocity:
+    case CommandKind::velocity:
       out.actuation = wheels(pointVelocityToWheels(command.planar, heading, model_.lookahead_m, g));
       break;
-    case CommandKind::Acceleration:
+    case CommandKind::acceleration:
       virtual_velocity_ += (command.planar - virtual_velocity_ * model_.damping_1_s) * dt_s;
       virtual_velocity_ = clampNorm(virtual_velocity_, g.maxWheelSpeed_m_s());
       out.actuation = wheels(pointVelocityToWheels(virtual_velocity_, heading, model_.lookahead_m, g));
       break;
-    case CommandKind::Unicycle:
+    case CommandKind::unicycle:
       out.actuation =
           wheels(saturateWheels(unicycleToWheels({command.v_m_s, command.omega_rad_s}, g), g.max_speed_steps_s));
       break;
-    case CommandKind::WheelSpeeds:
+    case CommandKind::wheel_speeds:
       out.actuation = wheels(saturateWheels({command.left_steps_s, command.right_steps_s}, g.max_speed_steps_s));
       break;
-    case CommandKind::Force: break;  // refused by accepts()
+    case CommandKind::force: break;  // refused by accepts()
   }
   return out;
 }
 
 Adapted CommandAdapter::adaptPoint(const Command& command, const Pose2D& pose, double dt_s) {
   const Vec2 heading = headingVector(pose.theta_rad);
-  const bool single = model_.kind == ModelKind::SingleIntegrator;
-  const bool lagrangian = model_.kind == ModelKind::Lagrangian;
+  const bool single = model_.kind == ModelKind::single_integrator;
+  const bool lagrangian = model_.kind == ModelKind::lagrangian;
   Adapted out;
   switch (command.kind) {
-    case CommandKind::Velocity:
+    case CommandKind::velocity:
       // (the single integrator's set-point is clamped once, below)
       out.actuation =
           velocitySetpoint(single ? command.planar : clampNorm(command.planar, model_.max_speed_m_s), 0.0, false);
       break;
-    case CommandKind::Acceleration:
+    case CommandKind::acceleration:
       if (single) {
         // No inertia to push: the acceleration is integrated into the velocity set-point.
         out.actuation = velocitySetpoint(virtual_velocity_ + command.planar * dt_s, 0.0, false);
       } else {
-        out.actuation.kind = Actuation::Kind::Acceleration;
+        out.actuation.kind = Actuation::Kind::acceleration;
         out.actuation.planar = lagrangian ? command.planar : clampNorm(command.planar, model_.max_accel_m_s2);
       }
       break;
-    case CommandKind::Force:
-      out.actuation.kind = lagrangian ? Actuation::Kind::Force : Actuation::Kind::Acceleration;
+    case CommandKind::force:
+      out.actuation.kind = lagrangian ? Actuation::Kind::force : Actuation::Kind::acceleration;
       out.actuation.planar = lagrangian ? clampNorm(command.planar, model_.max_force_n)
                                         : clampNorm(command.planar / model_.mass_kg, model_.max_accel_m_s2);
       break;
-    case CommandKind::Unicycle:
+    case CommandKind::unicycle:
       out.actuation = velocitySetpoint(heading * command.v_m_s, command.omega_rad_s, true);
       break;
-    case CommandKind::WheelSpeeds: {
+    case CommandKind::wheel_speeds: {
       const auto u = wheelsToUnicycle({command.left_steps_s, command.right_steps_s}, model_.epuck);
       out.actuation = velocitySetpoint(heading * u.v_m_s, u.omega_rad_s, true);
       break;
     }
   }
-  if (single && out.actuation.kind == Actuation::Kind::VelocitySetpoint) {
+  if (single && out.actuation.kind == Actuation::Kind::velocity_setpoint) {
     out.actuation.planar = clampNorm(out.actuation.planar, model_.max_speed_m_s);
     virtual_velocity_ = out.actuation.planar;
   }

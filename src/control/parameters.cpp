@@ -14,11 +14,11 @@ namespace morepucks::control {
 
 const char* toString(ParamType type) {
   switch (type) {
-    case ParamType::Real: return "real";
-    case ParamType::Integer: return "integer";
-    case ParamType::Boolean: return "boolean";
-    case ParamType::Text: return "text";
-    case ParamType::RealList: return "real list";
+    case ParamType::real: return "real";
+    case ParamType::integer: return "integer";
+    case ParamType::boolean: return "boolean";
+    case ParamType::text: return "text";
+    case ParamType::real_list: return "real list";
   }
   return "?";
 }
@@ -27,7 +27,7 @@ ParamSpec ParamSpec::real(std::string name, double default_value, double min, do
                           std::string doc) {
   ParamSpec s;
   s.name = std::move(name);
-  s.type = ParamType::Real;
+  s.type = ParamType::real;
   s.default_value = default_value;
   s.min = min;
   s.max = max;
@@ -40,7 +40,7 @@ ParamSpec ParamSpec::integer(std::string name, std::int64_t default_value, std::
                              std::string doc) {
   ParamSpec s;
   s.name = std::move(name);
-  s.type = ParamType::Integer;
+  s.type = ParamType::integer;
   s.default_value = default_value;
   s.min = static_cast<double>(min);
   s.max = static_cast<double>(max);
@@ -51,7 +51,7 @@ ParamSpec ParamSpec::integer(std::string name, std::int64_t default_value, std::
 ParamSpec ParamSpec::boolean(std::string name, bool default_value, std::string doc) {
   ParamSpec s;
   s.name = std::move(name);
-  s.type = ParamType::Boolean;
+  s.type = ParamType::boolean;
   s.default_value = default_value;
   s.doc = std::move(doc);
   return s;
@@ -61,7 +61,7 @@ ParamSpec ParamSpec::text(std::string name, std::string default_value, std::vect
                           std::string doc) {
   ParamSpec s;
   s.name = std::move(name);
-  s.type = ParamType::Text;
+  s.type = ParamType::text;
   s.default_value = std::move(default_value);
   s.choices = std::move(choices);
   s.doc = std::move(doc);
@@ -72,7 +72,7 @@ ParamSpec ParamSpec::realList(std::string name, std::vector<double> default_valu
                               std::size_t max_size, double min, double max, std::string unit, std::string doc) {
   ParamSpec s;
   s.name = std::move(name);
-  s.type = ParamType::RealList;
+  s.type = ParamType::real_list;
   s.default_value = std::move(default_value);
   s.min_size = min_size;
   s.max_size = max_size;
@@ -93,7 +93,7 @@ std::string rangeText(const ParamSpec& spec) {
 
 std::string checkValue(const ParamSpec& spec, const ParamValue& value) {
   switch (spec.type) {
-    case ParamType::Real: {
+    case ParamType::real: {
       const auto* v = std::get_if<double>(&value);
       if (v == nullptr) {
         return "expected a real number";
@@ -103,7 +103,7 @@ std::string checkValue(const ParamSpec& spec, const ParamValue& value) {
       }
       return {};
     }
-    case ParamType::Integer: {
+    case ParamType::integer: {
       const auto* v = std::get_if<std::int64_t>(&value);
       if (v == nullptr) {
         return "expected an integer";
@@ -113,9 +113,9 @@ std::string checkValue(const ParamSpec& spec, const ParamValue& value) {
       }
       return {};
     }
-    case ParamType::Boolean:
+    case ParamType::boolean:
       return std::holds_alternative<bool>(value) ? std::string() : std::string("expected true or false");
-    case ParamType::Text: {
+    case ParamType::text: {
       const auto* v = std::get_if<std::string>(&value);
       if (v == nullptr) {
         return "expected a string";
@@ -125,7 +125,7 @@ std::string checkValue(const ParamSpec& spec, const ParamValue& value) {
       }
       return {};
     }
-    case ParamType::RealList: {
+    case ParamType::real_list: {
       const auto* v = std::get_if<std::vector<double>>(&value);
       if (v == nullptr) {
         return "expected a list of real numbers";
@@ -165,11 +165,11 @@ nlohmann::json toJson(const ParamSpec& spec) {
   j["name"] = spec.name;
   j["type"] = toString(spec.type);
   j["default"] = toJson(spec.default_value);
-  if (spec.type == ParamType::Real || spec.type == ParamType::Integer || spec.type == ParamType::RealList) {
+  if (spec.type == ParamType::real || spec.type == ParamType::integer || spec.type == ParamType::real_list) {
     j["min"] = std::isfinite(spec.min) ? nlohmann::json(spec.min) : nlohmann::json(nullptr);
     j["max"] = std::isfinite(spec.max) ? nlohmann::json(spec.max) : nlohmann::json(nullptr);
   }
-  if (spec.type == ParamType::RealList) {
+  if (spec.type == ParamType::real_list) {
     j["min_size"] = spec.min_size;
     j["max_size"] = spec.max_size == std::numeric_limits<std::size_t>::max() ? nlohmann::json(nullptr)
                                                                              : nlohmann::json(spec.max_size);
@@ -199,7 +199,7 @@ ParamSet ParamSet::resolve(const std::vector<ParamSpec>& specs, const std::map<s
     }
     ParamValue v = value;
     // Integers are acceptable where reals are declared.
-    if (it->type == ParamType::Real && std::holds_alternative<std::int64_t>(v)) {
+    if (it->type == ParamType::real && std::holds_alternative<std::int64_t>(v)) {
       v = static_cast<double>(std::get<std::int64_t>(v));
     }
     const std::string problem = checkValue(*it, v);
@@ -237,11 +237,11 @@ ParamSet ParamSet::fromJson(const std::vector<ParamSpec>& specs, const JsonNode&
     }
     ParamValue value;
     switch (it->type) {
-      case ParamType::Real: value = v.asNumber(); break;
-      case ParamType::Integer: value = v.asInteger(); break;
-      case ParamType::Boolean: value = v.asBool(); break;
-      case ParamType::Text: value = v.asString(); break;
-      case ParamType::RealList: {
+      case ParamType::real: value = v.asNumber(); break;
+      case ParamType::integer: value = v.asInteger(); break;
+      case ParamType::boolean: value = v.asBool(); break;
+      case ParamType::text: value = v.asString(); break;
+      case ParamType::real_list: {
         std::vector<double> list;
         for (const auto& e : v.elements()) {
           list.push_back(e.asNumber());

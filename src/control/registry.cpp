@@ -9,11 +9,11 @@ namespace morepucks::control {
 
 const char* toString(CommandKind kind) {
   switch (kind) {
-    case CommandKind::Velocity: return "velocity";
-    case CommandKind::Acceleration: return "acceleration";
-    case CommandKind::Unicycle: return "unicycle";
-    case CommandKind::WheelSpeeds: return "wheel_speeds";
-    case CommandKind::Force: return "force";
+    case CommandKind::velocity: return "velocity";
+    case CommandKind::acceleration: return "acceleration";
+    case CommandKind::unicycle: return "unicycle";
+    case CommandKind::wheel_speeds: return "wheel_speeds";
+    case CommandKind::force: return "force";
   }
   return "?";
 }

@@ -10,10 +10,10 @@ namespace morepucks::control {
 
 const char* toString(ModelKind kind) {
   switch (kind) {
-    case ModelKind::SingleIntegrator: return "single_integrator";
-    case ModelKind::DoubleIntegrator: return "double_integrator";
-    case ModelKind::Lagrangian: return "lagrangian";
-    case ModelKind::Epuck: return "epuck";
+    case ModelKind::single_integrator: return "single_integrator";
+    case ModelKind::double_integrator: return "double_integrator";
+    case ModelKind::lagrangian: return "lagrangian";
+    case ModelKind::epuck: return "epuck";
   }
   return "?";
 }
@@ -32,19 +32,19 @@ Vec2 LagrangianParams::gravity(Vec2 position_m) const {
 
 bool accepts(ModelKind model, CommandKind command) {
   switch (command) {
-    case CommandKind::Velocity:
-    case CommandKind::Acceleration: return true;
-    case CommandKind::Unicycle:
-    case CommandKind::WheelSpeeds: return model != ModelKind::Lagrangian;
-    case CommandKind::Force: return model == ModelKind::DoubleIntegrator || model == ModelKind::Lagrangian;
+    case CommandKind::velocity:
+    case CommandKind::acceleration: return true;
+    case CommandKind::unicycle:
+    case CommandKind::wheel_speeds: return model != ModelKind::lagrangian;
+    case CommandKind::force: return model == ModelKind::double_integrator || model == ModelKind::lagrangian;
   }
   return false;
 }
 
 std::string acceptedCommands(ModelKind model) {
   std::vector<const char*> names;
-  for (CommandKind k : {CommandKind::Velocity, CommandKind::Acceleration, CommandKind::Unicycle,
-                        CommandKind::WheelSpeeds, CommandKind::Force}) {
+  for (CommandKind k : {CommandKind::velocity, CommandKind::acceleration, CommandKind::unicycle,
+                        CommandKind::wheel_speeds, CommandKind::force}) {
     if (accepts(model, k)) {
       names.push_back(toString(k));
     }

@@ -54,7 +54,7 @@ void drawDashed(cv::Mat& img, const std::vector<cv::Point>& pts, bool closed) {
 /// The points that outline a closed curve: a polyline's own vertices, else about one sample per
 /// 2 px of length.
 std::vector<Vec2> outline(const ClosedCurve& curve, double px_per_m) {
-  if (curve.kind() == CurveKind::kPolyline) {
+  if (curve.kind() == CurveKind::polyline) {
     return curve.definingPoints();
   }
   const double n = std::clamp(curve.length_m() * px_per_m / 2.0, 64.0, 4000.0);

@@ -80,7 +80,7 @@ std::string vecText(Vec2 v) {
 }  // namespace
 
 struct ClosedCurve::Impl {
-  CurveKind kind = CurveKind::kCircle;
+  CurveKind kind = CurveKind::circle;
   std::vector<Vec2> defining;
   // circle and ellipse: centre, semi-axes and the ellipse's own axes
   Vec2 center;
@@ -127,7 +127,7 @@ Derivs evalSpline(const Impl& c, double u) {
 }
 
 Derivs eval(const Impl& c, double u) {
-  return c.kind == CurveKind::kEllipse ? evalEllipse(c, u) : evalSpline(c, u);
+  return c.kind == CurveKind::ellipse ? evalEllipse(c, u) : evalSpline(c, u);
 }
 
 /// Arc length of the parametric curve over [u0, u1] (within one smooth segment).
@@ -169,7 +169,7 @@ void finishTable(Impl& c) {
   c.s.assign(k + 1, 0.0);
   for (std::size_t j = 0; j < k; ++j) {
     const double piece =
-        c.kind == CurveKind::kPolyline ? distance(c.pts[j], c.pieceEnd(j)) : arcLength(c, c.u[j], c.u[j + 1]);
+        c.kind == CurveKind::polyline ? distance(c.pts[j], c.pieceEnd(j)) : arcLength(c, c.u[j], c.u[j + 1]);
     c.s[j + 1] = c.s[j] + piece;
   }
   c.length = c.s[k];
@@ -290,9 +290,9 @@ std::string buildSpline(const std::vector<Vec2>& points, BSplineFit fit, Impl& c
   if (std::string problem = pointsProblem(points); !problem.empty()) {
     return problem;
   }
-  c.kind = CurveKind::kBSpline;
+  c.kind = CurveKind::b_spline;
   c.defining = points;
-  c.cubics = cubicsOf(fit == BSplineFit::kThroughPoints ? deBoorThrough(points) : points);
+  c.cubics = cubicsOf(fit == BSplineFit::through_points ? deBoorThrough(points) : points);
   tabulateSpline(c);
   return cuspProblem(c);
 }
@@ -302,7 +302,7 @@ std::string buildPolyline(const std::vector<Vec2>& points, Impl& c) {
     return problem;
   }
   const std::size_t n = points.size();
-  c.kind = CurveKind::kPolyline;
+  c.kind = CurveKind::polyline;
   c.defining = points;
   c.pts = points;
   c.u.assign(n + 1, 0.0);
@@ -524,7 +524,7 @@ ClosedCurve ClosedCurve::circle(Vec2 center_m, double radius_m) {
   requireFiniteCenter(center_m, "circle");
   requirePositive("circle", "radius_m", radius_m);
   auto c = std::make_shared<Impl>();
-  c->kind = CurveKind::kCircle;
+  c->kind = CurveKind::circle;
   c->center = center_m;
   c->a = radius_m;
   c->b = radius_m;
@@ -540,7 +540,7 @@ ClosedCurve ClosedCurve::ellipse(Vec2 center_m, double semi_axis_x_m, double sem
     throw InvalidArgument(fmt::format("ClosedCurve::ellipse: rotation_rad must be finite, got {}", rotation_rad));
   }
   auto c = std::make_shared<Impl>();
-  c->kind = CurveKind::kEllipse;
+  c->kind = CurveKind::ellipse;
   c->center = center_m;
   c->a = semi_axis_x_m;
   c->b = semi_axis_y_m;
@@ -603,11 +603,11 @@ double ClosedCurve::signedArcDistance_m(double from_s_m, double to_s_m) const {
 Vec2 ClosedCurve::point(double s_m) const {
   const Impl& c = *impl_;
   const double s = wrap(s_m);
-  if (c.kind == CurveKind::kCircle) {
+  if (c.kind == CurveKind::circle) {
     return c.center + headingVector(s / c.a) * c.a;
   }
   const std::size_t j = pieceAt(c, s);
-  if (c.kind == CurveKind::kPolyline) {
+  if (c.kind == CurveKind::polyline) {
     const double t = (s - c.s[j]) / (c.s[j + 1] - c.s[j]);
     return c.pts[j] + (c.pieceEnd(j) - c.pts[j]) * t;
   }
@@ -617,11 +617,11 @@ Vec2 ClosedCurve::point(double s_m) const {
 Vec2 ClosedCurve::tangent(double s_m) const {
   const Impl& c = *impl_;
   const double s = wrap(s_m);
-  if (c.kind == CurveKind::kCircle) {
+  if (c.kind == CurveKind::circle) {
     return headingVector(s / c.a + 0.5 * kPi);
   }
   const std::size_t j = pieceAt(c, s);
-  if (c.kind == CurveKind::kPolyline) {
+  if (c.kind == CurveKind::polyline) {
     return unit(c.pieceEnd(j) - c.pts[j]);
   }
   return unit(eval(c, paramAt(c, j, s)).d1);
@@ -630,11 +630,11 @@ Vec2 ClosedCurve::tangent(double s_m) const {
 double ClosedCurve::curvature_1_m(double s_m) const {
   const Impl& c = *impl_;
   const double s = wrap(s_m);
-  if (c.kind == CurveKind::kCircle) {
+  if (c.kind == CurveKind::circle) {
     return 1.0 / c.a;
   }
   const std::size_t j = pieceAt(c, s);
-  if (c.kind == CurveKind::kPolyline) {
+  if (c.kind == CurveKind::polyline) {
     const double t = (s - c.s[j]) / (c.s[j + 1] - c.s[j]);
     return (1.0 - t) * c.vertex_curvature[j] + t * c.vertex_curvature[(j + 1) % c.pieces()];
   }
@@ -648,12 +648,12 @@ CurveProjection ClosedCurve::closest(Vec2 p_m) const {
     throw InvalidArgument(fmt::format("ClosedCurve::closest: point p_m must be finite, got {}", vecText(p_m)));
   }
   const Impl& c = *impl_;
-  if (c.kind == CurveKind::kCircle) {
+  if (c.kind == CurveKind::circle) {
     return circleClosest(c, p_m);
   }
   std::size_t best_piece = 0;
   const double ub = upperBound(c, p_m, best_piece);
-  return c.kind == CurveKind::kPolyline ? polylineClosest(c, p_m, best_piece) : parametricClosest(c, p_m, ub);
+  return c.kind == CurveKind::polyline ? polylineClosest(c, p_m, best_piece) : parametricClosest(c, p_m, ub);
 }
 
 std::vector<Vec2> ClosedCurve::sample(int n) const {
@@ -669,7 +669,7 @@ std::vector<Vec2> ClosedCurve::sample(int n) const {
 }
 
 bool ClosedCurve::isImplicit() const {
-  return impl_->kind == CurveKind::kCircle || impl_->kind == CurveKind::kEllipse;
+  return impl_->kind == CurveKind::circle || impl_->kind == CurveKind::ellipse;
 }
 
 double ClosedCurve::implicitValue(Vec2 p_m) const {

@@ -180,7 +180,7 @@ ClosedCurve curveFromJson(const JsonNode& node, const std::string& type) {
     const JsonNode pts = node.at("control_points_m");
     const std::vector<Vec2> points = pointList(pts, 3, "a closed curve");
     const BSplineFit fit =
-        node.boolean("interpolating", true) ? BSplineFit::kThroughPoints : BSplineFit::kControlPoints;
+        node.boolean("interpolating", true) ? BSplineFit::through_points : BSplineFit::control_points;
     if (std::string problem = detail::bsplineProblem(points, fit); !problem.empty()) {
       pts.failWith(problem);
     }

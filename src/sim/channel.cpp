@@ -129,7 +129,7 @@ const Channel::Index& Channel::latestIndex() {
 
 std::vector<control::Neighbour> Channel::view(RobotId self, double t_s, control::ViewScope scope) {
   const RobotObservation* me = latestState(self);
-  if (scope == control::ViewScope::WholeGroup || me == nullptr || !std::isfinite(config_.sensing_range_m)) {
+  if (scope == control::ViewScope::whole_group || me == nullptr || !std::isfinite(config_.sensing_range_m)) {
     return viewEveryRobot(self, t_s, scope);
   }
   std::vector<control::Neighbour> out;
@@ -163,7 +163,7 @@ std::vector<control::Neighbour> Channel::viewEveryRobot(RobotId self, double t_s
     }
     const double d = me != nullptr ? distance(me->pose.position(), s->state.pose.position())
                                    : std::numeric_limits<double>::infinity();
-    if (scope == control::ViewScope::Neighbourhood && !(d <= config_.sensing_range_m)) {
+    if (scope == control::ViewScope::neighbourhood && !(d <= config_.sensing_range_m)) {
       continue;
     }
     if (lose(self, id, t_s)) {

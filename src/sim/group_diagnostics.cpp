@@ -76,11 +76,11 @@ void DiagnosticsRecorder::effort(const control::Command& c, double dt_s) {
   using control::CommandKind;
   double magnitude = 0.0;
   switch (c.kind) {
-    case CommandKind::Velocity:
-    case CommandKind::Acceleration:
-    case CommandKind::Force: magnitude = norm(c.planar); break;
-    case CommandKind::Unicycle: magnitude = std::abs(c.v_m_s); break;
-    case CommandKind::WheelSpeeds: magnitude = 0.5 * (std::abs(c.left_steps_s) + std::abs(c.right_steps_s)); break;
+    case CommandKind::velocity:
+    case CommandKind::acceleration:
+    case CommandKind::force: magnitude = norm(c.planar); break;
+    case CommandKind::unicycle: magnitude = std::abs(c.v_m_s); break;
+    case CommandKind::wheel_speeds: magnitude = 0.5 * (std::abs(c.left_steps_s) + std::abs(c.right_steps_s)); break;
   }
   if (std::isfinite(magnitude)) {
     effort_[control::toString(c.kind)] += magnitude * dt_s;

@@ -39,7 +39,7 @@ void RobotBody::halt() {
   omega_cmd_ = 0.0;
   velocity_ = {};
   halted_ = true;
-  if (config_.kind == ModelKind::Epuck) {
+  if (config_.kind == ModelKind::epuck) {
     epuck_.setSpeedCommand(0.0, 0.0);
   }
 }
@@ -48,29 +48,29 @@ void RobotBody::apply(const control::Actuation& a) {
   using Kind = control::Actuation::Kind;
   halted_ = false;
   switch (config_.kind) {
-    case ModelKind::Epuck:
-      epuck_.setSpeedCommand(a.kind == Kind::Wheels ? a.wheels.left_steps_s : 0.0,
-                             a.kind == Kind::Wheels ? a.wheels.right_steps_s : 0.0);
+    case ModelKind::epuck:
+      epuck_.setSpeedCommand(a.kind == Kind::wheels ? a.wheels.left_steps_s : 0.0,
+                             a.kind == Kind::wheels ? a.wheels.right_steps_s : 0.0);
       break;
-    case ModelKind::SingleIntegrator:
-      velocity_ = a.kind == Kind::VelocitySetpoint ? a.planar : Vec2{};
+    case ModelKind::single_integrator:
+      velocity_ = a.kind == Kind::velocity_setpoint ? a.planar : Vec2{};
       omega_cmd_ = a.turn ? a.omega_rad_s : 0.0;
       break;
-    case ModelKind::DoubleIntegrator: applyDoubleIntegrator(a); break;
-    case ModelKind::Lagrangian: applyLagrangian(a); break;
+    case ModelKind::double_integrator: applyDoubleIntegrator(a); break;
+    case ModelKind::lagrangian: applyLagrangian(a); break;
   }
 }
 
 void RobotBody::applyDoubleIntegrator(const control::Actuation& a) {
   using Kind = control::Actuation::Kind;
   omega_cmd_ = 0.0;
-  if (a.kind == Kind::VelocitySetpoint) {
+  if (a.kind == Kind::velocity_setpoint) {
     // The body's own velocity loop: track the set-point, compensating the damping.
     accel_cmd_ = clampNorm((a.planar - velocity_) * config_.velocity_gain_1_s + velocity_ * config_.damping_1_s,
                            config_.max_accel_m_s2);
     omega_cmd_ = a.turn ? a.omega_rad_s : 0.0;
   } else {
-    accel_cmd_ = a.kind == Kind::Acceleration ? a.planar : Vec2{};
+    accel_cmd_ = a.kind == Kind::acceleration ? a.planar : Vec2{};
   }
 }
 
@@ -78,14 +78,14 @@ void RobotBody::applyLagrangian(const control::Actuation& a) {
   using Kind = control::Actuation::Kind;
   const auto& L = config_.lagrangian;
   const double m = config_.mass_kg;
-  if (a.kind == Kind::Force) {
+  if (a.kind == Kind::force) {
     force_ = a.planar;
     return;
   }
   Vec2 acc;
-  if (a.kind == Kind::VelocitySetpoint) {
+  if (a.kind == Kind::velocity_setpoint) {
     acc = (a.planar - velocity_) * config_.velocity_gain_1_s;
-  } else if (a.kind == Kind::Acceleration) {
+  } else if (a.kind == Kind::acceleration) {
     acc = a.planar;
   }
   // Computed force: the body accelerates at `acc` as long as the force limit allows.
@@ -123,19 +123,19 @@ void RobotBody::advanceLagrangian(double dt_s) {
 }
 
 void RobotBody::advance(double dt_s) {
-  if (halted_ && config_.kind != ModelKind::Epuck) {
+  if (halted_ && config_.kind != ModelKind::epuck) {
     return;  // held where it stopped
   }
   switch (config_.kind) {
-    case ModelKind::SingleIntegrator:
+    case ModelKind::single_integrator:
       // Constant velocity over the step: exact.
       pose_.x_m += velocity_.x * dt_s;
       pose_.y_m += velocity_.y * dt_s;
       headingFromMotion(dt_s);
       break;
-    case ModelKind::DoubleIntegrator: advanceDoubleIntegrator(dt_s); break;
-    case ModelKind::Lagrangian: advanceLagrangian(dt_s); break;
-    case ModelKind::Epuck:
+    case ModelKind::double_integrator: advanceDoubleIntegrator(dt_s); break;
+    case ModelKind::lagrangian: advanceLagrangian(dt_s); break;
+    case ModelKind::epuck:
       epuck_.advance(dt_s);
       pose_ = epuck_.pose();
       break;
@@ -145,27 +145,27 @@ void RobotBody::advance(double dt_s) {
 void RobotBody::setPosition(Vec2 p) {
   pose_.x_m = p.x;
   pose_.y_m = p.y;
-  if (config_.kind == ModelKind::Epuck) {
+  if (config_.kind == ModelKind::epuck) {
     epuck_.setPose(pose_);
   }
 }
 
 void RobotBody::setPose(const Pose2D& pose) {
   pose_ = pose;
-  if (config_.kind == ModelKind::Epuck) {
+  if (config_.kind == ModelKind::epuck) {
     epuck_.setPose(pose_);
   }
 }
 
 Twist2D RobotBody::twist() const {
-  if (config_.kind == ModelKind::Epuck) {
+  if (config_.kind == ModelKind::epuck) {
     return epuck_.twist();
   }
   return {velocity_.x, velocity_.y, omega_cmd_};
 }
 
 control::WheelSpeeds RobotBody::wheelCommands() const {
-  if (config_.kind != ModelKind::Epuck) {
+  if (config_.kind != ModelKind::epuck) {
     return {};
   }
   return {static_cast<double>(epuck_.leftCommand()), static_cast<double>(epuck_.rightCommand())};

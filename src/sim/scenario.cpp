@@ -35,10 +35,10 @@ ModelConfig readModel(const JsonNode& node, ModelConfig m) {
                      "max_speed_steps_s", "lagrangian"});
   if (auto t = node.find("type")) {
     const std::string type = t->asChoice({"epuck", "single_integrator", "double_integrator", "lagrangian"});
-    m.kind = type == "epuck"               ? ModelKind::Epuck
-             : type == "single_integrator" ? ModelKind::SingleIntegrator
-             : type == "double_integrator" ? ModelKind::DoubleIntegrator
-                                           : ModelKind::Lagrangian;
+    m.kind = type == "epuck"               ? ModelKind::epuck
+             : type == "single_integrator" ? ModelKind::single_integrator
+             : type == "double_integrator" ? ModelKind::double_integrator
+                                           : ModelKind::lagrangian;
   }
   m.max_speed_m_s = node.number("max_speed_m_s", m.max_speed_m_s, 1e-4, 10.0);
   m.max_accel_m_s2 = node.number("max_accel_m_s2", m.max_accel_m_s2, 1e-4, 1e6);
@@ -53,7 +53,7 @@ ModelConfig readModel(const JsonNode& node, ModelConfig m) {
   m.epuck.max_speed_steps_s = node.number("max_speed_steps_s", m.epuck.max_speed_steps_s, 1.0, 1000.0);
   m.epuck.body_radius_m = m.body_radius_m;
   if (auto l = node.find("lagrangian")) {
-    if (m.kind != ModelKind::Lagrangian) {
+    if (m.kind != ModelKind::lagrangian) {
       l->failWith("\"lagrangian\" parameters need \"type\": \"lagrangian\"");
     }
     m.lagrangian = readLagrangian(*l, m.lagrangian);

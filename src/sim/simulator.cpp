@@ -119,7 +119,7 @@ std::vector<std::optional<ProximityReadings>> Simulator::emulateProximity() {
   std::vector<ProximityTarget> others;
   for (std::size_t a = 0; a < proximity_order_.size(); ++a) {
     const SimRobot& r = robots_[proximity_order_[a]];
-    if (r.body.config().kind != ModelKind::Epuck) {
+    if (r.body.config().kind != ModelKind::epuck) {
       continue;
     }
     const double radius = r.body.config().body_radius_m;

@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 
 app::Experiment studyExperiment(const nlohmann::json& doc, const std::string& path, std::uint64_t seed) {
   app::Experiment e = app::parseExperiment(doc.dump(), path, fs::path(path).parent_path().string());
-  if (e.source != app::SourceKind::Simulated) {
+  if (e.source != app::SourceKind::simulated) {
     throw InvalidArgument(
         fmt::format("{}: a study runs experiments on the simulated arena (\"source\": "
                     "{{\"type\": \"simulated\"}}), not on a camera or a video",

@@ -207,7 +207,7 @@ bool VideoFileSource::read(Frame& frame) {
   toBgr(frame.image);
   frame.index = next_index_++;
   frame.stamp = fromSeconds(static_cast<double>(frame.index) / info_.fps);
-  if (pacing_ == Pacing::kRealTime) std::this_thread::sleep_until(impl_->start + frame.stamp);
+  if (pacing_ == Pacing::real_time) std::this_thread::sleep_until(impl_->start + frame.stamp);
   return true;
 }
 
@@ -246,7 +246,7 @@ bool GeneratedSource::read(Frame& frame) {
   if (frame_count_ >= 0 && static_cast<std::int64_t>(next_index_) >= frame_count_) return false;
   frame.index = next_index_++;
   frame.stamp = fromSeconds(static_cast<double>(frame.index) / fps_);
-  if (pacing_ == Pacing::kRealTime) std::this_thread::sleep_until(start_ + frame.stamp);
+  if (pacing_ == Pacing::real_time) std::this_thread::sleep_until(start_ + frame.stamp);
   frame.image = generator_(frame.stamp, frame.index);
   toBgr(frame.image);
   return true;

@@ -61,7 +61,7 @@ double templateCost(const PixelArrays& pix, const TriangleShape& shape, double c
                     SimdPath simd) {
   // Marker coordinates of pixel (x, y): s = x ux + y uy + s0, t = y ux - x uy + t0.
   const double s0 = -(cx * u.ux + cy * u.uy), t0 = -(cy * u.ux - cx * u.uy);
-  if (simd == SimdPath::kAvx2) {
+  if (simd == SimdPath::avx2) {
     const float k[9] = {static_cast<float>(u.ux),
                         static_cast<float>(u.uy),
                         static_cast<float>(s0),
@@ -496,7 +496,7 @@ struct WeightSums {
   bool dropped;
 };
 WeightSums weightSums(const PixelArrays& pix, double cx, double cy, double radius, SimdPath simd) {
-  if (simd == SimdPath::kAvx2) {
+  if (simd == SimdPath::avx2) {
     double sums[3];
     const bool dropped =
         detail::weightSumsAvx2(pix.x, pix.y, pix.w, pix.n, static_cast<float>(cx), static_cast<float>(cy),
@@ -535,7 +535,7 @@ struct CentralMoments {
   double mu20, mu02, mu11, mu30, mu21, mu12, mu03;
 };
 CentralMoments centralMoments(const PixelArrays& pix, double cx, double cy, SimdPath simd) {
-  if (simd == SimdPath::kAvx2) {
+  if (simd == SimdPath::avx2) {
     double m[7];
     detail::centralMomentsAvx2(pix.x, pix.y, pix.w, pix.n, static_cast<float>(cx), static_cast<float>(cy), m);
     return {m[0], m[1], m[2], m[3], m[4], m[5], m[6]};
@@ -667,7 +667,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   std::int64_t tsum[3] = {0, 0, 0}, ssum[3] = {0, 0, 0};
   int support_colour = 0, core = 0;
   const std::uint8_t* const roi0 = pixel(0, 0);
-  if (simd_ == SimdPath::kAvx2) {
+  if (simd_ == SimdPath::avx2) {
     const int readable = bgr.cols - roi.x;
     detail::gatherSupportAvx2(roi0, bgr.step[0], readable, nw, pl.support, pl.mask, tri.support_lo, tri.support_hi, ax,
                               ay, aw, na, support_colour, ssum);
@@ -697,7 +697,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   const cv::Vec3d luma(0.114, 0.587, 0.299);  // B, G, R (BT.601)
   const double ym = m.dot(luma), yt = t.dot(luma);
   const double contrast = yt - ym;
-  const bool white = config_.robots[index].triangle == TriangleShade::kWhite;
+  const bool white = config_.robots[index].triangle == TriangleShade::white;
   if (white ? contrast < 20.0 : contrast > -20.0) {
     out.reject_reason = "triangle contrast too low or of the wrong shade";
     return out;
@@ -718,7 +718,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
   std::fill(ay + na, ay + n4, kFarAway);
   std::fill(aw + na, aw + n4, 0.0f);
   const PixelArrays pix{ax, ay, aw, n4};
-  if (method == LocalizerMethod::kCorners) {
+  if (method == LocalizerMethod::corners) {
     weight_image = cv::Mat::zeros(h, w, CV_32F);
     for (std::size_t k = 0; k < na; ++k) {
       weight_image.at<float>(static_cast<int>(ay[k]), static_cast<int>(ax[k])) = std::clamp(aw[k], 0.0f, 1.0f);
@@ -766,7 +766,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
     return out;
   }
 
-  if (method != LocalizerMethod::kCorners) {
+  if (method != LocalizerMethod::corners) {
     const double phi = 0.5 * std::atan2(2.0 * mu11, mu20 - mu02);
     double ux = std::cos(phi), uy = std::sin(phi);
     if (hb * hb * 24.0 / 18.0 < 1.0) {  // a squat triangle: height is the minor axis
@@ -781,7 +781,7 @@ MarkerMeasurement Localizer::measure(const cv::Mat& bgr, std::size_t index, cv::
       uy = -uy;
     }
     Vec2 heading{ux, uy};
-    if (method == LocalizerMethod::kModelFit) {
+    if (method == LocalizerMethod::model_fit) {
       // Model check and refinement: the axis sign and angle that best explain the weights with an
       // ideal triangle of the configured size (the third moment alone is fragile on small markers).
       heading = refineHeading(pix, cx, cy, ux, uy, tri_h_px, tri_b_px, simd_);

@@ -21,8 +21,8 @@ namespace morepucks::vision {
 
 bool simdPathSupported(SimdPath path) {
   switch (path) {
-    case SimdPath::kBaseline: return true;
-    case SimdPath::kAvx2:
+    case SimdPath::baseline: return true;
+    case SimdPath::avx2:
 #if MOREPUCKS_HAVE_AVX2_PATH
       __builtin_cpu_init();  // harmless when already done; needed if called during static initialisation
       return __builtin_cpu_supports("avx2") != 0;
@@ -37,11 +37,11 @@ SimdPath defaultSimdPath() {
   const char* env = std::getenv("MOREPUCKS_VISION_SIMD");
   const std::string want = env != nullptr ? env : "";
   if (want.empty() || want == "auto") {
-    return simdPathSupported(SimdPath::kAvx2) ? SimdPath::kAvx2 : SimdPath::kBaseline;
+    return simdPathSupported(SimdPath::avx2) ? SimdPath::avx2 : SimdPath::baseline;
   }
-  SimdPath path = SimdPath::kBaseline;
+  SimdPath path = SimdPath::baseline;
   if (want == "avx2") {
-    path = SimdPath::kAvx2;
+    path = SimdPath::avx2;
   } else if (want != "baseline") {
     throw InvalidArgument("MOREPUCKS_VISION_SIMD must be auto, baseline or avx2, not '" + want + "'");
   }
@@ -52,7 +52,7 @@ SimdPath defaultSimdPath() {
 }
 
 std::string_view toString(SimdPath path) {
-  return path == SimdPath::kAvx2 ? "avx2" : "baseline";
+  return path == SimdPath::avx2 ? "avx2" : "baseline";
 }
 
 namespace detail {
@@ -487,7 +487,7 @@ void classifyRoiBaseline(const std::uint8_t* lut, const std::uint8_t* src, std::
 }
 
 ClassifyRoiFn classifyRoiFor(SimdPath path) {
-  return path == SimdPath::kAvx2 ? &classifyRoiAvx2 : &classifyRoiBaseline;
+  return path == SimdPath::avx2 ? &classifyRoiAvx2 : &classifyRoiBaseline;
 }
 
 }  // namespace detail

@@ -91,7 +91,7 @@ cv::Mat MockCamera::render(const std::vector<MarkerPose>& robots, const RenderEf
     };
     poly(body, kBodyBgr);
     poly(square, rgbToBgr(rc.color.mean));
-    poly(tri, rc.triangle == TriangleShade::kWhite ? cv::Scalar(238, 240, 242) : cv::Scalar(22, 20, 20));
+    poly(tri, rc.triangle == TriangleShade::white ? cv::Scalar(238, 240, 242) : cv::Scalar(22, 20, 20));
     cv::resize(patch, frame(box), box.size(), 0, 0, cv::INTER_AREA);
   }
   for (const auto& o : fx.occluders) {

@@ -75,9 +75,9 @@ void readTracking(const JsonNode& node, TrackingVisionConfig& t) {
   t.jump_margin_m = node.number("jump_margin_m", t.jump_margin_m, 0.0, 10.0);
   if (auto l = node.find("localizer")) {
     const std::string m = l->asChoice({"model_fit", "moments", "corners"});
-    t.localizer = m == "corners"   ? LocalizerMethod::kCorners
-                  : m == "moments" ? LocalizerMethod::kMoments
-                                   : LocalizerMethod::kModelFit;
+    t.localizer = m == "corners"   ? LocalizerMethod::corners
+                  : m == "moments" ? LocalizerMethod::moments
+                                   : LocalizerMethod::model_fit;
   }
 }
 
@@ -133,7 +133,7 @@ VisionConfig visionConfigFromJson(const JsonNode& root) {
     if (!ids.insert(robot.id.value).second) r.at("id").failWith(fmt::format("duplicate robot id {}", robot.id.value));
     robot.name = r.string("name", fmt::format("robot-{}", robot.id.value));
     robot.triangle =
-        r.at("triangle").asChoice({"white", "black"}) == "white" ? TriangleShade::kWhite : TriangleShade::kBlack;
+        r.at("triangle").asChoice({"white", "black"}) == "white" ? TriangleShade::white : TriangleShade::black;
     const JsonNode color = r.at("color");
     color.expectObject({"mean", "std"});
     robot.color.mean = readRgb(color.at("mean"), 0.0, 255.0);

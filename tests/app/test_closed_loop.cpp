@@ -81,8 +81,8 @@ class Freezable final : public control::ControlFunction {
             "test",
             "drives on slowly; blocks in step() while the test's gate is closed",
             {},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::WheelSpeeds};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::wheel_speeds};
   }
   control::ControlOutput step(const control::ControlInput& /*input*/) override {
     gate().passOrBlock();
@@ -268,12 +268,12 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   ticks.attach(rt);
   rt.onControl([&](const ControlReport& r) {
     for (const auto& c : r.tick.commands) {
-      if (c.id == RobotId{4} && c.gate == GateReason::None) fourth_commanded = true;
+      if (c.id == RobotId{4} && c.gate == GateReason::none) fourth_commanded = true;
     }
   });
-  EXPECT_EQ(rt.state(), RuntimeState::Ready);
+  EXPECT_EQ(rt.state(), RuntimeState::ready);
   rt.start();
-  EXPECT_EQ(rt.state(), RuntimeState::Running);
+  EXPECT_EQ(rt.state(), RuntimeState::running);
   EXPECT_THROW(rt.start(), Error);
   ASSERT_TRUE(ticks.waitMore(10));
   rt.addRobot(fourth);
@@ -284,7 +284,7 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   const double removed_at = rt.elapsedSeconds();
   ASSERT_TRUE(ticks.waitAfter(removed_at, 10));
   rt.pause();
-  EXPECT_EQ(rt.state(), RuntimeState::Paused);
+  EXPECT_EQ(rt.state(), RuntimeState::paused);
   // Snapshots stamped after pause() returned were taken, hence processed, while paused; those
   // processed before resume() is called are the ones up to the latest control step seen now.
   const double paused_at = rt.elapsedSeconds();
@@ -294,7 +294,7 @@ TEST(ClosedLoop, RobotsAddedRemovedAndPausedWhileRunning) {
   ASSERT_TRUE(ticks.waitMore(5));
   rt.stop();
   rt.stop();  // idempotent
-  EXPECT_EQ(rt.state(), RuntimeState::Stopped);
+  EXPECT_EQ(rt.state(), RuntimeState::stopped);
   bool robot4_commanded = false;
   bool robot1_after_removal = false;
   std::size_t paused_rows = 0;

@@ -20,8 +20,8 @@ class NanAfterTwo final : public control::ControlFunction {
             "test",
             "NaN from the third step",
             {},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     return {control::Command::velocity({in.step >= 2 ? std::nan("") : 0.05, 0.0}), {}, {}};
@@ -31,7 +31,7 @@ class Thrower final : public control::ControlFunction {
  public:
   explicit Thrower(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_app_throw", "test", "throws", {}, control::ViewScope::Neighbourhood, control::CommandKind::Velocity};
+    return {"test_app_throw", "test", "throws", {}, control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
     throw std::runtime_error("singular matrix");
@@ -41,8 +41,8 @@ class ThrowsAnInt final : public control::ControlFunction {
  public:
   explicit ThrowsAnInt(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_app_throw_int",          "test", "throws an int", {}, control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+    return {"test_app_throw_int",          "test", "throws an int", {}, control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override { throw 42; }
 };
@@ -50,8 +50,8 @@ class NanMessage final : public control::ControlFunction {
  public:
   explicit NanMessage(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_app_nan_message",        "test", "sends NaN in a message", {}, control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+    return {"test_app_nan_message",        "test", "sends NaN in a message", {}, control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
     control::ControlOutput out{control::Command::velocity({0.05, 0.0}), {}, {}};
@@ -68,8 +68,8 @@ class CountsSteps final : public control::ControlFunction {
             "test",
             "counts its steps; needs the curve its parameter names",
             {control::ParamSpec::text("curve", "track", {}, "a closed curve of the experiment's geometry")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   void reset(const control::ResetContext& ctx) override {
     length_m_ =
@@ -141,8 +141,8 @@ TEST(ControlLoop, PassesCommandsThroughFeedbackLinearisation) {
   const auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
   ASSERT_TRUE(t);
   const auto& c1 = commandFor(*t, 1);
-  EXPECT_EQ(c1.gate, GateReason::None);
-  EXPECT_EQ(c1.command.kind, control::CommandKind::Velocity);
+  EXPECT_EQ(c1.gate, GateReason::none);
+  EXPECT_EQ(c1.command.kind, control::CommandKind::velocity);
   EXPECT_GT(c1.wheels.left_steps_s, 0.0);  // goal straight ahead: both wheels forward, equal
   EXPECT_NEAR(c1.wheels.left_steps_s, c1.wheels.right_steps_s, 1e-9);
   EXPECT_NEAR(commandFor(*t, 2).wheels.left_steps_s, 200.0, 1e-9);
@@ -184,17 +184,17 @@ TEST(ControlLoop, ReportsTheWeightedAlgebraicConnectivityOfTheSensingGraph) {
 TEST(ControlLoop, GateStopsInvisibleAndStaleRobotsAndResumes) {
   ControlLoop loop(test::simExperiment(kTwoRobots, R"("safety": {"max_pose_age_s": 0.2})"));
   auto t = loop.process(snap(0.0, 0, {seen(2, 1, 1)}), {});  // robot 1 not in the snapshot
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NotVisible);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::not_visible);
   EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
-  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::none);
   RobotObservation hidden = seen(1, 0.5, 0.5);
   hidden.visible = false;
   t = loop.process(snap(0.1, 1, {hidden, seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NotVisible);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::not_visible);
   t = loop.process(snap(0.2, 2, {seen(1, 0.5, 0.5, 0.35), seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::StalePose);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::stale_pose);
   t = loop.process(snap(0.3, 3, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::none);
   const auto events = loop.takeEvents();
   ASSERT_EQ(events.size(), 3U);  // stop (not visible), stop (stale), clear
   EXPECT_EQ(events[0].kind, EventKind::safety_stop);
@@ -205,26 +205,26 @@ TEST(ControlLoop, GateStopsInvisibleAndStaleRobotsAndResumes) {
 TEST(ControlLoop, GateStopsRobotsWhoseLinkIsDownOrDegraded) {
   ControlLoop loop(test::simExperiment(kTwoRobots));
   auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}),
-                        {{RobotId{1}, LinkHealth::Down}, {RobotId{2}, LinkHealth::Ready}});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::LinkDown);
-  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
-  t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {{RobotId{1}, LinkHealth::Degraded}});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::LinkDown);
+                        {{RobotId{1}, LinkHealth::down}, {RobotId{2}, LinkHealth::ready}});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::link_down);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::none);
+  t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {{RobotId{1}, LinkHealth::degraded}});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::link_down);
   ControlLoop lenient(test::simExperiment(kTwoRobots, R"("safety": {"stop_on_degraded_link": false})"));
-  t = lenient.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {{RobotId{1}, LinkHealth::Degraded}});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
+  t = lenient.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {{RobotId{1}, LinkHealth::degraded}});
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::none);
 }
 
 TEST(ControlLoop, LeavingTheArenaMarginLatches) {
   ControlLoop loop(test::simExperiment(kTwoRobots, R"("safety": {"arena_margin_m": 0.05})"));
   auto t = loop.process(snap(0.0, 0, {seen(1, 0.03, 0.5), seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::OutsideArena);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::outside_arena);
   t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::OutsideArena) << "stays stopped until an operator acts";
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::outside_arena) << "stays stopped until an operator acts";
   const auto& registry = control::ControllerRegistry::instance();
   EXPECT_TRUE(loop.setController(RobotId{1}, "stop", registry.resolve("stop", {}), fromSeconds(0.15)));
   t = loop.process(snap(0.2, 2, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::None);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::none);
 }
 
 TEST(ControlLoop, NonFiniteCommandAndExceptionsStopOnlyThatRobot) {
@@ -240,13 +240,13 @@ TEST(ControlLoop, NonFiniteCommandAndExceptionsStopOnlyThatRobot) {
                           {seen(1, 0.5, 0.5), seen(2, 1, 1), seen(3, 1.5, 1), seen(4, 0.5, 1), seen(5, 1, 0.5)}),
                      {});
   }
-  EXPECT_EQ(commandFor(*t, 4).gate, GateReason::ControllerError) << "a throw that is not a std::exception";
-  EXPECT_EQ(commandFor(*t, 5).gate, GateReason::NonFinite) << "NaN in a message";
+  EXPECT_EQ(commandFor(*t, 4).gate, GateReason::controller_error) << "a throw that is not a std::exception";
+  EXPECT_EQ(commandFor(*t, 5).gate, GateReason::non_finite) << "NaN in a message";
   EXPECT_EQ(commandFor(*t, 5).wheels.left_steps_s, 0.0);
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NonFinite);
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::non_finite);
   EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
-  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::ControllerError);
-  EXPECT_EQ(commandFor(*t, 3).gate, GateReason::None);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::controller_error);
+  EXPECT_EQ(commandFor(*t, 3).gate, GateReason::none);
   EXPECT_NEAR(commandFor(*t, 3).wheels.right_steps_s, 200.0, 1e-9);
   bool saw_throw_message = false;
   for (const auto& e : loop.takeEvents()) {
@@ -324,13 +324,13 @@ TEST(ControlLoop, HaltHoldsEveryRobot) {
   loop.haltAll(true);
   auto t = loop.process(snap(0.0, 0, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
   for (const auto& c : t->commands) {
-    EXPECT_EQ(c.gate, GateReason::Halted);
+    EXPECT_EQ(c.gate, GateReason::halted);
     EXPECT_EQ(c.wheels.left_steps_s, 0.0);
     EXPECT_EQ(c.wheels.right_steps_s, 0.0);
   }
   loop.haltAll(false);
   t = loop.process(snap(0.1, 1, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::None);
+  EXPECT_EQ(commandFor(*t, 2).gate, GateReason::none);
 }
 
 TEST(ControlLoop, ManualJogOverridesTheControllerButNotTheGate) {
@@ -340,7 +340,7 @@ TEST(ControlLoop, ManualJogOverridesTheControllerButNotTheGate) {
   EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, -150);
   EXPECT_EQ(commandFor(*t, 1).wheels.right_steps_s, 150);
   t = loop.process(snap(0.1, 1, {seen(2, 1, 1)}), {});
-  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::NotVisible) << "a jogged robot is still gated";
+  EXPECT_EQ(commandFor(*t, 1).gate, GateReason::not_visible) << "a jogged robot is still gated";
   EXPECT_EQ(commandFor(*t, 1).wheels.left_steps_s, 0.0);
   ASSERT_TRUE(loop.setManual(RobotId{1}, std::nullopt, Timestamp{0}));
   t = loop.process(snap(0.2, 2, {seen(1, 0.5, 0.5), seen(2, 1, 1)}), {});

@@ -18,11 +18,11 @@ TEST(Experiment, ShippedExperimentsLoad) {
     EXPECT_TRUE(e.document.at("vision").is_object()) << "the vision config is recorded inline";
   }
   const Experiment sim = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
-  EXPECT_EQ(sim.source, SourceKind::Simulated);
+  EXPECT_EQ(sim.source, SourceKind::simulated);
   EXPECT_EQ(sim.robots.size(), 8U);
   EXPECT_EQ(sim.robots[0].port, "emulated");
   const Experiment real = loadExperiment(morepucks::test::sourcePath("config/experiments/real-arena-template.json"));
-  EXPECT_EQ(real.source, SourceKind::Camera);
+  EXPECT_EQ(real.source, SourceKind::camera);
   EXPECT_EQ(real.robots[2].port, "/dev/rfcomm2");
   EXPECT_EQ(real.camera.auto_white_balance, std::optional<bool>(false));
 }

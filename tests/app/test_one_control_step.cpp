@@ -29,8 +29,8 @@ class KindProbe final : public control::ControlFunction {
             "test",
             "returns the command kind its parameter names, computed from all it perceives",
             {control::ParamSpec::integer("kind", 0, 0, 4, "0 velocity, 1 acceleration, 2 unicycle, 3 wheels, 4 force")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     Vec2 pull;
@@ -134,11 +134,11 @@ Compared runBoth(const std::string& model, int kind) {
       const std::string where = model + "/" + kKinds[kind] + " robot " + std::to_string(r.spec.id.value) +
                                 " t=" + std::to_string(toSeconds(snap.stamp));
       if (r.halted) {
-        EXPECT_NE(h.gate, GateReason::None) << where;
+        EXPECT_NE(h.gate, GateReason::none) << where;
         c.refused += 1;
         continue;
       }
-      EXPECT_EQ(h.gate, GateReason::None) << where;
+      EXPECT_EQ(h.gate, GateReason::none) << where;
       EXPECT_EQ(h.command.kind, r.last_command.kind) << where;
       EXPECT_EQ(h.command.planar, r.last_command.planar) << where;
       EXPECT_EQ(h.command.v_m_s, r.last_command.v_m_s) << where;

@@ -93,7 +93,7 @@ void BM_FilterLocalize(benchmark::State& state) {
 }
 
 void BM_FilterLocalizeBaseline(benchmark::State& state) {
-  filterLocalize(state, SimdPath::kBaseline);
+  filterLocalize(state, SimdPath::baseline);
 }
 
 void BM_TrackWarm(benchmark::State& state) {
@@ -218,7 +218,7 @@ void BM_SumFloor(benchmark::State& state) {
 }
 
 void BM_ClassifyRoi(benchmark::State& state) {
-  const auto path = state.range(0) == 0 ? SimdPath::kBaseline : SimdPath::kAvx2;
+  const auto path = state.range(0) == 0 ? SimdPath::baseline : SimdPath::avx2;
   if (!simdPathSupported(path)) {
     state.SkipWithError("this CPU cannot run the AVX2 path");
     return;

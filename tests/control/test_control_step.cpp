@@ -45,7 +45,7 @@ TEST(ControlStep, AWellBehavedStepPassesThrough) {
   });
   EXPECT_EQ(o.fault, StepFault::none);
   EXPECT_TRUE(o.detail.empty());
-  EXPECT_EQ(o.output.command.kind, CommandKind::Velocity);
+  EXPECT_EQ(o.output.command.kind, CommandKind::velocity);
   EXPECT_DOUBLE_EQ(o.output.command.planar.y, -0.2);
   ASSERT_EQ(o.output.outbox.size(), 1U);
   EXPECT_EQ(o.output.diagnostics.size(), 1U);
@@ -56,7 +56,7 @@ TEST(ControlStep, AStdExceptionIsAFaultNamingTheController) {
   const StepOutcome o = run([]() -> ControlOutput { throw std::runtime_error("singular matrix"); });
   EXPECT_EQ(o.fault, StepFault::threw);
   EXPECT_EQ(o.detail, "controller \"scripted\" threw: singular matrix");
-  EXPECT_EQ(o.output.command.kind, CommandKind::WheelSpeeds);
+  EXPECT_EQ(o.output.command.kind, CommandKind::wheel_speeds);
   EXPECT_EQ(o.output.command.left_steps_s, 0.0);
 }
 

@@ -67,11 +67,11 @@ ControlInput inputFor(const World& w, std::size_t i, std::uint64_t step, const A
 std::vector<ModelConfig> modelsFor(CommandKind output) {
   std::vector<ModelConfig> out;
   for (ModelKind kind :
-       {ModelKind::SingleIntegrator, ModelKind::DoubleIntegrator, ModelKind::Lagrangian, ModelKind::Epuck}) {
+       {ModelKind::single_integrator, ModelKind::double_integrator, ModelKind::lagrangian, ModelKind::epuck}) {
     if (accepts(kind, output)) {
       ModelConfig m;
       m.kind = kind;
-      m.max_accel_m_s2 = kind == ModelKind::Epuck || kind == ModelKind::SingleIntegrator ? 1.0 : 1000.0;
+      m.max_accel_m_s2 = kind == ModelKind::epuck || kind == ModelKind::single_integrator ? 1.0 : 1000.0;
       m.max_force_n = 1000.0;
       out.push_back(m);
     }
@@ -83,11 +83,11 @@ std::vector<ModelConfig> modelsFor(CommandKind output) {
 bool bounded(const Command& c, const ModelConfig& model) {
   const EpuckGeometry g;
   switch (c.kind) {
-    case CommandKind::Velocity: return norm(c.planar) <= 1.0;
-    case CommandKind::Acceleration: return norm(c.planar) <= 10.0 * std::max(1.0, model.max_accel_m_s2);
-    case CommandKind::Force: return norm(c.planar) <= 10.0 * model.max_force_n;
-    case CommandKind::Unicycle: return std::abs(c.v_m_s) <= 1.0 && std::abs(c.omega_rad_s) <= 100.0;
-    case CommandKind::WheelSpeeds:
+    case CommandKind::velocity: return norm(c.planar) <= 1.0;
+    case CommandKind::acceleration: return norm(c.planar) <= 10.0 * std::max(1.0, model.max_accel_m_s2);
+    case CommandKind::force: return norm(c.planar) <= 10.0 * model.max_force_n;
+    case CommandKind::unicycle: return std::abs(c.v_m_s) <= 1.0 && std::abs(c.omega_rad_s) <= 100.0;
+    case CommandKind::wheel_speeds:
       return std::abs(c.left_steps_s) <= g.max_speed_steps_s && std::abs(c.right_steps_s) <= g.max_speed_steps_s;
   }
   return false;
@@ -148,11 +148,11 @@ TEST_P(EveryController, RejectsUnknownAndOutOfRangeParameters) {
   MOREPUCKS_EXPECT_THROW_WITH(registry.resolve(info->name, {{"no_such_parameter", 1.0}}), ParameterError,
                               "unknown parameter \"no_such_parameter\"");
   for (const auto& spec : info->params) {
-    if (spec.type == control::ParamType::Real && std::isfinite(spec.max)) {
+    if (spec.type == control::ParamType::real && std::isfinite(spec.max)) {
       MOREPUCKS_EXPECT_THROW_WITH(registry.resolve(info->name, {{spec.name, spec.max + 1.0}}), ParameterError,
                                   "is outside");
     }
-    if (spec.type == control::ParamType::Real) {
+    if (spec.type == control::ParamType::real) {
       MOREPUCKS_EXPECT_THROW_WITH(registry.resolve(info->name, {{spec.name, std::string("x")}}), ParameterError,
                                   "expected a real number");
     }

@@ -48,7 +48,7 @@ struct Reply {
 class Ring {
  public:
   Ring(AdmissionRule rule, std::vector<double> lengths, double ud, int robots, int travel_steps)
-      : lengths_(std::move(lengths)), travel_(travel_steps), counting_(rule == AdmissionRule::kCounting) {
+      : lengths_(std::move(lengths)), travel_(travel_steps), counting_(rule == AdmissionRule::counting) {
     AdmissionConfig c;
     c.rule = rule;
     c.u_d_m = ud;
@@ -163,7 +163,7 @@ class Ring {
 };
 
 TEST(CurveAdmission, FirstRobotFoundsAnEmptyCurveAndAdmitsTheNext) {
-  Ring ring(AdmissionRule::kCounting, {2.0}, 0.5, 2, 1000);
+  Ring ring(AdmissionRule::counting, {2.0}, 0.5, 2, 1000);
   ring.activate(1, 0.0);
   ring.activate(2, 1.0);
   for (int s = 0; s < 40; ++s) ring.step();
@@ -190,7 +190,7 @@ TEST(CurveAdmission, OneAtATimeTheReplyIsOneOneExactlyWhileThereIsRoom) {
     const int capacity = 2 + trial % 6;
     const double ud = 0.3;
     const double length = capacity * ud + 0.05;
-    Ring ring(AdmissionRule::kCounting, {length}, ud, capacity + 3, 5);
+    Ring ring(AdmissionRule::counting, {length}, ud, capacity + 3, 5);
     std::uniform_real_distribution<double> where(0.0, length);
     for (int i = 1; i <= capacity + 3; ++i) {
       ring.activate(i, where(rng));
@@ -215,7 +215,7 @@ TEST(CurveAdmission, RandomJoinOrdersNeverOverfillAndStayWithinTwoNMessages) {
     const double ud = 0.25;
     const double length = capacity * ud + 0.01 * (trial % 5);
     const int robots = capacity + 1 + trial % 4;
-    for (AdmissionRule rule : {AdmissionRule::kCounting}) {
+    for (AdmissionRule rule : {AdmissionRule::counting}) {
       Ring ring(rule, {length}, ud, robots, 1 + trial % 30);
       std::uniform_real_distribution<double> where(0.0, length);
       std::uniform_int_distribution<int> gap(0, 12);  // several robots often ask in the same step
@@ -242,7 +242,7 @@ TEST(CurveAdmission, RandomJoinOrdersNeverOverfillAndStayWithinTwoNMessages) {
 TEST(CurveAdmission, ThesisRuleAdmitsAFifthWhileTheFourAreBunchedCountingRefuses) {
   // Capacity 4 (L = 2, u_d = 0.5). Four members bunched at 0, 0.1, 0.2, 0.3: the last one's gap
   // ahead is 1.7 > u_d, so Algorithm 2 says "room" although n = L / u_d.
-  for (AdmissionRule rule : {AdmissionRule::kThesis, AdmissionRule::kCounting}) {
+  for (AdmissionRule rule : {AdmissionRule::thesis, AdmissionRule::counting}) {
     Ring ring(rule, {2.0}, 0.5, 5, 0);
     for (int i = 1; i <= 4; ++i) {
       ring.activate(i, 0.1 * (i - 1));
@@ -251,15 +251,15 @@ TEST(CurveAdmission, ThesisRuleAdmitsAFifthWhileTheFourAreBunchedCountingRefuses
     ASSERT_EQ(ring.admittedCount(0), 4);
     ring.activate(5, 1.0);
     for (int s = 0; s < 100; ++s) ring.step();
-    EXPECT_EQ(ring.admittedCount(0), rule == AdmissionRule::kThesis ? 5 : 4);
-    EXPECT_EQ(ring.replies.back().b, rule == AdmissionRule::kThesis ? 1.0 : 0.0);
+    EXPECT_EQ(ring.admittedCount(0), rule == AdmissionRule::thesis ? 5 : 4);
+    EXPECT_EQ(ring.replies.back().b, rule == AdmissionRule::thesis ? 1.0 : 0.0);
   }
 }
 
 TEST(CurveAdmission, TwoRequestsForTheLastPlaceOnlyOneGetsIt) {
   // Capacity 3 (L = 1.5, u_d = 0.5), two members spread out, two robots ask in the same step and
   // take 40 steps to land: the thesis's rule admits both, the reservation only one.
-  for (AdmissionRule rule : {AdmissionRule::kThesis, AdmissionRule::kCounting}) {
+  for (AdmissionRule rule : {AdmissionRule::thesis, AdmissionRule::counting}) {
     Ring ring(rule, {1.5}, 0.5, 4, 40);
     ring.activate(1, 0.0);
     for (int s = 0; s < 60; ++s) ring.step();
@@ -268,16 +268,16 @@ TEST(CurveAdmission, TwoRequestsForTheLastPlaceOnlyOneGetsIt) {
     ASSERT_EQ(ring.admittedCount(0), 2);
     ring.activate(3, 0.375);
     ring.activate(4, 1.125);
-    runChecked(ring, 100, {rule == AdmissionRule::kThesis ? 4 : 3});
+    runChecked(ring, 100, {rule == AdmissionRule::thesis ? 4 : 3});
     // Counted together, both may be refused; asking again (staggered) one of them gets the place.
-    runChecked(ring, 600, {rule == AdmissionRule::kThesis ? 4 : 3});
-    EXPECT_EQ(ring.admittedCount(0), rule == AdmissionRule::kThesis ? 4 : 3);
+    runChecked(ring, 600, {rule == AdmissionRule::thesis ? 4 : 3});
+    EXPECT_EQ(ring.admittedCount(0), rule == AdmissionRule::thesis ? 4 : 3);
   }
 }
 
 TEST(CurveAdmission, RefusedByAFullCurveTriesTheNextThenStops) {
   // Task list: capacities 2 and 3; seven robots, one after another.
-  Ring ring(AdmissionRule::kCounting, {1.0, 1.5}, 0.5, 7, 5);
+  Ring ring(AdmissionRule::counting, {1.0, 1.5}, 0.5, 7, 5);
   for (int i = 1; i <= 7; ++i) {
     ring.activate(i, 0.13 * i);
     runChecked(ring, 80, {2, 3});
@@ -297,7 +297,7 @@ using controllers::curve::TrackedCurve;
 
 TEST(CurveLaw, ImplicitOnTheEllipseMovesAlongTheCounterClockwiseTangent) {
   const double a = 0.6, b = 0.45;
-  const TrackedCurve c(ClosedCurve::ellipse({1.0, 0.75}, a, b), CurveVariant::kImplicit, 0, {}, 0.0);
+  const TrackedCurve c(ClosedCurve::ellipse({1.0, 0.75}, a, b), CurveVariant::implicit, 0, {}, 0.0);
   CurveGains g;
   g.omega_m_s2 = 2.0;
   for (double phi : {0.0, 0.7, 2.0, 3.5, 5.1}) {
@@ -318,7 +318,7 @@ TEST(CurveLaw, ImplicitOnTheEllipseMovesAlongTheCounterClockwiseTangent) {
 TEST(CurveLaw, DiscretisedPullsToThePointOmegaAheadAChordOfTheCircle) {
   const double r = 0.4;
   const int n = 400, omega = 5;
-  const TrackedCurve c(ClosedCurve::circle({1.0, 0.75}, r), CurveVariant::kDiscretised, n, {}, 0.0);
+  const TrackedCurve c(ClosedCurve::circle({1.0, 0.75}, r), CurveVariant::discretised, n, {}, 0.0);
   CurveGains g;
   g.k_1_s2 = 100.0;
   g.omega_points = omega;
@@ -332,7 +332,7 @@ TEST(CurveLaw, DiscretisedPullsToThePointOmegaAheadAChordOfTheCircle) {
 
 TEST(CurveLaw, SpacingTermThesisJumpsAtUdContinuousVanishesThere) {
   const double r = 0.5;
-  const TrackedCurve c(ClosedCurve::circle({1.0, 0.75}, r), CurveVariant::kParametric, 0, {}, 0.0);
+  const TrackedCurve c(ClosedCurve::circle({1.0, 0.75}, r), CurveVariant::parametric, 0, {}, 0.0);
   CurveGains g;
   g.omega_m_s2 = 0.0;
   g.kr_1_s2 = 0.0;
@@ -344,12 +344,12 @@ TEST(CurveLaw, SpacingTermThesisJumpsAtUdContinuousVanishesThere) {
     const Vec2 other{1.0 + r * std::cos(-arc / r), 0.75 + r * std::sin(-arc / r)};  // behind by arc
     return c.force(1, me, 0.0, {CurveNeighbour{2, other}}, g).y;                    // tangent at (R, 0) is +y
   };
-  EXPECT_NEAR(along(0.1, SpacingLaw::kThesis), 10.0 * 0.1, 1e-9);
-  EXPECT_NEAR(along(0.2999, SpacingLaw::kThesis), 10.0 * 0.2999, 1e-9);
-  EXPECT_NEAR(along(0.3001, SpacingLaw::kThesis), 0.0, 1e-12);
-  EXPECT_NEAR(along(0.1, SpacingLaw::kContinuous), 10.0 * 0.2, 1e-9);
-  EXPECT_NEAR(along(0.2999, SpacingLaw::kContinuous), 10.0 * 0.0001, 1e-9);
-  EXPECT_NEAR(along(0.3001, SpacingLaw::kContinuous), 0.0, 1e-12);
+  EXPECT_NEAR(along(0.1, SpacingLaw::thesis), 10.0 * 0.1, 1e-9);
+  EXPECT_NEAR(along(0.2999, SpacingLaw::thesis), 10.0 * 0.2999, 1e-9);
+  EXPECT_NEAR(along(0.3001, SpacingLaw::thesis), 0.0, 1e-12);
+  EXPECT_NEAR(along(0.1, SpacingLaw::continuous), 10.0 * 0.2, 1e-9);
+  EXPECT_NEAR(along(0.2999, SpacingLaw::continuous), 10.0 * 0.0001, 1e-9);
+  EXPECT_NEAR(along(0.3001, SpacingLaw::continuous), 0.0, 1e-12);
 }
 
 TEST(CurveLaw, RotatingCurveIsTheFixedLawSeenInTheTurningFrame) {
@@ -357,8 +357,8 @@ TEST(CurveLaw, RotatingCurveIsTheFixedLawSeenInTheTurningFrame) {
   // fixed law rotated, plus the frame's velocity in the command.
   const Vec2 c{1.0, 0.75};
   const double w = 0.3;
-  const TrackedCurve fixed(ClosedCurve::ellipse(c, 0.6, 0.45), CurveVariant::kParametric, 0, c, 0.0);
-  const TrackedCurve turning(ClosedCurve::ellipse(c, 0.6, 0.45), CurveVariant::kParametric, 0, c, w);
+  const TrackedCurve fixed(ClosedCurve::ellipse(c, 0.6, 0.45), CurveVariant::parametric, 0, c, 0.0);
+  const TrackedCurve turning(ClosedCurve::ellipse(c, 0.6, 0.45), CurveVariant::parametric, 0, c, w);
   CurveGains g;
   const double t = 2.0;
   for (const Vec2 p : {Vec2{1.5, 0.9}, Vec2{0.7, 0.3}, Vec2{1.0, 1.3}}) {

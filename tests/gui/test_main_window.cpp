@@ -145,7 +145,7 @@ TEST_F(Gui, EmergencyStopHoldsEveryRobot) {
   w.startExperiment();
   ASSERT_TRUE(spinSnapshots(w, 20));
   QTest::keyClick(&w, Qt::Key_Space);
-  ASSERT_TRUE(spinUntil([&] { return w.runtime().state() == app::RuntimeState::Paused; }));
+  ASSERT_TRUE(spinUntil([&] { return w.runtime().state() == app::RuntimeState::paused; }));
   const double t_stop = w.runtime().elapsedSeconds();
   // Held for a while: 2 s of the run's clock and 30 more snapshots, however slow the machine.
   ASSERT_TRUE(spinUntil([&] { return w.runtime().elapsedSeconds() > t_stop + 2.0; }));
@@ -404,7 +404,7 @@ TEST_F(Gui, WidgetsAreAddedAndRemovedWhileRunningAndSaved) {
   EXPECT_FALSE(w.setRobotWidgets(RobotId{42}, {}));
   ASSERT_TRUE(w.setRobotWidgets(RobotId{1}, {"odometry"}));
   ASSERT_TRUE(spinSnapshots(w, 5));
-  EXPECT_EQ(w.runtime().state(), app::RuntimeState::Running) << "widgets change while the experiment runs";
+  EXPECT_EQ(w.runtime().state(), app::RuntimeState::running) << "widgets change while the experiment runs";
   w.stopExperiment();
   ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("widgets.json"))));
   const auto back = app::loadExperiment(dir.file("widgets.json"));
@@ -449,7 +449,7 @@ TEST_F(Gui, CameraSettingsAreKeptForStartAndSaved) {
   EXPECT_FALSE(sim.applyCameraSettings(s));
   sim.startExperiment();
   ASSERT_TRUE(spinUntil([&] { return sim.runtime().cameraReport().has_value(); }));
-  CameraDialog dialog(sim.experiment().camera, CameraDialog::Mode::NotACamera);
+  CameraDialog dialog(sim.experiment().camera, CameraDialog::Mode::not_a_camera);
   dialog.showReport(sim.runtime().cameraReport());
   EXPECT_TRUE(dialog.reportText().contains("simulated camera")) << dialog.reportText().toStdString();
   EXPECT_TRUE(dialog.reportText().contains("640 × 480")) << dialog.reportText().toStdString();

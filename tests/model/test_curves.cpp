@@ -127,7 +127,7 @@ std::vector<Vec2> starPolygon() {
 
 std::vector<ClosedCurve> everyKind() {
   return {ClosedCurve::circle({1.0, 0.75}, 0.5), ClosedCurve::ellipse({1.0, 0.75}, 0.7, 0.3, 0.4),
-          ClosedCurve::bspline(starPolygon()), ClosedCurve::bspline(starPolygon(), BSplineFit::kControlPoints),
+          ClosedCurve::bspline(starPolygon()), ClosedCurve::bspline(starPolygon(), BSplineFit::control_points),
           ClosedCurve::polyline(starPolygon())};
 }
 
@@ -137,7 +137,7 @@ TEST(Circle, ClosedForms) {
   const Vec2 c{1.0, 0.75};
   const double r = 0.4;
   const ClosedCurve curve = ClosedCurve::circle(c, r);
-  EXPECT_EQ(curve.kind(), CurveKind::kCircle);
+  EXPECT_EQ(curve.kind(), CurveKind::circle);
   EXPECT_NEAR(curve.length_m(), kTwoPi * r, 1e-15);
   EXPECT_TRUE(curve.counterClockwise());
   for (double s : {0.0, 0.3, 1.0, 2.0, -0.5, 7.0}) {
@@ -261,7 +261,7 @@ TEST(Ellipse, ImplicitGradientMatchesFiniteDifferencesAndIsNormal) {
 
 TEST(BSpline, ControlPointsCurveAgainstBruteForce) {
   const std::vector<Vec2> d = starPolygon();
-  const ClosedCurve curve = ClosedCurve::bspline(d, BSplineFit::kControlPoints);
+  const ClosedCurve curve = ClosedCurve::bspline(d, BSplineFit::control_points);
   // the length of a dense chord polygon converges to the arc length from below (O(h^2))
   const double chords = polylineLength(denseBSpline(d, 20000));
   EXPECT_NEAR(curve.length_m(), chords, 1e-7);
@@ -292,7 +292,7 @@ TEST(BSpline, ControlPointsCurveAgainstBruteForce) {
 TEST(BSpline, ThroughPointsPassesThroughThemInOrder) {
   const std::vector<Vec2> p = starPolygon();
   const ClosedCurve curve = ClosedCurve::bspline(p);
-  EXPECT_EQ(curve.kind(), CurveKind::kBSpline);
+  EXPECT_EQ(curve.kind(), CurveKind::b_spline);
   EXPECT_EQ(curve.definingPoints().size(), p.size());
   EXPECT_NEAR(curve.signedArcDistance_m(0.0, curve.closest(p[0]).s_m), 0.0, 1e-9);  // starts at p[0]
   double previous_s = 0.0;
@@ -396,7 +396,7 @@ TEST(ClosedCurve, ArcLengthParametrisationHasUnitSpeedAndTangent) {
   // small enough for the truncation error h^2 kappa^2 / 6 at the sharpest tip (kappa ~ 160 1/m)
   const double h = 1e-6;
   for (const ClosedCurve& curve : everyKind()) {
-    if (curve.kind() == CurveKind::kPolyline) {
+    if (curve.kind() == CurveKind::polyline) {
       continue;  // not differentiable at vertices; its tangents are checked per edge above
     }
     for (double s = 0.013; s < curve.length_m(); s += 0.071) {
@@ -428,7 +428,7 @@ TEST(ClosedCurve, ClosestIsConsistentWithTheAbscissa) {
       EXPECT_NEAR(q.tangent.x, t.x, 1e-9);
       EXPECT_NEAR(q.tangent.y, t.y, 1e-9);
       EXPECT_NEAR(q.curvature_1_m, curve.curvature_1_m(q.s_m), 1e-6 * std::max(1.0, std::abs(q.curvature_1_m)));
-      if (curve.kind() != CurveKind::kPolyline) {
+      if (curve.kind() != CurveKind::polyline) {
         // a smooth curve's closest point is a foot of the normal
         EXPECT_NEAR(dot(p - q.point_m, q.tangent), 0.0, 1e-10);
       }
@@ -491,7 +491,7 @@ TEST(ClosedCurveErrors, EveryMessageNamesTheField) {
   MOREPUCKS_EXPECT_THROW_WITH(ClosedCurve::polyline({a, b, a, c}), InvalidArgument,
                               "points_m: the polyline turns straight back on itself at point 1");
   // control polygon a b a c: the velocity at the knot of b is (a - a) / 2 = 0
-  MOREPUCKS_EXPECT_THROW_WITH(ClosedCurve::bspline({a, b, a, c}, BSplineFit::kControlPoints), InvalidArgument,
+  MOREPUCKS_EXPECT_THROW_WITH(ClosedCurve::bspline({a, b, a, c}, BSplineFit::control_points), InvalidArgument,
                               "points_m: the B-spline has a cusp");
 
   const ClosedCurve poly = ClosedCurve::polyline({a, b, c});

@@ -48,7 +48,7 @@ TEST(GeometrySetJson, ReadsEveryShapeType) {
   EXPECT_EQ(g.names(), (std::vector<std::string>{"box", "goals", "hexagon", "lane", "loop", "ring", "track"}));
   const std::string field = "parameter \"curve\"";
   EXPECT_NEAR(g.curve("ring", field).length_m(), kTwoPi * 0.5, 1e-12);
-  EXPECT_EQ(g.curve("track", field).kind(), CurveKind::kEllipse);
+  EXPECT_EQ(g.curve("track", field).kind(), CurveKind::ellipse);
   EXPECT_NEAR(g.curve("track", field).curvature_1_m(0.0), 0.6 / (0.4 * 0.4), 1e-9);
   EXPECT_NEAR(g.curve("lane", field).length_m(), 2 * 1.6 + 2 * 1.1, 1e-12);
   // interpolating (the default) passes through the points; a control polygon does not

@@ -17,11 +17,11 @@ RobotObservation at(int id, double x, double y) {
 TEST(Channel, SensingRangeLimitsTheView) {
   Channel ch({0.5, 0.5, 0.0, 0.0}, 1);
   ch.publish(0.0, {at(1, 0, 0), at(2, 0.4, 0), at(3, 0.6, 0)});
-  const auto v = ch.view(RobotId{1}, 0.0, control::ViewScope::Neighbourhood);
+  const auto v = ch.view(RobotId{1}, 0.0, control::ViewScope::neighbourhood);
   ASSERT_EQ(v.size(), 1U);
   EXPECT_EQ(v[0].id, RobotId{2});
   EXPECT_NEAR(v[0].distance_m, 0.4, 1e-12);
-  EXPECT_EQ(ch.view(RobotId{1}, 0.0, control::ViewScope::WholeGroup).size(), 2U);
+  EXPECT_EQ(ch.view(RobotId{1}, 0.0, control::ViewScope::whole_group).size(), 2U);
 }
 
 TEST(Channel, DelayShowsOldPoses) {
@@ -30,7 +30,7 @@ TEST(Channel, DelayShowsOldPoses) {
     const double t = 0.05 * k;
     ch.publish(t, {at(1, 0, 0), at(2, t, 0)});  // robot 2 moves at 1 m/s
   }
-  const auto v = ch.view(RobotId{1}, 0.5, control::ViewScope::Neighbourhood);
+  const auto v = ch.view(RobotId{1}, 0.5, control::ViewScope::neighbourhood);
   ASSERT_EQ(v.size(), 1U);
   EXPECT_NEAR(v[0].pose.x_m, 0.4, 1e-12);  // 0.1 s old
   EXPECT_NEAR(v[0].age_s, 0.1, 1e-9);
@@ -72,7 +72,7 @@ TEST(Channel, LossRateIsRespectedAndSeeded) {
     std::vector<int> seen;
     for (int k = 0; k < 2000; ++k) {
       ch.publish(k * 0.05, {at(1, 0, 0), at(2, 0.3, 0)});
-      seen.push_back(static_cast<int>(ch.view(RobotId{1}, k * 0.05, control::ViewScope::Neighbourhood).size()));
+      seen.push_back(static_cast<int>(ch.view(RobotId{1}, k * 0.05, control::ViewScope::neighbourhood).size()));
     }
     return seen;
   };
@@ -110,7 +110,7 @@ TEST(Channel, SymmetricLossCutsLinksInBothDirectionsForPosesAndMessages) {
     ch.publish(t, group);
     std::map<int, std::vector<control::Neighbour>> views;
     for (int i = 1; i <= 3; ++i) {
-      views[i] = ch.view(RobotId{i}, t, control::ViewScope::Neighbourhood);
+      views[i] = ch.view(RobotId{i}, t, control::ViewScope::neighbourhood);
       ch.inbox(RobotId{i}, t);
     }
     for (int i = 1; i <= 3; ++i) {
@@ -147,7 +147,7 @@ TEST(Channel, PerceiveCarriesTheRangesAndTheWeightThreshold) {
   Channel ch(c, 3);
   const RobotObservation me{RobotId{1}, {0.2, 0.2, 0}, {}, true, 0.0};
   ch.publish(0.0, {me});
-  const control::ControlInput in = ch.perceive(me, 0.0, control::ViewScope::Neighbourhood);
+  const control::ControlInput in = ch.perceive(me, 0.0, control::ViewScope::neighbourhood);
   EXPECT_EQ(in.sensing_range_m, 0.6);
   EXPECT_EQ(in.communication_range_m, 0.7);
   EXPECT_EQ(in.weight_threshold, 0.25);

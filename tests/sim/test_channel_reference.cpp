@@ -54,7 +54,7 @@ class ReferenceChannel {
       }
       const double d = known ? distance(mine->second.back().second.pose.position(), s->second.pose.position())
                              : std::numeric_limits<double>::infinity();
-      const bool in_range = scope == ViewScope::WholeGroup || d <= c_.sensing_range_m;
+      const bool in_range = scope == ViewScope::whole_group || d <= c_.sensing_range_m;
       if (in_range && !lost()) {
         const auto& o = s->second;
         out.push_back({o.id, o.pose, o.velocity, o.age_s + (t - s->first), d});
@@ -172,7 +172,7 @@ Totals runBoth(const ChannelConfig& config, std::uint64_t seed, int robots, doub
     const bool far = i % 37 == 5;
     const Pose2D p{far ? -3.0 - 10.0 * u(rng) : width_m * u(rng), 0.75 * width_m * u(rng), 0.0};
     walkers.push_back({{RobotId{3 * i + 1}, p, {0.1 * u(rng), -0.1 * u(rng), 0.0}, true, 0.01 * u(rng)},
-                       i % 5 == 0 ? ViewScope::WholeGroup : ViewScope::Neighbourhood});
+                       i % 5 == 0 ? ViewScope::whole_group : ViewScope::neighbourhood});
   }
   Totals totals;
   for (int k = 0; k < steps; ++k) {
@@ -263,9 +263,9 @@ TEST(ChannelReference, ChangingTheConfigTakesEffect) {
   const std::vector<RobotObservation> obs{{RobotId{1}, {0, 0, 0}, {}, true, 0.0},
                                           {RobotId{2}, {0.5, 0, 0}, {}, true, 0.0}};
   channel.publish(0.0, obs);
-  EXPECT_EQ(channel.view(RobotId{1}, 0.0, ViewScope::Neighbourhood).size(), 1U);
+  EXPECT_EQ(channel.view(RobotId{1}, 0.0, ViewScope::neighbourhood).size(), 1U);
   channel.setConfig({0.4, 0.4, 0.0, 0.0});
-  EXPECT_TRUE(channel.view(RobotId{1}, 0.0, ViewScope::Neighbourhood).empty());
+  EXPECT_TRUE(channel.view(RobotId{1}, 0.0, ViewScope::neighbourhood).empty());
   channel.send(RobotId{1}, 0.0, {{std::nullopt, 0, {1.0}}});
   EXPECT_TRUE(channel.inbox(RobotId{2}, 1.0).empty());
   EXPECT_EQ(channel.messagesLost(), 1U);

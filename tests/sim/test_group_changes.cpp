@@ -29,8 +29,8 @@ class StepCounter final : public control::ControlFunction {
             "constant velocity; reports its step count and the group it sees",
             {control::ParamSpec::real("vx_m_s", 0.0, -1.0, 1.0, "m/s", "x velocity"),
              control::ParamSpec::real("vy_m_s", 0.0, -1.0, 1.0, "m/s", "y velocity")},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   void reset(const control::ResetContext& ctx) override {
     steps_ = 0;
@@ -56,8 +56,8 @@ class ForceOnly final : public control::ControlFunction {
  public:
   explicit ForceOnly(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_force_only",          "test", "always a force", {}, control::ViewScope::Neighbourhood,
-            control::CommandKind::Force};
+    return {"test_force_only",          "test", "always a force", {}, control::ViewScope::neighbourhood,
+            control::CommandKind::force};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
     return {control::Command::force({1.0, 0.0}), {}, {}};
@@ -73,8 +73,8 @@ class IrProbe final : public control::ControlFunction {
             "test",
             "reports IR0 and IR3",
             {},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     control::ControlOutput out{control::Command::velocity({0.0, 0.0}), {}, {}};

@@ -29,7 +29,7 @@ void advanceFor(RobotBody& b, double seconds, double dt_s) {
 
 TEST(RobotModels, SingleIntegratorFollowsVelocityWithSaturation) {
   ModelConfig c;
-  c.kind = ModelKind::SingleIntegrator;
+  c.kind = ModelKind::single_integrator;
   c.max_speed_m_s = 0.1;
   RobotBody b(c, {0.5, 0.5, 0.0});
   control::CommandAdapter adapter(c);
@@ -43,7 +43,7 @@ TEST(RobotModels, SingleIntegratorFollowsVelocityWithSaturation) {
 TEST(RobotModels, DoubleIntegratorMatchesTheAnalyticSolution) {
   // p'' = a - c p' from rest: v(t) = a/c (1 - e^{-ct}), p(t) = a/c (t - (1 - e^{-ct})/c)
   ModelConfig c;
-  c.kind = ModelKind::DoubleIntegrator;
+  c.kind = ModelKind::double_integrator;
   c.damping_1_s = 2.0;
   c.max_accel_m_s2 = 10.0;
   RobotBody b(c, {0.0, 0.0, 0.0});
@@ -57,7 +57,7 @@ TEST(RobotModels, DoubleIntegratorMatchesTheAnalyticSolution) {
 
 TEST(RobotModels, DoubleIntegratorTakesAccelerationsFarAboveTheOldCapAndForcesThroughItsMass) {
   ModelConfig c;
-  c.kind = ModelKind::DoubleIntegrator;
+  c.kind = ModelKind::double_integrator;
   c.damping_1_s = 0.0;
   c.max_accel_m_s2 = 1e4;
   c.mass_kg = 2.0;
@@ -73,7 +73,7 @@ TEST(RobotModels, DoubleIntegratorTakesAccelerationsFarAboveTheOldCapAndForcesTh
 
 ModelConfig lagrangian() {
   ModelConfig c;
-  c.kind = ModelKind::Lagrangian;
+  c.kind = ModelKind::lagrangian;
   c.mass_kg = 2.0;
   c.max_force_n = 1e6;
   return c;
@@ -140,7 +140,7 @@ TEST(RobotModels, EpuckVelocityCommandGoesThroughFeedbackLinearisation) {
 
 TEST(RobotModels, EveryHaltedModelStopsAtOnce) {
   for (ModelKind kind :
-       {ModelKind::SingleIntegrator, ModelKind::DoubleIntegrator, ModelKind::Lagrangian, ModelKind::Epuck}) {
+       {ModelKind::single_integrator, ModelKind::double_integrator, ModelKind::lagrangian, ModelKind::epuck}) {
     ModelConfig c = lagrangian();
     c.kind = kind;
     c.damping_1_s = 0.0;  // an undamped point mass would coast forever

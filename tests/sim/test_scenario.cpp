@@ -94,7 +94,7 @@ TEST(BenchmarkScenario, KeepsTheDensityOfEightRobotsInTheLabArena) {
     EXPECT_EQ(s.dt_s, 0.001);
     for (const auto& r : s.robots) {
       EXPECT_TRUE(s.arena.inside(r.initial_pose.position(), 0.1)) << n;
-      EXPECT_EQ(r.model.kind, ModelKind::Epuck);
+      EXPECT_EQ(r.model.kind, ModelKind::epuck);
     }
   }
 }

@@ -22,8 +22,8 @@ class ReturnsNaN final : public control::ControlFunction {
             "test",
             "returns NaN after 1 s",
             {},
-            control::ViewScope::Neighbourhood,
-            control::CommandKind::Velocity};
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     const double v = in.t_s < 1.0 ? 0.05 : std::numeric_limits<double>::quiet_NaN();
@@ -35,7 +35,7 @@ class Throws final : public control::ControlFunction {
  public:
   explicit Throws(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_throws", "test", "throws", {}, control::ViewScope::Neighbourhood, control::CommandKind::Velocity};
+    return {"test_throws", "test", "throws", {}, control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
     throw std::runtime_error("division by zero in my estimator");
@@ -47,7 +47,7 @@ class Chatter final : public control::ControlFunction {
  public:
   explicit Chatter(const control::ParamSet& /*p*/) {}
   static control::ControllerInfo describe() {
-    return {"test_chatter", "test", "chatter", {}, control::ViewScope::Neighbourhood, control::CommandKind::Velocity};
+    return {"test_chatter", "test", "chatter", {}, control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     heard_ += in.inbox.size();

@@ -32,7 +32,7 @@ TEST(VideoFileSource, ReportsTheStreamAndStampsFramesByIndex) {
 }
 
 TEST(VideoFileSource, RealTimePacingFollowsTheFrameRate) {
-  VideoFileSource src(morepucks::test::dataPath("arena640-8.mp4"), Pacing::kRealTime);
+  VideoFileSource src(morepucks::test::dataPath("arena640-8.mp4"), Pacing::real_time);
   Frame f;
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(src.read(f));
@@ -51,7 +51,7 @@ TEST(VideoFileSource, MissingOrCorruptFilesThrow) {
 
 TEST(GeneratedSource, EndsAfterItsFrameCount) {
   GeneratedSource src([](Timestamp, std::uint64_t i) { return cv::Mat(4, 4, CV_8UC1, cv::Scalar::all(double(i))); },
-                      10.0, 3, Pacing::kAsFastAsPossible, SourceInfo{"gen", 4, 4, 10.0, 3});
+                      10.0, 3, Pacing::as_fast_as_possible, SourceInfo{"gen", 4, 4, 10.0, 3});
   Frame f;
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(src.read(f));

@@ -74,7 +74,7 @@ RenderEffects camerish() {
 }
 
 TEST(Localizer, ModelFitMeetsTheTargetsAt640) {
-  const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, camerish(), 25, 11);
+  const Errors e = measureRandomPoses(640, 480, LocalizerMethod::model_fit, camerish(), 25, 11);
   EXPECT_EQ(e.found, e.trials);
   EXPECT_LT(e.pos_rmse_m, 0.0010);
   EXPECT_LT(radToDeg(e.head_rmse_rad), 2.0);
@@ -82,24 +82,24 @@ TEST(Localizer, ModelFitMeetsTheTargetsAt640) {
 }
 
 TEST(Localizer, ModelFitMeetsTheTargetsAt1280) {
-  const Errors e = measureRandomPoses(1280, 960, LocalizerMethod::kModelFit, camerish(), 15, 12);
+  const Errors e = measureRandomPoses(1280, 960, LocalizerMethod::model_fit, camerish(), 15, 12);
   EXPECT_EQ(e.found, e.trials);
   EXPECT_LT(e.pos_rmse_m, 0.0005);
   EXPECT_LT(radToDeg(e.head_rmse_rad), 1.0);
 }
 
 TEST(Localizer, CornerDetectorWorksButIsLessAccurate) {
-  const Errors corners = measureRandomPoses(1280, 960, LocalizerMethod::kCorners, camerish(), 10, 13);
-  const Errors moments = measureRandomPoses(1280, 960, LocalizerMethod::kModelFit, camerish(), 10, 13);
+  const Errors corners = measureRandomPoses(1280, 960, LocalizerMethod::corners, camerish(), 10, 13);
+  const Errors moments = measureRandomPoses(1280, 960, LocalizerMethod::model_fit, camerish(), 10, 13);
   EXPECT_GT(corners.found, 0.9 * corners.trials);
   EXPECT_LT(corners.pos_rmse_m, 0.003);
   EXPECT_GT(corners.head_rmse_rad, moments.head_rmse_rad);
 }
 
 TEST(Localizer, ModelFitIsTheMostAccurateHeadingAt640) {
-  const Errors fit = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, camerish(), 12, 31);
-  const Errors moments = measureRandomPoses(640, 480, LocalizerMethod::kMoments, camerish(), 12, 31);
-  const Errors corners = measureRandomPoses(640, 480, LocalizerMethod::kCorners, camerish(), 12, 31);
+  const Errors fit = measureRandomPoses(640, 480, LocalizerMethod::model_fit, camerish(), 12, 31);
+  const Errors moments = measureRandomPoses(640, 480, LocalizerMethod::moments, camerish(), 12, 31);
+  const Errors corners = measureRandomPoses(640, 480, LocalizerMethod::corners, camerish(), 12, 31);
   std::printf(
       "[ methods  ] 640x480 heading RMSE: model fit %.2f deg, moments %.2f deg, corners %.2f deg (%d/%d found)\n",
       radToDeg(fit.head_rmse_rad), radToDeg(moments.head_rmse_rad), radToDeg(corners.head_rmse_rad), corners.found,
@@ -114,7 +114,7 @@ TEST(Localizer, SurvivesLightingChanges) {
   for (double gain : {0.75, 1.25}) {
     RenderEffects fx = camerish();
     fx.gain = gain;
-    const Errors e = measureRandomPoses(640, 480, LocalizerMethod::kModelFit, fx, 8, 21);
+    const Errors e = measureRandomPoses(640, 480, LocalizerMethod::model_fit, fx, 8, 21);
     EXPECT_EQ(e.found, e.trials) << "gain " << gain;
     EXPECT_LT(e.pos_rmse_m, 0.0015) << "gain " << gain;
     EXPECT_LT(radToDeg(e.head_rmse_rad), 3.0) << "gain " << gain;
@@ -139,13 +139,13 @@ TEST(Localizer, SameResultWhateverTheRoiWidth) {
     for (std::size_t i = 0; i < poses.size(); ++i) {
       SCOPED_TRACE(testing::Message() << width << " px, robot " << i + 1);
       const Vec2 c = cam.calibration().toImage(poses[i].pose.position(), 0.0);
-      const MarkerMeasurement square = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::kModelFit);
+      const MarkerMeasurement square = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::model_fit);
       cv::Rect box;
       for (const auto& q : scan.samples(i)) {
         if (std::abs(q.x - c.x) <= loc.roiHalfPx() && std::abs(q.y - c.y) <= loc.roiHalfPx())
           box |= cv::Rect(q, q + cv::Point(1, 1));
       }
-      const MarkerMeasurement bounded = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::kModelFit,
+      const MarkerMeasurement bounded = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::model_fit,
                                                     cv::Rect(box.x - 3, box.y - 3, box.width + 6, box.height + 6));
       ASSERT_TRUE(square.ok) << square.reject_reason;
       ASSERT_TRUE(bounded.ok) << bounded.reject_reason;
@@ -180,7 +180,7 @@ TEST(Localizer, RejectsAMarkerWithoutTriangle) {
              cv::FILLED);
   const ColorClassifier classifier(cfg.robots, cfg.tracking);
   const Localizer loc(cfg, classifier, cam.calibration().pixelsPerMetre());
-  const auto r = loc.measure(frame, 0, cv::Point2d(c.x, c.y), LocalizerMethod::kModelFit);
+  const auto r = loc.measure(frame, 0, cv::Point2d(c.x, c.y), LocalizerMethod::model_fit);
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.reject_reason, "no triangle inside the marker");
 }

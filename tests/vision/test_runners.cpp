@@ -101,7 +101,7 @@ TEST(Runners, ProcessEveryFrameOfAFiniteSourceWithCaptureStamps) {
         const double s = toSeconds(t);
         return cam.render({{RobotId{1}, {0.5 + 0.1 * s, 0.5, 0.0}}, {RobotId{2}, {1.5, 1.0, 1.0}}});
       },
-      30.0, 20, Pacing::kAsFastAsPossible, SourceInfo{"mock", 640, 480, 30.0, 20});
+      30.0, 20, Pacing::as_fast_as_possible, SourceInfo{"mock", 640, 480, 30.0, 20});
   FrameBuffer buffer(64);  // large enough that nothing is dropped
   Tracker tracker(cfg);
   std::mutex m;
@@ -131,7 +131,7 @@ TEST(Runners, ProcessEveryFrameOfAFiniteSourceWithCaptureStamps) {
 
 TEST(Runners, SlowProcessingDropsOldFramesWithoutBlockingCapture) {
   GeneratedSource source([](Timestamp, std::uint64_t) { return cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(230)); },
-                         1000.0, 300, Pacing::kAsFastAsPossible, SourceInfo{"blank", 640, 480, 1000.0, 300});
+                         1000.0, 300, Pacing::as_fast_as_possible, SourceInfo{"blank", 640, 480, 1000.0, 300});
   FrameBuffer buffer(2);
   CaptureRunner capture(source, buffer);
   capture.start();
@@ -151,7 +151,7 @@ TEST(Runners, StopEndsAnEndlessPacedSourcePromptly) {
       [&](Timestamp, std::uint64_t) {
         return cam.render({{RobotId{1}, {1.0, 0.75, 0.0}}});
       },
-      60.0, -1, Pacing::kRealTime, SourceInfo{"endless", 640, 480, 60.0, -1});
+      60.0, -1, Pacing::real_time, SourceInfo{"endless", 640, 480, 60.0, -1});
   FrameBuffer buffer(4);
   Tracker tracker(cfg);
   std::atomic<int> published{0};
@@ -177,7 +177,7 @@ TEST(Runners, StopEndsAnEndlessPacedSourcePromptly) {
 
 TEST(Runners, DestructorsJoinRunningThreads) {
   GeneratedSource source([](Timestamp, std::uint64_t) { return cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)); }, 500.0, -1,
-                         Pacing::kRealTime, SourceInfo{"endless", 8, 8, 500.0, -1});
+                         Pacing::real_time, SourceInfo{"endless", 8, 8, 500.0, -1});
   FrameBuffer buffer(2);
   {
     CaptureRunner capture(source, buffer);
@@ -193,7 +193,7 @@ TEST(Runners, CaptureErrorsAreReportedAndCloseTheBuffer) {
         if (i == 3) throw IoError("camera unplugged");
         return cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0));
       },
-      1000.0, -1, Pacing::kAsFastAsPossible, SourceInfo{"failing", 8, 8, 1000.0, -1});
+      1000.0, -1, Pacing::as_fast_as_possible, SourceInfo{"failing", 8, 8, 1000.0, -1});
   FrameBuffer buffer(8);
   CaptureRunner capture(source, buffer);
   capture.start();

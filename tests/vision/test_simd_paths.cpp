@@ -96,16 +96,16 @@ void checkPath(SimdPath path) {
 }
 
 TEST(SimdPaths, BaselineRowClassifierMatchesThePixelLabels) {
-  checkPath(SimdPath::kBaseline);
+  checkPath(SimdPath::baseline);
 }
 
 TEST(SimdPaths, Avx2RowClassifierMatchesThePixelLabels) {
-  if (!simdPathSupported(SimdPath::kAvx2)) GTEST_SKIP() << "this CPU has no AVX2";
-  checkPath(SimdPath::kAvx2);
+  if (!simdPathSupported(SimdPath::avx2)) GTEST_SKIP() << "this CPU has no AVX2";
+  checkPath(SimdPath::avx2);
 }
 
 TEST(SimdPaths, BothPathsMeasureTheSamePosesUpToRounding) {
-  if (!simdPathSupported(SimdPath::kAvx2)) GTEST_SKIP() << "this CPU has no AVX2";
+  if (!simdPathSupported(SimdPath::avx2)) GTEST_SKIP() << "this CPU has no AVX2";
   const VisionConfig config = test::makeConfig(640, 480, 12);
   const MockCamera camera(config);
   RenderEffects fx;
@@ -116,8 +116,8 @@ TEST(SimdPaths, BothPathsMeasureTheSamePosesUpToRounding) {
   for (int i = 0; i < 12; ++i) poses.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.9 * i}});
   const cv::Mat frame = camera.render(poses, fx);
   Tracker baseline(config), avx2(config);
-  baseline.setSimdPath(SimdPath::kBaseline);
-  avx2.setSimdPath(SimdPath::kAvx2);
+  baseline.setSimdPath(SimdPath::baseline);
+  avx2.setSimdPath(SimdPath::avx2);
   const TrackResult a = baseline.process(frame, Timestamp{0});
   const TrackResult b = avx2.process(frame, Timestamp{0});
   ASSERT_EQ(a.robots.size(), 12u);
@@ -157,13 +157,13 @@ class ScopedEnv {
 TEST(SimdPaths, EnvironmentChoosesThePath) {
   {
     const ScopedEnv env("MOREPUCKS_VISION_SIMD", "baseline");
-    EXPECT_EQ(defaultSimdPath(), SimdPath::kBaseline);
+    EXPECT_EQ(defaultSimdPath(), SimdPath::baseline);
     const VisionConfig config = test::makeConfig(640, 480, 2);
-    EXPECT_EQ(Tracker(config).simdPath(), SimdPath::kBaseline);
+    EXPECT_EQ(Tracker(config).simdPath(), SimdPath::baseline);
   }
   {
     const ScopedEnv env("MOREPUCKS_VISION_SIMD", "auto");
-    EXPECT_EQ(defaultSimdPath(), simdPathSupported(SimdPath::kAvx2) ? SimdPath::kAvx2 : SimdPath::kBaseline);
+    EXPECT_EQ(defaultSimdPath(), simdPathSupported(SimdPath::avx2) ? SimdPath::avx2 : SimdPath::baseline);
   }
   {
     const ScopedEnv env("MOREPUCKS_VISION_SIMD", "sse9");
@@ -175,11 +175,11 @@ TEST(SimdPaths, EnvironmentChoosesThePath) {
       EXPECT_NE(std::string(e.what()).find("sse9"), std::string::npos) << e.what();
     }
   }
-  if (!simdPathSupported(SimdPath::kAvx2)) {
+  if (!simdPathSupported(SimdPath::avx2)) {
     const ScopedEnv env("MOREPUCKS_VISION_SIMD", "avx2");
     EXPECT_THROW(defaultSimdPath(), InvalidArgument);
     const VisionConfig config = test::makeConfig(640, 480, 2);
-    EXPECT_THROW(Tracker(config).setSimdPath(SimdPath::kAvx2), InvalidArgument);
+    EXPECT_THROW(Tracker(config).setSimdPath(SimdPath::avx2), InvalidArgument);
   }
 }
 

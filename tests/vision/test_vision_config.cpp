@@ -28,7 +28,7 @@ TEST(VisionConfig, LoadsTheReplayConfigs) {
   EXPECT_EQ(c.camera.height_px, 480);
   ASSERT_EQ(c.robots.size(), 12u);
   EXPECT_EQ(c.robots[11].name, "epuck-navy");
-  EXPECT_EQ(c.robots[3].triangle, TriangleShade::kBlack);
+  EXPECT_EQ(c.robots[3].triangle, TriangleShade::black);
   EXPECT_DOUBLE_EQ(c.robots[0].color.mean[0], 207.1);
   EXPECT_DOUBLE_EQ(c.image_corners_px[2].x, 624.29);
   EXPECT_DOUBLE_EQ(c.marker.triangle_height_m, 0.036);
@@ -49,7 +49,7 @@ TEST(VisionConfig, OptionalSectionsHaveDefaults) {
   EXPECT_DOUBLE_EQ(c.camera.height_m, 1.7);
   EXPECT_DOUBLE_EQ(c.marker.side_m, 0.06);
   EXPECT_DOUBLE_EQ(c.marker.height_m, 0.0);
-  EXPECT_EQ(c.tracking.localizer, LocalizerMethod::kModelFit);
+  EXPECT_EQ(c.tracking.localizer, LocalizerMethod::model_fit);
 }
 
 TEST(VisionConfig, UnknownFieldsAreErrorsWithTheirPointer) {
@@ -107,7 +107,7 @@ TEST(VisionConfig, TrackingSectionIsParsed) {
   EXPECT_DOUBLE_EQ(c.tracking.color_tolerance, 3.0);
   EXPECT_DOUBLE_EQ(c.tracking.gain_min, 0.5);
   EXPECT_DOUBLE_EQ(c.tracking.gain_max, 2.0);
-  EXPECT_EQ(c.tracking.localizer, LocalizerMethod::kCorners);
+  EXPECT_EQ(c.tracking.localizer, LocalizerMethod::corners);
   MOREPUCKS_EXPECT_THROW_WITH(parse(replaced(text, R"("corners")", R"("harris")")), ConfigError, "/tracking/localizer");
 }
 

@@ -24,17 +24,17 @@
 namespace morepucks::app {
 
 /// Why the gate stopped a robot (None: the command passed).
-enum class GateReason { None, NotVisible, StalePose, LinkDown, OutsideArena, ControllerError, NonFinite, Halted };
+enum class GateReason { none, not_visible, stale_pose, link_down, outside_arena, controller_error, non_finite, halted };
 const char* toString(GateReason reason);
 
-enum class LinkHealth { Ready, Degraded, Down };
+enum class LinkHealth { ready, degraded, down };
 
 struct RobotCommand {
   RobotId id;
   control::Command command;      ///< what the control function returned (zero when it did not run)
   control::Actuation actuation;  ///< what the model's command adapter made of it (stop when gated)
   control::WheelSpeeds wheels;   ///< what is sent: zero when gated
-  GateReason gate = GateReason::None;
+  GateReason gate = GateReason::none;
   std::vector<control::Diagnostic> diagnostics;
 };
 
@@ -86,8 +86,8 @@ class ControlLoop {
   struct Slot {
     ExperimentRobot setup;
     std::unique_ptr<control::RobotControl> control;
-    GateReason last_gate = GateReason::None;
-    GateReason latched = GateReason::None;  ///< stays until the controller is replaced
+    GateReason last_gate = GateReason::none;
+    GateReason latched = GateReason::none;  ///< stays until the controller is replaced
     bool reset_done = false;
     std::optional<control::WheelSpeeds> manual;
   };

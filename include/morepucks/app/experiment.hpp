@@ -20,7 +20,7 @@
 
 namespace morepucks::app {
 
-enum class SourceKind { Simulated, Camera, Video };
+enum class SourceKind { simulated, camera, video };
 
 struct SafetyLimits {
   double max_pose_age_s = 0.2;   ///< a robot whose pose is older is stopped
@@ -57,10 +57,10 @@ struct ExperimentRobot {
 struct Experiment {
   std::string name;
   std::string source_file;  ///< the file it was read from
-  SourceKind source = SourceKind::Simulated;
-  vision::CameraSettings camera;  ///< SourceKind::Camera
-  std::string video_path;         ///< SourceKind::Video
-  vision::Pacing video_pacing = vision::Pacing::kRealTime;
+  SourceKind source = SourceKind::simulated;
+  vision::CameraSettings camera;  ///< SourceKind::camera
+  std::string video_path;         ///< SourceKind::video
+  vision::Pacing video_pacing = vision::Pacing::real_time;
   vision::VisionConfig vision;
   double control_rate_hz = 20.0;
   sim::ChannelConfig channel;

@@ -28,7 +28,7 @@
 
 namespace morepucks::app {
 
-enum class RuntimeState { Ready, Running, Paused, Stopped };
+enum class RuntimeState { ready, running, paused, stopped };
 const char* toString(RuntimeState state);
 
 /// What the runtime reports to onEvent() and events.csv (model/event.hpp).

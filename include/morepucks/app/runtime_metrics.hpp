@@ -60,6 +60,8 @@ struct RuntimeMetrics {
   nlohmann::json group = nlohmann::json::object();
 };
 
+/// One link's entry of metrics.json's "links".
+nlohmann::json toJson(const LinkMetrics& l);
 /// The whole metrics.json of an arena run.
 nlohmann::json toJson(const RuntimeMetrics& m);
 

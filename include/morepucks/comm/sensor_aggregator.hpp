@@ -4,6 +4,7 @@
 // Pure (no port, no clock, no lock).
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "morepucks/comm/codec.hpp"

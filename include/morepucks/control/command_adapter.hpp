@@ -16,16 +16,16 @@ namespace morepucks::control {
 /// What a body is driven with until the next control step.
 struct Actuation {
   enum class Kind {
-    Wheels,            ///< e-puck wheel speeds, steps/s (saturated, not yet rounded)
-    VelocitySetpoint,  ///< planar velocity (and turn rate) the body's own low-level loop tracks
-    Acceleration,      ///< planar acceleration, m/s² (already within the model's limit)
-    Force,             ///< planar force on a Lagrangian body, N (already within the model's limit)
+    wheels,             ///< e-puck wheel speeds, steps/s (saturated, not yet rounded)
+    velocity_setpoint,  ///< planar velocity (and turn rate) the body's own low-level loop tracks
+    acceleration,       ///< planar acceleration, m/s² (already within the model's limit)
+    force,              ///< planar force on a Lagrangian body, N (already within the model's limit)
   };
-  Kind kind = Kind::Wheels;
+  Kind kind = Kind::wheels;
   WheelSpeeds wheels;
-  Vec2 planar;               ///< VelocitySetpoint m/s, Acceleration m/s², Force N
-  double omega_rad_s = 0.0;  ///< VelocitySetpoint of a model with a heading; 0: heading follows the velocity
-  bool turn = false;         ///< VelocitySetpoint: omega_rad_s is commanded (unicycle / wheel commands)
+  Vec2 planar;               ///< velocity_setpoint m/s, Acceleration m/s², Force N
+  double omega_rad_s = 0.0;  ///< velocity_setpoint of a model with a heading; 0: heading follows the velocity
+  bool turn = false;         ///< velocity_setpoint: omega_rad_s is commanded (unicycle / wheel commands)
 
   static Actuation stop() { return {}; }
   bool operator==(const Actuation& o) const {

@@ -29,17 +29,17 @@ struct ModelConfig;
 
 /// What a command means; the dynamics adapter of the robot model turns it into actuation.
 enum class CommandKind {
-  Velocity,      ///< planar velocity of the controlled point, m/s (single integrator laws)
-  Acceleration,  ///< planar acceleration of the controlled point, m/s² (double integrator laws)
-  Unicycle,      ///< forward speed (m/s) and turn rate (rad/s)
-  WheelSpeeds,   ///< e-puck wheel speeds, steps/s
-  Force,         ///< planar force on the body, N (Lagrangian and double-integrator laws)
+  velocity,      ///< planar velocity of the controlled point, m/s (single integrator laws)
+  acceleration,  ///< planar acceleration of the controlled point, m/s² (double integrator laws)
+  unicycle,      ///< forward speed (m/s) and turn rate (rad/s)
+  wheel_speeds,  ///< e-puck wheel speeds, steps/s
+  force,         ///< planar force on the body, N (Lagrangian and double-integrator laws)
 };
 
 const char* toString(CommandKind kind);
 
 struct Command {
-  CommandKind kind = CommandKind::Velocity;
+  CommandKind kind = CommandKind::velocity;
   Vec2 planar;                 ///< Velocity: m/s; Acceleration: m/s²; Force: N
   double v_m_s = 0.0;          ///< Unicycle
   double omega_rad_s = 0.0;    ///< Unicycle
@@ -48,32 +48,32 @@ struct Command {
 
   static Command velocity(Vec2 v_m_s) {
     Command c;
-    c.kind = CommandKind::Velocity;
+    c.kind = CommandKind::velocity;
     c.planar = v_m_s;
     return c;
   }
   static Command acceleration(Vec2 a_m_s2) {
     Command c;
-    c.kind = CommandKind::Acceleration;
+    c.kind = CommandKind::acceleration;
     c.planar = a_m_s2;
     return c;
   }
   static Command force(Vec2 f_n) {
     Command c;
-    c.kind = CommandKind::Force;
+    c.kind = CommandKind::force;
     c.planar = f_n;
     return c;
   }
   static Command unicycle(double v, double omega) {
     Command c;
-    c.kind = CommandKind::Unicycle;
+    c.kind = CommandKind::unicycle;
     c.v_m_s = v;
     c.omega_rad_s = omega;
     return c;
   }
   static Command wheels(double left, double right) {
     Command c;
-    c.kind = CommandKind::WheelSpeeds;
+    c.kind = CommandKind::wheel_speeds;
     c.left_steps_s = left;
     c.right_steps_s = right;
     return c;
@@ -123,7 +123,7 @@ struct ControlInput {
   double dt_s = 0.0;                  ///< control period
   Pose2D pose;                        ///< own measured pose
   Twist2D velocity;                   ///< own velocity estimate
-  std::vector<Neighbour> neighbours;  ///< sorted by id; the whole group for ViewScope::WholeGroup
+  std::vector<Neighbour> neighbours;  ///< sorted by id; the whole group for ViewScope::whole_group
   std::vector<Message> inbox;         ///< messages delivered this step, in arrival order
   const Arena* arena = nullptr;
   std::size_t group_size = 0;  ///< number of robots in the experiment (known a priori)
@@ -196,8 +196,8 @@ class ControlFunction {
 
 /// Which part of the world the framework shows a control function.
 enum class ViewScope {
-  Neighbourhood,  ///< only neighbours within the sensing range (the decentralised default)
-  WholeGroup,     ///< every robot, whatever the range (MORE-pucks allowed it)
+  neighbourhood,  ///< only neighbours within the sensing range (the decentralised default)
+  whole_group,    ///< every robot, whatever the range (MORE-pucks allowed it)
 };
 
 }  // namespace morepucks::control

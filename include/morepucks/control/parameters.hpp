@@ -18,7 +18,7 @@ class JsonNode;
 
 namespace morepucks::control {
 
-enum class ParamType { Real, Integer, Boolean, Text, RealList };
+enum class ParamType { real, integer, boolean, text, real_list };
 
 const char* toString(ParamType type);
 
@@ -28,7 +28,7 @@ using ParamValue = std::variant<double, std::int64_t, bool, std::string, std::ve
 /// also bound their length. Text parameters may restrict themselves to `choices`.
 struct ParamSpec {
   std::string name;
-  ParamType type = ParamType::Real;
+  ParamType type = ParamType::real;
   ParamValue default_value = 0.0;
   double min = -std::numeric_limits<double>::infinity();
   double max = std::numeric_limits<double>::infinity();

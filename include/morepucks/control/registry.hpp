@@ -25,8 +25,8 @@ struct ControllerInfo {
   std::string family;   ///< folder / family ("basic", "consensus", ...)
   std::string summary;  ///< one line
   std::vector<ParamSpec> params;
-  ViewScope scope = ViewScope::Neighbourhood;
-  CommandKind output = CommandKind::Velocity;  ///< the kind of command step() returns
+  ViewScope scope = ViewScope::neighbourhood;
+  CommandKind output = CommandKind::velocity;  ///< the kind of command step() returns
 };
 
 using ControllerFactory = std::function<std::unique_ptr<ControlFunction>(const ParamSet&)>;

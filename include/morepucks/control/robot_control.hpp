@@ -49,7 +49,7 @@ class RobotControl {
  private:
   std::string controller_;
   std::unique_ptr<ControlFunction> function_;
-  ViewScope scope_ = ViewScope::Neighbourhood;
+  ViewScope scope_ = ViewScope::neighbourhood;
   CommandAdapter adapter_;
   VelocityEstimator estimator_;
 };

@@ -13,10 +13,10 @@
 namespace morepucks::control {
 
 enum class ModelKind {
-  SingleIntegrator,  ///< p' = u
-  DoubleIntegrator,  ///< m p'' = f - m c p'  (point mass with viscous damping c)
-  Lagrangian,        ///< M p'' + C(p, p') p' + D p' + g(p) = u (thesis Eq. 4.103)
-  Epuck,             ///< differential drive, firmware-quantised wheel speeds
+  single_integrator,  ///< p' = u
+  double_integrator,  ///< m p'' = f - m c p'  (point mass with viscous damping c)
+  lagrangian,         ///< M p'' + C(p, p') p' + D p' + g(p) = u (thesis Eq. 4.103)
+  epuck,              ///< differential drive, firmware-quantised wheel speeds
 };
 
 const char* toString(ModelKind kind);
@@ -45,7 +45,7 @@ struct LagrangianParams {
 };
 
 struct ModelConfig {
-  ModelKind kind = ModelKind::Epuck;
+  ModelKind kind = ModelKind::epuck;
   double max_speed_m_s = 0.13;     ///< speed limit of the integrator models
   double max_accel_m_s2 = 1.0;     ///< acceleration limit of the double integrator
   double max_force_n = 10.0;       ///< force limit of the Lagrangian model (per axis norm)
@@ -58,7 +58,7 @@ struct ModelConfig {
   LagrangianParams lagrangian;
 
   /// Distance of the point a Velocity/Acceleration command moves ahead of the pose (0 but for e-pucks).
-  double controlledPointOffset_m() const { return kind == ModelKind::Epuck ? lookahead_m : 0.0; }
+  double controlledPointOffset_m() const { return kind == ModelKind::epuck ? lookahead_m : 0.0; }
 };
 
 /// Whether `model` gives a meaning to `command` (force: only the bodies with a mass; unicycle and

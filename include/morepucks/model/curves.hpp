@@ -11,12 +11,12 @@
 
 namespace morepucks {
 
-enum class CurveKind { kCircle, kEllipse, kBSpline, kPolyline };
+enum class CurveKind { circle, ellipse, b_spline, polyline };
 
 /// How bspline() uses its points.
 enum class BSplineFit {
-  kThroughPoints,  ///< the curve passes through every point (the de Boor points are solved for)
-  kControlPoints,  ///< the points are the de Boor control polygon; the curve runs inside it
+  through_points,  ///< the curve passes through every point (the de Boor points are solved for)
+  control_points,  ///< the points are the de Boor control polygon; the curve runs inside it
 };
 
 /// The point of a curve nearest to a query point.
@@ -34,7 +34,7 @@ struct CurveProjection {
 /// are taken modulo length_m(), so any finite value is accepted.
 ///
 /// Start point and direction: circle and ellipse start at the end of the (rotated) x semi-axis and
-/// run counter-clockwise; a B-spline starts at (or, for kControlPoints, next to) its first point and
+/// run counter-clockwise; a B-spline starts at (or, for control_points, next to) its first point and
 /// a polyline at its first point, both running in the order the points are given.
 ///
 /// Accuracy: circles are closed forms. Ellipse and B-spline arc length is integrated with 8-point
@@ -59,7 +59,7 @@ class ClosedCurve {
   /// @throws InvalidArgument for fewer than 3 points, non-finite coordinates, consecutive points
   /// that coincide (the last and the first count as consecutive: do not repeat the first point),
   /// or a curve that has a cusp.
-  static ClosedCurve bspline(const std::vector<Vec2>& points_m, BSplineFit fit = BSplineFit::kThroughPoints);
+  static ClosedCurve bspline(const std::vector<Vec2>& points_m, BSplineFit fit = BSplineFit::through_points);
   /// Closed polyline through the points (edges of any lengths; the last point joins the first).
   /// @throws InvalidArgument for fewer than 3 points, non-finite coordinates, consecutive points
   /// that coincide, or a vertex where the polyline turns straight back on itself.

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "morepucks/model/types.hpp"
 
@@ -50,6 +51,10 @@ const char* toString(EventKind kind);
 std::optional<EventKind> eventKindNamed(std::string_view name);
 
 struct Event {
+  Event() = default;
+  Event(Timestamp at, RobotId who, EventKind what, std::string text, std::string why = {})
+      : stamp(at), robot(who), kind(what), message(std::move(text)), reason(std::move(why)) {}
+
   Timestamp stamp{0};  ///< on the run's clock (simulated time in a simulation)
   RobotId robot;       ///< 0 for the run as a whole
   EventKind kind = EventKind::started;

@@ -56,7 +56,7 @@ class Channel {
   /// Records the measured state of every robot at time t_s.
   void publish(double t_s, const std::vector<RobotObservation>& measured);
   /// The neighbours robot `self` perceives at t_s: the states published delay_s ago, within the
-  /// sensing range of its own current state (any range for ViewScope::WholeGroup), minus losses.
+  /// sensing range of its own current state (any range for ViewScope::whole_group), minus losses.
   std::vector<control::Neighbour> view(RobotId self, double t_s, control::ViewScope scope);
   /// What robot `own.id` perceives at t_s, as a ControlInput: its own measured state, view(),
   /// inbox() and the channel's ranges (the closed loops add time, step, arena, group and model).

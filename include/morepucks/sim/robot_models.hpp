@@ -39,8 +39,8 @@ class RobotBody {
   /// Wheel speed commands actually sent (e-puck; zero for the other models).
   control::WheelSpeeds wheelCommands() const;
   /// The force or acceleration input the body holds now (Lagrangian: N; double integrator: m/s²).
-  Vec2 input() const { return config_.kind == ModelKind::Lagrangian ? force_ : accel_cmd_; }
-  const EpuckBody* epuck() const { return config_.kind == ModelKind::Epuck ? &epuck_ : nullptr; }
+  Vec2 input() const { return config_.kind == ModelKind::lagrangian ? force_ : accel_cmd_; }
+  const EpuckBody* epuck() const { return config_.kind == ModelKind::epuck ? &epuck_ : nullptr; }
 
  private:
   void applyDoubleIntegrator(const control::Actuation& a);

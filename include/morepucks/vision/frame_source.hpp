@@ -105,15 +105,15 @@ class CameraSource : public FrameSource {
 
 /// How a video file is replayed.
 enum class Pacing {
-  kAsFastAsPossible,  ///< decode as fast as the consumer reads
-  kRealTime           ///< sleep so frames are delivered at the file's frame rate
+  as_fast_as_possible,  ///< decode as fast as the consumer reads
+  real_time             ///< sleep so frames are delivered at the file's frame rate
 };
 
 /// A video file. Timestamps are index / fps (the file's nominal rate), so replays are reproducible.
 class VideoFileSource : public FrameSource {
  public:
   /// @throws IoError when the file is missing or cannot be decoded.
-  explicit VideoFileSource(const std::string& path, Pacing pacing = Pacing::kAsFastAsPossible);
+  explicit VideoFileSource(const std::string& path, Pacing pacing = Pacing::as_fast_as_possible);
   ~VideoFileSource() override;
   bool read(Frame& frame) override;
   SourceInfo info() const override;
@@ -137,7 +137,7 @@ class VideoFileSource : public FrameSource {
 class GeneratedSource : public FrameSource {
  public:
   using Generator = std::function<cv::Mat(Timestamp stamp, std::uint64_t index)>;
-  /// `frame_count` < 0 = endless. With `pacing` kRealTime frames are delivered at `fps`.
+  /// `frame_count` < 0 = endless. With `pacing` real_time frames are delivered at `fps`.
   GeneratedSource(Generator generator, double fps, std::int64_t frame_count, Pacing pacing, SourceInfo info);
   bool read(Frame& frame) override;
   SourceInfo info() const override { return info_; }

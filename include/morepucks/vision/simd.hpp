@@ -9,8 +9,8 @@
 namespace morepucks::vision {
 
 enum class SimdPath {
-  kBaseline,  ///< SSE2 / portable code: runs everywhere
-  kAvx2,      ///< AVX2 table gathers (x86-64 CPUs since about 2013)
+  baseline,  ///< SSE2 / portable code: runs everywhere
+  avx2,      ///< AVX2 table gathers (x86-64 CPUs since about 2013)
 };
 
 /// Whether this CPU (and this build) can run `path`.

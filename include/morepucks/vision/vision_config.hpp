@@ -18,7 +18,7 @@ class JsonNode;
 namespace morepucks::vision {
 
 /// Which high-contrast triangle a marker carries.
-enum class TriangleShade { kWhite, kBlack };
+enum class TriangleShade { white, black };
 
 /// An RGB colour (channel order R, G, B; 0..255 scale, may be fractional).
 using Rgb = std::array<double, 3>;
@@ -32,7 +32,7 @@ struct ColorModel {
 struct RobotVisionConfig {
   RobotId id;
   std::string name;
-  TriangleShade triangle = TriangleShade::kWhite;
+  TriangleShade triangle = TriangleShade::white;
   ColorModel color;
 };
 
@@ -56,11 +56,11 @@ struct MarkerVisionConfig {
 };
 
 /// How the triangle's heading is measured (the barycentre is always the weighted centroid):
-/// kModelFit (default) = principal axis from moments, then sign and angle fitted with an ideal
-/// triangle of the configured size; kMoments = principal axis + third-moment sign only;
-/// kCorners = the thesis's corner detector (Shi-Tomasi + sub-pixel refinement, apex opposite the
+/// model_fit (default) = principal axis from moments, then sign and angle fitted with an ideal
+/// triangle of the configured size; moments = principal axis + third-moment sign only;
+/// corners = the thesis's corner detector (Shi-Tomasi + sub-pixel refinement, apex opposite the
 /// shortest side; barycentre = mean of the three corners).
-enum class LocalizerMethod { kModelFit, kMoments, kCorners };
+enum class LocalizerMethod { model_fit, moments, corners };
 
 /// Tuning of the pipeline (optional "tracking" object of the config).
 struct TrackingVisionConfig {
@@ -69,7 +69,7 @@ struct TrackingVisionConfig {
   double gain_max = 1.5;
   double max_speed_m_s = 0.6;   ///< faster apparent motion is rejected as implausible
   double jump_margin_m = 0.03;  ///< slack added to max_speed_m_s * elapsed time
-  LocalizerMethod localizer = LocalizerMethod::kModelFit;
+  LocalizerMethod localizer = LocalizerMethod::model_fit;
 };
 
 struct VisionConfig {
