@@ -2,6 +2,7 @@
 // The control tick of a run (see control_stage.hpp).
 #include "control_stage.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 namespace morepucks::app {
@@ -19,6 +20,7 @@ std::optional<TickResult> ControlStage::step(const WorldSnapshot& s, Timestamp c
   to_processed_.add(toSeconds(processed - captured) * 1000.0);
   const auto health = links_.health();
   const auto proximity = links_.freshProximity();
+  const std::uint64_t started = steps_started_.with([](std::uint64_t& n) { return ++n; });
   const std::optional<TickResult> tick = loop_.with([&](ControlLoop& loop) {
     auto t = loop.process(s, health, proximity);
     for (auto& e : loop.takeEvents()) {
@@ -27,7 +29,7 @@ std::optional<TickResult> ControlStage::step(const WorldSnapshot& s, Timestamp c
     return t;
   });
   if (!tick) {
-    return tick;
+    return tick;  // no control step was due on this frame
   }
   const Timestamp commanded = clock_.now();
   links_.send(*tick);
@@ -37,7 +39,20 @@ std::optional<TickResult> ControlStage::step(const WorldSnapshot& s, Timestamp c
   to_commanded_.add(toSeconds(commanded - captured) * 1000.0);
   to_written_.add(toSeconds(written - captured) * 1000.0);
   last_tick_ns_.store(written.count());
+  finishStep(started);
   return tick;
+}
+
+void ControlStage::finishStep(std::uint64_t started) {
+  steps_done_.with([started](std::uint64_t& n) { n = std::max(n, started); });
+  steps_done_.notify();
+}
+
+bool ControlStage::waitForNextStep(std::chrono::steady_clock::time_point deadline) const {
+  const std::uint64_t after = steps_started_.with([](const std::uint64_t& n) { return n; });
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+  return steps_done_.waitFor([after](const std::uint64_t& n) { return n > after; },
+                             std::max(left, std::chrono::milliseconds(0)));
 }
 
 void ControlStage::recordDiagnostics(const TickResult& tick) {

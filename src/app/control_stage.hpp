@@ -52,6 +52,9 @@ class ControlStage {
   /// When the last control step ended (0 before the first).
   Timestamp lastTick() const { return Timestamp{last_tick_ns_.load()}; }
   std::uint64_t steps() const { return to_written_.count(); }
+  /// Blocks until a control step on a frame taken up after this call has been sent and recorded,
+  /// at most until `deadline`; false on timeout (no frames, no step due).
+  bool waitForNextStep(std::chrono::steady_clock::time_point deadline) const;
   /// capture_to_processed, capture_to_commanded, capture_to_written (ms).
   void latencies(SampleSummary& processed, SampleSummary& commanded, SampleSummary& written) const;
   /// The group aggregates of metrics.json (control_effort, lambda2_min, diagnostics, ...).
@@ -62,6 +65,8 @@ class ControlStage {
   /// diagnostics.csv rows and the aggregates of one step (robots the gate let through: a stopped
   /// robot reports nothing and spends no effort).
   void recordDiagnostics(const TickResult& tick);
+  /// Announces the control step on the frame numbered `started`.
+  void finishStep(std::uint64_t started);
 
   const RunClock& clock_;
   Recorder& recorder_;
@@ -73,6 +78,8 @@ class ControlStage {
   LatencyStats to_commanded_;
   LatencyStats to_written_;
   std::atomic<Timestamp::rep> last_tick_ns_{0};
+  Guarded<std::uint64_t> steps_started_{0};  // frames taken up by step()
+  Guarded<std::uint64_t> steps_done_{0};     // the frame number of the last control step sent
 };
 
 }  // namespace morepucks::app

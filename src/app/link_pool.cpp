@@ -123,8 +123,7 @@ void LinkPool::stopAllWheels() const {
   }
 }
 
-void LinkPool::waitWheelCommandsSent(int timeout_ms) const {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+void LinkPool::waitWheelCommandsSent(std::chrono::steady_clock::time_point deadline) const {
   for (const auto& [id, l] : links()) {
     l->waitMotorCommandSent(millisecondsUntil(deadline));
   }

@@ -46,8 +46,8 @@ class LinkPool {
   /// Every robot's wheels to 0 (the links stay open).
   void stopAllWheels() const;
   /// Waits until every link has handed its last speed command to the port (or is not ready), at
-  /// most `timeout_ms` in all.
-  void waitWheelCommandsSent(int timeout_ms) const;
+  /// most until `deadline`.
+  void waitWheelCommandsSent(std::chrono::steady_clock::time_point deadline) const;
   /// Closes every link (each sends its stop first) and silences their state changes.
   void closeAll();
   /// Sends every command of the tick to its robot's link.

@@ -360,9 +360,13 @@ void Runtime::stop() {
   if (m.watchdog) {
     m.watchdog->stop();
   }
-  // Robots first: stop them while the links are still up, and wait until the stops are written.
+  // Robots first, while the links are still up: the next control step holds every robot (its
+  // zero commands go out through the gate), then every link has handed its stop to the port; at
+  // most 150 ms in all when no frame comes.
   m.links.stopAllWheels();
-  m.links.waitWheelCommandsSent(150);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(150);
+  m.control.waitForNextStep(deadline);
+  m.links.waitWheelCommandsSent(deadline);
   m.vision.stop();
   m.links.closeAll();
   m.event({m.clock.now(), RobotId{0}, EventKind::stopped, "experiment stopped; every robot was sent a stop command"});
