@@ -49,6 +49,10 @@ if(MOREPUCKS_BUILD_TESTS)
   endforeach()
 endif()
 
+# Fuzz targets of every parser (libFuzzer with MOREPUCKS_BUILD_FUZZERS) or, in every other build,
+# their corpus replays as tests.
+add_subdirectory(fuzz)
+
 if(MOREPUCKS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

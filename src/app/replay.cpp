@@ -46,6 +46,17 @@ double number(const std::string& text, const std::string& path, std::size_t line
   }
 }
 
+/// A column that must hold a whole number in [0, max]: a frame number or a robot id.
+std::uint64_t count(const std::string& text, const std::string& path, std::size_t line, const char* column,
+                    double max) {
+  const double v = number(text, path, line, column);
+  if (!(v >= 0.0 && v <= max && v == std::floor(v))) {
+    throw ConfigError(path, fmt::format("line {}", line),
+                      fmt::format("column {}: \"{}\" is not a whole number in [0, {}]", column, text, max));
+  }
+  return static_cast<std::uint64_t>(v);
+}
+
 }  // namespace
 
 std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
@@ -53,6 +64,10 @@ std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
   if (!in) {
     throw IoError(path + ": cannot open poses file");
   }
+  return readPosesCsv(in, path);
+}
+
+std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& path) {
   std::string line;
   std::getline(in, line);
   if (line != kPosesHeader) {
@@ -72,8 +87,13 @@ std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
     if (f.size() != 11) {
       throw ConfigError(path, fmt::format("line {}", n), fmt::format("expected 11 columns, got {}", f.size()));
     }
-    const auto frame = static_cast<std::uint64_t>(number(f[0], path, n, "frame"));
-    const Timestamp stamp = fromSeconds(number(f[1], path, n, "t"));
+    const std::uint64_t frame = count(f[0], path, n, "frame", 9.0e15);
+    const double t_s = number(f[1], path, n, "t");
+    if (!(std::abs(t_s) < 1.0e9)) {
+      throw ConfigError(path, fmt::format("line {}", n),
+                        fmt::format("column t: \"{}\" is not a time in seconds", f[1]));
+    }
+    const Timestamp stamp = fromSeconds(t_s);
     if (out.empty() || out.back().sequence != frame || out.back().stamp != stamp) {
       WorldSnapshot s;
       s.sequence = frame;
@@ -81,7 +101,7 @@ std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
       out.push_back(std::move(s));
     }
     RobotObservation o;
-    o.id = RobotId{static_cast<int>(number(f[2], path, n, "robot"))};
+    o.id = RobotId{static_cast<int>(count(f[2], path, n, "robot", 1.0e6))};
     o.pose = {number(f[3], path, n, "x_m"), number(f[4], path, n, "y_m"), number(f[5], path, n, "theta_rad")};
     o.velocity = {number(f[6], path, n, "vx_m_s"), number(f[7], path, n, "vy_m_s"),
                   number(f[8], path, n, "omega_rad_s")};

@@ -15,13 +15,3 @@ target_link_libraries(morepucks_comm
 if(MOREPUCKS_ENABLE_TSAN AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(morepucks_comm PUBLIC -Wno-tsan)
 endif()
-
-# libFuzzer target for the reply parser (clang only): -DMOREPUCKS_BUILD_FUZZERS=ON
-option(MOREPUCKS_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
-if(MOREPUCKS_BUILD_FUZZERS)
-  add_executable(fuzz_comm_reply ${PROJECT_SOURCE_DIR}/tests/comm/fuzz_reply_parser.cpp codec.cpp)
-  target_include_directories(fuzz_comm_reply PRIVATE ${PROJECT_SOURCE_DIR}/include)
-  target_link_libraries(fuzz_comm_reply PRIVATE morepucks::model morepucks::settings)
-  target_compile_options(fuzz_comm_reply PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
-  target_link_options(fuzz_comm_reply PRIVATE -fsanitize=fuzzer,address,undefined)
-endif()

@@ -4,6 +4,7 @@
 // are taken as healthy throughout, so a replay differs from the run only where a link was down.
 #pragma once
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,8 @@ namespace morepucks::app {
 
 /// Reads poses.csv into snapshots, one per frame. @throws IoError, ConfigError (with line number)
 std::vector<WorldSnapshot> readPosesCsv(const std::string& path);
+/// The same from a stream; `path` names the source in messages. @throws ConfigError
+std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& path);
 
 struct ReplayResult {
   std::size_t frames = 0;

@@ -2,7 +2,7 @@
 // libFuzzer target for everything that parses bytes coming from a robot: the incremental
 // ReplyReader (binary/line switching, CR LF handling), ASCII reply lines, binary replies, stream
 // frames and the extension's negotiation replies. Invariants are checked with __builtin_trap.
-// Build: -DMOREPUCKS_BUILD_FUZZERS=ON with clang; run: fuzz_comm_reply -max_total_time=60
+// Build and run: .ci/fuzz.sh (docs/testing.md, Fuzzing).
 #include <cstddef>
 #include <cstdint>
 #include <string>

@@ -1,0 +1,38 @@
+#!/bin/sh
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Builds every libFuzzer target (clang, ASan + UBSan, -fno-sanitize-recover=all) and runs each for a
+# bounded time on its committed seed corpus and dictionary (tests/fuzz). New inputs go to a work
+# corpus in the build folder; a crash input is saved in <build>/crashes/<target>/ and fails the run
+# (copy it into tests/fuzz/regressions/<target>/ when fixed: the replay tests keep it forever).
+# Usage: .ci/fuzz.sh [seconds per target=20] [build_dir=build-fuzz] [target...]
+set -eu
+SECONDS_EACH=${1:-20}
+BUILD_DIR=${2:-build-fuzz}
+[ $# -ge 2 ] && shift 2 || shift $#
+TARGETS=${*:-"comm_reply firmware scenario experiment vision_config poses_csv"}
+SRC=$(cd "$(dirname "$0")/.." && pwd)
+B="$SRC/$BUILD_DIR"
+LOCK=${MOREPUCKS_BUILD_LOCK:-/tmp/morepucks-build.lock}
+flock "$LOCK" cmake -S "$SRC" -B "$B" -G Ninja -DCMAKE_CXX_COMPILER=clang++-14 \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
+  -DMOREPUCKS_BUILD_TESTS=OFF -DMOREPUCKS_BUILD_BENCHMARKS=OFF -DMOREPUCKS_BUILD_GUI=OFF \
+  -DMOREPUCKS_BUILD_FUZZERS=ON > "$B.configure.log" 2>&1 || { cat "$B.configure.log"; exit 1; }
+exes=""
+for t in $TARGETS; do exes="$exes fuzz_$t"; done
+# shellcheck disable=SC2086
+flock "$LOCK" cmake --build "$B" --target $exes
+status=0
+for t in $TARGETS; do
+  work="$B/corpus-work/$t"
+  crashes="$B/crashes/$t"
+  mkdir -p "$work" "$crashes"
+  echo "== fuzz_$t: ${SECONDS_EACH} s"
+  if ! "$B/bin/fuzz_$t" -max_total_time="$SECONDS_EACH" -print_final_stats=1 -dict="$SRC/tests/fuzz/$t.dict" \
+       -artifact_prefix="$crashes/" -close_fd_mask=1 "$work" "$SRC/tests/fuzz/corpus/$t" > "$B/fuzz_$t.log" 2>&1; then
+    tail -60 "$B/fuzz_$t.log"
+    echo "fuzz_$t FAILED: crash input(s) in $crashes"
+    status=1
+  fi
+  grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^Done" "$B/fuzz_$t.log" || true
+done
+exit "$status"
