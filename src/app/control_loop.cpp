@@ -285,8 +285,9 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
     const auto link_it = links.find(id);
     const LinkHealth link = link_it == links.end() ? LinkHealth::Ready : link_it->second;
     std::vector<control::OutgoingMessage> outbox;
+    const RobotId robot = id;  // a structured binding cannot be captured before C++20 (clang)
     const auto seen =
-        std::find_if(measured.begin(), measured.end(), [&](const RobotObservation& o) { return o.id == id; });
+        std::find_if(measured.begin(), measured.end(), [&](const RobotObservation& o) { return o.id == robot; });
     const RobotObservation* self = seen == measured.end() ? nullptr : &*seen;
     const auto px = proximity.find(id);
     result.commands.push_back(

@@ -187,7 +187,8 @@ ParamSet ParamSet::resolve(const std::vector<ParamSpec>& specs, const std::map<s
   ParamSet set;
   set.owner_ = owner;
   for (const auto& [name, value] : given) {
-    const auto it = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == name; });
+    const std::string& key = name;  // a structured binding cannot be captured before C++20 (clang)
+    const auto it = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == key; });
     if (it == specs.end()) {
       std::vector<std::string> names;
       for (const auto& s : specs) {

@@ -74,6 +74,17 @@ JsonDocument JsonDocument::parse(std::string_view text, std::string source) {
     throw ConfigError(*doc.source_, "",
                       fmt::format("invalid JSON at {}: {}", lineColumn(text, e.byte == 0 ? 0 : e.byte - 1),
                                   pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond double range ("1e400"): the library names the token but not its place.
+    const std::string what = e.what();
+    const auto open = what.find('\'');
+    const auto close = open == std::string::npos ? open : what.find('\'', open + 1);
+    const std::string token = close == std::string::npos ? std::string() : what.substr(open + 1, close - open - 1);
+    const auto at = token.empty() ? std::string_view::npos : text.find(token);
+    throw ConfigError(*doc.source_, "",
+                      fmt::format("invalid JSON{}: the number {} is out of range",
+                                  at == std::string_view::npos ? std::string() : " at " + lineColumn(text, at),
+                                  token.empty() ? what : token));
   }
   return doc;
 }

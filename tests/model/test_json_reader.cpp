@@ -47,6 +47,12 @@ TEST(JsonReader, SyntaxErrorReportsLineAndColumn) {
                               "bad.json: /: invalid JSON at line 3");
 }
 
+TEST(JsonReader, ANumberBeyondDoubleRangeIsAConfigErrorWithItsPlace) {
+  // Found by fuzz_vision_config: the JSON library's out_of_range escaped as a foreign exception.
+  MOREPUCKS_EXPECT_THROW_WITH(JsonDocument::parse("{\n  \"a\": 1e3080\n}", "big.json"), ConfigError,
+                              "big.json: /: invalid JSON at line 2, column 8: the number 1e3080 is out of range");
+}
+
 TEST(JsonReader, MissingFileIsNamed) {
   MOREPUCKS_EXPECT_THROW_WITH(JsonDocument::loadFile("/nonexistent/x.json"), ConfigError,
                               "/nonexistent/x.json: /: cannot open file");
