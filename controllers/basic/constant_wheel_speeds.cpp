@@ -6,27 +6,32 @@ namespace morepucks::controllers {
 
 class ConstantWheelSpeeds final : public control::ControlFunction {
  public:
-  explicit ConstantWheelSpeeds(const control::ParamSet& p)
-      : left_(p.real("left_steps_s")), right_(p.real("right_steps_s")) {}
+  struct Params {
+    double left_steps_s;
+    double right_steps_s;
+    void fields(control::ParamFields& f) {
+      f.real(left_steps_s, "left_steps_s", 200.0, -1000.0, 1000.0, "steps/s", "left wheel speed");
+      f.real(right_steps_s, "right_steps_s", 200.0, -1000.0, 1000.0, "steps/s", "right wheel speed");
+    }
+  };
+
+  explicit ConstantWheelSpeeds(const Params& p) : p_(p) {}
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
     return {"constant_wheel_speeds",
             "basic",
             "Open loop: both wheels at fixed speeds (steps/s, firmware-quantised).",
-            {ParamSpec::real("left_steps_s", 200.0, -1000.0, 1000.0, "steps/s", "left wheel speed"),
-             ParamSpec::real("right_steps_s", 200.0, -1000.0, 1000.0, "steps/s", "right wheel speed")},
+            {},  // parameters: from Params
             control::ViewScope::Neighbourhood,
             control::CommandKind::WheelSpeeds};
   }
 
   control::ControlOutput step(const control::ControlInput& /*input*/) override {
-    return {control::Command::wheels(left_, right_), {}, {}};
+    return {control::Command::wheels(p_.left_steps_s, p_.right_steps_s), {}, {}};
   }
 
  private:
-  double left_;
-  double right_;
+  Params p_;
 };
 
 }  // namespace morepucks::controllers

@@ -6,12 +6,13 @@ namespace morepucks::controllers {
 
 class Stop final : public control::ControlFunction {
  public:
-  explicit Stop(const control::ParamSet& /*params*/) {}
+  using Params = control::NoParams;
+  explicit Stop(const Params& /*params*/) {}
   static control::ControllerInfo describe() {
     return {"stop",
             "basic",
             "Zero wheel speeds: the robot stays where it is.",
-            {},
+            {},  // parameters: from Params (none)
             control::ViewScope::Neighbourhood,
             control::CommandKind::WheelSpeeds};
   }

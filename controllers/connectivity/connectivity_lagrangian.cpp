@@ -17,33 +17,35 @@ namespace morepucks::controllers {
 
 class ConnectivityLagrangian final : public control::ControlFunction {
  public:
-  explicit ConnectivityLagrangian(const control::ParamSet& p)
-      : term_(connectivity::termConfig(p, p.real("max_force_n"))),
-        rendezvous_gain_(p.real("rendezvous_gain_n_m")),
-        damping_(p.real("damping_n_s_m")),
-        gravity_compensation_(p.boolean("gravity_compensation")),
-        obstacle_influence_(p.real("obstacle_influence_m")),
-        obstacle_force_(p.real("obstacle_force_n")),
-        max_force_(p.real("max_force_n")) {}
+  struct Params {
+    connectivity::TermConfig term;
+    double rendezvous_gain_n_m;
+    double damping_n_s_m;
+    bool gravity_compensation;
+    double obstacle_influence_m;
+    double obstacle_force_n;
+    double max_force_n;
+    void fields(control::ParamFields& f) {
+      term.fields(f, 0.1, "N m");
+      f.real(rendezvous_gain_n_m, "rendezvous_gain_n_m", 0.3, 0.0, 1e4, "N/m",
+             "K_r of Eq. 4.129: -K_r sum_j (p_i - p_j)");
+      f.real(damping_n_s_m, "damping_n_s_m", 1.0, 0.0, 1e4, "N s/m",
+             "K_d of the damping injection -K_d p'_i (0: the thesis's law, which never settles with D = 0)");
+      f.boolean(gravity_compensation, "gravity_compensation", true, "add g(p_i) of the model (Eq. 4.105)");
+      f.real(obstacle_influence_m, "obstacle_influence_m", 0.12, 0.0, 1.0, "m", "obstacles closer than this push back");
+      f.real(obstacle_force_n, "obstacle_force_n", 0.2, 0.0, 1e4, "N", "largest push of the obstacles (bounded)");
+      f.real(max_force_n, "max_force_n", 1.0, 0.0, 1e6, "N", "cap of the connectivity term and of the whole force");
+    }
+  };
+
+  explicit ConnectivityLagrangian(const Params& p) : p_(p), term_(p.term.limitedTo(p.max_force_n)) {}
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
-    auto params = connectivity::termParams(0.1, "N m");
-    const std::vector<ParamSpec> own = {
-        ParamSpec::real("rendezvous_gain_n_m", 0.3, 0.0, 1e4, "N/m", "K_r of Eq. 4.129: -K_r sum_j (p_i - p_j)"),
-        ParamSpec::real("damping_n_s_m", 1.0, 0.0, 1e4, "N s/m",
-                        "K_d of the damping injection -K_d p'_i (0: the thesis's law, which never settles with D = 0)"),
-        ParamSpec::boolean("gravity_compensation", true, "add g(p_i) of the model (Eq. 4.105)"),
-        ParamSpec::real("obstacle_influence_m", 0.12, 0.0, 1.0, "m", "obstacles closer than this push back"),
-        ParamSpec::real("obstacle_force_n", 0.2, 0.0, 1e4, "N", "largest push of the obstacles (bounded)"),
-        ParamSpec::real("max_force_n", 1.0, 0.0, 1e6, "N", "cap of the connectivity term and of the whole force"),
-    };
-    params.insert(params.end(), own.begin(), own.end());
     return {"connectivity_lagrangian",
             "connectivity",
             "Connectivity maintenance for Lagrangian agents with gravity compensation and a rendezvous potential "
             "(thesis §4.4, Eqs. 4.105-4.106, 4.114-4.115).",
-            params,
+            {},  // parameters: from Params
             control::ViewScope::Neighbourhood,
             control::CommandKind::Force};
   }
@@ -54,32 +56,27 @@ class ConnectivityLagrangian final : public control::ControlFunction {
     control::ControlOutput out;
     const auto term = term_.step(in, out);
     const Vec2 p = in.controlledPoint();
-    Vec2 u = term.uc - in.point_velocity * damping_;
+    Vec2 u = term.uc - in.point_velocity * p_.damping_n_s_m;
     for (const auto& e : term.edges) {
-      u -= (p - e.position) * rendezvous_gain_;
+      u -= (p - e.position) * p_.rendezvous_gain_n_m;
     }
     if (in.arena != nullptr) {
-      u += connectivity::obstacleRepulsion(*in.arena, p, obstacle_influence_, obstacle_force_);
+      u += connectivity::obstacleRepulsion(*in.arena, p, p_.obstacle_influence_m, p_.obstacle_force_n);
     }
-    if (gravity_compensation_ && in.model != nullptr && in.model->kind == control::ModelKind::Lagrangian) {
+    if (p_.gravity_compensation && in.model != nullptr && in.model->kind == control::ModelKind::Lagrangian) {
       u += in.model->lagrangian.gravity(p);
     }
     const double f = norm(u);
-    if (f > max_force_) {
-      u = u * (max_force_ / f);
+    if (f > p_.max_force_n) {
+      u = u * (p_.max_force_n / f);
     }
     out.command = control::Command::force(u);
     return out;
   }
 
  private:
+  Params p_;
   connectivity::ConnectivityTerm term_;
-  double rendezvous_gain_;
-  double damping_;
-  bool gravity_compensation_;
-  double obstacle_influence_;
-  double obstacle_force_;
-  double max_force_;
 };
 
 }  // namespace morepucks::controllers

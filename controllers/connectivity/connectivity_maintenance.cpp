@@ -23,53 +23,55 @@ using connectivity::ConnectivityTerm;
 
 class ConnectivityMaintenance final : public control::ControlFunction {
  public:
-  explicit ConnectivityMaintenance(const control::ParamSet& p)
-      : term_(connectivity::termConfig(p, p.real("max_speed_m_s"))),
-        external_(p.text("external")),
-        disconnecting_speed_(p.real("disconnecting_speed_m_s")),
-        consensus_gain_(p.real("consensus_gain_1_s")),
-        radius_(p.real("formation_radius_m")),
-        phase_(p.real("formation_phase_rad")),
-        formation_velocity_(p.realList("formation_velocity_m_s")),
-        bias_k_(p.real("bias_k")),
-        obstacle_influence_(p.real("obstacle_influence_m")),
-        obstacle_speed_(p.real("obstacle_speed_m_s")),
-        separation_(p.real("separation_m")),
-        separation_speed_(p.real("separation_speed_m_s")),
-        max_speed_(p.real("max_speed_m_s")) {}
+  struct Params {
+    connectivity::TermConfig term;
+    std::string external;
+    double disconnecting_speed_m_s;
+    double consensus_gain_1_s;
+    double formation_radius_m;
+    double formation_phase_rad;
+    std::vector<double> formation_velocity_m_s;
+    double bias_k;
+    double obstacle_influence_m;
+    double obstacle_speed_m_s;
+    double separation_m;
+    double separation_speed_m_s;
+    double max_speed_m_s;
+    void fields(control::ParamFields& f) {
+      term.fields(f, 0.02, "m^2/s");
+      f.text(external, "external", "rendezvous", {"none", "disconnecting", "rendezvous", "formation"},
+             "the external law u^d: none, disconnecting (Eq. 4.130), rendezvous (Eq. 4.87), formation "
+             "(Eqs. 4.90, 4.95)");
+      f.real(disconnecting_speed_m_s, "disconnecting_speed_m_s", 0.05, 0.0, 1.0, "m/s", "k of Eq. 4.130");
+      f.real(consensus_gain_1_s, "consensus_gain_1_s", 0.2, 0.0, 50.0, "1/s",
+             "gain of the consensus term -L_* p of Eqs. 4.87 and 4.90 (the thesis: 1)");
+      f.real(formation_radius_m, "formation_radius_m", 0.25, 0.0, 2.0, "m",
+             "p-bar: a regular polygon (hexagon for 6) of this radius");
+      f.real(formation_phase_rad, "formation_phase_rad", 0.0, -10.0, 10.0, "rad", "angle of the first robot's slot");
+      f.realList(formation_velocity_m_s, "formation_velocity_m_s", {0.0, 0.0}, 2, 2, -1.0, 1.0, "m/s",
+                 "common offset added to the formation law: the formation's velocity");
+      f.real(bias_k, "bias_k", 2.0, 1.0, 100.0, "", "k > 1 of Eq. 4.95: below k eps~ the bias uses k eps~");
+      f.real(obstacle_influence_m, "obstacle_influence_m", 0.12, 0.0, 1.0, "m", "obstacles closer than this push back");
+      f.real(obstacle_speed_m_s, "obstacle_speed_m_s", 0.1, 0.0, 1.0, "m/s", "largest push of the obstacles (bounded)");
+      f.real(separation_m, "separation_m", 0.0, 0.0, 1.0, "m",
+             "robots whose centres are closer than this push apart (not in the thesis; 0: off): keeps "
+             "bodies and camera markers apart at a rendezvous");
+      f.real(separation_speed_m_s, "separation_speed_m_s", 0.05, 0.0, 1.0, "m/s",
+             "largest push between robots (bounded)");
+      f.real(max_speed_m_s, "max_speed_m_s", 0.2, 0.0, 1.0, "m/s",
+             "cap of the connectivity term and of the whole command (direction kept)");
+    }
+  };
+
+  explicit ConnectivityMaintenance(const Params& p) : p_(p), term_(p.term.limitedTo(p.max_speed_m_s)) {}
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
-    auto params = connectivity::termParams(0.02, "m^2/s");
-    const std::vector<ParamSpec> own = {
-        ParamSpec::text("external", "rendezvous", {"none", "disconnecting", "rendezvous", "formation"},
-                        "the external law u^d: none, disconnecting (Eq. 4.130), rendezvous (Eq. 4.87), formation "
-                        "(Eqs. 4.90, 4.95)"),
-        ParamSpec::real("disconnecting_speed_m_s", 0.05, 0.0, 1.0, "m/s", "k of Eq. 4.130"),
-        ParamSpec::real("consensus_gain_1_s", 0.2, 0.0, 50.0, "1/s",
-                        "gain of the consensus term -L_* p of Eqs. 4.87 and 4.90 (the thesis: 1)"),
-        ParamSpec::real("formation_radius_m", 0.25, 0.0, 2.0, "m",
-                        "p-bar: a regular polygon (hexagon for 6) of this radius"),
-        ParamSpec::real("formation_phase_rad", 0.0, -10.0, 10.0, "rad", "angle of the first robot's slot"),
-        ParamSpec::realList("formation_velocity_m_s", {0.0, 0.0}, 2, 2, -1.0, 1.0, "m/s",
-                            "common offset added to the formation law: the formation's velocity"),
-        ParamSpec::real("bias_k", 2.0, 1.0, 100.0, "", "k > 1 of Eq. 4.95: below k eps~ the bias uses k eps~"),
-        ParamSpec::real("obstacle_influence_m", 0.12, 0.0, 1.0, "m", "obstacles closer than this push back"),
-        ParamSpec::real("obstacle_speed_m_s", 0.1, 0.0, 1.0, "m/s", "largest push of the obstacles (bounded)"),
-        ParamSpec::real("separation_m", 0.0, 0.0, 1.0, "m",
-                        "robots whose centres are closer than this push apart (not in the thesis; 0: off): keeps "
-                        "bodies and camera markers apart at a rendezvous"),
-        ParamSpec::real("separation_speed_m_s", 0.05, 0.0, 1.0, "m/s", "largest push between robots (bounded)"),
-        ParamSpec::real("max_speed_m_s", 0.2, 0.0, 1.0, "m/s",
-                        "cap of the connectivity term and of the whole command (direction kept)"),
-    };
-    params.insert(params.end(), own.begin(), own.end());
     return {
         "connectivity_maintenance",
         "connectivity",
         "Decentralised connectivity maintenance (lambda2 estimation, csch^2 gradient; standard or selective) with an "
         "external law: disconnecting, rendezvous or formation (thesis ch. 4).",
-        params,
+        {},  // parameters: from Params
         control::ViewScope::Neighbourhood,
         control::CommandKind::Velocity};
   }
@@ -79,7 +81,8 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     const auto it = std::find(ctx.group.begin(), ctx.group.end(), ctx.self);
     rank_ = static_cast<std::size_t>(it - ctx.group.begin());
     group_ = ctx.group;
-    slots_ = formationOffsets("ring", std::max<std::size_t>(ctx.group.size(), 1), radius_, 0.0, phase_, {});
+    slots_ = formationOffsets("ring", std::max<std::size_t>(ctx.group.size(), 1), p_.formation_radius_m, 0.0,
+                              p_.formation_phase_rad, {});
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {
@@ -87,21 +90,22 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     const auto term = term_.step(in, out);
     Vec2 u = term.uc + external(in, term);
     if (in.arena != nullptr) {
-      u += connectivity::obstacleRepulsion(*in.arena, in.controlledPoint(), obstacle_influence_, obstacle_speed_);
+      u += connectivity::obstacleRepulsion(*in.arena, in.controlledPoint(), p_.obstacle_influence_m,
+                                           p_.obstacle_speed_m_s);
     }
-    if (separation_ > 0.0) {
+    if (p_.separation_m > 0.0) {
       std::vector<Vec2> others;
       for (const auto& nb : in.neighbours) {
         others.push_back(nb.pose.position());
       }
-      u += connectivity::separationRepulsion(in.pose.position(), others, separation_, separation_speed_);
+      u += connectivity::separationRepulsion(in.pose.position(), others, p_.separation_m, p_.separation_speed_m_s);
     }
-    if (external_ == "formation") {
+    if (p_.external == "formation") {
       out.diagnostics.push_back({"formation_error_m", formationError(in, term)});
     }
     const double s = norm(u);
-    if (s > max_speed_) {
-      u = u * (max_speed_ / s);
+    if (s > p_.max_speed_m_s) {
+      u = u * (p_.max_speed_m_s / s);
     }
     out.command = control::Command::velocity(u);
     return out;
@@ -127,44 +131,33 @@ class ConnectivityMaintenance final : public control::ControlFunction {
 
   Vec2 external(const control::ControlInput& in, const connectivity::TermResult& term) const {
     const Vec2 p = in.controlledPoint();
-    if (external_ == "disconnecting") {
-      return connectivity::disconnectingVelocity(rank_ + 1, group_.size(), disconnecting_speed_);
+    if (p_.external == "disconnecting") {
+      return connectivity::disconnectingVelocity(rank_ + 1, group_.size(), p_.disconnecting_speed_m_s);
     }
-    if (external_ == "rendezvous") {
+    if (p_.external == "rendezvous") {
       Vec2 u;
       for (const auto& e : term.edges) {
-        u -= (p - e.position) * consensus_gain_;
+        u -= (p - e.position) * p_.consensus_gain_1_s;
       }
       return u;
     }
-    if (external_ == "formation") {
+    if (p_.external == "formation") {
       // u^d = -L_* p + b with b_i = sum_j (1 + abar_ij(max(lambda2^i, k eps~))) (pbar_i - pbar_j).
-      const std::vector<double> abar = term.abarAt(bias_k_ * term.epsilon_tilde);
+      const std::vector<double> abar = term.abarAt(p_.bias_k * term.epsilon_tilde);
       const Vec2 mine = slotOf(in.self);
-      Vec2 u{formation_velocity_[0], formation_velocity_[1]};
+      Vec2 u{p_.formation_velocity_m_s[0], p_.formation_velocity_m_s[1]};
       for (std::size_t j = 0; j < term.edges.size(); ++j) {
         const auto& e = term.edges[j];
-        u -= (p - e.position) * consensus_gain_;
-        u += (mine - slotOf(e.id)) * (consensus_gain_ + abar[j]);
+        u -= (p - e.position) * p_.consensus_gain_1_s;
+        u += (mine - slotOf(e.id)) * (p_.consensus_gain_1_s + abar[j]);
       }
       return u;
     }
     return {};
   }
 
+  Params p_;
   ConnectivityTerm term_;
-  std::string external_;
-  double disconnecting_speed_;
-  double consensus_gain_;
-  double radius_;
-  double phase_;
-  std::vector<double> formation_velocity_;
-  double bias_k_;
-  double obstacle_influence_;
-  double obstacle_speed_;
-  double separation_;
-  double separation_speed_;
-  double max_speed_;
   std::size_t rank_ = 0;
   std::vector<RobotId> group_;
   std::vector<Vec2> slots_;

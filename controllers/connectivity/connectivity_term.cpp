@@ -14,50 +14,37 @@
 
 namespace morepucks::controllers::connectivity {
 
-using control::ParamSpec;
-
-std::vector<ParamSpec> termParams(double default_gain, const std::string& gain_unit) {
+void TermConfig::fields(control::ParamFields& f, double default_gain, const std::string& gain_unit) {
   const EstimatorGains g;
-  return {
-      ParamSpec::text("maintenance", "standard", {"off", "standard", "selective"},
-                      "connectivity term: off, standard (Eq. 4.46) or selective (Eq. 4.67, Algorithm 3)"),
-      ParamSpec::real("epsilon_tilde", 1.0, 0.0, 100.0, "", "eps~ of Eq. 4.46: the estimate's threshold"),
-      ParamSpec::real("connectivity_gain", default_gain, 0.0, 1e6, gain_unit,
-                      "scales csch^2 x d(lambda2)/dp_i (the thesis: 1)"),
-      ParamSpec::real("csch2_max", 100.0, 1.0, 1e9, "", "cap of csch^2(lambda2^i - eps~), used at and below eps~"),
-      ParamSpec::real("rho", 1e-5, 0.0, 1.0, "", "rho of Eq. 4.71: gamma_i of non-critical agents"),
-      ParamSpec::real("delta", 0.8, 0.01, 0.99, "", "delta of Eq. 4.69: close neighbours within delta R"),
-      ParamSpec::boolean("critical_below_threshold", true,
-                         "selective: true (the remedy): an estimate at or below eps~ makes the agent critical too; "
-                         "false: Algorithm 3 alone (the thesis)"),
-      ParamSpec::text("eigenvector", "unit", {"unit", "raw"},
-                      "unit: (v_i - v_j)^2 / (N z2), the gradient of lambda2 itself; raw: the estimated v~ as it is "
-                      "(|v~|^2 = N (1 - k2 lambda2 / k3))"),
-      ParamSpec::real("k1", g.k1, 0.0, 1e4, "1/s", "k1 of Eq. 4.5 (Prop. 4.1: k1 = gamma = k3)"),
-      ParamSpec::real("k2", g.k2, 1e-6, 1e4, "1/s", "k2 of Eq. 4.5 (k3/k2 must exceed every lambda2 met)"),
-      ParamSpec::real("k3", g.k3, 0.0, 1e4, "1/s", "k3 of Eq. 4.5"),
-      ParamSpec::real("k4", g.k4, 0.0, 1e4, "1/s", "k4 of Eq. 4.5 (bounds the state; biases the estimate)"),
-      ParamSpec::real("gamma", g.gamma, 0.0, 1e4, "1/s", "gamma of Eq. 4.2"),
-      ParamSpec::real("kp", g.kp, 0.0, 1e4, "1/s", "K_p of Eq. 4.2"),
-      ParamSpec::real("ki", g.ki, 0.0, 1e4, "1/s", "K_i of Eq. 4.2"),
-      ParamSpec::real("estimator_substep_s", g.max_substep_s, 1e-5, 0.1, "s", "longest RK4 sub-step of the estimator"),
-  };
+  f.choice(maintenance, "maintenance", Maintenance::Standard,
+           {{"off", Maintenance::Off}, {"standard", Maintenance::Standard}, {"selective", Maintenance::Selective}},
+           "connectivity term: off, standard (Eq. 4.46) or selective (Eq. 4.67, Algorithm 3)");
+  f.real(epsilon_tilde, "epsilon_tilde", 1.0, 0.0, 100.0, "", "eps~ of Eq. 4.46: the estimate's threshold");
+  f.real(gain, "connectivity_gain", default_gain, 0.0, 1e6, gain_unit,
+         "scales csch^2 x d(lambda2)/dp_i (the thesis: 1)");
+  f.real(csch2_max, "csch2_max", 100.0, 1.0, 1e9, "", "cap of csch^2(lambda2^i - eps~), used at and below eps~");
+  f.real(rho, "rho", 1e-5, 0.0, 1.0, "", "rho of Eq. 4.71: gamma_i of non-critical agents");
+  f.real(delta, "delta", 0.8, 0.01, 0.99, "", "delta of Eq. 4.69: close neighbours within delta R");
+  f.boolean(critical_below_threshold, "critical_below_threshold", true,
+            "selective: true (the remedy): an estimate at or below eps~ makes the agent critical too; "
+            "false: Algorithm 3 alone (the thesis)");
+  f.choice(unit_eigenvector, "eigenvector", true, {{"unit", true}, {"raw", false}},
+           "unit: (v_i - v_j)^2 / (N z2), the gradient of lambda2 itself; raw: the estimated v~ as it is "
+           "(|v~|^2 = N (1 - k2 lambda2 / k3))");
+  f.real(gains.k1, "k1", g.k1, 0.0, 1e4, "1/s", "k1 of Eq. 4.5 (Prop. 4.1: k1 = gamma = k3)");
+  f.real(gains.k2, "k2", g.k2, 1e-6, 1e4, "1/s", "k2 of Eq. 4.5 (k3/k2 must exceed every lambda2 met)");
+  f.real(gains.k3, "k3", g.k3, 0.0, 1e4, "1/s", "k3 of Eq. 4.5");
+  f.real(gains.k4, "k4", g.k4, 0.0, 1e4, "1/s", "k4 of Eq. 4.5 (bounds the state; biases the estimate)");
+  f.real(gains.gamma, "gamma", g.gamma, 0.0, 1e4, "1/s", "gamma of Eq. 4.2");
+  f.real(gains.kp, "kp", g.kp, 0.0, 1e4, "1/s", "K_p of Eq. 4.2");
+  f.real(gains.ki, "ki", g.ki, 0.0, 1e4, "1/s", "K_i of Eq. 4.2");
+  f.real(gains.max_substep_s, "estimator_substep_s", g.max_substep_s, 1e-5, 0.1, "s",
+         "longest RK4 sub-step of the estimator");
 }
 
-TermConfig termConfig(const control::ParamSet& p, double term_limit) {
-  TermConfig c;
-  const std::string& m = p.text("maintenance");
-  c.maintenance = m == "off" ? Maintenance::Off : m == "selective" ? Maintenance::Selective : Maintenance::Standard;
-  c.epsilon_tilde = p.real("epsilon_tilde");
-  c.gain = p.real("connectivity_gain");
-  c.csch2_max = p.real("csch2_max");
-  c.rho = p.real("rho");
-  c.delta = p.real("delta");
-  c.critical_below_threshold = p.boolean("critical_below_threshold");
-  c.unit_eigenvector = p.text("eigenvector") == "unit";
-  c.term_limit = term_limit;
-  c.gains = {p.real("k1"),    p.real("k2"), p.real("k3"), p.real("k4"),
-             p.real("gamma"), p.real("kp"), p.real("ki"), p.real("estimator_substep_s")};
+TermConfig TermConfig::limitedTo(double limit) const {
+  TermConfig c = *this;
+  c.term_limit = limit;
   return c;
 }
 

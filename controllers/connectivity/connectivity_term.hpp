@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "morepucks/control/controller.hpp"
-#include "morepucks/control/parameters.hpp"
+#include "morepucks/control/param_fields.hpp"
 
 #include "connectivity/lambda2_estimator.hpp"
 
@@ -34,11 +34,14 @@ struct TermConfig {
   bool unit_eigenvector = true;  ///< divide (v_i - v_j)^2 by the estimated |v|^2 = N z2 (else the raw v~)
   double term_limit = 0.2;       ///< |u_c| is capped here (m/s or N): bounded steps near eps~
   EstimatorGains gains;
-};
 
-/// The parameters a connectivity law declares for the term and the estimator, and how to read them.
-std::vector<control::ParamSpec> termParams(double default_gain, const std::string& gain_unit);
-TermConfig termConfig(const control::ParamSet& p, double term_limit);
+  /// The parameters every connectivity law declares for the term and the estimator, bound to these
+  /// members (all but term_limit, which the law sets from its own cap); connectivity_gain defaults to
+  /// `default_gain` in `gain_unit`.
+  void fields(control::ParamFields& f, double default_gain, const std::string& gain_unit);
+  /// This configuration with |u_c| capped at `limit`.
+  TermConfig limitedTo(double limit) const;
+};
 
 /// One neighbour as the term used it this step.
 struct EdgeTerm {

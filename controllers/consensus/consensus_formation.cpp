@@ -15,56 +15,51 @@ namespace morepucks::controllers {
 
 class ConsensusFormation final : public control::ControlFunction {
  public:
-  explicit ConsensusFormation(const control::ParamSet& p)
-      : gain_(p.real("gain_1_s")),
-        max_speed_(p.real("max_speed_m_s")),
-        shape_(p.text("shape")),
-        radius_(p.real("radius_m")),
-        spacing_(p.real("spacing_m")),
-        phase_(p.real("phase_rad")),
-        custom_(p.realList("offsets_m")),
-        drift_{p.real("drift_x_m_s"), p.real("drift_y_m_s")} {}
+  struct Params {
+    double gain_1_s;
+    double max_speed_m_s;
+    FormationShapeParams shape;
+    FormationDriftParams drift;
+    void fields(control::ParamFields& f) {
+      f.real(gain_1_s, "gain_1_s", 0.5, 0.0, 50.0, "1/s", "consensus gain k");
+      f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)");
+      shape.fields(f);
+      drift.velocityFields(f);
+    }
+  };
+
+  explicit ConsensusFormation(const Params& p) : p_(p) {}
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
     return {"consensus_formation",
             "consensus",
             "Formation by offset consensus (thesis Eq. 4.90-4.91): u_i = -k sum_j ((p_i-p_j) - (pbar_i-pbar_j)).",
-            {ParamSpec::real("gain_1_s", 0.5, 0.0, 50.0, "1/s", "consensus gain k"),
-             ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)"),
-             ParamSpec::text("shape", "ring", {"ring", "line", "grid", "custom"}, "desired shape"),
-             ParamSpec::real("radius_m", 0.3, 0.0, 5.0, "m", "ring radius"),
-             ParamSpec::real("spacing_m", 0.2, 0.0, 5.0, "m", "line/grid spacing"),
-             ParamSpec::real("phase_rad", 0.0, -10.0, 10.0, "rad", "angle of the first ring position"),
-             ParamSpec::realList("offsets_m", {}, 0, 2 * 1000, -10.0, 10.0, "m",
-                                 "custom shape: x0, y0, x1, y1, ... by robot rank (robots sorted by id)"),
-             ParamSpec::real("drift_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x"),
-             ParamSpec::real("drift_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y")},
+            {},  // parameters: from Params
             control::ViewScope::Neighbourhood,
             control::CommandKind::Velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {
     group_ = ctx.group;
-    offsets_ = formationOffsets(shape_, group_.size(), radius_, spacing_, phase_, custom_);
+    offsets_ = p_.shape.places(group_.size());
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {
     const Vec2 p = in.controlledPoint();
     const Vec2 pbar_i = offsetOf(in.self);
-    Vec2 u = drift_;
+    Vec2 u = p_.drift.velocity_m_s;
     double error = 0.0;
     Vec2 target{0.0, 0.0};  // where the errors to every neighbour would vanish (their mean)
     for (const auto& n : in.neighbours) {
       const Vec2 pj = in.controlledPoint(n.pose);
       const Vec2 e = (p - pj) - (pbar_i - offsetOf(n.id));
-      u -= e * gain_;
+      u -= e * p_.gain_1_s;
       error += norm(e);
       target += pj + pbar_i - offsetOf(n.id);
     }
     const double speed = norm(u);
-    if (speed > max_speed_) {
-      u = u * (max_speed_ / speed);
+    if (speed > p_.max_speed_m_s) {
+      u = u * (p_.max_speed_m_s / speed);
     }
     control::ControlOutput out;
     out.command = control::Command::velocity(u);
@@ -86,14 +81,7 @@ class ConsensusFormation final : public control::ControlFunction {
     return offsets_[static_cast<std::size_t>(it - group_.begin())];
   }
 
-  double gain_;
-  double max_speed_;
-  std::string shape_;
-  double radius_;
-  double spacing_;
-  double phase_;
-  std::vector<double> custom_;
-  Vec2 drift_;
+  Params p_;
   std::vector<RobotId> group_;
   std::vector<Vec2> offsets_;
 };

@@ -12,24 +12,29 @@ namespace morepucks::controllers {
 
 class ConsensusRendezvous final : public control::ControlFunction {
  public:
-  explicit ConsensusRendezvous(const control::ParamSet& p)
-      : gain_(p.real("gain_1_s")),
-        max_speed_(p.real("max_speed_m_s")),
-        dead_band_(p.real("dead_band_m_s")),
-        separation_(p.real("separation_m")),
-        separation_gain_(p.real("separation_gain_1_s")) {}
+  struct Params {
+    double gain_1_s;
+    double max_speed_m_s;
+    double dead_band_m_s;
+    double separation_m;
+    double separation_gain_1_s;
+    void fields(control::ParamFields& f) {
+      f.real(gain_1_s, "gain_1_s", 0.5, 0.0, 50.0, "1/s", "consensus gain k");
+      f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)");
+      f.real(dead_band_m_s, "dead_band_m_s", 0.0, 0.0, 0.1, "m/s", "commands slower than this become zero");
+      f.real(separation_m, "separation_m", 0.0, 0.0, 1.0, "m",
+             "0: the pure law; > 0: neighbours closer than this push back (bodies stay apart)");
+      f.real(separation_gain_1_s, "separation_gain_1_s", 20.0, 0.0, 1000.0, "1/s", "strength of that push");
+    }
+  };
+
+  explicit ConsensusRendezvous(const Params& p) : p_(p) {}
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
     return {"consensus_rendezvous",
             "consensus",
             "Rendezvous by linear consensus: u_i = -k sum_j (p_i - p_j) over neighbours in range.",
-            {ParamSpec::real("gain_1_s", 0.5, 0.0, 50.0, "1/s", "consensus gain k"),
-             ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)"),
-             ParamSpec::real("dead_band_m_s", 0.0, 0.0, 0.1, "m/s", "commands slower than this become zero"),
-             ParamSpec::real("separation_m", 0.0, 0.0, 1.0, "m",
-                             "0: the pure law; > 0: neighbours closer than this push back (bodies stay apart)"),
-             ParamSpec::real("separation_gain_1_s", 20.0, 0.0, 1000.0, "1/s", "strength of that push")},
+            {},  // parameters: from Params
             control::ViewScope::Neighbourhood,
             control::CommandKind::Velocity};
   }
@@ -39,18 +44,18 @@ class ConsensusRendezvous final : public control::ControlFunction {
     const Vec2 p = in.controlledPoint();
     for (const auto& n : in.neighbours) {
       const Vec2 q = in.controlledPoint(n.pose);
-      u -= (p - q) * gain_;
+      u -= (p - q) * p_.gain_1_s;
       const double d = distance(p, q);
-      if (separation_ > 0.0 && d < separation_) {
+      if (p_.separation_m > 0.0 && d < p_.separation_m) {
         const Vec2 away = d > 1e-9 ? (p - q) / d : Vec2{1.0, 0.0};
-        u += away * (separation_gain_ * (separation_ - d));
+        u += away * (p_.separation_gain_1_s * (p_.separation_m - d));
       }
     }
     const double speed = norm(u);
-    if (speed > max_speed_) {
-      u = u * (max_speed_ / speed);
+    if (speed > p_.max_speed_m_s) {
+      u = u * (p_.max_speed_m_s / speed);
     }
-    if (norm(u) < dead_band_) {
+    if (norm(u) < p_.dead_band_m_s) {
       u = {};
     }
     control::ControlOutput out;
@@ -60,11 +65,7 @@ class ConsensusRendezvous final : public control::ControlFunction {
   }
 
  private:
-  double gain_;
-  double max_speed_;
-  double dead_band_;
-  double separation_;
-  double separation_gain_;
+  Params p_;
 };
 
 }  // namespace morepucks::controllers

@@ -47,4 +47,27 @@ std::vector<Vec2> formationOffsets(const std::string& shape, std::size_t count, 
   return out;
 }
 
+void FormationShapeParams::fields(control::ParamFields& f, const std::string& offsets_doc) {
+  f.text(shape, "shape", "ring", {"ring", "line", "grid", "custom"}, "desired shape");
+  f.real(radius_m, "radius_m", 0.3, 0.0, 5.0, "m", "ring radius");
+  f.real(spacing_m, "spacing_m", 0.2, 0.0, 5.0, "m", "line/grid spacing");
+  f.real(phase_rad, "phase_rad", 0.0, -10.0, 10.0, "rad", "angle of the first ring position");
+  f.realList(offsets_m, "offsets_m", {}, 0, 2 * 1000, -10.0, 10.0, "m", offsets_doc);
+}
+
+std::vector<Vec2> FormationShapeParams::places(std::size_t count) const {
+  return formationOffsets(shape, count, radius_m, spacing_m, phase_rad, offsets_m);
+}
+
+void FormationDriftParams::velocityFields(control::ParamFields& f) {
+  f.real(velocity_m_s.x, "drift_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x");
+  f.real(velocity_m_s.y, "drift_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y");
+}
+
+void FormationDriftParams::fields(control::ParamFields& f) {
+  velocityFields(f);
+  f.real(start_s, "drift_start_s", 0.0, 0.0, 1e6, "s", "the common velocity applies from this time");
+  f.real(end_s, "drift_end_s", 1e6, 0.0, 1e6, "s", "... until this time");
+}
+
 }  // namespace morepucks::controllers

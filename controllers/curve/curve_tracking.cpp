@@ -38,93 +38,86 @@ std::vector<std::string> splitNames(const std::string& text) {
   return out;
 }
 
-CurveVariant variantOf(const std::string& s) {
-  if (s == "implicit") return CurveVariant::kImplicit;
-  if (s == "parametric") return CurveVariant::kParametric;
-  return CurveVariant::kDiscretised;
-}
-
 }  // namespace
 
 class CurveTracking final : public control::ControlFunction {
  public:
-  explicit CurveTracking(const control::ParamSet& p)
-      : names_(splitNames(p.text("curves"))),
-        variant_(variantOf(p.text("variant"))),
-        points_(static_cast<int>(p.integer("points"))),
-        b_(p.real("damping_1_s")),
-        max_speed_(p.real("max_speed_m_s")),
-        rotation_(p.real("curve_rotation_rad_s")),
-        center_{p.realList("rotation_center_m")[0], p.realList("rotation_center_m")[1]},
-        tolerance_(p.real("on_curve_tolerance_m")),
-        ring_tolerance_(p.real("ring_tolerance_m")),
-        settle_(p.real("settle_time_s")) {
-    gains_.k_1_s2 = p.real("attraction_gain_1_s2");
-    gains_.kr_1_s2 = p.real("collision_gain_1_s2");
-    gains_.ku_1_s2 = p.real("spacing_gain_1_s2");
-    gains_.omega_m_s2 = p.real("omega_m_s2");
-    gains_.omega_points = static_cast<int>(p.integer("omega_points"));
-    gains_.ds_m = p.real("safety_distance_m");
-    gains_.ud_m = p.real("spacing_m");
-    gains_.on_curve_m = tolerance_;
-    gains_.yield_to_curve = p.boolean("yield_to_curve");
+  struct Params {
+    std::string curves;
+    CurveVariant variant;
+    int points;
+    curve::CurveGains gains;
+    double damping_1_s;
+    double on_curve_tolerance_m;
+    double ring_tolerance_m;
+    std::optional<AdmissionRule> admission;
+    double max_speed_m_s;
+    double curve_rotation_rad_s;
+    std::vector<double> rotation_center_m;
+    double settle_time_s;
+    void fields(control::ParamFields& f) {
+      f.text(curves, "curves", "", {},
+             "task list: comma-separated names of closed curves of the scenario's geometry, "
+             "asked in order; empty: the thesis's ellipse, centre (1, 0.75), semi-axes 0.6 x 0.45 m");
+      f.choice(variant, "variant", CurveVariant::kDiscretised,
+               {{"implicit", CurveVariant::kImplicit},
+                {"parametric", CurveVariant::kParametric},
+                {"discretised", CurveVariant::kDiscretised}},
+               "implicit f(x) = 0 (Eq. 3.45, circles and ellipses), parametric (Eq. 3.69) or the "
+               "discretised law with the ω look-ahead (Eqs. 3.73-3.78)");
+      f.integer(points, "points", 400, 3, 100000,
+                "discretised: points sampled on the curve, equally spaced (a polyline keeps its own)");
+      f.real(gains.k_1_s2, "attraction_gain_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K (Eqs. 3.45, 3.75)");
+      f.real(gains.kr_1_s2, "collision_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_r (Eq. 3.52)");
+      f.real(gains.ku_1_s2, "spacing_gain_1_s2", 100.0, 0.0, 1e5, "1/s^2",
+             "K_u (Eq. 3.53; the thesis: 500, unstable sampled at 20 Hz: 4 dt K_u / b must stay < 2)");
+      f.real(damping_1_s, "damping_1_s", 15.0, 0.1, 1e4, "1/s",
+             "b: the command is the damped law's steady velocity, (sum of the terms) / b");
+      f.real(gains.omega_m_s2, "omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
+             "ω of Eq. 3.46 (implicit, parametric): speed along the curve ω/b, > 0 counter-clockwise");
+      f.integer(gains.omega_points, "omega_points", 5, -1000, 1000,
+                "ω of Eq. 3.78 (discretised): look-ahead in points, > 0 counter-clockwise");
+      f.real(gains.ds_m, "safety_distance_m", 0.15, 0.0, 2.0, "m", "d_s: f_r acts below this distance");
+      f.real(gains.ud_m, "spacing_m", 0.4, 0.01, 10.0, "m",
+             "u_d: f_q acts below this curvilinear distance; capacity floor(L / u_d)");
+      f.choice(gains.spacing, "spacing_law", SpacingLaw::kContinuous,
+               {{"continuous", SpacingLaw::kContinuous}, {"thesis", SpacingLaw::kThesis}},
+               "f_q: thesis Ku (u_i - u_j) inside u_d (jumps at u_d), or continuous "
+               "Ku sign (u_d - |u_i - u_j|)");
+      f.boolean(gains.yield_to_curve, "yield_to_curve", true,
+                "f_r between a robot on the curve and one off it acts only on the one off it (the "
+                "thesis: on both; false)");
+      f.real(on_curve_tolerance_m, "on_curve_tolerance_m", 0.05, 0.001, 1.0, "m",
+             "a robot this close to a curve is on it (f_q, the ring of the admission protocol)");
+      f.real(ring_tolerance_m, "ring_tolerance_m", 0.12, 0.001, 1.0, "m",
+             "admission: robots this close to a curve form its ring (members pushed aside stay counted)");
+      f.choice(admission, "admission", AdmissionRule::kCounting,
+               {{"counting", AdmissionRule::kCounting}, {"thesis", AdmissionRule::kThesis}, {"none", std::nullopt}},
+               "counting: the request counts members and reservations around the ring (exact); "
+               "thesis: Algorithms 1-2 as written; none: track the first curve, no messages");
+      f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 10.0, "m/s", "speed limit (direction kept)");
+      f.real(curve_rotation_rad_s, "curve_rotation_rad_s", 0.0, -10.0, 10.0, "rad/s",
+             "the curve rotates as M(t) of Eq. 3.44 about rotation_center_m");
+      f.realList(rotation_center_m, "rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation");
+      f.real(settle_time_s, "settle_time_s", 15.0, 0.0, 1e4, "s",
+             "settled_curve_error_m is reported from this long after the robot joined");
+    }
+  };
+
+  explicit CurveTracking(const Params& p)
+      : p_(p), names_(splitNames(p.curves)), center_{p.rotation_center_m[0], p.rotation_center_m[1]}, gains_(p.gains) {
+    gains_.on_curve_m = p_.on_curve_tolerance_m;
     // The attraction never asks for more than the speed limit, so f_r near a neighbour wins.
-    gains_.attraction_cap_m_s2 = b_ * max_speed_;
-    gains_.spacing = p.text("spacing_law") == "thesis" ? SpacingLaw::kThesis : SpacingLaw::kContinuous;
-    const std::string& a = p.text("admission");
-    admission_ = a == "none"
-                     ? std::nullopt
-                     : std::optional<AdmissionRule>(a == "thesis" ? AdmissionRule::kThesis : AdmissionRule::kCounting);
+    gains_.attraction_cap_m_s2 = p_.damping_1_s * p_.max_speed_m_s;
   }
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
-    return {
-        "curve_tracking",
-        "curve",
-        "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
-        {ParamSpec::text("curves", "", {},
-                         "task list: comma-separated names of closed curves of the scenario's geometry, "
-                         "asked in order; empty: the thesis's ellipse, centre (1, 0.75), semi-axes 0.6 x 0.45 m"),
-         ParamSpec::text("variant", "discretised", {"implicit", "parametric", "discretised"},
-                         "implicit f(x) = 0 (Eq. 3.45, circles and ellipses), parametric (Eq. 3.69) or the "
-                         "discretised law with the ω look-ahead (Eqs. 3.73-3.78)"),
-         ParamSpec::integer("points", 400, 3, 100000,
-                            "discretised: points sampled on the curve, equally spaced (a polyline keeps its own)"),
-         ParamSpec::real("attraction_gain_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K (Eqs. 3.45, 3.75)"),
-         ParamSpec::real("collision_gain_1_s2", 500.0, 0.0, 1e5, "1/s^2", "K_r (Eq. 3.52)"),
-         ParamSpec::real("spacing_gain_1_s2", 100.0, 0.0, 1e5, "1/s^2",
-                         "K_u (Eq. 3.53; the thesis: 500, unstable sampled at 20 Hz: 4 dt K_u / b must stay < 2)"),
-         ParamSpec::real("damping_1_s", 15.0, 0.1, 1e4, "1/s",
-                         "b: the command is the damped law's steady velocity, (sum of the terms) / b"),
-         ParamSpec::real("omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
-                         "ω of Eq. 3.46 (implicit, parametric): speed along the curve ω/b, > 0 counter-clockwise"),
-         ParamSpec::integer("omega_points", 5, -1000, 1000,
-                            "ω of Eq. 3.78 (discretised): look-ahead in points, > 0 counter-clockwise"),
-         ParamSpec::real("safety_distance_m", 0.15, 0.0, 2.0, "m", "d_s: f_r acts below this distance"),
-         ParamSpec::real("spacing_m", 0.4, 0.01, 10.0, "m",
-                         "u_d: f_q acts below this curvilinear distance; capacity floor(L / u_d)"),
-         ParamSpec::text("spacing_law", "continuous", {"continuous", "thesis"},
-                         "f_q: thesis Ku (u_i - u_j) inside u_d (jumps at u_d), or continuous "
-                         "Ku sign (u_d - |u_i - u_j|)"),
-         ParamSpec::boolean("yield_to_curve", true,
-                            "f_r between a robot on the curve and one off it acts only on the one off it (the "
-                            "thesis: on both; false)"),
-         ParamSpec::real("on_curve_tolerance_m", 0.05, 0.001, 1.0, "m",
-                         "a robot this close to a curve is on it (f_q, the ring of the admission protocol)"),
-         ParamSpec::real("ring_tolerance_m", 0.12, 0.001, 1.0, "m",
-                         "admission: robots this close to a curve form its ring (members pushed aside stay counted)"),
-         ParamSpec::text("admission", "counting", {"counting", "thesis", "none"},
-                         "counting: the request counts members and reservations around the ring (exact); "
-                         "thesis: Algorithms 1-2 as written; none: track the first curve, no messages"),
-         ParamSpec::real("max_speed_m_s", 0.1, 0.0, 10.0, "m/s", "speed limit (direction kept)"),
-         ParamSpec::real("curve_rotation_rad_s", 0.0, -10.0, 10.0, "rad/s",
-                         "the curve rotates as M(t) of Eq. 3.44 about rotation_center_m"),
-         ParamSpec::realList("rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation"),
-         ParamSpec::real("settle_time_s", 15.0, 0.0, 1e4, "s",
-                         "settled_curve_error_m is reported from this long after the robot joined")},
-        control::ViewScope::Neighbourhood,
-        control::CommandKind::Velocity};
+    return {"curve_tracking",
+            "curve",
+            "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
+            {},  // parameters: from Params
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {
@@ -132,23 +125,24 @@ class CurveTracking final : public control::ControlFunction {
     joined_t_s_ = ctx.t_s;
     curves_.clear();
     if (names_.empty()) {
-      curves_.emplace_back(ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45), variant_, points_, center_, rotation_);
+      curves_.emplace_back(ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45), p_.variant, p_.points, center_,
+                           p_.curve_rotation_rad_s);
     }
     for (const auto& name : names_) {
       if (ctx.geometry == nullptr) {
         throw ParameterError("controller \"curve_tracking\": parameter \"curves\": no geometry is declared");
       }
       const ClosedCurve& c = ctx.geometry->curve(name, "controller \"curve_tracking\": parameter \"curves\"");
-      if (variant_ == CurveVariant::kImplicit && !c.isImplicit()) {
+      if (p_.variant == CurveVariant::kImplicit && !c.isImplicit()) {
         throw ParameterError(
             "controller \"curve_tracking\": parameter \"variant\": \"implicit\" needs circles or "
             "ellipses; \"" +
             name + "\" is not one");
       }
-      curves_.emplace_back(c, variant_, points_, center_, rotation_);
+      curves_.emplace_back(c, p_.variant, p_.points, center_, p_.curve_rotation_rad_s);
     }
     curve::AdmissionConfig config;
-    config.rule = admission_.value_or(AdmissionRule::kCounting);
+    config.rule = p_.admission.value_or(AdmissionRule::kCounting);
     config.u_d_m = gains_.ud_m;
     for (const auto& c : curves_) config.capacities.push_back(c.capacity(gains_.ud_m));
     agent_ = std::make_unique<curve::AdmissionAgent>(self_, config);
@@ -161,7 +155,7 @@ class CurveTracking final : public control::ControlFunction {
     std::vector<curve::CurveNeighbour> others;
     for (const auto& n : in.neighbours) others.push_back({n.id.value, in.controlledPoint(n.pose)});
     int index = 0;
-    if (admission_) {
+    if (p_.admission) {
       std::vector<curve::RingView> views;
       for (std::size_t ci = 0; ci < curves_.size(); ++ci) {
         views.push_back(ringView(static_cast<int>(ci), p, in.t_s, others));
@@ -173,9 +167,9 @@ class CurveTracking final : public control::ControlFunction {
     Vec2 v;
     if (index >= 0) {
       const auto& c = curves_[static_cast<std::size_t>(index)];
-      v = c.force(self_.value, p, in.t_s, others, gains_) / b_ + c.frameVelocity(p);
+      v = c.force(self_.value, p, in.t_s, others, gains_) / p_.damping_1_s + c.frameVelocity(p);
       const double speed = norm(v);
-      if (speed > max_speed_) v = v * (max_speed_ / speed);
+      if (speed > p_.max_speed_m_s) v = v * (p_.max_speed_m_s / speed);
       report(out, c, p, in);
     }
     out.command = control::Command::velocity(v);
@@ -196,15 +190,15 @@ class CurveTracking final : public control::ControlFunction {
   // the curve (by their poses). Counting rule: the robots that announced they are its members.
   curve::RingView ringView(int ci, Vec2 p, double t, const std::vector<curve::CurveNeighbour>& others) const {
     const auto& c = curves_[static_cast<std::size_t>(ci)];
-    const bool counting = *admission_ == AdmissionRule::kCounting;
+    const bool counting = *p_.admission == AdmissionRule::kCounting;
     curve::RingView view;
-    view.self_on_curve = counting ? agent_->curveIndex() == ci : c.distance_m(p, t) <= ring_tolerance_;
+    view.self_on_curve = counting ? agent_->curveIndex() == ci : c.distance_m(p, t) <= p_.ring_tolerance_m;
     const double s = c.abscissaCcw_m(p, t);
     view.gap_next_m = view.gap_prev_m = c.length_m();
     std::vector<std::pair<double, RobotId>> near;
     for (const auto& n : others) {
       const bool member =
-          counting ? agent_->heardMember(ci, RobotId{n.id}, t) : c.distance_m(n.p_m, t) <= ring_tolerance_;
+          counting ? agent_->heardMember(ci, RobotId{n.id}, t) : c.distance_m(n.p_m, t) <= p_.ring_tolerance_m;
       if (!member) continue;
       near.push_back({distance(p, n.p_m), RobotId{n.id}});
       // How far ahead counter-clockwise, in [0, L): the ring's successor is the nearest ahead and its
@@ -229,24 +223,16 @@ class CurveTracking final : public control::ControlFunction {
               const control::ControlInput& in) const {
     const double error = c.distance_m(p, in.t_s);
     out.diagnostics.push_back({"curve_error_m", error});
-    if (in.t_s - joined_t_s_ >= settle_) out.diagnostics.push_back({"settled_curve_error_m", error});
+    if (in.t_s - joined_t_s_ >= p_.settle_time_s) out.diagnostics.push_back({"settled_curve_error_m", error});
     const double s0 = c.abscissaCcw_m(p, in.t_s);
     const double s1 = c.abscissaCcw_m(p + (in.point_velocity - c.frameVelocity(p)) * 1e-3, in.t_s);
     out.diagnostics.push_back({"curve_speed_m_s", c.arcCcw_m(s0, s1) / 1e-3});
   }
 
+  Params p_;
   std::vector<std::string> names_;
-  CurveVariant variant_;
-  int points_;
-  curve::CurveGains gains_;
-  double b_;
-  double max_speed_;
-  double rotation_;
   Vec2 center_;
-  double tolerance_;
-  double ring_tolerance_;
-  double settle_;
-  std::optional<AdmissionRule> admission_;
+  curve::CurveGains gains_;  // with the tolerance and the attraction cap
   RobotId self_{0};
   double joined_t_s_ = 0.0;
   std::vector<curve::TrackedCurve> curves_;

@@ -27,57 +27,61 @@ using polygon::PolygonGoal;
 
 class PolygonApf final : public control::ControlFunction {
  public:
-  explicit PolygonApf(const control::ParamSet& p)
-      : center_{p.real("center_x_m"), p.real("center_y_m")},
-        side_(p.real("side_m")),
-        vertex_angle_(p.real("vertex_angle_rad")),
-        gains_{p.real("kc_1_s2"), p.real("ka_1_s2"), p.real("ko_1_s2"), p.real("b_1_s")},
-        orientation_(p.text("orientation")),
-        perturbation_(p.real("perturbation_m_s2")),
-        alignment_tol_(p.real("alignment_tol_rad")),
-        formed_tol_(p.real("formed_tol_m")),
-        offsets_(p.realList("offsets_m")),
-        velocity_{p.real("velocity_x_m_s"), p.real("velocity_y_m_s")},
-        move_from_(p.real("move_from_s")) {
-    if (offsets_.size() % 2 != 0) {
-      throw ParameterError(fmt::format("offsets_m needs x, y pairs, got {} values", offsets_.size()));
+  struct Params {
+    Vec2 center_m;
+    double side_m;
+    double vertex_angle_rad;
+    polygon::PolygonGains gains;
+    std::string orientation;
+    double perturbation_m_s2;
+    double alignment_tol_rad;
+    double formed_tol_m;
+    std::vector<double> offsets_m;
+    Vec2 velocity_m_s;
+    double move_from_s;
+    void fields(control::ParamFields& f) {
+      f.real(center_m.x, "center_x_m", 1.0, -10.0, 10.0, "m", "x_c: circumcentre, x (shape: reference of offsets_m)");
+      f.real(center_m.y, "center_y_m", 0.75, -10.0, 10.0, "m", "x_c: circumcentre, y");
+      f.real(side_m, "side_m", 0.3, 0.001, 5.0, "m", "L: side of the polygon (Eq. 3.2); unused with offsets_m");
+      f.real(vertex_angle_rad, "vertex_angle_rad", 0.0, -10.0, 10.0, "rad",
+             "x* = x_c + R (cos a, sin a): the vertex that orients the polygon");
+      f.real(gains.kc, "kc_1_s2", 80.0, 0.0, 1e4, "1/s^2", "K_c: centre potential (Eq. 3.5), unit mass");
+      f.real(gains.ka, "ka_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K_a: inter-agent repulsion within L (Eq. 3.7)");
+      f.real(gains.ko, "ko_1_s2", 30.0, 0.0, 1e4, "1/s^2", "K_o: orientation potential in S* (Eq. 3.21)");
+      f.real(gains.b, "b_1_s", 10.0, 0.0, 1e3, "1/s", "b: damping of the law (Eq. 3.3); not the model's damping_1_s");
+      f.text(orientation, "orientation", "nearest", {"all", "nearest", "gated", "off"},
+             "all: f_o on every agent in S* (the thesis); nearest: only on the agent in S* nearest x*; "
+             "gated: only once the polygon has formed up to its orientation; off: no f_o");
+      f.real(perturbation_m_s2, "perturbation_m_s2", 0.05, 0.0, 100.0, "m/s^2",
+             "random force breaking an alignment with x_c and an agent within L (§3.2.1); 0: none");
+      f.real(alignment_tol_rad, "alignment_tol_rad", 0.01, 0.0, 1.0, "rad",
+             "angle under which two agents count as aligned");
+      f.real(formed_tol_m, "formed_tol_m", 0.01, 0.0, 1.0, "m", "tolerance of the formed_at_s diagnostic");
+      f.realList(offsets_m, "offsets_m", {}, 0, 2 * 1000, -10.0, 10.0, "m",
+                 "desired shape: places x0, y0, x1, y1, ... relative to the centre (empty: the polygon)");
+      f.real(velocity_m_s.x, "velocity_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x");
+      f.real(velocity_m_s.y, "velocity_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y");
+      f.real(move_from_s, "move_from_s", 0.0, 0.0, 1e5, "s", "when the common velocity starts");
+    }
+  };
+
+  explicit PolygonApf(const Params& p) : p_(p) {
+    if (p_.offsets_m.size() % 2 != 0) {
+      throw ParameterError(fmt::format("offsets_m needs x, y pairs, got {} values", p_.offsets_m.size()));
     }
   }
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
-    return {
-        "polygon_apf",
-        "polygon",
-        "Regular polygon by artificial potentials, oriented, deformed to any shape (thesis §3.2, Eqs. 3.3, 3.19, "
-        "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, b_1_s = b, side_m = L, "
-        "(center_x_m, center_y_m) = x_c (shapes: only the reference of offsets_m; x'_c is chosen automatically), "
-        "x* = x_c + R (cos, sin)(vertex_angle_rad), "
-        "S_R = the channel's sensing range; n = the active group (shape: the number of places).",
-        {ParamSpec::real("center_x_m", 1.0, -10.0, 10.0, "m", "x_c: circumcentre, x (shape: reference of offsets_m)"),
-         ParamSpec::real("center_y_m", 0.75, -10.0, 10.0, "m", "x_c: circumcentre, y"),
-         ParamSpec::real("side_m", 0.3, 0.001, 5.0, "m", "L: side of the polygon (Eq. 3.2); unused with offsets_m"),
-         ParamSpec::real("vertex_angle_rad", 0.0, -10.0, 10.0, "rad",
-                         "x* = x_c + R (cos a, sin a): the vertex that orients the polygon"),
-         ParamSpec::real("kc_1_s2", 80.0, 0.0, 1e4, "1/s^2", "K_c: centre potential (Eq. 3.5), unit mass"),
-         ParamSpec::real("ka_1_s2", 100.0, 0.0, 1e4, "1/s^2", "K_a: inter-agent repulsion within L (Eq. 3.7)"),
-         ParamSpec::real("ko_1_s2", 30.0, 0.0, 1e4, "1/s^2", "K_o: orientation potential in S* (Eq. 3.21)"),
-         ParamSpec::real("b_1_s", 10.0, 0.0, 1e3, "1/s",
-                         "b: damping of the law (Eq. 3.3); not the model's damping_1_s"),
-         ParamSpec::text("orientation", "nearest", {"all", "nearest", "gated", "off"},
-                         "all: f_o on every agent in S* (the thesis); nearest: only on the agent in S* nearest x*; "
-                         "gated: only once the polygon has formed up to its orientation; off: no f_o"),
-         ParamSpec::real("perturbation_m_s2", 0.05, 0.0, 100.0, "m/s^2",
-                         "random force breaking an alignment with x_c and an agent within L (§3.2.1); 0: none"),
-         ParamSpec::real("alignment_tol_rad", 0.01, 0.0, 1.0, "rad", "angle under which two agents count as aligned"),
-         ParamSpec::real("formed_tol_m", 0.01, 0.0, 1.0, "m", "tolerance of the formed_at_s diagnostic"),
-         ParamSpec::realList("offsets_m", {}, 0, 2 * 1000, -10.0, 10.0, "m",
-                             "desired shape: places x0, y0, x1, y1, ... relative to the centre (empty: the polygon)"),
-         ParamSpec::real("velocity_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x"),
-         ParamSpec::real("velocity_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y"),
-         ParamSpec::real("move_from_s", 0.0, 0.0, 1e5, "s", "when the common velocity starts")},
-        control::ViewScope::Neighbourhood,
-        control::CommandKind::Acceleration};
+    return {"polygon_apf",
+            "polygon",
+            "Regular polygon by artificial potentials, oriented, deformed to any shape (thesis §3.2, Eqs. 3.3, 3.19, "
+            "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, b_1_s = b, side_m = L, "
+            "(center_x_m, center_y_m) = x_c (shapes: only the reference of offsets_m; x'_c is chosen automatically), "
+            "x* = x_c + R (cos, sin)(vertex_angle_rad), "
+            "S_R = the channel's sensing range; n = the active group (shape: the number of places).",
+            {},  // parameters: from Params
+            control::ViewScope::Neighbourhood,
+            control::CommandKind::Acceleration};
   }
 
   void reset(const control::ResetContext& ctx) override {
@@ -87,8 +91,8 @@ class PolygonApf final : public control::ControlFunction {
     formed_since_.reset();
     places_.clear();
     transform_.reset();
-    for (std::size_t k = 0; k + 1 < offsets_.size(); k += 2) {
-      places_.push_back(center_ + Vec2{offsets_[k], offsets_[k + 1]});
+    for (std::size_t k = 0; k + 1 < p_.offsets_m.size(); k += 2) {
+      places_.push_back(p_.center_m + Vec2{p_.offsets_m[k], p_.offsets_m[k + 1]});
     }
     if (places_.empty()) {
       return;
@@ -109,8 +113,8 @@ class PolygonApf final : public control::ControlFunction {
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {
-    const Vec2 shift = velocity_ * std::max(0.0, in.t_s - move_from_);
-    const Vec2 v_f = in.t_s >= move_from_ ? velocity_ : Vec2{};
+    const Vec2 shift = p_.velocity_m_s * std::max(0.0, in.t_s - p_.move_from_s);
+    const Vec2 v_f = in.t_s >= p_.move_from_s ? p_.velocity_m_s : Vec2{};
     std::vector<Vec2> others;
     for (const auto& nb : in.neighbours) {
       others.push_back(in.controlledPoint(nb.pose));
@@ -130,9 +134,9 @@ class PolygonApf final : public control::ControlFunction {
  private:
   PolygonGoal goalFor(std::size_t n, Vec2 shift) const {
     if (places_.size() == 1) {
-      return {places_.front() + shift, side_, vertex_angle_, 1};
+      return {places_.front() + shift, p_.side_m, p_.vertex_angle_rad, 1};
     }
-    return {center_ + shift, side_, vertex_angle_, n};
+    return {p_.center_m + shift, p_.side_m, p_.vertex_angle_rad, n};
   }
 
   std::size_t groupSize(const control::ControlInput& in) const {
@@ -146,7 +150,7 @@ class PolygonApf final : public control::ControlFunction {
     out.command = control::Command::acceleration(law(goal, self, others, in.point_velocity - v_f));
     std::vector<Vec2> all = others;
     all.push_back(self);
-    const bool formed = all.size() == goal.n && polygon::polygonFormed(all, goal, formed_tol_);
+    const bool formed = all.size() == goal.n && polygon::polygonFormed(all, goal, p_.formed_tol_m);
     reportFormed(out, formed, in.t_s);
     std::vector<Vec2> vertices;
     for (std::size_t k = 0; k < goal.n; ++k) {
@@ -189,7 +193,7 @@ class PolygonApf final : public control::ControlFunction {
       err = std::max(err, d);
     }
     out.diagnostics.push_back({"shape_error_m", err});
-    reportFormed(out, all.size() == T.places().size() && err <= formed_tol_, in.t_s);
+    reportFormed(out, all.size() == T.places().size() && err <= p_.formed_tol_m, in.t_s);
     std::vector<Vec2> places;
     for (const Vec2& q : T.places()) {
       places.push_back(q + shift);
@@ -200,30 +204,30 @@ class PolygonApf final : public control::ControlFunction {
 
   // Eq. 3.19 in the polygon's plane, for the agent at x with velocity v (relative to the formation's).
   Vec2 law(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others, Vec2 v) {
-    Vec2 u = polygon::centreForce(x, goal, gains_.kc) - v * gains_.b;
+    Vec2 u = polygon::centreForce(x, goal, p_.gains.kc) - v * p_.gains.b;
     for (const Vec2& o : others) {
-      u += polygon::pairForce(x, o, goal, gains_.ka);
+      u += polygon::pairForce(x, o, goal, p_.gains.ka);
     }
     if (orientationApplies(goal, x, others)) {
-      u += polygon::orientationForce(x, goal, gains_.ko);
+      u += polygon::orientationForce(x, goal, p_.gains.ko);
     }
     return u + perturbation(goal, x, others);
   }
 
   bool orientationApplies(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others) {
-    if (orientation_ == "off" || !goal.inOrientationRegion(x)) {
+    if (p_.orientation == "off" || !goal.inOrientationRegion(x)) {
       return false;
     }
-    if (orientation_ == "nearest") {
+    if (p_.orientation == "nearest") {
       const double mine = distance(x, goal.vertexTarget());
       return std::none_of(others.begin(), others.end(), [&](Vec2 o) {
         return goal.inOrientationRegion(o) && distance(o, goal.vertexTarget()) < mine;
       });
     }
-    if (orientation_ == "gated" && !gate_open_) {
+    if (p_.orientation == "gated" && !gate_open_) {
       std::vector<Vec2> all = others;
       all.push_back(x);
-      gate_open_ = all.size() == goal.n && polygon::polygonShaped(all, goal, formed_tol_);
+      gate_open_ = all.size() == goal.n && polygon::polygonShaped(all, goal, p_.formed_tol_m);
       return gate_open_;
     }
     return true;
@@ -232,7 +236,7 @@ class PolygonApf final : public control::ControlFunction {
   // §3.2.1: an agent aligned with x_c and with an agent it interacts with, on the same side of x_c,
   // pushes itself sideways, with a random sign drawn when the alignment begins.
   Vec2 perturbation(const PolygonGoal& goal, Vec2 x, const std::vector<Vec2>& others) {
-    if (perturbation_ <= 0.0 || goal.n <= 1) {  // n = 1: x_c is the goal, nothing to break
+    if (p_.perturbation_m_s2 <= 0.0 || goal.n <= 1) {  // n = 1: x_c is the goal, nothing to break
       return {};
     }
     const Vec2 a = x - goal.center_m;
@@ -241,7 +245,7 @@ class PolygonApf final : public control::ControlFunction {
       const Vec2 b = o - goal.center_m;
       // The same side of x_c only: agents on opposite sides (the n = 2 goal) are not stuck.
       if (distance(x, o) < goal.side_m && dot(a, b) > 0.0 &&
-          std::abs(cross(a, b)) <= std::sin(alignment_tol_) * norm(a) * norm(b) + 1e-12) {
+          std::abs(cross(a, b)) <= std::sin(p_.alignment_tol_rad) * norm(a) * norm(b) + 1e-12) {
         aligned = true;
       }
     }
@@ -253,7 +257,7 @@ class PolygonApf final : public control::ControlFunction {
       push_sign_ = std::bernoulli_distribution(0.5)(rng_) ? 1.0 : -1.0;
     }
     const Vec2 side = norm(a) < 1e-9 ? Vec2{1.0, 0.0} : Vec2{-a.y, a.x} / norm(a);
-    return side * (push_sign_ * perturbation_);
+    return side * (push_sign_ * p_.perturbation_m_s2);
   }
 
   // The live view draws the nearest desired position as the robot's target (any robot may take any).
@@ -278,17 +282,7 @@ class PolygonApf final : public control::ControlFunction {
     out.diagnostics.push_back({"formed_at_s", formed_since_.value_or(t_s)});
   }
 
-  Vec2 center_;
-  double side_;
-  double vertex_angle_;
-  polygon::PolygonGains gains_;
-  std::string orientation_;
-  double perturbation_;
-  double alignment_tol_;
-  double formed_tol_;
-  std::vector<double> offsets_;
-  Vec2 velocity_;
-  double move_from_;
+  Params p_;
 
   std::vector<Vec2> places_;
   std::optional<polygon::ShapeTransform> transform_;

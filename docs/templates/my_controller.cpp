@@ -15,34 +15,42 @@ namespace morepucks::controllers {
 
 class MyController final : public control::ControlFunction {
  public:
-  // 1. Read every parameter once; the framework has already checked types and ranges.
-  explicit MyController(const control::ParamSet& p)
-      : cohesion_(p.real("cohesion_gain_1_s")),
-        separation_(p.real("separation_gain_m2_s")),
-        safety_(p.real("safety_distance_m")),
-        alignment_(p.real("alignment_speed_m_s")),
-        max_speed_(p.real("max_speed_m_s")) {}
+  // 1. Declare the parameters once, in a plain struct: each line of fields() binds a member to its
+  //    name, default, range, unit and one-line doc. The GUI form, the JSON validation and
+  //    `morepucks-cli controllers` are generated from it.
+  struct Params {
+    double cohesion_gain_1_s;
+    double separation_gain_m2_s;
+    double safety_distance_m;
+    double alignment_speed_m_s;
+    double max_speed_m_s;
+    void fields(control::ParamFields& f) {
+      f.real(cohesion_gain_1_s, "cohesion_gain_1_s", 0.3, 0.0, 10.0, "1/s", "pull toward the neighbours' centroid");
+      f.real(separation_gain_m2_s, "separation_gain_m2_s", 0.002, 0.0, 1.0, "m^2/s", "push from too-close neighbours");
+      f.real(safety_distance_m, "safety_distance_m", 0.12, 0.0, 1.0, "m", "separation acts below this distance");
+      f.real(alignment_speed_m_s, "alignment_speed_m_s", 0.03, 0.0, 0.5, "m/s", "speed along the mean heading");
+      f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit");
+    }
+  };
 
-  // 2. Declare name, family, a one-line summary, the parameters (name, default, range, unit, doc),
-  //    which part of the world the function sees and what kind of command it returns.
+  // 2. Receive them typed; the framework has already checked types and ranges.
+  explicit MyController(const Params& p) : p_(p) {}
+
+  // 3. Declare name, family, a one-line summary (the parameters come from Params), which part of
+  //    the world the function sees and what kind of command it returns.
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
     return {"my_controller",
             "examples",
             "Template: cohesion + separation + alignment from broadcast headings.",
-            {ParamSpec::real("cohesion_gain_1_s", 0.3, 0.0, 10.0, "1/s", "pull toward the neighbours' centroid"),
-             ParamSpec::real("separation_gain_m2_s", 0.002, 0.0, 1.0, "m^2/s", "push from too-close neighbours"),
-             ParamSpec::real("safety_distance_m", 0.12, 0.0, 1.0, "m", "separation acts below this distance"),
-             ParamSpec::real("alignment_speed_m_s", 0.03, 0.0, 0.5, "m/s", "speed along the mean heading"),
-             ParamSpec::real("max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit")},
+            {},  // parameters: from Params
             control::ViewScope::Neighbourhood,
             control::CommandKind::Velocity};
   }
 
-  // 3. Clear per-robot state. Called before the first step and whenever a run restarts.
+  // 4. Clear per-robot state. Called before the first step and whenever a run restarts.
   void reset(const control::ResetContext& /*context*/) override { steps_ = 0; }
 
-  // 4. One step: only the input, no clocks, no sleeping, no I/O. Deterministic.
+  // 5. One step: only the input, no clocks, no sleeping, no I/O. Deterministic.
   control::ControlOutput step(const control::ControlInput& in) override {
     const Vec2 p = in.controlledPoint();  // the point a velocity command moves
     Vec2 u;
@@ -52,11 +60,11 @@ class MyController final : public control::ControlFunction {
         const Vec2 q = in.controlledPoint(n.pose);
         c += q;
         const double d = std::max(distance(p, q), 1e-3);
-        if (d < safety_) {
-          u += (p - q) * (separation_ / (d * d * d));
+        if (d < p_.safety_distance_m) {
+          u += (p - q) * (p_.separation_gain_m2_s / (d * d * d));
         }
       }
-      u += (c / static_cast<double>(in.neighbours.size()) - p) * cohesion_;
+      u += (c / static_cast<double>(in.neighbours.size()) - p) * p_.cohesion_gain_1_s;
     }
     // Headings broadcast by neighbours last step (topic 1).
     double sx = 0.0;
@@ -68,11 +76,11 @@ class MyController final : public control::ControlFunction {
       }
     }
     if (sx != 0.0 || sy != 0.0) {
-      u += headingVector(std::atan2(sy, sx)) * alignment_;
+      u += headingVector(std::atan2(sy, sx)) * p_.alignment_speed_m_s;
     }
     const double speed = norm(u);
-    if (speed > max_speed_) {
-      u = u * (max_speed_ / speed);
+    if (speed > p_.max_speed_m_s) {
+      u = u * (p_.max_speed_m_s / speed);
     }
     ++steps_;
     control::ControlOutput out;
@@ -83,15 +91,11 @@ class MyController final : public control::ControlFunction {
   }
 
  private:
-  double cohesion_;
-  double separation_;
-  double safety_;
-  double alignment_;
-  double max_speed_;
+  Params p_;
   std::uint64_t steps_ = 0;
 };
 
 }  // namespace morepucks::controllers
 
-// 5. One line registers it: it appears in `morepucks-cli controllers` and in the GUI.
+// 6. One line registers it: it appears in `morepucks-cli controllers` and in the GUI.
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::controllers::MyController);

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(morepucks_control STATIC
   parameters.cpp
+  param_fields.cpp
   registry.cpp
   feedback_linearization.cpp
   graph.cpp

@@ -3,8 +3,10 @@
 //
 //     MOREPUCKS_REGISTER_CONTROLLER(MyController);
 //
-// where MyController derives from ControlFunction, has a constructor taking `const ParamSet&`
-// and a `static ControllerInfo describe()`.
+// where MyController derives from ControlFunction and has a `static ControllerInfo describe()`, and
+// either declares `using Params = ...;` (a parameters struct, control/param_fields.hpp) and takes
+// `const Params&`, its ParamSpecs generated from that struct, or takes `const ParamSet&` and lists
+// its ParamSpecs in describe() (the original style, still accepted).
 #pragma once
 
 #include <functional>
@@ -12,10 +14,13 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "morepucks/control/controller.hpp"
+#include "morepucks/control/param_fields.hpp"
 #include "morepucks/control/parameters.hpp"
+#include "morepucks/model/error.hpp"
 
 namespace morepucks::control {
 
@@ -63,11 +68,37 @@ class ControllerRegistry {
   std::map<std::string, Entry> entries_;
 };
 
+/// Whether T declares a typed parameters struct (`using Params = ...;`).
+template <class T, class = void>
+struct HasTypedParams : std::false_type {};
+template <class T>
+struct HasTypedParams<T, std::void_t<typename T::Params>> : std::true_type {};
+
+/// T::describe() with its parameters generated from T::Params.
+/// @throws InvalidArgument when describe() lists parameters as well (they would be declared twice).
+template <class T>
+ControllerInfo typedControllerInfo() {
+  ControllerInfo info = T::describe();
+  if (!info.params.empty()) {
+    throw InvalidArgument("controller \"" + info.name +
+                          "\" declares parameters both in describe() and in its Params struct");
+  }
+  info.params = paramSpecs<typename T::Params>();
+  return info;
+}
+
 template <class T>
 struct ControllerRegistrar {
   ControllerRegistrar() {
-    ControllerRegistry::instance().add(
-        T::describe(), [](const ParamSet& p) -> std::unique_ptr<ControlFunction> { return std::make_unique<T>(p); });
+    if constexpr (HasTypedParams<T>::value) {
+      ControllerRegistry::instance().add(typedControllerInfo<T>(),
+                                         [](const ParamSet& p) -> std::unique_ptr<ControlFunction> {
+                                           return std::make_unique<T>(readParams<typename T::Params>(p));
+                                         });
+    } else {
+      ControllerRegistry::instance().add(
+          T::describe(), [](const ParamSet& p) -> std::unique_ptr<ControlFunction> { return std::make_unique<T>(p); });
+    }
   }
 };
 
