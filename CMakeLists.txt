@@ -7,6 +7,7 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO_INIT "-O2 -g1 -DNDEBUG")
 project(morepucks VERSION 0.1.0 DESCRIPTION "Multi-robot e-puck lab platform" LANGUAGES CXX)
 
 include(FeatureSummary)
+include(GNUInstallDirs)
 
 option(MOREPUCKS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MOREPUCKS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
@@ -32,6 +33,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Installed executables and libraries find the shared control library next to them, from any prefix.
+file(RELATIVE_PATH MOREPUCKS_BIN_TO_LIB ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${MOREPUCKS_BIN_TO_LIB};$ORIGIN")
 
 # ---- dependencies (all Debian 12 packages; nothing is downloaded) -------------------------------
 find_package(Threads REQUIRED)
@@ -68,6 +72,7 @@ add_subdirectory(src/cli)
 if(MOREPUCKS_BUILD_GUI)
   add_subdirectory(gui)
 endif()
+include(cmake/MorePucksInstall.cmake)
 
 if(MOREPUCKS_BUILD_TESTS OR MOREPUCKS_BUILD_BENCHMARKS)
   enable_testing()

@@ -7,12 +7,16 @@ add_library(morepucks_gui_lib STATIC
   param_form.cpp param_form.hpp
   robot_panel.cpp robot_panel.hpp
   config_paths.cpp config_paths.hpp
+  plugin_settings.cpp plugin_settings.hpp
   plot_panel.cpp plot_panel.hpp
   camera_dialog.cpp camera_dialog.hpp
   studies_window.cpp studies_window.hpp)
 set_target_properties(morepucks_gui_lib PROPERTIES AUTOMOC ON)
 target_include_directories(morepucks_gui_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(morepucks_gui_lib PRIVATE MOREPUCKS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+# Installed, the shipped config/ is found relative to the executable (cmake/MorePucksInstall.cmake).
+file(RELATIVE_PATH bin_to_config ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/morepucks/config)
+target_compile_definitions(morepucks_gui_lib PRIVATE MOREPUCKS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+                           MOREPUCKS_INSTALLED_CONFIG_DIR="${bin_to_config}")
 target_link_libraries(morepucks_gui_lib PUBLIC morepucks::app morepucks::study morepucks::settings Qt5::Widgets Qt5::Charts)
 
 add_executable(morepucks_gui main.cpp)

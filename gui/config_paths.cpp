@@ -8,9 +8,9 @@ namespace morepucks::gui {
 
 std::string configDir() {
   namespace fs = std::filesystem;
-  for (const fs::path& candidate :
-       {fs::current_path() / "config", fs::path(QCoreApplication::applicationDirPath().toStdString()) / "../../config",
-        fs::path(MOREPUCKS_CONFIG_DIR)}) {
+  const fs::path exe_dir = QCoreApplication::applicationDirPath().toStdString();
+  for (const fs::path& candidate : {fs::current_path() / "config", exe_dir / MOREPUCKS_INSTALLED_CONFIG_DIR,
+                                    exe_dir / "../../config", fs::path(MOREPUCKS_CONFIG_DIR)}) {
     if (fs::exists(candidate / "experiments")) {
       return fs::weakly_canonical(candidate).string();
     }

@@ -5,7 +5,8 @@
 
 namespace morepucks::gui {
 
-/// The shipped config/ folder: next to the executable's build tree, or the source tree it was built from.
+/// The shipped config/ folder: in the working directory, the install prefix (share/morepucks/config),
+/// next to the build tree, or the source tree it was built from.
 std::string configDir();
 /// config/experiments/sim-rendezvous.json, the demo experiment.
 std::string demoExperiment();

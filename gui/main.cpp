@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks: the Qt GUI. `morepucks --demo` opens the simulated arena with 8 robots running the
-// shipped rendezvous experiment; `morepucks --experiment FILE` opens any experiment.
+// shipped rendezvous experiment; `morepucks --experiment FILE` opens any experiment. Controller
+// plugins load first: the folders of File > Plugin folders..., then each --plugins PATH.
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QElapsedTimer>
@@ -13,6 +14,7 @@
 
 #include "config_paths.hpp"
 #include "main_window.hpp"
+#include "plugin_settings.hpp"
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
@@ -35,8 +37,20 @@ int main(int argc, char** argv) {
                             "as JSON and quit",
                             "S");
   QCommandLineOption size("window-size", "Window size in pixels, e.g. 1600x1200 (screenshots for the docs)", "WxH");
-  parser.addOptions({demo, experiment, out, screenshot, after, every, stalls, size});
+  QCommandLineOption plugins("plugins", "Load controller plugins: a .so file or a folder of them; repeatable", "PATH");
+  parser.addOptions({demo, experiment, out, screenshot, after, every, stalls, size, plugins});
   parser.process(app);
+
+  // A saved folder that no longer loads must not lock the GUI out: warn and go on.
+  if (const QStringList refusals = morepucks::gui::loadPluginPaths(morepucks::gui::pluginFolders());
+      !refusals.isEmpty()) {
+    std::cerr << "morepucks: warning: " << refusals.join("\nmorepucks: warning: ").toStdString() << "\n";
+    QMessageBox::warning(nullptr, "Plugin folders", refusals.join('\n'));
+  }
+  if (const QStringList refusals = morepucks::gui::loadPluginPaths(parser.values(plugins)); !refusals.isEmpty()) {
+    std::cerr << "morepucks: error: " << refusals.join("\nmorepucks: error: ").toStdString() << "\n";
+    return 1;
+  }
 
   std::string path = parser.value(experiment).toStdString();
   if (path.empty()) {

@@ -29,6 +29,7 @@
 #include "morepucks/vision/color_calibration.hpp"
 
 #include "camera_dialog.hpp"
+#include "plugin_settings.hpp"
 #include "studies_window.hpp"
 
 namespace morepucks::gui {
@@ -129,6 +130,12 @@ void MainWindow::buildUi() {
   file->addAction("Output &folder...", this, [this]() {
     const QString dir = QFileDialog::getExistingDirectory(this, "Folder for this run's records", "runs");
     if (!dir.isEmpty()) setOutputFolder(dir);
+  });
+  file->addAction("&Plugin folders...", this, [this]() {
+    const QStringList refusals = editPluginFolders(this);
+    if (!refusals.isEmpty()) {
+      QMessageBox::warning(this, "Plugin folders", refusals.join('\n'));
+    }
   });
   file->addSeparator();
   file->addAction("&Studies...", this, [this]() {

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/angles.hpp"
@@ -110,11 +111,15 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
-                     "simulation", "robots", "geometry"});
+                     "simulation", "robots", "geometry", "plugins"});
   Experiment e;
   e.source_file = source;
   e.name = root.pathComponent("name", "experiment");
   nlohmann::json document = root.raw();
+  // Before any controller name is looked up; recorded absolute so experiment.json reads back anywhere.
+  if (const auto plugins = control::loadPluginsField(root, base_dir); !plugins.empty()) {
+    document["plugins"] = plugins;
+  }
 
   if (auto g = root.find("geometry")) {
     e.geometry = geometrySetFromJson(*g);

@@ -2,7 +2,12 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <string>
+
+namespace CLI {
+class App;
+}
 
 namespace morepucks::cli {
 
@@ -10,5 +15,10 @@ namespace morepucks::cli {
 std::atomic<bool>& interruptRequested();
 /// Installs the SIGINT/SIGTERM handlers that set interruptRequested().
 void installInterruptHandlers();
+
+/// Adds the repeatable `--plugins PATH` option (a controller plugin file or a folder of them) to a
+/// command that runs controllers. The returned function loads what was given; call it first in the
+/// command's action. @throws control::PluginError from the returned function
+std::function<void()> addPluginsOption(CLI::App& command);
 
 }  // namespace morepucks::cli

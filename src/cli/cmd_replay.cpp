@@ -7,6 +7,7 @@
 
 #include "morepucks/app/replay.hpp"
 
+#include "cli_common.hpp"
 #include "commands.hpp"
 
 namespace morepucks::cli {
@@ -27,8 +28,10 @@ void addReplayCommand(CLI::App& app, CommandList& commands) {
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--out", a->out, "Folder for replay-commands.csv and replay-events.csv (default: beside --poses)");
+  auto loadPlugins = addPluginsOption(*sub);
   commands.push_back(
-      {sub, [a]() {
+      {sub, [a, loadPlugins]() {
+         loadPlugins();
          const auto experiment = app::loadExperiment(a->experiment);
          const auto snapshots = app::readPosesCsv(a->poses);
          const std::string dir = a->out.empty() ? std::filesystem::path(a->poses).parent_path().string() : a->out;

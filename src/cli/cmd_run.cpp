@@ -40,8 +40,10 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
   sub->footer(
       "Writes poses.csv, commands.csv, events.csv, truth.csv (simulated), experiment.json, metrics.json,\n"
       "log.txt and optionally video.avi. SIGINT/SIGTERM stop every robot and end the run cleanly.");
+  auto loadPlugins = addPluginsOption(*sub);
   commands.push_back(
-      {sub, [a]() {
+      {sub, [a, loadPlugins]() {
+         loadPlugins();
          app::Experiment e = app::loadExperiment(a->experiment);
          if (a->duration_s) {
            e.duration_s = *a->duration_s;

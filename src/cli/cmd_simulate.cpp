@@ -44,8 +44,10 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
   sub->footer(
       "Writes trajectory.csv (t,robot,x_m,y_m,theta_rad,...), events.csv, metrics.json, scenario.json,\n"
       "trajectory.png and log.txt into the output folder.");
+  auto loadPlugins = addPluginsOption(*sub);
   commands.push_back(
-      {sub, [a]() {
+      {sub, [a, loadPlugins]() {
+         loadPlugins();
          sim::Scenario scenario = a->scenario.empty() ? sim::parseScenario(kEmbeddedRendezvousScenario,
                                                                            "<embedded rendezvous.json>", a->seed)
                                                       : sim::loadScenario(a->scenario, a->seed);

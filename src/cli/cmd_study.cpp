@@ -117,7 +117,11 @@ void addStudyCommand(CLI::App& app, CommandList& commands) {
   sub->add_flag("--resume", a->resume, "Finish an interrupted study in --out (skips finished runs)");
   sub->add_flag("--no-progress", a->no_progress, "No progress bar");
   sub->footer("Writes runs.jsonl, runs.csv, summary.json, summary.md and study.json; see docs/studies.md.");
-  commands.push_back({sub, [a]() { return runStudyCommand(*a); }});
+  auto loadPlugins = addPluginsOption(*sub);
+  commands.push_back({sub, [a, loadPlugins]() {
+                        loadPlugins();  // the runs of a study are threads of this process: they share them
+                        return runStudyCommand(*a);
+                      }});
 
   auto* merge = sub->add_subcommand("merge", "Combine the folders of a study's shards");
   merge->add_option("dirs", a->merge_dirs, "Shard folders")->required()->check(CLI::ExistingDirectory);

@@ -1,7 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-add_library(morepucks_control STATIC
+# A shared library: it holds the one controller registry that executables and the plugins they load
+# share (docs/architecture.md, "Controller plugins").
+add_library(morepucks_control SHARED
   parameters.cpp
   registry.cpp
+  plugin_loader.cpp
+  conformance.cpp
   feedback_linearization.cpp
   graph.cpp
   control_step.cpp
@@ -10,4 +14,5 @@ add_library(morepucks_control STATIC
   velocity_estimator.cpp
   robot_control.cpp)
 add_library(morepucks::control ALIAS morepucks_control)
-target_link_libraries(morepucks_control PUBLIC morepucks::model Eigen3::Eigen)
+set_target_properties(morepucks_control PROPERTIES EXPORT_NAME control)
+target_link_libraries(morepucks_control PUBLIC morepucks::model Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})

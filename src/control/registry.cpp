@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/control/registry.hpp"
 
+#include <set>
+
 #include <fmt/format.h>
 
 #include "morepucks/model/error.hpp"
@@ -27,18 +29,49 @@ ControllerRegistry& ControllerRegistry::instance() {
   return registry;
 }
 
-void ControllerRegistry::add(ControllerInfo info, ControllerFactory factory) {
-  if (info.name.empty()) {
-    throw InvalidArgument("controller registered with an empty name");
-  }
+void ControllerRegistry::add(ControllerInfo info, ControllerFactory factory, const std::string& source) {
+  std::vector<std::pair<ControllerInfo, ControllerFactory>> one;
+  one.emplace_back(std::move(info), std::move(factory));
+  addAll(std::move(one), source);
+}
+
+void ControllerRegistry::addAll(std::vector<std::pair<ControllerInfo, ControllerFactory>> controllers,
+                                const std::string& source) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (entries_.count(info.name) != 0) {
-    throw InvalidArgument(fmt::format("controller \"{}\" registered twice", info.name));
+  std::set<std::string> adding;
+  for (const auto& [info, factory] : controllers) {
+    if (info.name.empty()) {
+      throw InvalidArgument("controller registered with an empty name");
+    }
+    if (const auto it = entries_.find(info.name); it != entries_.end()) {
+      throw InvalidArgument(
+          fmt::format("controller \"{}\" registered twice (already registered by {})", info.name, it->second.source));
+    }
+    if (!adding.insert(info.name).second) {
+      throw InvalidArgument(fmt::format("controller \"{}\" registered twice by {}", info.name, source));
+    }
+    // Check the declared defaults once, here, so a broken declaration fails at start-up.
+    (void)ParamSet::resolve(info.params, {}, info.name);
   }
-  // Check the declared defaults once, here, so a broken declaration fails at start-up.
-  (void)ParamSet::resolve(info.params, {}, info.name);
-  const std::string name = info.name;
-  entries_.emplace(name, Entry{std::move(info), std::move(factory)});
+  for (auto& [info, factory] : controllers) {
+    const std::string name = info.name;
+    entries_.emplace(name, Entry{std::move(info), std::move(factory), source});
+  }
+}
+
+std::string ControllerRegistry::source(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return entry(name).source;
+}
+
+bool ControllerRegistry::hasSource(const std::string& source) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& [name, e] : entries_) {
+    if (e.source == source) {
+      return true;
+    }
+  }
+  return false;
 }
 
 const ControllerInfo* ControllerRegistry::find(const std::string& name) const {

@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <random>
+#include <filesystem>
 #include <set>
 
 #include <fmt/format.h>
 
 #include "morepucks/control/graph.hpp"
+#include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -326,10 +328,15 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
                      "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
-                     "random_obstacles", "proximity", "success"});
+                     "random_obstacles", "proximity", "success", "plugins"});
   Scenario s;
   s.source = source;
   s.document = root.raw();
+  // Before any controller name is looked up; recorded absolute so scenario.json reads back anywhere.
+  if (const auto plugins = control::loadPluginsField(root, std::filesystem::path(source).parent_path().string());
+      !plugins.empty()) {
+    s.document["plugins"] = plugins;
+  }
   s.name = root.pathComponent("name", "scenario");
   s.description = root.string("description", "");
   if (auto a = root.find("arena")) {

@@ -4,7 +4,8 @@
 //     MOREPUCKS_REGISTER_CONTROLLER(MyController);
 //
 // where MyController derives from ControlFunction, has a constructor taking `const ParamSet&`
-// and a `static ControllerInfo describe()`.
+// and a `static ControllerInfo describe()`. Plugins list theirs in MOREPUCKS_CONTROLLER_PLUGIN
+// instead (morepucks/control/plugin.hpp); the loader adds them here, tagged with their file.
 #pragma once
 
 #include <functional>
@@ -12,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "morepucks/control/controller.hpp"
@@ -31,13 +33,23 @@ struct ControllerInfo {
 
 using ControllerFactory = std::function<std::unique_ptr<ControlFunction>(const ParamSet&)>;
 
-/// Thread-safe singleton. Registration happens during static initialisation.
+/// The source of the controllers compiled into MORE-pucks.
+inline constexpr const char* kBuiltInSource = "built-in";
+
+/// Thread-safe singleton, in the shared control library so that executables and the plugins they
+/// load see the same one. Built-in controllers register during static initialisation.
 class ControllerRegistry {
  public:
   static ControllerRegistry& instance();
 
-  /// @throws InvalidArgument on a duplicate or empty name.
-  void add(ControllerInfo info, ControllerFactory factory);
+  /// @throws InvalidArgument on a duplicate or empty name, ParameterError on a bad declared default.
+  void add(ControllerInfo info, ControllerFactory factory, const std::string& source = kBuiltInSource);
+  /// Adds every controller or, when one is refused (as add() would), none.
+  void addAll(std::vector<std::pair<ControllerInfo, ControllerFactory>> controllers, const std::string& source);
+  /// kBuiltInSource or the plugin file a controller came from. @throws Error when the name is unknown.
+  std::string source(const std::string& name) const;
+  /// Whether some controller came from `source`.
+  bool hasSource(const std::string& source) const;
   /// nullptr when no such controller exists.
   const ControllerInfo* find(const std::string& name) const;
   std::vector<std::string> names() const;
@@ -57,6 +69,7 @@ class ControllerRegistry {
   struct Entry {
     ControllerInfo info;
     ControllerFactory factory;
+    std::string source;
   };
   const Entry& entry(const std::string& name) const;
   mutable std::mutex mutex_;
@@ -76,9 +89,14 @@ struct ControllerRegistrar {
 #define MOREPUCKS_CONTROLLER_CONCAT_(a, b) a##b
 #define MOREPUCKS_CONTROLLER_CONCAT(a, b) MOREPUCKS_CONTROLLER_CONCAT_(a, b)
 /// Registers a control function class; one line at namespace scope in its .cpp.
+#ifdef MOREPUCKS_BUILDING_PLUGIN
+#define MOREPUCKS_REGISTER_CONTROLLER(Class) \
+  static_assert(sizeof(Class) == 0, "a plugin lists its controllers in MOREPUCKS_CONTROLLER_PLUGIN(...) instead")
+#else
 #define MOREPUCKS_REGISTER_CONTROLLER(Class)                                                                         \
   namespace {                                                                                                        \
   const ::morepucks::control::ControllerRegistrar<Class> MOREPUCKS_CONTROLLER_CONCAT(kMorepucksControllerRegistrar_, \
                                                                                      __LINE__){};                    \
   }                                                                                                                  \
   static_assert(true, "")
+#endif

@@ -1,0 +1,23 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Test plugin: a new controller and one named like the built-in "stop"; the loader must refuse the
+// plugin as a whole (neither is registered).
+#include "morepucks/control/plugin.hpp"
+
+namespace {
+
+using namespace morepucks::control;
+
+template <int kIndex>
+class Named final : public ControlFunction {
+ public:
+  explicit Named(const ParamSet& /*p*/) {}
+  static ControllerInfo describe() {
+    return {kIndex == 0 ? "clash_plugin_unique" : "stop", "test", "clash test", {}, ViewScope::Neighbourhood,
+            CommandKind::Velocity};
+  }
+  ControlOutput step(const ControlInput& /*in*/) override { return {}; }
+};
+
+}  // namespace
+
+MOREPUCKS_CONTROLLER_PLUGIN(Named<0>, Named<1>);
