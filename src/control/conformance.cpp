@@ -37,8 +37,7 @@ World randomWorld(std::mt19937_64& rng, std::size_t n) {
   return w;
 }
 
-ControlInput inputFor(const World& w, std::size_t i, std::uint64_t step, const Arena& arena,
-                      const ModelConfig& model) {
+ControlInput inputFor(const World& w, std::size_t i, std::uint64_t step, const Arena& arena, const ModelConfig& model) {
   ControlInput in;
   in.self = w.group[i];
   in.step = step;

@@ -52,14 +52,15 @@ class Library {
   void* handle_;
 };
 
-std::vector<std::pair<ControllerInfo, ControllerFactory>> callRegistration(const Library& lib, const std::string& file) {
+std::vector<std::pair<ControllerInfo, ControllerFactory>> callRegistration(const Library& lib,
+                                                                           const std::string& file) {
   const auto abi = lib.symbol<MorepucksControllerAbiVersionFn>("morepucks_controller_abi_version");
   const auto reg = lib.symbol<MorepucksRegisterControllersFn>("morepucks_register_controllers");
   if (abi == nullptr || reg == nullptr) {
-    throw PluginError(file, fmt::format("not a MORE-pucks controller plugin: no {}() entry point (end a source file "
-                                        "with MOREPUCKS_CONTROLLER_PLUGIN(...))",
-                                        abi == nullptr ? "morepucks_controller_abi_version"
-                                                       : "morepucks_register_controllers"));
+    throw PluginError(
+        file, fmt::format("not a MORE-pucks controller plugin: no {}() entry point (end a source file "
+                          "with MOREPUCKS_CONTROLLER_PLUGIN(...))",
+                          abi == nullptr ? "morepucks_controller_abi_version" : "morepucks_register_controllers"));
   }
   if (const int version = abi(); version != MOREPUCKS_CONTROLLER_ABI_VERSION) {
     throw PluginError(file, fmt::format("built for controller ABI version {}, this MORE-pucks has version {}; "

@@ -2,8 +2,8 @@
 #include "morepucks/sim/scenario.hpp"
 
 #include <cmath>
-#include <random>
 #include <filesystem>
+#include <random>
 #include <set>
 
 #include <fmt/format.h>
@@ -326,9 +326,12 @@ std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where
 Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
+  // (clang-format would put a list of 20 names one per line)
+  // clang-format off
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
                      "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
                      "random_obstacles", "proximity", "success", "plugins"});
+  // clang-format on
   Scenario s;
   s.source = source;
   s.document = root.raw();

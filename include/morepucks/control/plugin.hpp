@@ -37,7 +37,9 @@ class PluginControllers {
     ControllerFactory factory;
   };
 
-  void add(ControllerInfo info, ControllerFactory factory) { entries_.push_back({std::move(info), std::move(factory)}); }
+  void add(ControllerInfo info, ControllerFactory factory) {
+    entries_.push_back({std::move(info), std::move(factory)});
+  }
   /// Adds a class with a `static ControllerInfo describe()` and a constructor taking `const ParamSet&`.
   template <class T>
   void add() {
@@ -62,9 +64,11 @@ using MorepucksRegisterControllersFn = void (*)(morepucks::control::PluginContro
 
 #define MOREPUCKS_PLUGIN_EXPORT_ extern "C" __attribute__((visibility("default")))
 /// Defines the plugin's entry points; list every controller class of the plugin once.
-#define MOREPUCKS_CONTROLLER_PLUGIN(...)                                                                 \
-  MOREPUCKS_PLUGIN_EXPORT_ int morepucks_controller_abi_version() { return MOREPUCKS_CONTROLLER_ABI_VERSION; } \
-  MOREPUCKS_PLUGIN_EXPORT_ void morepucks_register_controllers(::morepucks::control::PluginControllers* out) {  \
-    out->addAll<__VA_ARGS__>();                                                                          \
-  }                                                                                                      \
+#define MOREPUCKS_CONTROLLER_PLUGIN(...)                                                                       \
+  MOREPUCKS_PLUGIN_EXPORT_ int morepucks_controller_abi_version() {                                            \
+    return MOREPUCKS_CONTROLLER_ABI_VERSION;                                                                   \
+  }                                                                                                            \
+  MOREPUCKS_PLUGIN_EXPORT_ void morepucks_register_controllers(::morepucks::control::PluginControllers* out) { \
+    out->addAll<__VA_ARGS__>();                                                                                \
+  }                                                                                                            \
   static_assert(true, "")

@@ -12,7 +12,11 @@ class Named final : public ControlFunction {
  public:
   explicit Named(const ParamSet& /*p*/) {}
   static ControllerInfo describe() {
-    return {kIndex == 0 ? "clash_plugin_unique" : "stop", "test", "clash test", {}, ViewScope::Neighbourhood,
+    return {kIndex == 0 ? "clash_plugin_unique" : "stop",
+            "test",
+            "clash test",
+            {},
+            ViewScope::Neighbourhood,
             CommandKind::Velocity};
   }
   ControlOutput step(const ControlInput& /*in*/) override { return {}; }
