@@ -168,6 +168,9 @@ std::vector<std::string> loadPluginsField(const JsonNode& root, const std::strin
   }
   for (const JsonNode& item : field->elements()) {
     fs::path path = item.asString();
+    if (path.empty()) {
+      item.fail("the path of a plugin file or folder");  // "" would name the file's own folder
+    }
     if (path.is_relative()) {
       path = fs::absolute(base_dir.empty() ? path : fs::path(base_dir) / path).lexically_normal();
     }

@@ -142,6 +142,9 @@ TEST(Plugins, ThePluginsFieldIsRelativeToTheFileAndNamesTheElement) {
   }
   MOREPUCKS_EXPECT_THROW_WITH((void)loadPluginsField(JsonDocument::parse(R"({"plugins": "x"})", "t.json").root(), ""),
                               ConfigError, "/plugins");
+  MOREPUCKS_EXPECT_THROW_WITH(
+      (void)loadPluginsField(JsonDocument::parse(R"({"plugins": [""]})", "u.json").root(), base.string()), ConfigError,
+      "/plugins/0");
 }
 
 TEST(Conformance, PassesAConformingPluginAndReportsABrokenOne) {

@@ -3,6 +3,7 @@
 #include <QApplication>
 #include <QLineEdit>
 #include <QPushButton>
+#include <QSettings>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,12 +17,14 @@
 #include <gtest/gtest.h>
 
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/control/registry.hpp"
 #include "morepucks/model/arena.hpp"
 #include "morepucks/vision/calibration.hpp"
 
 #include "arena_view.hpp"
 #include "camera_dialog.hpp"
 #include "main_window.hpp"
+#include "plugin_settings.hpp"
 #include "studies_window.hpp"
 #include "support/test_support.hpp"
 
@@ -73,6 +76,22 @@ class Gui : public ::testing::Test {
   static QApplication* app_;
 };
 QApplication* Gui::app_ = nullptr;
+
+TEST_F(Gui, PluginFoldersArePersistedAndLoadedAndRefusalsReported) {
+  const QString name = QCoreApplication::applicationName();
+  QCoreApplication::setApplicationName("test_gui_plugin_folders");  // a settings file of its own
+  const QString good = QString(MOREPUCKS_TEST_PLUGIN_DIR) + "/good";
+  const QString clash = QString(MOREPUCKS_TEST_PLUGIN_DIR) + "/refused/clash_plugin.so";
+  setPluginFolders({good, clash});
+  EXPECT_EQ(pluginFolders(), (QStringList{good, clash}));
+  const QStringList refusals = loadPluginPaths(pluginFolders());
+  ASSERT_EQ(refusals.size(), 1) << refusals.join('\n').toStdString();
+  EXPECT_TRUE(refusals[0].contains("clash_plugin.so: controller \"stop\" registered twice"))
+      << refusals[0].toStdString();
+  EXPECT_NE(control::ControllerRegistry::instance().find("plugin_drift"), nullptr);
+  QSettings().clear();
+  QCoreApplication::setApplicationName(name);
+}
 
 TEST_F(Gui, LiveViewShowsMovingRobotsAndRobotsComeAndGoWhileRunning) {
   morepucks::test::TempDir dir;

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "morepucks/control/plugin.hpp"
-#include "morepucks/model/geometry.hpp"
+#include "morepucks/model/types.hpp"
 
 namespace example {
 
