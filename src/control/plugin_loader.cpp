@@ -93,6 +93,8 @@ std::mutex& loaderMutex() {
 }  // namespace
 
 std::vector<std::string> pluginFiles(const std::string& path) {
+  // Error codes throughout: a path from a configuration file must fail as a PluginError, never as
+  // a std::filesystem exception.
   std::error_code ec;
   const auto status = fs::status(path, ec);
   if (!fs::exists(status)) {
@@ -102,10 +104,13 @@ std::vector<std::string> pluginFiles(const std::string& path) {
     return {path};
   }
   std::vector<std::string> out;
-  for (const auto& entry : fs::directory_iterator(path)) {
-    if (entry.path().extension() == ".so" && !fs::is_directory(entry.status())) {
-      out.push_back(entry.path().string());
+  for (fs::directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().extension() == ".so" && !it->is_directory(ec)) {
+      out.push_back(it->path().string());
     }
+  }
+  if (ec) {
+    throw PluginError(path, fmt::format("cannot list the folder: {}", ec.message()));
   }
   std::sort(out.begin(), out.end());
   return out;
@@ -114,7 +119,7 @@ std::vector<std::string> pluginFiles(const std::string& path) {
 LoadedPlugin loadPlugin(const std::string& file, ControllerRegistry& registry) {
   std::error_code ec;
   const fs::path canonical = fs::canonical(file, ec);
-  if (ec || !fs::is_regular_file(canonical)) {
+  if (ec || !fs::is_regular_file(canonical, ec)) {
     throw PluginError(file, "no such file");
   }
   LoadedPlugin loaded;
@@ -172,7 +177,8 @@ std::vector<std::string> loadPluginsField(const JsonNode& root, const std::strin
       item.fail("the path of a plugin file or folder");  // "" would name the file's own folder
     }
     if (path.is_relative()) {
-      path = fs::absolute(base_dir.empty() ? path : fs::path(base_dir) / path).lexically_normal();
+      std::error_code ec;
+      path = fs::absolute(base_dir.empty() ? path : fs::path(base_dir) / path, ec).lexically_normal();
     }
     try {
       (void)loadPlugins(path.string());

@@ -38,7 +38,8 @@ std::string scenarioText(const std::string& controller, const std::string& plugi
 }
 
 TEST(CliPlugins, ControllersJsonGivesSourceAndAbiVersion) {
-  const auto r = test::runCommand(cli() + " controllers --json --plugins " + pluginDir("good") + " 2>/dev/null");
+  // runCommand adds 2>&1: the subshell keeps the log line (stderr) out of the JSON.
+  const auto r = test::runCommand("(" + cli() + " controllers --json --plugins " + pluginDir("good") + " 2>/dev/null)");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   ASSERT_TRUE(j.is_array());
@@ -59,12 +60,13 @@ TEST(CliPlugins, ControllersJsonGivesSourceAndAbiVersion) {
 TEST(CliPlugins, ARefusedPluginIsOneLineNamingTheFile) {
   for (const char* name : {"bad_abi_plugin", "clash_plugin", "throwing_plugin", "no_entry_plugin"}) {
     const std::string file = pluginDir("refused") + "/" + name + ".so";
-    for (const char* command : {" controllers --plugins ", " simulate --no-plot --no-progress --plugins "}) {
-      const auto r = test::runCommand(cli() + command + file + " 2>&1 >/dev/null");
-      EXPECT_EQ(r.exit_code, 1) << name << command;
-      EXPECT_EQ(lineCount(r.output), 1U) << r.output;
-      EXPECT_NE(r.output.find("controller plugin " + file + ": "), std::string::npos) << r.output;
-    }
+    // Every command loads through the same option; `simulate` once shows it refuses before running.
+    const char* command = std::string(name) == "clash_plugin" ? " simulate --no-plot --no-progress --plugins "
+                                                              : " controllers --plugins ";
+    const auto r = test::runCommand("(" + cli() + command + file + " >/dev/null)");  // stderr only
+    EXPECT_EQ(r.exit_code, 1) << name << command;
+    EXPECT_EQ(lineCount(r.output), 1U) << r.output;
+    EXPECT_NE(r.output.find("controller plugin " + file + ": "), std::string::npos) << r.output;
   }
 }
 

@@ -15,7 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 test::CommandResult run(const std::string& command) {
-  return test::runCommand("env -u LD_LIBRARY_PATH " + command + " 2>&1");
+  return test::runCommand("env -u LD_LIBRARY_PATH " + command);
 }
 
 TEST(Sdk, AnExamplePluginBuiltOutOfTreeAgainstTheInstalledSdkLoadsAndRuns) {
@@ -42,8 +42,8 @@ TEST(Sdk, AnExamplePluginBuiltOutOfTreeAgainstTheInstalledSdkLoadsAndRuns) {
   const std::string plugin = fs::canonical(example + "/build/example_orbit.so").string();
 
   const std::string cli = prefix + "/bin/morepucks-cli";
-  const auto listed = test::runCommand("env -u LD_LIBRARY_PATH " + cli + " controllers --json --plugins " + example +
-                                       "/build 2>/dev/null");
+  const auto listed = test::runCommand("(env -u LD_LIBRARY_PATH " + cli + " controllers --json --plugins " + example +
+                                       "/build 2>/dev/null)");
   ASSERT_EQ(listed.exit_code, 0) << listed.output;
   bool found = false;
   for (const auto& c : nlohmann::json::parse(listed.output)) {
@@ -58,8 +58,9 @@ TEST(Sdk, AnExamplePluginBuiltOutOfTreeAgainstTheInstalledSdkLoadsAndRuns) {
   EXPECT_EQ(checked.exit_code, 0) << checked.output;
 
   // The scenario names the plugin folder relative to itself ("plugins": ["build"]).
-  const auto simulated = run("cd / && " + cli + " simulate --no-progress --no-plot --scenario " + example +
-                             "/scenario.json --out " + dir.file("run"));
+  const auto simulated =
+      test::runCommand("cd / && env -u LD_LIBRARY_PATH " + cli + " simulate --no-progress --no-plot --scenario " +
+                       example + "/scenario.json --out " + dir.file("run"));
   ASSERT_EQ(simulated.exit_code, 0) << simulated.output;
   EXPECT_NE(simulated.output.find("4 robots, 10.0 s simulated"), std::string::npos) << simulated.output;
   EXPECT_EQ(simulated.output.find("stopped by the framework"), std::string::npos) << simulated.output;
