@@ -2,12 +2,14 @@
 #include "morepucks/sim/scenario.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <set>
 
 #include <fmt/format.h>
 
 #include "morepucks/control/graph.hpp"
+#include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -486,10 +488,15 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
                      "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
-                     "random_obstacles", "proximity", "success"});
+                     "random_obstacles", "proximity", "success", "plugins"});
   Scenario s;
   s.source = source;
   s.document = root.raw();
+  // Before any controller name is looked up; recorded absolute so scenario.json reads back anywhere.
+  if (const auto plugins = control::loadPluginsField(root, std::filesystem::path(source).parent_path().string());
+      !plugins.empty()) {
+    s.document["plugins"] = plugins;
+  }
   readSettings(root, s, seed_override);
   const RobotDefaults defaults = readDefaults(root);
   std::vector<PendingRobot> pending;
