@@ -10,6 +10,7 @@ add_library(morepucks_vision STATIC
   tracker.cpp
   frame_source.cpp
   track_video.cpp
+  track_accuracy.cpp
   mock_camera.cpp
   runners.cpp
   color_calibration.cpp

@@ -53,6 +53,25 @@ std::string statsToJson(const TrackVideoStats& s) {
   j["wall_time_s"] = s.wall_time_s;
   j["interrupted"] = s.interrupted;
   j["simd_path"] = s.simd_path;
+  if (s.has_accuracy) {
+    const TrackAccuracy& a = s.accuracy;
+    nlohmann::ordered_json acc;
+    acc["truth_visible"] = a.truth_visible;
+    acc["detected"] = a.detected;
+    acc["detection_rate"] = a.detectionRate();
+    acc["false_positives"] = a.false_positives;
+    acc["position_rmse_mm"] = 1000.0 * a.position_rmse_m;
+    acc["heading_rmse_deg"] = a.heading_rmse_rad * 180.0 / 3.14159265358979323846;
+    acc["heading_p95_deg"] = a.heading_p95_rad * 180.0 / 3.14159265358979323846;
+    acc["heading_max_deg"] = a.heading_max_rad * 180.0 / 3.14159265358979323846;
+    nlohmann::ordered_json per_robot = nlohmann::ordered_json::object();
+    for (const auto& [id, r] : a.per_robot) {
+      per_robot[std::to_string(id)] = {
+          {"truth_visible", r.truth_visible}, {"detected", r.detected}, {"false_positives", r.false_positives}};
+    }
+    acc["per_robot"] = per_robot;
+    j["accuracy"] = acc;
+  }
   return j.dump(2) + "\n";
 }
 
@@ -145,6 +164,10 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
   fs::rename(partial.path, o.out_csv, ec);
   if (ec) throw IoError(fmt::format("cannot rename \"{}\" to \"{}\": {}", partial.path, o.out_csv, ec.message()));
   partial.path.clear();
+  if (!o.truth_csv.empty()) {
+    stats.accuracy = compareTrackCsv(o.truth_csv, o.out_csv);
+    stats.has_accuracy = true;
+  }
   if (!o.stats_json.empty()) log::writeFileAtomically(o.stats_json, statsToJson(stats));
   return stats;
 }

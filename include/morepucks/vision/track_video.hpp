@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "morepucks/vision/track_accuracy.hpp"
+
 namespace morepucks::vision {
 
 struct TrackVideoOptions {
@@ -14,6 +16,7 @@ struct TrackVideoOptions {
   std::string config_path;
   std::string out_csv;     ///< frame,t,robot,x_m,y_m,theta_rad,visible
   std::string stats_json;  ///< "" = none
+  std::string truth_csv;   ///< ground truth (same columns as out_csv); "" = none. Adds accuracy to the stats
   bool overwrite = false;  ///< replace an existing out_csv / stats_json
   bool progress = true;    ///< progress bar on stderr
   const std::atomic<bool>* interrupt = nullptr;
@@ -32,7 +35,9 @@ struct TrackVideoStats {
   std::uint64_t rejected_jumps = 0;
   double wall_time_s = 0;
   bool interrupted = false;
-  std::string simd_path;  ///< the localizer's instruction-set path ("avx2" or "baseline")
+  std::string simd_path;      ///< the localizer's instruction-set path ("avx2" or "baseline")
+  bool has_accuracy = false;  ///< truth_csv was given
+  TrackAccuracy accuracy;
 };
 
 /// Tracks every frame of a video. The CSV is written under a temporary name and renamed only when
