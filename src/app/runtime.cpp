@@ -337,6 +337,9 @@ struct Runtime::Impl {
     for (const auto& e : control_events) {
       event(e.stamp, e.robot, e.kind, e.message);
     }
+    for (const auto& e : track.events) {  // robot_lost, colour_drift, ... (vision::TrackingEvent)
+      event(captured, e.robot, e.kind, e.message);
+    }
     // Tracking error against the simulator's ground truth of the same frame.
     {
       std::lock_guard<std::mutex> lock(truth_mutex);

@@ -85,8 +85,7 @@ void addCalibrateCommand(CLI::App& app, CommandList& commands) {
              ++warnings;
            }
            if (warnings == 0) {
-             fmt::print(stderr, "{} colours are distinguishable (tolerance {:.1f})\n", cfg->robots.size(),
-                        cfg->tracking.color_tolerance);
+             fmt::print(stderr, "the {} colours are distinguishable by the tracker's classifier\n", cfg->robots.size());
            }
          }
          return warnings > 0 ? 4 : 0;

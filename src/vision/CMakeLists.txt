@@ -4,9 +4,13 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d
 add_library(morepucks_vision STATIC
   vision_config.cpp
   calibration.cpp
+  color_classifier.cpp
   color_filter.cpp
+  roi_pixels.cpp
+  triangle_segmentation.cpp
+  triangle_moments.cpp
+  heading_fit.cpp
   localizer.cpp
-  localizer_simd.cpp
   tracker.cpp
   frame_source.cpp
   track_video.cpp

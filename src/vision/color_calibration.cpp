@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <random>
 
 #include <fmt/format.h>
 
 #include "morepucks/model/error.hpp"
-#include "morepucks/vision/color_filter.hpp"
+#include "morepucks/vision/color_classifier.hpp"
 
 namespace morepucks::vision {
 
@@ -60,23 +62,64 @@ ColorModel sampleColor(const cv::Mat& bgr, cv::Point2d c, double radius_px, bool
   return m;
 }
 
-std::vector<ColorConflict> findColorConflicts(const VisionConfig& config, double min_distance) {
-  if (min_distance <= 0.0) min_distance = config.tracking.color_tolerance;
+namespace {
+/// Fraction of robot i's simulated pixels (its Gaussian, at illumination gains across the configured
+/// range) that the classifier gives to each robot (index + 1) or to the neutral class (index 0).
+std::vector<double> confusion(const ColorClassifier& classifier, const ColorModel& model, double gain_min,
+                              double gain_max, std::uint32_t seed) {
+  constexpr int kSamples = 4000;
+  std::vector<double> share(classifier.robotCount() + 1, 0.0);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const auto normal = [&] {  // Box-Muller (std::normal_distribution differs between libraries)
+    const double u1 = std::max(uniform(rng), 1e-12), u2 = uniform(rng);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  };
+  // Gains spread over the central part of the range (vignetting and light gradients).
+  const double lo = std::log(std::max(gain_min, 0.8)), hi = std::log(std::min(gain_max, 1.25));
+  for (int s = 0; s < kSamples; ++s) {
+    const double g = std::exp(lo + (hi - lo) * uniform(rng));
+    double c[3];
+    for (std::size_t k = 0; k < 3; ++k) {
+      c[k] = std::clamp(g * model.mean[k] + g * std::max(model.std[k], 1.0) * normal(), 0.0, 255.0);
+    }
+    share[classifier.classifyRgb(c[0], c[1], c[2])] += 1.0 / kSamples;
+  }
+  return share;
+}
+}  // namespace
+
+std::vector<ColorConflict> findColorConflicts(const VisionConfig& config, double max_confusion) {
   std::vector<ColorConflict> out;
   if (config.robots.empty()) return out;
   const ColorClassifier classifier(config.robots, config.tracking);
-  for (std::size_t i = 0; i < config.robots.size(); ++i) {
-    for (std::size_t j = i + 1; j < config.robots.size(); ++j) {
-      const auto& a = config.robots[i].color.mean;
-      const auto& b = config.robots[j].color.mean;
-      const double d = std::min(classifier.distance(i, b[0], b[1], b[2]), classifier.distance(j, a[0], a[1], a[2]));
-      if (d < min_distance) {
-        out.push_back({config.robots[i].id, config.robots[j].id, d,
-                       fmt::format("robots {} ({}) and {} ({}) have colours only {:.1f} standard deviations apart "
-                                   "(need {:.1f}); they may be confused",
-                                   config.robots[i].id.value, config.robots[i].name, config.robots[j].id.value,
-                                   config.robots[j].name, d, min_distance)});
-      }
+  const std::size_t n = config.robots.size();
+  std::vector<std::vector<double>> share(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    share[i] = confusion(classifier, config.robots[i].color, config.tracking.gain_min, config.tracking.gain_max,
+                         static_cast<std::uint32_t>(1234 + i));
+  }
+  const auto name = [&](std::size_t i) {
+    return fmt::format("{} ({})", config.robots[i].id.value, config.robots[i].name);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double ij = share[i][j + 1], ji = share[j][i + 1];
+      if (std::max(ij, ji) <= max_confusion) continue;
+      out.push_back(
+          {config.robots[i].id, config.robots[j].id, std::max(ij, ji),
+           fmt::format("robots {} and {} can be confused: {:.1f} % of {}'s marker pixels look like {}, "
+                       "{:.1f} % the other way; resample both colours under the working light, or give one "
+                       "of them a marker of a clearly different hue",
+                       name(i), name(j), 100.0 * ij, config.robots[i].name, config.robots[j].name, 100.0 * ji)});
+    }
+    const double neutral = share[i][0];
+    if (neutral > 0.5) {
+      out.push_back({config.robots[i].id, config.robots[i].id, neutral,
+                     fmt::format("robot {}: {:.0f} % of its marker pixels look like the floor, the arena or the "
+                                 "robots' black and white parts; resample its colour (on the marker, away from the "
+                                 "triangle) or use a more saturated marker",
+                                 name(i), 100.0 * neutral)});
     }
   }
   return out;

@@ -12,49 +12,6 @@
 
 namespace morepucks::vision {
 
-ColorClassifier::ColorClassifier(const std::vector<RobotVisionConfig>& robots, const TrackingVisionConfig& tuning)
-    : tuning_(tuning), lut_((std::size_t{1} << 18) + kTablePadding, kNoRobot) {
-  MOREPUCKS_THROW_UNLESS(!robots.empty() && robots.size() <= 254, "between 1 and 254 robot colours are needed");
-  for (const auto& r : robots) models_.push_back(r.color);
-  for (unsigned b = 0; b < 64; ++b) {
-    for (unsigned g = 0; g < 64; ++g) {
-      for (unsigned r = 0; r < 64; ++r) {
-        // Centre of the quantisation bin.
-        lut_[(b << 12) | (g << 6) | r] = classifyRgb(r * 4.0 + 1.5, g * 4.0 + 1.5, b * 4.0 + 1.5);
-      }
-    }
-  }
-}
-
-double ColorClassifier::distance(std::size_t index, double r, double g, double b) const {
-  const ColorModel& m = models_[index];
-  const double c[3] = {r, g, b};
-  const double mm = m.mean[0] * m.mean[0] + m.mean[1] * m.mean[1] + m.mean[2] * m.mean[2];
-  double gain = mm > 0.0 ? (c[0] * m.mean[0] + c[1] * m.mean[1] + c[2] * m.mean[2]) / mm : 1.0;
-  gain = std::clamp(gain, tuning_.gain_min, tuning_.gain_max);
-  double d2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double predicted = std::min(gain * m.mean[k], 255.0);
-    const double sigma = gain * std::max(m.std[k], 3.0) + 2.0;
-    const double e = (c[k] - predicted) / sigma;
-    d2 += e * e;
-  }
-  return std::sqrt(d2);
-}
-
-std::uint8_t ColorClassifier::classifyRgb(double r, double g, double b) const {
-  double best = std::numeric_limits<double>::infinity();
-  std::uint8_t label = kNoRobot;
-  for (std::size_t i = 0; i < models_.size(); ++i) {
-    const double d = distance(i, r, g, b);
-    if (d < best) {
-      best = d;
-      label = static_cast<std::uint8_t>(i + 1);
-    }
-  }
-  return best <= tuning_.color_tolerance ? label : kNoRobot;
-}
-
 namespace {
 cv::Rect alignedRect(cv::Rect rect, const cv::Mat& bgr, int step) {
   rect &= cv::Rect(0, 0, bgr.cols, bgr.rows);
@@ -64,7 +21,8 @@ cv::Rect alignedRect(cv::Rect rect, const cv::Mat& bgr, int step) {
 }
 }  // namespace
 
-void ColorScan::scanAll(const ColorClassifier& classifier, const cv::Mat& bgr, cv::Rect rect, int step) {
+void ColorScan::scanAll(const ColorClassifier& classifier, const cv::Mat& bgr, cv::Rect rect, int step,
+                        const LightingMap& lighting) {
   MOREPUCKS_THROW_UNLESS(bgr.type() == CV_8UC3 && step >= 1, "scan needs an 8-bit BGR frame");
   for (auto& s : samples_) s.clear();
   const cv::Rect r = alignedRect(rect, bgr, step);
@@ -94,29 +52,28 @@ void ColorScan::scanAll(const ColorClassifier& classifier, const cv::Mat& bgr, c
       unsigned any = 0;
 #pragma GCC unroll 8
       for (int j = 0; j < 8; ++j) {
-        l[j] = classifier.label(row + 3 * (x + j * step));
+        l[j] = classifier.label(row + 3 * (x + j * step), lighting);
         any |= l[j];
       }
       if (any == 0) continue;
 #pragma GCC unroll 8
       for (int j = 0; j < 8; ++j) stage(x + j * step, y, l[j]);
     }
-    for (; x < end; x += step) stage(x, y, classifier.label(row + 3 * x));
+    for (; x < end; x += step) stage(x, y, classifier.label(row + 3 * x, lighting));
   }
   for (std::size_t i = 0; i < n; ++i) samples_[label[i] - 1].push_back(xy[i]);
 }
 
 void ColorScan::scanOne(const ColorClassifier& classifier, const cv::Mat& bgr, cv::Rect rect, std::size_t index,
-                        int step) {
+                        int step, const LightingMap& lighting) {
   MOREPUCKS_THROW_UNLESS(bgr.type() == CV_8UC3 && step >= 1 && index < samples_.size(), "bad scan request");
   auto& out = samples_[index];
   out.clear();
-  const auto want = static_cast<std::uint8_t>(index + 1);
   const cv::Rect r = alignedRect(rect, bgr, step);
   for (int y = r.y; y < r.y + r.height; y += step) {
     const std::uint8_t* row = bgr.ptr<std::uint8_t>(y);
     for (int x = r.x; x < r.x + r.width; x += step) {
-      if (classifier.label(row + 3 * x) == want) out.emplace_back(x, y);
+      if (classifier.accepts(row + 3 * x, lighting, index)) out.emplace_back(x, y);
     }
   }
 }

@@ -9,7 +9,7 @@ namespace morepucks::vision {
 
 MarkerPreview previewMarker(const cv::Mat& bgr, const ColorClassifier& classifier, const Calibration& calibration,
                             const VisionConfig& config, std::size_t robot_index, Vec2 center_px, int half_px,
-                            const std::optional<Pose2D>& pose) {
+                            const std::optional<Pose2D>& pose, const LightingMap& lighting) {
   MOREPUCKS_THROW_UNLESS(robot_index < config.robots.size() && robot_index < classifier.robotCount(),
                          "previewMarker: robot index out of range");
   MOREPUCKS_THROW_UNLESS(!bgr.empty() && bgr.type() == CV_8UC3, "previewMarker needs a non-empty 8-bit BGR frame");
@@ -26,12 +26,11 @@ MarkerPreview previewMarker(const cv::Mat& bgr, const ColorClassifier& classifie
   }
   out.image = bgr(out.window).clone();
   out.mask = cv::Mat::zeros(out.image.size(), CV_8UC1);
-  const auto want = static_cast<std::uint8_t>(robot_index + 1);
   for (int y = 0; y < out.image.rows; ++y) {
     const std::uint8_t* p = out.image.ptr<std::uint8_t>(y);
     std::uint8_t* m = out.mask.ptr<std::uint8_t>(y);
     for (int x = 0; x < out.image.cols; ++x) {
-      if (classifier.label(p + 3 * x) == want) {
+      if (classifier.accepts(p + 3 * x, lighting, robot_index)) {
         m[x] = 255;
         ++out.matched_px;
       }

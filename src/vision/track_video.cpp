@@ -50,9 +50,11 @@ std::string statsToJson(const TrackVideoStats& s) {
   j["visible_robot_frames"] = s.visible_robot_frames;
   j["full_scans"] = s.full_scans;
   j["rejected_jumps"] = s.rejected_jumps;
+  j["flips_corrected"] = s.flips_corrected;
+  j["events"] = s.events;
+  j["not_visible"] = s.not_visible;
   j["wall_time_s"] = s.wall_time_s;
   j["interrupted"] = s.interrupted;
-  j["simd_path"] = s.simd_path;
   if (s.has_accuracy) {
     const TrackAccuracy& a = s.accuracy;
     nlohmann::ordered_json acc;
@@ -118,6 +120,10 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
       const TrackResult r = tracker.process(frame.image, frame.stamp);
       times_ms.push_back(msSince(t0));
       const double t = toSeconds(frame.stamp);
+      stats.events += r.events.size();
+      if (o.progress) {
+        for (const auto& e : r.events) fmt::print(stderr, "\nframe {}: {}: {}\n", frame.index, e.kind, e.message);
+      }
       for (const auto& robot : r.robots) {
         ++stats.robot_frames;
         if (robot.visible) {
@@ -125,6 +131,7 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
           csv.writeRow(fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},1", frame.index, t, robot.id.value,
                                    robot.pose.x_m, robot.pose.y_m, robot.pose.theta_rad));
         } else {
+          ++stats.not_visible[fmt::format("{}: {}", robot.id.value, robot.reason)];
           csv.writeRow(fmt::format("{},{:.6f},{},,,,0", frame.index, t, robot.id.value));
         }
       }
@@ -153,9 +160,9 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
     stats.processing_ms_max = sorted.back();
     stats.decode_ms_mean = decode_ms / static_cast<double>(times_ms.size());
   }
-  stats.simd_path = std::string(toString(tracker.simdPath()));
   stats.full_scans = tracker.counters().full_scans;
   stats.rejected_jumps = tracker.counters().rejected_jumps;
+  stats.flips_corrected = tracker.counters().flips_corrected;
   stats.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   if (stats.interrupted) {
     partial.keep = true;  // left under its .partial name: visibly incomplete

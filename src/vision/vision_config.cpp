@@ -61,7 +61,8 @@ void readMarker(const JsonNode& node, MarkerVisionConfig& marker) {
 }
 
 void readTracking(const JsonNode& node, TrackingVisionConfig& t) {
-  node.expectObject({"color_tolerance", "gain_range", "max_speed_m_s", "jump_margin_m", "localizer"});
+  node.expectObject({"color_tolerance", "gain_range", "max_speed_m_s", "jump_margin_m", "localizer", "lost_event_s",
+                     "adapt_rate", "drift_limit"});
   t.color_tolerance = node.number("color_tolerance", t.color_tolerance, 0.5, 50.0);
   if (auto g = node.find("gain_range")) {
     const auto v = g->asNumbers(2);
@@ -73,6 +74,9 @@ void readTracking(const JsonNode& node, TrackingVisionConfig& t) {
   }
   t.max_speed_m_s = node.number("max_speed_m_s", t.max_speed_m_s, 0.001, 100.0);
   t.jump_margin_m = node.number("jump_margin_m", t.jump_margin_m, 0.0, 10.0);
+  t.lost_event_s = node.number("lost_event_s", t.lost_event_s, 0.0, 3600.0);
+  t.adapt_rate = node.number("adapt_rate", t.adapt_rate, 0.0, 1.0);
+  t.drift_limit = node.number("drift_limit", t.drift_limit, 0.01, 10.0);
   if (auto l = node.find("localizer")) {
     const std::string m = l->asChoice({"model_fit", "moments", "corners"});
     t.localizer = m == "corners"   ? LocalizerMethod::kCorners

@@ -26,7 +26,7 @@
 #include "morepucks/vision/mock_camera.hpp"
 #include "morepucks/vision/tracker.hpp"
 
-#include "localizer_simd.hpp"
+#include "roi_pixels.hpp"
 #include "vision_config_builder.hpp"
 
 namespace {
@@ -72,11 +72,10 @@ void oneCore() {
   cv::setNumThreads(1);
 }
 
-void filterLocalize(benchmark::State& state, std::optional<SimdPath> path) {
+void BM_FilterLocalize(benchmark::State& state) {
   oneCore();
   const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   Tracker tracker(s.config);
-  if (path) tracker.setSimdPath(*path);
   int visible = 0;
   for (auto _ : state) {
     tracker.reset();  // no history: full-frame filter, then localisation in every ROI
@@ -86,14 +85,6 @@ void filterLocalize(benchmark::State& state, std::optional<SimdPath> path) {
     for (const auto& x : r.robots) visible += x.visible ? 1 : 0;
   }
   state.counters["visible"] = visible;
-}
-
-void BM_FilterLocalize(benchmark::State& state) {
-  filterLocalize(state, std::nullopt);  // the default: the fastest path this CPU supports
-}
-
-void BM_FilterLocalizeBaseline(benchmark::State& state) {
-  filterLocalize(state, SimdPath::kBaseline);
 }
 
 void BM_TrackWarm(benchmark::State& state) {
@@ -218,23 +209,16 @@ void BM_SumFloor(benchmark::State& state) {
 }
 
 void BM_ClassifyRoi(benchmark::State& state) {
-  const auto path = state.range(0) == 0 ? SimdPath::kBaseline : SimdPath::kAvx2;
-  if (!simdPathSupported(path)) {
-    state.SkipWithError("this CPU cannot run the AVX2 path");
-    return;
-  }
   const Scene& s = scene(640, 12);
   Tracker tracker(s.config);
   const cv::Rect roi = tracker.process(s.frame, Timestamp{0}).robots[0].roi_px;
-  const auto classify = vision::detail::classifyRoiFor(path);
   std::vector<vision::detail::Word> bits(static_cast<std::size_t>(roi.height) * 8);
   int count = 0;
   for (auto _ : state) {
-    std::fill(bits.begin(), bits.end(), 0);
-    count = 0;
     std::int64_t sum[3] = {0, 0, 0};
-    classify(tracker.classifier().table(), s.frame.ptr<std::uint8_t>(roi.y) + 3 * roi.x, s.frame.step[0], roi.width,
-             roi.height, 1, bits.data(), 8, count, sum);
+    count = vision::detail::classifyRoi(tracker.classifier(), tracker.lighting(0), 0,
+                                        s.frame.ptr<std::uint8_t>(roi.y) + 3 * roi.x, s.frame.step[0], roi.width,
+                                        roi.height, bits.data(), 8, sum);
     benchmark::DoNotOptimize(sum);
     benchmark::DoNotOptimize(bits.data());
   }
@@ -249,13 +233,12 @@ void sizes(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(BM_FilterLocalize)->Apply(sizes)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_FilterLocalizeBaseline)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackWarm)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FilterOnly)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_InRangeContours)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aruco)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BuildLut)->Arg(2)->Arg(12)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ClassifyRoi)->Arg(0)->Arg(1);
+BENCHMARK(BM_ClassifyRoi);
 BENCHMARK(BM_SumFloor)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecond);
 
 }  // namespace

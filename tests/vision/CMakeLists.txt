@@ -11,10 +11,15 @@ morepucks_add_test(test_vision
     test_replay.cpp
     test_track_cli.cpp
     test_marker_preview.cpp
-    test_simd_paths.cpp
+    test_independent_frames.cpp
+    arena_renderer.cpp
     vision_test_util.cpp
     vision_config_builder.cpp
-  LIBS morepucks::vision opencv_imgproc opencv_imgcodecs opencv_videoio
+  LIBS morepucks::vision opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d
   LABELS vision)
-# test_simd_paths.cpp checks the localizer's internal row classifier directly.
-target_include_directories(test_vision PRIVATE ${PROJECT_SOURCE_DIR}/src/vision)
+
+# Renders an arena video independently of the tracker's geometry (ArenaRenderer), with its config and
+# ground truth, for `morepucks-cli track --truth` (docs/benchmarks.md, Vision).
+add_executable(render_arena render_arena.cpp arena_renderer.cpp)
+target_link_libraries(render_arena PRIVATE fmt::fmt opencv_core opencv_imgproc opencv_calib3d opencv_videoio)
+set_target_properties(render_arena PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -149,24 +149,21 @@ TEST(ColorCalibration, WarnsAboutConfusableColours) {
   ASSERT_EQ(conflicts.size(), 1u);
   EXPECT_EQ(conflicts[0].a, RobotId{1});
   EXPECT_EQ(conflicts[0].b, RobotId{3});
-  EXPECT_NE(conflicts[0].message.find("may be confused"), std::string::npos);
+  EXPECT_NE(conflicts[0].message.find("can be confused"), std::string::npos);
+  EXPECT_NE(conflicts[0].message.find("resample"), std::string::npos);
   // A darker copy of a colour is the same colour under the illumination-tolerant model.
   cfg.robots[2].color.mean = {cfg.robots[0].color.mean[0] * 0.8, cfg.robots[0].color.mean[1] * 0.8,
                               cfg.robots[0].color.mean[2] * 0.8};
   EXPECT_EQ(findColorConflicts(cfg).size(), 1u);
 }
 
-TEST(ColorCalibration, FlagsTheWideYellowOrangeModelsOfThe640Replays) {
-  // The 640x480 configs were calibrated with ~20-level standard deviations for yellow and orange, so
-  // the two models overlap within the accepted tolerance; the 1280x960 palette is well separated.
-  const auto wide = loadVisionConfig(morepucks::test::dataPath("arena640-8.json"));
-  const auto conflicts = findColorConflicts(wide);
-  ASSERT_FALSE(conflicts.empty());
-  EXPECT_EQ(conflicts[0].a, RobotId{4});
-  EXPECT_EQ(conflicts[0].b, RobotId{7});
-  EXPECT_LT(conflicts[0].distance, 3.5);
-  const auto tight = loadVisionConfig(morepucks::test::dataPath("arena1280-8-occlusion.json"));
-  EXPECT_TRUE(findColorConflicts(tight).empty());
+TEST(ColorCalibration, WarnsOnlyAboutPairsTheClassifierCannotTellApart) {
+  // The replay palettes, close pairs included (orange/brown, blue/navy, magenta/purple: 60-100 levels
+  // apart), are tracked without a confusion (Videos/Replay.*), and none is reported.
+  for (const char* name : {"arena640-8.json", "arena640-12-spread.json", "arena1280-8-occlusion.json"}) {
+    const auto conflicts = findColorConflicts(loadVisionConfig(morepucks::test::dataPath(name)));
+    for (const auto& c : conflicts) ADD_FAILURE() << name << ": " << c.message;
+  }
 }
 
 }  // namespace

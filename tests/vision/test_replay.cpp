@@ -53,6 +53,8 @@ TEST_P(Replay, MeetsTheAccuracyTargets) {
 INSTANTIATE_TEST_SUITE_P(Videos, Replay,
                          ::testing::Values(Target{"arena640-8", 0.995, 0.0020, 3.0},
                                            Target{"arena640-12-lightdrop", 0.995, 0.0020, 3.0},
+                                           Target{"arena640-12-spread", 0.995, 0.0020, 3.0},
+                                           Target{"arena640-12-drop30", 0.995, 0.0020, 3.0},
                                            Target{"arena1280-8-occlusion", 0.999, 0.0010, 1.5},
                                            Target{"arena1280-8-parallax", 0.999, 0.0010, 1.5}),
                          [](const auto& param_info) {

@@ -10,7 +10,6 @@
 
 #include "morepucks/vision/calibration.hpp"
 #include "morepucks/vision/mock_camera.hpp"
-#include "morepucks/vision/simd.hpp"
 
 #include "support/test_support.hpp"
 #include "vision_test_util.hpp"
@@ -50,8 +49,9 @@ bool writeMockVideo(const std::string& path, int frames) {
 
 TEST(TrackCli, WritesOneRowPerFrameAndRobotAndStats) {
   mt::TempDir dir;
-  const auto r = mt::runCommand(track(mt::dataPath("arena640-8.mp4"), mt::dataPath("arena640-8.json"),
-                                      dir.file("p.csv"), "--stats '" + dir.file("s.json") + "'"));
+  const auto r =
+      mt::runCommand(track(mt::dataPath("arena640-8.mp4"), mt::dataPath("arena640-8.json"), dir.file("p.csv"),
+                           "--stats '" + dir.file("s.json") + "' --truth '" + mt::dataPath("arena640-8.gt.csv") + "'"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string csv = mt::readFile(dir.file("p.csv"));
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "frame,t,robot,x_m,y_m,theta_rad,visible");
@@ -62,8 +62,18 @@ TEST(TrackCli, WritesOneRowPerFrameAndRobotAndStats) {
   EXPECT_GT(stats.at("processing_ms_mean").get<double>(), 0.0);
   EXPECT_GE(stats.at("processing_ms_p99").get<double>(), stats.at("processing_ms_mean").get<double>() * 0.5);
   EXPECT_EQ(stats.at("dropped_frames").get<int>(), 0);
-  const std::string simd = stats.at("simd_path").get<std::string>();
-  EXPECT_EQ(simd, std::string(vision::toString(vision::defaultSimdPath()))) << simd;
+  // --truth: the accuracy against the ground truth, as the independent comparison of the tests finds it.
+  const auto& acc = stats.at("accuracy");
+  const auto oracle =
+      test::compare(test::readPoseCsv(mt::dataPath("arena640-8.gt.csv")), test::readPoseCsv(dir.file("p.csv")));
+  EXPECT_EQ(acc.at("detected").get<long>(), oracle.detected);
+  EXPECT_EQ(acc.at("truth_visible").get<long>(), oracle.visible);
+  EXPECT_EQ(acc.at("false_positives").get<long>(), oracle.false_positives);
+  EXPECT_NEAR(acc.at("position_rmse_mm").get<double>(), 1000.0 * oracle.position_rmse_m, 1e-6);
+  EXPECT_NEAR(acc.at("heading_rmse_deg").get<double>(), oracle.heading_rmse_rad * 180.0 / M_PI, 1e-6);
+  EXPECT_LE(acc.at("heading_p95_deg").get<double>(), acc.at("heading_max_deg").get<double>());
+  EXPECT_EQ(acc.at("per_robot").size(), 8u);
+  EXPECT_NE(r.output.find("vs truth:"), std::string::npos) << r.output;
   // A second run refuses to replace the outputs without --force.
   const auto again =
       mt::runCommand(track(mt::dataPath("arena640-8.mp4"), mt::dataPath("arena640-8.json"), dir.file("p.csv")));
@@ -172,15 +182,21 @@ TEST(CalibrateCli, SamplesAColourAndWarnsAboutConfusableOnes) {
   const Vec2 px = cal.toImage({1.3075 - 0.022 * std::cos(th), 0.5664 - 0.022 * std::sin(th)}, 0.0);
   const auto r = mt::runCommand(cli() + " calibrate --video '" + mt::dataPath("arena640-8.mp4") + "' --frame 0 --at " +
                                 std::to_string(px.x) + "," + std::to_string(px.y) + " --radius 1.5 --config '" +
-                                mt::dataPath("arena640-8.json") + "' --id 4");
+                                mt::dataPath("arena640-8.json") + "' --id 7");
   const auto brace = r.output.find('{');
   ASSERT_NE(brace, std::string::npos) << r.output;
   const auto j = nlohmann::json::parse(r.output.substr(brace, r.output.find('\n', brace) - brace));
   EXPECT_GT(j.at("mean")[0].get<double>(), 180.0);  // yellow: strong R and G, weak B
   EXPECT_GT(j.at("mean")[1].get<double>(), 160.0);
   EXPECT_LT(j.at("mean")[2].get<double>(), 90.0);
-  EXPECT_EQ(r.exit_code, 4) << "the yellow/orange models of this config overlap: " << r.output;
-  EXPECT_NE(r.output.find("warning: robots 4 (epuck-yellow) and 7 (epuck-orange)"), std::string::npos) << r.output;
+  // Given to robot 7 (orange), the yellow sample makes the two robots the same colour.
+  EXPECT_EQ(r.exit_code, 4) << "robot 7 now has robot 4's colour: " << r.output;
+  EXPECT_NE(r.output.find("warning: robots 4 (epuck-yellow) and 7 (epuck-orange) can be confused"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("resample"), std::string::npos) << r.output;
+  // As configured, the palette is told apart (the tracker finds 99.9 % of this video's robot-frames).
+  const auto as_is = mt::runCommand(cli() + " calibrate --config '" + mt::dataPath("arena640-8.json") + "'");
+  EXPECT_EQ(as_is.exit_code, 0) << as_is.output;
 
   const auto ok = mt::runCommand(cli() + " calibrate --config '" + mt::dataPath("arena1280-8-occlusion.json") + "'");
   EXPECT_EQ(ok.exit_code, 0) << ok.output;

@@ -17,15 +17,18 @@ namespace morepucks::vision {
 /// `reject_outliers`. @throws InvalidArgument when the disc holds no pixel of the image.
 ColorModel sampleColor(const cv::Mat& bgr, cv::Point2d center_px, double radius_px, bool reject_outliers = true);
 
+/// A pair of robots the classifier cannot reliably tell apart (a != b), or a robot whose colour is
+/// mostly taken for the neutral background (a == b).
 struct ColorConflict {
   RobotId a, b;
-  double distance = 0;  ///< symmetric normalised distance (standard deviations); small = confusable
-  std::string message;
+  double confusion = 0;  ///< the larger share of one robot's pixels given to the other (or to the background)
+  std::string message;   ///< what is wrong and what to do
 };
 
-/// Pairs of robots whose colour models are closer than `min_distance` (default: the config's
-/// color_tolerance, i.e. one robot's mean colour would be accepted as the other's) under the
-/// classifier's illumination-tolerant metric (the smaller of the two directed distances).
-std::vector<ColorConflict> findColorConflicts(const VisionConfig& config, double min_distance = 0.0);
+/// Simulates each robot's marker pixels (its Gaussian, over illumination gains of 0.8-1.25) and
+/// classifies them as the tracker does: reports the pairs where more than `max_confusion` of one
+/// robot's pixels go to the other (the tracker tolerates a few stray pixels), and the robots more
+/// than half of whose pixels go to the background. Deterministic (fixed seeds).
+std::vector<ColorConflict> findColorConflicts(const VisionConfig& config, double max_confusion = 0.1);
 
 }  // namespace morepucks::vision

@@ -29,9 +29,10 @@ struct MarkerPreview {
 /// Builds the preview of robot `robot_index` (its index in config.robots) around image point
 /// `center_px`, `half_px` pixels each way, classifying every pixel (not only the sampled lattice).
 /// `pose` is the robot's measured pose in the arena, if any. @throws InvalidArgument on a bad index,
-/// an empty or non-BGR frame, or half_px < 4
+/// an empty or non-BGR frame, or half_px < 4. `lighting`: the tracker's lighting map of the robot
+/// (Tracker::lighting), so that the mask shows what the tracker accepts under the current light.
 MarkerPreview previewMarker(const cv::Mat& bgr, const ColorClassifier& classifier, const Calibration& calibration,
                             const VisionConfig& config, std::size_t robot_index, Vec2 center_px, int half_px,
-                            const std::optional<Pose2D>& pose);
+                            const std::optional<Pose2D>& pose, const LightingMap& lighting = LightingMap::identity());
 
 }  // namespace morepucks::vision

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -35,8 +36,10 @@ struct TrackVideoStats {
   std::uint64_t rejected_jumps = 0;
   double wall_time_s = 0;
   bool interrupted = false;
-  std::string simd_path;      ///< the localizer's instruction-set path ("avx2" or "baseline")
-  bool has_accuracy = false;  ///< truth_csv was given
+  std::uint64_t flips_corrected = 0;                 ///< headings turned by pi to agree with the previous frames
+  std::map<std::string, std::uint64_t> not_visible;  ///< robot-frames not visible, by "robot id: reason"
+  std::uint64_t events = 0;                          ///< tracking events raised (robot_lost, colour_drift, ...)
+  bool has_accuracy = false;                         ///< truth_csv was given
   TrackAccuracy accuracy;
 };
 

@@ -14,6 +14,7 @@
 
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/calibration.hpp"
+#include "morepucks/vision/color_classifier.hpp"
 #include "morepucks/vision/color_filter.hpp"
 #include "morepucks/vision/localizer.hpp"
 #include "morepucks/vision/vision_config.hpp"
@@ -30,12 +31,24 @@ struct TrackedRobot {
   std::string reason;  ///< why it is not visible ("" when visible)
 };
 
+/// Something the operator should know about tracking (flows to the run's events.csv): `kind` is
+/// robot_lost (unseen for longer than tracking.lost_event_s: recalibrate or check the marker),
+/// robot_reacquired (seen again after robot_lost), colour_drift (the robot's lighting gain left
+/// [1/(1+drift_limit), 1+drift_limit] of its calibrated colour) or colour_drift_cleared.
+struct TrackingEvent {
+  Timestamp stamp{0};
+  RobotId robot;
+  std::string kind;
+  std::string message;
+};
+
 /// Everything the tracker produced for one frame.
 struct TrackResult {
   Timestamp stamp{0};
   std::uint64_t sequence = 0;
-  std::vector<TrackedRobot> robots;  ///< in config order
-  bool full_scan = false;            ///< a full-frame colour pass was needed
+  std::vector<TrackedRobot> robots;   ///< in config order
+  bool full_scan = false;             ///< a full-frame colour pass was needed
+  std::vector<TrackingEvent> events;  ///< raised while processing this frame
   /// When the capture thread received the frame (Frame::received; the epoch when unknown).
   std::chrono::steady_clock::time_point received{};
 };
@@ -45,6 +58,7 @@ struct TrackerCounters {
   std::uint64_t full_scans = 0;
   std::uint64_t rejected_jumps = 0;
   std::uint64_t rejected_markers = 0;
+  std::uint64_t flips_corrected = 0;  ///< headings turned by pi to agree with the previous frames
 };
 
 /// The filter -> localize -> track chain. Not thread-safe: one Tracker per processing thread.
@@ -68,9 +82,15 @@ class Tracker {
   const Calibration& calibration() const { return calibration_; }
   const ColorClassifier& classifier() const { return classifier_; }
   const TrackerCounters& counters() const { return counters_; }
-  /// Instruction-set path of the localizer (see Localizer::setSimdPath).
-  void setSimdPath(SimdPath path) { localizer_.setSimdPath(path); }
-  SimdPath simdPath() const { return localizer_.simdPath(); }
+  /// Robot `index`'s current lighting gain (its measured marker colour / its calibrated colour,
+  /// smoothed; 1 before it is first seen): what the adapted colour is, gain times the calibrated mean.
+  double lightingGain(std::size_t index) const { return states_[index].gain; }
+  /// The adapted colour of robot `index` (its calibrated mean times its lighting gain, clipped at 255).
+  Rgb adaptedColor(std::size_t index) const;
+  /// Robot `index`'s lighting map (what its colour is looked up under).
+  const LightingMap& lighting(std::size_t index) const { return states_[index].lighting; }
+  /// The global lighting gain (median of the robots seen in the last frame).
+  double globalGain() const { return global_gain_; }
 
  private:
   struct State {
@@ -82,9 +102,22 @@ class Tracker {
     Timestamp prev_seen{0};
     bool has_prev = false;
     int lost_frames = 0;
-    bool visible = false;  ///< in the last processed frame
+    bool visible = false;        ///< in the last processed frame
+    double gain = 1.0;           ///< lighting gain of its colour (adapted from its measured marker colour)
+    LightingMap lighting;        ///< for that gain
+    double heading_rad = 0;      ///< arena heading of the last accepted measurement
+    int sign_disagreements = 0;  ///< consecutive measurements whose heading was flipped by ~pi
+    bool lost_reported = false;
+    bool drift_reported = false;
   };
   bool tryBlob(const cv::Mat& bgr, std::size_t i, const ColorBlob& blob, Timestamp stamp, TrackedRobot& out);
+  cv::Rect localizerBounds(std::size_t i, const ColorBlob& blob, const cv::Mat& bgr, TrackedRobot& out) const;
+  bool trackLocally(const cv::Mat& bgr, std::size_t i, Timestamp stamp, TrackedRobot& out);
+  void searchFullFrame(const cv::Mat& bgr, Timestamp stamp, std::vector<bool>& pending, TrackResult& result);
+  double continuousHeading(State& s, double theta, Timestamp stamp);
+  void adaptLighting(std::size_t i, Timestamp stamp, TrackResult& result);
+  void updateGlobalLighting(const TrackResult& result);
+  void reportLost(Timestamp stamp, TrackResult& result);
 
   VisionConfig config_;
   Calibration calibration_;
@@ -97,6 +130,13 @@ class Tracker {
   std::uint64_t last_sequence_ = 0;
   std::vector<ColorBlob> blobs_;  // findBlobs' output, reused
   TrackerCounters counters_;
+  double side_px_ = 0;           ///< marker side in the image
+  double expected_samples_ = 0;  ///< colour samples of a whole marker on the scan lattice
+  int min_samples_ = 3;
+  double global_gain_ = 1.0;
+  LightingMap global_lighting_;
+  std::vector<Rgb> marker_rgb_;        ///< each robot's marker colour measured in the current frame
+  std::vector<Timestamp> lost_since_;  ///< when each robot was last seen (or tracking started)
 };
 
 }  // namespace morepucks::vision

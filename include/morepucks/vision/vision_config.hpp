@@ -70,6 +70,9 @@ struct TrackingVisionConfig {
   double max_speed_m_s = 0.6;   ///< faster apparent motion is rejected as implausible
   double jump_margin_m = 0.03;  ///< slack added to max_speed_m_s * elapsed time
   LocalizerMethod localizer = LocalizerMethod::kModelFit;
+  double lost_event_s = 2.0;  ///< a robot unseen this long raises the event robot_lost
+  double adapt_rate = 0.2;    ///< per-frame weight of a robot's measured colour in its lighting gain; 0 = fixed
+  double drift_limit = 0.5;   ///< a lighting gain outside [1/(1+limit), 1+limit] raises colour_drift
 };
 
 struct VisionConfig {
