@@ -89,6 +89,11 @@ ArenaRenderer::ArenaRenderer(const SceneConditions& c) : c_(c) {
   fillScaled(big, arena, {0, 0}, 4, cv::Scalar(196, 200, 202));
   cv::resize(big, background_, cv::Size(c.width_px, c.height_px), 0, 0, cv::INTER_AREA);
   background_.convertTo(background_, CV_32FC3);
+  cv::Mat field(background_.size(), CV_32F);
+  for (int y = 0; y < field.rows; ++y) {
+    for (int x = 0; x < field.cols; ++x) field.at<float>(y, x) = static_cast<float>(light(x + 0.5, y + 0.5, 0));
+  }
+  cv::merge(std::vector<cv::Mat>{field, field, field}, static_field_);
   cv::RNG rng(c.seed);
   for (int i = 0; i < n; ++i) {
     const int col = i % 4, row = i / 4;
@@ -188,14 +193,15 @@ cv::Mat ArenaRenderer::render(int k, std::vector<TruePose>& truth) const {
         for (int ch = 0; ch < 3; ++ch) dst[ch] = dst[ch] * (1.0f - a) + static_cast<float>(s[ch]);
       }
     }
-    if (!hand.empty()) {
-      cv::Mat sq = cv::Mat::zeros(hand_mask.size(), CV_8U), tr = sq.clone();
-      fillScaled(sq, square_px, {0, 0}, 1, cv::Scalar(255));
-      fillScaled(tr, tri_px, {0, 0}, 1, cv::Scalar(255));
-      p.partly = cv::countNonZero(sq & hand_mask) > 0;
+    if (!hand.empty()) {  // within the robot's box only
+      cv::Mat sq = cv::Mat::zeros(box.size(), CV_8U), tr = sq.clone();
+      fillScaled(sq, square_px, origin, 1, cv::Scalar(255));
+      fillScaled(tr, tri_px, origin, 1, cv::Scalar(255));
+      const cv::Mat hand_box = hand_mask(box);
+      p.partly = cv::countNonZero(sq & hand_box) > 0;
       p.visible = !p.partly;
       // A third of the triangle covered: hidden (a marker measured from less would be a guess).
-      if (3 * cv::countNonZero(tr & hand_mask) > cv::countNonZero(tr)) p.partly = false;
+      if (3 * cv::countNonZero(tr & hand_box) > cv::countNonZero(tr)) p.partly = false;
     }
     truth.push_back(p);
   }
@@ -204,13 +210,18 @@ cv::Mat ArenaRenderer::render(int k, std::vector<TruePose>& truth) const {
     fillScaled(hand_fill, hand, {0, 0}, 1, cv::Scalar(255));
     frame.setTo(cv::Scalar(128, 155, 205), hand_fill);
   }
-  cv::Mat field(frame.size(), CV_32F);
-  for (int y = 0; y < field.rows; ++y) {
-    for (int x = 0; x < field.cols; ++x) field.at<float>(y, x) = static_cast<float>(light(x + 0.5, y + 0.5, k));
+  if (c_.shadow > 0) {
+    cv::Mat field(frame.size(), CV_32F);
+    for (int y = 0; y < field.rows; ++y) {
+      for (int x = 0; x < field.cols; ++x) field.at<float>(y, x) = static_cast<float>(light(x + 0.5, y + 0.5, k));
+    }
+    cv::Mat field3;
+    cv::merge(std::vector<cv::Mat>{field, field, field}, field3);
+    frame = frame.mul(field3);
+  } else {  // the static field times the global level
+    frame = frame.mul(static_field_, light(0.5 * c_.width_px, 0.5 * c_.height_px, k) /
+                                         light(0.5 * c_.width_px, 0.5 * c_.height_px, 0));
   }
-  cv::Mat field3;
-  cv::merge(std::vector<cv::Mat>{field, field, field}, field3);
-  frame = frame.mul(field3);
   if (c_.blur_sigma_px > 0) cv::GaussianBlur(frame, frame, cv::Size(0, 0), c_.blur_sigma_px);
   if (c_.noise_sigma > 0) {
     cv::Mat noise(frame.size(), CV_32FC3);
@@ -241,14 +252,18 @@ std::string ArenaRenderer::configJson() const {
       const std::vector<cv::Point2d> tri = {c + (2.0 * kHeight / 3.0 + 0.008) * u,
                                             c - (kHeight / 3.0 + 0.006) * u + (0.5 * kBase + 0.008) * v,
                                             c - (kHeight / 3.0 + 0.006) * u - (0.5 * kBase + 0.008) * v};
-      cv::Mat sq = cv::Mat::zeros(frame.size(), CV_8U), tr = sq.clone();
-      fillScaled(sq, project(densePolygon(square, c_.marker_height_m, 4)), {0, 0}, 1, cv::Scalar(255));
-      fillScaled(tr, project(densePolygon(tri, c_.marker_height_m, 4)), {0, 0}, 1, cv::Scalar(255));
+      const auto square_px = project(densePolygon(square, c_.marker_height_m, 4));
+      cv::Rect box = cv::boundingRect(std::vector<cv::Point2f>(square_px.begin(), square_px.end()));
+      box = cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, frame.cols, frame.rows);
+      const cv::Point2d origin(box.x, box.y);
+      cv::Mat sq = cv::Mat::zeros(box.size(), CV_8U), tr = sq.clone();
+      fillScaled(sq, square_px, origin, 1, cv::Scalar(255));
+      fillScaled(tr, project(densePolygon(tri, c_.marker_height_m, 4)), origin, 1, cv::Scalar(255));
       const cv::Mat ring = sq & ~tr;
-      for (int y = 0; y < frame.rows; ++y) {
-        for (int x = 0; x < frame.cols; ++x) {
+      for (int y = 0; y < box.height; ++y) {
+        for (int x = 0; x < box.width; ++x) {
           if (ring.at<std::uint8_t>(y, x) == 0) continue;
-          const cv::Vec3b px = frame.at<cv::Vec3b>(y, x);
+          const cv::Vec3b px = frame.at<cv::Vec3b>(box.y + y, box.x + x);
           for (int ch = 0; ch < 3; ++ch) {
             const double value = px[2 - ch];  // R, G, B
             sums[i][static_cast<std::size_t>(ch)] += value;

@@ -71,6 +71,7 @@ class ArenaRenderer {
   cv::Vec3d rvec_, tvec_;
   cv::Vec3d camera_m_;                        ///< camera centre in the arena frame
   cv::Mat background_;                        ///< floor and arena, CV_32FC3, reference light
+  cv::Mat static_field_;                      ///< the light field at frame 0, CV_32FC3 (no shadow)
   std::vector<std::array<double, 5>> paths_;  ///< per robot: centre x, y, radius, angular speed, phase
 
   std::vector<cv::Point2d> project(const std::vector<cv::Point3d>& arena_points) const;
