@@ -138,8 +138,13 @@ struct Runtime::Impl {
     const Timestamp processed = clock.now();
     recorder.poses(s);
     std::vector<Event> loop_events;
-    const std::optional<TickResult> tick = control.step(s, capturedAt(clock, s, track), processed, loop_events);
+    const Timestamp captured = capturedAt(clock, s, track);
+    const std::optional<TickResult> tick = control.step(s, captured, processed, loop_events);
     reportEvents(loop_events);
+    for (Event e : track.events) {  // robot_lost, colour_drift, ... on the run's clock
+      e.stamp = captured;
+      event(e);
+    }
     truth.compare(s);
     publish(s, track, tick);
   }

@@ -50,9 +50,30 @@ std::string statsToJson(const TrackVideoStats& s) {
   j["visible_robot_frames"] = s.visible_robot_frames;
   j["full_scans"] = s.full_scans;
   j["rejected_jumps"] = s.rejected_jumps;
+  j["flips_corrected"] = s.flips_corrected;
+  j["events"] = s.events;
+  j["not_visible"] = s.not_visible;
   j["wall_time_s"] = s.wall_time_s;
   j["interrupted"] = s.interrupted;
-  j["simd_path"] = s.simd_path;
+  if (s.has_accuracy) {
+    const TrackAccuracy& a = s.accuracy;
+    nlohmann::ordered_json acc;
+    acc["truth_visible"] = a.truth_visible;
+    acc["detected"] = a.detected;
+    acc["detection_rate"] = a.detectionRate();
+    acc["false_positives"] = a.false_positives;
+    acc["position_rmse_mm"] = 1000.0 * a.position_rmse_m;
+    acc["heading_rmse_deg"] = a.heading_rmse_rad * 180.0 / 3.14159265358979323846;
+    acc["heading_p95_deg"] = a.heading_p95_rad * 180.0 / 3.14159265358979323846;
+    acc["heading_max_deg"] = a.heading_max_rad * 180.0 / 3.14159265358979323846;
+    nlohmann::ordered_json per_robot = nlohmann::ordered_json::object();
+    for (const auto& [id, r] : a.per_robot) {
+      per_robot[std::to_string(id)] = {
+          {"truth_visible", r.truth_visible}, {"detected", r.detected}, {"false_positives", r.false_positives}};
+    }
+    acc["per_robot"] = per_robot;
+    j["accuracy"] = acc;
+  }
   return j.dump(2) + "\n";
 }
 
@@ -99,6 +120,10 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
       const TrackResult r = tracker.process(frame.image, frame.stamp);
       times_ms.push_back(msSince(t0));
       const double t = toSeconds(frame.stamp);
+      stats.events += r.events.size();
+      if (o.progress) {
+        for (const auto& e : r.events) fmt::print(stderr, "\nframe {}: {}: {}\n", frame.index, toString(e.kind), e.message);
+      }
       for (const auto& robot : r.robots) {
         ++stats.robot_frames;
         if (robot.visible) {
@@ -106,6 +131,7 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
           csv.writeRow(fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},1", frame.index, t, robot.id.value,
                                    robot.pose.x_m, robot.pose.y_m, robot.pose.theta_rad));
         } else {
+          ++stats.not_visible[fmt::format("{}: {}", robot.id.value, robot.reason)];
           csv.writeRow(fmt::format("{},{:.6f},{},,,,0", frame.index, t, robot.id.value));
         }
       }
@@ -134,9 +160,9 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
     stats.processing_ms_max = sorted.back();
     stats.decode_ms_mean = decode_ms / static_cast<double>(times_ms.size());
   }
-  stats.simd_path = std::string(toString(tracker.simdPath()));
   stats.full_scans = tracker.counters().full_scans;
   stats.rejected_jumps = tracker.counters().rejected_jumps;
+  stats.flips_corrected = tracker.counters().flips_corrected;
   stats.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   if (stats.interrupted) {
     partial.keep = true;  // left under its .partial name: visibly incomplete
@@ -145,6 +171,10 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
   fs::rename(partial.path, o.out_csv, ec);
   if (ec) throw IoError(fmt::format("cannot rename \"{}\" to \"{}\": {}", partial.path, o.out_csv, ec.message()));
   partial.path.clear();
+  if (!o.truth_csv.empty()) {
+    stats.accuracy = compareTrackCsv(o.truth_csv, o.out_csv);
+    stats.has_accuracy = true;
+  }
   if (!o.stats_json.empty()) log::writeFileAtomically(o.stats_json, statsToJson(stats));
   return stats;
 }
