@@ -2,8 +2,9 @@
 cmake_minimum_required(VERSION 3.25)
 # RelWithDebInfo keeps line tables only (-g1: backtraces and sanitizer reports name file:line) — full
 # -g costs a third of the compile time. For a debugger session with locals, configure with
-# -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g -DNDEBUG" (or use a Debug build).
-set(CMAKE_CXX_FLAGS_RELWITHDEBINFO_INIT "-O2 -g1 -DNDEBUG")
+# -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g -DNDEBUG" (or use a Debug build). A cache entry, not the
+# _INIT variable: CMake appends its own "-O2 -g -DNDEBUG" to _INIT, and the later -g wins.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG" CACHE STRING "C++ flags of RelWithDebInfo builds")
 project(morepucks VERSION 0.1.0 DESCRIPTION "Multi-robot e-puck lab platform" LANGUAGES CXX)
 
 include(FeatureSummary)
