@@ -13,23 +13,31 @@ using namespace morepucks;
 
 class ExampleOrbit final : public control::ControlFunction {
  public:
-  // Parameters arrive checked (type, range) against the declaration in describe().
-  explicit ExampleOrbit(const control::ParamSet& p)
-      : centre_{p.real("centre_x_m"), p.real("centre_y_m")},
-        radius_m_(p.real("radius_m")),
-        speed_m_s_(p.real("speed_m_s")),
-        gain_1_s_(p.real("radial_gain_1_s")) {}
+  // The parameters, declared once: each line binds a member to its name, default, range, unit and
+  // doc. `controllers --json`, the GUI form and the JSON validation come from this; the values
+  // arrive typed and checked.
+  struct Params {
+    double centre_x_m, centre_y_m, radius_m, speed_m_s, radial_gain_1_s;
+    void fields(control::ParamFields& f) {
+      f.real(centre_x_m, "centre_x_m", 1.0, 0.0, 2.0, "m", "x of the centre");
+      f.real(centre_y_m, "centre_y_m", 0.75, 0.0, 1.5, "m", "y of the centre");
+      f.real(radius_m, "radius_m", 0.4, 0.05, 0.7, "m", "radius of the circle");
+      f.real(speed_m_s, "speed_m_s", 0.05, 0.0, 0.12, "m/s", "speed along the circle");
+      f.real(radial_gain_1_s, "radial_gain_1_s", 1.0, 0.0, 10.0, "1/s", "pull onto the circle");
+    }
+  };
+
+  explicit ExampleOrbit(const Params& p)
+      : centre_{p.centre_x_m, p.centre_y_m},
+        radius_m_(p.radius_m),
+        speed_m_s_(p.speed_m_s),
+        gain_1_s_(p.radial_gain_1_s) {}
 
   static control::ControllerInfo describe() {
-    using control::ParamSpec;
     return {"example_orbit",
             "examples",
             "Orbits a centre point counter-clockwise at a set radius (example plugin).",
-            {ParamSpec::real("centre_x_m", 1.0, 0.0, 2.0, "m", "x of the centre"),
-             ParamSpec::real("centre_y_m", 0.75, 0.0, 1.5, "m", "y of the centre"),
-             ParamSpec::real("radius_m", 0.4, 0.05, 0.7, "m", "radius of the circle"),
-             ParamSpec::real("speed_m_s", 0.05, 0.0, 0.12, "m/s", "speed along the circle"),
-             ParamSpec::real("radial_gain_1_s", 1.0, 0.0, 10.0, "1/s", "pull onto the circle")},
+            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
