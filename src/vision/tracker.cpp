@@ -227,8 +227,13 @@ void Tracker::adaptLighting(std::size_t i, Timestamp stamp, TrackResult& result)
   const double gain = std::exp((1.0 - rate) * std::log(s.gain) + rate * std::log(measured));
   if (std::abs(gain / s.gain - 1.0) > 0.005) s.lighting = LightingMap(Rgb{gain, gain, gain});
   s.gain = gain;
+  // Raised outside the limit, cleared only well inside it (four fifths of the limit): a gain that
+  // settles at the limit, as after a drop of exactly that size, does not toggle every few frames.
   const double limit = 1.0 + config_.tracking.drift_limit;
-  const bool drifted = gain > limit || gain < 1.0 / limit;
+  const double clear = 1.0 + 0.8 * config_.tracking.drift_limit;
+  const bool outside = gain > limit || gain < 1.0 / limit;
+  const bool inside = gain < clear && gain > 1.0 / clear;
+  const bool drifted = s.drift_reported ? !inside : outside;
   if (drifted != s.drift_reported) {
     s.drift_reported = drifted;
     const auto& r = config_.robots[i];

@@ -1,11 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Replays the recorded videos in tests/data through the whole pipeline and asserts the accuracy
 // targets of issue 3 against the ground truth (accuracy only; timing is the benchmark's job).
+#include <map>
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <opencv2/videoio.hpp>
 
 #include "morepucks/model/angles.hpp"
 #include "morepucks/vision/track_video.hpp"
+#include "morepucks/vision/tracker.hpp"
+#include "morepucks/vision/vision_config.hpp"
 
 #include "support/test_support.hpp"
 #include "vision_test_util.hpp"
@@ -112,6 +117,31 @@ TEST(ReplayParallax, UncorrectedTrackingWouldMissTheTarget) {
                                test::readPoseCsv(o.out_csv));
   // Errors beyond 2 cm count as false identities in compare(); either way the target is missed.
   EXPECT_TRUE(a.position_rmse_m > 0.003 || a.false_positives > 100) << a.position_rmse_m;
+}
+
+TEST(ReplayLightDrop, ColourDriftIsRaisedOncePerRobotAndDoesNotToggle) {
+  // The light drops by 25 %: the adapted gains settle near 0.67, just at the default drift limit
+  // (1/1.5). A robot's colour_drift may be raised, but not cleared and raised again every few frames.
+  const std::string name = "arena640-12-lightdrop";
+  cv::VideoCapture video(morepucks::test::dataPath(name + ".mp4"));
+  ASSERT_TRUE(video.isOpened());
+  Tracker tracker(loadVisionConfig(morepucks::test::dataPath(name + ".json")));
+  std::map<int, int> raised, cleared;
+  cv::Mat frame;
+  for (int k = 0; video.read(frame); ++k) {
+    for (const auto& e : tracker.process(frame, fromSeconds(k / 30.0)).events) {
+      raised[e.robot.value] += e.kind == EventKind::colour_drift;
+      cleared[e.robot.value] += e.kind == EventKind::colour_drift_cleared;
+      EXPECT_NE(e.kind, EventKind::robot_lost) << e.message;
+    }
+  }
+  int total = 0;
+  for (const auto& [robot, n] : raised) {
+    EXPECT_LE(n, 1) << "robot " << robot;
+    EXPECT_EQ(cleared[robot], 0) << "robot " << robot << ": the light stays low";
+    total += n;
+  }
+  EXPECT_GE(total, 1) << "a 25 % drop reaches the default limit for some robots";
 }
 
 }  // namespace
