@@ -174,6 +174,12 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   // robots
   for (const auto& o : snapshot_.robots) {
     if (!o.visible) {
+      if (lost_.count(o.id.value) != 0 && std::isfinite(o.pose.x_m) && std::isfinite(o.pose.y_m)) {
+        const QPointF c = toWidget(o.pose.position());  // where it was last seen
+        p.setPen(QPen(QColor(255, 160, 0), 2.0, Qt::DashLine));
+        p.drawEllipse(c, 12.0 * zoom_, 12.0 * zoom_);
+        p.drawText(c + QPointF(14, -12), QString("%1 lost").arg(o.id.value));
+      }
       continue;
     }
     const QPointF c = toWidget(o.pose.position());
@@ -199,6 +205,15 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   if (const auto all = stopped_.find(0); all != stopped_.end()) {
     p.setPen(QColor(255, 60, 60));
     p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));
+  }
+  if (!lost_.empty()) {
+    QStringList ids;
+    for (int id : lost_) {
+      ids << QString::number(id);
+    }
+    p.setPen(QColor(255, 160, 0));
+    p.drawText(QPointF(r.left() + 8, r.top() + 36),
+               "LOST: robot " + ids.join(", ") + " (check the marker or recalibrate its colour)");
   }
 }
 

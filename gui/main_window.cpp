@@ -18,8 +18,10 @@
 #include <QTextStream>
 #include <QToolBar>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include <opencv2/imgproc.hpp>
 
@@ -764,14 +766,23 @@ void MainWindow::onSnapshot(const WorldSnapshot& s) {
   }
   view_->setStopped(stopped);
   std::map<int, QRectF> rois;
+  std::set<int> lost;  // of the run's robots (the vision config may list markers the run does not use)
+  const std::vector<RobotId> in_run = runtime_->robots();
   if (const auto track = runtime_->latestTrack()) {
     for (const auto& r : track->robots) {
       if (!r.roi_px.empty()) {
         rois[r.id.value] = QRectF(r.roi_px.x, r.roi_px.y, r.roi_px.width, r.roi_px.height);
       }
+      if (r.lost && std::find(in_run.begin(), in_run.end(), r.id) != in_run.end()) {
+        lost.insert(r.id.value);
+      }
+      if (r.id == panel_->robot()) {
+        panel_->updateTracking(r);
+      }
     }
   }
   view_->setRois(rois);
+  view_->setLost(lost);
   view_->setSnapshot(s);
   if (panel_->robot().value >= 0) {
     panel_->updatePose(s.find(panel_->robot()),

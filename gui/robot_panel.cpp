@@ -104,6 +104,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   pose_ = new QLabel("-");
   pose_->setWordWrap(true);
   ol->addRow("Pose", pose_);
+  tracking_ = new QLabel("-");
+  tracking_->setWordWrap(true);
+  tracking_->setToolTip("the colour the tracker looks for now: the calibrated colour times the robot's lighting gain");
+  ol->addRow("Tracking", tracking_);
   layout->addWidget(odo);
 
   auto* ctl = new QGroupBox("Control");
@@ -298,6 +302,22 @@ void RobotPanel::updatePose(const RobotObservation* o, const std::string& gate) 
                      .arg(o->pose.y_m, 0, 'f', 3)
                      .arg(o->pose.theta_rad * 180.0 / M_PI, 0, 'f', 1)
                      .arg(QString::fromStdString(gate)));
+}
+
+void RobotPanel::updateTracking(const vision::TrackedRobot& t) {
+  const auto channel = [](double v) { return static_cast<int>(std::clamp(v, 0.0, 255.0)); };
+  const QColor adapted(channel(t.adapted_colour[0]), channel(t.adapted_colour[1]), channel(t.adapted_colour[2]));
+  QString text = QString("<span style='background:%1'>&nbsp;&nbsp;&nbsp;&nbsp;</span> adapted colour, lighting gain %2")
+                     .arg(adapted.name())
+                     .arg(t.lighting_gain, 0, 'f', 2);
+  if (t.lost) {
+    text +=
+        "<br><b style='color:#d02020'>LOST</b>: not seen for longer than the lost time; check its marker or "
+        "recalibrate its colour";
+  } else if (t.drifted) {
+    text += "<br><b style='color:#d08000'>colour drifted</b> beyond the limit: recalibrate it under the current light";
+  }
+  tracking_->setText(text);
 }
 
 }  // namespace morepucks::gui

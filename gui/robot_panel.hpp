@@ -18,6 +18,7 @@
 #include "morepucks/control/feedback_linearization.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/marker_preview.hpp"
+#include "morepucks/vision/tracker.hpp"
 
 #include "param_form.hpp"
 
@@ -35,6 +36,10 @@ class RobotPanel : public QWidget {
   void clearRobot();
   void updateLink(const nlohmann::json& link);
   void updatePose(const RobotObservation* observation, const std::string& gate);
+  /// The tracker's view of the robot: its adapted colour and lighting gain, and whether it is lost
+  /// (robot_lost) or its colour drifted (colour_drift), with what to do.
+  void updateTracking(const vision::TrackedRobot& tracked);
+  QString trackingText() const { return tracking_->text(); }
   /// The odometry widget's picture: the image around the marker, matched pixels tinted, the
   /// measured triangle drawn. nullopt: the robot was never seen.
   void updatePreview(const std::optional<vision::MarkerPreview>& preview);
@@ -73,6 +78,7 @@ class RobotPanel : public QWidget {
   QComboBox* port_;
   QLabel* link_;
   QLabel* pose_;
+  QLabel* tracking_;
   QLabel* colour_;
   QLabel* preview_;
   QLabel* preview_text_;

@@ -4,6 +4,7 @@
 // snapshot and its subscribers; every event goes through here to events.csv, the log and onEvent.
 #include "morepucks/app/runtime.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -141,9 +142,14 @@ struct Runtime::Impl {
     const Timestamp captured = capturedAt(clock, s, track);
     const std::optional<TickResult> tick = control.step(s, captured, processed, loop_events);
     reportEvents(loop_events);
-    for (Event e : track.events) {  // robot_lost, colour_drift, ... on the run's clock
-      e.stamp = captured;
-      event(e);
+    if (!track.events.empty()) {  // robot_lost, colour_drift, ... of the run's robots, on its clock
+      const auto in_run = control.withLoop([](const ControlLoop& loop) { return loop.robots(); });
+      for (Event e : track.events) {
+        if (std::find(in_run.begin(), in_run.end(), e.robot) != in_run.end()) {
+          e.stamp = captured;
+          event(e);
+        }
+      }
     }
     truth.compare(s);
     publish(s, track, tick);

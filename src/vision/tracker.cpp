@@ -327,7 +327,14 @@ TrackResult Tracker::process(const cv::Mat& bgr, Timestamp stamp) {
   reportLost(stamp, result);
   last_stamp_ = result.stamp;
   last_sequence_ = result.sequence;
-  for (std::size_t i = 0; i < n; ++i) states_[i].visible = result.robots[i].visible;
+  for (std::size_t i = 0; i < n; ++i) {
+    TrackedRobot& r = result.robots[i];
+    states_[i].visible = r.visible;
+    r.lighting_gain = states_[i].gain;
+    r.adapted_colour = adaptedColor(i);
+    r.lost = states_[i].lost_reported;
+    r.drifted = states_[i].drift_reported;
+  }
   return result;
 }
 

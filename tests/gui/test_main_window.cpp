@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <QtTest/QTest>
@@ -327,6 +328,39 @@ TEST_F(Gui, TheLiveViewShowsWhoTracksWhichCurve) {
   EXPECT_EQ(ArenaView::curveColour(0), ArenaView::curveColour(8)) << "the palette repeats after eight";
   EXPECT_NE(ArenaView::curveColour(0), ArenaView::curveColour(1));
   w.stopExperiment();
+}
+
+TEST_F(Gui, ARobotTheTrackerLosesIsShownLostWithWhatToDo) {
+  morepucks::test::TempDir dir;
+  auto e = threeRobots();
+  e.vision.tracking.lost_event_s = 0.3;
+  MainWindow w(e, dir.file("run"));
+  w.show();
+  w.startExperiment();
+  w.selectRobot(2);
+  ASSERT_TRUE(spinSnapshots(w, 10));
+  EXPECT_TRUE(w.arenaView()->lost().empty());
+  ASSERT_TRUE(spinUntil([&] { return w.robotPanel()->trackingText().contains("lighting gain"); }));
+  EXPECT_FALSE(w.robotPanel()->trackingText().contains("LOST"));
+  // The tracker now looks for robot 2 in a colour no marker has (cyan): it is lost 0.3 s later.
+  auto config = w.runtime().visionConfig();
+  config.robots[1].color.mean = {40.0, 220.0, 220.0};
+  w.runtime().setVisionConfig(config);
+  ASSERT_TRUE(spinUntil([&] { return w.arenaView()->lost() == std::set<int>{2}; })) << "robot 2 never shown lost";
+  ASSERT_TRUE(spinUntil([&] { return w.robotPanel()->trackingText().contains("LOST"); }));
+  EXPECT_TRUE(w.robotPanel()->trackingText().contains("recalibrate")) << w.robotPanel()->trackingText().toStdString();
+  w.stopExperiment();
+  // events.csv has robot 2's robot_lost, and none for the markers of the vision config the run does
+  // not use (robots 4-8).
+  std::ifstream events(dir.file("run/events.csv"));
+  std::string line;
+  std::set<std::string> lost_robots;
+  while (std::getline(events, line)) {
+    if (line.find(",robot_lost,") != std::string::npos) {
+      lost_robots.insert(line.substr(line.find(',') + 1, line.find(",robot_lost,") - line.find(',') - 1));
+    }
+  }
+  EXPECT_EQ(lost_robots, std::set<std::string>{"2"});
 }
 
 TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {

@@ -137,6 +137,18 @@ TEST(RenderedFrames, ALightDropIsFollowedAndALongLossIsReported) {
     if (k >= 12 && k < 30) {
       EXPECT_FALSE(r.robots[1].visible) << k;
     }
+    // The state the operator sees: lost from 0.3 s after it was last seen until it is back.
+    if (k >= 21 && k < 30) {
+      EXPECT_TRUE(r.robots[1].lost) << k;
+    }
+    if (k < 15 || k >= 31) {
+      EXPECT_FALSE(r.robots[1].lost) << k;
+    }
+    EXPECT_DOUBLE_EQ(r.robots[0].lighting_gain, tracker.lightingGain(0));
+    EXPECT_EQ(r.robots[0].adapted_colour, tracker.adaptedColor(0));
+    if (k == c.frames - 1) {
+      EXPECT_TRUE(r.robots[0].drifted) << "a 30 % drop is beyond the 20 % limit";
+    }
     if (k >= 31) {
       EXPECT_TRUE(r.robots[0].visible && r.robots[1].visible && r.robots[2].visible) << k;
     }

@@ -30,6 +30,12 @@ struct TrackedRobot {
   Vec2 image_px{};     ///< barycentre in the image (meaningful when visible)
   cv::Rect roi_px;     ///< the region the localizer analysed this frame (empty when none was)
   std::string reason;  ///< why it is not visible ("" when visible)
+  /// Its lighting gain after this frame (Tracker::lightingGain) and the adapted colour it is looked
+  /// up as (Tracker::adaptedColor), for the operator's view.
+  double lighting_gain = 1.0;
+  Rgb adapted_colour{};
+  bool lost = false;     ///< unseen for longer than tracking.lost_event_s (robot_lost was raised)
+  bool drifted = false;  ///< its gain is outside the drift limit (colour_drift was raised)
 };
 
 /// Tracking raises (model/event.hpp, flowing to the run's events.csv) robot_lost (unseen for longer
@@ -40,9 +46,9 @@ struct TrackedRobot {
 struct TrackResult {
   Timestamp stamp{0};
   std::uint64_t sequence = 0;
-  std::vector<TrackedRobot> robots;   ///< in config order
-  bool full_scan = false;             ///< a full-frame colour pass was needed
-  std::vector<Event> events;  ///< raised while processing this frame
+  std::vector<TrackedRobot> robots;  ///< in config order
+  bool full_scan = false;            ///< a full-frame colour pass was needed
+  std::vector<Event> events;         ///< raised while processing this frame
   /// When the capture thread received the frame (Frame::received; the epoch when unknown).
   std::chrono::steady_clock::time_point received{};
 };
