@@ -171,7 +171,11 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   if (comm_range_m_ != range_m_) {  // the communication graph, when it is not the sensing graph
     drawDiskGraph(p, comm_range_m_, QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
   }
-  // robots
+  drawRobots(p);
+  drawBanners(p, r);
+}
+
+void ArenaView::drawRobots(QPainter& p) const {
   for (const auto& o : snapshot_.robots) {
     if (!o.visible) {
       if (lost_.count(o.id.value) != 0 && std::isfinite(o.pose.x_m) && std::isfinite(o.pose.y_m)) {
@@ -202,6 +206,9 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
       p.drawText(c + QPointF(12, 4), QString::fromStdString(reason->second));  // why the gate holds it
     }
   }
+}
+
+void ArenaView::drawBanners(QPainter& p, const QRectF& r) const {
   if (const auto all = stopped_.find(0); all != stopped_.end()) {
     p.setPen(QColor(255, 60, 60));
     p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));

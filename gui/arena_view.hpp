@@ -77,6 +77,10 @@ class ArenaView : public QWidget {
   QPointF toWidget(Vec2 arena_m) const;
   /// Edges between visible robots at most range_m apart.
   void drawDiskGraph(QPainter& painter, double range_m, const QPen& pen) const;
+  /// Each visible robot (ring, heading, id, curve, gate reason) and each lost one where last seen.
+  void drawRobots(QPainter& painter) const;
+  /// The "ALL STOPPED" and "LOST" lines at the top of the image rectangle `r`.
+  void drawBanners(QPainter& painter, const QRectF& r) const;
   QRectF imageRect() const;
   void drawGeometry(QPainter& painter) const;
 

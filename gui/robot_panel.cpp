@@ -39,6 +39,30 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   widget_row->addStretch(1);
   layout->addLayout(widget_row);
 
+  auto* comm = buildCommunication();
+  auto* odo = buildOdometry();
+  auto* ctl = buildControl();
+  for (QGroupBox* group : {comm, odo, ctl}) {
+    layout->addWidget(group);
+  }
+  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
+  layout->addStretch(1);
+
+  connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
+    if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
+      form_->setController(*info);
+    }
+  });
+  connect(form_, &ParamForm::validityChanged, apply_, &QPushButton::setEnabled);
+  connect(apply_, &QPushButton::clicked, this, [this]() {
+    if (auto values = form_->values()) {
+      emit applyController(robot_, controller_->currentText().toStdString(), *values);
+    }
+  });
+  setEnabled(false);
+}
+
+QGroupBox* RobotPanel::buildCommunication() {
   auto* comm = new QGroupBox("Communication");
   auto* cl = new QFormLayout(comm);
   port_ = new QComboBox;
@@ -81,8 +105,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   connect(automatic, &QPushButton::clicked, this, [this]() { emit jog(robot_, std::nullopt); });
   jog_grid->addWidget(automatic, 2, 2);
   cl->addRow("Jog", jog_grid);
-  layout->addWidget(comm);
+  return comm;
+}
 
+QGroupBox* RobotPanel::buildOdometry() {
   auto* odo = new QGroupBox("Odometry (marker)");
   auto* ol = new QFormLayout(odo);
   colour_ = new QLabel("-");
@@ -108,8 +134,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   tracking_->setWordWrap(true);
   tracking_->setToolTip("the colour the tracker looks for now: the calibrated colour times the robot's lighting gain");
   ol->addRow("Tracking", tracking_);
-  layout->addWidget(odo);
+  return odo;
+}
 
+QGroupBox* RobotPanel::buildControl() {
   auto* ctl = new QGroupBox("Control");
   auto* vl = new QVBoxLayout(ctl);
   controller_ = new QComboBox;
@@ -121,22 +149,7 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   vl->addWidget(form_);
   apply_ = new QPushButton("Apply while running");
   vl->addWidget(apply_);
-  layout->addWidget(ctl);
-  layout->addStretch(1);
-  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
-
-  connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
-    if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
-      form_->setController(*info);
-    }
-  });
-  connect(form_, &ParamForm::validityChanged, apply_, &QPushButton::setEnabled);
-  connect(apply_, &QPushButton::clicked, this, [this]() {
-    if (auto values = form_->values()) {
-      emit applyController(robot_, controller_->currentText().toStdString(), *values);
-    }
-  });
-  setEnabled(false);
+  return ctl;
 }
 
 void RobotPanel::setRobot(const app::ExperimentRobot& robot) {

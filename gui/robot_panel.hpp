@@ -73,6 +73,9 @@ class RobotPanel : public QWidget {
   void widgetsChanged(RobotId id, std::vector<std::string> widgets);
 
  private:
+  QGroupBox* buildCommunication();  ///< port, link state, connect / disconnect, jog
+  QGroupBox* buildOdometry();       ///< marker colour, match preview, pose, tracking state
+  QGroupBox* buildControl();        ///< controller choice and its parameter form
   RobotId robot_{-1};
   QLabel* title_;
   QComboBox* port_;
