@@ -93,6 +93,7 @@ struct Runtime::Impl {
   std::map<RobotId, sim::RobotTimes> robot_times;  ///< seconds on the run's clock
 
   VisionPipeline vision;
+  SimulatedCameraSource::Renderer simulated_renderer;  ///< empty: the mock camera
   std::unique_ptr<SafetyWatchdog> watchdog;
   bool capture_reported = false;  // the watchdog thread's: a failed capture was reported
 
@@ -225,7 +226,8 @@ struct Runtime::Impl {
           [this](Timestamp stamp, const std::vector<RobotObservation>& robots) {
             recorder.truth(stamp, robots);
             truth.addTruth(stamp, robots);
-          });
+          },
+          simulated_renderer);
       simulated = sim.get();
       return sim;
     }
@@ -317,6 +319,15 @@ bool Runtime::setCameraSettings(const vision::CameraSettings& settings) {
     return false;
   }
   experiment_.camera = settings;
+  return true;
+}
+
+bool Runtime::setSimulatedRenderer(SimulatedCameraSource::Renderer renderer) {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  if (impl_->state != RuntimeState::ready || experiment_.source != SourceKind::simulated) {
+    return false;
+  }
+  impl_->simulated_renderer = std::move(renderer);
   return true;
 }
 

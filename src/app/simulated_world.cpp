@@ -110,12 +110,13 @@ std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> SimulatedWor
 }
 
 SimulatedCameraSource::SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config,
-                                             double noise_sigma, Clock clock, TruthSink on_truth)
+                                             double noise_sigma, Clock clock, TruthSink on_truth, Renderer renderer)
     : world_(world),
       camera_(config),
       noise_sigma_(noise_sigma),
       clock_(std::move(clock)),
-      on_truth_(std::move(on_truth)) {}
+      on_truth_(std::move(on_truth)),
+      renderer_(std::move(renderer)) {}
 
 bool SimulatedCameraSource::read(vision::Frame& frame) {
   if (closed_) {
@@ -140,15 +141,23 @@ bool SimulatedCameraSource::read(vision::Frame& frame) {
   const auto truth = world_.truth();
   world_.refreshProximity(truth);
   frame.stamp = clock_();
-  std::vector<vision::MarkerPose> markers;
-  markers.reserve(truth.size());
-  for (const auto& t : truth) {
-    markers.push_back({t.id, t.pose});
+  if (renderer_) {
+    frame.image = renderer_(truth, index_);
+    const auto& c = camera_.config().camera;
+    MOREPUCKS_THROW_UNLESS(
+        frame.image.type() == CV_8UC3 && frame.image.cols == c.width_px && frame.image.rows == c.height_px,
+        "the simulated camera's renderer gave a frame that is not BGR of the configured size");
+  } else {
+    std::vector<vision::MarkerPose> markers;
+    markers.reserve(truth.size());
+    for (const auto& t : truth) {
+      markers.push_back({t.id, t.pose});
+    }
+    vision::RenderEffects effects;
+    effects.noise_sigma = noise_sigma_;
+    effects.noise_seed = index_ + 1;
+    frame.image = camera_.render(markers, effects);
   }
-  vision::RenderEffects effects;
-  effects.noise_sigma = noise_sigma_;
-  effects.noise_seed = index_ + 1;
-  frame.image = camera_.render(markers, effects);
   frame.index = index_++;
   if (on_truth_) {
     on_truth_(frame.stamp, truth);

@@ -23,12 +23,15 @@
 #include "morepucks/comm/emulator.hpp"
 #include "morepucks/comm/robot_link.hpp"
 #include "morepucks/control/registry.hpp"
+#include "morepucks/model/angles.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
+#include "morepucks/model/json_reader.hpp"
 #include "morepucks/study/run_record.hpp"
 #include "morepucks/study/study.hpp"
 
 #include "app_test_util.hpp"
+#include "arena_renderer.hpp"
 
 namespace morepucks::closed_loop_test {
 
@@ -210,6 +213,68 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
     ++compared;
   }
   EXPECT_GT(compared, 1000U);
+}
+
+TEST(ClosedLoop, TrackingMeetsTheAccuracyTargetsOnAnIndependentlyRenderedArena) {
+  // The oracle shares no code with the tracker's geometry: ArenaRenderer has its own camera (pose,
+  // intrinsics, lens distortion through projectPoints), its own robots and light field, and the
+  // vision config is what a user would make of its frames (corners, lens, measured colours). The
+  // emulated e-pucks' bodies are the ground truth. Targets of issue 20 at 640x480.
+  morepucks::test::TempDir dir;
+  vision::test::SceneConditions scene;
+  scene.robots = 8;
+  scene.wide_palette = false;
+  scene.frames = 1 << 30;  // no light drop, shadow or hand: only vignetting, gradient, blur, noise
+  const vision::test::ArenaRenderer renderer(scene);
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  e.duration_s = 0;
+  e.vision = vision::visionConfigFromJson(JsonDocument::parse(renderer.configJson(), "<rendered config>").root());
+  Ticks ticks;
+  Runtime rt(e, dir.file("run"));
+  ticks.attach(rt);
+  ASSERT_TRUE(rt.setSimulatedRenderer([&renderer](const std::vector<RobotObservation>& truth, std::uint64_t index) {
+    std::vector<vision::test::TruePose> poses;
+    for (const auto& t : truth) {
+      poses.push_back({0, t.id.value, t.pose.x_m, t.pose.y_m, t.pose.theta_rad, true, false});
+    }
+    return renderer.renderAt(static_cast<int>(index), poses);
+  }));
+  rt.start();
+  ASSERT_TRUE(ticks.waitMore(120)) << "the loop never ran 120 control steps";
+  rt.stop();
+  EXPECT_FALSE(rt.setSimulatedRenderer({})) << "too late once started";
+
+  // poses.csv against truth.csv, frame by frame (same stamps).
+  std::map<std::string, std::vector<std::string>> truth_at;
+  for (const auto& r : csv(dir.file("run/truth.csv"))) {
+    truth_at[r[0] + "/" + r[1]] = r;
+  }
+  std::size_t compared = 0, detected = 0;
+  double position_se = 0, heading_se = 0;
+  for (const auto& r : csv(dir.file("run/poses.csv"))) {
+    const auto it = truth_at.find(r[1] + "/" + r[2]);
+    if (it == truth_at.end()) {
+      continue;
+    }
+    ++compared;
+    if (r[9] != "1") {
+      continue;
+    }
+    ++detected;
+    const Vec2 tracked{std::stod(r[3]), std::stod(r[4])};
+    const Vec2 actual{std::stod(it->second[2]), std::stod(it->second[3])};
+    position_se += std::pow(distance(tracked, actual), 2);
+    heading_se += std::pow(angleDifference(std::stod(r[5]), std::stod(it->second[4])), 2);
+  }
+  ASSERT_GT(compared, 8U * 100U) << "at least 100 frames of 8 robots";
+  EXPECT_GE(static_cast<double>(detected) / static_cast<double>(compared), 0.995) << detected << " of " << compared;
+  const double position_rmse_mm = 1000.0 * std::sqrt(position_se / static_cast<double>(detected));
+  const double heading_rmse_deg = radToDeg(std::sqrt(heading_se / static_cast<double>(detected)));
+  EXPECT_LE(position_rmse_mm, 2.0);
+  EXPECT_LE(heading_rmse_deg, 3.0);
+  std::printf(
+      "[ accuracy ] independent renderer: %zu of %zu robot-frames, position RMSE %.2f mm, heading RMSE %.2f deg\n",
+      detected, compared, position_rmse_mm, heading_rmse_deg);
 }
 
 TEST(ClosedLoop, KillingOneEmulatedRobotStopsOnlyThatRobot) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
@@ -149,6 +150,17 @@ std::vector<cv::Point2d> ArenaRenderer::handPolygon(int k) const {
 }
 
 cv::Mat ArenaRenderer::render(int k, std::vector<TruePose>& truth) const {
+  std::vector<TruePose> poses;
+  for (std::size_t i = 0; i < robots_.size(); ++i) poses.push_back(pose(static_cast<int>(i), k));
+  return renderPoses(k, poses, truth);
+}
+
+cv::Mat ArenaRenderer::renderAt(int k, const std::vector<TruePose>& poses) const {
+  std::vector<TruePose> truth;
+  return renderPoses(k, poses, truth);
+}
+
+cv::Mat ArenaRenderer::renderPoses(int k, const std::vector<TruePose>& poses, std::vector<TruePose>& truth) const {
   cv::Mat frame = background_.clone();
   const double z = c_.marker_height_m;
   const auto hand = handPolygon(k);
@@ -158,8 +170,12 @@ cv::Mat ArenaRenderer::render(int k, std::vector<TruePose>& truth) const {
     cv::dilate(hand_mask, hand_mask, cv::Mat(), cv::Point(-1, -1), 2);
   }
   truth.clear();
-  for (std::size_t i = 0; i < robots_.size(); ++i) {
-    TruePose p = pose(static_cast<int>(i), k);
+  for (TruePose p : poses) {
+    const auto robot =
+        std::find_if(robots_.begin(), robots_.end(), [&](const RenderedRobot& r) { return r.id == p.id; });
+    if (robot == robots_.end()) throw std::invalid_argument("ArenaRenderer: no robot " + std::to_string(p.id));
+    const std::size_t i = static_cast<std::size_t>(robot - robots_.begin());
+    p.frame = k;
     const cv::Point2d u(std::cos(p.theta_rad), std::sin(p.theta_rad)), v(-u.y, u.x), c(p.x_m, p.y_m);
     std::vector<cv::Point2d> body;
     for (int a = 0; a < 32; ++a)

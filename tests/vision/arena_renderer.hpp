@@ -56,6 +56,10 @@ class ArenaRenderer {
 
   /// BGR frame `k` and the true poses in it.
   cv::Mat render(int k, std::vector<TruePose>& truth) const;
+  /// BGR frame `k` (its light and effects) with the robots at `poses` (id and pose; the rest of
+  /// each entry is ignored) instead of on their paths: the camera of a closed loop.
+  /// @throws std::invalid_argument for an id the renderer has no robot for.
+  cv::Mat renderAt(int k, const std::vector<TruePose>& poses) const;
   /// The vision config a user would write for this camera (JSON text): corners where the arena's
   /// corners image, the lens model, each robot's colour measured (mean and spread of its marker
   /// pixels) over frames 0, 1/3 and 2/3 of the sequence, as calibrate would measure them.
@@ -75,6 +79,7 @@ class ArenaRenderer {
   std::vector<std::array<double, 5>> paths_;  ///< per robot: centre x, y, radius, angular speed, phase
 
   std::vector<cv::Point2d> project(const std::vector<cv::Point3d>& arena_points) const;
+  cv::Mat renderPoses(int k, const std::vector<TruePose>& poses, std::vector<TruePose>& truth) const;
   TruePose pose(int robot, int k) const;
   double light(double x_px, double y_px, int k) const;
   std::vector<cv::Point2d> handPolygon(int k) const;

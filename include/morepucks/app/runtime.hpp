@@ -19,6 +19,7 @@
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/app/runtime_metrics.hpp"
+#include "morepucks/app/simulated_world.hpp"
 #include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
@@ -64,6 +65,10 @@ class Runtime {
   /// Recording options, before start(): video.avi on or off, with or without overlays. false when
   /// already started (the CSV logs are always written).
   bool setRecordVideo(bool video, bool overlay);
+  /// With the simulated source, before start(): the simulated camera's frames come from `renderer`
+  /// instead of the mock camera (tests give it a renderer independent of the tracker's geometry, so
+  /// that a calibration error shows). false when already started or the source is not simulated.
+  bool setSimulatedRenderer(SimulatedCameraSource::Renderer renderer);
   /// Camera settings (device, resolution, fps, exposure, ...) for start(). false when already started.
   bool setCameraSettings(const vision::CameraSettings& settings);
   /// Paused: tracking and recording go on, every robot is held still.

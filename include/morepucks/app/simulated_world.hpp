@@ -60,8 +60,11 @@ class SimulatedCameraSource : public vision::FrameSource {
  public:
   using Clock = std::function<Timestamp()>;
   using TruthSink = std::function<void(Timestamp, const std::vector<RobotObservation>&)>;
+  /// Renders frame `index` of the robots at their true poses (BGR, the configured size).
+  using Renderer = std::function<cv::Mat(const std::vector<RobotObservation>& truth, std::uint64_t index)>;
+  /// Frames come from `renderer` when given, else from the mock camera of `config`.
   SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config, double noise_sigma, Clock clock,
-                        TruthSink on_truth);
+                        TruthSink on_truth, Renderer renderer = {});
   bool read(vision::Frame& frame) override;
   vision::SourceInfo info() const override;
   /// Makes read() return false (end of stream) from now on.
@@ -73,6 +76,7 @@ class SimulatedCameraSource : public vision::FrameSource {
   double noise_sigma_;
   Clock clock_;
   TruthSink on_truth_;
+  Renderer renderer_;
   std::uint64_t index_ = 0;
   Timestamp next_{0};
   std::atomic<bool> closed_{false};
