@@ -10,7 +10,8 @@ add_library(morepucks_gui_lib STATIC
   plugin_settings.cpp plugin_settings.hpp
   plot_panel.cpp plot_panel.hpp
   camera_dialog.cpp camera_dialog.hpp
-  studies_window.cpp studies_window.hpp)
+  studies_window.cpp studies_window.hpp
+  exit_guard.cpp exit_guard.hpp)
 set_target_properties(morepucks_gui_lib PROPERTIES AUTOMOC ON)
 target_include_directories(morepucks_gui_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Installed, the shipped config/ is found relative to the executable (cmake/MorePucksInstall.cmake).

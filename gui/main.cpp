@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks: the Qt GUI. `morepucks --demo` opens the simulated arena with 8 robots running the
 // shipped rendezvous experiment; `morepucks --experiment FILE` opens any experiment. Controller
-// plugins load first: the folders of File > Plugin folders..., then each --plugins PATH.
+// plugins load first: the folders of File > Plugin folders..., then each --plugins PATH. SIGINT,
+// SIGTERM and an exception out of an event handler stop every robot before the process exits.
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QElapsedTimer>
@@ -13,11 +14,13 @@
 #include "morepucks/app/latency.hpp"
 
 #include "config_paths.hpp"
+#include "exit_guard.hpp"
 #include "main_window.hpp"
 #include "plugin_settings.hpp"
 
 int main(int argc, char** argv) {
-  QApplication app(argc, argv);
+  morepucks::gui::GuardedApplication app(argc, argv);
+  const morepucks::gui::SignalExit signal_exit;  // before any robot is connected
   QApplication::setApplicationName("MORE-pucks");
   QApplication::setOrganizationName("morepucks");
   QCommandLineParser parser;
@@ -25,6 +28,7 @@ int main(int argc, char** argv) {
   parser.addHelpOption();
   QCommandLineOption demo("demo", "Open the simulated arena with 8 robots running the shipped rendezvous");
   QCommandLineOption experiment("experiment", "Experiment file to open", "FILE");
+  QCommandLineOption start("start", "Start the experiment as soon as the window is open");
   QCommandLineOption out("out", "Output folder for the run's records (default: a new runs/<name>-<time>)", "DIR");
   QCommandLineOption screenshot("screenshot",
                                 "Save a PNG of the window after --after seconds, then quit. Repeat the option for "
@@ -38,7 +42,7 @@ int main(int argc, char** argv) {
                             "S");
   QCommandLineOption size("window-size", "Window size in pixels, e.g. 1600x1200 (screenshots for the docs)", "WxH");
   QCommandLineOption plugins("plugins", "Load controller plugins: a .so file or a folder of them; repeatable", "PATH");
-  parser.addOptions({demo, experiment, out, screenshot, after, every, stalls, size, plugins});
+  parser.addOptions({demo, experiment, start, out, screenshot, after, every, stalls, size, plugins});
   parser.process(app);
 
   // A saved folder that no longer loads must not lock the GUI out: warn and go on.
@@ -75,7 +79,7 @@ int main(int argc, char** argv) {
       window.resize(wh[0].toInt(), wh[1].toInt());
     }
     window.show();
-    if (parser.isSet(demo) || parser.isSet(screenshot) || parser.isSet(stalls)) {
+    if (parser.isSet(demo) || parser.isSet(start) || parser.isSet(screenshot) || parser.isSet(stalls)) {
       QTimer::singleShot(0, &window, &morepucks::gui::MainWindow::startExperiment);
     }
     // Event-loop stall probe: a 5 ms timer; its lateness is how long the GUI thread was busy.
@@ -128,6 +132,8 @@ int main(int argc, char** argv) {
         });
       }
     }
+    // Leaving this scope destroys the window, whose runtime stops every robot, on every way out:
+    // the window closed, the last screenshot, SIGINT / SIGTERM (130), an exception in a handler (1).
     return QApplication::exec();
   } catch (const std::exception& e) {
     std::cerr << "morepucks: error: " << e.what() << "\n";

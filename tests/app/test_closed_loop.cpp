@@ -229,6 +229,14 @@ TEST(ClosedLoop, TrackingMeetsTheAccuracyTargetsOnAnIndependentlyRenderedArena) 
   Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
   e.duration_s = 0;
   e.vision = vision::visionConfigFromJson(JsonDocument::parse(renderer.configJson(), "<rendered config>").root());
+  // Every robot drives a circle of about 5 cm radius (1.3 cm/s, 14 deg/s), forever: they keep moving and
+  // never come close, however slowly the loop runs (a rendezvous would gather them, markers touching,
+  // when a sanitizer build under load takes long to reach the step count).
+  for (auto& r : e.robots) {
+    r.controller = "constant_wheel_speeds";
+    r.params = control::ControllerRegistry::instance().resolve(r.controller,
+                                                               {{"left_steps_s", 150.0}, {"right_steps_s", 50.0}});
+  }
   Ticks ticks;
   Runtime rt(e, dir.file("run"));
   ticks.attach(rt);

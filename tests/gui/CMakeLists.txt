@@ -5,7 +5,7 @@ if(MOREPUCKS_BUILD_GUI)
   add_dependencies(test_gui morepucks_test_plugins)
   target_compile_definitions(test_gui PRIVATE MOREPUCKS_TEST_PLUGIN_DIR="${MOREPUCKS_TEST_PLUGIN_DIR}")
   # Runs the morepucks executable: it must be built first.
-  morepucks_add_test(test_gui_demo SOURCES test_demo_screenshots.cpp LIBS opencv_imgcodecs opencv_imgproc
-                     LABELS gui PTY)
+  morepucks_add_test(test_gui_demo SOURCES test_demo_screenshots.cpp test_gui_exit.cpp
+                     LIBS morepucks::comm opencv_imgcodecs opencv_imgproc LABELS gui PTY)
   add_dependencies(test_gui_demo morepucks_gui)
 endif()

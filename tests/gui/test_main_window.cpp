@@ -4,6 +4,7 @@
 #include <QLineEdit>
 #include <QPushButton>
 #include <QSettings>
+#include <QTimer>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <QtTest/QTest>
 
@@ -24,6 +26,7 @@
 
 #include "arena_view.hpp"
 #include "camera_dialog.hpp"
+#include "exit_guard.hpp"
 #include "main_window.hpp"
 #include "plugin_settings.hpp"
 #include "studies_window.hpp"
@@ -71,12 +74,22 @@ class Gui : public ::testing::Test {
       if (qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM")) {
         qputenv("QT_QPA_PLATFORM", "offscreen");  // no display needed (CI, ssh)
       }
-      app_ = new QApplication(argc, argv);
+      app_ = new GuardedApplication(argc, argv);  // the executable's application
     }
   }
   static QApplication* app_;
 };
 QApplication* Gui::app_ = nullptr;
+
+TEST_F(Gui, AnExceptionOutOfAnEventHandlerEndsTheEventLoopWithCode1) {
+  // Without GuardedApplication::notify, the throw would reach Qt's event loop and terminate the
+  // process with the robots driving; with it, exec() returns 1 and main() destroys the window (and
+  // its runtime, which stops every robot) as on any other way out (GuiExit.* runs that path).
+  QTimer::singleShot(0, [] { throw std::runtime_error("a handler failed"); });
+  EXPECT_EQ(QApplication::exec(), 1);
+  QTimer::singleShot(0, [] { throw 42; });  // not even a std::exception
+  EXPECT_EQ(QApplication::exec(), 1);
+}
 
 TEST_F(Gui, PluginFoldersArePersistedAndLoadedAndRefusalsReported) {
   const QString name = QCoreApplication::applicationName();
