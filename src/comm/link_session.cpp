@@ -250,6 +250,10 @@ void RobotLink::Impl::onVersionLine(const std::string& line) {
     } else {
       failConnection("robot does not answer the version command");
     }
+  } else if (parseAsciiLine(line, 'S').status == LineStatus::ok) {
+    // The reply to the resync's own stop, later than the drain (a slow radio, a loaded host): the
+    // robot answering what we sent, not noise. Keep waiting for the V reply.
+    log::logger()->debug("link {}: the reply to the resync's stop came after the drain", cfg_.name);
   } else {
     countProtocolError("bad V reply '" + escapeBytes(line) + "'");
   }

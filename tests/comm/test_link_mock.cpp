@@ -274,6 +274,22 @@ TEST(RobotLinkMock, FragmentedDelayedRepliesAreReassembled) {
   EXPECT_GT(link->stats().rtt_mean_ms, 4.0);  // the scripted delay
 }
 
+TEST(RobotLinkMock, AReplyToTheResyncStopLaterThanTheDrainIsNotAProtocolError) {
+  // Every reply takes 40 ms, the drain 10 ms: the robot's "s" (to the stop the resync sends) always
+  // arrives after the drain, while the link waits for its V reply (or, on a host so loaded that the
+  // drain ends late, during the drain). Either way it is the robot answering what the link sent.
+  IoThread io;
+  ScriptedRobot robot;
+  robot.fragment = 1;
+  robot.delay = 40ms;
+  auto link = RobotLink::create(io, robot.factory(), fastConfig());
+  link->start();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
+  ASSERT_TRUE(waitFor([&] { return link->stats().replies >= 3; }));
+  EXPECT_EQ(link->stats().protocol_errors, 0U);
+  EXPECT_EQ(link->stats().timeouts, 0U);
+}
+
 TEST(RobotLinkMock, StepCountersAreUnwrappedAcross16Bits) {
   IoThread io;
   ScriptedRobot robot;
