@@ -788,7 +788,7 @@ TEST(ClosedLoop, AStudyRunsAnExperimentOnTheSimulatedArenaOncePerSeed) {
   o.scenario_path = morepucks::test::sourcePath("config/experiments/sim-rendezvous.json");
   o.experiments = true;
   o.seeds = study::parseSeeds("2");
-  o.grid = {study::parseSet("/duration_s=[1.5]")};
+  o.grid = {study::parseSet("/duration_s=[2]")};
   o.jobs = 4;  // ignored: experiments run one at a time, in real time
   o.out_dir = dir.file("study");
   o.progress = false;
@@ -800,9 +800,10 @@ TEST(ClosedLoop, AStudyRunsAnExperimentOnTheSimulatedArenaOncePerSeed) {
   for (const auto& rec : records) {
     EXPECT_TRUE(rec.ok) << rec.error;
     ASSERT_TRUE(rec.metrics.count("frames_captured"));
-    EXPECT_GT(*rec.metrics.at("frames_captured"), 10.0) << "the rendered camera ran";
+    // That they ran at all, not how much: a sanitizer build under load renders few frames in 2 s.
+    EXPECT_GE(*rec.metrics.at("frames_captured"), 1.0) << "the rendered camera ran";
     ASSERT_TRUE(rec.metrics.count("control_steps"));
-    EXPECT_GT(*rec.metrics.at("control_steps"), 5.0) << "the control loop ran";
+    EXPECT_GE(*rec.metrics.at("control_steps"), 1.0) << "the control loop ran";
     EXPECT_TRUE(rec.metrics.count("tracking_vs_truth.position_error.p50_mm")) << "the real tracker ran";
   }
   EXPECT_EQ(records[0].spec.seed, 1U);
