@@ -2,7 +2,10 @@
 # The Qt 5 GUI: a thin presentation layer over morepucks::app::Runtime.
 find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Charts)
 add_library(morepucks_gui_lib STATIC
-  main_window.cpp main_window.hpp
+  main_window.cpp main_window.hpp main_window_ui.cpp main_window_setup.cpp main_window_calibration.cpp
+  main_window_ticks.cpp
+  plot_router.cpp plot_router.hpp
+  launch.cpp launch.hpp
   arena_view.cpp arena_view.hpp
   param_form.cpp param_form.hpp
   robot_panel.cpp robot_panel.hpp
@@ -22,3 +25,9 @@ target_link_libraries(morepucks_gui_lib PUBLIC morepucks::app morepucks::study m
 add_executable(morepucks_gui main.cpp)
 set_target_properties(morepucks_gui PROPERTIES OUTPUT_NAME morepucks)
 target_link_libraries(morepucks_gui PRIVATE morepucks_gui_lib morepucks::controllers)
+
+# The GUI harness (screenshots for the docs and the demo test, event-loop stall measurements for
+# docs/benchmarks.md): a tool, not installed.
+add_executable(morepucks_gui_probe tools/gui_probe.cpp)
+set_target_properties(morepucks_gui_probe PROPERTIES OUTPUT_NAME morepucks-gui-probe)
+target_link_libraries(morepucks_gui_probe PRIVATE morepucks_gui_lib morepucks::controllers)

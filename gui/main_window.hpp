@@ -1,7 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The main window's class: what it shows, the slots the menus and tests call, and its state. Its
+// definitions are split by job: main_window.cpp (lifetime, the thread bridge, run controls),
+// main_window_ui.cpp (building the widgets), main_window_setup.cpp (editing the experiment),
+// main_window_calibration.cpp (clicks on the live view, camera settings) and main_window_ticks.cpp
+// (the timers that refresh the view, plots and status).
 #pragma once
 
 #include <QCheckBox>
+#include <QDockWidget>
 #include <QLabel>
 #include <QMainWindow>
 #include <QTimer>
@@ -11,6 +17,7 @@
 #include <memory>
 #include <mutex>
 
+#include "morepucks/app/experiment_editor.hpp"
 #include "morepucks/app/runtime.hpp"
 
 #include "arena_view.hpp"
@@ -63,8 +70,9 @@ class MainWindow : public QMainWindow {
   void startCornerCalibration();
   /// Handles a click on the live view (image pixels) in the current mode.
   void onImageClicked(double x_px, double y_px);
-  /// The experiment as it would be saved (with sampled colours and calibrated corners).
-  const app::Experiment& experiment() const { return experiment_; }
+  /// The experiment as it would be saved and as Start records it (robots added and removed,
+  /// controllers, widgets, sampled colours, calibrated corners, camera settings).
+  const app::Experiment& experiment() const { return editor_.experiment(); }
   /// Writes every plotted series as CSV (plot,series,t_s,value). false on failure.
   bool exportPlotCsv(const QString& path) const;
   /// Before Start: the run's records go to `dir` instead (made if missing; must not hold a run).
@@ -81,20 +89,34 @@ class MainWindow : public QMainWindow {
  private:
   void closeEvent(QCloseEvent* event) override;
   void buildUi();
+  void buildFileMenu();
+  void buildMenus();
+  void buildToolbar();
+  QDockWidget* buildRobotsDock();
+  QDockWidget* buildPanelDock();
+  void connectPanel();
+  QDockWidget* buildPlotDock();
+  void buildStatusBar();
+  void chooseOutputFolder();
   void rememberRecent(const QString& path);
   void refreshTree();
   void onSnapshot(const WorldSnapshot& snapshot);
   void onStatusTick();
+  void showStatus(const app::RuntimeMetrics& m, double t);
+  void updateLinkStates(const app::RuntimeMetrics& m);
+  void plotGroup(const app::RuntimeMetrics& m, double t);
   void onPlotTick();
   void onPreviewTick();
   void attachRuntime();
-  /// The experiment with only the robots the runtime still has.
-  app::Experiment currentSetup() const;
+  void applyController(RobotId id, const std::string& name, const control::ParamSet& params);
+  void sampleColourAt(double x_px, double y_px);
+  void addCornerClick(double x_px, double y_px);
   /// The tracker and the live view take the current vision config (after a calibration click).
   void applyVisionConfig(const QString& what);
   void samplingFor(RobotId id);
+  std::map<int, std::string> gates() const;
 
-  app::Experiment experiment_;
+  app::ExperimentEditor editor_;  // the one experiment: what is saved and what Start records
   std::unique_ptr<app::Runtime> runtime_;
   QTreeWidget* tree_ = nullptr;
   RobotPanel* panel_ = nullptr;
@@ -104,10 +126,10 @@ class MainWindow : public QMainWindow {
   PlotPanel* plots_ = nullptr;
   QLabel* folder_ = nullptr;
   QCheckBox* record_ = nullptr;
-  bool out_dir_made_here_ = false;
-  double fps_ = 0.0;  // camera rate shown in the status bar
+  bool out_dir_made_here_ = false;  // removed again when another folder is chosen before Start
+  double fps_ = 0.0;                // camera rate shown in the status bar
   double fps_t_s_ = 0.0;
-  std::uint64_t fps_frames_ = 0;  // removed again when another folder is chosen before Start
+  std::uint64_t fps_frames_ = 0;
   QTimer status_timer_;
   QTimer plot_timer_;
   QTimer preview_timer_;
@@ -117,7 +139,7 @@ class MainWindow : public QMainWindow {
   std::atomic<std::uint64_t> frames_dropped_{0};
   std::uint64_t snapshots_ = 0;
   std::map<int, std::string> gates_;
-  std::mutex gates_mutex_;
+  mutable std::mutex gates_mutex_;
   enum class ClickMode { none, sample_colour, corners } click_mode_ = ClickMode::none;
   std::vector<Vec2> corner_clicks_;
   mutable std::mutex frame_mutex_;

@@ -1,8 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# The experiment runtime: experiment files, the deterministic control loop with its safety gate,
+# The experiment runtime: experiment files and their editor, the deterministic control loop with its safety gate,
 # recording, the simulated-hardware world and the runtime that owns every runner.
 add_library(morepucks_app STATIC
   experiment.cpp
+  experiment_json.cpp
+  experiment_editor.cpp
   control_loop.cpp
   recorder.cpp
   simulated_world.cpp

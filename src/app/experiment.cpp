@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// Reading experiment files: the strict parser of docs/experiments.md into the typed app::Experiment.
 #include "morepucks/app/experiment.hpp"
 
 #include <algorithm>
@@ -11,7 +12,6 @@
 
 #include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/control/registry.hpp"
-#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
 
@@ -107,24 +107,9 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
   return robot;
 }
 
-Experiment parseExperiment(const std::string& text, const std::string& source, const std::string& base_dir) {
-  const JsonDocument doc = JsonDocument::parse(text, source);
-  const JsonNode root = doc.root();
-  root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
-                     "simulation", "robots", "geometry", "plugins"});
-  Experiment e;
-  e.source_file = source;
-  e.name = root.pathComponent("name", "experiment");
-  nlohmann::json document = root.raw();
-  // Before any controller name is looked up; recorded absolute so experiment.json reads back anywhere.
-  if (const auto plugins = control::loadPluginsField(root, base_dir); !plugins.empty()) {
-    document["plugins"] = plugins;
-  }
+namespace {
 
-  if (auto g = root.find("geometry")) {
-    e.geometry = geometrySetFromJson(*g);
-  }
-  const JsonNode src = root.at("source");
+void readSource(const JsonNode& src, const std::string& base_dir, Experiment& e) {
   src.expectObject({"type", "device", "width_px", "height_px", "fps", "fourcc", "auto_exposure", "exposure", "gain",
                     "auto_white_balance", "white_balance_k", "path", "pacing"});
   const std::string type = src.at("type").asChoice({"simulated", "camera", "video"});
@@ -148,20 +133,23 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     const std::string pacing = src.find("pacing") ? src.at("pacing").asChoice({"realtime", "fast"}) : "realtime";
     e.video_pacing = pacing == "fast" ? vision::Pacing::as_fast_as_possible : vision::Pacing::real_time;
   }
+}
 
-  const JsonNode v = root.at("vision");
-  if (v.isString()) {
-    const std::string path = resolve(base_dir, v.asString());
-    try {
-      e.vision = vision::loadVisionConfig(path);
-    } catch (const ConfigError& err) {
-      v.failWith(fmt::format("vision configuration: {}", err.what()));
-    }
-    document["vision"] = JsonDocument::loadFile(path).root().raw();
-  } else {
+void readVision(const JsonNode& v, const std::string& base_dir, Experiment& e) {
+  if (!v.isString()) {
     e.vision = vision::visionConfigFromJson(v);
+    return;
   }
+  const std::string path = resolve(base_dir, v.asString());
+  try {
+    e.vision = vision::loadVisionConfig(path);
+  } catch (const ConfigError& err) {
+    v.failWith(fmt::format("vision configuration: {}", err.what()));
+  }
+}
 
+/// control, channel, safety, duration, record and simulation.
+void readRunOptions(const JsonNode& root, Experiment& e) {
   if (auto c = root.find("control")) {
     c->expectObject({"rate_hz"});
     e.control_rate_hz = c->number("rate_hz", 20.0, 0.1, 1000.0);
@@ -188,6 +176,9 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     e.simulation.jitter_ms = s->number("jitter_ms", 1.0, 0.0, 1000.0);
     e.simulation.noise_sigma = s->number("noise_sigma", 0.0, 0.0, 50.0);
   }
+}
+
+void readRobots(const JsonNode& root, Experiment& e) {
   std::set<int> ids;
   for (const auto& r : root.at("robots").elements(1)) {
     ExperimentRobot robot = robotFromJson(r, e);
@@ -204,34 +195,29 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
       }
     }
   }
-  e.document = std::move(document);
-  return e;
 }
 
-nlohmann::json experimentToJson(const Experiment& e) {
-  nlohmann::json doc = e.document;
-  nlohmann::json robots = nlohmann::json::array();
-  for (const auto& r : e.robots) {
-    nlohmann::json j;
-    j["id"] = r.id.value;
-    j["name"] = r.name;
-    j["port"] = r.port;
-    j["controller"] = {{"name", r.controller}, {"params", r.params.toJson()}};
-    if (r.initial_pose) {
-      j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
-    }
-    j["lookahead_m"] = r.model.lookahead_m;
-    j["widgets"] = r.widgets;
-    robots.push_back(j);
+}  // namespace
+
+Experiment parseExperiment(const std::string& text, const std::string& source, const std::string& base_dir) {
+  const JsonDocument doc = JsonDocument::parse(text, source);
+  const JsonNode root = doc.root();
+  root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
+                     "simulation", "robots", "geometry", "plugins"});
+  Experiment e;
+  e.source_file = source;
+  e.name = root.pathComponent("name", "experiment");
+  e.description = root.string("description", "");
+  // Before any controller name is looked up; kept absolute so the written experiment reads back anywhere.
+  e.plugins = control::loadPluginsField(root, base_dir);
+  if (auto g = root.find("geometry")) {
+    e.geometry = geometrySetFromJson(*g);
   }
-  doc["robots"] = robots;
-  doc["name"] = e.name;
-  doc["duration_s"] = e.duration_s;
-  return doc;
-}
-
-void saveExperiment(const Experiment& e, const std::string& path) {
-  log::writeFileAtomically(path, experimentToJson(e).dump(2) + "\n");
+  readSource(root.at("source"), base_dir, e);
+  readVision(root.at("vision"), base_dir, e);
+  readRunOptions(root, e);
+  readRobots(root, e);
+  return e;
 }
 
 Experiment loadExperiment(const std::string& path) {

@@ -4,6 +4,7 @@
 // snapshot and its subscribers; every event goes through here to events.csv, the log and onEvent.
 #include "morepucks/app/runtime.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -260,8 +261,6 @@ Runtime::Runtime(Experiment experiment, std::string out_dir)
     : experiment_(std::move(experiment)), out_dir_(std::move(out_dir)) {
   log::prepareOutputDir(out_dir_, "poses.csv", false);
   impl_ = std::make_unique<Impl>(*this, experiment_, out_dir_);
-  log::writeFileAtomically((std::filesystem::path(out_dir_) / "experiment.json").string(),
-                           experiment_.document.dump(2) + "\n");
 }
 
 Runtime::~Runtime() {
@@ -272,6 +271,10 @@ Runtime::~Runtime() {
 }
 
 void Runtime::start(double connect_timeout_s) {
+  start(experiment_, connect_timeout_s);
+}
+
+void Runtime::start(const Experiment& as_edited, double connect_timeout_s) {
   auto& m = *impl_;
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
@@ -279,6 +282,15 @@ void Runtime::start(double connect_timeout_s) {
       throw InvalidArgument(fmt::format("cannot start a runtime that is {}", toString(m.state)));
     }
   }
+  std::vector<RobotId> recorded;
+  for (const auto& r : as_edited.robots) {
+    recorded.push_back(r.id);
+  }
+  std::sort(recorded.begin(), recorded.end());
+  if (recorded != robots()) {
+    throw InvalidArgument("the experiment to record does not have the runtime's robots");
+  }
+  saveExperiment(as_edited, (std::filesystem::path(out_dir_) / "experiment.json").string());
   m.clock.t0 = std::chrono::steady_clock::now();
   if (experiment_.source == SourceKind::simulated) {
     m.world = std::make_unique<SimulatedWorld>(experiment_);
@@ -387,6 +399,9 @@ void Runtime::stop() {
 void Runtime::addRobot(const ExperimentRobot& robot) {
   auto& m = *impl_;
   m.control.withLoop([&](ControlLoop& loop) { loop.addRobot(robot, m.clock.now()); });
+  if (state() == RuntimeState::ready) {
+    experiment_.robots.push_back(robot);  // start() opens its link and, simulated, its emulator
+  }
   if (robot.port == "emulated" && m.world) {
     m.world->addRobot(robot);
   }
@@ -398,6 +413,11 @@ void Runtime::addRobot(const ExperimentRobot& robot) {
 bool Runtime::removeRobot(RobotId id) {
   auto& m = *impl_;
   const bool removed = m.control.withLoop([&](ControlLoop& loop) { return loop.removeRobot(id, m.clock.now()); });
+  if (state() == RuntimeState::ready) {
+    auto& robots = experiment_.robots;
+    robots.erase(std::remove_if(robots.begin(), robots.end(), [id](const ExperimentRobot& r) { return r.id == id; }),
+                 robots.end());
+  }
   m.links.remove(id);
   if (m.world) {
     m.world->removeRobot(id);

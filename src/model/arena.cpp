@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The arena's geometry queries and its JSON reader and writer (with WorldSnapshot::find).
 #include "morepucks/model/arena.hpp"
 
 #include <algorithm>
@@ -109,5 +110,25 @@ Arena arenaFromJson(const JsonNode& node) {
     }
   }
   return arena;
+}
+
+nlohmann::json arenaToJson(const Arena& arena) {
+  nlohmann::json obstacles = nlohmann::json::array();
+  for (const auto& o : arena.obstacles) {
+    if (const auto* c = std::get_if<CircleObstacle>(&o)) {
+      obstacles.push_back({{"circle", {{"center_m", {c->center_m.x, c->center_m.y}}, {"radius_m", c->radius_m}}}});
+    } else {
+      nlohmann::json vertices = nlohmann::json::array();
+      for (const Vec2& v : std::get<PolygonObstacle>(o).polygon.vertices) {
+        vertices.push_back({v.x, v.y});
+      }
+      obstacles.push_back({{"polygon", {{"vertices_m", vertices}}}});
+    }
+  }
+  nlohmann::json out = {{"width_m", arena.width_m}, {"height_m", arena.height_m}};
+  if (!obstacles.empty()) {
+    out["obstacles"] = obstacles;
+  }
+  return out;
 }
 }  // namespace morepucks

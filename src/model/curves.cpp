@@ -88,6 +88,8 @@ struct ClosedCurve::Impl {
   double b = 0.0;
   Vec2 ex{1.0, 0.0};
   Vec2 ey{0.0, 1.0};
+  double rotation = 0.0;                        // ellipse: as given
+  BSplineFit fit = BSplineFit::through_points;  // B-spline: as given
   // B-spline segments (segment i covers parameter u in [i, i + 1])
   std::vector<Cubic> cubics;
   // Table (ellipse, B-spline, polyline): piece j is the chord pts[j] -> pts[(j + 1) % K], covering
@@ -544,6 +546,7 @@ ClosedCurve ClosedCurve::ellipse(Vec2 center_m, double semi_axis_x_m, double sem
   c->center = center_m;
   c->a = semi_axis_x_m;
   c->b = semi_axis_y_m;
+  c->rotation = rotation_rad;
   c->ex = headingVector(rotation_rad);
   c->ey = {-c->ex.y, c->ex.x};
   tabulateEllipse(*c);
@@ -552,6 +555,7 @@ ClosedCurve ClosedCurve::ellipse(Vec2 center_m, double semi_axis_x_m, double sem
 
 ClosedCurve ClosedCurve::bspline(const std::vector<Vec2>& points_m, BSplineFit fit) {
   auto c = std::make_shared<Impl>();
+  c->fit = fit;
   if (std::string problem = buildSpline(points_m, fit, *c); !problem.empty()) {
     throw InvalidArgument("ClosedCurve::bspline: points_m: " + problem);
   }
@@ -574,6 +578,18 @@ CurveKind ClosedCurve::kind() const {
 
 const std::vector<Vec2>& ClosedCurve::definingPoints() const {
   return impl_->defining;
+}
+
+CurveDefinition ClosedCurve::definition() const {
+  CurveDefinition d;
+  d.kind = impl_->kind;
+  d.center_m = impl_->center;
+  d.semi_axis_x_m = impl_->a;
+  d.semi_axis_y_m = impl_->b;
+  d.rotation_rad = impl_->rotation;
+  d.points_m = impl_->defining;
+  d.fit = impl_->fit;
+  return d;
 }
 
 double ClosedCurve::length_m() const {

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// GeometrySet: checked name lookups with errors that list what exists, and the strict reader of a
-// "geometry" object.
+// GeometrySet: checked name lookups with errors that list what exists, and the strict reader and
+// the writer of a "geometry" object.
 #include "morepucks/model/geometry_set.hpp"
 
 #include <algorithm>
@@ -231,6 +231,53 @@ GeometrySet geometrySetFromJson(const JsonNode& node) {
     set.add(name, shapeFromJson(shape));
   }
   return set;
+}
+
+namespace {
+
+nlohmann::json pointsToJson(const std::vector<Vec2>& points) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Vec2& p : points) {
+    out.push_back({p.x, p.y});
+  }
+  return out;
+}
+
+nlohmann::json curveToJson(const ClosedCurve& curve) {
+  const CurveDefinition d = curve.definition();
+  switch (d.kind) {
+    case CurveKind::circle:
+      return {{"type", "circle"}, {"center_m", {d.center_m.x, d.center_m.y}}, {"radius_m", d.semi_axis_x_m}};
+    case CurveKind::ellipse:
+      return {{"type", "ellipse"},
+              {"center_m", {d.center_m.x, d.center_m.y}},
+              {"semi_axes_m", {d.semi_axis_x_m, d.semi_axis_y_m}},
+              {"rotation_rad", d.rotation_rad}};
+    case CurveKind::b_spline:
+      return {{"type", "bspline"},
+              {"control_points_m", pointsToJson(d.points_m)},
+              {"interpolating", d.fit == BSplineFit::through_points}};
+    case CurveKind::polyline: break;
+  }
+  return {{"type", "polyline"}, {"points_m", pointsToJson(d.points_m)}};
+}
+
+struct ShapeToJson {
+  nlohmann::json operator()(const ClosedCurve& c) const { return curveToJson(c); }
+  nlohmann::json operator()(const Polygon& p) const {
+    return {{"type", "polygon"}, {"vertices_m", pointsToJson(p.vertices)}};
+  }
+  nlohmann::json operator()(const PointSet& p) const { return {{"type", "points"}, {"points_m", pointsToJson(p)}}; }
+};
+
+}  // namespace
+
+nlohmann::json geometrySetToJson(const GeometrySet& set) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [name, shape] : set) {
+    out[name] = std::visit(ShapeToJson{}, shape);
+  }
+  return out;
 }
 
 }  // namespace morepucks

@@ -25,6 +25,23 @@ ChannelConfig channelConfigFromJson(const JsonNode& c) {
   return config;
 }
 
+nlohmann::json channelConfigToJson(const ChannelConfig& config) {
+  nlohmann::json j = {{"delay_s", config.delay_s},
+                      {"loss_probability", config.loss_probability},
+                      {"symmetric_loss", config.symmetric_loss},
+                      {"weight_threshold", config.weight_threshold}};
+  if (std::isfinite(config.sensing_range_m)) {
+    j["sensing_range_m"] = config.sensing_range_m;
+    if (!std::isfinite(config.communication_range_m)) {
+      throw InvalidArgument("channel: an unlimited communication range with a limited sensing range cannot be written");
+    }
+  }
+  if (std::isfinite(config.communication_range_m)) {
+    j["communication_range_m"] = config.communication_range_m;
+  }
+  return j;
+}
+
 Channel::Channel(const ChannelConfig& config, std::uint64_t seed) : config_(config), rng_(seed), seed_(seed) {}
 
 void Channel::setConfig(const ChannelConfig& config) {

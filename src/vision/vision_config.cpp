@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The vision config's strict JSON reader, its writer, and the frame-size check.
 #include "morepucks/vision/vision_config.hpp"
 
 #include <cmath>
@@ -145,6 +146,75 @@ VisionConfig visionConfigFromJson(const JsonNode& root) {
     cfg.robots.push_back(robot);
   }
   return cfg;
+}
+
+namespace {
+
+nlohmann::json vec2Json(Vec2 v) {
+  return {v.x, v.y};
+}
+
+nlohmann::json cameraToJson(const CameraVisionConfig& c) {
+  nlohmann::json j = {{"width_px", c.width_px},
+                      {"height_px", c.height_px},
+                      {"fps", c.fps},
+                      {"height_m", c.height_m},
+                      {"nadir_m", vec2Json(c.nadir_m)}};
+  if (c.camera_matrix) {
+    const auto& m = *c.camera_matrix;
+    j["camera_matrix"] = {{m[0], m[1], m[2]}, {m[3], m[4], m[5]}, {m[6], m[7], m[8]}};
+  }
+  if (!c.distortion.empty()) {
+    j["distortion"] = c.distortion;
+  }
+  return j;
+}
+
+const char* localizerName(LocalizerMethod m) {
+  switch (m) {
+    case LocalizerMethod::corners: return "corners";
+    case LocalizerMethod::moments: return "moments";
+    case LocalizerMethod::model_fit: break;
+  }
+  return "model_fit";
+}
+
+nlohmann::json trackingToJson(const TrackingVisionConfig& t) {
+  return {{"color_tolerance", t.color_tolerance},
+          {"gain_range", {t.gain_min, t.gain_max}},
+          {"max_speed_m_s", t.max_speed_m_s},
+          {"jump_margin_m", t.jump_margin_m},
+          {"localizer", localizerName(t.localizer)},
+          {"lost_event_s", t.lost_event_s},
+          {"adapt_rate", t.adapt_rate},
+          {"drift_limit", t.drift_limit}};
+}
+
+}  // namespace
+
+nlohmann::json visionConfigToJson(const VisionConfig& config) {
+  nlohmann::json arena = arenaToJson(config.arena);
+  arena["image_corners_px"] = nlohmann::json::array();
+  for (const Vec2& c : config.image_corners_px) {
+    arena["image_corners_px"].push_back(vec2Json(c));
+  }
+  const MarkerVisionConfig& m = config.marker;
+  nlohmann::json robots = nlohmann::json::array();
+  for (const auto& r : config.robots) {
+    robots.push_back({{"id", r.id.value},
+                      {"name", r.name},
+                      {"triangle", r.triangle == TriangleShade::white ? "white" : "black"},
+                      {"color", {{"mean", r.color.mean}, {"std", r.color.std}}}});
+  }
+  return {{"arena", arena},
+          {"camera", cameraToJson(config.camera)},
+          {"marker",
+           {{"side_m", m.side_m},
+            {"triangle_base_m", m.triangle_base_m},
+            {"triangle_height_m", m.triangle_height_m},
+            {"height_m", m.height_m}}},
+          {"tracking", trackingToJson(config.tracking)},
+          {"robots", robots}};
 }
 
 VisionConfig loadVisionConfig(const std::string& path) {

@@ -15,7 +15,7 @@ TEST(Experiment, ShippedExperimentsLoad) {
         loadExperiment(morepucks::test::sourcePath(std::string("config/experiments/") + name + ".json"));
     EXPECT_FALSE(e.robots.empty()) << name;
     EXPECT_EQ(e.vision.robots.size(), 8U) << name;
-    EXPECT_TRUE(e.document.at("vision").is_object()) << "the vision config is recorded inline";
+    EXPECT_TRUE(experimentToJson(e).at("vision").is_object()) << "the vision config is recorded inline";
   }
   const Experiment sim = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
   EXPECT_EQ(sim.source, SourceKind::simulated);

@@ -1,11 +1,11 @@
 if(MOREPUCKS_BUILD_GUI)
   find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
-  morepucks_add_test(test_gui SOURCES test_main_window.cpp LIBS morepucks_gui_lib morepucks::controllers Qt5::Test
+  morepucks_add_test(test_gui SOURCES test_main_window.cpp test_plot_router.cpp LIBS morepucks_gui_lib morepucks::controllers Qt5::Test
                      LABELS gui PTY)
   add_dependencies(test_gui morepucks_test_plugins)
   target_compile_definitions(test_gui PRIVATE MOREPUCKS_TEST_PLUGIN_DIR="${MOREPUCKS_TEST_PLUGIN_DIR}")
-  # Runs the morepucks executable: it must be built first.
+  # Runs the GUI probe (the main window with the screenshot harness): it must be built first.
   morepucks_add_test(test_gui_demo SOURCES test_demo_screenshots.cpp LIBS opencv_imgcodecs opencv_imgproc
                      LABELS gui PTY)
-  add_dependencies(test_gui_demo morepucks_gui)
+  add_dependencies(test_gui_demo morepucks_gui_probe)
 endif()

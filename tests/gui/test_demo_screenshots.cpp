@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The README's main job, checked from its screenshots: `morepucks --demo` opens its window on the
-// simulated arena and the robots move between two captures. Runs the real executable offscreen.
+// The README's main job, checked from its screenshots: the demo (`--demo`) opens its window on the
+// simulated arena and the robots move between two captures. Runs the GUI probe tool (the shipped
+// main window with the screenshot harness, gui/tools/gui_probe.cpp) offscreen.
 #include <cstdlib>
 #include <filesystem>
 
@@ -19,7 +20,7 @@ TEST(GuiDemo, WindowAppearsAndRobotsMoveBetweenTwoScreenshots) {
   // Under ASan, full allocation stacks let the leak suppressions recognise Qt's offscreen plugin.
   const char* asan = std::getenv("ASAN_OPTIONS");
   const std::string env = "ASAN_OPTIONS='" + std::string(asan == nullptr ? "" : asan) + ":fast_unwind_on_malloc=0' ";
-  const std::string cmd = env + "QT_QPA_PLATFORM=offscreen " + morepucks::test::binaryPath("morepucks") +
+  const std::string cmd = env + "QT_QPA_PLATFORM=offscreen " + morepucks::test::binaryPath("morepucks-gui-probe") +
                           " --demo --out " + dir.file("run") + " --after 3 --every 3 --screenshot " + a +
                           " --screenshot " + b + " 2>&1";
   const auto r = morepucks::test::runCommand(cmd);

@@ -228,6 +228,37 @@ TEST_F(Gui, SaveThenLoadGivesTheSameSetup) {
   EXPECT_EQ(again.robotTree()->topLevelItem(2)->text(3), "go_to_goal");
 }
 
+TEST_F(Gui, EditsBeforeStartAreInTheRunsExperimentJson) {
+  morepucks::test::TempDir dir;
+  MainWindow w(threeRobots(), dir.file("run"));
+  w.selectRobot(3);
+  w.robotPanel()->controllerBox()->setCurrentText("go_to_goal");
+  ASSERT_TRUE(w.robotPanel()->form()->setFieldText("goal_y_m", "1.1"));
+  QTest::mouseClick(w.robotPanel()->applyButton(), Qt::LeftButton);
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"control"}));
+  ASSERT_TRUE(w.addNextRobot());
+  w.selectRobot(1);
+  ASSERT_TRUE(w.removeSelectedRobot());
+  EXPECT_FALSE(std::filesystem::exists(dir.file("run/experiment.json"))) << "written at Start, not before";
+  w.startExperiment();
+  // The added robot is emulated and tracked (its link and emulator opened at Start).
+  EXPECT_TRUE(spinUntil([&] {
+    const auto s = w.runtime().latestSnapshot();
+    const auto* added = s ? s->find(RobotId{4}) : nullptr;
+    return added != nullptr && added->visible;
+  }));
+  w.stopExperiment();
+  const auto recorded = app::loadExperiment(dir.file("run/experiment.json"));
+  ASSERT_EQ(recorded.robots.size(), 3U);
+  EXPECT_EQ(recorded.robots[0].id, RobotId{2});
+  EXPECT_EQ(recorded.robots[0].widgets, std::vector<std::string>{"control"});
+  EXPECT_EQ(recorded.robots[1].controller, "go_to_goal");
+  EXPECT_DOUBLE_EQ(recorded.robots[1].params.real("goal_y_m"), 1.1);
+  EXPECT_EQ(recorded.robots[2].id, RobotId{4}) << "the robot added before Start";
+  EXPECT_EQ(recorded.robots[2].port, "emulated");
+  EXPECT_EQ(app::experimentToJson(recorded), app::experimentToJson(w.experiment()));
+}
+
 TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
   morepucks::test::TempDir dir;
   MainWindow w(threeRobots(), dir.file("run"));
@@ -254,7 +285,8 @@ TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
   for (int c = 0; c < 3; ++c) {
     EXPECT_NEAR(sampled[c], configured[c], 25.0) << "channel " << c;
   }
-  EXPECT_TRUE(w.experiment().document["vision"]["robots"][1].contains("color"));
+  EXPECT_EQ(app::experimentToJson(w.experiment())["vision"]["robots"][1]["color"]["mean"][0].get<double>(), sampled[0])
+      << "the sample is in the experiment as it is saved";
   EXPECT_EQ(w.runtime().visionConfig().robots[1].color.mean, sampled) << "the tracker uses the sample at once";
   ASSERT_TRUE(spinSnapshots(w, 10));
   const auto after = w.runtime().latestSnapshot();
@@ -266,7 +298,7 @@ TEST_F(Gui, ClickingAMarkerSamplesItsColourAndFourClicksSetTheCorners) {
   }
   EXPECT_EQ(w.experiment().vision.image_corners_px[1].x, 619);
   EXPECT_EQ(w.runtime().visionConfig().image_corners_px[1].x, 619) << "the tracker uses the clicked corners";
-  EXPECT_EQ(w.experiment().document["vision"]["arena"]["image_corners_px"][3][1].get<double>(), 16.0);
+  EXPECT_EQ(app::experimentToJson(w.experiment())["vision"]["arena"]["image_corners_px"][3][1].get<double>(), 16.0);
   w.stopExperiment();
   ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("calibrated.json"))));
   const auto back = app::loadExperiment(dir.file("calibrated.json"));

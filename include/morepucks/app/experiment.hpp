@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Experiment files (config/experiments/*.json): what runs, where poses come from, which robots on
-// which ports with which control functions, and what is recorded. See docs/experiments.md.
+// The typed experiment (config/experiments/*.json): what runs, where poses come from, which robots
+// on which ports with which control functions, and what is recorded; its reader and its one writer.
+// See docs/experiments.md; edits go through app::ExperimentEditor (app/experiment_editor.hpp).
 #pragma once
 
 #include <cstdint>
@@ -54,9 +55,14 @@ struct ExperimentRobot {
   std::vector<std::string> widgets{"communication", "odometry", "control"};
 };
 
+/// The one model of an experiment: experimentToJson() writes every field, and the document it
+/// writes reads back (parseExperiment) to an equal experiment.
 struct Experiment {
   std::string name;
-  std::string source_file;  ///< the file it was read from
+  std::string description;
+  std::string source_file;  ///< the file it was read from (not written)
+  /// Controller plugins (files or folders), absolute: loaded when the experiment was read.
+  std::vector<std::string> plugins;
   SourceKind source = SourceKind::simulated;
   vision::CameraSettings camera;  ///< SourceKind::camera
   std::string video_path;         ///< SourceKind::video
@@ -70,16 +76,18 @@ struct Experiment {
   RecordOptions record;
   SimulationSetup simulation;
   std::vector<ExperimentRobot> robots;
-  nlohmann::json document;  ///< as read, with the vision config inlined
 };
 
 /// @throws ConfigError naming file, JSON pointer and expectation.
 Experiment loadExperiment(const std::string& path);
 /// `base_dir` resolves relative paths (vision config, video).
 Experiment parseExperiment(const std::string& text, const std::string& source, const std::string& base_dir);
-/// The experiment as a document `loadExperiment` reads back to the same experiment: the document it
-/// was read from, with the robots (ports, controllers, parameters, poses) as they are now.
+/// The experiment as a document `parseExperiment` reads back to an equal experiment: every field
+/// from the typed experiment, the vision config inline, paths (video, plugins) as resolved when
+/// read. @throws InvalidArgument for what JSON cannot say (sim::channelConfigToJson).
 nlohmann::json experimentToJson(const Experiment& experiment);
+/// One robot entry of experimentToJson().
+nlohmann::json robotToJson(const ExperimentRobot& robot);
 /// Writes experimentToJson() atomically. @throws IoError
 void saveExperiment(const Experiment& experiment, const std::string& path);
 /// Reads one robot entry (also used when a robot is added while running). @throws ConfigError

@@ -58,9 +58,15 @@ class Runtime {
   Runtime(const Runtime&) = delete;
   Runtime& operator=(const Runtime&) = delete;
 
-  /// Connects the robots (waits up to `connect_timeout_s` for their links), then starts the camera
-  /// pipeline and the control loop. @throws Error when the source cannot be opened.
+  /// Writes the run's experiment.json from the experiment it was built with (and the robots,
+  /// camera and recording settings set since), connects the robots (waits up to
+  /// `connect_timeout_s` for their links), then starts the camera pipeline and the control loop.
+  /// @throws Error when the source cannot be opened.
   void start(double connect_timeout_s = 10.0);
+  /// As start(), with experiment.json written from `as_edited`: the setup as a front end edited it
+  /// (app::ExperimentEditor), which has this runtime's robots. @throws InvalidArgument when its
+  /// robots are not the runtime's.
+  void start(const Experiment& as_edited, double connect_timeout_s = 10.0);
   /// Recording options, before start(): video.avi on or off, with or without overlays. false when
   /// already started (the CSV logs are always written).
   bool setRecordVideo(bool video, bool overlay);
@@ -74,7 +80,8 @@ class Runtime {
   /// Stops the robots, then the threads; writes metrics.json. Idempotent.
   void stop();
 
-  /// Adds a robot while running (simulated: a new emulated e-puck). @throws Error, ConfigError
+  /// Adds a robot, before start() or while running (simulated: a new emulated e-puck).
+  /// @throws Error, ConfigError
   void addRobot(const ExperimentRobot& robot);
   bool removeRobot(RobotId id);
   bool setController(RobotId id, const std::string& name, const control::ParamSet& params);

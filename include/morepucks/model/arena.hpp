@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The rectangular arena and its obstacles: distances, containment, push-out, and its JSON form.
 #pragma once
 
 #include <variant>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "morepucks/model/geometry.hpp"
 #include "morepucks/model/types.hpp"
@@ -48,4 +51,6 @@ class JsonNode;
 /// {"polygon": {"vertices_m": [[x, y], ...]}}]}. `image_corners_px` is accepted and left to the
 /// vision calibration. @throws ConfigError
 Arena arenaFromJson(const JsonNode& node);
+/// The arena as arenaFromJson reads it back (width, height, obstacles; no image corners).
+nlohmann::json arenaToJson(const Arena& arena);
 }  // namespace morepucks

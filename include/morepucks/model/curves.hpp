@@ -19,6 +19,17 @@ enum class BSplineFit {
   control_points,  ///< the points are the de Boor control polygon; the curve runs inside it
 };
 
+/// The arguments a curve was built with (so that it can be written back as it was declared).
+struct CurveDefinition {
+  CurveKind kind = CurveKind::circle;
+  Vec2 center_m;                                ///< circle and ellipse
+  double semi_axis_x_m = 0.0;                   ///< circle: the radius
+  double semi_axis_y_m = 0.0;                   ///< circle: the radius
+  double rotation_rad = 0.0;                    ///< ellipse: as given to ClosedCurve::ellipse
+  std::vector<Vec2> points_m;                   ///< B-spline and polyline: the points given
+  BSplineFit fit = BSplineFit::through_points;  ///< B-spline only
+};
+
 /// The point of a curve nearest to a query point.
 struct CurveProjection {
   Vec2 point_m;                    ///< the nearest point of the curve
@@ -68,6 +79,8 @@ class ClosedCurve {
   CurveKind kind() const;
   /// The points the curve was built from (B-spline and polyline; empty for circle and ellipse).
   const std::vector<Vec2>& definingPoints() const;
+  /// The factory arguments this curve was built from.
+  CurveDefinition definition() const;
 
   double length_m() const;
   /// s_m reduced to [0, length_m()). @throws InvalidArgument for a non-finite s_m.

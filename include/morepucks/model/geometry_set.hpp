@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Named shapes a scenario or experiment shares with its controllers (closed curves, polygons,
-// point sets), looked up by the names controllers receive as parameters; and its JSON reader.
+// point sets), looked up by the names controllers receive as parameters; and its JSON reader and writer.
 #pragma once
 
 #include <functional>
@@ -9,6 +9,8 @@
 #include <string_view>
 #include <variant>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "morepucks/model/curves.hpp"
 #include "morepucks/model/geometry.hpp"
@@ -63,5 +65,7 @@ class JsonNode;
 /// "polyline" | "polygon" | "points", ...}, ...} (fields in docs/configuration.md, "Shared
 /// geometry"). @throws ConfigError naming the JSON pointer of the offending field.
 GeometrySet geometrySetFromJson(const JsonNode& node);
+/// The set as geometrySetFromJson reads it back to the same shapes (curves by their definition()).
+nlohmann::json geometrySetToJson(const GeometrySet& set);
 
 }  // namespace morepucks

@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "morepucks/control/controller.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/sim/spatial_grid.hpp"
@@ -35,6 +37,10 @@ struct ChannelConfig {
 /// Reads {"sensing_range_m", "communication_range_m" (default: the sensing range), "delay_s",
 /// "loss_probability", "weight_threshold"}; absent ranges are unlimited. @throws ConfigError
 ChannelConfig channelConfigFromJson(const JsonNode& node);
+/// The config as channelConfigFromJson reads it back (unlimited ranges are left out).
+/// @throws InvalidArgument for an unlimited communication range with a limited sensing range (JSON
+/// cannot say it: an absent communication range is the sensing range).
+nlohmann::json channelConfigToJson(const ChannelConfig& config);
 
 /// Deterministic for a given seed and call sequence. Not thread-safe.
 ///

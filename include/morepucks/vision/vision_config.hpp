@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The vision configuration contract (JSON): arena corners in the image, camera, marker geometry and
 // the per-robot colour model. Unknown fields are errors; optional fields have documented defaults.
+// Its reader and writer.
 #pragma once
 
 #include <array>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/types.hpp"
@@ -91,6 +94,8 @@ struct VisionConfig {
 /// Parses a vision config object. @throws ConfigError (unknown field, missing field, bad value,
 /// empty or duplicate robot list) naming the JSON pointer.
 VisionConfig visionConfigFromJson(const JsonNode& root);
+/// The config as visionConfigFromJson reads it back to the same config (every field written).
+nlohmann::json visionConfigToJson(const VisionConfig& config);
 /// Loads and parses a vision config file. @throws ConfigError
 VisionConfig loadVisionConfig(const std::string& path);
 /// Checks that frames of width x height px are what the config describes. @throws ConfigError

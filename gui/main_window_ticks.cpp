@@ -1,0 +1,134 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// MainWindow's refreshes: each snapshot in the live view and robot panel, and the timers that plot
+// the queued control steps (routed by PlotRouter), show the odometry preview and the status line.
+#include <QStatusBar>
+
+#include "morepucks/model/geometry.hpp"
+
+#include "main_window.hpp"
+#include "plot_router.hpp"
+
+namespace morepucks::gui {
+
+void MainWindow::onPlotTick() {
+  std::deque<app::ControlReport> reports;
+  {
+    std::lock_guard<std::mutex> lock(reports_mutex_);
+    reports.swap(reports_);
+  }
+  if (runtime_->state() == app::RuntimeState::ready || reports.empty()) {
+    return;
+  }
+  const ViewMarks marks = PlotRouter::viewMarks(reports.back());
+  view_->setTargets(marks.targets);
+  view_->setCurveMembership(marks.curves);
+  for (const auto& r : reports) {
+    for (const PlotPoint& p : PlotRouter::route(r)) {
+      plots_->append(QString::fromStdString(p.plot), QString::fromStdString(p.series), p.t_s, p.value);
+    }
+  }
+  plots_->follow(toSeconds(reports.back().tick.stamp));
+}
+
+void MainWindow::onPreviewTick() {
+  if (!panel_->odometryShown() || runtime_->state() == app::RuntimeState::ready) {
+    return;
+  }
+  std::optional<vision::MarkerPreview> preview;
+  try {
+    std::lock_guard<std::mutex> lock(frame_mutex_);
+    preview = runtime_->markerPreview(last_frame_, panel_->robot(), 24);
+  } catch (const std::exception& e) {
+    statusBar()->showMessage(QString("odometry preview: %1").arg(e.what()), 5000);
+  }
+  panel_->updatePreview(preview);
+}
+
+void MainWindow::onSnapshot(const WorldSnapshot& s) {
+  ++snapshots_;
+  std::map<int, std::string> stopped;
+  std::map<int, std::string> gate = gates();
+  for (const auto& [id, g] : gate) {
+    if (g != "none") stopped[id] = g;
+  }
+  view_->setStopped(stopped);
+  std::map<int, QRectF> rois;
+  if (const auto track = runtime_->latestTrack()) {
+    for (const auto& r : track->robots) {
+      if (!r.roi_px.empty()) {
+        rois[r.id.value] = QRectF(r.roi_px.x, r.roi_px.y, r.roi_px.width, r.roi_px.height);
+      }
+    }
+  }
+  view_->setRois(rois);
+  view_->setSnapshot(s);
+  if (panel_->robot().value >= 0) {
+    panel_->updatePose(s.find(panel_->robot()),
+                       gate.count(panel_->robot().value) ? gate[panel_->robot().value] : "none");
+  }
+}
+
+void MainWindow::onStatusTick() {
+  const app::RuntimeMetrics m = runtime_->collectMetrics();
+  const double t = runtime_->elapsedSeconds();
+  showStatus(m, t);
+  updateLinkStates(m);
+  if (runtime_->state() != app::RuntimeState::ready) {
+    plotGroup(m, t);
+  }
+}
+
+void MainWindow::showStatus(const app::RuntimeMetrics& m, double t) {
+  // Camera rate over the last status period, from the frames captured.
+  const std::uint64_t frames = m.frames_captured;
+  if (t > fps_t_s_ + 1e-3) {
+    fps_ = frames >= fps_frames_ ? static_cast<double>(frames - fps_frames_) / (t - fps_t_s_) : 0.0;
+  }
+  fps_frames_ = frames;
+  fps_t_s_ = t;
+  status_->setText(QString("%1 | t %2 s | %3 fps | frames %4 (dropped %5, view dropped %6) | capture→command p99 %7 "
+                           "ms | safety stops %8")
+                       .arg(app::toString(runtime_->state()))
+                       .arg(t, 0, 'f', 1)
+                       .arg(fps_, 0, 'f', 1)
+                       .arg(frames)
+                       .arg(m.dropped_frames)
+                       .arg(frames_dropped_.load())
+                       .arg(m.capture_to_written.p99, 0, 'f', 2)
+                       .arg(m.safety_stops));
+  if (const std::string failure = runtime_->failure(); !failure.empty()) {
+    status_->setText(QString::fromStdString(failure) + " | " + status_->text());  // robots already stopped
+  }
+}
+
+void MainWindow::updateLinkStates(const app::RuntimeMetrics& m) {
+  std::map<int, std::string> gate = gates();
+  for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
+    auto* item = tree_->topLevelItem(i);
+    const int rid = std::stoi(item->text(0).toStdString());
+    const auto link = m.links.find(RobotId{rid});
+    std::string state = link != m.links.end() ? link->second.state : "-";
+    if (gate.count(rid) && gate[rid] != "none") state += " / " + gate[rid];
+    item->setText(4, QString::fromStdString(state));
+    if (panel_->robot().value == rid) {
+      panel_->updateLink(link != m.links.end() ? app::toJson(link->second) : nlohmann::json());
+    }
+  }
+}
+
+void MainWindow::plotGroup(const app::RuntimeMetrics& m, double t) {
+  if (auto s = runtime_->latestSnapshot()) {
+    std::vector<Vec2> pts;
+    for (const auto& o : s->robots) {
+      if (o.visible) pts.push_back(o.pose.position());
+    }
+    if (!pts.empty()) {
+      plots_->append("group", "spread (m)", t, spread(pts));
+    }
+  }
+  for (const auto& [id, link] : m.links) {
+    plots_->append("links", QString("robot %1").arg(id.value), t, link.rtt_mean_ms);
+  }
+}
+
+}  // namespace morepucks::gui

@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Writing experiments: the one serialiser of the typed app::Experiment to the experiment-file JSON
+// (docs/experiments.md) that parseExperiment reads back to an equal experiment.
+#include <fmt/format.h>
+
+#include "morepucks/app/experiment.hpp"
+#include "morepucks/log/atomic_file.hpp"
+
+namespace morepucks::app {
+
+namespace {
+
+template <class T>
+void putOptional(nlohmann::json& j, const char* key, const std::optional<T>& value) {
+  if (value) {
+    j[key] = *value;
+  }
+}
+
+nlohmann::json sourceToJson(const Experiment& e) {
+  switch (e.source) {
+    case SourceKind::simulated: break;
+    case SourceKind::camera: {
+      const vision::CameraSettings& c = e.camera;
+      nlohmann::json j = {{"type", "camera"},         {"device", c.device}, {"width_px", c.width_px},
+                          {"height_px", c.height_px}, {"fps", c.fps},       {"fourcc", c.fourcc}};
+      putOptional(j, "auto_exposure", c.auto_exposure);
+      putOptional(j, "exposure", c.exposure);
+      putOptional(j, "gain", c.gain);
+      putOptional(j, "auto_white_balance", c.auto_white_balance);
+      putOptional(j, "white_balance_k", c.white_balance_k);
+      return j;
+    }
+    case SourceKind::video:
+      return {{"type", "video"},
+              {"path", e.video_path},
+              {"pacing", e.video_pacing == vision::Pacing::as_fast_as_possible ? "fast" : "realtime"}};
+  }
+  return {{"type", "simulated"}};
+}
+
+}  // namespace
+
+nlohmann::json robotToJson(const ExperimentRobot& r) {
+  nlohmann::json j = {{"id", r.id.value},
+                      {"name", r.name},
+                      {"port", r.port},
+                      {"controller", {{"name", r.controller}, {"params", r.params.toJson()}}},
+                      {"lookahead_m", r.model.lookahead_m},
+                      {"widgets", r.widgets}};
+  if (r.initial_pose) {
+    j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
+  }
+  return j;
+}
+
+nlohmann::json experimentToJson(const Experiment& e) {
+  nlohmann::json doc = {
+      {"name", e.name},
+      {"source", sourceToJson(e)},
+      {"vision", vision::visionConfigToJson(e.vision)},
+      {"control", {{"rate_hz", e.control_rate_hz}}},
+      {"channel", sim::channelConfigToJson(e.channel)},
+      {"safety",
+       {{"max_pose_age_s", e.safety.max_pose_age_s},
+        {"arena_margin_m", e.safety.arena_margin_m},
+        {"stop_on_degraded_link", e.safety.stop_on_degraded_link}}},
+      {"duration_s", e.duration_s},
+      {"record", {{"video", e.record.video}, {"video_overlay", e.record.video_overlay}}},
+      {"simulation",
+       {{"seed", e.simulation.seed},
+        {"latency_ms", e.simulation.latency_ms},
+        {"jitter_ms", e.simulation.jitter_ms},
+        {"noise_sigma", e.simulation.noise_sigma}}},
+  };
+  if (!e.description.empty()) {
+    doc["description"] = e.description;
+  }
+  if (!e.geometry.empty()) {
+    doc["geometry"] = geometrySetToJson(e.geometry);
+  }
+  if (!e.plugins.empty()) {
+    doc["plugins"] = e.plugins;
+  }
+  nlohmann::json robots = nlohmann::json::array();
+  for (const auto& r : e.robots) {
+    robots.push_back(robotToJson(r));
+  }
+  doc["robots"] = robots;
+  return doc;
+}
+
+void saveExperiment(const Experiment& e, const std::string& path) {
+  log::writeFileAtomically(path, experimentToJson(e).dump(2) + "\n");
+}
+
+}  // namespace morepucks::app
