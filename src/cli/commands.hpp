@@ -28,5 +28,6 @@ void addLinkCommand(CLI::App& app, CommandList& commands);
 void addEmulateCommand(CLI::App& app, CommandList& commands);
 void addRunCommand(CLI::App& app, CommandList& commands);
 void addReplayCommand(CLI::App& app, CommandList& commands);
+void addEditCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace morepucks::cli

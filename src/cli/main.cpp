@@ -41,6 +41,9 @@ int main(int argc, char** argv) {
 #ifdef MOREPUCKS_HAVE_CMD_REPLAY
   cli::addReplayCommand(app, commands);
 #endif
+#ifdef MOREPUCKS_HAVE_CMD_EDIT
+  cli::addEditCommand(app, commands);
+#endif
 
   try {
     app.parse(argc, argv);

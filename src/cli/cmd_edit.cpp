@@ -1,0 +1,142 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// morepucks-cli edit --experiment FILE --out FILE [--remove-robot ID]... [--add-robots N]
+//   [--controller ID=NAME]... [--param ID:NAME=VALUE]... [--widgets ID=LIST]...
+// The GUI's experiment edits from the command line, through app::ExperimentEditor.
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "morepucks/app/experiment_editor.hpp"
+#include "morepucks/control/registry.hpp"
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/json_reader.hpp"
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace morepucks::cli {
+
+namespace {
+
+struct EditArgs {
+  std::string experiment;
+  std::string out;
+  int add_robots = 0;
+  std::vector<int> remove;
+  std::vector<std::string> controllers;
+  std::vector<std::string> params;
+  std::vector<std::string> widgets;
+};
+
+/// "ID<sep>REST" -> (ID, REST). @throws InvalidArgument
+std::pair<RobotId, std::string> split(const std::string& text, char sep, const char* option) {
+  const auto at = text.find(sep);
+  try {
+    std::size_t used = 0;
+    const int id = at == std::string::npos ? 0 : std::stoi(text.substr(0, at), &used);
+    if (at != std::string::npos && used == at && at + 1 < text.size()) {
+      return {RobotId{id}, text.substr(at + 1)};
+    }
+  } catch (const std::exception&) {  // NOLINT(bugprone-empty-catch): reported below
+  }
+  throw InvalidArgument(fmt::format("{} expects ID{}..., got \"{}\"", option, sep, text));
+}
+
+const app::ExperimentRobot& robotOf(const app::ExperimentEditor& editor, RobotId id, const char* option) {
+  const app::ExperimentRobot* r = editor.robot(id);
+  if (r == nullptr) {
+    throw InvalidArgument(fmt::format("{}: the experiment has no robot {}", option, id.value));
+  }
+  return *r;
+}
+
+void setController(app::ExperimentEditor& editor, const std::string& arg) {
+  const auto [id, name] = split(arg, '=', "--controller");
+  (void)robotOf(editor, id, "--controller");
+  editor.setController(id, name, control::ControllerRegistry::instance().resolve(name, {}));
+}
+
+/// One parameter, its value as JSON (a bare word is a string), checked against the controller's specs.
+void setParam(app::ExperimentEditor& editor, const std::string& arg) {
+  const auto [id, assignment] = split(arg, ':', "--param");
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw InvalidArgument(fmt::format("--param expects ID:NAME=VALUE, got \"{}\"", arg));
+  }
+  const app::ExperimentRobot& r = robotOf(editor, id, "--param");
+  nlohmann::json params = r.params.toJson();
+  const std::string text = assignment.substr(eq + 1);
+  nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
+  params[assignment.substr(0, eq)] = value.is_discarded() ? nlohmann::json(text) : value;
+  const auto* info = control::ControllerRegistry::instance().find(r.controller);
+  const JsonDocument doc = JsonDocument::parse(params.dump(), "--param");
+  const std::string controller = r.controller;
+  editor.setController(id, controller, control::ParamSet::fromJson(info->params, doc.root(), info->name));
+}
+
+void setWidgets(app::ExperimentEditor& editor, const std::string& arg) {
+  const auto [id, list] = split(arg, '=', "--widgets");
+  std::vector<std::string> widgets;
+  for (std::size_t start = 0; start <= list.size();) {
+    const auto comma = std::min(list.find(',', start), list.size());
+    widgets.push_back(list.substr(start, comma - start));
+    start = comma + 1;
+  }
+  if (!editor.setWidgets(id, widgets)) {
+    throw InvalidArgument(fmt::format("--widgets: the experiment has no robot {}", id.value));
+  }
+}
+
+void addRobots(app::ExperimentEditor& editor, int count) {
+  for (int i = 0; i < count; ++i) {
+    std::vector<Vec2> taken;  // no snapshot here: the robots' initial poses
+    for (const auto& r : editor.experiment().robots) {
+      if (r.initial_pose) taken.push_back(r.initial_pose->position());
+    }
+    const auto next = editor.nextRobot(taken);
+    if (!next) {
+      throw InvalidArgument(fmt::format("--add-robots {}: every marker colour of the vision config is in use", count));
+    }
+    editor.addRobot(*next);
+  }
+}
+
+int edit(const EditArgs& a) {
+  app::ExperimentEditor editor(app::loadExperiment(a.experiment));
+  for (const int id : a.remove) {
+    if (!editor.removeRobot(RobotId{id})) {
+      throw InvalidArgument(fmt::format("--remove-robot: the experiment has no robot {}", id));
+    }
+  }
+  addRobots(editor, a.add_robots);
+  for (const auto& c : a.controllers) setController(editor, c);
+  for (const auto& p : a.params) setParam(editor, p);
+  for (const auto& w : a.widgets) setWidgets(editor, w);
+  if (editor.experiment().robots.empty()) {
+    throw InvalidArgument("an experiment needs at least one robot");
+  }
+  app::saveExperiment(editor.experiment(), a.out);
+  fmt::print("{}: {} robots\n", a.out, editor.experiment().robots.size());
+  return 0;
+}
+
+}  // namespace
+
+void addEditCommand(CLI::App& app, CommandList& commands) {
+  auto* sub = app.add_subcommand("edit", "Edit an experiment file as the GUI does and write the result");
+  auto a = std::make_shared<EditArgs>();
+  sub->add_option("--experiment", a->experiment, "Experiment JSON to start from")->required()->check(CLI::ExistingFile);
+  sub->add_option("--out", a->out, "Where to write the edited experiment")->required();
+  sub->add_option("--remove-robot", a->remove, "Remove robot ID (repeatable)");
+  sub->add_option("--add-robots", a->add_robots, "Add N robots: the next unused marker colours, at free spots");
+  sub->add_option("--controller", a->controllers, "ID=NAME: robot ID runs NAME with its default parameters");
+  sub->add_option("--param", a->params, "ID:NAME=VALUE: one parameter of robot ID's controller (VALUE as JSON)");
+  sub->add_option("--widgets", a->widgets, "ID=LIST: robot ID's GUI widgets (communication,odometry,control)");
+  auto loadPlugins = addPluginsOption(*sub);
+  commands.push_back({sub, [a, loadPlugins]() {
+                        loadPlugins();
+                        return edit(*a);
+                      }});
+}
+
+}  // namespace morepucks::cli
