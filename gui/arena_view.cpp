@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// ArenaView: the live frame and, over it, trails, obstacles, shared geometry, ROIs, graphs, targets and robots.
 #include "arena_view.hpp"
 
 #include <QMouseEvent>
@@ -116,7 +117,27 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   }
   p.setRenderHint(QPainter::Antialiasing);
   const double sx = r.width() / image_size_.width();
-  // trails
+  drawTrails(p, r, sx);
+  drawObstacles(p);
+  drawGeometry(p);
+  // localisation ROIs
+  p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
+  for (const auto& [id, roi] : rois_) {
+    p.drawRect(QRectF(r.left() + roi.left() * sx, r.top() + roi.top() * sx, roi.width() * sx, roi.height() * sx));
+  }
+  drawDiskGraph(p, range_m_, QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));  // sensing graph
+  drawTargets(p);
+  if (comm_range_m_ != range_m_) {  // the communication graph, when it is not the sensing graph
+    drawDiskGraph(p, comm_range_m_, QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
+  }
+  drawRobots(p);
+  if (const auto all = stopped_.find(0); all != stopped_.end()) {
+    p.setPen(QColor(255, 60, 60));
+    p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));
+  }
+}
+
+void ArenaView::drawTrails(QPainter& p, const QRectF& r, double sx) const {
   for (const auto& [id, trail] : trails_) {
     QPainterPath path;
     bool first = true;
@@ -128,6 +149,9 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     p.setPen(QPen(QColor(255, 220, 0, 140), 1.5));
     p.drawPath(path);
   }
+}
+
+void ArenaView::drawObstacles(QPainter& p) const {
   // obstacles of the arena (what the controllers see in ControlInput::arena)
   p.setPen(QPen(QColor(200, 40, 40, 200), 1.5));
   p.setBrush(QColor(220, 40, 40, 90));
@@ -146,13 +170,9 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     p.drawPolygon(poly);
   }
   p.setBrush(Qt::NoBrush);
-  drawGeometry(p);
-  // localisation ROIs
-  p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
-  for (const auto& [id, roi] : rois_) {
-    p.drawRect(QRectF(r.left() + roi.left() * sx, r.top() + roi.top() * sx, roi.width() * sx, roi.height() * sx));
-  }
-  drawDiskGraph(p, range_m_, QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));  // sensing graph
+}
+
+void ArenaView::drawTargets(QPainter& p) const {
   // desired positions (formation slots, goals): an orange cross, a thin line from the robot
   for (const auto& [id, target] : targets_) {
     if (!std::isfinite(target.x) || !std::isfinite(target.y)) {
@@ -168,10 +188,9 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
       p.drawLine(toWidget(o->pose.position()), t);
     }
   }
-  if (comm_range_m_ != range_m_) {  // the communication graph, when it is not the sensing graph
-    drawDiskGraph(p, comm_range_m_, QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
-  }
-  // robots
+}
+
+void ArenaView::drawRobots(QPainter& p) const {
   for (const auto& o : snapshot_.robots) {
     if (!o.visible) {
       continue;
@@ -195,10 +214,6 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
     if (reason != stopped_.end()) {
       p.drawText(c + QPointF(12, 4), QString::fromStdString(reason->second));  // why the gate holds it
     }
-  }
-  if (const auto all = stopped_.find(0); all != stopped_.end()) {
-    p.setPen(QColor(255, 60, 60));
-    p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));
   }
 }
 

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The live view of the arena: the camera frame with what the runtime reports drawn over it.
 #pragma once
 
 #include <QImage>
@@ -75,6 +76,10 @@ class ArenaView : public QWidget {
   void drawDiskGraph(QPainter& painter, double range_m, const QPen& pen) const;
   QRectF imageRect() const;
   void drawGeometry(QPainter& painter) const;
+  void drawTrails(QPainter& painter, const QRectF& image_rect, double scale) const;
+  void drawObstacles(QPainter& painter) const;
+  void drawTargets(QPainter& painter) const;
+  void drawRobots(QPainter& painter) const;
 
   vision::Calibration calibration_;
   std::vector<Obstacle> obstacles_;  // of the arena, from the vision config

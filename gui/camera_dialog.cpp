@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// CameraDialog: its two groups of settings, the report of the source, and the settings it returns.
 #include "camera_dialog.hpp"
 
 #include <QDialogButtonBox>
@@ -33,6 +34,35 @@ QString reported(double v, int decimals = 1) {
 CameraDialog::CameraDialog(const vision::CameraSettings& s, Mode mode, QWidget* parent) : QDialog(parent) {
   setWindowTitle("Camera settings");
   auto* layout = new QVBoxLayout(this);
+  QGroupBox* format = buildFormat(s);
+  layout->addWidget(format);
+  QGroupBox* image = buildImage(s);
+  layout->addWidget(image);
+
+  report_ = new QLabel(mode == Mode::before_start ? "not started: the camera reports its settings once the "
+                                                    "experiment starts"
+                                                  : "-");
+  report_->setWordWrap(true);
+  report_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  auto* rg = new QGroupBox("What the source reports");
+  auto* rl = new QVBoxLayout(rg);
+  rl->addWidget(report_);
+  layout->addWidget(rg);
+
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close);
+  auto* apply =
+      buttons->addButton(mode == Mode::running_camera ? "Apply now" : "Apply at Start", QDialogButtonBox::ApplyRole);
+  apply->setObjectName("camera-apply");
+  connect(apply, &QPushButton::clicked, this, [this]() { emit applyRequested(settings()); });
+  connect(buttons, &QDialogButtonBox::rejected, this, &QDialog::reject);
+  layout->addWidget(buttons);
+
+  format->setEnabled(mode == Mode::before_start);
+  image->setEnabled(mode != Mode::not_a_camera);
+  apply->setEnabled(mode != Mode::not_a_camera);
+}
+
+QGroupBox* CameraDialog::buildFormat(const vision::CameraSettings& s) {
   auto* format = new QGroupBox("Device and format (before Start)");
   auto* fl = new QFormLayout(format);
   device_ = new QLineEdit(QString::fromStdString(s.device));
@@ -59,8 +89,10 @@ CameraDialog::CameraDialog(const vision::CameraSettings& s, Mode mode, QWidget* 
   fl->addRow("Resolution", res);
   fl->addRow("Frame rate (fps)", fps_);
   fl->addRow("Pixel format", fourcc_);
-  layout->addWidget(format);
+  return format;
+}
 
+QGroupBox* CameraDialog::buildImage(const vision::CameraSettings& s) {
   auto* image = new QGroupBox("Exposure and colour (also while running)");
   auto* il = new QFormLayout(image);
   auto_exposure_ = triState(s.auto_exposure);
@@ -96,29 +128,7 @@ CameraDialog::CameraDialog(const vision::CameraSettings& s, Mode mode, QWidget* 
   w->addWidget(set_wb_);
   w->addWidget(wb_k_);
   il->addRow("White balance (K)", w);
-  layout->addWidget(image);
-
-  report_ = new QLabel(mode == Mode::before_start ? "not started: the camera reports its settings once the "
-                                                    "experiment starts"
-                                                  : "-");
-  report_->setWordWrap(true);
-  report_->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  auto* rg = new QGroupBox("What the source reports");
-  auto* rl = new QVBoxLayout(rg);
-  rl->addWidget(report_);
-  layout->addWidget(rg);
-
-  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close);
-  auto* apply =
-      buttons->addButton(mode == Mode::running_camera ? "Apply now" : "Apply at Start", QDialogButtonBox::ApplyRole);
-  apply->setObjectName("camera-apply");
-  connect(apply, &QPushButton::clicked, this, [this]() { emit applyRequested(settings()); });
-  connect(buttons, &QDialogButtonBox::rejected, this, &QDialog::reject);
-  layout->addWidget(buttons);
-
-  format->setEnabled(mode == Mode::before_start);
-  image->setEnabled(mode != Mode::not_a_camera);
-  apply->setEnabled(mode != Mode::not_a_camera);
+  return image;
 }
 
 vision::CameraSettings CameraDialog::settings() const {

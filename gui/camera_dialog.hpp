@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The camera settings dialog: device, format, exposure, gain and white balance, and what the source reports.
 #pragma once
 
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDialog>
 #include <QDoubleSpinBox>
+#include <QGroupBox>
 #include <QLabel>
 #include <QLineEdit>
 #include <QSpinBox>
@@ -37,6 +39,9 @@ class CameraDialog : public QDialog {
   void applyRequested(vision::CameraSettings settings);
 
  private:
+  QGroupBox* buildFormat(const vision::CameraSettings& settings);
+  QGroupBox* buildImage(const vision::CameraSettings& settings);
+
   QLineEdit* device_;
   QSpinBox* width_;
   QSpinBox* height_;

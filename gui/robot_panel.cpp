@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// RobotPanel: building its three widgets (communication, odometry, control) and showing what the
+// main window hands it.
 #include "robot_panel.hpp"
 
 #include <QDir>
@@ -20,7 +22,19 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   title_ = new QLabel("No robot selected");
   title_->setStyleSheet("font-weight: bold");
   layout->addWidget(title_);
+  layout->addLayout(buildWidgetToggles());
+  QGroupBox* comm = buildCommunication();
+  QGroupBox* odo = buildOdometry();
+  QGroupBox* ctl = buildControl();
+  layout->addWidget(comm);
+  layout->addWidget(odo);
+  layout->addWidget(ctl);
+  layout->addStretch(1);
+  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
+  setEnabled(false);
+}
 
+QHBoxLayout* RobotPanel::buildWidgetToggles() {
   auto* widget_row = new QHBoxLayout;
   widget_row->addWidget(new QLabel("Widgets:"));
   for (const char* kind : {"communication", "odometry", "control"}) {
@@ -37,8 +51,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
     });
   }
   widget_row->addStretch(1);
-  layout->addLayout(widget_row);
+  return widget_row;
+}
 
+QGroupBox* RobotPanel::buildCommunication() {
   auto* comm = new QGroupBox("Communication");
   auto* cl = new QFormLayout(comm);
   port_ = new QComboBox;
@@ -57,6 +73,11 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   connect(connect_button, &QPushButton::clicked, this,
           [this]() { emit connectRequested(robot_, port_->currentText().toStdString()); });
   connect(disconnect_button, &QPushButton::clicked, this, [this]() { emit disconnectRequested(robot_); });
+  cl->addRow("Jog", buildJog());
+  return comm;
+}
+
+QGridLayout* RobotPanel::buildJog() {
   auto* jog_grid = new QGridLayout;
   const struct {
     const char* label;
@@ -80,9 +101,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   auto* automatic = new QPushButton("controller drives");
   connect(automatic, &QPushButton::clicked, this, [this]() { emit jog(robot_, std::nullopt); });
   jog_grid->addWidget(automatic, 2, 2);
-  cl->addRow("Jog", jog_grid);
-  layout->addWidget(comm);
+  return jog_grid;
+}
 
+QGroupBox* RobotPanel::buildOdometry() {
   auto* odo = new QGroupBox("Odometry (marker)");
   auto* ol = new QFormLayout(odo);
   colour_ = new QLabel("-");
@@ -104,8 +126,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   pose_ = new QLabel("-");
   pose_->setWordWrap(true);
   ol->addRow("Pose", pose_);
-  layout->addWidget(odo);
+  return odo;
+}
 
+QGroupBox* RobotPanel::buildControl() {
   auto* ctl = new QGroupBox("Control");
   auto* vl = new QVBoxLayout(ctl);
   controller_ = new QComboBox;
@@ -117,10 +141,6 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   vl->addWidget(form_);
   apply_ = new QPushButton("Apply while running");
   vl->addWidget(apply_);
-  layout->addWidget(ctl);
-  layout->addStretch(1);
-  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
-
   connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
     if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
       form_->setController(*info);
@@ -132,7 +152,7 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
       emit applyController(robot_, controller_->currentText().toStdString(), *values);
     }
   });
-  setEnabled(false);
+  return ctl;
 }
 
 void RobotPanel::setRobot(const app::ExperimentRobot& robot) {

@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+// The robot panel: the selected virtual robot's communication, odometry and control widgets.
 #pragma once
 
 #include <QComboBox>
+#include <QGridLayout>
 #include <QGroupBox>
+#include <QHBoxLayout>
 #include <QImage>
 #include <QLabel>
 #include <QPushButton>
@@ -68,6 +71,12 @@ class RobotPanel : public QWidget {
   void widgetsChanged(RobotId id, std::vector<std::string> widgets);
 
  private:
+  QHBoxLayout* buildWidgetToggles();
+  QGroupBox* buildCommunication();
+  QGridLayout* buildJog();
+  QGroupBox* buildOdometry();
+  QGroupBox* buildControl();
+
   RobotId robot_{-1};
   QLabel* title_;
   QComboBox* port_;
