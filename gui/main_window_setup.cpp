@@ -96,7 +96,9 @@ bool MainWindow::addNextRobot() {
   std::vector<Vec2> taken;
   if (auto s = runtime_->latestSnapshot()) {
     for (const auto& o : s->robots) {
-      if (o.visible) taken.push_back(o.pose.position());
+      if (o.visible) {
+        taken.push_back(o.pose.position());
+      }
     }
   }
   const std::optional<app::ExperimentRobot> robot = editor_.nextRobot(taken);

@@ -51,7 +51,9 @@ void MainWindow::onSnapshot(const WorldSnapshot& s) {
   std::map<int, std::string> stopped;
   std::map<int, std::string> gate = gates();
   for (const auto& [id, g] : gate) {
-    if (g != "none") stopped[id] = g;
+    if (g != "none") {
+      stopped[id] = g;
+    }
   }
   view_->setStopped(stopped);
   std::map<int, QRectF> rois;
@@ -119,7 +121,9 @@ void MainWindow::updateLinkStates(const app::RuntimeMetrics& m) {
     const int rid = std::stoi(item->text(0).toStdString());
     const auto link = m.links.find(RobotId{rid});
     std::string state = link != m.links.end() ? link->second.state : "-";
-    if (gate.count(rid) && gate[rid] != "none") state += " / " + gate[rid];
+    if (gate.count(rid) && gate[rid] != "none") {
+      state += " / " + gate[rid];
+    }
     item->setText(4, QString::fromStdString(state));
     if (panel_->robot().value == rid) {
       panel_->updateLink(link != m.links.end() ? app::toJson(link->second) : nlohmann::json());
@@ -131,7 +135,9 @@ void MainWindow::plotGroup(const app::RuntimeMetrics& m, double t) {
   if (auto s = runtime_->latestSnapshot()) {
     std::vector<Vec2> pts;
     for (const auto& o : s->robots) {
-      if (o.visible) pts.push_back(o.pose.position());
+      if (o.visible) {
+        pts.push_back(o.pose.position());
+      }
     }
     if (!pts.empty()) {
       plots_->append("group", "spread (m)", t, spread(pts));

@@ -49,7 +49,9 @@ void MainWindow::buildUi() {
 
 void MainWindow::chooseOutputFolder() {
   const QString dir = QFileDialog::getExistingDirectory(this, "Folder for this run's records", "runs");
-  if (!dir.isEmpty()) setOutputFolder(dir);
+  if (!dir.isEmpty()) {
+    setOutputFolder(dir);
+  }
 }
 
 void MainWindow::buildFileMenu() {
@@ -93,11 +95,15 @@ void MainWindow::buildMenus() {
   connect(pause_plot, &QAction::toggled, this, [this](bool on) { plots_->setPaused(on); });
   plots->addAction("Export PNG of the plot shown...", this, [this]() {
     const QString path = QFileDialog::getSaveFileName(this, "Export plot", "plot.png", "PNG (*.png)");
-    if (!path.isEmpty()) plots_->exportPng(path);
+    if (!path.isEmpty()) {
+      plots_->exportPng(path);
+    }
   });
   plots->addAction("Export CSV...", this, [this]() {
     const QString path = QFileDialog::getSaveFileName(this, "Export plot data", "plot.csv", "CSV (*.csv)");
-    if (!path.isEmpty()) exportPlotCsv(path);
+    if (!path.isEmpty()) {
+      exportPlotCsv(path);
+    }
   });
 }
 

@@ -84,11 +84,19 @@ ViewMarks PlotRouter::viewMarks(const app::ControlReport& report) {
     std::optional<double> x;
     std::optional<double> y;
     for (const auto& d : c.diagnostics) {
-      if (d.name == "target_x_m") x = d.value;
-      if (d.name == "target_y_m") y = d.value;
-      if (d.name == "curve_index" && std::isfinite(d.value)) marks.curves[c.id.value] = static_cast<int>(d.value);
+      if (d.name == "target_x_m") {
+        x = d.value;
+      }
+      if (d.name == "target_y_m") {
+        y = d.value;
+      }
+      if (d.name == "curve_index" && std::isfinite(d.value)) {
+        marks.curves[c.id.value] = static_cast<int>(d.value);
+      }
     }
-    if (x && y) marks.targets[c.id.value] = {*x, *y};
+    if (x && y) {
+      marks.targets[c.id.value] = {*x, *y};
+    }
   }
   return marks;
 }

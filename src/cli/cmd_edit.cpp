@@ -91,7 +91,9 @@ void addRobots(app::ExperimentEditor& editor, int count) {
   for (int i = 0; i < count; ++i) {
     std::vector<Vec2> taken;  // no snapshot here: the robots' initial poses
     for (const auto& r : editor.experiment().robots) {
-      if (r.initial_pose) taken.push_back(r.initial_pose->position());
+      if (r.initial_pose) {
+        taken.push_back(r.initial_pose->position());
+      }
     }
     const auto next = editor.nextRobot(taken);
     if (!next) {
@@ -109,9 +111,15 @@ int edit(const EditArgs& a) {
     }
   }
   addRobots(editor, a.add_robots);
-  for (const auto& c : a.controllers) setController(editor, c);
-  for (const auto& p : a.params) setParam(editor, p);
-  for (const auto& w : a.widgets) setWidgets(editor, w);
+  for (const auto& c : a.controllers) {
+    setController(editor, c);
+  }
+  for (const auto& p : a.params) {
+    setParam(editor, p);
+  }
+  for (const auto& w : a.widgets) {
+    setWidgets(editor, w);
+  }
   if (editor.experiment().robots.empty()) {
     throw InvalidArgument("an experiment needs at least one robot");
   }
