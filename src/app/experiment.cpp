@@ -32,11 +32,7 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
 /// parameter naming geometry the experiment does not declare, a shape for another group size) fails
 /// when the file is read, naming the robot's controller entry.
 void checkControllers(const Experiment& e, const std::vector<JsonNode>& nodes) {
-  std::vector<RobotId> group;
-  for (const auto& r : e.robots) {
-    group.push_back(r.id);
-  }
-  std::sort(group.begin(), group.end());
+  const std::vector<RobotId> group = robotIds(e);
   for (std::size_t i = 0; i < e.robots.size(); ++i) {
     const ExperimentRobot& robot = e.robots[i];
     control::ResetContext ctx{robot.id, group, robot.initial_pose.value_or(Pose2D{1.0, 0.75, 0.0}), &e.vision.arena, 0};
@@ -50,6 +46,15 @@ void checkControllers(const Experiment& e, const std::vector<JsonNode>& nodes) {
 }
 
 }  // namespace
+
+std::vector<RobotId> robotIds(const Experiment& e) {
+  std::vector<RobotId> ids;
+  for (const auto& r : e.robots) {
+    ids.push_back(r.id);
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
   r.expectObject({"id", "name", "port", "controller", "initial_pose", "lookahead_m", "widgets"});

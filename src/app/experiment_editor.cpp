@@ -100,12 +100,8 @@ bool ExperimentEditor::setController(RobotId id, const std::string& name, const 
   if (r == nullptr) {
     return false;
   }
-  std::vector<RobotId> group;
-  for (const auto& other : experiment_.robots) {
-    group.push_back(other.id);
-  }
-  std::sort(group.begin(), group.end());
-  control::ResetContext ctx{id, group, r->initial_pose.value_or(Pose2D{1.0, 0.75, 0.0}), &experiment_.vision.arena, 0};
+  control::ResetContext ctx{id, robotIds(experiment_), r->initial_pose.value_or(Pose2D{1.0, 0.75, 0.0}),
+                            &experiment_.vision.arena, 0};
   ctx.geometry = &experiment_.geometry;
   control::ControllerRegistry::instance().check(name, params, ctx);
   r->controller = name;

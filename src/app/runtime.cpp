@@ -287,12 +287,7 @@ void Runtime::start(const Experiment& as_edited, double connect_timeout_s) {
       throw InvalidArgument(fmt::format("cannot start a runtime that is {}", toString(m.state)));
     }
   }
-  std::vector<RobotId> recorded;
-  for (const auto& r : as_edited.robots) {
-    recorded.push_back(r.id);
-  }
-  std::sort(recorded.begin(), recorded.end());
-  if (recorded != robots()) {
+  if (robotIds(as_edited) != robots()) {
     throw InvalidArgument("the experiment to record does not have the runtime's robots");
   }
   saveExperiment(as_edited, (std::filesystem::path(out_dir_) / "experiment.json").string());

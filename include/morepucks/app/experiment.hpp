@@ -78,6 +78,8 @@ struct Experiment {
   std::vector<ExperimentRobot> robots;
 };
 
+/// The ids of the experiment's robots, sorted (the group a controller is reset in).
+std::vector<RobotId> robotIds(const Experiment& experiment);
 /// @throws ConfigError naming file, JSON pointer and expectation.
 Experiment loadExperiment(const std::string& path);
 /// `base_dir` resolves relative paths (vision config, video).
