@@ -33,17 +33,22 @@ Vec2 freeSpot(const Arena& arena, const std::vector<Vec2>& taken_m) {
 
 ExperimentEditor::ExperimentEditor(Experiment experiment) : experiment_(std::move(experiment)) {}
 
+namespace {
+
+template <class Robots>
+auto* findIn(Robots& robots, RobotId id) {
+  const auto it = std::find_if(robots.begin(), robots.end(), [id](const ExperimentRobot& r) { return r.id == id; });
+  return it == robots.end() ? nullptr : &*it;
+}
+
+}  // namespace
+
 ExperimentRobot* ExperimentEditor::find(RobotId id) {
-  for (auto& r : experiment_.robots) {
-    if (r.id == id) {
-      return &r;
-    }
-  }
-  return nullptr;
+  return findIn(experiment_.robots, id);
 }
 
 const ExperimentRobot* ExperimentEditor::robot(RobotId id) const {
-  return const_cast<ExperimentEditor*>(this)->find(id);  // NOLINT(cppcoreguidelines-pro-type-const-cast)
+  return findIn(experiment_.robots, id);
 }
 
 std::optional<ExperimentRobot> ExperimentEditor::nextRobot(const std::vector<Vec2>& taken_m) const {
