@@ -1,5 +1,4 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// ArenaView: the live frame and, over it, trails, obstacles, shared geometry, ROIs, graphs, targets and robots.
 #include "arena_view.hpp"
 
 #include <QMouseEvent>
@@ -117,40 +116,7 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
   }
   p.setRenderHint(QPainter::Antialiasing);
   const double sx = r.width() / image_size_.width();
-  drawTrails(p, r, sx);
-  drawObstacles(p);
-  drawGeometry(p);
-  // localisation ROIs
-  p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
-  for (const auto& [id, roi] : rois_) {
-    p.drawRect(QRectF(r.left() + roi.left() * sx, r.top() + roi.top() * sx, roi.width() * sx, roi.height() * sx));
-  }
-  drawDiskGraph(p, range_m_, QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));  // sensing graph
-  drawTargets(p);
-  if (comm_range_m_ != range_m_) {  // the communication graph, when it is not the sensing graph
-    drawDiskGraph(p, comm_range_m_, QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
-  }
-  drawRobots(p);
-  drawBanners(p, r);
-}
-
-void ArenaView::drawBanners(QPainter& p, const QRectF& r) const {
-  if (const auto all = stopped_.find(0); all != stopped_.end()) {
-    p.setPen(QColor(255, 60, 60));
-    p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));
-  }
-  if (!lost_.empty()) {
-    QStringList ids;
-    for (int id : lost_) {
-      ids << QString::number(id);
-    }
-    p.setPen(QColor(255, 160, 0));
-    p.drawText(QPointF(r.left() + 8, r.top() + 36),
-               "LOST: robot " + ids.join(", ") + " (check the marker or recalibrate its colour)");
-  }
-}
-
-void ArenaView::drawTrails(QPainter& p, const QRectF& r, double sx) const {
+  // trails
   for (const auto& [id, trail] : trails_) {
     QPainterPath path;
     bool first = true;
@@ -162,9 +128,6 @@ void ArenaView::drawTrails(QPainter& p, const QRectF& r, double sx) const {
     p.setPen(QPen(QColor(255, 220, 0, 140), 1.5));
     p.drawPath(path);
   }
-}
-
-void ArenaView::drawObstacles(QPainter& p) const {
   // obstacles of the arena (what the controllers see in ControlInput::arena)
   p.setPen(QPen(QColor(200, 40, 40, 200), 1.5));
   p.setBrush(QColor(220, 40, 40, 90));
@@ -183,9 +146,13 @@ void ArenaView::drawObstacles(QPainter& p) const {
     p.drawPolygon(poly);
   }
   p.setBrush(Qt::NoBrush);
-}
-
-void ArenaView::drawTargets(QPainter& p) const {
+  drawGeometry(p);
+  // localisation ROIs
+  p.setPen(QPen(QColor(255, 255, 255, 150), 1.0));
+  for (const auto& [id, roi] : rois_) {
+    p.drawRect(QRectF(r.left() + roi.left() * sx, r.top() + roi.top() * sx, roi.width() * sx, roi.height() * sx));
+  }
+  drawDiskGraph(p, range_m_, QPen(QColor(0, 200, 255, 120), 1.0, Qt::DashLine));  // sensing graph
   // desired positions (formation slots, goals): an orange cross, a thin line from the robot
   for (const auto& [id, target] : targets_) {
     if (!std::isfinite(target.x) || !std::isfinite(target.y)) {
@@ -201,6 +168,11 @@ void ArenaView::drawTargets(QPainter& p) const {
       p.drawLine(toWidget(o->pose.position()), t);
     }
   }
+  if (comm_range_m_ != range_m_) {  // the communication graph, when it is not the sensing graph
+    drawDiskGraph(p, comm_range_m_, QPen(QColor(220, 80, 255, 140), 1.0, Qt::DotLine));
+  }
+  drawRobots(p);
+  drawBanners(p, r);
 }
 
 void ArenaView::drawRobots(QPainter& p) const {
@@ -233,6 +205,22 @@ void ArenaView::drawRobots(QPainter& p) const {
     if (reason != stopped_.end()) {
       p.drawText(c + QPointF(12, 4), QString::fromStdString(reason->second));  // why the gate holds it
     }
+  }
+}
+
+void ArenaView::drawBanners(QPainter& p, const QRectF& r) const {
+  if (const auto all = stopped_.find(0); all != stopped_.end()) {
+    p.setPen(QColor(255, 60, 60));
+    p.drawText(QPointF(r.left() + 8, r.top() + 18), "ALL STOPPED: " + QString::fromStdString(all->second));
+  }
+  if (!lost_.empty()) {
+    QStringList ids;
+    for (int id : lost_) {
+      ids << QString::number(id);
+    }
+    p.setPen(QColor(255, 160, 0));
+    p.drawText(QPointF(r.left() + 8, r.top() + 36),
+               "LOST: robot " + ids.join(", ") + " (check the marker or recalibrate its colour)");
   }
 }
 

@@ -1,5 +1,4 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The live view of the arena: the camera frame with what the runtime reports drawn over it.
 #pragma once
 
 #include <QImage>
@@ -78,14 +77,12 @@ class ArenaView : public QWidget {
   QPointF toWidget(Vec2 arena_m) const;
   /// Edges between visible robots at most range_m apart.
   void drawDiskGraph(QPainter& painter, double range_m, const QPen& pen) const;
+  /// Each visible robot (ring, heading, id, curve, gate reason) and each lost one where last seen.
+  void drawRobots(QPainter& painter) const;
+  /// The "ALL STOPPED" and "LOST" lines at the top of the image rectangle `r`.
+  void drawBanners(QPainter& painter, const QRectF& r) const;
   QRectF imageRect() const;
   void drawGeometry(QPainter& painter) const;
-  void drawTrails(QPainter& painter, const QRectF& image_rect, double scale) const;
-  void drawObstacles(QPainter& painter) const;
-  void drawTargets(QPainter& painter) const;
-  void drawRobots(QPainter& painter) const;
-  /// "ALL STOPPED" and the lost robots, over the image's top-left corner.
-  void drawBanners(QPainter& painter, const QRectF& image_rect) const;
 
   vision::Calibration calibration_;
   std::vector<Obstacle> obstacles_;  // of the arena, from the vision config

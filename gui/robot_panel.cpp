@@ -1,6 +1,4 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// RobotPanel: building its three widgets (communication, odometry, control) and showing what the
-// main window hands it.
 #include "robot_panel.hpp"
 
 #include <QDir>
@@ -22,19 +20,7 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   title_ = new QLabel("No robot selected");
   title_->setStyleSheet("font-weight: bold");
   layout->addWidget(title_);
-  layout->addLayout(buildWidgetToggles());
-  QGroupBox* comm = buildCommunication();
-  QGroupBox* odo = buildOdometry();
-  QGroupBox* ctl = buildControl();
-  layout->addWidget(comm);
-  layout->addWidget(odo);
-  layout->addWidget(ctl);
-  layout->addStretch(1);
-  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
-  setEnabled(false);
-}
 
-QHBoxLayout* RobotPanel::buildWidgetToggles() {
   auto* widget_row = new QHBoxLayout;
   widget_row->addWidget(new QLabel("Widgets:"));
   for (const char* kind : {"communication", "odometry", "control"}) {
@@ -51,7 +37,29 @@ QHBoxLayout* RobotPanel::buildWidgetToggles() {
     });
   }
   widget_row->addStretch(1);
-  return widget_row;
+  layout->addLayout(widget_row);
+
+  auto* comm = buildCommunication();
+  auto* odo = buildOdometry();
+  auto* ctl = buildControl();
+  for (QGroupBox* group : {comm, odo, ctl}) {
+    layout->addWidget(group);
+  }
+  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
+  layout->addStretch(1);
+
+  connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
+    if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
+      form_->setController(*info);
+    }
+  });
+  connect(form_, &ParamForm::validityChanged, apply_, &QPushButton::setEnabled);
+  connect(apply_, &QPushButton::clicked, this, [this]() {
+    if (auto values = form_->values()) {
+      emit applyController(robot_, controller_->currentText().toStdString(), *values);
+    }
+  });
+  setEnabled(false);
 }
 
 QGroupBox* RobotPanel::buildCommunication() {
@@ -73,11 +81,6 @@ QGroupBox* RobotPanel::buildCommunication() {
   connect(connect_button, &QPushButton::clicked, this,
           [this]() { emit connectRequested(robot_, port_->currentText().toStdString()); });
   connect(disconnect_button, &QPushButton::clicked, this, [this]() { emit disconnectRequested(robot_); });
-  cl->addRow("Jog", buildJog());
-  return comm;
-}
-
-QGridLayout* RobotPanel::buildJog() {
   auto* jog_grid = new QGridLayout;
   const struct {
     const char* label;
@@ -101,7 +104,8 @@ QGridLayout* RobotPanel::buildJog() {
   auto* automatic = new QPushButton("controller drives");
   connect(automatic, &QPushButton::clicked, this, [this]() { emit jog(robot_, std::nullopt); });
   jog_grid->addWidget(automatic, 2, 2);
-  return jog_grid;
+  cl->addRow("Jog", jog_grid);
+  return comm;
 }
 
 QGroupBox* RobotPanel::buildOdometry() {
@@ -145,17 +149,6 @@ QGroupBox* RobotPanel::buildControl() {
   vl->addWidget(form_);
   apply_ = new QPushButton("Apply while running");
   vl->addWidget(apply_);
-  connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
-    if (const auto* info = control::ControllerRegistry::instance().find(name.toStdString())) {
-      form_->setController(*info);
-    }
-  });
-  connect(form_, &ParamForm::validityChanged, apply_, &QPushButton::setEnabled);
-  connect(apply_, &QPushButton::clicked, this, [this]() {
-    if (auto values = form_->values()) {
-      emit applyController(robot_, controller_->currentText().toStdString(), *values);
-    }
-  });
   return ctl;
 }
 

@@ -1,11 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The robot panel: the selected virtual robot's communication, odometry and control widgets.
 #pragma once
 
 #include <QComboBox>
-#include <QGridLayout>
 #include <QGroupBox>
-#include <QHBoxLayout>
 #include <QImage>
 #include <QLabel>
 #include <QPushButton>
@@ -76,12 +73,9 @@ class RobotPanel : public QWidget {
   void widgetsChanged(RobotId id, std::vector<std::string> widgets);
 
  private:
-  QHBoxLayout* buildWidgetToggles();
-  QGroupBox* buildCommunication();
-  QGridLayout* buildJog();
-  QGroupBox* buildOdometry();
-  QGroupBox* buildControl();
-
+  QGroupBox* buildCommunication();  ///< port, link state, connect / disconnect, jog
+  QGroupBox* buildOdometry();       ///< marker colour, match preview, pose, tracking state
+  QGroupBox* buildControl();        ///< controller choice and its parameter form
   RobotId robot_{-1};
   QLabel* title_;
   QComboBox* port_;
