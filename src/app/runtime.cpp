@@ -268,8 +268,6 @@ Runtime::Runtime(Experiment experiment, std::string out_dir)
     : experiment_(std::move(experiment)), out_dir_(std::move(out_dir)) {
   log::prepareOutputDir(out_dir_, "poses.csv", false);
   impl_ = std::make_unique<Impl>(*this, experiment_, out_dir_);
-  log::writeFileAtomically((std::filesystem::path(out_dir_) / "experiment.json").string(),
-                           experiment_.document.dump(2) + "\n");
 }
 
 Runtime::~Runtime() {
@@ -280,6 +278,10 @@ Runtime::~Runtime() {
 }
 
 void Runtime::start(double connect_timeout_s) {
+  start(experiment_, connect_timeout_s);
+}
+
+void Runtime::start(const Experiment& as_edited, double connect_timeout_s) {
   auto& m = *impl_;
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
@@ -287,6 +289,10 @@ void Runtime::start(double connect_timeout_s) {
       throw InvalidArgument(fmt::format("cannot start a runtime that is {}", toString(m.state)));
     }
   }
+  if (robotIds(as_edited) != robots()) {
+    throw InvalidArgument("the experiment to record does not have the runtime's robots");
+  }
+  saveExperiment(as_edited, (std::filesystem::path(out_dir_) / "experiment.json").string());
   m.clock.t0 = std::chrono::steady_clock::now();
   if (experiment_.source == SourceKind::simulated) {
     m.world = std::make_unique<SimulatedWorld>(experiment_);
@@ -404,6 +410,9 @@ void Runtime::stop() {
 void Runtime::addRobot(const ExperimentRobot& robot) {
   auto& m = *impl_;
   m.control.withLoop([&](ControlLoop& loop) { loop.addRobot(robot, m.clock.now()); });
+  if (state() == RuntimeState::ready) {
+    experiment_.robots.push_back(robot);  // start() opens its link and, simulated, its emulator
+  }
   if (robot.port == "emulated" && m.world) {
     m.world->addRobot(robot);
   }
@@ -415,6 +424,11 @@ void Runtime::addRobot(const ExperimentRobot& robot) {
 bool Runtime::removeRobot(RobotId id) {
   auto& m = *impl_;
   const bool removed = m.control.withLoop([&](ControlLoop& loop) { return loop.removeRobot(id, m.clock.now()); });
+  if (state() == RuntimeState::ready) {
+    auto& robots = experiment_.robots;
+    robots.erase(std::remove_if(robots.begin(), robots.end(), [id](const ExperimentRobot& r) { return r.id == id; }),
+                 robots.end());
+  }
   m.links.remove(id);
   if (m.world) {
     m.world->removeRobot(id);
