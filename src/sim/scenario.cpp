@@ -338,6 +338,7 @@ void readSettings(const JsonNode& root, Scenario& s, std::optional<std::uint64_t
   s.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, INT64_MAX));
   if (seed_override) {
     s.seed = *seed_override;
+    s.document["seed"] = s.seed;  // the recorded scenario.json reproduces this run, not the file's seed
   }
   s.collisions = root.boolean("collisions", true);
   if (auto c = root.find("channel")) {
@@ -486,9 +487,26 @@ void resolveControllers(const JsonNode& root, std::vector<PendingRobot>& pending
 Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
-  root.expectObject({"name", "description", "arena", "duration_s", "dt_s", "control_period_s", "log_period_s", "seed",
-                     "collisions", "channel", "noise", "stop_when", "defaults", "robots", "random_start", "geometry",
-                     "random_obstacles", "proximity", "success", "plugins"});
+  root.expectObject({"name",
+                     "description",
+                     "arena",
+                     "duration_s",
+                     "dt_s",
+                     "control_period_s",
+                     "log_period_s",
+                     "seed",
+                     "collisions",
+                     "channel",
+                     "noise",
+                     "stop_when",
+                     "defaults",
+                     "robots",
+                     "random_start",
+                     "geometry",
+                     "random_obstacles",
+                     "proximity",
+                     "success",
+                     "plugins"});
   Scenario s;
   s.source = source;
   s.document = root.raw();

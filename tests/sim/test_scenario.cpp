@@ -37,6 +37,20 @@ TEST(Scenario, RandomStartsAreSeededAndSeparated) {
   EXPECT_TRUE(differs);
 }
 
+TEST(Scenario, TheRecordedDocumentOfASeedOverrideReproducesTheRun) {
+  // scenario.json of a run is the parsed document: with --seed (or a study's seed) it must say the
+  // seed the run used, so that the recorded file gives the same random starts.
+  const std::string text = test::readFile(test::sourcePath("config/scenarios/rendezvous.json"));
+  const Scenario run = parseScenario(text, "r", 7);
+  EXPECT_EQ(run.document.at("seed").get<std::uint64_t>(), 7U);
+  const Scenario again = parseScenario(run.document.dump(), "scenario.json", std::nullopt);
+  EXPECT_EQ(again.seed, 7U);
+  ASSERT_EQ(again.robots.size(), run.robots.size());
+  for (std::size_t i = 0; i < run.robots.size(); ++i) {
+    EXPECT_EQ(again.robots[i].initial_pose, run.robots[i].initial_pose) << i;
+  }
+}
+
 struct BadCase {
   const char* json;
   const char* message;
