@@ -39,10 +39,10 @@ namespace morepucks {
   X(non_finite_command)          \
   X(non_finite_message)          \
   X(refused_command)             \
-  X(message_dropped)               \
-  X(robot_lost)                    \
-  X(robot_reacquired)              \
-  X(colour_drift)                  \
+  X(message_dropped)             \
+  X(robot_lost)                  \
+  X(robot_reacquired)            \
+  X(colour_drift)                \
   X(colour_drift_cleared)
 
 #define MOREPUCKS_EVENT_KIND_ENUM(name) name,
