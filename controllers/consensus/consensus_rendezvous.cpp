@@ -23,7 +23,7 @@ class ConsensusRendezvous final : public control::ControlFunction {
       f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)");
       f.real(dead_band_m_s, "dead_band_m_s", 0.0, 0.0, 0.1, "m/s", "commands slower than this become zero");
       f.real(separation_m, "separation_m", 0.0, 0.0, 1.0, "m",
-             "0: the pure law; > 0: neighbours closer than this push back (bodies stay apart)");
+             "0: the pure law; > 0: neighbours whose body centre is closer than this push back");
       f.real(separation_gain_1_s, "separation_gain_1_s", 20.0, 0.0, 1000.0, "1/s", "strength of that push");
     }
   };
@@ -43,13 +43,8 @@ class ConsensusRendezvous final : public control::ControlFunction {
     Vec2 u;
     const Vec2 p = in.controlledPoint();
     for (const auto& n : in.neighbours) {
-      const Vec2 q = in.controlledPoint(n.pose);
-      u -= (p - q) * p_.gain_1_s;
-      const double d = distance(p, q);
-      if (p_.separation_m > 0.0 && d < p_.separation_m) {
-        const Vec2 away = d > 1e-9 ? (p - q) / d : Vec2{1.0, 0.0};
-        u += away * (p_.separation_gain_1_s * (p_.separation_m - d));
-      }
+      u -= (p - in.controlledPoint(n.pose)) * p_.gain_1_s;
+      u += separationPush(in.pose.position(), n.pose.position());
     }
     const double speed = norm(u);
     if (speed > p_.max_speed_m_s) {
@@ -65,6 +60,19 @@ class ConsensusRendezvous final : public control::ControlFunction {
   }
 
  private:
+  /// The push away from a neighbour whose body is closer than `separation_m`, measured between the
+  /// bodies' centres: measured between the controlled points (each `lookahead_m` ahead of its body),
+  /// two robots facing apart kept their points 0.14 m apart with their bodies 0.08 m apart, markers
+  /// touching (the tracker then loses one of them).
+  Vec2 separationPush(Vec2 self_m, Vec2 other_m) const {
+    const double d = distance(self_m, other_m);
+    if (p_.separation_m <= 0.0 || d >= p_.separation_m) {
+      return {};
+    }
+    const Vec2 away = d > 1e-9 ? (self_m - other_m) / d : Vec2{1.0, 0.0};
+    return away * (p_.separation_gain_1_s * (p_.separation_m - d));
+  }
+
   Params p_;
 };
 

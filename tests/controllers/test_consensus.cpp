@@ -67,6 +67,23 @@ TEST(ConsensusRendezvous, EpucksGatherWithinRange) {
   EXPECT_LT(controlledSpread(sim), 0.005);
 }
 
+TEST(ConsensusRendezvous, SeparationKeepsTheBodiesApartNotJustTheControlledPoints) {
+  // Two e-pucks 0.10 m apart facing away from each other: their controlled points (3 cm ahead of
+  // each axle) are 0.16 m apart, beyond the 0.14 m separation, while their bodies are closer than
+  // it. Without the consensus pull (gain 0) only the separation moves them: apart, until the bodies
+  // are 0.14 m apart.
+  const auto s = sim::parseScenario(R"({"duration_s": 10, "collisions": false, "channel": {"sensing_range_m": 1.0},
+      "defaults": {"model": {"type": "epuck"}, "controller": {"name": "consensus_rendezvous",
+                   "params": {"gain_1_s": 0.0, "max_speed_m_s": 0.1, "separation_m": 0.14}}},
+      "robots": [{"id": 1, "pose": [0.95, 0.75, 3.14159265]}, {"id": 2, "pose": [1.05, 0.75, 0.0]}]})",
+                                    "t");
+  sim::Simulator sim(s);
+  sim.runUntil(10.0);
+  const double bodies_m = distance(sim.robots()[0].body.pose().position(), sim.robots()[1].body.pose().position());
+  EXPECT_GT(bodies_m, 0.135) << "the bodies were pushed apart to the separation";
+  EXPECT_LT(bodies_m, 0.16) << "and no further";
+}
+
 TEST(ConsensusRendezvous, DisconnectedGroupsMeetSeparately) {
   // With a 0.3 m range nobody sees anybody in this layout, except 1 and 2 (0.51 m apart: not even those).
   const auto s = sim::parseScenario(
