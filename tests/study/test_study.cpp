@@ -13,6 +13,7 @@
 
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/scenario.hpp"
+#include "morepucks/sim/sim_runner.hpp"
 #include "morepucks/study/plan.hpp"
 #include "morepucks/study/plots.hpp"
 #include "morepucks/study/run_record.hpp"
@@ -196,6 +197,34 @@ TEST(Study, RowsReadBackAsTheRunsMetricsAndSuccessIsJudged) {
   EXPECT_EQ(v[static_cast<std::size_t>(success)], m.at("final_spread_m").get<double>() < 0.3 ? "1" : "0");
   const auto summary = nlohmann::json::parse(morepucks::test::readFile(dir.file("out/summary.json")));
   EXPECT_FALSE(summary.at("points")[0].at("success_rate").is_null());
+}
+
+TEST(Study, EachRunsScenarioJsonIsThePointAndSeedItRanAndReproducesIt) {
+  // A study changes a scenario only by its grid point and seed, both applied to the document before
+  // it is parsed: the run folder's scenario.json is what ran, and running it again gives the same run.
+  morepucks::test::TempDir dir;
+  StudyOptions o = options(writeScenario(dir, "s.json", kScenario), dir.file("out"));
+  o.keep_runs = true;
+  o.seeds = parseSeeds("7-7");
+  runStudy(o);
+  std::set<double> gains;
+  for (const char* run : {"0", "1"}) {
+    const std::string folder = dir.file(std::string("out/runs/") + run);
+    const auto recorded = nlohmann::json::parse(morepucks::test::readFile(folder + "/scenario.json"));
+    EXPECT_EQ(recorded.at("seed").get<int>(), 7) << run;
+    gains.insert(recorded.at("defaults").at("controller").at("params").at("gain_1_s").get<double>());
+    const auto metrics = nlohmann::json::parse(morepucks::test::readFile(folder + "/metrics.json"));
+    sim::SimulationOptions again;
+    again.out_dir = dir.file(std::string("again") + run);
+    again.progress = false;
+    again.console_log = false;
+    again.plot = false;
+    sim::runSimulation(sim::loadScenario(folder + "/scenario.json"), again);
+    const auto metrics_again = nlohmann::json::parse(morepucks::test::readFile(again.out_dir + "/metrics.json"));
+    EXPECT_EQ(metrics_again.at("final_spread_m"), metrics.at("final_spread_m")) << run;
+    EXPECT_EQ(metrics_again.at("steps"), metrics.at("steps")) << run;
+  }
+  EXPECT_EQ(gains, (std::set<double>{0.5, 2.0})) << "each run records its own grid point";
 }
 
 TEST(Study, AFailedRunIsARowAndResumeSkipsFinishedRuns) {
