@@ -34,6 +34,7 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     double bias_k;
     double obstacle_influence_m;
     double obstacle_speed_m_s;
+    bool obstacle_priority;
     double separation_m;
     double separation_speed_m_s;
     double max_speed_m_s;
@@ -53,6 +54,10 @@ class ConnectivityMaintenance final : public control::ControlFunction {
       f.real(bias_k, "bias_k", 2.0, 1.0, 100.0, "", "k > 1 of Eq. 4.95: below k eps~ the bias uses k eps~");
       f.real(obstacle_influence_m, "obstacle_influence_m", 0.12, 0.0, 1.0, "m", "obstacles closer than this push back");
       f.real(obstacle_speed_m_s, "obstacle_speed_m_s", 0.1, 0.0, 1.0, "m/s", "largest push of the obstacles (bounded)");
+      f.boolean(obstacle_priority, "obstacle_priority", true,
+                "within obstacle_influence_m the rest of the command loses its part towards the obstacle "
+                "(all of it at the surface); false: the bounded push is only added, and a stronger pull "
+                "drives the robot into the obstacle");
       f.real(separation_m, "separation_m", 0.0, 0.0, 1.0, "m",
              "robots whose centres are closer than this push apart (not in the thesis; 0: off): keeps "
              "bodies and camera markers apart at a rendezvous");
@@ -89,16 +94,19 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     control::ControlOutput out;
     const auto term = term_.step(in, out);
     Vec2 u = term.uc + external(in, term);
-    if (in.arena != nullptr) {
-      u += connectivity::obstacleRepulsion(*in.arena, in.controlledPoint(), p_.obstacle_influence_m,
-                                           p_.obstacle_speed_m_s);
-    }
     if (p_.separation_m > 0.0) {
       std::vector<Vec2> others;
       for (const auto& nb : in.neighbours) {
         others.push_back(nb.pose.position());
       }
       u += connectivity::separationRepulsion(in.pose.position(), others, p_.separation_m, p_.separation_speed_m_s);
+    }
+    if (in.arena != nullptr) {
+      const Vec2 p = in.controlledPoint();
+      if (p_.obstacle_priority) {
+        u = connectivity::withoutApproach(*in.arena, p, p_.obstacle_influence_m, u);
+      }
+      u += connectivity::obstacleRepulsion(*in.arena, p, p_.obstacle_influence_m, p_.obstacle_speed_m_s);
     }
     if (p_.external == "formation") {
       out.diagnostics.push_back({"formation_error_m", formationError(in, term)});

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Robust csch^2, critical agents (Algorithm 3), the disconnecting law and obstacle repulsion.
+// Robust csch^2, critical agents (Algorithm 3), the disconnecting law, obstacle repulsion and the
+// obstacles' priority over the rest of a command.
 #include "connectivity/connectivity_math.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "morepucks/model/geometry.hpp"
 
@@ -45,28 +47,54 @@ Vec2 disconnectingVelocity(std::size_t rank, std::size_t count, double speed_m_s
   return {speed_m_s * std::cos(a), speed_m_s * std::sin(a)};
 }
 
+namespace {
+
+/// The unit outward normal of `o` at p: the gradient of the signed distance (central differences);
+/// nullopt where it is not defined (the medial axis).
+std::optional<Vec2> outwardNormal(const Obstacle& o, Vec2 p) {
+  const double h = 1e-5;
+  const Vec2 n{signedDistance(o, p + Vec2{h, 0.0}) - signedDistance(o, p - Vec2{h, 0.0}),
+               signedDistance(o, p + Vec2{0.0, h}) - signedDistance(o, p - Vec2{0.0, h})};
+  const double len = norm(n);
+  return len < 1e-12 ? std::nullopt : std::optional<Vec2>(n / len);
+}
+
+/// 1 at the obstacle's surface (and inside), falling linearly to 0 at influence_m from it.
+double closeness(double d_m, double influence_m) {
+  return std::clamp((influence_m - d_m) / influence_m, 0.0, 1.0);
+}
+
+}  // namespace
+
 Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain) {
   Vec2 u;
   if (!(influence_m > 0.0)) {
     return u;
   }
-  const double h = 1e-5;
   for (const Obstacle& o : arena.obstacles) {
     const double d = signedDistance(o, p);
-    if (d >= influence_m) {
-      continue;
+    const auto n = d < influence_m ? outwardNormal(o, p) : std::nullopt;
+    if (n) {
+      u += *n * (gain * closeness(d, influence_m));
     }
-    // Outward normal: the gradient of the signed distance (central differences).
-    Vec2 n{signedDistance(o, p + Vec2{h, 0.0}) - signedDistance(o, p - Vec2{h, 0.0}),
-           signedDistance(o, p + Vec2{0.0, h}) - signedDistance(o, p - Vec2{0.0, h})};
-    const double len = norm(n);
-    if (len < 1e-12) {
-      continue;
-    }
-    u += n * (gain * std::min(1.0, (influence_m - d) / influence_m) / len);
   }
   const double m = norm(u);
   return m > gain ? u * (gain / m) : u;
+}
+
+Vec2 withoutApproach(const Arena& arena, Vec2 p, double influence_m, Vec2 u) {
+  if (!(influence_m > 0.0)) {
+    return u;
+  }
+  for (const Obstacle& o : arena.obstacles) {
+    const double d = signedDistance(o, p);
+    const auto n = d < influence_m ? outwardNormal(o, p) : std::nullopt;
+    const double inward = n ? -dot(u, *n) : 0.0;
+    if (inward > 0.0) {
+      u += *n * (inward * closeness(d, influence_m));
+    }
+  }
+  return u;
 }
 
 Vec2 separationRepulsion(Vec2 self, const std::vector<Vec2>& others, double range_m, double gain) {

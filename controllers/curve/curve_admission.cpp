@@ -293,6 +293,14 @@ std::optional<RobotId> AdmissionAgent::nextHop(const RingView& view, RobotId ori
       }
     }
   }
+  // Members can order the ring differently (each from its own measured poses), so the successors
+  // need not form one cycle: every announced member not yet visited is asked before the way home.
+  const auto m = members_.find(admitted_);
+  if (m != members_.end()) {
+    for (const auto& [id, heard_t_s] : m->second) {
+      if (t_s - heard_t_s <= kMemberFreshness_s && visited.count(id) == 0 && id != self_.value) return RobotId{id};
+    }
+  }
   if (origin != self_) return origin;
   return std::nullopt;
 }

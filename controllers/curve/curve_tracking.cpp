@@ -26,6 +26,10 @@ using curve::AdmissionRule;
 using curve::CurveVariant;
 using curve::SpacingLaw;
 
+/// What step() sends: the damped law's steady velocity (for e-pucks and single integrators), or the
+/// law of Eq. 3.45 itself, u = F - b x', an acceleration for a point mass x'' = u (Eq. 3.1).
+enum class CommandMode { velocity, acceleration };
+
 std::vector<std::string> splitNames(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream ss(text);
@@ -48,6 +52,7 @@ class CurveTracking final : public control::ControlFunction {
     int points;
     curve::CurveGains gains;
     double damping_1_s;
+    CommandMode command;
     double on_curve_tolerance_m;
     double ring_tolerance_m;
     std::optional<AdmissionRule> admission;
@@ -72,7 +77,13 @@ class CurveTracking final : public control::ControlFunction {
       f.real(gains.ku_1_s2, "spacing_gain_1_s2", 100.0, 0.0, 1e5, "1/s^2",
              "K_u (Eq. 3.53; the thesis: 500, unstable sampled at 20 Hz: 4 dt K_u / b must stay < 2)");
       f.real(damping_1_s, "damping_1_s", 15.0, 0.1, 1e4, "1/s",
-             "b: the command is the damped law's steady velocity, (sum of the terms) / b");
+             "b: the damping of Eq. 3.45 (velocity command: the steady velocity (sum of the terms) / b)");
+      f.choice(command, "command", CommandMode::velocity,
+               {{"velocity", CommandMode::velocity}, {"acceleration", CommandMode::acceleration}},
+               "velocity: (sum of the terms) / b, speed-limited; acceleration: Eq. 3.45 as written, "
+               "u = sum of the terms - b x' (x' relative to a rotating curve's frame), for a point mass "
+               "(double_integrator, damping_1_s 0: x'' = u, Eq. 3.1), whose speed along the curve tends to "
+               "omega / b (Eq. 3.64)");
       f.real(gains.omega_m_s2, "omega_m_s2", 1.2, -1e3, 1e3, "m/s^2",
              "ω of Eq. 3.46 (implicit, parametric): speed along the curve ω/b, > 0 counter-clockwise");
       f.integer(gains.omega_points, "omega_points", 5, -1000, 1000,
@@ -95,7 +106,8 @@ class CurveTracking final : public control::ControlFunction {
                {{"counting", AdmissionRule::counting}, {"thesis", AdmissionRule::thesis}, {"none", std::nullopt}},
                "counting: the request counts members and reservations around the ring (exact); "
                "thesis: Algorithms 1-2 as written; none: track the first curve, no messages");
-      f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 10.0, "m/s", "speed limit (direction kept)");
+      f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 10.0, "m/s",
+             "speed limit of the velocity command (direction kept); both: the attraction asks for at most b times it");
       f.real(curve_rotation_rad_s, "curve_rotation_rad_s", 0.0, -10.0, 10.0, "rad/s",
              "the curve rotates as M(t) of Eq. 3.44 about rotation_center_m");
       f.realList(rotation_center_m, "rotation_center_m", {1.0, 0.75}, 2, 2, -1e3, 1e3, "m", "centre of that rotation");
@@ -164,15 +176,14 @@ class CurveTracking final : public control::ControlFunction {
       if (out.outbox.size() > control::kMaxMessagesPerStep) out.outbox.resize(control::kMaxMessagesPerStep);
       index = agent_->curveIndex();
     }
-    Vec2 v;
+    Vec2 v;  // the velocity or acceleration command
     if (index >= 0) {
       const auto& c = curves_[static_cast<std::size_t>(index)];
-      v = c.force(self_.value, p, in.t_s, others, gains_) / p_.damping_1_s + c.frameVelocity(p);
-      const double speed = norm(v);
-      if (speed > p_.max_speed_m_s) v = v * (p_.max_speed_m_s / speed);
+      v = command(c.force(self_.value, p, in.t_s, others, gains_), c.frameVelocity(p), in.point_velocity);
       report(out, c, p, in);
     }
-    out.command = control::Command::velocity(v);
+    const bool acceleration = p_.command == CommandMode::acceleration;
+    out.command = acceleration ? control::Command::acceleration(v) : control::Command::velocity(v);
     out.diagnostics.push_back({"curve_index", static_cast<double>(index)});
     // One 0/1 diagnostic per curve of the task list (its mean over robots times N counts the
     // members), and on_no_curve = 1 while admitted to none (seeking, refused or retrying).
@@ -180,12 +191,25 @@ class CurveTracking final : public control::ControlFunction {
       out.diagnostics.push_back({"on_curve_" + std::to_string(ci), index == static_cast<int>(ci) ? 1.0 : 0.0});
     }
     out.diagnostics.push_back({"on_no_curve", index < 0 ? 1.0 : 0.0});
-    out.diagnostics.push_back({"command_change_m_s", last_command_ ? distance(v, *last_command_) : 0.0});
+    if (!acceleration) {
+      out.diagnostics.push_back({"command_change_m_s", last_command_ ? distance(v, *last_command_) : 0.0});
+    }
     last_command_ = v;
     return out;
   }
 
  private:
+  /// The command for the sum of the law's terms `force` (m/s^2) on a curve whose frame moves at
+  /// `frame_m_s` here, the robot's point moving at `velocity_m_s`.
+  Vec2 command(Vec2 force, Vec2 frame_m_s, Vec2 velocity_m_s) const {
+    if (p_.command == CommandMode::acceleration) {
+      return force - (velocity_m_s - frame_m_s) * p_.damping_1_s;
+    }
+    const Vec2 v = force / p_.damping_1_s + frame_m_s;
+    const double speed = norm(v);
+    return speed > p_.max_speed_m_s ? v * (p_.max_speed_m_s / speed) : v;
+  }
+
   // The ring of curve ci as this robot sees it. Thesis rule: the robots within ring_tolerance_m of
   // the curve (by their poses). Counting rule: the robots that announced they are its members.
   curve::RingView ringView(int ci, Vec2 p, double t, const std::vector<curve::CurveNeighbour>& others) const {

@@ -64,11 +64,28 @@ void DiagnosticsRecorder::tick(double t_s, double dt_s, const std::vector<RobotD
     }
   }
   if (group.lambda2_true) {
+    estimateErrors(t_s, dt_s, robots, *group.lambda2_true);
     add(t_s, dt_s, "", "lambda2_true", *group.lambda2_true);
     lambda2_min_ = lambda2_min_ ? std::min(*lambda2_min_, *group.lambda2_true) : *group.lambda2_true;
   }
   if (group.components > 1 && !disconnected_at_s_) {
     disconnected_at_s_ = t_s;
+  }
+}
+
+void DiagnosticsRecorder::estimateErrors(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots,
+                                         double lambda2_true) {
+  // A robot's lambda_2 estimate against the true value: undefined while the graph is disconnected.
+  if (!(lambda2_true > 1e-9)) {
+    return;
+  }
+  for (const auto& [id, diagnostics] : robots) {
+    for (const auto& d : *diagnostics) {
+      if (d.name == "lambda2_estimate" && std::isfinite(d.value)) {
+        add(t_s, dt_s, std::to_string(id.value), "lambda2_estimate_rel_error",
+            std::abs(d.value - lambda2_true) / lambda2_true);
+      }
+    }
   }
 }
 

@@ -225,6 +225,55 @@ TEST(ExternalLaws, ObstacleRepulsionIsOutwardAndBounded) {
   EXPECT_LE(norm(obstacleRepulsion(arena, {1.0, 0.801}, 0.1, 0.1)), 0.1 + 1e-12);
 }
 
+TEST(ExternalLaws, WithoutApproachRemovesThePullIntoAnObstacleByClosenessAndKeepsTheRest) {
+  Arena arena;
+  arena.obstacles.push_back(CircleObstacle{{1.0, 0.75}, 0.05});
+  const Vec2 pull{0.05, -0.2};  // towards the obstacle below (-y) and sideways (+x)
+  // Out of influence (d = 0.15 > 0.1): unchanged.
+  const Vec2 far = withoutApproach(arena, {1.0, 0.95}, 0.1, pull);
+  EXPECT_EQ(far.x, pull.x);
+  EXPECT_EQ(far.y, pull.y);
+  // Half-way into the influence band (d = 0.05): half of the inward part is gone, the tangent kept.
+  const Vec2 half = withoutApproach(arena, {1.0, 0.85}, 0.1, pull);
+  EXPECT_NEAR(half.x, 0.05, 1e-6);
+  EXPECT_NEAR(half.y, -0.1, 1e-6);
+  // At the surface: nothing of it left.
+  const Vec2 at = withoutApproach(arena, {1.0, 0.8}, 0.1, pull);
+  EXPECT_NEAR(at.y, 0.0, 1e-6);
+  EXPECT_NEAR(at.x, 0.05, 1e-6);
+  // Moving away from the obstacle is never changed.
+  const Vec2 away = withoutApproach(arena, {1.0, 0.81}, 0.1, Vec2{0.0, 0.2});
+  EXPECT_EQ(away.y, 0.2);
+}
+
+TEST(ConnectivityMaintenance, ObstaclePriorityKeepsAPulledEpuckOutOfTheObstacle) {
+  // Two e-pucks meet by rendezvous across a round obstacle in the way (no physical obstacles:
+  // collisions off, as on the simulated arena). With the bounded push only added to the 0.2 m/s
+  // pull, the bodies went into it; with obstacle_priority (the default) they stay outside.
+  const auto run = [](bool priority) {
+    const auto s = sim::parseScenario(std::string(R"({"duration_s": 20, "collisions": false,
+        "arena": {"width_m": 2.0, "height_m": 1.5, "obstacles": [{"circle": {"center_m": [1.0, 0.75], "radius_m": 0.08}}]},
+        "channel": {"sensing_range_m": 1.0},
+        "defaults": {"model": {"type": "epuck"}, "controller": {"name": "connectivity_maintenance",
+          "params": {"external": "rendezvous", "consensus_gain_1_s": 2.0, "maintenance": "off",
+                     "obstacle_influence_m": 0.12, "obstacle_speed_m_s": 0.08, "obstacle_priority": )") +
+                                          (priority ? "true" : "false") + R"(}}},
+        "robots": [{"id": 1, "pose": [0.7, 0.76, 0]}, {"id": 2, "pose": [1.3, 0.74, 3.14159]}]})",
+                                      "t");
+    sim::Simulator sim(s);
+    double clearance_m = 1.0;
+    for (double t = 0.1; t <= 20.0; t += 0.1) {
+      sim.runUntil(t);
+      for (const auto& r : sim.robots()) {
+        clearance_m = std::min(clearance_m, distance(r.body.pose().position(), {1.0, 0.75}) - 0.08 - 0.035);
+      }
+    }
+    return clearance_m;
+  };
+  EXPECT_LT(run(false), -0.01) << "the plain sum lets the bodies into the obstacle";
+  EXPECT_GT(run(true), 0.0) << "with priority the bodies stay out";
+}
+
 TEST(ExternalLaws, SeparationRepulsionIsAlongTheCentresLinearAndBounded) {
   EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.3, 1.0}}, 0.2, 0.1)), 0.0) << "beyond the range";
   EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.05, 1.0}}, 0.0, 0.1)), 0.0) << "off";

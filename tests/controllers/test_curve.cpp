@@ -64,6 +64,11 @@ class Ring {
     robots_[i].landing_s_m = landing_s_m;
   }
 
+  /// Each robot sees each other robot's abscissa off by its own fixed amount in [-m, m]: members
+  /// order the ring differently (a robot's successor is not everybody's), as poses measured by
+  /// different robots of robots still moving to their places do.
+  void setViewJitter(double m) { jitter_m_ = m; }
+
   int admittedCount(int curve) const {
     int n = 0;
     for (int i : active_) n += robots_.at(i).agent->curveIndex() == curve ? 1 : 0;
@@ -110,7 +115,8 @@ class Ring {
         if (j == i || !in_ring(o, j)) continue;
         v.on_curve.push_back(RobotId{j});
         if (!mine) continue;
-        const double ahead = std::fmod(o.landing_s_m - me.landing_s_m + 2.0 * l, l);
+        const double seen_s_m = o.landing_s_m + jitter_m_ * std::sin(12.9898 * i + 78.233 * j);
+        const double ahead = std::fmod(seen_s_m - me.landing_s_m + 4.0 * l, l);
         if (ahead > 0.0 && ahead < v.gap_next_m) {
           v.gap_next_m = ahead;
           v.next = RobotId{j};
@@ -160,6 +166,7 @@ class Ring {
   std::vector<std::pair<int, control::Message>> in_flight_;
   std::map<int, std::pair<int, int>> asked_;
   int step_ = 0;
+  double jitter_m_ = 0.0;
 };
 
 TEST(CurveAdmission, FirstRobotFoundsAnEmptyCurveAndAdmitsTheNext) {
@@ -237,6 +244,29 @@ TEST(CurveAdmission, RandomJoinOrdersNeverOverfillAndStayWithinTwoNMessages) {
   }
   EXPECT_GT(requests, 300);
   EXPECT_GT(worst_ratio_hits, 0);  // the bound is reached (n = 1 and 2), so it is the right bound
+}
+
+TEST(CurveAdmission, MembersOrderingTheRingDifferentlyStillCountEveryMemberOnce) {
+  // Every member sees the others' places off by up to half a spacing, so the successors they pick do
+  // not form one cycle: a request that went only from successor to successor came back to its first
+  // member before visiting them all, counted too few and overfilled the curve. It goes on to every
+  // announced member not yet visited, so the count stays exact.
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int capacity = 3 + trial % 5;
+    const double ud = 0.25;
+    const double length = capacity * ud + 0.02;
+    Ring ring(AdmissionRule::counting, {length}, ud, capacity + 3, 1 + trial % 10);
+    ring.setViewJitter(0.5 * ud);
+    std::uniform_real_distribution<double> where(0.0, length);
+    std::uniform_int_distribution<int> gap(0, 8);
+    for (int i = 1; i <= capacity + 3; ++i) {
+      ring.activate(i, where(rng));
+      runChecked(ring, gap(rng), {capacity});
+    }
+    runChecked(ring, 600, {capacity});
+    EXPECT_EQ(ring.admittedCount(0), capacity) << "trial " << trial;
+  }
 }
 
 TEST(CurveAdmission, ThesisRuleAdmitsAFifthWhileTheFourAreBunchedCountingRefuses) {
@@ -422,6 +452,34 @@ TEST(CurveTracking, PointMassesConvergeAndMoveAtOmegaOverB) {
   }
 }
 
+TEST(CurveTracking, AccelerationLawOnAPointMassTendsToOmegaOverBAsEq363Says) {
+  // command = acceleration sends Eq. 3.45 itself to a point mass x'' = u (Eq. 3.1, no model
+  // damping). A robot at rest on the ellipse then speeds up along it as Eq. 3.63 with c = -omega/b:
+  // v(t) = (omega / b)(1 - exp(-b t)), tending to omega / b (Eq. 3.64), not reaching it at once as
+  // the velocity command does. The speed is measured from the body's arc-length abscissa (truth).
+  const double omega = 0.2, b = 2.0;
+  const auto s = sim::parseScenario(
+      R"({"duration_s": 8, "collisions": false, "control_period_s": 0.02, "geometry": )" + std::string(kEllipse) +
+          R"(, "defaults": {"model": {"type": "double_integrator", "damping_1_s": 0.0, "max_speed_m_s": 1.0,
+          "max_accel_m_s2": 50}, "controller": {"name": "curve_tracking", "params": {"curves": "c", "admission": "none",
+          "variant": "implicit", "command": "acceleration", "omega_m_s2": 0.2, "damping_1_s": 2.0, "max_speed_m_s": 1.0}}},
+          "robots": [{"id": 1, "pose": [1.6, 0.75, 0]}]})",
+      "t");
+  sim::Simulator sim(s);
+  const ClosedCurve e = ClosedCurve::ellipse({1.0, 0.75}, 0.6, 0.45);
+  const auto abscissa = [&] { return e.closest(sim.robots()[0].body.pose().position()).s_m; };
+  for (const double t : {0.25, 0.5, 1.0, 2.0, 4.0, 7.9}) {
+    sim.runUntil(t - 0.05);
+    const double s0 = abscissa();
+    sim.runUntil(t + 0.05);
+    const double speed = std::remainder(abscissa() - s0, e.length_m()) / 0.1;
+    const double expected = omega / b * (1.0 - std::exp(-b * t));
+    EXPECT_NEAR(speed, expected, 0.05 * omega / b) << "t = " << t;
+    EXPECT_LT(e.closest(sim.robots()[0].body.pose().position()).distance_m, 5e-3) << "t = " << t;
+  }
+  EXPECT_LT(std::abs(diag(sim.robots()[0], "curve_speed_m_s") - omega / b), 0.01 * omega / b);
+}
+
 TEST(CurveTracking, EveryVariantConvergesOnANonUniformBSpline) {
   for (const char* variant : {"parametric", "discretised"}) {
     const auto s = sim::parseScenario(
@@ -474,6 +532,66 @@ TEST(CurveTracking, DiscretisedRobotIsFasterWhereThePointsAreSparser) {
   EXPECT_NEAR(ratio, 5.0, 0.75);
   // Dense half: the chord of 2 points (2 R sin(pi / 300)) at K / b = 100 / 15 per second.
   EXPECT_NEAR(upper / nu, 100.0 / 15.0 * 2.0 * 0.4 * std::sin(kPi / 300.0), 0.003);
+}
+
+TEST(CurveTracking, DiscretisedLawOnAnUnevenlySampledBSplineTracksItAndSpeedsUpWhereSparse) {
+  // The non-uniform B-spline given as points sampled unevenly along it: 200 on the first half of its
+  // length, 40 on the second. The robot stays on the spline within the sag of the chords it follows
+  // and, omega being a number of points, moves about five times faster along the sparse half.
+  const ClosedCurve spline =
+      ClosedCurve::bspline({{0.4, 0.5}, {0.7, 0.35}, {1.5, 0.4}, {1.7, 0.8}, {1.4, 1.15}, {0.6, 1.1}});
+  const double l = spline.length_m();
+  std::vector<Vec2> points;
+  std::string pts = "[";
+  for (int i = 0; i < 240; ++i) {
+    const double s_m = i < 200 ? 0.5 * l * i / 200.0 : 0.5 * l + 0.5 * l * (i - 200) / 40.0;
+    points.push_back(spline.point(s_m));
+    pts += (i ? "," : "") + std::string("[") + std::to_string(points.back().x) + "," + std::to_string(points.back().y) +
+           "]";
+  }
+  pts += "]";
+  // The law pulls towards the point omega = 2 points past the nearest point, and the robot is up to
+  // one point behind that: it rides chords spanning 2 to 3 points, and its distance to the spline is
+  // bounded by their sag (largest on the sparse half).
+  const auto sag = [&](std::size_t span) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Vec2 mid = (points[i] + points[(i + span) % points.size()]) * 0.5;
+      worst = std::max(worst, spline.closest(mid).distance_m);
+    }
+    return worst;
+  };
+  const Vec2 start = spline.point(0.05 * l);
+  const auto s = sim::parseScenario(
+      R"({"duration_s": 60, "collisions": false, "geometry": {"c": {"type": "polyline", "points_m": )" + pts +
+          R"(}}, "defaults": {"model": {"type": "single_integrator", "max_speed_m_s": 1.0}, "controller": {"name": "curve_tracking",
+          "params": {"curves": "c", "admission": "none", "variant": "discretised", "omega_points": 2, "max_speed_m_s": 1.0,
+                     "attraction_gain_1_s2": 25}}},
+          "robots": [{"id": 1, "pose": [)" +
+          std::to_string(start.x) + "," + std::to_string(start.y) + R"(, 0]}]})",
+      "t");
+  sim::Simulator sim(s);
+  double dense = 0.0, sparse = 0.0, worst_m = 0.0, worst_at_jumps_m = 0.0;
+  int nd = 0, ns = 0;
+  for (double t = 2.0; t <= 60.0; t += 0.05) {
+    sim.runUntil(t);
+    const auto& r = sim.robots()[0];
+    const CurveProjection at = spline.closest(r.body.pose().position());
+    const bool away_from_the_jumps = (at.s_m > 0.1 * l && at.s_m < 0.4 * l) || (at.s_m > 0.6 * l && at.s_m < 0.9 * l);
+    (away_from_the_jumps ? worst_m : worst_at_jumps_m) =
+        std::max(away_from_the_jumps ? worst_m : worst_at_jumps_m, at.distance_m);
+    const double v = diag(r, "curve_speed_m_s");
+    if (at.s_m > 0.1 * l && at.s_m < 0.4 * l) dense += v, ++nd;
+    if (at.s_m > 0.6 * l && at.s_m < 0.9 * l) sparse += v, ++ns;
+  }
+  ASSERT_GT(nd, 10);
+  ASSERT_GT(ns, 10);
+  EXPECT_LT(worst_m, sag(3) + 5e-4) << "on the spline, up to the sag of the chords it rides";
+  EXPECT_GT(worst_m, sag(2)) << "and it does ride them (the bound is not vacuous)";
+  // Where the spacing jumps five-fold the look-ahead point leaps ahead and the robot, speeding up,
+  // cuts the corner: about 8 mm at the dense-to-sparse jump.
+  EXPECT_LT(worst_at_jumps_m, 0.01);
+  EXPECT_NEAR((sparse / ns) / (dense / nd), 5.0, 1.0);
 }
 
 TEST(CurveTracking, ShippedEllipseEpucksTrackWithinACentimetreAndKeepApart) {

@@ -68,6 +68,26 @@ TEST(DiagnosticsRecorder, AggregatesByHand) {
       << csv;
 }
 
+TEST(DiagnosticsRecorder, EstimatesOfLambda2GiveTheirRelativeErrorWhileConnected) {
+  test::TempDir dir;
+  nlohmann::json m;
+  {
+    DiagnosticsRecorder rec(dir.file("d.csv"), false);
+    const std::vector<control::Diagnostic> a0{{"lambda2_estimate", 0.44}}, b0{{"lambda2_estimate", 0.3}};
+    const std::vector<control::Diagnostic> a1{{"lambda2_estimate", 0.5}};
+    rec.tick(0.0, 0.05, {{RobotId{1}, &a0}, {RobotId{2}, &b0}}, GroupGraph{0.4, 1});
+    rec.tick(0.05, 0.05, {{RobotId{1}, &a1}}, GroupGraph{0.0, 2});  // disconnected: no relative error
+    rec.tick(0.1, 0.05, {{RobotId{1}, &a1}}, GroupGraph{0.25, 1});
+    rec.addToMetrics(m);
+  }
+  const auto& e = m.at("diagnostics").at("lambda2_estimate_rel_error");
+  EXPECT_NEAR(e.at("max").get<double>(), 1.0, 1e-12);                        // 0.5 against 0.25
+  EXPECT_NEAR(e.at("min").get<double>(), 0.1, 1e-12);                        // 0.44 against 0.4
+  EXPECT_NEAR(e.at("mean").get<double>(), (0.1 + 0.25 + 1.0) / 3.0, 1e-12);  // three estimates
+  EXPECT_NEAR(e.at("final").get<double>(), 1.0, 1e-12);
+  EXPECT_NE(test::readFile(dir.file("d.csv")).find("0.0000,2,lambda2_estimate_rel_error,0.25"), std::string::npos);
+}
+
 TEST(DiagnosticsRecorder, MinAndMaxFollowLaterValuesBelowAndAboveTheFirst) {
   test::TempDir dir;
   nlohmann::json m;

@@ -38,7 +38,8 @@ class DiagnosticsRecorder {
   DiagnosticsRecorder(const std::string& csv_path, bool overwrite);
 
   using RobotDiagnostics = std::pair<RobotId, const std::vector<control::Diagnostic>*>;
-  /// One control tick at t_s, period dt_s (the integral's step).
+  /// One control tick at t_s, period dt_s (the integral's step). With the true lambda_2 > 0, every
+  /// robot's "lambda2_estimate" also gives "lambda2_estimate_rel_error" (|estimate - true| / true).
   void tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, const GroupGraph& group);
   /// Adds one robot's command over one control period to the control effort: the integral of the
   /// command's norm per kind (velocity, acceleration, force: |planar|; unicycle: |v|; wheel_speeds:
@@ -66,6 +67,9 @@ class DiagnosticsRecorder {
     std::size_t last_tick_count = 0;
   };
   void add(double t_s, double dt_s, const std::string& robot, const std::string& name, double value);
+  /// lambda2_estimate_rel_error = |lambda2_estimate - lambda2_true| / lambda2_true for every robot
+  /// that reports an estimate, while the graph is connected.
+  void estimateErrors(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, double lambda2_true);
 
   log::CsvWriter csv_;
   std::map<std::string, Stats> stats_;
