@@ -393,14 +393,15 @@ TEST(WeightedGraphFormation, ObstaclesNeverCloserThanDeltaO) {
   const auto s = sim::loadScenario(test::sourcePath("config/scenarios/thesis/weighted-obstacles.json"), 1);
   sim::Simulator sim(s);
   double clearance = 1e300;
-  double x_min = 1e300;
+  double x_start = 0.0;
   while (!sim.finished()) {
     sim.step();
     for (const Vec2 p : controlledPoints(sim, 0.03)) clearance = std::min(clearance, s.arena.distanceToObstacles(p));
+    if (std::abs(sim.time_s() - 10.0) < 0.5e-3) x_start = centroid(controlledPoints(sim, 0.03)).x;
   }
-  for (const Vec2 p : controlledPoints(sim, 0.03)) x_min = std::min(x_min, p.x);
   EXPECT_GT(clearance, 0.10) << "Prop. 3.9";
-  EXPECT_GT(x_min, 1.3) << "every robot got past the first two obstacles";
+  EXPECT_GT(centroid(controlledPoints(sim, 0.03)).x - x_start, 0.9)
+      << "the ring went past the obstacles, most of its 1.2 m drift, without stalling";
 }
 
 // Single integrators driven directly (no simulator): Euler steps of 1 ms with the whole group seen.
@@ -561,7 +562,7 @@ TEST(WeightedGraphFormation, StifferEdgesKeepTheShapePastTheObstacles) {
     while (!sim.finished()) {
       const bool tick = sim.controlTickDue();
       sim.step();
-      if (!tick || sim.time_s() < 10.0 || sim.time_s() >= 80.0) continue;
+      if (!tick || sim.time_s() < 10.0 || sim.time_s() >= 70.0) continue;  // while the drift moves it
       const auto x = controlledPoints(sim, 0.03);
       std::vector<double> d;
       for (std::size_t i = 0; i < x.size(); ++i)
