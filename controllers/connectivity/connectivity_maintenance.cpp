@@ -151,13 +151,15 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     }
     if (p_.external == "formation") {
       // u^d = -L_* p + b with b_i = sum_j (1 + abar_ij(max(lambda2^i, k eps~))) (pbar_i - pbar_j).
+      // The bias cancels the connectivity term at the formation, so it is scaled as that term was
+      // capped: unscaled, a capped term left a steady formation error (up to 0.11 m).
       const std::vector<double> abar = term.abarAt(p_.bias_k * term.epsilon_tilde);
       const Vec2 mine = slotOf(in.self);
       Vec2 u{p_.formation_velocity_m_s[0], p_.formation_velocity_m_s[1]};
       for (std::size_t j = 0; j < term.edges.size(); ++j) {
         const auto& e = term.edges[j];
         u -= (p - e.position) * p_.consensus_gain_1_s;
-        u += (mine - slotOf(e.id)) * (p_.consensus_gain_1_s + abar[j]);
+        u += (mine - slotOf(e.id)) * (p_.consensus_gain_1_s + abar[j] * term.uc_scale);
       }
       return u;
     }

@@ -121,7 +121,8 @@ TermResult ConnectivityTerm::step(const control::ControlInput& in, control::Cont
   }
   const double m = norm(r.uc);
   if (m > config_.term_limit) {
-    r.uc = r.uc * (config_.term_limit / m);
+    r.uc_scale = config_.term_limit / m;
+    r.uc = r.uc * r.uc_scale;
   }
   estimator_.advance(in.dt_s, states);
   out.outbox.push_back({std::nullopt, kEstimatorTopic, pack(estimator_.state())});

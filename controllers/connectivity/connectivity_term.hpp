@@ -54,6 +54,7 @@ struct EdgeTerm {
 
 struct TermResult {
   Vec2 uc;                   ///< the connectivity term, capped at term_limit
+  double uc_scale = 1.0;     ///< the cap's factor on it (1 when not capped): what a bias cancelling it must use
   double lambda2 = 0.0;      ///< lambda_2^i before this step's update
   bool critical = true;      ///< Algorithm 3 (always true for the standard action)
   double coefficient = 0.0;  ///< gain gamma_i csch^2(lambda_2^i - eps~) / sigma^2

@@ -7,6 +7,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "morepucks/control/graph.hpp"
 #include "morepucks/control/registry.hpp"
@@ -450,6 +451,32 @@ TEST(ConnectivityScenarios, HexagonFormationReachesPbarPlusAlphaAndStaysConnecte
     EXPECT_GT(start, 0.05) << "seed " << seed << ": the start is not already the hexagon";
     EXPECT_LT(hexagonShapeError(sim.activePositions(), 0.25), 0.01) << "seed " << seed;
     EXPECT_LT(reported, 0.01) << "seed " << seed;
+  }
+}
+
+TEST(ConnectivityScenarios, ACappedConnectivityTermIsStillCancelledByTheFormationBias) {
+  // The hexagon without obstacles and with the connectivity term capped at 0.12 m/s, below the
+  // 0.13 m/s it keeps at the formation (where the bias cancels it). A bias of the uncapped size left
+  // the formation centimetres off (9 cm on two of six shipped seeds, whose term reached the 0.2 m/s
+  // cap); scaled as the term was capped, the bias cancels it and the hexagon forms.
+  auto doc =
+      nlohmann::json::parse(test::readFile(test::sourcePath("config/scenarios/thesis/connectivity-hexagon.json")));
+  doc["random_obstacles"]["count"] = 0;
+  doc["defaults"]["controller"]["params"]["max_speed_m_s"] = 0.12;
+  for (std::uint64_t seed : {1, 2}) {
+    const sim::Scenario s = sim::parseScenario(doc.dump(), "hexagon, term capped at 0.12 m/s", seed);
+    sim::Simulator sim(s);
+    double uc_max = 0.0;
+    while (!sim.finished()) {
+      sim.step();
+      for (const auto& r : sim.robots()) {
+        for (const auto& d : r.diagnostics) {
+          if (d.name == "uc_norm") uc_max = std::max(uc_max, d.value);
+        }
+      }
+    }
+    EXPECT_NEAR(uc_max, 0.12, 1e-9) << "seed " << seed << ": the term was capped";
+    EXPECT_LT(hexagonShapeError(sim.activePositions(), 0.25), 1e-3) << "seed " << seed;
   }
 }
 
