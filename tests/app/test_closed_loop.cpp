@@ -119,6 +119,11 @@ std::vector<std::vector<std::string>> csv(const std::string& path) {
 using closed_loop_test::gate;
 using morepucks::test::waitFor;
 
+/// Deadline for a whole run to end (a video processed to its end, a closed loop's first hundred
+/// control steps): seconds normally, more than a minute under TSan on a machine with twice as many
+/// busy processes as cores (a recorded 240-frame run took 62-66 s there). Still below ctest's timeout.
+constexpr std::chrono::seconds kRunDeadline{240};
+
 /// Counts the runtime's control steps and keeps the stamp of the latest: the tests wait for the
 /// loop's own progress (which load slows down but never skips), not for wall-clock time. Declare
 /// it before the Runtime, so that it outlives the callback.
@@ -136,7 +141,7 @@ class Ticks {
   /// Waits until `n` more control steps have run.
   bool waitMore(std::uint64_t n) const {
     const std::uint64_t target = count_.load() + n;
-    return waitFor([&] { return count_.load() >= target; });
+    return waitFor([&] { return count_.load() >= target; }, kRunDeadline);
   }
   /// Waits until `n` control steps have run on snapshots stamped after `t_s` (runtime clock).
   bool waitAfter(double t_s, std::uint64_t n) const {
@@ -618,7 +623,7 @@ TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
   const Experiment e = parseExperiment(text, "video.json", "");
   Runtime rt(e, dir.file("run"));
   rt.start();
-  EXPECT_TRUE(waitFor([&] { return rt.finished(); })) << "the video ended";
+  EXPECT_TRUE(waitFor([&] { return rt.finished(); }, kRunDeadline)) << "the video ended";
   rt.stop();
   const auto poses = readPosesCsv(dir.file("run/poses.csv"));
   EXPECT_GT(poses.size(), 100U);
@@ -719,7 +724,7 @@ TEST(ClosedLoop, ATruncatedVideoEndsTheRunAsAFailure) {
   const Experiment e = parseExperiment(text, "cut.json", "");
   Runtime rt(e, dir.file("run"));
   rt.start();
-  ASSERT_TRUE(waitFor([&] { return rt.finished(); })) << "the cut video never ended";
+  ASSERT_TRUE(waitFor([&] { return rt.finished(); }, kRunDeadline)) << "the cut video never ended";
   ASSERT_TRUE(waitFor([&] {
     for (const auto& r : csv(dir.file("run/events.csv"))) {
       if (r.size() > 2 && r[2] == "capture_failed") return true;
