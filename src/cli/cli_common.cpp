@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli_common.hpp"
 
+#include <pthread.h>
+
 #include <csignal>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -13,9 +16,6 @@
 namespace morepucks::cli {
 namespace {
 std::atomic<bool> g_interrupt{false};
-extern "C" void onSignal(int /*signal*/) {
-  g_interrupt.store(true);
-}
 }  // namespace
 
 std::atomic<bool>& interruptRequested() {
@@ -23,12 +23,21 @@ std::atomic<bool>& interruptRequested() {
 }
 
 void installInterruptHandlers() {
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  // SIGINT and SIGTERM are blocked here, before the command starts any thread (threads inherit the
+  // mask), and taken by one thread that waits for them. A handler would run on whichever thread the
+  // kernel picks, and under ThreadSanitizer a signal that lands on a worker blocked in a read is
+  // handled only when that thread next wakes: `emulate` once missed a SIGINT for a minute that way.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::thread([signals]() {
+    int received = 0;
+    while (sigwait(&signals, &received) == 0) {
+      g_interrupt.store(true);
+    }
+  }).detach();
 }
 
 std::function<void()> addPluginsOption(CLI::App& command) {

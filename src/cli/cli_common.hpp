@@ -13,7 +13,8 @@ namespace morepucks::cli {
 
 /// Set by SIGINT/SIGTERM; long-running commands poll it and shut down cleanly.
 std::atomic<bool>& interruptRequested();
-/// Installs the SIGINT/SIGTERM handlers that set interruptRequested().
+/// Blocks SIGINT/SIGTERM in the calling thread (and so in every thread started after) and starts the
+/// one thread that takes them and sets interruptRequested(). Call before starting any thread.
 void installInterruptHandlers();
 
 /// Adds the repeatable `--plugins PATH` option (a controller plugin file or a folder of them) to a
