@@ -176,13 +176,15 @@ class CurveTracking final : public control::ControlFunction {
       if (out.outbox.size() > control::kMaxMessagesPerStep) out.outbox.resize(control::kMaxMessagesPerStep);
       index = agent_->curveIndex();
     }
-    Vec2 v;  // the velocity or acceleration command
+    // The velocity or acceleration command; on no curve (seeking, refused) the robot stops: a zero
+    // velocity, or for a point mass the damping alone, -b x'.
+    const bool acceleration = p_.command == CommandMode::acceleration;
+    Vec2 v = acceleration ? in.point_velocity * -p_.damping_1_s : Vec2{};
     if (index >= 0) {
       const auto& c = curves_[static_cast<std::size_t>(index)];
       v = command(c.force(self_.value, p, in.t_s, others, gains_), c.frameVelocity(p), in.point_velocity);
       report(out, c, p, in);
     }
-    const bool acceleration = p_.command == CommandMode::acceleration;
     out.command = acceleration ? control::Command::acceleration(v) : control::Command::velocity(v);
     out.diagnostics.push_back({"curve_index", static_cast<double>(index)});
     // One 0/1 diagnostic per curve of the task list (its mean over robots times N counts the

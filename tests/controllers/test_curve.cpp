@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/geometry.hpp"
 #include "morepucks/sim/scenario.hpp"
@@ -478,6 +479,31 @@ TEST(CurveTracking, AccelerationLawOnAPointMassTendsToOmegaOverBAsEq363Says) {
     EXPECT_LT(e.closest(sim.robots()[0].body.pose().position()).distance_m, 5e-3) << "t = " << t;
   }
   EXPECT_LT(std::abs(diag(sim.robots()[0], "curve_speed_m_s") - omega / b), 0.01 * omega / b);
+}
+
+TEST(CurveTracking, AccelerationLawOnNoCurveBrakesThePointMass) {
+  // A robot still seeking admission (its first step: no reply yet) is on no curve. The velocity law
+  // then commands zero velocity; the acceleration law commands the damping alone, -b x', so a point
+  // mass without model damping stops instead of coasting on.
+  const auto& reg = control::ControllerRegistry::instance();
+  auto f = reg.create("curve_tracking",
+                      reg.resolve("curve_tracking", {{"command", std::string("acceleration")}, {"damping_1_s", 4.0}}));
+  control::ResetContext ctx;
+  ctx.self = RobotId{1};
+  ctx.group = {RobotId{1}, RobotId{2}};
+  f->reset(ctx);
+  control::ControlInput in;
+  in.self = RobotId{1};
+  in.pose = {0.2, 0.2, 0.0};
+  in.point_velocity = {0.05, -0.02};
+  const auto out = f->step(in);
+  ASSERT_EQ(out.command.kind, control::CommandKind::acceleration);
+  const auto index = std::find_if(out.diagnostics.begin(), out.diagnostics.end(),
+                                  [](const control::Diagnostic& d) { return d.name == "curve_index"; });
+  ASSERT_NE(index, out.diagnostics.end());
+  EXPECT_EQ(index->value, -1.0) << "seeking";
+  EXPECT_NEAR(out.command.planar.x, -0.2, 1e-12);
+  EXPECT_NEAR(out.command.planar.y, 0.08, 1e-12);
 }
 
 TEST(CurveTracking, EveryVariantConvergesOnANonUniformBSpline) {
