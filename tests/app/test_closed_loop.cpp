@@ -175,7 +175,9 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
     EXPECT_EQ(rt.safetyStops(), 0U) << "no safety stop fires on the shipped simulated rendezvous";
     const auto m = rt.metrics();
     const auto& err = m.at("tracking_vs_truth").at("position_error");
-    EXPECT_GT(err.at("count").get<double>(), 1000.0);
+    // Enough poses compared for the percentiles to mean something (ten frames of the eight robots),
+    // not a frame rate: a loaded TSan build tracks some 120 frames in these 15 s, a quiet one 450.
+    EXPECT_GT(err.at("count").get<double>(), 80.0);
     EXPECT_LE(err.at("p50_mm").get<double>(), 3.0) << "median tracking error";
     EXPECT_LE(err.at("p99_mm").get<double>(), 10.0) << "p99 tracking error";
     // That the loop ran; how often it ran in 15 s of wall time is the machine's speed (199 under
@@ -195,7 +197,7 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
       errors_mm.push_back(distance({std::stod(r[3]), std::stod(r[4])}, it->second) * 1000.0);
     }
   }
-  ASSERT_GT(errors_mm.size(), 1000U);
+  ASSERT_GT(errors_mm.size(), 80U);
   std::sort(errors_mm.begin(), errors_mm.end());
   EXPECT_LE(errors_mm[errors_mm.size() / 2], 3.0) << "median, mm";
   EXPECT_LE(errors_mm[errors_mm.size() * 99 / 100], 10.0) << "p99, mm";
@@ -219,7 +221,7 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
     ASSERT_EQ(live[i], again[i]) << "row " << i;
     ++compared;
   }
-  EXPECT_GT(compared, 1000U);
+  EXPECT_GT(compared, 80U) << "the rows of ten control steps of the eight robots at least";
 }
 
 TEST(ClosedLoop, TrackingMeetsTheAccuracyTargetsOnAnIndependentlyRenderedArena) {
