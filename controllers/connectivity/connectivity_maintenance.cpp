@@ -35,6 +35,7 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     double obstacle_influence_m;
     double obstacle_speed_m_s;
     bool obstacle_priority;
+    double obstacle_margin_m;
     double separation_m;
     double separation_speed_m_s;
     double max_speed_m_s;
@@ -58,6 +59,10 @@ class ConnectivityMaintenance final : public control::ControlFunction {
                 "within obstacle_influence_m the rest of the command loses its part towards the obstacle "
                 "(all of it at the surface); false: the bounded push is only added, and a stronger pull "
                 "drives the robot into the obstacle");
+      f.real(obstacle_margin_m, "obstacle_margin_m", 0.0, 0.0, 0.5, "m",
+             "the obstacles count as this much larger for the push and the priority (not in the thesis; 0: "
+             "a point agent): the body's reach around the controlled point, lookahead + body radius = "
+             "0.065 m for an e-puck, keeps the whole body out");
       f.real(separation_m, "separation_m", 0.0, 0.0, 1.0, "m",
              "robots whose centres are closer than this push apart (not in the thesis; 0: off): keeps "
              "bodies and camera markers apart at a rendezvous");
@@ -104,9 +109,10 @@ class ConnectivityMaintenance final : public control::ControlFunction {
     if (in.arena != nullptr) {
       const Vec2 p = in.controlledPoint();
       if (p_.obstacle_priority) {
-        u = connectivity::withoutApproach(*in.arena, p, p_.obstacle_influence_m, u);
+        u = connectivity::withoutApproach(*in.arena, p, p_.obstacle_influence_m, u, p_.obstacle_margin_m);
       }
-      u += connectivity::obstacleRepulsion(*in.arena, p, p_.obstacle_influence_m, p_.obstacle_speed_m_s);
+      u += connectivity::obstacleRepulsion(*in.arena, p, p_.obstacle_influence_m, p_.obstacle_speed_m_s,
+                                           p_.obstacle_margin_m);
     }
     if (p_.external == "formation") {
       out.diagnostics.push_back({"formation_error_m", formationError(in, term)});

@@ -66,13 +66,13 @@ double closeness(double d_m, double influence_m) {
 
 }  // namespace
 
-Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain) {
+Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain, double margin_m) {
   Vec2 u;
   if (!(influence_m > 0.0)) {
     return u;
   }
   for (const Obstacle& o : arena.obstacles) {
-    const double d = signedDistance(o, p);
+    const double d = signedDistance(o, p) - margin_m;
     const auto n = d < influence_m ? outwardNormal(o, p) : std::nullopt;
     if (n) {
       u += *n * (gain * closeness(d, influence_m));
@@ -82,12 +82,12 @@ Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double ga
   return m > gain ? u * (gain / m) : u;
 }
 
-Vec2 withoutApproach(const Arena& arena, Vec2 p, double influence_m, Vec2 u) {
+Vec2 withoutApproach(const Arena& arena, Vec2 p, double influence_m, Vec2 u, double margin_m) {
   if (!(influence_m > 0.0)) {
     return u;
   }
   for (const Obstacle& o : arena.obstacles) {
-    const double d = signedDistance(o, p);
+    const double d = signedDistance(o, p) - margin_m;
     const auto n = d < influence_m ? outwardNormal(o, p) : std::nullopt;
     const double inward = n ? -dot(u, *n) : 0.0;
     if (inward > 0.0) {

@@ -31,13 +31,16 @@ Vec2 disconnectingVelocity(std::size_t rank, std::size_t count, double speed_m_s
 
 /// Bounded repulsion from the obstacles of `arena`: each obstacle closer than influence_m pushes
 /// along the outward normal with gain * (influence_m - d) / influence_m; the sum is capped at gain.
-Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain);
+/// d is the distance from p to the obstacle less margin_m: the obstacles count as margin_m larger
+/// (the reach of a body around p; 0: a point agent).
+Vec2 obstacleRepulsion(const Arena& arena, Vec2 p, double influence_m, double gain, double margin_m = 0.0);
 
 /// `u` without the part that moves p into an obstacle closer than influence_m, removed in proportion
 /// to the closeness (influence_m - d) / influence_m: all of it at the surface, none at influence_m.
 /// The obstacles then take priority over a larger pull, which the bounded repulsion alone does not
 /// outweigh (added to a 0.2 m/s pull and rescaled, it let the bodies 0.08 m into an obstacle).
-Vec2 withoutApproach(const Arena& arena, Vec2 p, double influence_m, Vec2 u);
+/// margin_m as in obstacleRepulsion.
+Vec2 withoutApproach(const Arena& arena, Vec2 p, double influence_m, Vec2 u, double margin_m = 0.0);
 
 /// Bounded short-range repulsion between robots: every other robot closer than range_m pushes `self`
 /// away along the line of centres with gain * (range_m - d) / range_m; the sum is capped at gain.

@@ -275,6 +275,59 @@ TEST(ConnectivityMaintenance, ObstaclePriorityKeepsAPulledEpuckOutOfTheObstacle)
   EXPECT_GT(run(true), 0.0) << "with priority the bodies stay out";
 }
 
+TEST(ExternalLaws, AMarginMakesTheObstaclesThatMuchLargerForThePushAndThePriority) {
+  Arena arena;
+  arena.obstacles.push_back(CircleObstacle{{1.0, 0.75}, 0.05});
+  // 0.09 m from the surface with a 0.04 m margin is 0.05 m from the larger one: the same push as a
+  // point 0.05 m from the surface without the margin, and none where the margin puts it out of reach.
+  const Vec2 with = obstacleRepulsion(arena, {1.0, 0.89}, 0.1, 0.1, 0.04);
+  const Vec2 plain = obstacleRepulsion(arena, {1.0, 0.85}, 0.1, 0.1);
+  EXPECT_NEAR(with.y, 0.05, 1e-6);
+  EXPECT_NEAR(with.y, plain.y, 1e-9);
+  EXPECT_EQ(norm(obstacleRepulsion(arena, {1.0, 0.95}, 0.1, 0.1, 0.04)), 0.0) << "0.14 m: beyond 0.1 + 0.04";
+  // The priority removes the whole pull inwards at the larger surface, 0.04 m out.
+  const Vec2 at = withoutApproach(arena, {1.0, 0.84}, 0.1, Vec2{0.05, -0.2}, 0.04);
+  EXPECT_NEAR(at.y, 0.0, 1e-6);
+  EXPECT_NEAR(at.x, 0.05, 1e-6);
+}
+
+TEST(ConnectivityMaintenance, AnObstacleMarginOfTheBodysReachKeepsTheWholeEpuckOut) {
+  // The arena experiment's layout (thesis-connectivity.json) in the simulator: 4 e-pucks meet past an
+  // obstacle they are not allowed to touch (collisions off: only the controller keeps them off it).
+  // The priority acts on the controlled point, 3 cm ahead of a 3.5 cm body: without a margin a body
+  // grazes the obstacle; with the body's reach (0.065 m) as the margin the whole body stays out.
+  const auto run = [](double margin_m) {
+    const auto s = sim::parseScenario(std::string(R"({"duration_s": 40, "collisions": false, "control_period_s": 0.05,
+        "arena": {"width_m": 2.0, "height_m": 1.5, "obstacles": [{"circle": {"center_m": [1.0, 0.93], "radius_m": 0.05}}]},
+        "channel": {"sensing_range_m": 0.6, "communication_range_m": 0.6, "weight_threshold": 0.1},
+        "defaults": {"model": {"type": "epuck"}, "controller": {"name": "connectivity_maintenance",
+          "params": {"external": "rendezvous", "consensus_gain_1_s": 0.3, "maintenance": "standard",
+                     "epsilon_tilde": 0.3, "connectivity_gain": 0.1, "max_speed_m_s": 0.08,
+                     "obstacle_influence_m": 0.12, "obstacle_speed_m_s": 0.08, "k1": 10.5, "k2": 1.5,
+                     "k3": 10.5, "gamma": 10.5, "kp": 5, "ki": 1.5, "separation_m": 0.2,
+                     "separation_speed_m_s": 0.2, "obstacle_margin_m": )") +
+                                          std::to_string(margin_m) + R"(}}},
+        "robots": [{"id": 1, "pose": [0.72, 0.75, 1.2]}, {"id": 2, "pose": [1.0, 0.47, 2.6]},
+                   {"id": 3, "pose": [1.28, 0.75, -2.0]}, {"id": 4, "pose": [1.0, 1.08, -1.5]}]})",
+                                      "t");
+    sim::Simulator sim(s);
+    double clearance_m = 1.0;
+    for (double t = 0.05; t <= 40.0; t += 0.05) {
+      sim.runUntil(t);
+      for (const auto& r : sim.robots()) {
+        clearance_m = std::min(clearance_m, distance(r.body.pose().position(), {1.0, 0.93}) - 0.05 - 0.035);
+      }
+    }
+    return std::make_pair(clearance_m, sim.spread());
+  };
+  const auto [plain_m, plain_spread_m] = run(0.0);
+  const auto [reach_m, reach_spread_m] = run(0.065);
+  EXPECT_LT(plain_m, 0.0) << "without a margin a body grazes the obstacle";
+  EXPECT_GT(reach_m, 0.0) << "with the body's reach as the margin no body touches it";
+  EXPECT_LT(reach_spread_m, 0.15) << "and the robots still meet";
+  EXPECT_LT(plain_spread_m, 0.15);
+}
+
 TEST(ExternalLaws, SeparationRepulsionIsAlongTheCentresLinearAndBounded) {
   EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.3, 1.0}}, 0.2, 0.1)), 0.0) << "beyond the range";
   EXPECT_EQ(norm(separationRepulsion({1.0, 1.0}, {{1.05, 1.0}}, 0.0, 0.1)), 0.0) << "off";
