@@ -247,6 +247,19 @@ TEST(ExternalLaws, WithoutApproachRemovesThePullIntoAnObstacleByClosenessAndKeep
   EXPECT_EQ(away.y, 0.2);
 }
 
+/// Runs `sim` to `duration_s` and returns the smallest gap between an e-puck body (radius 0.035 m)
+/// and the round obstacle (`centre`, `radius_m`), from the true poses every `step_s`.
+double minBodyClearance(sim::Simulator& sim, Vec2 centre, double radius_m, double duration_s, double step_s) {
+  double clearance_m = 1.0;
+  for (double t = step_s; t <= duration_s; t += step_s) {
+    sim.runUntil(t);
+    for (const auto& r : sim.robots()) {
+      clearance_m = std::min(clearance_m, distance(r.body.pose().position(), centre) - radius_m - 0.035);
+    }
+  }
+  return clearance_m;
+}
+
 TEST(ConnectivityMaintenance, ObstaclePriorityKeepsAPulledEpuckOutOfTheObstacle) {
   // Two e-pucks meet by rendezvous across a round obstacle in the way (no physical obstacles:
   // collisions off, as on the simulated arena). With the bounded push only added to the 0.2 m/s
@@ -262,14 +275,7 @@ TEST(ConnectivityMaintenance, ObstaclePriorityKeepsAPulledEpuckOutOfTheObstacle)
         "robots": [{"id": 1, "pose": [0.7, 0.76, 0]}, {"id": 2, "pose": [1.3, 0.74, 3.14159]}]})",
                                       "t");
     sim::Simulator sim(s);
-    double clearance_m = 1.0;
-    for (double t = 0.1; t <= 20.0; t += 0.1) {
-      sim.runUntil(t);
-      for (const auto& r : sim.robots()) {
-        clearance_m = std::min(clearance_m, distance(r.body.pose().position(), {1.0, 0.75}) - 0.08 - 0.035);
-      }
-    }
-    return clearance_m;
+    return minBodyClearance(sim, {1.0, 0.75}, 0.08, 20.0, 0.1);
   };
   EXPECT_LT(run(false), -0.01) << "the plain sum lets the bodies into the obstacle";
   EXPECT_GT(run(true), 0.0) << "with priority the bodies stay out";
@@ -311,13 +317,7 @@ TEST(ConnectivityMaintenance, AnObstacleMarginOfTheBodysReachKeepsTheWholeEpuckO
                    {"id": 3, "pose": [1.28, 0.75, -2.0]}, {"id": 4, "pose": [1.0, 1.08, -1.5]}]})",
                                       "t");
     sim::Simulator sim(s);
-    double clearance_m = 1.0;
-    for (double t = 0.05; t <= 40.0; t += 0.05) {
-      sim.runUntil(t);
-      for (const auto& r : sim.robots()) {
-        clearance_m = std::min(clearance_m, distance(r.body.pose().position(), {1.0, 0.93}) - 0.05 - 0.035);
-      }
-    }
+    const double clearance_m = minBodyClearance(sim, {1.0, 0.93}, 0.05, 40.0, 0.05);
     return std::make_pair(clearance_m, sim.spread());
   };
   const auto [plain_m, plain_spread_m] = run(0.0);
