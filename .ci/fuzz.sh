@@ -21,16 +21,31 @@ exes=""
 for t in $TARGETS; do exes="$exes fuzz_$t"; done
 # shellcheck disable=SC2086
 flock "$LOCK" cmake --build "$B" --target $exes
+# One target per core at a time (each libFuzzer run is single-threaded), reported in order.
+JOBS=${MOREPUCKS_FUZZ_JOBS:-$(nproc)}
+fuzz_one() {
+  work="$B/corpus-work/$1"
+  crashes="$B/crashes/$1"
+  mkdir -p "$work" "$crashes"
+  rc=0
+  "$B/bin/fuzz_$1" -max_total_time="$SECONDS_EACH" -print_final_stats=1 -dict="$SRC/tests/fuzz/$1.dict" \
+    -artifact_prefix="$crashes/" -close_fd_mask=1 "$work" "$SRC/tests/fuzz/corpus/$1" > "$B/fuzz_$1.log" 2>&1 || rc=$?
+  echo "$rc" > "$B/fuzz_$1.rc"
+}
+running=0
+for t in $TARGETS; do
+  rm -f "$B/fuzz_$t.rc"
+  fuzz_one "$t" &
+  running=$((running + 1))
+  if [ "$running" -ge "$JOBS" ]; then wait; running=0; fi
+done
+wait
 status=0
 for t in $TARGETS; do
-  work="$B/corpus-work/$t"
-  crashes="$B/crashes/$t"
-  mkdir -p "$work" "$crashes"
   echo "== fuzz_$t: ${SECONDS_EACH} s"
-  if ! "$B/bin/fuzz_$t" -max_total_time="$SECONDS_EACH" -print_final_stats=1 -dict="$SRC/tests/fuzz/$t.dict" \
-       -artifact_prefix="$crashes/" -close_fd_mask=1 "$work" "$SRC/tests/fuzz/corpus/$t" > "$B/fuzz_$t.log" 2>&1; then
+  if [ "$(cat "$B/fuzz_$t.rc" 2>/dev/null)" != "0" ]; then
     tail -60 "$B/fuzz_$t.log"
-    echo "fuzz_$t FAILED: crash input(s) in $crashes"
+    echo "fuzz_$t FAILED: crash input(s) in $B/crashes/$t"
     status=1
   fi
   grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^Done" "$B/fuzz_$t.log" || true
