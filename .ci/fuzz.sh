@@ -2,9 +2,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Builds every libFuzzer target (clang, ASan + UBSan, -fno-sanitize-recover=all) and runs each for a
 # bounded time (one target per core at a time) on its committed seed corpus and dictionary
-# (tests/fuzz). New inputs go to a work
-# corpus in the build folder; a crash input is saved in <build>/crashes/<target>/ and fails the run
-# (copy it into tests/fuzz/regressions/<target>/ when fixed: the replay tests keep it forever).
+# (tests/fuzz). New inputs go to a work corpus in the build folder; a crash input is saved in
+# <build>/crashes/<target>/ and fails the run (copy it into tests/fuzz/regressions/<target>/ when
+# fixed: the replay tests keep it forever).
 # Usage: .ci/fuzz.sh [seconds per target=20] [build_dir=build-fuzz] [target...]
 set -eu
 SECONDS_EACH=${1:-20}
