@@ -124,6 +124,9 @@ void MainWindow::updateLinkStates(const app::RuntimeMetrics& m) {
     if (gate.count(rid) && gate[rid] != "none") {
       state += " / " + gate[rid];
     }
+    if (link != m.links.end() && link->second.stop_unconfirmed) {
+      state += " / stop NOT confirmed";  // the link goes on stopping it; the robot may be moving
+    }
     item->setText(4, QString::fromStdString(state));
     if (panel_->robot().value == rid) {
       panel_->updateLink(link != m.links.end() ? app::toJson(link->second) : nlohmann::json());

@@ -126,7 +126,7 @@ void ControlLoop::gateEvent(Slot& slot, GateReason reason, Timestamp stamp, cons
       cause += " (" + detail + ")";
     }
     events_.push_back({stamp, slot.setup.id, EventKind::safety_stop,
-                       fmt::format("robot {} stopped: {}", slot.setup.id.value, cause), cause});
+                       fmt::format("robot {} held at zero: {}", slot.setup.id.value, cause), cause});
   }
   slot.last_gate = reason;
 }

@@ -26,6 +26,10 @@ namespace morepucks::app {
 struct RunClock {
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   Timestamp now() const { return std::chrono::duration_cast<Timestamp>(std::chrono::steady_clock::now() - t0); }
+  /// A comm::steadyNow() stamp on this clock.
+  Timestamp fromSteady(Timestamp steady) const {
+    return steady - std::chrono::duration_cast<Timestamp>(t0.time_since_epoch());
+  }
 };
 
 class ControlStage {

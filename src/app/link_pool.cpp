@@ -5,6 +5,11 @@
 #include <algorithm>
 #include <chrono>
 
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+
 #include "morepucks/comm/codec.hpp"
 
 namespace morepucks::app {
@@ -63,6 +68,13 @@ void LinkPool::open(const ExperimentRobot& r) {
   auto link = comm::RobotLink::create(*io_, comm::serialPortFactory(port), cfg);
   const RobotId id = r.id;
   link->onStateChange([this, id](comm::LinkState s) { on_state_(id, s); });
+  link->onStop([this, id](const comm::StopReport& report) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_unconfirmed_[id] = !report.confirmed;
+    }
+    if (on_stop_) on_stop_(id, report);
+  });
   link->start();
   std::lock_guard<std::mutex> lock(mutex_);
   links_[r.id] = std::move(link);
@@ -129,11 +141,27 @@ void LinkPool::waitWheelCommandsSent(std::chrono::steady_clock::time_point deadl
   }
 }
 
-void LinkPool::closeAll() {
-  for (const auto& [id, l] : links()) {
-    l->stop(300);
-    l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
+std::map<RobotId, comm::StopReport> LinkPool::closeAll(int budget_ms) {
+  const Links all = links();
+  std::map<RobotId, comm::StopReport> out;
+  std::mutex m;
+  std::vector<std::thread> stopping;  // every robot's stop at once, not one budget after another
+  stopping.reserve(all.size());
+  for (const auto& [id, l] : all) {
+    stopping.emplace_back([&, id = id, l = l] {
+      const comm::StopReport r = l->stop(budget_ms);
+      std::lock_guard<std::mutex> lock(m);
+      out[id] = r;
+    });
   }
+  for (auto& t : stopping) {
+    t.join();
+  }
+  for (const auto& [id, l] : all) {
+    l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
+    l->onStop({});
+  }
+  return out;
 }
 
 void LinkPool::send(const TickResult& tick) const {
@@ -198,6 +226,18 @@ std::map<RobotId, LinkMetrics> LinkPool::metrics() const {
     m.rtt_mean_ms = st.rtt_mean_ms;
     m.rtt_p99_ms = st.rttPercentile(99);
     m.motor_watchdog_ms = l->motorWatchdogMs();
+    m.speed_resends = st.speed_resends;
+    m.unconfirmed_s = st.unconfirmed_s;
+    const comm::WheelState w = l->wheels();
+    if (!w.confirmed) {
+      m.wheels = "unknown";
+    } else if (w.current) {
+      m.wheels = fmt::format("{} {}", w.confirmed->first, w.confirmed->second);
+    } else {
+      m.wheels = fmt::format("unconfirmed (last {} {})", w.confirmed->first, w.confirmed->second);
+    }
+    const auto u = stop_unconfirmed_.find(id);
+    m.stop_unconfirmed = u != stop_unconfirmed_.end() && u->second && w.commanded == comm::WheelPair{0, 0};
     m.last_error = l->lastError();
     if (auto b = battery_.find(id); b != battery_.end()) {
       m.battery = b->second;

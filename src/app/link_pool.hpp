@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The robot links of a run: one I/O thread and a link per robot (on its serial port, or on an
 // emulated e-puck of the simulated arena), what each was opened with, their health and fresh IR
-// readings for the control step, the wheel commands, battery polling and the link metrics.
-// Thread-safe.
+// readings for the control step, the wheel commands, the stops each robot confirmed, battery
+// polling and the link metrics. Thread-safe.
 #pragma once
 
 #include <array>
@@ -26,7 +26,9 @@ class LinkPool {
  public:
   /// Runs on the io thread at every state change of a robot's link.
   using StateHandler = std::function<void(RobotId, comm::LinkState)>;
-  explicit LinkPool(StateHandler on_state) : on_state_(std::move(on_state)) {}
+  /// Runs on the io thread with every stop's outcome (comm::RobotLink::onStop).
+  using StopHandler = std::function<void(RobotId, const comm::StopReport&)>;
+  LinkPool(StateHandler on_state, StopHandler on_stop) : on_state_(std::move(on_state)), on_stop_(std::move(on_stop)) {}
   LinkPool(const LinkPool&) = delete;
   LinkPool& operator=(const LinkPool&) = delete;
 
@@ -48,8 +50,10 @@ class LinkPool {
   /// Waits until every link has handed its last speed command to the port (or is not ready), at
   /// most until `deadline`.
   void waitWheelCommandsSent(std::chrono::steady_clock::time_point deadline) const;
-  /// Closes every link (each sends its stop first) and silences their state changes.
-  void closeAll();
+  /// Stops every robot and closes its link, all at once: each link repeats its stop until the
+  /// robot confirms it or `budget_ms` passes; then silences their state changes. Returns each
+  /// robot's outcome.
+  std::map<RobotId, comm::StopReport> closeAll(int budget_ms = 2000);
   /// Sends every command of the tick to its robot's link.
   void send(const TickResult& tick) const;
   std::map<RobotId, LinkHealth> health() const;
@@ -64,12 +68,14 @@ class LinkPool {
   Links links() const;
 
   StateHandler on_state_;
+  StopHandler on_stop_;
   SimulatedWorld* world_ = nullptr;
   std::unique_ptr<comm::IoThread> io_;  // declared before the links: it outlives them
   mutable std::mutex mutex_;
   Links links_;
   std::map<RobotId, ExperimentRobot> setups_;
   std::map<RobotId, std::string> battery_;  // the last battery reply of each robot ("3650 (87%)")
+  std::map<RobotId, bool> stop_unconfirmed_;  // the last stop report of each robot was unconfirmed
 };
 
 }  // namespace morepucks::app

@@ -34,6 +34,14 @@ const char* toString(RuntimeState state) {
   return "?";
 }
 
+std::string unconfirmedText(const comm::StopReport& r) {
+  if (!r.last_confirmed) {
+    return "stop NOT confirmed: the robot never reported its speed";
+  }
+  return fmt::format("stop NOT confirmed: last confirmed speed {} {}", r.last_confirmed->first,
+                     r.last_confirmed->second);
+}
+
 namespace {
 
 const char* sourceName(SourceKind source) {
@@ -61,9 +69,10 @@ struct Runtime::Impl {
   Impl(Runtime& owner, const Experiment& e, const std::string& dir)
       : self(owner),
         recorder(dir, e.source == SourceKind::simulated),
-        links([this](RobotId id, comm::LinkState s) {
-          event({clock.now(), id, EventKind::link_state, fmt::format("robot {} link {}", id.value, comm::toString(s))});
-        }),
+        links([this](RobotId id,
+                     comm::LinkState s) { event({clock.now(), id, EventKind::link_state,
+                                                fmt::format("robot {} link {}", id.value, comm::toString(s))}); },
+              [this](RobotId id, const comm::StopReport& r) { event(stopEvent(id, r)); }),
         control(e, dir, clock, recorder, links),
         vision(e.vision) {
     for (const auto& r : e.robots) {
@@ -91,6 +100,7 @@ struct Runtime::Impl {
   std::vector<ControlCallback> control_callbacks;
   std::size_t events = 0;
   std::map<RobotId, sim::RobotTimes> robot_times;  ///< seconds on the run's clock
+  std::map<RobotId, comm::StopReport> final_stops;  ///< stop()'s, stamped on the run's clock
 
   VisionPipeline vision;
   SimulatedCameraSource::Renderer simulated_renderer;  ///< empty: the mock camera
@@ -119,6 +129,16 @@ struct Runtime::Impl {
     for (const auto& cb : cbs) {
       cb(e);
     }
+  }
+
+  /// What a robot confirmed of its stop, on the run's clock.
+  Event stopEvent(RobotId id, const comm::StopReport& r) const {
+    const Timestamp at = clock.fromSteady(r.at);
+    if (r.confirmed) {
+      return {at, id, EventKind::stop_confirmed,
+              fmt::format("robot {} stopped (confirmed at t = {:.3f} s)", id.value, toSeconds(at))};
+    }
+    return {at, id, EventKind::stop_unconfirmed, fmt::format("robot {} {}", id.value, unconfirmedText(r))};
   }
 
   void reportEvents(const std::vector<Event>& list) {
@@ -396,8 +416,17 @@ void Runtime::stop() {
   m.control.waitForNextStep(deadline);
   m.links.waitWheelCommandsSent(deadline);
   m.vision.stop();
-  m.links.closeAll();
-  m.event({m.clock.now(), RobotId{0}, EventKind::stopped, "experiment stopped; every robot was sent a stop command"});
+  const std::map<RobotId, comm::StopReport> stops = m.links.closeAll();
+  const auto confirmed = static_cast<std::size_t>(
+      std::count_if(stops.begin(), stops.end(), [](const auto& s) { return s.second.confirmed; }));
+  m.event({m.clock.now(), RobotId{0}, EventKind::stopped,
+           fmt::format("experiment stopped; {} of {} robots confirmed their stop", confirmed, stops.size())});
+  {
+    std::lock_guard<std::mutex> lock(m.state_mutex);
+    for (const auto& [id, r] : stops) {
+      m.final_stops[id] = {r.confirmed, m.clock.fromSteady(r.at), r.last_confirmed};
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     m.state = RuntimeState::stopped;
@@ -525,6 +554,11 @@ void Runtime::onEvent(EventCallback cb) {
 void Runtime::onControl(ControlCallback cb) {
   std::lock_guard<std::mutex> lock(impl_->state_mutex);
   impl_->control_callbacks.push_back(std::move(cb));
+}
+
+std::map<RobotId, comm::StopReport> Runtime::stopReports() const {
+  std::lock_guard<std::mutex> lock(impl_->state_mutex);
+  return impl_->final_stops;
 }
 
 std::vector<RobotId> Runtime::robots() const {

@@ -13,6 +13,10 @@ nlohmann::json toJson(const LinkMetrics& l) {
                       {"rtt_mean_ms", l.rtt_mean_ms},
                       {"rtt_p99_ms", l.rtt_p99_ms},
                       {"motor_watchdog_ms", l.motor_watchdog_ms},
+                      {"speed_resends", l.speed_resends},
+                      {"unconfirmed_s", l.unconfirmed_s},
+                      {"wheels", l.wheels},
+                      {"stop_unconfirmed", l.stop_unconfirmed},
                       {"last_error", l.last_error}};
   if (l.battery) {
     j["battery"] = *l.battery;

@@ -26,12 +26,16 @@ struct EmulateOptions {
   bool no_first_lost = false;
   std::string link_dir;
   double seconds = 0.0;
+  double blackout_at_s = 0.0;
+  double blackout_for_s = 0.0;
 };
 
 int runEmulate(const EmulateOptions& o) {
   MOREPUCKS_THROW_UNLESS(o.robots >= 1 && o.robots <= 64, "--robots must be between 1 and 64");
   MOREPUCKS_THROW_UNLESS(o.latency_ms >= 0 && o.jitter_ms >= 0, "latency and jitter must not be negative");
   MOREPUCKS_THROW_UNLESS(o.noise >= 0 && o.noise <= 1, "--noise is a probability per byte");
+  MOREPUCKS_THROW_UNLESS(o.blackout_at_s >= 0 && o.blackout_for_s >= 0,
+                         "--blackout-at and --blackout-for must not be negative");
   if (!o.link_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(o.link_dir, ec);
@@ -46,12 +50,17 @@ int runEmulate(const EmulateOptions& o) {
     c.streaming_extension = o.streaming;
     if (o.no_first_lost) c.initial_parser = comm::ParserState::idle;
     c.seed = static_cast<std::uint32_t>(i + 1);
+    c.blackout_at_s = o.blackout_at_s;
+    c.blackout_for_s = o.blackout_for_s;
     if (!o.link_dir.empty()) c.link_path = (std::filesystem::path(o.link_dir) / fmt::format("epuck{}", i)).string();
     robots.push_back(std::make_unique<comm::EmulatedEpuck>(c));
     fmt::print("robot {}: {}\n", i, robots.back()->devicePath());
   }
   fmt::print("serving {} emulated e-puck(s) ({} ms latency, {} firmware); Ctrl-C to stop\n", o.robots, o.latency_ms,
              o.streaming ? "extended" : "stock");
+  if (o.blackout_for_s > 0) {
+    fmt::print("radio blackout: every byte lost both ways from t = {} s for {} s\n", o.blackout_at_s, o.blackout_for_s);
+  }
   std::fflush(stdout);
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                           std::chrono::duration<double>(o.seconds));
@@ -60,8 +69,8 @@ int runEmulate(const EmulateOptions& o) {
   }
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const auto s = robots[i]->status();
-    fmt::print("robot {}: {} commands, {} bytes in, {} out, {} ring overflows\n", i, s.commands, s.bytes_in,
-               s.bytes_out, s.ring_overflows);
+    fmt::print("robot {}: {} commands, {} bytes in, {} out, {} ring overflows, {} bytes lost in blackouts\n", i,
+               s.commands, s.bytes_in, s.bytes_out, s.ring_overflows, s.blackout_bytes_lost);
     robots[i]->kill();
   }
   return 0;
@@ -82,6 +91,10 @@ void addEmulateCommand(CLI::App& app, CommandList& commands) {
                 "after connecting is answered z)");
   sub->add_option("--link-dir", opts->link_dir, "Also create symlinks DIR/epuck0, DIR/epuck1, ...");
   sub->add_option("--seconds", opts->seconds, "Stop after this long (0 = until SIGINT/SIGTERM)");
+  sub->add_option("--blackout-at", opts->blackout_at_s,
+                  "Start of a two-way radio blackout, seconds after the robots appear (with --blackout-for)");
+  sub->add_option("--blackout-for", opts->blackout_for_s,
+                  "Length of the blackout in seconds: every byte either way is lost meanwhile");
   commands.push_back({sub, [opts] { return runEmulate(*opts); }});
 }
 

@@ -5,8 +5,9 @@
 #include <future>
 #include <thread>
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 
+#include "morepucks/comm/guardian.hpp"
 #include "morepucks/comm/robot_link.hpp"
 #include "morepucks/model/error.hpp"
 
@@ -15,6 +16,7 @@
 
 namespace morepucks::cli {
 namespace {
+using comm::Guardian;
 
 struct LinkOptions {
   std::string port;
@@ -42,6 +44,14 @@ std::string batteryText(const std::optional<std::string>& line) {
   return r.values[0] != 0 ? "ok" : "LOW (below about 3.4 V)";
 }
 
+/// The stop's line: what the robot confirmed, never what was only written.
+std::string stopText(const comm::StopReport& r, Timestamp t0) {
+  if (r.confirmed) return fmt::format("stopped (confirmed at t = {:.3f} s)", toSeconds(r.at - t0));
+  if (!r.last_confirmed) return "stop NOT confirmed: the robot never reported its speed";
+  return fmt::format("stop NOT confirmed: last confirmed speed {} {}", r.last_confirmed->first,
+                     r.last_confirmed->second);
+}
+
 int runLink(const LinkOptions& o) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -58,6 +68,9 @@ int runLink(const LinkOptions& o) {
   cfg.poll_period_ms = 50;
   cfg.use_streaming = !o.no_streaming;
   auto link = comm::RobotLink::create(io, comm::serialPortFactory(o.port, o.baud), cfg);
+  const Timestamp t0 = comm::steadyNow();
+  // The closing stop is repeated until the robot confirms it, for at most this long.
+  const int stop_budget_ms = std::max(2000, 4 * o.timeout_ms);
   link->start();
 
   // Connection: resync + V (+ extension), bounded by the configured timeouts.
@@ -66,13 +79,13 @@ int runLink(const LinkOptions& o) {
   while (link->state() != comm::LinkState::ready) {
     if (link->state() == comm::LinkState::disconnected || std::chrono::steady_clock::now() > deadline) {
       const std::string why = link->lastError().empty() ? "no answer" : link->lastError();
-      link->stop(0);
-      throw Error("robot on " + o.port + " did not connect: " + why);
+      const comm::StopReport r = link->stop(0);
+      throw Error("robot on " + o.port + " did not connect: " + why + " (" + stopText(r, t0) + ")");
     }
     if (interruptRequested()) {
-      link->stop();
-      fmt::print(stderr, "interrupted\n");
-      return 130;
+      const comm::StopReport r = link->stop(stop_budget_ms);
+      fmt::print(stderr, "interrupted; {}\n", stopText(r, t0));
+      return r.confirmed ? 130 : 4;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -97,7 +110,7 @@ int runLink(const LinkOptions& o) {
   }
   if (!s.values.proximity || !s.values.steps) {
     const std::string why = link->lastError();
-    link->stop();
+    link->stop(stop_budget_ms);
     throw Error("robot on " + o.port + " stopped answering sensor requests" + (why.empty() ? "" : ": " + why));
   }
   fmt::print("proximity: {}\n", formatArray(*s.values.proximity));
@@ -110,9 +123,9 @@ int runLink(const LinkOptions& o) {
   if (!o.speed.empty()) {
     fmt::print("spinning:  left {} right {} steps/s for {} s\n", o.speed[0], o.speed[1], o.seconds);
     std::fflush(stdout);
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto spin_start = std::chrono::steady_clock::now();
     const auto end =
-        t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.seconds));
+        spin_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.seconds));
     const std::int64_t l0 = s.left_steps_total;
     const std::int64_t r0 = s.right_steps_total;
     while (std::chrono::steady_clock::now() < end) {
@@ -135,24 +148,27 @@ int runLink(const LinkOptions& o) {
       fmt::print("moved:     left {} right {} steps\n", s.left_steps_total - l0, s.right_steps_total - r0);
     }
   }
-  const comm::LinkStats st = link->stats();
-  const bool was_up = link->state() == comm::LinkState::ready || link->state() == comm::LinkState::degraded;
   const std::string why = link->lastError();
-  link->stop();  // sends the stop command if the link still works
+  const comm::StopReport stop = link->stop(stop_budget_ms);  // repeated until the robot confirms it
+  const comm::LinkStats st = link->stats();
   if (code == 2) {
     fmt::print(stderr, "morepucks-cli link: error: link to {} died mid-run: {}\n", o.port,
                why.empty() ? "port closed" : why);
-    return 2;
   }
-  if (code == 130) {
-    fmt::print(stderr, "interrupted; wheels stopped\n");
-    return 130;
-  }
+  if (code == 130) fmt::print(stderr, "interrupted; {}\n", stopText(stop, t0));
   fmt::print("link:      {} requests, {} replies, {} timeouts, rtt mean {:.1f} ms p99 {:.1f} ms, {} B out, {} B in\n",
              st.requests, st.replies, st.timeouts, st.rtt_mean_ms, st.rttPercentile(99), st.bytes_sent,
              st.bytes_received);
-  fmt::print("wheels:    {}\n", was_up ? "stopped" : "link down, stop not confirmed");
-  return was_up ? 0 : 2;
+  fmt::print("confirm:   speed unconfirmed {:.2f} s in all, {} speeds sent again\n", st.unconfirmed_s,
+             st.speed_resends);
+  fmt::print("wheels:    {}\n", stopText(stop, t0));
+  std::fflush(stdout);
+  if (!stop.confirmed) {
+    fmt::print(stderr, "morepucks-cli link: the robot on {} did not confirm its stop: it may still be moving{}\n",
+               o.port, Guardian::instance().pid() > 0 ? " (the guardian process goes on stopping it)" : "");
+    return 4;
+  }
+  return code;
 }
 
 }  // namespace

@@ -78,7 +78,24 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
                       m["tracking_vs_truth"]["position_error"].value("p50_mm", 0.0),
                       m["tracking_vs_truth"]["position_error"].value("p99_mm", 0.0));
          }
+         // What each robot confirmed of its stop (exit 4 when one could not confirm: it may still move).
+         bool all_confirmed = true;
+         for (const auto& [id, r] : runtime.stopReports()) {
+           all_confirmed = all_confirmed && r.confirmed;
+           fmt::print("robot {}: {}\n", id.value,
+                      r.confirmed ? fmt::format("stopped (confirmed at t = {:.3f} s)", toSeconds(r.at))
+                                  : app::unconfirmedText(r));
+         }
          fmt::print("logs: {}/ (poses.csv, commands.csv, events.csv, metrics.json, log.txt)\n", out);
+         if (!all_confirmed) {
+           if (const std::string failure = runtime.failure(); !failure.empty()) {
+             fmt::print(stderr, "morepucks-cli run: experiment \"{}\" ended early: {}\n", e.name, failure);
+           }
+           fmt::print(stderr,
+                      "morepucks-cli run: a robot did not confirm its stop: it may still be moving (the guardian "
+                      "process goes on stopping it)\n");
+           return 4;
+         }
          if (const std::string failure = runtime.failure(); !failure.empty()) {
            throw IoError(fmt::format("experiment \"{}\" ended early: {}; every robot was stopped; logs in {}", e.name,
                                      failure, out));

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/comm/guardian.hpp"
 #include "morepucks/log/logging.hpp"
 #include "morepucks/model/error.hpp"
 
@@ -60,17 +61,23 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "morepucks-cli: no subcommand given (see --help)\n");
     return 2;
   }
+  // Commands that open robot ports (link, run, study of experiments) start the guardian process at
+  // the first port: if this program is killed, it stops the robots (docs/protocol.md §4.5).
+  comm::Guardian::instance().enable();
   try {
     log::setLevel(level);
     cli::installInterruptHandlers();
     const int code = chosen->run();
+    comm::Guardian::instance().goodbye();
     log::closeLogFiles();
     return code;
   } catch (const Error& e) {
+    comm::Guardian::instance().goodbye();
     log::closeLogFiles();
     fmt::print(stderr, "morepucks-cli {}: error: {}\n", chosen->app->get_name(), e.what());
     return 1;
   } catch (const std::exception& e) {
+    comm::Guardian::instance().goodbye();
     log::closeLogFiles();
     fmt::print(stderr, "morepucks-cli {}: internal error: {}\n", chosen->app->get_name(), e.what());
     return 3;

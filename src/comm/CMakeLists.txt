@@ -8,7 +8,8 @@ add_library(morepucks_comm STATIC
   link_scheduler.cpp
   sensor_aggregator.cpp
   firmware.cpp
-  emulator.cpp)
+  emulator.cpp
+  guardian.cpp)
 add_library(morepucks::comm ALIAS morepucks_comm)
 target_link_libraries(morepucks_comm
   PUBLIC morepucks::model morepucks::log morepucks::sim Boost::headers Threads::Threads

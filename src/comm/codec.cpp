@@ -109,6 +109,20 @@ std::vector<std::uint8_t> stopFromAnyState() {
   return b;
 }
 
+std::vector<std::uint8_t> stopSequence() {
+  std::vector<std::uint8_t> b = stopFromAnyState();
+  const auto zero = BinaryRequest().setSpeed(0, 0).encode();
+  b.insert(b.end(), zero.begin(), zero.end());
+  return b;
+}
+
+std::vector<std::uint8_t> confirmedStopSequence() {
+  std::vector<std::uint8_t> b = stopSequence();
+  const std::string e = ascii::getSpeed();
+  b.insert(b.end(), e.begin(), e.end());
+  return b;
+}
+
 AsciiReply parseAsciiLine(std::string_view line, char command, int expected_values) {
   AsciiReply r;
   if (line.empty()) return r;

@@ -61,7 +61,18 @@ struct EmulatedEpuck::Impl {
   explicit Impl(EmulatorConfig c)
       : cfg(std::move(c)), rng(cfg.seed), body({}, cfg.pose), firmware(body, cfg.streaming_extension) {
     firmware.leaveParserIn(cfg.initial_parser);
+    if (cfg.blackout_for_s > 0) {
+      blackout_from = Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s));
+      blackout_until = blackout_from + seconds(cfg.blackout_for_s);
+    }
   }
+  static Clock::duration seconds(double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  }
+  /// Whether the radio is out at `t`.
+  bool dark(Clock::time_point t) const { return t >= blackout_from && t < blackout_until; }
+  Clock::time_point blackout_from{};
+  Clock::time_point blackout_until{};
 
   EmulatorConfig cfg;
   mutable std::mutex m;
@@ -193,7 +204,9 @@ struct EmulatedEpuck::Impl {
         const ssize_t n = ::read(master, buf.data(), buf.size());
         if (n > 0) {
           st.bytes_in += static_cast<std::uint64_t>(n);
-          if (!silent) {
+          if (dark(now)) {
+            st.blackout_bytes_lost += static_cast<std::uint64_t>(n);
+          } else if (!silent) {
             auto t = std::max(now + oneWay(), last_rx_avail);
             for (ssize_t i = 0; i < n; ++i) {
               t = std::max(t, last_rx_avail + byteTime());
@@ -218,7 +231,11 @@ struct EmulatedEpuck::Impl {
   void processFirmware(Clock::time_point now) {
     // UART interrupt: bytes that arrived go into the 64-byte ring.
     while (!to_robot.empty() && to_robot.front().t <= now) {
-      ring.push(to_robot.front().b);
+      if (dark(to_robot.front().t)) {
+        ++st.blackout_bytes_lost;  // in the air when the radio went out
+      } else {
+        ring.push(to_robot.front().b);
+      }
       to_robot.pop_front();
     }
     // Firmware main loop: reads only when it is not transmitting.
@@ -243,7 +260,11 @@ struct EmulatedEpuck::Impl {
   void flushToPc(Clock::time_point now) {
     std::vector<std::uint8_t> out;
     while (!to_pc.empty() && to_pc.front().t <= now) {
-      out.push_back(to_pc.front().b);
+      if (dark(to_pc.front().t)) {
+        ++st.blackout_bytes_lost;
+      } else {
+        out.push_back(to_pc.front().b);
+      }
       to_pc.pop_front();
     }
     if (out.empty() || hup) return;
@@ -343,6 +364,17 @@ void EmulatedEpuck::setProximity(const std::array<std::int16_t, 8>& values) {
 void EmulatedEpuck::loseReplies(int n) {
   std::lock_guard<std::mutex> lock(impl_->m);
   impl_->lose_replies = std::max(0, n);
+}
+
+void EmulatedEpuck::blackout(double seconds) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  impl_->blackout_from = Clock::now();
+  impl_->blackout_until = impl_->blackout_from + Impl::seconds(std::max(0.0, seconds));
+}
+
+bool EmulatedEpuck::inBlackout() const {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  return impl_->dark(Clock::now());
 }
 
 void EmulatedEpuck::leaveParserIn(ParserState s) {

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The scheduler of a RobotLink (io thread): what to send next (one reply-bearing request at a
-// time: a queued query, a sensor poll with the pending speed, a heartbeat; coalesced motor-only
-// writes behind it), the write queue to the port, and the request timer with the RTT statistics.
+// time: a queued query, a sensor poll with the pending speed, a speed check, a heartbeat; coalesced
+// motor-only writes behind it; every binary request reads back the speed with -'E'), the write
+// queue to the port, and the request timer with the RTT statistics.
 #include <algorithm>
 
 #include "robot_link_impl.hpp"
@@ -21,10 +22,19 @@ void RobotLink::Impl::write(std::vector<std::uint8_t> bytes, std::function<void(
 }
 
 void RobotLink::Impl::writeStop(std::vector<std::uint8_t> bytes, std::function<void()> done) {
-  guarded_state_.with([](LinkShared& sh) {
+  const auto now = LinkClock::now();
+  const bool started = guarded_state_.with([&](LinkShared& sh) {
     ++sh.stats.stops_sent;
-    sh.last_motor_sent = std::make_pair(0, 0);
+    sh.written = WheelPair{0, 0};
+    ++sh.speed_writes;
+    sh.last_write_stop = true;
+    sh.wheels.current = false;
+    const bool s = sh.command({0, 0}, now);  // the stop wins over older commands
+    sh.account(now);
+    return s;
   });
+  guarded_state_.notify();
+  if (started) armStopCheck();
   write(std::move(bytes), std::move(done));
 }
 
@@ -59,14 +69,22 @@ void RobotLink::Impl::startRequestTimer(int timeout_ms) {
 }
 
 void RobotLink::Impl::sendAscii(const std::string& text, char letter, Purpose purpose, int timeout_ms) {
-  Inflight f{purpose, false, {}, letter, LinkClock::now()};
+  Inflight f{purpose, false, {}, letter, LinkClock::now(), 0, 0, std::nullopt};
   inflight_ = f;
+  stampSpeedWrites();
   reader_.expectLines();
   last_request_ = f.sent;
   setters_in_flight_ = 0;  // the motor-only writes allowed behind this request (streaming heartbeats too)
   guarded_state_.count(&LinkStats::requests);
   write(bytesOf(text));
   startRequestTimer(timeout_ms);
+}
+
+void RobotLink::Impl::stampSpeedWrites() {
+  guarded_state_.with([this](const LinkShared& sh) {
+    inflight_->speed_writes = sh.speed_writes;
+    inflight_->written = sh.written;
+  });
 }
 
 void RobotLink::Impl::sendBinary(BinaryRequest req, Purpose purpose) {
@@ -77,9 +95,10 @@ void RobotLink::Impl::sendBinary(BinaryRequest req, Purpose purpose) {
     return;
   }
   const std::size_t len = req.replyLength();
-  Inflight f{purpose, true, std::move(req), 0, LinkClock::now()};
+  Inflight f{purpose, true, std::move(req), 0, LinkClock::now(), 0, 0, std::nullopt};
   auto bytes = f.request.encode();
   inflight_ = std::move(f);
+  stampSpeedWrites();
   reader_.expectBinary(len);
   last_request_ = inflight_->sent;
   setters_in_flight_ = 0;
@@ -108,8 +127,8 @@ void RobotLink::Impl::completeRequest() {
 void RobotLink::Impl::pump() {
   if (phase_ != Phase::running || !port_) return;
   const auto now = LinkClock::now();
-  const std::optional<std::pair<int, int>> motor =
-      guarded_state_.with([](const LinkShared& sh) { return sh.pending_motor; });
+  const std::optional<WheelPair> motor = guarded_state_.with(
+      [](const LinkShared& sh) { return sh.motorPending() ? std::optional<WheelPair>(sh.wheels.commanded) : std::nullopt; });
   const bool motor_ok = motor && (now - last_motor_write_ >= milliseconds(cfg_.min_motor_interval_ms));
   if (!inflight_) {
     pumpIdle(now, motor, motor_ok);
@@ -146,8 +165,18 @@ void RobotLink::Impl::pumpIdle(LinkClock::time_point now, const std::optional<st
       req.setSpeed(motor->first, motor->second);
     }
     for (Getter g : poll_getters_) req.get(g);
+    if (std::find(poll_getters_.begin(), poll_getters_.end(), Getter::speed) == poll_getters_.end()) {
+      req.getSpeed();  // every poll reads back the speed the robot executes
+    }
     last_poll_ = now;
     sendBinary(std::move(req), Purpose::poll);
+    return;
+  }
+  // The robot has not confirmed the speed written last: ask it now rather than at the next poll.
+  const bool unconfirmed = guarded_state_.with([](const LinkShared& sh) { return !sh.wheels.current; });
+  const auto check_at = last_request_ + milliseconds(cfg_.min_motor_interval_ms);
+  if (unconfirmed && now >= check_at) {
+    sendSpeedCheck(motor, now);
     return;
   }
   if (motor_ok) {
@@ -160,19 +189,31 @@ void RobotLink::Impl::pumpIdle(LinkClock::time_point now, const std::optional<st
         std::min(next_heartbeat, std::max(last_request_, last_motor_write_) + milliseconds(cfg_.motor_watchdog_ms / 3));
   }
   if (now >= next_heartbeat) {
-    if (stream_active_) {
-      sendAscii(ascii::getStepCounters(), 'Q', Purpose::heartbeat);
-    } else {
-      sendBinary(BinaryRequest().getStepCounters(), Purpose::heartbeat);
-    }
+    sendSpeedCheck(std::nullopt, now);
     return;
   }
   auto next = next_heartbeat;
   if (polling) next = std::min(next, next_poll);
-  if (guarded_state_.with([](const LinkShared& sh) { return sh.pending_motor.has_value(); })) {
+  if (unconfirmed) next = std::min(next, check_at);
+  if (guarded_state_.with([](const LinkShared& sh) { return sh.motorPending(); })) {
     next = std::min(next, last_motor_write_ + milliseconds(cfg_.min_motor_interval_ms));
   }
   armPump(next);
+}
+
+void RobotLink::Impl::sendSpeedCheck(const std::optional<WheelPair>& motor, LinkClock::time_point now) {
+  if (stream_active_) {  // lines flow: the text E answers "e,l,r"
+    if (motor) sendMotorOnly(*motor, now);
+    sendAscii(ascii::getSpeed(), 'E', Purpose::heartbeat);
+    return;
+  }
+  BinaryRequest req;
+  if (motor) {
+    takeMotor(*motor, now);
+    req.setSpeed(motor->first, motor->second);
+  }
+  req.getSpeed();
+  sendBinary(std::move(req), Purpose::heartbeat);
 }
 
 void RobotLink::Impl::armPump(LinkClock::time_point when) {
@@ -184,9 +225,12 @@ void RobotLink::Impl::armPump(LinkClock::time_point when) {
 
 void RobotLink::Impl::takeMotor(const std::pair<int, int>& m, LinkClock::time_point now) {
   guarded_state_.with([&](LinkShared& sh) {
-    if (sh.pending_motor == m) sh.pending_motor.reset();
-    sh.last_motor_sent = m;
+    sh.written = m;
+    ++sh.speed_writes;
+    sh.last_write_stop = false;
+    sh.wheels.current = false;
     ++sh.stats.motor_writes;
+    sh.account(now);
   });
   last_motor_write_ = now;
   guarded_state_.notify();

@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The session of a RobotLink (io thread): opening the port, the connection and resync sequence
 // (stop, drain, V, streaming capability, subscription, motor watchdog, first step counters), the
-// replies to the request in flight, timeouts and resyncs, reconnecting with backoff, and stopping.
+// replies to the request in flight and the speeds they confirm, timeouts and resyncs, reconnecting
+// with backoff, and the confirmed stop.
 #include <algorithm>
 #include <cctype>
 
+#include <fmt/format.h>
+
+#include "morepucks/comm/guardian.hpp"
 #include "morepucks/log/logging.hpp"
 
 #include "robot_link_impl.hpp"
@@ -34,15 +38,21 @@ void RobotLink::Impl::connect() {
   failed_rounds_ = 0;
   writes_.clear();
   writing_ = false;
+  guardPort();
   startRead();
   beginSync();
 }
 
+void RobotLink::Impl::guardPort() {
+  guard_token_ = Guardian::instance().guard(port_->nativeHandle(), confirmedStopSequence(), "e,0,0\r", cfg_.name);
+}
+
 /// Stops the wheels and resynchronises: the stop that works from any parser state (it also
-/// closes a half line or an open binary sequence), then a drain, then V. Runs at every connect,
-/// reconnect and resync: stock firmware has no watchdog, so a robot keeps the last speed it got
-/// until the host stops it.
-void RobotLink::Impl::beginSync() {
+/// closes a half line or an open binary sequence) ending in the speed 0/0, then a drain, then V.
+/// Runs at every connect, reconnect, resync and before every V retry: stock firmware has no
+/// watchdog, so a robot keeps the last speed it got until the host stops it, and a stop lost on the
+/// radio must be sent again. The V reply then proves the stop arrived.
+void RobotLink::Impl::beginSync(bool retry) {
   phase_ = Phase::draining;
   inflight_.reset();
   request_timer_.cancel();
@@ -54,8 +64,8 @@ void RobotLink::Impl::beginSync() {
   });
   reader_.clear();
   reader_.expectNothing();
-  writeStop(stopFromAnyState());
-  sync_attempt_ = 0;
+  writeStop(stopSequence());
+  if (!retry) sync_attempt_ = 0;
   phase_timer_.expires_after(milliseconds(cfg_.drain_ms));
   phase_timer_.async_wait(guarded([this, seq = ++sync_seq_](const boost::system::error_code& ec) {
     if (ec || seq != sync_seq_ || phase_ != Phase::draining) return;
@@ -109,6 +119,15 @@ void RobotLink::Impl::goReady() {
 }
 
 void RobotLink::Impl::closePort() {
+  if (guard_token_ != 0) {
+    const bool stopped = guarded_state_.with([](const LinkShared& sh) { return sh.wheels.stopConfirmed(); });
+    if (stopped) {
+      Guardian::instance().release(guard_token_);
+    } else {
+      Guardian::instance().handOver(guard_token_);  // it goes on stopping the robot
+    }
+    guard_token_ = 0;
+  }
   ++gen_;
   request_timer_.cancel();
   phase_timer_.cancel();
@@ -128,6 +147,10 @@ void RobotLink::Impl::closePort() {
 void RobotLink::Impl::failConnection(const std::string& msg) {
   setError(msg);
   log::logger()->warn("link {}: {}", cfg_.name, msg);
+  if (stopRequested()) {
+    finishStop();
+    return;
+  }
   closePort();
   failAllQueries();
   setState(LinkState::disconnected);
@@ -168,6 +191,10 @@ void RobotLink::Impl::onBytes(const std::uint8_t* data, std::size_t n) {
       case ReplyReader::Event::Kind::line: onLine(e.line); break;
       case ReplyReader::Event::Kind::stream_frame: onStreamFrame(e.line); break;
       case ReplyReader::Event::Kind::unexpected_line:
+        if (phase_ == Phase::stopping) {  // lines after the reply to a poll that was in flight
+          if (inflight_ && inflight_->purpose == Purpose::stop) onStopLine(e.line);
+          break;
+        }
         if (isHardwareVersionLine(e.line)) break;
         countProtocolError("unexpected line '" + escapeBytes(e.line) + "'");
         if (phase_ == Phase::running && !stream_active_) {
@@ -199,8 +226,13 @@ void RobotLink::Impl::onBinaryReply(const std::vector<std::uint8_t>& bytes) {
     countProtocolError(e.what());
     return;
   }
+  if (v.speed_steps_s) onSpeedReport(*v.speed_steps_s);
   completeRequest();
   publish(v);
+  if (phase_ == Phase::stopping) {
+    awaitStopReply();  // the poll in flight when the stop was written has been answered
+    return;
+  }
   pump();
 }
 
@@ -217,6 +249,7 @@ void RobotLink::Impl::onLine(const std::string& line) {
     case Purpose::subscribe: onSubscribeLine(line); return;
     case Purpose::watchdog: onWatchdogLine(line); return;
     case Purpose::query: onQueryLine(line); return;
+    case Purpose::stop: onStopLine(line); return;
     case Purpose::init:
     case Purpose::heartbeat:
     case Purpose::poll: onValuesLine(line, p); return;
@@ -240,6 +273,7 @@ void RobotLink::Impl::onVersionLine(const std::string& line) {
                             static_cast<int>(g));
       }
     }
+    onStopProved();
     completeRequest();
     afterVersion();
   } else if (r.status == LineStatus::not_found) {
@@ -336,6 +370,7 @@ void RobotLink::Impl::onValuesLine(const std::string& line, Purpose p) {
     countProtocolError("bad reply '" + escapeBytes(line) + "'");
     return;
   }
+  if (v.speed_steps_s) onSpeedReport(*v.speed_steps_s);
   completeRequest();
   publish(v);
   if (p == Purpose::init) {
@@ -407,10 +442,17 @@ void RobotLink::Impl::onTimeout() {
   inflight_.reset();
   reader_.expectNothing();
   guarded_state_.count(&LinkStats::timeouts);
+  if (phase_ == Phase::stopping) {
+    if (LinkClock::now() < stop_deadline_) {
+      stopRound();  // the stop or its reply was lost: again
+    } else {
+      finishStop();
+    }
+    return;
+  }
   if (p == Purpose::version) {
     if (sync_attempt_ < cfg_.sync_attempts) {
-      write(bytesOf("\r"));
-      sendVersion();
+      beginSync(true);  // the stop may have been lost too: stop, drain, V again
     } else {
       failConnection("no reply to the version command after " + std::to_string(cfg_.sync_attempts) +
                      " tries (robot silent or not an e-puck)");
@@ -428,53 +470,183 @@ void RobotLink::Impl::onTimeout() {
   log::logger()->warn("link {}: no reply within {} ms; stopping the wheels and resynchronising", cfg_.name,
                       cfg_.reply_timeout_ms);
   setError("no reply within " + std::to_string(cfg_.reply_timeout_ms) + " ms");
-  guarded_state_.with([](LinkShared& sh) { sh.pending_motor.reset(); });  // safety: the stop wins over older commands
-  guarded_state_.notify();
-  setState(LinkState::degraded);
+  setState(LinkState::degraded);  // the resync's stop wins over older commands
   beginSync();
 }
 
 void RobotLink::Impl::desync(const std::string& why) {
   log::logger()->warn("link {}: {}; stopping the wheels and resynchronising", cfg_.name, why);
   setError(why);
-  guarded_state_.with([](LinkShared& sh) { sh.pending_motor.reset(); });
-  guarded_state_.notify();
   request_timer_.cancel();
   inflight_.reset();
   setState(LinkState::degraded);
   beginSync();
 }
 
-void RobotLink::Impl::requestStop() {
-  guarded_state_.with([](LinkShared& sh) {
-    sh.stop_requested = true;
-    sh.pending_motor.reset();
+// ---- speeds the robot confirms -----------------------------------------------------------------
+
+void RobotLink::Impl::onSpeedReport(const std::array<std::int16_t, 2>& echo) {
+  const WheelPair e{echo[0], echo[1]};
+  const auto now = LinkClock::now();
+  const bool resend = guarded_state_.with([&](LinkShared& sh) {
+    sh.wheels.confirmed = e;
+    sh.wheels.confirmed_at = steadyNow();
+    sh.wheels.current = inflight_->speed_writes == sh.speed_writes;
+    bool lost = false;
+    if (sh.wheels.current && inflight_->written && *inflight_->written != e) {
+      sh.written.reset();  // the robot did not take what was written (lost bytes, the TV remote): again
+      ++sh.stats.speed_resends;
+      lost = true;
+    }
+    sh.account(now);
+    return lost;
   });
   guarded_state_.notify();
+  if (resend) {
+    log::logger()->debug("link {}: the robot runs {} {}, not the speed written; sending it again", cfg_.name, e.first,
+                         e.second);
+  }
+  reportConfirmedStop();
+}
+
+void RobotLink::Impl::onStopProved() {
+  const auto now = LinkClock::now();
+  guarded_state_.with([&](LinkShared& sh) {
+    if (inflight_->speed_writes != sh.speed_writes || !sh.last_write_stop) return;
+    sh.wheels.confirmed = WheelPair{0, 0};  // the stop ran before the V that was answered
+    sh.wheels.confirmed_at = steadyNow();
+    sh.wheels.current = true;
+    sh.account(now);
+  });
+  guarded_state_.notify();
+  reportConfirmedStop();
+}
+
+void RobotLink::Impl::reportConfirmedStop() {
+  const auto r = guarded_state_.with([](LinkShared& sh) { return sh.takeConfirmedStop(); });
+  if (r) invokeStopCallback(*r);
+}
+
+void RobotLink::Impl::armStopCheck() {
+  const auto since = guarded_state_.with([](const LinkShared& sh) { return sh.stop_wanted_since; });
+  if (!since) return;
+  stop_check_timer_.expires_at(*since + milliseconds(cfg_.stop_confirm_ms));
+  stop_check_timer_.async_wait([self = shared_from_this(), at = *since](const boost::system::error_code& ec) {
+    if (ec) return;
+    const auto late = self->guarded_state_.with([&](LinkShared& sh) -> std::optional<StopReport> {
+      if (sh.stop_wanted_since != at || sh.stop_reported || sh.wheels.stopConfirmed()) return std::nullopt;
+      sh.stop_reported = true;
+      return StopReport{false, steadyNow(), sh.wheels.confirmed};
+    });
+    if (!late) return;
+    log::logger()->warn("link {}: stop not confirmed after {} ms; still stopping", self->cfg_.name,
+                        self->cfg_.stop_confirm_ms);
+    self->invokeStopCallback(*late);
+  });
+}
+
+// ---- stop() -----------------------------------------------------------------------------------
+
+void RobotLink::Impl::requestStop(int budget_ms) {
+  const auto now = LinkClock::now();
+  const bool first = guarded_state_.with([&](LinkShared& sh) {
+    if (sh.stop_requested && (phase_ == Phase::stopping || stop_finished_)) return false;
+    sh.stop_requested = true;
+    sh.command({0, 0}, now);
+    return true;
+  });
+  guarded_state_.notify();
+  if (!first) return;
   reconnect_timer_.cancel();
-  auto finish = [self = shared_from_this()] {
-    self->closePort();
-    self->failAllQueries();
-    self->setState(LinkState::stopped);
-  };
-  if (!port_ || phase_ == Phase::idle) {
-    finish();
+  stop_deadline_ = now + milliseconds(std::max(1, budget_ms));
+  if (!port_ && guarded_state_.with([](const LinkShared& sh) { return sh.started; })) {
+    std::string err;
+    try {
+      port_ = factory_(io_.context(), err);  // the link was down: one more try to reach the robot
+    } catch (const std::exception& e) {
+      err = e.what();
+    }
+    if (port_) {
+      ++gen_;
+      writes_.clear();
+      writing_ = false;
+      guardPort();
+      startRead();
+    }
+  }
+  if (!port_) {
+    finishStop();
     return;
   }
-  std::vector<std::uint8_t> b;
-  if (stream_active_) {
-    const auto u = bytesOf(stream::subscribe(0, 0));
-    b.insert(b.end(), u.begin(), u.end());
-  }
-  const auto s = stopFromAnyState();
-  b.insert(b.end(), s.begin(), s.end());
-  writeStop(std::move(b), finish);
-  // If the write never completes (port wedged), close anyway.
   ++sync_seq_;  // a queued drain completion must not start a V now
-  phase_timer_.expires_after(milliseconds(300));
-  phase_timer_.async_wait(guarded([finish](const boost::system::error_code& ec) {
-    if (!ec) finish();
-  }));
+  phase_timer_.cancel();
+  stopRound();
+}
+
+/// One try: (unsubscribe,) the stop from any state with 0/0, and E, whose reply confirms it. A
+/// binary poll still in flight is answered first (the robot runs bytes in order).
+void RobotLink::Impl::stopRound() {
+  const bool poll_in_flight = phase_ == Phase::running && inflight_ && inflight_->binary;
+  phase_ = Phase::stopping;
+  pump_timer_.cancel();
+  std::vector<std::uint8_t> b;
+  if (stream_active_) b = bytesOf(stream::subscribe(0, 0));
+  const auto s = confirmedStopSequence();
+  b.insert(b.end(), s.begin(), s.end());
+  writeStop(std::move(b));
+  if (!poll_in_flight) awaitStopReply();
+}
+
+void RobotLink::Impl::awaitStopReply() {
+  request_timer_.cancel();
+  reader_.clear();
+  inflight_ = Inflight{Purpose::stop, false, {}, 'E', LinkClock::now(), 0, 0, std::nullopt};
+  stampSpeedWrites();
+  reader_.expectLines();
+  guarded_state_.count(&LinkStats::requests);
+  const auto left = std::chrono::duration_cast<milliseconds>(stop_deadline_ - LinkClock::now()).count();
+  startRequestTimer(static_cast<int>(std::clamp<std::int64_t>(left, 1, cfg_.reply_timeout_ms)));
+}
+
+void RobotLink::Impl::onStopLine(const std::string& line) {
+  const AsciiReply r = parseAsciiLine(line, 'E', 2);
+  if (r.status != LineStatus::ok || r.values.size() != 2 || r.values[0] != 0 || r.values[1] != 0) {
+    return;  // "s", a "z" for a stale line, a late reply: the stop's own E answers 0,0
+  }
+  onSpeedReport({0, 0});
+  completeRequest();
+  finishStop();
+}
+
+void RobotLink::Impl::finishStop() {
+  if (stop_finished_) return;
+  stop_finished_ = true;
+  request_timer_.cancel();
+  stop_check_timer_.cancel();
+  const auto now = LinkClock::now();
+  bool report = true;
+  const StopReport r = guarded_state_.with([&](LinkShared& sh) {
+    sh.account(now);
+    sh.accounting = false;
+    StopReport out{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
+    if (out.confirmed) out.at = sh.wheels.confirmed_at;
+    report = !out.confirmed || sh.stop_wanted_since.has_value();  // a confirmed stop was reported already
+    sh.stop_wanted_since.reset();
+    sh.stop_outcome = out;
+    return out;
+  });
+  if (r.confirmed) {
+    log::logger()->info("link {}: stopped (confirmed by the robot)", cfg_.name);
+  } else {
+    log::logger()->warn("link {}: stop NOT confirmed{}", cfg_.name,
+                        r.last_confirmed ? fmt::format("; last confirmed speed {} {}", r.last_confirmed->first,
+                                                       r.last_confirmed->second)
+                                         : std::string("; the robot never reported its speed"));
+  }
+  if (report) invokeStopCallback(r);
+  closePort();
+  failAllQueries();
+  setState(LinkState::stopped);
 }
 
 }  // namespace morepucks::comm

@@ -114,6 +114,10 @@ bool SerialPort::isOpen() const {
   return impl_ && impl_->port.is_open();
 }
 
+int SerialPort::nativeHandle() const {
+  return isOpen() ? impl_->port.native_handle() : -1;
+}
+
 PortFactory serialPortFactory(const std::string& device, unsigned baud) {
   return [device, baud](asio::io_context& ctx, std::string& error) -> std::unique_ptr<Port> {
     try {

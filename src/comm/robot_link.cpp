@@ -51,7 +51,45 @@ RobotLink::Impl::Impl(IoThread& io, PortFactory factory, LinkConfig config)
       request_timer_(io.context()),
       phase_timer_(io.context()),
       reconnect_timer_(io.context()),
+      stop_check_timer_(io.context()),
       pump_timer_(io.context()) {}
+
+// ---- LinkShared: the wheels ---------------------------------------------------------------------
+
+bool LinkShared::command(WheelPair m, LinkClock::time_point now) {
+  const WheelPair before = wheels.commanded;
+  wheels.commanded = m;
+  bool begins = false;
+  if (m == WheelPair{0, 0}) {
+    if (before != m) {
+      stop_wanted_since = now;
+      stop_reported = false;
+      begins = true;
+    }
+  } else {
+    stop_wanted_since.reset();
+    stop_reported = false;
+  }
+  account(now);
+  return begins;
+}
+
+void LinkShared::account(LinkClock::time_point now) {
+  if (!accounting) return;
+  if (!wheels.matches()) {
+    if (!unconfirmed_since) unconfirmed_since = now;
+  } else if (unconfirmed_since) {
+    stats.unconfirmed_s += std::chrono::duration<double>(now - *unconfirmed_since).count();
+    unconfirmed_since.reset();
+  }
+}
+
+std::optional<StopReport> LinkShared::takeConfirmedStop() {
+  if (!stop_wanted_since || !wheels.stopConfirmed()) return std::nullopt;
+  stop_wanted_since.reset();
+  stop_reported = false;
+  return StopReport{true, wheels.confirmed_at, wheels.confirmed};
+}
 
 void RobotLink::Impl::setState(LinkState s) {
   bool has_callback = false;
@@ -86,11 +124,18 @@ void RobotLink::Impl::invokeSensorCallback(const SensorSnapshot& snap) {
   if (cb) cb(snap);
 }
 
+void RobotLink::Impl::invokeStopCallback(const StopReport& report) {
+  std::lock_guard<std::recursive_mutex> cl(cb_m_);
+  const StopCallback cb = guarded_state_.with([](const LinkShared& sh) { return sh.stop_cb; });
+  if (cb) cb(report);
+}
+
 void RobotLink::Impl::clearCallbacks() {
   std::lock_guard<std::recursive_mutex> cl(cb_m_);
   guarded_state_.with([](LinkShared& sh) {
     sh.state_cb = nullptr;
     sh.sensor_cb = nullptr;
+    sh.stop_cb = nullptr;
   });
 }
 
@@ -127,7 +172,7 @@ std::shared_ptr<RobotLink> RobotLink::create(IoThread& io, PortFactory factory, 
 RobotLink::~RobotLink() {
   impl_->clearCallbacks();  // what they capture may be going away with the link's owner
   if (impl_->io_.onIoThread()) {
-    impl_->io_.post([impl = impl_] { impl->requestStop(); });
+    impl_->io_.post([impl = impl_] { impl->requestStop(300); });
   } else {
     stop(300);
   }
@@ -142,41 +187,53 @@ void RobotLink::start() {
     if (sh.started || sh.stop_requested) return false;
     sh.started = true;
     sh.state = LinkState::connecting;  // so that waitFor(disconnected) means a failure
+    const auto now = LinkClock::now();
+    sh.accounting = true;  // unconfirmed until the robot reports: a previous host may have left it driving
+    sh.stop_wanted_since = now;
+    sh.account(now);
     return true;
   });
   if (first) impl_->io_.post([impl = impl_] { impl->connect(); });
 }
 
-void RobotLink::stop(int timeout_ms) {
-  impl_->io_.post([impl = impl_] { impl->requestStop(); });
-  if (timeout_ms > 0 && !impl_->io_.onIoThread()) {
-    impl_->guarded_state_.waitFor([](const LinkShared& sh) { return sh.stop_delivered; }, milliseconds(timeout_ms));
+StopReport RobotLink::stop(int timeout_ms) {
+  const int budget = timeout_ms > 0 ? timeout_ms : impl_->cfg_.reply_timeout_ms;
+  impl_->io_.post([impl = impl_, budget] { impl->requestStop(budget); });
+  if (!impl_->io_.onIoThread()) {
+    impl_->guarded_state_.waitFor([](const LinkShared& sh) { return sh.stop_delivered; },
+                                  milliseconds(budget + 500));
   }
+  return impl_->guarded_state_.with([](const LinkShared& sh) {
+    if (sh.stop_outcome) return *sh.stop_outcome;
+    return StopReport{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
+  });
 }
 
 void RobotLink::setSpeed(double left_steps_s, double right_steps_s) {
   const int l = clampSpeedCommand(left_steps_s, impl_->cfg_.max_speed_steps_s);
   const int r = clampSpeedCommand(right_steps_s, impl_->cfg_.max_speed_steps_s);
+  bool started = false;
   const bool send = impl_->guarded_state_.with([&](LinkShared& sh) {
     if (sh.stop_requested) return false;
     ++sh.stats.motor_commands;
-    if (sh.last_motor_sent == std::make_pair(l, r)) {
-      sh.pending_motor.reset();  // the robot already runs at this speed
-      return false;
-    }
-    sh.pending_motor = std::make_pair(l, r);
-    return true;
+    started = sh.command({l, r}, LinkClock::now());
+    return sh.motorPending();
   });
-  if (!send) {
-    impl_->guarded_state_.notify();
-    return;
-  }
-  impl_->io_.post([impl = impl_] { impl->pump(); });
+  impl_->guarded_state_.notify();
+  if (!send && !started) return;
+  impl_->io_.post([impl = impl_, started] {
+    if (started) impl->armStopCheck();
+    impl->pump();
+  });
+}
+
+WheelState RobotLink::wheels() const {
+  return impl_->guarded_state_.with([](const LinkShared& sh) { return sh.wheels; });
 }
 
 bool RobotLink::waitMotorCommandSent(int timeout_ms) const {
   return impl_->guarded_state_.waitFor(
-      [](const LinkShared& sh) { return !sh.pending_motor || sh.stop_requested || sh.state != LinkState::ready; },
+      [](const LinkShared& sh) { return !sh.motorPending() || sh.stop_requested || sh.state != LinkState::ready; },
       milliseconds(timeout_ms));
 }
 
@@ -204,7 +261,13 @@ bool RobotLink::waitFor(LinkState s, int timeout_ms) const {
 }
 
 LinkStats RobotLink::stats() const {
-  return impl_->guarded_state_.with([](const LinkShared& sh) { return sh.stats; });
+  return impl_->guarded_state_.with([](const LinkShared& sh) {
+    LinkStats st = sh.stats;
+    if (sh.accounting && sh.unconfirmed_since) {
+      st.unconfirmed_s += std::chrono::duration<double>(LinkClock::now() - *sh.unconfirmed_since).count();
+    }
+    return st;
+  });
 }
 
 SensorSnapshot RobotLink::sensors() const {
@@ -238,6 +301,11 @@ void RobotLink::onStateChange(StateCallback cb) {
 
 void RobotLink::onSensors(SensorCallback cb) {
   impl_->guarded_state_.with([&](LinkShared& sh) { sh.sensor_cb = std::move(cb); });
+}
+
+void RobotLink::onStop(StopCallback cb) {
+  std::lock_guard<std::recursive_mutex> cl(impl_->cb_m_);
+  impl_->guarded_state_.with([&](LinkShared& sh) { sh.stop_cb = std::move(cb); });
 }
 
 }  // namespace morepucks::comm

@@ -47,16 +47,33 @@ struct LinkShared {
   std::string last_error;
   bool streaming = false;
   int watchdog_ms = 0;  // the robot's motor watchdog timeout, 0 when it has none
-  std::optional<std::pair<int, int>> pending_motor;
-  // The speed the robot was last told (a D, or 0 by a stop). setSpeed() with this value sends
-  // nothing: on e-puck 1 every D restarts the step period, so re-sending slows the wheels.
-  std::pair<int, int> last_motor_sent{0, 0};
+  // The wheels: what the host commands, what the link last wrote (nullopt: unknown, e.g. the robot
+  // reported another speed, so the write was lost) and what the robot confirmed. A speed equal to
+  // the one written is not sent again: on e-puck 1 every D restarts the step period.
+  WheelState wheels;
+  std::optional<WheelPair> written{WheelPair{0, 0}};
+  std::uint64_t speed_writes = 0;  // speeds written (D or stop), to tell which reply is current
+  bool last_write_stop = false;    // the last speed write was a stop sequence
+  std::optional<LinkClock::time_point> unconfirmed_since;  // for stats.unconfirmed_s
+  bool accounting = false;                                 // from start() to the end of stop()
+  std::optional<LinkClock::time_point> stop_wanted_since;  // a stop not yet confirmed
+  bool stop_reported = false;                              // ... and already reported unconfirmed
+  std::optional<StopReport> stop_outcome;                  // stop()'s
+  /// A speed command is waiting to be written.
+  bool motorPending() const { return !written || *written != wheels.commanded; }
+  /// The commanded speed becomes `m`; true when that starts a stop.
+  bool command(WheelPair m, LinkClock::time_point now);
+  /// Brings stats.unconfirmed_s up to `now` (call after every change of the wheels).
+  void account(LinkClock::time_point now);
+  /// A confirmed stop to report, if one is waiting (clears it).
+  std::optional<StopReport> takeConfirmedStop();
   std::deque<LinkQuery> queries;
   bool stop_requested = false;
   bool started = false;
   bool stop_delivered = false;  // the stopped callback has returned
   RobotLink::StateCallback state_cb;
   RobotLink::SensorCallback sensor_cb;
+  RobotLink::StopCallback stop_cb;
 };
 
 /// LinkShared behind its mutex, with the condition that announces state changes.
@@ -68,8 +85,8 @@ class GuardedLinkState : public Guarded<LinkShared> {
 };
 
 struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
-  enum class Phase { idle, draining, version, capability, subscribe, watchdog, init, running };
-  enum class Purpose { version, capability, subscribe, watchdog, init, poll, heartbeat, query };
+  enum class Phase { idle, draining, version, capability, subscribe, watchdog, init, running, stopping };
+  enum class Purpose { version, capability, subscribe, watchdog, init, poll, heartbeat, query, stop };
   struct Inflight {
     Purpose purpose;
     bool binary = false;
@@ -77,6 +94,8 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     char letter = 0;
     LinkClock::time_point sent;
     std::uint64_t seq = 0;  // a timer completion already queued for an older request is ignored
+    std::uint64_t speed_writes = 0;    // LinkShared::speed_writes when it was sent
+    std::optional<WheelPair> written;  // the speed the robot should run when it answers
   };
   struct PendingWrite {
     std::vector<std::uint8_t> bytes;
@@ -113,6 +132,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   bool stream_active_ = false;    // io-thread copy of streaming
   bool watchdog_active_ = false;  // the robot confirmed the motor watchdog
   LinkClock::time_point last_rx_{};
+  std::uint32_t guard_token_ = 0;  // the port's registration with the guardian
+  LinkClock::time_point stop_deadline_{};
+  bool stop_finished_ = false;
+  boost::asio::steady_timer stop_check_timer_;
 
   // ---- scheduler (io thread): what to send next, the write queue ----
   std::deque<PendingWrite> writes_;
@@ -128,6 +151,11 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void setState(LinkState s);
   void invokeStateCallback(LinkState s);
   void invokeSensorCallback(const SensorSnapshot& snap);
+  void invokeStopCallback(const StopReport& report);
+  /// Reports a confirmed stop if one is waiting.
+  void reportConfirmedStop();
+  /// Arms the check that reports a stop not confirmed in time.
+  void armStopCheck();
   void clearCallbacks();
   void setError(const std::string& msg);
   bool stopRequested() const;
@@ -142,13 +170,17 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
 
   // ---- session (link_session.cpp) ----
   void connect();
-  void beginSync();
+  /// Stop, drain, V. `retry`: another V attempt of the same resync (the stop precedes every V, so
+  /// its reply proves the stop arrived).
+  void beginSync(bool retry = false);
   void sendVersion();
   void afterVersion();
   void armWatchdogOrInit();
   void startInit();
   void goReady();
+  /// Closes the port; the guardian keeps stopping the robot unless its stop was confirmed.
   void closePort();
+  void guardPort();
   void failConnection(const std::string& msg);
   void startRead();
   void onBytes(const std::uint8_t* data, std::size_t n);
@@ -164,6 +196,11 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void onOptionalConfirmation(const std::string& line, bool confirmed, const char* what,
                               const std::function<void()>& accepted);
   void onQueryLine(const std::string& line);
+  void onStopLine(const std::string& line);
+  /// The robot reported the speed it executes (the E echo) in reply to the request in flight.
+  void onSpeedReport(const std::array<std::int16_t, 2>& echo);
+  /// The stop written before the V in flight reached the robot (its reply came).
+  void onStopProved();
   void onValuesLine(const std::string& line, Purpose p);
   unsigned streamMask() const;
   void onStreamFrame(const std::string& line);
@@ -172,7 +209,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void failAllQueries();
   void onTimeout();
   void desync(const std::string& why);
-  void requestStop();
+  void requestStop(int budget_ms);
+  void stopRound();
+  void awaitStopReply();
+  void finishStop();
 
   // ---- scheduler (link_scheduler.cpp) ----
   void write(std::vector<std::uint8_t> bytes, std::function<void()> done = {});
@@ -189,6 +229,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void armPump(LinkClock::time_point when);
   void takeMotor(const std::pair<int, int>& m, LinkClock::time_point now);
   void sendMotorOnly(const std::pair<int, int>& m, LinkClock::time_point now);
+  /// Fills the in-flight request's view of the speeds written.
+  void stampSpeedWrites();
+  /// A request that reads back the speed (binary -'E' with the pending D, or text E when streaming).
+  void sendSpeedCheck(const std::optional<WheelPair>& motor, LinkClock::time_point now);
 };
 
 /// The bytes of a text.

@@ -5,7 +5,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <memory>
+#include <mutex>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -118,7 +121,7 @@ TEST(CliLink, SigintStopsTheWheels) {
   const auto code = child.wait(std::chrono::seconds(120));
   ASSERT_TRUE(code.has_value()) << "SIGINT did not end the run: " << child.output();
   EXPECT_EQ(*code, 130) << child.output();
-  EXPECT_NE(child.output().find("interrupted; wheels stopped"), std::string::npos) << child.output();
+  EXPECT_NE(child.output().find("interrupted; stopped (confirmed at t = "), std::string::npos) << child.output();
   EXPECT_TRUE(test::waitFor([&] { return emu.status().left_command == 0; }));
   EXPECT_EQ(emu.status().right_command, 0);
 }
@@ -127,11 +130,13 @@ TEST(CliLink, AKilledHostStopsARobotWithTheMotorWatchdog) {
   // The host process dies outright (SIGKILL: no handler, no stop sent); the robot (extended
   // firmware, in this process) stops its own wheels once no command has arrived for the watchdog
   // timeout the link negotiated. While the host lives, its keep-alive holds the watchdog off.
+  // The guardian process would stop it first: this test is of the robot's own watchdog.
   EmulatorConfig c;
   c.latency_ms = 5;
   c.streaming_extension = true;
   EmulatedEpuck emu(c);
-  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  test::ChildProcess child({"/usr/bin/env", "MOREPUCKS_NO_GUARDIAN=1", cli(), "link", "--port", emu.devicePath(),
+                            "--speed", "400", "400", "--seconds", "600"});
   ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
   EXPECT_NE(child.output().find("watchdog:  the robot stops its wheels after 600 ms without a command"),
             std::string::npos)
@@ -149,12 +154,14 @@ TEST(CliLink, AKilledHostStopsARobotWithTheMotorWatchdog) {
   EXPECT_EQ(s.watchdog_stops, 1U);
 }
 
-TEST(CliLink, AKilledHostLeavesAStockFirmwareRobotDriving) {
-  // The documented risk of stock firmware (no watchdog): the robot keeps its last speed.
+TEST(CliLink, WithoutTheGuardianAKilledHostLeavesAStockFirmwareRobotDriving) {
+  // What stock firmware (no watchdog) does when the guardian is refused: the robot keeps its last
+  // speed. The next test is the same with the guardian.
   EmulatorConfig c;
   c.latency_ms = 5;
   EmulatedEpuck emu(c);
-  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  test::ChildProcess child({"/usr/bin/env", "MOREPUCKS_NO_GUARDIAN=1", cli(), "link", "--port", emu.devicePath(),
+                            "--speed", "400", "400", "--seconds", "600"});
   ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
   EXPECT_NE(child.output().find("watchdog:  none (stock firmware)"), std::string::npos) << child.output();
   ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > 100; })) << child.output();
@@ -166,6 +173,34 @@ TEST(CliLink, AKilledHostLeavesAStockFirmwareRobotDriving) {
   ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > after_kill + 600; }));
   EXPECT_EQ(emu.status().left_command, 400);
   EXPECT_EQ(emu.status().watchdog_stops, 0U);
+}
+
+TEST(CliLink, TheGuardianStopsAStockFirmwareRobotWhenTheHostIsKilled) {
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  EmulatedEpuck emu(c);
+  std::mutex m;
+  std::optional<std::chrono::steady_clock::time_point> stopped_at;
+  emu.onSpeedApplied([&](int left, int right, std::chrono::steady_clock::time_point t) {
+    std::lock_guard<std::mutex> lock(m);
+    if (left == 0 && right == 0 && !stopped_at) stopped_at = t;
+    if (left != 0 || right != 0) stopped_at.reset();
+  });
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "400", "400", "--seconds", "600"});
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_steps > 100; })) << child.output();
+  ASSERT_EQ(emu.status().left_command, 400);
+  const auto killed = std::chrono::steady_clock::now();
+  child.signal(SIGKILL);
+  ASSERT_TRUE(child.wait().has_value());
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_command == 0 && emu.status().right_command == 0; }))
+      << "the robot drove on after its host was killed";
+  std::lock_guard<std::mutex> lock(m);
+  ASSERT_TRUE(stopped_at.has_value());
+  // How soon (docs/benchmarks.md, goal 200 ms): printed for the record, not asserted (a loaded
+  // machine may be slower; that the wheels stop at all is the behaviour).
+  std::printf("guardian: wheels at zero %.1f ms after SIGKILL of link\n",
+              std::chrono::duration<double, std::milli>(*stopped_at - killed).count());
 }
 
 TEST(CliEmulate, PrintsDevicesAndStopsOnSigint) {

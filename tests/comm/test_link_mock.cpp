@@ -31,6 +31,7 @@ struct ScriptedRobot {
   std::int16_t left_steps = 0, right_steps = 0;
   int step_increment = 0;                   // added to the counters on every Q
   std::vector<std::pair<int, int>> speeds;  // D commands received
+  std::pair<int, int> echo{0, 0};           // what E reports: the last D as parsed (S keeps it)
   std::vector<std::string> ascii_lines;
   int binary_getters = 0;
   MockPort* port = nullptr;
@@ -81,7 +82,11 @@ struct ScriptedRobot {
           const std::uint8_t c = w[i++];
           if (c == binaryCommandByte('D')) {
             speeds.emplace_back(readInt16(&w[i]), readInt16(&w[i + 2]));
+            echo = speeds.back();
             i += 4;
+          } else if (c == binaryCommandByte('E')) {
+            appendInt16(reply, static_cast<std::int16_t>(echo.first));
+            appendInt16(reply, static_cast<std::int16_t>(echo.second));
           } else if (c == binaryCommandByte('N')) {
             for (int k = 0; k < 8; ++k) appendInt16(reply, static_cast<std::int16_t>(k * 10));
             ++binary_getters;
@@ -119,6 +124,8 @@ struct ScriptedRobot {
     } else if (l == "S") {
       speeds.emplace_back(0, 0);
       respond(mp, "s\r\n");
+    } else if (l == "E") {
+      respond(mp, "e," + std::to_string(echo.first) + "," + std::to_string(echo.second) + "\r\n");
     } else {
       respond(mp, "z,Command not found\r\n");
     }
@@ -179,8 +186,8 @@ TEST(RobotLinkMock, ConnectSequenceResyncsThenChecksVersion) {
   EXPECT_EQ(link->version(), "Version 1.2.2 August 2008 GCtronic");
   EXPECT_FALSE(link->streaming());
   // Golden connection bytes: 6 zeros + CR + the text stop (resync and stop from any parser state),
-  // then V, the capability query, then Q.
-  Bytes expected{0, 0, 0, 0, 0, 0, '\r', 'S', '\r', 'V', '\r', '#', '\r', 'Q', '\r'};
+  // the binary speed 0/0 (so that E reports the stop), then V, the capability query, then Q.
+  Bytes expected{0, 0, 0, 0, 0, 0, '\r', 'S', '\r', 0xBC, 0, 0, 0, 0, 0, 'V', '\r', '#', '\r', 'Q', '\r'};
   std::promise<Bytes> written;
   io.post([&] { written.set_value(robot.port->written()); });
   const Bytes w = written.get_future().get();
@@ -423,11 +430,13 @@ TEST(RobotLinkMock, StreamingExtensionIsNegotiatedAndReplacesPolling) {
   ASSERT_TRUE(
       waitFor([&] { return !robot.speedLog().empty() && robot.speedLog().back() == std::make_pair(100, 200); }));
   link->stop(kDeadlineMs);
-  // The subscription is cancelled on the way out, then the wheels are stopped.
+  // The subscription is cancelled on the way out, then the wheels are stopped (S, then the binary
+  // 0/0 that E reports) and E asks the robot to confirm.
   const auto after = robot.lines();
-  ASSERT_GE(after.size(), 2U);
-  EXPECT_EQ(after[after.size() - 2], "#,S,0,0");
-  EXPECT_EQ(after.back(), "S");
+  ASSERT_GE(after.size(), 3U);
+  EXPECT_EQ(after[after.size() - 3], "#,S,0,0");
+  EXPECT_EQ(after[after.size() - 2], "S");
+  EXPECT_EQ(after.back(), "E");
   EXPECT_EQ(robot.speedLog().back(), std::make_pair(0, 0));
 }
 
@@ -489,8 +498,8 @@ TEST(RobotLinkMock, SpeedIsSentOnlyWhenItChanges) {
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
   ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
-  // The connection's stop is the first speed the robot got.
-  ASSERT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}}));
+  // The connection's stop is the first speed the robot got: S, then the binary 0/0 that E echoes.
+  ASSERT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}, {0, 0}}));
   link->setSpeed(0, 0);  // what the robot already runs: nothing to send
   for (int i = 0; i < 50; ++i) link->setSpeed(300, -300);
   ASSERT_TRUE(waitFor([&] { return robot.speedLog().back() == std::make_pair(300, -300); }));
@@ -500,7 +509,8 @@ TEST(RobotLinkMock, SpeedIsSentOnlyWhenItChanges) {
   ASSERT_TRUE(waitFor([&] { return link->stats().replies >= replies + 20; }));
   link->setSpeed(100, 100);
   ASSERT_TRUE(waitFor([&] { return robot.speedLog().back() == std::make_pair(100, 100); }));
-  EXPECT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}, {300, -300}, {100, 100}}));
+  EXPECT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}, {0, 0}, {300, -300}, {100, 100}}));
+  EXPECT_EQ(link->stats().speed_resends, 0U);
   EXPECT_EQ(link->stats().motor_commands, 102U);
   EXPECT_EQ(link->stats().motor_writes, 2U);
   EXPECT_EQ(link->stats().stops_sent, 1U);

@@ -178,12 +178,13 @@ TEST(LinkStopsStats, EveryStopRunsWhenManyRepliesAreLost) {
   }));
   link->stop(5000);
   const auto stops = link->stats().stops_sent;
-  // A stop sent while the port was being closed may not have reached the robot yet.
+  // A stop sent while the port was being closed may not have reached the robot yet. Each stop
+  // applies 0/0 twice: its S and the binary 0/0 that E then echoes.
   EXPECT_TRUE(waitFor([&] {
     std::lock_guard<std::mutex> lock(m);
-    return static_cast<std::uint64_t>(zeros_applied) == stops;
+    return static_cast<std::uint64_t>(zeros_applied) == 2 * stops;
   })) << zeros_applied
-      << " of " << stops << " stops ran";
+      << " zero speeds applied for " << stops << " stops";
   EXPECT_EQ(emu.status().left_command, 0);
 }
 

@@ -331,13 +331,13 @@ TEST_F(Gui, DisconnectStopsTheRobotAndConnectBringsItBack) {
   const std::string events = dir.file("run/events.csv");
   EXPECT_TRUE(spinUntil([&] {
     return linkState(w, 2) != "ready" &&
-           morepucks::test::readFile(events).find("robot 2 stopped: link_down") != std::string::npos;
+           morepucks::test::readFile(events).find("robot 2 held at zero: link_down") != std::string::npos;
   })) << linkState(w, 2);
   ASSERT_TRUE(w.runtime().connectRobot(RobotId{2}));
   EXPECT_TRUE(spinUntil([&] { return linkState(w, 2) == "ready"; })) << linkState(w, 2);
   w.stopExperiment();
   const std::string all = morepucks::test::readFile(dir.file("run/events.csv"));
-  EXPECT_NE(all.find("robot 2 stopped: link_down"), std::string::npos) << "the gate held it while disconnected";
+  EXPECT_NE(all.find("robot 2 held at zero: link_down"), std::string::npos) << "the gate held it while disconnected";
 }
 
 TEST_F(Gui, VideoRecordingIsChosenBeforeStart) {

@@ -20,6 +20,7 @@
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/app/runtime_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/robot_link.hpp"
 #include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
@@ -28,6 +29,9 @@
 #include "morepucks/vision/vision_config.hpp"
 
 namespace morepucks::app {
+
+/// "stop NOT confirmed: last confirmed speed L R" (or "... the robot never reported its speed").
+std::string unconfirmedText(const comm::StopReport& r);
 
 enum class RuntimeState { ready, running, paused, stopped };
 const char* toString(RuntimeState state);
@@ -82,8 +86,12 @@ class Runtime {
   void resume();
   /// Emergency stop: every robot stops now and stays stopped until resume().
   void emergencyStop();
-  /// Stops the robots, then the threads; writes metrics.json. Idempotent.
+  /// Stops the robots, then the threads; writes metrics.json. Idempotent. Each robot's stop is
+  /// repeated until the robot confirms it or 2 s pass (stopReports()).
   void stop();
+  /// After stop(): each robot's stop as the robot confirmed it (stamps on the run's clock). Robots
+  /// without a link (port "none") are not listed.
+  std::map<RobotId, comm::StopReport> stopReports() const;
 
   /// Adds a robot, before start() or while running (simulated: a new emulated e-puck).
   /// @throws Error, ConfigError

@@ -26,6 +26,14 @@ struct LinkMetrics {
   double rtt_mean_ms = 0.0;
   double rtt_p99_ms = 0.0;
   int motor_watchdog_ms = 0;
+  std::uint64_t speed_resends = 0;  ///< speeds sent again because the robot reported another one
+  double unconfirmed_s = 0.0;       ///< time the robot had not confirmed the commanded speed
+  /// The wheels as the robot confirmed them: "L R" (confirmed, current), "unconfirmed (last L R)",
+  /// "unknown" before the first report.
+  std::string wheels;
+  /// The robot's last stop was not confirmed in time (it may still be moving); cleared by a
+  /// confirmation or a new drive command.
+  bool stop_unconfirmed = false;
   std::string last_error;
   std::optional<std::string> battery;  ///< the last battery reply ("3650 (87%)"), when one came
 };

@@ -112,6 +112,16 @@ inline std::string calibrateProximity() {
 /// answers with at most one line for the stray state, then "s".
 std::vector<std::uint8_t> stopFromAnyState();
 
+/// The stop the link and the guardian send (docs/protocol.md §4.4): stopFromAnyState() followed by
+/// the binary speed command 0/0 (`BC 00 00 00 00 00`, 15 bytes in all). `S` zeroes the motors but
+/// leaves the speed that `E` echoes at the last `D`; the trailing 0/0 makes `E` report the stop, so
+/// a later `E` reply can confirm it. The `S` line leaves the parser at top level, where the binary
+/// command is read as binary.
+std::vector<std::uint8_t> stopSequence();
+/// stopSequence() then the text query `E\r`: the robot's `e,0,0` reply confirms the stop (the bytes
+/// run in order). What the link's stop() and the guardian repeat until the robot answers.
+std::vector<std::uint8_t> confirmedStopSequence();
+
 /// Splits a byte stream into lines ended by CR, LF or CR LF (empty lines are dropped). Lines
 /// longer than max_line bytes are discarded and counted as overflows. Not thread-safe.
 class LineSplitter {

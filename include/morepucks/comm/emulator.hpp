@@ -3,8 +3,8 @@
 // "advanced sercom" 1.2.2, e-puck 1) driving a sim::EpuckBody, behind a model of the radio and the
 // robot's UART: Bluetooth latency and jitter, the 115200-baud byte rate in both directions, the
 // 64-byte receive ring that the firmware does not read while it transmits (and that re-reads stale
-// bytes when flooded), a parser that keeps its state across connections, lost replies, line noise
-// and the MORE-pucks streaming extension.
+// bytes when flooded), a parser that keeps its state across connections, lost replies, line noise,
+// radio blackouts (every byte lost both ways) and the MORE-pucks streaming extension.
 #pragma once
 
 #include <array>
@@ -34,6 +34,10 @@ struct EmulatorConfig {
   std::uint32_t seed = 1;
   std::string link_path;  ///< if set, a symlink to the device is created there
   Pose2D pose{};          ///< initial pose of the body
+  /// A two-way radio blackout `blackout_for_s` long, starting `blackout_at_s` after the emulator
+  /// was made (none when blackout_for_s <= 0): every byte either way is lost meanwhile.
+  double blackout_at_s = 0.0;
+  double blackout_for_s = 0.0;
 };
 
 /// One emulated robot with its own thread. Thread-safe.
@@ -59,6 +63,11 @@ class EmulatedEpuck {
   void injectNoise(std::size_t n);
   /// The next `n` reply bursts (a line, a binary reply) are lost on the way to the PC.
   void loseReplies(int n);
+  /// A two-way radio blackout from now for `seconds`: every byte the PC sends and every byte the
+  /// robot sends meanwhile is lost (the robot keeps running what it last received). 0 ends one.
+  void blackout(double seconds);
+  /// True while a blackout lasts.
+  bool inBlackout() const;
   /// Puts the firmware's parser in `s` now, as stray or lost bytes could have left it.
   void leaveParserIn(ParserState s);
   /// Wheel speeds set by the RC5 TV remote (no message to the PC).
@@ -79,6 +88,7 @@ class EmulatedEpuck {
     std::uint64_t bytes_out = 0;
     std::uint64_t ring_overflows = 0;  ///< bytes overwritten in the 64-byte ring before being read
     std::uint64_t replies_lost = 0;    ///< reply bursts lost (loseReplies, reply_loss_probability)
+    std::uint64_t blackout_bytes_lost = 0;  ///< bytes lost either way in blackouts
     std::size_t rx_pending = 0;        ///< bytes received from the PC that the firmware has not read yet
     ParserState parser = ParserState::idle;
     int connects = 0;  ///< times a client opened the device

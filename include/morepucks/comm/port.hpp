@@ -53,6 +53,9 @@ class Port {
   virtual void close() = 0;
   virtual bool isOpen() const = 0;
   virtual std::string name() const = 0;
+  /// The operating system's descriptor of an open device port (handed to the guardian), -1 for
+  /// ports without one.
+  virtual int nativeHandle() const { return -1; }
 };
 
 /// Opens a port; returns nullptr and sets `error` (a one-line human message) on failure.
@@ -70,6 +73,7 @@ class SerialPort final : public Port {
   void close() override;
   bool isOpen() const override;
   std::string name() const override { return device_; }
+  int nativeHandle() const override;
 
  private:
   struct Impl;

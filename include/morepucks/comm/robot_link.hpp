@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // One e-puck link: connection/resync sequence (each one stops the wheels), a single outstanding
 // request, coalesced motor commands sent only when the speed changes, sensor polling or streaming (MORE-pucks
-// extension), timeouts, retries, reconnect with backoff and statistics. All protocol work runs on a shared IoThread;
-// the public API is thread-safe and never blocks on the robot (except stop(), which waits a bounded time).
+// extension), timeouts, retries, reconnect with backoff and statistics. Every speed is what the robot
+// confirms: each poll reads back the speed it executes (-'E'), a speed it did not take is sent again,
+// and a stop is reported confirmed or not. All protocol work runs on a shared IoThread; the public
+// API is thread-safe and never blocks on the robot (except stop(), which waits a bounded time).
 #pragma once
 
 #include <array>
@@ -15,6 +17,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "morepucks/comm/codec.hpp"
@@ -53,6 +56,34 @@ struct LinkConfig {
   /// long (0: don't). While armed the link sends a command at least every third of it.
   int motor_watchdog_ms = 600;
   double max_speed_steps_s = 1000;  ///< commands are clamped to this
+  /// A stop (the commanded speed going to 0/0) that the robot has not confirmed within this long is
+  /// reported (RobotLink::onStop, confirmed = false); the link keeps stopping it and reports again
+  /// once the robot confirms.
+  int stop_confirm_ms = 1500;
+};
+
+/// A pair of wheel speeds, steps/s (left, right).
+using WheelPair = std::pair<int, int>;
+
+/// What the link knows of the robot's wheels.
+struct WheelState {
+  WheelPair commanded{0, 0};  ///< what the host asks for now (0/0 after a stop or a resync)
+  /// The last speed the robot reported executing: its `E` echo, or 0/0 proved by a stop followed by
+  /// a reply (the robot runs bytes in order). nullopt until the first report.
+  std::optional<WheelPair> confirmed;
+  Timestamp confirmed_at{0};  ///< steadyNow() when that report arrived
+  bool current = false;       ///< the report answered a request sent after the last speed write
+  /// The robot confirmed the commanded speed after the last speed the link wrote.
+  bool matches() const { return current && confirmed && *confirmed == commanded; }
+  bool stopConfirmed() const { return matches() && commanded == WheelPair{0, 0}; }
+};
+
+/// The outcome of a stop: confirmed by the robot, or not (the robot may still be moving).
+struct StopReport {
+  bool confirmed = false;
+  /// steadyNow() of the robot's confirmation (confirmed), or of the report (not confirmed).
+  Timestamp at{0};
+  std::optional<WheelPair> last_confirmed;  ///< the last speed the robot confirmed, if any
 };
 
 /// Link statistics; copied out by RobotLink::stats().
@@ -67,6 +98,10 @@ struct LinkStats {
   std::uint64_t motor_commands = 0;  ///< setSpeed() calls
   std::uint64_t motor_writes = 0;    ///< speed commands really sent (only when the speed changes)
   std::uint64_t stops_sent = 0;      ///< stop sequences written (every connect and resync, stop())
+  std::uint64_t speed_resends = 0;   ///< speeds sent again because the robot reported another one
+  /// Seconds during which the robot had not confirmed the commanded speed: its report differed, or
+  /// none had come since the last speed write (so every change counts about one round trip).
+  double unconfirmed_s = 0.0;
   std::uint64_t stream_frames = 0;
   std::uint64_t bytes_sent = 0;
   std::uint64_t bytes_received = 0;
@@ -84,6 +119,7 @@ class RobotLink {
  public:
   using StateCallback = std::function<void(LinkState)>;
   using SensorCallback = std::function<void(const SensorSnapshot&)>;
+  using StopCallback = std::function<void(const StopReport&)>;
 
   /// Creates the link (not started). The IoThread must outlive the link.
   /// @throws InvalidArgument for a bad config or an empty factory.
@@ -94,14 +130,19 @@ class RobotLink {
 
   /// Starts connecting. Thread-safe.
   void start();
-  /// Sends a stop that works whatever state the robot's parser is in (stopFromAnyState(), after an
-  /// unsubscribe when streaming) if the port is open, closes the port and stays stopped. Waits up to
-  /// timeout_ms for the stop to be written. Thread-safe; idempotent. Must not be called on the io
-  /// thread with a non-zero timeout.
-  void stop(int timeout_ms = 500);
-  /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest pending command is sent, and
-  /// only if it differs from the speed the robot was last told (a D, or 0 by a stop).
+  /// Stops the robot and the link: writes confirmedStopSequence() (after an unsubscribe when
+  /// streaming; the port is reopened for it if the link was down) and repeats it every reply
+  /// timeout until the robot answers `e,0,0` or `timeout_ms` (0: one reply timeout) has passed, then
+  /// closes the port and stays stopped. A stop not confirmed is handed to the guardian, which goes
+  /// on repeating it. Returns the outcome (waiting at most timeout_ms + 0.5 s; from the io thread it
+  /// does not wait and returns what is known now). Thread-safe; idempotent.
+  StopReport stop(int timeout_ms = 1000);
+  /// Sets wheel speeds (steps/s, clamped). Coalesced: only the latest command is sent, and only if
+  /// it differs from the speed the link last wrote, or when the robot reports another speed (a
+  /// lost write, the TV remote): on e-puck 1 every D restarts the step period.
   void setSpeed(double left_steps_s, double right_steps_s);
+  /// The commanded and the confirmed speed.
+  WheelState wheels() const;
   /// Blocks until no speed command is pending (the last setSpeed() was handed to the port, or
   /// dropped by a stop or resync) or the link is not ready, at most `timeout_ms`; true if so.
   bool waitMotorCommandSent(int timeout_ms) const;
@@ -136,6 +177,10 @@ class RobotLink {
   /// clears them first and waits for a running one to return, so none runs after ~RobotLink.
   void onStateChange(StateCallback cb);
   void onSensors(SensorCallback cb);
+  /// Every stop's outcome: confirmed (the robot reported 0/0 after the commanded speed went to 0/0,
+  /// at connect, after a resync, at stop()) or not confirmed within stop_confirm_ms (reported once;
+  /// a later confirmation is reported too).
+  void onStop(StopCallback cb);
 
  private:
   RobotLink(IoThread& io, PortFactory factory, LinkConfig config);

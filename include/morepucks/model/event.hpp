@@ -23,6 +23,8 @@ namespace morepucks {
   X(camera_settings)             \
   X(link_state)                  \
   X(link_timeout)                \
+  X(stop_confirmed)              \
+  X(stop_unconfirmed)            \
   X(safety_stop)                 \
   X(safety_clear)                \
   X(halted)                      \
