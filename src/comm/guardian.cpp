@@ -270,10 +270,13 @@ void hostGone(bool goodbye, std::int64_t now) {
   if (close_range(kSocketFd + 1, ~0U, 0) != 0) {
     for (int fd = kSocketFd + 1; fd < 4096; ++fd) ::close(fd);
   }
+  // Its messages go to a terminal only: holding the program's output pipe open would keep whoever
+  // reads it (a shell's $(...), a test harness, CI) waiting for the guardian too.
   const int null = ::open("/dev/null", O_RDWR);
   if (null >= 0) {
     dup2(null, 0);
     dup2(null, 1);
+    if (!isatty(2)) dup2(null, 2);
     if (null > kSocketFd) ::close(null);
   }
   guardianLoop();

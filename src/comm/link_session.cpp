@@ -627,6 +627,10 @@ void RobotLink::Impl::finishStop() {
   bool report = true;
   const StopReport r = guarded_state_.with([&](LinkShared& sh) {
     sh.account(now);
+    if (sh.accounting && sh.unconfirmed_since) {  // the time still unconfirmed counts up to the end
+      sh.stats.unconfirmed_s += std::chrono::duration<double>(now - *sh.unconfirmed_since).count();
+      sh.unconfirmed_since.reset();
+    }
     sh.accounting = false;
     StopReport out{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
     if (out.confirmed) out.at = sh.wheels.confirmed_at;

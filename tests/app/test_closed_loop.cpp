@@ -4,6 +4,8 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
@@ -580,6 +582,22 @@ TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
   EXPECT_EQ(events.back()[2], "stopped");
 }
 
+/// The two-robot experiment on the recorded video, its robots on `a` and `b`.
+std::string twoRobotExperiment(const std::string& a, const std::string& b) {
+  return R"({"name": "two-robots", "source": {"type": "video", "path": ")" +
+         morepucks::test::dataPath("arena640-8.mp4") + R"(", "pacing": "realtime"}, "vision": ")" +
+         morepucks::test::dataPath("arena640-8.json") + R"(", "duration_s": 0, "robots": [
+          {"id": 1, "port": ")" +
+         a + R"(", "controller": {"name": "consensus_rendezvous"}},
+          {"id": 2, "port": ")" +
+         b + R"(", "controller": {"name": "consensus_rendezvous"}}]})";
+}
+
+bool driving(const comm::EmulatedEpuck& r) {
+  const auto s = r.status();
+  return s.left_command != 0 || s.right_command != 0;
+}
+
 TEST(ClosedLoop, SigintAndSigtermOfRunStopRobotsOfAnotherProcess) {
   // The robots live in this process (stock firmware: nothing but the host can stop them), the host
   // `run` in a child driven by a recorded video. Each signal must reach the robots as a stop.
@@ -590,27 +608,37 @@ TEST(ClosedLoop, SigintAndSigtermOfRunStopRobotsOfAnotherProcess) {
     c.latency_ms = 5;
     comm::EmulatedEpuck robot1(c);
     comm::EmulatedEpuck robot2(c);
-    const std::string text = R"({"name": "two-robots", "source": {"type": "video", "path": ")" +
-                             morepucks::test::dataPath("arena640-8.mp4") + R"(", "pacing": "realtime"}, "vision": ")" +
-                             morepucks::test::dataPath("arena640-8.json") +
-                             R"(", "duration_s": 0, "robots": [
-          {"id": 1, "port": ")" +
-                             robot1.devicePath() + R"(", "controller": {"name": "consensus_rendezvous"}},
-          {"id": 2, "port": ")" +
-                             robot2.devicePath() + R"(", "controller": {"name": "consensus_rendezvous"}}]})";
-    morepucks::test::writeFile(dir.file("two.json"), text);
+    morepucks::test::writeFile(dir.file("two.json"), twoRobotExperiment(robot1.devicePath(), robot2.devicePath()));
     auto child = spawnRun(dir.file("run"), dir.file("two.json"));
-    const auto driving = [&](const comm::EmulatedEpuck& r) {
-      const auto s = r.status();
-      return s.left_command != 0 || s.right_command != 0;
-    };
     ASSERT_TRUE(waitFor([&] { return driving(robot1) && driving(robot2); })) << child->output();
     child->signal(sig);
     const auto code = child->wait();
     ASSERT_TRUE(code.has_value()) << child->output();
     EXPECT_EQ(*code, 130) << child->output();
     EXPECT_TRUE(waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
+    // Each robot's stop, as the robot confirmed it.
+    EXPECT_NE(child->output().find("robot 1: stopped (confirmed at t = "), std::string::npos) << child->output();
+    EXPECT_NE(child->output().find("robot 2: stopped (confirmed at t = "), std::string::npos) << child->output();
+    const std::string events = morepucks::test::readFile(dir.file("run/events.csv"));
+    EXPECT_NE(events.find(",stop_confirmed,"), std::string::npos) << events;
   }
+}
+
+TEST(ClosedLoop, AfterSigkillOfRunTheGuardianStopsItsRobots) {
+  morepucks::test::TempDir dir;
+  comm::EmulatorConfig c;
+  c.latency_ms = 5;
+  comm::EmulatedEpuck robot1(c);
+  comm::EmulatedEpuck robot2(c);
+  morepucks::test::writeFile(dir.file("two.json"), twoRobotExperiment(robot1.devicePath(), robot2.devicePath()));
+  auto child = spawnRun(dir.file("run"), dir.file("two.json"));
+  ASSERT_TRUE(waitFor([&] { return driving(robot1) && driving(robot2); })) << child->output();
+  const auto killed = std::chrono::steady_clock::now();
+  child->signal(SIGKILL);
+  ASSERT_TRUE(child->wait().has_value());
+  ASSERT_TRUE(waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
+  std::printf("guardian: both robots at zero within %.1f ms of SIGKILL of run (upper bound: polled)\n",
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - killed).count());
 }
 
 TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {

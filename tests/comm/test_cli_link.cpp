@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -201,6 +202,55 @@ TEST(CliLink, TheGuardianStopsAStockFirmwareRobotWhenTheHostIsKilled) {
   // machine may be slower; that the wheels stop at all is the behaviour).
   std::printf("guardian: wheels at zero %.1f ms after SIGKILL of link\n",
               std::chrono::duration<double, std::milli>(*stopped_at - killed).count());
+}
+
+TEST(CliLink, ConnectingThroughABlackoutStopsARobotLeftDriving) {
+  // The report's run: a robot left at 300/300, the radio out for 0.6 s while `link --speed 0 0`
+  // connects. The robot must stop once the radio is back, and the CLI say so only then.
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  EmulatedEpuck emu(c);
+  emu.remoteControl(300, 300);
+  emu.blackout(0.6);
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "0", "0", "--seconds", "2"});
+  const auto code = child.wait();
+  ASSERT_TRUE(code.has_value()) << child.output();
+  EXPECT_EQ(*code, 0) << child.output();
+  EXPECT_NE(child.output().find("wheels:    stopped (confirmed at t = "), std::string::npos) << child.output();
+  EXPECT_EQ(emu.status().left_command, 0);
+  EXPECT_EQ(emu.status().right_command, 0);
+  // It did not drive on at full speed through the run (973 steps in the report).
+  EXPECT_LT(std::abs(emu.status().left_steps), 400) << child.output();
+}
+
+TEST(CliLink, AStopTheRadioNeverCarriesExitsFourAndTheGuardianStopsTheRobotLater) {
+  EmulatorConfig c;
+  c.latency_ms = 5;
+  EmulatedEpuck emu(c);
+  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "300", "300", "--seconds", "3",
+                            "--timeout-ms", "200"});
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_command == 300; })) << child.output();
+  emu.blackout(20.0);  // out for the end of the run and the whole stop budget (about 3 + 2 + 2 s)
+  const auto code = child.wait();
+  ASSERT_TRUE(code.has_value()) << child.output();
+  EXPECT_EQ(*code, 4) << child.output();
+  // The last speed the robot confirmed: 300 300, or still the connection's 0 0 if no poll was
+  // answered between the speed command and the blackout. Never "stopped".
+  EXPECT_NE(child.output().find("wheels:    stop NOT confirmed: last confirmed speed "), std::string::npos)
+      << child.output();
+  EXPECT_EQ(child.output().find("wheels:    stopped"), std::string::npos) << child.output();
+  EXPECT_EQ(emu.status().left_command, 300) << "the report is true: the robot is still driving";
+  // The CLI has exited; its guardian repeats the stop until the robot confirms it.
+  ASSERT_TRUE(emu.inBlackout()) << "the blackout must outlast the CLI for this test";
+  ASSERT_TRUE(test::waitFor([&] { return !emu.inBlackout(); }));
+  const auto back = std::chrono::steady_clock::now();
+  ASSERT_TRUE(test::waitFor([&] { return emu.status().left_command == 0 && emu.status().right_command == 0; }))
+      << "nobody stopped the robot when the radio came back: " << emu.status().bytes_in << " bytes in, "
+      << emu.status().blackout_bytes_lost << " lost, parser " << toString(emu.status().parser) << ", connected "
+      << emu.status().connected << ", pending " << emu.status().rx_pending;
+  std::printf("guardian: wheels at zero %.1f ms after the radio returned (the CLI had exited with 4)\n",
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - back).count());
 }
 
 TEST(CliEmulate, PrintsDevicesAndStopsOnSigint) {

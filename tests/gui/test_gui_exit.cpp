@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The GUI's ways out, from another process: the robots are emulated e-pucks in this test process
 // (stock firmware: nothing but the host stops them), the `morepucks` executable drives them from a
-// recorded video. SIGINT and SIGTERM must reach every robot as a stop before the GUI exits (130).
+// recorded video. SIGINT and SIGTERM must reach every robot as a stop before the GUI exits (130);
+// after SIGKILL the guardian process stops them.
 #include <signal.h>
 
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -21,11 +24,26 @@ bool driving(const comm::EmulatedEpuck& robot) {
   return s.left_command != 0 || s.right_command != 0;
 }
 
-TEST(GuiExit, SigintAndSigtermStopEveryRobotOfAnotherProcess) {
+/// The two-robot experiment on the recorded video, its robots on `a` and `b`.
+std::string twoRobots(const std::string& a, const std::string& b) {
+  return R"({"name": "two-robots", "source": {"type": "video", "path": ")" + test::dataPath("arena640-8.mp4") +
+         R"(", "pacing": "realtime"}, "vision": ")" + test::dataPath("arena640-8.json") +
+         R"(", "duration_s": 0, "robots": [
+          {"id": 1, "port": ")" +
+         a + R"(", "controller": {"name": "consensus_rendezvous"}},
+          {"id": 2, "port": ")" +
+         b + R"(", "controller": {"name": "consensus_rendezvous"}}]})";
+}
+
+void offscreen() {
   // Offscreen; under ASan, full allocation stacks let the leak suppressions recognise Qt's plugin.
   ::setenv("QT_QPA_PLATFORM", "offscreen", 1);
   const char* asan = std::getenv("ASAN_OPTIONS");
   ::setenv("ASAN_OPTIONS", (std::string(asan == nullptr ? "" : asan) + ":fast_unwind_on_malloc=0").c_str(), 1);
+}
+
+TEST(GuiExit, SigintAndSigtermStopEveryRobotOfAnotherProcess) {
+  offscreen();
   for (const int sig : {SIGINT, SIGTERM}) {
     SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
     test::TempDir dir;
@@ -33,15 +51,7 @@ TEST(GuiExit, SigintAndSigtermStopEveryRobotOfAnotherProcess) {
     c.latency_ms = 5;
     comm::EmulatedEpuck robot1(c);
     comm::EmulatedEpuck robot2(c);
-    const std::string text = R"({"name": "two-robots", "source": {"type": "video", "path": ")" +
-                             test::dataPath("arena640-8.mp4") + R"(", "pacing": "realtime"}, "vision": ")" +
-                             test::dataPath("arena640-8.json") + R"(", "duration_s": 0, "robots": [
-          {"id": 1, "port": ")" +
-                             robot1.devicePath() +
-                             R"(", "controller": {"name": "consensus_rendezvous"}},
-          {"id": 2, "port": ")" +
-                             robot2.devicePath() + R"(", "controller": {"name": "consensus_rendezvous"}}]})";
-    test::writeFile(dir.file("two.json"), text);
+    test::writeFile(dir.file("two.json"), twoRobots(robot1.devicePath(), robot2.devicePath()));
     test::ChildProcess gui(
         {test::binaryPath("morepucks"), "--experiment", dir.file("two.json"), "--start", "--out", dir.file("run")});
     // Driving robots prove the experiment runs, so the handlers (installed before the window) are in place.
@@ -55,6 +65,26 @@ TEST(GuiExit, SigintAndSigtermStopEveryRobotOfAnotherProcess) {
     EXPECT_NE(test::readFile(dir.file("run/events.csv")).find(",stopped,"), std::string::npos)
         << "the run ended as a stop, with its logs";
   }
+}
+
+TEST(GuiExit, AfterSigkillTheGuardianStopsEveryRobot) {
+  // No handler runs on SIGKILL: only the guardian process the GUI started can stop the robots.
+  offscreen();
+  test::TempDir dir;
+  comm::EmulatorConfig c;
+  c.latency_ms = 5;
+  comm::EmulatedEpuck robot1(c);
+  comm::EmulatedEpuck robot2(c);
+  test::writeFile(dir.file("two.json"), twoRobots(robot1.devicePath(), robot2.devicePath()));
+  test::ChildProcess gui(
+      {test::binaryPath("morepucks"), "--experiment", dir.file("two.json"), "--start", "--out", dir.file("run")});
+  ASSERT_TRUE(test::waitFor([&] { return driving(robot1) && driving(robot2); })) << gui.output();
+  const auto killed = std::chrono::steady_clock::now();
+  gui.signal(SIGKILL);
+  ASSERT_TRUE(gui.wait().has_value());
+  ASSERT_TRUE(test::waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
+  std::printf("guardian: both robots at zero within %.1f ms of SIGKILL of the GUI (upper bound: polled)\n",
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - killed).count());
 }
 
 }  // namespace
