@@ -74,7 +74,7 @@ class LinkPool {
   mutable std::mutex mutex_;
   Links links_;
   std::map<RobotId, ExperimentRobot> setups_;
-  std::map<RobotId, std::string> battery_;  // the last battery reply of each robot ("3650 (87%)")
+  std::map<RobotId, std::string> battery_;    // the last battery reply of each robot ("3650 (87%)")
   std::map<RobotId, bool> stop_unconfirmed_;  // the last stop report of each robot was unconfirmed
 };
 

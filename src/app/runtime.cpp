@@ -69,10 +69,12 @@ struct Runtime::Impl {
   Impl(Runtime& owner, const Experiment& e, const std::string& dir)
       : self(owner),
         recorder(dir, e.source == SourceKind::simulated),
-        links([this](RobotId id,
-                     comm::LinkState s) { event({clock.now(), id, EventKind::link_state,
-                                                fmt::format("robot {} link {}", id.value, comm::toString(s))}); },
-              [this](RobotId id, const comm::StopReport& r) { event(stopEvent(id, r)); }),
+        links(
+            [this](RobotId id, comm::LinkState s) {
+              event({clock.now(), id, EventKind::link_state,
+                     fmt::format("robot {} link {}", id.value, comm::toString(s))});
+            },
+            [this](RobotId id, const comm::StopReport& r) { event(stopEvent(id, r)); }),
         control(e, dir, clock, recorder, links),
         vision(e.vision) {
     for (const auto& r : e.robots) {
@@ -99,7 +101,7 @@ struct Runtime::Impl {
   std::vector<FrameCallback> frame_callbacks;
   std::vector<ControlCallback> control_callbacks;
   std::size_t events = 0;
-  std::map<RobotId, sim::RobotTimes> robot_times;  ///< seconds on the run's clock
+  std::map<RobotId, sim::RobotTimes> robot_times;   ///< seconds on the run's clock
   std::map<RobotId, comm::StopReport> final_stops;  ///< stop()'s, stamped on the run's clock
 
   VisionPipeline vision;

@@ -124,8 +124,8 @@ int runLink(const LinkOptions& o) {
     fmt::print("spinning:  left {} right {} steps/s for {} s\n", o.speed[0], o.speed[1], o.seconds);
     std::fflush(stdout);
     const auto spin_start = std::chrono::steady_clock::now();
-    const auto end =
-        spin_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.seconds));
+    const auto end = spin_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(o.seconds));
     const std::int64_t l0 = s.left_steps_total;
     const std::int64_t r0 = s.right_steps_total;
     while (std::chrono::steady_clock::now() < end) {

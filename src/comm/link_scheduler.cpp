@@ -127,8 +127,9 @@ void RobotLink::Impl::completeRequest() {
 void RobotLink::Impl::pump() {
   if (phase_ != Phase::running || !port_) return;
   const auto now = LinkClock::now();
-  const std::optional<WheelPair> motor = guarded_state_.with(
-      [](const LinkShared& sh) { return sh.motorPending() ? std::optional<WheelPair>(sh.wheels.commanded) : std::nullopt; });
+  const std::optional<WheelPair> motor = guarded_state_.with([](const LinkShared& sh) {
+    return sh.motorPending() ? std::optional<WheelPair>(sh.wheels.commanded) : std::nullopt;
+  });
   const bool motor_ok = motor && (now - last_motor_write_ >= milliseconds(cfg_.min_motor_interval_ms));
   if (!inflight_) {
     pumpIdle(now, motor, motor_ok);

@@ -200,8 +200,7 @@ StopReport RobotLink::stop(int timeout_ms) {
   const int budget = timeout_ms > 0 ? timeout_ms : impl_->cfg_.reply_timeout_ms;
   impl_->io_.post([impl = impl_, budget] { impl->requestStop(budget); });
   if (!impl_->io_.onIoThread()) {
-    impl_->guarded_state_.waitFor([](const LinkShared& sh) { return sh.stop_delivered; },
-                                  milliseconds(budget + 500));
+    impl_->guarded_state_.waitFor([](const LinkShared& sh) { return sh.stop_delivered; }, milliseconds(budget + 500));
   }
   return impl_->guarded_state_.with([](const LinkShared& sh) {
     if (sh.stop_outcome) return *sh.stop_outcome;

@@ -52,8 +52,8 @@ struct LinkShared {
   // the one written is not sent again: on e-puck 1 every D restarts the step period.
   WheelState wheels;
   std::optional<WheelPair> written{WheelPair{0, 0}};
-  std::uint64_t speed_writes = 0;  // speeds written (D or stop), to tell which reply is current
-  bool last_write_stop = false;    // the last speed write was a stop sequence
+  std::uint64_t speed_writes = 0;                          // speeds written (D or stop), to tell which reply is current
+  bool last_write_stop = false;                            // the last speed write was a stop sequence
   std::optional<LinkClock::time_point> unconfirmed_since;  // for stats.unconfirmed_s
   bool accounting = false;                                 // from start() to the end of stop()
   std::optional<LinkClock::time_point> stop_wanted_since;  // a stop not yet confirmed
@@ -93,7 +93,7 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
     BinaryRequest request;
     char letter = 0;
     LinkClock::time_point sent;
-    std::uint64_t seq = 0;  // a timer completion already queued for an older request is ignored
+    std::uint64_t seq = 0;             // a timer completion already queued for an older request is ignored
     std::uint64_t speed_writes = 0;    // LinkShared::speed_writes when it was sent
     std::optional<WheelPair> written;  // the speed the robot should run when it answers
   };

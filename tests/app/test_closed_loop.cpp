@@ -4,11 +4,11 @@
 #include <signal.h>
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <memory>

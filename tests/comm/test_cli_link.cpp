@@ -5,8 +5,8 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -227,8 +227,8 @@ TEST(CliLink, AStopTheRadioNeverCarriesExitsFourAndTheGuardianStopsTheRobotLater
   EmulatorConfig c;
   c.latency_ms = 5;
   EmulatedEpuck emu(c);
-  test::ChildProcess child({cli(), "link", "--port", emu.devicePath(), "--speed", "300", "300", "--seconds", "3",
-                            "--timeout-ms", "200"});
+  test::ChildProcess child(
+      {cli(), "link", "--port", emu.devicePath(), "--speed", "300", "300", "--seconds", "3", "--timeout-ms", "200"});
   ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
   ASSERT_TRUE(test::waitFor([&] { return emu.status().left_command == 300; })) << child.output();
   emu.blackout(20.0);  // out for the end of the run and the whole stop budget (about 3 + 2 + 2 s)

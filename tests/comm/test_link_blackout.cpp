@@ -184,7 +184,8 @@ TEST(LinkBlackout, ARobotTheGateHoldsAtZeroStopsOnceTheRadioReturns) {
   ASSERT_TRUE(waitFor([&] {
     w.link->setSpeed(0, 0);  // the gate, at every control step
     return Clock::now() > back && w.link->wheels().stopConfirmed();
-  })) << "no confirmed stop after the radio came back: " << w.link->lastError();
+  })) << "no confirmed stop after the radio came back: "
+      << w.link->lastError();
   EXPECT_TRUE(robot.wheelsAt(0, 0));
   EXPECT_EQ(w.falseClaims(), 0);
   std::printf("gate holding a robot through a blackout: wheels at zero %.0f ms after the radio returned\n",

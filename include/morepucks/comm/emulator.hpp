@@ -86,10 +86,10 @@ class EmulatedEpuck {
     std::uint64_t watchdog_stops = 0;  ///< times the watchdog stopped the wheels
     std::uint64_t bytes_in = 0;
     std::uint64_t bytes_out = 0;
-    std::uint64_t ring_overflows = 0;  ///< bytes overwritten in the 64-byte ring before being read
-    std::uint64_t replies_lost = 0;    ///< reply bursts lost (loseReplies, reply_loss_probability)
+    std::uint64_t ring_overflows = 0;       ///< bytes overwritten in the 64-byte ring before being read
+    std::uint64_t replies_lost = 0;         ///< reply bursts lost (loseReplies, reply_loss_probability)
     std::uint64_t blackout_bytes_lost = 0;  ///< bytes lost either way in blackouts
-    std::size_t rx_pending = 0;        ///< bytes received from the PC that the firmware has not read yet
+    std::size_t rx_pending = 0;             ///< bytes received from the PC that the firmware has not read yet
     ParserState parser = ParserState::idle;
     int connects = 0;  ///< times a client opened the device
     bool connected = false;
