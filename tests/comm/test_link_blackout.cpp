@@ -82,6 +82,13 @@ struct Watched {
       if (r.confirmed && !robot_.wheelsAt(0, 0)) false_claims++;
     });
   }
+  /// Connects and drives at (l, r) until the robot confirmed it.
+  void connectAndDrive(int l, int r) {
+    link->start();
+    ASSERT_TRUE(link->waitFor(LinkState::ready, test::kDeadlineMs)) << link->lastError();
+    link->setSpeed(l, r);
+    ASSERT_TRUE(waitFor([&] { return robot_.wheelsAt(l, r) && link->wheels().matches(); }));
+  }
   std::vector<StopReport> all() {
     std::lock_guard<std::mutex> lock(m);
     return reports;
@@ -125,10 +132,7 @@ TEST(LinkBlackout, AStopAtTheEndOfARunIsRepeatedUntilTheRobotConfirmsIt) {
   Robot robot;
   IoThread io;
   Watched w(io, robot, cliLink());
-  w.link->start();
-  ASSERT_TRUE(w.link->waitFor(LinkState::ready, test::kDeadlineMs)) << w.link->lastError();
-  w.link->setSpeed(300, -300);
-  ASSERT_TRUE(waitFor([&] { return robot.wheelsAt(300, -300) && w.link->wheels().matches(); }));
+  ASSERT_NO_FATAL_FAILURE(w.connectAndDrive(300, -300));
   // The radio goes out for the end of the run: the last zero command and the first stops are lost.
   robot.emu.blackout(1.5);
   const auto back = Clock::now() + 1500ms;
@@ -146,10 +150,7 @@ TEST(LinkBlackout, AStopTheRadioNeverCarriesIsReportedNotConfirmed) {
   Robot robot;
   IoThread io;
   Watched w(io, robot, cliLink());
-  w.link->start();
-  ASSERT_TRUE(w.link->waitFor(LinkState::ready, test::kDeadlineMs)) << w.link->lastError();
-  w.link->setSpeed(300, -300);
-  ASSERT_TRUE(waitFor([&] { return robot.wheelsAt(300, -300) && w.link->wheels().matches(); }));
+  ASSERT_NO_FATAL_FAILURE(w.connectAndDrive(300, -300));
   robot.emu.blackout(600.0);  // longer than anything below: it ends by hand
   w.link->setSpeed(0, 0);
   const StopReport r = w.link->stop(1000);
