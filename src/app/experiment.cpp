@@ -57,7 +57,7 @@ std::vector<RobotId> robotIds(const Experiment& e) {
 }
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
-  r.expectObject({"id", "name", "port", "controller", "initial_pose", "lookahead_m", "widgets"});
+  r.expectObject({"id", "name", "port", "firmware", "controller", "initial_pose", "lookahead_m", "widgets"});
   ExperimentRobot robot;
   const JsonNode id = r.at("id");
   robot.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
@@ -77,6 +77,12 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
   }
   if (robot.port == "emulated" && e.source != SourceKind::simulated) {
     r.at("port").failWith("\"emulated\" robots need the simulated source");
+  }
+  if (auto f = r.find("firmware")) {
+    if (robot.port != "emulated") {
+      f->failWith("\"firmware\" chooses what an \"emulated\" robot runs; a real robot's link reads it from the robot");
+    }
+    robot.firmware = f->asChoice({"extended", "gctronic", "epuck2"});
   }
   if (auto w = r.find("widgets")) {
     robot.widgets.clear();

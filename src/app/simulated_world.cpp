@@ -28,7 +28,8 @@ std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
   cfg.jitter_ms = experiment_.simulation.jitter_ms;
   cfg.seed = static_cast<std::uint32_t>(experiment_.simulation.seed * 31U + static_cast<std::uint64_t>(robot.id.value));
   cfg.pose = *robot.initial_pose;
-  cfg.streaming_extension = true;
+  cfg.streaming_extension = robot.firmware == "extended";
+  cfg.firmware = robot.firmware == "epuck2" ? comm::FirmwareModel::epuck2 : comm::FirmwareModel::epuck1;
   auto emulator = std::make_unique<comm::EmulatedEpuck>(cfg);
   const std::string path = emulator->devicePath();
   std::lock_guard<std::mutex> lock(mutex_);

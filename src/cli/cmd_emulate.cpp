@@ -28,12 +28,21 @@ struct EmulateOptions {
   double seconds = 0.0;
   double blackout_at_s = 0.0;
   double blackout_for_s = 0.0;
+  std::string variant = "gctronic";
+  std::string delivery = "packets";
+  double packet_ms = 3.0;
 };
 
 int runEmulate(const EmulateOptions& o) {
   MOREPUCKS_THROW_UNLESS(o.robots >= 1 && o.robots <= 64, "--robots must be between 1 and 64");
   MOREPUCKS_THROW_UNLESS(o.latency_ms >= 0 && o.jitter_ms >= 0, "latency and jitter must not be negative");
   MOREPUCKS_THROW_UNLESS(o.noise >= 0 && o.noise <= 1, "--noise is a probability per byte");
+  const auto model = comm::firmwareModelNamed(o.variant);
+  MOREPUCKS_THROW_UNLESS(model.has_value(), "--variant is gctronic (e-puck 1) or epuck2");
+  MOREPUCKS_THROW_UNLESS(o.delivery == "packets" || o.delivery == "bytes", "--delivery is packets or bytes");
+  MOREPUCKS_THROW_UNLESS(o.packet_ms >= 0 && o.packet_ms <= 1000, "--packet-ms must be between 0 and 1000");
+  MOREPUCKS_THROW_UNLESS(!(o.streaming && *model == comm::FirmwareModel::epuck2),
+                         "--streaming is the e-puck 1 emulator's extension; the e-puck 2 has none");
   MOREPUCKS_THROW_UNLESS(o.blackout_at_s >= 0 && o.blackout_for_s >= 0,
                          "--blackout-at and --blackout-for must not be negative");
   if (!o.link_dir.empty()) {
@@ -50,14 +59,17 @@ int runEmulate(const EmulateOptions& o) {
     c.streaming_extension = o.streaming;
     if (o.no_first_lost) c.initial_parser = comm::ParserState::idle;
     c.seed = static_cast<std::uint32_t>(i + 1);
+    c.firmware = *model;
+    c.delivery = o.delivery == "bytes" ? comm::ReplyDelivery::bytes : comm::ReplyDelivery::packets;
+    c.packet_ms = o.packet_ms;
     c.blackout_at_s = o.blackout_at_s;
     c.blackout_for_s = o.blackout_for_s;
     if (!o.link_dir.empty()) c.link_path = (std::filesystem::path(o.link_dir) / fmt::format("epuck{}", i)).string();
     robots.push_back(std::make_unique<comm::EmulatedEpuck>(c));
     fmt::print("robot {}: {}\n", i, robots.back()->devicePath());
   }
-  fmt::print("serving {} emulated e-puck(s) ({} ms latency, {} firmware); Ctrl-C to stop\n", o.robots, o.latency_ms,
-             o.streaming ? "extended" : "stock");
+  fmt::print("serving {} emulated e-puck(s) ({} ms latency, {} firmware{}); Ctrl-C to stop\n", o.robots, o.latency_ms,
+             o.streaming ? "extended" : "stock", *model == comm::FirmwareModel::epuck2 ? ", e-puck 2" : "");
   if (o.blackout_for_s > 0) {
     fmt::print("radio blackout: every byte lost both ways from t = {} s for {} s\n", o.blackout_at_s, o.blackout_for_s);
   }
@@ -91,6 +103,12 @@ void addEmulateCommand(CLI::App& app, CommandList& commands) {
                 "after connecting is answered z)");
   sub->add_option("--link-dir", opts->link_dir, "Also create symlinks DIR/epuck0, DIR/epuck1, ...");
   sub->add_option("--seconds", opts->seconds, "Stop after this long (0 = until SIGINT/SIGTERM)");
+  sub->add_option("--variant", opts->variant, "Robot firmware: gctronic (e-puck 1, advanced sercom 1.2.2) or epuck2")
+      ->capture_default_str();
+  sub->add_option("--delivery", opts->delivery,
+                  "Replies in radio packets (packets) or written one byte at a time (bytes: a stress test)")
+      ->capture_default_str();
+  sub->add_option("--packet-ms", opts->packet_ms, "packets: longest time bytes are gathered")->capture_default_str();
   sub->add_option("--blackout-at", opts->blackout_at_s,
                   "Start of a two-way radio blackout, seconds after the robots appear (with --blackout-for)");
   sub->add_option("--blackout-for", opts->blackout_for_s,

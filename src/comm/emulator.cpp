@@ -34,22 +34,31 @@ struct Timed {
 /// the main loop reads while its count says bytes are waiting, so once more than 64 bytes wait,
 /// the reader meets bytes that newer ones overwrote, some of them twice: overflow does not just
 /// drop the oldest bytes, it re-reads stale ones.
+///
+/// The e-puck 2's main processor reads through a 128-byte ChibiOS input queue instead, which drops
+/// a byte that arrives when it is full (drop_new).
 class RxRing {
  public:
-  static constexpr std::size_t kBytes = 64;
+  static constexpr std::size_t kBytes = 128;
+  explicit RxRing(bool epuck2) : size_(epuck2 ? 128 : 64), drop_new_(epuck2) {}
   bool empty() const { return read_ == written_; }
   void push(std::uint8_t b) {
-    if (written_ - read_ >= kBytes) ++overflows_;
-    buf_[written_ % kBytes] = b;
+    if (written_ - read_ >= size_) {
+      ++overflows_;
+      if (drop_new_) return;
+    }
+    buf_[written_ % size_] = b;
     ++written_;
   }
-  std::uint8_t pop() { return buf_[read_++ % kBytes]; }
+  std::uint8_t pop() { return buf_[read_++ % size_]; }
   std::uint64_t overflows() const { return overflows_; }
   std::size_t pending() const { return static_cast<std::size_t>(written_ - read_); }
   void clear() { read_ = written_; }
 
  private:
   std::array<std::uint8_t, kBytes> buf_{};
+  std::size_t size_;
+  bool drop_new_;
   std::uint64_t written_ = 0;
   std::uint64_t read_ = 0;
   std::uint64_t overflows_ = 0;
@@ -59,12 +68,21 @@ class RxRing {
 
 struct EmulatedEpuck::Impl {
   explicit Impl(EmulatorConfig c)
-      : cfg(std::move(c)), rng(cfg.seed), body({}, cfg.pose), firmware(body, cfg.streaming_extension) {
+      : cfg(std::move(c)),
+        rng(cfg.seed),
+        body(geometryOf(cfg.firmware), cfg.pose),
+        firmware(body, cfg.streaming_extension, cfg.firmware),
+        ring(cfg.firmware == FirmwareModel::epuck2) {
     firmware.leaveParserIn(cfg.initial_parser);
     if (cfg.blackout_for_s > 0) {
       blackout_from = Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s));
       blackout_until = blackout_from + seconds(cfg.blackout_for_s);
     }
+  }
+  static EpuckGeometry geometryOf(FirmwareModel m) {
+    EpuckGeometry g;
+    g.max_speed_steps_s = maxSpeedSteps(m);
+    return g;
   }
   static Clock::duration seconds(double s) {
     return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
@@ -96,6 +114,8 @@ struct EmulatedEpuck::Impl {
   Clock::time_point last_tx_deliver{};
   Clock::time_point busy_until{};
   RxRing ring;
+  std::vector<std::uint8_t> packet;  // reply bytes gathered for the next write to the PC
+  Clock::time_point packet_since{};  // when its first byte arrived
   bool hup = true;
 
   double byteSeconds() const { return cfg.baud == 0 ? 0.0 : 10.0 / static_cast<double>(cfg.baud); }
@@ -167,6 +187,7 @@ struct EmulatedEpuck::Impl {
         if (!to_pc.empty()) consider(to_pc.front().t);
         if (!to_robot.empty()) consider(to_robot.front().t);
         if (!ring.empty()) consider(busy_until);
+        if (!packet.empty()) consider(packet_since + packetTime());
       }
       pollfd pfd{master, POLLIN, 0};
       timespec ts{0, static_cast<long>(std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count())};
@@ -257,24 +278,37 @@ struct EmulatedEpuck::Impl {
     m.lock();
   }
 
+  Clock::duration packetTime() const { return seconds(cfg.packet_ms / 1000.0); }
+
+  /// Bytes that reached the PC's side of the radio go to the device: at once one by one (bytes), or
+  /// gathered until the burst ends or packet_ms has passed since its first byte (packets).
   void flushToPc(Clock::time_point now) {
-    std::vector<std::uint8_t> out;
     while (!to_pc.empty() && to_pc.front().t <= now) {
       if (dark(to_pc.front().t)) {
         ++st.blackout_bytes_lost;
       } else {
-        out.push_back(to_pc.front().b);
+        if (packet.empty()) packet_since = now;
+        packet.push_back(to_pc.front().b);
       }
       to_pc.pop_front();
     }
-    if (out.empty() || hup) return;
+    if (packet.empty()) return;
+    if (hup) {
+      packet.clear();
+      return;
+    }
+    const bool burst_over = to_pc.empty() || to_pc.front().t > now + packetTime();
+    if (cfg.delivery == ReplyDelivery::packets && !burst_over && now - packet_since < packetTime()) return;
     std::size_t off = 0;
-    while (off < out.size()) {
-      const ssize_t w = ::write(master, out.data() + off, out.size() - off);
+    while (off < packet.size()) {
+      const std::size_t n = cfg.delivery == ReplyDelivery::bytes ? 1 : packet.size() - off;
+      const ssize_t w = ::write(master, packet.data() + off, n);
       if (w <= 0) break;  // buffer full or hung up: the bytes are lost, like on a real radio link
       off += static_cast<std::size_t>(w);
+      ++st.writes_to_pc;
     }
     st.bytes_out += off;
+    packet.clear();
   }
 };
 

@@ -54,6 +54,19 @@ std::int16_t EpuckBody::rightSteps() const {
   return wrapStepCounter(static_cast<std::int64_t>(std::floor(right_steps_)));
 }
 
+std::int64_t EpuckBody::leftStepsTotal() const {
+  return static_cast<std::int64_t>(std::floor(left_steps_));
+}
+
+std::int64_t EpuckBody::rightStepsTotal() const {
+  return static_cast<std::int64_t>(std::floor(right_steps_));
+}
+
+void EpuckBody::setStepTotals(std::int64_t left, std::int64_t right) {
+  left_steps_ = static_cast<double>(left);
+  right_steps_ = static_cast<double>(right);
+}
+
 void EpuckBody::setStepCounters(std::int16_t left, std::int16_t right) {
   left_steps_ = left;
   right_steps_ = right;

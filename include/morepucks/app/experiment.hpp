@@ -45,6 +45,9 @@ struct ExperimentRobot {
   RobotId id;
   std::string name;
   std::string port;  ///< serial device; "emulated" (simulated source); "none": no link, commands only logged
+  /// What an "emulated" robot runs: "extended" (GCtronic 1.2.2 with the MORE-pucks extension and its
+  /// motor watchdog), "gctronic" (the stock e-puck 1 firmware) or "epuck2" (the e-puck 2's).
+  std::string firmware = "extended";
   std::string controller;
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts

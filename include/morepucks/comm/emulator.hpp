@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// An emulated e-puck on a pseudo-terminal: the firmware's byte interpreter (EpuckFirmware, GCtronic
-// "advanced sercom" 1.2.2, e-puck 1) driving a sim::EpuckBody, behind a model of the radio and the
-// robot's UART: Bluetooth latency and jitter, the 115200-baud byte rate in both directions, the
-// 64-byte receive ring that the firmware does not read while it transmits (and that re-reads stale
-// bytes when flooded), a parser that keeps its state across connections, lost replies, line noise,
-// radio blackouts (every byte lost both ways) and the MORE-pucks streaming extension.
+// An emulated e-puck on a pseudo-terminal: the firmware's byte interpreter (EpuckFirmware: GCtronic
+// "advanced sercom" 1.2.2 on the e-puck 1, or advanced sercom v2 on the e-puck 2) driving a
+// sim::EpuckBody, behind a model of the radio and the robot's UART: Bluetooth latency and jitter,
+// replies delivered in radio packets (or byte by byte, to stress clients), the 115200-baud byte rate
+// in both directions, the receive buffer the firmware does not read while it transmits (e-puck 1: a
+// 64-byte ring that re-reads stale bytes when flooded; e-puck 2: a 128-byte queue that drops new
+// ones), a parser that keeps its state across connections, lost replies, line noise, radio
+// blackouts (every byte lost both ways) and the MORE-pucks streaming extension.
 #pragma once
 
 #include <array>
@@ -20,7 +22,15 @@
 
 namespace morepucks::comm {
 
+/// How reply bytes reach the PC: gathered into radio packets (what a Bluetooth link does), or
+/// written to the device one by one as they leave the robot's UART (a stress test for clients that
+/// read "at least N bytes").
+enum class ReplyDelivery { packets, bytes };
+
 struct EmulatorConfig {
+  FirmwareModel firmware = FirmwareModel::epuck1;  ///< which robot's interpreter
+  ReplyDelivery delivery = ReplyDelivery::packets;
+  double packet_ms = 3.0;   ///< packets: bytes gathered for at most this long (a burst that ends sooner goes at once)
   double latency_ms = 0.0;  ///< one-way delay added in each direction
   double jitter_ms = 0.0;   ///< uniform extra delay 0..jitter per burst (order kept)
   unsigned baud = 115200;   ///< byte pacing (10 bits per byte); 0 = no pacing
@@ -86,8 +96,9 @@ class EmulatedEpuck {
     std::uint64_t watchdog_stops = 0;  ///< times the watchdog stopped the wheels
     std::uint64_t bytes_in = 0;
     std::uint64_t bytes_out = 0;
-    std::uint64_t ring_overflows = 0;       ///< bytes overwritten in the 64-byte ring before being read
-    std::uint64_t replies_lost = 0;         ///< reply bursts lost (loseReplies, reply_loss_probability)
+    std::uint64_t ring_overflows = 0;  ///< bytes overwritten (e-puck 1) or dropped (e-puck 2) in a full receive buffer
+    std::uint64_t writes_to_pc = 0;    ///< write() calls to the device: how the replies were packed
+    std::uint64_t replies_lost = 0;    ///< reply bursts lost (loseReplies, reply_loss_probability)
     std::uint64_t blackout_bytes_lost = 0;  ///< bytes lost either way in blackouts
     std::size_t rx_pending = 0;             ///< bytes received from the PC that the firmware has not read yet
     ParserState parser = ParserState::idle;

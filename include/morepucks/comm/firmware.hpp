@@ -1,16 +1,20 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The byte interpreter of the GCtronic e-puck firmware's main loop (advanced sercom 1.2.2, e-puck 1)
-// as its public source behaves (docs/protocol.md, "How the firmware reads bytes"): the CR rule,
+// The byte interpreter of the GCtronic e-puck firmware's main loop as its public source behaves
+// (docs/protocol.md, "How the firmware reads bytes"): advanced sercom 1.2.2 on the e-puck 1, or
+// advanced sercom v2 on the e-puck 2 (docs/protocol.md §10.3: +-1100 clamp, a silent R, 32-bit text
+// counters, its version text, the all-sensors and all-actuators packets, the camera). The CR rule,
 // binary setters acting as their argument bytes arrive, getters answered after the terminator, E
-// echoing the last D as parsed, P keeping missing arguments, R rebooting — plus the MORE-pucks
-// streaming extension when enabled. No clock and no I/O: the emulator feeds it the bytes its main
+// echoing the last D as parsed, P keeping missing arguments — plus the MORE-pucks streaming
+// extension when enabled. No clock and no I/O: the emulator feeds it the bytes its main
 // loop reads and schedules what it answers; tests can drive it directly.
 #pragma once
 
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "morepucks/sim/epuck_model.hpp"
@@ -27,6 +31,15 @@ enum class ParserState {
   binary_args,  ///< a binary setter waits for its argument bytes
 };
 const char* toString(ParserState s);
+
+/// Which robot's firmware: the e-puck 1 with GCtronic advanced sercom 1.2.2, or the e-puck 2 with
+/// advanced sercom v2 (its main processor's Bluetooth/USB interpreter).
+enum class FirmwareModel { epuck1, epuck2 };
+/// "gctronic" (e-puck 1) or "epuck2", the names experiments and `emulate --variant` use.
+const char* toString(FirmwareModel m);
+std::optional<FirmwareModel> firmwareModelNamed(std::string_view name);
+/// The speed clamp of a model's motor library: 1000 (e-puck 1) or 1100 steps/s (e-puck 2).
+int maxSpeedSteps(FirmwareModel m);
 
 /// What the firmware did for the bytes fed since the output was last cleared.
 struct FirmwareOutput {
@@ -45,8 +58,10 @@ struct FirmwareOutput {
 
 class EpuckFirmware {
  public:
-  /// `body` (motors and step counters) must outlive the firmware.
-  EpuckFirmware(sim::EpuckBody& body, bool streaming_extension);
+  /// `body` (motors and step counters) must outlive the firmware; its geometry's speed clamp should
+  /// be maxSpeedSteps(model).
+  EpuckFirmware(sim::EpuckBody& body, bool streaming_extension, FirmwareModel model = FirmwareModel::epuck1);
+  FirmwareModel model() const { return model_; }
 
   /// One byte read by the main loop.
   void feed(std::uint8_t b, FirmwareOutput& out);
@@ -81,6 +96,11 @@ class EpuckFirmware {
   void startLine(std::uint8_t first);
   void executeText(const std::string& line, FirmwareOutput& out);
   void executeTextSensor(char c, FirmwareOutput& out);
+  bool executeTextEpuck2(char c, const std::vector<int>& args, FirmwareOutput& out);
+  bool executeBinaryEpuck2(std::uint8_t c);
+  std::vector<std::uint8_t> allSensors() const;
+  void setAllActuators();
+  std::string echoText() const;
   void executeStreaming(const std::string& line, FirmwareOutput& out);
   void beginBinaryCommand(std::uint8_t c, FirmwareOutput& out);
   void executeBinary(std::uint8_t c, FirmwareOutput& out);
@@ -90,6 +110,12 @@ class EpuckFirmware {
 
   sim::EpuckBody& body_;
   bool streaming_extension_;
+  FirmwareModel model_;
+  bool echo_binary_ = false;  ///< the echo was set by a binary command (e-puck 2 prints it unsigned)
+  int cam_mode_ = 1;          ///< e-puck 2 camera: 0 grey, 1 RGB565
+  int cam_width_ = 40;
+  int cam_height_ = 40;
+  int cam_zoom_ = 8;
   ParserState state_ = ParserState::idle;
   std::string line_;
   std::uint8_t bin_cmd_ = 0;

@@ -37,6 +37,11 @@ class EpuckBody {
   std::int16_t rightSteps() const;
   /// Sets the counters (the firmware's "P" command).
   void setStepCounters(std::int16_t left, std::int16_t right);
+  /// The whole step positions, as the e-puck 2 firmware's 32-bit counters give them.
+  std::int64_t leftStepsTotal() const;
+  std::int64_t rightStepsTotal() const;
+  /// Sets the 32-bit counters (e-puck 2 "P").
+  void setStepTotals(std::int64_t left, std::int64_t right);
   const EpuckGeometry& geometry() const { return geometry_; }
 
  private:
