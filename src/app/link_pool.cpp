@@ -218,6 +218,7 @@ std::map<RobotId, LinkMetrics> LinkPool::metrics() const {
     const auto st = l->stats();
     LinkMetrics& m = out[id];
     m.state = comm::toString(l->state());
+    m.firmware = l->version();
     m.requests = st.requests;
     m.replies = st.replies;
     m.timeouts = st.timeouts;

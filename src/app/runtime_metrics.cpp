@@ -6,6 +6,7 @@ namespace morepucks::app {
 
 nlohmann::json toJson(const LinkMetrics& l) {
   nlohmann::json j = {{"state", l.state},
+                      {"firmware", l.firmware},
                       {"requests", l.requests},
                       {"replies", l.replies},
                       {"timeouts", l.timeouts},

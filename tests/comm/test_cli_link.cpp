@@ -253,6 +253,23 @@ TEST(CliLink, AStopTheRadioNeverCarriesExitsFourAndTheGuardianStopsTheRobotLater
               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - back).count());
 }
 
+TEST(CliEmulate, AnEpuck2IsCheckedByLink) {
+  test::TempDir dir;
+  test::ChildProcess emu({cli(), "emulate", "--robots", "1", "--variant", "epuck2", "--latency-ms", "5", "--link-dir",
+                          dir.path().string()});
+  ASSERT_TRUE(emu.waitForOutput("serving 1 emulated")) << emu.output();
+  EXPECT_NE(emu.output().find("e-puck 2"), std::string::npos) << emu.output();
+  const auto r = runCommand(cli() + " link --port " + dir.file("epuck0") + " --speed 500 -500 --seconds 0.5 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("firmware:  Version 2.0 January 2018 GCtronic (e-puck2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("battery:   raw 3441 (100%)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("wheels:    stopped (confirmed at t = "), std::string::npos) << r.output;
+  emu.signal(SIGINT);
+  const auto code = emu.wait();
+  ASSERT_TRUE(code.has_value()) << emu.output();
+  EXPECT_EQ(*code, 0) << emu.output();
+}
+
 TEST(CliEmulate, PrintsDevicesAndStopsOnSigint) {
   test::ChildProcess child({cli(), "emulate", "--robots", "3", "--latency-ms", "30"});
   // "serving" is printed (and flushed) after the SIGINT handler was installed.
