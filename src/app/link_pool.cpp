@@ -64,7 +64,7 @@ void LinkPool::open(const ExperimentRobot& r) {
   comm::LinkConfig cfg;
   cfg.name = r.name;
   cfg.poll_period_ms = 100;
-  auto link = comm::RobotLink::create(*io_, comm::serialPortFactory(port), cfg);
+  auto link = comm::openLink(*io_, port, cfg);  // a serial device, or tcp://HOST[:PORT] for Wi-Fi
   const RobotId id = r.id;
   link->onStateChange([this, id](comm::LinkState s) { on_state_(id, s); });
   link->onStop([this, id](const comm::StopReport& report) {
@@ -80,7 +80,7 @@ void LinkPool::open(const ExperimentRobot& r) {
   setups_[r.id] = r;
 }
 
-void LinkPool::waitReady(double timeout_s, const std::function<void(RobotId, const comm::RobotLink&)>& late) const {
+void LinkPool::waitReady(double timeout_s, const std::function<void(RobotId, const comm::Link&)>& late) const {
   const auto deadline =
       std::chrono::steady_clock::now() +
       std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
@@ -98,7 +98,7 @@ std::optional<ExperimentRobot> LinkPool::setup(RobotId id) const {
 }
 
 bool LinkPool::close(RobotId id) {
-  std::shared_ptr<comm::RobotLink> link;
+  std::shared_ptr<comm::Link> link;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = links_.find(id);
@@ -113,7 +113,7 @@ bool LinkPool::close(RobotId id) {
 }
 
 void LinkPool::remove(RobotId id) {
-  std::shared_ptr<comm::RobotLink> link;
+  std::shared_ptr<comm::Link> link;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = links_.find(id);

@@ -17,8 +17,8 @@
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/app/runtime_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
+#include "morepucks/comm/link.hpp"
 #include "morepucks/comm/port.hpp"
-#include "morepucks/comm/robot_link.hpp"
 
 namespace morepucks::app {
 
@@ -26,7 +26,7 @@ class LinkPool {
  public:
   /// Runs on the io thread at every state change of a robot's link.
   using StateHandler = std::function<void(RobotId, comm::LinkState)>;
-  /// Runs on the io thread with every stop's outcome (comm::RobotLink::onStop).
+  /// Runs on the io thread with every stop's outcome (comm::Link::onStop).
   using StopHandler = std::function<void(RobotId, const comm::StopReport&)>;
   LinkPool(StateHandler on_state, StopHandler on_stop) : on_state_(std::move(on_state)), on_stop_(std::move(on_stop)) {}
   LinkPool(const LinkPool&) = delete;
@@ -38,7 +38,7 @@ class LinkPool {
   /// Opens (or reopens) the link of `r`; nothing for port "none" (dry run). Needs start().
   void open(const ExperimentRobot& r);
   /// Waits for every link to be ready, at most `timeout_s` in all; `late` hears of each that is not.
-  void waitReady(double timeout_s, const std::function<void(RobotId, const comm::RobotLink&)>& late) const;
+  void waitReady(double timeout_s, const std::function<void(RobotId, const comm::Link&)>& late) const;
   /// What robot `id`'s link was last opened with.
   std::optional<ExperimentRobot> setup(RobotId id) const;
   /// Stops the wheels of robot `id` and closes its link (it stays known). false when unknown.
@@ -64,7 +64,7 @@ class LinkPool {
   std::map<RobotId, LinkMetrics> metrics() const;
 
  private:
-  using Links = std::map<RobotId, std::shared_ptr<comm::RobotLink>>;
+  using Links = std::map<RobotId, std::shared_ptr<comm::Link>>;
   Links links() const;
 
   StateHandler on_state_;

@@ -324,7 +324,7 @@ void Runtime::start(const Experiment& as_edited, double connect_timeout_s) {
     m.links.open(r);
   }
   // A robot that does not connect in time stays gated (link_down) and is logged.
-  m.links.waitReady(connect_timeout_s, [&](RobotId id, const comm::RobotLink& link) {
+  m.links.waitReady(connect_timeout_s, [&](RobotId id, const comm::Link& link) {
     m.event(
         {m.clock.now(), id, EventKind::link_timeout,
          fmt::format("robot {} did not connect within {:.1f} s: {}", id.value, connect_timeout_s, link.lastError())});

@@ -9,6 +9,7 @@
 #include <fmt/core.h>
 
 #include "morepucks/comm/emulator.hpp"
+#include "morepucks/comm/wifi_emulator.hpp"
 #include "morepucks/model/error.hpp"
 
 #include "cli_common.hpp"
@@ -29,14 +30,51 @@ struct EmulateOptions {
   double blackout_at_s = 0.0;
   double blackout_for_s = 0.0;
   std::string variant = "gctronic";
+  bool wifi = false;
   std::string delivery = "packets";
   double packet_ms = 3.0;
 };
+
+/// Seconds from now as a steady-clock deadline (none for 0).
+std::chrono::steady_clock::time_point deadlineIn(double seconds) {
+  return std::chrono::steady_clock::now() +
+         std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(seconds));
+}
+
+/// `emulate --wifi`: e-puck 2s on loopback TCP servers.
+int runWifi(const EmulateOptions& o) {
+  std::vector<std::unique_ptr<comm::EmulatedWifiEpuck>> robots;
+  for (int i = 0; i < o.robots; ++i) {
+    comm::WifiEmulatorConfig c;
+    c.blackout_at_s = o.blackout_at_s;
+    c.blackout_for_s = o.blackout_for_s;
+    robots.push_back(std::make_unique<comm::EmulatedWifiEpuck>(c));
+    fmt::print("robot {}: {}\n", i, robots.back()->address());
+  }
+  fmt::print("serving {} emulated e-puck 2(s) on Wi-Fi (loopback TCP, stock firmware); Ctrl-C to stop\n", o.robots);
+  std::fflush(stdout);
+  const auto end = deadlineIn(o.seconds);
+  while (!interruptRequested() && (o.seconds <= 0 || std::chrono::steady_clock::now() < end)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const auto s = robots[i]->status();
+    fmt::print("robot {}: {} commands, {} packets sent, {} connections\n", i, s.commands, s.packets_sent, s.connects);
+    robots[i]->kill();
+  }
+  return 0;
+}
 
 int runEmulate(const EmulateOptions& o) {
   MOREPUCKS_THROW_UNLESS(o.robots >= 1 && o.robots <= 64, "--robots must be between 1 and 64");
   MOREPUCKS_THROW_UNLESS(o.latency_ms >= 0 && o.jitter_ms >= 0, "latency and jitter must not be negative");
   MOREPUCKS_THROW_UNLESS(o.noise >= 0 && o.noise <= 1, "--noise is a probability per byte");
+  if (o.wifi) {
+    MOREPUCKS_THROW_UNLESS(!o.streaming, "--streaming is the e-puck 1 emulator's extension; the e-puck 2 has none");
+    MOREPUCKS_THROW_UNLESS(o.blackout_at_s >= 0 && o.blackout_for_s >= 0,
+                           "--blackout-at and --blackout-for must not be negative");
+    return runWifi(o);
+  }
   const auto model = comm::firmwareModelNamed(o.variant);
   MOREPUCKS_THROW_UNLESS(model.has_value(), "--variant is gctronic (e-puck 1) or epuck2");
   MOREPUCKS_THROW_UNLESS(o.delivery == "packets" || o.delivery == "bytes", "--delivery is packets or bytes");
@@ -105,6 +143,9 @@ void addEmulateCommand(CLI::App& app, CommandList& commands) {
   sub->add_option("--seconds", opts->seconds, "Stop after this long (0 = until SIGINT/SIGTERM)");
   sub->add_option("--variant", opts->variant, "Robot firmware: gctronic (e-puck 1, advanced sercom 1.2.2) or epuck2")
       ->capture_default_str();
+  sub->add_flag("--wifi", opts->wifi,
+                "e-puck 2s on Wi-Fi: loopback TCP servers (prints robot N: tcp://127.0.0.1:PORT); implies --variant "
+                "epuck2");
   sub->add_option("--delivery", opts->delivery,
                   "Replies in radio packets (packets) or written one byte at a time (bytes: a stress test)")
       ->capture_default_str();

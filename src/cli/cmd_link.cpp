@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "morepucks/comm/guardian.hpp"
-#include "morepucks/comm/robot_link.hpp"
+#include "morepucks/comm/link.hpp"
 #include "morepucks/model/error.hpp"
 
 #include "cli_common.hpp"
@@ -55,7 +55,8 @@ std::string stopText(const comm::StopReport& r, Timestamp t0) {
 int runLink(const LinkOptions& o) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (!fs::exists(o.port, ec)) throw Error("serial port " + o.port + " does not exist");
+  const bool wifi = o.port.rfind("tcp://", 0) == 0;
+  if (!wifi && !fs::exists(o.port, ec)) throw Error("serial port " + o.port + " does not exist");
   MOREPUCKS_THROW_UNLESS(o.seconds >= 0 && o.seconds < 86400, "--seconds must be between 0 and 86400");
   MOREPUCKS_THROW_UNLESS(o.speed.empty() || o.speed.size() == 2, "--speed takes LEFT RIGHT");
 
@@ -67,7 +68,7 @@ int runLink(const LinkOptions& o) {
   cfg.drain_ms = 200;
   cfg.poll_period_ms = 50;
   cfg.use_streaming = !o.no_streaming;
-  auto link = comm::RobotLink::create(io, comm::serialPortFactory(o.port, o.baud), cfg);
+  const std::shared_ptr<comm::Link> link = comm::openLink(io, o.port, cfg, o.baud);
   const Timestamp t0 = comm::steadyNow();
   // The closing stop is repeated until the robot confirms it, for at most this long.
   const int stop_budget_ms = std::max(2000, 4 * o.timeout_ms);
@@ -89,7 +90,11 @@ int runLink(const LinkOptions& o) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  fmt::print("port:      {} ({} baud)\n", o.port, o.baud);
+  if (wifi) {
+    fmt::print("port:      {} (Wi-Fi, TCP)\n", o.port);
+  } else {
+    fmt::print("port:      {} ({} baud)\n", o.port, o.baud);
+  }
   fmt::print("firmware:  {} ({}){}\n", link->version(), comm::toString(link->firmware()),
              link->streaming() ? " [MORE-pucks streaming extension]" : "");
   if (link->motorWatchdogMs() > 0) {

@@ -9,7 +9,10 @@ add_library(morepucks_comm STATIC
   sensor_aggregator.cpp
   firmware.cpp
   emulator.cpp
-  guardian.cpp)
+  guardian.cpp
+  wifi_codec.cpp
+  wifi_emulator.cpp
+  wifi_link.cpp)
 add_library(morepucks::comm ALIAS morepucks_comm)
 target_link_libraries(morepucks_comm
   PUBLIC morepucks::model morepucks::log morepucks::sim Boost::headers Threads::Threads

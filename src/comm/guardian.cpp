@@ -95,7 +95,10 @@ void startRetry(Slot& s, std::int64_t now) {
   if (flags >= 0) fcntl(s.fd, F_SETFL, flags | O_NONBLOCK);
   if (isatty(s.fd)) tcflush(s.fd, TCIFLUSH);  // an old reply must not confirm the new stop
   s.seen_len = 0;
-  s.until_ns = now + static_cast<std::int64_t>(Guardian::kGiveUpMs) * 1000000LL;
+  // Without a confirmation to read (a Wi-Fi stop packet: TCP delivers it or the connection is
+  // gone) the stop is written a few times over one second.
+  const std::int64_t give_up_ms = s.m.confirm_len > 0 ? Guardian::kGiveUpMs : 1000;
+  s.until_ns = now + give_up_ms * 1000000LL;
   s.next_ns = now + static_cast<std::int64_t>(Guardian::kRetryMs) * 1000000LL;
   writeStop(s);
 }
@@ -245,7 +248,7 @@ void hostGone(bool goodbye, std::int64_t now) {
     for (Slot& s : g_slots) {
       if (!s.used || !s.retrying) continue;
       if (now >= s.until_ns) {
-        say("no confirmation of the stop from ", s.m.name, " after 30 s; giving up");
+        if (s.m.confirm_len > 0) say("no confirmation of the stop from ", s.m.name, " after 30 s; giving up");
         dropSlot(s);
       } else if (now >= s.next_ns) {
         s.next_ns = now + static_cast<std::int64_t>(Guardian::kRetryMs) * 1000000LL;

@@ -20,7 +20,7 @@
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/app/runtime_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
-#include "morepucks/comm/robot_link.hpp"
+#include "morepucks/comm/link.hpp"
 #include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
