@@ -57,7 +57,7 @@ std::vector<RobotId> robotIds(const Experiment& e) {
 }
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
-  r.expectObject({"id", "name", "port", "firmware", "controller", "initial_pose", "lookahead_m", "widgets"});
+  r.expectObject({"id", "name", "port", "firmware", "radio", "controller", "initial_pose", "lookahead_m", "widgets"});
   ExperimentRobot robot;
   const JsonNode id = r.at("id");
   robot.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
@@ -83,6 +83,18 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
       f->failWith("\"firmware\" chooses what an \"emulated\" robot runs; a real robot's link reads it from the robot");
     }
     robot.firmware = f->asChoice({"extended", "gctronic", "epuck2"});
+  }
+  if (auto radio = r.find("radio")) {
+    if (robot.port != "emulated") {
+      radio->failWith("\"radio\" chooses how an \"emulated\" robot is reached; a real robot's port says it");
+    }
+    robot.radio = radio->asChoice({"bluetooth", "wifi"});
+    if (robot.radio == "wifi") {
+      if (r.find("firmware") && robot.firmware != "epuck2") {
+        radio->failWith("the e-puck 1 has no Wi-Fi: \"radio\": \"wifi\" needs \"firmware\": \"epuck2\"");
+      }
+      robot.firmware = "epuck2";
+    }
   }
   if (auto w = r.find("widgets")) {
     robot.widgets.clear();

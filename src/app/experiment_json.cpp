@@ -53,6 +53,7 @@ nlohmann::json robotToJson(const ExperimentRobot& r) {
   }
   if (r.port == "emulated") {
     j["firmware"] = r.firmware;
+    j["radio"] = r.radio;
   }
   return j;
 }

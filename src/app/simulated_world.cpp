@@ -19,29 +19,70 @@ SimulatedWorld::SimulatedWorld(const Experiment& experiment)
   }
 }
 
+std::string SimulatedWorld::SimRobot::port() const {
+  return wifi ? wifi->address() : bluetooth->devicePath();
+}
+
+Pose2D SimulatedWorld::SimRobot::pose() const {
+  return wifi ? wifi->status().pose : bluetooth->status().pose;
+}
+
+std::pair<int, int> SimulatedWorld::SimRobot::wheels() const {
+  if (wifi) {
+    const auto s = wifi->status();
+    return {s.left_command, s.right_command};
+  }
+  const auto s = bluetooth->status();
+  return {s.left_command, s.right_command};
+}
+
+void SimulatedWorld::SimRobot::kill() {
+  if (wifi) {
+    wifi->kill();
+  } else {
+    bluetooth->kill();
+  }
+}
+
+void SimulatedWorld::SimRobot::setProximity(const std::array<std::int16_t, 8>& values) {
+  if (wifi) {
+    wifi->setProximity(values);
+  } else {
+    bluetooth->setProximity(values);
+  }
+}
+
 std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
   if (!robot.initial_pose) {
     throw InvalidArgument(fmt::format("simulated robot {} needs an initial pose", robot.id.value));
   }
-  comm::EmulatorConfig cfg;
-  cfg.latency_ms = experiment_.simulation.latency_ms;
-  cfg.jitter_ms = experiment_.simulation.jitter_ms;
-  cfg.seed = static_cast<std::uint32_t>(experiment_.simulation.seed * 31U + static_cast<std::uint64_t>(robot.id.value));
-  cfg.pose = *robot.initial_pose;
-  cfg.streaming_extension = robot.firmware == "extended";
-  cfg.firmware = robot.firmware == "epuck2" ? comm::FirmwareModel::epuck2 : comm::FirmwareModel::epuck1;
-  auto emulator = std::make_unique<comm::EmulatedEpuck>(cfg);
-  const std::string path = emulator->devicePath();
+  SimRobot emulated;
+  if (robot.radio == "wifi") {
+    comm::WifiEmulatorConfig cfg;
+    cfg.pose = *robot.initial_pose;
+    emulated.wifi = std::make_unique<comm::EmulatedWifiEpuck>(cfg);
+  } else {
+    comm::EmulatorConfig cfg;
+    cfg.latency_ms = experiment_.simulation.latency_ms;
+    cfg.jitter_ms = experiment_.simulation.jitter_ms;
+    cfg.seed =
+        static_cast<std::uint32_t>(experiment_.simulation.seed * 31U + static_cast<std::uint64_t>(robot.id.value));
+    cfg.pose = *robot.initial_pose;
+    cfg.streaming_extension = robot.firmware == "extended";
+    cfg.firmware = robot.firmware == "epuck2" ? comm::FirmwareModel::epuck2 : comm::FirmwareModel::epuck1;
+    emulated.bluetooth = std::make_unique<comm::EmulatedEpuck>(cfg);
+  }
+  const std::string path = emulated.port();
   std::lock_guard<std::mutex> lock(mutex_);
   if (robots_.count(robot.id) != 0) {
     throw InvalidArgument(fmt::format("robot {} is already simulated", robot.id.value));
   }
-  robots_.emplace(robot.id, std::move(emulator));
+  robots_.emplace(robot.id, std::move(emulated));
   return path;
 }
 
 void SimulatedWorld::removeRobot(RobotId id) {
-  std::unique_ptr<comm::EmulatedEpuck> gone;
+  SimRobot gone;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = robots_.find(id);
@@ -59,21 +100,21 @@ bool SimulatedWorld::killRobot(RobotId id) {
   if (it == robots_.end()) {
     return false;
   }
-  it->second->kill();
+  it->second.kill();
   return true;
 }
 
 std::string SimulatedWorld::devicePath(RobotId id) const {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = robots_.find(id);
-  return it == robots_.end() ? std::string() : it->second->devicePath();
+  return it == robots_.end() ? std::string() : it->second.port();
 }
 
 std::vector<RobotObservation> SimulatedWorld::truth() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<RobotObservation> out;
   for (const auto& [id, emu] : robots_) {
-    out.push_back({id, emu->status().pose, {}, true, 0.0});
+    out.push_back({id, emu.pose(), {}, true, 0.0});
   }
   return out;
 }
@@ -82,8 +123,7 @@ std::map<RobotId, std::pair<int, int>> SimulatedWorld::wheelCommands() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::map<RobotId, std::pair<int, int>> out;
   for (const auto& [id, emu] : robots_) {
-    const auto st = emu->status();
-    out[id] = {st.left_command, st.right_command};
+    out[id] = emu.wheels();
   }
   return out;
 }
@@ -104,7 +144,7 @@ std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> SimulatedWor
       continue;
     }
     const auto values = sim::toFirmwareReadings(readings[i]);
-    it->second->setProximity(values);
+    it->second.setProximity(values);
     out.emplace(truth[i].id, values);
   }
   return out;

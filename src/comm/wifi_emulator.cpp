@@ -63,6 +63,7 @@ struct EmulatedWifiEpuck::Impl {
   Clock::time_point blackout_until{};
   SpeedCallback speed_cb;
   Status st;
+  std::array<std::uint16_t, 8> proximity{{30, 12, 6, 3, 3, 6, 12, 30}};
 
   bool dark(Clock::time_point t) const { return t >= blackout_from && t < blackout_until; }
 
@@ -138,7 +139,7 @@ struct EmulatedWifiEpuck::Impl {
     s.accel = {0, 0, 800};
     s.accel_magnitude = 800.0F;
     s.temperature_c = 25;
-    s.proximity = {30, 12, 6, 3, 3, 6, 12, 30};
+    s.proximity = proximity;
     s.ambient = {3890, 3901, 3912, 3895, 3880, 3899, 3905, 3893};
     s.tof_mm = 120;
     s.microphone = {12, 15, 9, 11};
@@ -271,6 +272,13 @@ EmulatedWifiEpuck::Status EmulatedWifiEpuck::status() const {
   s.left_steps = impl_->body.leftSteps();
   s.right_steps = impl_->body.rightSteps();
   return s;
+}
+
+void EmulatedWifiEpuck::setProximity(const std::array<std::int16_t, 8>& values) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    impl_->proximity[i] = static_cast<std::uint16_t>(std::max<std::int16_t>(0, values[i]));
+  }
 }
 
 void EmulatedWifiEpuck::onSpeedApplied(SpeedCallback cb) {

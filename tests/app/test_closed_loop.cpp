@@ -641,35 +641,40 @@ TEST(ClosedLoop, AfterSigkillOfRunTheGuardianStopsItsRobots) {
               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - killed).count());
 }
 
-TEST(ClosedLoop, Epuck2RobotsRunTheShippedRendezvous) {
-  // The shipped experiment with every robot an emulated e-puck 2 (its Bluetooth interpreter):
-  // they connect, drive, and each confirms its stop at the end.
-  morepucks::test::TempDir dir;
-  auto e = nlohmann::json::parse(
-      morepucks::test::readFile(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json")));
-  e["vision"] = morepucks::test::sourcePath("config/arenas/sim-arena-640.json");
-  e["duration_s"] = 6.0;
-  for (auto& r : e["robots"]) {
-    r["firmware"] = "epuck2";
+TEST(ClosedLoop, Epuck2RobotsRunTheShippedRendezvousOverBluetoothAndWifi) {
+  // The shipped experiment with every robot an emulated e-puck 2, over its Bluetooth interpreter
+  // and over Wi-Fi: they connect, drive, and each confirms its stop at the end.
+  for (const std::string radio : {"bluetooth", "wifi"}) {
+    SCOPED_TRACE(radio);
+    morepucks::test::TempDir dir;
+    auto e = nlohmann::json::parse(
+        morepucks::test::readFile(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json")));
+    e["vision"] = morepucks::test::sourcePath("config/arenas/sim-arena-640.json");
+    e["duration_s"] = 6.0;
+    for (auto& r : e["robots"]) {
+      r["firmware"] = "epuck2";
+      r["radio"] = radio;
+    }
+    morepucks::test::writeFile(dir.file("e2.json"), e.dump(2));
+    auto child = spawnRun(dir.file("run"), dir.file("e2.json"));
+    const auto code = child->wait(std::chrono::seconds(240));
+    ASSERT_TRUE(code.has_value()) << child->output();
+    EXPECT_EQ(*code, 0) << child->output();
+    std::size_t confirmed = 0;
+    for (std::size_t at = child->output().find(": stopped (confirmed at t = "); at != std::string::npos;
+         at = child->output().find(": stopped (confirmed at t = ", at + 1)) {
+      ++confirmed;
+    }
+    EXPECT_EQ(confirmed, e["robots"].size()) << child->output();
+    const auto metrics = nlohmann::json::parse(morepucks::test::readFile(dir.file("run/metrics.json")));
+    for (const auto& [id, link] : metrics.at("links").items()) {
+      EXPECT_EQ(link.at("firmware"), radio == "wifi" ? "e-puck2 Wi-Fi (TCP)" : "Version 2.0 January 2018 GCtronic")
+          << "robot " << id;
+    }
+    const std::string recorded = morepucks::test::readFile(dir.file("run/experiment.json"));
+    EXPECT_NE(recorded.find("\"radio\": \"" + radio + "\""), std::string::npos);
+    EXPECT_GT(morepucks::test::countLines(dir.file("run/commands.csv")), 50U) << "the loop ran";
   }
-  morepucks::test::writeFile(dir.file("e2.json"), e.dump(2));
-  auto child = spawnRun(dir.file("run"), dir.file("e2.json"));
-  const auto code = child->wait(std::chrono::seconds(240));
-  ASSERT_TRUE(code.has_value()) << child->output();
-  EXPECT_EQ(*code, 0) << child->output();
-  std::size_t confirmed = 0;
-  for (std::size_t at = child->output().find(": stopped (confirmed at t = "); at != std::string::npos;
-       at = child->output().find(": stopped (confirmed at t = ", at + 1)) {
-    ++confirmed;
-  }
-  EXPECT_EQ(confirmed, e["robots"].size()) << child->output();
-  const auto metrics = nlohmann::json::parse(morepucks::test::readFile(dir.file("run/metrics.json")));
-  for (const auto& [id, link] : metrics.at("links").items()) {
-    EXPECT_EQ(link.at("firmware"), "Version 2.0 January 2018 GCtronic") << "robot " << id;
-  }
-  const std::string recorded = morepucks::test::readFile(dir.file("run/experiment.json"));
-  EXPECT_NE(recorded.find("\"firmware\": \"epuck2\""), std::string::npos);
-  EXPECT_GT(morepucks::test::countLines(dir.file("run/commands.csv")), 50U) << "the loop ran";
 }
 
 TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -260,6 +261,20 @@ TEST(WifiLinkTest, CliLinkDrivesAndStopsAWifiEpuck2FromEmulate) {
   EXPECT_NE(r.output.find("wheels:    stopped (confirmed at t = "), std::string::npos) << r.output;
   emu.signal(SIGINT);
   ASSERT_TRUE(emu.wait().has_value());
+}
+
+TEST(WifiLinkTest, TheGuardianStopsAWifiRobotWhenTheHostIsKilled) {
+  EmulatedWifiEpuck robot;
+  test::ChildProcess child({test::binaryPath("morepucks-cli"), "link", "--port", robot.address(), "--speed", "400",
+                            "400", "--seconds", "600"});
+  ASSERT_TRUE(child.waitForOutput("spinning:")) << child.output();
+  ASSERT_TRUE(waitFor([&] { return robot.status().left_command == 400; })) << child.output();
+  const auto killed = std::chrono::steady_clock::now();
+  child.signal(SIGKILL);
+  ASSERT_TRUE(child.wait().has_value());
+  ASSERT_TRUE(waitFor([&] { return robot.status().left_command == 0; })) << "the robot drove on";
+  std::printf("guardian (Wi-Fi): wheels at zero within %.1f ms of SIGKILL of link (upper bound: polled)\n",
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - killed).count());
 }
 
 }  // namespace

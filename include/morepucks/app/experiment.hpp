@@ -48,6 +48,9 @@ struct ExperimentRobot {
   /// What an "emulated" robot runs: "extended" (GCtronic 1.2.2 with the MORE-pucks extension and its
   /// motor watchdog), "gctronic" (the stock e-puck 1 firmware) or "epuck2" (the e-puck 2's).
   std::string firmware = "extended";
+  /// How an "emulated" robot is reached: "bluetooth" (a pseudo-terminal) or "wifi" (an e-puck 2's
+  /// TCP server on the loopback interface; its firmware is "epuck2").
+  std::string radio = "bluetooth";
   std::string controller;
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts

@@ -17,6 +17,7 @@
 
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/comm/emulator.hpp"
+#include "morepucks/comm/wifi_emulator.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/sim/proximity.hpp"
 #include "morepucks/vision/frame_source.hpp"
@@ -28,7 +29,8 @@ namespace morepucks::app {
 class SimulatedWorld {
  public:
   explicit SimulatedWorld(const Experiment& experiment);
-  /// Starts an emulator for the robot; returns its device path. @throws Error
+  /// Starts an emulator for the robot (its "radio" and "firmware"); returns the port its link opens:
+  /// a pseudo-terminal's path, or tcp://127.0.0.1:PORT. @throws Error
   std::string addRobot(const ExperimentRobot& robot);
   void removeRobot(RobotId id);
   /// Kills a robot's emulator (as if its battery died): its link goes down. false when unknown.
@@ -49,7 +51,17 @@ class SimulatedWorld {
   sim::ProximityModel proximity_model_;
   double body_radius_m_;
   mutable std::mutex mutex_;
-  std::map<RobotId, std::unique_ptr<comm::EmulatedEpuck>> robots_;
+  /// One emulated robot: on Bluetooth (a pseudo-terminal) or on Wi-Fi (a loopback TCP server).
+  struct SimRobot {
+    std::unique_ptr<comm::EmulatedEpuck> bluetooth;
+    std::unique_ptr<comm::EmulatedWifiEpuck> wifi;
+    std::string port() const;
+    Pose2D pose() const;
+    std::pair<int, int> wheels() const;
+    void kill();
+    void setProximity(const std::array<std::int16_t, 8>& values);
+  };
+  std::map<RobotId, SimRobot> robots_;
 };
 
 /// A frame source that renders the simulated world at the camera's frame rate, in real time.

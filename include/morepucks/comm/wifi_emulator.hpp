@@ -8,6 +8,7 @@
 // stalls both ways; the robot keeps driving), kill(). Its own thread; thread-safe.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -57,6 +58,8 @@ class EmulatedWifiEpuck {
     bool connected = false;
   };
   Status status() const;
+  /// What the sensor packets report as proximity from now on.
+  void setProximity(const std::array<std::int16_t, 8>& values);
 
   using SpeedCallback = std::function<void(int left, int right, std::chrono::steady_clock::time_point t)>;
   /// Called on the emulator thread when the wheel speeds change.
