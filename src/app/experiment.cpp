@@ -57,7 +57,8 @@ std::vector<RobotId> robotIds(const Experiment& e) {
 }
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
-  r.expectObject({"id", "name", "port", "firmware", "radio", "controller", "initial_pose", "lookahead_m", "widgets"});
+  r.expectObject(
+      {"id", "name", "port", "firmware", "radio", "adapter", "controller", "initial_pose", "lookahead_m", "widgets"});
   ExperimentRobot robot;
   const JsonNode id = r.at("id");
   robot.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
@@ -83,6 +84,13 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
       f->failWith("\"firmware\" chooses what an \"emulated\" robot runs; a real robot's link reads it from the robot");
     }
     robot.firmware = f->asChoice({"extended", "gctronic", "epuck2"});
+  }
+  if (auto a = r.find("adapter")) {
+    if (robot.port == "none" || robot.port.rfind("tcp://", 0) == 0) {
+      a->failWith("\"adapter\" is the Bluetooth adapter of a serial robot; this robot's port is " + robot.port);
+    }
+    robot.adapter = a->asString();
+    if (robot.adapter.empty()) a->failWith("an adapter name (\"hci0\", say)");
   }
   if (auto radio = r.find("radio")) {
     if (robot.port != "emulated") {
@@ -207,6 +215,16 @@ void readRobots(const JsonNode& root, Experiment& e) {
     ExperimentRobot robot = robotFromJson(r, e);
     if (!ids.insert(robot.id.value).second) {
       r.at("id").failWith(fmt::format("robot id {} is used twice", robot.id.value));
+    }
+    if (!robot.adapter.empty()) {
+      const auto on_it = std::count_if(e.robots.begin(), e.robots.end(),
+                                       [&](const ExperimentRobot& o) { return o.adapter == robot.adapter; });
+      if (on_it >= kMaxRobotsPerAdapter) {
+        r.at("adapter").failWith(fmt::format(
+            "adapter {} already serves {} robots: a Bluetooth adapter has at most {} active connections; bind this "
+            "robot through another adapter",
+            robot.adapter, on_it, kMaxRobotsPerAdapter));
+      }
     }
     e.robots.push_back(std::move(robot));
   }

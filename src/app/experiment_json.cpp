@@ -51,6 +51,9 @@ nlohmann::json robotToJson(const ExperimentRobot& r) {
   if (r.initial_pose) {
     j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
   }
+  if (!r.adapter.empty()) {
+    j["adapter"] = r.adapter;
+  }
   if (r.port == "emulated") {
     j["firmware"] = r.firmware;
     j["radio"] = r.radio;

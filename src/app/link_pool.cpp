@@ -66,7 +66,10 @@ void LinkPool::open(const ExperimentRobot& r) {
   cfg.poll_period_ms = 100;
   auto link = comm::openLink(*io_, port, cfg);  // a serial device, or tcp://HOST[:PORT] for Wi-Fi
   const RobotId id = r.id;
-  link->onStateChange([this, id](comm::LinkState s) { on_state_(id, s); });
+  link->onStateChange([this, id](comm::LinkState s) {
+    if (s != comm::LinkState::connecting) connectionSettled(id);
+    on_state_(id, s);
+  });
   link->onStop([this, id](const comm::StopReport& report) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -74,10 +77,51 @@ void LinkPool::open(const ExperimentRobot& r) {
     }
     if (on_stop_) on_stop_(id, report);
   });
-  link->start();
-  std::lock_guard<std::mutex> lock(mutex_);
-  links_[r.id] = std::move(link);
-  setups_[r.id] = r;
+  bool wait = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    links_[r.id] = link;
+    setups_[r.id] = r;
+    if (!r.adapter.empty()) {
+      AdapterQueue& q = adapters_[r.adapter];
+      wait = q.connecting.has_value() && *q.connecting != r.id;
+      if (wait) {
+        q.waiting.push_back(r.id);
+      } else {
+        q.connecting = r.id;
+      }
+    }
+  }
+  if (!wait) {
+    link->start();
+  }
+}
+
+void LinkPool::connectionSettled(RobotId id) {
+  std::shared_ptr<comm::Link> next;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto setup = setups_.find(id);
+    if (closing_ || setup == setups_.end() || setup->second.adapter.empty()) {
+      return;
+    }
+    AdapterQueue& q = adapters_[setup->second.adapter];
+    if (q.connecting != id) {
+      return;
+    }
+    q.connecting.reset();
+    while (!q.waiting.empty() && !next) {
+      const RobotId n = q.waiting.front();
+      q.waiting.pop_front();
+      if (auto l = links_.find(n); l != links_.end()) {
+        q.connecting = n;
+        next = l->second;
+      }
+    }
+  }
+  if (next) {
+    next->start();  // BlueZ opens one connection at a time per adapter
+  }
 }
 
 void LinkPool::waitReady(double timeout_s, const std::function<void(RobotId, const comm::Link&)>& late) const {
@@ -141,6 +185,10 @@ void LinkPool::waitWheelCommandsSent(std::chrono::steady_clock::time_point deadl
 }
 
 std::map<RobotId, comm::StopReport> LinkPool::closeAll(int budget_ms) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closing_ = true;
+  }
   const Links all = links();
   std::map<RobotId, comm::StopReport> out;
   std::mutex m;

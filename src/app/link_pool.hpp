@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -35,7 +36,9 @@ class LinkPool {
   /// Starts the io thread; `world` (may be null) gives "emulated" robots their device.
   void start(SimulatedWorld* world);
   bool started() const { return io_ != nullptr; }
-  /// Opens (or reopens) the link of `r`; nothing for port "none" (dry run). Needs start().
+  /// Opens (or reopens) the link of `r`; nothing for port "none" (dry run). Needs start(). Robots
+  /// on the same Bluetooth adapter connect one at a time: a link starts once the one before it on
+  /// its adapter is ready or has failed.
   void open(const ExperimentRobot& r);
   /// Waits for every link to be ready, at most `timeout_s` in all; `late` hears of each that is not.
   void waitReady(double timeout_s, const std::function<void(RobotId, const comm::Link&)>& late) const;
@@ -76,6 +79,15 @@ class LinkPool {
   std::map<RobotId, ExperimentRobot> setups_;
   std::map<RobotId, std::string> battery_;    // the last battery reply of each robot ("3650 (87%)")
   std::map<RobotId, bool> stop_unconfirmed_;  // the last stop report of each robot was unconfirmed
+  /// Per adapter: the robot whose first connection is under way, and those waiting for it.
+  struct AdapterQueue {
+    std::optional<RobotId> connecting;
+    std::deque<RobotId> waiting;
+  };
+  std::map<std::string, AdapterQueue> adapters_;
+  bool closing_ = false;  // closeAll() began: no queued link starts any more
+  /// A robot's first connection ended (ready or failed): the next on its adapter starts.
+  void connectionSettled(RobotId id);
 };
 
 }  // namespace morepucks::app

@@ -677,6 +677,41 @@ TEST(ClosedLoop, Epuck2RobotsRunTheShippedRendezvousOverBluetoothAndWifi) {
   }
 }
 
+TEST(ClosedLoop, RobotsOnOneBluetoothAdapterConnectOneAtATime) {
+  // BlueZ opens one connection at a time per adapter: each robot's link starts once the previous
+  // one on its adapter is ready, so the links become ready at least one connection (its 300 ms
+  // drain) apart; robots on no adapter connect at once.
+  for (const bool one_adapter : {true, false}) {
+    SCOPED_TRACE(one_adapter ? "hci0" : "no adapter");
+    morepucks::test::TempDir dir;
+    auto e = nlohmann::json::parse(
+        morepucks::test::readFile(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json")));
+    e["vision"] = morepucks::test::sourcePath("config/arenas/sim-arena-640.json");
+    e["robots"].erase(e["robots"].begin() + 3, e["robots"].end());
+    for (auto& r : e["robots"]) {
+      if (one_adapter) r["adapter"] = "hci0";
+    }
+    morepucks::test::writeFile(dir.file("a.json"), e.dump(2));
+    Runtime rt(loadExperiment(dir.file("a.json")), dir.file("run"));
+    rt.start();
+    rt.stop();
+    std::vector<double> ready;
+    for (const auto& row : csv(dir.file("run/events.csv"))) {
+      if (row.size() > 3 && row[2] == "link_state" && row[3].find("link ready") != std::string::npos) {
+        ready.push_back(std::stod(row[0]));
+      }
+    }
+    ASSERT_EQ(ready.size(), 3U);
+    std::sort(ready.begin(), ready.end());
+    if (one_adapter) {
+      EXPECT_GE(ready[1] - ready[0], 0.28);
+      EXPECT_GE(ready[2] - ready[1], 0.28);
+    }
+    const std::string recorded = morepucks::test::readFile(dir.file("run/experiment.json"));
+    EXPECT_EQ(recorded.find("\"adapter\": \"hci0\"") != std::string::npos, one_adapter);
+  }
+}
+
 TEST(ClosedLoop, RecordedVideoDrivesTheLoopWithoutRobotsAndIsRecorded) {
   morepucks::test::TempDir dir;
   const std::string text = R"({"name": "video-dry-run", "source": {"type": "video", "path": ")" +

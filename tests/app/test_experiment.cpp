@@ -70,7 +70,20 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}, "widgets": ["control", "control"]}])",
             "", "/robots/0/widgets/1: widget \"control\" is listed twice"},
         Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "controller": {"name": "stop"}}])", R"("control": {"rate_hz": 0})",
-            "/control/rate_hz: expected a number in"}));
+            "/control/rate_hz: expected a number in"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "radio": "wifi", "firmware": "gctronic", "controller": {"name": "stop"}}])",
+            "", "/robots/0/radio: the e-puck 1 has no Wi-Fi"},
+        Bad{R"([{"id": 1, "initial_pose": [1, 1, 0], "firmware": "epuck3", "controller": {"name": "stop"}}])", "",
+            "/robots/0/firmware: expected one of"},
+        Bad{R"([{"id": 1, "initial_pose": [0.2, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 2, "initial_pose": [0.4, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 3, "initial_pose": [0.6, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 4, "initial_pose": [0.8, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 5, "initial_pose": [1.0, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 6, "initial_pose": [1.2, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 7, "initial_pose": [1.4, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}},
+{"id": 8, "initial_pose": [1.6, 0.5, 0], "adapter": "hci0", "controller": {"name": "stop"}}])",
+            "", "/robots/7/adapter: adapter hci0 already serves 7 robots"}));
 
 TEST(Experiment, EmulatedPortsNeedTheSimulatedSource) {
   const std::string text = R"({"source": {"type": "camera"}, "vision": ")" +

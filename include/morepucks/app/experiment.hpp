@@ -51,6 +51,10 @@ struct ExperimentRobot {
   /// How an "emulated" robot is reached: "bluetooth" (a pseudo-terminal) or "wifi" (an e-puck 2's
   /// TCP server on the loopback interface; its firmware is "epuck2").
   std::string radio = "bluetooth";
+  /// The Bluetooth adapter a serial robot is bound through ("hci0"; "" = not said). One adapter
+  /// serves at most 7 active connections, and the links open their connections one at a time per
+  /// adapter, as BlueZ wants.
+  std::string adapter;
   std::string controller;
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts
@@ -63,6 +67,9 @@ struct ExperimentRobot {
 
 /// The one model of an experiment: experimentToJson() writes every field, and the document it
 /// writes reads back (parseExperiment) to an equal experiment.
+/// Bluetooth's limit of active connections per adapter.
+inline constexpr int kMaxRobotsPerAdapter = 7;
+
 struct Experiment {
   std::string name;
   std::string description;

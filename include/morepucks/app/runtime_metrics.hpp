@@ -18,7 +18,7 @@ namespace morepucks::app {
 
 /// One robot link's counters and state.
 struct LinkMetrics {
-  std::string state;  ///< comm::toString(LinkState)
+  std::string state;     ///< comm::toString(LinkState)
   std::string firmware;  ///< the robot's V reply ("Version 2.0 January 2018 GCtronic"), "" before it came
   std::uint64_t requests = 0;
   std::uint64_t replies = 0;
