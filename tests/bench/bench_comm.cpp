@@ -7,6 +7,9 @@
 //    "D + N + Q" then a blocking read of the 20 reply bytes.
 //  - streaming: the same with the MORE-pucks extension (robot pushes step-counter frames at most
 //    every 20 ms; the "polls" column then counts stream frames).
+//  - Wi-Fi: N emulated e-puck 2s on loopback TCP (no added latency: the radio firmware's 20 ms
+//    cycle is the delay), one WifiLink each on the same io thread; the sensor column counts sensor
+//    packets.
 // Then, for the same N, a constant command (300 steps/s) at 50 Hz: how many D commands reach the
 // robot, and what that does to the wheel speed on e-puck 1 (firmwareRealSpeed with re-sends).
 // Usage: bench_comm [seconds_per_case=3] [latency_ms=30] [max_robots=16] [streaming=1]
@@ -33,6 +36,8 @@
 
 #include "morepucks/comm/emulator.hpp"
 #include "morepucks/comm/robot_link.hpp"
+#include "morepucks/comm/wifi_emulator.hpp"
+#include "morepucks/comm/wifi_link.hpp"
 #include "morepucks/log/logging.hpp"
 #include "morepucks/model/epuck.hpp"
 
@@ -165,6 +170,83 @@ Result runAsync(int n, double seconds, double latency_ms, bool streaming = false
   r.cmd_p50_ms = percentile(cmds, 50);
   r.cmd_p99_ms = percentile(cmds, 99);
   for (auto& l : links) l->stop();
+  return r;
+}
+
+/// N Wi-Fi e-puck 2s, commands at 50 Hz with a new value each time.
+Result runWifi(int n, double seconds) {
+  std::vector<std::unique_ptr<LatencyProbe>> probes;
+  std::vector<std::unique_ptr<EmulatedWifiEpuck>> emus;
+  for (int i = 0; i < n; ++i) {
+    emus.push_back(std::make_unique<EmulatedWifiEpuck>());
+    probes.push_back(std::make_unique<LatencyProbe>());
+    LatencyProbe* p = probes.back().get();
+    emus.back()->onSpeedApplied([p](int l, int, Clock::time_point t) { p->applied_at(l, t); });
+  }
+  IoThread io;
+  std::vector<std::shared_ptr<WifiLink>> links;
+  for (int i = 0; i < n; ++i) {
+    LinkConfig cfg;
+    cfg.name = "wifi" + std::to_string(i);
+    links.push_back(WifiLink::create(io, emus[i]->address(), cfg));
+    links.back()->start();
+  }
+  for (auto& l : links) {
+    if (!l->waitFor(LinkState::ready, 5000)) {
+      std::fprintf(stderr, "Wi-Fi link did not connect: %s\n", l->lastError().c_str());
+      std::exit(2);
+    }
+  }
+  std::vector<LinkStats> s0;
+  std::vector<std::uint64_t> a0;
+  for (int i = 0; i < n; ++i) {
+    s0.push_back(links[i]->stats());
+    std::lock_guard<std::mutex> l(probes[i]->m);
+    probes[i]->latencies_ms.clear();
+    a0.push_back(probes[i]->applied);
+  }
+  std::atomic<bool> run{true};
+  std::thread control([&] {
+    int k = 0;
+    auto next = Clock::now();
+    while (run.load()) {
+      for (int i = 0; i < n; ++i) {
+        const int v = 100 + (k * 7 + i) % 800;
+        probes[i]->issue(v);
+        links[i]->setSpeed(v, -v);
+      }
+      ++k;
+      next += std::chrono::milliseconds(20);
+      std::this_thread::sleep_until(next);
+    }
+  });
+  const auto t0 = Clock::now();
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+  run = false;
+  control.join();
+  Result r;
+  std::vector<double> cmds;
+  r.poll_hz_min = r.motor_hz_min = 1e9;
+  for (int i = 0; i < n; ++i) {
+    const LinkStats st = links[i]->stats();
+    const double hz = static_cast<double>(st.stream_frames - s0[i].stream_frames) / dt;
+    std::uint64_t applied;
+    {
+      std::lock_guard<std::mutex> l(probes[i]->m);
+      applied = probes[i]->applied - a0[i];
+      cmds.insert(cmds.end(), probes[i]->latencies_ms.begin(), probes[i]->latencies_ms.end());
+    }
+    const double mhz = static_cast<double>(applied) / dt;
+    r.poll_hz_per_robot += hz / n;
+    r.poll_hz_min = std::min(r.poll_hz_min, hz);
+    r.motor_hz_per_robot += mhz / n;
+    r.motor_hz_min = std::min(r.motor_hz_min, mhz);
+    r.timeouts += st.timeouts - s0[i].timeouts;
+  }
+  r.cmd_p50_ms = percentile(cmds, 50);
+  r.cmd_p99_ms = percentile(cmds, 99);
+  for (auto& l : links) l->stop(1000);
   return r;
 }
 
@@ -364,6 +446,11 @@ int main(int argc, char** argv) {
           n, c.poll_hz_per_robot, c.poll_hz_min, c.motor_hz_per_robot, c.motor_hz_min, c.rtt_p50_ms, c.rtt_p99_ms,
           c.cmd_p50_ms, c.cmd_p99_ms, c.poll_hz_per_robot * n, static_cast<unsigned long long>(c.timeouts));
     }
+    const Result w = runWifi(n, seconds);
+    std::printf("| %d | Wi-Fi e-puck 2 (loopback TCP) | %.1f / %.1f (sensor packets) | %.1f / %.1f | n/a | %.1f / %.1f | "
+                "%.0f | %llu |\n",
+                n, w.poll_hz_per_robot, w.poll_hz_min, w.motor_hz_per_robot, w.motor_hz_min, w.cmd_p50_ms, w.cmd_p99_ms,
+                w.poll_hz_per_robot * n, static_cast<unsigned long long>(w.timeouts));
     std::printf("| %d | ratio async/blocking | %.2fx | %.2fx | | | | |\n", n, a.poll_hz_per_robot / b.poll_hz_per_robot,
                 a.motor_hz_per_robot / b.motor_hz_per_robot);
     std::fflush(stdout);
