@@ -422,6 +422,12 @@ void EmulatedEpuck::remoteControl(int left_steps_s, int right_steps_s) {
   impl_->drainFirmwareOutput();
 }
 
+void EmulatedEpuck::driveAsPreviousHost(int left_steps_s, int right_steps_s) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  impl_->firmware.driveAsPreviousHost(left_steps_s, right_steps_s, impl_->fw_out);
+  impl_->drainFirmwareOutput();
+}
+
 EmulatedEpuck::Status EmulatedEpuck::status() const {
   std::lock_guard<std::mutex> lock(impl_->m);
   Status s = impl_->st;

@@ -221,6 +221,13 @@ void EpuckFirmware::remoteControl(int left_steps_s, int right_steps_s, FirmwareO
   out.speeds_set.emplace_back(body_.leftCommand(), body_.rightCommand());
 }
 
+void EpuckFirmware::driveAsPreviousHost(int left_steps_s, int right_steps_s, FirmwareOutput& out) {
+  echo_left_ = left_steps_s;
+  echo_right_ = right_steps_s;
+  echo_binary_ = false;
+  setSpeed(left_steps_s, right_steps_s, out);
+}
+
 void EpuckFirmware::reboot(FirmwareOutput& out) {  // e-puck 1 only: the e-puck 2's R does nothing
   body_.setSpeedCommand(0, 0);
   body_.setStepCounters(0, 0);

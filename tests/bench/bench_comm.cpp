@@ -447,10 +447,11 @@ int main(int argc, char** argv) {
           c.cmd_p50_ms, c.cmd_p99_ms, c.poll_hz_per_robot * n, static_cast<unsigned long long>(c.timeouts));
     }
     const Result w = runWifi(n, seconds);
-    std::printf("| %d | Wi-Fi e-puck 2 (loopback TCP) | %.1f / %.1f (sensor packets) | %.1f / %.1f | n/a | %.1f / %.1f | "
-                "%.0f | %llu |\n",
-                n, w.poll_hz_per_robot, w.poll_hz_min, w.motor_hz_per_robot, w.motor_hz_min, w.cmd_p50_ms, w.cmd_p99_ms,
-                w.poll_hz_per_robot * n, static_cast<unsigned long long>(w.timeouts));
+    std::printf(
+        "| %d | Wi-Fi e-puck 2 (loopback TCP) | %.1f / %.1f (sensor packets) | %.1f / %.1f | n/a | %.1f / %.1f | "
+        "%.0f | %llu |\n",
+        n, w.poll_hz_per_robot, w.poll_hz_min, w.motor_hz_per_robot, w.motor_hz_min, w.cmd_p50_ms, w.cmd_p99_ms,
+        w.poll_hz_per_robot * n, static_cast<unsigned long long>(w.timeouts));
     std::printf("| %d | ratio async/blocking | %.2fx | %.2fx | | | | |\n", n, a.poll_hz_per_robot / b.poll_hz_per_robot,
                 a.motor_hz_per_robot / b.motor_hz_per_robot);
     std::fflush(stdout);

@@ -2,11 +2,14 @@
 // Every way the link stops a robot, against the emulated GCtronic firmware on a pseudo-terminal:
 // connect, timeout resync, stop() during a drain, stop() (Ctrl-C), the link's destructor (host
 // exit) and a reconnect after the link died — each with the robot's parser left in every state
-// a lost or stray byte can leave it in. The wheels must be at 0 afterwards.
+// a lost or stray byte can leave it in, on the e-puck 1 and on the e-puck 2. The wheels must be at 0
+// afterwards.
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -35,13 +38,16 @@ LinkConfig quickLink() {
 
 /// One emulated robot (declared first: it outlives the link, which stops it on destruction).
 struct Rig {
-  explicit Rig(ParserState initial = ParserState::idle, LinkConfig lc = quickLink()) : emu(config(initial)) {
+  explicit Rig(ParserState initial = ParserState::idle, LinkConfig lc = quickLink(),
+               FirmwareModel firmware = FirmwareModel::epuck1)
+      : emu(config(initial, firmware)) {
     link = RobotLink::create(io, serialPortFactory(emu.devicePath()), std::move(lc));
   }
-  static EmulatorConfig config(ParserState initial) {
+  static EmulatorConfig config(ParserState initial, FirmwareModel firmware = FirmwareModel::epuck1) {
     EmulatorConfig c;
     c.latency_ms = 1.0;
     c.initial_parser = initial;
+    c.firmware = firmware;
     return c;
   }
   bool wheelsAt(int left, int right) const {
@@ -61,11 +67,16 @@ struct Rig {
   std::shared_ptr<RobotLink> link;
 };
 
-class LinkStops : public ::testing::TestWithParam<ParserState> {};
+using StopsCase = std::tuple<ParserState, FirmwareModel>;
+class LinkStops : public ::testing::TestWithParam<StopsCase> {
+ protected:
+  static ParserState state() { return std::get<0>(GetParam()); }
+  static FirmwareModel firmware() { return std::get<1>(GetParam()); }
+};
 
 TEST_P(LinkStops, ConnectingStopsWheelsLeftTurningByAPreviousHost) {
-  Rig rig(GetParam());
-  rig.emu.remoteControl(400, 400);  // whatever the previous host (or the remote) left running
+  Rig rig(state(), quickLink(), firmware());
+  rig.emu.driveAsPreviousHost(400, 400);  // whatever the previous host left running
   rig.link->start();
   ASSERT_TRUE(rig.link->waitFor(LinkState::ready, test::kDeadlineMs)) << rig.link->lastError();
   // The firmware runs commands in order: the stop ran before the V that made the link ready.
@@ -74,11 +85,11 @@ TEST_P(LinkStops, ConnectingStopsWheelsLeftTurningByAPreviousHost) {
 }
 
 TEST_P(LinkStops, ATimeoutResyncStopsTheWheels) {
-  Rig rig;
+  Rig rig(ParserState::idle, quickLink(), firmware());
   rig.connectAndDrive();
   const auto connects = rig.link->stats().connects;
-  rig.emu.leaveParserIn(GetParam());  // what the next request lands in
-  rig.emu.loseReplies(1);             // and its reply is lost: the link times out
+  rig.emu.leaveParserIn(state());  // what the next request lands in
+  rig.emu.loseReplies(1);          // and its reply is lost: the link times out
   ASSERT_TRUE(waitFor([&] { return rig.link->stats().connects > connects; })) << rig.link->lastError();
   EXPECT_GE(rig.link->stats().timeouts + rig.link->stats().protocol_errors, 1U);
   EXPECT_TRUE(rig.wheelsAt(0, 0));
@@ -87,13 +98,13 @@ TEST_P(LinkStops, ATimeoutResyncStopsTheWheels) {
 TEST_P(LinkStops, StopDuringTheDrainStopsTheWheels) {
   LinkConfig lc = quickLink();
   lc.drain_ms = 3000;  // the resync's drain lasts long enough to stop in it (connecting drains too)
-  Rig rig(ParserState::idle, lc);
+  Rig rig(ParserState::idle, lc, firmware());
   rig.connectAndDrive();
   rig.emu.loseReplies(1);
   ASSERT_TRUE(rig.link->waitFor(LinkState::degraded, test::kDeadlineMs));
   ASSERT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));  // the resync's own stop
-  rig.emu.remoteControl(300, 300);                           // the wheels turn again during the drain ...
-  rig.emu.leaveParserIn(GetParam());                         // ... and the parser is anywhere
+  rig.emu.driveAsPreviousHost(300, 300);                     // the wheels turn again during the drain ...
+  rig.emu.leaveParserIn(state());                            // ... and the parser is anywhere
   ASSERT_EQ(rig.link->state(), LinkState::degraded);
   rig.link->stop(5000);
   EXPECT_EQ(rig.link->state(), LinkState::stopped);
@@ -101,18 +112,18 @@ TEST_P(LinkStops, StopDuringTheDrainStopsTheWheels) {
 }
 
 TEST_P(LinkStops, StopStopsTheWheels) {  // what Ctrl-C in `morepucks-cli link` and the runtime call
-  Rig rig;
+  Rig rig(ParserState::idle, quickLink(), firmware());
   rig.connectAndDrive();
-  rig.emu.leaveParserIn(GetParam());
+  rig.emu.leaveParserIn(state());
   rig.link->stop(5000);
   EXPECT_EQ(rig.link->state(), LinkState::stopped);
   EXPECT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));
 }
 
 TEST_P(LinkStops, DestroyingTheLinkStopsTheWheels) {  // the host shutting down
-  Rig rig;
+  Rig rig(ParserState::idle, quickLink(), firmware());
   rig.connectAndDrive();
-  rig.emu.leaveParserIn(GetParam());
+  rig.emu.leaveParserIn(state());
   rig.link.reset();
   EXPECT_TRUE(waitFor([&] { return rig.wheelsAt(0, 0); }));
 }
@@ -120,14 +131,14 @@ TEST_P(LinkStops, DestroyingTheLinkStopsTheWheels) {  // the host shutting down
 TEST_P(LinkStops, AReconnectAfterTheLinkDiedStopsTheWheels) {
   LinkConfig lc = quickLink();
   lc.sync_attempts = 1;  // give up on a silent robot after one V
-  Rig rig(ParserState::idle, lc);
+  Rig rig(ParserState::idle, lc, firmware());
   rig.connectAndDrive();
   rig.emu.setSilent(true);  // the radio is gone: nothing the link sends arrives
   ASSERT_TRUE(rig.link->waitFor(LinkState::disconnected, test::kDeadlineMs));
   // No watchdog in the firmware: the last speed holds while the link is down.
   EXPECT_TRUE(rig.wheelsAt(300, -300));
   const auto stops = rig.link->stats().stops_sent;
-  rig.emu.leaveParserIn(GetParam());
+  rig.emu.leaveParserIn(state());
   rig.emu.setSilent(false);
   ASSERT_TRUE(rig.link->waitFor(LinkState::ready, test::kDeadlineMs)) << rig.link->lastError();
   EXPECT_TRUE(rig.wheelsAt(0, 0));
@@ -135,9 +146,14 @@ TEST_P(LinkStops, AReconnectAfterTheLinkDiedStopsTheWheels) {
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryParserState, LinkStops,
-                         ::testing::Values(ParserState::idle, ParserState::after_cr, ParserState::mid_line,
-                                           ParserState::binary, ParserState::binary_args),
-                         [](const ::testing::TestParamInfo<ParserState>& p) { return toString(p.param); });
+                         ::testing::Combine(::testing::Values(ParserState::idle, ParserState::after_cr,
+                                                              ParserState::mid_line, ParserState::binary,
+                                                              ParserState::binary_args),
+                                            ::testing::Values(FirmwareModel::epuck1, FirmwareModel::epuck2)),
+                         [](const ::testing::TestParamInfo<StopsCase>& p) {
+                           return std::string(toString(std::get<0>(p.param))) + "_" +
+                                  (std::get<1>(p.param) == FirmwareModel::epuck2 ? "epuck2" : "epuck1");
+                         });
 
 TEST(LinkStopsStats, AnUnchangedSpeedIsNotResentToTheRobot) {
   Rig rig;

@@ -8,6 +8,7 @@
 set(fuzz_targets
   "comm_reply\;morepucks::comm"
   "firmware\;morepucks::comm"
+  "wifi\;morepucks::comm"
   "scenario\;morepucks::sim morepucks::controllers"
   "experiment\;morepucks::app morepucks::controllers"
   "vision_config\;morepucks::vision"

@@ -80,8 +80,10 @@ class EmulatedEpuck {
   bool inBlackout() const;
   /// Puts the firmware's parser in `s` now, as stray or lost bytes could have left it.
   void leaveParserIn(ParserState s);
-  /// Wheel speeds set by the RC5 TV remote (no message to the PC).
+  /// Wheel speeds set by the RC5 TV remote (no message to the PC; nothing on the e-puck 2).
   void remoteControl(int left_steps_s, int right_steps_s);
+  /// The robot drives at these speeds, as a previous host's D left it (speeds and the E echo).
+  void driveAsPreviousHost(int left_steps_s, int right_steps_s);
   void setProximity(const std::array<std::int16_t, 8>& values);
 
   struct Status {

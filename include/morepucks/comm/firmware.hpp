@@ -71,8 +71,11 @@ class EpuckFirmware {
   /// open sequence; binary_args with -'D' and one of its four argument bytes received.
   void leaveParserIn(ParserState s);
 
-  /// Wheel speeds set from outside the protocol (the RC5 TV remote): E then reports them.
+  /// Wheel speeds set from outside the protocol (the RC5 TV remote): E then reports them. The
+  /// e-puck 2's remote moves nothing over Bluetooth.
   void remoteControl(int left_steps_s, int right_steps_s, FirmwareOutput& out);
+  /// What a previous host left: a D it sent before this connection (speeds and the E echo).
+  void driveAsPreviousHost(int left_steps_s, int right_steps_s, FirmwareOutput& out);
   void setProximity(const std::array<std::int16_t, 8>& v) { proximity_ = v; }
   /// What N reports now.
   const std::array<std::int16_t, 8>& proximity() const { return proximity_; }
