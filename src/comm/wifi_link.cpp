@@ -338,8 +338,7 @@ struct WifiLink::Impl : std::enable_shared_from_this<WifiLink::Impl> {
     write_again = false;
     silence.cancel();
     boost::system::error_code ignore;
-    socket.shutdown(tcp::socket::shutdown_both, ignore);
-    socket.close(ignore);
+    socket.close(ignore);  // no shutdown: a guardian given the connection must still be able to write
   }
 
   void fail(const std::string& msg) {
