@@ -67,7 +67,8 @@ QGroupBox* RobotPanel::buildCommunication() {
   auto* cl = new QFormLayout(comm);
   port_ = new QComboBox;
   port_->setEditable(true);
-  port_->setToolTip("serial device of the robot (type one, or pick a device present)");
+  port_->setToolTip(
+      "serial device of the robot, or tcp://HOST[:PORT] for an e-puck 2 on Wi-Fi (type one, or pick a device present)");
   link_ = new QLabel("-");
   link_->setWordWrap(true);
   cl->addRow("Port", port_);

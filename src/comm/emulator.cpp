@@ -21,6 +21,8 @@
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/epuck_model.hpp"
 
+#include "blackout_window.hpp"
+
 namespace morepucks::comm {
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -74,10 +76,8 @@ struct EmulatedEpuck::Impl {
         firmware(body, cfg.streaming_extension, cfg.firmware),
         ring(cfg.firmware == FirmwareModel::epuck2) {
     firmware.leaveParserIn(cfg.initial_parser);
-    if (cfg.blackout_for_s > 0) {
-      blackout_from = Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s));
-      blackout_until = blackout_from + seconds(cfg.blackout_for_s);
-    }
+    if (cfg.blackout_for_s > 0)
+      blackout.set(Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s)), cfg.blackout_for_s);
   }
   static EpuckGeometry geometryOf(FirmwareModel m) {
     EpuckGeometry g;
@@ -88,9 +88,8 @@ struct EmulatedEpuck::Impl {
     return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
   }
   /// Whether the radio is out at `t`.
-  bool dark(Clock::time_point t) const { return t >= blackout_from && t < blackout_until; }
-  Clock::time_point blackout_from{};
-  Clock::time_point blackout_until{};
+  bool dark(Clock::time_point t) const { return blackout.dark(t); }
+  BlackoutWindow blackout;
 
   EmulatorConfig cfg;
   mutable std::mutex m;
@@ -402,8 +401,7 @@ void EmulatedEpuck::loseReplies(int n) {
 
 void EmulatedEpuck::blackout(double seconds) {
   std::lock_guard<std::mutex> lock(impl_->m);
-  impl_->blackout_from = Clock::now();
-  impl_->blackout_until = impl_->blackout_from + Impl::seconds(std::max(0.0, seconds));
+  impl_->blackout.set(Clock::now(), seconds);
 }
 
 bool EmulatedEpuck::inBlackout() const {

@@ -24,6 +24,8 @@
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/epuck_model.hpp"
 
+#include "blackout_window.hpp"
+
 namespace morepucks::comm {
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -42,10 +44,8 @@ EpuckGeometry epuck2Geometry() {
 
 struct EmulatedWifiEpuck::Impl {
   explicit Impl(WifiEmulatorConfig c) : cfg(c), body(epuck2Geometry(), c.pose) {
-    if (cfg.blackout_for_s > 0) {
-      blackout_from = Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s));
-      blackout_until = blackout_from + seconds(cfg.blackout_for_s);
-    }
+    if (cfg.blackout_for_s > 0)
+      blackout.set(Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s)), cfg.blackout_for_s);
   }
 
   WifiEmulatorConfig cfg;
@@ -59,13 +59,12 @@ struct EmulatedWifiEpuck::Impl {
   std::vector<std::uint8_t> rx;          // bytes from the PC not yet taken
   std::optional<wifi::Command> command;  // the last valid command (none: not armed)
   Clock::time_point next_cycle{};
-  Clock::time_point blackout_from{};
-  Clock::time_point blackout_until{};
+  BlackoutWindow blackout;
   SpeedCallback speed_cb;
   Status st;
   std::array<std::uint16_t, 8> proximity{{30, 12, 6, 3, 3, 6, 12, 30}};
 
-  bool dark(Clock::time_point t) const { return t >= blackout_from && t < blackout_until; }
+  bool dark(Clock::time_point t) const { return blackout.dark(t); }
 
   void closeClient() {
     if (client >= 0) ::close(client);
@@ -254,8 +253,7 @@ void EmulatedWifiEpuck::kill() {
 
 void EmulatedWifiEpuck::blackout(double s) {
   std::lock_guard<std::mutex> lock(impl_->m);
-  impl_->blackout_from = Clock::now();
-  impl_->blackout_until = impl_->blackout_from + seconds(std::max(0.0, s));
+  impl_->blackout.set(Clock::now(), s);
 }
 
 bool EmulatedWifiEpuck::inBlackout() const {

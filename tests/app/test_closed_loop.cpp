@@ -598,45 +598,54 @@ bool driving(const comm::EmulatedEpuck& r) {
   return s.left_command != 0 || s.right_command != 0;
 }
 
-TEST(ClosedLoop, SigintAndSigtermOfRunStopRobotsOfAnotherProcess) {
-  // The robots live in this process (stock firmware: nothing but the host can stop them), the host
-  // `run` in a child driven by a recorded video. Each signal must reach the robots as a stop.
-  for (const int sig : {SIGINT, SIGTERM}) {
-    SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
-    morepucks::test::TempDir dir;
+/// Two emulated robots in this process (stock firmware: nothing but the host can stop them), and
+/// `run` in a child driving them from a recorded video.
+struct TwoRobotRun {
+  TwoRobotRun() : robot1(config()), robot2(config()) {
+    morepucks::test::writeFile(dir.file("two.json"), twoRobotExperiment(robot1.devicePath(), robot2.devicePath()));
+    child = spawnRun(dir.file("run"), dir.file("two.json"));
+  }
+  static comm::EmulatorConfig config() {
     comm::EmulatorConfig c;
     c.latency_ms = 5;
-    comm::EmulatedEpuck robot1(c);
-    comm::EmulatedEpuck robot2(c);
-    morepucks::test::writeFile(dir.file("two.json"), twoRobotExperiment(robot1.devicePath(), robot2.devicePath()));
-    auto child = spawnRun(dir.file("run"), dir.file("two.json"));
-    ASSERT_TRUE(waitFor([&] { return driving(robot1) && driving(robot2); })) << child->output();
-    child->signal(sig);
-    const auto code = child->wait();
-    ASSERT_TRUE(code.has_value()) << child->output();
-    EXPECT_EQ(*code, 130) << child->output();
-    EXPECT_TRUE(waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
-    // Each robot's stop, as the robot confirmed it.
-    EXPECT_NE(child->output().find("robot 1: stopped (confirmed at t = "), std::string::npos) << child->output();
-    EXPECT_NE(child->output().find("robot 2: stopped (confirmed at t = "), std::string::npos) << child->output();
-    const std::string events = morepucks::test::readFile(dir.file("run/events.csv"));
+    return c;
+  }
+  bool anyDriving() const { return driving(robot1) || driving(robot2); }
+  bool bothDriving() const { return driving(robot1) && driving(robot2); }
+
+  morepucks::test::TempDir dir;
+  comm::EmulatedEpuck robot1;
+  comm::EmulatedEpuck robot2;
+  std::unique_ptr<morepucks::test::ChildProcess> child;
+};
+
+TEST(ClosedLoop, SigintAndSigtermOfRunStopRobotsOfAnotherProcess) {
+  // Each signal must reach the robots as a stop, and each robot confirm it.
+  for (const int sig : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    TwoRobotRun run;
+    ASSERT_TRUE(waitFor([&] { return run.bothDriving(); })) << run.child->output();
+    run.child->signal(sig);
+    const auto code = run.child->wait();
+    ASSERT_TRUE(code.has_value()) << run.child->output();
+    EXPECT_EQ(*code, 130) << run.child->output();
+    EXPECT_TRUE(waitFor([&] { return !run.anyDriving(); })) << "a robot drove on";
+    EXPECT_NE(run.child->output().find("robot 1: stopped (confirmed at t = "), std::string::npos)
+        << run.child->output();
+    EXPECT_NE(run.child->output().find("robot 2: stopped (confirmed at t = "), std::string::npos)
+        << run.child->output();
+    const std::string events = morepucks::test::readFile(run.dir.file("run/events.csv"));
     EXPECT_NE(events.find(",stop_confirmed,"), std::string::npos) << events;
   }
 }
 
 TEST(ClosedLoop, AfterSigkillOfRunTheGuardianStopsItsRobots) {
-  morepucks::test::TempDir dir;
-  comm::EmulatorConfig c;
-  c.latency_ms = 5;
-  comm::EmulatedEpuck robot1(c);
-  comm::EmulatedEpuck robot2(c);
-  morepucks::test::writeFile(dir.file("two.json"), twoRobotExperiment(robot1.devicePath(), robot2.devicePath()));
-  auto child = spawnRun(dir.file("run"), dir.file("two.json"));
-  ASSERT_TRUE(waitFor([&] { return driving(robot1) && driving(robot2); })) << child->output();
+  TwoRobotRun run;
+  ASSERT_TRUE(waitFor([&] { return run.bothDriving(); })) << run.child->output();
   const auto killed = std::chrono::steady_clock::now();
-  child->signal(SIGKILL);
-  ASSERT_TRUE(child->wait().has_value());
-  ASSERT_TRUE(waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
+  run.child->signal(SIGKILL);
+  ASSERT_TRUE(run.child->wait().has_value());
+  ASSERT_TRUE(waitFor([&] { return !run.anyDriving(); })) << "a robot drove on";
   std::printf("guardian: both robots at zero within %.1f ms of SIGKILL of run (upper bound: polled)\n",
               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - killed).count());
 }

@@ -83,37 +83,19 @@ struct LatencyProbe {
   }
 };
 
-/// `constant`: the control thread commands the same speed every time (a robot holding its course).
-Result runAsync(int n, double seconds, double latency_ms, bool streaming = false, bool constant = false) {
-  std::vector<std::unique_ptr<LatencyProbe>> probes;  // outlives the emulators that call it
-  std::vector<std::unique_ptr<EmulatedEpuck>> emus;
-  for (int i = 0; i < n; ++i) {
-    EmulatorConfig c;
-    c.latency_ms = latency_ms;
-    c.seed = static_cast<std::uint32_t>(i + 1);
-    c.streaming_extension = streaming;
-    emus.push_back(std::make_unique<EmulatedEpuck>(c));
-    probes.push_back(std::make_unique<LatencyProbe>());
-    LatencyProbe* p = probes.back().get();
-    emus.back()->onSpeedApplied([p](int l, int, Clock::time_point t) { p->applied_at(l, t); });
-  }
-  IoThread io;
-  std::vector<std::shared_ptr<RobotLink>> links;
-  for (int i = 0; i < n; ++i) {
-    LinkConfig cfg;
-    cfg.name = "bench" + std::to_string(i);
-    cfg.reply_timeout_ms = 500;
-    cfg.drain_ms = 100;
-    cfg.use_streaming = streaming;  // false: stock firmware, request/response
-    links.push_back(RobotLink::create(io, serialPortFactory(emus[i]->devicePath()), cfg));
-    links.back()->start();
-  }
+/// Waits for every link to be ready, then drives them from a control thread at 50 Hz per robot (a
+/// new value every time, or 300 steps/s when `constant`) for `seconds`: sensor updates (stream
+/// frames or replies), speeds applied on the robots, round trips and command latencies.
+Result measure(const std::vector<std::shared_ptr<Link>>& links, std::vector<std::unique_ptr<LatencyProbe>>& probes,
+               double seconds, bool constant, bool frames) {
   for (auto& l : links) {
     if (!l->waitFor(LinkState::ready, 5000)) {
       std::fprintf(stderr, "link did not connect: %s\n", l->lastError().c_str());
       std::exit(2);
     }
   }
+  const int n = static_cast<int>(links.size());
+  const bool streaming = frames;
   std::vector<LinkStats> s0;
   std::vector<std::uint64_t> a0;
   for (int i = 0; i < n; ++i) {
@@ -169,8 +151,36 @@ Result runAsync(int n, double seconds, double latency_ms, bool streaming = false
   r.rtt_p99_ms = percentile(rtts, 99);
   r.cmd_p50_ms = percentile(cmds, 50);
   r.cmd_p99_ms = percentile(cmds, 99);
-  for (auto& l : links) l->stop();
+  for (auto& l : links) l->stop(1000);
   return r;
+}
+
+/// `constant`: the control thread commands the same speed every time (a robot holding its course).
+Result runAsync(int n, double seconds, double latency_ms, bool streaming = false, bool constant = false) {
+  std::vector<std::unique_ptr<LatencyProbe>> probes;  // outlives the emulators that call it
+  std::vector<std::unique_ptr<EmulatedEpuck>> emus;
+  for (int i = 0; i < n; ++i) {
+    EmulatorConfig c;
+    c.latency_ms = latency_ms;
+    c.seed = static_cast<std::uint32_t>(i + 1);
+    c.streaming_extension = streaming;
+    emus.push_back(std::make_unique<EmulatedEpuck>(c));
+    probes.push_back(std::make_unique<LatencyProbe>());
+    LatencyProbe* p = probes.back().get();
+    emus.back()->onSpeedApplied([p](int l, int, Clock::time_point t) { p->applied_at(l, t); });
+  }
+  IoThread io;
+  std::vector<std::shared_ptr<Link>> links;
+  for (int i = 0; i < n; ++i) {
+    LinkConfig cfg;
+    cfg.name = "bench" + std::to_string(i);
+    cfg.reply_timeout_ms = 500;
+    cfg.drain_ms = 100;
+    cfg.use_streaming = streaming;  // false: stock firmware, request/response
+    links.push_back(RobotLink::create(io, serialPortFactory(emus[i]->devicePath()), cfg));
+    links.back()->start();
+  }
+  return measure(links, probes, seconds, constant, streaming);
 }
 
 /// N Wi-Fi e-puck 2s, commands at 50 Hz with a new value each time.
@@ -184,70 +194,14 @@ Result runWifi(int n, double seconds) {
     emus.back()->onSpeedApplied([p](int l, int, Clock::time_point t) { p->applied_at(l, t); });
   }
   IoThread io;
-  std::vector<std::shared_ptr<WifiLink>> links;
+  std::vector<std::shared_ptr<Link>> links;
   for (int i = 0; i < n; ++i) {
     LinkConfig cfg;
     cfg.name = "wifi" + std::to_string(i);
     links.push_back(WifiLink::create(io, emus[i]->address(), cfg));
     links.back()->start();
   }
-  for (auto& l : links) {
-    if (!l->waitFor(LinkState::ready, 5000)) {
-      std::fprintf(stderr, "Wi-Fi link did not connect: %s\n", l->lastError().c_str());
-      std::exit(2);
-    }
-  }
-  std::vector<LinkStats> s0;
-  std::vector<std::uint64_t> a0;
-  for (int i = 0; i < n; ++i) {
-    s0.push_back(links[i]->stats());
-    std::lock_guard<std::mutex> l(probes[i]->m);
-    probes[i]->latencies_ms.clear();
-    a0.push_back(probes[i]->applied);
-  }
-  std::atomic<bool> run{true};
-  std::thread control([&] {
-    int k = 0;
-    auto next = Clock::now();
-    while (run.load()) {
-      for (int i = 0; i < n; ++i) {
-        const int v = 100 + (k * 7 + i) % 800;
-        probes[i]->issue(v);
-        links[i]->setSpeed(v, -v);
-      }
-      ++k;
-      next += std::chrono::milliseconds(20);
-      std::this_thread::sleep_until(next);
-    }
-  });
-  const auto t0 = Clock::now();
-  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
-  const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
-  run = false;
-  control.join();
-  Result r;
-  std::vector<double> cmds;
-  r.poll_hz_min = r.motor_hz_min = 1e9;
-  for (int i = 0; i < n; ++i) {
-    const LinkStats st = links[i]->stats();
-    const double hz = static_cast<double>(st.stream_frames - s0[i].stream_frames) / dt;
-    std::uint64_t applied;
-    {
-      std::lock_guard<std::mutex> l(probes[i]->m);
-      applied = probes[i]->applied - a0[i];
-      cmds.insert(cmds.end(), probes[i]->latencies_ms.begin(), probes[i]->latencies_ms.end());
-    }
-    const double mhz = static_cast<double>(applied) / dt;
-    r.poll_hz_per_robot += hz / n;
-    r.poll_hz_min = std::min(r.poll_hz_min, hz);
-    r.motor_hz_per_robot += mhz / n;
-    r.motor_hz_min = std::min(r.motor_hz_min, mhz);
-    r.timeouts += st.timeouts - s0[i].timeouts;
-  }
-  r.cmd_p50_ms = percentile(cmds, 50);
-  r.cmd_p99_ms = percentile(cmds, 99);
-  for (auto& l : links) l->stop(1000);
-  return r;
+  return measure(links, probes, seconds, false, true);  // sensor packets count as stream frames
 }
 
 /// Blocking baseline: one robot at a time.

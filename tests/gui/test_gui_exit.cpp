@@ -8,7 +8,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -42,47 +44,53 @@ void offscreen() {
   ::setenv("ASAN_OPTIONS", (std::string(asan == nullptr ? "" : asan) + ":fast_unwind_on_malloc=0").c_str(), 1);
 }
 
-TEST(GuiExit, SigintAndSigtermStopEveryRobotOfAnotherProcess) {
-  offscreen();
-  for (const int sig : {SIGINT, SIGTERM}) {
-    SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
-    test::TempDir dir;
+/// Two emulated robots in this process, and the GUI driving them from the recorded video.
+struct TwoRobotGui {
+  TwoRobotGui() : robot1(config()), robot2(config()) {
+    offscreen();
+    test::writeFile(dir.file("two.json"), twoRobots(robot1.devicePath(), robot2.devicePath()));
+    gui = std::make_unique<test::ChildProcess>(std::vector<std::string>{
+        test::binaryPath("morepucks"), "--experiment", dir.file("two.json"), "--start", "--out", dir.file("run")});
+  }
+  static comm::EmulatorConfig config() {
     comm::EmulatorConfig c;
     c.latency_ms = 5;
-    comm::EmulatedEpuck robot1(c);
-    comm::EmulatedEpuck robot2(c);
-    test::writeFile(dir.file("two.json"), twoRobots(robot1.devicePath(), robot2.devicePath()));
-    test::ChildProcess gui(
-        {test::binaryPath("morepucks"), "--experiment", dir.file("two.json"), "--start", "--out", dir.file("run")});
+    return c;
+  }
+  bool anyDriving() const { return driving(robot1) || driving(robot2); }
+  bool bothDriving() const { return driving(robot1) && driving(robot2); }
+
+  test::TempDir dir;
+  comm::EmulatedEpuck robot1;
+  comm::EmulatedEpuck robot2;
+  std::unique_ptr<test::ChildProcess> gui;
+};
+
+TEST(GuiExit, SigintAndSigtermStopEveryRobotOfAnotherProcess) {
+  for (const int sig : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    TwoRobotGui run;
     // Driving robots prove the experiment runs, so the handlers (installed before the window) are in place.
-    ASSERT_TRUE(test::waitFor([&] { return driving(robot1) && driving(robot2); })) << gui.output();
-    gui.signal(sig);
-    const auto code = gui.wait();
-    ASSERT_TRUE(code.has_value()) << "the GUI did not exit: " << gui.output();
-    EXPECT_FALSE(gui.signaled()) << gui.output();
-    EXPECT_EQ(*code, 130) << gui.output();
-    EXPECT_TRUE(test::waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
-    EXPECT_NE(test::readFile(dir.file("run/events.csv")).find(",stopped,"), std::string::npos)
+    ASSERT_TRUE(test::waitFor([&] { return run.bothDriving(); })) << run.gui->output();
+    run.gui->signal(sig);
+    const auto code = run.gui->wait();
+    ASSERT_TRUE(code.has_value()) << "the GUI did not exit: " << run.gui->output();
+    EXPECT_FALSE(run.gui->signaled()) << run.gui->output();
+    EXPECT_EQ(*code, 130) << run.gui->output();
+    EXPECT_TRUE(test::waitFor([&] { return !run.anyDriving(); })) << "a robot drove on";
+    EXPECT_NE(test::readFile(run.dir.file("run/events.csv")).find(",stopped,"), std::string::npos)
         << "the run ended as a stop, with its logs";
   }
 }
 
 TEST(GuiExit, AfterSigkillTheGuardianStopsEveryRobot) {
   // No handler runs on SIGKILL: only the guardian process the GUI started can stop the robots.
-  offscreen();
-  test::TempDir dir;
-  comm::EmulatorConfig c;
-  c.latency_ms = 5;
-  comm::EmulatedEpuck robot1(c);
-  comm::EmulatedEpuck robot2(c);
-  test::writeFile(dir.file("two.json"), twoRobots(robot1.devicePath(), robot2.devicePath()));
-  test::ChildProcess gui(
-      {test::binaryPath("morepucks"), "--experiment", dir.file("two.json"), "--start", "--out", dir.file("run")});
-  ASSERT_TRUE(test::waitFor([&] { return driving(robot1) && driving(robot2); })) << gui.output();
+  TwoRobotGui run;
+  ASSERT_TRUE(test::waitFor([&] { return run.bothDriving(); })) << run.gui->output();
   const auto killed = std::chrono::steady_clock::now();
-  gui.signal(SIGKILL);
-  ASSERT_TRUE(gui.wait().has_value());
-  ASSERT_TRUE(test::waitFor([&] { return !driving(robot1) && !driving(robot2); })) << "a robot drove on";
+  run.gui->signal(SIGKILL);
+  ASSERT_TRUE(run.gui->wait().has_value());
+  ASSERT_TRUE(test::waitFor([&] { return !run.anyDriving(); })) << "a robot drove on";
   std::printf("guardian: both robots at zero within %.1f ms of SIGKILL of the GUI (upper bound: polled)\n",
               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - killed).count());
 }
