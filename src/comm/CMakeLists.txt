@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Communication layer: BTcom codec, serial ports (Boost.Asio), robot links, e-puck emulator.
+# Communication layer: BTcom and Wi-Fi codecs, serial ports (Boost.Asio), robot links, the guardian, e-puck
+# emulators. It builds on model and log only (the layer check in src/CMakeLists.txt holds it to that).
 add_library(morepucks_comm STATIC
   codec.cpp
   port.cpp
@@ -15,7 +16,7 @@ add_library(morepucks_comm STATIC
   wifi_link.cpp)
 add_library(morepucks::comm ALIAS morepucks_comm)
 target_link_libraries(morepucks_comm
-  PUBLIC morepucks::model morepucks::log morepucks::sim Boost::headers Threads::Threads
+  PUBLIC morepucks::model morepucks::log Boost::headers Threads::Threads
   PRIVATE morepucks::settings util)
 # GCC 12 warns (-Wtsan) that Boost.Asio's atomic_thread_fence is invisible to ThreadSanitizer; the
 # headers are included by every user of the comm API, so the suppression is PUBLIC.

@@ -19,7 +19,7 @@
 
 #include "morepucks/log/logging.hpp"
 #include "morepucks/model/error.hpp"
-#include "morepucks/sim/epuck_model.hpp"
+#include "morepucks/model/epuck_body.hpp"
 
 #include "blackout_window.hpp"
 
@@ -94,7 +94,7 @@ struct EmulatedEpuck::Impl {
   EmulatorConfig cfg;
   mutable std::mutex m;
   std::mt19937 rng;
-  sim::EpuckBody body;
+  EpuckBody body;
   EpuckFirmware firmware;
   FirmwareOutput fw_out;
   int master = -1;

@@ -135,7 +135,7 @@ const char* toString(ParserState s) {
   return "?";
 }
 
-EpuckFirmware::EpuckFirmware(sim::EpuckBody& body, bool streaming_extension, FirmwareModel model)
+EpuckFirmware::EpuckFirmware(EpuckBody& body, bool streaming_extension, FirmwareModel model)
     : body_(body), streaming_extension_(streaming_extension), model_(model) {}
 
 // ---- the main loop's byte dispatch -----------------------------------------------------------

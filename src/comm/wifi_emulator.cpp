@@ -22,7 +22,7 @@
 #include "morepucks/comm/firmware.hpp"
 #include "morepucks/comm/wifi_codec.hpp"
 #include "morepucks/model/error.hpp"
-#include "morepucks/sim/epuck_model.hpp"
+#include "morepucks/model/epuck_body.hpp"
 
 #include "blackout_window.hpp"
 
@@ -50,7 +50,7 @@ struct EmulatedWifiEpuck::Impl {
 
   WifiEmulatorConfig cfg;
   mutable std::mutex m;
-  sim::EpuckBody body;
+  EpuckBody body;
   int listener = -1;
   int client = -1;
   int port = 0;

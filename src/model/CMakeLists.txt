@@ -8,6 +8,7 @@ add_library(morepucks_model SHARED
   geometry_set.cpp
   arena.cpp
   epuck.cpp
+  epuck_body.cpp
   json_reader.cpp
   error.cpp
   event.cpp)

@@ -1,6 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(morepucks_sim STATIC
-  epuck_model.cpp
   proximity.cpp
   run_metrics.cpp
   robot_models.cpp

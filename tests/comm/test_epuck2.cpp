@@ -51,7 +51,7 @@ struct Robot {
     const Bytes b = replyBytes();
     return {b.begin(), b.end()};
   }
-  sim::EpuckBody body;
+  EpuckBody body;
   EpuckFirmware fw;
   FirmwareOutput out;
 };

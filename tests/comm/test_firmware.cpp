@@ -21,7 +21,7 @@ Bytes bytesOf(const std::string& s) {
 
 /// A firmware on its own body, fed whole byte strings; collects what it answers.
 struct Robot {
-  sim::EpuckBody body;
+  EpuckBody body;
   EpuckFirmware fw{body, false};
   FirmwareOutput out;
 
@@ -193,7 +193,7 @@ TEST(Firmware, TheRemoteControlChangesSpeedsWithoutAMessage) {
 
 /// The motor watchdog on its own clock: the test says what time it is.
 TEST(Firmware, TheMotorWatchdogStopsTheWheelsAfterItsTimeoutOfSilence) {
-  sim::EpuckBody body;
+  EpuckBody body;
   EpuckFirmware fw(body, true);
   FirmwareOutput out;
   auto send = [&](const std::string& s) {
@@ -242,7 +242,7 @@ TEST(Firmware, TheMotorWatchdogStopsTheWheelsAfterItsTimeoutOfSilence) {
 }
 
 TEST(Firmware, StockFirmwareHasNoWatchdog) {
-  sim::EpuckBody body;
+  EpuckBody body;
   EpuckFirmware fw(body, false);
   FirmwareOutput out;
   for (char c : std::string("#,W,500\r")) fw.feed(static_cast<std::uint8_t>(c), out);

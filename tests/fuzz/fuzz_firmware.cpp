@@ -10,7 +10,7 @@
 #include <cstdlib>
 
 #include "morepucks/comm/firmware.hpp"
-#include "morepucks/sim/epuck_model.hpp"
+#include "morepucks/model/epuck_body.hpp"
 
 #include "fuzz_support.hpp"
 
@@ -21,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int clamp = comm::maxSpeedSteps(model);
   EpuckGeometry geometry;
   geometry.max_speed_steps_s = clamp;
-  sim::EpuckBody body(geometry);
+  EpuckBody body(geometry);
   comm::EpuckFirmware firmware(body, (data[0] & 1U) != 0, model);
   const comm::ParserState states[] = {comm::ParserState::idle, comm::ParserState::after_cr, comm::ParserState::mid_line,
                                       comm::ParserState::binary};

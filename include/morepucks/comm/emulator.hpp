@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // An emulated e-puck on a pseudo-terminal: the firmware's byte interpreter (EpuckFirmware: GCtronic
 // "advanced sercom" 1.2.2 on the e-puck 1, or advanced sercom v2 on the e-puck 2) driving a
-// sim::EpuckBody, behind a model of the radio and the robot's UART: Bluetooth latency and jitter,
+// EpuckBody, behind a model of the radio and the robot's UART: Bluetooth latency and jitter,
 // replies delivered in radio packets (or byte by byte, to stress clients), the 115200-baud byte rate
 // in both directions, the receive buffer the firmware does not read while it transmits (e-puck 1: a
 // 64-byte ring that re-reads stale bytes when flooded; e-puck 2: a 128-byte queue that drops new

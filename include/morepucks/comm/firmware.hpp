@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "morepucks/sim/epuck_model.hpp"
+#include "morepucks/model/epuck_body.hpp"
 
 namespace morepucks::comm {
 
@@ -60,7 +60,7 @@ class EpuckFirmware {
  public:
   /// `body` (motors and step counters) must outlive the firmware; its geometry's speed clamp should
   /// be maxSpeedSteps(model).
-  EpuckFirmware(sim::EpuckBody& body, bool streaming_extension, FirmwareModel model = FirmwareModel::epuck1);
+  EpuckFirmware(EpuckBody& body, bool streaming_extension, FirmwareModel model = FirmwareModel::epuck1);
   FirmwareModel model() const { return model_; }
 
   /// One byte read by the main loop.
@@ -111,7 +111,7 @@ class EpuckFirmware {
   void reboot(FirmwareOutput& out);
   static void reply(FirmwareOutput& out, const std::string& s, std::chrono::milliseconds pause = {});
 
-  sim::EpuckBody& body_;
+  EpuckBody& body_;
   bool streaming_extension_;
   FirmwareModel model_;
   bool echo_binary_ = false;  ///< the echo was set by a binary command (e-puck 2 prints it unsigned)

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "morepucks/sim/epuck_model.hpp"
+// The e-puck body (see epuck_body.hpp).
+#include "morepucks/model/epuck_body.hpp"
 
 #include <cmath>
 
 #include "morepucks/model/angles.hpp"
 
-namespace morepucks::sim {
+namespace morepucks {
 
 EpuckBody::EpuckBody(const EpuckGeometry& geometry, const Pose2D& pose) : geometry_(geometry), pose_(pose) {}
 
@@ -72,4 +73,4 @@ void EpuckBody::setStepCounters(std::int16_t left, std::int16_t right) {
   right_steps_ = right;
 }
 
-}  // namespace morepucks::sim
+}  // namespace morepucks
