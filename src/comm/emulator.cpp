@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "morepucks/log/logging.hpp"
-#include "morepucks/model/error.hpp"
 #include "morepucks/model/epuck_body.hpp"
+#include "morepucks/model/error.hpp"
 
 #include "blackout_window.hpp"
 

@@ -21,8 +21,8 @@
 
 #include "morepucks/comm/firmware.hpp"
 #include "morepucks/comm/wifi_codec.hpp"
-#include "morepucks/model/error.hpp"
 #include "morepucks/model/epuck_body.hpp"
+#include "morepucks/model/error.hpp"
 
 #include "blackout_window.hpp"
 
