@@ -533,11 +533,7 @@ void RobotLink::Impl::armStopCheck() {
   stop_check_timer_.expires_at(*since + milliseconds(cfg_.stop_confirm_ms));
   stop_check_timer_.async_wait([self = shared_from_this(), at = *since](const boost::system::error_code& ec) {
     if (ec) return;
-    const auto late = self->guarded_state_.with([&](LinkShared& sh) -> std::optional<StopReport> {
-      if (sh.stop_wanted_since != at || sh.stop_reported || sh.wheels.stopConfirmed()) return std::nullopt;
-      sh.stop_reported = true;
-      return StopReport{false, steadyNow(), sh.wheels.confirmed};
-    });
+    const auto late = self->guarded_state_.with([&](LinkShared& sh) { return sh.takeLateStop(at); });
     if (!late) return;
     log::logger()->warn("link {}: stop not confirmed after {} ms; still stopping", self->cfg_.name,
                         self->cfg_.stop_confirm_ms);
@@ -625,20 +621,7 @@ void RobotLink::Impl::finishStop() {
   stop_check_timer_.cancel();
   const auto now = LinkClock::now();
   bool report = true;
-  const StopReport r = guarded_state_.with([&](LinkShared& sh) {
-    sh.account(now);
-    if (sh.accounting && sh.unconfirmed_since) {  // the time still unconfirmed counts up to the end
-      sh.stats.unconfirmed_s += std::chrono::duration<double>(now - *sh.unconfirmed_since).count();
-      sh.unconfirmed_since.reset();
-    }
-    sh.accounting = false;
-    StopReport out{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
-    if (out.confirmed) out.at = sh.wheels.confirmed_at;
-    report = !out.confirmed || sh.stop_wanted_since.has_value();  // a confirmed stop was reported already
-    sh.stop_wanted_since.reset();
-    sh.stop_outcome = out;
-    return out;
-  });
+  const StopReport r = guarded_state_.with([&](LinkShared& sh) { return sh.finish(now, report); });
   if (r.confirmed) {
     log::logger()->info("link {}: stopped (confirmed by the robot)", cfg_.name);
   } else {

@@ -84,6 +84,48 @@ void LinkShared::account(LinkClock::time_point now) {
   }
 }
 
+void LinkShared::begin(LinkClock::time_point now) {
+  started = true;
+  state = LinkState::connecting;  // so that waitFor(disconnected) means a failure
+  accounting = true;
+  stop_wanted_since = now;
+  account(now);
+}
+
+std::optional<StopReport> LinkShared::takeLateStop(std::optional<LinkClock::time_point> since) {
+  if (stop_wanted_since != since || stop_reported || wheels.stopConfirmed()) return std::nullopt;
+  stop_reported = true;
+  return StopReport{false, steadyNow(), wheels.confirmed};
+}
+
+StopReport LinkShared::finish(LinkClock::time_point now, bool& report) {
+  account(now);
+  if (accounting && unconfirmed_since) {  // the time still unconfirmed counts up to the end
+    stats.unconfirmed_s += std::chrono::duration<double>(now - *unconfirmed_since).count();
+    unconfirmed_since.reset();
+  }
+  accounting = false;
+  StopReport out{wheels.stopConfirmed(), steadyNow(), wheels.confirmed};
+  if (out.confirmed) out.at = wheels.confirmed_at;
+  report = !out.confirmed || stop_wanted_since.has_value();
+  stop_wanted_since.reset();
+  stop_outcome = out;
+  return out;
+}
+
+LinkStats LinkShared::statsAt(LinkClock::time_point now) const {
+  LinkStats st = stats;
+  if (accounting && unconfirmed_since) {
+    st.unconfirmed_s += std::chrono::duration<double>(now - *unconfirmed_since).count();
+  }
+  return st;
+}
+
+StopReport LinkShared::outcome() const {
+  if (stop_outcome) return *stop_outcome;
+  return StopReport{wheels.stopConfirmed(), steadyNow(), wheels.confirmed};
+}
+
 std::optional<StopReport> LinkShared::takeConfirmedStop() {
   if (!stop_wanted_since || !wheels.stopConfirmed()) return std::nullopt;
   stop_wanted_since.reset();
@@ -185,12 +227,7 @@ const LinkConfig& RobotLink::config() const {
 void RobotLink::start() {
   const bool first = impl_->guarded_state_.with([](LinkShared& sh) {
     if (sh.started || sh.stop_requested) return false;
-    sh.started = true;
-    sh.state = LinkState::connecting;  // so that waitFor(disconnected) means a failure
-    const auto now = LinkClock::now();
-    sh.accounting = true;  // unconfirmed until the robot reports: a previous host may have left it driving
-    sh.stop_wanted_since = now;
-    sh.account(now);
+    sh.begin(LinkClock::now());
     return true;
   });
   if (first) impl_->io_.post([impl = impl_] { impl->connect(); });
@@ -202,10 +239,7 @@ StopReport RobotLink::stop(int timeout_ms) {
   if (!impl_->io_.onIoThread()) {
     impl_->guarded_state_.waitFor([](const LinkShared& sh) { return sh.stop_delivered; }, milliseconds(budget + 500));
   }
-  return impl_->guarded_state_.with([](const LinkShared& sh) {
-    if (sh.stop_outcome) return *sh.stop_outcome;
-    return StopReport{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
-  });
+  return impl_->guarded_state_.with([](const LinkShared& sh) { return sh.outcome(); });
 }
 
 void RobotLink::setSpeed(double left_steps_s, double right_steps_s) {
@@ -260,13 +294,7 @@ bool RobotLink::waitFor(LinkState s, int timeout_ms) const {
 }
 
 LinkStats RobotLink::stats() const {
-  return impl_->guarded_state_.with([](const LinkShared& sh) {
-    LinkStats st = sh.stats;
-    if (sh.accounting && sh.unconfirmed_since) {
-      st.unconfirmed_s += std::chrono::duration<double>(LinkClock::now() - *sh.unconfirmed_since).count();
-    }
-    return st;
-  });
+  return impl_->guarded_state_.with([](const LinkShared& sh) { return sh.statsAt(LinkClock::now()); });
 }
 
 SensorSnapshot RobotLink::sensors() const {

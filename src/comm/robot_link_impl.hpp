@@ -67,6 +67,17 @@ struct LinkShared {
   void account(LinkClock::time_point now);
   /// A confirmed stop to report, if one is waiting (clears it).
   std::optional<StopReport> takeConfirmedStop();
+  /// start(): the speed is unconfirmed until the robot reports (a previous host may have left it driving).
+  void begin(LinkClock::time_point now);
+  /// The stop wanted since `since` is still not confirmed: its report, once (nullopt otherwise).
+  std::optional<StopReport> takeLateStop(std::optional<LinkClock::time_point> since);
+  /// The end of stop(): the outcome (kept in stop_outcome); `report` says whether it still has to be
+  /// reported (a confirmed stop was reported when it came).
+  StopReport finish(LinkClock::time_point now, bool& report);
+  /// The statistics with the time still unconfirmed up to `now`.
+  LinkStats statsAt(LinkClock::time_point now) const;
+  /// What stop() returns: the outcome, or what is known so far.
+  StopReport outcome() const;
   std::deque<LinkQuery> queries;
   bool stop_requested = false;
   bool started = false;

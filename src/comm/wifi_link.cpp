@@ -369,11 +369,7 @@ struct WifiLink::Impl : std::enable_shared_from_this<WifiLink::Impl> {
     stop_check.expires_at(*since + milliseconds(cfg.stop_confirm_ms));
     stop_check.async_wait([self = shared_from_this(), at = *since](const boost::system::error_code& ec) {
       if (ec) return;
-      const auto late = self->shared.with([&](LinkShared& sh) -> std::optional<StopReport> {
-        if (sh.stop_wanted_since != at || sh.stop_reported || sh.wheels.stopConfirmed()) return std::nullopt;
-        sh.stop_reported = true;
-        return StopReport{false, steadyNow(), sh.wheels.confirmed};
-      });
+      const auto late = self->shared.with([&](LinkShared& sh) { return sh.takeLateStop(at); });
       if (late) self->stopCb(*late);
     });
   }
@@ -412,20 +408,7 @@ struct WifiLink::Impl : std::enable_shared_from_this<WifiLink::Impl> {
     stop_check.cancel();
     const auto now = LinkClock::now();
     bool report = true;
-    const StopReport r = shared.with([&](LinkShared& sh) {
-      sh.account(now);
-      if (sh.accounting && sh.unconfirmed_since) {
-        sh.stats.unconfirmed_s += std::chrono::duration<double>(now - *sh.unconfirmed_since).count();
-        sh.unconfirmed_since.reset();
-      }
-      sh.accounting = false;
-      StopReport out{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
-      if (out.confirmed) out.at = sh.wheels.confirmed_at;
-      report = !out.confirmed || sh.stop_wanted_since.has_value();
-      sh.stop_wanted_since.reset();
-      sh.stop_outcome = out;
-      return out;
-    });
+    const StopReport r = shared.with([&](LinkShared& sh) { return sh.finish(now, report); });
     if (connected) {  // the last command: wheels at 0, no more sensor packets
       wifi::Command last;
       last.sensor_stream = false;
@@ -473,12 +456,7 @@ WifiLink::~WifiLink() {
 void WifiLink::start() {
   const bool first = impl_->shared.with([](LinkShared& sh) {
     if (sh.started || sh.stop_requested) return false;
-    sh.started = true;
-    sh.state = LinkState::connecting;
-    const auto now = LinkClock::now();
-    sh.accounting = true;
-    sh.stop_wanted_since = now;
-    sh.account(now);
+    sh.begin(LinkClock::now());
     return true;
   });
   if (first) impl_->io.post([impl = impl_] { impl->connect(); });
@@ -491,10 +469,7 @@ StopReport WifiLink::stop(int timeout_ms) {
     impl_->shared.waitFor([](const LinkShared& sh) { return sh.stop_delivered || !sh.started; },
                           milliseconds(budget + 500));
   }
-  return impl_->shared.with([](const LinkShared& sh) {
-    if (sh.stop_outcome) return *sh.stop_outcome;
-    return StopReport{sh.wheels.stopConfirmed(), steadyNow(), sh.wheels.confirmed};
-  });
+  return impl_->shared.with([](const LinkShared& sh) { return sh.outcome(); });
 }
 
 void WifiLink::setSpeed(double left_steps_s, double right_steps_s) {
@@ -543,13 +518,7 @@ bool WifiLink::waitFor(LinkState s, int timeout_ms) const {
 }
 
 LinkStats WifiLink::stats() const {
-  return impl_->shared.with([](const LinkShared& sh) {
-    LinkStats st = sh.stats;
-    if (sh.accounting && sh.unconfirmed_since) {
-      st.unconfirmed_s += std::chrono::duration<double>(LinkClock::now() - *sh.unconfirmed_since).count();
-    }
-    return st;
-  });
+  return impl_->shared.with([](const LinkShared& sh) { return sh.statsAt(LinkClock::now()); });
 }
 
 SensorSnapshot WifiLink::sensors() const {
