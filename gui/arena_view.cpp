@@ -66,14 +66,8 @@ QPointF ArenaView::toWidget(Vec2 arena_m) const {
 
 void ArenaView::drawDiskGraph(QPainter& p, double range_m, const QPen& pen) const {
   p.setPen(pen);
-  for (std::size_t i = 0; i < snapshot_.robots.size(); ++i) {
-    for (std::size_t j = i + 1; j < snapshot_.robots.size(); ++j) {
-      const auto& a = snapshot_.robots[i];
-      const auto& b = snapshot_.robots[j];
-      if (a.visible && b.visible && distance(a.pose.position(), b.pose.position()) <= range_m) {
-        p.drawLine(toWidget(a.pose.position()), toWidget(b.pose.position()));
-      }
-    }
+  for (const auto& [i, j] : diskGraphEdges(snapshot_, range_m)) {
+    p.drawLine(toWidget(snapshot_.robots[i].pose.position()), toWidget(snapshot_.robots[j].pose.position()));
   }
 }
 

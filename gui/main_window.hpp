@@ -102,9 +102,9 @@ class MainWindow : public QMainWindow {
   void refreshTree();
   void onSnapshot(const WorldSnapshot& snapshot);
   void onStatusTick();
-  void showStatus(const app::RuntimeMetrics& m, double t);
-  void updateLinkStates(const app::RuntimeMetrics& m);
-  void plotGroup(const app::RuntimeMetrics& m, double t);
+  void showStatus(const log::RunMetrics& run, double t);
+  void updateLinkStates(const log::ArenaMetrics& m);
+  void plotGroup(const log::ArenaMetrics& m, double t);
   void onPlotTick();
   void onPreviewTick();
   void attachRuntime();
@@ -127,9 +127,7 @@ class MainWindow : public QMainWindow {
   QLabel* folder_ = nullptr;
   QCheckBox* record_ = nullptr;
   bool out_dir_made_here_ = false;  // removed again when another folder is chosen before Start
-  double fps_ = 0.0;                // camera rate shown in the status bar
-  double fps_t_s_ = 0.0;
-  std::uint64_t fps_frames_ = 0;
+  double fps_ = 0.0;  // camera rate shown in the status bar (the runtime's capture_fps)
   QTimer status_timer_;
   QTimer plot_timer_;
   QTimer preview_timer_;

@@ -82,29 +82,24 @@ void MainWindow::onSnapshot(const WorldSnapshot& s) {
 }
 
 void MainWindow::onStatusTick() {
-  const app::RuntimeMetrics m = runtime_->collectMetrics();
+  const log::RunMetrics m = runtime_->collectMetrics();
   const double t = runtime_->elapsedSeconds();
   showStatus(m, t);
-  updateLinkStates(m);
+  updateLinkStates(*m.arena);
   if (runtime_->state() != app::RuntimeState::ready) {
-    plotGroup(m, t);
+    plotGroup(*m.arena, t);
   }
 }
 
-void MainWindow::showStatus(const app::RuntimeMetrics& m, double t) {
-  // Camera rate over the last status period, from the frames captured.
-  const std::uint64_t frames = m.frames_captured;
-  if (t > fps_t_s_ + 1e-3) {
-    fps_ = frames >= fps_frames_ ? static_cast<double>(frames - fps_frames_) / (t - fps_t_s_) : 0.0;
-  }
-  fps_frames_ = frames;
-  fps_t_s_ = t;
+void MainWindow::showStatus(const log::RunMetrics& run, double t) {
+  const log::ArenaMetrics& m = *run.arena;
+  fps_ = m.capture_fps;
   status_->setText(QString("%1 | t %2 s | %3 fps | frames %4 (dropped %5, view dropped %6) | capture→command p99 %7 "
                            "ms | safety stops %8")
                        .arg(app::toString(runtime_->state()))
                        .arg(t, 0, 'f', 1)
                        .arg(fps_, 0, 'f', 1)
-                       .arg(frames)
+                       .arg(m.frames_captured)
                        .arg(m.dropped_frames)
                        .arg(frames_dropped_.load())
                        .arg(m.capture_to_written.p99, 0, 'f', 2)
@@ -114,7 +109,7 @@ void MainWindow::showStatus(const app::RuntimeMetrics& m, double t) {
   }
 }
 
-void MainWindow::updateLinkStates(const app::RuntimeMetrics& m) {
+void MainWindow::updateLinkStates(const log::ArenaMetrics& m) {
   std::map<int, std::string> gate = gates();
   for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
     auto* item = tree_->topLevelItem(i);
@@ -129,21 +124,15 @@ void MainWindow::updateLinkStates(const app::RuntimeMetrics& m) {
     }
     item->setText(4, QString::fromStdString(state));
     if (panel_->robot().value == rid) {
-      panel_->updateLink(link != m.links.end() ? app::toJson(link->second) : nlohmann::json());
+      panel_->updateLink(link != m.links.end() ? log::toJson(link->second) : nlohmann::json());
     }
   }
 }
 
-void MainWindow::plotGroup(const app::RuntimeMetrics& m, double t) {
+void MainWindow::plotGroup(const log::ArenaMetrics& m, double t) {
   if (auto s = runtime_->latestSnapshot()) {
-    std::vector<Vec2> pts;
-    for (const auto& o : s->robots) {
-      if (o.visible) {
-        pts.push_back(o.pose.position());
-      }
-    }
-    if (!pts.empty()) {
-      plots_->append("group", "spread (m)", t, spread(pts));
+    if (const auto spread_m = visibleSpread(*s)) {
+      plots_->append("group", "spread (m)", t, *spread_m);
     }
   }
   for (const auto& [id, link] : m.links) {

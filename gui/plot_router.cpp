@@ -9,7 +9,6 @@
 
 #include <fmt/format.h>
 
-#include "morepucks/model/epuck.hpp"
 
 namespace morepucks::gui {
 
@@ -61,10 +60,9 @@ std::vector<PlotPoint> PlotRouter::route(const app::ControlReport& report) {
   if (report.tick.lambda2_true) {
     out.push_back({"group", "λ2 true (weighted sensing graph)", t, *report.tick.lambda2_true});
   }
-  const double metres_per_step = EpuckGeometry{}.metresPerStep();
   for (const auto& c : report.tick.commands) {
     const std::string robot = fmt::format("robot {}", c.id.value);
-    out.push_back({"commands", robot, t, 0.5 * (c.wheels.left_steps_s + c.wheels.right_steps_s) * metres_per_step});
+    out.push_back({"commands", robot, t, c.forward_m_s});
     for (const auto& d : c.diagnostics) {
       std::string plot = plotFor(d.name);
       if (!plot.empty()) {

@@ -15,7 +15,6 @@ add_library(morepucks_app STATIC
   truth_comparison.cpp
   safety_watchdog.cpp
   vision_pipeline.cpp
-  runtime_metrics.cpp
   replay.cpp
   latency.cpp)
 add_library(morepucks::app ALIAS morepucks_app)

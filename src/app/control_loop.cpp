@@ -238,6 +238,7 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
     out.actuation = control::Actuation::stop();
     slot.control->stopped();
   }
+  out.forward_m_s = 0.5 * (out.wheels.left_steps_s + out.wheels.right_steps_s) * slot.setup.model.epuck.metresPerStep();
   out.gate = gate;
   gateEvent(slot, gate, snapshot.stamp, detail);
   return out;

@@ -39,11 +39,6 @@ double LatencyStats::percentile(double p) const {
   return s[lo] + (s[hi] - s[lo]) * (rank - static_cast<double>(lo));
 }
 
-nlohmann::json toJson(const SampleSummary& s, const std::string& unit) {
-  return {{"count", s.count},     {"mean_" + unit, s.mean}, {"min_" + unit, s.min},
-          {"p50_" + unit, s.p50}, {"p99_" + unit, s.p99},   {"max_" + unit, s.max}};
-}
-
 SampleSummary LatencyStats::summarize() const {
   std::vector<double> s;
   SampleSummary out;

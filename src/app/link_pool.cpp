@@ -259,12 +259,12 @@ void LinkPool::pollBatteries() {
   }
 }
 
-std::map<RobotId, LinkMetrics> LinkPool::metrics() const {
-  std::map<RobotId, LinkMetrics> out;
+std::map<RobotId, log::LinkMetrics> LinkPool::metrics() const {
+  std::map<RobotId, log::LinkMetrics> out;
   std::lock_guard<std::mutex> lock(mutex_);
   for (const auto& [id, l] : links_) {
     const auto st = l->stats();
-    LinkMetrics& m = out[id];
+    log::LinkMetrics& m = out[id];
     m.state = comm::toString(l->state());
     m.firmware = l->version();
     m.requests = st.requests;

@@ -16,7 +16,7 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
-#include "morepucks/app/runtime_metrics.hpp"
+#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/comm/link.hpp"
 #include "morepucks/comm/port.hpp"
@@ -64,7 +64,7 @@ class LinkPool {
   std::map<RobotId, std::array<double, 8>> freshProximity() const;
   /// Asks every ready link for its battery state; the replies come on the io thread.
   void pollBatteries();
-  std::map<RobotId, LinkMetrics> metrics() const;
+  std::map<RobotId, log::LinkMetrics> metrics() const;
 
  private:
   using Links = std::map<RobotId, std::shared_ptr<comm::Link>>;

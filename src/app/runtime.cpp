@@ -101,7 +101,7 @@ struct Runtime::Impl {
   std::vector<FrameCallback> frame_callbacks;
   std::vector<ControlCallback> control_callbacks;
   std::size_t events = 0;
-  std::map<RobotId, sim::RobotTimes> robot_times;   ///< seconds on the run's clock
+  std::map<RobotId, log::RobotTimes> robot_times;   ///< seconds on the run's clock
   std::map<RobotId, comm::StopReport> final_stops;  ///< stop()'s, stamped on the run's clock
 
   VisionPipeline vision;
@@ -571,30 +571,32 @@ nlohmann::json Runtime::metrics() const {
   return toJson(collectMetrics());
 }
 
-RuntimeMetrics Runtime::collectMetrics() const {
+log::RunMetrics Runtime::collectMetrics() const {
   auto& m = *impl_;
-  RuntimeMetrics r;
-  r.experiment = experiment_.name;
+  log::RunMetrics r;
+  log::ArenaMetrics& a = r.arena.emplace();
+  r.name = experiment_.name;
   r.source = sourceName(experiment_.source);
   r.duration_s = elapsedSeconds();
-  r.frames_captured = m.vision.framesCaptured();
+  a.frames_captured = m.vision.framesCaptured();
+  a.capture_fps = m.vision.captureRate_hz();
   if (const std::string e = m.vision.captureError(); !e.empty()) {
-    r.capture_error = e;
+    a.capture_error = e;
   }
-  r.dropped_frames = m.vision.droppedFrames();
-  r.processing = m.vision.processing();
+  a.dropped_frames = m.vision.droppedFrames();
+  a.processing = m.vision.processing();
   r.control_steps = m.control.steps();
-  r.safety_stops = safety_stops_.load();
+  a.safety_stops = safety_stops_.load();
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     r.events = m.events;
     r.robot_times = m.robot_times;
   }
-  m.control.latencies(r.capture_to_processed, r.capture_to_commanded, r.capture_to_written);
+  m.control.latencies(a.capture_to_processed, a.capture_to_commanded, a.capture_to_written);
   if (experiment_.source == SourceKind::simulated) {
-    r.tracking_vs_truth = m.truth.summaries();
+    a.tracking_vs_truth = m.truth.summaries();
   }
-  r.links = m.links.metrics();
+  a.links = m.links.metrics();
   m.control.addGroupMetrics(r.group);
   return r;
 }

@@ -166,13 +166,13 @@ std::string VisionPipeline::failure() const {
   return {};
 }
 
-std::optional<ProcessingMetrics> VisionPipeline::processing() const {
+std::optional<log::ProcessingMetrics> VisionPipeline::processing() const {
   std::lock_guard<std::mutex> lock(pipeline_mutex_);
   if (!processing_) {
     return std::nullopt;
   }
   const vision::ProcessingStats total = combined(processed_before_, processing_->stats());
-  return ProcessingMetrics{total.frames, total.processing_ms_mean, total.processing_ms_max, processing_->error()};
+  return log::ProcessingMetrics{total.frames, total.processing_ms_mean, total.processing_ms_max, processing_->error()};
 }
 
 }  // namespace morepucks::app

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "morepucks/app/runtime_metrics.hpp"
+#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/marker_preview.hpp"
@@ -62,9 +62,10 @@ class VisionPipeline {
   /// "processing failed: ..." / "capture failed: ..." or "".
   std::string failure() const;
   std::uint64_t framesCaptured() const { return capture_ ? capture_->framesCaptured() : 0; }
+  double captureRate_hz() const { return capture_ ? capture_->captureRate_hz() : 0.0; }
   std::uint64_t droppedFrames() const { return buffer_.dropped(); }
   /// nullopt before build().
-  std::optional<ProcessingMetrics> processing() const;
+  std::optional<log::ProcessingMetrics> processing() const;
 
  private:
   std::unique_ptr<vision::FrameSource> source_;

@@ -60,11 +60,12 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
          options.plot = !a->no_plot;
          options.overwrite = a->force;
          options.interrupt = &interruptRequested();
-         const auto m = sim::runSimulation(scenario, options);
+         const log::RunMetrics run = sim::runSimulation(scenario, options);
+         const log::SimulatorMetrics& m = *run.simulator;
          fmt::print(
              "{} robots, {:.1f} s simulated in {:.2f} s ({:.0f}x real time); final spread {:.3f} m, "
              "closest approach {:.3f} m{}\n",
-             m.robots, m.duration_s, m.wall_time_s, m.real_time_factor, m.final_spread_m, m.min_inter_robot_distance_m,
+             m.robots, run.duration_s, m.wall_time_s, m.real_time_factor, m.final_spread_m, m.min_inter_robot_distance_m,
              m.stop_condition_met ? " (stop condition met)" : "");
          if (m.halted_robots > 0) {
            fmt::print("{} robot(s) were stopped by the framework; see events.csv\n", m.halted_robots);

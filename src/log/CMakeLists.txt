@@ -7,7 +7,8 @@ add_library(morepucks_log STATIC
   chart.cpp
   progress.cpp
   output_dir.cpp
-  event_log.cpp)
+  event_log.cpp
+  run_metrics.cpp)
 add_library(morepucks::log ALIAS morepucks_log)
 target_link_libraries(morepucks_log PUBLIC morepucks::model spdlog::spdlog
                       PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)

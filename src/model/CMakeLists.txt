@@ -11,7 +11,9 @@ add_library(morepucks_model SHARED
   epuck_body.cpp
   json_reader.cpp
   error.cpp
-  event.cpp)
+  event.cpp
+  rate_meter.cpp
+  snapshot.cpp)
 add_library(morepucks::model ALIAS morepucks_model)
 set_target_properties(morepucks_model PROPERTIES EXPORT_NAME model)
 target_include_directories(morepucks_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

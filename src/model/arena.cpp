@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The arena's geometry queries and its JSON reader and writer (with WorldSnapshot::find).
+// The arena's geometry queries and its JSON reader and writer.
 #include "morepucks/model/arena.hpp"
 
 #include <algorithm>
@@ -62,19 +62,6 @@ Vec2 Arena::pushOut(Vec2 p, double radius_m) const {
   return q;
 }
 
-}  // namespace morepucks
-
-#include "morepucks/model/snapshot.hpp"
-
-namespace morepucks {
-const RobotObservation* WorldSnapshot::find(RobotId id) const {
-  for (const auto& r : robots) {
-    if (r.id == id) {
-      return &r;
-    }
-  }
-  return nullptr;
-}
 }  // namespace morepucks
 
 #include "morepucks/model/json_reader.hpp"

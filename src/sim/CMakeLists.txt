@@ -1,7 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(morepucks_sim STATIC
   proximity.cpp
-  run_metrics.cpp
   robot_models.cpp
   channel.cpp
   spatial_grid.cpp

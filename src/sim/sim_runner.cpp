@@ -50,20 +50,20 @@ class SimulationRun {
     for (const auto& r : sim_.robots()) {
       series_[r.spec.id.value] = {r.spec.id, r.spec.name, {}};
     }
-    m_.scenario = scenario.name;
+    m_.name = scenario.name;
     m_.source = scenario.source;
-    m_.seed = scenario.seed;
-    m_.requested_duration_s = scenario.duration_s;
-    m_.dt_s = scenario.dt_s;
-    m_.robots = sim_.robots().size();
-    m_.initial_spread_m = sim_.spread();
-    m_.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
-    m_.min_controlled_point_distance_m = sim_.minimumControlledPointDistance();
+    s_.seed = scenario.seed;
+    s_.requested_duration_s = scenario.duration_s;
+    s_.dt_s = scenario.dt_s;
+    s_.robots = sim_.robots().size();
+    s_.initial_spread_m = sim_.spread();
+    s_.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
+    s_.min_controlled_point_distance_m = sim_.minimumControlledPointDistance();
   }
 
   std::string path(const char* name) const { return (fs::path(options_.out_dir) / name).string(); }
 
-  SimulationMetrics run() {
+  log::RunMetrics run() {
     logger_->info("scenario \"{}\" from {}: {} robots, {:.1f} s, dt {} s, control every {} s, seed {}", scenario_.name,
                   scenario_.source, scenario_.robots.size(), scenario_.duration_s, scenario_.dt_s,
                   scenario_.control_period_s, scenario_.seed);
@@ -71,19 +71,19 @@ class SimulationRun {
     record();
     while (!sim_.finished()) {
       if (options_.interrupt != nullptr && options_.interrupt->load()) {
-        m_.interrupted = true;
+        s_.interrupted = true;
         logger_->warn("interrupted at t={:.3f} s; writing what was simulated", sim_.time_s());
         break;
       }
       step();
     }
-    if (sim_.steps() % log_every_ != 0 && !m_.interrupted) {
+    if (sim_.steps() % log_every_ != 0 && !s_.interrupted) {
       record();
     }
     traj_.flush();
     events_.flush();
     diagnostics_.flush();
-    m_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    s_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     finishMetrics();
     writeOutputs();
     return m_;
@@ -101,8 +101,8 @@ class SimulationRun {
       clearance = obstacleClearance();
     }
     sim_.step();
-    m_.min_controlled_point_distance_m =
-        std::min(m_.min_controlled_point_distance_m, sim_.minimumControlledPointDistance());
+    s_.min_controlled_point_distance_m =
+        std::min(s_.min_controlled_point_distance_m, sim_.minimumControlledPointDistance());
     if (tick) {
       recordTick(tick_t, positions, clearance);
     }
@@ -163,9 +163,9 @@ class SimulationRun {
       next_plot_t_ += plot_period_s_;
     }
     const double dmin = sim_.minimumDistance();
-    if (dmin < m_.min_inter_robot_distance_m) {
-      m_.min_inter_robot_distance_m = dmin;
-      m_.min_inter_robot_distance_t_s = t;
+    if (dmin < s_.min_inter_robot_distance_m) {
+      s_.min_inter_robot_distance_m = dmin;
+      s_.min_inter_robot_distance_t_s = t;
     }
   }
 
@@ -179,19 +179,20 @@ class SimulationRun {
 
   void finishMetrics() {
     m_.duration_s = sim_.time_s();
-    m_.steps = sim_.steps();
+    s_.steps = sim_.steps();
     m_.control_steps = sim_.controlSteps();
-    m_.real_time_factor = m_.wall_time_s > 0.0 ? m_.duration_s / m_.wall_time_s : 0.0;
-    m_.final_spread_m = sim_.spread();
-    m_.stop_condition_met = sim_.finished() && m_.duration_s + 0.5 * scenario_.dt_s < scenario_.duration_s;
+    s_.real_time_factor = s_.wall_time_s > 0.0 ? m_.duration_s / s_.wall_time_s : 0.0;
+    s_.final_spread_m = sim_.spread();
+    s_.stop_condition_met = sim_.finished() && m_.duration_s + 0.5 * scenario_.dt_s < scenario_.duration_s;
     for (const auto& r : sim_.robots()) {
-      m_.halted_robots += r.halted ? 1 : 0;
+      s_.halted_robots += r.halted ? 1 : 0;
       m_.robot_times[r.spec.id] = {r.joined_at_s, r.left_at_s};
     }
-    m_.messages_sent = sim_.channel().messagesSent();
-    m_.messages_delivered = sim_.channel().messagesDelivered();
-    m_.messages_lost = sim_.channel().messagesLost();
+    s_.messages_sent = sim_.channel().messagesSent();
+    s_.messages_delivered = sim_.channel().messagesDelivered();
+    s_.messages_lost = sim_.channel().messagesLost();
     diagnostics_.addToMetrics(m_.group);
+    m_.simulator = s_;
     if (scenario_.success) {
       m_.success = scenario_.success->met(toJson(m_));  // it may judge any other metric
     }
@@ -199,7 +200,7 @@ class SimulationRun {
 
   void writeOutputs() {
     if (options_.progress) {
-      bar_.finish(fmt::format("t={:.1f}s spread={:.3f}m", m_.duration_s, m_.final_spread_m));
+      bar_.finish(fmt::format("t={:.1f}s spread={:.3f}m", m_.duration_s, s_.final_spread_m));
     }
     log::writeFileAtomically(path("metrics.json"), toJson(m_).dump(2) + "\n");
     if (options_.plot) {
@@ -209,10 +210,10 @@ class SimulationRun {
       }
       log::writeTrajectoryPlot(
           path("trajectory.png"), scenario_.arena, scenario_.geometry, list,
-          fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario_.name, m_.robots, m_.duration_s, scenario_.seed));
+          fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario_.name, s_.robots, m_.duration_s, scenario_.seed));
     }
     logger_->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m_.duration_s,
-                  m_.wall_time_s, m_.real_time_factor, m_.final_spread_m);
+                  s_.wall_time_s, s_.real_time_factor, s_.final_spread_m);
     logger_->flush();
   }
 
@@ -228,12 +229,13 @@ class SimulationRun {
   double plot_period_s_;
   double next_plot_t_ = 0.0;
   log::ProgressBar bar_;
-  SimulationMetrics m_;
+  log::RunMetrics m_;
+  log::SimulatorMetrics s_;  // m_.simulator once the run is done
 };
 
 }  // namespace
 
-SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options) {
+log::RunMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options) {
   log::prepareOutputDir(options.out_dir, "trajectory.csv", options.overwrite);
   SimulationRun run(scenario, options);
   return run.run();

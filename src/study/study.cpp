@@ -88,8 +88,8 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
     o.overwrite = true;
     o.console_log = false;
     o.interrupt = interrupt;
-    const sim::SimulationMetrics m = sim::runSimulation(s, o);
-    interrupted = m.interrupted;
+    const log::RunMetrics m = sim::runSimulation(s, o);
+    interrupted = m.simulator->interrupted;
     const auto metrics = JsonDocument::loadFile((fs::path(run_dir) / "metrics.json").string()).root().raw();
     r.metrics = flattenMetrics(metrics);
     writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);

@@ -9,6 +9,12 @@
 
 namespace morepucks::vision {
 
+namespace {
+double steadySeconds(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
+}  // namespace
+
 // ---- FrameBuffer -------------------------------------------------------------------------------
 
 FrameBuffer::FrameBuffer(std::size_t capacity) : capacity_(capacity) {
@@ -101,6 +107,10 @@ void CaptureRunner::recordEndProblem() {
   error_ = std::move(problem);
 }
 
+double CaptureRunner::captureRate_hz() const {
+  return rate_.rate_hz(steadySeconds(std::chrono::steady_clock::now()));
+}
+
 void CaptureRunner::loop() {
   try {
     Frame frame;
@@ -110,6 +120,7 @@ void CaptureRunner::loop() {
         break;
       }
       frame.received = std::chrono::steady_clock::now();
+      rate_.tick(steadySeconds(frame.received));
       buffer_.push(std::move(frame));
       frame = Frame{};
       captured_.fetch_add(1);

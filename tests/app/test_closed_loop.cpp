@@ -520,6 +520,8 @@ TEST(ClosedLoop, TrackerIsReconfiguredWhileRunning) {
   ASSERT_TRUE(ticks.waitMore(10));
   EXPECT_TRUE(visible());
   EXPECT_TRUE(waitFor([&] { return rt.metrics().at("frames_processed").get<double>() > 60.0; }));
+  EXPECT_TRUE(waitFor([&] { return rt.collectMetrics().arena->capture_fps > 1.0; }))
+      << "the camera's rate over the last second, while it delivers";
   rt.stop();
   EXPECT_GT(rt.metrics().at("frames_processed").get<double>(), 60.0) << "frames of both trackers are counted";
   EXPECT_THROW(rt.setVisionConfig(right), InvalidArgument);

@@ -146,6 +146,10 @@ TEST(ControlLoop, PassesCommandsThroughFeedbackLinearisation) {
   EXPECT_GT(c1.wheels.left_steps_s, 0.0);  // goal straight ahead: both wheels forward, equal
   EXPECT_NEAR(c1.wheels.left_steps_s, c1.wheels.right_steps_s, 1e-9);
   EXPECT_NEAR(commandFor(*t, 2).wheels.left_steps_s, 200.0, 1e-9);
+  // the forward speed the plots show, from the e-puck's wheel: 41 mm diameter, 1000 steps a turn
+  const double metres_per_step = std::acos(-1.0) * 0.041 / 1000.0;
+  EXPECT_NEAR(c1.forward_m_s, c1.wheels.left_steps_s * metres_per_step, 1e-12);
+  EXPECT_GT(c1.forward_m_s, 0.0);
 }
 
 TEST(ControlLoop, ReportsTheWeightedAlgebraicConnectivityOfTheSensingGraph) {

@@ -34,6 +34,7 @@ struct RobotCommand {
   control::Command command;      ///< what the control function returned (zero when it did not run)
   control::Actuation actuation;  ///< what the model's command adapter made of it (stop when gated)
   control::WheelSpeeds wheels;   ///< what is sent: zero when gated
+  double forward_m_s = 0.0;      ///< the wheels' mean speed in m/s (the robot's own wheel geometry)
   GateReason gate = GateReason::none;
   std::vector<control::Diagnostic> diagnostics;
 };

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Latency and error samples: their summary as a struct and as JSON.
+// Latency and error samples, kept and summarised (log::SampleSummary).
 #pragma once
 
 #include <cstddef>
@@ -9,20 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "morepucks/log/run_metrics.hpp"
+
 namespace morepucks::app {
 
-/// What a set of samples looks like (zeros when empty).
-struct SampleSummary {
-  std::size_t count = 0;  ///< every sample added, also those no longer kept
-  double mean = 0.0;
-  double min = 0.0;
-  double p50 = 0.0;
-  double p99 = 0.0;
-  double max = 0.0;
-};
-
-/// {count, mean_<unit>, min_<unit>, p50_<unit>, p99_<unit>, max_<unit>}.
-nlohmann::json toJson(const SampleSummary& s, const std::string& unit = "ms");
+using log::SampleSummary;
+using log::toJson;
 
 /// Collects samples (latencies in ms, errors in mm or degrees) and summarises them. Thread-safe. Keeps at most
 /// `capacity` samples (the most recent ones).

@@ -18,7 +18,7 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
-#include "morepucks/app/runtime_metrics.hpp"
+#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/comm/link.hpp"
 #include "morepucks/model/event.hpp"
@@ -144,7 +144,7 @@ class Runtime {
   /// the source is not a camera or not started.
   bool applyCameraImageSettings(const vision::CameraImageSettings& settings);
   /// Latency per stage, frames, drops, link statistics.
-  RuntimeMetrics collectMetrics() const;
+  log::RunMetrics collectMetrics() const;
   /// collectMetrics() as metrics.json has it.
   nlohmann::json metrics() const;
   const std::string& outputDir() const { return out_dir_; }

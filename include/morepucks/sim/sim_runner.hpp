@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "morepucks/sim/run_metrics.hpp"
+#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/sim/scenario.hpp"
 
 namespace morepucks::sim {
@@ -22,7 +22,7 @@ struct SimulationOptions {
   const std::atomic<bool>* interrupt = nullptr;  ///< set from a signal handler to stop early
 };
 
-/// @throws IoError when the output cannot be written, Error for a broken scenario.
-SimulationMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options);
+/// Its metrics (the simulator part set). @throws IoError when the output cannot be written, Error for a broken scenario.
+log::RunMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options);
 
 }  // namespace morepucks::sim

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "morepucks/model/rate_meter.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/tracker.hpp"
@@ -65,6 +66,8 @@ class CaptureRunner {
   void stop();
   bool running() const { return running_.load(); }
   std::uint64_t framesCaptured() const { return captured_.load(); }
+  /// Frames received per second over the last second (0 once the source stalls for a second).
+  double captureRate_hz() const;
   /// Why capture ended early: the exception that ended it, or the source's end problem (a
   /// truncated file); "" if none. Valid after the thread ended.
   std::string error() const;
@@ -79,6 +82,7 @@ class CaptureRunner {
   std::atomic<bool> stop_{false};
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> captured_{0};
+  RateMeter rate_;  // on the steady clock's seconds
   mutable std::mutex error_mutex_;
   std::string error_;
 };
