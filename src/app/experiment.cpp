@@ -11,7 +11,7 @@
 #include <fmt/format.h>
 
 #include "morepucks/control/plugin_loader.hpp"
-#include "morepucks/control/registry.hpp"
+#include "morepucks/control/controller_block.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
 
@@ -37,11 +37,7 @@ void checkControllers(const Experiment& e, const std::vector<JsonNode>& nodes) {
     const ExperimentRobot& robot = e.robots[i];
     control::ResetContext ctx{robot.id, group, robot.initial_pose.value_or(Pose2D{1.0, 0.75, 0.0}), &e.vision.arena, 0};
     ctx.geometry = &e.geometry;
-    try {
-      control::ControllerRegistry::instance().check(robot.controller, robot.params, ctx);
-    } catch (const ParameterError& err) {
-      nodes[i].at("controller").failWith(err.what());
-    }
+    control::checkControllerBlock(control::readControllerBlock(nodes[i].at("controller")), ctx);
   }
 }
 
@@ -114,19 +110,9 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
       robot.widgets.push_back(kind);
     }
   }
-  const JsonNode c = r.at("controller");
-  c.expectObject({"name", "params"});
-  robot.controller = c.string("name");
-  const auto* info = control::ControllerRegistry::instance().find(robot.controller);
-  if (info == nullptr) {
-    c.at("name").fail(fmt::format("the name of a registered controller ({})",
-                                  fmt::join(control::ControllerRegistry::instance().names(), ", ")));
-  }
-  if (auto p = c.find("params")) {
-    robot.params = control::ParamSet::fromJson(info->params, *p, info->name);
-  } else {
-    robot.params = control::ParamSet::resolve(info->params, {}, info->name);
-  }
+  const control::ControllerBlock block = control::readControllerBlock(r.at("controller"));
+  robot.controller = block.name;
+  robot.params = block.params;
   if (auto pose = r.find("initial_pose")) {
     const auto v = pose->asNumbers(3);
     robot.initial_pose = Pose2D{v[0], v[1], wrapToPi(v[2])};

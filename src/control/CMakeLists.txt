@@ -5,6 +5,7 @@ add_library(morepucks_control SHARED
   parameters.cpp
   param_fields.cpp
   registry.cpp
+  controller_block.cpp
   plugin_loader.cpp
   conformance.cpp
   feedback_linearization.cpp

@@ -8,9 +8,9 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/control/controller_block.hpp"
 #include "morepucks/control/graph.hpp"
 #include "morepucks/control/plugin_loader.hpp"
-#include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
 
@@ -61,24 +61,6 @@ ModelConfig readModel(const JsonNode& node, ModelConfig m) {
     m.lagrangian = readLagrangian(*l, m.lagrangian);
   }
   return m;
-}
-
-struct ControllerChoice {
-  std::string name;
-  std::optional<JsonNode> params;
-};
-
-ControllerChoice readController(const JsonNode& node) {
-  node.expectObject({"name", "params"});
-  ControllerChoice c;
-  const JsonNode name = node.at("name");
-  c.name = name.asString();
-  if (control::ControllerRegistry::instance().find(c.name) == nullptr) {
-    name.fail(fmt::format("the name of a registered controller ({})",
-                          fmt::join(control::ControllerRegistry::instance().names(), ", ")));
-  }
-  c.params = node.find("params");
-  return c;
 }
 
 Pose2D readPose(const JsonNode& node) {
@@ -371,14 +353,14 @@ void readSettings(const JsonNode& root, Scenario& s, std::optional<std::uint64_t
 /// A robot before its controller is resolved: its spec, its controller choice and where it was given.
 struct PendingRobot {
   RobotSpec spec;
-  ControllerChoice controller;
+  control::ControllerBlock controller;
   std::string where;
 };
 
 /// The "defaults" block: the model and controller of robots that give none.
 struct RobotDefaults {
   ModelConfig model;
-  std::optional<ControllerChoice> controller;
+  std::optional<control::ControllerBlock> controller;
 };
 
 RobotDefaults readDefaults(const JsonNode& root) {
@@ -389,7 +371,7 @@ RobotDefaults readDefaults(const JsonNode& root) {
       out.model = readModel(*m, out.model);
     }
     if (auto c = d->find("controller")) {
-      out.controller = readController(*c);
+      out.controller = control::readControllerBlock(*c);
     }
   }
   return out;
@@ -404,28 +386,25 @@ void readRobots(const JsonNode& root, const Scenario& s, const RobotDefaults& de
   }
   for (const auto& r : robots->elements()) {
     r.expectObject({"id", "name", "pose", "model", "controller", "active_from_s", "active_until_s"});
-    PendingRobot p;
+    RobotSpec spec;
     const JsonNode id = r.at("id");
-    p.spec.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
-    if (!ids.insert(p.spec.id.value).second) {
-      id.failWith(fmt::format("robot id {} is used twice", p.spec.id.value));
+    spec.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
+    if (!ids.insert(spec.id.value).second) {
+      id.failWith(fmt::format("robot id {} is used twice", spec.id.value));
     }
-    p.spec.name = r.string("name", fmt::format("epuck-{}", p.spec.id.value));
-    p.spec.initial_pose = readPose(r.at("pose"));
-    if (!s.arena.inside(p.spec.initial_pose.position())) {
+    spec.name = r.string("name", fmt::format("epuck-{}", spec.id.value));
+    spec.initial_pose = readPose(r.at("pose"));
+    if (!s.arena.inside(spec.initial_pose.position())) {
       r.at("pose").failWith("initial pose lies outside the arena");
     }
-    p.spec.model = r.has("model") ? readModel(r.at("model"), defaults.model) : defaults.model;
-    if (r.has("controller")) {
-      p.controller = readController(r.at("controller"));
-    } else if (defaults.controller) {
-      p.controller = *defaults.controller;
-    } else {
+    spec.model = r.has("model") ? readModel(r.at("model"), defaults.model) : defaults.model;
+    if (!r.has("controller") && !defaults.controller) {
       r.failWith("robot has no controller and there is no defaults/controller");
     }
-    readActiveWindow(r, p.spec);
-    p.where = r.pointer();
-    pending.push_back(std::move(p));
+    control::ControllerBlock controller =
+        r.has("controller") ? control::readControllerBlock(r.at("controller")) : *defaults.controller;
+    readActiveWindow(r, spec);
+    pending.push_back({std::move(spec), std::move(controller), r.pointer()});
   }
 }
 
@@ -444,19 +423,13 @@ void addRandomStarts(const JsonNode& rs, const Scenario& s, const RobotDefaults&
   for (const JsonNode& g : groups) {
     const StartGroup group = readStartGroup(g, s, ids);
     for (const RobotSpec& spec : placeGroup(group, g, s, defaults.model, start_clearance_m, placed, rng, ids)) {
-      PendingRobot p;
-      p.spec = spec;
-      p.controller = *defaults.controller;
-      p.where = g.pointer();
-      pending.push_back(std::move(p));
+      pending.push_back({spec, *defaults.controller, g.pointer()});
     }
   }
 }
 
-/// Resolves every robot's controller parameters, checks them against the group, and adds the
-/// robots to the scenario in id order.
-void resolveControllers(const JsonNode& root, std::vector<PendingRobot>& pending, Scenario& s) {
-  const auto& registry = control::ControllerRegistry::instance();
+/// Checks every robot's controller in the whole group and adds the robots to the scenario in id order.
+void resolveControllers(std::vector<PendingRobot>& pending, Scenario& s) {
   std::vector<RobotId> group;
   for (const auto& p : pending) {
     group.push_back(p.spec.id);
@@ -464,19 +437,10 @@ void resolveControllers(const JsonNode& root, std::vector<PendingRobot>& pending
   std::sort(group.begin(), group.end());
   for (auto& p : pending) {
     p.spec.controller = p.controller.name;
-    const auto* info = registry.find(p.controller.name);
-    if (p.controller.params) {
-      p.spec.params = control::ParamSet::fromJson(info->params, *p.controller.params, info->name);
-    } else {
-      p.spec.params = control::ParamSet::resolve(info->params, {}, info->name);
-    }
+    p.spec.params = p.controller.params;
     control::ResetContext ctx{p.spec.id, group, p.spec.initial_pose, &s.arena, 0};
     ctx.geometry = &s.geometry;
-    try {
-      registry.check(p.controller.name, p.spec.params, ctx);
-    } catch (const ParameterError& e) {
-      (p.controller.params ? *p.controller.params : root).failWith(e.what());
-    }
+    control::checkControllerBlock(p.controller, ctx);
     s.robots.push_back(std::move(p.spec));
   }
   std::sort(s.robots.begin(), s.robots.end(), [](const RobotSpec& a, const RobotSpec& b) { return a.id < b.id; });
@@ -534,7 +498,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   if (pending.empty()) {
     root.failWith("the scenario has no robots (give \"robots\" or \"random_start\")");
   }
-  resolveControllers(root, pending, s);
+  resolveControllers(pending, s);
   return s;
 }
 

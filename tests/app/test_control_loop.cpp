@@ -299,7 +299,7 @@ TEST(ControlLoop, AParameterNamingMissingGeometryFailsWhenTheExperimentIsRead) {
       test::simExperiment(robots,
                           R"("geometry": {"track": {"type": "circle", "center_m": [1, 0.75], "radius_m": 0.5}})"),
       ConfigError,
-      "test.json: /robots/0/controller: controller \"test_app_counts_steps\": parameter \"curve\": no geometry named "
+      "test.json: /robots/0/controller/params: controller \"test_app_counts_steps\": parameter \"curve\": no geometry named "
       "\"trak\"");
 }
 
