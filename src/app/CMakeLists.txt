@@ -16,7 +16,15 @@ add_library(morepucks_app STATIC
   safety_watchdog.cpp
   vision_pipeline.cpp
   replay.cpp
-  latency.cpp)
+  latency.cpp
+  run_description.cpp
+  scenario_editor.cpp)
 add_library(morepucks::app ALIAS morepucks_app)
 target_link_libraries(morepucks_app PUBLIC morepucks::vision morepucks::comm morepucks::sim morepucks::control
                       morepucks::log morepucks::settings opencv_videoio opencv_imgproc)
+
+# The simulated arena's camera and marker colours, for scenarios run on the simulated arena.
+file(READ ${PROJECT_SOURCE_DIR}/config/arenas/sim-arena-640.json MOREPUCKS_SIM_ARENA_JSON)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/arenas/sim-arena-640.json)
+configure_file(embedded_arena.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_arena.hpp @ONLY)
+target_include_directories(morepucks_app PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -230,7 +230,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
-                     "simulation", "robots", "geometry", "plugins"});
+                     "simulation", "robots", "geometry", "plugins", "success"});
   Experiment e;
   e.source_file = source;
   e.name = root.pathComponent("name", "experiment");
@@ -243,6 +243,9 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   readSource(root.at("source"), base_dir, e);
   readVision(root.at("vision"), base_dir, e);
   readRunOptions(root, e);
+  if (auto su = root.find("success")) {
+    e.success = sim::successCriterionFromJson(*su);
+  }
   readRobots(root, e);
   return e;
 }

@@ -89,6 +89,9 @@ nlohmann::json experimentToJson(const Experiment& e) {
   if (!e.plugins.empty()) {
     doc["plugins"] = e.plugins;
   }
+  if (e.success) {
+    doc["success"] = sim::toJson(*e.success);
+  }
   nlohmann::json robots = nlohmann::json::array();
   for (const auto& r : e.robots) {
     robots.push_back(robotToJson(r));

@@ -598,6 +598,9 @@ log::RunMetrics Runtime::collectMetrics() const {
   }
   a.links = m.links.metrics();
   m.control.addGroupMetrics(r.group);
+  if (experiment_.success) {
+    r.success = experiment_.success->met(toJson(r));  // it may judge any other metric
+  }
   return r;
 }
 

@@ -1,12 +1,18 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-cli edit --experiment FILE --out FILE [--remove-robot ID]... [--add-robots N]
 //   [--controller ID=NAME]... [--param ID:NAME=VALUE]... [--widgets ID=LIST]...
-// The GUI's experiment edits from the command line, through app::ExperimentEditor.
+// The GUI's experiment edits from the command line, through app::ExperimentEditor; on a scenario
+// (told from the file's content) the same edits but widgets, through app::ScenarioEditor.
+#include <algorithm>
+#include <filesystem>
 #include <memory>
 
 #include <fmt/format.h>
 
 #include "morepucks/app/experiment_editor.hpp"
+#include "morepucks/app/run_description.hpp"
+#include "morepucks/app/scenario_editor.hpp"
+#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -56,22 +62,28 @@ void setController(app::ExperimentEditor& editor, const std::string& arg) {
   editor.setController(id, name, control::ControllerRegistry::instance().resolve(name, {}));
 }
 
-/// One parameter, its value as JSON (a bare word is a string), checked against the controller's specs.
-void setParam(app::ExperimentEditor& editor, const std::string& arg) {
-  const auto [id, assignment] = split(arg, ':', "--param");
+/// `params` with NAME=VALUE of `assignment` (VALUE as JSON; a bare word is a string), checked
+/// against the controller's specs. @throws InvalidArgument, ConfigError
+control::ParamSet withParam(const std::string& controller, const control::ParamSet& params,
+                            const std::string& assignment, const std::string& arg) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
     throw InvalidArgument(fmt::format("--param expects ID:NAME=VALUE, got \"{}\"", arg));
   }
-  const app::ExperimentRobot& r = robotOf(editor, id, "--param");
-  nlohmann::json params = r.params.toJson();
+  nlohmann::json values = params.toJson();
   const std::string text = assignment.substr(eq + 1);
   nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
-  params[assignment.substr(0, eq)] = value.is_discarded() ? nlohmann::json(text) : value;
-  const auto* info = control::ControllerRegistry::instance().find(r.controller);
-  const JsonDocument doc = JsonDocument::parse(params.dump(), "--param");
+  values[assignment.substr(0, eq)] = value.is_discarded() ? nlohmann::json(text) : value;
+  const auto* info = control::ControllerRegistry::instance().find(controller);
+  const JsonDocument doc = JsonDocument::parse(values.dump(), "--param");
+  return control::ParamSet::fromJson(info->params, doc.root(), info->name);
+}
+
+void setParam(app::ExperimentEditor& editor, const std::string& arg) {
+  const auto [id, assignment] = split(arg, ':', "--param");
+  const app::ExperimentRobot& r = robotOf(editor, id, "--param");
   const std::string controller = r.controller;
-  editor.setController(id, controller, control::ParamSet::fromJson(info->params, doc.root(), info->name));
+  editor.setController(id, controller, withParam(controller, r.params, assignment, arg));
 }
 
 void setWidgets(app::ExperimentEditor& editor, const std::string& arg) {
@@ -103,8 +115,47 @@ void addRobots(app::ExperimentEditor& editor, int count) {
   }
 }
 
+/// A scenario's edits: robots, controllers and parameters (a scenario has no widgets).
+int editScenario(const EditArgs& a, const nlohmann::json& document) {
+  if (!a.widgets.empty()) {
+    throw InvalidArgument(fmt::format("--widgets: {} is a scenario, which has no GUI widgets (an experiment has)",
+                                      a.experiment));
+  }
+  app::ScenarioEditor editor(document, a.experiment);
+  for (const int id : a.remove) {
+    if (!editor.removeRobot(RobotId{id})) {
+      throw InvalidArgument(fmt::format("--remove-robot: the scenario has no robot {}", id));
+    }
+  }
+  editor.addRobots(a.add_robots);
+  for (const auto& c : a.controllers) {
+    const auto [id, name] = split(c, '=', "--controller");
+    if (!editor.setController(id, name, control::ControllerRegistry::instance().resolve(name, {}))) {
+      throw InvalidArgument(fmt::format("--controller: the scenario has no robot {}", id.value));
+    }
+  }
+  for (const auto& p : a.params) {
+    const auto [id, assignment] = split(p, ':', "--param");
+    const auto& robots = editor.scenario().robots;
+    const auto r = std::find_if(robots.begin(), robots.end(), [&](const sim::RobotSpec& s) { return s.id == id; });
+    if (r == robots.end()) {
+      throw InvalidArgument(fmt::format("--param: the scenario has no robot {}", id.value));
+    }
+    const std::string controller = r->controller;
+    editor.setController(id, controller, withParam(controller, r->params, assignment, p));
+  }
+  log::writeFileAtomically(a.out, editor.document().dump(2) + "\n");
+  fmt::print("{}: {} robots (scenario)\n", a.out, editor.scenario().robots.size());
+  return 0;
+}
+
 int edit(const EditArgs& a) {
-  app::ExperimentEditor editor(app::loadExperiment(a.experiment));
+  const nlohmann::json document = JsonDocument::loadFile(a.experiment).root().raw();
+  if (app::runKindOf(document) == app::RunKind::scenario) {
+    return editScenario(a, document);
+  }
+  app::ExperimentEditor editor(app::parseExperiment(document.dump(), a.experiment,
+                                                    std::filesystem::path(a.experiment).parent_path().string()));
   for (const int id : a.remove) {
     if (!editor.removeRobot(RobotId{id})) {
       throw InvalidArgument(fmt::format("--remove-robot: the experiment has no robot {}", id));
@@ -131,9 +182,10 @@ int edit(const EditArgs& a) {
 }  // namespace
 
 void addEditCommand(CLI::App& app, CommandList& commands) {
-  auto* sub = app.add_subcommand("edit", "Edit an experiment file as the GUI does and write the result");
+  auto* sub =
+      app.add_subcommand("edit", "Edit an experiment (as the GUI does) or a scenario file and write the result");
   auto a = std::make_shared<EditArgs>();
-  sub->add_option("--experiment", a->experiment, "Experiment JSON to start from")->required()->check(CLI::ExistingFile);
+  sub->add_option("--experiment", a->experiment, "Experiment (or scenario) JSON to start from")->required()->check(CLI::ExistingFile);
   sub->add_option("--out", a->out, "Where to write the edited experiment")->required();
   sub->add_option("--remove-robot", a->remove, "Remove robot ID (repeatable)");
   sub->add_option("--add-robots", a->add_robots, "Add N robots: the next unused marker colours, at free spots");

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-cli run --experiment FILE --out DIR [--duration S]
+// FILE is an experiment or a scenario (run on the simulated arena; app::loadRun tells them apart).
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -7,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/app/run_description.hpp"
 #include "morepucks/app/runtime.hpp"
 #include "morepucks/log/logging.hpp"
 #include "morepucks/log/output_dir.hpp"
@@ -30,7 +32,7 @@ struct RunArgs {
 void addRunCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("run", "Run a closed-loop experiment (camera or simulated arena) headless");
   auto a = std::make_shared<RunArgs>();
-  sub->add_option("--experiment", a->experiment, "Experiment JSON (config/experiments/*.json)")
+  sub->add_option("--experiment", a->experiment, "Experiment JSON (config/experiments/*.json), or a scenario to run on the simulated arena")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--out", a->out, "Output folder (default: a new runs/<name>-<time>); never overwritten");
@@ -44,7 +46,11 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
   commands.push_back(
       {sub, [a, loadPlugins]() {
          loadPlugins();
-         app::Experiment e = app::loadExperiment(a->experiment);
+         std::string note;  // what of a scenario the simulated arena does not use
+         app::Experiment e = app::asExperiment(app::loadRun(a->experiment), &note);
+         if (!note.empty()) {
+           log::logger()->info("note: {}", note);
+         }
          if (a->duration_s) {
            e.duration_s = *a->duration_s;
          }

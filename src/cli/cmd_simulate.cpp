@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-cli simulate [--scenario FILE] [--out DIR] [--seed N] [--duration S]
+// FILE is a scenario or an experiment (app::loadRun tells them apart by their content).
 // Without --scenario the embedded default (config/scenarios/rendezvous.json) runs; without --out a
 // fresh folder runs/simulate-<name>-<date>-<time> is created.
 #include <memory>
@@ -7,6 +8,8 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/app/run_description.hpp"
+#include "morepucks/log/logging.hpp"
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/sim/sim_runner.hpp"
@@ -32,7 +35,9 @@ struct SimulateArgs {
 void addSimulateCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("simulate", "Run a scenario in the built-in simulator, as fast as possible");
   auto a = std::make_shared<SimulateArgs>();
-  sub->add_option("--scenario", a->scenario, "Scenario JSON (default: the embedded 8-robot rendezvous)")
+  sub->add_option("--scenario", a->scenario,
+                  "Scenario JSON, or an experiment whose robots then run in the simulator (default: the embedded "
+                  "8-robot rendezvous)")
       ->check(CLI::ExistingFile);
   sub->add_option("--out", a->out, "Output folder (default: a new runs/simulate-<name>-<time>)");
   sub->add_option("--seed", a->seed, "Seed for starts and noise (overrides the scenario's)");
@@ -48,9 +53,14 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
   commands.push_back(
       {sub, [a, loadPlugins]() {
          loadPlugins();
-         sim::Scenario scenario = a->scenario.empty() ? sim::parseScenario(kEmbeddedRendezvousScenario,
-                                                                           "<embedded rendezvous.json>", a->seed)
-                                                      : sim::loadScenario(a->scenario, a->seed);
+         std::string note;  // what of an experiment the simulator does not use
+         sim::Scenario scenario =
+             a->scenario.empty()
+                 ? sim::parseScenario(kEmbeddedRendezvousScenario, "<embedded rendezvous.json>", a->seed)
+                 : app::asScenario(app::loadRun(a->scenario, a->seed), &note);
+         if (!note.empty()) {
+           log::logger()->info("note: {}", note);
+         }
          if (a->duration_s) {
            scenario.duration_s = *a->duration_s;
          }

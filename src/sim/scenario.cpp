@@ -335,9 +335,7 @@ void readSettings(const JsonNode& root, Scenario& s, std::optional<std::uint64_t
     s.noise.measurement_theta_rad = n->number("measurement_theta_rad", 0.0, 0.0, 10.0);
   }
   if (auto su = root.find("success")) {
-    su->expectObject({"metric", "op", "value"});
-    s.success =
-        SuccessCriterion{su->string("metric"), su->at("op").asChoice({"<", "<=", ">", ">="}), su->number("value")};
+    s.success = successCriterionFromJson(*su);
   }
   if (auto px = root.find("proximity")) {
     s.proximity = proximityModelFromJson(*px);
@@ -500,6 +498,15 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   }
   resolveControllers(pending, s);
   return s;
+}
+
+SuccessCriterion successCriterionFromJson(const JsonNode& node) {
+  node.expectObject({"metric", "op", "value"});
+  return {node.string("metric"), node.at("op").asChoice({"<", "<=", ">", ">="}), node.number("value")};
+}
+
+nlohmann::json toJson(const SuccessCriterion& c) {
+  return {{"metric", c.metric}, {"op", c.op}, {"value", c.value}};
 }
 
 bool SuccessCriterion::met(const nlohmann::json& metrics) const {

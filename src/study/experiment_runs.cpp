@@ -15,18 +15,17 @@
 namespace morepucks::study {
 namespace fs = std::filesystem;
 
-app::Experiment studyExperiment(const nlohmann::json& doc, const std::string& path, std::uint64_t seed) {
-  app::Experiment e = app::parseExperiment(doc.dump(), path, fs::path(path).parent_path().string());
+app::Experiment studyExperiment(const app::RunDescription& run) {
+  app::Experiment e = app::asExperiment(run);
   if (e.source != app::SourceKind::simulated) {
     throw InvalidArgument(
         fmt::format("{}: a study runs experiments on the simulated arena (\"source\": "
                     "{{\"type\": \"simulated\"}}), not on a camera or a video",
-                    path));
+                    e.source_file));
   }
   if (!(e.duration_s > 0.0)) {
-    throw InvalidArgument(fmt::format("{}: a study run needs a finite duration_s", path));
+    throw InvalidArgument(fmt::format("{}: a study run needs a finite duration_s", e.source_file));
   }
-  e.simulation.seed = seed;
   return e;
 }
 

@@ -8,13 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "morepucks/app/experiment.hpp"
+#include "morepucks/app/run_description.hpp"
 
 namespace morepucks::study {
 
-/// The experiment of `doc` (read from `path`, relative paths resolved next to it) with `seed` as
-/// its simulation seed. @throws ConfigError; InvalidArgument when it does not use the simulated arena
-app::Experiment studyExperiment(const nlohmann::json& doc, const std::string& path, std::uint64_t seed);
+/// The run on the simulated arena (app::asExperiment: an experiment, or a scenario the arena can
+/// show). @throws ConfigError; InvalidArgument when it does not use the simulated arena or has no duration
+app::Experiment studyExperiment(const app::RunDescription& run);
 
 /// Runs the experiment for its duration into `run_dir` and returns its metrics.json document;
 /// `interrupted` is set when `interrupt` cut it short. @throws what the runtime throws

@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "morepucks/app/run_description.hpp"
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/progress.hpp"
 #include "morepucks/model/error.hpp"
@@ -29,19 +30,23 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// One run description of the study, and the runner its runs take (the study's "experiment": the
+/// simulated arena in real time; its "scenario": the simulator), whatever the file's own kind.
 struct Loaded {
   std::string path;
   nlohmann::json document;
-  bool experiment = false;  ///< an experiment on the simulated arena, not a scenario
+  bool on_arena = false;
 };
 
-/// Reads the document as what it is (a broken file stops the study at once).
-void parse(const Loaded& l, const nlohmann::json& doc, std::uint64_t seed) {
-  if (l.experiment) {
-    (void)studyExperiment(doc, l.path, seed);
-  } else {
-    (void)sim::parseScenario(doc.dump(), l.path, seed);
+/// The run description (read as what it is) as its runner takes it (a broken file stops the study
+/// at once): the simulator's scenario, or nullopt after checking the experiment for the arena.
+std::optional<sim::Scenario> parse(const Loaded& l, const nlohmann::json& doc, std::uint64_t seed) {
+  const app::RunDescription run = app::parseRun(doc, l.path, seed);
+  if (l.on_arena) {
+    (void)studyExperiment(run);
+    return std::nullopt;
   }
+  return app::asScenario(run);
 }
 
 /// What identifies a study (shards and resumed runs must agree on it).
@@ -62,11 +67,11 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
                   bool& interrupted) {
   RunRecord r;
   r.spec = spec;
-  r.scenario = scenario.document.value("name", scenario.experiment ? "experiment" : "scenario");
-  if (scenario.experiment) {
+  r.scenario = scenario.document.value("name", app::toString(app::runKindOf(scenario.document)));
+  if (scenario.on_arena) {
     try {
-      const app::Experiment e =
-          studyExperiment(applyPoint(scenario.document, grid, spec.values), scenario.path, spec.seed);
+      const app::Experiment e = studyExperiment(
+          app::parseRun(applyPoint(scenario.document, grid, spec.values), scenario.path, spec.seed));
       r.scenario = e.name;
       r.metrics = flattenMetrics(runExperiment(e, run_dir, interrupt, interrupted));
       writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);
@@ -78,8 +83,7 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
     return r;
   }
   try {
-    const nlohmann::json doc = applyPoint(scenario.document, grid, spec.values);
-    const sim::Scenario s = sim::parseScenario(doc.dump(), scenario.path, spec.seed);
+    const sim::Scenario s = *parse(scenario, applyPoint(scenario.document, grid, spec.values), spec.seed);
     r.scenario = s.name;
     sim::SimulationOptions o;
     o.out_dir = run_dir;

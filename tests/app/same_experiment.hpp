@@ -98,6 +98,9 @@ inline void expectSameRobot(const ExperimentRobot& a, const ExperimentRobot& b) 
   EXPECT_EQ(a.id, b.id);
   EXPECT_EQ(a.name, b.name);
   EXPECT_EQ(a.port, b.port);
+  EXPECT_EQ(a.firmware, b.firmware);
+  EXPECT_EQ(a.radio, b.radio);
+  EXPECT_EQ(a.adapter, b.adapter);
   EXPECT_EQ(a.controller, b.controller);
   EXPECT_EQ(a.params.toJson(), b.params.toJson()) << "robot " << a.id.value;
   ASSERT_EQ(a.initial_pose.has_value(), b.initial_pose.has_value());
@@ -145,6 +148,12 @@ inline void expectSameExperiment(const Experiment& a, const Experiment& b) {
   EXPECT_EQ(a.simulation.latency_ms, b.simulation.latency_ms);
   EXPECT_EQ(a.simulation.jitter_ms, b.simulation.jitter_ms);
   EXPECT_EQ(a.simulation.noise_sigma, b.simulation.noise_sigma);
+  ASSERT_EQ(a.success.has_value(), b.success.has_value());
+  if (a.success) {
+    EXPECT_EQ(a.success->metric, b.success->metric);
+    EXPECT_EQ(a.success->op, b.success->op);
+    EXPECT_EQ(a.success->value, b.success->value);
+  }
   ASSERT_EQ(a.robots.size(), b.robots.size());
   for (std::size_t i = 0; i < a.robots.size(); ++i) expectSameRobot(a.robots[i], b.robots[i]);
 }

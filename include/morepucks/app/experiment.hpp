@@ -16,6 +16,7 @@
 #include "morepucks/model/geometry_set.hpp"
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
+#include "morepucks/sim/scenario.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/vision_config.hpp"
 
@@ -88,6 +89,8 @@ struct Experiment {
   double duration_s = 60.0;  ///< 0 = until stopped
   RecordOptions record;
   SimulationSetup simulation;
+  /// What success means for a run (as a scenario's "success"); metrics.json then says "success".
+  std::optional<sim::SuccessCriterion> success;
   std::vector<ExperimentRobot> robots;
 };
 

@@ -12,6 +12,7 @@
 #include "morepucks/control/parameters.hpp"
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/geometry_set.hpp"
+#include "morepucks/model/json_reader.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/sim/proximity.hpp"
 #include "morepucks/sim/robot_models.hpp"
@@ -45,6 +46,11 @@ struct SuccessCriterion {
   /// Whether `metrics` (a metrics.json document) meets the criterion.
   bool met(const nlohmann::json& metrics) const;
 };
+
+/// Reads {"metric", "op", "value"}. @throws ConfigError
+SuccessCriterion successCriterionFromJson(const JsonNode& node);
+/// The criterion as successCriterionFromJson reads it back.
+nlohmann::json toJson(const SuccessCriterion& criterion);
 
 struct Scenario {
   std::string name;
