@@ -24,13 +24,13 @@ namespace {
 }
 
 /// The simulated camera's view of `arena`: the shipped 640 x 480 camera, its marker colours, and
-/// the arena's corners fitted into the frame (20 px margin, square pixels).
+/// the arena's corners fitted, centred, into the frame less 20 px left and right and 15 px above
+/// and below (square pixels; the shipped 2 m x 1.5 m arena's own corners).
 vision::VisionConfig simulatedArenaVision(const Arena& arena) {
   vision::VisionConfig v =
       vision::visionConfigFromJson(JsonDocument::parse(kEmbeddedSimArena640, "<sim-arena-640.json>").root());
-  const double margin_px = 20.0;
-  const double w_px = v.camera.width_px - 2 * margin_px;
-  const double h_px = v.camera.height_px - 2 * margin_px;
+  const double w_px = v.camera.width_px - 2 * 20.0;
+  const double h_px = v.camera.height_px - 2 * 15.0;
   const double px_per_m = std::min(w_px / arena.width_m, h_px / arena.height_m);
   const double x0 = 0.5 * (v.camera.width_px - px_per_m * arena.width_m);
   const double y_bottom = 0.5 * (v.camera.height_px + px_per_m * arena.height_m);  // image y grows downwards

@@ -59,6 +59,43 @@ bool ScenarioEditor::removeRobot(RobotId id) {
   return true;
 }
 
+namespace {
+
+/// Gives every random_start group the first id it has now, so that robots added with the next ids
+/// do not renumber the groups (an unset first_id follows the highest id listed). Left as they are
+/// when some group already names its first_id.
+void pinRandomStartIds(nlohmann::json& doc, const sim::Scenario& s) {
+  if (!doc.contains("random_start")) {
+    return;
+  }
+  nlohmann::json& rs = doc.at("random_start");
+  std::vector<nlohmann::json*> groups;
+  if (rs.is_array()) {
+    for (auto& g : rs) groups.push_back(&g);
+  } else {
+    groups.push_back(&rs);
+  }
+  if (std::any_of(groups.begin(), groups.end(), [](const nlohmann::json* g) { return g->contains("first_id"); })) {
+    return;
+  }
+  std::vector<int> listed;
+  for (const auto& r : doc.value("robots", nlohmann::json::array())) listed.push_back(r.value("id", -1));
+  std::vector<int> placed;  // the random robots' ids, in the order the groups took them
+  for (const auto& r : s.robots) {
+    if (std::find(listed.begin(), listed.end(), r.id.value) == listed.end()) placed.push_back(r.id.value);
+  }
+  std::sort(placed.begin(), placed.end());
+  std::size_t next = 0;
+  for (nlohmann::json* g : groups) {
+    if (next < placed.size()) {
+      (*g)["first_id"] = placed[next];
+    }
+    next += static_cast<std::size_t>(g->value("count", 8));
+  }
+}
+
+}  // namespace
+
 void ScenarioEditor::addRobots(int count) {
   if (count <= 0) {
     return;
@@ -67,6 +104,7 @@ void ScenarioEditor::addRobots(int count) {
     throw InvalidArgument("--add-robots: the scenario has no defaults/controller for the robots it would add");
   }
   nlohmann::json candidate = document_;
+  pinRandomStartIds(candidate, scenario_);
   std::vector<Vec2> taken;
   int next_id = 0;
   for (const auto& r : scenario_.robots) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -20,6 +21,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "morepucks/app/replay.hpp"
+#include "morepucks/app/run_description.hpp"
 #include "morepucks/app/runtime.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/comm/emulator.hpp"
@@ -939,6 +941,42 @@ TEST(ClosedLoop, AStudyRunsAnExperimentOnTheSimulatedArenaOncePerSeed) {
         study::runStudy(video);
       }(),
       InvalidArgument, "a study runs experiments on the simulated arena");
+}
+
+}  // namespace
+}  // namespace morepucks::app
+
+namespace morepucks::app {
+namespace {
+
+// run --experiment on a scenario: its robots as emulated e-pucks on the simulated arena, the one
+// metrics writer's arena part, an experiment.json that reads back; a scenario the arena cannot show
+// is refused in one line naming the robot, before any robot is started.
+TEST(ClosedLoop, RunTakesAScenarioOnTheSimulatedArena) {
+  morepucks::test::TempDir dir;
+  const std::string cli = morepucks::test::binaryPath("morepucks-cli");
+  const auto r = morepucks::test::runCommand(cli + " run --no-progress --duration 2 --experiment " +
+                                             morepucks::test::sourcePath("config/scenarios/formation.json") +
+                                             " --out " + dir.file("run") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto m = nlohmann::json::parse(morepucks::test::readFile(dir.file("run/metrics.json")));
+  EXPECT_EQ(m.at("experiment"), "formation");
+  EXPECT_EQ(m.at("source"), "simulated");
+  EXPECT_EQ(m.at("links").size(), 8U);
+  EXPECT_GT(m.at("frames_processed").get<int>(), 10);
+  const RunDescription back = loadRun(dir.file("run/experiment.json"));
+  ASSERT_EQ(back.kind, RunKind::experiment);
+  EXPECT_EQ(back.experiment->robots.size(), 8U);
+  EXPECT_NE(r.output.find("note: the simulated arena does not use the scenario's"), std::string::npos) << r.output;
+
+  const auto refused = morepucks::test::runCommand(
+      cli + " run --no-progress --experiment " +
+      morepucks::test::sourcePath("config/scenarios/thesis/polygon-5.json") + " --out " + dir.file("no") + " 2>&1");
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("/robots/0: robot 1 is a double_integrator model: the simulated arena shows e-pucks only"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("no/poses.csv")));
 }
 
 }  // namespace

@@ -75,6 +75,27 @@ TEST(Cli, SimulateWritesTrajectoryMetricsAndPlot) {
   EXPECT_TRUE(std::ifstream(dir.file("run/log.txt")).good());
 }
 
+// simulate --scenario on an experiment: its robots in the simulator, one note of what is not used.
+TEST(Cli, SimulateTakesAnExperiment) {
+  test::TempDir dir;
+  const auto r = test::runCommand(cli() + " simulate --no-progress --no-plot --duration 3 --seed 4 --scenario " +
+                                  test::sourcePath("config/experiments/sim-formation.json") + " --out " +
+                                  dir.file("run") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("note: experiment \"sim-formation\" runs in the simulator"), std::string::npos) << r.output;
+  const auto m = nlohmann::json::parse(test::readFile(dir.file("run/metrics.json")));
+  EXPECT_EQ(m.at("scenario"), "sim-formation");
+  EXPECT_EQ(m.at("seed"), 4);
+  EXPECT_EQ(m.at("robots"), 8);
+  EXPECT_DOUBLE_EQ(m.at("duration_s").get<double>(), 3.0);
+  const auto again = test::runCommand(cli() + " simulate --no-progress --no-plot --scenario " +
+                                      dir.file("run/scenario.json") + " --out " + dir.file("again") + " 2>&1");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(test::readFile(dir.file("again/trajectory.csv")).substr(0, 4000),
+            test::readFile(dir.file("run/trajectory.csv")).substr(0, 4000))
+      << "the recorded scenario.json (the experiment, seed 4) reproduces the run";
+}
+
 TEST(Cli, SameSeedGivesByteIdenticalTrajectories) {
   test::TempDir dir;
   const std::string scenario = test::sourcePath("config/scenarios/formation.json");

@@ -27,8 +27,9 @@ class ScenarioEditor {
   /// "random_start" (its group's count says how many there are), or the last robot.
   bool removeRobot(RobotId id);
   /// Adds `count` robots to "robots": the next unused ids, at app::freeSpot of the robots already
-  /// placed, heading along +x, running the defaults' controller. @throws InvalidArgument without a
-  /// "defaults"/"controller"; ConfigError when the scenario refuses them.
+  /// placed, heading along +x, running the defaults' controller. The random_start groups keep their
+  /// ids (their first_id is pinned) but their draws now keep clear of the added robots.
+  /// @throws InvalidArgument without a "defaults"/"controller"; ConfigError when the scenario refuses them.
   void addRobots(int count);
   /// false when there is no such robot. @throws InvalidArgument for a robot placed by
   /// "random_start"; ConfigError when the controller refuses the parameters in this scenario.
