@@ -83,8 +83,8 @@ class MainWindow : public QMainWindow {
   /// Applies camera settings: before Start they are kept for it; while a camera runs, exposure /
   /// gain / white balance change now. false when nothing could be applied.
   bool applyCameraSettings(const vision::CameraSettings& settings);
-  /// Adds or removes one of a robot's widgets ("communication", "odometry", "control").
-  bool setRobotWidgets(RobotId id, const std::vector<std::string>& widgets);
+  /// Adds or removes one of a robot's widgets.
+  bool setRobotWidgets(RobotId id, const std::vector<app::WidgetKind>& widgets);
 
  private:
   void closeEvent(QCloseEvent* event) override;

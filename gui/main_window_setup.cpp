@@ -65,7 +65,7 @@ void MainWindow::refreshTree() {
     auto* item = new QTreeWidgetItem({QString::number(r.id.value), QString::fromStdString(r.name),
                                       QString::fromStdString(r.port), QString::fromStdString(r.controller), "-"});
     for (const auto& w : r.widgets) {
-      auto* child = new QTreeWidgetItem({QString::number(r.id.value), QString::fromStdString(w) + " widget"});
+      auto* child = new QTreeWidgetItem({QString::number(r.id.value), QString(app::toString(w)) + " widget"});
       item->addChild(child);
     }
     tree_->addTopLevelItem(item);
@@ -143,7 +143,7 @@ void MainWindow::applyController(RobotId id, const std::string& name, const cont
   statusBar()->showMessage(QString("robot %1 now runs %2").arg(id.value).arg(QString::fromStdString(name)), 4000);
 }
 
-bool MainWindow::setRobotWidgets(RobotId id, const std::vector<std::string>& widgets) {
+bool MainWindow::setRobotWidgets(RobotId id, const std::vector<app::WidgetKind>& widgets) {
   if (!editor_.setWidgets(id, widgets)) {
     return false;
   }

@@ -201,7 +201,7 @@ void MainWindow::connectPanel() {
           [this](RobotId id, std::optional<control::WheelSpeeds> wheels) { runtime_->jog(id, wheels); });
   connect(panel_, &RobotPanel::sampleColourRequested, this, [this](RobotId id) { samplingFor(id); });
   connect(panel_, &RobotPanel::widgetsChanged, this,
-          [this](RobotId id, const std::vector<std::string>& widgets) { setRobotWidgets(id, widgets); });
+          [this](RobotId id, const std::vector<app::WidgetKind>& widgets) { setRobotWidgets(id, widgets); });
 }
 
 QDockWidget* MainWindow::buildPlotDock() {

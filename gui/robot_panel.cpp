@@ -23,12 +23,12 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
 
   auto* widget_row = new QHBoxLayout;
   widget_row->addWidget(new QLabel("Widgets:"));
-  for (const char* kind : {"communication", "odometry", "control"}) {
-    auto* toggle = new QPushButton(QString(kind));
+  for (const app::WidgetKind kind : app::kWidgetKinds) {
+    auto* toggle = new QPushButton(QString(app::toString(kind)));
     toggle->setCheckable(true);
     toggle->setChecked(true);
     toggle->setToolTip("add or remove this robot's widget");
-    toggle->setObjectName(QString("widget-toggle-") + kind);
+    toggle->setObjectName(QString("widget-toggle-") + app::toString(kind));
     widget_row->addWidget(toggle);
     toggles_[kind] = toggle;
     connect(toggle, &QPushButton::toggled, this, [this, kind](bool on) {
@@ -45,7 +45,7 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   for (QGroupBox* group : {comm, odo, ctl}) {
     layout->addWidget(group);
   }
-  groups_ = {{"communication", comm}, {"odometry", odo}, {"control", ctl}};
+  groups_ = {{app::WidgetKind::communication, comm}, {app::WidgetKind::odometry, odo}, {app::WidgetKind::control, ctl}};
   layout->addStretch(1);
 
   connect(controller_, &QComboBox::currentTextChanged, this, [this](const QString& name) {
@@ -177,7 +177,7 @@ void RobotPanel::setRobot(const app::ExperimentRobot& robot) {
   setEnabled(true);
 }
 
-void RobotPanel::setWidgets(const std::vector<std::string>& widgets) {
+void RobotPanel::setWidgets(const std::vector<app::WidgetKind>& widgets) {
   for (auto& [kind, toggle] : toggles_) {
     const bool on = std::find(widgets.begin(), widgets.end(), kind) != widgets.end();
     const QSignalBlocker block(toggle);
@@ -186,18 +186,18 @@ void RobotPanel::setWidgets(const std::vector<std::string>& widgets) {
   }
 }
 
-std::vector<std::string> RobotPanel::widgets() const {
-  std::vector<std::string> out;
-  for (const char* kind : {"communication", "odometry", "control"}) {
+std::vector<app::WidgetKind> RobotPanel::widgets() const {
+  std::vector<app::WidgetKind> out;
+  for (const app::WidgetKind kind : app::kWidgetKinds) {
     if (toggles_.at(kind)->isChecked()) {
-      out.emplace_back(kind);
+      out.push_back(kind);
     }
   }
   return out;
 }
 
 bool RobotPanel::odometryShown() const {
-  return robot_.value >= 0 && toggles_.at("odometry")->isChecked();
+  return robot_.value >= 0 && toggles_.at(app::WidgetKind::odometry)->isChecked();
 }
 
 void RobotPanel::setColour(const vision::ColorModel& c) {

@@ -45,9 +45,9 @@ class RobotPanel : public QWidget {
   void updatePreview(const std::optional<vision::MarkerPreview>& preview);
   /// The marker colour (mean and std RGB) the robot is linked to.
   void setColour(const vision::ColorModel& colour);
-  /// Shows exactly these widgets ("communication", "odometry", "control").
-  void setWidgets(const std::vector<std::string>& widgets);
-  std::vector<std::string> widgets() const;
+  /// Shows exactly these widgets.
+  void setWidgets(const std::vector<app::WidgetKind>& widgets);
+  std::vector<app::WidgetKind> widgets() const;
   bool odometryShown() const;
   /// The last preview picture (for tests and the user guide).
   const QImage& previewImage() const { return preview_image_; }
@@ -70,7 +70,7 @@ class RobotPanel : public QWidget {
   /// The next click on the live view should sample this robot's marker colour.
   void sampleColourRequested(RobotId id);
   /// The user added or removed one of this robot's widgets.
-  void widgetsChanged(RobotId id, std::vector<std::string> widgets);
+  void widgetsChanged(RobotId id, std::vector<app::WidgetKind> widgets);
 
  private:
   QGroupBox* buildCommunication();  ///< port, link state, connect / disconnect, jog
@@ -87,8 +87,8 @@ class RobotPanel : public QWidget {
   QLabel* preview_text_;
   QImage preview_image_;
   int preview_matched_ = 0;
-  std::map<std::string, QGroupBox*> groups_;
-  std::map<std::string, QPushButton*> toggles_;
+  std::map<app::WidgetKind, QGroupBox*> groups_;
+  std::map<app::WidgetKind, QPushButton*> toggles_;
   QComboBox* controller_;
   ParamForm* form_;
   QPushButton* apply_;

@@ -43,6 +43,32 @@ void checkControllers(const Experiment& e, const std::vector<JsonNode>& nodes) {
 
 }  // namespace
 
+const char* toString(WidgetKind kind) {
+  switch (kind) {
+    case WidgetKind::communication: return "communication";
+    case WidgetKind::odometry: return "odometry";
+    case WidgetKind::control: return "control";
+  }
+  return "?";
+}
+
+std::optional<WidgetKind> widgetKindFromString(const std::string& name) {
+  for (const WidgetKind kind : kWidgetKinds) {
+    if (name == toString(kind)) {
+      return kind;
+    }
+  }
+  return std::nullopt;
+}
+
+std::vector<std::string> widgetKindNames() {
+  std::vector<std::string> names;
+  for (const WidgetKind kind : kWidgetKinds) {
+    names.emplace_back(toString(kind));
+  }
+  return names;
+}
+
 std::vector<RobotId> robotIds(const Experiment& e) {
   std::vector<RobotId> ids;
   for (const auto& r : e.robots) {
@@ -102,10 +128,14 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
   }
   if (auto w = r.find("widgets")) {
     robot.widgets.clear();
-    for (const JsonNode& item : w->elements(0, 3)) {
-      const std::string kind = item.asChoice({"communication", "odometry", "control"});
+    for (const JsonNode& item : w->elements(0, kWidgetKinds.size())) {
+      const std::optional<WidgetKind> found = item.isString() ? widgetKindFromString(item.asString()) : std::nullopt;
+      if (!found) {
+        item.fail(fmt::format("one of \"{}\"", fmt::join(widgetKindNames(), "\", \"")));
+      }
+      const WidgetKind kind = *found;
       if (std::find(robot.widgets.begin(), robot.widgets.end(), kind) != robot.widgets.end()) {
-        item.failWith(fmt::format("widget \"{}\" is listed twice", kind));
+        item.failWith(fmt::format("widget \"{}\" is listed twice", toString(kind)));
       }
       robot.widgets.push_back(kind);
     }

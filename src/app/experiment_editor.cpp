@@ -114,15 +114,10 @@ bool ExperimentEditor::setController(RobotId id, const std::string& name, const 
   return true;
 }
 
-bool ExperimentEditor::setWidgets(RobotId id, const std::vector<std::string>& widgets) {
-  for (std::size_t i = 0; i < widgets.size(); ++i) {
-    const std::string& w = widgets[i];
-    if (w != "communication" && w != "odometry" && w != "control") {
-      throw InvalidArgument(fmt::format("unknown widget \"{}\" (communication, odometry, control)", w));
-    }
-    if (std::find(widgets.begin(), widgets.begin() + static_cast<std::ptrdiff_t>(i), w) !=
-        widgets.begin() + static_cast<std::ptrdiff_t>(i)) {
-      throw InvalidArgument(fmt::format("widget \"{}\" is listed twice", w));
+bool ExperimentEditor::setWidgets(RobotId id, const std::vector<WidgetKind>& widgets) {
+  for (auto it = widgets.begin(); it != widgets.end(); ++it) {
+    if (std::find(widgets.begin(), it, *it) != it) {
+      throw InvalidArgument(fmt::format("widget \"{}\" is listed twice", toString(*it)));
     }
   }
   ExperimentRobot* r = find(id);

@@ -47,7 +47,10 @@ nlohmann::json robotToJson(const ExperimentRobot& r) {
                       {"port", r.port},
                       {"controller", {{"name", r.controller}, {"params", r.params.toJson()}}},
                       {"lookahead_m", r.model.lookahead_m},
-                      {"widgets", r.widgets}};
+                      {"widgets", nlohmann::json::array()}};
+  for (const WidgetKind w : r.widgets) {
+    j["widgets"].push_back(toString(w));
+  }
   if (r.initial_pose) {
     j["initial_pose"] = {r.initial_pose->x_m, r.initial_pose->y_m, r.initial_pose->theta_rad};
   }

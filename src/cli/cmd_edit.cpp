@@ -88,10 +88,16 @@ void setParam(app::ExperimentEditor& editor, const std::string& arg) {
 
 void setWidgets(app::ExperimentEditor& editor, const std::string& arg) {
   const auto [id, list] = split(arg, '=', "--widgets");
-  std::vector<std::string> widgets;
+  std::vector<app::WidgetKind> widgets;
   for (std::size_t start = 0; start <= list.size();) {
     const auto comma = std::min(list.find(',', start), list.size());
-    widgets.push_back(list.substr(start, comma - start));
+    const std::string name = list.substr(start, comma - start);
+    const auto kind = app::widgetKindFromString(name);
+    if (!kind) {
+      throw InvalidArgument(
+          fmt::format("--widgets: unknown widget \"{}\" ({})", name, fmt::join(app::widgetKindNames(), ", ")));
+    }
+    widgets.push_back(*kind);
     start = comma + 1;
   }
   if (!editor.setWidgets(id, widgets)) {

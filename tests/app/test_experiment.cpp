@@ -104,7 +104,7 @@ TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
   e.robots[2].controller = "go_to_goal";
   e.robots[2].params = control::ControllerRegistry::instance().resolve("go_to_goal", {{"goal_x_m", 1.25}});
   e.robots.pop_back();
-  e.robots[1].widgets = {"control"};
+  e.robots[1].widgets = {WidgetKind::control};
   saveExperiment(e, dir.file("saved.json"));
   const Experiment back = loadExperiment(dir.file("saved.json"));
   ASSERT_EQ(back.robots.size(), e.robots.size());
@@ -116,7 +116,8 @@ TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
   }
   EXPECT_DOUBLE_EQ(back.robots[2].params.real("goal_x_m"), 1.25);
   EXPECT_EQ(back.robots[0].widgets.size(), 3U) << "every widget by default";
-  EXPECT_EQ(back.robots[1].widgets, std::vector<std::string>{"control"});
+  EXPECT_EQ(back.robots[1].widgets, std::vector<WidgetKind>{WidgetKind::control});
+  EXPECT_EQ(experimentToJson(back).at("robots")[1].at("widgets"), nlohmann::json::array({"control"}));
   EXPECT_EQ(back.vision.robots.size(), e.vision.robots.size()) << "the vision config travels inline";
   EXPECT_EQ(back.control_rate_hz, e.control_rate_hz);
 }

@@ -96,11 +96,15 @@ TEST(ExperimentEditor, ControllersAndParametersAreCheckedAsTheFileIs) {
 
 TEST(ExperimentEditor, WidgetsColoursCornersAndCamera) {
   ExperimentEditor editor(twoRobots());
-  ASSERT_TRUE(editor.setWidgets(RobotId{1}, {"odometry", "control"}));
-  EXPECT_EQ(editor.robot(RobotId{1})->widgets, (std::vector<std::string>{"odometry", "control"}));
+  const std::vector<WidgetKind> two{WidgetKind::odometry, WidgetKind::control};
+  ASSERT_TRUE(editor.setWidgets(RobotId{1}, two));
+  EXPECT_EQ(editor.robot(RobotId{1})->widgets, two);
   EXPECT_FALSE(editor.setWidgets(RobotId{9}, {}));
-  EXPECT_THROW(editor.setWidgets(RobotId{1}, {"plots"}), InvalidArgument);
-  EXPECT_THROW(editor.setWidgets(RobotId{1}, {"control", "control"}), InvalidArgument);
+  EXPECT_THROW(editor.setWidgets(RobotId{1}, {WidgetKind::control, WidgetKind::control}), InvalidArgument);
+  // the one string table, both ways
+  EXPECT_EQ(widgetKindNames(), (std::vector<std::string>{"communication", "odometry", "control"}));
+  for (const WidgetKind kind : kWidgetKinds) EXPECT_EQ(widgetKindFromString(toString(kind)), kind);
+  EXPECT_FALSE(widgetKindFromString("plots").has_value());
   const vision::ColorModel red{{200, 20, 20}, {6, 6, 6}};
   ASSERT_TRUE(editor.setColour(RobotId{2}, red));
   EXPECT_EQ(editor.experiment().vision.robots[1].color.mean, red.mean);

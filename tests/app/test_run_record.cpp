@@ -32,7 +32,7 @@ TEST(ExperimentJson, TheRunsExperimentJsonIsWrittenAtStartWithTheEditsMadeBefore
   const auto params = control::ControllerRegistry::instance().resolve("go_to_goal", {{"goal_x_m", 1.25}});
   ASSERT_TRUE(editor.setController(RobotId{2}, "go_to_goal", params));
   ASSERT_TRUE(rt.setController(RobotId{2}, "go_to_goal", params));
-  ASSERT_TRUE(editor.setWidgets(RobotId{1}, {"odometry"}));
+  ASSERT_TRUE(editor.setWidgets(RobotId{1}, {WidgetKind::odometry}));
   ASSERT_TRUE(editor.setColour(RobotId{1}, {{200, 10, 10}, {5, 5, 5}}));
   EXPECT_FALSE(std::filesystem::exists(dir.file("run/experiment.json")));
   rt.start(editor.experiment());
@@ -42,7 +42,7 @@ TEST(ExperimentJson, TheRunsExperimentJsonIsWrittenAtStartWithTheEditsMadeBefore
   ASSERT_EQ(recorded.robots.size(), 3U);
   EXPECT_EQ(recorded.robots[1].controller, "go_to_goal");
   EXPECT_EQ(recorded.robots[2].id, next->id);
-  EXPECT_EQ(recorded.robots[0].widgets, std::vector<std::string>{"odometry"});
+  EXPECT_EQ(recorded.robots[0].widgets, std::vector<WidgetKind>{WidgetKind::odometry});
   EXPECT_EQ(recorded.vision.robots[0].color.mean, (vision::Rgb{200, 10, 10}));
 }
 

@@ -249,7 +249,7 @@ TEST_F(Gui, EditsBeforeStartAreInTheRunsExperimentJson) {
   w.robotPanel()->controllerBox()->setCurrentText("go_to_goal");
   ASSERT_TRUE(w.robotPanel()->form()->setFieldText("goal_y_m", "1.1"));
   QTest::mouseClick(w.robotPanel()->applyButton(), Qt::LeftButton);
-  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"control"}));
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {app::WidgetKind::control}));
   ASSERT_TRUE(w.addNextRobot());
   w.selectRobot(1);
   ASSERT_TRUE(w.removeSelectedRobot());
@@ -265,7 +265,7 @@ TEST_F(Gui, EditsBeforeStartAreInTheRunsExperimentJson) {
   const auto recorded = app::loadExperiment(dir.file("run/experiment.json"));
   ASSERT_EQ(recorded.robots.size(), 3U);
   EXPECT_EQ(recorded.robots[0].id, RobotId{2});
-  EXPECT_EQ(recorded.robots[0].widgets, std::vector<std::string>{"control"});
+  EXPECT_EQ(recorded.robots[0].widgets, std::vector<app::WidgetKind>{app::WidgetKind::control});
   EXPECT_EQ(recorded.robots[1].controller, "go_to_goal");
   EXPECT_DOUBLE_EQ(recorded.robots[1].params.real("goal_y_m"), 1.1);
   EXPECT_EQ(recorded.robots[2].id, RobotId{4}) << "the robot added before Start";
@@ -475,9 +475,9 @@ TEST_F(Gui, OdometryWidgetShowsTheMatchMaskAndTriangle) {
   EXPECT_FALSE(w.robotPanel()->previewImage().isNull());
   EXPECT_TRUE(w.robotPanel()->linkText().contains("battery 3650 (87%)")) << w.robotPanel()->linkText().toStdString();
   // Removing the odometry widget stops the preview; adding it back restarts it.
-  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"communication", "control"}));
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {app::WidgetKind::communication, app::WidgetKind::control}));
   EXPECT_FALSE(w.robotPanel()->odometryShown());
-  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {"communication", "odometry", "control"}));
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{2}, {app::kWidgetKinds.begin(), app::kWidgetKinds.end()}));
   EXPECT_TRUE(w.robotPanel()->odometryShown());
   w.stopExperiment();
 }
@@ -500,14 +500,14 @@ TEST_F(Gui, WidgetsAreAddedAndRemovedWhileRunningAndSaved) {
   spinUntil([&] { return item->childCount() == 2; });
   EXPECT_EQ(item->childCount(), 2) << "odometry and control remain";
   EXPECT_FALSE(w.setRobotWidgets(RobotId{42}, {}));
-  ASSERT_TRUE(w.setRobotWidgets(RobotId{1}, {"odometry"}));
+  ASSERT_TRUE(w.setRobotWidgets(RobotId{1}, {app::WidgetKind::odometry}));
   ASSERT_TRUE(spinSnapshots(w, 5));
   EXPECT_EQ(w.runtime().state(), app::RuntimeState::running) << "widgets change while the experiment runs";
   w.stopExperiment();
   ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("widgets.json"))));
   const auto back = app::loadExperiment(dir.file("widgets.json"));
-  EXPECT_EQ(back.robots[0].widgets, std::vector<std::string>{"odometry"});
-  EXPECT_EQ(back.robots[2].widgets, (std::vector<std::string>{"odometry", "control"}));
+  EXPECT_EQ(back.robots[0].widgets, std::vector<app::WidgetKind>{app::WidgetKind::odometry});
+  EXPECT_EQ(back.robots[2].widgets, (std::vector<app::WidgetKind>{app::WidgetKind::odometry, app::WidgetKind::control}));
   EXPECT_EQ(back.robots[1].widgets.size(), 3U);
 }
 

@@ -17,6 +17,7 @@ app::RobotCommand command(int id, double left, double right, std::vector<control
   c.id = RobotId{id};
   c.wheels.left_steps_s = left;
   c.wheels.right_steps_s = right;
+  c.forward_m_s = 0.5 * (left + right) * EpuckGeometry{}.metresPerStep();  // as the control loop sets it
   c.diagnostics = std::move(diagnostics);
   return c;
 }

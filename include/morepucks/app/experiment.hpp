@@ -4,6 +4,7 @@
 // See docs/experiments.md; edits go through app::ExperimentEditor (app/experiment_editor.hpp).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -23,6 +24,18 @@
 namespace morepucks::app {
 
 enum class SourceKind { simulated, camera, video };
+
+/// The widgets a virtual robot can show in the GUI.
+enum class WidgetKind { communication, odometry, control };
+/// Every kind, in the order the GUI shows them.
+inline constexpr std::array<WidgetKind, 3> kWidgetKinds{WidgetKind::communication, WidgetKind::odometry,
+                                                        WidgetKind::control};
+/// "communication", "odometry", "control": the kinds' one string table (the experiment file's names).
+const char* toString(WidgetKind kind);
+/// nullopt for a name no kind has.
+std::optional<WidgetKind> widgetKindFromString(const std::string& name);
+/// toString of every kind, in kWidgetKinds' order.
+std::vector<std::string> widgetKindNames();
 
 struct SafetyLimits {
   double max_pose_age_s = 0.2;   ///< a robot whose pose is older is stopped
@@ -61,9 +74,8 @@ struct ExperimentRobot {
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts
   /// An e-puck (the lab has no other robot); its look-ahead is the experiment file's lookahead_m.
   control::ModelConfig model;
-  /// The GUI widgets this virtual robot shows ("communication", "odometry", "control"); the CLI
-  /// ignores them.
-  std::vector<std::string> widgets{"communication", "odometry", "control"};
+  /// The GUI widgets this virtual robot shows; the CLI ignores them.
+  std::vector<WidgetKind> widgets{kWidgetKinds.begin(), kWidgetKinds.end()};
 };
 
 /// The one model of an experiment: experimentToJson() writes every field, and the document it

@@ -44,8 +44,8 @@ class ExperimentEditor {
   /// registered or refuses the parameters in this experiment (its group, arena and geometry).
   bool setController(RobotId id, const std::string& name, const control::ParamSet& params);
   /// The GUI widgets a robot shows. false when there is no such robot. @throws InvalidArgument for a
-  /// widget kind other than "communication", "odometry", "control", or one listed twice.
-  bool setWidgets(RobotId id, const std::vector<std::string>& widgets);
+  /// widget listed twice.
+  bool setWidgets(RobotId id, const std::vector<WidgetKind>& widgets);
   /// A robot's marker colour model. false when the vision config has no entry for it.
   bool setColour(RobotId id, const vision::ColorModel& colour);
   /// The image points of arena (0,0), (W,0), (W,H), (0,H). @throws ConfigError unless they form a
