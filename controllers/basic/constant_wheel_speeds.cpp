@@ -17,11 +17,10 @@ class ConstantWheelSpeeds final : public control::ControlFunction {
 
   explicit ConstantWheelSpeeds(const Params& p) : p_(p) {}
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"constant_wheel_speeds",
             "basic",
             "Open loop: both wheels at fixed speeds (steps/s, firmware-quantised).",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::wheel_speeds};
   }

@@ -25,11 +25,10 @@ class GoToGoal final : public control::ControlFunction {
 
   explicit GoToGoal(const Params& p) : p_(p) {}
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"go_to_goal",
             "basic",
             "Drive to a goal point: u = k (goal - p), saturated, stops within a tolerance.",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

@@ -8,11 +8,10 @@ class Stop final : public control::ControlFunction {
  public:
   using Params = control::NoParams;
   explicit Stop(const Params& /*params*/) {}
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"stop",
             "basic",
             "Zero wheel speeds: the robot stays where it is.",
-            {},  // parameters: from Params (none)
             control::ViewScope::neighbourhood,
             control::CommandKind::wheel_speeds};
   }

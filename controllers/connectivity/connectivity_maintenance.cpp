@@ -75,13 +75,12 @@ class ConnectivityMaintenance final : public control::ControlFunction {
 
   explicit ConnectivityMaintenance(const Params& p) : p_(p), term_(p.term.limitedTo(p.max_speed_m_s)) {}
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {
         "connectivity_maintenance",
         "connectivity",
         "Decentralised connectivity maintenance (lambda2 estimation, csch^2 gradient; standard or selective) with an "
         "external law: disconnecting, rendezvous or formation (thesis ch. 4).",
-        {},  // parameters: from Params
         control::ViewScope::neighbourhood,
         control::CommandKind::velocity};
   }

@@ -30,11 +30,10 @@ class ConsensusFormation final : public control::ControlFunction {
 
   explicit ConsensusFormation(const Params& p) : p_(p) {}
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"consensus_formation",
             "consensus",
             "Formation by offset consensus (thesis Eq. 4.90-4.91): u_i = -k sum_j ((p_i-p_j) - (pbar_i-pbar_j)).",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

@@ -30,11 +30,10 @@ class ConsensusRendezvous final : public control::ControlFunction {
 
   explicit ConsensusRendezvous(const Params& p) : p_(p) {}
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"consensus_rendezvous",
             "consensus",
             "Rendezvous by linear consensus: u_i = -k sum_j (p_i - p_j) over neighbours in range.",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

@@ -123,11 +123,10 @@ class CurveTracking final : public control::ControlFunction {
     gains_.attraction_cap_m_s2 = p_.damping_1_s * p_.max_speed_m_s;
   }
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"curve_tracking",
             "curve",
             "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

@@ -71,7 +71,7 @@ class PolygonApf final : public control::ControlFunction {
     }
   }
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"polygon_apf",
             "polygon",
             "Regular polygon by artificial potentials, oriented, deformed to any shape (thesis §3.2, Eqs. 3.3, 3.19, "
@@ -79,7 +79,6 @@ class PolygonApf final : public control::ControlFunction {
             "(center_x_m, center_y_m) = x_c (shapes: only the reference of offsets_m; x'_c is chosen automatically), "
             "x* = x_c + R (cos, sin)(vertex_angle_rad), "
             "S_R = the channel's sensing range; n = the active group (shape: the number of places).",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::acceleration};
   }

@@ -38,11 +38,10 @@ class MyController final : public control::ControlFunction {
 
   // 3. Declare name, family, a one-line summary (the parameters come from Params), which part of
   //    the world the function sees and what kind of command it returns.
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"my_controller",
             "examples",
             "Template: cohesion + separation + alignment from broadcast headings.",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

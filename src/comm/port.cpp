@@ -110,12 +110,8 @@ void SerialPort::close() {
   }
 }
 
-bool SerialPort::isOpen() const {
-  return impl_ && impl_->port.is_open();
-}
-
 int SerialPort::nativeHandle() const {
-  return isOpen() ? impl_->port.native_handle() : -1;
+  return impl_ && impl_->port.is_open() ? impl_->port.native_handle() : -1;
 }
 
 PortFactory serialPortFactory(const std::string& device, unsigned baud) {

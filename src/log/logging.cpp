@@ -85,9 +85,4 @@ void setLevel(const std::string& level) {
   logger()->set_level(l);
 }
 
-void setQuietConsole(bool quiet) {
-  auto& s = state();
-  s.console->set_level(quiet ? spdlog::level::off : spdlog::level::trace);
-}
-
 }  // namespace morepucks::log

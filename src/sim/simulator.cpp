@@ -346,14 +346,6 @@ std::vector<RobotId> Simulator::activeIds() const {
   return ids;
 }
 
-std::size_t Simulator::activeCount() const {
-  std::size_t n = 0;
-  for (const auto& r : robots_) {
-    n += r.active ? 1 : 0;
-  }
-  return n;
-}
-
 std::vector<Vec2> Simulator::activePositions() const {
   std::vector<Vec2> pts;
   pts.reserve(robots_.size());

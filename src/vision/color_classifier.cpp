@@ -90,16 +90,6 @@ double ColorClassifier::distance(std::size_t index, double r, double g, double b
   return std::sqrt(d2);
 }
 
-double ColorClassifier::logLikelihood(std::size_t index, double r, double g, double b) const {
-  const Rgb c{r, g, b};
-  const Gaussian& m = gaussians_[index];
-  const double gain = fitGain(m, c);
-  double d2 = 0, log_var = 0;
-  residual(m, c, gain, d2, log_var);
-  const double lg = std::log(gain) / kGainLogSigma;
-  return -0.5 * (d2 + log_var + lg * lg);
-}
-
 double ColorClassifier::neutralLogLikelihood(double r, double g, double b) const {
   const double v = (r + g + b) / 3.0;
   const double var = kNeutralRelStd * kNeutralRelStd * v * v + kNeutralNoiseVar;

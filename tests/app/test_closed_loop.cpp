@@ -82,12 +82,12 @@ Gate& gate() {
 /// Drives straight on, slowly, unless the gate is closed.
 class Freezable final : public control::ControlFunction {
  public:
-  explicit Freezable(const control::ParamSet& /*params*/) {}
-  static control::ControllerInfo describe() {
+  using Params = control::NoParams;
+  explicit Freezable(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
     return {"test_closed_loop_freezable",
             "test",
             "drives on slowly; blocks in step() while the test's gate is closed",
-            {},
             control::ViewScope::neighbourhood,
             control::CommandKind::wheel_speeds};
   }

@@ -14,12 +14,12 @@
 namespace morepucks::app_test_controllers {
 class NanAfterTwo final : public control::ControlFunction {
  public:
-  explicit NanAfterTwo(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
+  using Params = control::NoParams;
+  explicit NanAfterTwo(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
     return {"test_app_nan",
             "test",
             "NaN from the third step",
-            {},
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
@@ -29,9 +29,10 @@ class NanAfterTwo final : public control::ControlFunction {
 };
 class Thrower final : public control::ControlFunction {
  public:
-  explicit Thrower(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
-    return {"test_app_throw", "test", "throws", {}, control::ViewScope::neighbourhood, control::CommandKind::velocity};
+  using Params = control::NoParams;
+  explicit Thrower(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_app_throw", "test", "throws", control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
     throw std::runtime_error("singular matrix");
@@ -39,18 +40,20 @@ class Thrower final : public control::ControlFunction {
 };
 class ThrowsAnInt final : public control::ControlFunction {
  public:
-  explicit ThrowsAnInt(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
-    return {"test_app_throw_int",          "test", "throws an int", {}, control::ViewScope::neighbourhood,
+  using Params = control::NoParams;
+  explicit ThrowsAnInt(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_app_throw_int",          "test", "throws an int", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override { throw 42; }
 };
 class NanMessage final : public control::ControlFunction {
  public:
-  explicit NanMessage(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
-    return {"test_app_nan_message",        "test", "sends NaN in a message", {}, control::ViewScope::neighbourhood,
+  using Params = control::NoParams;
+  explicit NanMessage(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_app_nan_message",        "test", "sends NaN in a message", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
@@ -62,12 +65,17 @@ class NanMessage final : public control::ControlFunction {
 /// Counts its steps since reset (a stand-in for an estimator's state) and looks up a curve by name.
 class CountsSteps final : public control::ControlFunction {
  public:
-  explicit CountsSteps(const control::ParamSet& p) : curve_name_(p.text("curve")) {}
-  static control::ControllerInfo describe() {
+  struct Params {
+    std::string curve;
+    void fields(control::ParamFields& f) {
+      f.text(curve, "curve", "track", {}, "a closed curve of the experiment's geometry");
+    }
+  };
+  explicit CountsSteps(const Params& p) : curve_name_(p.curve) {}
+  static control::ControllerDescription describe() {
     return {"test_app_counts_steps",
             "test",
             "counts its steps; needs the curve its parameter names",
-            {control::ParamSpec::text("curve", "track", {}, "a closed curve of the experiment's geometry")},
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

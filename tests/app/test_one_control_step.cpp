@@ -23,12 +23,17 @@ namespace morepucks::one_step_test {
 /// message and reports diagnostics, so every output path is compared.
 class KindProbe final : public control::ControlFunction {
  public:
-  explicit KindProbe(const control::ParamSet& p) : kind_(static_cast<int>(p.integer("kind"))) {}
-  static control::ControllerInfo describe() {
+  struct Params {
+    int kind;
+    void fields(control::ParamFields& f) {
+      f.integer(kind, "kind", 0, 0, 4, "0 velocity, 1 acceleration, 2 unicycle, 3 wheels, 4 force");
+    }
+  };
+  explicit KindProbe(const Params& p) : kind_(p.kind) {}
+  static control::ControllerDescription describe() {
     return {"test_kind_probe",
             "test",
             "returns the command kind its parameter names, computed from all it perceives",
-            {control::ParamSpec::integer("kind", 0, 0, 4, "0 velocity, 1 acceleration, 2 unicycle, 3 wheels, 4 force")},
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Typed parameter declarations: one fields() list yields the ParamSpecs and the typed values, and
-// the registry accepts typed and ParamSet-style controllers alike.
+// the registry generates a controller's declarations from its Params struct.
 #include <optional>
 
 #include <gtest/gtest.h>
@@ -195,8 +195,8 @@ class TypedProbe final : public ControlFunction {
     }
   };
   explicit TypedProbe(const Params& p) : p_(p) {}
-  static ControllerInfo describe() {
-    return {"test_typed_probe", "test", "typed probe", {}, ViewScope::neighbourhood, CommandKind::velocity};
+  static ControllerDescription describe() {
+    return {"test_typed_probe", "test", "typed probe", ViewScope::neighbourhood, CommandKind::velocity};
   }
   ControlOutput step(const ControlInput& /*in*/) override {
     ControlOutput out;
@@ -208,36 +208,6 @@ class TypedProbe final : public ControlFunction {
   Params p_;
 };
 
-class OldStyleProbe final : public ControlFunction {
- public:
-  explicit OldStyleProbe(const ParamSet& p) : gain_(p.real("gain_1_s")) {}
-  static ControllerInfo describe() {
-    return {"test_old_style_probe",   "test",
-            "ParamSet probe",         {ParamSpec::real("gain_1_s", 0.25, 0.0, 1.0, "1/s", "gain k")},
-            ViewScope::neighbourhood, CommandKind::velocity};
-  }
-  ControlOutput step(const ControlInput& /*in*/) override {
-    ControlOutput out;
-    out.command = Command::velocity({gain_, 0.0});
-    return out;
-  }
-
- private:
-  double gain_;
-};
-
-class DeclaredTwiceProbe final : public ControlFunction {
- public:
-  using Params = TypedProbe::Params;
-  explicit DeclaredTwiceProbe(const Params& /*p*/) {}
-  static ControllerInfo describe() {
-    return {"test_declared_twice_probe", "test",
-            "parameters in both places", {ParamSpec::real("gain_1_s", 0.5, 0.0, 50.0, "1/s", "gain k")},
-            ViewScope::neighbourhood,    CommandKind::velocity};
-  }
-  ControlOutput step(const ControlInput& /*in*/) override { return {}; }
-};
-
 Vec2 commandOf(const std::string& name, const std::map<std::string, ParamValue>& given) {
   auto& registry = ControllerRegistry::instance();
   auto f = registry.create(name, registry.resolve(name, given));
@@ -245,9 +215,8 @@ Vec2 commandOf(const std::string& name, const std::map<std::string, ParamValue>&
   return out.command.planar;
 }
 
-TEST(ParamFields, TheRegistrarAcceptsTypedAndParamSetControllers) {
+TEST(ParamFields, TheRegistrarGeneratesTheParametersFromTheParamsStruct) {
   const ControllerRegistrar<TypedProbe> typed;
-  const ControllerRegistrar<OldStyleProbe> old_style;
   auto& registry = ControllerRegistry::instance();
   ASSERT_NE(registry.find("test_typed_probe"), nullptr);
   const auto& params = registry.find("test_typed_probe")->params;
@@ -258,16 +227,8 @@ TEST(ParamFields, TheRegistrarAcceptsTypedAndParamSetControllers) {
   EXPECT_EQ(commandOf("test_typed_probe", {{"gain_1_s", 2.0}, {"mode", std::string("fast")}}), (Vec2{2.0, 1.0}));
   MOREPUCKS_EXPECT_THROW_WITH(registry.resolve("test_typed_probe", {{"gain_1_s", 51.0}}), ParameterError,
                               "controller \"test_typed_probe\": parameter \"gain_1_s\": value 51 is outside [0, 50]");
-  EXPECT_EQ(commandOf("test_old_style_probe", {}), (Vec2{0.25, 0.0}));
-  EXPECT_EQ(commandOf("test_old_style_probe", {{"gain_1_s", 0.75}}), (Vec2{0.75, 0.0}));
 }
 
-TEST(ParamFields, ParametersInDescribeAndInParamsAreRefused) {
-  MOREPUCKS_EXPECT_THROW_WITH(ControllerRegistrar<DeclaredTwiceProbe>{}, InvalidArgument,
-                              "controller \"test_declared_twice_probe\" declares parameters both in describe() and "
-                              "in its Params struct");
-  EXPECT_EQ(ControllerRegistry::instance().find("test_declared_twice_probe"), nullptr);
-}
 
 }  // namespace
 }  // namespace morepucks::control

@@ -22,13 +22,19 @@ namespace morepucks::group_test {
 /// Counts its own steps since reset and reports what the framework tells it about the group.
 class StepCounter final : public control::ControlFunction {
  public:
-  explicit StepCounter(const control::ParamSet& p) : vx_(p.real("vx_m_s")), vy_(p.real("vy_m_s")) {}
-  static control::ControllerInfo describe() {
+  struct Params {
+    double vx_m_s;
+    double vy_m_s;
+    void fields(control::ParamFields& f) {
+      f.real(vx_m_s, "vx_m_s", 0.0, -1.0, 1.0, "m/s", "x velocity");
+      f.real(vy_m_s, "vy_m_s", 0.0, -1.0, 1.0, "m/s", "y velocity");
+    }
+  };
+  explicit StepCounter(const Params& p) : vx_(p.vx_m_s), vy_(p.vy_m_s) {}
+  static control::ControllerDescription describe() {
     return {"test_step_counter",
             "test",
             "constant velocity; reports its step count and the group it sees",
-            {control::ParamSpec::real("vx_m_s", 0.0, -1.0, 1.0, "m/s", "x velocity"),
-             control::ParamSpec::real("vy_m_s", 0.0, -1.0, 1.0, "m/s", "y velocity")},
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
@@ -54,9 +60,10 @@ class StepCounter final : public control::ControlFunction {
 
 class ForceOnly final : public control::ControlFunction {
  public:
-  explicit ForceOnly(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
-    return {"test_force_only",          "test", "always a force", {}, control::ViewScope::neighbourhood,
+  using Params = control::NoParams;
+  explicit ForceOnly(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_force_only",          "test", "always a force", control::ViewScope::neighbourhood,
             control::CommandKind::force};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
@@ -67,12 +74,12 @@ class ForceOnly final : public control::ControlFunction {
 /// Reports the IR readings it is given (or -1 when it has none).
 class IrProbe final : public control::ControlFunction {
  public:
-  explicit IrProbe(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
+  using Params = control::NoParams;
+  explicit IrProbe(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
     return {"test_ir_probe",
             "test",
             "reports IR0 and IR3",
-            {},
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

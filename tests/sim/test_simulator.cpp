@@ -16,12 +16,12 @@ namespace morepucks::test_controllers {
 // Misbehaving control functions, registered only in this test program.
 class ReturnsNaN final : public control::ControlFunction {
  public:
-  explicit ReturnsNaN(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
+  using Params = control::NoParams;
+  explicit ReturnsNaN(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
     return {"test_returns_nan",
             "test",
             "returns NaN after 1 s",
-            {},
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
@@ -33,9 +33,10 @@ class ReturnsNaN final : public control::ControlFunction {
 
 class Throws final : public control::ControlFunction {
  public:
-  explicit Throws(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
-    return {"test_throws", "test", "throws", {}, control::ViewScope::neighbourhood, control::CommandKind::velocity};
+  using Params = control::NoParams;
+  explicit Throws(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_throws", "test", "throws", control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
     throw std::runtime_error("division by zero in my estimator");
@@ -45,9 +46,10 @@ class Throws final : public control::ControlFunction {
 // Broadcasts its id and counts what it hears: checks messages flow through the simulator.
 class Chatter final : public control::ControlFunction {
  public:
-  explicit Chatter(const control::ParamSet& /*p*/) {}
-  static control::ControllerInfo describe() {
-    return {"test_chatter", "test", "chatter", {}, control::ViewScope::neighbourhood, control::CommandKind::velocity};
+  using Params = control::NoParams;
+  explicit Chatter(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_chatter", "test", "chatter", control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     heard_ += in.inbox.size();

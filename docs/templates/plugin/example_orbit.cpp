@@ -33,11 +33,10 @@ class ExampleOrbit final : public control::ControlFunction {
         speed_m_s_(p.speed_m_s),
         gain_1_s_(p.radial_gain_1_s) {}
 
-  static control::ControllerInfo describe() {
+  static control::ControllerDescription describe() {
     return {"example_orbit",
             "examples",
             "Orbits a centre point counter-clockwise at a set radius (example plugin).",
-            {},  // parameters: from Params
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }

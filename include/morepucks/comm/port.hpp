@@ -51,7 +51,6 @@ class Port {
   virtual void asyncReadSome(ReadHandler handler) = 0;
   /// Cancels pending operations (their handlers get operation_aborted) and closes the port.
   virtual void close() = 0;
-  virtual bool isOpen() const = 0;
   virtual std::string name() const = 0;
   /// The operating system's descriptor of an open device port (handed to the guardian), -1 for
   /// ports without one.
@@ -71,7 +70,6 @@ class SerialPort final : public Port {
   void asyncWrite(std::vector<std::uint8_t> bytes, WriteHandler handler) override;
   void asyncReadSome(ReadHandler handler) override;
   void close() override;
-  bool isOpen() const override;
   std::string name() const override { return device_; }
   int nativeHandle() const override;
 
@@ -96,7 +94,6 @@ class MockPort final : public Port {
   void asyncWrite(std::vector<std::uint8_t> bytes, WriteHandler handler) override;
   void asyncReadSome(ReadHandler handler) override;
   void close() override;
-  bool isOpen() const override { return open_; }
   std::string name() const override { return "mock"; }
 
   /// Queues bytes for the reader after `delay` (fragmented by fragment_bytes).

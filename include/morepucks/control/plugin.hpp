@@ -25,7 +25,7 @@
 /// type's layout, a virtual function, an inline function's behaviour or an exported signature: a
 /// plugin built against the old headers would then misbehave instead of being refused. Comments,
 /// new free functions and new headers do not need a bump. (docs/architecture.md, "Controller plugins")
-#define MOREPUCKS_CONTROLLER_ABI_VERSION 1
+#define MOREPUCKS_CONTROLLER_ABI_VERSION 2
 
 namespace morepucks::control {
 
@@ -40,8 +40,8 @@ class PluginControllers {
   void add(ControllerInfo info, ControllerFactory factory) {
     entries_.push_back({std::move(info), std::move(factory)});
   }
-  /// Adds a class with a `static ControllerInfo describe()` and either a `Params` struct and a
-  /// constructor taking `const Params&`, or a constructor taking `const ParamSet&`.
+  /// Adds a class with a `static ControllerDescription describe()`, a `Params` struct and a
+  /// constructor taking `const Params&`.
   template <class T>
   void add() {
     auto [info, factory] = controllerEntry<T>();

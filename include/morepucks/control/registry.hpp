@@ -3,10 +3,9 @@
 //
 //     MOREPUCKS_REGISTER_CONTROLLER(MyController);
 //
-// where MyController derives from ControlFunction and has a `static ControllerInfo describe()`, and
-// either declares `using Params = ...;` (a parameters struct, control/param_fields.hpp) and takes
-// `const Params&`, its ParamSpecs generated from that struct, or takes `const ParamSet&` and lists
-// its ParamSpecs in describe() (the original style, still accepted). Plugins list theirs in
+// where MyController derives from ControlFunction, has a `static ControllerDescription describe()`,
+// declares `using Params = ...;` (a parameters struct, control/param_fields.hpp) and takes
+// `const Params&`; its ParamSpecs are generated from that struct. Plugins list theirs in
 // MOREPUCKS_CONTROLLER_PLUGIN instead (morepucks/control/plugin.hpp); the loader adds them here,
 // tagged with their file.
 #pragma once
@@ -27,14 +26,18 @@
 
 namespace morepucks::control {
 
-/// Static description of a control function.
-struct ControllerInfo {
+/// What a control function says of itself (its describe()).
+struct ControllerDescription {
   std::string name;     ///< registry key, snake_case
   std::string family;   ///< folder / family ("basic", "consensus", ...)
   std::string summary;  ///< one line
-  std::vector<ParamSpec> params;
   ViewScope scope = ViewScope::neighbourhood;
   CommandKind output = CommandKind::velocity;  ///< the kind of command step() returns
+};
+
+/// A registered control function: its description and its parameters (generated from its Params).
+struct ControllerInfo : ControllerDescription {
+  std::vector<ParamSpec> params;
 };
 
 using ControllerFactory = std::function<std::unique_ptr<ControlFunction>(const ParamSet&)>;
@@ -88,30 +91,16 @@ struct HasTypedParams : std::false_type {};
 template <class T>
 struct HasTypedParams<T, std::void_t<typename T::Params>> : std::true_type {};
 
-/// T::describe() with its parameters generated from T::Params.
-/// @throws InvalidArgument when describe() lists parameters as well (they would be declared twice).
-template <class T>
-ControllerInfo typedControllerInfo() {
-  ControllerInfo info = T::describe();
-  if (!info.params.empty()) {
-    throw InvalidArgument("controller \"" + info.name +
-                          "\" declares parameters both in describe() and in its Params struct");
-  }
-  info.params = paramSpecs<typename T::Params>();
-  return info;
-}
-
-/// T's description and factory, for either style of parameters (typed struct or ParamSet).
+/// T's description with its parameters generated from T::Params, and its factory.
 template <class T>
 std::pair<ControllerInfo, ControllerFactory> controllerEntry() {
-  if constexpr (HasTypedParams<T>::value) {
-    return {typedControllerInfo<T>(), [](const ParamSet& p) -> std::unique_ptr<ControlFunction> {
-              return std::make_unique<T>(readParams<typename T::Params>(p));
-            }};
-  } else {
-    return {T::describe(),
-            [](const ParamSet& p) -> std::unique_ptr<ControlFunction> { return std::make_unique<T>(p); }};
-  }
+  static_assert(HasTypedParams<T>::value,
+                "a controller declares its parameters as `using Params = ...;` (control/param_fields.hpp; "
+                "control::NoParams when it has none) and takes `const Params&`");
+  return {ControllerInfo{T::describe(), paramSpecs<typename T::Params>()},
+          [](const ParamSet& p) -> std::unique_ptr<ControlFunction> {
+            return std::make_unique<T>(readParams<typename T::Params>(p));
+          }};
 }
 
 template <class T>

@@ -22,7 +22,5 @@ void addLogFile(const std::string& path);
 void closeLogFiles();
 /// "trace" | "debug" | "info" | "warn" | "error" | "off". @throws InvalidArgument
 void setLevel(const std::string& level);
-/// Silences stderr output (the file sink keeps everything).
-void setQuietConsole(bool quiet);
 
 }  // namespace morepucks::log

@@ -72,7 +72,6 @@ class Simulator {
   const std::vector<SimRobot>& robots() const { return robots_; }
   /// The ids of the robots active now, sorted.
   std::vector<RobotId> activeIds() const;
-  std::size_t activeCount() const;
   /// Ground truth of the active robots as a snapshot (every robot visible, age 0).
   WorldSnapshot truth() const;
   /// Events since the last call: controller faults (controller_error, non_finite_command,

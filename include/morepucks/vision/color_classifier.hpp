@@ -63,8 +63,6 @@ class ColorClassifier {
   /// Normalised distance (standard deviations, after the best gain in the configured range) of
   /// colour (r,g,b) to robot `index`'s model.
   double distance(std::size_t index, double r, double g, double b) const;
-  /// Log-likelihood of colour (r,g,b) under robot `index`'s model (gain profiled out, with its prior).
-  double logLikelihood(std::size_t index, double r, double g, double b) const;
   /// Log-likelihood under the neutral class (floor, arena, robot body, triangles), prior included.
   double neutralLogLikelihood(double r, double g, double b) const;
 

@@ -7,10 +7,11 @@ namespace {
 
 class BadAbi final : public morepucks::control::ControlFunction {
  public:
-  explicit BadAbi(const morepucks::control::ParamSet& /*p*/) {}
-  static morepucks::control::ControllerInfo describe() {
+  using Params = morepucks::control::NoParams;
+  explicit BadAbi(const Params& /*p*/) {}
+  static morepucks::control::ControllerDescription describe() {
     using namespace morepucks::control;
-    return {"bad_abi_controller", "test", "never registered", {}, ViewScope::neighbourhood, CommandKind::velocity};
+    return {"bad_abi_controller", "test", "never registered", ViewScope::neighbourhood, CommandKind::velocity};
   }
   morepucks::control::ControlOutput step(const morepucks::control::ControlInput& /*in*/) override { return {}; }
 };

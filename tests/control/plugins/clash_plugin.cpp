@@ -10,12 +10,12 @@ using namespace morepucks::control;
 template <int kIndex>
 class Named final : public ControlFunction {
  public:
-  explicit Named(const ParamSet& /*p*/) {}
-  static ControllerInfo describe() {
+  using Params = NoParams;
+  explicit Named(const Params& /*p*/) {}
+  static ControllerDescription describe() {
     return {kIndex == 0 ? "clash_plugin_unique" : "stop",
             "test",
             "clash test",
-            {},
             ViewScope::neighbourhood,
             CommandKind::velocity};
   }

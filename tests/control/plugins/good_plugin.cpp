@@ -10,12 +10,15 @@ using namespace morepucks::control;
 
 class PluginDrift final : public ControlFunction {
  public:
-  explicit PluginDrift(const ParamSet& p) : speed_m_s_(p.real("speed_m_s")) {}
-  static ControllerInfo describe() {
+  struct Params {
+    double speed_m_s;
+    void fields(ParamFields& f) { f.real(speed_m_s, "speed_m_s", 0.05, 0.0, 0.2, "m/s", "speed along +x"); }
+  };
+  explicit PluginDrift(const Params& p) : speed_m_s_(p.speed_m_s) {}
+  static ControllerDescription describe() {
     return {"plugin_drift",
             "test",
             "drifts along +x at a constant speed",
-            {ParamSpec::real("speed_m_s", 0.05, 0.0, 0.2, "m/s", "speed along +x")},
             ViewScope::neighbourhood,
             CommandKind::velocity};
   }

@@ -12,9 +12,10 @@ using namespace morepucks::control;
 
 class PluginNanAfterStart final : public ControlFunction {
  public:
-  explicit PluginNanAfterStart(const ParamSet& /*p*/) {}
-  static ControllerInfo describe() {
-    return {"plugin_nan_after_start", "test", "NaN velocity from step 2 on", {}, ViewScope::neighbourhood,
+  using Params = NoParams;
+  explicit PluginNanAfterStart(const Params& /*p*/) {}
+  static ControllerDescription describe() {
+    return {"plugin_nan_after_start", "test", "NaN velocity from step 2 on", ViewScope::neighbourhood,
             CommandKind::velocity};
   }
   ControlOutput step(const ControlInput& in) override {
