@@ -127,7 +127,7 @@ class MainWindow : public QMainWindow {
   QLabel* folder_ = nullptr;
   QCheckBox* record_ = nullptr;
   bool out_dir_made_here_ = false;  // removed again when another folder is chosen before Start
-  double fps_ = 0.0;  // camera rate shown in the status bar (the runtime's capture_fps)
+  double fps_ = 0.0;                // camera rate shown in the status bar (the runtime's capture_fps)
   QTimer status_timer_;
   QTimer plot_timer_;
   QTimer preview_timer_;

@@ -18,11 +18,8 @@ class ConstantWheelSpeeds final : public control::ControlFunction {
   explicit ConstantWheelSpeeds(const Params& p) : p_(p) {}
 
   static control::ControllerDescription describe() {
-    return {"constant_wheel_speeds",
-            "basic",
-            "Open loop: both wheels at fixed speeds (steps/s, firmware-quantised).",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::wheel_speeds};
+    return {"constant_wheel_speeds", "basic", "Open loop: both wheels at fixed speeds (steps/s, firmware-quantised).",
+            control::ViewScope::neighbourhood, control::CommandKind::wheel_speeds};
   }
 
   control::ControlOutput step(const control::ControlInput& /*input*/) override {

@@ -26,11 +26,8 @@ class GoToGoal final : public control::ControlFunction {
   explicit GoToGoal(const Params& p) : p_(p) {}
 
   static control::ControllerDescription describe() {
-    return {"go_to_goal",
-            "basic",
-            "Drive to a goal point: u = k (goal - p), saturated, stops within a tolerance.",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"go_to_goal", "basic", "Drive to a goal point: u = k (goal - p), saturated, stops within a tolerance.",
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {

@@ -9,10 +9,7 @@ class Stop final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit Stop(const Params& /*params*/) {}
   static control::ControllerDescription describe() {
-    return {"stop",
-            "basic",
-            "Zero wheel speeds: the robot stays where it is.",
-            control::ViewScope::neighbourhood,
+    return {"stop", "basic", "Zero wheel speeds: the robot stays where it is.", control::ViewScope::neighbourhood,
             control::CommandKind::wheel_speeds};
   }
   control::ControlOutput step(const control::ControlInput& /*input*/) override {

@@ -41,12 +41,10 @@ class ConnectivityLagrangian final : public control::ControlFunction {
   explicit ConnectivityLagrangian(const Params& p) : p_(p), term_(p.term.limitedTo(p.max_force_n)) {}
 
   static control::ControllerDescription describe() {
-    return {"connectivity_lagrangian",
-            "connectivity",
+    return {"connectivity_lagrangian", "connectivity",
             "Connectivity maintenance for Lagrangian agents with gravity compensation and a rendezvous potential "
             "(thesis §4.4, Eqs. 4.105-4.106, 4.114-4.115).",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::force};
+            control::ViewScope::neighbourhood, control::CommandKind::force};
   }
 
   void reset(const control::ResetContext& ctx) override { term_.reset(ctx); }

@@ -77,12 +77,10 @@ class ConnectivityMaintenance final : public control::ControlFunction {
 
   static control::ControllerDescription describe() {
     return {
-        "connectivity_maintenance",
-        "connectivity",
+        "connectivity_maintenance", "connectivity",
         "Decentralised connectivity maintenance (lambda2 estimation, csch^2 gradient; standard or selective) with an "
         "external law: disconnecting, rendezvous or formation (thesis ch. 4).",
-        control::ViewScope::neighbourhood,
-        control::CommandKind::velocity};
+        control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

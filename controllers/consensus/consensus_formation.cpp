@@ -31,11 +31,9 @@ class ConsensusFormation final : public control::ControlFunction {
   explicit ConsensusFormation(const Params& p) : p_(p) {}
 
   static control::ControllerDescription describe() {
-    return {"consensus_formation",
-            "consensus",
+    return {"consensus_formation", "consensus",
             "Formation by offset consensus (thesis Eq. 4.90-4.91): u_i = -k sum_j ((p_i-p_j) - (pbar_i-pbar_j)).",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

@@ -31,11 +31,9 @@ class ConsensusRendezvous final : public control::ControlFunction {
   explicit ConsensusRendezvous(const Params& p) : p_(p) {}
 
   static control::ControllerDescription describe() {
-    return {"consensus_rendezvous",
-            "consensus",
+    return {"consensus_rendezvous", "consensus",
             "Rendezvous by linear consensus: u_i = -k sum_j (p_i - p_j) over neighbours in range.",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   control::ControlOutput step(const control::ControlInput& in) override {

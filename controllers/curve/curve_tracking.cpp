@@ -124,11 +124,9 @@ class CurveTracking final : public control::ControlFunction {
   }
 
   static control::ControllerDescription describe() {
-    return {"curve_tracking",
-            "curve",
+    return {"curve_tracking", "curve",
             "Coordinated closed-curve tracking (thesis §3.3), joining by message passing (§3.3.5).",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

@@ -72,15 +72,13 @@ class PolygonApf final : public control::ControlFunction {
   }
 
   static control::ControllerDescription describe() {
-    return {"polygon_apf",
-            "polygon",
+    return {"polygon_apf", "polygon",
             "Regular polygon by artificial potentials, oriented, deformed to any shape (thesis §3.2, Eqs. 3.3, 3.19, "
             "3.22-3.36). Parameters: kc_1_s2 = K_c, ka_1_s2 = K_a, ko_1_s2 = K_o, b_1_s = b, side_m = L, "
             "(center_x_m, center_y_m) = x_c (shapes: only the reference of offsets_m; x'_c is chosen automatically), "
             "x* = x_c + R (cos, sin)(vertex_angle_rad), "
             "S_R = the channel's sensing range; n = the active group (shape: the number of places).",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::acceleration};
+            control::ViewScope::neighbourhood, control::CommandKind::acceleration};
   }
 
   void reset(const control::ResetContext& ctx) override {

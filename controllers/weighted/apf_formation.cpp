@@ -44,12 +44,10 @@ class ApfFormation final : public control::ControlFunction {
   explicit ApfFormation(const Params& p) : p_(p) {}
 
   static control::ControllerDescription describe() {
-    return {"apf_formation",
-            "weighted",
+    return {"apf_formation", "weighted",
             "Baseline of thesis Fig. 3.27: offset consensus (ref. [69], Eq. 4.90) plus repulsive potentials "
             "(ref. [70]): u_i = -k sum_j ((x_i-x_j)-(p_i-p_j)) + k_r sum_j (1/d-1/d0)/d^2 (x_i-x_j)/d for d < d0.",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

@@ -84,13 +84,11 @@ class WeightedGraphFormation final : public control::ControlFunction {
   }
 
   static control::ControllerDescription describe() {
-    return {"weighted_graph_formation",
-            "weighted",
+    return {"weighted_graph_formation", "weighted",
             "Formation by a weighted graph (thesis §3.4, Eqs. 3.79-3.96): u_i = v0 + g sum_j w_ij (x_j - x_i), "
             "w_ij = alpha (1 - csch^2((l - delta)/K_ij)), K_ij from the desired distance (Eq. 3.83); obstacles as "
             "repulsive virtual agents; virtual relabeling (Table 3.1); hop-count data broadcasting.",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   void reset(const control::ResetContext& ctx) override {

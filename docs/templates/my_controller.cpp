@@ -39,11 +39,8 @@ class MyController final : public control::ControlFunction {
   // 3. Declare name, family, a one-line summary (the parameters come from Params), which part of
   //    the world the function sees and what kind of command it returns.
   static control::ControllerDescription describe() {
-    return {"my_controller",
-            "examples",
-            "Template: cohesion + separation + alignment from broadcast headings.",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"my_controller", "examples", "Template: cohesion + separation + alignment from broadcast headings.",
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   // 4. Clear per-robot state. Called before the first step and whenever a run restarts.

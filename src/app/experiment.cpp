@@ -10,8 +10,8 @@
 
 #include <fmt/format.h>
 
-#include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/control/controller_block.hpp"
+#include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
 

@@ -16,10 +16,10 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
-#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/comm/link.hpp"
 #include "morepucks/comm/port.hpp"
+#include "morepucks/log/run_metrics.hpp"
 
 namespace morepucks::app {
 

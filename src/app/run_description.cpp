@@ -8,9 +8,10 @@
 
 #include <fmt/format.h>
 
-#include "embedded_arena.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
+
+#include "embedded_arena.hpp"
 
 namespace morepucks::app {
 
@@ -63,8 +64,9 @@ void addArenaRobots(const sim::Scenario& s, const std::vector<vision::RobotVisio
   for (std::size_t i = 0; i < s.robots.size(); ++i) {
     const sim::RobotSpec& spec = s.robots[i];
     if (spec.model.kind != control::ModelKind::epuck) {
-      failAtRobot(s.source, i, fmt::format("robot {} is a {} model: the simulated arena shows e-pucks only",
-                                           spec.id.value, control::toString(spec.model.kind)));
+      failAtRobot(s.source, i,
+                  fmt::format("robot {} is a {} model: the simulated arena shows e-pucks only", spec.id.value,
+                              control::toString(spec.model.kind)));
     }
     if (i >= colours.size()) {
       failAtRobot(s.source, i,
@@ -101,7 +103,7 @@ const char* toString(RunKind kind) {
 
 RunKind runKindOf(const nlohmann::json& document) {
   return document.is_object() && (document.contains("source") || document.contains("vision")) ? RunKind::experiment
-                                                                                                : RunKind::scenario;
+                                                                                              : RunKind::scenario;
 }
 
 const std::string& RunDescription::name() const {
@@ -150,9 +152,9 @@ sim::Scenario asScenario(const RunDescription& run, std::string* note) {
   for (std::size_t i = 0; i < e.robots.size(); ++i) {
     const ExperimentRobot& r = e.robots[i];
     if (!r.initial_pose) {
-      failAtRobot(e.source_file, i,
-                  fmt::format("robot {} has no \"initial_pose\": the simulator needs to know where it starts",
-                              r.id.value));
+      failAtRobot(
+          e.source_file, i,
+          fmt::format("robot {} has no \"initial_pose\": the simulator needs to know where it starts", r.id.value));
     }
     sim::RobotSpec spec;
     spec.id = r.id;

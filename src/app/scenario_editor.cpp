@@ -38,9 +38,10 @@ int ScenarioEditor::listedIndex(RobotId id, const char* what) const {
   const bool exists = std::any_of(scenario_.robots.begin(), scenario_.robots.end(),
                                   [id](const sim::RobotSpec& r) { return r.id == id; });
   if (exists) {
-    throw InvalidArgument(fmt::format("{}: robot {} is placed by the scenario's random_start; edit its group (count, "
-                                      "defaults) instead",
-                                      what, id.value));
+    throw InvalidArgument(
+        fmt::format("{}: robot {} is placed by the scenario's random_start; edit its group (count, "
+                    "defaults) instead",
+                    what, id.value));
   }
   return -1;
 }

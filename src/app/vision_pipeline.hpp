@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
+#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/vision/frame_source.hpp"
 #include "morepucks/vision/marker_preview.hpp"
 #include "morepucks/vision/runners.hpp"

@@ -12,8 +12,8 @@
 #include "morepucks/app/experiment_editor.hpp"
 #include "morepucks/app/run_description.hpp"
 #include "morepucks/app/scenario_editor.hpp"
-#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/control/registry.hpp"
+#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
 
@@ -124,8 +124,8 @@ void addRobots(app::ExperimentEditor& editor, int count) {
 /// A scenario's edits: robots, controllers and parameters (a scenario has no widgets).
 int editScenario(const EditArgs& a, const nlohmann::json& document) {
   if (!a.widgets.empty()) {
-    throw InvalidArgument(fmt::format("--widgets: {} is a scenario, which has no GUI widgets (an experiment has)",
-                                      a.experiment));
+    throw InvalidArgument(
+        fmt::format("--widgets: {} is a scenario, which has no GUI widgets (an experiment has)", a.experiment));
   }
   app::ScenarioEditor editor(document, a.experiment);
   for (const int id : a.remove) {
@@ -160,8 +160,8 @@ int edit(const EditArgs& a) {
   if (app::runKindOf(document) == app::RunKind::scenario) {
     return editScenario(a, document);
   }
-  app::ExperimentEditor editor(app::parseExperiment(document.dump(), a.experiment,
-                                                    std::filesystem::path(a.experiment).parent_path().string()));
+  app::ExperimentEditor editor(
+      app::parseExperiment(document.dump(), a.experiment, std::filesystem::path(a.experiment).parent_path().string()));
   for (const int id : a.remove) {
     if (!editor.removeRobot(RobotId{id})) {
       throw InvalidArgument(fmt::format("--remove-robot: the experiment has no robot {}", id));
@@ -191,7 +191,9 @@ void addEditCommand(CLI::App& app, CommandList& commands) {
   auto* sub =
       app.add_subcommand("edit", "Edit an experiment (as the GUI does) or a scenario file and write the result");
   auto a = std::make_shared<EditArgs>();
-  sub->add_option("--experiment", a->experiment, "Experiment (or scenario) JSON to start from")->required()->check(CLI::ExistingFile);
+  sub->add_option("--experiment", a->experiment, "Experiment (or scenario) JSON to start from")
+      ->required()
+      ->check(CLI::ExistingFile);
   sub->add_option("--out", a->out, "Where to write the edited experiment")->required();
   sub->add_option("--remove-robot", a->remove, "Remove robot ID (repeatable)");
   sub->add_option("--add-robots", a->add_robots, "Add N robots: the next unused marker colours, at free spots");

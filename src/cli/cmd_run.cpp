@@ -32,7 +32,8 @@ struct RunArgs {
 void addRunCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("run", "Run a closed-loop experiment (camera or simulated arena) headless");
   auto a = std::make_shared<RunArgs>();
-  sub->add_option("--experiment", a->experiment, "Experiment JSON (config/experiments/*.json), or a scenario to run on the simulated arena")
+  sub->add_option("--experiment", a->experiment,
+                  "Experiment JSON (config/experiments/*.json), or a scenario to run on the simulated arena")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--out", a->out, "Output folder (default: a new runs/<name>-<time>); never overwritten");

@@ -54,10 +54,9 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
       {sub, [a, loadPlugins]() {
          loadPlugins();
          std::string note;  // what of an experiment the simulator does not use
-         sim::Scenario scenario =
-             a->scenario.empty()
-                 ? sim::parseScenario(kEmbeddedRendezvousScenario, "<embedded rendezvous.json>", a->seed)
-                 : app::asScenario(app::loadRun(a->scenario, a->seed), &note);
+         sim::Scenario scenario = a->scenario.empty() ? sim::parseScenario(kEmbeddedRendezvousScenario,
+                                                                           "<embedded rendezvous.json>", a->seed)
+                                                      : app::asScenario(app::loadRun(a->scenario, a->seed), &note);
          if (!note.empty()) {
            log::logger()->info("note: {}", note);
          }
@@ -75,8 +74,8 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
          fmt::print(
              "{} robots, {:.1f} s simulated in {:.2f} s ({:.0f}x real time); final spread {:.3f} m, "
              "closest approach {:.3f} m{}\n",
-             m.robots, run.duration_s, m.wall_time_s, m.real_time_factor, m.final_spread_m, m.min_inter_robot_distance_m,
-             m.stop_condition_met ? " (stop condition met)" : "");
+             m.robots, run.duration_s, m.wall_time_s, m.real_time_factor, m.final_spread_m,
+             m.min_inter_robot_distance_m, m.stop_condition_met ? " (stop condition met)" : "");
          if (m.halted_robots > 0) {
            fmt::print("{} robot(s) were stopped by the framework; see events.csv\n", m.halted_robots);
          }

@@ -70,8 +70,8 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
   r.scenario = scenario.document.value("name", app::toString(app::runKindOf(scenario.document)));
   if (scenario.on_arena) {
     try {
-      const app::Experiment e = studyExperiment(
-          app::parseRun(applyPoint(scenario.document, grid, spec.values), scenario.path, spec.seed));
+      const app::Experiment e =
+          studyExperiment(app::parseRun(applyPoint(scenario.document, grid, spec.values), scenario.path, spec.seed));
       r.scenario = e.name;
       r.metrics = flattenMetrics(runExperiment(e, run_dir, interrupt, interrupted));
       writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);

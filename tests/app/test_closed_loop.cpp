@@ -85,11 +85,8 @@ class Freezable final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit Freezable(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_closed_loop_freezable",
-            "test",
-            "drives on slowly; blocks in step() while the test's gate is closed",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::wheel_speeds};
+    return {"test_closed_loop_freezable", "test", "drives on slowly; blocks in step() while the test's gate is closed",
+            control::ViewScope::neighbourhood, control::CommandKind::wheel_speeds};
   }
   control::ControlOutput step(const control::ControlInput& /*input*/) override {
     gate().passOrBlock();
@@ -970,11 +967,12 @@ TEST(ClosedLoop, RunTakesAScenarioOnTheSimulatedArena) {
   EXPECT_NE(r.output.find("note: the simulated arena does not use the scenario's"), std::string::npos) << r.output;
 
   const auto refused = morepucks::test::runCommand(
-      cli + " run --no-progress --experiment " +
-      morepucks::test::sourcePath("config/scenarios/thesis/polygon-5.json") + " --out " + dir.file("no") + " 2>&1");
+      cli + " run --no-progress --experiment " + morepucks::test::sourcePath("config/scenarios/thesis/polygon-5.json") +
+      " --out " + dir.file("no") + " 2>&1");
   EXPECT_EQ(refused.exit_code, 1) << refused.output;
-  EXPECT_NE(refused.output.find("/robots/0: robot 1 is a double_integrator model: the simulated arena shows e-pucks only"),
-            std::string::npos)
+  EXPECT_NE(
+      refused.output.find("/robots/0: robot 1 is a double_integrator model: the simulated arena shows e-pucks only"),
+      std::string::npos)
       << refused.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("no/poses.csv")));
 }

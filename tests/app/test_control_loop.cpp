@@ -17,10 +17,7 @@ class NanAfterTwo final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit NanAfterTwo(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_app_nan",
-            "test",
-            "NaN from the third step",
-            control::ViewScope::neighbourhood,
+    return {"test_app_nan", "test", "NaN from the third step", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
@@ -43,7 +40,7 @@ class ThrowsAnInt final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit ThrowsAnInt(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_app_throw_int",          "test", "throws an int", control::ViewScope::neighbourhood,
+    return {"test_app_throw_int", "test", "throws an int", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override { throw 42; }
@@ -53,7 +50,7 @@ class NanMessage final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit NanMessage(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_app_nan_message",        "test", "sends NaN in a message", control::ViewScope::neighbourhood,
+    return {"test_app_nan_message", "test", "sends NaN in a message", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
@@ -73,11 +70,8 @@ class CountsSteps final : public control::ControlFunction {
   };
   explicit CountsSteps(const Params& p) : curve_name_(p.curve) {}
   static control::ControllerDescription describe() {
-    return {"test_app_counts_steps",
-            "test",
-            "counts its steps; needs the curve its parameter names",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"test_app_counts_steps", "test", "counts its steps; needs the curve its parameter names",
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   void reset(const control::ResetContext& ctx) override {
     length_m_ =
@@ -307,7 +301,8 @@ TEST(ControlLoop, AParameterNamingMissingGeometryFailsWhenTheExperimentIsRead) {
       test::simExperiment(robots,
                           R"("geometry": {"track": {"type": "circle", "center_m": [1, 0.75], "radius_m": 0.5}})"),
       ConfigError,
-      "test.json: /robots/0/controller/params: controller \"test_app_counts_steps\": parameter \"curve\": no geometry named "
+      "test.json: /robots/0/controller/params: controller \"test_app_counts_steps\": parameter \"curve\": no geometry "
+      "named "
       "\"trak\"");
 }
 

@@ -31,11 +31,8 @@ class KindProbe final : public control::ControlFunction {
   };
   explicit KindProbe(const Params& p) : kind_(p.kind) {}
   static control::ControllerDescription describe() {
-    return {"test_kind_probe",
-            "test",
-            "returns the command kind its parameter names, computed from all it perceives",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"test_kind_probe", "test", "returns the command kind its parameter names, computed from all it perceives",
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     Vec2 pull;

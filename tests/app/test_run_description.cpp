@@ -49,14 +49,14 @@ TEST(RunDescription, TellsEveryShippedFileByItsContent) {
 /// The scenario one writes by hand for an experiment on the simulated arena (docs/configuration.md's
 /// fields, from the experiment file's own).
 nlohmann::json handWrittenScenario(const nlohmann::json& e, const nlohmann::json& vision) {
-  nlohmann::json s = {{"name", e.at("name")},
-                      {"arena", {{"width_m", vision.at("arena").at("width_m")},
-                                 {"height_m", vision.at("arena").at("height_m")}}},
-                      {"duration_s", e.at("duration_s")},
-                      {"control_period_s", 1.0 / e.at("control").at("rate_hz").get<double>()},
-                      {"seed", e.at("simulation").at("seed")},
-                      {"channel", e.at("channel")},
-                      {"robots", nlohmann::json::array()}};
+  nlohmann::json s = {
+      {"name", e.at("name")},
+      {"arena", {{"width_m", vision.at("arena").at("width_m")}, {"height_m", vision.at("arena").at("height_m")}}},
+      {"duration_s", e.at("duration_s")},
+      {"control_period_s", 1.0 / e.at("control").at("rate_hz").get<double>()},
+      {"seed", e.at("simulation").at("seed")},
+      {"channel", e.at("channel")},
+      {"robots", nlohmann::json::array()}};
   for (const auto& r : e.at("robots")) {
     s["robots"].push_back({{"id", r.at("id")}, {"pose", r.at("initial_pose")}, {"controller", r.at("controller")}});
   }
@@ -93,7 +93,8 @@ TEST(RunDescription, AnExperimentSimulatesAsTheScenarioOneWouldWriteForIt) {
   const nlohmann::json a = simulate(from_experiment, dir.file("a"));
   const nlohmann::json b = simulate(by_hand, dir.file("b"));
   EXPECT_EQ(a, b);
-  EXPECT_EQ(morepucks::test::readFile(dir.file("a/trajectory.csv")), morepucks::test::readFile(dir.file("b/trajectory.csv")));
+  EXPECT_EQ(morepucks::test::readFile(dir.file("a/trajectory.csv")),
+            morepucks::test::readFile(dir.file("b/trajectory.csv")));
   // scenario.json of the run is the experiment, whole: it reads back as one
   EXPECT_EQ(runKindOf(readJson(dir.file("a/scenario.json"))), RunKind::experiment);
   EXPECT_NO_THROW((void)loadRun(dir.file("a/scenario.json")));
@@ -116,7 +117,8 @@ TEST(RunDescription, AScenarioOnTheSimulatedArenaWearsItsMarkerColours) {
   const RunDescription run = loadRun(path, 3);
   ASSERT_EQ(run.kind, RunKind::scenario);
   const Experiment e = asExperiment(run);
-  const vision::VisionConfig shipped = vision::loadVisionConfig(morepucks::test::sourcePath("config/arenas/sim-arena-640.json"));
+  const vision::VisionConfig shipped =
+      vision::loadVisionConfig(morepucks::test::sourcePath("config/arenas/sim-arena-640.json"));
   EXPECT_EQ(e.source, SourceKind::simulated);
   EXPECT_EQ(e.simulation.seed, 3U);
   EXPECT_DOUBLE_EQ(e.control_rate_hz, 1.0 / run.scenario->control_period_s);
@@ -142,7 +144,8 @@ TEST(RunDescription, AScenarioOnTheSimulatedArenaWearsItsMarkerColours) {
 }
 
 TEST(RunDescription, AnotherArenaIsFittedIntoTheCameraFrame) {
-  const char* text = R"({"name": "wide", "arena": {"width_m": 3.0, "height_m": 1.0}, "stop_when": {"spread_below_m": 0.1},
+  const char* text =
+      R"({"name": "wide", "arena": {"width_m": 3.0, "height_m": 1.0}, "stop_when": {"spread_below_m": 0.1},
     "robots": [{"id": 4, "pose": [0.5, 0.5, 0], "controller": {"name": "go_to_goal"}}]})";
   RunDescription run;
   run.scenario = sim::parseScenario(text, "wide.json");
@@ -164,8 +167,9 @@ TEST(RunDescription, AScenarioTheArenaCannotShowIsRefusedNamingTheRobot) {
   run.scenario = sim::parseScenario(R"({"defaults": {"controller": {"name": "consensus_rendezvous"}},
     "random_start": {"count": 9, "min_separation_m": 0.2}})",
                                     "nine.json");
-  MOREPUCKS_EXPECT_THROW_WITH((void)asExperiment(run), ConfigError,
-                              "nine.json: /robots/8: robot 9: the simulated arena has 8 distinct marker colours for 9 robots");
+  MOREPUCKS_EXPECT_THROW_WITH(
+      (void)asExperiment(run), ConfigError,
+      "nine.json: /robots/8: robot 9: the simulated arena has 8 distinct marker colours for 9 robots");
   run.scenario = sim::parseScenario(R"({"robots": [{"id": 1, "pose": [0.5, 0.5, 0], "active_from_s": 2,
     "controller": {"name": "go_to_goal"}}]})",
                                     "late.json");
@@ -173,15 +177,17 @@ TEST(RunDescription, AScenarioTheArenaCannotShowIsRefusedNamingTheRobot) {
 }
 
 TEST(ScenarioEditor, EditsTheListedRobotsAndKeepsWhatIsLeftToChance) {
-  const nlohmann::json doc = {{"name", "mixed"},
-                              {"defaults", {{"controller", {{"name", "consensus_rendezvous"}}}}},
-                              {"robots", {{{"id", 1}, {"pose", {0.3, 0.3, 0.0}}}, {{"id", 2}, {"pose", {1.7, 1.2, 0.0}}}}},
-                              {"random_start", {{"count", 3}, {"first_id", 10}}}};
+  const nlohmann::json doc = {
+      {"name", "mixed"},
+      {"defaults", {{"controller", {{"name", "consensus_rendezvous"}}}}},
+      {"robots", {{{"id", 1}, {"pose", {0.3, 0.3, 0.0}}}, {{"id", 2}, {"pose", {1.7, 1.2, 0.0}}}}},
+      {"random_start", {{"count", 3}, {"first_id", 10}}}};
   ScenarioEditor editor(doc, "mixed.json");
   ASSERT_EQ(editor.scenario().robots.size(), 5U);
   EXPECT_TRUE(editor.removeRobot(RobotId{2}));
   EXPECT_FALSE(editor.removeRobot(RobotId{7}));
-  MOREPUCKS_EXPECT_THROW_WITH((void)editor.removeRobot(RobotId{11}), InvalidArgument, "robot 11 is placed by the scenario's random_start");
+  MOREPUCKS_EXPECT_THROW_WITH((void)editor.removeRobot(RobotId{11}), InvalidArgument,
+                              "robot 11 is placed by the scenario's random_start");
   editor.addRobots(2);
   ASSERT_EQ(editor.scenario().robots.size(), 6U);
   nlohmann::json pinned = doc.at("random_start");
@@ -194,9 +200,10 @@ TEST(ScenarioEditor, EditsTheListedRobotsAndKeepsWhatIsLeftToChance) {
   const auto& registry = control::ControllerRegistry::instance();
   EXPECT_TRUE(editor.setController(RobotId{1}, "go_to_goal", registry.resolve("go_to_goal", {{"goal_x_m", 1.25}})));
   EXPECT_EQ(editor.document().at("robots")[0].at("controller").at("params").at("goal_x_m"), 1.25);
-  MOREPUCKS_EXPECT_THROW_WITH(
-      (void)editor.setController(RobotId{1}, "curve_tracking", registry.resolve("curve_tracking", {{"curves", "nope"}})),
-      ConfigError, "mixed.json: /robots/0/controller/params");  // a curve the scenario does not declare
+  MOREPUCKS_EXPECT_THROW_WITH((void)editor.setController(RobotId{1}, "curve_tracking",
+                                                         registry.resolve("curve_tracking", {{"curves", "nope"}})),
+                              ConfigError,
+                              "mixed.json: /robots/0/controller/params");  // a curve the scenario does not declare
   EXPECT_EQ(editor.document().at("robots")[0].at("controller").at("params").at("goal_x_m"), 1.25) << "and not kept";
 }
 

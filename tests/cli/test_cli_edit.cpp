@@ -58,9 +58,9 @@ TEST(CliEdit, EditsAScenarioAsAScenario) {
   EXPECT_EQ(doc.at("random_start").at("first_id"), 1) << "the random robots keep their ids 1 to 8";
   EXPECT_FALSE(doc.contains("vision")) << "still a scenario";
   ASSERT_EQ(doc.at("robots").size(), 2U);
-  const auto edited = test::runCommand(cli + " edit --experiment " + dir.file("more.json") + " --out " +
-                                       dir.file("edited.json") +
-                                       " --remove-robot 9 --controller 10=go_to_goal --param 10:goal_x_m=1.5 2>&1");
+  const auto edited =
+      test::runCommand(cli + " edit --experiment " + dir.file("more.json") + " --out " + dir.file("edited.json") +
+                       " --remove-robot 9 --controller 10=go_to_goal --param 10:goal_x_m=1.5 2>&1");
   ASSERT_EQ(edited.exit_code, 0) << edited.output;
   const auto e = nlohmann::json::parse(test::readFile(dir.file("edited.json")));
   ASSERT_EQ(e.at("robots").size(), 1U);

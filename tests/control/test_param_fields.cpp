@@ -229,6 +229,5 @@ TEST(ParamFields, TheRegistrarGeneratesTheParametersFromTheParamsStruct) {
                               "controller \"test_typed_probe\": parameter \"gain_1_s\": value 51 is outside [0, 50]");
 }
 
-
 }  // namespace
 }  // namespace morepucks::control

@@ -78,14 +78,18 @@ class Dummy final : public ControlFunction {
 TEST(Registry, DuplicateAndEmptyNamesAreRejected) {
   auto& registry = ControllerRegistry::instance();
   auto factory = [](const ParamSet& p) -> std::unique_ptr<ControlFunction> { return std::make_unique<Dummy>(p); };
-  registry.add(ControllerInfo{{"test_dummy_unique", "test", "dummy", ViewScope::neighbourhood, CommandKind::velocity}, {}}, factory);
+  registry.add(
+      ControllerInfo{{"test_dummy_unique", "test", "dummy", ViewScope::neighbourhood, CommandKind::velocity}, {}},
+      factory);
   EXPECT_NE(registry.find("test_dummy_unique"), nullptr);
   MOREPUCKS_EXPECT_THROW_WITH(
-      registry.add(ControllerInfo{{"test_dummy_unique", "test", "dummy", ViewScope::neighbourhood, CommandKind::velocity}, {}},
-                   factory),
+      registry.add(
+          ControllerInfo{{"test_dummy_unique", "test", "dummy", ViewScope::neighbourhood, CommandKind::velocity}, {}},
+          factory),
       InvalidArgument, "registered twice");
-  EXPECT_THROW(registry.add(ControllerInfo{{"", "test", "", ViewScope::neighbourhood, CommandKind::velocity}, {}}, factory),
-               InvalidArgument);
+  EXPECT_THROW(
+      registry.add(ControllerInfo{{"", "test", "", ViewScope::neighbourhood, CommandKind::velocity}, {}}, factory),
+      InvalidArgument);
   MOREPUCKS_EXPECT_THROW_WITH(registry.create("no_such_controller", ParamSet{}), Error, "unknown controller");
   EXPECT_EQ(registry.find("no_such_controller"), nullptr);
 }

@@ -507,7 +507,8 @@ TEST_F(Gui, WidgetsAreAddedAndRemovedWhileRunningAndSaved) {
   ASSERT_TRUE(w.saveExperimentTo(QString::fromStdString(dir.file("widgets.json"))));
   const auto back = app::loadExperiment(dir.file("widgets.json"));
   EXPECT_EQ(back.robots[0].widgets, std::vector<app::WidgetKind>{app::WidgetKind::odometry});
-  EXPECT_EQ(back.robots[2].widgets, (std::vector<app::WidgetKind>{app::WidgetKind::odometry, app::WidgetKind::control}));
+  EXPECT_EQ(back.robots[2].widgets,
+            (std::vector<app::WidgetKind>{app::WidgetKind::odometry, app::WidgetKind::control}));
   EXPECT_EQ(back.robots[1].widgets.size(), 3U);
 }
 

@@ -32,11 +32,8 @@ class StepCounter final : public control::ControlFunction {
   };
   explicit StepCounter(const Params& p) : vx_(p.vx_m_s), vy_(p.vy_m_s) {}
   static control::ControllerDescription describe() {
-    return {"test_step_counter",
-            "test",
-            "constant velocity; reports its step count and the group it sees",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"test_step_counter", "test", "constant velocity; reports its step count and the group it sees",
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
   void reset(const control::ResetContext& ctx) override {
     steps_ = 0;
@@ -63,7 +60,7 @@ class ForceOnly final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit ForceOnly(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_force_only",          "test", "always a force", control::ViewScope::neighbourhood,
+    return {"test_force_only", "test", "always a force", control::ViewScope::neighbourhood,
             control::CommandKind::force};
   }
   control::ControlOutput step(const control::ControlInput& /*in*/) override {
@@ -77,10 +74,7 @@ class IrProbe final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit IrProbe(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_ir_probe",
-            "test",
-            "reports IR0 and IR3",
-            control::ViewScope::neighbourhood,
+    return {"test_ir_probe", "test", "reports IR0 and IR3", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {

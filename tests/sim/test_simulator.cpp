@@ -19,10 +19,7 @@ class ReturnsNaN final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit ReturnsNaN(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_returns_nan",
-            "test",
-            "returns NaN after 1 s",
-            control::ViewScope::neighbourhood,
+    return {"test_returns_nan", "test", "returns NaN after 1 s", control::ViewScope::neighbourhood,
             control::CommandKind::velocity};
   }
   control::ControlOutput step(const control::ControlInput& in) override {

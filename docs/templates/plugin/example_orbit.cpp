@@ -34,11 +34,8 @@ class ExampleOrbit final : public control::ControlFunction {
         gain_1_s_(p.radial_gain_1_s) {}
 
   static control::ControllerDescription describe() {
-    return {"example_orbit",
-            "examples",
-            "Orbits a centre point counter-clockwise at a set radius (example plugin).",
-            control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"example_orbit", "examples", "Orbits a centre point counter-clockwise at a set radius (example plugin).",
+            control::ViewScope::neighbourhood, control::CommandKind::velocity};
   }
 
   // One step: a velocity for the controlled point, tangent to the circle plus a radial correction.

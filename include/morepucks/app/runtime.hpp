@@ -18,9 +18,9 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
-#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/comm/link.hpp"
+#include "morepucks/log/run_metrics.hpp"
 #include "morepucks/model/event.hpp"
 #include "morepucks/model/snapshot.hpp"
 #include "morepucks/vision/frame_source.hpp"

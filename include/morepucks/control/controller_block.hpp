@@ -15,8 +15,8 @@ namespace morepucks::control {
 
 struct ControllerBlock {
   std::string name;
-  ParamSet params;            ///< given ones and the declared defaults
-  JsonNode where;             ///< the block, for errors found later
+  ParamSet params;                      ///< given ones and the declared defaults
+  JsonNode where;                       ///< the block, for errors found later
   std::optional<JsonNode> params_node;  ///< the "params" object, when given
 };
 

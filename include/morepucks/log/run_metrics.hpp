@@ -113,8 +113,8 @@ struct ArenaMetrics {
 
 /// The metrics of one run. Exactly one of `simulator` and `arena` is set: the runner that ran it.
 struct RunMetrics {
-  std::string name;    ///< the run description's name (metrics.json: "scenario" or "experiment")
-  std::string source;  ///< simulator: the file it came from; arena: "simulated", "camera" or "video"
+  std::string name;         ///< the run description's name (metrics.json: "scenario" or "experiment")
+  std::string source;       ///< simulator: the file it came from; arena: "simulated", "camera" or "video"
   double duration_s = 0.0;  ///< on the run's clock
   std::uint64_t control_steps = 0;
   std::size_t events = 0;

@@ -22,7 +22,8 @@ struct SimulationOptions {
   const std::atomic<bool>* interrupt = nullptr;  ///< set from a signal handler to stop early
 };
 
-/// Its metrics (the simulator part set). @throws IoError when the output cannot be written, Error for a broken scenario.
+/// Its metrics (the simulator part set). @throws IoError when the output cannot be written, Error for a broken
+/// scenario.
 log::RunMetrics runSimulation(const Scenario& scenario, const SimulationOptions& options);
 
 }  // namespace morepucks::sim

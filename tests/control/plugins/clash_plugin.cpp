@@ -13,10 +13,7 @@ class Named final : public ControlFunction {
   using Params = NoParams;
   explicit Named(const Params& /*p*/) {}
   static ControllerDescription describe() {
-    return {kIndex == 0 ? "clash_plugin_unique" : "stop",
-            "test",
-            "clash test",
-            ViewScope::neighbourhood,
+    return {kIndex == 0 ? "clash_plugin_unique" : "stop", "test", "clash test", ViewScope::neighbourhood,
             CommandKind::velocity};
   }
   ControlOutput step(const ControlInput& /*in*/) override { return {}; }

@@ -16,10 +16,7 @@ class PluginDrift final : public ControlFunction {
   };
   explicit PluginDrift(const Params& p) : speed_m_s_(p.speed_m_s) {}
   static ControllerDescription describe() {
-    return {"plugin_drift",
-            "test",
-            "drifts along +x at a constant speed",
-            ViewScope::neighbourhood,
+    return {"plugin_drift", "test", "drifts along +x at a constant speed", ViewScope::neighbourhood,
             CommandKind::velocity};
   }
   ControlOutput step(const ControlInput& /*in*/) override {
