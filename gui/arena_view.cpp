@@ -196,6 +196,12 @@ void ArenaView::drawRobots(QPainter& p) const {
       p.drawText(c + QPointF(12, 18), curve->second >= 0 ? QString("curve %1").arg(curve->second) : "off curve");
       p.setPen(QPen(stopped ? QColor(255, 40, 40) : QColor(0, 255, 120), 2.0));
     }
+    if (filtered_.count(o.id.value) != 0) {  // the safety filter changed its command
+      p.setPen(QPen(QColor(255, 230, 0), 2.5));
+      p.drawEllipse(c, 17.0 * zoom_, 17.0 * zoom_);
+      p.drawText(c + QPointF(-14, 30), "filtered");
+      p.setPen(QPen(stopped ? QColor(255, 40, 40) : QColor(0, 255, 120), 2.0));
+    }
     if (reason != stopped_.end()) {
       p.drawText(c + QPointF(12, 4), QString::fromStdString(reason->second));  // why the gate holds it
     }

@@ -43,6 +43,10 @@ class ArenaView : public QWidget {
   /// none): drawn as a ring in the curve's colour and a label.
   void setCurveMembership(const std::map<int, int>& curve_by_robot) { curves_ = curve_by_robot; }
   const std::map<int, int>& curveMembership() const { return curves_; }
+  /// The robots whose command the safety filter changed at the last control step (its
+  /// safety_filter_active diagnostic): drawn with a yellow ring and a "filtered" label.
+  void setFiltered(const std::set<int>& ids) { filtered_ = ids; }
+  const std::set<int>& filtered() const { return filtered_; }
   /// Robots the tracker has lost (unseen for longer than tracking.lost_event_s): named in a banner,
   /// and drawn as a dashed ring where they were last seen.
   void setLost(const std::set<int>& ids) { lost_ = ids; }
@@ -96,6 +100,7 @@ class ArenaView : public QWidget {
   std::map<int, std::string> stopped_;
   std::map<int, Vec2> targets_;
   std::map<int, int> curves_;
+  std::set<int> filtered_;
   std::set<int> lost_;
   std::map<int, QRectF> rois_;
   double zoom_ = 1.0;

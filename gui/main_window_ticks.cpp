@@ -24,6 +24,7 @@ void MainWindow::onPlotTick() {
   const ViewMarks marks = PlotRouter::viewMarks(reports.back());
   view_->setTargets(marks.targets);
   view_->setCurveMembership(marks.curves);
+  view_->setFiltered(marks.filtered);
   for (const auto& r : reports) {
     for (const PlotPoint& p : PlotRouter::route(r)) {
       plots_->append(QString::fromStdString(p.plot), QString::fromStdString(p.series), p.t_s, p.value);
@@ -104,6 +105,11 @@ void MainWindow::showStatus(const log::RunMetrics& run, double t) {
                        .arg(frames_dropped_.load())
                        .arg(m.capture_to_written.p99, 0, 'f', 2)
                        .arg(m.safety_stops));
+  const control::SafetyFilterConfig& filter = editor_.experiment().safety_filter;
+  status_->setText(status_->text() + (filter.enabled ? QString(" | safety filter on (D_s %1 m): %2 robot(s) filtered")
+                                                           .arg(filter.safety_distance_m, 0, 'f', 2)
+                                                           .arg(view_->filtered().size())
+                                                     : QString(" | safety filter off")));
   if (const std::string failure = runtime_->failure(); !failure.empty()) {
     status_->setText(QString::fromStdString(failure) + " | " + status_->text());  // robots already stopped
   }

@@ -90,6 +90,9 @@ ViewMarks PlotRouter::viewMarks(const app::ControlReport& report) {
       if (d.name == "curve_index" && std::isfinite(d.value)) {
         marks.curves[c.id.value] = static_cast<int>(d.value);
       }
+      if (d.name == "safety_filter_active" && d.value >= 0.5) {
+        marks.filtered.insert(c.id.value);
+      }
     }
     if (x && y) {
       marks.targets[c.id.value] = {*x, *y};

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,7 @@ struct DiagnosticRoute {
 struct ViewMarks {
   std::map<int, Vec2> targets;  ///< robot -> (target_x_m, target_y_m), when it reports both
   std::map<int, int> curves;    ///< robot -> curve_index, when finite
+  std::set<int> filtered;       ///< robots whose safety_filter_active is 1
 };
 
 class PlotRouter {

@@ -37,6 +37,7 @@ class GoToGoal final : public control::ControlFunction {
     out.diagnostics.push_back({"distance_to_goal_m", dist});
     out.diagnostics.push_back({"target_x_m", p_.goal_m.x});
     out.diagnostics.push_back({"target_y_m", p_.goal_m.y});
+    out.diagnostics.push_back({"goal_reached", dist <= p_.tolerance_m ? 1.0 : 0.0});
     if (dist <= p_.tolerance_m) {
       out.command = control::Command::velocity({0.0, 0.0});
       return out;

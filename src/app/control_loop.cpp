@@ -39,7 +39,8 @@ ControlLoop::ControlLoop(const Experiment& experiment)
 }
 
 void ControlLoop::build(Slot& slot) {
-  slot.control = std::make_unique<control::RobotControl>(slot.setup.controller, slot.setup.params, slot.setup.model);
+  slot.control = std::make_unique<control::RobotControl>(slot.setup.controller, slot.setup.params, slot.setup.model,
+                                                         experiment_.safety_filter);
   slot.reset_done = false;
   slot.latched = GateReason::none;
 }
@@ -210,6 +211,10 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
     control::ControlResult res = slot.control->step(std::move(in));
     for (auto& line : res.step.dropped_messages) {
       events_.push_back({snapshot.stamp, slot.setup.id, EventKind::message_dropped, std::move(line)});
+    }
+    if (res.filter_infeasible_began) {
+      events_.push_back({snapshot.stamp, slot.setup.id, EventKind::safety_filter_infeasible,
+                         "safety filter: no command keeps every barrier; the least-violating one is sent"});
     }
     out.command = res.step.output.command;
     out.actuation = res.actuation;

@@ -260,7 +260,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
-                     "simulation", "robots", "geometry", "plugins", "success"});
+                     "simulation", "robots", "geometry", "plugins", "success", "safety_filter"});
   Experiment e;
   e.source_file = source;
   e.name = root.pathComponent("name", "experiment");
@@ -277,6 +277,9 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
     e.success = sim::successCriterionFromJson(*su);
   }
   readRobots(root, e);
+  if (auto f = root.find("safety_filter")) {
+    e.safety_filter = sim::readSafetyFilter(*f, {}, experimentFilterDefaults());  // e-pucks only: no model to refuse
+  }
   return e;
 }
 

@@ -95,6 +95,7 @@ nlohmann::json experimentToJson(const Experiment& e) {
   if (e.success) {
     doc["success"] = sim::toJson(*e.success);
   }
+  doc["safety_filter"] = control::toJson(e.safety_filter);
   nlohmann::json robots = nlohmann::json::array();
   for (const auto& r : e.robots) {
     robots.push_back(robotToJson(r));

@@ -149,6 +149,7 @@ sim::Scenario asScenario(const RunDescription& run, std::string* note) {
   s.seed = e.simulation.seed;
   s.channel = e.channel;
   s.success = e.success;
+  s.safety_filter = e.safety_filter;
   for (std::size_t i = 0; i < e.robots.size(); ++i) {
     const ExperimentRobot& r = e.robots[i];
     if (!r.initial_pose) {
@@ -195,6 +196,7 @@ Experiment asExperiment(const RunDescription& run, std::string* note) {
   e.duration_s = s.duration_s;
   e.simulation.seed = s.seed;
   e.success = s.success;
+  e.safety_filter = s.safety_filter;  // the scenario's, off unless it says
   if (s.document.contains("plugins")) {
     e.plugins = s.document.at("plugins").get<std::vector<std::string>>();
   }

@@ -14,7 +14,9 @@ add_library(morepucks_control SHARED
   robot_model.cpp
   command_adapter.cpp
   velocity_estimator.cpp
-  robot_control.cpp)
+  robot_control.cpp
+  half_plane_qp.cpp
+  safety_filter.cpp)
 add_library(morepucks::control ALIAS morepucks_control)
 set_target_properties(morepucks_control PROPERTIES EXPORT_NAME control)
 target_link_libraries(morepucks_control PUBLIC morepucks::model Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})

@@ -8,8 +8,9 @@
 
 namespace morepucks::control {
 
-RobotControl::RobotControl(std::string controller, const ParamSet& params, const ModelConfig& model)
-    : controller_(std::move(controller)), adapter_(model) {
+RobotControl::RobotControl(std::string controller, const ParamSet& params, const ModelConfig& model,
+                           const SafetyFilterConfig& filter)
+    : controller_(std::move(controller)), filter_(filter, model), adapter_(model) {
   const auto& registry = ControllerRegistry::instance();
   function_ = registry.create(controller_, params);
   scope_ = registry.find(controller_)->scope;
@@ -30,6 +31,16 @@ ControlResult RobotControl::step(ControlInput input) {
   if (r.step.fault != StepFault::none) {
     adapter_.reset();
     return r;
+  }
+  if (filter_.config().enabled) {
+    const FilterOutcome f = filter_.apply(r.step.output.command, input);
+    r.step.output.command = f.command;
+    r.step.output.diagnostics.push_back({"safety_filter_active", f.active ? 1.0 : 0.0});
+    r.step.output.diagnostics.push_back({"safety_filter_deviation_m_s", f.deviation_m_s});
+    r.step.output.diagnostics.push_back({"safety_filter_infeasible", f.infeasible ? 1.0 : 0.0});
+    r.filter_infeasible_began = f.infeasible && !infeasible_;
+    infeasible_ = f.infeasible;
+    r.filter = f;
   }
   const Adapted adapted = adapter_.adapt(r.step.output.command, input.pose, input.dt_s);
   if (adapted.refused) {

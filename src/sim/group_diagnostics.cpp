@@ -40,6 +40,12 @@ void DiagnosticsRecorder::add(double t_s, double dt_s, const std::string& robot,
   if (!std::isfinite(value)) {
     return;  // logged as it is, kept out of the aggregates
   }
+  if (name == "goal_reached" && !robot.empty()) {
+    std::optional<double>& reached = goal_reached_s_.try_emplace(robot).first->second;
+    if (value >= 0.5 && !reached) {
+      reached = t_s;  // the first tick within the goal's tolerance
+    }
+  }
   Stats& s = stats_[name];
   s.max = s.count == 0 ? value : std::max(s.max, value);
   s.min = s.count == 0 ? value : std::min(s.min, value);
@@ -137,6 +143,34 @@ void DiagnosticsRecorder::addToMetrics(nlohmann::json& metrics) const {
                {"integral", s.integral}};
   }
   metrics["diagnostics"] = std::move(d);
+  addFilterAndGoals(metrics);
+}
+
+void DiagnosticsRecorder::addFilterAndGoals(nlohmann::json& metrics) const {
+  const auto active = stats_.find("safety_filter_active");
+  if (active != stats_.end()) {
+    const auto deviation = stats_.find("safety_filter_deviation_m_s");
+    const auto infeasible = stats_.find("safety_filter_infeasible");
+    nlohmann::json dev = {{"integral", 0.0}, {"mean", 0.0}, {"max", 0.0}};
+    if (deviation != stats_.end()) {
+      const Stats& s = deviation->second;
+      dev = {{"integral", s.integral}, {"mean", s.sum / static_cast<double>(s.count)}, {"max", s.max}};
+    }
+    metrics["safety_filter"] = {
+        {"active_fraction", active->second.sum / static_cast<double>(active->second.count)},
+        {"deviation", dev},
+        {"infeasible_count", infeasible != stats_.end() ? infeasible->second.sum : 0.0}};
+  }
+  if (!goal_reached_s_.empty()) {
+    nlohmann::json times = nlohmann::json::object();
+    std::size_t reached = 0;
+    for (const auto& [robot, t] : goal_reached_s_) {
+      times[robot] = t ? nlohmann::json(*t) : nlohmann::json(nullptr);
+      reached += t ? 1 : 0;
+    }
+    metrics["goal_reached_s"] = std::move(times);
+    metrics["goals_reached_fraction"] = static_cast<double>(reached) / static_cast<double>(goal_reached_s_.size());
+  }
 }
 
 }  // namespace morepucks::sim

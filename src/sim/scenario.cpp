@@ -10,6 +10,7 @@
 
 #include "morepucks/control/controller_block.hpp"
 #include "morepucks/control/graph.hpp"
+#include "morepucks/control/registry.hpp"
 #include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -444,7 +445,71 @@ void resolveControllers(std::vector<PendingRobot>& pending, Scenario& s) {
   std::sort(s.robots.begin(), s.robots.end(), [](const RobotSpec& a, const RobotSpec& b) { return a.id < b.id; });
 }
 
+/// {"region_m": [x_min, y_min, x_max, y_max], "min_separation_m"}: every go_to_goal robot, in id
+/// order, gets a goal drawn from the seed (their own generator: the starts do not move), at least
+/// min_separation_m (and the safety distance) from the goals drawn before.
+void drawRandomGoals(const JsonNode& node, Scenario& s) {
+  node.expectObject({"region_m", "min_separation_m"});
+  std::vector<double> region{0.15, 0.15, s.arena.width_m - 0.15, s.arena.height_m - 0.15};
+  if (auto r = node.find("region_m")) {
+    region = r->asNumbers(4);
+    if (!(region[0] < region[2] && region[1] < region[3]) || !s.arena.inside({region[0], region[1]}) ||
+        !s.arena.inside({region[2], region[3]})) {
+      r->failWith("expected [x_min, y_min, x_max, y_max] inside the arena with x_min < x_max and y_min < y_max");
+    }
+  }
+  // Goals are for the controlled points, which the filter keeps D_s + 2 l apart.
+  double lookahead_m = 0.0;
+  for (const RobotSpec& r : s.robots) {
+    lookahead_m = std::max(lookahead_m, r.model.controlledPointOffset_m());
+  }
+  const double separation =
+      std::max(node.number("min_separation_m", 0.2, 0.0, 10.0),
+               s.safety_filter.enabled ? s.safety_filter.safety_distance_m + 2.0 * lookahead_m : 0.0);
+  std::mt19937_64 rng(s.seed ^ 0x6071C0A1ULL);
+  std::uniform_real_distribution<double> ux(region[0], region[2]);
+  std::uniform_real_distribution<double> uy(region[1], region[3]);
+  const auto* info = control::ControllerRegistry::instance().find("go_to_goal");
+  std::vector<Vec2> goals;
+  for (RobotSpec& r : s.robots) {
+    if (r.controller != "go_to_goal" || info == nullptr) {
+      continue;
+    }
+    bool ok = false;
+    Vec2 g;
+    for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
+      g = {ux(rng), uy(rng)};
+      ok = s.arena.distanceToObstacles(g) > 0.5 * separation &&
+           std::all_of(goals.begin(), goals.end(), [&](Vec2 q) { return distance(g, q) >= separation; });
+    }
+    if (!ok) {
+      node.failWith(fmt::format("cannot draw {} goals {} m apart in the region; lower min_separation_m",
+                                goals.size() + 1, separation));
+    }
+    goals.push_back(g);
+    std::map<std::string, control::ParamValue> given = r.params.values();
+    given["goal_x_m"] = g.x;
+    given["goal_y_m"] = g.y;
+    r.params = control::ParamSet::resolve(info->params, given, info->name);
+  }
+}
+
 }  // namespace
+
+control::SafetyFilterConfig readSafetyFilter(const JsonNode& node, const std::vector<RobotSpec>& robots,
+                                             control::SafetyFilterConfig defaults) {
+  const control::SafetyFilterConfig c = control::safetyFilterConfigFromJson(node, defaults);
+  if (c.enabled) {
+    for (const RobotSpec& r : robots) {
+      if (!control::filterSupports(r.model.kind)) {
+        node.failWith(fmt::format("the safety filter keeps single integrators and e-pucks safe; robot {} is a {} "
+                                  "(a velocity barrier does not bound a body that carries momentum)",
+                                  r.id.value, toString(r.model.kind)));
+      }
+    }
+  }
+  return c;
+}
 
 Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
   const JsonDocument doc = JsonDocument::parse(text, source);
@@ -468,7 +533,9 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
                      "random_obstacles",
                      "proximity",
                      "success",
-                     "plugins"});
+                     "plugins",
+                     "safety_filter",
+                     "random_goals"});
   Scenario s;
   s.source = source;
   s.document = root.raw();
@@ -497,6 +564,12 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
     root.failWith("the scenario has no robots (give \"robots\" or \"random_start\")");
   }
   resolveControllers(pending, s);
+  if (auto f = root.find("safety_filter")) {
+    s.safety_filter = readSafetyFilter(*f, s.robots, {});
+  }
+  if (auto g = root.find("random_goals")) {
+    drawRandomGoals(*g, s);
+  }
   return s;
 }
 

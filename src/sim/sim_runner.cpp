@@ -58,7 +58,8 @@ class SimulationRun {
     s_.robots = sim_.robots().size();
     s_.initial_spread_m = sim_.spread();
     s_.min_inter_robot_distance_m = std::numeric_limits<double>::infinity();
-    s_.min_controlled_point_distance_m = sim_.minimumControlledPointDistance();
+    s_.min_controlled_point_distance_m = std::numeric_limits<double>::infinity();
+    trackMinimumDistances();
   }
 
   std::string path(const char* name) const { return (fs::path(options_.out_dir) / name).string(); }
@@ -101,8 +102,7 @@ class SimulationRun {
       clearance = obstacleClearance();
     }
     sim_.step();
-    s_.min_controlled_point_distance_m =
-        std::min(s_.min_controlled_point_distance_m, sim_.minimumControlledPointDistance());
+    trackMinimumDistances();
     if (tick) {
       recordTick(tick_t, positions, clearance);
     }
@@ -162,11 +162,17 @@ class SimulationRun {
       }
       next_plot_t_ += plot_period_s_;
     }
+  }
+
+  /// The closest approach of bodies and of controlled points, checked at every physics step.
+  void trackMinimumDistances() {
     const double dmin = sim_.minimumDistance();
     if (dmin < s_.min_inter_robot_distance_m) {
       s_.min_inter_robot_distance_m = dmin;
-      s_.min_inter_robot_distance_t_s = t;
+      s_.min_inter_robot_distance_t_s = sim_.time_s();
     }
+    s_.min_controlled_point_distance_m =
+        std::min(s_.min_controlled_point_distance_m, sim_.minimumControlledPointDistance());
   }
 
   void drainEvents() {

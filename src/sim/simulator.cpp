@@ -26,7 +26,7 @@ Simulator::Simulator(const Scenario& scenario)
   std::sort(group_.begin(), group_.end());
   robots_.reserve(scenario_.robots.size());
   for (const auto& spec : scenario_.robots) {
-    robots_.emplace_back(spec);
+    robots_.emplace_back(spec, scenario_.safety_filter);
   }
   updateGroup();
 }
@@ -186,6 +186,10 @@ void Simulator::controlTick() {
       events_.push_back({fromSeconds(t), r.spec.id, EventKind::message_dropped, std::move(line)});
     }
     r.diagnostics = std::move(res.step.output.diagnostics);
+    if (res.filter_infeasible_began) {
+      events_.push_back({fromSeconds(t), r.spec.id, EventKind::safety_filter_infeasible,
+                         "safety filter: no command keeps every barrier; the least-violating one is sent"});
+    }
     if (res.step.fault != control::StepFault::none) {
       r.halted = true;
       r.halt_reason = res.step.detail;
@@ -362,7 +366,7 @@ double Simulator::spread() const {
 }
 
 double Simulator::minimumDistance() const {
-  return minimumPairwiseDistance(activePositions());
+  return minimumPairDistance(activePositions(), distance_grid_);
 }
 
 double Simulator::minimumControlledPointDistance() const {
@@ -374,7 +378,7 @@ double Simulator::minimumControlledPointDistance() const {
       pts.push_back({p.x_m + l * std::cos(p.theta_rad), p.y_m + l * std::sin(p.theta_rad)});
     }
   }
-  return minimumPairwiseDistance(pts);
+  return minimumPairDistance(pts, distance_grid_);
 }
 
 }  // namespace morepucks::sim

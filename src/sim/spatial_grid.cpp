@@ -133,4 +133,27 @@ std::vector<std::size_t> SpatialGrid::query(Vec2 p) const {
   return out;
 }
 
+double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, double start_range_m) {
+  double best = std::numeric_limits<double>::infinity();
+  if (points.size() < 2) {
+    return best;
+  }
+  std::vector<std::size_t> near;
+  for (double range = start_range_m; std::isfinite(range) && !std::isfinite(best); range *= 2.0) {
+    grid.assign(points, range);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      grid.query(points[i], near);
+      for (const std::size_t j : near) {
+        if (j > i) {
+          best = std::min(best, distance(points[i], points[j]));
+        }
+      }
+    }
+    if (range > 1e6) {
+      break;  // non-finite points only: no finite distance
+    }
+  }
+  return best;
+}
+
 }  // namespace morepucks::sim

@@ -148,6 +148,7 @@ inline void expectSameExperiment(const Experiment& a, const Experiment& b) {
   EXPECT_EQ(a.simulation.latency_ms, b.simulation.latency_ms);
   EXPECT_EQ(a.simulation.jitter_ms, b.simulation.jitter_ms);
   EXPECT_EQ(a.simulation.noise_sigma, b.simulation.noise_sigma);
+  EXPECT_EQ(control::toJson(a.safety_filter), control::toJson(b.safety_filter));
   ASSERT_EQ(a.success.has_value(), b.success.has_value());
   if (a.success) {
     EXPECT_EQ(a.success->metric, b.success->metric);

@@ -56,6 +56,7 @@ nlohmann::json handWrittenScenario(const nlohmann::json& e, const nlohmann::json
       {"control_period_s", 1.0 / e.at("control").at("rate_hz").get<double>()},
       {"seed", e.at("simulation").at("seed")},
       {"channel", e.at("channel")},
+      {"safety_filter", e.value("safety_filter", nlohmann::json{{"enabled", true}})},  // on in experiments
       {"robots", nlohmann::json::array()}};
   for (const auto& r : e.at("robots")) {
     s["robots"].push_back({{"id", r.at("id")}, {"pose", r.at("initial_pose")}, {"controller", r.at("controller")}});
@@ -92,9 +93,9 @@ TEST(RunDescription, AnExperimentSimulatesAsTheScenarioOneWouldWriteForIt) {
   morepucks::test::TempDir dir;
   const nlohmann::json a = simulate(from_experiment, dir.file("a"));
   const nlohmann::json b = simulate(by_hand, dir.file("b"));
-  EXPECT_EQ(a, b);
-  EXPECT_EQ(morepucks::test::readFile(dir.file("a/trajectory.csv")),
-            morepucks::test::readFile(dir.file("b/trajectory.csv")));
+  EXPECT_TRUE(a == b) << "the metrics differ";
+  EXPECT_TRUE(morepucks::test::readFile(dir.file("a/trajectory.csv")) ==
+              morepucks::test::readFile(dir.file("b/trajectory.csv")));
   // scenario.json of the run is the experiment, whole: it reads back as one
   EXPECT_EQ(runKindOf(readJson(dir.file("a/scenario.json"))), RunKind::experiment);
   EXPECT_NO_THROW((void)loadRun(dir.file("a/scenario.json")));

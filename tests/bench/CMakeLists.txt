@@ -1,12 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Google Benchmark programs, one per area: <build>/bin/bench_<area>. Results and the measured ratios
 # are recorded in docs/benchmarks.md.
-foreach(area sim vision comm runtime gui)
+foreach(area sim vision comm runtime gui control)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${area}.cpp)
     add_executable(bench_${area} bench_${area}.cpp)
     target_link_libraries(bench_${area} PRIVATE morepucks::core morepucks::controllers morepucks::settings
                           benchmark::benchmark)
-    target_compile_definitions(bench_${area} PRIVATE MOREPUCKS_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+    target_compile_definitions(bench_${area} PRIVATE MOREPUCKS_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+                                                      MOREPUCKS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   endif()
 endforeach()
 

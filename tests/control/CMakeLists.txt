@@ -1,4 +1,4 @@
-morepucks_add_test(test_control SOURCES test_parameters.cpp test_param_fields.cpp test_feedback_linearization.cpp test_graph.cpp test_control_step.cpp LIBS morepucks::sim LABELS control)
+morepucks_add_test(test_control SOURCES test_parameters.cpp test_param_fields.cpp test_feedback_linearization.cpp test_graph.cpp test_control_step.cpp test_safety_filter.cpp LIBS morepucks::sim LABELS control)
 
 # Controller plugins for the loader's tests, built the way researchers build theirs. plugins/good/
 # holds the ones that load; plugins/refused/ one for each refusal.

@@ -78,6 +78,13 @@ struct ExperimentRobot {
   std::vector<WidgetKind> widgets{kWidgetKinds.begin(), kWidgetKinds.end()};
 };
 
+/// The safety filter an experiment has when its file says nothing: enabled, the documented defaults.
+inline control::SafetyFilterConfig experimentFilterDefaults() {
+  control::SafetyFilterConfig c;
+  c.enabled = true;
+  return c;
+}
+
 /// The one model of an experiment: experimentToJson() writes every field, and the document it
 /// writes reads back (parseExperiment) to an equal experiment.
 /// Bluetooth's limit of active connections per adapter.
@@ -103,6 +110,9 @@ struct Experiment {
   SimulationSetup simulation;
   /// What success means for a run (as a scenario's "success"); metrics.json then says "success".
   std::optional<sim::SuccessCriterion> success;
+  /// The safety filter of every robot's control step: on unless the file's "safety_filter" says
+  /// otherwise (the thesis experiments keep their laws faithful and turn it off).
+  control::SafetyFilterConfig safety_filter = experimentFilterDefaults();
   std::vector<ExperimentRobot> robots;
 };
 

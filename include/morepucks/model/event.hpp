@@ -42,6 +42,7 @@ namespace morepucks {
   X(non_finite_message)          \
   X(refused_command)             \
   X(message_dropped)             \
+  X(safety_filter_infeasible)    \
   X(robot_lost)                  \
   X(robot_reacquired)            \
   X(colour_drift)                \

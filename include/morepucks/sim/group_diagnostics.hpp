@@ -52,6 +52,10 @@ class DiagnosticsRecorder {
   /// Adds "lambda2_min" (null if never defined), "disconnected_at_s" (first tick with more than one
   /// component; null if never), "control_effort": {kind: integral}, "min_obstacle_clearance_m" (null
   /// if never recorded) and "diagnostics": {name: {mean, max, min, final, integral}} to `metrics`.
+  /// With a safety filter: "safety_filter": {"active_fraction" (robot-ticks it changed the command),
+  /// "deviation": {integral, mean, max} of |u - u_nominal| (m/s; integral in m), "infeasible_count"
+  /// (robot-ticks without a feasible command)}. With go_to_goal robots: "goal_reached_s" {robot:
+  /// first tick within the goal's tolerance, null if never} and "goals_reached_fraction".
   void addToMetrics(nlohmann::json& metrics) const;
 
  private:
@@ -67,6 +71,7 @@ class DiagnosticsRecorder {
     std::size_t last_tick_count = 0;
   };
   void add(double t_s, double dt_s, const std::string& robot, const std::string& name, double value);
+  void addFilterAndGoals(nlohmann::json& metrics) const;
   /// lambda2_estimate_rel_error = |lambda2_estimate - lambda2_true| / lambda2_true for every robot
   /// that reports an estimate, while the graph is connected.
   void estimateErrors(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, double lambda2_true);
@@ -77,6 +82,7 @@ class DiagnosticsRecorder {
   std::optional<double> disconnected_at_s_;
   std::map<std::string, double> effort_;
   std::optional<double> min_clearance_m_;
+  std::map<std::string, std::optional<double>> goal_reached_s_;  ///< by robot, of those reporting goal_reached
 };
 
 /// Smallest clearance between the bodies at `positions` (radius body_radius_m) and the arena's

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "morepucks/control/parameters.hpp"
+#include "morepucks/control/safety_filter.hpp"
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/geometry_set.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -69,9 +70,15 @@ struct Scenario {
   ProximityModel proximity;                   ///< how e-pucks' IR readings are emulated ("enabled": false turns it off)
   std::optional<double> stop_spread_below_m;  ///< ends the run early once the group is this tight
   std::optional<SuccessCriterion> success;    ///< metrics.json then says "success": true/false
+  control::SafetyFilterConfig safety_filter;  ///< off unless the scenario's "safety_filter" turns it on
   std::vector<RobotSpec> robots;
   nlohmann::json document;  ///< the document as read, recorded with the run
 };
+
+/// A run description's "safety_filter" block over `defaults`, checked against its robots' models.
+/// @throws ConfigError naming a robot whose model the filter cannot keep safe.
+control::SafetyFilterConfig readSafetyFilter(const JsonNode& node, const std::vector<RobotSpec>& robots,
+                                             control::SafetyFilterConfig defaults);
 
 /// @throws ConfigError naming the file, JSON pointer and expectation.
 Scenario loadScenario(const std::string& path, std::optional<std::uint64_t> seed_override = std::nullopt);

@@ -14,16 +14,17 @@
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/sim/robot_models.hpp"
 #include "morepucks/sim/scenario.hpp"
+#include "morepucks/sim/spatial_grid.hpp"
 
 namespace morepucks::sim {
 
 /// A simulated robot with its control (function, velocity estimator, command adapter).
 struct SimRobot {
   /// @throws Error when the controller cannot be built.
-  explicit SimRobot(const RobotSpec& s)
+  SimRobot(const RobotSpec& s, const control::SafetyFilterConfig& filter)
       : spec(s),
         body(s.model, s.initial_pose),
-        control(std::make_unique<control::RobotControl>(s.controller, s.params, s.model)) {}
+        control(std::make_unique<control::RobotControl>(s.controller, s.params, s.model, filter)) {}
 
   RobotSpec spec;
   RobotBody body;  ///< meaningful while active
@@ -115,6 +116,7 @@ class Simulator {
   std::mt19937_64 proximity_rng_;
   std::vector<std::size_t> proximity_order_;  // active e-pucks sorted by x, for the neighbour sweep
   std::vector<std::size_t> sweep_order_;      // robots sorted by x, for collision checks
+  mutable SpatialGrid distance_grid_;         // scratch of the minimum distances
   bool stop_condition_met_ = false;
 };
 

@@ -54,4 +54,10 @@ class SpatialGrid {
   std::vector<std::size_t> cell_of_;     ///< scratch of assign(): each point's cell
 };
 
+/// The smallest distance between two of `points` (infinity with fewer than two), exactly as testing
+/// every pair gives it, through `grid`: pairs are looked up within a range that starts at
+/// `start_range_m` and doubles until a pair is found, so a group closer than the start range costs
+/// O(N) at a given density. `grid` is scratch storage, reused between calls.
+double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, double start_range_m = 0.25);
+
 }  // namespace morepucks::sim
