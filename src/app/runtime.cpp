@@ -595,6 +595,7 @@ log::RunMetrics Runtime::collectMetrics() const {
   m.control.latencies(a.capture_to_processed, a.capture_to_commanded, a.capture_to_written);
   if (experiment_.source == SourceKind::simulated) {
     a.tracking_vs_truth = m.truth.summaries();
+    a.min_inter_robot_distance_m = m.truth.minimumDistance_m();
   }
   a.links = m.links.metrics();
   m.control.addGroupMetrics(r.group);

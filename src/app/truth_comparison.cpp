@@ -2,14 +2,22 @@
 // Tracking error against the simulator's ground truth of the same frame.
 #include "truth_comparison.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "morepucks/model/angles.hpp"
+#include "morepucks/model/geometry.hpp"
 
 namespace morepucks::app {
 
 void TruthComparison::addTruth(Timestamp stamp, const std::vector<RobotObservation>& truth) {
+  std::vector<Vec2> centres;
+  for (const auto& t : truth) {
+    centres.push_back(t.pose.position());
+  }
+  const double closest = minimumPairwiseDistance(centres);  // a frame's few robots: every pair
   std::lock_guard<std::mutex> lock(mutex_);
+  min_distance_m_ = std::min(min_distance_m_, closest);
   frames_.emplace_back(stamp, truth);
   while (frames_.size() > 30) {
     frames_.pop_front();
@@ -39,6 +47,11 @@ void TruthComparison::compare(const WorldSnapshot& s) {
 std::map<RobotId, double> TruthComparison::lastErrors() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return last_error_m_;
+}
+
+double TruthComparison::minimumDistance_m() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return min_distance_m_;
 }
 
 std::pair<SampleSummary, SampleSummary> TruthComparison::summaries() const {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <deque>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <utility>
@@ -25,11 +26,15 @@ class TruthComparison {
   std::map<RobotId, double> lastErrors() const;
   /// Position error (mm) and heading error (deg) over the run.
   std::pair<SampleSummary, SampleSummary> summaries() const;
+  /// The smallest distance between two robots' true centres over every frame's truth (infinity
+  /// before two robots were in one frame).
+  double minimumDistance_m() const;
 
  private:
   mutable std::mutex mutex_;
   std::deque<std::pair<Timestamp, std::vector<RobotObservation>>> frames_;
   std::map<RobotId, double> last_error_m_;
+  double min_distance_m_ = std::numeric_limits<double>::infinity();
   LatencyStats position_error_mm_;
   LatencyStats heading_error_deg_;
 };

@@ -52,6 +52,9 @@ void addArena(const ArenaMetrics& a, nlohmann::json& j) {
   j["latency"] = {{"capture_to_processed", toJson(a.capture_to_processed)},
                   {"capture_to_commanded", toJson(a.capture_to_commanded)},
                   {"capture_to_written", toJson(a.capture_to_written)}};
+  if (a.min_inter_robot_distance_m) {
+    j["min_inter_robot_distance_m"] = finiteOrNull(*a.min_inter_robot_distance_m);
+  }
   if (a.tracking_vs_truth) {
     j["tracking_vs_truth"] = {{"position_error", toJson(a.tracking_vs_truth->first, "mm")},
                               {"heading_error", toJson(a.tracking_vs_truth->second, "deg")}};

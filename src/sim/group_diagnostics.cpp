@@ -168,8 +168,13 @@ void DiagnosticsRecorder::addFilterAndGoals(nlohmann::json& metrics) const {
       times[robot] = t ? nlohmann::json(*t) : nlohmann::json(nullptr);
       reached += t ? 1 : 0;
     }
+    double last = 0.0;
+    for (const auto& [robot, t] : goal_reached_s_) {
+      last = t ? std::max(last, *t) : last;
+    }
     metrics["goal_reached_s"] = std::move(times);
     metrics["goals_reached_fraction"] = static_cast<double>(reached) / static_cast<double>(goal_reached_s_.size());
+    metrics["goals_all_reached_s"] = reached == goal_reached_s_.size() ? nlohmann::json(last) : nlohmann::json(nullptr);
   }
 }
 

@@ -207,7 +207,9 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
   const double before = spreadAt(truth, truth.front()[0]);
   const double after = spreadAt(truth, truth.back()[0]);
   EXPECT_GT(before, 0.6);
-  EXPECT_LT(after, 0.35 * before);
+  // The safety filter (on in this experiment) keeps the controlled points 0.14 m apart and slows
+  // the last approach: in 15 s the eight gather to under half their spread (0.35 of it without).
+  EXPECT_LT(after, 0.45 * before);
   // Replaying the logged poses gives the logged commands, bit for bit, except for the final rows
   // sent while stopping (gate "halted").
   const Experiment recorded = loadExperiment(dir.file("run/experiment.json"));
@@ -975,6 +977,37 @@ TEST(ClosedLoop, RunTakesAScenarioOnTheSimulatedArena) {
       std::string::npos)
       << refused.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("no/poses.csv")));
+}
+
+}  // namespace
+}  // namespace morepucks::app
+
+namespace morepucks::app {
+namespace {
+
+// The safety filter in the experiment loop: four emulated e-pucks of safety-swap.json cross the
+// middle head-on in two pairs, seen through the rendered camera and the tracker, driven through the
+// serial links. The ground truth of the rendered frames keeps them D_s apart (less the 5 mm a
+// 50 ms period and the tracking noise allow), and the gate never has to stop one.
+TEST(ClosedLoop, TheSafetyFilterKeepsEmulatedRobotsApartThroughTheTrackerAndLinks) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/safety-swap.json"));
+  ASSERT_TRUE(e.safety_filter.enabled);
+  std::vector<ExperimentRobot> crossing;
+  for (const auto& r : e.robots) {
+    if (r.id.value % 2 == 1) crossing.push_back(r);  // 1 and 5, 3 and 7: antipodal pairs at right angles
+  }
+  e.robots = crossing;
+  e.duration_s = 15.0;
+  Runtime rt(e, dir.file("run"));
+  rt.start();
+  ASSERT_TRUE(waitFor([&] { return rt.finished(); }, std::chrono::seconds(150)));
+  rt.stop();
+  const auto m = rt.metrics();
+  EXPECT_EQ(m.at("safety_stops"), 0);
+  EXPECT_GE(m.at("min_inter_robot_distance_m").get<double>(), e.safety_filter.safety_distance_m - 0.005);
+  EXPECT_GT(m.at("safety_filter").at("active_fraction").get<double>(), 0.0) << "it had something to do";
+  EXPECT_EQ(m.at("safety_filter").at("infeasible_count"), 0.0);
 }
 
 }  // namespace

@@ -96,6 +96,7 @@ Experiment experimentFor(const sim::Scenario& s) {
   e.simulation.seed = s.seed;
   e.safety.arena_margin_m = 0.0;
   e.safety.max_pose_age_s = 1.0;
+  e.safety_filter = s.safety_filter;  // the scenario's (off): experiments turn it on by default
   for (std::size_t i = 0; i < e.robots.size(); ++i) {
     e.robots[i].controller = s.robots[i].controller;
     e.robots[i].params = s.robots[i].params;

@@ -76,5 +76,13 @@ TEST(PlotRouter, TargetsAndCurvesAreMarksForTheView) {
   EXPECT_EQ(marks.curves.at(1), 2);
 }
 
+TEST(PlotRouter, TheRobotsTheSafetyFilterChangedAreMarked) {
+  app::ControlReport r;
+  r.tick.commands.push_back(command(1, 0, 0, {{"safety_filter_active", 1.0}, {"safety_filter_deviation_m_s", 0.04}}));
+  r.tick.commands.push_back(command(2, 0, 0, {{"safety_filter_active", 0.0}}));
+  r.tick.commands.push_back(command(3, 0, 0, {}));
+  EXPECT_EQ(PlotRouter::viewMarks(r).filtered, std::set<int>{1});
+}
+
 }  // namespace
 }  // namespace morepucks::gui

@@ -108,6 +108,9 @@ struct ArenaMetrics {
   SampleSummary capture_to_written;    ///< ms
   /// Simulated arena only: tracked vs true position (mm) and heading (deg).
   std::optional<std::pair<SampleSummary, SampleSummary>> tracking_vs_truth;
+  /// Simulated arena only: the closest two robots' true centres came, over the rendered frames
+  /// (infinity, null in JSON, before two robots shared a frame).
+  std::optional<double> min_inter_robot_distance_m;
   std::map<RobotId, LinkMetrics> links;
 };
 

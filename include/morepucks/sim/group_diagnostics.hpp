@@ -55,7 +55,8 @@ class DiagnosticsRecorder {
   /// With a safety filter: "safety_filter": {"active_fraction" (robot-ticks it changed the command),
   /// "deviation": {integral, mean, max} of |u - u_nominal| (m/s; integral in m), "infeasible_count"
   /// (robot-ticks without a feasible command)}. With go_to_goal robots: "goal_reached_s" {robot:
-  /// first tick within the goal's tolerance, null if never} and "goals_reached_fraction".
+  /// first tick within the goal's tolerance, null if never}, "goals_reached_fraction" and
+  /// "goals_all_reached_s" (when the last one got there; null unless all did).
   void addToMetrics(nlohmann::json& metrics) const;
 
  private:
