@@ -156,10 +156,9 @@ void DiagnosticsRecorder::addFilterAndGoals(nlohmann::json& metrics) const {
       const Stats& s = deviation->second;
       dev = {{"integral", s.integral}, {"mean", s.sum / static_cast<double>(s.count)}, {"max", s.max}};
     }
-    metrics["safety_filter"] = {
-        {"active_fraction", active->second.sum / static_cast<double>(active->second.count)},
-        {"deviation", dev},
-        {"infeasible_count", infeasible != stats_.end() ? infeasible->second.sum : 0.0}};
+    metrics["safety_filter"] = {{"active_fraction", active->second.sum / static_cast<double>(active->second.count)},
+                                {"deviation", dev},
+                                {"infeasible_count", infeasible != stats_.end() ? infeasible->second.sum : 0.0}};
   }
   if (!goal_reached_s_.empty()) {
     nlohmann::json times = nlohmann::json::object();

@@ -10,8 +10,8 @@
 
 #include "morepucks/control/controller_block.hpp"
 #include "morepucks/control/graph.hpp"
-#include "morepucks/control/registry.hpp"
 #include "morepucks/control/plugin_loader.hpp"
+#include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
 
@@ -502,9 +502,10 @@ control::SafetyFilterConfig readSafetyFilter(const JsonNode& node, const std::ve
   if (c.enabled) {
     for (const RobotSpec& r : robots) {
       if (!control::filterSupports(r.model.kind)) {
-        node.failWith(fmt::format("the safety filter keeps single integrators and e-pucks safe; robot {} is a {} "
-                                  "(a velocity barrier does not bound a body that carries momentum)",
-                                  r.id.value, toString(r.model.kind)));
+        node.failWith(
+            fmt::format("the safety filter keeps single integrators and e-pucks safe; robot {} is a {} "
+                        "(a velocity barrier does not bound a body that carries momentum)",
+                        r.id.value, toString(r.model.kind)));
       }
     }
   }

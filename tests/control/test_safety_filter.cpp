@@ -42,7 +42,8 @@ TEST(HalfPlaneQp, MatchesABruteForceSearchOfTheFeasibleSet) {
     double best = std::numeric_limits<double>::infinity();
     for (double x = -radius; x <= radius; x += step) {
       for (double y = -radius; y <= radius; y += step) {
-        if (meets({x, y}, hs, radius, 0.0)) best = std::min(best, std::sqrt(dot(Vec2{x, y} - nominal, Vec2{x, y} - nominal)));
+        if (meets({x, y}, hs, radius, 0.0))
+          best = std::min(best, std::sqrt(dot(Vec2{x, y} - nominal, Vec2{x, y} - nominal)));
       }
     }
     if (!std::isfinite(best)) {
@@ -195,8 +196,8 @@ TEST(SafetyFilter, ConfigurationReadsAndWritesBack) {
   EXPECT_TRUE(c.obstacles);
   EXPECT_EQ(toJson(safetyFilterConfigFromJson(JsonDocument::parse(toJson(c).dump(), "b").root(), {})), toJson(c));
   MOREPUCKS_EXPECT_THROW_WITH(
-      safetyFilterConfigFromJson(JsonDocument::parse(R"({"safety_radius_m": 0.1})", "f.json").root(), {}),
-      ConfigError, "f.json: /safety_radius_m: unknown field");
+      safetyFilterConfigFromJson(JsonDocument::parse(R"({"safety_radius_m": 0.1})", "f.json").root(), {}), ConfigError,
+      "f.json: /safety_radius_m: unknown field");
   EXPECT_TRUE(filterSupports(ModelKind::epuck));
   EXPECT_FALSE(filterSupports(ModelKind::double_integrator));
 }

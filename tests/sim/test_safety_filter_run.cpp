@@ -101,12 +101,13 @@ TEST(SafetyFilterRun, TheLoggedTrajectoryKeepsTheBarrierAndEveryRobotArrives) {
 }
 
 TEST(SafetyFilterRun, ASecondOrderModelIsRefusedNamingTheRobot) {
-  MOREPUCKS_EXPECT_THROW_WITH(
-      parseScenario(R"({"safety_filter": {"enabled": true},
+  MOREPUCKS_EXPECT_THROW_WITH(parseScenario(R"({"safety_filter": {"enabled": true},
         "robots": [{"id": 1, "pose": [0.5, 0.5, 0], "controller": {"name": "go_to_goal"}},
                    {"id": 7, "pose": [1.0, 0.5, 0], "model": {"type": "double_integrator"}, "controller": {"name": "go_to_goal"}}]})",
-                    "t.json"),
-      ConfigError, "t.json: /safety_filter: the safety filter keeps single integrators and e-pucks safe; robot 7 is a double_integrator");
+                                            "t.json"),
+                              ConfigError,
+                              "t.json: /safety_filter: the safety filter keeps single integrators and e-pucks safe; "
+                              "robot 7 is a double_integrator");
   EXPECT_NO_THROW(parseScenario(R"({"safety_filter": {"enabled": false},
         "robots": [{"id": 7, "pose": [1.0, 0.5, 0], "model": {"type": "double_integrator"}, "controller": {"name": "go_to_goal"}}]})",
                                 "t.json"))
