@@ -84,20 +84,7 @@ void BM_SafetyFilterPacked(benchmark::State& state) {
 }
 
 void BM_SafetyFilter(benchmark::State& state) {
-  control::SafetyFilterConfig c;
-  c.enabled = true;
-  control::ModelConfig m;
-  m.kind = control::ModelKind::single_integrator;
-  m.max_speed_m_s = 0.1;
-  const control::SafetyFilter filter(c, m);
-  const control::ControlInput in = crowd(static_cast<std::size_t>(state.range(0)));
-  std::size_t active = 0;
-  for (auto _ : state) {
-    const control::FilterOutcome f = filter.apply(control::Command::velocity({0.1, 0.0}), in);
-    active += f.active ? 1 : 0;
-    benchmark::DoNotOptimize(f);
-  }
-  state.counters["active"] = static_cast<double>(active) / static_cast<double>(state.iterations());
+  runFilter(state, crowd(static_cast<std::size_t>(state.range(0))));
 }
 
 std::string denseRandom16() {

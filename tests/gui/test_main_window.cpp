@@ -439,6 +439,7 @@ TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   // is measured in docs/benchmarks.md, not asserted here).
   EXPECT_GT(w.cameraFps(), 0.0) << w.statusText().toStdString();
   EXPECT_TRUE(w.statusText().contains(" fps | frames ")) << w.statusText().toStdString();
+  EXPECT_TRUE(w.statusText().contains("safety filter on (D_s 0.10 m)")) << "the experiment's filter, on by default";
   EXPECT_TRUE(p->chart("diagnostics")->seriesNames().filter("target_").isEmpty()) << "positions are not plotted";
   for (const QPointF& pt : p->chart("tracking")->history("robot 2")) {
     EXPECT_LT(pt.y(), 10.0) << "tracking error in mm";
