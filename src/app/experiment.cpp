@@ -280,6 +280,15 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   if (auto f = root.find("safety_filter")) {
     e.safety_filter = sim::readSafetyFilter(*f, {}, experimentFilterDefaults());  // e-pucks only: no model to refuse
   }
+  for (std::size_t i = 0; e.safety_filter.enabled && i < e.robots.size(); ++i) {
+    if (e.robots[i].model.lookahead_m != e.robots.front().model.lookahead_m) {
+      root.at("robots").elements()[i].failWith(fmt::format(
+          "the safety filter needs one lookahead_m for every robot (each places its neighbours' controlled points "
+          "with its own): robot {} has {} m, robot {} has {} m; or turn \"safety_filter\" off",
+          e.robots.front().id.value, e.robots.front().model.lookahead_m, e.robots[i].id.value,
+          e.robots[i].model.lookahead_m));
+    }
+  }
   return e;
 }
 

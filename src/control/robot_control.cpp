@@ -19,6 +19,7 @@ RobotControl::RobotControl(std::string controller, const ParamSet& params, const
 void RobotControl::reset(const ResetContext& context) {
   function_->reset(context);
   adapter_.reset();
+  infeasible_ = false;
 }
 
 ControlResult RobotControl::step(ControlInput input) {

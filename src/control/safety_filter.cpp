@@ -48,8 +48,13 @@ void addNeighbours(const ControlInput& in, Vec2 p, double d_m, double gain, std:
     if (n.id == in.self || n.distance_m > in.sensing_range_m) {
       continue;  // only what the robot perceives
     }
-    const Vec2 delta = p - in.controlledPoint(n.pose);
+    Vec2 delta = p - in.controlledPoint(n.pose);
     const double h = dot(delta, delta) - d_m * d_m;
+    if (dot(delta, delta) < 1e-18) {
+      // Coincident points: the barrier's gradient vanishes where it is most violated. Part along x,
+      // the lower id to -x, so that the two robots choose opposite sides.
+      delta = {in.self < n.id ? -1e-9 : 1e-9, 0.0};
+    }
     out.push_back({delta * 2.0, -0.5 * gain * h * h * h});
   }
 }
@@ -58,7 +63,9 @@ void addNeighbours(const ControlInput& in, Vec2 p, double d_m, double gain, std:
 /// h = d|d| - r^2, dh/dt = 2|d| n'u >= -gain h^3.
 void addSurface(double d, Vec2 n, double r, double gain, std::vector<HalfPlane>& out) {
   const double h = d * std::abs(d) - r * r;
-  out.push_back({n * (2.0 * std::abs(d)), -gain * h * h * h});
+  // On the surface itself the gradient 2|d| vanishes where h is worst: keep a floor so the barrier
+  // still pushes out.
+  out.push_back({n * std::max(2.0 * std::abs(d), 1e-9), -gain * h * h * h});
 }
 
 void addWalls(const Arena& arena, Vec2 p, double r, double gain, std::vector<HalfPlane>& out) {
@@ -75,9 +82,7 @@ void addObstacles(const Arena& arena, Vec2 p, double r, double gain, std::vector
     Vec2 n{signedDistance(o, p + Vec2{kStep, 0.0}) - signedDistance(o, p - Vec2{kStep, 0.0}),
            signedDistance(o, p + Vec2{0.0, kStep}) - signedDistance(o, p - Vec2{0.0, kStep})};
     const double len = std::sqrt(dot(n, n));
-    if (len > 0.0) {
-      addSurface(d, n / len, r, gain, out);
-    }
+    addSurface(d, len > 0.0 ? n / len : Vec2{1.0, 0.0}, r, gain, out);  // the centre of a circle: leave along +x
   }
 }
 
@@ -143,6 +148,8 @@ FilterOutcome SafetyFilter::apply(const Command& nominal, const ControlInput& in
   if (config_.obstacles && in.arena != nullptr) {
     addObstacles(*in.arena, p, clearance_m, config_.gain, constraints);
   }
+  // The speed disc never shrinks the nominal (a safe command passes untouched); the model's adapter
+  // saturates what leaves the filter, in the same direction.
   const double radius = std::max(speedLimit(model_), std::sqrt(dot(*u_nom, *u_nom)));
   HalfPlaneQpResult r = closestFeasible(*u_nom, constraints, radius);
   const double nominal_speed = std::sqrt(dot(*u_nom, *u_nom));
@@ -152,7 +159,7 @@ FilterOutcome SafetyFilter::apply(const Command& nominal, const ControlInput& in
     // barrier that binds most, at the nominal speed (all robots turning the same way circulate).
     if (const std::optional<Vec2> right = rightOfTheBinding(constraints, *u_nom)) {
       const HalfPlaneQpResult turned = closestFeasible(*right * nominal_speed, constraints, radius);
-      if (dot(turned.u, turned.u) > dot(r.u, r.u) && (turned.feasible || !r.feasible)) {
+      if (dot(turned.u, turned.u) > dot(r.u, r.u)) {
         r = turned;
         out.deadlock = true;
       }

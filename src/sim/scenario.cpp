@@ -451,12 +451,14 @@ void resolveControllers(std::vector<PendingRobot>& pending, Scenario& s) {
 void drawRandomGoals(const JsonNode& node, Scenario& s) {
   node.expectObject({"region_m", "min_separation_m"});
   std::vector<double> region{0.15, 0.15, s.arena.width_m - 0.15, s.arena.height_m - 0.15};
+  const JsonNode where = node.find("region_m").value_or(node);
   if (auto r = node.find("region_m")) {
     region = r->asNumbers(4);
-    if (!(region[0] < region[2] && region[1] < region[3]) || !s.arena.inside({region[0], region[1]}) ||
-        !s.arena.inside({region[2], region[3]})) {
-      r->failWith("expected [x_min, y_min, x_max, y_max] inside the arena with x_min < x_max and y_min < y_max");
-    }
+  }
+  if (!(region[0] < region[2] && region[1] < region[3]) || !s.arena.inside({region[0], region[1]}) ||
+      !s.arena.inside({region[2], region[3]})) {
+    where.failWith(
+        "expected a region_m [x_min, y_min, x_max, y_max] inside the arena with x_min < x_max and y_min < y_max");
   }
   // Goals are for the controlled points, which the filter keeps D_s + 2 l apart.
   double lookahead_m = 0.0;
@@ -475,16 +477,22 @@ void drawRandomGoals(const JsonNode& node, Scenario& s) {
     if (r.controller != "go_to_goal" || info == nullptr) {
       continue;
     }
+    // a goal the filter lets the controlled point reach: clear of walls and obstacles by its clearance
+    const double clearance =
+        s.safety_filter.enabled ? 0.5 * s.safety_filter.safety_distance_m + r.model.controlledPointOffset_m() : 0.0;
     bool ok = false;
     Vec2 g;
     for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
       g = {ux(rng), uy(rng)};
-      ok = s.arena.distanceToObstacles(g) > 0.5 * separation &&
+      ok = s.arena.distanceToObstacles(g) > std::max(0.5 * separation, clearance) &&
+           (!s.safety_filter.walls || s.arena.inside(g, clearance)) &&
            std::all_of(goals.begin(), goals.end(), [&](Vec2 q) { return distance(g, q) >= separation; });
     }
     if (!ok) {
-      node.failWith(fmt::format("cannot draw {} goals {} m apart in the region; lower min_separation_m",
-                                goals.size() + 1, separation));
+      node.failWith(
+          fmt::format("cannot draw {} goals {} m apart (and {} m clear of walls and obstacles) in the "
+                      "region; lower min_separation_m or safety_filter.safety_distance_m, or widen region_m",
+                      goals.size() + 1, separation, clearance));
     }
     goals.push_back(g);
     std::map<std::string, control::ParamValue> given = r.params.values();
@@ -495,6 +503,17 @@ void drawRandomGoals(const JsonNode& node, Scenario& s) {
 }
 
 }  // namespace
+
+void checkOneOffset(const JsonNode& node, const RobotSpec& first, const RobotSpec& r) {
+  const double a = first.model.controlledPointOffset_m();
+  const double b = r.model.controlledPointOffset_m();
+  if (a != b) {
+    node.failWith(
+        fmt::format("the safety filter needs one controlled-point offset for every robot (each places its "
+                    "neighbours' points with its own): robot {} has {} m, robot {} has {} m",
+                    first.id.value, a, r.id.value, b));
+  }
+}
 
 control::SafetyFilterConfig readSafetyFilter(const JsonNode& node, const std::vector<RobotSpec>& robots,
                                              control::SafetyFilterConfig defaults) {
@@ -507,6 +526,7 @@ control::SafetyFilterConfig readSafetyFilter(const JsonNode& node, const std::ve
                         "(a velocity barrier does not bound a body that carries momentum)",
                         r.id.value, toString(r.model.kind)));
       }
+      checkOneOffset(node, robots.front(), r);
     }
   }
   return c;

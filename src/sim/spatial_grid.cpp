@@ -6,6 +6,9 @@
 #include <cmath>
 #include <limits>
 
+#include "morepucks/model/error.hpp"
+#include "morepucks/model/geometry.hpp"
+
 namespace morepucks::sim {
 
 namespace {
@@ -138,8 +141,11 @@ double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, d
   if (points.size() < 2) {
     return best;
   }
+  if (!(start_range_m > 0.0) || !std::isfinite(start_range_m)) {
+    throw InvalidArgument("minimumPairDistance needs a finite start range > 0");
+  }
   std::vector<std::size_t> near;
-  for (double range = start_range_m; std::isfinite(range) && !std::isfinite(best); range *= 2.0) {
+  for (double range = start_range_m; range <= 1e6 && !std::isfinite(best); range *= 2.0) {
     grid.assign(points, range);
     for (std::size_t i = 0; i < points.size(); ++i) {
       grid.query(points[i], near);
@@ -149,11 +155,8 @@ double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, d
         }
       }
     }
-    if (range > 1e6) {
-      break;  // non-finite points only: no finite distance
-    }
   }
-  return best;
+  return std::isfinite(best) ? best : minimumPairwiseDistance(points);  // points over a million metres apart
 }
 
 }  // namespace morepucks::sim

@@ -62,7 +62,9 @@ TEST(ExperimentJson, EveryOptionalPartReadsBackEqual) {
   e.record.video_overlay = true;
   e.simulation.seed = 77;
   e.robots[0].initial_pose = Pose2D{0.5, 0.6, -1.0};
-  e.robots[0].model.lookahead_m = 0.05;
+  e.robots[0].model.lookahead_m = 0.05;  // another look-ahead than the others': the filter must be off
+  e.safety_filter = {false, 0.12, 500.0, false, true, false};
+  e.success = sim::SuccessCriterion{"safety_stops", "<=", 0.0};
   expectSameExperiment(e, readBack(e));
 
   Experiment video = e;

@@ -184,6 +184,30 @@ TEST(SafetyFilter, NeverLooksBeyondTheSensingRangeAndKeepsOffTheWalls) {
   EXPECT_NEAR(2.0 * 0.06 * f.command.planar.x, -c.gain * h * h * h, 1e-12);
 }
 
+TEST(SafetyFilter, ABarrierWhoseGradientVanishesStillPushesOut) {
+  const SafetyFilterConfig c = barrierOnly();
+  const Arena arena;
+  const SafetyFilter filter(c, singleIntegrator());
+  // on the wall itself (d = 0): the worst h, and the filter still forbids going further out
+  ControlInput wall = twoRobots({0.0, 0.75}, {1.5, 0.75}, &arena);
+  const FilterOutcome w = filter.apply(Command::velocity({-0.1, 0.0}), wall);
+  ASSERT_TRUE(w.active);
+  EXPECT_GT(w.command.planar.x, 0.0) << "pushed back into the arena";
+  // two robots measured at the same point: they part, in opposite directions
+  const ControlInput one = twoRobots({1.0, 0.75}, {1.0, 0.75}, &arena);
+  ControlInput two = one;
+  two.self = RobotId{2};
+  two.neighbours[0].id = RobotId{1};
+  const FilterOutcome a = filter.apply(Command::velocity({0.0, 0.0}), one);
+  const FilterOutcome b = filter.apply(Command::velocity({0.0, 0.0}), two);
+  ASSERT_TRUE(a.active && b.active);
+  EXPECT_LT(a.command.planar.x, 0.0);
+  EXPECT_GT(b.command.planar.x, 0.0);
+  for (const FilterOutcome& f : {w, a, b}) {
+    EXPECT_TRUE(std::isfinite(f.command.planar.x) && std::isfinite(f.command.planar.y));
+  }
+}
+
 TEST(SafetyFilter, ConfigurationReadsAndWritesBack) {
   const JsonDocument doc = JsonDocument::parse(
       R"({"enabled": true, "safety_distance_m": 0.12, "gain": 500, "walls": false, "deadlock_resolution": false})",

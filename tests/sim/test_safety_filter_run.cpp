@@ -114,6 +114,15 @@ TEST(SafetyFilterRun, ASecondOrderModelIsRefusedNamingTheRobot) {
       << "a filter that is off refuses nothing";
 }
 
+TEST(SafetyFilterRun, RobotsOfOtherControlledPointOffsetsAreRefused) {
+  MOREPUCKS_EXPECT_THROW_WITH(
+      parseScenario(R"({"safety_filter": {"enabled": true},
+        "robots": [{"id": 1, "pose": [0.5, 0.5, 0], "controller": {"name": "go_to_goal"}},
+                   {"id": 2, "pose": [1.0, 0.5, 0], "model": {"type": "single_integrator"}, "controller": {"name": "go_to_goal"}}]})",
+                    "t.json"),
+      ConfigError, "t.json: /safety_filter: the safety filter needs one controlled-point offset for every robot");
+}
+
 TEST(SafetyFilterRun, RandomGoalsComeFromTheSeedApartAndInTheRegion) {
   const char* text = R"({"safety_filter": {"enabled": true, "safety_distance_m": 0.2},
     "defaults": {"controller": {"name": "go_to_goal"}},
@@ -137,6 +146,28 @@ TEST(SafetyFilterRun, RandomGoalsComeFromTheSeedApartAndInTheRegion) {
     EXPECT_EQ(again.robots[i].initial_pose, a.robots[i].initial_pose);
   }
   EXPECT_NE(b.robots[0].params.toJson(), a.robots[0].params.toJson()) << "another seed, other goals";
+  // a region along the walls: goals keep the filter's wall clearance D_s / 2 + l = 0.13 m
+  const Scenario walls = parseScenario(R"({"safety_filter": {"enabled": true, "safety_distance_m": 0.2},
+    "defaults": {"controller": {"name": "go_to_goal"}},
+    "random_start": {"count": 4, "min_separation_m": 0.15},
+    "random_goals": {"region_m": [0.01, 0.01, 1.99, 0.3], "min_separation_m": 0.1}})",
+                                       "w.json");
+  for (const auto& r : walls.robots) {
+    EXPECT_TRUE(walls.arena.inside({r.params.real("goal_x_m"), r.params.real("goal_y_m")}, 0.13));
+  }
+  MOREPUCKS_EXPECT_THROW_WITH(parseScenario(R"({"arena": {"width_m": 0.25, "height_m": 1.5},
+    "defaults": {"controller": {"name": "go_to_goal", "params": {"goal_x_m": 0.1}}},
+    "robots": [{"id": 1, "pose": [0.1, 0.5, 0]}], "random_goals": {}})",
+                                            "n.json"),
+                              ConfigError, "n.json: /random_goals: expected a region_m");
+}
+
+TEST(SafetyFilterRun, TheClosestApproachOfFarPointsAndABadStartRange) {
+  SpatialGrid grid;
+  const std::vector<Vec2> far{{0.0, 0.0}, {3e6, 0.0}};
+  EXPECT_EQ(minimumPairDistance(far, grid), 3e6) << "beyond the doubling: every pair";
+  EXPECT_THROW(minimumPairDistance(far, grid, 0.0), InvalidArgument);
+  EXPECT_THROW(minimumPairDistance(far, grid, std::nan("")), InvalidArgument);
 }
 
 TEST(SafetyFilterRun, TheClosestApproachThroughTheGridIsThatOfEveryPair) {

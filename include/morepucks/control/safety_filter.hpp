@@ -3,8 +3,11 @@
 // IEEE T-RO 2017) in their decentralised form. Each robot changes its own command as little as it
 // can (least squares) so that, for every neighbour it perceives, h = |p_i - p_j|^2 - D^2 falls no
 // faster than -gain h^3 (it takes half of each pair's constraint; the neighbour takes the other
-// half), and likewise for the arena walls and obstacles (whole); a symmetric deadlock is broken by
-// a right-hand rule. See docs/writing-a-controller.md for what it guarantees and what it does not.
+// half), and likewise for the arena walls and obstacles (whole); a robot held to less than a quarter
+// of a command that is not small steps to the right along the barrier that binds it most (a
+// right-hand rule that turns symmetric deadlocks into roundabouts). Every robot of a run must have
+// the same controlled-point offset l (the reader refuses a mix): each robot places its neighbours'
+// controlled points with its own. See docs/writing-a-controller.md for what it guarantees and what it does not.
 #pragma once
 
 #include <string>
