@@ -37,7 +37,8 @@ void checkControllers(const Experiment& e, const std::vector<JsonNode>& nodes) {
     const ExperimentRobot& robot = e.robots[i];
     control::ResetContext ctx{robot.id, group, robot.initial_pose.value_or(Pose2D{1.0, 0.75, 0.0}), &e.vision.arena, 0};
     ctx.geometry = &e.geometry;
-    control::checkControllerBlock(control::readControllerBlock(nodes[i].at("controller")), ctx);
+    const JsonNode block = nodes[i].at("controller");  // read by robotFromJson already: only its place here
+    control::checkControllerBlock({robot.controller, robot.params, block, block.find("params")}, ctx);
   }
 }
 
