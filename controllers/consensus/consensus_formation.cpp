@@ -3,11 +3,13 @@
 //     u = -L p + b,  b = L p_bar   <=>   u_i = -k sum_{j in N_i} ((p_i - p_j) - (p_bar_i - p_bar_j)) + v_0
 // p_bar holds the desired positions relative to the formation centre; the group converges to
 // p = alpha 1 + p_bar (Eq. 4.92) while the graph stays connected. v_0 is an optional common
-// velocity of the formation (thesis §4.5 simulations).
+// velocity of the formation (thesis §4.5 simulations); with orbit_period_s it turns at a constant
+// rate, so the formation's centre goes round a circle of radius |v_0| T / (2 pi) instead of a line.
 #include <algorithm>
 #include <cmath>
 
 #include "morepucks/control/registry.hpp"
+#include "morepucks/model/geometry.hpp"
 
 #include "consensus/formation_shapes.hpp"
 
@@ -20,11 +22,14 @@ class ConsensusFormation final : public control::ControlFunction {
     double max_speed_m_s;
     FormationShapeParams shape;
     FormationDriftParams drift;
+    double orbit_period_s;
     void fields(control::ParamFields& f) {
       f.real(gain_1_s, "gain_1_s", 0.5, 0.0, 50.0, "1/s", "consensus gain k");
       f.real(max_speed_m_s, "max_speed_m_s", 0.1, 0.0, 1.0, "m/s", "speed limit (direction kept)");
       shape.fields(f);
       drift.velocityFields(f);
+      f.real(orbit_period_s, "orbit_period_s", 0.0, 0.0, 1e6, "s",
+             "the common velocity turns counter-clockwise once in this time (0: it keeps its direction)");
     }
   };
 
@@ -45,6 +50,9 @@ class ConsensusFormation final : public control::ControlFunction {
     const Vec2 p = in.controlledPoint();
     const Vec2 pbar_i = offsetOf(in.self);
     Vec2 u = p_.drift.velocity_m_s;
+    if (p_.orbit_period_s > 0.0) {
+      u = rotate(u, 2.0 * 3.14159265358979323846 * in.t_s / p_.orbit_period_s);
+    }
     double error = 0.0;
     Vec2 target{0.0, 0.0};  // where the errors to every neighbour would vanish (their mean)
     for (const auto& n : in.neighbours) {

@@ -16,6 +16,9 @@ add_library(morepucks_app STATIC
   safety_watchdog.cpp
   vision_pipeline.cpp
   replay.cpp
+  odometry_estimator.cpp
+  pose_fusion.cpp
+  odometry_calibration.cpp
   latency.cpp
   run_description.cpp
   scenario_editor.cpp)

@@ -19,6 +19,7 @@ const char* toString(GateReason reason) {
     case GateReason::none: return "none";
     case GateReason::not_visible: return "not_visible";
     case GateReason::stale_pose: return "stale_pose";
+    case GateReason::uncertain_pose: return "uncertain_pose";
     case GateReason::link_down: return "link_down";
     case GateReason::outside_arena: return "outside_arena";
     case GateReason::controller_error: return "controller_error";
@@ -139,12 +140,18 @@ GateReason ControlLoop::gateFor(Slot& slot, const RobotObservation* self, LinkHe
   if (slot.latched != GateReason::none) {
     return slot.latched;
   }
-  if (self == nullptr || !self->visible) {
+  if (self == nullptr || !self->hasPose()) {
     return GateReason::not_visible;
   }
   if (self->age_s > experiment_.safety.max_pose_age_s) {
-    detail = fmt::format("pose {:.0f} ms old", self->age_s * 1000.0);
+    detail = self->source == PoseSource::predicted
+                 ? fmt::format("unseen, no step counters for {:.0f} ms", self->age_s * 1000.0)
+                 : fmt::format("pose {:.0f} ms old", self->age_s * 1000.0);
     return GateReason::stale_pose;
+  }
+  if (self->source != PoseSource::camera && self->pos_std_m > experiment_.safety.max_position_std_m) {
+    detail = fmt::format("position std {:.1f} mm", self->pos_std_m * 1000.0);
+    return GateReason::uncertain_pose;
   }
   if (link == LinkHealth::down || (link == LinkHealth::degraded && experiment_.safety.stop_on_degraded_link)) {
     return GateReason::link_down;
@@ -192,7 +199,7 @@ RobotCommand ControlLoop::stepRobot(Slot& slot, const WorldSnapshot& snapshot, c
   // 1. preconditions that make a command unsafe whatever the controller says
   GateReason gate = gateFor(slot, self, link, detail);
   // 2. the control function (run even while gated by transient reasons, so estimators keep up)
-  const bool can_run = self != nullptr && self->visible && slot.latched == GateReason::none;
+  const bool can_run = self != nullptr && self->hasPose() && slot.latched == GateReason::none;
   if (can_run) {
     resetIfNeeded(slot, *self, t_s);
   }
@@ -273,7 +280,7 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
       continue;
     }
     RobotObservation o = obs;
-    if (o.visible) {
+    if (o.hasPose()) {
       o.velocity = slot->second.control->observe(snapshot.stamp, o.pose);
     } else {
       slot->second.control->lostSight();
@@ -310,7 +317,7 @@ std::optional<TickResult> ControlLoop::process(const WorldSnapshot& snapshot,
   }
   std::vector<Vec2> seen;
   for (const auto& obs : measured) {
-    if (obs.visible) {
+    if (obs.hasPose()) {
       seen.push_back(obs.pose.position());
     }
   }

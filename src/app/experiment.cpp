@@ -70,6 +70,10 @@ std::vector<std::string> widgetKindNames() {
   return names;
 }
 
+const char* toString(PoseSourceMode mode) {
+  return mode == PoseSourceMode::camera ? "camera" : "fused";
+}
+
 std::vector<RobotId> robotIds(const Experiment& e) {
   std::vector<RobotId> ids;
   for (const auto& r : e.robots) {
@@ -80,8 +84,8 @@ std::vector<RobotId> robotIds(const Experiment& e) {
 }
 
 ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
-  r.expectObject(
-      {"id", "name", "port", "firmware", "radio", "adapter", "controller", "initial_pose", "lookahead_m", "widgets"});
+  r.expectObject({"id", "name", "port", "firmware", "radio", "adapter", "controller", "initial_pose", "lookahead_m",
+                  "widgets", "wheel_diameter_m", "axle_length_m"});
   ExperimentRobot robot;
   const JsonNode id = r.at("id");
   robot.id = RobotId{static_cast<int>(id.asInteger(0, 1000000))};
@@ -152,6 +156,9 @@ ExperimentRobot robotFromJson(const JsonNode& r, const Experiment& e) {
     }
   }
   robot.model.lookahead_m = r.number("lookahead_m", 0.03, 0.001, 0.5);
+  // The robot's own wheels (morepucks-cli calibrate-odometry measures them): odometry and commands.
+  robot.model.epuck.wheel_diameter_m = r.number("wheel_diameter_m", robot.model.epuck.wheel_diameter_m, 0.02, 0.08);
+  robot.model.epuck.axle_m = r.number("axle_length_m", robot.model.epuck.axle_m, 0.03, 0.1);
   return robot;
 }
 
@@ -196,6 +203,21 @@ void readVision(const JsonNode& v, const std::string& base_dir, Experiment& e) {
   }
 }
 
+Occlusion occlusionFromJson(const JsonNode& o) {
+  o.expectObject({"t_s", "duration_s", "region_m"});
+  Occlusion out;
+  out.t_s = o.number("t_s", 0.0, 0.0, 1.0e6);
+  out.duration_s = o.number("duration_s", 0.0, 0.0, 1.0e6);
+  const JsonNode region = o.at("region_m");
+  const auto v = region.asNumbers(4);
+  if (!(v[2] > 0.0 && v[3] > 0.0)) {
+    region.failWith("[cx, cy, rx, ry] with positive radii (metres)");
+  }
+  out.center_m = {v[0], v[1]};
+  out.radii_m = {v[2], v[3]};
+  return out;
+}
+
 /// control, channel, safety, duration, record and simulation.
 void readRunOptions(const JsonNode& root, Experiment& e) {
   if (auto c = root.find("control")) {
@@ -206,8 +228,9 @@ void readRunOptions(const JsonNode& root, Experiment& e) {
     e.channel = sim::channelConfigFromJson(*c);
   }
   if (auto s = root.find("safety")) {
-    s->expectObject({"max_pose_age_s", "arena_margin_m", "stop_on_degraded_link"});
+    s->expectObject({"max_pose_age_s", "arena_margin_m", "stop_on_degraded_link", "max_position_std_m"});
     e.safety.max_pose_age_s = s->number("max_pose_age_s", e.safety.max_pose_age_s, 0.001, 10.0);
+    e.safety.max_position_std_m = s->number("max_position_std_m", e.safety.max_position_std_m, 0.001, 1.0);
     e.safety.arena_margin_m = s->number("arena_margin_m", e.safety.arena_margin_m, 0.0, 1.0);
     e.safety.stop_on_degraded_link = s->boolean("stop_on_degraded_link", true);
   }
@@ -218,11 +241,20 @@ void readRunOptions(const JsonNode& root, Experiment& e) {
     e.record.video_overlay = r->boolean("video_overlay", false);
   }
   if (auto s = root.find("simulation")) {
-    s->expectObject({"seed", "latency_ms", "jitter_ms", "noise_sigma"});
+    s->expectObject({"seed", "latency_ms", "jitter_ms", "noise_sigma", "wheel_diameter_error", "wheel_error",
+                     "collisions", "occlusions"});
     e.simulation.seed = static_cast<std::uint64_t>(s->integer("seed", 1, 0, INT64_MAX));
     e.simulation.latency_ms = s->number("latency_ms", 5.0, 0.0, 1000.0);
     e.simulation.jitter_ms = s->number("jitter_ms", 1.0, 0.0, 1000.0);
     e.simulation.noise_sigma = s->number("noise_sigma", 0.0, 0.0, 50.0);
+    e.simulation.wheel_diameter_error = s->number("wheel_diameter_error", 0.02, 0.0, 0.2);
+    e.simulation.wheel_error = s->number("wheel_error", 0.005, 0.0, 0.2);
+    e.simulation.collisions = s->boolean("collisions", true);
+    if (auto list = s->find("occlusions")) {
+      for (const JsonNode& o : list->elements()) {
+        e.simulation.occlusions.push_back(occlusionFromJson(o));
+      }
+    }
   }
 }
 
@@ -261,7 +293,7 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
   root.expectObject({"name", "description", "source", "vision", "control", "channel", "safety", "duration_s", "record",
-                     "simulation", "robots", "geometry", "plugins", "success", "safety_filter"});
+                     "simulation", "robots", "geometry", "plugins", "success", "safety_filter", "pose_source"});
   Experiment e;
   e.source_file = source;
   e.name = root.pathComponent("name", "experiment");
@@ -274,6 +306,9 @@ Experiment parseExperiment(const std::string& text, const std::string& source, c
   readSource(root.at("source"), base_dir, e);
   readVision(root.at("vision"), base_dir, e);
   readRunOptions(root, e);
+  if (auto ps = root.find("pose_source")) {
+    e.pose_source = ps->asChoice({"camera", "fused"}) == "camera" ? PoseSourceMode::camera : PoseSourceMode::fused;
+  }
   if (auto su = root.find("success")) {
     e.success = sim::successCriterionFromJson(*su);
   }

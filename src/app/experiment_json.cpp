@@ -47,6 +47,8 @@ nlohmann::json robotToJson(const ExperimentRobot& r) {
                       {"port", r.port},
                       {"controller", {{"name", r.controller}, {"params", r.params.toJson()}}},
                       {"lookahead_m", r.model.lookahead_m},
+                      {"wheel_diameter_m", r.model.epuck.wheel_diameter_m},
+                      {"axle_length_m", r.model.epuck.axle_m},
                       {"widgets", nlohmann::json::array()}};
   for (const WidgetKind w : r.widgets) {
     j["widgets"].push_back(toString(w));
@@ -74,6 +76,7 @@ nlohmann::json experimentToJson(const Experiment& e) {
       {"safety",
        {{"max_pose_age_s", e.safety.max_pose_age_s},
         {"arena_margin_m", e.safety.arena_margin_m},
+        {"max_position_std_m", e.safety.max_position_std_m},
         {"stop_on_degraded_link", e.safety.stop_on_degraded_link}}},
       {"duration_s", e.duration_s},
       {"record", {{"video", e.record.video}, {"video_overlay", e.record.video_overlay}}},
@@ -81,8 +84,19 @@ nlohmann::json experimentToJson(const Experiment& e) {
        {{"seed", e.simulation.seed},
         {"latency_ms", e.simulation.latency_ms},
         {"jitter_ms", e.simulation.jitter_ms},
-        {"noise_sigma", e.simulation.noise_sigma}}},
+        {"noise_sigma", e.simulation.noise_sigma},
+        {"wheel_diameter_error", e.simulation.wheel_diameter_error},
+        {"wheel_error", e.simulation.wheel_error},
+        {"collisions", e.simulation.collisions},
+        {"occlusions", nlohmann::json::array()}}},
+      {"pose_source", toString(e.pose_source)},
   };
+  for (const Occlusion& o : e.simulation.occlusions) {
+    doc["simulation"]["occlusions"].push_back(
+        {{"t_s", o.t_s},
+         {"duration_s", o.duration_s},
+         {"region_m", {o.center_m.x, o.center_m.y, o.radii_m.x, o.radii_m.y}}});
+  }
   if (!e.description.empty()) {
     doc["description"] = e.description;
   }

@@ -70,6 +70,7 @@ void LinkPool::open(const ExperimentRobot& r) {
     if (s != comm::LinkState::connecting) connectionSettled(id);
     on_state_(id, s);
   });
+  link->onSensors([this, id](const comm::SensorSnapshot& s) { counters(id, s); });
   link->onStop([this, id](const comm::StopReport& report) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -207,6 +208,7 @@ std::map<RobotId, comm::StopReport> LinkPool::closeAll(int budget_ms) {
   for (const auto& [id, l] : all) {
     l->onStateChange({});  // a link too wedged to report in time must not log after "stopped"
     l->onStop({});
+    l->onSensors({});
   }
   return out;
 }
@@ -242,6 +244,35 @@ std::map<RobotId, std::array<double, 8>> LinkPool::freshProximity() const {
     }
   }
   return out;
+}
+
+void LinkPool::counters(RobotId id, const comm::SensorSnapshot& s) {
+  if (!s.values.steps) {
+    return;
+  }
+  std::lock_guard<std::mutex> lock(odometry_mutex_);
+  Timestamp& last = last_steps_[id];
+  if (s.steps_time == last) {
+    return;  // another sensor's update: these counters were taken already
+  }
+  last = s.steps_time;
+  odometry_.push_back({id, s.steps_sampled, s.left_steps_total, s.right_steps_total});
+  if (odometry_.size() > kMaxOdometryQueued) {
+    odometry_.pop_front();
+    ++odometry_dropped_;
+  }
+}
+
+std::vector<OdometrySample> LinkPool::takeOdometry() {
+  std::lock_guard<std::mutex> lock(odometry_mutex_);
+  std::vector<OdometrySample> out(odometry_.begin(), odometry_.end());
+  odometry_.clear();
+  return out;
+}
+
+std::uint64_t LinkPool::odometryDropped() const {
+  std::lock_guard<std::mutex> lock(odometry_mutex_);
+  return odometry_dropped_;
 }
 
 void LinkPool::pollBatteries() {

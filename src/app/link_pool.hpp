@@ -16,6 +16,7 @@
 
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
+#include "morepucks/app/pose_fusion.hpp"
 #include "morepucks/app/simulated_world.hpp"
 #include "morepucks/comm/link.hpp"
 #include "morepucks/comm/port.hpp"
@@ -60,6 +61,12 @@ class LinkPool {
   /// Sends every command of the tick to its robot's link.
   void send(const TickResult& tick) const;
   std::map<RobotId, LinkHealth> health() const;
+  /// The step counters every link received since the last call, in arrival order, each stamped
+  /// with when the robot read them (comm::SensorSnapshot::steps_sampled: steadyNow() time). At most
+  /// kMaxOdometryQueued wait; older ones are dropped (odometryDropped()).
+  std::vector<OdometrySample> takeOdometry();
+  std::uint64_t odometryDropped() const;
+  static constexpr std::size_t kMaxOdometryQueued = 100000;
   /// The IR readings the links polled, when under half a second old.
   std::map<RobotId, std::array<double, 8>> freshProximity() const;
   /// Asks every ready link for its battery state; the replies come on the io thread.
@@ -86,6 +93,11 @@ class LinkPool {
   };
   std::map<std::string, AdapterQueue> adapters_;
   bool closing_ = false;  // closeAll() began: no queued link starts any more
+  mutable std::mutex odometry_mutex_;  // the io thread's counters, waiting for the processing thread
+  std::deque<OdometrySample> odometry_;
+  std::map<RobotId, Timestamp> last_steps_;  // the steps_time of each robot's latest counters taken
+  std::uint64_t odometry_dropped_ = 0;
+  void counters(RobotId id, const comm::SensorSnapshot& s);
   /// A robot's first connection ended (ready or failed): the next on its adapter starts.
   void connectionSettled(RobotId id);
 };

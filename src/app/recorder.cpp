@@ -11,12 +11,18 @@
 namespace morepucks::app {
 
 std::string formatPoseRow(const WorldSnapshot& s, const RobotObservation& r) {
+  const std::string std_m = r.source == PoseSource::camera ? std::string() : fmt::format("{}", r.pos_std_m);
   if (!r.visible && !isFinite(r.pose)) {
-    return fmt::format("{},{},{},,,,,,,0,{}", s.sequence, toSeconds(s.stamp), r.id.value, r.age_s);
+    return fmt::format("{},{},{},,,,,,,0,{},{},{}", s.sequence, toSeconds(s.stamp), r.id.value, r.age_s,
+                       toString(r.source), std_m);
   }
-  return fmt::format("{},{},{},{},{},{},{},{},{},{},{}", s.sequence, toSeconds(s.stamp), r.id.value, r.pose.x_m,
+  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}", s.sequence, toSeconds(s.stamp), r.id.value, r.pose.x_m,
                      r.pose.y_m, r.pose.theta_rad, r.velocity.vx_m_s, r.velocity.vy_m_s, r.velocity.omega_rad_s,
-                     r.visible ? 1 : 0, r.age_s);
+                     r.visible ? 1 : 0, r.age_s, toString(r.source), std_m);
+}
+
+std::string formatOdometryRow(const OdometrySample& o, std::uint64_t frame) {
+  return fmt::format("{},{},{},{},{}", toSeconds(o.t), o.robot.value, o.left_steps, o.right_steps, frame);
 }
 
 std::string formatCommandRow(const TickResult& t, const RobotCommand& c) {
@@ -31,6 +37,7 @@ Recorder::Recorder(const std::string& dir, bool truth, bool flush_every_row) : d
   const std::size_t batch = flush_every_row ? 1 : 16 * 1024;
   const auto delay = std::chrono::milliseconds(flush_every_row ? 0 : 200);
   poses_ = std::make_unique<log::CsvWriter>(path("poses.csv"), kPosesHeader, false, batch, delay);
+  odometry_ = std::make_unique<log::CsvWriter>(path("odometry.csv"), kOdometryHeader, false, batch, delay);
   commands_ = std::make_unique<log::CsvWriter>(path("commands.csv"), kCommandsHeader, false, batch, delay);
   events_ = std::make_unique<log::EventLog>(path("events.csv"), false, delay);
   if (truth) {
@@ -38,10 +45,22 @@ Recorder::Recorder(const std::string& dir, bool truth, bool flush_every_row) : d
   }
 }
 
-void Recorder::poses(const WorldSnapshot& snapshot) {
+void Recorder::poses(const WorldSnapshot& camera, const WorldSnapshot& estimated) {
   std::lock_guard<std::mutex> lock(mutex_);
-  for (const auto& r : snapshot.robots) {
-    poses_->writeRow(formatPoseRow(snapshot, r));
+  for (const auto& r : camera.robots) {
+    poses_->writeRow(formatPoseRow(camera, r));
+  }
+  for (const auto& r : estimated.robots) {
+    if (r.source != PoseSource::camera) {
+      poses_->writeRow(formatPoseRow(estimated, r));
+    }
+  }
+}
+
+void Recorder::odometry(std::uint64_t frame, const std::vector<OdometrySample>& samples) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& o : samples) {
+    odometry_->writeRow(formatOdometryRow(o, frame));
   }
 }
 
@@ -93,6 +112,7 @@ void Recorder::closeVideo() {
 void Recorder::flush() {
   std::lock_guard<std::mutex> lock(mutex_);
   poses_->flush();
+  odometry_->flush();
   commands_->flush();
   events_->flush();
   if (truth_) {

@@ -59,21 +59,50 @@ std::uint64_t count(const std::string& text, const std::string& path, std::size_
 
 }  // namespace
 
-std::vector<WorldSnapshot> readPosesCsv(const std::string& path) {
+std::vector<WorldSnapshot> readPosesCsv(const std::string& path, std::vector<WorldSnapshot>* estimated) {
   std::ifstream in(path);
   if (!in) {
     throw IoError(path + ": cannot open poses file");
   }
-  return readPosesCsv(in, path);
+  return readPosesCsv(in, path, estimated);
 }
 
-std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& path) {
+namespace {
+
+PoseSource sourceNamed(const std::string& text, const std::string& path, std::size_t line) {
+  for (const PoseSource s : {PoseSource::camera, PoseSource::fused, PoseSource::predicted}) {
+    if (text == toString(s)) {
+      return s;
+    }
+  }
+  throw ConfigError(path, fmt::format("line {}", line),
+                    fmt::format("column source: \"{}\" is not camera, fused or predicted", text));
+}
+
+/// The snapshot of `list` for this frame (a new one when the frame changes).
+WorldSnapshot& frameOf(std::vector<WorldSnapshot>& list, std::uint64_t frame, Timestamp stamp) {
+  if (list.empty() || list.back().sequence != frame || list.back().stamp != stamp) {
+    WorldSnapshot s;
+    s.sequence = frame;
+    s.stamp = stamp;
+    list.push_back(std::move(s));
+  }
+  return list.back();
+}
+
+}  // namespace
+
+std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& path,
+                                        std::vector<WorldSnapshot>* estimated) {
   std::string line;
   std::getline(in, line);
-  if (line != kPosesHeader) {
+  const bool v1 = line == kPosesHeaderV1;
+  if (line != kPosesHeader && !v1) {
     throw ConfigError(path, "line 1", fmt::format("expected the header \"{}\"", kPosesHeader));
   }
+  const std::size_t columns = v1 ? 11 : 13;
   std::vector<WorldSnapshot> out;
+  std::vector<WorldSnapshot> estimates;
   std::size_t n = 1;
   while (std::getline(in, line)) {
     ++n;
@@ -84,8 +113,8 @@ std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& pat
       continue;
     }
     const auto f = split(line);
-    if (f.size() != 11) {
-      throw ConfigError(path, fmt::format("line {}", n), fmt::format("expected 11 columns, got {}", f.size()));
+    if (f.size() != columns) {
+      throw ConfigError(path, fmt::format("line {}", n), fmt::format("expected {} columns, got {}", columns, f.size()));
     }
     const std::uint64_t frame = count(f[0], path, n, "frame", 9.0e15);
     const double t_s = number(f[1], path, n, "t");
@@ -94,12 +123,6 @@ std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& pat
                         fmt::format("column t: \"{}\" is not a time in seconds", f[1]));
     }
     const Timestamp stamp = fromSeconds(t_s);
-    if (out.empty() || out.back().sequence != frame || out.back().stamp != stamp) {
-      WorldSnapshot s;
-      s.sequence = frame;
-      s.stamp = stamp;
-      out.push_back(std::move(s));
-    }
     RobotObservation o;
     o.id = RobotId{static_cast<int>(count(f[2], path, n, "robot", 1.0e6))};
     o.pose = {number(f[3], path, n, "x_m"), number(f[4], path, n, "y_m"), number(f[5], path, n, "theta_rad")};
@@ -107,14 +130,74 @@ std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& pat
                   number(f[8], path, n, "omega_rad_s")};
     o.visible = f[9] == "1";
     o.age_s = number(f[10], path, n, "age_s");
-    out.back().robots.push_back(o);
+    if (!v1) {
+      o.source = sourceNamed(f[11], path, n);
+      o.pos_std_m = o.source == PoseSource::camera ? 0.0 : number(f[12], path, n, "pos_std_m");
+    }
+    if (o.source == PoseSource::camera) {
+      frameOf(out, frame, stamp).robots.push_back(o);
+    } else {
+      frameOf(estimates, frame, stamp).robots.push_back(o);
+    }
+  }
+  if (estimated != nullptr) {
+    *estimated = std::move(estimates);
+  }
+  return out;
+}
+
+OdometryLog readOdometryCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw IoError(path + ": cannot open odometry file");
+  }
+  return readOdometryCsv(in, path);
+}
+
+OdometryLog readOdometryCsv(std::istream& in, const std::string& path) {
+  std::string line;
+  std::getline(in, line);
+  if (line != kOdometryHeader) {
+    throw ConfigError(path, "line 1", fmt::format("expected the header \"{}\"", kOdometryHeader));
+  }
+  OdometryLog out;
+  std::size_t n = 1;
+  while (std::getline(in, line)) {
+    ++n;
+    if (in.eof()) {
+      break;  // the unfinished last line of a killed run
+    }
+    if (line.empty()) {
+      continue;
+    }
+    const auto f = split(line);
+    if (f.size() != 5) {
+      throw ConfigError(path, fmt::format("line {}", n), fmt::format("expected 5 columns, got {}", f.size()));
+    }
+    const double t_s = number(f[0], path, n, "t");
+    if (!(std::abs(t_s) < 1.0e9)) {
+      throw ConfigError(path, fmt::format("line {}", n), fmt::format("column t: \"{}\" is not a time in seconds", f[0]));
+    }
+    OdometrySample o;
+    o.t = fromSeconds(t_s);
+    o.robot = RobotId{static_cast<int>(count(f[1], path, n, "robot", 1.0e6))};
+    const double left = number(f[2], path, n, "left_steps");
+    const double right = number(f[3], path, n, "right_steps");
+    if (!(std::abs(left) < 9.0e15 && std::abs(right) < 9.0e15 && left == std::floor(left) &&
+          right == std::floor(right))) {
+      throw ConfigError(path, fmt::format("line {}", n), "columns left_steps, right_steps: whole numbers of steps");
+    }
+    o.left_steps = static_cast<std::int64_t>(left);
+    o.right_steps = static_cast<std::int64_t>(right);
+    out[count(f[4], path, n, "frame", 9.0e15)].push_back(o);
   }
   return out;
 }
 
 ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapshot>& snapshots,
-                    const std::string& commands_out, const std::string& events_out) {
+                    const std::string& commands_out, const std::string& events_out, const OdometryLog& odometry) {
   ControlLoop loop(experiment);
+  PoseFusion fusion(experiment);
   log::CsvWriter commands(commands_out, kCommandsHeader, true);
   std::unique_ptr<log::EventLog> events;
   if (!events_out.empty()) {
@@ -123,7 +206,10 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
   ReplayResult r;
   for (const auto& s : snapshots) {
     ++r.frames;
-    if (auto tick = loop.process(s, {})) {
+    const auto samples = odometry.find(s.sequence);
+    const WorldSnapshot poses =
+        fusion.update(s, samples == odometry.end() ? std::vector<OdometrySample>{} : samples->second);
+    if (auto tick = loop.process(poses, {})) {
       ++r.ticks;
       for (const auto& c : tick->commands) {
         commands.writeRow(formatCommandRow(*tick, c));
@@ -131,6 +217,9 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
       }
     }
     if (events) {
+      for (const auto& e : fusion.takeEvents()) {
+        events->write(e);
+      }
       for (const auto& e : loop.takeEvents()) {
         events->write(e);
       }

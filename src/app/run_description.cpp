@@ -47,7 +47,7 @@ vision::VisionConfig simulatedArenaVision(const Arena& arena) {
 /// physics): "" when nothing.
 std::string arenaIgnores(const nlohmann::json& doc) {
   std::vector<std::string> given;
-  for (const char* key : {"noise", "proximity", "collisions", "stop_when", "dt_s", "log_period_s"}) {
+  for (const char* key : {"noise", "proximity", "stop_when", "dt_s", "log_period_s"}) {
     if (doc.contains(key)) {
       given.emplace_back(key);
     }
@@ -197,6 +197,7 @@ Experiment asExperiment(const RunDescription& run, std::string* note) {
   e.simulation.seed = s.seed;
   e.success = s.success;
   e.safety_filter = s.safety_filter;  // the scenario's, off unless it says
+  e.simulation.collisions = s.collisions;
   if (s.document.contains("plugins")) {
     e.plugins = s.document.at("plugins").get<std::vector<std::string>>();
   }

@@ -76,6 +76,7 @@ struct Runtime::Impl {
             },
             [this](RobotId id, const comm::StopReport& r) { event(stopEvent(id, r)); }),
         control(e, dir, clock, recorder, links),
+        fusion(e),
         vision(e.vision) {
     for (const auto& r : e.robots) {
       robot_times[r.id] = {0.0, std::nullopt};  // part of the run from its start
@@ -89,12 +90,15 @@ struct Runtime::Impl {
   std::unique_ptr<SimulatedWorld> world;
   LinkPool links;
   ControlStage control;
+  Guarded<PoseFusion> fusion;  // the processing thread's, and the API's when robots change
   TruthComparison truth;
+  std::atomic<std::uint64_t> counter_samples{0};
 
   // The run's state, latest results and subscribers (state_mutex).
   mutable std::mutex state_mutex;
   RuntimeState state = RuntimeState::ready;
-  std::optional<WorldSnapshot> latest;
+  std::optional<WorldSnapshot> latest;         ///< the poses the controllers got
+  std::optional<WorldSnapshot> latest_camera;  ///< the camera's of the same frame
   std::optional<vision::TrackResult> latest_track;
   std::vector<SnapshotCallback> snapshot_callbacks;
   std::vector<EventCallback> event_callbacks;
@@ -157,13 +161,33 @@ struct Runtime::Impl {
     control.withLoop([on](ControlLoop& loop) { loop.haltAll(on); });
   }
 
-  /// Every processed frame: poses, the control step, the truth comparison, the subscribers.
+  /// The counters the links received since the last frame, on the run's clock.
+  std::vector<OdometrySample> takeCounters() {
+    std::vector<OdometrySample> samples = links.takeOdometry();
+    for (auto& o : samples) {
+      o.t = clock.fromSteady(o.t);
+    }
+    counter_samples += samples.size();
+    return samples;
+  }
+
+  /// Every processed frame: the pose fusion, poses and counters, the control step, the truth
+  /// comparison, the subscribers.
   void onSnapshot(const WorldSnapshot& s, const vision::TrackResult& track) {
     const Timestamp processed = clock.now();
-    recorder.poses(s);
+    const std::vector<OdometrySample> counters = takeCounters();
+    std::vector<Event> fusion_events;
+    const WorldSnapshot poses = fusion.with([&](PoseFusion& f) {
+      WorldSnapshot out = f.update(s, counters);
+      fusion_events = f.takeEvents();
+      return out;
+    });
+    recorder.odometry(s.sequence, counters);
+    recorder.poses(s, poses);
+    reportEvents(fusion_events);
     std::vector<Event> loop_events;
     const Timestamp captured = capturedAt(clock, s, track);
-    const std::optional<TickResult> tick = control.step(s, captured, processed, loop_events);
+    const std::optional<TickResult> tick = control.step(poses, captured, processed, loop_events);
     reportEvents(loop_events);
     if (!track.events.empty()) {  // robot_lost, colour_drift, ... of the run's robots, on its clock
       const auto in_run = control.withLoop([](const ControlLoop& loop) { return loop.robots(); });
@@ -175,15 +199,18 @@ struct Runtime::Impl {
       }
     }
     truth.compare(s);
-    publish(s, track, tick);
+    truth.compareEstimates(poses);
+    publish(poses, s, track, tick);
   }
 
-  void publish(const WorldSnapshot& s, const vision::TrackResult& track, const std::optional<TickResult>& tick) {
+  void publish(const WorldSnapshot& s, const WorldSnapshot& camera, const vision::TrackResult& track,
+               const std::optional<TickResult>& tick) {
     std::vector<SnapshotCallback> cbs;
     std::vector<ControlCallback> control_cbs;
     {
       std::lock_guard<std::mutex> lock(state_mutex);
       latest = s;
+      latest_camera = camera;
       latest_track = track;
       cbs = snapshot_callbacks;
       if (tick) {
@@ -249,7 +276,7 @@ struct Runtime::Impl {
             recorder.truth(stamp, robots);
             truth.addTruth(stamp, robots);
           },
-          simulated_renderer);
+          simulated_renderer, e.simulation.occlusions);
       simulated = sim.get();
       return sim;
     }
@@ -441,6 +468,7 @@ void Runtime::stop() {
 void Runtime::addRobot(const ExperimentRobot& robot) {
   auto& m = *impl_;
   m.control.withLoop([&](ControlLoop& loop) { loop.addRobot(robot, m.clock.now()); });
+  m.fusion.with([&](PoseFusion& f) { f.setRobot(robot); });
   if (state() == RuntimeState::ready) {
     experiment_.robots.push_back(robot);  // start() opens its link and, simulated, its emulator
   }
@@ -455,6 +483,7 @@ void Runtime::addRobot(const ExperimentRobot& robot) {
 bool Runtime::removeRobot(RobotId id) {
   auto& m = *impl_;
   const bool removed = m.control.withLoop([&](ControlLoop& loop) { return loop.removeRobot(id, m.clock.now()); });
+  m.fusion.with([&](PoseFusion& f) { f.removeRobot(id); });
   if (state() == RuntimeState::ready) {
     auto& robots = experiment_.robots;
     robots.erase(std::remove_if(robots.begin(), robots.end(), [id](const ExperimentRobot& r) { return r.id == id; }),
@@ -596,6 +625,17 @@ log::RunMetrics Runtime::collectMetrics() const {
   if (experiment_.source == SourceKind::simulated) {
     a.tracking_vs_truth = m.truth.summaries();
     a.min_inter_robot_distance_m = m.truth.minimumDistance_m();
+    a.odometry.fused_vs_truth = m.truth.fusedSummaries();
+    a.odometry.predicted_vs_truth = m.truth.predictedSummaries();
+  }
+  a.odometry.pose_source = toString(experiment_.pose_source);
+  a.odometry.counter_samples = m.counter_samples.load();
+  a.odometry.counter_samples_dropped = m.links.odometryDropped();
+  for (const auto& [id, o] : m.fusion.with([](const PoseFusion& f) { return f.report(); })) {
+    a.odometry.robots[id] = {o.left_scale, o.right_scale, o.slips, std::nullopt};
+    if (m.world) {
+      a.odometry.robots[id].true_wheel_scales = m.world->wheelScales(id);
+    }
   }
   a.links = m.links.metrics();
   m.control.addGroupMetrics(r.group);
@@ -645,7 +685,7 @@ std::optional<vision::MarkerPreview> Runtime::markerPreview(const cv::Mat& frame
   {
     std::lock_guard<std::mutex> lock(m.state_mutex);
     track = m.latest_track;
-    snapshot = m.latest;
+    snapshot = m.latest_camera;  // the triangle of the pose the camera measured
   }
   if (frame.empty() || !snapshot) {
     return std::nullopt;

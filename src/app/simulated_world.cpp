@@ -1,14 +1,38 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/app/simulated_world.hpp"
 
+#include <random>
 #include <thread>
 
 #include <fmt/format.h>
 
 #include "morepucks/model/epuck.hpp"
 #include "morepucks/model/error.hpp"
+#include "morepucks/model/geometry.hpp"
 
 namespace morepucks::app {
+
+std::pair<double, double> drawWheelScales(const SimulationSetup& simulation, RobotId id) {
+  std::mt19937_64 rng(simulation.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(id.value) * 7919ULL + 3U);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double common = 1.0 + simulation.wheel_diameter_error * unit(rng);
+  const double left = common * (1.0 + simulation.wheel_error * unit(rng));
+  const double right = common * (1.0 + simulation.wheel_error * unit(rng));
+  return {left, right};
+}
+
+std::vector<vision::Occluder> occludersAt(const std::vector<Occlusion>& occlusions, double t_s) {
+  std::vector<vision::Occluder> out;
+  for (const Occlusion& o : occlusions) {
+    if (t_s >= o.t_s && t_s < o.t_s + o.duration_s) {
+      vision::Occluder hand;
+      hand.center_m = o.center_m;
+      hand.radii_m = o.radii_m;
+      out.push_back(hand);
+    }
+  }
+  return out;
+}
 
 SimulatedWorld::SimulatedWorld(const Experiment& experiment)
     : experiment_(experiment), body_radius_m_(EpuckGeometry{}.body_radius_m) {
@@ -44,6 +68,14 @@ void SimulatedWorld::SimRobot::kill() {
   }
 }
 
+void SimulatedWorld::SimRobot::push(Vec2 by_m) {
+  if (wifi) {
+    wifi->push(by_m);
+  } else {
+    bluetooth->push(by_m);
+  }
+}
+
 void SimulatedWorld::SimRobot::setProximity(const std::array<std::int16_t, 8>& values) {
   if (wifi) {
     wifi->setProximity(values);
@@ -57,9 +89,12 @@ std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
     throw InvalidArgument(fmt::format("simulated robot {} needs an initial pose", robot.id.value));
   }
   SimRobot emulated;
+  const auto [left_scale, right_scale] = drawWheelScales(experiment_.simulation, robot.id);
   if (robot.radio == "wifi") {
     comm::WifiEmulatorConfig cfg;
     cfg.pose = *robot.initial_pose;
+    cfg.left_wheel_scale = left_scale;
+    cfg.right_wheel_scale = right_scale;
     emulated.wifi = std::make_unique<comm::EmulatedWifiEpuck>(cfg);
   } else {
     comm::EmulatorConfig cfg;
@@ -68,6 +103,8 @@ std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
     cfg.seed =
         static_cast<std::uint32_t>(experiment_.simulation.seed * 31U + static_cast<std::uint64_t>(robot.id.value));
     cfg.pose = *robot.initial_pose;
+    cfg.left_wheel_scale = left_scale;
+    cfg.right_wheel_scale = right_scale;
     cfg.streaming_extension = robot.firmware == "extended";
     cfg.firmware = robot.firmware == "epuck2" ? comm::FirmwareModel::epuck2 : comm::FirmwareModel::epuck1;
     emulated.bluetooth = std::make_unique<comm::EmulatedEpuck>(cfg);
@@ -78,6 +115,7 @@ std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
     throw InvalidArgument(fmt::format("robot {} is already simulated", robot.id.value));
   }
   robots_.emplace(robot.id, std::move(emulated));
+  wheel_scales_[robot.id] = {left_scale, right_scale};
   return path;
 }
 
@@ -119,6 +157,45 @@ std::vector<RobotObservation> SimulatedWorld::truth() const {
   return out;
 }
 
+std::optional<std::pair<double, double>> SimulatedWorld::wheelScales(RobotId id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = wheel_scales_.find(id);
+  return it == wheel_scales_.end() ? std::nullopt : std::make_optional(it->second);
+}
+
+void SimulatedWorld::resolveCollisions() {
+  if (!experiment_.simulation.collisions) {
+    return;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<SimRobot*> bodies;
+  std::vector<Vec2> at;
+  for (auto& [id, emu] : robots_) {
+    bodies.push_back(&emu);
+    at.push_back(emu.pose().position());
+  }
+  std::vector<Vec2> moved = at;
+  const double r = body_radius_m_;
+  for (std::size_t i = 0; i < moved.size(); ++i) {  // the arena's few robots: every pair
+    for (std::size_t j = i + 1; j < moved.size(); ++j) {
+      const Vec2 d = moved[j] - moved[i];
+      const double gap = norm(d);
+      if (gap < 2.0 * r && gap > 1e-9) {
+        const Vec2 half = d * (0.5 * (2.0 * r - gap) / gap);
+        moved[i] -= half;
+        moved[j] += half;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    moved[i] = experiment_.vision.arena.pushOut(moved[i], r);
+    const Vec2 by = moved[i] - at[i];
+    if (by.x != 0.0 || by.y != 0.0) {
+      bodies[i]->push(by);
+    }
+  }
+}
+
 std::map<RobotId, std::pair<int, int>> SimulatedWorld::wheelCommands() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::map<RobotId, std::pair<int, int>> out;
@@ -151,13 +228,15 @@ std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> SimulatedWor
 }
 
 SimulatedCameraSource::SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config,
-                                             double noise_sigma, Clock clock, TruthSink on_truth, Renderer renderer)
+                                             double noise_sigma, Clock clock, TruthSink on_truth, Renderer renderer,
+                                             std::vector<Occlusion> occlusions)
     : world_(world),
       camera_(config),
       noise_sigma_(noise_sigma),
       clock_(std::move(clock)),
       on_truth_(std::move(on_truth)),
-      renderer_(std::move(renderer)) {}
+      renderer_(std::move(renderer)),
+      occlusions_(std::move(occlusions)) {}
 
 bool SimulatedCameraSource::read(vision::Frame& frame) {
   if (closed_) {
@@ -179,6 +258,7 @@ bool SimulatedCameraSource::read(vision::Frame& frame) {
   if (closed_) {
     return false;
   }
+  world_.resolveCollisions();
   const auto truth = world_.truth();
   world_.refreshProximity(truth);
   frame.stamp = clock_();
@@ -197,6 +277,7 @@ bool SimulatedCameraSource::read(vision::Frame& frame) {
     vision::RenderEffects effects;
     effects.noise_sigma = noise_sigma_;
     effects.noise_seed = index_ + 1;
+    effects.occluders = occludersAt(occlusions_, toSeconds(frame.stamp));
     frame.image = camera_.render(markers, effects);
   }
   frame.index = index_++;

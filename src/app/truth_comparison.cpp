@@ -24,16 +24,52 @@ void TruthComparison::addTruth(Timestamp stamp, const std::vector<RobotObservati
   }
 }
 
-void TruthComparison::compare(const WorldSnapshot& s) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  while (!frames_.empty() && frames_.front().first < s.stamp) {
+const std::vector<RobotObservation>* TruthComparison::truthAt(Timestamp stamp) {
+  while (!frames_.empty() && frames_.front().first < stamp) {
     frames_.pop_front();
   }
-  if (frames_.empty() || frames_.front().first != s.stamp) {
+  if (frames_.empty() || frames_.front().first != stamp) {
+    return nullptr;
+  }
+  return &frames_.front().second;
+}
+
+void TruthComparison::compareEstimates(const WorldSnapshot& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::vector<RobotObservation>* truth = truthAt(s.stamp);
+  if (truth == nullptr) {
+    return;
+  }
+  for (const auto& t : *truth) {
+    const RobotObservation* o = s.find(t.id);
+    if (o == nullptr || o->source == PoseSource::camera) {
+      continue;
+    }
+    const double mm = distance(o->pose.position(), t.pose.position()) * 1000.0;
+    const double deg = std::abs(radToDeg(angleDifference(o->pose.theta_rad, t.pose.theta_rad)));
+    (o->source == PoseSource::fused ? fused_position_mm_ : predicted_position_mm_).add(mm);
+    (o->source == PoseSource::fused ? fused_heading_deg_ : predicted_heading_deg_).add(deg);
+  }
+}
+
+std::optional<std::pair<SampleSummary, SampleSummary>> TruthComparison::fusedSummaries() const {
+  const SampleSummary p = fused_position_mm_.summarize();
+  return p.count == 0 ? std::nullopt : std::make_optional(std::make_pair(p, fused_heading_deg_.summarize()));
+}
+
+std::optional<std::pair<SampleSummary, SampleSummary>> TruthComparison::predictedSummaries() const {
+  const SampleSummary p = predicted_position_mm_.summarize();
+  return p.count == 0 ? std::nullopt : std::make_optional(std::make_pair(p, predicted_heading_deg_.summarize()));
+}
+
+void TruthComparison::compare(const WorldSnapshot& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::vector<RobotObservation>* truth = truthAt(s.stamp);
+  if (truth == nullptr) {
     return;
   }
   last_error_m_.clear();
-  for (const auto& t : frames_.front().second) {
+  for (const auto& t : *truth) {
     const RobotObservation* o = s.find(t.id);
     if (o != nullptr && o->visible) {
       const double error_m = distance(o->pose.position(), t.pose.position());

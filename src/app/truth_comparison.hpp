@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -22,6 +23,12 @@ class TruthComparison {
   void addTruth(Timestamp stamp, const std::vector<RobotObservation>& truth);
   /// Compares the visible robots of `s` with the truth of the same frame, when it is still kept.
   void compare(const WorldSnapshot& s);
+  /// Compares the estimator's poses of `s` (source fused or predicted) with the truth of the same frame.
+  void compareEstimates(const WorldSnapshot& s);
+  /// The estimator's position (mm) and heading (deg) errors: seen (fused) and unseen (predicted);
+  /// nullopt without any.
+  std::optional<std::pair<SampleSummary, SampleSummary>> fusedSummaries() const;
+  std::optional<std::pair<SampleSummary, SampleSummary>> predictedSummaries() const;
   /// Tracked vs true position of each robot of the last compared frame (m).
   std::map<RobotId, double> lastErrors() const;
   /// Position error (mm) and heading error (deg) over the run.
@@ -37,6 +44,12 @@ class TruthComparison {
   double min_distance_m_ = std::numeric_limits<double>::infinity();
   LatencyStats position_error_mm_;
   LatencyStats heading_error_deg_;
+  LatencyStats fused_position_mm_;
+  LatencyStats fused_heading_deg_;
+  LatencyStats predicted_position_mm_;
+  LatencyStats predicted_heading_deg_;
+  /// The truth of the frame stamped `stamp` (nullptr when no longer kept). Under mutex_.
+  const std::vector<RobotObservation>* truthAt(Timestamp stamp);
 };
 
 }  // namespace morepucks::app

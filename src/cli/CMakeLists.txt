@@ -2,7 +2,8 @@
 # morepucks-cli: thin subcommands over the core. Each subcommand lives in its own cmd_*.cpp and is
 # listed in commands.hpp / main.cpp.
 set(MOREPUCKS_CLI_SOURCES main.cpp cli_common.cpp cmd_controllers.cpp cmd_simulate.cpp cmd_bench.cpp cmd_study.cpp)
-foreach(extra cmd_track.cpp cmd_calibrate.cpp cmd_link.cpp cmd_emulate.cpp cmd_run.cpp cmd_replay.cpp cmd_edit.cpp)
+foreach(extra cmd_track.cpp cmd_calibrate.cpp cmd_link.cpp cmd_emulate.cpp cmd_run.cpp cmd_replay.cpp cmd_edit.cpp
+              cmd_calibrate_odometry.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra})
     list(APPEND MOREPUCKS_CLI_SOURCES ${extra})
     string(REPLACE ".cpp" "" stem ${extra})

@@ -24,6 +24,7 @@ void addStudyCommand(CLI::App& app, CommandList& commands);
 // Added by the vision, communication and runtime layers (compiled when their files exist):
 void addTrackCommand(CLI::App& app, CommandList& commands);
 void addCalibrateCommand(CLI::App& app, CommandList& commands);
+void addCalibrateOdometryCommand(CLI::App& app, CommandList& commands);
 void addLinkCommand(CLI::App& app, CommandList& commands);
 void addEmulateCommand(CLI::App& app, CommandList& commands);
 void addRunCommand(CLI::App& app, CommandList& commands);

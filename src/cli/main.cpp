@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
 #endif
 #ifdef MOREPUCKS_HAVE_CMD_REPLAY
   cli::addReplayCommand(app, commands);
+  cli::addCalibrateOdometryCommand(app, commands);
 #endif
 #ifdef MOREPUCKS_HAVE_CMD_EDIT
   cli::addEditCommand(app, commands);

@@ -76,6 +76,7 @@ struct EmulatedEpuck::Impl {
         firmware(body, cfg.streaming_extension, cfg.firmware),
         ring(cfg.firmware == FirmwareModel::epuck2) {
     firmware.leaveParserIn(cfg.initial_parser);
+    body.setWheelScales(cfg.left_wheel_scale, cfg.right_wheel_scale);
     if (cfg.blackout_for_s > 0)
       blackout.set(Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s)), cfg.blackout_for_s);
   }
@@ -392,6 +393,14 @@ void EmulatedEpuck::injectNoise(std::size_t n) {
 void EmulatedEpuck::setProximity(const std::array<std::int16_t, 8>& values) {
   std::lock_guard<std::mutex> lock(impl_->m);
   impl_->firmware.setProximity(values);
+}
+
+void EmulatedEpuck::push(Vec2 by_m) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  Pose2D p = impl_->body.pose();
+  p.x_m += by_m.x;
+  p.y_m += by_m.y;
+  impl_->body.setPose(p);
 }
 
 void EmulatedEpuck::loseReplies(int n) {

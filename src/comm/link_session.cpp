@@ -227,8 +227,9 @@ void RobotLink::Impl::onBinaryReply(const std::vector<std::uint8_t>& bytes) {
     return;
   }
   if (v.speed_steps_s) onSpeedReport(*v.speed_steps_s);
+  const Timestamp sampled = requestMidpoint();
   completeRequest();
-  publish(v);
+  publish(v, sampled);
   if (phase_ == Phase::stopping) {
     awaitStopReply();  // the poll in flight when the stop was written has been answered
     return;
@@ -371,8 +372,9 @@ void RobotLink::Impl::onValuesLine(const std::string& line, Purpose p) {
     return;
   }
   if (v.speed_steps_s) onSpeedReport(*v.speed_steps_s);
+  const Timestamp sampled = requestMidpoint();
   completeRequest();
-  publish(v);
+  publish(v, sampled);
   if (p == Purpose::init) {
     goReady();
   } else {
@@ -402,15 +404,26 @@ void RobotLink::Impl::onStreamFrame(const std::string& line) {
     return;
   }
   guarded_state_.count(&LinkStats::stream_frames);
-  publish(v);
+  publish(v, std::nullopt);
 }
 
-void RobotLink::Impl::publish(const SensorValues& v) {
+Timestamp RobotLink::Impl::requestMidpoint() const {
+  const auto now = LinkClock::now();
+  const auto mid = inflight_->sent + (now - inflight_->sent) / 2;
+  return std::chrono::duration_cast<Timestamp>(mid.time_since_epoch());
+}
+
+void RobotLink::Impl::publish(const SensorValues& v, std::optional<Timestamp> sampled) {
   const Timestamp now = steadyNow();
   bool has_callback = false;
   const SensorSnapshot copy = guarded_state_.with([&](LinkShared& sh) {
     has_callback = static_cast<bool>(sh.sensor_cb);
-    return sh.sensors.update(v, now);
+    // A streamed frame has no request: it left the robot about half a round trip ago.
+    const Timestamp read_at =
+        sampled ? *sampled
+                : now - std::chrono::duration_cast<Timestamp>(
+                            std::chrono::duration<double, std::milli>(0.5 * sh.stats.rtt_mean_ms));
+    return sh.sensors.update(v, now, read_at);
   });
   if (has_callback) invokeSensorCallback(copy);
 }

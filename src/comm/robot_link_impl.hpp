@@ -215,7 +215,10 @@ struct RobotLink::Impl : std::enable_shared_from_this<RobotLink::Impl> {
   void onValuesLine(const std::string& line, Purpose p);
   unsigned streamMask() const;
   void onStreamFrame(const std::string& line);
-  void publish(const SensorValues& v);
+  /// Merges `v` into the sensors; `sampled`: when the robot read them (nullopt: a streamed frame).
+  void publish(const SensorValues& v, std::optional<Timestamp> sampled);
+  /// The middle of the in-flight request's round trip (steadyNow() time).
+  Timestamp requestMidpoint() const;
   void finishQuery(std::optional<std::string> reply);
   void failAllQueries();
   void onTimeout();

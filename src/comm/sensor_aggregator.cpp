@@ -21,7 +21,7 @@ void take(const std::optional<T>& from, std::optional<T>& to, Timestamp now, Tim
 
 }  // namespace
 
-const SensorSnapshot& SensorAggregator::update(const SensorValues& v, Timestamp now) {
+const SensorSnapshot& SensorAggregator::update(const SensorValues& v, Timestamp now, Timestamp sampled) {
   SensorSnapshot& s = snapshot_;
   take(v.proximity, s.values.proximity, now, &s.proximity_time);
   take(v.ambient, s.values.ambient, now, &s.ambient_time);
@@ -34,6 +34,7 @@ const SensorSnapshot& SensorAggregator::update(const SensorValues& v, Timestamp 
     updateSteps(*v.steps);
     s.values.steps = v.steps;
     s.steps_time = now;
+    s.steps_sampled = sampled;
   }
   ++s.updates;
   return s;

@@ -44,6 +44,7 @@ EpuckGeometry epuck2Geometry() {
 
 struct EmulatedWifiEpuck::Impl {
   explicit Impl(WifiEmulatorConfig c) : cfg(c), body(epuck2Geometry(), c.pose) {
+    body.setWheelScales(cfg.left_wheel_scale, cfg.right_wheel_scale);
     if (cfg.blackout_for_s > 0)
       blackout.set(Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s)), cfg.blackout_for_s);
   }
@@ -270,6 +271,14 @@ EmulatedWifiEpuck::Status EmulatedWifiEpuck::status() const {
   s.left_steps = impl_->body.leftSteps();
   s.right_steps = impl_->body.rightSteps();
   return s;
+}
+
+void EmulatedWifiEpuck::push(Vec2 by_m) {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  Pose2D p = impl_->body.pose();
+  p.x_m += by_m.x;
+  p.y_m += by_m.y;
+  impl_->body.setPose(p);
 }
 
 void EmulatedWifiEpuck::setProximity(const std::array<std::int16_t, 8>& values) {

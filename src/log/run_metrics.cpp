@@ -37,6 +37,32 @@ void addSimulator(const SimulatorMetrics& s, nlohmann::json& j) {
   j["stop_condition_met"] = s.stop_condition_met;
 }
 
+nlohmann::json errorsToJson(const std::optional<std::pair<SampleSummary, SampleSummary>>& e) {
+  if (!e) {
+    return nullptr;
+  }
+  return {{"position_error", toJson(e->first, "mm")}, {"heading_error", toJson(e->second, "deg")}};
+}
+
+nlohmann::json toJson(const OdometryMetrics& o) {
+  nlohmann::json robots = nlohmann::json::object();
+  for (const auto& [id, r] : o.robots) {
+    robots[std::to_string(id.value)] = {{"left_wheel_scale", r.left_wheel_scale},
+                                        {"right_wheel_scale", r.right_wheel_scale},
+                                        {"wheel_slips", r.wheel_slips}};
+    if (r.true_wheel_scales) {
+      robots[std::to_string(id.value)]["true_left_wheel_scale"] = r.true_wheel_scales->first;
+      robots[std::to_string(id.value)]["true_right_wheel_scale"] = r.true_wheel_scales->second;
+    }
+  }
+  return {{"pose_source", o.pose_source},
+          {"counter_samples", o.counter_samples},
+          {"counter_samples_dropped", o.counter_samples_dropped},
+          {"fused_vs_truth", errorsToJson(o.fused_vs_truth)},
+          {"predicted_vs_truth", errorsToJson(o.predicted_vs_truth)},
+          {"robots", std::move(robots)}};
+}
+
 void addArena(const ArenaMetrics& a, nlohmann::json& j) {
   j["frames_captured"] = a.frames_captured;
   j["capture_fps"] = a.capture_fps;
@@ -59,6 +85,7 @@ void addArena(const ArenaMetrics& a, nlohmann::json& j) {
     j["tracking_vs_truth"] = {{"position_error", toJson(a.tracking_vs_truth->first, "mm")},
                               {"heading_error", toJson(a.tracking_vs_truth->second, "deg")}};
   }
+  j["odometry"] = toJson(a.odometry);
   nlohmann::json links = nlohmann::json::object();
   for (const auto& [id, l] : a.links) {
     links[std::to_string(id.value)] = toJson(l);

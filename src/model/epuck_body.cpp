@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "morepucks/model/angles.hpp"
+#include "morepucks/model/error.hpp"
 
 namespace morepucks {
 
@@ -17,10 +18,17 @@ void EpuckBody::setSpeedCommand(double left_steps_s, double right_steps_s) {
   right_real_ = firmwareRealSpeed(right_cmd_);
 }
 
+void EpuckBody::setWheelScales(double left, double right) {
+  MOREPUCKS_THROW_UNLESS(left > 0.5 && left < 1.5 && right > 0.5 && right < 1.5,
+                         "wheel scales must lie in (0.5, 1.5)");
+  left_scale_ = left;
+  right_scale_ = right;
+}
+
 void EpuckBody::advance(double dt_s) {
   const double mps = geometry_.metresPerStep();
-  const double vl = left_real_ * mps;
-  const double vr = right_real_ * mps;
+  const double vl = left_real_ * mps * left_scale_;
+  const double vr = right_real_ * mps * right_scale_;
   const double v = 0.5 * (vl + vr);
   const double omega = (vr - vl) / geometry_.axle_m;
   const double th = pose_.theta_rad;
@@ -42,8 +50,8 @@ void EpuckBody::advance(double dt_s) {
 
 Twist2D EpuckBody::twist() const {
   const double mps = geometry_.metresPerStep();
-  const double v = 0.5 * (left_real_ + right_real_) * mps;
-  const double omega = (right_real_ - left_real_) * mps / geometry_.axle_m;
+  const double v = 0.5 * (left_real_ * left_scale_ + right_real_ * right_scale_) * mps;
+  const double omega = (right_real_ * right_scale_ - left_real_ * left_scale_) * mps / geometry_.axle_m;
   return {v * std::cos(pose_.theta_rad), v * std::sin(pose_.theta_rad), omega};
 }
 

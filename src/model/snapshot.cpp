@@ -5,6 +5,15 @@
 
 namespace morepucks {
 
+const char* toString(PoseSource source) {
+  switch (source) {
+    case PoseSource::camera: return "camera";
+    case PoseSource::fused: return "fused";
+    case PoseSource::predicted: return "predicted";
+  }
+  return "?";
+}
+
 const RobotObservation* WorldSnapshot::find(RobotId id) const {
   for (const auto& r : robots) {
     if (r.id == id) {
@@ -17,7 +26,7 @@ const RobotObservation* WorldSnapshot::find(RobotId id) const {
 std::optional<double> visibleSpread(const WorldSnapshot& snapshot) {
   std::vector<Vec2> points;
   for (const auto& o : snapshot.robots) {
-    if (o.visible) {
+    if (o.hasPose()) {
       points.push_back(o.pose.position());
     }
   }
@@ -32,7 +41,7 @@ std::vector<SnapshotEdge> diskGraphEdges(const WorldSnapshot& snapshot, double r
   const auto& r = snapshot.robots;
   for (std::size_t i = 0; i < r.size(); ++i) {
     for (std::size_t j = i + 1; j < r.size(); ++j) {
-      if (r[i].visible && r[j].visible && distance(r[i].pose.position(), r[j].pose.position()) <= range_m) {
+      if (r[i].hasPose() && r[j].hasPose() && distance(r[i].pose.position(), r[j].pose.position()) <= range_m) {
         edges.emplace_back(i, j);
       }
     }

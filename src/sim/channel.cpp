@@ -112,7 +112,7 @@ const Channel::Index& Channel::viewIndex(double t_s) {
   index.positions.clear();
   for (const auto& [id, samples] : history_) {
     const Sample* s = sampleAt(samples, when);
-    if (s != nullptr && s->state.visible) {
+    if (s != nullptr && s->state.hasPose()) {
       index.ids.push_back(id);
       index.samples.push_back(s);
       index.positions.push_back(s->state.pose.position());
@@ -175,7 +175,7 @@ std::vector<control::Neighbour> Channel::viewEveryRobot(RobotId self, double t_s
       continue;
     }
     const Sample* s = sampleAt(samples, when);
-    if (s == nullptr || !s->state.visible) {
+    if (s == nullptr || !s->state.hasPose()) {
       continue;
     }
     const double d = me != nullptr ? distance(me->pose.position(), s->state.pose.position())

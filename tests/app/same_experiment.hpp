@@ -108,6 +108,8 @@ inline void expectSameRobot(const ExperimentRobot& a, const ExperimentRobot& b) 
     EXPECT_EQ(*a.initial_pose, *b.initial_pose);
   }
   EXPECT_EQ(a.model.lookahead_m, b.model.lookahead_m);
+  EXPECT_EQ(a.model.epuck.wheel_diameter_m, b.model.epuck.wheel_diameter_m);
+  EXPECT_EQ(a.model.epuck.axle_m, b.model.epuck.axle_m);
   EXPECT_EQ(a.widgets, b.widgets);
 }
 
@@ -141,6 +143,8 @@ inline void expectSameExperiment(const Experiment& a, const Experiment& b) {
   EXPECT_EQ(a.safety.max_pose_age_s, b.safety.max_pose_age_s);
   EXPECT_EQ(a.safety.arena_margin_m, b.safety.arena_margin_m);
   EXPECT_EQ(a.safety.stop_on_degraded_link, b.safety.stop_on_degraded_link);
+  EXPECT_EQ(a.safety.max_position_std_m, b.safety.max_position_std_m);
+  EXPECT_EQ(a.pose_source, b.pose_source);
   EXPECT_EQ(a.duration_s, b.duration_s);
   EXPECT_EQ(a.record.video, b.record.video);
   EXPECT_EQ(a.record.video_overlay, b.record.video_overlay);
@@ -148,6 +152,16 @@ inline void expectSameExperiment(const Experiment& a, const Experiment& b) {
   EXPECT_EQ(a.simulation.latency_ms, b.simulation.latency_ms);
   EXPECT_EQ(a.simulation.jitter_ms, b.simulation.jitter_ms);
   EXPECT_EQ(a.simulation.noise_sigma, b.simulation.noise_sigma);
+  EXPECT_EQ(a.simulation.wheel_diameter_error, b.simulation.wheel_diameter_error);
+  EXPECT_EQ(a.simulation.wheel_error, b.simulation.wheel_error);
+  EXPECT_EQ(a.simulation.collisions, b.simulation.collisions);
+  ASSERT_EQ(a.simulation.occlusions.size(), b.simulation.occlusions.size());
+  for (std::size_t i = 0; i < a.simulation.occlusions.size(); ++i) {
+    EXPECT_EQ(a.simulation.occlusions[i].t_s, b.simulation.occlusions[i].t_s);
+    EXPECT_EQ(a.simulation.occlusions[i].duration_s, b.simulation.occlusions[i].duration_s);
+    expectSameVec(a.simulation.occlusions[i].center_m, b.simulation.occlusions[i].center_m, "occlusion centre");
+    expectSameVec(a.simulation.occlusions[i].radii_m, b.simulation.occlusions[i].radii_m, "occlusion radii");
+  }
   EXPECT_EQ(control::toJson(a.safety_filter), control::toJson(b.safety_filter));
   ASSERT_EQ(a.success.has_value(), b.success.has_value());
   if (a.success) {

@@ -24,7 +24,17 @@
 namespace morepucks::app {
 
 /// Why the gate stopped a robot (None: the command passed).
-enum class GateReason { none, not_visible, stale_pose, link_down, outside_arena, controller_error, non_finite, halted };
+enum class GateReason {
+  none,
+  not_visible,     ///< no pose: the camera does not see the robot and nothing predicts it
+  stale_pose,      ///< the pose (a prediction: its counters) is older than safety.max_pose_age_s
+  uncertain_pose,  ///< the estimated position's standard deviation passed safety.max_position_std_m
+  link_down,
+  outside_arena,
+  controller_error,
+  non_finite,
+  halted
+};
 const char* toString(GateReason reason);
 
 enum class LinkHealth { ready, degraded, down };

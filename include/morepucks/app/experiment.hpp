@@ -37,8 +37,14 @@ std::optional<WidgetKind> widgetKindFromString(const std::string& name);
 /// toString of every kind, in kWidgetKinds' order.
 std::vector<std::string> widgetKindNames();
 
+/// Where the controllers' poses come from: the camera alone, or the camera fused with each robot's
+/// wheel step counters (app::PoseFusion; a robot whose link reports no counters keeps the camera's).
+enum class PoseSourceMode { camera, fused };
+const char* toString(PoseSourceMode mode);
+
 struct SafetyLimits {
-  double max_pose_age_s = 0.2;   ///< a robot whose pose is older is stopped
+  double max_pose_age_s = 0.2;   ///< a robot whose pose is older is stopped (a prediction: whose counters are)
+  double max_position_std_m = 0.02;  ///< a robot whose estimated position is less certain is stopped
   double arena_margin_m = 0.02;  ///< a robot whose barycentre comes closer to a wall is stopped (latched)
   bool stop_on_degraded_link = true;
 };
@@ -48,11 +54,25 @@ struct RecordOptions {
   bool video_overlay = false;  ///< draw poses and ids on the recorded frames
 };
 
+/// A hand (an ellipse drawn over the markers) held over the arena for a while.
+struct Occlusion {
+  double t_s = 0.0;  ///< from this time of the run ...
+  double duration_s = 0.0;
+  Vec2 center_m;
+  Vec2 radii_m;
+};
+
 struct SimulationSetup {
   std::uint64_t seed = 1;
   double latency_ms = 5.0;  ///< emulated Bluetooth one-way latency
   double jitter_ms = 1.0;
   double noise_sigma = 0.0;  ///< grey-level noise of the rendered frames
+  /// Each robot's wheels are this much larger or smaller than nominal, both alike (drawn uniformly
+  /// in +-this from the seed), and each wheel by up to wheel_error besides: what odometry meets.
+  double wheel_diameter_error = 0.02;
+  double wheel_error = 0.005;
+  bool collisions = true;  ///< bodies push each other and are stopped by walls (the wheels slip)
+  std::vector<Occlusion> occlusions;
 };
 
 struct ExperimentRobot {
@@ -72,7 +92,8 @@ struct ExperimentRobot {
   std::string controller;
   control::ParamSet params;
   std::optional<Pose2D> initial_pose;  ///< simulated source: where the robot starts
-  /// An e-puck (the lab has no other robot); its look-ahead is the experiment file's lookahead_m.
+  /// An e-puck (the lab has no other robot); its look-ahead is the experiment file's lookahead_m,
+  /// its wheel diameter and axle (model.epuck) the file's wheel_diameter_m and axle_length_m.
   control::ModelConfig model;
   /// The GUI widgets this virtual robot shows; the CLI ignores them.
   std::vector<WidgetKind> widgets{kWidgetKinds.begin(), kWidgetKinds.end()};
@@ -113,6 +134,7 @@ struct Experiment {
   /// The safety filter of every robot's control step: on unless the file's "safety_filter" says
   /// otherwise (the thesis experiments keep their laws faithful and turn it off).
   control::SafetyFilterConfig safety_filter = experimentFilterDefaults();
+  PoseSourceMode pose_source = PoseSourceMode::fused;
   std::vector<ExperimentRobot> robots;
 };
 

@@ -5,6 +5,9 @@
 // exactly as on the real arena, and the emulators' bodies are the ground truth. Each camera frame
 // also sets every emulator's IR proximity values (what its N command reports) to the readings
 // sim::emulateProximity gives its body against the arena's walls, obstacles and the other robots.
+// What makes odometry real is modelled too: each robot's wheels are a little larger or smaller than
+// nominal (drawn from the seed), bodies that meet are pushed apart and walls hold them (their wheels
+// then slip), and scheduled hands occlude the camera's view.
 #pragma once
 
 #include <chrono>
@@ -12,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -38,6 +42,12 @@ class SimulatedWorld {
   std::string devicePath(RobotId id) const;
   /// Current true poses of every robot.
   std::vector<RobotObservation> truth() const;
+  /// The true wheel scale factors of robot `id` (left, right: 1.01 is a wheel 1 % larger than the
+  /// nominal diameter); nullopt when unknown.
+  std::optional<std::pair<double, double>> wheelScales(RobotId id) const;
+  /// Pushes overlapping bodies apart (each by half the overlap) and back out of walls and
+  /// obstacles, without turning their wheels; nothing when the experiment's collisions are off.
+  void resolveCollisions();
   /// The wheel speeds (steps/s) each emulated robot is driving at now, by robot: left, right.
   std::map<RobotId, std::pair<int, int>> wheelCommands() const;
   /// Sets every emulated robot's IR proximity values to the noiseless emulated readings of its body
@@ -60,9 +70,17 @@ class SimulatedWorld {
     std::pair<int, int> wheels() const;
     void kill();
     void setProximity(const std::array<std::int16_t, 8>& values);
+    void push(Vec2 by_m);
   };
   std::map<RobotId, SimRobot> robots_;
+  std::map<RobotId, std::pair<double, double>> wheel_scales_;
 };
+
+/// The wheel scale factors of robot `id` in an experiment (left, right): one common error drawn in
+/// +-wheel_diameter_error and one per wheel in +-wheel_error, from the simulation seed.
+std::pair<double, double> drawWheelScales(const SimulationSetup& simulation, RobotId id);
+/// The hands of `occlusions` over the arena at `t_s`.
+std::vector<vision::Occluder> occludersAt(const std::vector<Occlusion>& occlusions, double t_s);
 
 /// A frame source that renders the simulated world at the camera's frame rate, in real time.
 /// Frames are stamped with the runtime clock (`clock()` = time since the run started); each frame's
@@ -74,9 +92,10 @@ class SimulatedCameraSource : public vision::FrameSource {
   using TruthSink = std::function<void(Timestamp, const std::vector<RobotObservation>&)>;
   /// Renders frame `index` of the robots at their true poses (BGR, the configured size).
   using Renderer = std::function<cv::Mat(const std::vector<RobotObservation>& truth, std::uint64_t index)>;
-  /// Frames come from `renderer` when given, else from the mock camera of `config`.
+  /// Frames come from `renderer` when given, else from the mock camera of `config` (with the hands of
+  /// `occlusions` drawn at their times on the run's clock).
   SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config, double noise_sigma, Clock clock,
-                        TruthSink on_truth, Renderer renderer = {});
+                        TruthSink on_truth, Renderer renderer = {}, std::vector<Occlusion> occlusions = {});
   bool read(vision::Frame& frame) override;
   vision::SourceInfo info() const override;
   /// Makes read() return false (end of stream) from now on.
@@ -89,6 +108,7 @@ class SimulatedCameraSource : public vision::FrameSource {
   Clock clock_;
   TruthSink on_truth_;
   Renderer renderer_;
+  std::vector<Occlusion> occlusions_;
   std::uint64_t index_ = 0;
   Timestamp next_{0};
   std::atomic<bool> closed_{false};

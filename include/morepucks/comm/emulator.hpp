@@ -44,6 +44,10 @@ struct EmulatorConfig {
   std::uint32_t seed = 1;
   std::string link_path;  ///< if set, a symlink to the device is created there
   Pose2D pose{};          ///< initial pose of the body
+  /// The wheels' true size relative to the nominal diameter (EpuckBody::setWheelScales): the body
+  /// moves by this much more per step than the counters say.
+  double left_wheel_scale = 1.0;
+  double right_wheel_scale = 1.0;
   /// A two-way radio blackout `blackout_for_s` long, starting `blackout_at_s` after the emulator
   /// was made (none when blackout_for_s <= 0): every byte either way is lost meanwhile.
   double blackout_at_s = 0.0;
@@ -85,6 +89,9 @@ class EmulatedEpuck {
   /// The robot drives at these speeds, as a previous host's D left it (speeds and the E echo).
   void driveAsPreviousHost(int left_steps_s, int right_steps_s);
   void setProximity(const std::array<std::int16_t, 8>& values);
+  /// Moves the body by `by_m` without turning its wheels (a push: a collision, a wall); the
+  /// counters keep what the motors did, so the robot's odometry sees a slip.
+  void push(Vec2 by_m);
 
   struct Status {
     int left_command = 0;  ///< steps/s

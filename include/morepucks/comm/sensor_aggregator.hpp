@@ -18,6 +18,10 @@ struct SensorSnapshot {
   SensorValues values;
   Timestamp proximity_time{0};
   Timestamp steps_time{0};
+  /// When the robot read the step counters of steps_time's reply: the middle of the request's
+  /// round trip for a polled reply, the arrival less half the mean round trip for a streamed one
+  /// (docs/protocol.md §4.6).
+  Timestamp steps_sampled{0};
   Timestamp ambient_time{0};
   Timestamp speed_time{0};
   Timestamp accel_time{0};
@@ -30,8 +34,10 @@ struct SensorSnapshot {
 
 class SensorAggregator {
  public:
-  /// Merges the values present in `v`, received at `now`; returns the merged snapshot.
-  const SensorSnapshot& update(const SensorValues& v, Timestamp now);
+  /// Merges the values present in `v`, received at `now` (the counters read by the robot at
+  /// `sampled`); returns the merged snapshot.
+  const SensorSnapshot& update(const SensorValues& v, Timestamp now, Timestamp sampled);
+  const SensorSnapshot& update(const SensorValues& v, Timestamp now) { return update(v, now, now); }
   const SensorSnapshot& snapshot() const { return snapshot_; }
 
  private:

@@ -22,6 +22,8 @@ namespace morepucks::comm {
 struct WifiEmulatorConfig {
   double cycle_ms = 20.0;  ///< one packet per cycle (the firmware's ~50 packets/s at most)
   Pose2D pose{};
+  double left_wheel_scale = 1.0;  ///< EpuckBody::setWheelScales
+  double right_wheel_scale = 1.0;
   /// A radio blackout `blackout_for_s` long, `blackout_at_s` after the emulator was made.
   double blackout_at_s = 0.0;
   double blackout_for_s = 0.0;
@@ -60,6 +62,8 @@ class EmulatedWifiEpuck {
   Status status() const;
   /// What the sensor packets report as proximity from now on.
   void setProximity(const std::array<std::int16_t, 8>& values);
+  /// Moves the body by `by_m` without turning its wheels (EmulatedEpuck::push).
+  void push(Vec2 by_m);
 
   using SpeedCallback = std::function<void(int left, int right, std::chrono::steady_clock::time_point t)>;
   /// Called on the emulator thread when the wheel speeds change.

@@ -95,6 +95,27 @@ struct SimulatorMetrics {
 };
 
 /// What only an arena run measures: the camera, the tracker, the links, the latencies.
+/// One robot's odometry as the estimator saw it.
+struct RobotOdometryMetrics {
+  double left_wheel_scale = 1.0;  ///< the estimator's online scale factors (1: the configured wheel)
+  double right_wheel_scale = 1.0;
+  std::size_t wheel_slips = 0;
+  /// Simulated arena: the wheels' true scale factors (left, right).
+  std::optional<std::pair<double, double>> true_wheel_scales;
+};
+
+/// The pose sources of an arena run (docs/experiments.md, "Pose sources").
+struct OdometryMetrics {
+  std::string pose_source;            ///< "camera" or "fused"
+  std::uint64_t counter_samples = 0;  ///< step-counter readings received (odometry.csv rows)
+  std::uint64_t counter_samples_dropped = 0;
+  /// Simulated arena only: the estimator's poses against the truth, position (mm) and heading
+  /// (deg), while the camera sees the robot (fused) and while it does not (predicted).
+  std::optional<std::pair<SampleSummary, SampleSummary>> fused_vs_truth;
+  std::optional<std::pair<SampleSummary, SampleSummary>> predicted_vs_truth;
+  std::map<RobotId, RobotOdometryMetrics> robots;
+};
+
 struct ArenaMetrics {
   std::uint64_t frames_captured = 0;
   /// Frames per second over the last second of capture (0 before two frames came).
@@ -111,6 +132,7 @@ struct ArenaMetrics {
   /// Simulated arena only: the closest two robots' true centres came, over the rendered frames
   /// (infinity, null in JSON, before two robots shared a frame).
   std::optional<double> min_inter_robot_distance_m;
+  OdometryMetrics odometry;
   std::map<RobotId, LinkMetrics> links;
 };
 

@@ -46,6 +46,12 @@ class EpuckBody {
   /// Sets the 32-bit counters (e-puck 2 "P").
   void setStepTotals(std::int64_t left, std::int64_t right);
   const EpuckGeometry& geometry() const { return geometry_; }
+  /// The wheels' true size relative to the geometry's diameter (1.01: a wheel 1 % larger): the
+  /// body moves by scale * metresPerStep() per step while the counters count steps, as a real
+  /// e-puck's stepper motors do whatever its tyres are worth. 1, 1 by default. @throws InvalidArgument
+  void setWheelScales(double left, double right);
+  double leftWheelScale() const { return left_scale_; }
+  double rightWheelScale() const { return right_scale_; }
 
  private:
   EpuckGeometry geometry_;
@@ -54,6 +60,8 @@ class EpuckBody {
   int right_cmd_ = 0;
   double left_real_ = 0.0;
   double right_real_ = 0.0;
+  double left_scale_ = 1.0;
+  double right_scale_ = 1.0;
   double left_steps_ = 0.0;  // continuous step position, for the counters
   double right_steps_ = 0.0;
 };

@@ -46,7 +46,9 @@ namespace morepucks {
   X(robot_lost)                  \
   X(robot_reacquired)            \
   X(colour_drift)                \
-  X(colour_drift_cleared)
+  X(colour_drift_cleared)        \
+  X(wheel_slip)                  \
+  X(wheel_slip_cleared)
 
 #define MOREPUCKS_EVENT_KIND_ENUM(name) name,
 enum class EventKind { MOREPUCKS_EVENT_KINDS(MOREPUCKS_EVENT_KIND_ENUM) };

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The poses the controllers get, camera alone or fused with the step counters (see pose_fusion.hpp).
+#include "morepucks/app/pose_fusion.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "morepucks/model/geometry.hpp"
+
+namespace morepucks::app {
+
+EstimatorConfig estimatorConfigFor(const ExperimentRobot& robot) {
+  EstimatorConfig c;
+  c.geometry = robot.model.epuck;
+  return c;
+}
+
+PoseFusion::PoseFusion(const Experiment& experiment) : fused_(experiment.pose_source == PoseSourceMode::fused) {
+  for (const auto& r : experiment.robots) {
+    configs_[r.id] = estimatorConfigFor(r);
+  }
+}
+
+void PoseFusion::setRobot(const ExperimentRobot& robot) {
+  configs_[robot.id] = estimatorConfigFor(robot);
+  robots_.erase(robot.id);
+}
+
+void PoseFusion::removeRobot(RobotId id) {
+  configs_.erase(id);
+  robots_.erase(id);
+}
+
+PoseFusion::Robot& PoseFusion::robot(RobotId id) {
+  auto it = robots_.find(id);
+  if (it == robots_.end()) {
+    const auto c = configs_.find(id);
+    Robot fresh;
+    fresh.estimator = OdometryEstimator(c == configs_.end() ? EstimatorConfig{} : c->second);
+    it = robots_.emplace(id, std::move(fresh)).first;
+  }
+  return it->second;
+}
+
+WorldSnapshot PoseFusion::update(const WorldSnapshot& camera, const std::vector<OdometrySample>& samples) {
+  if (!fused_) {
+    return camera;
+  }
+  for (const auto& s : samples) {
+    robot(s.robot).estimator.addCounters(s.t, s.left_steps, s.right_steps);
+  }
+  WorldSnapshot out = camera;
+  for (RobotObservation& o : out.robots) {
+    Robot& r = robot(o.id);
+    if (o.visible) {
+      r.estimator.addCamera(camera.stamp, o.pose);
+      r.camera.emplace_back(camera.stamp, o.pose);
+      while (r.camera.size() > 1 && r.camera.front().first < camera.stamp - fromSeconds(2.0)) {
+        r.camera.pop_front();
+      }
+    }
+    o = fuse(r, o, camera.stamp);
+    watchSlip(o.id, r);
+  }
+  return out;
+}
+
+RobotObservation PoseFusion::fuse(Robot& r, const RobotObservation& seen, Timestamp stamp) {
+  if (!r.estimator.hasCounters()) {
+    return seen;  // no counters from this robot's link (yet): the camera's pose
+  }
+  const std::optional<PoseEstimate> e = r.estimator.estimateAt(stamp);
+  if (!e) {
+    return seen;  // never seen by the camera: nothing to start from
+  }
+  r.left_scale = e->left_scale;
+  r.right_scale = e->right_scale;
+  RobotObservation o = seen;
+  o.pose = e->pose;
+  o.velocity = e->twist;
+  o.pos_std_m = e->pos_std_m;
+  if (seen.visible) {
+    o.source = PoseSource::fused;
+    o.age_s = 0.0;
+  } else {
+    o.source = PoseSource::predicted;
+    // How old the newest measurement behind the prediction is: the counters, unless they stopped.
+    const Timestamp newest = e->last_counters ? std::max(*e->last_counters, e->last_camera) : e->last_camera;
+    o.age_s = std::max(0.0, toSeconds(stamp - newest));
+  }
+  return o;
+}
+
+void PoseFusion::watchSlip(RobotId id, Robot& r) {
+  // The newest camera pose the counters have passed, not yet checked, against one a window before.
+  for (auto c1 = r.camera.rbegin(); c1 != r.camera.rend(); ++c1) {
+    if (c1->first <= r.checked) {
+      return;
+    }
+    const auto n1 = r.estimator.countersAt(c1->first);
+    if (!n1) {
+      continue;
+    }
+    const auto c0 = std::find_if(c1, r.camera.rend(), [&](const auto& c) {
+      return c.first <= c1->first - fromSeconds(slip_.window_s);
+    });
+    if (c0 == r.camera.rend() || c0->first < c1->first - fromSeconds(2.0 * slip_.window_s)) {
+      return;
+    }
+    const auto n0 = r.estimator.countersAt(c0->first);
+    if (!n0) {
+      return;
+    }
+    r.checked = c1->first;
+    // Where the wheels say the robot went from c0 (one arc with the estimated wheel sizes).
+    const EpuckGeometry& g = r.estimator.config().geometry;
+    const double m = g.metresPerStep();
+    const double dl = r.left_scale * m * (n1->first - n0->first);
+    const double dr = r.right_scale * m * (n1->second - n0->second);
+    const double ds = 0.5 * (dl + dr);
+    const double phi = c0->second.theta_rad + 0.5 * (dr - dl) / g.axle_m;
+    const Vec2 wheels{c0->second.x_m + ds * std::cos(phi), c0->second.y_m + ds * std::sin(phi)};
+    const double discrepancy = distance(wheels, c1->second.position());
+    const bool slipping = r.estimator.slipping();
+    r.over = discrepancy > slip_.threshold_m ? r.over + 1 : 0;
+    r.under = discrepancy < 0.5 * slip_.threshold_m ? r.under + 1 : 0;
+    if (!slipping && r.over >= slip_.checks_to_begin) {
+      r.estimator.setSlipping(true);
+      ++r.slips;
+      events_.push_back({c1->first, id, EventKind::wheel_slip,
+                         fmt::format("robot {}: its wheels and the camera disagree by {:.1f} cm over {:.1f} s "
+                                     "(pushing a wall or a robot?); its odometry is trusted less",
+                                     id.value, discrepancy * 100.0, slip_.window_s),
+                         fmt::format("{:.4f}", discrepancy)});
+    } else if (slipping && r.under >= slip_.checks_to_clear) {
+      r.estimator.setSlipping(false);
+      events_.push_back({c1->first, id, EventKind::wheel_slip_cleared,
+                         fmt::format("robot {}: wheels and camera agree again", id.value)});
+    }
+    return;
+  }
+}
+
+std::vector<Event> PoseFusion::takeEvents() {
+  std::vector<Event> out;
+  out.swap(events_);
+  return out;
+}
+
+std::map<RobotId, PoseFusion::RobotReport> PoseFusion::report() const {
+  std::map<RobotId, RobotReport> out;
+  for (const auto& [id, r] : robots_) {
+    if (r.estimator.hasCounters()) {
+      out[id] = {r.left_scale, r.right_scale, r.slips, r.estimator.slipping()};
+    }
+  }
+  return out;
+}
+
+}  // namespace morepucks::app
