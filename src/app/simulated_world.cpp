@@ -21,13 +21,14 @@ std::pair<double, double> drawWheelScales(const SimulationSetup& simulation, Rob
   return {left, right};
 }
 
-std::vector<vision::Occluder> occludersAt(const std::vector<Occlusion>& occlusions, double t_s) {
+std::vector<vision::Occluder> occludersAt(const std::vector<Occlusion>& occlusions, double t_s, double height_m) {
   std::vector<vision::Occluder> out;
   for (const Occlusion& o : occlusions) {
     if (t_s >= o.t_s && t_s < o.t_s + o.duration_s) {
       vision::Occluder hand;
       hand.center_m = o.center_m;
       hand.radii_m = o.radii_m;
+      hand.height_m = height_m;
       out.push_back(hand);
     }
   }
@@ -277,7 +278,8 @@ bool SimulatedCameraSource::read(vision::Frame& frame) {
     vision::RenderEffects effects;
     effects.noise_sigma = noise_sigma_;
     effects.noise_seed = index_ + 1;
-    effects.occluders = occludersAt(occlusions_, toSeconds(frame.stamp));
+    // Drawn just above the markers, so that region_m is the part of the arena it hides.
+    effects.occluders = occludersAt(occlusions_, toSeconds(frame.stamp), camera_.config().marker.height_m + 0.01);
     frame.image = camera_.render(markers, effects);
   }
   frame.index = index_++;

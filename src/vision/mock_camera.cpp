@@ -95,7 +95,7 @@ cv::Mat MockCamera::render(const std::vector<MarkerPose>& robots, const RenderEf
     cv::resize(patch, frame(box), box.size(), 0, 0, cv::INTER_AREA);
   }
   for (const auto& o : fx.occluders) {
-    const Vec2 c = calibration_.toImage(o.center_m, 0.3);
+    const Vec2 c = calibration_.toImage(o.center_m, o.height_m);
     const double sx = o.radii_m.x * calibration_.pixelsPerMetre(), sy = o.radii_m.y * calibration_.pixelsPerMetre();
     cv::ellipse(frame, cv::Point(static_cast<int>(c.x), static_cast<int>(c.y)),
                 cv::Size(static_cast<int>(sx), static_cast<int>(sy)), -o.angle_rad * 180.0 / 3.14159265358979323846, 0,

@@ -112,6 +112,9 @@ std::vector<std::vector<std::string>> csv(const std::string& path) {
     while (std::getline(s, field, ',')) {
       f.push_back(field);
     }
+    if (!line.empty() && line.back() == ',') {
+      f.emplace_back();  // an empty last field (a camera row's pos_std_m)
+    }
     rows.push_back(f);
   }
   return rows;
@@ -194,7 +197,7 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
   std::vector<double> errors_mm;
   for (const auto& r : csv(dir.file("run/poses.csv"))) {
     const auto it = truth_at.find(r[1] + "/" + r[2]);
-    if (it != truth_at.end() && r[9] == "1") {
+    if (it != truth_at.end() && r[9] == "1" && r[11] == "camera") {
       errors_mm.push_back(distance({std::stod(r[3]), std::stod(r[4])}, it->second) * 1000.0);
     }
   }
@@ -213,7 +216,8 @@ TEST(ClosedLoop, SimulatedRendezvousTracksAccuratelyGathersAndReplaysExactly) {
   // Replaying the logged poses gives the logged commands, bit for bit, except for the final rows
   // sent while stopping (gate "halted").
   const Experiment recorded = loadExperiment(dir.file("run/experiment.json"));
-  replay(recorded, readPosesCsv(dir.file("run/poses.csv")), dir.file("replay.csv"));
+  replay(recorded, readPosesCsv(dir.file("run/poses.csv")), dir.file("replay.csv"), {},
+         readOdometryCsv(dir.file("run/odometry.csv")));
   const auto live = csv(dir.file("run/commands.csv"));
   const auto again = csv(dir.file("replay.csv"));
   std::size_t compared = 0;
@@ -273,8 +277,8 @@ TEST(ClosedLoop, TrackingMeetsTheAccuracyTargetsOnAnIndependentlyRenderedArena) 
   double position_se = 0, heading_se = 0;
   for (const auto& r : csv(dir.file("run/poses.csv"))) {
     const auto it = truth_at.find(r[1] + "/" + r[2]);
-    if (it == truth_at.end()) {
-      continue;
+    if (it == truth_at.end() || r[11] != "camera") {
+      continue;  // the camera's rows: the estimator's follow them
     }
     ++compared;
     if (r[9] != "1") {

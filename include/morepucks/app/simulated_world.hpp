@@ -79,8 +79,8 @@ class SimulatedWorld {
 /// The wheel scale factors of robot `id` in an experiment (left, right): one common error drawn in
 /// +-wheel_diameter_error and one per wheel in +-wheel_error, from the simulation seed.
 std::pair<double, double> drawWheelScales(const SimulationSetup& simulation, RobotId id);
-/// The hands of `occlusions` over the arena at `t_s`.
-std::vector<vision::Occluder> occludersAt(const std::vector<Occlusion>& occlusions, double t_s);
+/// The hands of `occlusions` over the arena at `t_s`, drawn at `height_m` above the floor.
+std::vector<vision::Occluder> occludersAt(const std::vector<Occlusion>& occlusions, double t_s, double height_m);
 
 /// A frame source that renders the simulated world at the camera's frame rate, in real time.
 /// Frames are stamped with the runtime clock (`clock()` = time since the run started); each frame's

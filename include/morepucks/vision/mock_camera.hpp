@@ -26,6 +26,7 @@ struct Occluder {
   Vec2 center_m;
   Vec2 radii_m{0.08, 0.06};
   double angle_rad = 0.0;
+  double height_m = 0.3;  ///< above the floor (the image shifts what is higher away from the nadir)
   cv::Scalar bgr{110, 140, 200};
 };
 
