@@ -171,6 +171,25 @@ void ArenaView::paintEvent(QPaintEvent* /*event*/) {
 
 void ArenaView::drawRobots(QPainter& p) const {
   for (const auto& o : snapshot_.robots) {
+    if (o.source == PoseSource::predicted) {  // unseen: where the wheels' counters say it is
+      const QPointF c = toWidget(o.pose.position());
+      const QPointF tip =
+          toWidget(o.pose.position() + Vec2{std::cos(o.pose.theta_rad), std::sin(o.pose.theta_rad)} * 0.05);
+      const double ring = std::abs(toWidget(o.pose.position() + Vec2{2.0 * o.pos_std_m, 0.0}).x() - c.x());
+      p.setPen(QPen(QColor(80, 200, 255), 2.0, Qt::DashLine));
+      p.drawEllipse(c, 10.0 * zoom_, 10.0 * zoom_);
+      p.drawLine(c, tip);
+      p.setPen(QPen(QColor(80, 200, 255, 160), 1.0, Qt::DotLine));
+      p.drawEllipse(c, std::max(ring, 2.0), std::max(ring, 2.0));  // two standard deviations
+      p.drawText(c + QPointF(12, -12), QString("%1 predicted (%2 mm)").arg(o.id.value).arg(o.pos_std_m * 1000.0, 0, 'f', 1));
+    }
+    if (const auto slip = slipping_.find(o.id.value); slip != slipping_.end() && o.hasPose()) {
+      p.setPen(QPen(QColor(255, 0, 200), 2.0));
+      p.drawText(toWidget(o.pose.position()) + QPointF(12, 44), QString("wheels slip (%1)").arg(QString::fromStdString(slip->second)));
+    }
+    if (o.source == PoseSource::predicted) {
+      continue;
+    }
     if (!o.visible) {
       if (lost_.count(o.id.value) != 0 && std::isfinite(o.pose.x_m) && std::isfinite(o.pose.y_m)) {
         const QPointF c = toWidget(o.pose.position());  // where it was last seen

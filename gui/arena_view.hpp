@@ -50,7 +50,12 @@ class ArenaView : public QWidget {
   /// Robots the tracker has lost (unseen for longer than tracking.lost_event_s): named in a banner,
   /// and drawn as a dashed ring where they were last seen.
   void setLost(const std::set<int>& ids) { lost_ = ids; }
+  /// Robots whose wheels slip (wheel_slip events), with the discrepancy shown.
+  void setSlipping(const std::map<int, std::string>& slips) { slipping_ = slips; }
+  const std::map<int, std::string>& slipping() const { return slipping_; }
   const std::set<int>& lost() const { return lost_; }
+  /// The poses drawn now (the runtime's: fused or predicted where the estimator made them).
+  const WorldSnapshot& snapshot() const { return snapshot_; }
   /// The colour of curve `index` in the view (a fixed palette, repeating after eight).
   static QColor curveColour(int index);
   /// The named geometry the controllers refer to (the experiment's "geometry"): drawn in green.
@@ -102,6 +107,7 @@ class ArenaView : public QWidget {
   std::map<int, int> curves_;
   std::set<int> filtered_;
   std::set<int> lost_;
+  std::map<int, std::string> slipping_;
   std::map<int, QRectF> rois_;
   double zoom_ = 1.0;
   std::uint64_t frames_ = 0;

@@ -10,6 +10,7 @@
 #include <QStatusBar>
 #include <filesystem>
 
+#include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 
 #include "morepucks/log/output_dir.hpp"
@@ -75,6 +76,10 @@ void MainWindow::attachRuntime() {
       gates_[e.robot.value] = "none";
     } else if (e.kind == EventKind::halted) {
       gates_[e.robot.value] = "halted";
+    } else if (e.kind == EventKind::wheel_slip) {
+      slips_[e.robot.value] = fmt::format("{:.1f} cm", std::stod(e.reason) * 100.0);
+    } else if (e.kind == EventKind::wheel_slip_cleared) {
+      slips_.erase(e.robot.value);
     }
   });
   folder_->setText(QString("  records: %1").arg(QString::fromStdString(runtime_->outputDir())));
@@ -87,6 +92,11 @@ void MainWindow::attachRuntime() {
 std::map<int, std::string> MainWindow::gates() const {
   std::lock_guard<std::mutex> lock(gates_mutex_);
   return gates_;
+}
+
+std::map<int, std::string> MainWindow::slips() const {
+  std::lock_guard<std::mutex> lock(gates_mutex_);
+  return slips_;
 }
 
 MainWindow::~MainWindow() {
@@ -124,6 +134,7 @@ void MainWindow::togglePause() {
 
 void MainWindow::stopExperiment() {
   runtime_->stop();
+  statusBar()->showMessage("stopped; Calibration > Wheels from the last run measures each robot's wheels", 10000);
 }
 
 void MainWindow::emergencyStop() {

@@ -18,6 +18,7 @@
 #include <mutex>
 
 #include "morepucks/app/experiment_editor.hpp"
+#include "morepucks/app/odometry_calibration.hpp"
 #include "morepucks/app/runtime.hpp"
 
 #include "arena_view.hpp"
@@ -80,6 +81,14 @@ class MainWindow : public QMainWindow {
   bool setOutputFolder(const QString& dir);
   /// The camera settings dialog (device, resolution, fps, exposure, gain, white balance).
   void openCameraSettings();
+  /// After a run: each robot's wheel diameter and axle from its camera track and step counters
+  /// (measureWheelsOfLastRun), then offers them to the experiment (useWheelCalibration).
+  void calibrateOdometryFromRun();
+  /// app::calibrateRun on the stopped run's folder, written to its odometry-calibration.json;
+  /// nullopt (with a message) before the run stopped or when its logs cannot be read.
+  std::optional<std::map<RobotId, app::WheelCalibration>> measureWheelsOfLastRun();
+  /// The experiment's robots take what `result` measured (both values); returns how many did.
+  int useWheelCalibration(const std::map<RobotId, app::WheelCalibration>& result);
   /// Applies camera settings: before Start they are kept for it; while a camera runs, exposure /
   /// gain / white balance change now. false when nothing could be applied.
   bool applyCameraSettings(const vision::CameraSettings& settings);
@@ -115,6 +124,7 @@ class MainWindow : public QMainWindow {
   void applyVisionConfig(const QString& what);
   void samplingFor(RobotId id);
   std::map<int, std::string> gates() const;
+  std::map<int, std::string> slips() const;  ///< robots whose wheels slip, with the discrepancy
 
   app::ExperimentEditor editor_;  // the one experiment: what is saved and what Start records
   std::unique_ptr<app::Runtime> runtime_;
@@ -137,6 +147,7 @@ class MainWindow : public QMainWindow {
   std::atomic<std::uint64_t> frames_dropped_{0};
   std::uint64_t snapshots_ = 0;
   std::map<int, std::string> gates_;
+  std::map<int, std::string> slips_;  // wheel_slip until wheel_slip_cleared (gates_mutex_)
   mutable std::mutex gates_mutex_;
   enum class ClickMode { none, sample_colour, corners } click_mode_ = ClickMode::none;
   std::vector<Vec2> corner_clicks_;

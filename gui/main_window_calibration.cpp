@@ -5,6 +5,10 @@
 #include <QMessageBox>
 #include <QStatusBar>
 
+#include <filesystem>
+
+#include "morepucks/app/odometry_calibration.hpp"
+#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/vision/color_calibration.hpp"
 
 #include "camera_dialog.hpp"
@@ -99,6 +103,68 @@ void MainWindow::applyVisionConfig(const QString& what) {
     return;
   }
   statusBar()->showMessage(what + " (the tracker uses it now; save the experiment to keep it)", 15000);
+}
+
+std::optional<std::map<RobotId, app::WheelCalibration>> MainWindow::measureWheelsOfLastRun() {
+  if (runtime_->state() != app::RuntimeState::stopped) {
+    statusBar()->showMessage("the wheels are calibrated from a finished run: Stop it first", 5000);
+    return std::nullopt;
+  }
+  const std::string dir = runtime_->outputDir();
+  try {
+    auto result = app::calibrateRun(dir);
+    log::writeFileAtomically((std::filesystem::path(dir) / "odometry-calibration.json").string(),
+                             app::calibrationToJson(result, {}).dump(2) + "\n");
+    return result;
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Wheel calibration", e.what());
+    return std::nullopt;
+  }
+}
+
+int MainWindow::useWheelCalibration(const std::map<RobotId, app::WheelCalibration>& result) {
+  int applied = 0;
+  for (const auto& [id, c] : result) {
+    try {
+      if (c.wheel_diameter_m && c.axle_length_m && editor_.setWheels(id, *c.wheel_diameter_m, *c.axle_length_m)) {
+        ++applied;
+      }
+    } catch (const std::exception& e) {  // a measurement no e-puck has: say so, keep the others
+      QMessageBox::warning(this, "Wheel calibration", QString("robot %1: %2").arg(id.value).arg(e.what()));
+    }
+  }
+  return applied;
+}
+
+void MainWindow::calibrateOdometryFromRun() {
+  const auto result = measureWheelsOfLastRun();
+  if (!result) {
+    return;
+  }
+  QStringList lines;
+  for (const auto& [id, c] : *result) {
+    const QString wheel =
+        c.wheel_diameter_m ? QString("%1 mm").arg(*c.wheel_diameter_m * 1000.0, 0, 'f', 2) : "not enough motion";
+    const QString axle =
+        c.axle_length_m ? QString("%1 mm").arg(*c.axle_length_m * 1000.0, 0, 'f', 2) : "not enough turning";
+    lines << QString("robot %1: wheel %2, axle %3 (%4 windows, %5 m)")
+                 .arg(id.value)
+                 .arg(wheel, axle)
+                 .arg(c.windows)
+                 .arg(c.distance_m, 0, 'f', 2);
+  }
+  if (lines.isEmpty()) {
+    QMessageBox::information(this, "Wheel calibration", "No robot of this run reported its step counters.");
+    return;
+  }
+  const auto answer = QMessageBox::question(
+      this, "Wheel calibration",
+      lines.join("\n") + "\n\nWritten to odometry-calibration.json. Use these for the experiment's robots?");
+  if (answer == QMessageBox::Yes) {
+    const int applied = useWheelCalibration(*result);
+    statusBar()->showMessage(
+        QString("wheel geometry of %1 robot(s) set: save the experiment to keep it").arg(applied), 8000);
+  }
 }
 
 void MainWindow::openCameraSettings() {

@@ -75,6 +75,7 @@ void MainWindow::onSnapshot(const WorldSnapshot& s) {
   }
   view_->setRois(rois);
   view_->setLost(lost);
+  view_->setSlipping(slips());
   view_->setSnapshot(s);
   if (panel_->robot().value >= 0) {
     panel_->updatePose(s.find(panel_->robot()),

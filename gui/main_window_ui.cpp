@@ -89,6 +89,7 @@ void MainWindow::buildMenus() {
   calib->addAction("Sample the selected robot's marker colour (click it)", this, &MainWindow::startColourSampling);
   calib->addAction("Arena corners (click (0,0), (W,0), (W,H), (0,H))", this, &MainWindow::startCornerCalibration);
   calib->addAction("Camera settings...", this, &MainWindow::openCameraSettings);
+  calib->addAction("Wheels from the last run (odometry)...", this, &MainWindow::calibrateOdometryFromRun);
   auto* plots = menuBar()->addMenu("&Plots");
   auto* pause_plot = plots->addAction("Pause plots");
   pause_plot->setCheckable(true);

@@ -114,6 +114,20 @@ bool ExperimentEditor::setController(RobotId id, const std::string& name, const 
   return true;
 }
 
+bool ExperimentEditor::setWheels(RobotId id, double wheel_diameter_m, double axle_length_m) {
+  if (!(wheel_diameter_m >= 0.02 && wheel_diameter_m <= 0.08 && axle_length_m >= 0.03 && axle_length_m <= 0.1)) {
+    throw InvalidArgument(fmt::format("wheel diameter {} m or axle {} m outside 0.02-0.08 m and 0.03-0.1 m",
+                                      wheel_diameter_m, axle_length_m));
+  }
+  ExperimentRobot* r = find(id);
+  if (r == nullptr) {
+    return false;
+  }
+  r->model.epuck.wheel_diameter_m = wheel_diameter_m;
+  r->model.epuck.axle_m = axle_length_m;
+  return true;
+}
+
 bool ExperimentEditor::setWidgets(RobotId id, const std::vector<WidgetKind>& widgets) {
   for (auto it = widgets.begin(); it != widgets.end(); ++it) {
     if (std::find(widgets.begin(), it, *it) != it) {

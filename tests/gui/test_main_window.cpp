@@ -408,6 +408,40 @@ TEST_F(Gui, ARobotTheTrackerLosesIsShownLostWithWhatToDo) {
   EXPECT_EQ(lost_robots, std::set<std::string>{"2"});
 }
 
+TEST_F(Gui, AHiddenRobotIsDrawnPredictedAndTheRunCalibratesTheWheels) {
+  morepucks::test::TempDir dir;
+  auto e = threeRobots();
+  ASSERT_EQ(e.pose_source, app::PoseSourceMode::fused);
+  // A hand over robot 2 from 1.5 s for 30 s: the view then shows it where its counters say.
+  const Pose2D start = *e.robots[1].initial_pose;
+  e.simulation.occlusions.push_back({1.5, 30.0, start.position(), {0.15, 0.15}});
+  MainWindow w(e, dir.file("run"));
+  w.show();
+  w.startExperiment();
+  auto predicted = [&] {
+    const RobotObservation* o = w.arenaView()->snapshot().find(RobotId{2});
+    return o != nullptr && o->source == PoseSource::predicted && o->pos_std_m > 0.0;
+  };
+  ASSERT_TRUE(spinUntil(predicted)) << "robot 2 never drawn predicted";
+  const RobotObservation* seen = w.arenaView()->snapshot().find(RobotId{1});
+  ASSERT_NE(seen, nullptr);
+  EXPECT_EQ(seen->source, PoseSource::fused) << "robot 1 is seen and fused";
+  EXPECT_EQ(w.runtime().safetyStops(), 0U) << "a predicted robot is not stopped";
+  EXPECT_FALSE(w.measureWheelsOfLastRun()) << "only after the run";
+  w.stopExperiment();
+  const auto result = w.measureWheelsOfLastRun();
+  ASSERT_TRUE(result);
+  EXPECT_TRUE(std::filesystem::exists(dir.file("run/odometry-calibration.json")));
+  EXPECT_EQ(result->size(), 3U) << "every robot reported its counters";
+  // Whatever the short run measured, the experiment takes only what it could measure.
+  app::WheelCalibration known;
+  known.wheel_diameter_m = 0.0415;
+  known.axle_length_m = 0.0525;
+  EXPECT_EQ(w.useWheelCalibration({{RobotId{3}, known}}), 1);
+  EXPECT_EQ(w.experiment().robots[2].model.epuck.wheel_diameter_m, 0.0415);
+  EXPECT_EQ(w.experiment().robots[2].model.epuck.axle_m, 0.0525);
+}
+
 TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   morepucks::test::TempDir dir;
   auto e = app::loadExperiment(morepucks::test::sourcePath("config/experiments/sim-formation.json"));

@@ -46,6 +46,10 @@ class ExperimentEditor {
   /// The GUI widgets a robot shows. false when there is no such robot. @throws InvalidArgument for a
   /// widget listed twice.
   bool setWidgets(RobotId id, const std::vector<WidgetKind>& widgets);
+  /// A robot's wheel geometry (what calibrate-odometry measured). false when there is no such robot.
+  /// @throws InvalidArgument outside the ranges an experiment file takes (diameter 0.02-0.08 m,
+  /// axle 0.03-0.1 m).
+  bool setWheels(RobotId id, double wheel_diameter_m, double axle_length_m);
   /// A robot's marker colour model. false when the vision config has no entry for it.
   bool setColour(RobotId id, const vision::ColorModel& colour);
   /// The image points of arena (0,0), (W,0), (W,H), (0,H). @throws ConfigError unless they form a
