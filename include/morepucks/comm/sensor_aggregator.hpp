@@ -20,7 +20,7 @@ struct SensorSnapshot {
   Timestamp steps_time{0};
   /// When the robot read the step counters of steps_time's reply: the middle of the request's
   /// round trip for a polled reply, the arrival less half the mean round trip for a streamed one
-  /// (docs/protocol.md §4.6).
+  /// (docs/protocol.md §4.3).
   Timestamp steps_sampled{0};
   Timestamp ambient_time{0};
   Timestamp speed_time{0};
