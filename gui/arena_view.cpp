@@ -181,11 +181,13 @@ void ArenaView::drawRobots(QPainter& p) const {
       p.drawLine(c, tip);
       p.setPen(QPen(QColor(80, 200, 255, 160), 1.0, Qt::DotLine));
       p.drawEllipse(c, std::max(ring, 2.0), std::max(ring, 2.0));  // two standard deviations
-      p.drawText(c + QPointF(12, -12), QString("%1 predicted (%2 mm)").arg(o.id.value).arg(o.pos_std_m * 1000.0, 0, 'f', 1));
+      p.drawText(c + QPointF(12, -12),
+                 QString("%1 predicted (%2 mm)").arg(o.id.value).arg(o.pos_std_m * 1000.0, 0, 'f', 1));
     }
     if (const auto slip = slipping_.find(o.id.value); slip != slipping_.end() && o.hasPose()) {
       p.setPen(QPen(QColor(255, 0, 200), 2.0));
-      p.drawText(toWidget(o.pose.position()) + QPointF(12, 44), QString("wheels slip (%1)").arg(QString::fromStdString(slip->second)));
+      p.drawText(toWidget(o.pose.position()) + QPointF(12, 44),
+                 QString("wheels slip (%1)").arg(QString::fromStdString(slip->second)));
     }
     if (o.source == PoseSource::predicted) {
       continue;

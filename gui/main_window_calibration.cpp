@@ -4,7 +4,6 @@
 // or the camera.
 #include <QMessageBox>
 #include <QStatusBar>
-
 #include <filesystem>
 
 #include "morepucks/app/odometry_calibration.hpp"
@@ -162,8 +161,8 @@ void MainWindow::calibrateOdometryFromRun() {
       lines.join("\n") + "\n\nWritten to odometry-calibration.json. Use these for the experiment's robots?");
   if (answer == QMessageBox::Yes) {
     const int applied = useWheelCalibration(*result);
-    statusBar()->showMessage(
-        QString("wheel geometry of %1 robot(s) set: save the experiment to keep it").arg(applied), 8000);
+    statusBar()->showMessage(QString("wheel geometry of %1 robot(s) set: save the experiment to keep it").arg(applied),
+                             8000);
   }
 }
 

@@ -92,10 +92,9 @@ nlohmann::json experimentToJson(const Experiment& e) {
       {"pose_source", toString(e.pose_source)},
   };
   for (const Occlusion& o : e.simulation.occlusions) {
-    doc["simulation"]["occlusions"].push_back(
-        {{"t_s", o.t_s},
-         {"duration_s", o.duration_s},
-         {"region_m", {o.center_m.x, o.center_m.y, o.radii_m.x, o.radii_m.y}}});
+    doc["simulation"]["occlusions"].push_back({{"t_s", o.t_s},
+                                               {"duration_s", o.duration_s},
+                                               {"region_m", {o.center_m.x, o.center_m.y, o.radii_m.x, o.radii_m.y}}});
   }
   if (!e.description.empty()) {
     doc["description"] = e.description;

@@ -92,7 +92,7 @@ class LinkPool {
     std::deque<RobotId> waiting;
   };
   std::map<std::string, AdapterQueue> adapters_;
-  bool closing_ = false;  // closeAll() began: no queued link starts any more
+  bool closing_ = false;               // closeAll() began: no queued link starts any more
   mutable std::mutex odometry_mutex_;  // the io thread's counters, waiting for the processing thread
   std::deque<OdometrySample> odometry_;
   std::map<RobotId, Timestamp> last_steps_;  // the steps_time of each robot's latest counters taken

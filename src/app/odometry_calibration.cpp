@@ -31,8 +31,8 @@ struct Window {
 
 /// The camera pose at t_s, interpolated between two frames at most 0.1 s apart around it.
 std::optional<Pose2D> cameraAt(const std::vector<TrackPoint>& track, double t_s) {
-  const auto after = std::lower_bound(track.begin(), track.end(), t_s,
-                                      [](const TrackPoint& p, double t) { return p.t_s < t; });
+  const auto after =
+      std::lower_bound(track.begin(), track.end(), t_s, [](const TrackPoint& p, double t) { return p.t_s < t; });
   if (after == track.end() || after == track.begin()) {
     return after != track.end() && after->t_s == t_s ? std::make_optional(after->pose) : std::nullopt;
   }
@@ -208,8 +208,10 @@ nlohmann::json calibrationToJson(const std::map<RobotId, WheelCalibration>& resu
     j["axle_length_std_m"] = c.axle_length_std_m;
     robots[std::to_string(id.value)] = std::move(j);
   }
-  return {{"nominal", {{"wheel_diameter_m", o.nominal.wheel_diameter_m}, {"axle_length_m", o.nominal.axle_m},
-                       {"steps_per_revolution", o.nominal.steps_per_revolution}}},
+  return {{"nominal",
+           {{"wheel_diameter_m", o.nominal.wheel_diameter_m},
+            {"axle_length_m", o.nominal.axle_m},
+            {"steps_per_revolution", o.nominal.steps_per_revolution}}},
           {"window_s", o.window_s},
           {"robots", std::move(robots)}};
 }

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include "morepucks/model/angles.hpp"
@@ -86,7 +85,7 @@ void OdometryEstimator::process() {
   }
   if (drop > 0) {
     base_ = items_[drop - 1].after;
-    items_.erase(items_.begin(), items_.begin() + static_cast<std::ptrdiff_t>(drop));
+    items_.erase(items_.begin(), items_.begin() + static_cast<std::ptrdiff_t>(drop));  // a deque: cheap
   }
   dirty_ = items_.size();
 }
@@ -118,15 +117,23 @@ OdometryEstimator::State OdometryEstimator::apply(const State& in, const Item& i
     const double max_steps = 1.2 * config_.geometry.max_speed_steps_s * std::max(dt, 0.0) + 20.0;
     const bool continuous = s.counters_known && std::abs(item.left - s.sample_left) <= max_steps &&
                             std::abs(item.right - s.sample_right) <= max_steps;
-    if (s.initialised) {
-      // A discontinuity (restarted totals): no motion known, time noise only.
-      predict(s, item.t, continuous ? item.left : s.left, continuous ? item.right : s.right, false);
+    if (s.initialised && continuous) {
+      move(s, item.t, item.left, item.right, false);
+    } else if (s.initialised) {
+      // A discontinuity (restarted totals): no motion known; count from the new totals.
+      propagate(s);
+      s.cov_left = item.left;
+      s.cov_right = item.right;
     }
     s.left_rate = continuous && dt > 0.0 ? (item.left - s.sample_left) / dt : 0.0;
     s.right_rate = continuous && dt > 0.0 ? (item.right - s.sample_right) / dt : 0.0;
     s.t = std::max(s.t, item.t);
     s.left = s.sample_left = item.left;
     s.right = s.sample_right = item.right;
+    if (!s.counters_known) {
+      s.cov_left = item.left;
+      s.cov_right = item.right;
+    }
     s.counters_known = true;
     s.last_counters = item.t;
     return s;
@@ -146,67 +153,102 @@ OdometryEstimator::State OdometryEstimator::apply(const State& in, const Item& i
     }
     s.t = item.t;
     s.last_camera = item.t;
+    s.cov_t = item.t;
+    s.cov_theta = item.pose.theta_rad;
+    s.cov_left = s.left;
+    s.cov_right = s.right;
+    s.extra_left = s.extra_right = 0.0;
     return s;
   }
   if (s.counters_known) {
     bool extrapolated = false;
     const auto [l, r] = countersFrom(s, item.t, index + 1, extrapolated);
-    predict(s, item.t, l, r, extrapolated);
+    move(s, item.t, l, r, extrapolated);
   } else {
-    predict(s, item.t, s.left, s.right, false);
+    s.t = std::max(s.t, item.t);
   }
+  propagate(s);
   correct(s, item.pose);
   s.last_camera = item.t;
   return s;
 }
 
-void OdometryEstimator::predict(State& s, Timestamp t, double left, double right, bool extrapolated) const {
-  const double dt = std::max(0.0, seconds(t - s.t));
+void OdometryEstimator::move(State& s, Timestamp t, double left, double right, bool extrapolated) const {
   const EpuckGeometry& g = config_.geometry;
   const double m = kPi * g.wheel_diameter_m / g.steps_per_revolution;
-  const double b = g.axle_m;
   const double steps_l = left - s.left;
   const double steps_r = right - s.right;
   const double dl = s.x(3) * m * steps_l;
   const double dr = s.x(4) * m * steps_r;
   const double ds = 0.5 * (dl + dr);
-  const double dth = (dr - dl) / b;
-  const double phi = s.x(2) + 0.5 * dth;
-  const double c = std::cos(phi);
-  const double sn = std::sin(phi);
+  const double dth = (dr - dl) / g.axle_m;
   // The exact arc: its chord is ds * sin(dth / 2) / (dth / 2), along the mean heading.
   const double half = 0.5 * dth;
   const double chord = std::abs(half) < 1e-6 ? ds * (1.0 - half * half / 6.0) : ds * std::sin(half) / half;
-  // d(x, y, theta) / d(dl, dr)
-  Eigen::Matrix<double, 3, 2> G;
-  G << 0.5 * c + ds * sn / (2.0 * b), 0.5 * c - ds * sn / (2.0 * b),  //
-      0.5 * sn - ds * c / (2.0 * b), 0.5 * sn + ds * c / (2.0 * b),    //
-      -1.0 / b, 1.0 / b;
-  Matrix F = Matrix::Identity();
-  F(0, 2) = -ds * sn;
-  F(1, 2) = ds * c;
-  F.block<3, 1>(0, 3) = G.col(0) * (m * steps_l);
-  F.block<3, 1>(0, 4) = G.col(1) * (m * steps_r);
-  s.x(0) += chord * c;
-  s.x(1) += chord * sn;
+  const double phi = s.x(2) + half;
+  s.x(0) += chord * std::cos(phi);
+  s.x(1) += chord * std::sin(phi);
   s.x(2) = wrapToPi(s.x(2) + dth);
-  // Wheel travel noise (more while slipping or extrapolating), then the random walks.
-  double k = config_.wheel_noise_m * (slipping_ ? 400.0 : 1.0);
-  Eigen::Matrix2d Qu = Eigen::Matrix2d::Zero();
-  Qu(0, 0) = k * std::abs(dl) + (extrapolated ? 0.25 * dl * dl : 0.0);
-  Qu(1, 1) = k * std::abs(dr) + (extrapolated ? 0.25 * dr * dr : 0.0);
-  Matrix Q = Matrix::Zero();
-  Q.block<3, 3>(0, 0) = G * Qu * G.transpose();
-  const double walk_p = config_.pose_walk_m_sqrt_s * config_.pose_walk_m_sqrt_s * dt;
-  Q(0, 0) += walk_p;
-  Q(1, 1) += walk_p;
-  Q(2, 2) += config_.heading_walk_rad_sqrt_s * config_.heading_walk_rad_sqrt_s * dt;
-  Q(3, 3) += config_.scale_walk_1_sqrt_s * config_.scale_walk_1_sqrt_s * dt;
-  Q(4, 4) += config_.scale_walk_1_sqrt_s * config_.scale_walk_1_sqrt_s * dt;
-  s.P = F * s.P * F.transpose() + Q;
+  if (extrapolated) {
+    s.extra_left += std::abs(steps_l);
+    s.extra_right += std::abs(steps_r);
+  }
   s.t = std::max(s.t, t);
   s.left = left;
   s.right = right;
+}
+
+void OdometryEstimator::propagate(State& s) const {
+  // One linearisation over the motion since the covariance was last brought up to date (a frame
+  // period or so: the arc from the heading then, with the steps counted since).
+  const double dt = std::max(0.0, seconds(s.t - s.cov_t));
+  const EpuckGeometry& g = config_.geometry;
+  const double m = kPi * g.wheel_diameter_m / g.steps_per_revolution;
+  const double b = g.axle_m;
+  const double steps_l = s.left - s.cov_left;
+  const double steps_r = s.right - s.cov_right;
+  const double dl = s.x(3) * m * steps_l;
+  const double dr = s.x(4) * m * steps_r;
+  const double ds = 0.5 * (dl + dr);
+  const double phi = s.cov_theta + 0.5 * (dr - dl) / b;
+  const double c = std::cos(phi);
+  const double sn = std::sin(phi);
+  // d(x, y, theta) / d(dl, dr)
+  Eigen::Matrix<double, 3, 2> G;
+  G << 0.5 * c + ds * sn / (2.0 * b), 0.5 * c - ds * sn / (2.0 * b),  //
+      0.5 * sn - ds * c / (2.0 * b), 0.5 * sn + ds * c / (2.0 * b),   //
+      -1.0 / b, 1.0 / b;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
+  A(0, 2) = -ds * sn;
+  A(1, 2) = ds * c;
+  Eigen::Matrix<double, 3, 2> B;
+  B.col(0) = G.col(0) * (m * steps_l);
+  B.col(1) = G.col(1) * (m * steps_r);
+  // Wheel travel noise (more while slipping or extrapolating), then the random walks.
+  const double k = config_.wheel_noise_m * (slipping_ ? 400.0 : 1.0);
+  const double extra_l = s.x(3) * m * s.extra_left;
+  const double extra_r = s.x(4) * m * s.extra_right;
+  Eigen::Matrix2d Qu = Eigen::Matrix2d::Zero();
+  Qu(0, 0) = k * std::abs(dl) + 0.25 * extra_l * extra_l;
+  Qu(1, 1) = k * std::abs(dr) + 0.25 * extra_r * extra_r;
+  // F P F' with F = [A B; 0 I] (the scale factors do not move), by blocks.
+  const Eigen::Matrix<double, 3, 2> P12 = A * s.P.block<3, 2>(0, 3) + B * s.P.block<2, 2>(3, 3);
+  const Eigen::Matrix3d P11 = (A * s.P.block<3, 3>(0, 0) + B * s.P.block<2, 3>(3, 0)) * A.transpose() +
+                              P12 * B.transpose() + G * Qu * G.transpose();
+  s.P.block<3, 3>(0, 0) = P11;
+  s.P.block<3, 2>(0, 3) = P12;
+  s.P.block<2, 3>(3, 0) = P12.transpose();
+  const double walk_p = config_.pose_walk_m_sqrt_s * config_.pose_walk_m_sqrt_s * dt;
+  s.P(0, 0) += walk_p;
+  s.P(1, 1) += walk_p;
+  s.P(2, 2) += config_.heading_walk_rad_sqrt_s * config_.heading_walk_rad_sqrt_s * dt;
+  s.P(3, 3) += config_.scale_walk_1_sqrt_s * config_.scale_walk_1_sqrt_s * dt;
+  s.P(4, 4) += config_.scale_walk_1_sqrt_s * config_.scale_walk_1_sqrt_s * dt;
+  s.cov_t = s.t;
+  s.cov_theta = s.x(2);
+  s.cov_left = s.left;
+  s.cov_right = s.right;
+  s.extra_left = s.extra_right = 0.0;
 }
 
 void OdometryEstimator::correct(State& s, const Pose2D& z) const {
@@ -224,10 +266,15 @@ void OdometryEstimator::correct(State& s, const Pose2D& z) const {
   s.nis = y.dot(S_inv * y);
   s.x += K * y;
   s.x(2) = wrapToPi(s.x(2));
-  Eigen::Matrix<double, 5, 3> H_t = Eigen::Matrix<double, 5, 3>::Zero();
-  H_t.block<3, 3>(0, 0).setIdentity();
-  const Matrix IKH = Matrix::Identity() - K * H_t.transpose();
-  s.P = IKH * s.P * IKH.transpose() + K * R * K.transpose();  // Joseph form: valid for any gain
+  if (slipping_) {
+    // The gain is not the optimal one: the Joseph form keeps the covariance right for any gain.
+    Eigen::Matrix<double, 5, 3> H_t = Eigen::Matrix<double, 5, 3>::Zero();
+    H_t.block<3, 3>(0, 0).setIdentity();
+    const Matrix IKH = Matrix::Identity() - K * H_t.transpose();
+    s.P = IKH * s.P * IKH.transpose() + K * R * K.transpose();
+  } else {
+    s.P -= K * s.P.block<3, 5>(0, 0);  // (I - K H) P with the optimal gain
+  }
   s.P = 0.5 * (s.P + s.P.transpose());
 }
 
@@ -235,9 +282,12 @@ PoseEstimate OdometryEstimator::toEstimate(const State& s, const EstimatorConfig
   PoseEstimate e;
   e.pose = {s.x(0), s.x(1), s.x(2)};
   e.covariance = s.P.block<3, 3>(0, 0);
-  const Eigen::Matrix2d Pp = s.P.block<2, 2>(0, 0);
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(Pp, Eigen::EigenvaluesOnly);
-  e.pos_std_m = std::sqrt(std::max(0.0, eig.eigenvalues()(1)));
+  // The larger eigenvalue of the symmetric 2 x 2 position covariance, in closed form.
+  const double a = s.P(0, 0);
+  const double b = 0.5 * (s.P(0, 1) + s.P(1, 0));
+  const double c = s.P(1, 1);
+  const double largest = 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+  e.pos_std_m = std::sqrt(std::max(0.0, largest));
   const double m = kPi * config.geometry.wheel_diameter_m / config.geometry.steps_per_revolution;
   const double vl = s.x(3) * m * s.left_rate;
   const double vr = s.x(4) * m * s.right_rate;
@@ -264,36 +314,39 @@ std::optional<PoseEstimate> OdometryEstimator::estimateAt(Timestamp t) {
   if (s.counters_known && t > s.t) {
     bool extrapolated = false;
     const auto [l, r] = countersFrom(s, t, index, extrapolated);
-    predict(s, t, l, r, extrapolated);
+    move(s, t, l, r, extrapolated);
   } else if (t > s.t) {
-    predict(s, t, s.left, s.right, false);
+    s.t = t;
   }
+  propagate(s);
   return toEstimate(s, config_);
 }
 
 std::optional<std::pair<double, double>> OdometryEstimator::countersAt(Timestamp t) const {
-  const Item* before = nullptr;
-  const Item* after = nullptr;
-  for (const Item& i : items_) {
-    if (i.camera) {
-      continue;
-    }
-    if (i.t <= t) {
-      before = &i;
-    } else {
-      after = &i;
+  // The first item after t, then the counters on either side of it.
+  const auto first_after =
+      std::upper_bound(items_.begin(), items_.end(), t, [](Timestamp v, const Item& i) { return v < i.t; });
+  auto after = first_after;
+  while (after != items_.end() && after->camera) {
+    ++after;
+  }
+  auto before = first_after;
+  const Item* b = nullptr;
+  while (before != items_.begin()) {
+    --before;
+    if (!before->camera) {
+      b = &*before;
       break;
     }
   }
-  if (before == nullptr || after == nullptr) {
-    if (before != nullptr && before->t == t) {
-      return std::make_pair(before->left, before->right);
-    }
+  if (b == nullptr) {
     return std::nullopt;
   }
-  const double f = seconds(t - before->t) / seconds(after->t - before->t);
-  return std::make_pair(before->left + f * (after->left - before->left),
-                        before->right + f * (after->right - before->right));
+  if (after == items_.end()) {
+    return b->t == t ? std::make_optional(std::make_pair(b->left, b->right)) : std::nullopt;
+  }
+  const double f = seconds(t - b->t) / seconds(after->t - b->t);
+  return std::make_pair(b->left + f * (after->left - b->left), b->right + f * (after->right - b->right));
 }
 
 }  // namespace morepucks::app

@@ -103,9 +103,8 @@ void PoseFusion::watchSlip(RobotId id, Robot& r) {
     if (!n1) {
       continue;
     }
-    const auto c0 = std::find_if(c1, r.camera.rend(), [&](const auto& c) {
-      return c.first <= c1->first - fromSeconds(slip_.window_s);
-    });
+    const auto c0 = std::find_if(c1, r.camera.rend(),
+                                 [&](const auto& c) { return c.first <= c1->first - fromSeconds(slip_.window_s); });
     if (c0 == r.camera.rend() || c0->first < c1->first - fromSeconds(2.0 * slip_.window_s)) {
       return;
     }

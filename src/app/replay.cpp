@@ -176,7 +176,8 @@ OdometryLog readOdometryCsv(std::istream& in, const std::string& path) {
     }
     const double t_s = number(f[0], path, n, "t");
     if (!(std::abs(t_s) < 1.0e9)) {
-      throw ConfigError(path, fmt::format("line {}", n), fmt::format("column t: \"{}\" is not a time in seconds", f[0]));
+      throw ConfigError(path, fmt::format("line {}", n),
+                        fmt::format("column t: \"{}\" is not a time in seconds", f[0]));
     }
     OdometrySample o;
     o.t = fromSeconds(t_s);

@@ -93,6 +93,7 @@ struct Runtime::Impl {
   Guarded<PoseFusion> fusion;  // the processing thread's, and the API's when robots change
   TruthComparison truth;
   std::atomic<std::uint64_t> counter_samples{0};
+  LatencyStats fusion_ms;  // the pose fusion's compute per frame
 
   // The run's state, latest results and subscribers (state_mutex).
   mutable std::mutex state_mutex;
@@ -177,11 +178,13 @@ struct Runtime::Impl {
     const Timestamp processed = clock.now();
     const std::vector<OdometrySample> counters = takeCounters();
     std::vector<Event> fusion_events;
+    const auto fusion_began = std::chrono::steady_clock::now();
     const WorldSnapshot poses = fusion.with([&](PoseFusion& f) {
       WorldSnapshot out = f.update(s, counters);
       fusion_events = f.takeEvents();
       return out;
     });
+    fusion_ms.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - fusion_began).count());
     recorder.odometry(s.sequence, counters);
     recorder.poses(s, poses);
     reportEvents(fusion_events);
@@ -629,6 +632,7 @@ log::RunMetrics Runtime::collectMetrics() const {
     a.odometry.predicted_vs_truth = m.truth.predictedSummaries();
   }
   a.odometry.pose_source = toString(experiment_.pose_source);
+  a.odometry.fusion_ms = m.fusion_ms.summarize();
   a.odometry.counter_samples = m.counter_samples.load();
   a.odometry.counter_samples_dropped = m.links.odometryDropped();
   for (const auto& [id, o] : m.fusion.with([](const PoseFusion& f) { return f.report(); })) {

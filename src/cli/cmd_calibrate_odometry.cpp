@@ -35,26 +35,25 @@ void addCalibrateOdometryCommand(CLI::App& app, CommandList& commands) {
   sub->add_option("--out", a->out, "Where to write the JSON (default: RUN/odometry-calibration.json)");
   sub->add_option("--window", a->window_s, "Camera against counters over windows this long (s)")
       ->check(CLI::Range(0.1, 10.0));
-  commands.push_back({sub, [a]() {
-                        app::CalibrationOptions options;
-                        options.window_s = a->window_s;
-                        const auto result = app::calibrateRun(a->run, options);
-                        fmt::print("robot  windows  distance_m  rotation_rad  wheel_diameter_mm  axle_length_mm\n");
-                        for (const auto& [id, c] : result) {
-                          fmt::print("{:>5}  {:>7}  {:>10.2f}  {:>12.1f}  {:>17}  {:>14}\n", id.value, c.windows,
-                                     c.distance_m, c.rotation_rad,
-                                     valueOr(c.wheel_diameter_m, 1000.0, "not enough motion"),
-                                     valueOr(c.axle_length_m, 1000.0, "not enough turning"));
-                        }
-                        fmt::print("nominal: wheel {:.2f} mm, axle {:.2f} mm\n",
-                                   options.nominal.wheel_diameter_m * 1000.0, options.nominal.axle_m * 1000.0);
-                        const std::string out =
-                            a->out.empty() ? (std::filesystem::path(a->run) / "odometry-calibration.json").string()
-                                           : a->out;
-                        log::writeFileAtomically(out, app::calibrationToJson(result, options).dump(2) + "\n");
-                        fmt::print("written: {} (experiment robots take wheel_diameter_m and axle_length_m)\n", out);
-                        return result.empty() ? 1 : 0;
-                      }});
+  commands.push_back(
+      {sub, [a]() {
+         app::CalibrationOptions options;
+         options.window_s = a->window_s;
+         const auto result = app::calibrateRun(a->run, options);
+         fmt::print("robot  windows  distance_m  rotation_rad  wheel_diameter_mm  axle_length_mm\n");
+         for (const auto& [id, c] : result) {
+           fmt::print("{:>5}  {:>7}  {:>10.2f}  {:>12.1f}  {:>17}  {:>14}\n", id.value, c.windows, c.distance_m,
+                      c.rotation_rad, valueOr(c.wheel_diameter_m, 1000.0, "not enough motion"),
+                      valueOr(c.axle_length_m, 1000.0, "not enough turning"));
+         }
+         fmt::print("nominal: wheel {:.2f} mm, axle {:.2f} mm\n", options.nominal.wheel_diameter_m * 1000.0,
+                    options.nominal.axle_m * 1000.0);
+         const std::string out =
+             a->out.empty() ? (std::filesystem::path(a->run) / "odometry-calibration.json").string() : a->out;
+         log::writeFileAtomically(out, app::calibrationToJson(result, options).dump(2) + "\n");
+         fmt::print("written: {} (experiment robots take wheel_diameter_m and axle_length_m)\n", out);
+         return result.empty() ? 1 : 0;
+       }});
 }
 
 }  // namespace morepucks::cli

@@ -419,10 +419,10 @@ void RobotLink::Impl::publish(const SensorValues& v, std::optional<Timestamp> sa
   const SensorSnapshot copy = guarded_state_.with([&](LinkShared& sh) {
     has_callback = static_cast<bool>(sh.sensor_cb);
     // A streamed frame has no request: it left the robot about half a round trip ago.
-    const Timestamp read_at =
-        sampled ? *sampled
-                : now - std::chrono::duration_cast<Timestamp>(
-                            std::chrono::duration<double, std::milli>(0.5 * sh.stats.rtt_mean_ms));
+    const Timestamp read_at = sampled
+                                  ? *sampled
+                                  : now - std::chrono::duration_cast<Timestamp>(
+                                              std::chrono::duration<double, std::milli>(0.5 * sh.stats.rtt_mean_ms));
     return sh.sensors.update(v, now, read_at);
   });
   if (has_callback) invokeSensorCallback(copy);

@@ -58,6 +58,7 @@ nlohmann::json toJson(const OdometryMetrics& o) {
   return {{"pose_source", o.pose_source},
           {"counter_samples", o.counter_samples},
           {"counter_samples_dropped", o.counter_samples_dropped},
+          {"fusion", toJson(o.fusion_ms)},
           {"fused_vs_truth", errorsToJson(o.fused_vs_truth)},
           {"predicted_vs_truth", errorsToJson(o.predicted_vs_truth)},
           {"robots", std::move(robots)}};

@@ -19,8 +19,7 @@ void EpuckBody::setSpeedCommand(double left_steps_s, double right_steps_s) {
 }
 
 void EpuckBody::setWheelScales(double left, double right) {
-  MOREPUCKS_THROW_UNLESS(left > 0.5 && left < 1.5 && right > 0.5 && right < 1.5,
-                         "wheel scales must lie in (0.5, 1.5)");
+  MOREPUCKS_THROW_UNLESS(left > 0.5 && left < 1.5 && right > 0.5 && right < 1.5, "wheel scales must lie in (0.5, 1.5)");
   left_scale_ = left;
   right_scale_ = right;
 }

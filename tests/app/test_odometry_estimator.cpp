@@ -132,12 +132,14 @@ Recording record(std::uint32_t seed, double sl, double sr, double camera_std_m, 
     const double ls = 300.0 + 150.0 * std::sin(1.3 * phase + 0.5 * seed);
     const double rs = 300.0 + 150.0 * std::cos(0.7 * phase + 0.3 * seed);
     if (t + 1e-12 >= next_counters) {
-      rec.counters.push_back({t, static_cast<std::int64_t>(std::floor(left)), static_cast<std::int64_t>(std::floor(right))});
+      rec.counters.push_back(
+          {t, static_cast<std::int64_t>(std::floor(left)), static_cast<std::int64_t>(std::floor(right))});
       next_counters += 0.1;
     }
     if (t + 1e-12 >= next_camera) {
-      rec.camera.push_back({t, {p.x_m + camera_std_m * n(rng), p.y_m + camera_std_m * n(rng),
-                                wrapToPi(p.theta_rad + heading_std_rad * n(rng))}});
+      rec.camera.push_back({t,
+                            {p.x_m + camera_std_m * n(rng), p.y_m + camera_std_m * n(rng),
+                             wrapToPi(p.theta_rad + heading_std_rad * n(rng))}});
       rec.truth.emplace_back(t, p);
       next_camera += 1.0 / 30.0;
     }
@@ -245,8 +247,8 @@ TEST(OdometryEstimator, ItsCovarianceIsConsistent) {
   for (int run = 0; run < runs; ++run) {
     const double sl = 1.0 + config.scale_std * n(draw);
     const double sr = 1.0 + config.scale_std * n(draw);
-    const Recording rec = record(100 + static_cast<std::uint32_t>(run), sl, sr, config.camera_std_m,
-                                 config.camera_heading_std_rad);
+    const Recording rec =
+        record(100 + static_cast<std::uint32_t>(run), sl, sr, config.camera_std_m, config.camera_heading_std_rad);
     OdometryEstimator e(config);
     std::size_t c = 0;
     std::size_t next_check = 0;
@@ -260,7 +262,8 @@ TEST(OdometryEstimator, ItsCovarianceIsConsistent) {
       if (frame.t + 1e-9 >= checks[next_check]) {
         const auto p = e.estimateAt(at(frame.t));
         const Pose2D& t = rec.truth[k].second;
-        const Eigen::Vector3d err(p->pose.x_m - t.x_m, p->pose.y_m - t.y_m, angleDifference(p->pose.theta_rad, t.theta_rad));
+        const Eigen::Vector3d err(p->pose.x_m - t.x_m, p->pose.y_m - t.y_m,
+                                  angleDifference(p->pose.theta_rad, t.theta_rad));
         nees_sum[next_check] += err.dot(p->covariance.inverse() * err);
         ++next_check;
       }

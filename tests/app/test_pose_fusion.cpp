@@ -45,8 +45,8 @@ WorldSnapshot frame(std::uint64_t n, double t_s, RobotId id, std::optional<Pose2
 /// A robot driving straight along x at `speed_steps_s` from (0.5, 0.5): frames at 30 Hz, counters
 /// at 10 Hz; hidden over [hide_from, hide_to). Calls `each` with every fused snapshot.
 template <class F>
-void drive(PoseFusion& f, RobotId id, double speed_steps_s, double t_end, double hide_from, double hide_to,
-           F&& each, double camera_speed_factor = 1.0) {
+void drive(PoseFusion& f, RobotId id, double speed_steps_s, double t_end, double hide_from, double hide_to, F&& each,
+           double camera_speed_factor = 1.0) {
   const double m = kPi * 0.041 / 1000.0;
   double next_counters = 0.0;
   std::uint64_t n = 0;
@@ -170,7 +170,8 @@ TEST(PoseFusion, PosesAndCountersReadBackAsWritten) {
   fused.robots[0].pose = {0.1 + 1.0 / 3.0, 0.2, -0.3};
   fused.robots[0].pos_std_m = 0.0042;
   std::stringstream poses;
-  poses << kPosesHeader << "\n" << formatPoseRow(camera, camera.robots[0]) << "\n"
+  poses << kPosesHeader << "\n"
+        << formatPoseRow(camera, camera.robots[0]) << "\n"
         << formatPoseRow(fused, fused.robots[0]) << "\n";
   std::vector<WorldSnapshot> estimated;
   const auto back = readPosesCsv(poses, "p.csv", &estimated);
@@ -235,8 +236,9 @@ TEST(OdometryCalibration, RecoversKnownWheelsFromASyntheticRun) {
                                       static_cast<std::int64_t>(std::floor(right))});
     }
     if (k % 33 == 0) {
-      camera.push_back(frame(n++, t, RobotId{1},
-                             Pose2D{p.x_m + noise(rng), p.y_m + noise(rng), wrapToPi(p.theta_rad + 0.01 * noise(rng) / 0.0015)}));
+      camera.push_back(
+          frame(n++, t, RobotId{1},
+                Pose2D{p.x_m + noise(rng), p.y_m + noise(rng), wrapToPi(p.theta_rad + 0.01 * noise(rng) / 0.0015)}));
     }
     const double vl = ls * m;
     const double vr = rs * m;

@@ -88,8 +88,9 @@ TEST(Replay, BadPosesFilesAreNamedWithTheLine) {
   morepucks::test::TempDir dir;
   morepucks::test::writeFile(dir.file("a.csv"), "nope\n");
   MOREPUCKS_EXPECT_THROW_WITH(readPosesCsv(dir.file("a.csv")), ConfigError, "line 1: expected the header");
-  morepucks::test::writeFile(dir.file("b.csv"),
-                             std::string(kPosesHeader) + "\n0,0.1,1,abc,0,0,0,0,0,1,0,camera,\n1,0.2,1,0,0,0,0,0,0,1,0,camera,\n");
+  morepucks::test::writeFile(
+      dir.file("b.csv"),
+      std::string(kPosesHeader) + "\n0,0.1,1,abc,0,0,0,0,0,1,0,camera,\n1,0.2,1,0,0,0,0,0,0,1,0,camera,\n");
   MOREPUCKS_EXPECT_THROW_WITH(readPosesCsv(dir.file("b.csv")), ConfigError,
                               "line 2: column x_m: \"abc\" is not a number");
   // A run killed mid-write may leave an unfinished last line (no newline): it is ignored, even when
@@ -98,7 +99,8 @@ TEST(Replay, BadPosesFilesAreNamedWithTheLine) {
                              std::string(kPosesHeader) + "\n0,0.1,1,0.5,0.5,0,0,0,0,1,0,camera,\n1,0.2,1,0.");
   EXPECT_EQ(readPosesCsv(dir.file("c.csv")).size(), 1U);
   morepucks::test::writeFile(
-      dir.file("d.csv"), std::string(kPosesHeader) + "\n0,0.1,1,0.5,0.5,0,0,0,0,1,0,camera,\n1,0.2,1,0.5,0.5,0,0,0,0,1,0.0,camera");
+      dir.file("d.csv"),
+      std::string(kPosesHeader) + "\n0,0.1,1,0.5,0.5,0,0,0,0,1,0,camera,\n1,0.2,1,0.5,0.5,0,0,0,0,1,0.0,camera");
   EXPECT_EQ(readPosesCsv(dir.file("d.csv")).size(), 1U);
   // A short line that is terminated is an error, not a cut.
   morepucks::test::writeFile(dir.file("e.csv"),

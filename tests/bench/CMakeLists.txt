@@ -20,3 +20,9 @@ if(TARGET bench_vision)
   # ... and the localizer's internal row classifier (BM_ClassifyRoi).
   target_include_directories(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision ${PROJECT_SOURCE_DIR}/src/vision)
 endif()
+
+# The runtime benchmark tracks a frame too: the vision tests' config builder.
+if(TARGET bench_runtime)
+  target_sources(bench_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision/vision_config_builder.cpp)
+  target_include_directories(bench_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision)
+endif()

@@ -1,9 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The pose estimator's share of an experiment's control tick: one ControlLoop tick of 16 e-pucks
-// in a ring (consensus_formation, the occlusion-hand experiment's law) on camera poses, and the
-// PoseFusion update of one camera frame of the same 16 robots with the step counters that came
-// with it, in the same run. Results in docs/benchmarks.md ("Pose fusion").
+// The pose estimator's share of an experiment's control tick, in one run: one ControlLoop tick of
+// 16 e-pucks in a ring (consensus_formation, the occlusion-hand experiment's law) on camera poses,
+// the PoseFusion update of one camera frame of the same 16 robots with the step counters that came
+// with it, and the tracker's work on one 640 x 480 frame of 12 markers (the most colours the test
+// palette tells apart; 16 would cost more), and the recording of one frame's poses and one tick's
+// commands. Results in docs/benchmarks.md ("Pose fusion").
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -11,6 +16,11 @@
 #include "morepucks/app/control_loop.hpp"
 #include "morepucks/app/experiment.hpp"
 #include "morepucks/app/pose_fusion.hpp"
+#include "morepucks/app/recorder.hpp"
+#include "morepucks/vision/mock_camera.hpp"
+#include "morepucks/vision/tracker.hpp"
+
+#include "vision_config_builder.hpp"
 
 namespace {
 
@@ -93,6 +103,54 @@ void BM_PoseFusion16(benchmark::State& state) {
   state.SetLabel("one camera frame, 16 robots");
 }
 BENCHMARK(BM_PoseFusion16);
+
+void BM_RecordFrame16(benchmark::State& state) {
+  // poses.csv (the camera's rows and the estimator's) of one frame and commands.csv of one tick.
+  const auto dir = std::filesystem::temp_directory_path() / ("morepucks-bench-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    app::Recorder recorder(dir.string(), false);
+    app::PoseFusion fusion(ring16());
+    app::ControlLoop loop(ring16());
+    std::vector<app::OdometrySample> samples;
+    countersAt(0.0, samples);
+    fusion.update(frameOf(0), samples);
+    samples.clear();
+    countersAt(0.04, samples);
+    const WorldSnapshot camera = frameOf(1);
+    const WorldSnapshot fused = fusion.update(camera, samples);
+    const app::TickResult tick = *loop.process(fused, {});
+    for (auto _ : state) {
+      recorder.poses(camera, fused);
+      recorder.commands(tick);
+    }
+  }
+  std::filesystem::remove_all(dir);
+  state.SetLabel("one frame's poses and one tick's commands recorded, 16 robots");
+}
+BENCHMARK(BM_RecordFrame16);
+
+void BM_TrackFrame12(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const vision::VisionConfig config = vision::test::makeConfig(640, 480, 12, 0.0, 5.0);
+  std::vector<vision::MarkerPose> markers;
+  for (int i = 0; i < 12; ++i) {
+    markers.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.7 * i}});
+  }
+  vision::RenderEffects fx;
+  fx.blur_sigma_px = 0.7;
+  fx.noise_sigma = 3.0;
+  const cv::Mat frame = vision::MockCamera(config).render(markers, fx);
+  vision::Tracker tracker(config);
+  tracker.process(frame, Timestamp{0});
+  std::int64_t k = 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(tracker.process(frame, fromSeconds(static_cast<double>(k++) / 30.0)));
+  }
+  state.SetLabel("one camera frame tracked, 12 markers, 640 x 480");
+}
+BENCHMARK(BM_TrackFrame12);
 
 }  // namespace
 

@@ -43,9 +43,9 @@ enum class PoseSourceMode { camera, fused };
 const char* toString(PoseSourceMode mode);
 
 struct SafetyLimits {
-  double max_pose_age_s = 0.2;   ///< a robot whose pose is older is stopped (a prediction: whose counters are)
+  double max_pose_age_s = 0.2;       ///< a robot whose pose is older is stopped (a prediction: whose counters are)
   double max_position_std_m = 0.02;  ///< a robot whose estimated position is less certain is stopped
-  double arena_margin_m = 0.02;  ///< a robot whose barycentre comes closer to a wall is stopped (latched)
+  double arena_margin_m = 0.02;      ///< a robot whose barycentre comes closer to a wall is stopped (latched)
   bool stop_on_degraded_link = true;
 };
 

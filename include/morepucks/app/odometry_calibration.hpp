@@ -20,9 +20,9 @@ namespace morepucks::app {
 
 /// One robot's calibration.
 struct WheelCalibration {
-  std::size_t windows = 0;          ///< windows the fit used (after outliers: slips, misdetections)
-  double distance_m = 0.0;          ///< how far the robot went in them
-  double rotation_rad = 0.0;        ///< how much it turned in them (absolute)
+  std::size_t windows = 0;                 ///< windows the fit used (after outliers: slips, misdetections)
+  double distance_m = 0.0;                 ///< how far the robot went in them
+  double rotation_rad = 0.0;               ///< how much it turned in them (absolute)
   std::optional<double> wheel_diameter_m;  ///< nullopt: it did not move enough (0.3 m)
   double wheel_diameter_std_m = 0.0;
   std::optional<double> axle_length_m;  ///< nullopt: it did not turn enough (2 rad)
@@ -30,8 +30,8 @@ struct WheelCalibration {
 };
 
 struct CalibrationOptions {
-  EpuckGeometry nominal;   ///< steps per turn, and the diameter shown for comparison
-  double window_s = 0.5;   ///< camera against counters over windows this long
+  EpuckGeometry nominal;  ///< steps per turn, and the diameter shown for comparison
+  double window_s = 0.5;  ///< camera against counters over windows this long
   double min_distance_m = 0.3;
   double min_rotation_rad = 2.0;
 };

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <vector>
 
@@ -25,7 +26,7 @@ struct EstimatorConfig {
   double camera_heading_std_rad = 0.02;  ///< camera heading noise
   /// Wheel travel noise: a wheel that rolled d metres is off by a variance of wheel_noise_m * |d|.
   double wheel_noise_m = 1.0e-6;
-  double scale_std = 0.03;          ///< prior standard deviation of each wheel's scale factor (about 1)
+  double scale_std = 0.03;              ///< prior standard deviation of each wheel's scale factor (about 1)
   double scale_walk_1_sqrt_s = 2.0e-4;  ///< random walk of the scale factors, per square-root second
   double pose_walk_m_sqrt_s = 3.0e-4;   ///< random walk of the position (what the wheels do not see)
   double heading_walk_rad_sqrt_s = 2.0e-3;
@@ -37,8 +38,8 @@ struct EstimatorConfig {
 struct PoseEstimate {
   Pose2D pose;
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  ///< of (x, y, theta)
-  double pos_std_m = 0.0;  ///< square root of the position covariance's largest eigenvalue
-  Twist2D twist;           ///< from the wheels' last rates and the scale factors
+  double pos_std_m = 0.0;   ///< square root of the position covariance's largest eigenvalue
+  Twist2D twist;            ///< from the wheels' last rates and the scale factors
   double left_scale = 1.0;  ///< the wheels' estimated scale factors (1: the configured diameter)
   double right_scale = 1.0;
   std::optional<Timestamp> last_counters;  ///< the newest counters used
@@ -76,7 +77,7 @@ class OdometryEstimator {
 
  private:
   struct State {
-    bool initialised = false;  ///< the camera gave a first pose
+    bool initialised = false;   ///< the camera gave a first pose
     Vector x = Vector::Zero();  ///< x, y, theta, left scale, right scale
     Matrix P = Matrix::Zero();
     Timestamp t{0};
@@ -90,6 +91,14 @@ class OdometryEstimator {
     Timestamp last_counters{0};
     Timestamp last_camera{0};
     double nis = 0.0;
+    // Where the covariance was last brought up to date: counters, heading and time then, and the
+    // steps extrapolated since (they add uncertainty).
+    Timestamp cov_t{0};
+    double cov_theta = 0.0;
+    double cov_left = 0.0;
+    double cov_right = 0.0;
+    double extra_left = 0.0;
+    double extra_right = 0.0;
   };
   struct Item {
     Timestamp t;
@@ -105,14 +114,17 @@ class OdometryEstimator {
   /// The counters at `t` as seen from state `s`: interpolated towards the next counters after
   /// `from` (an index into items_), else extrapolated at the last rate.
   std::pair<double, double> countersFrom(const State& s, Timestamp t, std::size_t from, bool& extrapolated) const;
-  void predict(State& s, Timestamp t, double left, double right, bool extrapolated) const;
+  /// The mean moved along the exact arc of the counters' steps from s.t to t.
+  void move(State& s, Timestamp t, double left, double right, bool extrapolated) const;
+  /// The covariance brought up to s.t: one linearisation over the motion since the last time.
+  void propagate(State& s) const;
   void correct(State& s, const Pose2D& z) const;
   static PoseEstimate toEstimate(const State& s, const EstimatorConfig& config);
 
   EstimatorConfig config_;
-  State base_;  ///< the state before items_.front()
-  std::vector<Item> items_;
-  std::size_t dirty_ = 0;  ///< the first item whose `after` is out of date (items_.size(): none)
+  State base_;              ///< the state before items_.front()
+  std::deque<Item> items_;  ///< time order; the newest at the back, the oldest folded into base_
+  std::size_t dirty_ = 0;   ///< the first item whose `after` is out of date (items_.size(): none)
   bool slipping_ = false;
   bool have_counters_ = false;
   double last_nis_ = 0.0;

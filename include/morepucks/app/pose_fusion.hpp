@@ -29,10 +29,10 @@ struct OdometrySample {
 
 /// How the wheel-slip watch decides (docs/experiments.md, "Pose sources").
 struct SlipWatch {
-  double window_s = 0.4;        ///< camera displacement against wheel displacement over this long
-  double threshold_m = 0.015;   ///< ... disagreeing by more than this
-  int checks_to_begin = 3;      ///< consecutive checks over the threshold: wheel_slip
-  int checks_to_clear = 5;      ///< consecutive checks under half of it: wheel_slip_cleared
+  double window_s = 0.4;       ///< camera displacement against wheel displacement over this long
+  double threshold_m = 0.015;  ///< ... disagreeing by more than this
+  int checks_to_begin = 3;     ///< consecutive checks over the threshold: wheel_slip
+  int checks_to_clear = 5;     ///< consecutive checks under half of it: wheel_slip_cleared
 };
 
 /// The estimator's model of an experiment robot: its wheel geometry (wheel_diameter_m, axle_length_m).

@@ -109,6 +109,7 @@ struct OdometryMetrics {
   std::string pose_source;            ///< "camera" or "fused"
   std::uint64_t counter_samples = 0;  ///< step-counter readings received (odometry.csv rows)
   std::uint64_t counter_samples_dropped = 0;
+  SampleSummary fusion_ms;  ///< compute of the pose fusion per processed frame (both pose sources)
   /// Simulated arena only: the estimator's poses against the truth, position (mm) and heading
   /// (deg), while the camera sees the robot (fused) and while it does not (predicted).
   std::optional<std::pair<SampleSummary, SampleSummary>> fused_vs_truth;

@@ -50,8 +50,8 @@ std::optional<double> visibleSpread(const WorldSnapshot& snapshot);
 
 /// One edge of a disk graph: indices into WorldSnapshot::robots, first < second.
 using SnapshotEdge = std::pair<std::size_t, std::size_t>;
-/// The edges between robots with a pose (RobotObservation::hasPose) at most `range_m` apart, in index order (an infinite range
-/// joins every pair).
+/// The edges between robots with a pose (RobotObservation::hasPose) at most `range_m` apart, in index order (an
+/// infinite range joins every pair).
 std::vector<SnapshotEdge> diskGraphEdges(const WorldSnapshot& snapshot, double range_m);
 
 }  // namespace morepucks
