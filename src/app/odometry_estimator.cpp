@@ -69,23 +69,26 @@ void OdometryEstimator::insert(Item item) {
 
 void OdometryEstimator::process() {
   if (dirty_ < items_.size()) {
-    State s = dirty_ == 0 ? base_ : items_[dirty_ - 1].after;
     for (std::size_t i = dirty_; i < items_.size(); ++i) {
-      s = apply(s, items_[i], i);
-      items_[i].after = s;
+      State& s = items_[i].after;  // the state before, then this item applied to it, in place
+      s = i == 0 ? base_ : items_[i - 1].after;
+      apply(s, items_[i], i);
     }
-    last_nis_ = s.nis;
+    last_nis_ = items_.back().after.nis;
   }
-  // Fold what is older than the history into the base state (keep the newest item).
+  // Fold what is older than the history into the base state (keep the newest item), in batches
+  // of a quarter of the history so that the contiguous list moves rarely.
   const Timestamp newest = items_.empty() ? Timestamp{0} : items_.back().t;
   const Timestamp horizon = newest - fromSeconds(config_.history_s);
-  std::size_t drop = 0;
-  while (drop + 1 < items_.size() && items_[drop].t < horizon) {
-    ++drop;
-  }
-  if (drop > 0) {
-    base_ = items_[drop - 1].after;
-    items_.erase(items_.begin(), items_.begin() + static_cast<std::ptrdiff_t>(drop));  // a deque: cheap
+  if (!items_.empty() && items_.front().t < horizon - fromSeconds(0.25 * config_.history_s)) {
+    std::size_t drop = 0;
+    while (drop + 1 < items_.size() && items_[drop].t < horizon) {
+      ++drop;
+    }
+    if (drop > 0) {
+      base_ = items_[drop - 1].after;
+      items_.erase(items_.begin(), items_.begin() + static_cast<std::ptrdiff_t>(drop));
+    }
   }
   dirty_ = items_.size();
 }
@@ -110,8 +113,7 @@ std::pair<double, double> OdometryEstimator::countersFrom(const State& s, Timest
   return {s.left + s.left_rate * dt, s.right + s.right_rate * dt};
 }
 
-OdometryEstimator::State OdometryEstimator::apply(const State& in, const Item& item, std::size_t index) const {
-  State s = in;
+void OdometryEstimator::apply(State& s, const Item& item, std::size_t index) const {
   if (!item.camera) {
     const double dt = seconds(item.t - s.last_counters);
     const double max_steps = 1.2 * config_.geometry.max_speed_steps_s * std::max(dt, 0.0) + 20.0;
@@ -136,7 +138,7 @@ OdometryEstimator::State OdometryEstimator::apply(const State& in, const Item& i
     }
     s.counters_known = true;
     s.last_counters = item.t;
-    return s;
+    return;
   }
   if (!s.initialised) {
     s.initialised = true;
@@ -158,7 +160,7 @@ OdometryEstimator::State OdometryEstimator::apply(const State& in, const Item& i
     s.cov_left = s.left;
     s.cov_right = s.right;
     s.extra_left = s.extra_right = 0.0;
-    return s;
+    return;
   }
   if (s.counters_known) {
     bool extrapolated = false;
@@ -170,7 +172,6 @@ OdometryEstimator::State OdometryEstimator::apply(const State& in, const Item& i
   propagate(s);
   correct(s, item.pose);
   s.last_camera = item.t;
-  return s;
 }
 
 void OdometryEstimator::move(State& s, Timestamp t, double left, double right, bool extrapolated) const {
@@ -184,7 +185,11 @@ void OdometryEstimator::move(State& s, Timestamp t, double left, double right, b
   const double dth = (dr - dl) / g.axle_m;
   // The exact arc: its chord is ds * sin(dth / 2) / (dth / 2), along the mean heading.
   const double half = 0.5 * dth;
-  const double chord = std::abs(half) < 1e-6 ? ds * (1.0 - half * half / 6.0) : ds * std::sin(half) / half;
+  // sin(h) / h by its series below 0.05 rad (exact to rounding there: the next term is h^8 / 9!).
+  const double h2 = half * half;
+  const double sinc =
+      std::abs(half) < 0.05 ? 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0)) : std::sin(half) / half;
+  const double chord = ds * sinc;
   const double phi = s.x(2) + half;
   s.x(0) += chord * std::cos(phi);
   s.x(1) += chord * std::sin(phi);
@@ -318,7 +323,9 @@ std::optional<PoseEstimate> OdometryEstimator::estimateAt(Timestamp t) {
   } else if (t > s.t) {
     s.t = t;
   }
-  propagate(s);
+  if (s.cov_t != s.t) {
+    propagate(s);  // (right after a camera correction at t it is up to date)
+  }
   return toEstimate(s, config_);
 }
 

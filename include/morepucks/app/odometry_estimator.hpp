@@ -8,7 +8,6 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <optional>
 #include <vector>
 
@@ -30,7 +29,7 @@ struct EstimatorConfig {
   double scale_walk_1_sqrt_s = 2.0e-4;  ///< random walk of the scale factors, per square-root second
   double pose_walk_m_sqrt_s = 3.0e-4;   ///< random walk of the position (what the wheels do not see)
   double heading_walk_rad_sqrt_s = 2.0e-3;
-  double history_s = 1.0;            ///< how late a measurement may come and still be used
+  double history_s = 0.5;            ///< how late a measurement may come and still be used
   double max_extrapolation_s = 0.3;  ///< counters are extrapolated at their last rate for at most this long
 };
 
@@ -110,7 +109,8 @@ class OdometryEstimator {
   };
   void insert(Item item);
   void process();
-  State apply(const State& s, const Item& item, std::size_t index) const;
+  /// `item` applied to the state before it, in place.
+  void apply(State& s, const Item& item, std::size_t index) const;
   /// The counters at `t` as seen from state `s`: interpolated towards the next counters after
   /// `from` (an index into items_), else extrapolated at the last rate.
   std::pair<double, double> countersFrom(const State& s, Timestamp t, std::size_t from, bool& extrapolated) const;
@@ -122,9 +122,9 @@ class OdometryEstimator {
   static PoseEstimate toEstimate(const State& s, const EstimatorConfig& config);
 
   EstimatorConfig config_;
-  State base_;              ///< the state before items_.front()
-  std::deque<Item> items_;  ///< time order; the newest at the back, the oldest folded into base_
-  std::size_t dirty_ = 0;   ///< the first item whose `after` is out of date (items_.size(): none)
+  State base_;               ///< the state before items_.front()
+  std::vector<Item> items_;  ///< time order, contiguous; the oldest folded into base_ in batches
+  std::size_t dirty_ = 0;    ///< the first item whose `after` is out of date (items_.size(): none)
   bool slipping_ = false;
   bool have_counters_ = false;
   double last_nis_ = 0.0;
