@@ -306,16 +306,26 @@ void RobotPanel::updateLink(const nlohmann::json& link) {
   link_->setText(text);
 }
 
+QString RobotPanel::poseText() const {
+  return pose_->text();
+}
+
 void RobotPanel::updatePose(const RobotObservation* o, const std::string& gate) {
-  if (o == nullptr || !o->visible) {
+  if (o == nullptr || !o->hasPose()) {
     pose_->setText(QString("not visible; gate: %1").arg(QString::fromStdString(gate)));
     return;
   }
-  pose_->setText(QString("x %1 m, y %2 m, θ %3°; gate: %4")
+  // Where the pose comes from: the camera, the estimator corrected by it, or the wheels alone.
+  const QString source = o->source == PoseSource::camera
+                             ? QString("camera")
+                             : QString("%1 ± %2 mm")
+                                   .arg(o->source == PoseSource::fused ? "fused" : "PREDICTED (unseen)")
+                                   .arg(o->pos_std_m * 1000.0, 0, 'f', 1);
+  pose_->setText(QString("x %1 m, y %2 m, θ %3° (%4); gate: %5")
                      .arg(o->pose.x_m, 0, 'f', 3)
                      .arg(o->pose.y_m, 0, 'f', 3)
                      .arg(o->pose.theta_rad * 180.0 / M_PI, 0, 'f', 1)
-                     .arg(QString::fromStdString(gate)));
+                     .arg(source, QString::fromStdString(gate)));
 }
 
 void RobotPanel::updateTracking(const vision::TrackedRobot& t) {

@@ -40,6 +40,8 @@ class RobotPanel : public QWidget {
   /// (robot_lost) or its colour drifted (colour_drift), with what to do.
   void updateTracking(const vision::TrackedRobot& tracked);
   QString trackingText() const { return tracking_->text(); }
+  /// The pose line: position, heading, its source (camera, fused, predicted with its uncertainty) and gate.
+  QString poseText() const;
   /// The odometry widget's picture: the image around the marker, matched pixels tinted, the
   /// measured triangle drawn. nullopt: the robot was never seen.
   void updatePreview(const std::optional<vision::MarkerPreview>& preview);

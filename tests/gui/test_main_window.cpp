@@ -418,11 +418,14 @@ TEST_F(Gui, AHiddenRobotIsDrawnPredictedAndTheRunCalibratesTheWheels) {
   MainWindow w(e, dir.file("run"));
   w.show();
   w.startExperiment();
+  w.selectRobot(2);
   auto predicted = [&] {
     const RobotObservation* o = w.arenaView()->snapshot().find(RobotId{2});
     return o != nullptr && o->source == PoseSource::predicted && o->pos_std_m > 0.0;
   };
   ASSERT_TRUE(spinUntil(predicted)) << "robot 2 never drawn predicted";
+  ASSERT_TRUE(spinUntil([&] { return w.robotPanel()->poseText().contains("PREDICTED"); }))
+      << w.robotPanel()->poseText().toStdString();
   const RobotObservation* seen = w.arenaView()->snapshot().find(RobotId{1});
   ASSERT_NE(seen, nullptr);
   EXPECT_EQ(seen->source, PoseSource::fused) << "robot 1 is seen and fused";
