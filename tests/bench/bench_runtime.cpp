@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -74,14 +75,43 @@ void countersAt(double t_s, std::vector<app::OdometrySample>& out) {
   }
 }
 
+/// A minute of frames and of the counters that come with each (made before the timing starts).
+struct Recording {
+  std::vector<WorldSnapshot> frames;
+  std::vector<std::vector<app::OdometrySample>> samples;
+};
+
+const Recording& minute() {
+  static const Recording r = [] {
+    Recording out;
+    for (std::uint64_t n = 0; n < 1800; ++n) {
+      out.frames.push_back(frameOf(n));
+      const double t = static_cast<double>(n) / 30.0;
+      std::vector<app::OdometrySample> samples;
+      countersAt(t - 0.01, samples);
+      countersAt(t + 0.01, samples);  // one of them newer than the frame: the history re-runs
+      out.samples.push_back(std::move(samples));
+    }
+    return out;
+  }();
+  return r;
+}
+
 void BM_ControlTick16(benchmark::State& state) {
-  app::ControlLoop loop(ring16());
-  std::uint64_t n = 0;
+  const Recording& rec = minute();
+  auto loop = std::make_unique<app::ControlLoop>(ring16());
+  std::size_t n = 0;
   for (auto _ : state) {
+    if (n == rec.frames.size()) {  // a minute done: start again (not timed)
+      state.PauseTiming();
+      loop = std::make_unique<app::ControlLoop>(ring16());
+      n = 0;
+      state.ResumeTiming();
+    }
     // Every frame is a tick: the stamps advance by one control period each time.
-    WorldSnapshot s = frameOf(n);
+    WorldSnapshot s = rec.frames[n];
     s.stamp = fromSeconds(static_cast<double>(n) * 0.05);
-    benchmark::DoNotOptimize(loop.process(s, {}));
+    benchmark::DoNotOptimize(loop->process(s, {}));
     ++n;
   }
   state.SetLabel("one control tick, 16 robots");
@@ -89,15 +119,17 @@ void BM_ControlTick16(benchmark::State& state) {
 BENCHMARK(BM_ControlTick16);
 
 void BM_PoseFusion16(benchmark::State& state) {
-  app::PoseFusion fusion(ring16());
-  std::uint64_t n = 0;
-  std::vector<app::OdometrySample> samples;
+  const Recording& rec = minute();
+  auto fusion = std::make_unique<app::PoseFusion>(ring16());
+  std::size_t n = 0;
   for (auto _ : state) {
-    samples.clear();
-    const double t = static_cast<double>(n) / 30.0;
-    countersAt(t - 0.01, samples);
-    countersAt(t + 0.01, samples);  // one of them newer than the frame: the history re-runs
-    benchmark::DoNotOptimize(fusion.update(frameOf(n), samples));
+    if (n == rec.frames.size()) {
+      state.PauseTiming();
+      fusion = std::make_unique<app::PoseFusion>(ring16());
+      n = 0;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(fusion->update(rec.frames[n], rec.samples[n]));
     ++n;
   }
   state.SetLabel("one camera frame, 16 robots");
