@@ -41,8 +41,8 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
       ->check(CLI::Range(0.0, 86400.0));
   sub->add_flag("--no-progress", a->no_progress, "No progress bar");
   sub->footer(
-      "Writes poses.csv, commands.csv, events.csv, truth.csv (simulated), experiment.json, metrics.json,\n"
-      "log.txt and optionally video.avi. SIGINT/SIGTERM stop every robot and end the run cleanly.");
+      "Writes poses.csv, odometry.csv, commands.csv, events.csv, truth.csv (simulated), experiment.json,\n"
+      "metrics.json, log.txt and optionally video.avi. SIGINT/SIGTERM stop every robot and end the run cleanly.");
   auto loadPlugins = addPluginsOption(*sub);
   commands.push_back(
       {sub, [a, loadPlugins]() {
@@ -93,7 +93,7 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
                       r.confirmed ? fmt::format("stopped (confirmed at t = {:.3f} s)", toSeconds(r.at))
                                   : app::unconfirmedText(r));
          }
-         fmt::print("logs: {}/ (poses.csv, commands.csv, events.csv, metrics.json, log.txt)\n", out);
+         fmt::print("logs: {}/ (poses.csv, odometry.csv, commands.csv, events.csv, metrics.json, log.txt)\n", out);
          if (!all_confirmed) {
            if (const std::string failure = runtime.failure(); !failure.empty()) {
              fmt::print(stderr, "morepucks-cli run: experiment \"{}\" ended early: {}\n", e.name, failure);
