@@ -445,6 +445,27 @@ TEST_F(Gui, AHiddenRobotIsDrawnPredictedAndTheRunCalibratesTheWheels) {
   EXPECT_EQ(w.experiment().robots[2].model.epuck.axle_m, 0.0525);
 }
 
+TEST_F(Gui, ARobotPushingAWallIsShownSlipping) {
+  morepucks::test::TempDir dir;
+  auto e = threeRobots();
+  e.safety_filter.enabled = false;
+  e.robots.resize(1);
+  // Robot 1 drives straight into the wall below it (0.06 m/s) and goes on turning its wheels there.
+  e.robots[0].initial_pose = Pose2D{0.5, 0.12, -1.5707963};
+  e.robots[0].controller = "constant_wheel_speeds";
+  const control::ControllerInfo* wheels = control::ControllerRegistry::instance().find("constant_wheel_speeds");
+  ASSERT_NE(wheels, nullptr);
+  e.robots[0].params = control::ParamSet::resolve(
+      wheels->params, {{"left_steps_s", control::ParamValue(450.0)}, {"right_steps_s", control::ParamValue(450.0)}},
+      "constant_wheel_speeds");
+  MainWindow w(e, dir.file("run"));
+  w.show();
+  w.startExperiment();
+  ASSERT_TRUE(spinUntil([&] { return w.arenaView()->slipping().count(1) != 0; })) << "robot 1 never shown slipping";
+  EXPECT_NE(w.arenaView()->slipping().at(1).find("cm"), std::string::npos) << "the discrepancy is shown";
+  w.stopExperiment();
+}
+
 TEST_F(Gui, PlotsShowConnectivityCommandsErrorsAndLinksAndExport) {
   morepucks::test::TempDir dir;
   auto e = app::loadExperiment(morepucks::test::sourcePath("config/experiments/sim-formation.json"));
