@@ -207,9 +207,9 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
   ReplayResult r;
   for (const auto& s : snapshots) {
     ++r.frames;
+    static const std::vector<OdometrySample> kNone;
     const auto samples = odometry.find(s.sequence);
-    const WorldSnapshot poses =
-        fusion.update(s, samples == odometry.end() ? std::vector<OdometrySample>{} : samples->second);
+    const WorldSnapshot poses = fusion.update(s, samples == odometry.end() ? kNone : samples->second);
     if (auto tick = loop.process(poses, {})) {
       ++r.ticks;
       for (const auto& c : tick->commands) {
@@ -217,12 +217,12 @@ ReplayResult replay(const Experiment& experiment, const std::vector<WorldSnapsho
         r.gated_commands += c.gate == GateReason::none ? 0 : 1;
       }
     }
-    if (events) {
-      for (const auto& e : fusion.takeEvents()) {
-        events->write(e);
-      }
-      for (const auto& e : loop.takeEvents()) {
-        events->write(e);
+    // Taken every frame, written when asked for: the events would otherwise pile up in memory.
+    for (const auto& list : {fusion.takeEvents(), loop.takeEvents()}) {
+      for (const auto& e : list) {
+        if (events) {
+          events->write(e);
+        }
       }
     }
   }
