@@ -179,13 +179,9 @@ void SimulatedWorld::resolveCollisions() {
   const double r = body_radius_m_;
   for (std::size_t i = 0; i < moved.size(); ++i) {  // the arena's few robots: every pair
     for (std::size_t j = i + 1; j < moved.size(); ++j) {
-      const Vec2 d = moved[j] - moved[i];
-      const double gap = norm(d);
-      if (gap < 2.0 * r && gap > 1e-9) {
-        const Vec2 half = d * (0.5 * (2.0 * r - gap) / gap);
-        moved[i] -= half;
-        moved[j] += half;
-      }
+      const Vec2 half = halfSeparation(moved[i], moved[j], 2.0 * r);  // the simulator's rule
+      moved[i] -= half;
+      moved[j] += half;
     }
   }
   for (std::size_t i = 0; i < moved.size(); ++i) {

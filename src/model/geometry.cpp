@@ -140,6 +140,17 @@ double spread(const std::vector<Vec2>& points) {
   return s;
 }
 
+Vec2 halfSeparation(Vec2 a, Vec2 b, double need_m) {
+  const Vec2 d = b - a;
+  const double n2 = squaredNorm(d);
+  if (n2 >= need_m * need_m) {
+    return {0.0, 0.0};
+  }
+  const double dist = std::sqrt(n2);
+  const Vec2 dir = dist > 1e-12 ? d / dist : Vec2{1.0, 0.0};
+  return dir * (0.5 * (need_m - dist));
+}
+
 double minimumPairwiseDistance(const std::vector<Vec2>& points) {
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < points.size(); ++i) {

@@ -259,14 +259,10 @@ void Simulator::resolveCollisions() {
         break;
       }
       const double need = robots_[i].body.config().body_radius_m + robots_[j].body.config().body_radius_m;
-      const Vec2 d = pj - pi;
-      const double n2 = squaredNorm(d);
-      if (n2 >= need * need) {
+      const Vec2 push = halfSeparation(pi, pj, need);
+      if (push.x == 0.0 && push.y == 0.0) {
         continue;
       }
-      const double dist = std::sqrt(n2);
-      const Vec2 dir = dist > 1e-12 ? d / dist : Vec2{1.0, 0.0};
-      const Vec2 push = dir * (0.5 * (need - dist));
       robots_[i].body.setPosition(pi - push);
       robots_[j].body.setPosition(pj + push);
     }

@@ -94,4 +94,16 @@ TEST(Arena, PushOutClearsObstaclesAndWalls) {
 }
 
 }  // namespace
+TEST(Geometry, HalfSeparationPutsOverlappingDiscsJustApart) {
+  const Vec2 a{1.0, 1.0};
+  const Vec2 b{1.03, 1.04};  // 0.05 apart, 0.07 needed
+  const Vec2 h = halfSeparation(a, b, 0.07);
+  EXPECT_NEAR(distance(a - h, b + h), 0.07, 1e-12);
+  EXPECT_NEAR(h.x / h.y, 0.03 / 0.04, 1e-12) << "along the line of centres";
+  EXPECT_EQ(halfSeparation(a, {1.1, 1.0}, 0.07), (Vec2{0.0, 0.0})) << "apart already";
+  const Vec2 same = halfSeparation(a, a, 0.07);
+  EXPECT_NEAR(same.x, 0.035, 1e-12);
+  EXPECT_EQ(same.y, 0.0);
+}
+
 }  // namespace morepucks

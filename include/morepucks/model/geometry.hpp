@@ -44,5 +44,9 @@ Vec2 centroid(const std::vector<Vec2>& points);
 double spread(const std::vector<Vec2>& points);
 /// Smallest pairwise distance (+inf for fewer than two points).
 double minimumPairwiseDistance(const std::vector<Vec2>& points);
+/// How far the disc at `b` moves away from the disc at `a` (and `a` the other way) so that their
+/// centres end `need_m` apart, each taking half: zero when they are that far apart already; along x
+/// when the centres coincide. The one collision rule of the simulator and the simulated arena.
+Vec2 halfSeparation(Vec2 a, Vec2 b, double need_m);
 
 }  // namespace morepucks
