@@ -7,9 +7,13 @@
 
 #include <fmt/format.h>
 
-#include "morepucks/model/geometry.hpp"
-
 namespace morepucks::app {
+
+namespace {
+
+const Timestamp kCameraKept = fromSeconds(1.0);  ///< how long camera poses are kept for the slip watch
+
+}  // namespace
 
 EstimatorConfig estimatorConfigFor(const ExperimentRobot& robot) {
   EstimatorConfig c;
@@ -56,32 +60,31 @@ WorldSnapshot PoseFusion::update(const WorldSnapshot& camera, const std::vector<
     Robot& r = robot(o.id);
     if (o.visible) {
       r.estimator.addCamera(camera.stamp, o.pose);
-      r.camera.emplace_back(camera.stamp, o.pose);
-      while (r.camera.size() > 1 && r.camera.front().first < camera.stamp - fromSeconds(2.0)) {
+      r.camera.push_back({camera.stamp, o.pose, std::nullopt});
+      while (r.camera.size() > 1 && r.camera.front().t < camera.stamp - kCameraKept) {
         r.camera.pop_front();
       }
     }
-    o = fuse(r, o, camera.stamp);
+    fuse(r, o, camera.stamp);
     watchSlip(o.id, r);
   }
   return out;
 }
 
-RobotObservation PoseFusion::fuse(Robot& r, const RobotObservation& seen, Timestamp stamp) {
+void PoseFusion::fuse(Robot& r, RobotObservation& o, Timestamp stamp) {
   if (!r.estimator.hasCounters()) {
-    return seen;  // no counters from this robot's link (yet): the camera's pose
+    return;  // no counters from this robot's link (yet): the camera's pose
   }
   const std::optional<PoseEstimate> e = r.estimator.estimateAt(stamp);
   if (!e) {
-    return seen;  // never seen by the camera: nothing to start from
+    return;  // never seen by the camera: nothing to start from
   }
   r.left_scale = e->left_scale;
   r.right_scale = e->right_scale;
-  RobotObservation o = seen;
   o.pose = e->pose;
   o.velocity = e->twist;
   o.pos_std_m = e->pos_std_m;
-  if (seen.visible) {
+  if (o.visible) {
     o.source = PoseSource::fused;
     o.age_s = 0.0;
   } else {
@@ -90,53 +93,63 @@ RobotObservation PoseFusion::fuse(Robot& r, const RobotObservation& seen, Timest
     const Timestamp newest = e->last_counters ? std::max(*e->last_counters, e->last_camera) : e->last_camera;
     o.age_s = std::max(0.0, toSeconds(stamp - newest));
   }
-  return o;
 }
 
 void PoseFusion::watchSlip(RobotId id, Robot& r) {
   // The newest camera pose the counters have passed, not yet checked, against one a window before.
+  const Timestamp window = fromSeconds(slip_.window_s);
+  const std::optional<Timestamp> newest = r.estimator.newestCounters();
   for (auto c1 = r.camera.rbegin(); c1 != r.camera.rend(); ++c1) {
-    if (c1->first <= r.checked) {
+    if (c1->t <= r.checked || !newest) {
       return;
     }
-    const auto n1 = r.estimator.countersAt(c1->first);
+    if (c1->t > *newest) {
+      continue;  // the counters have not passed it yet
+    }
+    const auto n1 = r.estimator.countersAt(c1->t);
     if (!n1) {
       continue;
     }
-    const auto c0 = std::find_if(c1, r.camera.rend(),
-                                 [&](const auto& c) { return c.first <= c1->first - fromSeconds(slip_.window_s); });
-    if (c0 == r.camera.rend() || c0->first < c1->first - fromSeconds(2.0 * slip_.window_s)) {
+    c1->counters = n1;  // (kept: a window later this pose is the check's start)
+    // The newest camera pose at least a window older (the poses are in time order).
+    const Timestamp before = c1->t - window;
+    auto c0 = std::upper_bound(r.camera.begin(), c1.base() - 1, before,
+                               [](Timestamp v, const SeenPose& c) { return v < c.t; });
+    if (c0 == r.camera.begin() || std::prev(c0)->t < c1->t - 2 * window) {
       return;
     }
-    const auto n0 = r.estimator.countersAt(c0->first);
+    --c0;
+    const auto n0 = c0->counters ? c0->counters : r.estimator.countersAt(c0->t);
     if (!n0) {
       return;
     }
-    r.checked = c1->first;
+    r.checked = c1->t;
     // Where the wheels say the robot went from c0 (one arc with the estimated wheel sizes).
     const EpuckGeometry& g = r.estimator.config().geometry;
     const double m = g.metresPerStep();
     const double dl = r.left_scale * m * (n1->first - n0->first);
     const double dr = r.right_scale * m * (n1->second - n0->second);
     const double ds = 0.5 * (dl + dr);
-    const double phi = c0->second.theta_rad + 0.5 * (dr - dl) / g.axle_m;
-    const Vec2 wheels{c0->second.x_m + ds * std::cos(phi), c0->second.y_m + ds * std::sin(phi)};
-    const double discrepancy = distance(wheels, c1->second.position());
+    const double phi = c0->pose.theta_rad + 0.5 * (dr - dl) / g.axle_m;
+    const Vec2 wheels{c0->pose.x_m + ds * std::cos(phi), c0->pose.y_m + ds * std::sin(phi)};
+    const double ex = wheels.x - c1->pose.x_m;
+    const double ey = wheels.y - c1->pose.y_m;
+    const double discrepancy = std::sqrt(ex * ex + ey * ey);
     const bool slipping = r.estimator.slipping();
     r.over = discrepancy > slip_.threshold_m ? r.over + 1 : 0;
     r.under = discrepancy < 0.5 * slip_.threshold_m ? r.under + 1 : 0;
     if (!slipping && r.over >= slip_.checks_to_begin) {
       r.estimator.setSlipping(true);
       ++r.slips;
-      events_.push_back({c1->first, id, EventKind::wheel_slip,
+      events_.push_back({c1->t, id, EventKind::wheel_slip,
                          fmt::format("robot {}: its wheels and the camera disagree by {:.1f} cm over {:.1f} s "
                                      "(pushing a wall or a robot?); its odometry is trusted less",
                                      id.value, discrepancy * 100.0, slip_.window_s),
                          fmt::format("{:.4f}", discrepancy)});
     } else if (slipping && r.under >= slip_.checks_to_clear) {
       r.estimator.setSlipping(false);
-      events_.push_back({c1->first, id, EventKind::wheel_slip_cleared,
-                         fmt::format("robot {}: wheels and camera agree again", id.value)});
+      events_.push_back(
+          {c1->t, id, EventKind::wheel_slip_cleared, fmt::format("robot {}: wheels and camera agree again", id.value)});
     }
     return;
   }

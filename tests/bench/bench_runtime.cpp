@@ -7,9 +7,11 @@
 // commands. Results in docs/benchmarks.md ("Pose fusion").
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -183,6 +185,87 @@ void BM_TrackFrame12(benchmark::State& state) {
   state.SetLabel("one camera frame tracked, 12 markers, 640 x 480");
 }
 BENCHMARK(BM_TrackFrame12);
+
+void BM_TickShare16(benchmark::State& state) {
+  // The four parts interleaved, each timed on its own inside every iteration, so that the VM's
+  // speed drifting between benchmarks cancels out of the share: per iteration two control ticks
+  // and three frames (tracked, fused, recorded), the lab's 30 fps at 20 Hz control.
+  cv::setNumThreads(1);
+  const Recording& rec = minute();
+  const vision::VisionConfig config = vision::test::makeConfig(640, 480, 12, 0.0, 5.0);
+  std::vector<vision::MarkerPose> markers;
+  for (int i = 0; i < 12; ++i) {
+    markers.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.7 * i}});
+  }
+  vision::RenderEffects fx;
+  fx.blur_sigma_px = 0.7;
+  fx.noise_sigma = 3.0;
+  const cv::Mat image = vision::MockCamera(config).render(markers, fx);
+  vision::Tracker tracker(config);
+  tracker.process(image, Timestamp{0});
+  const auto dir = std::filesystem::temp_directory_path() / ("morepucks-share-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  double fusion_s = 0.0;
+  double track_s = 0.0;
+  double record_s = 0.0;
+  double control_s = 0.0;
+  double total_s = 0.0;
+  {
+    app::Recorder recorder(dir.string(), false);
+    auto fusion = std::make_unique<app::PoseFusion>(ring16());
+    auto loop = std::make_unique<app::ControlLoop>(ring16());
+    std::size_t n = 0;
+    std::int64_t k = 1;
+    using Clock = std::chrono::steady_clock;
+    const auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+    for (auto _ : state) {
+      WorldSnapshot fused;
+      for (int frame = 0; frame < 3; ++frame, ++n) {
+        if (n == rec.frames.size()) {
+          fusion = std::make_unique<app::PoseFusion>(ring16());
+          loop = std::make_unique<app::ControlLoop>(ring16());
+          n = 0;
+        }
+        auto t0 = Clock::now();
+        benchmark::DoNotOptimize(tracker.process(image, fromSeconds(static_cast<double>(k++) / 30.0)));
+        const double tr = since(t0);
+        track_s += tr;
+        total_s += tr;
+        t0 = Clock::now();
+        fused = fusion->update(rec.frames[n], rec.samples[n]);
+        const double f = since(t0);
+        fusion_s += f;
+        total_s += f;
+        t0 = Clock::now();
+        recorder.poses(rec.frames[n], fused);
+        const double rc = since(t0);
+        record_s += rc;
+        total_s += rc;
+      }
+      for (int tick = 0; tick < 2; ++tick) {
+        const auto t0 = Clock::now();
+        const std::optional<app::TickResult> result = loop->process(fused, {});
+        if (result) {
+          recorder.commands(*result);
+        }
+        const double c = since(t0);
+        control_s += c;
+        total_s += c;
+        fused.stamp += fromSeconds(0.05);
+      }
+    }
+  }
+  std::filesystem::remove_all(dir);
+  state.counters["fusion_share_pct"] = 100.0 * fusion_s / total_s;
+  const auto frames = static_cast<double>(3 * state.iterations());
+  state.counters["fusion_us_per_frame"] = 1e6 * fusion_s / frames;
+  state.counters["track_us_per_frame"] = 1e6 * track_s / frames;
+  state.counters["poses_us_per_frame"] = 1e6 * record_s / frames;
+  state.counters["control_us_per_tick"] = 1e6 * control_s / (2.0 * static_cast<double>(state.iterations()));
+  state.SetLabel("2 ticks and 3 frames of 16 robots, interleaved: the fusion's share of the compute");
+}
+BENCHMARK(BM_TickShare16)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -65,6 +65,10 @@ class OdometryEstimator {
   std::optional<PoseEstimate> estimateAt(Timestamp t);
   /// The counters at `t`, interpolated between the two samples around it (nullopt outside them).
   std::optional<std::pair<double, double>> countersAt(Timestamp t) const;
+  /// When the newest counters in the history were read (nullopt: none there).
+  std::optional<Timestamp> newestCounters() const {
+    return counters_.empty() ? std::nullopt : std::make_optional(counters_.back().t);
+  }
   /// Whether any counters came.
   bool hasCounters() const { return have_counters_; }
   /// The normalised innovation squared of the latest camera correction in time (chi-square, 3 dof).
@@ -79,6 +83,8 @@ class OdometryEstimator {
     bool initialised = false;   ///< the camera gave a first pose
     Vector x = Vector::Zero();  ///< x, y, theta, left scale, right scale
     Matrix P = Matrix::Zero();
+    double cos_theta = 1.0;  ///< cos and sin of x(2), kept with it (turned by each motion)
+    double sin_theta = 0.0;
     Timestamp t{0};
     bool counters_known = false;  ///< left/right hold the counters at t
     double left = 0.0;
@@ -99,21 +105,28 @@ class OdometryEstimator {
     double extra_left = 0.0;
     double extra_right = 0.0;
   };
-  struct Item {
+  /// Counters as the robot read them.
+  struct Counter {
     Timestamp t;
-    bool camera = false;
-    double left = 0.0;  ///< counters (camera: unused)
+    double left = 0.0;
     double right = 0.0;
-    Pose2D pose;  ///< camera pose
+  };
+  /// A camera pose and the state once it (and everything before it) was applied.
+  struct Frame {
+    Timestamp t;
+    Pose2D pose;
     State after;
   };
-  void insert(Item item);
+  using CounterIt = std::vector<Counter>::const_iterator;
+  /// The frames' states brought up to date, then what is older than the history folded into base_.
   void process();
-  /// `item` applied to the state before it, in place.
-  void apply(State& s, const Item& item, std::size_t index) const;
-  /// The counters at `t` as seen from state `s`: interpolated towards the next counters after
-  /// `from` (an index into items_), else extrapolated at the last rate.
-  std::pair<double, double> countersFrom(const State& s, Timestamp t, std::size_t from, bool& extrapolated) const;
+  void fold();
+  void applyCounter(State& s, const Counter& c) const;
+  /// The frame's pose applied at t; `next`: the first counters after t (or counters_.end()).
+  void applyCamera(State& s, Timestamp t, const Pose2D& pose, CounterIt next) const;
+  /// The counters at `t` as seen from state `s`: interpolated towards `next` (the first counters at
+  /// or after t), else extrapolated at the last rate.
+  std::pair<double, double> countersFrom(const State& s, Timestamp t, CounterIt next, bool& extrapolated) const;
   /// The mean moved along the exact arc of the counters' steps from s.t to t.
   void move(State& s, Timestamp t, double left, double right, bool extrapolated) const;
   /// The covariance brought up to s.t: one linearisation over the motion since the last time.
@@ -122,9 +135,21 @@ class OdometryEstimator {
   static PoseEstimate toEstimate(const State& s, const EstimatorConfig& config);
 
   EstimatorConfig config_;
-  State base_;               ///< the state before items_.front()
-  std::vector<Item> items_;  ///< time order, contiguous; the oldest folded into base_ in batches
-  std::size_t dirty_ = 0;    ///< the first item whose `after` is out of date (items_.size(): none)
+  Timestamp history_;       ///< config_.history_s
+  Timestamp batch_;         ///< what is folded into base_ at once: a history's length
+  double metres_per_step_;  ///< of a wheel of the configured diameter
+  double per_axle_;         ///< 1 / axle length
+  // The history: counters and frames in time order (at equal times the counters first), each
+  // list contiguous, the oldest folded into base_ in batches. Only frames carry a state: the
+  // counters between two frames are re-applied from the earlier frame's.
+  State base_;  ///< everything up to base_t_ applied
+  Timestamp base_t_ = Timestamp::min();
+  std::vector<Counter> counters_;
+  std::vector<Frame> frames_;
+  /// Frames at or after this are out of date (Timestamp::max(): none).
+  Timestamp stale_ = Timestamp::max();
+  /// When the newest item reaches this, the oldest are due to be folded (their time + history + batch).
+  Timestamp fold_due_ = Timestamp::max();
   bool slipping_ = false;
   bool have_counters_ = false;
   double last_nis_ = 0.0;

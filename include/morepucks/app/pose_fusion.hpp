@@ -9,7 +9,9 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "morepucks/app/experiment.hpp"
@@ -63,9 +65,15 @@ class PoseFusion {
   std::map<RobotId, RobotReport> report() const;
 
  private:
+  /// A camera pose kept for the slip watch, with the counters at its instant once they are known.
+  struct SeenPose {
+    Timestamp t;
+    Pose2D pose;
+    std::optional<std::pair<double, double>> counters;
+  };
   struct Robot {
     OdometryEstimator estimator;
-    std::deque<std::pair<Timestamp, Pose2D>> camera;  ///< recent camera poses, for the slip watch
+    std::deque<SeenPose> camera;  ///< recent camera poses, for the slip watch
     Timestamp checked{-1};
     int over = 0;
     int under = 0;
@@ -74,13 +82,14 @@ class PoseFusion {
     double right_scale = 1.0;
   };
   Robot& robot(RobotId id);
-  RobotObservation fuse(Robot& r, const RobotObservation& seen, Timestamp stamp);
+  /// `o` (the camera's observation) replaced by the estimate at `stamp`, where there is one.
+  void fuse(Robot& r, RobotObservation& o, Timestamp stamp);
   void watchSlip(RobotId id, Robot& r);
 
   bool fused_ = true;
   SlipWatch slip_;
   std::map<RobotId, EstimatorConfig> configs_;
-  std::map<RobotId, Robot> robots_;
+  std::unordered_map<RobotId, Robot> robots_;
   std::vector<Event> events_;
 };
 
