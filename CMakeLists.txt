@@ -43,6 +43,8 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/${MOREPUCKS_BIN_TO_LIB};$ORIGIN")
 # ---- dependencies (all Debian 12 packages; nothing is downloaded) -------------------------------
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Spectra 1.0 REQUIRED CONFIG)
+find_package(ZLIB REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)

@@ -10,6 +10,7 @@
 
 #include "morepucks/app/recorder.hpp"
 #include "morepucks/log/event_log.hpp"
+#include "morepucks/log/line_reader.hpp"
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::app {
@@ -60,10 +61,7 @@ std::uint64_t count(const std::string& text, const std::string& path, std::size_
 }  // namespace
 
 std::vector<WorldSnapshot> readPosesCsv(const std::string& path, std::vector<WorldSnapshot>* estimated) {
-  std::ifstream in(path);
-  if (!in) {
-    throw IoError(path + ": cannot open poses file");
-  }
+  std::istringstream in(log::readCompleteLines(path));  // poses.csv or poses.csv.gz
   return readPosesCsv(in, path, estimated);
 }
 
@@ -147,10 +145,7 @@ std::vector<WorldSnapshot> readPosesCsv(std::istream& in, const std::string& pat
 }
 
 OdometryLog readOdometryCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw IoError(path + ": cannot open odometry file");
-  }
+  std::istringstream in(log::readCompleteLines(path));  // odometry.csv or odometry.csv.gz
   return readOdometryCsv(in, path);
 }
 

@@ -47,7 +47,7 @@ vision::VisionConfig simulatedArenaVision(const Arena& arena) {
 /// physics): "" when nothing.
 std::string arenaIgnores(const nlohmann::json& doc) {
   std::vector<std::string> given;
-  for (const char* key : {"noise", "proximity", "stop_when", "dt_s", "log_period_s"}) {
+  for (const char* key : {"noise", "proximity", "stop_when", "dt_s", "log_period_s", "logging"}) {
     if (doc.contains(key)) {
       given.emplace_back(key);
     }

@@ -25,6 +25,7 @@ struct StudyArgs {
   std::string seeds = "10";
   std::vector<std::string> sets;
   unsigned jobs = 0;
+  std::size_t threads = 1;
   std::string shard;
   std::string out;
   bool keep_runs = false;
@@ -48,6 +49,7 @@ int runPlanCommand(const StudyArgs& a) {
   o.command = fmt::format("morepucks-cli study --plan {} --out {}{}", a.plan, o.out_dir,
                           a.report.empty() ? std::string() : " --report " + a.report);
   o.jobs = a.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : a.jobs;
+  o.threads_per_run = a.threads;
   o.progress = !a.no_progress;
   o.interrupt = &interruptRequested();
   if (!study::runPlan(plan, o)) {
@@ -76,6 +78,7 @@ int runStudyCommand(const StudyArgs& a) {
     o.grid.push_back(study::parseSet(s));
   }
   o.jobs = a.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : a.jobs;
+  o.threads_per_run = a.threads;
   if (!a.shard.empty()) {
     o.shard = study::parseShard(a.shard);
   }
@@ -111,6 +114,8 @@ void addStudyCommand(CLI::App& app, CommandList& commands) {
   sub->add_option("--compare", a->compare, "A second scenario run on the same seeds and grid (paired results)")
       ->check(CLI::ExistingFile);
   sub->add_option("--jobs", a->jobs, "Parallel runs (default: all cores)");
+  sub->add_option("--threads", a->threads, "Threads of each simulated run (0: all cores; results do not depend on it)")
+      ->capture_default_str();
   sub->add_option("--shard", a->shard, "K/N: run the K-th of N interleaved slices (merge them with `study merge`)");
   sub->add_option("--out", a->out, "Output folder (default: a new runs/study-<time>)");
   sub->add_flag("--keep-runs", a->keep_runs, "Keep every run's folder under runs/");

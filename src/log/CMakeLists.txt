@@ -8,7 +8,9 @@ add_library(morepucks_log STATIC
   progress.cpp
   output_dir.cpp
   event_log.cpp
+  log_format.cpp
+  line_reader.cpp
   run_metrics.cpp)
 add_library(morepucks::log ALIAS morepucks_log)
 target_link_libraries(morepucks_log PUBLIC morepucks::model spdlog::spdlog
-                      PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+                      PRIVATE ZLIB::ZLIB opencv_core opencv_imgproc opencv_imgcodecs)

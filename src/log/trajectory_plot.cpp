@@ -90,6 +90,40 @@ void drawGeometry(cv::Mat& img, const GeometrySet& geometry, double px_per_m, co
 
 }  // namespace
 
+namespace {
+
+/// Above this many robots the plot draws a swarm (drawSwarm) instead of a legend of names.
+constexpr std::size_t kMaxLegendRobots = 32;
+
+/// A swarm's tracks: thin, unsmoothed, no start marks or legend (which would hide everything at
+/// thousands of robots), each robot's final position a dark dot, a note where the legend goes.
+template <typename ToPixel>
+void drawSwarm(cv::Mat& img, const std::vector<TrajectorySeries>& series, const ToPixel& px, cv::Point note) {
+  std::vector<cv::Point> pts;
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    pts.clear();
+    for (const auto& p : series[i].poses) {
+      if (isFinite(p)) {
+        pts.push_back(px(p.x_m, p.y_m));
+      }
+    }
+    if (pts.size() > 1) {
+      cv::polylines(img, pts, false, paletteColor(i), 1, cv::LINE_8);
+    }
+  }
+  for (const auto& s : series) {
+    if (!s.poses.empty() && isFinite(s.poses.back())) {
+      cv::circle(img, px(s.poses.back().x_m, s.poses.back().y_m), 1, cv::Scalar(40, 40, 40), cv::FILLED, cv::LINE_8);
+    }
+  }
+  const auto font = cv::FONT_HERSHEY_SIMPLEX;
+  cv::putText(img, fmt::format("{} robots", series.size()), note, font, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, "dots: final", note + cv::Point(0, 20), font, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, "positions", note + cv::Point(0, 38), font, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+}
+
+}  // namespace
+
 void writeTrajectoryPlot(const std::string& path, const Arena& arena, const std::vector<TrajectorySeries>& series,
                          const std::string& title, int width_px) {
   writeTrajectoryPlot(path, arena, GeometrySet{}, series, title, width_px);
@@ -110,16 +144,24 @@ void writeTrajectoryPlot(const std::string& path, const Arena& arena, const Geom
                      static_cast<int>(std::lround(margin_t + (arena.height_m - y_m) * scale)));
   };
   const auto font = cv::FONT_HERSHEY_SIMPLEX;
-  // grid and axes
-  for (double x = 0.0; x <= arena.width_m + 1e-9; x += 0.25) {
-    cv::line(img, px(x, 0), px(x, arena.height_m), cv::Scalar(230, 230, 230), 1);
-    cv::putText(img, fmt::format("{:.2f}", x), px(x, 0) + cv::Point(-16, 20), font, 0.4, cv::Scalar(60, 60, 60), 1,
-                cv::LINE_AA);
+  // grid and axes: a tick every 0.25 m in the lab's arena, coarser in a large one (at most ~16 across)
+  double tick_m = 0.25;
+  for (const double t : {0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0}) {
+    if (std::max(arena.width_m, arena.height_m) / tick_m <= 16.0) {
+      break;
+    }
+    tick_m = t;
   }
-  for (double y = 0.0; y <= arena.height_m + 1e-9; y += 0.25) {
+  const char* tick_format = tick_m < 1.0 ? "{:.2f}" : "{:.0f}";
+  for (double x = 0.0; x <= arena.width_m + 1e-9; x += tick_m) {
+    cv::line(img, px(x, 0), px(x, arena.height_m), cv::Scalar(230, 230, 230), 1);
+    cv::putText(img, fmt::format(fmt::runtime(tick_format), x), px(x, 0) + cv::Point(-16, 20), font, 0.4,
+                cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  }
+  for (double y = 0.0; y <= arena.height_m + 1e-9; y += tick_m) {
     cv::line(img, px(0, y), px(arena.width_m, y), cv::Scalar(230, 230, 230), 1);
-    cv::putText(img, fmt::format("{:.2f}", y), px(0, y) + cv::Point(-50, 5), font, 0.4, cv::Scalar(60, 60, 60), 1,
-                cv::LINE_AA);
+    cv::putText(img, fmt::format(fmt::runtime(tick_format), y), px(0, y) + cv::Point(-50, 5), font, 0.4,
+                cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   }
   cv::rectangle(img, px(0, arena.height_m), px(arena.width_m, 0), cv::Scalar(0, 0, 0), 2);
   cv::putText(img, "x [m]", px(arena.width_m * 0.5, 0) + cv::Point(-20, 45), font, 0.5, cv::Scalar(0, 0, 0), 1,
@@ -140,8 +182,13 @@ void writeTrajectoryPlot(const std::string& path, const Arena& arena, const Geom
     }
   }
   drawGeometry(img, geometry, scale, px);
+  std::size_t series_to_draw = series.size();
   // trajectories
-  for (std::size_t i = 0; i < series.size(); ++i) {
+  if (series.size() > kMaxLegendRobots) {
+    drawSwarm(img, series, px, cv::Point(width_px - margin_r + 10, margin_t + 10));
+    series_to_draw = 0;
+  }
+  for (std::size_t i = 0; i < series_to_draw; ++i) {
     const auto& s = series[i];
     const cv::Scalar color = paletteColor(i);
     std::vector<cv::Point> pts;

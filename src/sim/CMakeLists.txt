@@ -8,6 +8,8 @@ add_library(morepucks_sim STATIC
   simulator.cpp
   sim_runner.cpp
   group_diagnostics.cpp
+  group_graph.cpp
+  worker_pool.cpp
   benchmark_scenarios.cpp)
 add_library(morepucks::sim ALIAS morepucks_sim)
-target_link_libraries(morepucks_sim PUBLIC morepucks::control morepucks::log)
+target_link_libraries(morepucks_sim PUBLIC morepucks::control morepucks::log PRIVATE Spectra::Spectra Threads::Threads)

@@ -56,6 +56,13 @@ bool Channel::lose(RobotId a, RobotId b, double t_s) {
   if (!config_.symmetric_loss) {
     return uniform_(rng_) < config_.loss_probability;
   }
+  return linkDown(a, b, t_s);
+}
+
+bool Channel::linkDown(RobotId a, RobotId b, double t_s) const {
+  if (!(config_.loss_probability > 0.0)) {
+    return false;
+  }
   // The link {a, b} is down at this instant or not, in both directions and for poses and messages
   // alike: a draw that depends only on the seed, the unordered pair and the time.
   const auto lo = static_cast<std::uint64_t>(std::min(a, b).value);
@@ -149,21 +156,35 @@ std::vector<control::Neighbour> Channel::view(RobotId self, double t_s, control:
   if (scope == control::ViewScope::whole_group || me == nullptr || !std::isfinite(config_.sensing_range_m)) {
     return viewEveryRobot(self, t_s, scope);
   }
+  return localView(*me, self, viewIndex(t_s), t_s, hits_, [&](RobotId other) { return lose(self, other, t_s); });
+}
+
+template <typename Lost>
+std::vector<control::Neighbour> Channel::localView(const RobotObservation& me, RobotId self, const Index& index,
+                                                   double t_s, std::vector<std::size_t>& hits, Lost&& lost) const {
   std::vector<control::Neighbour> out;
-  const Index& index = viewIndex(t_s);
-  index.grid.query(me->pose.position(), hits_);  // ascending index = ascending id
-  for (const std::size_t k : hits_) {
+  index.grid.query(me.pose.position(), hits);  // ascending index = ascending id
+  for (const std::size_t k : hits) {
     if (index.ids[k] == self) {
       continue;
     }
     const Sample* s = index.samples[k];
-    const double d = distance(me->pose.position(), s->state.pose.position());
-    if (lose(self, index.ids[k], t_s)) {
+    const double d = distance(me.pose.position(), s->state.pose.position());
+    if (lost(index.ids[k])) {
       continue;
     }
     out.push_back({index.ids[k], s->state.pose, s->state.velocity, s->state.age_s + (t_s - s->t_s), d});
   }
   return out;
+}
+
+std::vector<control::Neighbour> Channel::sharedView(RobotId self, double t_s, std::vector<std::size_t>& scratch) const {
+  const RobotObservation* me = latestState(self);
+  if (me == nullptr || !std::isfinite(config_.sensing_range_m) || !view_index_.valid || view_index_.t_s != t_s ||
+      !viewsShareable()) {
+    throw InvalidArgument("Channel::sharedView: call prepareViews() for this time first, with shareable losses");
+  }
+  return localView(*me, self, view_index_, t_s, scratch, [&](RobotId other) { return linkDown(self, other, t_s); });
 }
 
 std::vector<control::Neighbour> Channel::viewEveryRobot(RobotId self, double t_s, control::ViewScope scope) {
@@ -286,12 +307,18 @@ void Channel::remove(RobotId id) {
 }
 
 control::ControlInput Channel::perceive(const RobotObservation& own, double t_s, control::ViewScope scope) {
+  std::vector<control::Neighbour> neighbours = view(own.id, t_s, scope);  // (its draws before the inbox's)
+  control::ControlInput in = perceiveAllButView(own, t_s);
+  in.neighbours = std::move(neighbours);
+  return in;
+}
+
+control::ControlInput Channel::perceiveAllButView(const RobotObservation& own, double t_s) {
   control::ControlInput in;
   in.self = own.id;
   in.t_s = t_s;
   in.pose = own.pose;
   in.velocity = own.velocity;
-  in.neighbours = view(own.id, t_s, scope);
   in.inbox = inbox(own.id, t_s);
   in.sensing_range_m = config_.sensing_range_m;
   in.communication_range_m = config_.communication_range_m;

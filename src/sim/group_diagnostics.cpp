@@ -11,26 +11,6 @@
 
 namespace morepucks::sim {
 
-GroupGraph groupGraph(const std::vector<Vec2>& positions, const ChannelConfig& channel) {
-  GroupGraph g;
-  if (positions.empty()) {
-    g.components = 0;
-    return g;
-  }
-  const double r = channel.sensing_range_m;
-  if (!std::isfinite(r)) {
-    return g;  // everyone perceives everyone: one component, no weight law
-  }
-  // Every weight within the range is at least the threshold (> 0): the weighted graph has the disk
-  // graph's edges, so one adjacency serves both.
-  const Eigen::MatrixXd a = control::weightedAdjacency(positions, r, channel.weight_threshold);
-  g.components = control::connectedComponents(a);
-  if (positions.size() >= 2) {
-    g.lambda2_true = control::fiedler(control::laplacian(a)).lambda2;
-  }
-  return g;
-}
-
 DiagnosticsRecorder::DiagnosticsRecorder(const std::string& csv_path, bool overwrite)
     : csv_(csv_path, "t,robot,name,value", overwrite) {}
 
@@ -73,6 +53,9 @@ void DiagnosticsRecorder::tick(double t_s, double dt_s, const std::vector<RobotD
     estimateErrors(t_s, dt_s, robots, *group.lambda2_true);
     add(t_s, dt_s, "", "lambda2_true", *group.lambda2_true);
     lambda2_min_ = lambda2_min_ ? std::min(*lambda2_min_, *group.lambda2_true) : *group.lambda2_true;
+  }
+  for (const ComponentLambda2& part : group.parts) {
+    add(t_s, dt_s, "", "lambda2_component", part.lambda2);  // disconnected: each component's own
   }
   if (group.components > 1 && !disconnected_at_s_) {
     disconnected_at_s_ = t_s;

@@ -2,6 +2,7 @@
 #include "morepucks/sim/proximity.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -37,7 +38,9 @@ NearbySurfaces gather(Vec2 centre, double reach_m, const Arena& arena, const std
     }
   }
   for (const auto& t : others) {
-    if (distance(centre, t.center_m) - t.radius_m < reach_m) {
+    // (squared, with a margin over rounding: a disc too many costs a little, never a reading)
+    const double within = reach_m + t.radius_m + 1e-9;
+    if (squaredNorm(t.center_m - centre) < within * within) {
       s.discs.push_back(&t);
     }
   }
@@ -167,14 +170,50 @@ ProximityReadings emulateProximity(const Pose2D& robot, double body_radius_m, co
     return out;
   }
   const int rays = std::max(1, model.rays);
+  // A sensor casts only against the robots that could be within its range: a disc whose nearest
+  // point lies range_m or more from the sensor gives every ray t >= range_m, a zero response, so
+  // leaving it out changes no reading (and a sensor with nothing in range casts no ray at all).
+  NearbySurfaces for_sensor = near;
+  const bool fixed_surfaces = near.walls || !near.circles.empty() || !near.polygons.empty();
+  // The sensors' positions as toWorld(robot, epuckProximitySensorPosition(i, r)) gives them, with
+  // the heading's cosine and sine taken once instead of once per sensor (the same numbers).
+  static const std::array<Vec2, kEpuckProximitySensors> kUnit = [] {
+    std::array<Vec2, kEpuckProximitySensors> u{};
+    for (std::size_t i = 0; i < u.size(); ++i) {
+      u[i] = {std::cos(kEpuckProximityAxes_rad[i]), std::sin(kEpuckProximityAxes_rad[i])};
+    }
+    return u;
+  }();
+  const double c = std::cos(robot.theta_rad);
+  const double s = std::sin(robot.theta_rad);
+  // The rays' directions in a sensor's frame (its axis along x), turned to the world by the
+  // sensor's and the robot's rotations: a rounding's difference from the cosine and sine of the
+  // summed angle, for a fortieth of the trigonometry.
+  std::array<Vec2, 31> in_cone{};  // (ProximityModel allows at most 31 rays)
+  const int cone_rays = std::min<int>(rays, static_cast<int>(in_cone.size()));
+  for (int k = 0; k < cone_rays; ++k) {
+    in_cone[static_cast<std::size_t>(k)] = headingVector(model.rayAngle(k));
+  }
   for (std::size_t i = 0; i < kEpuckProximitySensors; ++i) {
-    const Vec2 origin = toWorld(robot, epuckProximitySensorPosition(i, body_radius_m));
-    const double axis_rad = robot.theta_rad + kEpuckProximityAxes_rad[i];
+    const Vec2 local{body_radius_m * kUnit[i].x, body_radius_m * kUnit[i].y};
+    const Vec2 origin = robot.position() + Vec2{c * local.x - s * local.y, s * local.x + c * local.y};
+    for_sensor.discs.clear();
+    for (const auto* disc : near.discs) {
+      const double within = model.range_m + disc->radius_m + 2e-9;  // (+ rounding's share)
+      if (squaredNorm(disc->center_m - origin) < within * within) {
+        for_sensor.discs.push_back(disc);
+      }
+    }
+    if (!fixed_surfaces && for_sensor.discs.empty()) {
+      continue;  // nothing within the sensor's range: 0
+    }
+    const Vec2 axis{c * kUnit[i].x - s * kUnit[i].y, s * kUnit[i].x + c * kUnit[i].y};
     double best = 0.0;
-    for (int k = 0; k < rays; ++k) {
-      const double alpha = model.rayAngle(k);
-      const double t = castRay(origin, headingVector(axis_rad + alpha), arena, near);
-      best = std::max(best, model.sensitivity(alpha) * model.response(t));
+    for (int k = 0; k < cone_rays; ++k) {
+      const Vec2 u = in_cone[static_cast<std::size_t>(k)];
+      const Vec2 direction{axis.x * u.x - axis.y * u.y, axis.y * u.x + axis.x * u.y};
+      const double t = castRay(origin, direction, arena, for_sensor);
+      best = std::max(best, model.sensitivity(model.rayAngle(k)) * model.response(t));
     }
     out[i] = best;
   }

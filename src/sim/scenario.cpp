@@ -2,9 +2,11 @@
 #include "morepucks/sim/scenario.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <random>
 #include <set>
+#include <unordered_map>
 
 #include <fmt/format.h>
 
@@ -14,6 +16,7 @@
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/angles.hpp"
 #include "morepucks/model/json_reader.hpp"
+#include "morepucks/sim/group_graph.hpp"
 
 namespace morepucks::sim {
 namespace {
@@ -73,28 +76,6 @@ Pose2D readPose(const JsonNode& node) {
   return {node.number("x_m"), node.number("y_m"), wrapToPi(node.number("theta_rad", 0.0, -1e3, 1e3))};
 }
 
-bool isConnected(const std::vector<Vec2>& points, double range_m) {
-  if (points.size() < 2) {
-    return true;
-  }
-  std::vector<bool> seen(points.size(), false);
-  std::vector<std::size_t> stack{0};
-  seen[0] = true;
-  std::size_t reached = 1;
-  while (!stack.empty()) {
-    const std::size_t i = stack.back();
-    stack.pop_back();
-    for (std::size_t j = 0; j < points.size(); ++j) {
-      if (!seen[j] && distance(points[i], points[j]) <= range_m) {
-        seen[j] = true;
-        ++reached;
-        stack.push_back(j);
-      }
-    }
-  }
-  return reached == points.size();
-}
-
 void readActiveWindow(const JsonNode& node, RobotSpec& spec) {
   spec.active_from_s = node.number("active_from_s", 0.0, 0.0, 1e7);
   if (auto u = node.find("active_until_s")) {
@@ -112,7 +93,7 @@ void readActiveWindow(const JsonNode& node, RobotSpec& spec) {
 /// Drawn from their own generator, so adding them does not move the random starts.
 double addRandomObstacles(const JsonNode& node, Scenario& s, const std::vector<Vec2>& starts) {
   node.expectObject({"count", "radius_m", "clearance_m", "margin_m"});
-  const auto count = node.integer("count", 5, 0, 1000);
+  const auto count = node.integer("count", 5, 0, 100000);
   std::vector<double> radius{0.05, 0.1};
   if (auto r = node.find("radius_m")) {
     radius = r->asNumbers(2);
@@ -174,7 +155,7 @@ StartGroup readStartGroup(const JsonNode& g, const Scenario& s, const std::set<i
   g.expectObject({"count", "min_separation_m", "margin_m", "region_m", "first_id", "require_connected", "min_lambda2",
                   "active_from_s", "active_until_s", "clear_of"});
   StartGroup group;
-  group.count = g.integer("count", 8, 1, 1000);
+  group.count = g.integer("count", 8, 1, 100000);
   group.min_separation_m = g.number("min_separation_m", 0.2, 0.0, 10.0);
   const double margin = g.number("margin_m", 0.15, 0.0, 10.0);
   group.x_min = margin;
@@ -235,17 +216,58 @@ bool layoutAccepted(const StartGroup& group, const std::vector<Placed>& placed, 
       active.push_back(p.position);
     }
   }
-  if (group.require_connected && !isConnected(active, s.channel.sensing_range_m)) {
+  const GroupGraph graph = groupGraph(active, s.channel);  // (sparse: near-linear in the robots)
+  if (group.require_connected && graph.components > 1) {
     return false;
   }
   if (group.min_lambda2 && active.size() >= 2) {
-    const double l2 = control::fiedler(control::laplacian(control::weightedAdjacency(active, s.channel.sensing_range_m,
-                                                                                     s.channel.weight_threshold)))
-                          .lambda2;
-    return l2 > *group.min_lambda2;
+    return graph.lambda2_true && *graph.lambda2_true > *group.min_lambda2;
   }
   return true;
 }
+
+/// The robots placed so far, bucketed in square cells of the separation asked, so that a candidate
+/// is checked against the few nearby: the answer of checking every one, in O(1) at a given density.
+class SeparationGrid {
+ public:
+  SeparationGrid(double separation_m, const std::vector<Placed>& placed) : separation_m_(separation_m) {
+    for (const Placed& p : placed) {
+      add(p.position);
+    }
+  }
+  void add(Vec2 p) {
+    if (separation_m_ > 0.0) {
+      cells_[key(cell(p.x), cell(p.y))].push_back(p);
+    }
+  }
+  bool clear(Vec2 c) const {
+    if (!(separation_m_ > 0.0)) {
+      return true;
+    }
+    const std::int64_t cx = cell(c.x);
+    const std::int64_t cy = cell(c.y);
+    for (std::int64_t dx = -1; dx <= 1; ++dx) {
+      for (std::int64_t dy = -1; dy <= 1; ++dy) {
+        const auto it = cells_.find(key(cx + dx, cy + dy));
+        if (it == cells_.end()) {
+          continue;
+        }
+        for (const Vec2& q : it->second) {
+          if (distance(c, q) < separation_m_) {
+            return false;
+          }
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::int64_t cell(double v) const { return static_cast<std::int64_t>(std::floor(v / separation_m_)); }
+  static std::int64_t key(std::int64_t x, std::int64_t y) { return x * 4000037LL + y; }
+  double separation_m_;
+  std::unordered_map<std::int64_t, std::vector<Vec2>> cells_;
+};
 
 std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where, const Scenario& s,
                                   const ModelConfig& model, double obstacle_clearance_m, std::vector<Placed>& placed,
@@ -259,22 +281,22 @@ std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where
   for (int layout = 0; layout < 1000 && !accepted; ++layout) {
     placed.resize(before);
     headings.clear();
+    SeparationGrid near(group.min_separation_m, placed);
     for (std::int64_t k = 0; k < group.count; ++k) {
       Vec2 candidate;
       bool ok = false;
       for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
         candidate = {ux(rng), uy(rng)};
         ok = s.arena.distanceToObstacles(candidate) > std::max(model.body_radius_m + 0.01, obstacle_clearance_m) &&
-             (group.clear_of == nullptr || distanceToShape(*group.clear_of, candidate) >= group.clear_of_m);
-        for (const Placed& q : placed) {
-          ok = ok && distance(candidate, q.position) >= group.min_separation_m;
-        }
+             (group.clear_of == nullptr || distanceToShape(*group.clear_of, candidate) >= group.clear_of_m) &&
+             near.clear(candidate);
       }
       if (!ok) {
         where.failWith(fmt::format("cannot place {} robots {} m apart in the region; lower count or min_separation_m",
                                    group.count, group.min_separation_m));
       }
       placed.push_back({candidate, group.window.active_from_s, group.window.active_until_s});
+      near.add(candidate);
       headings.push_back(ut(rng));
     }
     accepted = layoutAccepted(group, placed, s);
@@ -318,6 +340,12 @@ void readSettings(const JsonNode& root, Scenario& s, std::optional<std::uint64_t
   s.dt_s = root.number("dt_s", s.dt_s, 1e-5, 0.1);
   s.control_period_s = root.number("control_period_s", s.control_period_s, s.dt_s, 10.0);
   s.log_period_s = root.number("log_period_s", s.log_period_s, s.dt_s, 60.0);
+  if (auto l = root.find("logging")) {
+    l->expectObject({"format"});
+    if (auto f = l->find("format")) {
+      s.log_format = log::logFormatFromString(f->asChoice({"csv", "csv.gz"}));
+    }
+  }
   s.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, INT64_MAX));
   if (seed_override) {
     s.seed = *seed_override;
@@ -535,28 +563,10 @@ control::SafetyFilterConfig readSafetyFilter(const JsonNode& node, const std::ve
 Scenario parseScenario(const std::string& text, const std::string& source, std::optional<std::uint64_t> seed_override) {
   const JsonDocument doc = JsonDocument::parse(text, source);
   const JsonNode root = doc.root();
-  root.expectObject({"name",
-                     "description",
-                     "arena",
-                     "duration_s",
-                     "dt_s",
-                     "control_period_s",
-                     "log_period_s",
-                     "seed",
-                     "collisions",
-                     "channel",
-                     "noise",
-                     "stop_when",
-                     "defaults",
-                     "robots",
-                     "random_start",
-                     "geometry",
-                     "random_obstacles",
-                     "proximity",
-                     "success",
-                     "plugins",
-                     "safety_filter",
-                     "random_goals"});
+  root.expectObject({"name",         "description", "arena",   "duration_s",    "dt_s",        "control_period_s",
+                     "log_period_s", "logging",     "seed",    "collisions",    "channel",     "noise",
+                     "stop_when",    "defaults",    "robots",  "random_start",  "geometry",    "random_obstacles",
+                     "proximity",    "success",     "plugins", "safety_filter", "random_goals"});
   Scenario s;
   s.source = source;
   s.document = root.raw();

@@ -13,11 +13,12 @@
 
 namespace morepucks::sim {
 
-Simulator::Simulator(const Scenario& scenario)
+Simulator::Simulator(const Scenario& scenario, std::size_t threads)
     : scenario_(scenario),
       channel_(scenario.channel, scenario.seed * 2 + 1),
       noise_rng_(scenario.seed * 2 + 2),
-      proximity_rng_(scenario.seed * 2 + 3) {
+      proximity_rng_(scenario.seed * 2 + 3),
+      pool_(std::make_unique<WorkerPool>(threads)) {
   steps_per_control_ =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(scenario_.control_period_s / scenario_.dt_s)));
   for (const auto& spec : scenario_.robots) {
@@ -116,32 +117,39 @@ std::vector<std::optional<ProximityReadings>> Simulator::emulateProximity() {
   const auto x_of = [&](std::size_t i) { return robots_[i].body.pose().x_m; };
   std::sort(proximity_order_.begin(), proximity_order_.end(),
             [&](std::size_t a, std::size_t b) { return x_of(a) < x_of(b); });
-  std::vector<ProximityTarget> others;
-  for (std::size_t a = 0; a < proximity_order_.size(); ++a) {
-    const SimRobot& r = robots_[proximity_order_[a]];
-    if (r.body.config().kind != ModelKind::epuck) {
-      continue;
-    }
-    const double radius = r.body.config().body_radius_m;
-    const double reach = scenario_.proximity.reach_m(radius) + max_radius;
-    others.clear();
-    const double x = r.body.pose().x_m;
-    const auto consider = [&](std::size_t b) {
-      const SimRobot& o = robots_[proximity_order_[b]];
-      if (distance(o.body.pose().position(), r.body.pose().position()) < reach) {
-        others.push_back({o.body.pose().position(), o.body.config().body_radius_m});
+  // The readings in slices (threads), then their noise in the sweep's order (one generator).
+  pool_->forEach(proximity_order_.size(), [&](std::size_t begin, std::size_t end) {
+    std::vector<ProximityTarget> others;
+    for (std::size_t a = begin; a < end; ++a) {
+      const SimRobot& r = robots_[proximity_order_[a]];
+      if (r.body.config().kind != ModelKind::epuck) {
+        continue;
       }
-    };
-    for (std::size_t b = a; b-- > 0 && x - x_of(proximity_order_[b]) < reach;) {
-      consider(b);
+      const double radius = r.body.config().body_radius_m;
+      const double reach = scenario_.proximity.reach_m(radius) + max_radius;
+      others.clear();
+      const double x = r.body.pose().x_m;
+      const auto consider = [&](std::size_t b) {
+        const SimRobot& o = robots_[proximity_order_[b]];
+        // (squared, with a margin: emulateProximity keeps only what is within its reach)
+        if (squaredNorm(o.body.pose().position() - r.body.pose().position()) < (reach + 1e-9) * (reach + 1e-9)) {
+          others.push_back({o.body.pose().position(), o.body.config().body_radius_m});
+        }
+      };
+      for (std::size_t b = a; b-- > 0 && x - x_of(proximity_order_[b]) < reach;) {
+        consider(b);
+      }
+      for (std::size_t b = a + 1; b < proximity_order_.size() && x_of(proximity_order_[b]) - x < reach; ++b) {
+        consider(b);
+      }
+      out[proximity_order_[a]] =
+          sim::emulateProximity(r.body.pose(), radius, scenario_.arena, others, scenario_.proximity);
     }
-    for (std::size_t b = a + 1; b < proximity_order_.size() && x_of(proximity_order_[b]) - x < reach; ++b) {
-      consider(b);
+  });
+  for (const std::size_t i : proximity_order_) {
+    if (out[i]) {
+      addProximityNoise(*out[i], scenario_.proximity, proximity_rng_);
     }
-    ProximityReadings readings =
-        sim::emulateProximity(r.body.pose(), radius, scenario_.arena, others, scenario_.proximity);
-    addProximityNoise(readings, scenario_.proximity, proximity_rng_);
-    out[proximity_order_[a]] = readings;
   }
   return out;
 }
@@ -165,23 +173,68 @@ void Simulator::controlTick() {
   }
   channel_.publish(t, measured);
   last_measured_ = measured;
-  const std::vector<RobotId> active = activeIds();
+  active_ids_ = activeIds();
   const auto proximity = emulateProximity();
   // 2. every controller sees its neighbourhood and the messages that arrived
-  std::vector<std::vector<control::OutgoingMessage>> outboxes(present.size());
-  for (std::size_t i = 0; i < present.size(); ++i) {
+  stepControllers(present, measured, proximity, t, dt);
+  ++control_steps_;
+  if (scenario_.stop_spread_below_m && spread() < *scenario_.stop_spread_below_m) {
+    stop_condition_met_ = true;
+  }
+}
+
+void Simulator::stepControllers(const std::vector<SimRobot*>& present, const std::vector<RobotObservation>& measured,
+                                const std::vector<std::optional<ProximityReadings>>& proximity, double t, double dt) {
+  const std::size_t n = present.size();
+  // What each robot perceives, on this thread (inboxes, and views that draw losses); the local
+  // views that draw nothing are taken in the slices.
+  const bool shareable = channel_.viewsShareable() && std::isfinite(scenario_.channel.sensing_range_m);
+  if (shareable) {
+    channel_.prepareViews(t);
+  }
+  std::vector<control::ControlInput> inputs(n);
+  std::vector<char> view_later(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
     SimRobot& r = *present[i];
     if (r.halted) {
       continue;
     }
-    control::ControlInput in = channel_.perceive(measured[i], t, r.control->scope());
+    const control::ViewScope scope = r.control->scope();
+    view_later[i] = shareable && scope == control::ViewScope::neighbourhood ? 1 : 0;
+    control::ControlInput& in = inputs[i];
+    in = view_later[i] != 0 ? channel_.perceiveAllButView(measured[i], t) : channel_.perceive(measured[i], t, scope);
     in.step = control_steps_;
     in.dt_s = dt;
     in.arena = &scenario_.arena;
     in.group_size = robots_.size();
-    in.active = active;
+    in.active = active_ids_;
     in.proximity = proximity[static_cast<std::size_t>(present[i] - robots_.data())];
-    control::ControlResult res = r.control->step(std::move(in));
+  }
+  std::vector<std::optional<control::ControlResult>> results(n);
+  pool_->forEach(
+      n,
+      [&](std::size_t begin, std::size_t end) {
+        std::vector<std::size_t> scratch;
+        for (std::size_t i = begin; i < end; ++i) {
+          SimRobot& r = *present[i];
+          if (r.halted) {
+            continue;
+          }
+          if (view_later[i] != 0) {
+            inputs[i].neighbours = channel_.sharedView(r.spec.id, t, scratch);
+          }
+          results[i] = r.control->step(std::move(inputs[i]));
+        }
+      },
+      16);
+  // What the steps hand back, in robot order.
+  std::vector<std::vector<control::OutgoingMessage>> outboxes(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    SimRobot& r = *present[i];
+    if (!results[i]) {
+      continue;
+    }
+    control::ControlResult& res = *results[i];
     for (auto& line : res.step.dropped_messages) {
       events_.push_back({fromSeconds(t), r.spec.id, EventKind::message_dropped, std::move(line)});
     }
@@ -204,14 +257,10 @@ void Simulator::controlTick() {
     outboxes[i] = std::move(res.step.output.outbox);
   }
   // 3. messages leave after everybody stepped: delivery never depends on stepping order
-  for (std::size_t i = 0; i < present.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     if (!outboxes[i].empty()) {
       channel_.send(present[i]->spec.id, t, outboxes[i]);
     }
-  }
-  ++control_steps_;
-  if (scenario_.stop_spread_below_m && spread() < *scenario_.stop_spread_below_m) {
-    stop_condition_met_ = true;
   }
 }
 
@@ -287,12 +336,21 @@ void Simulator::step() {
   const bool process_noise =
       scenario_.noise.process_position_m_sqrt_s > 0.0 || scenario_.noise.process_theta_rad_sqrt_s > 0.0;
   const double sq = std::sqrt(dt);
+  pool_->forEach(
+      robots_.size(),
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+          if (robots_[i].active) {
+            robots_[i].body.advance(dt);
+          }
+        }
+      },
+      256);
   for (auto& r : robots_) {
     if (!r.active) {
       continue;
     }
-    r.body.advance(dt);
-    if (process_noise) {
+    if (process_noise) {  // (after every robot moved: the same draws in the same order)
       Pose2D p = r.body.pose();
       p.x_m += scenario_.noise.process_position_m_sqrt_s * sq * normal_(noise_rng_);
       p.y_m += scenario_.noise.process_position_m_sqrt_s * sq * normal_(noise_rng_);

@@ -26,12 +26,13 @@ std::size_t cellIndex(double v, double origin, double cell_m, std::size_t count)
 
 }  // namespace
 
-void SpatialGrid::assign(const std::vector<Vec2>& points, double range_m) {
+void SpatialGrid::assign(const std::vector<Vec2>& points, double range_m, double cells_per_point) {
   points_.assign(points.begin(), points.end());
   range_m_ = range_m;
   cell_m_ = 0.0;
   columns_ = 0;
   rows_ = 0;
+  occupied_.clear();
   if (!(range_m > 0.0) || !std::isfinite(range_m)) {
     return;  // no cells: every query tests every point
   }
@@ -48,7 +49,7 @@ void SpatialGrid::assign(const std::vector<Vec2>& points, double range_m) {
     return;  // no finite point, or a box too large for doubles
   }
   // Cells of side range_m, unless that makes far more cells than points (one robot far away).
-  const double max_cells = 16.0 * static_cast<double>(points_.size()) + 64.0;
+  const double max_cells = cells_per_point * static_cast<double>(points_.size()) + 64.0;
   double cell = range_m;
   while (cellsAlong(extent.x, cell) * cellsAlong(extent.y, cell) > max_cells) {
     cell *= 2.0;
@@ -72,6 +73,9 @@ void SpatialGrid::fill() {
     }
   }
   for (std::size_t c = 0; c < cells; ++c) {
+    if (cell_start_[c + 1] > 0) {
+      occupied_.push_back(c);  // (still counts here: cell c holds cell_start_[c + 1] points)
+    }
     cell_start_[c + 1] += cell_start_[c];
   }
   items_.resize(cell_start_.back());
@@ -117,11 +121,12 @@ void SpatialGrid::query(Vec2 p, std::vector<std::size_t>& out) const {
   const std::size_t c1 = column(p.x + wx);
   const std::size_t r0 = row(p.y - wy);
   const std::size_t r1 = row(p.y + wy);
+  const WithinRange within(range_m_);
   for (std::size_t r = r0; r <= r1; ++r) {
     for (std::size_t c = c0; c <= c1; ++c) {
       const std::size_t cell = r * columns_ + c;
       for (std::size_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-        if (distance(p, points_[items_[k]]) <= range_m_) {
+        if (within(p, points_[items_[k]])) {
           out.push_back(items_[k]);
         }
       }
@@ -136,6 +141,41 @@ std::vector<std::size_t> SpatialGrid::query(Vec2 p) const {
   return out;
 }
 
+namespace {
+
+/// The pair of smallest squared distance among the grid's candidate pairs, and its distance when
+/// that is within the grid's range; nullopt otherwise (then no pair is within the range).
+std::optional<double> closestPairInGrid(const std::vector<Vec2>& points, const SpatialGrid& grid) {
+  double best2 = std::numeric_limits<double>::infinity();
+  std::size_t bi = 0;
+  std::size_t bj = 0;
+  grid.forEachCandidatePair([&](std::size_t i, std::size_t j) {
+    const double d2 = squaredNorm(points[j] - points[i]);
+    if (d2 < best2 || (d2 == best2 && std::make_pair(i, j) < std::make_pair(bi, bj))) {
+      best2 = d2;
+      bi = i;
+      bj = j;
+    }
+  });
+  if (!std::isfinite(best2) || !WithinRange(grid.range_m())(points[bi], points[bj])) {
+    return std::nullopt;
+  }
+  return distance(points[bi], points[bj]);  // (exact ties between pairs within rounding aside, the smallest)
+}
+
+}  // namespace
+
+std::optional<double> minimumPairDistanceWithin(const std::vector<Vec2>& points, SpatialGrid& grid, double range_m) {
+  if (!(range_m > 0.0) || !std::isfinite(range_m)) {
+    throw InvalidArgument("minimumPairDistanceWithin needs a finite range > 0");
+  }
+  if (points.size() < 2) {
+    return std::nullopt;
+  }
+  grid.assign(points, range_m);
+  return closestPairInGrid(points, grid);
+}
+
 double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, double start_range_m) {
   double best = std::numeric_limits<double>::infinity();
   if (points.size() < 2) {
@@ -144,16 +184,10 @@ double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, d
   if (!(start_range_m > 0.0) || !std::isfinite(start_range_m)) {
     throw InvalidArgument("minimumPairDistance needs a finite start range > 0");
   }
-  std::vector<std::size_t> near;
   for (double range = start_range_m; range <= 1e6 && !std::isfinite(best); range *= 2.0) {
     grid.assign(points, range);
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      grid.query(points[i], near);
-      for (const std::size_t j : near) {
-        if (j > i) {
-          best = std::min(best, distance(points[i], points[j]));
-        }
-      }
+    if (const auto d = closestPairInGrid(points, grid)) {
+      best = *d;
     }
   }
   return std::isfinite(best) ? best : minimumPairwiseDistance(points);  // points over a million metres apart

@@ -233,6 +233,7 @@ bool runPlan(const Plan& plan, const PlanOptions& o) {
     StudyOptions so = s.options;
     so.out_dir = (fs::path(o.out_dir) / s.name).string();
     so.jobs = o.jobs;
+    so.threads_per_run = o.threads_per_run;
     so.progress = o.progress;
     so.interrupt = o.interrupt;
     so.resume = fs::exists(fs::path(so.out_dir) / "study.json");

@@ -13,6 +13,7 @@
 
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/chart.hpp"
+#include "morepucks/log/line_reader.hpp"
 #include "morepucks/study/summary.hpp"
 
 namespace morepucks::study {
@@ -182,11 +183,15 @@ std::string fileStem(const std::string& name) {
 }
 
 void writeRunSeries(const std::string& diagnostics_csv, const std::string& series_csv, std::size_t max_ticks) {
-  std::ifstream in(diagnostics_csv);
+  std::error_code ec;
+  if (!fs::exists(diagnostics_csv, ec)) {
+    return;  // a run without diagnostics has no series
+  }
+  log::LineReader in(diagnostics_csv);  // diagnostics.csv or diagnostics.csv.gz
   std::string line;
-  std::getline(in, line);
+  in.next(line);
   std::map<double, std::map<std::string, std::pair<double, int>>> ticks;  // t -> name -> (sum, count)
-  while (std::getline(in, line)) {
+  while (in.next(line)) {
     std::istringstream row(line);
     std::string t, robot, name, value;
     if (!std::getline(row, t, ',') || !std::getline(row, robot, ',') || !std::getline(row, name, ',') ||

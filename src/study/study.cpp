@@ -15,6 +15,7 @@
 
 #include "morepucks/app/run_description.hpp"
 #include "morepucks/log/atomic_file.hpp"
+#include "morepucks/log/log_format.hpp"
 #include "morepucks/log/progress.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -64,7 +65,7 @@ nlohmann::json describeStudy(const StudyOptions& o, const std::vector<Loaded>& s
 
 RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector<GridAxis>& grid,
                   const std::string& run_dir, const std::string& series_csv, const std::atomic<bool>* interrupt,
-                  bool& interrupted) {
+                  std::size_t threads, bool& interrupted) {
   RunRecord r;
   r.spec = spec;
   r.scenario = scenario.document.value("name", app::toString(app::runKindOf(scenario.document)));
@@ -74,7 +75,7 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
           studyExperiment(app::parseRun(applyPoint(scenario.document, grid, spec.values), scenario.path, spec.seed));
       r.scenario = e.name;
       r.metrics = flattenMetrics(runExperiment(e, run_dir, interrupt, interrupted));
-      writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);
+      writeRunSeries(log::findLogFile(run_dir, "diagnostics.csv"), series_csv);
       r.ok = true;
     } catch (const std::exception& e) {
       r.error = e.what();
@@ -92,11 +93,12 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
     o.overwrite = true;
     o.console_log = false;
     o.interrupt = interrupt;
+    o.threads = threads;
     const log::RunMetrics m = sim::runSimulation(s, o);
     interrupted = m.simulator->interrupted;
     const auto metrics = JsonDocument::loadFile((fs::path(run_dir) / "metrics.json").string()).root().raw();
     r.metrics = flattenMetrics(metrics);
-    writeRunSeries((fs::path(run_dir) / "diagnostics.csv").string(), series_csv);
+    writeRunSeries(log::findLogFile(run_dir, "diagnostics.csv"), series_csv);
     if (metrics.contains("success") && metrics.at("success").is_boolean()) {
       r.success = metrics.at("success").get<bool>();
     }
@@ -212,7 +214,7 @@ StudyOutcome runStudy(const StudyOptions& o) {
       bool interrupted = false;
       RunRecord r = execute(spec, scenarios[static_cast<std::size_t>(spec.scenario)], o.grid, dir,
                             (fs::path(o.out_dir) / "series" / (std::to_string(spec.index) + ".csv")).string(),
-                            o.interrupt, interrupted);
+                            o.interrupt, o.threads_per_run, interrupted);
       if (!o.keep_runs) {
         std::error_code ec;
         fs::remove_all(dir, ec);

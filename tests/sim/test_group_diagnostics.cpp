@@ -45,8 +45,8 @@ TEST(DiagnosticsRecorder, AggregatesByHand) {
     DiagnosticsRecorder rec(dir.file("d.csv"), false);
     const std::vector<control::Diagnostic> a0{{"err", 1.0}}, b0{{"err", 3.0}, {"uc_norm", 2.0}};
     const std::vector<control::Diagnostic> a1{{"err", 5.0}}, b1{{"err", 7.0}};
-    rec.tick(0.0, 0.05, {{RobotId{1}, &a0}, {RobotId{2}, &b0}}, GroupGraph{0.4, 1});
-    rec.tick(0.05, 0.05, {{RobotId{1}, &a1}, {RobotId{2}, &b1}}, GroupGraph{0.2, 2});
+    rec.tick(0.0, 0.05, {{RobotId{1}, &a0}, {RobotId{2}, &b0}}, GroupGraph{0.4, 1, {}});
+    rec.tick(0.05, 0.05, {{RobotId{1}, &a1}, {RobotId{2}, &b1}}, GroupGraph{0.2, 2, {}});
     rec.flush();
     rec.addToMetrics(m);
   }
@@ -75,9 +75,9 @@ TEST(DiagnosticsRecorder, EstimatesOfLambda2GiveTheirRelativeErrorWhileConnected
     DiagnosticsRecorder rec(dir.file("d.csv"), false);
     const std::vector<control::Diagnostic> a0{{"lambda2_estimate", 0.44}}, b0{{"lambda2_estimate", 0.3}};
     const std::vector<control::Diagnostic> a1{{"lambda2_estimate", 0.5}};
-    rec.tick(0.0, 0.05, {{RobotId{1}, &a0}, {RobotId{2}, &b0}}, GroupGraph{0.4, 1});
-    rec.tick(0.05, 0.05, {{RobotId{1}, &a1}}, GroupGraph{0.0, 2});  // disconnected: no relative error
-    rec.tick(0.1, 0.05, {{RobotId{1}, &a1}}, GroupGraph{0.25, 1});
+    rec.tick(0.0, 0.05, {{RobotId{1}, &a0}, {RobotId{2}, &b0}}, GroupGraph{0.4, 1, {}});
+    rec.tick(0.05, 0.05, {{RobotId{1}, &a1}}, GroupGraph{0.0, 2, {}});  // disconnected: no relative error
+    rec.tick(0.1, 0.05, {{RobotId{1}, &a1}}, GroupGraph{0.25, 1, {}});
     rec.addToMetrics(m);
   }
   const auto& e = m.at("diagnostics").at("lambda2_estimate_rel_error");

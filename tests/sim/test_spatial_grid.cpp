@@ -3,7 +3,9 @@
 // range, points outside the box, non-finite input and unlimited ranges.
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -61,6 +63,63 @@ TEST(SpatialGrid, RandomSetsGiveTheBruteForceAnswerInIndexOrder) {
     }
   }
   EXPECT_GT(nonempty, 500U) << "the random sets must actually have neighbours";
+}
+
+// Every pair within the range is a candidate exactly once (brute force the oracle), with the
+// rows in any slicing, with coarse cells (an outlier far away) and with fine ones (a large cell
+// budget), and with the non-finite points left out.
+TEST(SpatialGrid, CandidatePairsHoldEveryPairWithinTheRangeOnce) {
+  std::mt19937_64 rng(11);
+  std::size_t close_pairs = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const std::size_t n = 2 + rng() % 300;
+    const double w = std::uniform_real_distribution<double>(0.5, 20.0)(rng);
+    const double range = std::uniform_real_distribution<double>(0.01, 1.0)(rng);
+    std::uniform_real_distribution<double> u(0.0, w);
+    std::vector<Vec2> points;
+    for (std::size_t i = 0; i < n; ++i) {
+      points.push_back({u(rng), 0.75 * u(rng)});
+    }
+    if (trial % 3 == 0) {
+      points.push_back({1e5, -3e4});  // coarsens the cells
+    }
+    if (trial % 4 == 0) {
+      points.push_back({std::numeric_limits<double>::quiet_NaN(), 1.0});
+    }
+    std::set<std::pair<std::size_t, std::size_t>> expected;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      for (std::size_t j = i + 1; j < points.size(); ++j) {
+        if (distance(points[i], points[j]) <= range) {
+          expected.insert({i, j});
+        }
+      }
+    }
+    close_pairs += expected.size();
+    for (const double budget : {16.0, 256.0}) {
+      SpatialGrid grid;
+      grid.assign(points, range, budget);
+      const std::size_t cut = grid.rows() / 3;
+      std::map<std::pair<std::size_t, std::size_t>, int> seen;
+      const auto visit = [&](std::size_t i, std::size_t j) {
+        ASSERT_LT(i, j);
+        ++seen[{i, j}];
+      };
+      grid.forEachCandidatePair(visit, 0, cut);  // two slices of rows
+      grid.forEachCandidatePair(visit, cut, grid.rows());
+      for (const auto& [pair, count] : seen) {
+        ASSERT_EQ(count, 1) << "pair " << pair.first << "," << pair.second << " visited twice";
+        ASSERT_TRUE(isFinite(points[pair.first]) && isFinite(points[pair.second]));
+      }
+      for (const auto& pair : expected) {
+        ASSERT_EQ(seen.count(pair), 1U) << "trial " << trial << ": pair within the range never visited";
+      }
+      const WithinRange test(range);
+      for (const auto& [pair, count] : seen) {
+        EXPECT_EQ(test(points[pair.first], points[pair.second]), expected.count(pair) == 1);
+      }
+    }
+  }
+  EXPECT_GT(close_pairs, 300U) << "the random sets must have close pairs";
 }
 
 TEST(SpatialGrid, CellsAreTheRangeAndTheBorderCellsHoldTheBoxEdges) {

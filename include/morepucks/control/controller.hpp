@@ -6,6 +6,7 @@
 // hardware.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -115,6 +116,27 @@ struct Neighbour {
   double distance_m = 0.0;
 };
 
+/// A read-only view of a sorted list of robot ids that the framework owns: valid during the step()
+/// it was given to (copy the ids to keep them). One list serves every robot of a step, so a step
+/// costs nothing per robot for it, even in a group of 10 000.
+class RobotIdList {
+ public:
+  RobotIdList() = default;
+  RobotIdList(const std::vector<RobotId>& ids)  // NOLINT(google-explicit-constructor): a view of it
+      : data_(ids.data()), size_(ids.size()) {}
+  const RobotId* begin() const { return data_; }
+  const RobotId* end() const { return data_ + size_; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  RobotId operator[](std::size_t i) const { return data_[i]; }
+  bool contains(RobotId id) const { return std::binary_search(begin(), end(), id); }
+  std::vector<RobotId> toVector() const { return {begin(), end()}; }
+
+ private:
+  const RobotId* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
 /// Everything a control function may look at for one step.
 struct ControlInput {
   RobotId self;
@@ -142,7 +164,7 @@ struct ControlInput {
   /// exp(-d^2 / 2 sigma^2) has fallen to it at sensing_range_m (control::weightSigma).
   double weight_threshold = 0.1;
   /// The robots active now (joined and not yet left), self included, sorted.
-  std::vector<RobotId> active;
+  RobotIdList active;
   /// E-pucks: the eight IR proximity readings (firmware units, offset-calibrated; larger is closer),
   /// sensors 0..7 clockwise from the front right. Empty when the robot has none or none is known yet.
   std::optional<std::array<double, 8>> proximity;

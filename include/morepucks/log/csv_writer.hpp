@@ -2,6 +2,7 @@
 #pragma once
 
 #include <chrono>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -16,6 +17,11 @@ namespace morepucks::log {
 /// `batch_bytes` are pending, when `max_delay` has passed since the oldest pending row, on
 /// flush() and on destruction.
 ///
+/// A path ending in ".gz" is written gzip-compressed (zlib, fastest level): each batch is
+/// compressed and sync-flushed, so a killed process leaves a stream that zcat and LineReader read up
+/// to its last whole batch (LineReader::cutShort() then tells); the stream's end is written on
+/// destruction.
+///
 /// Not thread-safe: one writer per thread, or external locking.
 class CsvWriter {
  public:
@@ -28,6 +34,9 @@ class CsvWriter {
 
   /// Appends one row; `row` must not contain a newline (it is added). @throws IoError
   void writeRow(std::string_view row);
+  /// Appends `count` rows given as one text, each row ending in '\n' (formatted elsewhere, e.g. in
+  /// slices on several threads). @throws IoError
+  void writeRows(std::string_view rows, std::size_t count);
   /// Hands every pending row to the kernel. @throws IoError
   void flush();
   /// flush() followed by fsync(2).
@@ -37,8 +46,12 @@ class CsvWriter {
 
  private:
   void writeAll(std::string_view data);
+  /// Compresses `data` (and ends the stream when `finish`) and writes what comes out.
+  void writeCompressed(std::string_view data, bool finish);
 
+  struct Deflater;
   std::string path_;
+  std::unique_ptr<Deflater> deflater_;  ///< only for ".gz" paths
   int fd_ = -1;
   std::string pending_;
   std::size_t batch_bytes_;

@@ -64,9 +64,19 @@ class Channel {
   /// The neighbours robot `self` perceives at t_s: the states published delay_s ago, within the
   /// sensing range of its own current state (any range for ViewScope::whole_group), minus losses.
   std::vector<control::Neighbour> view(RobotId self, double t_s, control::ViewScope scope);
+  /// Whether views of robots with a local scope may be taken from several threads at once
+  /// (sharedView): losses draw nothing from the channel's generator (none, or symmetric loss).
+  bool viewsShareable() const { return !(config_.loss_probability > 0.0) || config_.symmetric_loss; }
+  /// Builds the index the views at t_s look at (after publish(), before sharedView()).
+  void prepareViews(double t_s) { viewIndex(t_s); }
+  /// view() of a robot with ViewScope::neighbourhood for any thread, once prepareViews(t_s) ran and while
+  /// viewsShareable(): the same neighbours, with the caller's scratch.
+  std::vector<control::Neighbour> sharedView(RobotId self, double t_s, std::vector<std::size_t>& scratch) const;
   /// What robot `own.id` perceives at t_s, as a ControlInput: its own measured state, view(),
   /// inbox() and the channel's ranges (the closed loops add time, step, arena, group and model).
   control::ControlInput perceive(const RobotObservation& own, double t_s, control::ViewScope scope);
+  /// perceive() without the neighbours, which sharedView() adds (from another thread) later.
+  control::ControlInput perceiveAllButView(const RobotObservation& own, double t_s);
   /// Messages for `self` that have arrived by t_s.
   std::vector<control::Message> inbox(RobotId self, double t_s);
   /// Queues messages sent by `sender` at t_s to every robot in communication range (or to the
@@ -103,6 +113,12 @@ class Channel {
   /// Whether what goes between a and b at t_s is lost (an independent draw, or the pair's shared
   /// draw with symmetric_loss).
   bool lose(RobotId a, RobotId b, double t_s);
+  /// Symmetric loss's draw for the link {a, b} at t_s (a hash: no generator).
+  bool linkDown(RobotId a, RobotId b, double t_s) const;
+  /// The local view from the step's index, with `lost` deciding each neighbour's loss.
+  template <typename Lost>
+  std::vector<control::Neighbour> localView(const RobotObservation& me, RobotId self, const Index& index, double t_s,
+                                            std::vector<std::size_t>& hits, Lost&& lost) const;
   void invalidate();
   const Index& viewIndex(double t_s);
   const Index& latestIndex();

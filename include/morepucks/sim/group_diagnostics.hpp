@@ -17,17 +17,9 @@
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
+#include "morepucks/sim/group_graph.hpp"
 
 namespace morepucks::sim {
-
-/// The group's graph at one control tick.
-struct GroupGraph {
-  /// lambda_2 of the weighted sensing graph (control::weightedAdjacency); nullopt with fewer than
-  /// 2 robots or an unlimited sensing range (the weight law needs a range).
-  std::optional<double> lambda2_true;
-  int components = 1;  ///< of the disk graph within the sensing range (0 without robots)
-};
-GroupGraph groupGraph(const std::vector<Vec2>& positions, const ChannelConfig& channel);
 
 /// Writes diagnostics.csv (`t,robot,name,value`; group values with an empty robot) and keeps, per
 /// diagnostic name, its mean over robots and ticks, maximum, minimum, final value (mean over the robots

@@ -11,6 +11,7 @@
 
 #include "morepucks/control/parameters.hpp"
 #include "morepucks/control/safety_filter.hpp"
+#include "morepucks/log/log_format.hpp"
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/geometry_set.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -63,6 +64,8 @@ struct Scenario {
   double dt_s = 0.001;             ///< physics step
   double control_period_s = 0.05;  ///< controllers run every control period
   double log_period_s = 0.05;      ///< trajectory rows are written every log period
+  /// "logging": {"format": "csv" | "csv.gz"}: the trajectory, diagnostics and events logs' format
+  log::LogFormat log_format = log::LogFormat::csv;
   std::uint64_t seed = 1;
   bool collisions = true;  ///< bodies and walls push robots apart
   ChannelConfig channel;

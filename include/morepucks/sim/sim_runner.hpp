@@ -20,6 +20,7 @@ struct SimulationOptions {
   bool plot = true;                              ///< trajectory.png
   bool overwrite = false;                        ///< allow replacing an earlier run's files in out_dir
   const std::atomic<bool>* interrupt = nullptr;  ///< set from a signal handler to stop early
+  std::size_t threads = 1;                       ///< cores to use (0: all); results do not depend on it
 };
 
 /// Its metrics (the simulator part set). @throws IoError when the output cannot be written, Error for a broken

@@ -15,6 +15,7 @@
 #include "morepucks/sim/robot_models.hpp"
 #include "morepucks/sim/scenario.hpp"
 #include "morepucks/sim/spatial_grid.hpp"
+#include "morepucks/sim/worker_pool.hpp"
 
 namespace morepucks::sim {
 
@@ -44,11 +45,19 @@ struct SimRobot {
 };
 
 /// Fixed-step simulation of a scenario. Deterministic: the same scenario and seed give the same
-/// trajectory bit for bit. Not thread-safe.
+/// trajectory bit for bit, whatever the number of threads. Not thread-safe (its own helper threads
+/// aside).
+///
+/// With several threads the robots' motion, their emulated proximity sensors, their views of the
+/// channel and their controllers' steps run in slices of the robot list on a WorkerPool; everything
+/// that draws random numbers, and everything a robot's step hands back (events, commands,
+/// messages), is taken in robot order on the calling thread afterwards. Controllers are stepped
+/// concurrently (one object per robot; they must not share mutable state).
 class Simulator {
  public:
-  /// @throws Error when a controller cannot be built.
-  explicit Simulator(const Scenario& scenario);
+  /// `threads`: how many cores to use (1: the caller's only; 0: all). @throws Error when a
+  /// controller cannot be built.
+  explicit Simulator(const Scenario& scenario, std::size_t threads = 1);
 
   /// One physics step of dt_s; controllers run first when a control tick is due.
   void step();
@@ -89,6 +98,8 @@ class Simulator {
   double minimumControlledPointDistance() const;
   /// Positions of the active robots, by id.
   std::vector<Vec2> activePositions() const;
+  /// The simulator's threads, for the runner's own per-robot work (log rows) between steps.
+  WorkerPool& pool() { return *pool_; }
 
  private:
   void controlTick();
@@ -100,6 +111,10 @@ class Simulator {
   std::vector<std::optional<ProximityReadings>> emulateProximity();
   void resolveCollisions();
   Pose2D measure(const Pose2D& truth);
+  /// Step 2 of a control tick: every controller steps on what it perceives; what they hand back is
+  /// applied in robot order.
+  void stepControllers(const std::vector<SimRobot*>& present, const std::vector<RobotObservation>& measured,
+                       const std::vector<std::optional<ProximityReadings>>& proximity, double t, double dt);
 
   Scenario scenario_;
   std::vector<SimRobot> robots_;
@@ -118,6 +133,8 @@ class Simulator {
   std::vector<std::size_t> sweep_order_;      // robots sorted by x, for collision checks
   mutable SpatialGrid distance_grid_;         // scratch of the minimum distances
   bool stop_condition_met_ = false;
+  std::vector<RobotId> active_ids_;  // the tick's active robots, sorted (ControlInput::active views it)
+  std::unique_ptr<WorkerPool> pool_;
 };
 
 }  // namespace morepucks::sim

@@ -36,6 +36,7 @@ struct PlanOptions {
   std::string report_path;  ///< empty: <out_dir>/report.md
   std::string command;      ///< the command line that produced it, stated at the report's top
   unsigned jobs = 1;
+  std::size_t threads_per_run = 1;  ///< each simulated run's threads
   bool progress = true;
   const std::atomic<bool>* interrupt = nullptr;
 };

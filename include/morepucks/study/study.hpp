@@ -24,6 +24,7 @@ struct StudyOptions {
   std::vector<std::uint64_t> seeds{1};
   std::vector<GridAxis> grid;
   unsigned jobs = 1;
+  std::size_t threads_per_run = 1;           ///< each simulated run's threads (sim::SimulationOptions)
   std::optional<std::pair<int, int>> shard;  ///< K/N
   std::string out_dir;
   bool keep_runs = false;  ///< keep each run's folder under runs/
