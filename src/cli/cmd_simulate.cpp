@@ -53,47 +53,46 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
       "Writes trajectory.csv (t,robot,x_m,y_m,theta_rad,...), events.csv, metrics.json, scenario.json,\n"
       "trajectory.png and log.txt into the output folder.");
   auto loadPlugins = addPluginsOption(*sub);
-  commands.push_back({sub, [a, loadPlugins]() {
-                        loadPlugins();
-                        std::string note;  // what of an experiment the simulator does not use
-                        sim::Scenario scenario =
-                            a->scenario.empty()
-                                ? sim::parseScenario(kEmbeddedRendezvousScenario, "<embedded rendezvous.json>", a->seed)
-                                : app::asScenario(app::loadRun(a->scenario, a->seed), &note);
-                        if (!note.empty()) {
-                          log::logger()->info("note: {}", note);
-                        }
-                        if (a->duration_s) {
-                          scenario.duration_s = *a->duration_s;
-                        }
-                        sim::SimulationOptions options;
-                        options.out_dir =
-                            a->out.empty() ? log::createUniqueRunDir("runs", "simulate-" + scenario.name) : a->out;
-                        options.progress = !a->no_progress;
-                        options.plot = !a->no_plot;
-                        options.overwrite = a->force;
-                        options.interrupt = &interruptRequested();
-                        options.threads = a->threads;
-                        const log::RunMetrics run = sim::runSimulation(scenario, options);
-                        const log::SimulatorMetrics& m = *run.simulator;
-                        fmt::print(
-                            "{} robots, {:.1f} s simulated in {:.2f} s ({:.0f}x real time); final spread {:.3f} m, "
-                            "closest approach {:.3f} m{}\n",
-                            m.robots, run.duration_s, m.wall_time_s, m.real_time_factor, m.final_spread_m,
-                            m.min_inter_robot_distance_m, m.stop_condition_met ? " (stop condition met)" : "");
-                        if (m.halted_robots > 0) {
-                          fmt::print("{} robot(s) were stopped by the framework; see events.csv\n", m.halted_robots);
-                        }
-                        fmt::print("logs:       {}/{}, {}, {}, log.txt\n", options.out_dir,
-                                   log::logFileName("trajectory.csv", scenario.log_format),
-                                   log::logFileName("diagnostics.csv", scenario.log_format),
-                                   log::logFileName("events.csv", scenario.log_format));
-                        fmt::print("metrics:    {}/metrics.json\n", options.out_dir);
-                        if (options.plot) {
-                          fmt::print("plot:       {}/trajectory.png\n", options.out_dir);
-                        }
-                        return m.interrupted ? 130 : 0;
-                      }});
+  commands.push_back(
+      {sub, [a, loadPlugins]() {
+         loadPlugins();
+         std::string note;  // what of an experiment the simulator does not use
+         sim::Scenario scenario = a->scenario.empty() ? sim::parseScenario(kEmbeddedRendezvousScenario,
+                                                                           "<embedded rendezvous.json>", a->seed)
+                                                      : app::asScenario(app::loadRun(a->scenario, a->seed), &note);
+         if (!note.empty()) {
+           log::logger()->info("note: {}", note);
+         }
+         if (a->duration_s) {
+           scenario.duration_s = *a->duration_s;
+         }
+         sim::SimulationOptions options;
+         options.out_dir = a->out.empty() ? log::createUniqueRunDir("runs", "simulate-" + scenario.name) : a->out;
+         options.progress = !a->no_progress;
+         options.plot = !a->no_plot;
+         options.overwrite = a->force;
+         options.interrupt = &interruptRequested();
+         options.threads = a->threads;
+         const log::RunMetrics run = sim::runSimulation(scenario, options);
+         const log::SimulatorMetrics& m = *run.simulator;
+         fmt::print(
+             "{} robots, {:.1f} s simulated in {:.2f} s ({:.{}f}x real time); final spread {:.3f} m, "
+             "closest approach {:.3f} m{}\n",
+             m.robots, run.duration_s, m.wall_time_s, m.real_time_factor, m.real_time_factor < 10.0 ? 2 : 0,
+             m.final_spread_m, m.min_inter_robot_distance_m, m.stop_condition_met ? " (stop condition met)" : "");
+         if (m.halted_robots > 0) {
+           fmt::print("{} robot(s) were stopped by the framework; see events.csv\n", m.halted_robots);
+         }
+         fmt::print("logs:       {}/{}, {}, {}, log.txt\n", options.out_dir,
+                    log::logFileName("trajectory.csv", scenario.log_format),
+                    log::logFileName("diagnostics.csv", scenario.log_format),
+                    log::logFileName("events.csv", scenario.log_format));
+         fmt::print("metrics:    {}/metrics.json\n", options.out_dir);
+         if (options.plot) {
+           fmt::print("plot:       {}/trajectory.png\n", options.out_dir);
+         }
+         return m.interrupted ? 130 : 0;
+       }});
 }
 
 }  // namespace morepucks::cli

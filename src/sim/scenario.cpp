@@ -87,6 +87,58 @@ void readActiveWindow(const JsonNode& node, RobotSpec& spec) {
   }
 }
 
+/// The arena's obstacles for the placement checks: circles bucketed in square cells of a reach
+/// given, polygons apart. nearest(p) is the smallest signed distance from p to the polygons and to
+/// the circles whose surface lies within the reach (+inf when none), so a test "distance to the
+/// obstacles above t" with t below the reach decides as Arena::distanceToObstacles would, at a
+/// cost that does not grow with the number of circles.
+class ObstacleIndex {
+ public:
+  ObstacleIndex(const Arena& arena, double reach_m) : reach_m_(reach_m) {
+    for (const auto& o : arena.obstacles) {
+      add(o);
+    }
+  }
+  void add(const Obstacle& o) {
+    if (const auto* c = std::get_if<CircleObstacle>(&o); c != nullptr && reach_m_ > 0.0) {
+      max_radius_m_ = std::max(max_radius_m_, c->radius_m);
+      circles_[key(cell(c->center_m.x), cell(c->center_m.y))].push_back(*c);
+    } else {
+      others_.push_back(o);
+    }
+  }
+  double nearest(Vec2 p) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& o : others_) {
+      best = std::min(best, signedDistance(o, p));
+    }
+    // A circle whose surface is within the reach has its centre within reach + its radius: the
+    // cells that far around (each cell is the reach wide, so radius / reach more of them).
+    const auto span = static_cast<std::int64_t>(std::ceil((reach_m_ + max_radius_m_) / reach_m_));
+    const std::int64_t cx = cell(p.x);
+    const std::int64_t cy = cell(p.y);
+    for (std::int64_t dx = -span; dx <= span && !circles_.empty(); ++dx) {
+      for (std::int64_t dy = -span; dy <= span; ++dy) {
+        const auto it = circles_.find(key(cx + dx, cy + dy));
+        if (it != circles_.end()) {
+          for (const CircleObstacle& c : it->second) {
+            best = std::min(best, signedDistance(Obstacle{c}, p));
+          }
+        }
+      }
+    }
+    return best;
+  }
+
+ private:
+  std::int64_t cell(double v) const { return static_cast<std::int64_t>(std::floor(v / reach_m_)); }
+  static std::int64_t key(std::int64_t x, std::int64_t y) { return x * 4000037LL + y; }
+  double reach_m_;
+  double max_radius_m_ = 0.0;
+  std::unordered_map<std::int64_t, std::vector<CircleObstacle>> circles_;
+  std::vector<Obstacle> others_;
+};
+
 /// Adds {"count", "radius_m": [min, max], "clearance_m", "margin_m"} random circle obstacles to the
 /// arena: each clear of the walls by margin_m, of the other obstacles and of the given robot starts
 /// by clearance_m (surface to centre). Returns clearance_m, which random starts then keep too.
@@ -105,6 +157,7 @@ double addRandomObstacles(const JsonNode& node, Scenario& s, const std::vector<V
   const double margin = node.number("margin_m", 0.0, 0.0, 10.0);
   std::mt19937_64 rng(s.seed ^ 0x0B57AC1E5ULL);
   std::uniform_real_distribution<double> ur(radius[0], radius[1]);
+  ObstacleIndex index(s.arena, radius[1] + clearance + 1e-9);  // (the largest r + clearance tested)
   for (std::int64_t k = 0; k < count; ++k) {
     bool ok = false;
     for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
@@ -112,12 +165,13 @@ double addRandomObstacles(const JsonNode& node, Scenario& s, const std::vector<V
       std::uniform_real_distribution<double> ux(margin + r, s.arena.width_m - margin - r);
       std::uniform_real_distribution<double> uy(margin + r, s.arena.height_m - margin - r);
       const Vec2 c{ux(rng), uy(rng)};
-      ok = s.arena.distanceToObstacles(c) >= r + clearance;
+      ok = index.nearest(c) >= r + clearance;
       for (const Vec2& p : starts) {
         ok = ok && distance(c, p) >= r + clearance;
       }
       if (ok) {
         s.arena.obstacles.push_back(CircleObstacle{c, r});
+        index.add(s.arena.obstacles.back());
       }
     }
     if (!ok) {
@@ -282,12 +336,14 @@ std::vector<RobotSpec> placeGroup(const StartGroup& group, const JsonNode& where
     placed.resize(before);
     headings.clear();
     SeparationGrid near(group.min_separation_m, placed);
+    const double obstacle_gap = std::max(model.body_radius_m + 0.01, obstacle_clearance_m);
+    const ObstacleIndex obstacles(s.arena, obstacle_gap + 1e-9);
     for (std::int64_t k = 0; k < group.count; ++k) {
       Vec2 candidate;
       bool ok = false;
       for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
         candidate = {ux(rng), uy(rng)};
-        ok = s.arena.distanceToObstacles(candidate) > std::max(model.body_radius_m + 0.01, obstacle_clearance_m) &&
+        ok = obstacles.nearest(candidate) > obstacle_gap &&
              (group.clear_of == nullptr || distanceToShape(*group.clear_of, candidate) >= group.clear_of_m) &&
              near.clear(candidate);
       }

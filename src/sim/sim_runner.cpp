@@ -357,8 +357,9 @@ class SimulationRun {
           path("trajectory.png"), scenario_.arena, scenario_.geometry, list,
           fmt::format("{}: {} robots, {:.1f} s, seed {}", scenario_.name, s_.robots, m_.duration_s, scenario_.seed));
     }
-    logger_->info("done: {:.1f} s simulated in {:.2f} s wall ({:.0f}x real time), final spread {:.3f} m", m_.duration_s,
-                  s_.wall_time_s, s_.real_time_factor, s_.final_spread_m);
+    logger_->info("done: {:.1f} s simulated in {:.2f} s wall ({:.{}f}x real time), final spread {:.3f} m",
+                  m_.duration_s, s_.wall_time_s, s_.real_time_factor, s_.real_time_factor < 10.0 ? 2 : 0,
+                  s_.final_spread_m);
     logger_->flush();
   }
 

@@ -165,9 +165,11 @@ void BM_RecordFrame16(benchmark::State& state) {
 }
 BENCHMARK(BM_RecordFrame16);
 
-void BM_TrackFrame12(benchmark::State& state) {
-  cv::setNumThreads(1);
-  const vision::VisionConfig config = vision::test::makeConfig(640, 480, 12, 0.0, 5.0);
+/// The tracking benchmarks' camera and frame: 12 markers on a 640 x 480 image, blurred and noisy.
+vision::VisionConfig twelveMarkerConfig() {
+  return vision::test::makeConfig(640, 480, 12, 0.0, 5.0);
+}
+cv::Mat twelveMarkerFrame(const vision::VisionConfig& config) {
   std::vector<vision::MarkerPose> markers;
   for (int i = 0; i < 12; ++i) {
     markers.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.7 * i}});
@@ -175,7 +177,13 @@ void BM_TrackFrame12(benchmark::State& state) {
   vision::RenderEffects fx;
   fx.blur_sigma_px = 0.7;
   fx.noise_sigma = 3.0;
-  const cv::Mat frame = vision::MockCamera(config).render(markers, fx);
+  return vision::MockCamera(config).render(markers, fx);
+}
+
+void BM_TrackFrame12(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const vision::VisionConfig config = twelveMarkerConfig();
+  const cv::Mat frame = twelveMarkerFrame(config);
   vision::Tracker tracker(config);
   tracker.process(frame, Timestamp{0});
   std::int64_t k = 1;
@@ -192,15 +200,8 @@ void BM_TickShare16(benchmark::State& state) {
   // and three frames (tracked, fused, recorded), the lab's 30 fps at 20 Hz control.
   cv::setNumThreads(1);
   const Recording& rec = minute();
-  const vision::VisionConfig config = vision::test::makeConfig(640, 480, 12, 0.0, 5.0);
-  std::vector<vision::MarkerPose> markers;
-  for (int i = 0; i < 12; ++i) {
-    markers.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.7 * i}});
-  }
-  vision::RenderEffects fx;
-  fx.blur_sigma_px = 0.7;
-  fx.noise_sigma = 3.0;
-  const cv::Mat image = vision::MockCamera(config).render(markers, fx);
+  const vision::VisionConfig config = twelveMarkerConfig();
+  const cv::Mat image = twelveMarkerFrame(config);
   vision::Tracker tracker(config);
   tracker.process(image, Timestamp{0});
   const auto dir = std::filesystem::temp_directory_path() / ("morepucks-share-" + std::to_string(::getpid()));

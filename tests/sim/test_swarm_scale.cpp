@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <variant>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -165,6 +166,25 @@ TEST(SwarmScale, RandomStartPlacesTenThousandRobotsApart) {
   }
   SpatialGrid grid;
   EXPECT_GE(minimumPairDistance(starts, grid), 0.1);
+}
+
+TEST(SwarmScale, RandomObstaclesPlaceTenThousandAndTheStartsKeepClear) {
+  const Scenario s = parseScenario(
+      R"({"arena": {"width_m": 70.8, "height_m": 53.1}, "channel": {"sensing_range_m": 0.8},
+          "defaults": {"controller": {"name": "consensus_rendezvous"}},
+          "random_obstacles": {"count": 10000, "radius_m": [0.05, 0.1], "clearance_m": 0.15},
+          "random_start": {"count": 1000, "min_separation_m": 0.1, "margin_m": 0.15}})",
+      "obstacles.json");
+  ASSERT_EQ(s.arena.obstacles.size(), 10000U);
+  std::vector<Vec2> centres;
+  for (const auto& o : s.arena.obstacles) {
+    centres.push_back(std::get<CircleObstacle>(o).center_m);
+  }
+  SpatialGrid grid;
+  EXPECT_GE(minimumPairDistance(centres, grid), 0.05 + 0.05 + 0.15) << "each clear of the others";
+  for (const auto& r : s.robots) {  // every obstacle for every robot: the oracle
+    EXPECT_GT(s.arena.distanceToObstacles(r.initial_pose.position()), 0.15);
+  }
 }
 
 }  // namespace
