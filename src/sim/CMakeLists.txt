@@ -10,6 +10,7 @@ add_library(morepucks_sim STATIC
   group_diagnostics.cpp
   group_graph.cpp
   worker_pool.cpp
+  closest_approach.cpp
   benchmark_scenarios.cpp)
 add_library(morepucks::sim ALIAS morepucks_sim)
 target_link_libraries(morepucks_sim PUBLIC morepucks::control morepucks::log PRIVATE Spectra::Spectra Threads::Threads)

@@ -21,11 +21,9 @@
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/progress.hpp"
 #include "morepucks/log/trajectory_plot.hpp"
-#include "morepucks/model/angles.hpp"
-#include "morepucks/model/geometry.hpp"
+#include "morepucks/sim/closest_approach.hpp"
 #include "morepucks/sim/group_diagnostics.hpp"
 #include "morepucks/sim/simulator.hpp"
-#include "morepucks/sim/spatial_grid.hpp"
 
 namespace morepucks::sim {
 
@@ -164,10 +162,9 @@ class SimulationRun {
     const auto& robots = sim_.robots();
     std::vector<fmt::memory_buffer> slices(sim_.pool().threads());
     std::vector<std::size_t> counts(slices.size(), 0);
-    sim_.pool().forEach(
+    sim_.pool().forEachSlice(
         robots.size(),
-        [&](std::size_t begin, std::size_t end) {
-          const std::size_t k = begin * slices.size() / robots.size();  // (slices are contiguous and ordered)
+        [&](std::size_t k, std::size_t begin, std::size_t end) {
           auto out = fmt::appender(slices[k]);
           for (std::size_t i = begin; i < end; ++i) {
             const SimRobot& r = robots[i];
@@ -197,121 +194,12 @@ class SimulationRun {
     }
   }
 
-  /// The closest approach of bodies and of controlled points, checked at every physics step. No
-  /// pair gets closer than its distance at the last exact check less twice the largest move of a
-  /// robot since (a controlled point's: plus its lookahead times the turn), so steps where that
-  /// bound keeps every pair above the minima so far skip the check. The check itself looks only for
-  /// pairs within kSkipMargin of the minima, in one grid of the centres for both (two controlled
-  /// points are at least their centres' distance less both lookaheads apart), its rows in slices on
-  /// the simulator's threads: the values of a full closest-pair search at every step.
+  /// The closest approach of bodies and of controlled points, after every physics step.
   void trackMinimumDistances() {
-    if (!minimumsCouldBeNew()) {
-      return;
-    }
-    bodies_.clear();
-    points_.clear();
-    double lookahead = 0.0;
-    for (const auto& r : sim_.robots()) {
-      if (r.active) {
-        const Pose2D& p = r.body.pose();
-        const double l = r.body.config().controlledPointOffset_m();
-        lookahead = std::max(lookahead, l);
-        bodies_.push_back(p.position());
-        points_.push_back({p.x_m + l * std::cos(p.theta_rad), p.y_m + l * std::sin(p.theta_rad)});
-      }
-    }
-    if (!std::isfinite(s_.min_inter_robot_distance_m) || !std::isfinite(s_.min_controlled_point_distance_m)) {
-      checked_body_m_ = minimumPairDistance(bodies_, grid_);  // the first check: a full search
-      checked_point_m_ = minimumPairDistance(points_, grid_);
-    } else {
-      nearPairs(s_.min_inter_robot_distance_m + kSkipMargin_m, s_.min_controlled_point_distance_m + kSkipMargin_m,
-                lookahead);
-    }
-    if (checked_body_m_ < s_.min_inter_robot_distance_m) {
-      s_.min_inter_robot_distance_m = checked_body_m_;
-      s_.min_inter_robot_distance_t_s = sim_.time_s();
-    }
-    s_.min_controlled_point_distance_m = std::min(s_.min_controlled_point_distance_m, checked_point_m_);
-    checked_at_.clear();
-    for (const auto& r : sim_.robots()) {
-      checked_at_.push_back(r.active ? std::optional<Pose2D>(r.body.pose()) : std::nullopt);
-    }
-  }
-
-  /// The closest pair of bodies within `body_range` and of controlled points within `point_range`
-  /// (checked_*_m_: its distance, else the range, a lower bound).
-  void nearPairs(double body_range, double point_range, double lookahead) {
-    struct Closest {
-      double d2 = std::numeric_limits<double>::infinity();
-      std::size_t i = 0;
-      std::size_t j = 0;
-      void offer(double e2, std::size_t a, std::size_t b) {
-        if (e2 < d2 || (e2 == d2 && std::make_pair(a, b) < std::make_pair(i, j))) {
-          d2 = e2;
-          i = a;
-          j = b;
-        }
-      }
-    };
-    // (cells of the range even where that is far below the robots' spacing, so that a cluster in
-    // contact does not share a few coarse cells)
-    grid_.assign(bodies_, std::max(body_range, point_range + 2.0 * lookahead), 128.0);
-    std::vector<std::pair<Closest, Closest>> slices(sim_.pool().threads());
-    const std::size_t rows = grid_.columns() == 0 ? 1 : grid_.rows();
-    sim_.pool().forEach(
-        rows,
-        [&](std::size_t begin, std::size_t end) {
-          auto& [body, point] = slices[begin * slices.size() / rows];
-          grid_.forEachCandidatePair(
-              [&](std::size_t a, std::size_t b) {
-                body.offer(squaredNorm(bodies_[b] - bodies_[a]), a, b);
-                point.offer(squaredNorm(points_[b] - points_[a]), a, b);
-              },
-              begin, end);
-        },
-        256);  // (rows: a few hundred microseconds of work before a helper is worth waking)
-    Closest body;
-    Closest point;
-    for (const auto& [b, p] : slices) {
-      body.offer(b.d2, b.i, b.j);
-      point.offer(p.d2, p.i, p.j);
-    }
-    const auto distanceOf = [](const Closest& c, const std::vector<Vec2>& pts, double range) {
-      if (std::isfinite(c.d2) && WithinRange(range)(pts[c.i], pts[c.j])) {
-        return distance(pts[c.i], pts[c.j]);
-      }
-      return range;  // no pair within the range
-    };
-    checked_body_m_ = distanceOf(body, bodies_, body_range);
-    checked_point_m_ = distanceOf(point, points_, point_range);
-  }
-
-  /// False when the bound above proves that neither minimum can have fallen below the run's so far.
-  bool minimumsCouldBeNew() const {
-    const auto& robots = sim_.robots();
-    if (checked_at_.size() != robots.size()) {
-      return true;
-    }
-    double moved = 0.0;   // the largest move of a body since the check
-    double turned = 0.0;  // ... of a controlled point
-    for (std::size_t i = 0; i < robots.size(); ++i) {
-      const SimRobot& r = robots[i];
-      if (r.active != checked_at_[i].has_value()) {
-        return true;  // the group changed
-      }
-      if (!r.active) {
-        continue;
-      }
-      const Pose2D& p = r.body.pose();
-      const Pose2D& q = *checked_at_[i];
-      const double d = std::sqrt(squaredNorm(p.position() - q.position()));
-      moved = std::max(moved, d);
-      turned = std::max(turned,
-                        d + r.body.config().controlledPointOffset_m() * std::abs(wrapToPi(p.theta_rad - q.theta_rad)));
-    }
-    const double margin = 1e-12;  // far above the rounding of the sums
-    return !(checked_body_m_ - 2.0 * moved - margin > s_.min_inter_robot_distance_m &&
-             checked_point_m_ - 2.0 * turned - margin > s_.min_controlled_point_distance_m);
+    closest_.update(sim_.robots(), sim_.time_s(), sim_.pool());
+    s_.min_inter_robot_distance_m = closest_.bodies_m();
+    s_.min_inter_robot_distance_t_s = closest_.bodiesAt_s();
+    s_.min_controlled_point_distance_m = closest_.points_m();
   }
 
   void drainEvents() {
@@ -370,14 +258,8 @@ class SimulationRun {
   log::CsvWriter traj_;
   log::EventLog events_;
   DiagnosticsRecorder diagnostics_;
-  GroupGraphSolver graph_;                         ///< lambda_2 tick after tick, warm-started
-  static constexpr double kSkipMargin_m = 0.005;   ///< how far above the minima a check looks
-  std::vector<std::optional<Pose2D>> checked_at_;  ///< every robot's pose at the last exact minimum check
-  double checked_body_m_ = 0.0;                    ///< the minima then (or lower bounds of them)
-  double checked_point_m_ = 0.0;
-  std::vector<Vec2> bodies_;  ///< scratch of the check: the active robots' centres
-  std::vector<Vec2> points_;  ///< ... and controlled points
-  SpatialGrid grid_;
+  GroupGraphSolver graph_;  ///< lambda_2 tick after tick, warm-started
+  ClosestApproach closest_;
   std::map<int, log::TrajectorySeries> series_;
   std::uint64_t log_every_;
   double plot_period_s_;

@@ -345,7 +345,7 @@ void Simulator::step() {
           }
         }
       },
-      4096);  // (a robot's motion is tens of nanoseconds: only large groups gain from a helper)
+      2048);  // (a robot's motion is tens of nanoseconds: only large groups gain from a helper)
   for (auto& r : robots_) {
     if (!r.active) {
       continue;

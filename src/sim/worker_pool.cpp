@@ -57,10 +57,16 @@ void WorkerPool::await(Ready&& ready, std::condition_variable& cv, std::atomic<i
 
 void WorkerPool::forEach(std::size_t n, const std::function<void(std::size_t, std::size_t)>& slice,
                          std::size_t min_slice) {
+  forEachSlice(
+      n, [&slice](std::size_t, std::size_t begin, std::size_t end) { slice(begin, end); }, min_slice);
+}
+
+void WorkerPool::forEachSlice(std::size_t n, const std::function<void(std::size_t, std::size_t, std::size_t)>& slice,
+                              std::size_t min_slice) {
   const std::size_t slices = std::min(threads(), std::max<std::size_t>(1, n / std::max<std::size_t>(1, min_slice)));
   if (slices <= 1) {
     if (n > 0) {
-      slice(0, n);
+      slice(0, 0, n);
     }
     return;
   }
@@ -76,7 +82,7 @@ void WorkerPool::forEach(std::size_t n, const std::function<void(std::size_t, st
   }
   const auto [b, e] = sliceBounds(n, slices, 0);
   try {
-    slice(b, e);
+    slice(0, b, e);
   } catch (...) {
     errors_[0] = std::current_exception();
   }
@@ -100,7 +106,7 @@ void WorkerPool::helperLoop(std::size_t index) {
     if (index < slices_) {  // (fewer slices than threads: nothing to do but say so)
       const auto [begin, end] = sliceBounds(n_, slices_, index);
       try {
-        (*slice_)(begin, end);
+        (*slice_)(index, begin, end);
       } catch (...) {
         errors_[index] = std::current_exception();
       }

@@ -14,18 +14,20 @@
 #include "morepucks/log/log_format.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
+#include "morepucks/sim/closest_approach.hpp"
 #include "morepucks/sim/scenario.hpp"
 #include "morepucks/sim/sim_runner.hpp"
 #include "morepucks/sim/simulator.hpp"
 #include "morepucks/sim/spatial_grid.hpp"
+#include "morepucks/sim/worker_pool.hpp"
 
 #include "support/test_support.hpp"
 
 namespace morepucks::sim {
 namespace {
 
-/// 300 e-pucks at the swarm scenarios' density with proximity sensors, measurement and process
-/// noise and a lossy channel: every part of a step that the threads share.
+/// 301 e-pucks (an odd number: slices of unequal size) at the swarm scenarios' density with proximity sensors,
+/// measurement and process noise and a lossy channel: every part of a step that the threads share.
 std::string swarm(const std::string& channel_extra, const std::string& logging = "") {
   return fmt::format(
       R"({{"name": "swarm-300", "arena": {{"width_m": 12.2, "height_m": 9.2}}, "duration_s": 2.0, "dt_s": 0.005,
@@ -35,7 +37,7 @@ std::string swarm(const std::string& channel_extra, const std::string& logging =
                      "process_position_m_sqrt_s": 0.001, "process_theta_rad_sqrt_s": 0.01}},
           "defaults": {{"model": {{"type": "epuck"}},
                         "controller": {{"name": "consensus_rendezvous", "params": {{"max_speed_m_s": 0.1}}}}}},
-          "random_start": {{"count": 300, "min_separation_m": 0.1, "margin_m": 0.15}}}})",
+          "random_start": {{"count": 301, "min_separation_m": 0.1, "margin_m": 0.15}}}})",
       logging, channel_extra);
 }
 
@@ -77,6 +79,26 @@ TEST(SwarmScale, TwoThreadsGiveTheOneThreadRunBitForBit) {
   }
 }
 
+// A group large enough that every loop runs in slices (the robots' motion above 2 048 robots, the
+// closest-pair rows, the log rows), briefly: the same bit for bit.
+TEST(SwarmScale, ALargeGroupIsTheSameOnTwoThreads) {
+  test::TempDir dir;
+  const Scenario s = parseScenario(
+      R"({"name": "swarm-4101", "arena": {"width_m": 45.4, "height_m": 34.0}, "duration_s": 0.3, "dt_s": 0.005,
+          "control_period_s": 0.05, "log_period_s": 0.05, "seed": 3,
+          "channel": {"sensing_range_m": 0.8, "loss_probability": 0.05, "symmetric_loss": true},
+          "noise": {"measurement_position_m": 0.0005, "process_position_m_sqrt_s": 0.001},
+          "defaults": {"model": {"type": "epuck"}, "controller": {"name": "consensus_rendezvous"}},
+          "random_start": {"count": 4101, "min_separation_m": 0.1, "margin_m": 0.15}})",
+      "swarm-4101.json");
+  run(s, dir.file("one"), 1);
+  run(s, dir.file("two"), 2);
+  for (const char* f : {"/trajectory.csv", "/diagnostics.csv"}) {
+    EXPECT_TRUE(test::readFile(dir.file("one") + f) == test::readFile(dir.file("two") + f)) << f;
+  }
+  EXPECT_EQ(metricsOf(dir.file("one")), metricsOf(dir.file("two")));
+}
+
 // The runner checks the closest approaches only where they could be new, and then only near the
 // minima so far: the same values as every pair at every step (the oracle here, by brute force).
 TEST(SwarmScale, ClosestApproachesAreThoseOfEveryPairAtEveryStep) {
@@ -91,6 +113,8 @@ TEST(SwarmScale, ClosestApproachesAreThoseOfEveryPairAtEveryStep) {
   run(s, dir.file("run"), 1);
   const auto m = metricsOf(dir.file("run"));
   Simulator sim(s);
+  WorkerPool pool(2);
+  ClosestApproach tracker;
   double body = std::numeric_limits<double>::infinity();
   double body_t = 0.0;
   double point = std::numeric_limits<double>::infinity();
@@ -108,12 +132,18 @@ TEST(SwarmScale, ClosestApproachesAreThoseOfEveryPairAtEveryStep) {
       body_t = sim.time_s();
     }
     point = std::min(point, minimumPairwiseDistance(points));
+    tracker.update(sim.robots(), sim.time_s(), pool);
+    ASSERT_EQ(tracker.bodies_m(), body) << "t = " << sim.time_s();
+    ASSERT_EQ(tracker.bodiesAt_s(), body_t);
+    ASSERT_EQ(tracker.points_m(), point);
   };
   check();
   while (!sim.finished()) {
     sim.step();
     check();
   }
+  EXPECT_LT(tracker.fullChecks(), sim.steps() / 2) << "most steps measure only the pairs near the minima";
+  EXPECT_GT(tracker.fullChecks(), 1U);
   EXPECT_LT(body, 0.074) << "the robots met: the bodies touched";
   EXPECT_NEAR(m.at("min_inter_robot_distance_m").get<double>(), body, 1e-15);
   EXPECT_DOUBLE_EQ(m.at("min_inter_robot_distance_t_s").get<double>(), body_t);

@@ -38,6 +38,28 @@ TEST(WorkerPool, EveryItemOnceInContiguousSlicesOnSeveralThreads) {
   }
 }
 
+// Each call is told its slice's number, in the order of the items, whatever the count (odd ones
+// included: a number worked out from `begin` would repeat there).
+TEST(WorkerPool, EachSliceKnowsItsNumberInOrder) {
+  WorkerPool pool(2);
+  for (const std::size_t n : {2U, 3U, 5U, 7U, 691U, 1001U}) {
+    std::vector<std::pair<std::size_t, std::size_t>> bounds(2, {0, 0});
+    std::vector<int> calls(2, 0);
+    pool.forEachSlice(
+        n,
+        [&](std::size_t k, std::size_t b, std::size_t e) {
+          ASSERT_LT(k, 2U);
+          ++calls[k];
+          bounds[k] = {b, e};
+        },
+        1);
+    EXPECT_EQ(calls, (std::vector<int>{1, 1})) << n;
+    EXPECT_EQ(bounds[0].first, 0U);
+    EXPECT_EQ(bounds[0].second, bounds[1].first) << n;
+    EXPECT_EQ(bounds[1].second, n);
+  }
+}
+
 TEST(WorkerPool, TheSlicesRunOnOtherThreadsToo) {
   WorkerPool pool(2);
   std::set<std::thread::id> ids;

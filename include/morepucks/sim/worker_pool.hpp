@@ -34,6 +34,10 @@ class WorkerPool {
   /// `min_slice` items (small loops stay on the caller) and returns once all are done; an
   /// exception thrown in a slice is rethrown here (the first one, by slice).
   void forEach(std::size_t n, const std::function<void(std::size_t, std::size_t)>& slice, std::size_t min_slice = 64);
+  /// forEach, telling each call its slice's number k (0, 1, ... in the order of the items, below
+  /// threads()): `slice(k, begin, end)`, for outputs kept per slice and joined in order.
+  void forEachSlice(std::size_t n, const std::function<void(std::size_t, std::size_t, std::size_t)>& slice,
+                    std::size_t min_slice = 64);
 
   /// The number of cores (at least 1).
   static std::size_t cores();
@@ -56,7 +60,7 @@ class WorkerPool {
   // The loop's description, written before generation_ moves on (which publishes it).
   std::size_t slices_ = 0;
   std::size_t n_ = 0;
-  const std::function<void(std::size_t, std::size_t)>* slice_ = nullptr;
+  const std::function<void(std::size_t, std::size_t, std::size_t)>* slice_ = nullptr;
   std::vector<std::exception_ptr> errors_;  ///< by slice
 };
 
