@@ -423,16 +423,4 @@ double Simulator::minimumDistance() const {
   return minimumPairDistance(activePositions(), distance_grid_);
 }
 
-double Simulator::minimumControlledPointDistance() const {
-  std::vector<Vec2> pts;
-  for (const auto& r : robots_) {
-    if (r.active) {
-      const Pose2D& p = r.body.pose();
-      const double l = r.body.config().controlledPointOffset_m();
-      pts.push_back({p.x_m + l * std::cos(p.theta_rad), p.y_m + l * std::sin(p.theta_rad)});
-    }
-  }
-  return minimumPairDistance(pts, distance_grid_);
-}
-
 }  // namespace morepucks::sim

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/geometry.hpp"
@@ -164,17 +165,6 @@ std::optional<double> closestPairInGrid(const std::vector<Vec2>& points, const S
 }
 
 }  // namespace
-
-std::optional<double> minimumPairDistanceWithin(const std::vector<Vec2>& points, SpatialGrid& grid, double range_m) {
-  if (!(range_m > 0.0) || !std::isfinite(range_m)) {
-    throw InvalidArgument("minimumPairDistanceWithin needs a finite range > 0");
-  }
-  if (points.size() < 2) {
-    return std::nullopt;
-  }
-  grid.assign(points, range_m);
-  return closestPairInGrid(points, grid);
-}
 
 double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, double start_range_m) {
   double best = std::numeric_limits<double>::infinity();

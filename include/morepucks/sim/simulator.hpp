@@ -93,9 +93,6 @@ class Simulator {
   double spread() const;
   /// Smallest distance between two active robots, now.
   double minimumDistance() const;
-  /// Smallest distance between the controlled points of two active robots, now (ground truth; the
-  /// point ahead of the axle by the model's lookahead for e-pucks, the centre otherwise).
-  double minimumControlledPointDistance() const;
   /// Positions of the active robots, by id.
   std::vector<Vec2> activePositions() const;
   /// The simulator's threads, for the runner's own per-robot work (log rows) between steps.

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <optional>
 #include <vector>
 
 #include "morepucks/model/types.hpp"
@@ -145,9 +144,5 @@ void SpatialGrid::forEachCandidatePair(Visit&& visit, std::size_t row_begin, std
 /// `start_range_m` and doubles until a pair is found, so a group closer than the start range costs
 /// O(N) at a given density. `grid` is scratch storage, reused between calls.
 double minimumPairDistance(const std::vector<Vec2>& points, SpatialGrid& grid, double start_range_m = 0.25);
-/// The smallest distance between two of `points` when some pair is at most `range_m` apart (what
-/// minimumPairDistance gives then), nullopt when none is: whether a run's closest approach so far
-/// has been beaten, at the cost of a grid of that range. @throws InvalidArgument unless 0 < range < inf
-std::optional<double> minimumPairDistanceWithin(const std::vector<Vec2>& points, SpatialGrid& grid, double range_m);
 
 }  // namespace morepucks::sim
