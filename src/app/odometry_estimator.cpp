@@ -9,40 +9,33 @@
 
 #include <Eigen/LU>
 
-#include "morepucks/model/angles.hpp"
+#include "small_turns.hpp"
 
 namespace morepucks::app {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using small_turns::cosSin;
+using small_turns::kPi;
+using small_turns::turn;
+using small_turns::wrapped;
 
 double seconds(Timestamp d) {
   return static_cast<double>(d.count()) * 1e-9;  // (a product: the quotient costs more, per robot per reading)
 }
 
-/// cos and sin of an angle, by their series below 0.05 rad (exact to rounding there: the next terms
-/// are below 1e-19), where most of the turns of one motion or correction are.
-inline std::pair<double, double> cosSin(double a) {
-  if (std::abs(a) >= 0.05) {
-    return {std::cos(a), std::sin(a)};
+/// The first item of [first, last) for which `before` is false (`before` true for a prefix), looked
+/// for from the end: the instants the estimator asks about are nearly always among its newest
+/// items, and a few steps back touch less memory than a binary search over the whole history.
+template <class It, class Before>
+It firstNotBefore(It first, It last, Before before) {
+  It it = last;
+  for (int k = 0; k < 8 && it != first; ++k, --it) {
+    if (before(*std::prev(it))) {
+      return it;
+    }
   }
-  const double a2 = a * a;
-  return {1.0 - a2 * (1.0 / 2.0) * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0)))),
-          a * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0))))};
-}
-
-/// (c, s) of an angle turned on by `a`.
-void turn(double& c, double& s, double a) {
-  const auto [ca, sa] = cosSin(a);
-  const double c2 = c * ca - s * sa;
-  s = s * ca + c * sa;
-  c = c2;
-}
-
-/// wrapToPi, without its division for the angles already in (-pi, pi].
-double wrapped(double a) {
-  return a > -kPi && a <= kPi ? a : wrapToPi(a);
+  return std::partition_point(first, it, before);
 }
 
 }  // namespace
@@ -96,13 +89,11 @@ void OdometryEstimator::addCamera(Timestamp t, const Pose2D& pose) {
 
 void OdometryEstimator::process() {
   if (stale_ != Timestamp::max()) {
-    auto f = std::lower_bound(frames_.begin(), frames_.end(), stale_,
-                              [](const Frame& frame, Timestamp v) { return frame.t < v; });
+    auto f = firstNotBefore(frames_.begin(), frames_.end(), [this](const Frame& frame) { return frame.t < stale_; });
     const bool from_base = f == frames_.begin();
     const State* before = from_base ? &base_ : &std::prev(f)->after;
     const Timestamp done = from_base ? base_t_ : std::prev(f)->t;
-    auto c = std::upper_bound(counters_.cbegin(), counters_.cend(), done,
-                              [](Timestamp v, const Counter& k) { return v < k.t; });
+    auto c = firstNotBefore(counters_.cbegin(), counters_.cend(), [done](const Counter& k) { return k.t <= done; });
     for (; f != frames_.end(); ++f) {
       State& s = f->after;  // the state before, then the counters since and the frame applied in place
       s = *before;
@@ -410,6 +401,8 @@ void OdometryEstimator::correct(State& s, const Pose2D& z) const {
 PoseEstimate OdometryEstimator::toEstimate(const State& s, const EstimatorConfig& config) {
   PoseEstimate e;
   e.pose = {s.x(0), s.x(1), s.x(2)};
+  e.cos_theta = s.cos_theta;
+  e.sin_theta = s.sin_theta;
   e.covariance = s.P.block<3, 3>(0, 0);
   // The larger eigenvalue of the symmetric 2 x 2 position covariance, in closed form.
   const double a = s.P(0, 0);
@@ -434,13 +427,11 @@ PoseEstimate OdometryEstimator::toEstimate(const State& s, const EstimatorConfig
 std::optional<PoseEstimate> OdometryEstimator::estimateAt(Timestamp t) {
   process();
   // From the newest frame at or before t, with the counters since up to t.
-  const auto f =
-      std::upper_bound(frames_.begin(), frames_.end(), t, [](Timestamp v, const Frame& k) { return v < k.t; });
+  const auto f = firstNotBefore(frames_.begin(), frames_.end(), [t](const Frame& k) { return k.t <= t; });
   const bool from_base = f == frames_.begin();
   const State& from = from_base ? base_ : std::prev(f)->after;
   const Timestamp done = from_base ? base_t_ : std::prev(f)->t;
-  auto c = std::upper_bound(counters_.cbegin(), counters_.cend(), done,
-                            [](Timestamp v, const Counter& k) { return v < k.t; });
+  auto c = firstNotBefore(counters_.cbegin(), counters_.cend(), [done](const Counter& k) { return k.t <= done; });
   const bool moves = t > from.t || (c != counters_.cend() && c->t <= t);
   if (!moves && from.cov_t == from.t) {
     return from.initialised ? std::make_optional(toEstimate(from, config_)) : std::nullopt;  // right at a frame
@@ -467,8 +458,7 @@ std::optional<PoseEstimate> OdometryEstimator::estimateAt(Timestamp t) {
 
 std::optional<std::pair<double, double>> OdometryEstimator::countersAt(Timestamp t) const {
   // The counters on either side of t.
-  const auto after =
-      std::upper_bound(counters_.begin(), counters_.end(), t, [](Timestamp v, const Counter& c) { return v < c.t; });
+  const auto after = firstNotBefore(counters_.begin(), counters_.end(), [t](const Counter& c) { return c.t <= t; });
   if (after == counters_.begin()) {
     return std::nullopt;
   }

@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "small_turns.hpp"
+
 namespace morepucks::app {
 
 namespace {
@@ -60,24 +62,31 @@ WorldSnapshot PoseFusion::update(const WorldSnapshot& camera, const std::vector<
     Robot& r = robot(o.id);
     if (o.visible) {
       r.estimator.addCamera(camera.stamp, o.pose);
-      r.camera.push_back({camera.stamp, o.pose, std::nullopt});
+      r.camera.push_back({camera.stamp, o.pose, std::nullopt, std::nullopt});
       while (r.camera.size() > 1 && r.camera.front().t < camera.stamp - kCameraKept) {
         r.camera.pop_front();
       }
     }
-    fuse(r, o, camera.stamp);
+    const Pose2D seen = o.pose;
+    const std::optional<PoseEstimate> e = fuse(r, o, camera.stamp);
+    if (o.visible && e) {
+      double c = e->cos_theta;
+      double sn = e->sin_theta;
+      small_turns::turn(c, sn, small_turns::wrapped(seen.theta_rad - e->pose.theta_rad));
+      r.camera.back().cos_sin = std::make_pair(c, sn);
+    }
     watchSlip(o.id, r);
   }
   return out;
 }
 
-void PoseFusion::fuse(Robot& r, RobotObservation& o, Timestamp stamp) {
+std::optional<PoseEstimate> PoseFusion::fuse(Robot& r, RobotObservation& o, Timestamp stamp) {
   if (!r.estimator.hasCounters()) {
-    return;  // no counters from this robot's link (yet): the camera's pose
+    return std::nullopt;  // no counters from this robot's link (yet): the camera's pose
   }
-  const std::optional<PoseEstimate> e = r.estimator.estimateAt(stamp);
+  std::optional<PoseEstimate> e = r.estimator.estimateAt(stamp);
   if (!e) {
-    return;  // never seen by the camera: nothing to start from
+    return e;  // never seen by the camera: nothing to start from
   }
   r.left_scale = e->left_scale;
   r.right_scale = e->right_scale;
@@ -93,6 +102,7 @@ void PoseFusion::fuse(Robot& r, RobotObservation& o, Timestamp stamp) {
     const Timestamp newest = e->last_counters ? std::max(*e->last_counters, e->last_camera) : e->last_camera;
     o.age_s = std::max(0.0, toSeconds(stamp - newest));
   }
+  return e;
 }
 
 void PoseFusion::watchSlip(RobotId id, Robot& r) {
@@ -111,14 +121,16 @@ void PoseFusion::watchSlip(RobotId id, Robot& r) {
       continue;
     }
     c1->counters = n1;  // (kept: a window later this pose is the check's start)
-    // The newest camera pose at least a window older (the poses are in time order).
+    // The newest camera pose at least a window older (the poses are in time order; a window is a
+    // dozen frames back, walked in memory order rather than searched).
     const Timestamp before = c1->t - window;
-    auto c0 = std::upper_bound(r.camera.begin(), c1.base() - 1, before,
-                               [](Timestamp v, const SeenPose& c) { return v < c.t; });
-    if (c0 == r.camera.begin() || std::prev(c0)->t < c1->t - 2 * window) {
+    auto c0 = std::next(c1);
+    while (c0 != r.camera.rend() && c0->t > before) {
+      ++c0;
+    }
+    if (c0 == r.camera.rend() || c0->t < c1->t - 2 * window) {
       return;
     }
-    --c0;
     const auto n0 = c0->counters ? c0->counters : r.estimator.countersAt(c0->t);
     if (!n0) {
       return;
@@ -130,8 +142,19 @@ void PoseFusion::watchSlip(RobotId id, Robot& r) {
     const double dl = r.left_scale * m * (n1->first - n0->first);
     const double dr = r.right_scale * m * (n1->second - n0->second);
     const double ds = 0.5 * (dl + dr);
-    const double phi = c0->pose.theta_rad + 0.5 * (dr - dl) / g.axle_m;
-    const Vec2 wheels{c0->pose.x_m + ds * std::cos(phi), c0->pose.y_m + ds * std::sin(phi)};
+    // The arc's mean heading: c0's turned by half the wheels' turn.
+    const double half_turn = 0.5 * (dr - dl) / g.axle_m;
+    double c_phi = 0.0;
+    double s_phi = 0.0;
+    if (c0->cos_sin) {
+      c_phi = c0->cos_sin->first;
+      s_phi = c0->cos_sin->second;
+      small_turns::turn(c_phi, s_phi, half_turn);
+    } else {
+      c_phi = std::cos(c0->pose.theta_rad + half_turn);
+      s_phi = std::sin(c0->pose.theta_rad + half_turn);
+    }
+    const Vec2 wheels{c0->pose.x_m + ds * c_phi, c0->pose.y_m + ds * s_phi};
     const double ex = wheels.x - c1->pose.x_m;
     const double ey = wheels.y - c1->pose.y_m;
     const double discrepancy = std::sqrt(ex * ex + ey * ey);

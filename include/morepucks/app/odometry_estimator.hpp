@@ -36,6 +36,8 @@ struct EstimatorConfig {
 /// What the estimator says of the robot at one instant.
 struct PoseEstimate {
   Pose2D pose;
+  double cos_theta = 1.0;  ///< cos and sin of pose.theta_rad (the filter keeps them)
+  double sin_theta = 0.0;
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  ///< of (x, y, theta)
   double pos_std_m = 0.0;   ///< square root of the position covariance's largest eigenvalue
   Twist2D twist;            ///< from the wheels' last rates and the scale factors

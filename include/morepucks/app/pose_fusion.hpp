@@ -70,6 +70,8 @@ class PoseFusion {
     Timestamp t;
     Pose2D pose;
     std::optional<std::pair<double, double>> counters;
+    /// cos and sin of pose.theta_rad, once the filter's heading at t gave them (a small turn from it).
+    std::optional<std::pair<double, double>> cos_sin;
   };
   struct Robot {
     OdometryEstimator estimator;
@@ -82,8 +84,9 @@ class PoseFusion {
     double right_scale = 1.0;
   };
   Robot& robot(RobotId id);
-  /// `o` (the camera's observation) replaced by the estimate at `stamp`, where there is one.
-  void fuse(Robot& r, RobotObservation& o, Timestamp stamp);
+  /// `o` (the camera's observation) replaced by the estimate at `stamp`, where there is one
+  /// (returned, nullopt where there is none).
+  std::optional<PoseEstimate> fuse(Robot& r, RobotObservation& o, Timestamp stamp);
   void watchSlip(RobotId id, Robot& r);
 
   bool fused_ = true;
