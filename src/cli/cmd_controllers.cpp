@@ -41,6 +41,7 @@ nlohmann::json toJson(const control::ControllerInfo& info, const std::string& so
   c["summary"] = info.summary;
   c["scope"] = info.scope == control::ViewScope::whole_group ? "whole_group" : "neighbourhood";
   c["output"] = control::toString(info.output);
+  c["reads_proximity"] = info.reads_proximity;
   c["params"] = nlohmann::json::array();
   for (const auto& p : info.params) {
     c["params"].push_back(control::toJson(p));
@@ -51,8 +52,9 @@ nlohmann::json toJson(const control::ControllerInfo& info, const std::string& so
 }
 
 void printText(const control::ControllerInfo& info, const std::string& source) {
-  fmt::print("{}  [{}; output: {}{}{}]\n  {}\n", info.name, info.family, control::toString(info.output),
+  fmt::print("{}  [{}; output: {}{}{}{}]\n  {}\n", info.name, info.family, control::toString(info.output),
              info.scope == control::ViewScope::whole_group ? "; sees the whole group" : "",
+             info.reads_proximity ? "; reads the IR sensors" : "",
              source == control::kBuiltInSource ? std::string() : "; from " + source, info.summary);
   for (const auto& p : info.params) {
     fmt::print("    {:<16} {:<9} default {:<10} {:<16} {:<8} {}\n", p.name, control::toString(p.type),

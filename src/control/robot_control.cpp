@@ -13,7 +13,9 @@ RobotControl::RobotControl(std::string controller, const ParamSet& params, const
     : controller_(std::move(controller)), filter_(filter, model), adapter_(model) {
   const auto& registry = ControllerRegistry::instance();
   function_ = registry.create(controller_, params);
-  scope_ = registry.find(controller_)->scope;
+  const ControllerInfo* info = registry.find(controller_);
+  scope_ = info->scope;
+  reads_proximity_ = info->reads_proximity;
 }
 
 void RobotControl::reset(const ResetContext& context) {

@@ -8,6 +8,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <Spectra/SymEigsShiftSolver.h>
@@ -54,9 +55,52 @@ class LaplacianShiftSolve {
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
 };
 
+/// Every component of two robots or more through `solve`, on the pool's threads when there is more
+/// than one component worth sharing: the components go to one bucket per thread, the costliest first
+/// to the least loaded bucket (a dense solve costs about m^3, a sparse one about 30 per edge).
+template <class EdgeLists, class Solve>
+void solveComponents(const std::vector<std::vector<std::size_t>>& members, const EdgeLists& edges, WorkerPool* pool,
+                     std::size_t dense_up_to, const Solve& solve) {
+  std::vector<std::pair<double, std::size_t>> costs;  // (cost, component)
+  for (std::size_t c = 0; c < members.size(); ++c) {
+    const auto m = static_cast<double>(members[c].size());
+    if (members[c].size() >= 3) {
+      costs.emplace_back(members[c].size() <= dense_up_to ? m * m * m : 30.0 * static_cast<double>(edges[c].size()), c);
+    } else if (members[c].size() == 2) {
+      solve(c);  // (closed form)
+    }
+  }
+  const std::size_t threads = pool == nullptr ? 1 : pool->threads();
+  if (threads < 2 || costs.size() < 2) {
+    for (const auto& [cost, c] : costs) {
+      solve(c);
+    }
+    return;
+  }
+  std::sort(costs.begin(), costs.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::vector<std::size_t>> buckets(threads);
+  std::vector<double> load(threads, 0.0);
+  for (const auto& [cost, c] : costs) {
+    const auto least = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
+    buckets[least].push_back(c);
+    load[least] += cost;
+  }
+  pool->forEach(
+      threads,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t b = begin; b < end; ++b) {
+          for (const std::size_t c : buckets[b]) {
+            solve(c);
+          }
+        }
+      },
+      1);
+}
+
 }  // namespace
 
-GroupGraph GroupGraphSolver::update(const std::vector<Vec2>& positions, const ChannelConfig& channel) {
+GroupGraph GroupGraphSolver::update(const std::vector<Vec2>& positions, const ChannelConfig& channel,
+                                    WorkerPool* pool) {
   GroupGraph g;
   const std::size_t n = positions.size();
   if (n == 0) {
@@ -107,9 +151,12 @@ GroupGraph GroupGraphSolver::update(const std::vector<Vec2>& positions, const Ch
   if (fiedler_.size() != static_cast<Eigen::Index>(n)) {
     fiedler_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));  // nothing to start from
   }
+  std::vector<double> lambda2(members.size(), 0.0);
+  const auto solve = [&](std::size_t c) { lambda2[c] = componentLambda2(members[c], edges[c]); };
+  solveComponents(members, edges, pool, dense_up_to_, solve);
   for (std::size_t c = 0; c < members.size(); ++c) {
     if (members[c].size() >= 2) {
-      g.parts.push_back({members[c].front(), members[c].size(), componentLambda2(members[c], edges[c])});
+      g.parts.push_back({members[c].front(), members[c].size(), lambda2[c]});
     }
   }
   g.lambda2_true = g.components == 1 ? g.parts.front().lambda2 : 0.0;
@@ -121,7 +168,10 @@ GroupGraph GroupGraphSolver::update(const std::vector<Vec2>& positions, const Ch
 
 double GroupGraphSolver::componentLambda2(const std::vector<std::size_t>& members, const std::vector<Edge>& edges) {
   const auto m = static_cast<Eigen::Index>(members.size());
-  if (members.size() <= dense_up_to_ || members.size() < 3) {  // (Lanczos needs 3 for two eigenpairs)
+  if (members.size() == 2) {
+    return 2.0 * edges.front().w;  // L = w [1 -1; -1 1]: eigenvalues 0 and 2w
+  }
+  if (members.size() <= dense_up_to_) {  // (and Lanczos needs 3 for two eigenpairs)
     Eigen::MatrixXd l = Eigen::MatrixXd::Zero(m, m);
     for (const Edge& e : edges) {
       const auto i = static_cast<Eigen::Index>(e.i);
@@ -131,7 +181,9 @@ double GroupGraphSolver::componentLambda2(const std::vector<std::size_t>& member
       l(i, i) += e.w;
       l(j, j) += e.w;
     }
-    return control::fiedler(l).lambda2;
+    // The eigenvalues alone (ascending): the Fiedler vector of a small component is not needed.
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> dense(l, Eigen::EigenvaluesOnly);
+    return dense.eigenvalues()(1);
   }
   std::vector<Eigen::Triplet<double>> entries;  // the lower triangle (e.i < e.j: row j, column i)
   entries.reserve(edges.size() + members.size());
@@ -156,7 +208,9 @@ double GroupGraphSolver::componentLambda2(const std::vector<std::size_t>& member
   }
   // Not seen in practice (Lanczos on a positive definite operator): the dense solver where it is
   // affordable, else no value (NaN: logged, and kept out of the aggregates).
-  fiedler_.setZero();
+  for (const std::size_t i : members) {
+    fiedler_(static_cast<Eigen::Index>(i)) = 0.0;
+  }
   if (m > 2000) {
     return std::numeric_limits<double>::quiet_NaN();
   }

@@ -10,6 +10,7 @@
 #include <map>
 #include <optional>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -150,7 +151,8 @@ class SimulationRun {
         diagnostics_.effort(r.last_command, sim_.controlPeriod_s());
       }
     }
-    diagnostics_.tick(tick_t, sim_.controlPeriod_s(), reported, graph_.update(positions, scenario_.channel));
+    diagnostics_.tick(tick_t, sim_.controlPeriod_s(), reported,
+                      graph_.update(positions, scenario_.channel, &sim_.pool()));
     if (clearance) {
       diagnostics_.clearance(*clearance);
     }
@@ -174,8 +176,9 @@ class SimulationRun {
             const Pose2D& p = r.body.pose();
             const Twist2D v = r.body.twist();
             const auto w = r.body.wheelCommands();
-            fmt::format_to(out, "{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.0f},{:.0f},{}\n", t,
-                           r.spec.id.value, p.x_m, p.y_m, p.theta_rad, v.vx_m_s, v.vy_m_s, v.omega_rad_s,
+            // (compiled: the format is not parsed again for each of a large swarm's rows)
+            fmt::format_to(out, FMT_COMPILE("{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.0f},{:.0f},{}\n"),
+                           t, r.spec.id.value, p.x_m, p.y_m, p.theta_rad, v.vx_m_s, v.vy_m_s, v.omega_rad_s,
                            w.left_steps_s, w.right_steps_s, r.halted ? 1 : 0);
             ++counts[k];
           }

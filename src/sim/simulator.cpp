@@ -102,8 +102,11 @@ Pose2D Simulator::measure(const Pose2D& truth) {
 
 std::vector<std::optional<ProximityReadings>> Simulator::emulateProximity() {
   std::vector<std::optional<ProximityReadings>> out(robots_.size());
-  if (!scenario_.proximity.enabled) {
-    return out;
+  const auto reads = [](const SimRobot& r) {
+    return r.active && r.body.config().kind == ModelKind::epuck && r.control->readsProximity();
+  };
+  if (!scenario_.proximity.enabled || std::none_of(robots_.begin(), robots_.end(), reads)) {
+    return out;  // (the ray casts are most of a large swarm's sensing: only for controllers that read them)
   }
   // A sweep along x finds the robots within a sensor's reach: near-linear in the group size.
   proximity_order_.clear();
@@ -122,8 +125,8 @@ std::vector<std::optional<ProximityReadings>> Simulator::emulateProximity() {
     std::vector<ProximityTarget> others;
     for (std::size_t a = begin; a < end; ++a) {
       const SimRobot& r = robots_[proximity_order_[a]];
-      if (r.body.config().kind != ModelKind::epuck) {
-        continue;
+      if (!reads(r)) {
+        continue;  // (still a body the others' sensors see)
       }
       const double radius = r.body.config().body_radius_m;
       const double reach = scenario_.proximity.reach_m(radius) + max_radius;
@@ -267,6 +270,8 @@ void Simulator::stepControllers(const std::vector<SimRobot*>& present, const std
 void Simulator::resolveCollisions() {
   // Sweep and prune along x over the active robots: they stay nearly sorted between steps, so the
   // insertion sort is linear and only pairs closer than the largest diameter in x are examined.
+  // The bodies are gathered in the sweep's order first: one contiguous pass instead of a jump
+  // through the robots for every pair.
   std::size_t n = 0;
   for (const auto& r : robots_) {
     n += r.active ? 1 : 0;
@@ -279,53 +284,69 @@ void Simulator::resolveCollisions() {
       }
     }
   }
-  const auto x_of = [&](std::size_t i) { return robots_[i].body.pose().x_m; };
+  sweep_.resize(n);
+  double max_radius = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const SimRobot& r = robots_[sweep_order_[k]];
+    sweep_[k] = {r.body.pose().position(), r.body.config().body_radius_m, false};
+    max_radius = std::max(max_radius, sweep_[k].radius_m);
+  }
   for (std::size_t k = 1; k < n; ++k) {
     const std::size_t idx = sweep_order_[k];
-    const double x = x_of(idx);
+    const SweepBody body = sweep_[k];
     std::size_t m = k;
-    while (m > 0 && x_of(sweep_order_[m - 1]) > x) {
+    while (m > 0 && sweep_[m - 1].p.x > body.p.x) {
       sweep_order_[m] = sweep_order_[m - 1];
+      sweep_[m] = sweep_[m - 1];
       --m;
     }
     sweep_order_[m] = idx;
+    sweep_[m] = body;
   }
-  double max_radius = 0.0;
-  for (const auto& r : robots_) {
-    if (!r.active) {
-      continue;
-    }
-    max_radius = std::max(max_radius, r.body.config().body_radius_m);
-  }
-  // Discs push each other apart symmetrically, then walls and obstacles push them back in.
+  // Discs push each other apart symmetrically (in the sweep's order, each pair from where the
+  // earlier pushes left it), then walls and obstacles push them back in.
   for (std::size_t a = 0; a < n; ++a) {
-    const std::size_t i = sweep_order_[a];
+    SweepBody& bi = sweep_[a];
     for (std::size_t b = a + 1; b < n; ++b) {
-      const std::size_t j = sweep_order_[b];
-      const Vec2 pi = robots_[i].body.pose().position();
-      const Vec2 pj = robots_[j].body.pose().position();
-      if (pj.x - pi.x >= 2.0 * max_radius) {
+      SweepBody& bj = sweep_[b];
+      if (bj.p.x - bi.p.x >= 2.0 * max_radius) {
         break;
       }
-      const double need = robots_[i].body.config().body_radius_m + robots_[j].body.config().body_radius_m;
-      const Vec2 push = halfSeparation(pi, pj, need);
+      const double need = bi.radius_m + bj.radius_m;
+      if (std::abs(bj.p.y - bi.p.y) >= need) {
+        continue;  // (apart in y: most pairs of the x-sweep in a wide arena, and no push)
+      }
+      const Vec2 push = halfSeparation(bi.p, bj.p, need);
       if (push.x == 0.0 && push.y == 0.0) {
         continue;
       }
-      robots_[i].body.setPosition(pi - push);
-      robots_[j].body.setPosition(pj + push);
+      bi.p = bi.p - push;
+      bj.p = bj.p + push;
+      bi.moved = bj.moved = true;
     }
   }
-  for (auto& r : robots_) {
-    if (!r.active) {
-      continue;
-    }
-    const Vec2 p = r.body.pose().position();
-    const Vec2 q = scenario_.arena.pushOut(p, r.body.config().body_radius_m);
-    if (q != p) {
-      r.body.setPosition(q);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (sweep_[k].moved) {
+      robots_[sweep_order_[k]].body.setPosition(sweep_[k].p);
     }
   }
+  // Each robot on its own: in slices above a few thousand robots.
+  pool_->forEach(
+      robots_.size(),
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+          SimRobot& r = robots_[i];
+          if (!r.active) {
+            continue;
+          }
+          const Vec2 p = r.body.pose().position();
+          const Vec2 q = scenario_.arena.pushOut(p, r.body.config().body_radius_m);
+          if (q != p) {
+            r.body.setPosition(q);
+          }
+        }
+      },
+      2048);
 }
 
 void Simulator::step() {

@@ -74,8 +74,12 @@ class IrProbe final : public control::ControlFunction {
   using Params = control::NoParams;
   explicit IrProbe(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_ir_probe", "test", "reports IR0 and IR3", control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
+    return {"test_ir_probe",
+            "test",
+            "reports IR0 and IR3",
+            control::ViewScope::neighbourhood,
+            control::CommandKind::velocity,
+            true};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     control::ControlOutput out{control::Command::velocity({0.0, 0.0}), {}, {}};
@@ -85,7 +89,24 @@ class IrProbe final : public control::ControlFunction {
   }
 };
 
+/// The same report, from a controller that does not declare that it reads the IR sensors.
+class UndeclaredIrProbe final : public control::ControlFunction {
+ public:
+  using Params = control::NoParams;
+  explicit UndeclaredIrProbe(const Params& /*p*/) {}
+  static control::ControllerDescription describe() {
+    return {"test_undeclared_ir_probe", "test", "reports IR0 without declaring it", control::ViewScope::neighbourhood,
+            control::CommandKind::velocity};
+  }
+  control::ControlOutput step(const control::ControlInput& in) override {
+    control::ControlOutput out{control::Command::velocity({0.0, 0.0}), {}, {}};
+    out.diagnostics = {{"ir0", in.proximity ? (*in.proximity)[0] : -1.0}};
+    return out;
+  }
+};
+
 }  // namespace morepucks::group_test
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::UndeclaredIrProbe);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::StepCounter);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::IrProbe);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::ForceOnly);
@@ -324,6 +345,23 @@ TEST(Proximity, AnEpuckFacingAWallSeesItsIrReadingsAndAPointRobotNone) {
                               "t.json"));
   off.runUntil(0.2);
   EXPECT_EQ(diagnostic(off.robots()[0], "ir0"), -1.0) << "\"proximity\": {\"enabled\": false} turns it off";
+}
+
+TEST(Proximity, OnlyControllersThatDeclareItGetIrReadingsAndTheOthersAreStillSeen) {
+  // Robot 1 reads its IR sensors and faces robot 2, 10 mm ahead of it; robot 2's controller does not
+  // declare that it reads them and faces robot 1.
+  Simulator sim(parseScenario(R"({"duration_s": 1, "collisions": false, "robots": [
+      {"id": 1, "pose": [1.0, 0.75, 0], "controller": {"name": "test_ir_probe"}},
+      {"id": 2, "pose": [1.08, 0.75, 3.141592653589793], "controller": {"name": "test_undeclared_ir_probe"}}]})",
+                              "t.json"));
+  sim.runUntil(0.2);
+  EXPECT_GT(diagnostic(sim.robots()[0], "ir0"), 0.0) << "robot 2's body is seen by robot 1's front sensor";
+  EXPECT_EQ(diagnostic(sim.robots()[1], "ir0"), -1.0) << "no readings for a controller that does not read them";
+  Simulator none(parseScenario(R"({"duration_s": 1, "defaults": {"controller": {"name": "test_undeclared_ir_probe"}},
+      "robots": [{"id": 1, "pose": [1.955, 0.75, 0]}]})",
+                               "t.json"));
+  none.runUntil(0.2);
+  EXPECT_EQ(diagnostic(none.robots()[0], "ir0"), -1.0) << "even facing a wall";
 }
 
 TEST(RunMetrics, ControlEffortAndObstacleClearanceMatchHandComputedValues) {

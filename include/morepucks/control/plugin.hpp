@@ -25,7 +25,7 @@
 /// type's layout, a virtual function, an inline function's behaviour or an exported signature: a
 /// plugin built against the old headers would then misbehave instead of being refused. Comments,
 /// new free functions and new headers do not need a bump. (docs/architecture.md, "Controller plugins")
-#define MOREPUCKS_CONTROLLER_ABI_VERSION 4
+#define MOREPUCKS_CONTROLLER_ABI_VERSION 5
 
 namespace morepucks::control {
 

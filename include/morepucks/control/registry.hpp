@@ -33,6 +33,10 @@ struct ControllerDescription {
   std::string summary;  ///< one line
   ViewScope scope = ViewScope::neighbourhood;
   CommandKind output = CommandKind::velocity;  ///< the kind of command step() returns
+  /// step() reads ControlInput::proximity. The simulator emulates the eight IR sensors (a ray cast
+  /// per sensor against every body and wall within reach) only for the robots whose controller
+  /// says so; the others get none (nullopt), as a robot model without IR sensors does.
+  bool reads_proximity = false;
 };
 
 /// A registered control function: its description and its parameters (generated from its Params).

@@ -51,6 +51,8 @@ class RobotControl {
 
   const std::string& controller() const { return controller_; }
   ViewScope scope() const { return scope_; }
+  /// Its control function reads the IR readings (ControllerDescription::reads_proximity).
+  bool readsProximity() const { return reads_proximity_; }
   const ModelConfig& model() const { return adapter_.model(); }
   const VelocityEstimator& estimator() const { return estimator_; }
 
@@ -58,6 +60,7 @@ class RobotControl {
   std::string controller_;
   std::unique_ptr<ControlFunction> function_;
   ViewScope scope_ = ViewScope::neighbourhood;
+  bool reads_proximity_ = false;
   SafetyFilter filter_;
   bool infeasible_ = false;  // the last filtered step was infeasible
   CommandAdapter adapter_;

@@ -16,6 +16,7 @@
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
 #include "morepucks/sim/spatial_grid.hpp"
+#include "morepucks/sim/worker_pool.hpp"
 
 namespace morepucks::sim {
 
@@ -41,7 +42,9 @@ class GroupGraphSolver {
  public:
   /// Components of at most `dense_up_to` robots are solved densely (faster there); 0: never.
   explicit GroupGraphSolver(std::size_t dense_up_to = 80) : dense_up_to_(dense_up_to) {}
-  GroupGraph update(const std::vector<Vec2>& positions, const ChannelConfig& channel);
+  /// The graph of `positions`; with a pool, the components are solved on its threads (the same
+  /// values: each component is solved alone, whichever thread takes it).
+  GroupGraph update(const std::vector<Vec2>& positions, const ChannelConfig& channel, WorkerPool* pool = nullptr);
 
  private:
   struct Edge {
@@ -49,7 +52,8 @@ class GroupGraphSolver {
     std::size_t j;
     double w;
   };
-  /// lambda_2 of one component's Laplacian; `members` ascending, `edges` between them.
+  /// lambda_2 of one component's Laplacian; `members` ascending, `edges` between them. Touches
+  /// only its members' entries of fiedler_: components may be solved at once on several threads.
   double componentLambda2(const std::vector<std::size_t>& members, const std::vector<Edge>& edges);
   /// By Spectra's shift-invert Lanczos on the Laplacian's lower triangle, warm-started from the
   /// last Fiedler vector (which it updates); nullopt when it does not converge.

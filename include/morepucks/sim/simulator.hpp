@@ -128,7 +128,13 @@ class Simulator {
   std::mt19937_64 proximity_rng_;
   std::vector<std::size_t> proximity_order_;  // active e-pucks sorted by x, for the neighbour sweep
   std::vector<std::size_t> sweep_order_;      // robots sorted by x, for collision checks
-  mutable SpatialGrid distance_grid_;         // scratch of the minimum distances
+  struct SweepBody {
+    Vec2 p;  // position, pushed in place while the pairs are resolved
+    double radius_m;
+    bool moved;
+  };
+  std::vector<SweepBody> sweep_;       // the bodies of sweep_order_, in its order (one contiguous pass)
+  mutable SpatialGrid distance_grid_;  // scratch of the minimum distances
   bool stop_condition_met_ = false;
   std::vector<RobotId> active_ids_;  // the tick's active robots, sorted (ControlInput::active views it)
   std::unique_ptr<WorkerPool> pool_;
