@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(morepucks_log STATIC
   csv_writer.cpp
+  gzip_member.cpp
+  row_slices.cpp
   atomic_file.cpp
   logging.cpp
   trajectory_plot.cpp

@@ -3,7 +3,6 @@
 
 #include <fcntl.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <cerrno>
 #include <cstring>
@@ -14,20 +13,6 @@
 
 namespace morepucks::log {
 
-struct CsvWriter::Deflater {
-  z_stream z{};
-  std::string out;
-  Deflater() {
-    // windowBits 15 + 16: a gzip header and trailer around the deflate stream
-    if (deflateInit2(&z, Z_BEST_SPEED, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
-      throw IoError("cannot start a gzip stream: out of memory");
-    }
-  }
-  ~Deflater() { deflateEnd(&z); }
-  Deflater(const Deflater&) = delete;
-  Deflater& operator=(const Deflater&) = delete;
-};
-
 namespace {
 bool endsWithGz(const std::string& path) {
   return path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
@@ -37,7 +22,7 @@ bool endsWithGz(const std::string& path) {
 CsvWriter::CsvWriter(const std::string& path, std::string_view header, bool overwrite, std::size_t batch_bytes,
                      std::chrono::milliseconds max_delay)
     : path_(path),
-      deflater_(endsWithGz(path) ? std::make_unique<Deflater>() : nullptr),
+      gzip_(endsWithGz(path) ? std::make_unique<GzipMember>() : nullptr),
       batch_bytes_(batch_bytes),
       max_delay_(max_delay) {
   const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (overwrite ? O_TRUNC : O_EXCL);
@@ -52,9 +37,6 @@ CsvWriter::CsvWriter(const std::string& path, std::string_view header, bool over
 CsvWriter::~CsvWriter() {
   try {
     flush();
-    if (deflater_ && fd_ >= 0) {
-      writeCompressed({}, true);
-    }
   } catch (...) {  // NOLINT(bugprone-empty-catch): a destructor must not throw; rows are lost only on I/O failure
   }
   if (fd_ >= 0) {
@@ -93,31 +75,17 @@ void CsvWriter::flush() {
   if (pending_.empty()) {
     return;
   }
-  if (deflater_) {
-    writeCompressed(pending_, false);
-  } else {
-    writeAll(pending_);
-  }
+  writeAll(gzip_ ? gzip_->compress(pending_) : std::string_view(pending_));
   pending_.clear();
 }
 
-void CsvWriter::writeCompressed(std::string_view data, bool finish) {
-  z_stream& z = deflater_->z;
-  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));  // zlib does not write it
-  z.avail_in = static_cast<uInt>(data.size());
-  std::string& out = deflater_->out;
-  const int flush = finish ? Z_FINISH : Z_SYNC_FLUSH;
-  int rc = Z_OK;
-  do {
-    out.resize(deflateBound(&z, z.avail_in) + 64);
-    z.next_out = reinterpret_cast<Bytef*>(out.data());
-    z.avail_out = static_cast<uInt>(out.size());
-    rc = deflate(&z, flush);
-    if (rc == Z_STREAM_ERROR) {
-      throw IoError(fmt::format("{}: gzip compression failed", path_));
-    }
-    writeAll(std::string_view(out.data(), out.size() - z.avail_out));
-  } while (z.avail_out == 0 || (finish && rc != Z_STREAM_END));
+void CsvWriter::writeCompressedRows(std::string_view member, std::size_t count) {
+  if (!gzip_) {
+    throw InvalidArgument(fmt::format("{}: compressed rows given to a plain log", path_));
+  }
+  flush();
+  writeAll(member);
+  rows_ += count;
 }
 
 void CsvWriter::sync() {

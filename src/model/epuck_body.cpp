@@ -39,8 +39,18 @@ void EpuckBody::advance(double dt_s) {
     pose_.y_m += v * dt_s * std::sin(mid);
   } else {
     const double r = v / omega;
-    pose_.x_m += r * (std::sin(th + dth) - std::sin(th));
-    pose_.y_m -= r * (std::cos(th + dth) - std::cos(th));
+    const bool known = th == arc_theta_;  // (the values std::sin and std::cos gave for it)
+    const double s0 = known ? arc_sin_ : std::sin(th);
+    const double c0 = known ? arc_cos_ : std::cos(th);
+    const double s1 = std::sin(th + dth);
+    const double c1 = std::cos(th + dth);
+    pose_.x_m += r * (s1 - s0);
+    pose_.y_m -= r * (c1 - c0);
+    if (wrapToPi(th + dth) == th + dth) {
+      arc_theta_ = th + dth;
+      arc_sin_ = s1;
+      arc_cos_ = c1;
+    }
   }
   pose_.theta_rad = wrapToPi(th + dth);
   left_steps_ += left_real_ * dt_s;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 #include "morepucks/control/graph.hpp"
@@ -17,6 +18,37 @@ DiagnosticsRecorder::DiagnosticsRecorder(const std::string& csv_path, bool overw
 void DiagnosticsRecorder::add(double t_s, double dt_s, const std::string& robot, const std::string& name,
                               double value) {
   csv_.writeRow(fmt::format("{:.4f},{},{},{:.9g}", t_s, robot, log::csvField(name), value));
+  accumulate(t_s, dt_s, robot, name, value);
+}
+
+void DiagnosticsRecorder::writeRobotRows(double t_s, const std::vector<RobotDiagnostics>& robots, WorkerPool* pool) {
+  rows_.reset(pool == nullptr ? 1 : pool->threads(), csv_.compressed());
+  const auto slice = [&](std::size_t k, std::size_t begin, std::size_t end) {
+    auto out = fmt::appender(rows_.text(k));
+    const std::string* name = nullptr;  // the last name escaped, and its field
+    std::string field;
+    for (std::size_t i = begin; i < end; ++i) {
+      for (const auto& d : *robots[i].second) {
+        if (name == nullptr || *name != d.name) {
+          name = &d.name;
+          field = log::csvField(d.name);
+        }
+        fmt::format_to(out, FMT_COMPILE("{:.4f},{},{},{:.9g}\n"), t_s, robots[i].first.value, field, d.value);
+        rows_.counted(k);
+      }
+    }
+    rows_.close(k);
+  };
+  if (pool == nullptr) {
+    slice(0, 0, robots.size());
+  } else {
+    pool->forEachSlice(robots.size(), slice, 256);
+  }
+  rows_.writeTo(csv_);
+}
+
+void DiagnosticsRecorder::accumulate(double t_s, double dt_s, const std::string& robot, const std::string& name,
+                                     double value) {
   if (!std::isfinite(value)) {
     return;  // logged as it is, kept out of the aggregates
   }
@@ -43,10 +75,13 @@ void DiagnosticsRecorder::add(double t_s, double dt_s, const std::string& robot,
 }
 
 void DiagnosticsRecorder::tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots,
-                               const GroupGraph& group) {
+                               const GroupGraph& group, WorkerPool* pool) {
+  writeRobotRows(t_s, robots, pool);
+  const std::string none;
   for (const auto& [id, diagnostics] : robots) {
     for (const auto& d : *diagnostics) {
-      add(t_s, dt_s, std::to_string(id.value), d.name, d.value);
+      // (the robot's name only where the aggregates keep it: goal_reached, by robot)
+      accumulate(t_s, dt_s, d.name == "goal_reached" ? std::to_string(id.value) : none, d.name, d.value);
     }
   }
   if (group.lambda2_true) {

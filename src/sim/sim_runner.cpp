@@ -21,6 +21,7 @@
 #include "morepucks/log/logging.hpp"
 #include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/progress.hpp"
+#include "morepucks/log/row_slices.hpp"
 #include "morepucks/log/trajectory_plot.hpp"
 #include "morepucks/sim/closest_approach.hpp"
 #include "morepucks/sim/group_diagnostics.hpp"
@@ -152,7 +153,7 @@ class SimulationRun {
       }
     }
     diagnostics_.tick(tick_t, sim_.controlPeriod_s(), reported,
-                      graph_.update(positions, scenario_.channel, &sim_.pool()));
+                      graph_.update(positions, scenario_.channel, &sim_.pool()), &sim_.pool());
     if (clearance) {
       diagnostics_.clearance(*clearance);
     }
@@ -160,14 +161,14 @@ class SimulationRun {
 
   void record() {
     const double t = sim_.time_s();
-    // The rows formatted in slices on the simulator's threads, written in robot order.
+    // The rows formatted (and for a compressed log compressed) in slices on the simulator's
+    // threads, written in robot order.
     const auto& robots = sim_.robots();
-    std::vector<fmt::memory_buffer> slices(sim_.pool().threads());
-    std::vector<std::size_t> counts(slices.size(), 0);
+    rows_.reset(sim_.pool().threads(), traj_.compressed());
     sim_.pool().forEachSlice(
         robots.size(),
         [&](std::size_t k, std::size_t begin, std::size_t end) {
-          auto out = fmt::appender(slices[k]);
+          auto out = fmt::appender(rows_.text(k));
           for (std::size_t i = begin; i < end; ++i) {
             const SimRobot& r = robots[i];
             if (!r.active) {
@@ -180,13 +181,12 @@ class SimulationRun {
             fmt::format_to(out, FMT_COMPILE("{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.0f},{:.0f},{}\n"),
                            t, r.spec.id.value, p.x_m, p.y_m, p.theta_rad, v.vx_m_s, v.vy_m_s, v.omega_rad_s,
                            w.left_steps_s, w.right_steps_s, r.halted ? 1 : 0);
-            ++counts[k];
+            rows_.counted(k);
           }
+          rows_.close(k);
         },
         256);
-    for (std::size_t k = 0; k < slices.size(); ++k) {
-      traj_.writeRows(std::string_view(slices[k].data(), slices[k].size()), counts[k]);
-    }
+    rows_.writeTo(traj_);
     if (t + 1e-9 >= next_plot_t_) {
       for (const auto& r : sim_.robots()) {
         if (r.active) {
@@ -259,6 +259,7 @@ class SimulationRun {
   std::shared_ptr<spdlog::logger> logger_;  // this run's own logger: studies run simulations in parallel
   Simulator sim_;
   log::CsvWriter traj_;
+  log::RowSlices rows_;  ///< record()'s, kept: their compressors are reused
   log::EventLog events_;
   DiagnosticsRecorder diagnostics_;
   GroupGraphSolver graph_;  ///< lambda_2 tick after tick, warm-started

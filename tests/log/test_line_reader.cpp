@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 
 #include "morepucks/log/csv_writer.hpp"
+#include "morepucks/log/gzip_member.hpp"
 #include "morepucks/log/line_reader.hpp"
 #include "morepucks/log/log_format.hpp"
 #include "morepucks/model/error.hpp"
@@ -75,6 +76,43 @@ TEST(CompressedLog, RowsReadBackByTheReaderAndByGzip) {
   EXPECT_LT(std::filesystem::file_size(path), expected.size() / 3) << "numbers compress at least 3:1";
 }
 
+TEST(CompressedLog, MembersCompressedElsewhereJoinTheWritersRowsInOrder) {
+  test::TempDir dir;
+  const std::string path = dir.file("m.csv.gz");
+  std::string expected = "i,t,name\n";
+  {
+    CsvWriter w(path, "i,t,name");
+    ASSERT_TRUE(w.compressed());
+    GzipMember other;  // (as a slice on another thread would)
+    long i = 0;
+    for (int round = 0; round < 5; ++round) {
+      for (int k = 0; k < 7; ++k, ++i) {
+        w.writeRow(row(i));
+        expected += row(i) + "\n";
+      }
+      std::string rows;
+      for (int k = 0; k < 3000; ++k, ++i) {
+        rows += row(i) + "\n";
+      }
+      w.writeCompressedRows(other.compress(rows), 3000);
+      expected += rows;
+    }
+    EXPECT_EQ(w.rowsWritten(), 5U * 3007U);
+  }
+  EXPECT_EQ(gunzip(path), expected);
+  bool cut = true;
+  const auto lines = readLines(path, &cut);
+  ASSERT_EQ(lines.size(), 1U + 5U * 3007U);
+  EXPECT_EQ(lines[8], row(7));
+  EXPECT_EQ(lines.back(), row(5 * 3007 - 1));
+  EXPECT_FALSE(cut);
+  CsvWriter plain(dir.file("p.csv"), "h");
+  EXPECT_FALSE(plain.compressed());
+  GzipMember gz;
+  MOREPUCKS_EXPECT_THROW_WITH(plain.writeCompressedRows(gz.compress("a\n"), 1), InvalidArgument,
+                              "p.csv: compressed rows given to a plain log");
+}
+
 TEST(CompressedLog, PlainFilesReadTheSameAndAnUnfinishedLineIsDropped) {
   test::TempDir dir;
   const std::string path = dir.file("p.csv");
@@ -116,8 +154,9 @@ TEST(CompressedLog, FindLogFilePrefersWhatExists) {
   MOREPUCKS_EXPECT_THROW_WITH(logFormatFromString("hdf5"), InvalidArgument, "unknown log format \"hdf5\"");
 }
 
-// A writer killed with SIGKILL never writes the stream's end: what it left reads, by gzip(1) too,
-// as whole rows up to its last batch.
+// A writer killed with SIGKILL: what it left reads, by gzip(1) too, as whole rows up to its last
+// batch (each batch a whole gzip member; the kill may cut the member being written, which the
+// reader then reports as cut short).
 TEST(CompressedLog, AKilledWriterLeavesWholeRowsUpToItsLastBatch) {
   test::TempDir dir;
   const std::string path = dir.file("killed.csv.gz");
@@ -138,9 +177,7 @@ TEST(CompressedLog, AKilledWriterLeavesWholeRowsUpToItsLastBatch) {
   int status = 0;
   ::waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFSIGNALED(status));
-  bool cut = false;
-  const auto lines = readLines(path, &cut);
-  EXPECT_TRUE(cut) << "no end of stream was written";
+  const auto lines = readLines(path);
   ASSERT_GT(lines.size(), 1000U);
   EXPECT_EQ(lines[0], "i,t,name");
   for (std::size_t k = 1; k < lines.size(); ++k) {

@@ -6,6 +6,8 @@
 #include <string>
 #include <string_view>
 
+#include "morepucks/log/gzip_member.hpp"
+
 namespace morepucks::log {
 
 /// Append-only CSV writer that is safe against crashes: rows are buffered in memory and handed to
@@ -17,10 +19,9 @@ namespace morepucks::log {
 /// `batch_bytes` are pending, when `max_delay` has passed since the oldest pending row, on
 /// flush() and on destruction.
 ///
-/// A path ending in ".gz" is written gzip-compressed (zlib, fastest level): each batch is
-/// compressed and sync-flushed, so a killed process leaves a stream that zcat and LineReader read up
-/// to its last whole batch (LineReader::cutShort() then tells); the stream's end is written on
-/// destruction.
+/// A path ending in ".gz" is written gzip-compressed (zlib, fastest level): each batch is one whole
+/// gzip member (GzipMember), so a killed process leaves a file that zcat and LineReader read up to
+/// its last whole batch (LineReader::cutShort() tells when a member was cut in its write).
 ///
 /// Not thread-safe: one writer per thread, or external locking.
 class CsvWriter {
@@ -37,6 +38,11 @@ class CsvWriter {
   /// Appends `count` rows given as one text, each row ending in '\n' (formatted elsewhere, e.g. in
   /// slices on several threads). @throws IoError
   void writeRows(std::string_view rows, std::size_t count);
+  /// Appends `count` rows already compressed into one gzip member (GzipMember, on another thread)
+  /// after the pending ones. @throws InvalidArgument for a plain log, IoError
+  void writeCompressedRows(std::string_view member, std::size_t count);
+  /// Whether the log is gzip-compressed (its path ends in ".gz"): each batch is one gzip member.
+  bool compressed() const { return gzip_ != nullptr; }
   /// Hands every pending row to the kernel. @throws IoError
   void flush();
   /// flush() followed by fsync(2).
@@ -46,12 +52,8 @@ class CsvWriter {
 
  private:
   void writeAll(std::string_view data);
-  /// Compresses `data` (and ends the stream when `finish`) and writes what comes out.
-  void writeCompressed(std::string_view data, bool finish);
-
-  struct Deflater;
   std::string path_;
-  std::unique_ptr<Deflater> deflater_;  ///< only for ".gz" paths
+  std::unique_ptr<GzipMember> gzip_;  ///< only for ".gz" paths
   int fd_ = -1;
   std::string pending_;
   std::size_t batch_bytes_;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "morepucks/model/epuck.hpp"
 #include "morepucks/model/types.hpp"
@@ -64,6 +65,11 @@ class EpuckBody {
   double right_scale_ = 1.0;
   double left_steps_ = 0.0;  // continuous step position, for the counters
   double right_steps_ = 0.0;
+  // The sine and cosine of the heading the last arc ended on, for the next arc's start (one
+  // sincos per step instead of two; NaN: none yet, and never equal to a heading).
+  double arc_theta_ = std::numeric_limits<double>::quiet_NaN();
+  double arc_sin_ = 0.0;
+  double arc_cos_ = 1.0;
 };
 
 }  // namespace morepucks

@@ -14,6 +14,7 @@
 
 #include "morepucks/control/controller.hpp"
 #include "morepucks/log/csv_writer.hpp"
+#include "morepucks/log/row_slices.hpp"
 #include "morepucks/model/arena.hpp"
 #include "morepucks/model/types.hpp"
 #include "morepucks/sim/channel.hpp"
@@ -32,7 +33,9 @@ class DiagnosticsRecorder {
   using RobotDiagnostics = std::pair<RobotId, const std::vector<control::Diagnostic>*>;
   /// One control tick at t_s, period dt_s (the integral's step). With the true lambda_2 > 0, every
   /// robot's "lambda2_estimate" also gives "lambda2_estimate_rel_error" (|estimate - true| / true).
-  void tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, const GroupGraph& group);
+  /// With a pool, the robots' rows are formatted (and compressed) on its threads: the same file.
+  void tick(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, const GroupGraph& group,
+            WorkerPool* pool = nullptr);
   /// Adds one robot's command over one control period to the control effort: the integral of the
   /// command's norm per kind (velocity, acceleration, force: |planar|; unicycle: |v|; wheel_speeds:
   /// the mean of |left| and |right|, steps/s).
@@ -64,12 +67,17 @@ class DiagnosticsRecorder {
     std::size_t last_tick_count = 0;
   };
   void add(double t_s, double dt_s, const std::string& robot, const std::string& name, double value);
+  /// The aggregates' part of add(), without the row.
+  void accumulate(double t_s, double dt_s, const std::string& robot, const std::string& name, double value);
+  /// The robots' rows of one tick (add()'s, in the same order), in slices on `pool` when given.
+  void writeRobotRows(double t_s, const std::vector<RobotDiagnostics>& robots, WorkerPool* pool);
   void addFilterAndGoals(nlohmann::json& metrics) const;
   /// lambda2_estimate_rel_error = |lambda2_estimate - lambda2_true| / lambda2_true for every robot
   /// that reports an estimate, while the graph is connected.
   void estimateErrors(double t_s, double dt_s, const std::vector<RobotDiagnostics>& robots, double lambda2_true);
 
   log::CsvWriter csv_;
+  log::RowSlices rows_;
   std::map<std::string, Stats> stats_;
   std::optional<double> lambda2_min_;
   std::optional<double> disconnected_at_s_;
