@@ -13,6 +13,13 @@
 
 namespace morepucks::sim {
 
+namespace {
+
+/// The least number of bodies in a strip of the collision sweep (resolveCollisions).
+constexpr std::size_t kStripBodies = 512;
+
+}  // namespace
+
 Simulator::Simulator(const Scenario& scenario, std::size_t threads)
     : scenario_(scenario),
       channel_(scenario.channel, scenario.seed * 2 + 1),
@@ -305,25 +312,50 @@ void Simulator::resolveCollisions() {
   }
   // Discs push each other apart symmetrically (in the sweep's order, each pair from where the
   // earlier pushes left it), then walls and obstacles push them back in.
-  for (std::size_t a = 0; a < n; ++a) {
-    SweepBody& bi = sweep_[a];
-    for (std::size_t b = a + 1; b < n; ++b) {
-      SweepBody& bj = sweep_[b];
-      if (bj.p.x - bi.p.x >= 2.0 * max_radius) {
-        break;
+  const auto pairsFrom = [&](std::size_t first, std::size_t last) {
+    for (std::size_t a = first; a < last; ++a) {
+      SweepBody& bi = sweep_[a];
+      for (std::size_t b = a + 1; b < n; ++b) {
+        SweepBody& bj = sweep_[b];
+        if (bj.p.x - bi.p.x >= 2.0 * max_radius) {
+          break;
+        }
+        const double need = bi.radius_m + bj.radius_m;
+        if (std::abs(bj.p.y - bi.p.y) >= need) {
+          continue;  // (apart in y: most pairs of the x-sweep in a wide arena, and no push)
+        }
+        const Vec2 push = halfSeparation(bi.p, bj.p, need);
+        if (push.x == 0.0 && push.y == 0.0) {
+          continue;
+        }
+        bi.p = bi.p - push;
+        bj.p = bj.p + push;
+        bi.moved = bj.moved = true;
       }
-      const double need = bi.radius_m + bj.radius_m;
-      if (std::abs(bj.p.y - bi.p.y) >= need) {
-        continue;  // (apart in y: most pairs of the x-sweep in a wide arena, and no push)
-      }
-      const Vec2 push = halfSeparation(bi.p, bj.p, need);
-      if (push.x == 0.0 && push.y == 0.0) {
-        continue;
-      }
-      bi.p = bi.p - push;
-      bj.p = bj.p + push;
-      bi.moved = bj.moved = true;
     }
+  };
+  // A large group in strips along x, cut where the positions say (not the threads): the pairs
+  // from even strips first, then from odd ones, strips of one parity at once. A strip's pairs reach
+  // at most a diameter into the next strip, which is at least four wide: strips of one parity touch
+  // disjoint bodies, and the result is the same on any number of threads. Below two strips'
+  // worth of robots: the one sequential sweep.
+  strips_.assign(1, 0);
+  for (std::size_t k = kStripBodies; k + kStripBodies <= n; ++k) {
+    if (k - strips_.back() >= kStripBodies && sweep_[k].p.x - sweep_[strips_.back()].p.x >= 8.0 * max_radius) {
+      strips_.push_back(k);
+    }
+  }
+  strips_.push_back(n);
+  const std::size_t strips = strips_.size() - 1;
+  for (std::size_t parity = 0; parity < std::min<std::size_t>(strips, 2); ++parity) {
+    pool_->forEach((strips - parity + 1) / 2,
+                   [&](std::size_t begin, std::size_t end) {
+                     for (std::size_t i = begin; i < end; ++i) {
+                       const std::size_t s = parity + 2 * i;
+                       pairsFrom(strips_[s], strips_[s + 1]);
+                     }
+                   },
+                   1);
   }
   for (std::size_t k = 0; k < n; ++k) {
     if (sweep_[k].moved) {

@@ -60,7 +60,7 @@ TEST(CompressedLog, RowsReadBackByTheReaderAndByGzip) {
   const std::string path = dir.file("a.csv.gz");
   std::string expected = "i,t,name\n";
   {
-    CsvWriter w(path, "i,t,name", false, 4096);  // many batches: many sync points in the stream
+    CsvWriter w(path, "i,t,name", false, 4096);  // many batches: many gzip members
     for (long i = 0; i < 20000; ++i) {
       w.writeRow(row(i));
       expected += row(i) + "\n";

@@ -59,6 +59,26 @@ nlohmann::json metricsOf(const std::string& dir) {
   return m;
 }
 
+// 2 500 bodies placed overlapping (centres 5 cm apart at least, bodies 7 cm across) and left to
+// the collisions alone: the sweep runs in strips (several hundred bodies each) on both threads,
+// parts them as the single sweep does, and gives the same positions on one thread and on two.
+TEST(SwarmScale, CollisionStripsPartAPackedGroupTheSameOnAnyThreads) {
+  const Scenario s = parseScenario(
+      R"({"arena": {"width_m": 6.0, "height_m": 6.0}, "duration_s": 1.0, "dt_s": 0.005, "channel": {"sensing_range_m": 0.1},
+          "defaults": {"model": {"type": "epuck"}, "controller": {"name": "stop"}},
+          "random_start": {"count": 2500, "min_separation_m": 0.05, "margin_m": 0.15}})",
+      "packed.json");
+  Simulator one(s, 1);
+  Simulator two(s, 2);
+  SpatialGrid grid;
+  ASSERT_LT(minimumPairDistance(one.activePositions(), grid), 0.06) << "the start overlaps";
+  one.runUntil(1.0);
+  two.runUntil(1.0);
+  const std::vector<Vec2> a = one.activePositions();
+  EXPECT_GT(minimumPairDistance(a, grid), 0.07 - 1e-6) << "parted: the bodies (0.035 m radius) only touch";
+  EXPECT_TRUE(a == two.activePositions()) << "one thread and two: the same positions";
+}
+
 TEST(SwarmScale, TwoThreadsGiveTheOneThreadRunBitForBit) {
   test::TempDir dir;
   // Symmetric loss: views are taken in the slices; independent loss: on the calling thread.

@@ -134,6 +134,7 @@ class Simulator {
     bool moved;
   };
   std::vector<SweepBody> sweep_;       // the bodies of sweep_order_, in its order (one contiguous pass)
+  std::vector<std::size_t> strips_;    // where the collision sweep's strips begin (and n at the end)
   mutable SpatialGrid distance_grid_;  // scratch of the minimum distances
   bool stop_condition_met_ = false;
   std::vector<RobotId> active_ids_;  // the tick's active robots, sorted (ControlInput::active views it)
