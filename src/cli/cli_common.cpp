@@ -3,15 +3,21 @@
 
 #include <pthread.h>
 
+#include <cerrno>
 #include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
 #include "morepucks/control/plugin_loader.hpp"
 #include "morepucks/log/logging.hpp"
+#include "morepucks/model/error.hpp"
 
 namespace morepucks::cli {
 namespace {
@@ -38,6 +44,38 @@ void installInterruptHandlers() {
       g_interrupt.store(true);
     }
   }).detach();
+}
+
+CLI::Validator inputFile() {
+  return CLI::Validator(
+      [](const std::string& path) -> std::string {
+        std::error_code ec;
+        const auto status = std::filesystem::status(path, ec);
+        if (!std::filesystem::exists(status)) {
+          throw IoError(fmt::format("{}: no such file", path));
+        }
+        if (std::filesystem::is_directory(status)) {
+          throw IoError(fmt::format("{}: is a folder, not a file", path));
+        }
+        if (!std::ifstream(path).is_open()) {
+          throw IoError(fmt::format("{}: cannot be read: {}", path, std::strerror(errno)));
+        }
+        return {};
+      },
+      "FILE");
+}
+
+CLI::Validator inputFolder() {
+  return CLI::Validator(
+      [](const std::string& path) -> std::string {
+        std::error_code ec;
+        if (!std::filesystem::is_directory(path, ec)) {
+          throw IoError(
+              fmt::format(std::filesystem::exists(path, ec) ? "{}: not a folder" : "{}: no such folder", path));
+        }
+        return {};
+      },
+      "DIR");
 }
 
 std::function<void()> addPluginsOption(CLI::App& command) {

@@ -15,6 +15,7 @@
 #include "morepucks/vision/color_calibration.hpp"
 #include "morepucks/vision/frame_source.hpp"
 
+#include "cli_common.hpp"
 #include "commands.hpp"
 
 namespace morepucks::cli {
@@ -48,8 +49,8 @@ cv::Mat loadFrame(const CalibrateArgs& a) {
 void addCalibrateCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("calibrate", "Measure a marker colour around a point; warn about confusable colours");
   auto a = std::make_shared<CalibrateArgs>();
-  auto* video = sub->add_option("--video", a->video, "Video to sample from")->check(CLI::ExistingFile);
-  auto* image = sub->add_option("--image", a->image, "Image to sample from")->check(CLI::ExistingFile);
+  auto* video = sub->add_option("--video", a->video, "Video to sample from")->check(inputFile());
+  auto* image = sub->add_option("--image", a->image, "Image to sample from")->check(inputFile());
   video->excludes(image);
   sub->add_option("--frame", a->frame, "Frame index in --video")->check(CLI::NonNegativeNumber);
   sub->add_option("--at", a->at, "Pixel X,Y at the centre of the marker colour")->delimiter(',')->expected(2);
@@ -88,7 +89,7 @@ void addCalibrateCommand(CLI::App& app, CommandList& commands) {
              fmt::print(stderr, "the {} colours are distinguishable by the tracker's classifier\n", cfg->robots.size());
            }
          }
-         return warnings > 0 ? 4 : 0;
+         return warnings > 0 ? kExitFailed : kExitOk;  // (colours that cannot be told apart: bad input)
        }});
 }
 

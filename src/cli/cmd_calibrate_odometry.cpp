@@ -9,6 +9,7 @@
 #include "morepucks/app/odometry_calibration.hpp"
 #include "morepucks/log/atomic_file.hpp"
 
+#include "cli_common.hpp"
 #include "commands.hpp"
 
 namespace morepucks::cli {
@@ -31,7 +32,7 @@ void addCalibrateOdometryCommand(CLI::App& app, CommandList& commands) {
       "Each robot's effective wheel diameter and axle length, from a run where the camera saw it (poses.csv and "
       "odometry.csv of a run folder); writes odometry-calibration.json");
   auto a = std::make_shared<CalibrateOdometryArgs>();
-  sub->add_option("--run", a->run, "Run folder (of `run` or the GUI)")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("--run", a->run, "Run folder (of `run` or the GUI)")->required()->check(inputFolder());
   sub->add_option("--out", a->out, "Where to write the JSON (default: RUN/odometry-calibration.json)");
   sub->add_option("--window", a->window_s, "Camera against counters over windows this long (s)")
       ->check(CLI::Range(0.1, 10.0));

@@ -193,7 +193,7 @@ void addEditCommand(CLI::App& app, CommandList& commands) {
   auto a = std::make_shared<EditArgs>();
   sub->add_option("--experiment", a->experiment, "Experiment (or scenario) JSON to start from")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--out", a->out, "Where to write the edited experiment")->required();
   sub->add_option("--remove-robot", a->remove, "Remove robot ID (repeatable)");
   sub->add_option("--add-robots", a->add_robots, "Add N robots: the next unused marker colours, at free spots");

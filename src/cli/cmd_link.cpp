@@ -135,12 +135,12 @@ int runLink(const LinkOptions& o) {
     const std::int64_t r0 = s.right_steps_total;
     while (std::chrono::steady_clock::now() < end) {
       if (interruptRequested()) {
-        code = 130;
+        code = kExitInterrupted;
         break;
       }
       const auto st = link->state();
       if (st == comm::LinkState::disconnected || st == comm::LinkState::stopped) {
-        code = 2;
+        code = kExitFailed;  // the link died (exit 2 until the exit codes became one contract)
         break;
       }
       link->setSpeed(o.speed[0], o.speed[1]);
@@ -156,11 +156,11 @@ int runLink(const LinkOptions& o) {
   const std::string why = link->lastError();
   const comm::StopReport stop = link->stop(stop_budget_ms);  // repeated until the robot confirms it
   const comm::LinkStats st = link->stats();
-  if (code == 2) {
+  if (code == kExitFailed) {
     fmt::print(stderr, "morepucks-cli link: error: link to {} died mid-run: {}\n", o.port,
                why.empty() ? "port closed" : why);
   }
-  if (code == 130) fmt::print(stderr, "interrupted; {}\n", stopText(stop, t0));
+  if (code == kExitInterrupted) fmt::print(stderr, "interrupted; {}\n", stopText(stop, t0));
   fmt::print("link:      {} requests, {} replies, {} timeouts, rtt mean {:.1f} ms p99 {:.1f} ms, {} B out, {} B in\n",
              st.requests, st.replies, st.timeouts, st.rtt_mean_ms, st.rttPercentile(99), st.bytes_sent,
              st.bytes_received);
@@ -171,7 +171,7 @@ int runLink(const LinkOptions& o) {
   if (!stop.confirmed) {
     fmt::print(stderr, "morepucks-cli link: the robot on {} did not confirm its stop: it may still be moving{}\n",
                o.port, Guardian::instance().pid() > 0 ? " (the guardian process goes on stopping it)" : "");
-    return 4;
+    return kExitUnconfirmed;
   }
   return code;
 }

@@ -24,14 +24,14 @@ struct ReplayArgs {
 void addReplayCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("replay", "Re-run the control functions on logged poses, deterministically");
   auto a = std::make_shared<ReplayArgs>();
-  sub->add_option("--poses", a->poses, "poses.csv of a run")->required()->check(CLI::ExistingFile);
+  sub->add_option("--poses", a->poses, "poses.csv of a run")->required()->check(inputFile());
   sub->add_option("--experiment", a->experiment, "Experiment JSON (the run's experiment.json, or an edited copy)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--odometry", a->odometry,
                   "odometry.csv of the run: the step counters the pose estimator re-runs on (default: beside --poses, "
                   "when there)")
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--out", a->out, "Folder for replay-commands.csv and replay-events.csv (default: beside --poses)");
   auto loadPlugins = addPluginsOption(*sub);
   commands.push_back(

@@ -35,7 +35,7 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
   sub->add_option("--experiment", a->experiment,
                   "Experiment JSON (config/experiments/*.json), or a scenario to run on the simulated arena")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--out", a->out, "Output folder (default: a new runs/<name>-<time>); never overwritten");
   sub->add_option("--duration", a->duration_s, "Seconds to run (overrides the experiment's; 0 = until Ctrl-C)")
       ->check(CLI::Range(0.0, 86400.0));
@@ -101,7 +101,7 @@ void addRunCommand(CLI::App& app, CommandList& commands) {
            fmt::print(stderr,
                       "morepucks-cli run: a robot did not confirm its stop: it may still be moving (the guardian "
                       "process goes on stopping it)\n");
-           return 4;
+           return kExitUnconfirmed;
          }
          if (const std::string failure = runtime.failure(); !failure.empty()) {
            throw IoError(fmt::format("experiment \"{}\" ended early: {}; every robot was stopped; logs in {}", e.name,

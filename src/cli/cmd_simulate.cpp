@@ -39,7 +39,7 @@ void addSimulateCommand(CLI::App& app, CommandList& commands) {
   sub->add_option("--scenario", a->scenario,
                   "Scenario JSON, or an experiment whose robots then run in the simulator (default: the embedded "
                   "8-robot rendezvous)")
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--out", a->out, "Output folder (default: a new runs/simulate-<name>-<time>)");
   sub->add_option("--seed", a->seed, "Seed for starts and noise (overrides the scenario's)");
   sub->add_option("--duration", a->duration_s, "Simulated seconds (overrides the scenario's)")

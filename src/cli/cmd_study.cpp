@@ -54,7 +54,7 @@ int runPlanCommand(const StudyArgs& a) {
   o.interrupt = &interruptRequested();
   if (!study::runPlan(plan, o)) {
     fmt::print("interrupted: run the same command again to finish (finished runs are kept)\n");
-    return 130;
+    return kExitInterrupted;
   }
   fmt::print("report:     {}\n", a.report.empty() ? o.out_dir + "/report.md" : a.report);
   return 0;
@@ -93,7 +93,7 @@ int runStudyCommand(const StudyArgs& a) {
   if (r.interrupted) {
     fmt::print("interrupted: the finished runs are kept; run the same command with --resume --out {} to finish\n",
                o.out_dir);
-    return 130;
+    return kExitInterrupted;
   }
   return 0;
 }
@@ -102,17 +102,17 @@ int runStudyCommand(const StudyArgs& a) {
 void addStudyCommand(CLI::App& app, CommandList& commands) {
   auto* sub = app.add_subcommand("study", "Run a scenario over many seeds and a parameter grid; statistics");
   auto a = std::make_shared<StudyArgs>();
-  sub->add_option("--scenario", a->scenario, "Scenario JSON")->check(CLI::ExistingFile);
+  sub->add_option("--scenario", a->scenario, "Scenario JSON")->check(inputFile());
   sub->add_option("--experiment", a->experiment,
                   "Or an experiment on the simulated arena, run in real time once per seed (--compare: another one)")
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--plan", a->plan, "A plan of studies (config/studies/*.json): runs them all, writes one report")
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--report", a->report, "With --plan: where the Markdown report goes (default: <out>/report.md)");
   sub->add_option("--seeds", a->seeds, "Seeds: A-B (inclusive) or N (1..N)")->capture_default_str();
   sub->add_option("--set", a->sets, "POINTER=[values]: a grid axis (JSON pointer into the scenario); repeatable");
   sub->add_option("--compare", a->compare, "A second scenario run on the same seeds and grid (paired results)")
-      ->check(CLI::ExistingFile);
+      ->check(inputFile());
   sub->add_option("--jobs", a->jobs, "Parallel runs (default: all cores)");
   sub->add_option("--threads", a->threads, "Threads of each simulated run (0: all cores; results do not depend on it)")
       ->capture_default_str();
@@ -129,7 +129,7 @@ void addStudyCommand(CLI::App& app, CommandList& commands) {
                       }});
 
   auto* merge = sub->add_subcommand("merge", "Combine the folders of a study's shards");
-  merge->add_option("dirs", a->merge_dirs, "Shard folders")->required()->check(CLI::ExistingDirectory);
+  merge->add_option("dirs", a->merge_dirs, "Shard folders")->required()->check(inputFolder());
   merge->add_option("--out", a->merge_out, "Output folder")->required();
   commands.push_back({merge, [a]() {
                         study::mergeStudies(a->merge_dirs, a->merge_out);

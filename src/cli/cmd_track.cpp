@@ -32,7 +32,7 @@ void addTrackCommand(CLI::App& app, CommandList& commands) {
          const auto s = vision::trackVideo(*o);
          if (s.interrupted) {
            fmt::print(stderr, "interrupted after {} frames; partial output left in {}.partial\n", s.frames, o->out_csv);
-           return 130;
+           return kExitInterrupted;
          }
          fmt::print(
              "{} frames, {:.2f} % of robot-frames visible, processing {:.3f} ms mean / "

@@ -3,10 +3,14 @@
 #include "morepucks/study/run_record.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <set>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/csv_writer.hpp"
@@ -62,6 +66,18 @@ nlohmann::json toJson(const RunRecord& r) {
           {"metrics", metrics}};
 }
 
+namespace {
+
+/// The last line of runs.jsonl is not a whole record: a run killed while its record was written.
+void skipCut(const std::string& where, bool* cut) {
+  spdlog::warn("{}: not a whole run record (a study killed while writing it?): skipped; --resume runs it again", where);
+  if (cut != nullptr) {
+    *cut = true;
+  }
+}
+
+}  // namespace
+
 RunRecord recordFromJson(const nlohmann::json& j, const std::string& where) {
   try {
     RunRecord r;
@@ -85,21 +101,53 @@ RunRecord recordFromJson(const nlohmann::json& j, const std::string& where) {
   }
 }
 
-std::vector<RunRecord> readRecords(const std::string& path) {
-  std::ifstream in(path);
+std::vector<RunRecord> readRecords(const std::string& path, bool* cut) {
+  if (cut != nullptr) {
+    *cut = false;
+  }
   std::vector<RunRecord> out;
-  if (!in) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
     return out;
   }
-  std::string line;
-  std::size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (in.eof()) {
-      break;  // no newline: the unfinished line of a run killed mid-write
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw IoError(fmt::format("{}: cannot be read: {}", path, std::strerror(errno)));
+  }
+  // The lines with their numbers and whether each ended in a newline.
+  struct Line {
+    std::size_t number;
+    std::string text;
+    bool ended;
+  };
+  std::vector<Line> lines;
+  std::string text;
+  for (std::size_t n = 1; std::getline(in, text); ++n) {
+    const bool ended = !in.eof();
+    if (!text.empty()) {
+      lines.push_back({n, std::move(text), ended});
     }
-    if (!line.empty()) {
-      out.push_back(recordFromJson(nlohmann::json::parse(line), fmt::format("{} line {}", path, n)));
+    text.clear();
+  }
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const Line& l = lines[k];
+    const std::string where = fmt::format("{} line {}", path, l.number);
+    const bool last = k + 1 == lines.size();
+    try {
+      if (!l.ended) {
+        throw InvalidArgument(fmt::format("{}: the line has no end", where));
+      }
+      out.push_back(recordFromJson(nlohmann::json::parse(l.text), where));
+    } catch (const nlohmann::json::exception& e) {
+      if (!last) {
+        throw InvalidArgument(fmt::format("{}: not a study run record (garbled: {})", where, e.what()));
+      }
+      skipCut(where, cut);
+    } catch (const InvalidArgument& e) {
+      if (!last) {
+        throw;
+      }
+      skipCut(where, cut);
     }
   }
   return out;

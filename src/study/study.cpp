@@ -152,6 +152,25 @@ std::vector<Loaded> loadScenarios(const StudyOptions& o) {
   return out;
 }
 
+/// runs.jsonl holding `records` alone, replaced atomically.
+void rewriteRecords(const std::string& path, const std::vector<RunRecord>& records) {
+  std::string lines;
+  for (const auto& r : records) {
+    lines += toJson(r).dump() + "\n";
+  }
+  log::writeFileAtomically(path, lines);
+}
+
+/// The "study" of a study folder's study.json. @throws InvalidArgument when it has none
+nlohmann::json studyIn(const std::string& folder) {
+  const std::string path = (fs::path(folder) / "study.json").string();
+  const auto spec = JsonDocument::loadFile(path).root().raw();
+  if (!spec.is_object() || !spec.contains("study") || !spec.at("study").is_object()) {
+    throw InvalidArgument(fmt::format("{}: not a study's study.json (no \"study\" object)", path));
+  }
+  return spec.at("study");
+}
+
 /// Creates the folder or, with --resume, checks it holds this very study.
 void prepareFolder(const StudyOptions& o, const nlohmann::json& study) {
   const fs::path spec = fs::path(o.out_dir) / "study.json";
@@ -160,8 +179,7 @@ void prepareFolder(const StudyOptions& o, const nlohmann::json& study) {
       throw InvalidArgument(
           fmt::format("{} already holds a study; give --resume to finish it, or another --out", o.out_dir));
     }
-    const auto before = JsonDocument::loadFile(spec.string()).root().raw();
-    if (before.at("study") != study) {
+    if (studyIn(o.out_dir) != study) {
       throw InvalidArgument(
           fmt::format("--resume: {} holds another study (scenario, seeds or grid differ)", o.out_dir));
     }
@@ -186,7 +204,11 @@ StudyOutcome runStudy(const StudyOptions& o) {
   }
   prepareFolder(o, study);
   const std::string jsonl = (fs::path(o.out_dir) / "runs.jsonl").string();
-  std::vector<RunRecord> records = readRecords(jsonl);
+  bool cut = false;
+  std::vector<RunRecord> records = readRecords(jsonl, &cut);
+  if (cut) {
+    rewriteRecords(jsonl, records);  // (the cut line goes: new records must not be glued to it)
+  }
   std::set<std::size_t> finished;
   for (const auto& r : records) {
     finished.insert(r.spec.index);
@@ -286,11 +308,11 @@ void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
   std::vector<RunRecord> records;
   std::set<std::size_t> seen;
   for (const auto& d : dirs) {
-    const auto spec = JsonDocument::loadFile((fs::path(d) / "study.json").string()).root().raw();
-    if (study && spec.at("study") != *study) {
+    const nlohmann::json here = studyIn(d);
+    if (study && here != *study) {
       throw InvalidArgument(fmt::format("study merge: {} holds another study than {}", d, dirs.front()));
     }
-    study = spec.at("study");
+    study = here;
     for (auto& r : readRecords((fs::path(d) / "runs.jsonl").string())) {
       if (!seen.insert(r.spec.index).second) {
         throw InvalidArgument(fmt::format("study merge: run {} is in two folders ({} among them)", r.spec.index, d));
@@ -299,8 +321,13 @@ void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
     }
   }
   std::vector<GridAxis> grid;
-  for (const auto& a : study->at("grid")) {
-    grid.push_back({a.at("pointer").get<std::string>(), a.at("values").get<std::vector<nlohmann::json>>()});
+  try {
+    for (const auto& a : study->at("grid")) {
+      grid.push_back({a.at("pointer").get<std::string>(), a.at("values").get<std::vector<nlohmann::json>>()});
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidArgument(fmt::format("{}: the study's grid is not a list of {{pointer, values}} ({})",
+                                      (fs::path(dirs.front()) / "study.json").string(), e.what()));
   }
   fs::create_directories(out_dir);
   log::writeFileAtomically((fs::path(out_dir) / "study.json").string(),

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-morepucks_add_test(test_cli SOURCES test_cli_simulate.cpp test_cli_plugins.cpp test_cli_edit.cpp LABELS cli)
+morepucks_add_test(test_cli SOURCES test_cli_simulate.cpp test_cli_plugins.cpp test_cli_edit.cpp test_cli_exit_codes.cpp LABELS cli)
 add_dependencies(test_cli morepucks_cli morepucks_test_plugins)
 target_compile_definitions(test_cli PRIVATE MOREPUCKS_TEST_PLUGIN_DIR="${MOREPUCKS_TEST_PLUGIN_DIR}")
 

@@ -90,8 +90,10 @@ TEST(CliLink, LinkDyingMidRunIsReported) {
   emu->kill();
   const auto code = child.wait(std::chrono::seconds(120));
   ASSERT_TRUE(code.has_value()) << "still running 120 s after the robot died: " << child.output();
-  EXPECT_NE(*code, 0) << child.output();
+  // The robot is off: its stop cannot be confirmed either, which the exit code says first.
+  EXPECT_EQ(*code, 4) << child.output();
   EXPECT_NE(child.output().find("died mid-run"), std::string::npos) << child.output();
+  EXPECT_NE(child.output().find("did not confirm its stop"), std::string::npos) << child.output();
 }
 
 TEST(CliLink, SigtermStopsTheWheels) {

@@ -190,7 +190,7 @@ TEST(CalibrateCli, SamplesAColourAndWarnsAboutConfusableOnes) {
   EXPECT_GT(j.at("mean")[1].get<double>(), 160.0);
   EXPECT_LT(j.at("mean")[2].get<double>(), 90.0);
   // Given to robot 7 (orange), the yellow sample makes the two robots the same colour.
-  EXPECT_EQ(r.exit_code, 4) << "robot 7 now has robot 4's colour: " << r.output;
+  EXPECT_EQ(r.exit_code, 1) << "robot 7 now has robot 4's colour (bad input): " << r.output;
   EXPECT_NE(r.output.find("warning: robots 4 (epuck-yellow) and 7 (epuck-orange) can be confused"), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("resample"), std::string::npos) << r.output;

@@ -31,8 +31,11 @@ std::map<std::string, std::optional<double>> flattenMetrics(const nlohmann::json
 nlohmann::json toJson(const RunRecord& record);
 /// @throws InvalidArgument naming `where` on a malformed line
 RunRecord recordFromJson(const nlohmann::json& j, const std::string& where);
-/// Reads runs.jsonl; an unfinished last line (a run killed mid-write) is ignored. @throws Error
-std::vector<RunRecord> readRecords(const std::string& path);
+/// Reads runs.jsonl. A last line that is not a whole record (what a run killed mid-write leaves,
+/// with or without its newline) is skipped with a warning, and `cut` (when given) set; a line before
+/// it that is not a record is refused. A missing file has no records.
+/// @throws InvalidArgument naming the file and line of a garbled line, IoError when it cannot be read
+std::vector<RunRecord> readRecords(const std::string& path, bool* cut = nullptr);
 
 /// Writes runs.csv: scenario, one column per grid pointer, seed, status, error, success, then every
 /// metric key seen in any record, sorted. Records are written in run order. @throws IoError
