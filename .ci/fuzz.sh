@@ -29,7 +29,9 @@ fuzz_one() {
   crashes="$B/crashes/$1"
   mkdir -p "$work" "$crashes"
   rc=0
-  "$B/bin/fuzz_$1" -max_total_time="$SECONDS_EACH" -print_final_stats=1 -dict="$SRC/tests/fuzz/$1.dict" \
+  # -timeout: an input that takes longer than 10 s is a hang, reported as a failure (libFuzzer's
+  # default of 1200 s never fires within a bounded run).
+  "$B/bin/fuzz_$1" -max_total_time="$SECONDS_EACH" -timeout=10 -print_final_stats=1 -dict="$SRC/tests/fuzz/$1.dict" \
     -artifact_prefix="$crashes/" -close_fd_mask=1 "$work" "$SRC/tests/fuzz/corpus/$1" > "$B/fuzz_$1.log" 2>&1 || rc=$?
   echo "$rc" > "$B/fuzz_$1.rc"
 }

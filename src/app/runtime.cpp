@@ -68,6 +68,7 @@ Timestamp capturedAt(const RunClock& clock, const WorldSnapshot& s, const vision
 struct Runtime::Impl {
   Impl(Runtime& owner, const Experiment& e, const std::string& dir)
       : self(owner),
+        running(dir),
         recorder(dir, e.source == SourceKind::simulated),
         links(
             [this](RobotId id, comm::LinkState s) {
@@ -85,6 +86,7 @@ struct Runtime::Impl {
 
   // Declared in the order they are needed; destroyed in reverse (threads before what they use).
   Runtime& self;
+  log::RunningMarker running;  ///< the run folder's, until metrics.json is written (before any log)
   RunClock clock;
   Recorder recorder;
   std::unique_ptr<SimulatedWorld> world;
@@ -466,6 +468,7 @@ void Runtime::stop() {
   m.recorder.closeVideo();
   m.flushRecords();
   log::writeFileAtomically((std::filesystem::path(out_dir_) / "metrics.json").string(), metrics().dump(2) + "\n");
+  m.running.finish();
 }
 
 void Runtime::addRobot(const ExperimentRobot& robot) {

@@ -55,6 +55,7 @@ void addLogFile(const std::string& path) {
   auto file = fileSink(path);
   std::lock_guard<std::mutex> lock(s.mutex);
   s.logger->sinks().push_back(file);
+  s.logger->flush_on(spdlog::level::trace);  // every line reaches the file as it is logged: a killed run keeps them
 }
 
 std::shared_ptr<spdlog::logger> runLogger(const std::string& path, bool console) {
@@ -65,7 +66,7 @@ std::shared_ptr<spdlog::logger> runLogger(const std::string& path, bool console)
   }
   auto l = std::make_shared<spdlog::logger>("run", sinks.begin(), sinks.end());
   l->set_level(s.logger->level());
-  l->flush_on(spdlog::level::warn);
+  l->flush_on(spdlog::level::trace);  // every line reaches log.txt as it is logged: a killed run keeps them
   return l;
 }
 

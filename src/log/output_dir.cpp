@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/log/output_dir.hpp"
 
+#include <unistd.h>
+
 #include <ctime>
 #include <filesystem>
 #include <system_error>
 
 #include <fmt/format.h>
 
+#include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::log {
@@ -49,6 +52,25 @@ void prepareOutputDir(const std::string& dir, const std::string& marker_file, bo
   if (!overwrite && fs::exists(fs::path(dir) / marker_file)) {
     throw IoError(fmt::format("{}: already holds {} from an earlier run; choose another --out or pass --force", dir,
                               marker_file));
+  }
+}
+
+RunningMarker::RunningMarker(const std::string& dir) : path_((fs::path(dir) / kFileName).string()) {
+  std::error_code ec;
+  fs::remove(fs::path(dir) / "metrics.json", ec);  // (an earlier run's: this run's comes at its end)
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%S", &tm);
+  writeFileAtomically(path_, fmt::format("pid {}\nstarted {}\n", ::getpid(), stamp));
+}
+
+void RunningMarker::finish() {
+  std::error_code ec;
+  fs::remove(path_, ec);
+  if (ec) {
+    throw IoError(fmt::format("{}: cannot remove the run's marker: {}", path_, ec.message()));
   }
 }
 

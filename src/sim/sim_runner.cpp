@@ -50,6 +50,7 @@ class SimulationRun {
   SimulationRun(const Scenario& scenario, const SimulationOptions& options)
       : scenario_(scenario),
         options_(options),
+        running_(options.out_dir),
         logger_(log::runLogger(path("log.txt"), options.console_log)),
         sim_(scenario, options.threads),
         traj_(logPath("trajectory.csv"), kTrajectoryHeader, options.overwrite),
@@ -252,10 +253,12 @@ class SimulationRun {
                   m_.duration_s, s_.wall_time_s, s_.real_time_factor, s_.real_time_factor < 10.0 ? 2 : 0,
                   s_.final_spread_m);
     logger_->flush();
+    running_.finish();
   }
 
   const Scenario& scenario_;
   const SimulationOptions& options_;
+  log::RunningMarker running_;              ///< until metrics.json and the plot are written (first: before any log)
   std::shared_ptr<spdlog::logger> logger_;  // this run's own logger: studies run simulations in parallel
   Simulator sim_;
   log::CsvWriter traj_;

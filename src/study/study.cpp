@@ -16,6 +16,7 @@
 #include "morepucks/app/run_description.hpp"
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/log_format.hpp"
+#include "morepucks/log/output_dir.hpp"
 #include "morepucks/log/progress.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -203,6 +204,7 @@ StudyOutcome runStudy(const StudyOptions& o) {
     runs = shardOf(runs, *o.shard);
   }
   prepareFolder(o, study);
+  log::RunningMarker running(o.out_dir);  // until every run is recorded and the tables written
   const std::string jsonl = (fs::path(o.out_dir) / "runs.jsonl").string();
   bool cut = false;
   std::vector<RunRecord> records = readRecords(jsonl, &cut);
@@ -297,6 +299,9 @@ StudyOutcome runStudy(const StudyOptions& o) {
     out.failed += r.ok ? 0 : 1;
   }
   writeTables(o.out_dir, o.grid, records, (fs::path(o.out_dir) / "series").string());
+  if (!out.interrupted && records.size() >= runs.size()) {
+    running.finish();  // (an interrupted study keeps it: --resume finishes it)
+  }
   return out;
 }
 

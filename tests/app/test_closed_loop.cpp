@@ -551,7 +551,9 @@ bool hasRows(const std::string& dir, const char* file, std::size_t rows) {
 TEST(ClosedLoop, SigkillLeavesParseableLogs) {
   morepucks::test::TempDir dir;
   const std::string out = dir.file("k");
-  auto child = spawnRun(out, morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  auto child = std::make_unique<morepucks::test::ChildProcess>(std::vector<std::string>{
+      morepucks::test::binaryPath("morepucks-cli"), "run", "--experiment",
+      morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"), "--out", out, "--no-progress"});
   // Killed while running, once both logs have rows on disk (not after a guessed time).
   // (poses.csv has one row per robot and frame: 8 robots, so 200 rows are about 25 snapshots.)
   ASSERT_TRUE(waitFor([&] { return hasRows(out, "poses.csv", 200) && hasRows(out, "commands.csv", 11); }))
@@ -568,6 +570,11 @@ TEST(ClosedLoop, SigkillLeavesParseableLogs) {
     }
   }
   EXPECT_GT(readPosesCsv(dir.file("k/poses.csv")).size(), 10U);
+  // log.txt holds what was logged before the kill (each line is written as it is logged), and the
+  // folder says the run did not end.
+  EXPECT_GT(std::filesystem::file_size(dir.file("k/log.txt")), 0U);
+  EXPECT_TRUE(std::filesystem::exists(dir.file("k/RUNNING")));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("k/metrics.json")));
 }
 
 TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {

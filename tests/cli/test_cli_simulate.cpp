@@ -2,6 +2,8 @@
 // End-to-end tests of the morepucks-cli executable.
 #include <signal.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -57,6 +59,7 @@ TEST(Cli, SimulateWritesTrajectoryMetricsAndPlot) {
                        " --out " + dir.file("run") + " --no-progress");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find(dir.file("run") + "/trajectory.csv"), std::string::npos) << "says where the logs are";
+  EXPECT_FALSE(std::filesystem::exists(dir.file("run/RUNNING"))) << "a run that ended removes its marker";
   const auto rows = lines(test::readFile(dir.file("run/trajectory.csv")));
   ASSERT_GT(rows.size(), 9U);
   EXPECT_EQ(rows[0].rfind("t,robot,x_m,y_m,theta_rad", 0), 0U);
@@ -162,28 +165,63 @@ TEST(Cli, StudyRunsShardsMergesAndRefusesABadSetInOneLine) {
   EXPECT_NE(bad.output.find("--set /defaults/controler/name:"), std::string::npos) << bad.output;
 }
 
-TEST(Cli, SigkillLeavesAParseableTrajectory) {
+/// Every line of a CSV but the last (which a kill may cut) has `commas` commas.
+void expectWholeLines(const std::string& path, std::size_t commas, const std::string& when) {
+  const auto rows = lines(test::readFile(path));
+  ASSERT_GE(rows.size(), 1U) << path << " " << when;
+  for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
+    ASSERT_EQ(static_cast<std::size_t>(std::count(rows[i].begin(), rows[i].end(), ',')), commas)
+        << path << " line " << i + 1 << " " << when << ": " << rows[i];
+  }
+}
+
+TEST(Cli, SigkillAtAnyInstantLeavesReadableLogsAndAMarkedFolder) {
   test::TempDir dir;
-  // A long, large run: 128 robots for an hour of simulated time.
+  // A long, large run: 64 robots for an hour of simulated time, every log on.
   test::writeFile(dir.file("long.json"), R"({"duration_s": 3600, "log_period_s": 0.001, "collisions": false,
       "defaults": {"controller": {"name": "constant_wheel_speeds", "params": {"left_steps_s": 100, "right_steps_s": 120}}},
       "random_start": {"count": 64, "min_separation_m": 0.05}})");
+  // Killed at several instants, each once some rows have reached the file (not after a guessed time).
+  for (const std::size_t after : {100U, 3000U, 20000U}) {
+    const std::string out = dir.file("k" + std::to_string(after));
+    const std::string when = "(killed after " + std::to_string(after) + " rows)";
+    test::ChildProcess child(
+        {cli(), "simulate", "--scenario", dir.file("long.json"), "--out", out, "--no-progress", "--no-plot"});
+    ASSERT_TRUE(test::waitFor([&] { return test::countLines(out + "/trajectory.csv") > after; })) << child.output();
+    child.signal(SIGKILL);
+    ASSERT_TRUE(child.wait().has_value());
+    ASSERT_TRUE(child.signaled()) << "the run should still have been going";
+    EXPECT_GT(lines(test::readFile(out + "/trajectory.csv")).size(), after) << when;
+    expectWholeLines(out + "/trajectory.csv", 10, when);
+    expectWholeLines(out + "/diagnostics.csv", 3, when);
+    EXPECT_EQ(lines(test::readFile(out + "/events.csv")).front().rfind("t,", 0), 0U) << "events.csv has its header";
+    EXPECT_NE(test::readFile(out + "/log.txt").find("scenario \""), std::string::npos)
+        << "log.txt holds what was logged before the kill " << when;
+    EXPECT_TRUE(std::filesystem::exists(out + "/RUNNING")) << "the folder says the run did not end " << when;
+    EXPECT_FALSE(std::filesystem::exists(out + "/metrics.json")) << when;
+  }
+}
+
+TEST(Cli, AStudyKilledMidWayIsMarkedAndResumeFinishesIt) {
+  test::TempDir dir;
+  const std::string scenario = test::sourcePath("config/scenarios/formation.json");
+  const std::string out = dir.file("st");
   test::ChildProcess child(
-      {cli(), "simulate", "--scenario", dir.file("long.json"), "--out", dir.file("k"), "--no-progress", "--no-plot"});
-  // Killed once batches of rows have reached the file (not after a guessed time).
-  ASSERT_TRUE(test::waitFor([&] { return test::countLines(dir.file("k/trajectory.csv")) > 100; })) << child.output();
+      {cli(), "study", "--no-progress", "--seeds", "12", "--jobs", "1", "--scenario", scenario, "--out", out});
+  // Killed once a few runs are recorded (runs.jsonl holds a line per finished run).
+  ASSERT_TRUE(test::waitFor([&] { return test::countLines(out + "/runs.jsonl") >= 3; })) << child.output();
   child.signal(SIGKILL);
   ASSERT_TRUE(child.wait().has_value());
-  ASSERT_TRUE(child.signaled()) << "the run should still have been going";
-  const auto rows = lines(test::readFile(dir.file("k/trajectory.csv")));
-  ASSERT_GT(rows.size(), 100U) << "rows are flushed in batches while running";
-  for (std::size_t i = 1; i + 1 < rows.size(); ++i) {
-    std::size_t commas = 0;
-    for (char c : rows[i]) {
-      commas += c == ',' ? 1 : 0;
-    }
-    ASSERT_EQ(commas, 10U) << "line " << i << ": " << rows[i];
-  }
+  ASSERT_TRUE(child.signaled()) << "the study should still have been going: " << child.output();
+  EXPECT_TRUE(std::filesystem::exists(out + "/RUNNING"));
+  const std::size_t recorded = test::countLines(out + "/runs.jsonl");
+  ASSERT_LT(recorded, 12U);
+  const auto r = test::runCommand(cli() + " study --no-progress --seeds 12 --jobs 1 --resume --scenario " + scenario +
+                                  " --out " + out + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("12 runs: " + std::to_string(12 - recorded) + " done now"), std::string::npos) << r.output;
+  EXPECT_EQ(lines(test::readFile(out + "/runs.csv")).size(), 13U) << "a header and 12 rows";
+  EXPECT_FALSE(std::filesystem::exists(out + "/RUNNING")) << "finished: the marker goes";
 }
 
 TEST(Cli, SigintStopsCleanlyAndWritesMetrics) {

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // libFuzzer target for everything that parses bytes coming from a robot: the incremental
 // ReplyReader (binary/line switching, CR LF handling), ASCII reply lines, binary replies, stream
-// frames and the extension's negotiation replies. Invariants are checked with __builtin_trap.
+// frames and the extension's negotiation replies. Invariants are checked with __builtin_trap:
+// binary replies come only at the expected length, lines without CR or LF, values are stored only
+// from lines that parse, stream frames only from stream lines, and after any input the reader
+// reads a reply line that follows a line break whole (it resynchronises).
 // Build and run: .ci/fuzz.sh (docs/testing.md, Fuzzing).
 #include <cstddef>
 #include <cstdint>
@@ -77,6 +80,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (void)escapeBytes(e.line);
     }
   }
+
+  // Resynchronisation: whatever the input left in the reader, a line break and then a reply line
+  // read as that line (what the link relies on after garbage on the radio).
+  reader.expectLines();
+  events.clear();
+  const std::string good = "\r\nq,123,-45\r\n";
+  reader.feed(reinterpret_cast<const std::uint8_t*>(good.data()), good.size(), events);
+  check(!events.empty() && events.back().kind == ReplyReader::Event::Kind::line && events.back().line == "q,123,-45");
+  SensorValues resync;
+  check(storeAsciiValues('Q', parseAsciiLine(events.back().line, 'Q', 2), resync) && resync.steps &&
+        (*resync.steps)[0] == 123 && (*resync.steps)[1] == -45);
 
   // 2. A whole buffer as one binary reply: exactly the expected length decodes, others throw.
   try {

@@ -243,18 +243,31 @@ TEST(ChannelReference, DenseGroupNoDelay) {
 }
 
 TEST(ChannelReference, LongDelaySeesOldPositions) {
-  runBoth({0.4, 0.4, 0.37, 0.1}, 13, 80, 3.0, 40);
+  const Totals t = runBoth({0.4, 0.4, 0.37, 0.1}, 13, 80, 3.0, 40);
+  EXPECT_GT(t.neighbours, 10000U);
+  EXPECT_GT(t.messages, 10000U);
 }
 
 TEST(ChannelReference, UnlimitedRanges) {
-  runBoth({kInf, kInf, 0.05, 0.2}, 14, 40, 2.0, 20);
-  runBoth({0.3, kInf, 0.0, 0.2}, 15, 40, 2.0, 20);
-  runBoth({kInf, 0.3, 0.0, 0.2}, 16, 40, 2.0, 20);
+  const Totals both = runBoth({kInf, kInf, 0.05, 0.2}, 14, 40, 2.0, 20);
+  const Totals sensing_limited = runBoth({0.3, kInf, 0.0, 0.2}, 15, 40, 2.0, 20);
+  const Totals talk_limited = runBoth({kInf, 0.3, 0.0, 0.2}, 16, 40, 2.0, 20);
+  // The ranges act (the comparisons above agree answer by answer; these check there was much to agree on).
+  EXPECT_GT(both.neighbours, 3 * sensing_limited.neighbours) << "an unlimited sensing range sees far more";
+  EXPECT_GT(talk_limited.neighbours, 3 * sensing_limited.neighbours);
+  EXPECT_GT(sensing_limited.messages, 5 * talk_limited.messages) << "an unlimited radio delivers far more";
+  EXPECT_GT(both.messages, 5 * talk_limited.messages);
+  EXPECT_GT(talk_limited.messages, 0U);
+  EXPECT_GT(sensing_limited.neighbours, 0U);
 }
 
 TEST(ChannelReference, ZeroRangeAndNoLoss) {
-  runBoth({0.0, 0.0, 0.0, 0.0}, 17, 30, 1.0, 10);
-  runBoth({0.6, 0.6, 0.0, 0.0}, 18, 60, 2.0, 10);
+  const Totals zero = runBoth({0.0, 0.0, 0.0, 0.0}, 17, 30, 1.0, 10);
+  EXPECT_EQ(zero.messages, 0U) << "a zero radio range delivers nothing";
+  EXPECT_GT(zero.neighbours, 0U) << "whole-group controllers still see everyone";
+  const Totals lossless = runBoth({0.6, 0.6, 0.0, 0.0}, 18, 60, 2.0, 10);
+  EXPECT_GT(lossless.neighbours, 5000U);
+  EXPECT_GT(lossless.messages, 10000U);
 }
 
 TEST(ChannelReference, ChangingTheConfigTakesEffect) {

@@ -175,16 +175,37 @@ TEST(Runners, StopEndsAnEndlessPacedSourcePromptly) {
   EXPECT_GT(published.load(), 3);
 }
 
+/// Set when the thread that touched it ends (a thread_local's destructor runs as its thread exits,
+/// before a join of that thread returns).
+struct ThreadEnd {
+  std::atomic<bool>* ended = nullptr;
+  ~ThreadEnd() {
+    if (ended != nullptr) {
+      ended->store(true);
+    }
+  }
+};
+
 TEST(Runners, DestructorsJoinRunningThreads) {
-  GeneratedSource source([](Timestamp, std::uint64_t) { return cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)); }, 500.0, -1,
-                         Pacing::real_time, SourceInfo{"endless", 8, 8, 500.0, -1});
+  static std::atomic<bool> capture_thread_ended{false};
+  static std::atomic<std::thread::id> capture_thread{};
+  GeneratedSource source(
+      [](Timestamp, std::uint64_t) {
+        thread_local ThreadEnd end{&capture_thread_ended};
+        capture_thread.store(std::this_thread::get_id());
+        return cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0));
+      },
+      500.0, -1, Pacing::real_time, SourceInfo{"endless", 8, 8, 500.0, -1});
   FrameBuffer buffer(2);
   {
     CaptureRunner capture(source, buffer);
     capture.start();
     ASSERT_TRUE(morepucks::test::waitFor([&] { return capture.framesCaptured() > 0; }));
+    EXPECT_NE(capture_thread.load(), std::this_thread::get_id()) << "frames come from the runner's own thread";
+    EXPECT_FALSE(capture_thread_ended.load());
   }  // must not hang or terminate
-  SUCCEED();
+  // The destructor returned: the capture thread has ended (it was joined, not left running).
+  EXPECT_TRUE(capture_thread_ended.load());
 }
 
 TEST(Runners, CaptureErrorsAreReportedAndCloseTheBuffer) {
