@@ -556,6 +556,9 @@ bool Runtime::finished() const {
   if (impl_->vision.captureEnded()) {
     return true;  // the source ended (video file) or failed
   }
+  if (!impl_->vision.failure().empty()) {
+    return true;  // the processing failed (a log that cannot be written: a full disk): nothing is recorded any more
+  }
   return experiment_.duration_s > 0.0 && elapsedSeconds() >= experiment_.duration_s;
 }
 

@@ -78,6 +78,8 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
       r.metrics = flattenMetrics(runExperiment(e, run_dir, interrupt, interrupted));
       writeRunSeries(log::findLogFile(run_dir, "diagnostics.csv"), series_csv);
       r.ok = true;
+    } catch (const IoError&) {
+      throw;  // (the machine's, not the run's: a full disk stops the study)
     } catch (const std::exception& e) {
       r.error = e.what();
       r.metrics.clear();
@@ -104,6 +106,8 @@ RunRecord execute(const RunSpec& spec, const Loaded& scenario, const std::vector
       r.success = metrics.at("success").get<bool>();
     }
     r.ok = true;
+  } catch (const IoError&) {
+    throw;  // (the machine's, not the run's: a full disk stops the study)
   } catch (const std::exception& e) {
     r.ok = false;
     r.error = e.what();
@@ -230,15 +234,26 @@ StudyOutcome runStudy(const StudyOptions& o) {
   std::ofstream file(jsonl, std::ios::app);
   std::atomic<std::size_t> next{0};
   std::atomic<bool> stopped{false};
-  unsigned idle = 0;  // workers that have finished (mutex)
+  std::string io_error;  // the first run that could not write its files (mutex)
+  unsigned idle = 0;     // workers that have finished (mutex)
   const auto worker = [&]() {
     for (std::size_t i = next++; i < todo.size() && !stopped; i = next++) {
       const RunSpec& spec = todo[i];
       const std::string dir = (fs::path(o.out_dir) / "runs" / std::to_string(spec.index)).string();
       bool interrupted = false;
-      RunRecord r = execute(spec, scenarios[static_cast<std::size_t>(spec.scenario)], o.grid, dir,
-                            (fs::path(o.out_dir) / "series" / (std::to_string(spec.index) + ".csv")).string(),
-                            o.interrupt, o.threads_per_run, interrupted);
+      RunRecord r;
+      try {
+        r = execute(spec, scenarios[static_cast<std::size_t>(spec.scenario)], o.grid, dir,
+                    (fs::path(o.out_dir) / "series" / (std::to_string(spec.index) + ".csv")).string(), o.interrupt,
+                    o.threads_per_run, interrupted);
+      } catch (const IoError& e) {  // a log that cannot be written (a full disk): no more runs
+        std::lock_guard<std::mutex> lock(mutex);
+        if (io_error.empty()) {
+          io_error = e.what();
+        }
+        stopped = true;
+        interrupted = true;  // (not recorded: --resume runs it again)
+      }
       if (!o.keep_runs) {
         std::error_code ec;
         fs::remove_all(dir, ec);
@@ -294,6 +309,10 @@ StudyOutcome runStudy(const StudyOptions& o) {
     }
   }
   file.close();
+  if (!io_error.empty()) {
+    throw IoError(fmt::format("{}; the study stopped with {} of {} runs recorded (--resume finishes it)", io_error,
+                              records.size(), runs.size()));
+  }
   out.interrupted = stopped;
   for (const auto& r : records) {
     out.failed += r.ok ? 0 : 1;

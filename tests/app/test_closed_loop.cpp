@@ -577,6 +577,41 @@ TEST(ClosedLoop, SigkillLeavesParseableLogs) {
   EXPECT_FALSE(std::filesystem::exists(dir.file("k/metrics.json")));
 }
 
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    out.push_back(line);
+  }
+  return out;
+}
+
+// A full disk, as RLIMIT_FSIZE makes it (SIGXFSZ ignored, so writes fail with EFBIG): the run ends at
+// once, every robot stopped and confirmed, one error line naming the file, no metrics.json, and the
+// folder marked as cut short.
+TEST(ClosedLoop, AFullDiskStopsEveryRobotAndEndsTheRunWithOneLine) {
+  morepucks::test::TempDir dir;
+  const std::string out = dir.file("full");
+  const auto r = morepucks::test::runCommand("sh -c \"trap '' XFSZ; ulimit -f 200; exec " +
+                                             morepucks::test::binaryPath("morepucks-cli") + " run --experiment " +
+                                             morepucks::test::sourcePath("config/experiments/sim-rendezvous.json") +
+                                             " --out " + out + " --no-progress --duration 600\" 2>&1");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  std::size_t error_lines = 0;
+  for (const auto& line : lines(r.output)) {
+    error_lines += line.find(": error: ") != std::string::npos ? 1 : 0;
+  }
+  EXPECT_EQ(error_lines, 1U) << r.output;
+  EXPECT_NE(r.output.find("write failed: File too large"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(out + "/RUNNING"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/metrics.json"));
+  const std::string events = morepucks::test::readFile(out + "/events.csv");
+  EXPECT_NE(events.find("experiment stopped; 8 of 8 robots confirmed their stop"), std::string::npos) << events;
+  EXPECT_NE(morepucks::test::readFile(out + "/log.txt").find("File too large"), std::string::npos)
+      << "log.txt says why";
+}
+
 TEST(ClosedLoop, SigintStopsTheRobotsAndEndsCleanly) {
   morepucks::test::TempDir dir;
   const std::string out = dir.file("i");

@@ -224,6 +224,31 @@ TEST(Cli, AStudyKilledMidWayIsMarkedAndResumeFinishesIt) {
   EXPECT_FALSE(std::filesystem::exists(out + "/RUNNING")) << "finished: the marker goes";
 }
 
+TEST(Cli, AFullDiskEndsSimulateAndStudyWithOneLineAndNoMetrics) {
+  test::TempDir dir;
+  test::writeFile(dir.file("long.json"), R"({"duration_s": 600, "log_period_s": 0.001,
+      "defaults": {"controller": {"name": "constant_wheel_speeds"}}, "random_start": {"count": 16}})");
+  // RLIMIT_FSIZE with SIGXFSZ ignored: writes past 100 kB fail with EFBIG, as on a full disk.
+  const std::string limit = "sh -c \"trap '' XFSZ; ulimit -f 200; exec " + cli();
+  const auto r = test::runCommand(limit + " simulate --no-progress --scenario " + dir.file("long.json") + " --out " +
+                                  dir.file("sim") + "\" 2>&1");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const auto errors = lines(r.output);
+  EXPECT_EQ(std::count_if(errors.begin(), errors.end(),
+                          [](const std::string& l) { return l.find(": error: ") != std::string::npos; }),
+            1)
+      << r.output;
+  EXPECT_NE(r.output.find("trajectory.csv: write failed: File too large"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("sim/metrics.json")));
+  EXPECT_TRUE(std::filesystem::exists(dir.file("sim/RUNNING")));
+  const auto s = test::runCommand(limit + " study --no-progress --seeds 2 --jobs 1 --scenario " +
+                                  dir.file("long.json") + " --out " + dir.file("st") + "\" 2>&1");
+  EXPECT_EQ(s.exit_code, 1) << s.output;
+  EXPECT_NE(s.output.find("the study stopped with 0 of 2 runs recorded"), std::string::npos) << s.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("st/runs.csv"))) << "no tables of a study that could not run";
+  EXPECT_TRUE(std::filesystem::exists(dir.file("st/RUNNING")));
+}
+
 TEST(Cli, SigintStopsCleanlyAndWritesMetrics) {
   test::TempDir dir;
   test::writeFile(dir.file("long.json"), R"({"duration_s": 36000,
