@@ -141,7 +141,8 @@ int editScenario(const EditArgs& a, const nlohmann::json& document) {
     }
   }
   for (const auto& p : a.params) {
-    const auto [id, assignment] = split(p, ':', "--param");
+    const auto [robot, assignment] = split(p, ':', "--param");
+    const RobotId id = robot;  // (a binding a lambda can capture)
     const auto& robots = editor.scenario().robots;
     const auto r = std::find_if(robots.begin(), robots.end(), [&](const sim::RobotSpec& s) { return s.id == id; });
     if (r == robots.end()) {

@@ -41,13 +41,13 @@ std::string firstUnknown(const CLI::App& app, int argc, char** argv) {
   const CLI::App* at = &app;
   bool option_value = false;  // the word after an option that takes a value
   for (int i = 1; i < argc; ++i) {
-    const std::string word = argv[i];
+    std::string word = argv[i];
     if (option_value && word.rfind("--", 0) != 0) {
       option_value = false;  // (a value, maybe negative; the values of multi-value options are not told apart)
       continue;
     }
     if (word.rfind("--", 0) == 0 || (word.size() == 2 && word[0] == '-')) {
-      const std::string name = word.substr(0, word.find('='));
+      std::string name = word.substr(0, word.find('='));
       const CLI::Option* o = nullptr;
       for (const CLI::App* a = at; a != nullptr && o == nullptr; a = a->get_parent()) {
         o = a->get_option_no_throw(name);
@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const std::string unknown = firstUnknown(app, argc, argv);
     const std::string what = unknown.empty()              ? oneLine(e.what())
-                             : unknown.rfind("-", 0) == 0 ? "unknown option " + unknown
+                             : unknown.rfind('-', 0) == 0 ? "unknown option " + unknown
                                                           : "unknown command " + unknown;
     fmt::print(stderr, "{}: usage error: {} (see {} --help)\n", name, what, name);
     return cli::kExitUsage;

@@ -577,16 +577,6 @@ TEST(ClosedLoop, SigkillLeavesParseableLogs) {
   EXPECT_FALSE(std::filesystem::exists(dir.file("k/metrics.json")));
 }
 
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    out.push_back(line);
-  }
-  return out;
-}
-
 // A full disk, as RLIMIT_FSIZE makes it (SIGXFSZ ignored, so writes fail with EFBIG): the run ends at
 // once, every robot stopped and confirmed, one error line naming the file, no metrics.json, and the
 // folder marked as cut short.
@@ -599,7 +589,7 @@ TEST(ClosedLoop, AFullDiskStopsEveryRobotAndEndsTheRunWithOneLine) {
                                              " --out " + out + " --no-progress --duration 600\" 2>&1");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   std::size_t error_lines = 0;
-  for (const auto& line : lines(r.output)) {
+  for (const auto& line : morepucks::test::splitLines(r.output)) {
     error_lines += line.find(": error: ") != std::string::npos ? 1 : 0;
   }
   EXPECT_EQ(error_lines, 1U) << r.output;

@@ -20,13 +20,7 @@ std::string cli() {
 }
 
 std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  std::string l;
-  while (std::getline(in, l)) {
-    out.push_back(l);
-  }
-  return out;
+  return test::splitLines(text);
 }
 
 TEST(Cli, HelpOnEverySubcommand) {

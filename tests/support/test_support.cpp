@@ -76,6 +76,16 @@ CommandResult runCommand(const std::string& command) {
   return r;
 }
 
+std::vector<std::string> splitLines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    out.push_back(line);
+  }
+  return out;
+}
+
 std::size_t countLines(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::size_t n = 0;

@@ -75,6 +75,8 @@ bool waitFor(Pred&& pred) {
 
 /// Number of complete lines ('\n'-terminated) in a file; 0 if it does not exist.
 std::size_t countLines(const std::string& path);
+/// The lines of `text` (without their '\n'; a last line without one included).
+std::vector<std::string> splitLines(const std::string& text);
 
 /// A child process (argv[0] is the executable's path) whose stdout and stderr go to one pipe that a
 /// thread drains into output(). Lets a test signal the child only after an event it printed.

@@ -31,7 +31,7 @@ class RowSlices {
 
   /// A slice at least this long is compressed on its own (a member of a few tens of kilobytes
   /// compresses about as well as the writer's own batches; shorter ones go through them).
-  static constexpr std::size_t kMemberBytes = 32 * 1024;
+  static constexpr std::size_t kMemberBytes = std::size_t{32} * 1024;
 
  private:
   struct Slice {
