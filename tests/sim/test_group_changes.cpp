@@ -68,18 +68,20 @@ class ForceOnly final : public control::ControlFunction {
   }
 };
 
-/// Reports the IR readings it is given (or -1 when it has none).
+/// Reports the IR readings it is given (or -1 when it has none), declaring that it reads them
+/// (test_ir_probe) or not (test_undeclared_ir_probe).
+template <bool Declares>
 class IrProbe final : public control::ControlFunction {
  public:
   using Params = control::NoParams;
   explicit IrProbe(const Params& /*p*/) {}
   static control::ControllerDescription describe() {
-    return {"test_ir_probe",
+    return {Declares ? "test_ir_probe" : "test_undeclared_ir_probe",
             "test",
             "reports IR0 and IR3",
             control::ViewScope::neighbourhood,
             control::CommandKind::velocity,
-            true};
+            Declares};
   }
   control::ControlOutput step(const control::ControlInput& in) override {
     control::ControlOutput out{control::Command::velocity({0.0, 0.0}), {}, {}};
@@ -89,26 +91,10 @@ class IrProbe final : public control::ControlFunction {
   }
 };
 
-/// The same report, from a controller that does not declare that it reads the IR sensors.
-class UndeclaredIrProbe final : public control::ControlFunction {
- public:
-  using Params = control::NoParams;
-  explicit UndeclaredIrProbe(const Params& /*p*/) {}
-  static control::ControllerDescription describe() {
-    return {"test_undeclared_ir_probe", "test", "reports IR0 without declaring it", control::ViewScope::neighbourhood,
-            control::CommandKind::velocity};
-  }
-  control::ControlOutput step(const control::ControlInput& in) override {
-    control::ControlOutput out{control::Command::velocity({0.0, 0.0}), {}, {}};
-    out.diagnostics = {{"ir0", in.proximity ? (*in.proximity)[0] : -1.0}};
-    return out;
-  }
-};
-
 }  // namespace morepucks::group_test
-MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::UndeclaredIrProbe);
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::IrProbe<false>);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::StepCounter);
-MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::IrProbe);
+MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::IrProbe<true>);
 MOREPUCKS_REGISTER_CONTROLLER(morepucks::group_test::ForceOnly);
 
 namespace morepucks::sim {
