@@ -14,19 +14,23 @@
 
 namespace {
 
+/// The subcommand of `at` called `word`, or nullptr.
+const CLI::App* subcommandNamed(const CLI::App* at, const std::string& word) {
+  for (const CLI::App* s : at->get_subcommands([](const CLI::App*) { return true; })) {
+    if (s->get_name() == word) {
+      return s;
+    }
+  }
+  return nullptr;
+}
+
 /// "morepucks-cli" and the subcommands named on the command line ("morepucks-cli study merge"), for
 /// messages about a command line that did not parse.
 std::string invokedName(const CLI::App& app, int argc, char** argv) {
   std::string name = "morepucks-cli";
   const CLI::App* at = &app;
   for (int i = 1; i < argc; ++i) {
-    const CLI::App* sub = nullptr;
-    for (const CLI::App* s : at->get_subcommands([](const CLI::App*) { return true; })) {
-      if (s->get_name() == argv[i]) {
-        sub = s;
-      }
-    }
-    if (sub != nullptr) {
+    if (const CLI::App* sub = subcommandNamed(at, argv[i])) {
       name += " " + sub->get_name();
       at = sub;
     }
@@ -58,13 +62,7 @@ std::string firstUnknown(const CLI::App& app, int argc, char** argv) {
       option_value = o->get_type_size() != 0 && word.find('=') == std::string::npos;
       continue;
     }
-    const CLI::App* sub = nullptr;
-    for (const CLI::App* s : at->get_subcommands([](const CLI::App*) { return true; })) {
-      if (s->get_name() == word) {
-        sub = s;
-      }
-    }
-    if (sub != nullptr) {
+    if (const CLI::App* sub = subcommandNamed(at, word)) {
       at = sub;
     } else if (at->get_subcommands([](const CLI::App*) { return true; }).size() > 0 &&
                at->get_require_subcommand_min() > 0) {
@@ -133,13 +131,10 @@ int main(int argc, char** argv) {
   const std::string name = invokedName(app, argc, argv);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {
+      return app.exit(e);  // --help, --help-all, --version
+    }
     const std::string unknown = firstUnknown(app, argc, argv);
     const std::string what = unknown.empty()              ? oneLine(e.what())
                              : unknown.rfind('-', 0) == 0 ? "unknown option " + unknown

@@ -32,6 +32,7 @@ void EpuckBody::advance(double dt_s) {
   const double omega = (vr - vl) / geometry_.axle_m;
   const double th = pose_.theta_rad;
   const double dth = omega * dt_s;
+  const double next = wrapToPi(th + dth);
   if (std::abs(dth) < 1e-9) {
     // Straight line (second-order term keeps it exact to rounding for tiny turns).
     const double mid = th + 0.5 * dth;
@@ -46,13 +47,13 @@ void EpuckBody::advance(double dt_s) {
     const double c1 = std::cos(th + dth);
     pose_.x_m += r * (s1 - s0);
     pose_.y_m -= r * (c1 - c0);
-    if (wrapToPi(th + dth) == th + dth) {
-      arc_theta_ = th + dth;
+    if (next == th + dth) {  // (unwrapped: the next step starts from this very heading)
+      arc_theta_ = next;
       arc_sin_ = s1;
       arc_cos_ = c1;
     }
   }
-  pose_.theta_rad = wrapToPi(th + dth);
+  pose_.theta_rad = next;
   left_steps_ += left_real_ * dt_s;
   right_steps_ += right_real_ * dt_s;
 }

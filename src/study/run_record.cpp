@@ -10,10 +10,10 @@
 #include <set>
 
 #include <fmt/format.h>
-#include <spdlog/spdlog.h>
 
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/log/csv_writer.hpp"
+#include "morepucks/log/logging.hpp"
 #include "morepucks/model/error.hpp"
 
 namespace morepucks::study {
@@ -70,7 +70,8 @@ namespace {
 
 /// The last line of runs.jsonl is not a whole record: a run killed while its record was written.
 void skipCut(const std::string& where, bool* cut) {
-  spdlog::warn("{}: not a whole run record (a study killed while writing it?): skipped; --resume runs it again", where);
+  log::logger()->warn("{}: not a whole run record (a study killed while writing it?): skipped; --resume runs it again",
+                      where);
   if (cut != nullptr) {
     *cut = true;
   }

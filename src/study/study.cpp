@@ -356,13 +356,9 @@ void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
   fs::create_directories(out_dir);
   log::writeFileAtomically((fs::path(out_dir) / "study.json").string(),
                            nlohmann::json{{"study", *study}}.dump(2) + "\n");
-  std::string lines;
   std::sort(records.begin(), records.end(),
             [](const RunRecord& a, const RunRecord& b) { return a.spec.index < b.spec.index; });
-  for (const auto& r : records) {
-    lines += toJson(r).dump() + "\n";
-  }
-  log::writeFileAtomically((fs::path(out_dir) / "runs.jsonl").string(), lines);
+  rewriteRecords((fs::path(out_dir) / "runs.jsonl").string(), records);
   fs::create_directories(fs::path(out_dir) / "series");
   for (const auto& d : dirs) {
     for (const auto& f : fs::directory_iterator(fs::path(d) / "series")) {
