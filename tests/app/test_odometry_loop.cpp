@@ -151,7 +151,10 @@ TEST(OdometryLoop, PushingAWallIsASlipAndCirclesCalibrateTheWheels) {
           {"id": 2, "initial_pose": [1.3, 0.75, 0.0], "wheel_diameter_m": )" +
           std::to_string(configured) + R"(, "controller": {"name": "constant_wheel_speeds",
            "params": {"left_steps_s": 300, "right_steps_s": 500}}}])",
-      R"("duration_s": 12, "safety_filter": {"enabled": false},
+      // The wall margin at 0: pushing the wall, the fused pose runs ahead of the camera's until the
+      // slip watch concludes, and with a slow camera (a sanitizer build) the default 20 mm margin
+      // latched the robot before that, so it stopped pushing.
+      R"("duration_s": 12, "safety_filter": {"enabled": false}, "safety": {"arena_margin_m": 0},
          "simulation": {"wheel_diameter_error": 0, "wheel_error": 0})");
   const nlohmann::json m = runToEnd(e, dir.file("run"));
   std::vector<std::map<std::string, std::string>> slips;
