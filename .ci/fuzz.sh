@@ -10,7 +10,7 @@ set -eu
 SECONDS_EACH=${1:-20}
 BUILD_DIR=${2:-build-fuzz}
 [ $# -ge 2 ] && shift 2 || shift $#
-TARGETS=${*:-"comm_reply firmware wifi scenario experiment vision_config poses_csv"}
+TARGETS=${*:-"comm_reply firmware wifi scenario experiment vision_config poses_csv plan study_records options edit truth_csv"}
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 B="$SRC/$BUILD_DIR"
 LOCK=${MOREPUCKS_BUILD_LOCK:-/tmp/morepucks-build.lock}

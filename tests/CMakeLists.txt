@@ -11,25 +11,22 @@ target_compile_definitions(morepucks_test_support PUBLIC
   MOREPUCKS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MOREPUCKS_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-# morepucks_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <labels...>] [PTY])
-# One gtest executable per area; tests are discovered at build time. PTY marks suites that open
-# pseudo-terminals (emulated e-pucks): ctest never runs two of them at once, because a terminal
-# freed by one test (a killed robot) can be handed to another test's robot, and a link that
-# reconnects would then talk to the wrong robot.
+# morepucks_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <label>])
+# One gtest executable per area; tests are discovered at build time. Suites that open
+# pseudo-terminals (emulated e-pucks) run side by side like any other: an emulator in a test process
+# gives its device as a symlink of its own, removed before the terminal closes
+# (comm::EmulatorConfig::private_link), so a link reconnecting after its robot was killed finds no
+# device, never the /dev/pts/N the system has handed to another test's robot.
 function(morepucks_add_test name)
-  cmake_parse_arguments(ARG "PTY" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE morepucks_test_support morepucks::settings GTest::gtest_main ${ARG_LIBS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   list(LENGTH ARG_LABELS label_count)
   if(NOT label_count EQUAL 1)
     # gtest_discover_tests writes PROPERTIES unquoted: a second label would shift every later
-    # key/value pair (the RESOURCE_LOCK and ENVIRONMENT would be lost).
+    # key/value pair (the ENVIRONMENT would be lost).
     message(FATAL_ERROR "morepucks_add_test(${name}): give exactly one label")
-  endif()
-  set(lock "")
-  if(ARG_PTY)
-    set(lock RESOURCE_LOCK pty)
   endif()
   set(env "")
   if(MOREPUCKS_ENABLE_ASAN)
@@ -37,7 +34,7 @@ function(morepucks_add_test name)
   elseif(MOREPUCKS_ENABLE_TSAN)
     set(env ENVIRONMENT "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizers/tsan.supp:halt_on_error=1")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ${lock} ${env}
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ${env}
                        WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endfunction()
 

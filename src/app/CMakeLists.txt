@@ -21,7 +21,8 @@ add_library(morepucks_app STATIC
   odometry_calibration.cpp
   latency.cpp
   run_description.cpp
-  scenario_editor.cpp)
+  scenario_editor.cpp
+  edit_syntax.cpp)
 add_library(morepucks::app ALIAS morepucks_app)
 target_link_libraries(morepucks_app PUBLIC morepucks::vision morepucks::comm morepucks::sim morepucks::control
                       morepucks::log morepucks::settings opencv_videoio opencv_imgproc)

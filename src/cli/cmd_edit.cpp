@@ -3,16 +3,15 @@
 //   [--controller ID=NAME]... [--param ID:NAME=VALUE]... [--widgets ID=LIST]...
 // The GUI's experiment edits from the command line, through app::ExperimentEditor; on a scenario
 // (told from the file's content) the same edits but widgets, through app::ScenarioEditor.
-#include <algorithm>
 #include <filesystem>
 #include <memory>
 
 #include <fmt/format.h>
 
+#include "morepucks/app/edit_syntax.hpp"
 #include "morepucks/app/experiment_editor.hpp"
 #include "morepucks/app/run_description.hpp"
 #include "morepucks/app/scenario_editor.hpp"
-#include "morepucks/control/registry.hpp"
 #include "morepucks/log/atomic_file.hpp"
 #include "morepucks/model/error.hpp"
 #include "morepucks/model/json_reader.hpp"
@@ -33,77 +32,6 @@ struct EditArgs {
   std::vector<std::string> params;
   std::vector<std::string> widgets;
 };
-
-/// "ID<sep>REST" -> (ID, REST). @throws InvalidArgument
-std::pair<RobotId, std::string> split(const std::string& text, char sep, const char* option) {
-  const auto at = text.find(sep);
-  try {
-    std::size_t used = 0;
-    const int id = at == std::string::npos ? 0 : std::stoi(text.substr(0, at), &used);
-    if (at != std::string::npos && used == at && at + 1 < text.size()) {
-      return {RobotId{id}, text.substr(at + 1)};
-    }
-  } catch (const std::exception&) {  // NOLINT(bugprone-empty-catch): reported below
-  }
-  throw InvalidArgument(fmt::format("{} expects ID{}..., got \"{}\"", option, sep, text));
-}
-
-const app::ExperimentRobot& robotOf(const app::ExperimentEditor& editor, RobotId id, const char* option) {
-  const app::ExperimentRobot* r = editor.robot(id);
-  if (r == nullptr) {
-    throw InvalidArgument(fmt::format("{}: the experiment has no robot {}", option, id.value));
-  }
-  return *r;
-}
-
-void setController(app::ExperimentEditor& editor, const std::string& arg) {
-  const auto [id, name] = split(arg, '=', "--controller");
-  (void)robotOf(editor, id, "--controller");
-  editor.setController(id, name, control::ControllerRegistry::instance().resolve(name, {}));
-}
-
-/// `params` with NAME=VALUE of `assignment` (VALUE as JSON; a bare word is a string), checked
-/// against the controller's specs. @throws InvalidArgument, ConfigError
-control::ParamSet withParam(const std::string& controller, const control::ParamSet& params,
-                            const std::string& assignment, const std::string& arg) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw InvalidArgument(fmt::format("--param expects ID:NAME=VALUE, got \"{}\"", arg));
-  }
-  nlohmann::json values = params.toJson();
-  const std::string text = assignment.substr(eq + 1);
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
-  values[assignment.substr(0, eq)] = value.is_discarded() ? nlohmann::json(text) : value;
-  const auto* info = control::ControllerRegistry::instance().find(controller);
-  const JsonDocument doc = JsonDocument::parse(values.dump(), "--param");
-  return control::ParamSet::fromJson(info->params, doc.root(), info->name);
-}
-
-void setParam(app::ExperimentEditor& editor, const std::string& arg) {
-  const auto [id, assignment] = split(arg, ':', "--param");
-  const app::ExperimentRobot& r = robotOf(editor, id, "--param");
-  const std::string controller = r.controller;
-  editor.setController(id, controller, withParam(controller, r.params, assignment, arg));
-}
-
-void setWidgets(app::ExperimentEditor& editor, const std::string& arg) {
-  const auto [id, list] = split(arg, '=', "--widgets");
-  std::vector<app::WidgetKind> widgets;
-  for (std::size_t start = 0; start <= list.size();) {
-    const auto comma = std::min(list.find(',', start), list.size());
-    const std::string name = list.substr(start, comma - start);
-    const auto kind = app::widgetKindFromString(name);
-    if (!kind) {
-      throw InvalidArgument(
-          fmt::format("--widgets: unknown widget \"{}\" ({})", name, fmt::join(app::widgetKindNames(), ", ")));
-    }
-    widgets.push_back(*kind);
-    start = comma + 1;
-  }
-  if (!editor.setWidgets(id, widgets)) {
-    throw InvalidArgument(fmt::format("--widgets: the experiment has no robot {}", id.value));
-  }
-}
 
 void addRobots(app::ExperimentEditor& editor, int count) {
   for (int i = 0; i < count; ++i) {
@@ -135,21 +63,10 @@ int editScenario(const EditArgs& a, const nlohmann::json& document) {
   }
   editor.addRobots(a.add_robots);
   for (const auto& c : a.controllers) {
-    const auto [id, name] = split(c, '=', "--controller");
-    if (!editor.setController(id, name, control::ControllerRegistry::instance().resolve(name, {}))) {
-      throw InvalidArgument(fmt::format("--controller: the scenario has no robot {}", id.value));
-    }
+    app::applyEdit(editor, app::EditOption::controller, c);
   }
   for (const auto& p : a.params) {
-    const auto [robot, assignment] = split(p, ':', "--param");
-    const RobotId id = robot;  // (a binding a lambda can capture)
-    const auto& robots = editor.scenario().robots;
-    const auto r = std::find_if(robots.begin(), robots.end(), [&](const sim::RobotSpec& s) { return s.id == id; });
-    if (r == robots.end()) {
-      throw InvalidArgument(fmt::format("--param: the scenario has no robot {}", id.value));
-    }
-    const std::string controller = r->controller;
-    editor.setController(id, controller, withParam(controller, r->params, assignment, p));
+    app::applyEdit(editor, app::EditOption::param, p);
   }
   log::writeFileAtomically(a.out, editor.document().dump(2) + "\n");
   fmt::print("{}: {} robots (scenario)\n", a.out, editor.scenario().robots.size());
@@ -170,13 +87,13 @@ int edit(const EditArgs& a) {
   }
   addRobots(editor, a.add_robots);
   for (const auto& c : a.controllers) {
-    setController(editor, c);
+    app::applyEdit(editor, app::EditOption::controller, c);
   }
   for (const auto& p : a.params) {
-    setParam(editor, p);
+    app::applyEdit(editor, app::EditOption::param, p);
   }
   for (const auto& w : a.widgets) {
-    setWidgets(editor, w);
+    app::applyEdit(editor, app::EditOption::widgets, w);
   }
   if (editor.experiment().robots.empty()) {
     throw InvalidArgument("an experiment needs at least one robot");

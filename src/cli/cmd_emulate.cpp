@@ -102,6 +102,7 @@ int runEmulate(const EmulateOptions& o) {
     c.packet_ms = o.packet_ms;
     c.blackout_at_s = o.blackout_at_s;
     c.blackout_for_s = o.blackout_for_s;
+    c.private_link = false;  // it prints /dev/pts/N, or the --link-dir symlinks
     if (!o.link_dir.empty()) c.link_path = (std::filesystem::path(o.link_dir) / fmt::format("epuck{}", i)).string();
     robots.push_back(std::make_unique<comm::EmulatedEpuck>(c));
     fmt::print("robot {}: {}\n", i, robots.back()->devicePath());

@@ -3,12 +3,14 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <signal.h>
 #include <pty.h>
 #include <termios.h>
 #include <unistd.h>
 
 #include <array>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <filesystem>
@@ -100,6 +102,7 @@ struct EmulatedEpuck::Impl {
   FirmwareOutput fw_out;
   int master = -1;
   std::string pts;
+  std::string private_dir;  ///< the folder of a private link (removed with it)
   std::thread thread;
   std::atomic<bool> quit{false};
   bool silent = false;
@@ -312,6 +315,37 @@ struct EmulatedEpuck::Impl {
   }
 };
 
+namespace {
+
+constexpr const char* kPrivatePrefix = "morepucks-epuck-";
+
+/// Removes the private link folders of processes that are gone (killed before their emulators
+/// could remove them): morepucks-epuck-<pid>-XXXXXX.
+void sweepDeadFolders(const std::filesystem::path& tmp) {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(tmp, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(kPrivatePrefix, 0) != 0) continue;
+    const long pid = std::strtol(name.c_str() + std::strlen(kPrivatePrefix), nullptr, 10);
+    if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      std::filesystem::remove_all(e.path(), ignored);
+    }
+  }
+}
+
+/// A new empty folder of this process's own under the temporary directory; empty on failure.
+std::string privateFolder() {
+  std::error_code ec;
+  std::filesystem::path tmp = std::filesystem::temp_directory_path(ec);
+  if (ec) tmp = "/tmp";
+  sweepDeadFolders(tmp);
+  std::string pattern = (tmp / (kPrivatePrefix + std::to_string(::getpid()) + "-XXXXXX")).string();
+  return ::mkdtemp(pattern.data()) == nullptr ? std::string() : pattern;
+}
+
+}  // namespace
+
 EmulatedEpuck::EmulatedEpuck(EmulatorConfig config) : impl_(std::make_unique<Impl>(std::move(config))) {
   int master = -1;
   int slave = -1;
@@ -330,12 +364,24 @@ EmulatedEpuck::EmulatedEpuck(EmulatorConfig config) : impl_(std::make_unique<Imp
   fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
   impl_->master = master;
   impl_->pts = name;
+  if (impl_->cfg.link_path.empty() && impl_->cfg.private_link) {
+    impl_->private_dir = privateFolder();
+    if (impl_->private_dir.empty()) {
+      ::close(master);
+      throw IoError(std::string("emulator: cannot create a folder for its device link: ") + std::strerror(errno));
+    }
+    impl_->cfg.link_path = impl_->private_dir + "/epuck";
+  }
   if (!impl_->cfg.link_path.empty()) {
     std::error_code ec;
     std::filesystem::remove(impl_->cfg.link_path, ec);
     std::filesystem::create_symlink(impl_->pts, impl_->cfg.link_path, ec);
     if (ec) {
       ::close(master);
+      if (!impl_->private_dir.empty()) {
+        std::error_code ignored;
+        std::filesystem::remove(impl_->private_dir, ignored);
+      }
       throw IoError("emulator: cannot create link " + impl_->cfg.link_path + ": " + ec.message());
     }
   }
@@ -355,12 +401,17 @@ void EmulatedEpuck::kill() {
   if (impl_->thread.joinable()) impl_->thread.join();
   std::lock_guard<std::mutex> lock(impl_->m);
   if (impl_->master >= 0) {
-    ::close(impl_->master);
-    impl_->master = -1;
+    // The link goes before the terminal: once the master is closed the system may hand the same
+    // /dev/pts/N to the next emulator, and a host reopening the link must find nothing.
+    std::error_code ec;
     if (!impl_->cfg.link_path.empty()) {
-      std::error_code ec;
       std::filesystem::remove(impl_->cfg.link_path, ec);
     }
+    if (!impl_->private_dir.empty()) {
+      std::filesystem::remove(impl_->private_dir, ec);
+    }
+    ::close(impl_->master);
+    impl_->master = -1;
   }
 }
 

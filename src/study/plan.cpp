@@ -208,14 +208,16 @@ std::string studyFigures(const PlannedStudy& s, const PlanOptions& o) {
 }  // namespace
 
 Plan loadPlan(const std::string& path) {
-  const JsonDocument doc = JsonDocument::loadFile(path);
+  return parsePlan(JsonDocument::loadFile(path), fs::path(path).parent_path().string());
+}
+
+Plan parsePlan(const JsonDocument& doc, const std::string& base) {
   const JsonNode root = doc.root();
   root.expectObject({"title", "intro", "studies"});
   Plan plan;
-  plan.source = path;
+  plan.source = doc.source();
   plan.title = root.string("title", "Studies");
   plan.intro = root.string("intro", "");
-  const std::string base = fs::path(path).parent_path().string();
   for (const auto& s : root.at("studies").elements(1)) {
     plan.studies.push_back(readStudy(s, base));
     for (std::size_t k = 0; k + 1 < plan.studies.size(); ++k) {

@@ -106,15 +106,22 @@ std::vector<RunRecord> readRecords(const std::string& path, bool* cut) {
   if (cut != nullptr) {
     *cut = false;
   }
-  std::vector<RunRecord> out;
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
-    return out;
+    return {};
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw IoError(fmt::format("{}: cannot be read: {}", path, std::strerror(errno)));
   }
+  return readRecords(in, path, cut);
+}
+
+std::vector<RunRecord> readRecords(std::istream& in, const std::string& source, bool* cut) {
+  if (cut != nullptr) {
+    *cut = false;
+  }
+  std::vector<RunRecord> out;
   // The lines with their numbers and whether each ended in a newline.
   struct Line {
     std::size_t number;
@@ -132,7 +139,7 @@ std::vector<RunRecord> readRecords(const std::string& path, bool* cut) {
   }
   for (std::size_t k = 0; k < lines.size(); ++k) {
     const Line& l = lines[k];
-    const std::string where = fmt::format("{} line {}", path, l.number);
+    const std::string where = fmt::format("{} line {}", source, l.number);
     const bool last = k + 1 == lines.size();
     try {
       if (!l.ended) {

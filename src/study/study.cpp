@@ -169,11 +169,7 @@ void rewriteRecords(const std::string& path, const std::vector<RunRecord>& recor
 /// The "study" of a study folder's study.json. @throws InvalidArgument when it has none
 nlohmann::json studyIn(const std::string& folder) {
   const std::string path = (fs::path(folder) / "study.json").string();
-  const auto spec = JsonDocument::loadFile(path).root().raw();
-  if (!spec.is_object() || !spec.contains("study") || !spec.at("study").is_object()) {
-    throw InvalidArgument(fmt::format("{}: not a study's study.json (no \"study\" object)", path));
-  }
-  return spec.at("study");
+  return studyOfDocument(JsonDocument::loadFile(path));
 }
 
 /// Creates the folder or, with --resume, checks it holds this very study.
@@ -324,6 +320,27 @@ StudyOutcome runStudy(const StudyOptions& o) {
   return out;
 }
 
+nlohmann::json studyOfDocument(const JsonDocument& doc) {
+  const auto& spec = doc.root().raw();
+  if (!spec.is_object() || !spec.contains("study") || !spec.at("study").is_object()) {
+    throw InvalidArgument(fmt::format("{}: not a study's study.json (no \"study\" object)", doc.source()));
+  }
+  return spec.at("study");
+}
+
+std::vector<GridAxis> studyGrid(const nlohmann::json& study, const std::string& source) {
+  std::vector<GridAxis> grid;
+  try {
+    for (const auto& a : study.at("grid")) {
+      grid.push_back({a.at("pointer").get<std::string>(), a.at("values").get<std::vector<nlohmann::json>>()});
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidArgument(
+        fmt::format("{}: the study's grid is not a list of {{pointer, values}} ({})", source, e.what()));
+  }
+  return grid;
+}
+
 void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir) {
   if (dirs.empty()) {
     throw InvalidArgument("study merge: give the shard folders");
@@ -344,15 +361,7 @@ void mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
       records.push_back(std::move(r));
     }
   }
-  std::vector<GridAxis> grid;
-  try {
-    for (const auto& a : study->at("grid")) {
-      grid.push_back({a.at("pointer").get<std::string>(), a.at("values").get<std::vector<nlohmann::json>>()});
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw InvalidArgument(fmt::format("{}: the study's grid is not a list of {{pointer, values}} ({})",
-                                      (fs::path(dirs.front()) / "study.json").string(), e.what()));
-  }
+  const std::vector<GridAxis> grid = studyGrid(*study, (fs::path(dirs.front()) / "study.json").string());
   fs::create_directories(out_dir);
   log::writeFileAtomically((fs::path(out_dir) / "study.json").string(),
                            nlohmann::json{{"study", *study}}.dump(2) + "\n");

@@ -2,6 +2,9 @@
 // Seeds, grid axes, the run list and shards of a study (see study_spec.hpp).
 #include "morepucks/study/study_spec.hpp"
 
+#include <algorithm>
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "morepucks/model/error.hpp"
@@ -34,8 +37,8 @@ std::vector<std::uint64_t> parseSeeds(const std::string& text) {
     throw InvalidArgument(fmt::format("--seeds {}: expected a non-empty range of at most 1000000 seeds", text));
   }
   std::vector<std::uint64_t> seeds;
-  for (std::uint64_t s = first; s <= last; ++s) {
-    seeds.push_back(s);
+  for (std::uint64_t k = 0; k <= last - first; ++k) {  // (not s <= last: that never ends at the largest seed)
+    seeds.push_back(first + k);
   }
   return seeds;
 }
@@ -65,7 +68,9 @@ GridAxis parseSet(const std::string& text) {
   return axis;
 }
 
-void checkAxis(const GridAxis& axis, const nlohmann::json& scenario, const std::string& source) {
+namespace {
+/// checkAxis's walk; nlohmann's exceptions escape.
+void checkPath(const GridAxis& axis, const nlohmann::json& scenario, const std::string& source) {
   nlohmann::json::json_pointer p(axis.pointer);
   if (p.empty()) {
     throw InvalidArgument(fmt::format("--set {}: the pointer names the whole scenario", axis.pointer));
@@ -78,6 +83,44 @@ void checkAxis(const GridAxis& axis, const nlohmann::json& scenario, const std::
   if (!deepest.is_object() && !deepest.is_array()) {
     throw InvalidArgument(fmt::format("--set {}: in {}, \"{}\" is a {}, not an object", axis.pointer, source,
                                       p.to_string(), deepest.type_name()));
+  }
+  // The tokens from the deepest existing value down, the first naming its member or element.
+  const std::string rest = axis.pointer.substr(p.to_string().size() + 1);
+  std::vector<std::string> tokens;
+  for (std::size_t at = 0; at <= rest.size();) {
+    const std::size_t slash = std::min(rest.find('/', at), rest.size());
+    tokens.push_back(rest.substr(at, slash - at));
+    at = slash + 1;
+  }
+  const auto index = [](const std::string& t) {
+    return !t.empty() && t.find_first_not_of("0123456789") == std::string::npos;
+  };
+  if (deepest.is_array()) {
+    // Into a list only at an element it has (a new index would grow it with nulls).
+    const std::string& token = tokens.front();
+    if (!index(token) || token.size() > 9 || (token.size() > 1 && token[0] == '0') ||
+        std::stoul(token) >= deepest.size()) {
+      throw InvalidArgument(fmt::format("--set {}: in {}, the list \"{}\" has no element \"{}\" (it has {})",
+                                        axis.pointer, source, p.to_string(), token, deepest.size()));
+    }
+  }
+  // What is created below is objects only: a number or "-" there would make a list of that size.
+  for (std::size_t k = 1; k < tokens.size(); ++k) {
+    if (index(tokens[k]) || tokens[k] == "-") {
+      throw InvalidArgument(fmt::format("--set {}: in {}, \"{}\" does not exist and would be made a list",
+                                        axis.pointer, source, tokens[k - 1]));
+    }
+  }
+}
+
+}  // namespace
+
+void checkAxis(const GridAxis& axis, const nlohmann::json& scenario, const std::string& source) {
+  try {
+    checkPath(axis, scenario, source);
+  } catch (const nlohmann::json::exception& e) {  // a token a list cannot take ("", "x" for an index)
+    throw InvalidArgument(fmt::format("--set {}: in {}, the pointer cannot be followed ({})", axis.pointer, source,
+                                      e.what()));
   }
 }
 
@@ -144,7 +187,11 @@ std::vector<RunSpec> shardOf(const std::vector<RunSpec>& runs, std::pair<int, in
 nlohmann::json applyPoint(nlohmann::json scenario, const std::vector<GridAxis>& axes,
                           const std::vector<nlohmann::json>& values) {
   for (std::size_t a = 0; a < axes.size(); ++a) {
-    scenario[nlohmann::json::json_pointer(axes[a].pointer)] = values[a];
+    try {
+      scenario[nlohmann::json::json_pointer(axes[a].pointer)] = values[a];
+    } catch (const nlohmann::json::exception& e) {
+      throw InvalidArgument(fmt::format("--set {}: cannot be written into the scenario ({})", axes[a].pointer, e.what()));
+    }
   }
   return scenario;
 }

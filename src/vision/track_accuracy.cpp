@@ -18,49 +18,63 @@
 namespace morepucks::vision {
 
 namespace {
-struct Row {
-  double x_m = 0, y_m = 0, theta_rad = 0;
-  bool visible = false;
-  bool has_pose = false;
-};
-using Rows = std::map<std::pair<long, int>, Row>;
 
-Rows readRows(const std::string& path) {
+double finite(const std::string& field) {
+  std::size_t used = 0;
+  const double v = std::stod(field, &used);
+  if (used != field.size() || !std::isfinite(v)) throw std::invalid_argument(field);
+  return v;
+}
+
+TrackRows readFile(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw IoError(fmt::format("cannot read \"{}\"", path));
-  Rows rows;
+  return readTrackCsv(in, path);
+}
+
+}  // namespace
+
+TrackRows readTrackCsv(std::istream& in, const std::string& source) {
+  TrackRows rows;
   std::string line;
   std::getline(in, line);  // header
   long number = 1;
   while (std::getline(in, line)) {
     ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     std::vector<std::string> f;
     std::stringstream ss(line);
     std::string item;
     while (std::getline(ss, item, ',')) f.push_back(item);
     if (line.back() == ',') f.emplace_back();
-    if (f.size() != 7) throw IoError(fmt::format("{}:{}: expected 7 fields, got {}", path, number, f.size()));
+    if (f.size() != 7) throw IoError(fmt::format("{}:{}: expected 7 fields, got {}", source, number, f.size()));
     try {
-      Row r;
+      TrackRow r;
       r.visible = f[6] == "1";
       r.has_pose = !f[3].empty();
       if (r.has_pose) {
-        r.x_m = std::stod(f[3]);
-        r.y_m = std::stod(f[4]);
-        r.theta_rad = std::stod(f[5]);
+        r.x_m = finite(f[3]);
+        r.y_m = finite(f[4]);
+        r.theta_rad = finite(f[5]);
       }
-      rows[{std::stol(f[0]), std::stoi(f[2])}] = r;
+      std::size_t used_frame = 0, used_robot = 0;
+      const long frame = std::stol(f[0], &used_frame);
+      const int robot = std::stoi(f[2], &used_robot);
+      if (used_frame != f[0].size() || used_robot != f[2].size()) throw std::invalid_argument(line);
+      rows[{frame, robot}] = r;
     } catch (const std::exception&) {
-      throw IoError(fmt::format("{}:{}: malformed number", path, number));
+      throw IoError(fmt::format("{}:{}: malformed number", source, number));
     }
   }
   return rows;
 }
-}  // namespace
 
 TrackAccuracy compareTrackCsv(const std::string& truth_csv, const std::string& tracked_csv, double match_radius_m) {
-  const Rows truth = readRows(truth_csv), tracked = readRows(tracked_csv);
+  return compareTrackRows(readFile(truth_csv), readFile(tracked_csv), match_radius_m);
+}
+
+TrackAccuracy compareTrackRows(const TrackRows& truth, const TrackRows& tracked, double match_radius_m) {
   TrackAccuracy a;
   double se = 0, sh = 0;
   std::vector<double> heading_errors;

@@ -4,10 +4,12 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -106,7 +108,6 @@ LinkConfig fastLink(const std::string& name) {
 }
 
 constexpr auto kReply = test::kDeadline;  // a reply that is due; only a hang reaches this
-constexpr auto kNoReply = 80ms;           // how long "no reply" is looked for (passes trivially when slow)
 
 using test::kDeadlineMs;
 using test::waitFor;
@@ -159,8 +160,8 @@ TEST(Emulator, BinaryModeRepliesAfterTheTerminator) {
   EXPECT_EQ(emu.status().right_command, -300);
   // Setters only: no reply bytes at all; a 0 byte argument is not a terminator. D 0 0 first, so
   // that the counters P sets do not move on (however late the next command is).
+  // The proof that the setters were not answered is the next reply: it comes first and whole.
   tty.write(Bytes{0xBC, 0, 0, 0, 0, 0xB0, 0x00, 0x00, 0x10, 0x00, 0x00});  // D 0 0, P 0 16
-  EXPECT_TRUE(tty.read(1, kNoReply).empty());
   tty.write(Bytes{0xAF, 0x00});
   const Bytes q = tty.read(4, kReply);
   ASSERT_EQ(q.size(), 4U) << "a reply to the setters would have shifted this one";
@@ -172,7 +173,48 @@ TEST(Emulator, BinaryModeRepliesAfterTheTerminator) {
   const Bytes e = tty.read(4, kReply);
   ASSERT_EQ(e.size(), 4U);
   EXPECT_EQ(readInt16(&e[0]), 0);
-  EXPECT_TRUE(tty.read(1, kNoReply).empty());
+  // Nothing more was answered: the counters asked for again are the next bytes, exactly.
+  tty.write(Bytes{0xAF, 0x00});
+  const Bytes again = tty.read(4, kReply);
+  ASSERT_EQ(again.size(), 4U);
+  EXPECT_EQ(readInt16(&again[0]), 0);
+  EXPECT_EQ(readInt16(&again[2]), 16);
+}
+
+TEST(Emulator, AKilledRobotsDeviceIsGoneBeforeItsTerminalCanBeHandedOn) {
+  // A private link by default: a host that reopens it after the kill finds no device, while the
+  // /dev/pts/N behind it may already serve the next emulator (another test, another study run).
+  auto a = std::make_unique<EmulatedEpuck>(fastEmu());
+  const std::string path = a->devicePath();
+  EXPECT_EQ(path.rfind("/dev/pts/", 0), std::string::npos) << path;
+  const std::string pts = std::filesystem::read_symlink(path).string();
+  EXPECT_EQ(pts.rfind("/dev/pts/", 0), 0U) << pts;
+  a->kill();
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(path))) << path;
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(path).parent_path()));
+  EmulatedEpuck b(fastEmu());  // (very likely on the same /dev/pts/N: the system hands out the lowest)
+  EXPECT_NE(b.devicePath(), path);
+  RawTty stale(path);
+  EXPECT_FALSE(stale.ok()) << "the old link must not reach the new robot";
+  // private_link false gives the terminal itself, as `emulate` prints it.
+  EmulatorConfig plain = fastEmu();
+  plain.private_link = false;
+  EmulatedEpuck c(plain);
+  EXPECT_EQ(c.devicePath().rfind("/dev/pts/", 0), 0U) << c.devicePath();
+}
+
+TEST(Emulator, TheLinkFoldersOfAKilledProcessAreSweptAway) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::_exit(0);
+  }
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // gone: its pid names no process now
+  const auto left = std::filesystem::temp_directory_path() / ("morepucks-epuck-" + std::to_string(child) + "-test");
+  std::filesystem::create_directories(left);
+  std::filesystem::create_symlink("/dev/pts/0", left / "epuck");
+  EmulatedEpuck emu(fastEmu());
+  EXPECT_FALSE(std::filesystem::exists(left)) << left;
 }
 
 TEST(Emulator, FloodedReceiveRingReReadsStaleBytes) {

@@ -12,7 +12,12 @@ set(fuzz_targets
   "scenario\;morepucks::sim morepucks::controllers"
   "experiment\;morepucks::app morepucks::controllers"
   "vision_config\;morepucks::vision"
-  "poses_csv\;morepucks::app")
+  "poses_csv\;morepucks::app"
+  "plan\;morepucks::study morepucks::controllers"
+  "study_records\;morepucks::study"
+  "options\;morepucks::study"
+  "edit\;morepucks::app morepucks::controllers"
+  "truth_csv\;morepucks::vision")
 
 foreach(entry IN LISTS fuzz_targets)
   list(GET entry 0 name)
@@ -39,5 +44,7 @@ foreach(entry IN LISTS fuzz_targets)
   endif()
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${exe} PRIVATE ${libs} morepucks::settings)
-  target_compile_definitions(${exe} PRIVATE MOREPUCKS_FUZZ_EXPERIMENT_DIR="${PROJECT_SOURCE_DIR}/config/experiments")
+  target_compile_definitions(${exe} PRIVATE MOREPUCKS_FUZZ_EXPERIMENT_DIR="${PROJECT_SOURCE_DIR}/config/experiments"
+                             MOREPUCKS_FUZZ_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/config/scenarios"
+                             MOREPUCKS_FUZZ_STUDY_DIR="${PROJECT_SOURCE_DIR}/config/studies")
 endforeach()

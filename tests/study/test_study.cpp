@@ -61,6 +61,21 @@ TEST(StudySpec, SeedsSetsAndShardsParseOrSayWhatIsWrong) {
                               "--set /duration_s/x: in s.json, \"/duration_s\" is a number, not an object");
   EXPECT_EQ(parseShard("2/5"), (std::pair<int, int>{2, 5}));
   MOREPUCKS_EXPECT_THROW_WITH(parseShard("6/5"), InvalidArgument, "--shard 6/5: expected K/N");
+  // The largest seeds end (fuzz_options found the loop that did not).
+  EXPECT_EQ(parseSeeds("18446744073709551614-18446744073709551615"),
+            (std::vector<std::uint64_t>{18446744073709551614ULL, 18446744073709551615ULL}));
+  // Into a list only at an element it has: a new index would grow the list with nulls.
+  const nlohmann::json two_robots{{"robots", {{{"id", 1}}, {{"id", 2}}}}};
+  checkAxis(parseSet("/robots/1/id=[3]"), two_robots, "s.json");
+  checkAxis(parseSet("/robots/1=[{}]"), two_robots, "s.json");
+  MOREPUCKS_EXPECT_THROW_WITH(checkAxis(parseSet("/robots/99999999/x=[1]"), two_robots, "s.json"), InvalidArgument,
+                              "in s.json, the list \"/robots\" has no element \"99999999\" (it has 2)");
+  MOREPUCKS_EXPECT_THROW_WITH(checkAxis(parseSet("/robots/-=[1]"), two_robots, "s.json"), InvalidArgument,
+                              "has no element \"-\"");
+  MOREPUCKS_EXPECT_THROW_WITH(checkAxis(parseSet("/defaults/ots/99999999/x=[1]"), two_robots, "s.json"),
+                              InvalidArgument, "in s.json, \"ots\" does not exist and would be made a list");
+  MOREPUCKS_EXPECT_THROW_WITH(checkAxis(parseSet("/robots//x=[1]"), two_robots, "s.json"), InvalidArgument,
+                              "in s.json, the pointer cannot be followed");
 }
 
 TEST(StudySpec, ShardsPartitionTheRunsAndPairsStayAdjacent) {

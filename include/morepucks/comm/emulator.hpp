@@ -43,6 +43,11 @@ struct EmulatorConfig {
   bool streaming_extension = false;     ///< answer the MORE-pucks '#' commands (else stock firmware)
   std::uint32_t seed = 1;
   std::string link_path;  ///< if set, a symlink to the device is created there
+  /// Without link_path: the device is still given as a symlink, in a new folder of its own under the
+  /// temporary directory, and the symlink goes before the terminal closes. A host reopening it after
+  /// kill() then finds no device, never the /dev/pts/N the system has meanwhile handed to another
+  /// emulator (a concurrent test or study run). false: devicePath() is the /dev/pts/N itself.
+  bool private_link = true;
   Pose2D pose{};          ///< initial pose of the body
   /// The wheels' true size relative to the nominal diameter (EpuckBody::setWheelScales): the body
   /// moves by this much more per step than the counters say.
@@ -64,7 +69,7 @@ class EmulatedEpuck {
   EmulatedEpuck(const EmulatedEpuck&) = delete;
   EmulatedEpuck& operator=(const EmulatedEpuck&) = delete;
 
-  /// Device the PC side opens (/dev/pts/N), or link_path if configured.
+  /// Device the PC side opens: link_path, the private link, or /dev/pts/N (private_link false).
   std::string devicePath() const;
   /// Kills the robot: the thread stops and the terminal is closed (port vanishes). Idempotent.
   void kill();

@@ -31,6 +31,10 @@ struct Plan {
 /// @throws ConfigError naming the file and the JSON pointer of the offending field
 Plan loadPlan(const std::string& path);
 
+/// The same over a parsed document, its relative scenario paths resolved against `base` (the plan
+/// file's folder). @throws ConfigError naming the document and the field
+Plan parsePlan(const JsonDocument& doc, const std::string& base);
+
 struct PlanOptions {
   std::string out_dir;
   std::string report_path;  ///< empty: <out_dir>/report.md

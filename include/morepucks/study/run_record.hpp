@@ -4,6 +4,7 @@
 // run's metrics.json under its dotted key, written so it reads back exactly).
 #pragma once
 
+#include <istream>
 #include <map>
 #include <optional>
 #include <string>
@@ -36,6 +37,8 @@ RunRecord recordFromJson(const nlohmann::json& j, const std::string& where);
 /// it that is not a record is refused. A missing file has no records.
 /// @throws InvalidArgument naming the file and line of a garbled line, IoError when it cannot be read
 std::vector<RunRecord> readRecords(const std::string& path, bool* cut = nullptr);
+/// The same over a stream, `source` naming it in messages. @throws InvalidArgument
+std::vector<RunRecord> readRecords(std::istream& in, const std::string& source, bool* cut = nullptr);
 
 /// Writes runs.csv: scenario, one column per grid pointer, seed, status, error, success, then every
 /// metric key seen in any record, sorted. Records are written in run order. @throws IoError

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "morepucks/model/json_reader.hpp"
 #include "morepucks/study/study_spec.hpp"
 
 namespace morepucks::study {
@@ -46,6 +47,13 @@ struct StudyOutcome {
 /// @throws InvalidArgument / ConfigError for a bad scenario, grid or folder (a run's own failure is
 /// a failed row, not an exception); IoError when the outputs cannot be written
 StudyOutcome runStudy(const StudyOptions& options);
+
+/// The "study" object of a parsed study.json (what --resume compares and merge combines).
+/// @throws InvalidArgument naming the document when it has none
+nlohmann::json studyOfDocument(const JsonDocument& doc);
+
+/// The grid a study object states, as `--set` axes. @throws InvalidArgument naming `source`
+std::vector<GridAxis> studyGrid(const nlohmann::json& study, const std::string& source);
 
 /// Combines the folders of the shards of one study into `out_dir`: the same runs.csv and
 /// summary.json as the unsharded study. @throws InvalidArgument when they are not shards of one study

@@ -4,8 +4,10 @@
 #pragma once
 
 #include <cstdint>
+#include <istream>
 #include <map>
 #include <string>
+#include <utility>
 
 namespace morepucks::vision {
 
@@ -30,6 +32,23 @@ struct TrackAccuracy {
     return truth_visible > 0 ? static_cast<double>(detected) / static_cast<double>(truth_visible) : 0.0;
   }
 };
+
+/// One robot-frame of a pose CSV.
+struct TrackRow {
+  double x_m = 0, y_m = 0, theta_rad = 0;
+  bool visible = false;
+  bool has_pose = false;
+};
+/// A pose CSV's rows by (frame, robot id).
+using TrackRows = std::map<std::pair<long, int>, TrackRow>;
+
+/// Reads a pose CSV (its header line, then frame,t,robot,x_m,y_m,theta_rad,visible rows; empty pose
+/// fields: no pose). @throws IoError naming `source` and the line of a row that is not 7 fields or
+/// whose frame, robot or pose is not a whole, finite number
+TrackRows readTrackCsv(std::istream& in, const std::string& source);
+
+/// Compares tracked rows with the truth's (see compareTrackCsv).
+TrackAccuracy compareTrackRows(const TrackRows& truth, const TrackRows& tracked, double match_radius_m = 0.02);
 
 /// Compares the tracked CSV with the truth CSV, robot-frame by robot-frame (a tracked row missing
 /// for a truth row counts as not detected). A truth row with visible = 0 but a pose is a partly hidden
