@@ -39,7 +39,7 @@ function(morepucks_add_test name)
 endfunction()
 
 if(MOREPUCKS_BUILD_TESTS)
-  foreach(area model log control sim study controllers cli vision comm app gui)
+  foreach(area model log control sim study controllers cli vision comm app gui soak)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
       add_subdirectory(${area})
     endif()

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-gui-probe: the GUI harness for the docs and the benchmarks, not shipped. It opens the
 // main window as `morepucks` does (same options) and runs the experiment until stopped, then either
-// saves screenshots (--screenshot PNG, repeatable, after --after s and every --every s; the demo
+// saves screenshots (--screenshot PNG, repeatable, at --after s and every --every s of the run's clock; the demo
 // test and the user guide's pictures) or measures GUI event-loop stalls for S seconds
 // (--measure-stalls S, JSON on stdout; docs/benchmarks.md), and quits.
 #include <QApplication>
@@ -9,6 +9,7 @@
 #include <QElapsedTimer>
 #include <QTimer>
 #include <iostream>
+#include <memory>
 
 #include "morepucks/app/latency.hpp"
 
@@ -57,19 +58,27 @@ class StallProbe {
   qint64 last_ns_ = 0;
 };
 
+/// Takes screenshot i once the run's own clock has reached first_s + i * every_s (the run's progress,
+/// not the wall clock: on a slow machine the captures wait for the robots to have run that long).
 void scheduleScreenshots(MainWindow& window, const QStringList& files, double first_s, double every_s) {
   QTimer::singleShot(500, &window, [&window]() { window.selectRobot(1); });
-  for (int i = 0; i < files.size(); ++i) {
-    const QString file = files[i];
-    const bool last = i + 1 == files.size();
-    QTimer::singleShot(static_cast<int>((first_s + i * every_s) * 1000), &window, [&window, file, last]() {
-      const bool ok = window.grab().save(file);
-      std::cout << (ok ? "screenshot: " : "cannot write ") << file.toStdString() << std::endl;
-      if (!ok || last) {
-        QApplication::exit(ok ? 0 : 1);
-      }
-    });
-  }
+  auto* poll = new QTimer(&window);
+  auto next = std::make_shared<int>(0);
+  QObject::connect(poll, &QTimer::timeout, &window, [&window, files, first_s, every_s, next, poll]() {
+    morepucks::app::Runtime& rt = window.runtime();
+    if (rt.state() != morepucks::app::RuntimeState::running || rt.elapsedSeconds() < first_s + *next * every_s) {
+      return;
+    }
+    const QString file = files[*next];
+    const bool ok = window.grab().save(file);
+    std::cout << (ok ? "screenshot: " : "cannot write ") << file.toStdString() << " (run clock "
+              << rt.elapsedSeconds() << " s)" << std::endl;
+    if (!ok || ++*next == files.size()) {
+      poll->stop();
+      QApplication::exit(ok ? 0 : 1);
+    }
+  });
+  poll->start(50);
 }
 
 }  // namespace
@@ -84,11 +93,11 @@ int main(int argc, char** argv) {
   const morepucks::gui::Launch launch(parser);
   const QCommandLineOption screenshot(
       "screenshot",
-      "Save a PNG of the window after --after seconds, then quit. Repeat the option for a series, one every "
-      "--every seconds",
+      "Save a PNG of the window once the run's clock has reached --after seconds, then quit. Repeat the option "
+      "for a series, one every --every seconds of the run's clock",
       "PNG");
-  const QCommandLineOption after("after", "Seconds before the first --screenshot (default 5)", "S", "5");
-  const QCommandLineOption every("every", "Seconds between two --screenshot captures (default 2)", "S", "2");
+  const QCommandLineOption after("after", "Run-clock seconds before the first --screenshot (default 5)", "S", "5");
+  const QCommandLineOption every("every", "Run-clock seconds between two --screenshot captures (default 2)", "S", "2");
   const QCommandLineOption stalls("measure-stalls",
                                   "Run the experiment for S seconds while measuring GUI event-loop stalls, print "
                                   "them as JSON and quit",

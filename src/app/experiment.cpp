@@ -242,7 +242,7 @@ void readRunOptions(const JsonNode& root, Experiment& e) {
   }
   if (auto s = root.find("simulation")) {
     s->expectObject({"seed", "latency_ms", "jitter_ms", "noise_sigma", "wheel_diameter_error", "wheel_error",
-                     "collisions", "occlusions"});
+                     "collisions", "occlusions", "camera_stalls", "reply_loss_probability"});
     e.simulation.seed = static_cast<std::uint64_t>(s->integer("seed", 1, 0, INT64_MAX));
     e.simulation.latency_ms = s->number("latency_ms", 5.0, 0.0, 1000.0);
     e.simulation.jitter_ms = s->number("jitter_ms", 1.0, 0.0, 1000.0);
@@ -255,6 +255,13 @@ void readRunOptions(const JsonNode& root, Experiment& e) {
         e.simulation.occlusions.push_back(occlusionFromJson(o));
       }
     }
+    if (auto list = s->find("camera_stalls")) {
+      for (const JsonNode& o : list->elements()) {
+        o.expectObject({"t_s", "duration_s"});
+        e.simulation.camera_stalls.push_back({o.number("t_s", 0.0, 0.0, 1.0e6), o.number("duration_s", 0.0, 0.0, 3600.0)});
+      }
+    }
+    e.simulation.reply_loss_probability = s->number("reply_loss_probability", 0.0, 0.0, 1.0);
   }
 }
 

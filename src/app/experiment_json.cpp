@@ -88,13 +88,18 @@ nlohmann::json experimentToJson(const Experiment& e) {
         {"wheel_diameter_error", e.simulation.wheel_diameter_error},
         {"wheel_error", e.simulation.wheel_error},
         {"collisions", e.simulation.collisions},
-        {"occlusions", nlohmann::json::array()}}},
+        {"occlusions", nlohmann::json::array()},
+        {"camera_stalls", nlohmann::json::array()},
+        {"reply_loss_probability", e.simulation.reply_loss_probability}}},
       {"pose_source", toString(e.pose_source)},
   };
   for (const Occlusion& o : e.simulation.occlusions) {
     doc["simulation"]["occlusions"].push_back({{"t_s", o.t_s},
                                                {"duration_s", o.duration_s},
                                                {"region_m", {o.center_m.x, o.center_m.y, o.radii_m.x, o.radii_m.y}}});
+  }
+  for (const CameraStall& c : e.simulation.camera_stalls) {
+    doc["simulation"]["camera_stalls"].push_back({{"t_s", c.t_s}, {"duration_s", c.duration_s}});
   }
   if (!e.description.empty()) {
     doc["description"] = e.description;

@@ -281,7 +281,7 @@ struct Runtime::Impl {
             recorder.truth(stamp, robots);
             truth.addTruth(stamp, robots);
           },
-          simulated_renderer, e.simulation.occlusions);
+          simulated_renderer, e.simulation.occlusions, e.simulation.camera_stalls);
       simulated = sim.get();
       return sim;
     }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "morepucks/app/simulated_world.hpp"
 
+#include <algorithm>
 #include <random>
 #include <thread>
 
@@ -101,6 +102,7 @@ std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
     comm::EmulatorConfig cfg;
     cfg.latency_ms = experiment_.simulation.latency_ms;
     cfg.jitter_ms = experiment_.simulation.jitter_ms;
+    cfg.reply_loss_probability = experiment_.simulation.reply_loss_probability;
     cfg.seed =
         static_cast<std::uint32_t>(experiment_.simulation.seed * 31U + static_cast<std::uint64_t>(robot.id.value));
     cfg.pose = *robot.initial_pose;
@@ -226,14 +228,30 @@ std::map<RobotId, std::array<std::int16_t, kEpuckProximitySensors>> SimulatedWor
 
 SimulatedCameraSource::SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config,
                                              double noise_sigma, Clock clock, TruthSink on_truth, Renderer renderer,
-                                             std::vector<Occlusion> occlusions)
+                                             std::vector<Occlusion> occlusions, std::vector<CameraStall> stalls)
     : world_(world),
       camera_(config),
       noise_sigma_(noise_sigma),
       clock_(std::move(clock)),
       on_truth_(std::move(on_truth)),
       renderer_(std::move(renderer)),
-      occlusions_(std::move(occlusions)) {}
+      occlusions_(std::move(occlusions)),
+      stalls_(std::move(stalls)) {}
+
+Timestamp SimulatedCameraSource::sitOutStalls() {
+  for (Timestamp now = clock_();; now = clock_()) {
+    const auto stall = std::find_if(stalls_.begin(), stalls_.end(), [&](const CameraStall& s) {
+      return now >= fromSeconds(s.t_s) && now < fromSeconds(s.t_s + s.duration_s);
+    });
+    if (stall == stalls_.end() || closed_) {
+      return now;
+    }
+    // Short slices, so that close() ends a long stall at once.
+    std::this_thread::sleep_for(std::min<Timestamp>(fromSeconds(stall->t_s + stall->duration_s) - now,
+                                                    std::chrono::milliseconds(20)));
+    next_ = clock_();  // no burst of the frames it did not deliver
+  }
+}
 
 bool SimulatedCameraSource::read(vision::Frame& frame) {
   if (closed_) {
@@ -252,13 +270,14 @@ bool SimulatedCameraSource::read(vision::Frame& frame) {
   if (clock_() > next_ + period) {
     next_ = clock_();  // fell behind by more than a frame: do not burst
   }
+  const Timestamp stamp = sitOutStalls();
   if (closed_) {
     return false;
   }
   world_.resolveCollisions();
   const auto truth = world_.truth();
   world_.refreshProximity(truth);
-  frame.stamp = clock_();
+  frame.stamp = stamp;
   if (renderer_) {
     frame.image = renderer_(truth, index_);
     const auto& c = camera_.config().camera;

@@ -897,6 +897,28 @@ TEST(ClosedLoop, ATruncatedVideoEndsTheRunAsAFailure) {
                   .is_string());
 }
 
+TEST(ClosedLoop, ACameraStallDeliversNoFrameForItsTimeAndTheIndicesGoOn) {
+  Experiment e = test::simExperiment(R"([{"id": 1, "initial_pose": [1.0, 0.75, 0.0], "controller": {"name": "stop"}}])");
+  SimulatedWorld world(e);
+  // A clock that moves 40 ms at every look: the stall from 0.5 s to 1.5 s is sat out at once.
+  std::atomic<std::int64_t> looks{0};
+  const auto clock = [&] { return fromSeconds(0.04 * static_cast<double>(looks++)); };
+  SimulatedCameraSource source(world, e.vision, 0.0, clock, nullptr, {}, {}, {{0.5, 1.0}});
+  std::vector<double> stamps;
+  std::uint64_t expected_index = 0;
+  for (vision::Frame frame; stamps.size() < 200 && source.read(frame);) {
+    ASSERT_EQ(frame.index, expected_index++) << "no gap in the indices";
+    stamps.push_back(toSeconds(frame.stamp));
+    if (stamps.back() > 2.5) break;
+  }
+  ASSERT_GT(stamps.back(), 2.5);
+  for (const double t : stamps) {
+    EXPECT_FALSE(t >= 0.5 && t < 1.5) << "a frame at " << t << " s, inside the stall";
+  }
+  EXPECT_TRUE(std::any_of(stamps.begin(), stamps.end(), [](double t) { return t < 0.5; }));
+  EXPECT_TRUE(std::any_of(stamps.begin(), stamps.end(), [](double t) { return t >= 1.5; }));
+}
+
 TEST(ClosedLoop, SimulatedArenaSetsTheIrValuesTheLinkPolls) {
   // Robot 1: its body 15 mm from the left wall, IR0 square to it (axis -0.30 rad from the heading).
   // Robot 2: alone in the middle. Robots 3 and 4: face to face, bodies 10 mm apart.

@@ -122,5 +122,27 @@ TEST(Experiment, SaveLoadRoundTripKeepsRobotsControllersAndParameters) {
   EXPECT_EQ(back.control_rate_hz, e.control_rate_hz);
 }
 
+TEST(Experiment, TheSimulatedFaultsReadAndWriteBack) {
+  morepucks::test::TempDir dir;
+  Experiment e = loadExperiment(morepucks::test::sourcePath("config/experiments/sim-rendezvous.json"));
+  EXPECT_EQ(e.simulation.reply_loss_probability, 0.0);
+  EXPECT_TRUE(e.simulation.camera_stalls.empty());
+  e.simulation.reply_loss_probability = 0.05;
+  e.simulation.camera_stalls = {{10.0, 1.0}, {20.0, 0.5}};
+  saveExperiment(e, dir.file("saved.json"));
+  const Experiment back = loadExperiment(dir.file("saved.json"));
+  EXPECT_EQ(back.simulation.reply_loss_probability, 0.05);
+  ASSERT_EQ(back.simulation.camera_stalls.size(), 2U);
+  EXPECT_EQ(back.simulation.camera_stalls[1].t_s, 20.0);
+  EXPECT_EQ(back.simulation.camera_stalls[1].duration_s, 0.5);
+  nlohmann::json doc = experimentToJson(e);
+  doc["simulation"]["reply_loss_probability"] = 1.5;
+  MOREPUCKS_EXPECT_THROW_WITH(parseExperiment(doc.dump(), "x.json", dir.path().string()), ConfigError,
+                              "/simulation/reply_loss_probability");
+  doc["simulation"]["reply_loss_probability"] = 0.0;
+  doc["simulation"]["camera_stalls"] = {{{"t_s", 1.0}, {"for_s", 1.0}}};
+  MOREPUCKS_EXPECT_THROW_WITH(parseExperiment(doc.dump(), "x.json", dir.path().string()), ConfigError, "for_s");
+}
+
 }  // namespace
 }  // namespace morepucks::app

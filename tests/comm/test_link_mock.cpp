@@ -497,7 +497,7 @@ TEST(RobotLinkMock, SpeedIsSentOnlyWhenItChanges) {
   ScriptedRobot robot;
   auto link = RobotLink::create(io, robot.factory(), fastConfig());
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 2000));
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs));
   // The connection's stop is the first speed the robot got: S, then the binary 0/0 that E echoes.
   ASSERT_EQ(robot.speedLog(), (std::vector<std::pair<int, int>>{{0, 0}, {0, 0}}));
   link->setSpeed(0, 0);  // what the robot already runs: nothing to send
@@ -532,7 +532,7 @@ TEST(RobotLinkMock, StreamingHeartbeatsNeverHoldBackMotorCommands) {
   cfg.min_motor_interval_ms = 0;
   auto link = RobotLink::create(io, robot.factory(), cfg);
   link->start();
-  ASSERT_TRUE(link->waitFor(LinkState::ready, 20000)) << link->lastError();
+  ASSERT_TRUE(link->waitFor(LinkState::ready, kDeadlineMs)) << link->lastError();
   ASSERT_TRUE(link->streaming());
   int waited_for_a_reply = 0;
   for (int i = 1; i <= 12; ++i) {

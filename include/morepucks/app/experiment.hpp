@@ -62,6 +62,12 @@ struct Occlusion {
   Vec2 radii_m;
 };
 
+/// The simulated camera delivering no frame for a while (a USB camera that hangs).
+struct CameraStall {
+  double t_s = 0.0;  ///< from this time of the run ...
+  double duration_s = 0.0;
+};
+
 struct SimulationSetup {
   std::uint64_t seed = 1;
   double latency_ms = 5.0;  ///< emulated Bluetooth one-way latency
@@ -73,6 +79,10 @@ struct SimulationSetup {
   double wheel_error = 0.005;
   bool collisions = true;  ///< bodies push each other and are stopped by walls (the wheels slip)
   std::vector<Occlusion> occlusions;
+  std::vector<CameraStall> camera_stalls;
+  /// Each reply burst of an emulated Bluetooth robot is lost on its way to the host with this
+  /// probability (a lossy radio; the links time out and resynchronise).
+  double reply_loss_probability = 0.0;
 };
 
 struct ExperimentRobot {

@@ -93,15 +93,20 @@ class SimulatedCameraSource : public vision::FrameSource {
   /// Renders frame `index` of the robots at their true poses (BGR, the configured size).
   using Renderer = std::function<cv::Mat(const std::vector<RobotObservation>& truth, std::uint64_t index)>;
   /// Frames come from `renderer` when given, else from the mock camera of `config` (with the hands of
-  /// `occlusions` drawn at their times on the run's clock).
+  /// `occlusions` drawn at their times on the run's clock). During each of `stalls` no frame comes
+  /// (read() waits it out); frame indices go on without a gap.
   SimulatedCameraSource(SimulatedWorld& world, const vision::VisionConfig& config, double noise_sigma, Clock clock,
-                        TruthSink on_truth, Renderer renderer = {}, std::vector<Occlusion> occlusions = {});
+                        TruthSink on_truth, Renderer renderer = {}, std::vector<Occlusion> occlusions = {},
+                        std::vector<CameraStall> stalls = {});
   bool read(vision::Frame& frame) override;
   vision::SourceInfo info() const override;
   /// Makes read() return false (end of stream) from now on.
   void close() { closed_ = true; }
 
  private:
+  /// Waits while the run's clock is inside a stall; the first reading outside every stall.
+  Timestamp sitOutStalls();
+
   SimulatedWorld& world_;
   vision::MockCamera camera_;
   double noise_sigma_;
@@ -109,6 +114,7 @@ class SimulatedCameraSource : public vision::FrameSource {
   TruthSink on_truth_;
   Renderer renderer_;
   std::vector<Occlusion> occlusions_;
+  std::vector<CameraStall> stalls_;
   std::uint64_t index_ = 0;
   Timestamp next_{0};
   std::atomic<bool> closed_{false};
