@@ -17,7 +17,7 @@ namespace {
 int g_pipe[2] = {-1, -1};  // [0] read by the GUI thread, [1] written by the handler
 
 void onSignal(int number) {
-  const unsigned char byte = static_cast<unsigned char>(number);
+  const auto byte = static_cast<unsigned char>(number);
   // Async-signal-safe: one write; a full socket already holds a pending exit.
   [[maybe_unused]] const ssize_t written = ::write(g_pipe[1], &byte, 1);
 }

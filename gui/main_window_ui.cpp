@@ -189,7 +189,9 @@ void MainWindow::connectPanel() {
     }
   });
   connect(panel_, &RobotPanel::applyController, this,
-          [this](RobotId id, std::string name, control::ParamSet params) { applyController(id, name, params); });
+          [this](RobotId id, const std::string& name, const control::ParamSet& params) {
+            applyController(id, name, params);
+          });
   connect(panel_, &RobotPanel::disconnectRequested, this, [this](RobotId id) { runtime_->disconnectRobot(id); });
   connect(panel_, &RobotPanel::connectRequested, this, [this](RobotId id, const std::string& port) {
     try {

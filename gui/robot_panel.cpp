@@ -10,6 +10,7 @@
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 #include "morepucks/control/registry.hpp"
 
@@ -228,7 +229,7 @@ void RobotPanel::updatePreview(const std::optional<vision::MarkerPreview>& p) {
     const std::uint8_t* src = p->image.ptr<std::uint8_t>(y);
     const std::uint8_t* m = p->mask.ptr<std::uint8_t>(y);
     std::uint8_t* dst = img.scanLine(y);
-    for (int x = 0; x < p->image.cols; ++x) {
+    for (std::ptrdiff_t x = 0; x < p->image.cols; ++x) {
       const int b = src[3 * x];
       const int g = src[3 * x + 1];
       const int r = src[3 * x + 2];

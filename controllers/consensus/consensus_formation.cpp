@@ -7,6 +7,7 @@
 // rate, so the formation's centre goes round a circle of radius |v_0| T / (2 pi) instead of a line.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "morepucks/control/registry.hpp"
 #include "morepucks/model/geometry.hpp"
@@ -33,7 +34,7 @@ class ConsensusFormation final : public control::ControlFunction {
     }
   };
 
-  explicit ConsensusFormation(const Params& p) : p_(p) {}
+  explicit ConsensusFormation(Params p) : p_(std::move(p)) {}
 
   static control::ControllerDescription describe() {
     return {"consensus_formation", "consensus",
@@ -70,7 +71,7 @@ class ConsensusFormation final : public control::ControlFunction {
     out.command = control::Command::velocity(u);
     out.diagnostics.push_back({"formation_error_m", in.neighbours.empty() ? 0.0 : error / in.neighbours.size()});
     if (!in.neighbours.empty()) {  // the live view draws it: the robot's place in the formation
-      const double n = static_cast<double>(in.neighbours.size());
+      const auto n = static_cast<double>(in.neighbours.size());
       out.diagnostics.push_back({"target_x_m", target.x / n});
       out.diagnostics.push_back({"target_y_m", target.y / n});
     }

@@ -29,7 +29,8 @@ std::vector<Vec2> formationOffsets(const std::string& shape, std::size_t count, 
     const std::size_t rows = cols == 0 ? 0 : (count + cols - 1) / cols;
     for (std::size_t k = 0; k < count; ++k) {
       const double cx = static_cast<double>(k % cols) - 0.5 * static_cast<double>(cols - 1);
-      const double cy = static_cast<double>(k / cols) - 0.5 * static_cast<double>(rows - 1);
+      const std::size_t row = k / cols;
+      const double cy = static_cast<double>(row) - 0.5 * static_cast<double>(rows - 1);
       out.push_back({cx * spacing_m, cy * spacing_m});
     }
   } else if (shape == "custom") {
@@ -52,7 +53,7 @@ void FormationShapeParams::fields(control::ParamFields& f, const std::string& of
   f.real(radius_m, "radius_m", 0.3, 0.0, 5.0, "m", "ring radius");
   f.real(spacing_m, "spacing_m", 0.2, 0.0, 5.0, "m", "line/grid spacing");
   f.real(phase_rad, "phase_rad", 0.0, -10.0, 10.0, "rad", "angle of the first ring position");
-  f.realList(offsets_m, "offsets_m", {}, 0, 2 * 1000, -10.0, 10.0, "m", offsets_doc);
+  f.realList(offsets_m, "offsets_m", {}, 0, std::size_t{2} * 1000, -10.0, 10.0, "m", offsets_doc);
 }
 
 std::vector<Vec2> FormationShapeParams::places(std::size_t count) const {

@@ -117,7 +117,7 @@ void AdmissionAgent::handle(double t_s, const control::Message& m, const std::ve
 
 void AdmissionAgent::onRequest(double t_s, RobotId k, int c, const RingView& view,
                                std::vector<control::OutgoingMessage>& out) {
-  const double cd = static_cast<double>(c);
+  const auto cd = static_cast<double>(c);
   if (admitted_ != c || (!view.self_on_curve && !(founder_ && config_.rule == AdmissionRule::counting))) {
     out.push_back(to(k, kReply, {0.0, 0.0, cd}));  // Algorithm 1, line 2
     return;

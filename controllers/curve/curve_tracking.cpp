@@ -139,9 +139,9 @@ class CurveTracking final : public control::ControlFunction {
     }
     for (const auto& name : names_) {
       if (ctx.geometry == nullptr) {
-        throw ParameterError("controller \"curve_tracking\": parameter \"curves\": no geometry is declared");
+        throw ParameterError(R"(controller "curve_tracking": parameter "curves": no geometry is declared)");
       }
-      const ClosedCurve& c = ctx.geometry->curve(name, "controller \"curve_tracking\": parameter \"curves\"");
+      const ClosedCurve& c = ctx.geometry->curve(name, R"(controller "curve_tracking": parameter "curves")");
       if (p_.variant == CurveVariant::implicit && !c.isImplicit()) {
         throw ParameterError(
             "controller \"curve_tracking\": parameter \"variant\": \"implicit\" needs circles or "
@@ -223,7 +223,7 @@ class CurveTracking final : public control::ControlFunction {
       const bool member =
           counting ? agent_->heardMember(ci, RobotId{n.id}, t) : c.distance_m(n.p_m, t) <= p_.ring_tolerance_m;
       if (!member) continue;
-      near.push_back({distance(p, n.p_m), RobotId{n.id}});
+      near.emplace_back(distance(p, n.p_m), RobotId{n.id});
       // How far ahead counter-clockwise, in [0, L): the ring's successor is the nearest ahead and its
       // predecessor the nearest behind, however far round the curve they are.
       const double l = c.length_m();

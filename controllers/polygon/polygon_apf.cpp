@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -57,7 +58,7 @@ class PolygonApf final : public control::ControlFunction {
       f.real(alignment_tol_rad, "alignment_tol_rad", 0.01, 0.0, 1.0, "rad",
              "angle under which two agents count as aligned");
       f.real(formed_tol_m, "formed_tol_m", 0.01, 0.0, 1.0, "m", "tolerance of the formed_at_s diagnostic");
-      f.realList(offsets_m, "offsets_m", {}, 0, 2 * 1000, -10.0, 10.0, "m",
+      f.realList(offsets_m, "offsets_m", {}, 0, std::size_t{2} * 1000, -10.0, 10.0, "m",
                  "desired shape: places x0, y0, x1, y1, ... relative to the centre (empty: the polygon)");
       f.real(velocity_m_s.x, "velocity_x_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, x");
       f.real(velocity_m_s.y, "velocity_y_m_s", 0.0, -1.0, 1.0, "m/s", "common velocity of the formation, y");
@@ -65,7 +66,7 @@ class PolygonApf final : public control::ControlFunction {
     }
   };
 
-  explicit PolygonApf(const Params& p) : p_(p) {
+  explicit PolygonApf(Params p) : p_(std::move(p)) {
     if (p_.offsets_m.size() % 2 != 0) {
       throw ParameterError(fmt::format("offsets_m needs x, y pairs, got {} values", p_.offsets_m.size()));
     }
@@ -164,6 +165,7 @@ class PolygonApf final : public control::ControlFunction {
     const PolygonGoal goal{T.center(), T.side_m(), T.firstVertexAngle_rad(), T.vertices().size()};
     const Vec2 self_uv = T.toPolygon(self - shift);
     std::vector<Vec2> others_uv;
+    others_uv.reserve(others.size());
     for (const Vec2& p : others) {
       others_uv.push_back(T.toPolygon(p - shift));
     }

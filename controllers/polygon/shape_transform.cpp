@@ -116,8 +116,9 @@ ShapeTransform::ShapeTransform(const std::vector<Vec2>& places_m, Vec2 center_m,
   }
   start_angle_ = std::atan2(places_m.front().y - center_m.y, places_m.front().x - center_m.x);
   std::vector<std::pair<double, Vec2>> sorted;
+  sorted.reserve(places_m.size());
   for (const Vec2& p : places_m) {
-    sorted.push_back({positiveAngle(std::atan2(p.y - center_m.y, p.x - center_m.x) - start_angle_), p});
+    sorted.emplace_back(positiveAngle(std::atan2(p.y - center_m.y, p.x - center_m.x) - start_angle_), p);
   }
   std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   sorted.front().first = 0.0;

@@ -7,6 +7,7 @@
 // distance the repulsion is silent in the formation, which is then the consensus equilibrium.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "morepucks/control/registry.hpp"
 
@@ -41,7 +42,7 @@ class ApfFormation final : public control::ControlFunction {
     }
   };
 
-  explicit ApfFormation(const Params& p) : p_(p) {}
+  explicit ApfFormation(Params p) : p_(std::move(p)) {}
 
   static control::ControllerDescription describe() {
     return {"apf_formation", "weighted",

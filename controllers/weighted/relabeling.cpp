@@ -45,6 +45,7 @@ double placementResidual(const std::vector<Vec2>& robots, const std::vector<Vec2
   }
   const std::vector<Vec2> a = centred(robots);
   std::vector<Vec2> chosen;
+  chosen.reserve(assignment.size());
   for (std::size_t k : assignment) {
     chosen.push_back(places.at(k));
   }

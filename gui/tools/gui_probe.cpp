@@ -69,10 +69,10 @@ void scheduleScreenshots(MainWindow& window, const QStringList& files, double fi
     if (rt.state() != morepucks::app::RuntimeState::running || rt.elapsedSeconds() < first_s + *next * every_s) {
       return;
     }
-    const QString file = files[*next];
+    const QString& file = files[*next];
     const bool ok = window.grab().save(file);
-    std::cout << (ok ? "screenshot: " : "cannot write ") << file.toStdString() << " (run clock "
-              << rt.elapsedSeconds() << " s)" << std::endl;
+    std::cout << (ok ? "screenshot: " : "cannot write ") << file.toStdString() << " (run clock " << rt.elapsedSeconds()
+              << " s)" << std::endl;
     if (!ok || ++*next == files.size()) {
       poll->stop();
       QApplication::exit(ok ? 0 : 1);

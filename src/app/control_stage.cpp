@@ -21,7 +21,7 @@ std::optional<TickResult> ControlStage::step(const WorldSnapshot& s, Timestamp c
   const auto health = links_.health();
   const auto proximity = links_.freshProximity();
   const std::uint64_t started = steps_started_.with([](std::uint64_t& n) { return ++n; });
-  const std::optional<TickResult> tick = loop_.with([&](ControlLoop& loop) {
+  std::optional<TickResult> tick = loop_.with([&](ControlLoop& loop) {
     auto t = loop.process(s, health, proximity);
     for (auto& e : loop.takeEvents()) {
       events.push_back(std::move(e));

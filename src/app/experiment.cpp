@@ -64,6 +64,7 @@ std::optional<WidgetKind> widgetKindFromString(const std::string& name) {
 
 std::vector<std::string> widgetKindNames() {
   std::vector<std::string> names;
+  names.reserve(kWidgetKinds.size());
   for (const WidgetKind kind : kWidgetKinds) {
     names.emplace_back(toString(kind));
   }
@@ -258,7 +259,8 @@ void readRunOptions(const JsonNode& root, Experiment& e) {
     if (auto list = s->find("camera_stalls")) {
       for (const JsonNode& o : list->elements()) {
         o.expectObject({"t_s", "duration_s"});
-        e.simulation.camera_stalls.push_back({o.number("t_s", 0.0, 0.0, 1.0e6), o.number("duration_s", 0.0, 0.0, 3600.0)});
+        e.simulation.camera_stalls.push_back(
+            {o.number("t_s", 0.0, 0.0, 1.0e6), o.number("duration_s", 0.0, 0.0, 3600.0)});
       }
     }
     e.simulation.reply_loss_probability = s->number("reply_loss_probability", 0.0, 0.0, 1.0);

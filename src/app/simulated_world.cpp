@@ -112,7 +112,7 @@ std::string SimulatedWorld::addRobot(const ExperimentRobot& robot) {
     cfg.firmware = robot.firmware == "epuck2" ? comm::FirmwareModel::epuck2 : comm::FirmwareModel::epuck1;
     emulated.bluetooth = std::make_unique<comm::EmulatedEpuck>(cfg);
   }
-  const std::string path = emulated.port();
+  std::string path = emulated.port();
   std::lock_guard<std::mutex> lock(mutex_);
   if (robots_.count(robot.id) != 0) {
     throw InvalidArgument(fmt::format("robot {} is already simulated", robot.id.value));
@@ -247,8 +247,8 @@ Timestamp SimulatedCameraSource::sitOutStalls() {
       return now;
     }
     // Short slices, so that close() ends a long stall at once.
-    std::this_thread::sleep_for(std::min<Timestamp>(fromSeconds(stall->t_s + stall->duration_s) - now,
-                                                    std::chrono::milliseconds(20)));
+    std::this_thread::sleep_for(
+        std::min<Timestamp>(fromSeconds(stall->t_s + stall->duration_s) - now, std::chrono::milliseconds(20)));
     next_ = clock_();  // no burst of the frames it did not deliver
   }
 }

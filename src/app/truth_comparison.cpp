@@ -12,6 +12,7 @@ namespace morepucks::app {
 
 void TruthComparison::addTruth(Timestamp stamp, const std::vector<RobotObservation>& truth) {
   std::vector<Vec2> centres;
+  centres.reserve(truth.size());
   for (const auto& t : truth) {
     centres.push_back(t.pose.position());
   }

@@ -38,8 +38,9 @@ std::string batteryText(const std::optional<std::string>& line) {
   if (!line) return "no reply";
   const comm::AsciiReply r = comm::parseAsciiLine(*line, 'b');
   if (r.status == comm::LineStatus::not_found) return "not reported by this firmware";
-  if (r.status != comm::LineStatus::ok || r.values.empty())
+  if (r.status != comm::LineStatus::ok || r.values.empty()) {
     return "unreadable reply '" + comm::escapeBytes(*line) + "'";
+  }
   if (r.text.find('(') != std::string::npos) return "raw " + r.text;  // "3650 (87%)"
   return r.values[0] != 0 ? "ok" : "LOW (below about 3.4 V)";
 }
@@ -104,7 +105,8 @@ int runLink(const LinkOptions& o) {
   }
 
   std::promise<std::optional<std::string>> battery;
-  link->queryAscii(comm::ascii::battery(), 'b', [&battery](std::optional<std::string> l) { battery.set_value(l); });
+  link->queryAscii(comm::ascii::battery(), 'b',
+                   [&battery](const std::optional<std::string>& l) { battery.set_value(l); });
   auto battery_future = battery.get_future();
   const auto sensors_deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(3 * o.timeout_ms + 500);
   comm::SensorSnapshot s = link->sensors();

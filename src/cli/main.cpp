@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // morepucks-cli: the headless front end of MORE-pucks.
+#include <cstdio>
 #include <exception>
 #include <string>
 
@@ -88,9 +89,8 @@ std::string oneLine(std::string text) {
   return out;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+/// The program: the commands set up, parsed and run (main only adds the last catch).
+int runCli(int argc, char** argv) {
   using namespace morepucks;
   CLI::App app{"morepucks-cli: headless MORE-pucks (simulation, tracking, robot links, experiments)", "morepucks-cli"};
   app.set_version_flag("--version", std::string("morepucks-cli ") + MOREPUCKS_VERSION);
@@ -176,5 +176,16 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "{}: internal error (a bug: please report it with this line and the command): {}\n", name,
                oneLine(e.what()));
     return cli::kExitInternal;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return runCli(argc, argv);
+  } catch (...) {  // only setting the commands up can get here: a bug
+    std::fputs("morepucks-cli: internal error while setting up the commands (a bug: please report it)\n", stderr);
+    return morepucks::cli::kExitInternal;
   }
 }

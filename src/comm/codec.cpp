@@ -242,10 +242,10 @@ bool supportsGetter(FirmwareVariant v, Getter g) {
 std::size_t replyBytes(Getter g) {
   switch (g) {
     case Getter::speed: return 4;
-    case Getter::proximity: return 16;
+    case Getter::proximity:
     case Getter::ambient: return 16;
     case Getter::steps: return 4;
-    case Getter::accel: return 6;
+    case Getter::accel:
     case Getter::microphone: return 6;
     case Getter::battery: return 2;
   }

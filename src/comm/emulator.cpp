@@ -3,8 +3,8 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <signal.h>
 #include <pty.h>
+#include <signal.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -79,8 +79,9 @@ struct EmulatedEpuck::Impl {
         ring(cfg.firmware == FirmwareModel::epuck2) {
     firmware.leaveParserIn(cfg.initial_parser);
     body.setWheelScales(cfg.left_wheel_scale, cfg.right_wheel_scale);
-    if (cfg.blackout_for_s > 0)
+    if (cfg.blackout_for_s > 0) {
       blackout.set(Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s)), cfg.blackout_for_s);
+    }
   }
   static EpuckGeometry geometryOf(FirmwareModel m) {
     EpuckGeometry g;
@@ -182,10 +183,11 @@ struct EmulatedEpuck::Impl {
         std::lock_guard<std::mutex> lock(m);
         const auto now = Clock::now();
         auto consider = [&](Clock::time_point t) {
-          if (t > now)
+          if (t > now) {
             wait = std::min(wait, t - now);
-          else
+          } else {
             wait = Clock::duration::zero();
+          }
         };
         if (!to_pc.empty()) consider(to_pc.front().t);
         if (!to_robot.empty()) consider(to_robot.front().t);

@@ -357,12 +357,12 @@ void EpuckFirmware::executeStreaming(const std::string& l, FirmwareOutput& out) 
     watchdog_tripped_ = false;
     reply(out, "#,w," + std::to_string(watchdog_ms_) + "\r\n");
   } else if (l.rfind("#,S,", 0) == 0) {
-    sub_mask_ = static_cast<unsigned>(a.size() > 1 ? a[1] : 0) & stream::all_sensors;
+    sub_mask_ = static_cast<unsigned>(a.size() > 1 ? a[1] : 0) & stream::kAllSensors;
     sub_period_ms_ = std::max(0, a.size() > 2 ? a[2] : 20);
     for (auto& s : last_sent_) s = Sent{};
     reply(out, "#,s," + std::to_string(sub_mask_) + "," + std::to_string(sub_period_ms_) + "\r\n");
   } else {
-    reply(out, "#,MP," + std::to_string(stream::kWatchdogVersion) + "," + std::to_string(stream::all_sensors) + "\r\n");
+    reply(out, "#,MP," + std::to_string(stream::kWatchdogVersion) + "," + std::to_string(stream::kAllSensors) + "\r\n");
   }
 }
 

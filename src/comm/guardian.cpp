@@ -26,7 +26,7 @@
 namespace morepucks::comm {
 namespace {
 
-enum MessageKind : std::uint32_t { kAdd = 1, kRelease = 2, kHandOver = 3, kGoodbye = 4 };
+enum MessageKind : std::uint32_t { add_port = 1, release_port = 2, hand_over = 3, host_goodbye = 4 };
 
 /// One message from the program; an add carries the descriptor as SCM_RIGHTS.
 struct Message {
@@ -175,16 +175,16 @@ bool receive(bool& goodbye) {
   }
   Slot* s = findSlot(m.token);
   switch (m.kind) {
-    case kAdd:
+    case add_port:
       if (fd >= 0) addSlot(m, fd);
       return true;
-    case kRelease:
+    case release_port:
       if (s != nullptr) dropSlot(*s);
       break;
-    case kHandOver:
+    case hand_over:
       if (s != nullptr) startRetry(*s, nowNs());
       break;
-    case kGoodbye: goodbye = true; break;
+    case host_goodbye: goodbye = true; break;
     default: break;
   }
   if (fd >= 0) ::close(fd);
@@ -394,7 +394,7 @@ std::uint32_t Guardian::guard(int fd, const std::vector<std::uint8_t>& stop, con
     return 0;
   }
   const std::uint32_t token = next_token_++;
-  if (!sendLocked(kAdd, token, fd, stop, confirmation, name)) {
+  if (!sendLocked(add_port, token, fd, stop, confirmation, name)) {
     log::logger()->warn("the guardian does not answer; {} is not guarded", name);
     return 0;
   }
@@ -403,18 +403,18 @@ std::uint32_t Guardian::guard(int fd, const std::vector<std::uint8_t>& stop, con
 
 void Guardian::release(std::uint32_t token) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (token != 0) sendLocked(kRelease, token, -1, {}, {}, {});
+  if (token != 0) sendLocked(release_port, token, -1, {}, {}, {});
 }
 
 void Guardian::handOver(std::uint32_t token) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (token != 0) sendLocked(kHandOver, token, -1, {}, {}, {});
+  if (token != 0) sendLocked(hand_over, token, -1, {}, {}, {});
 }
 
 void Guardian::goodbye() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (socket_ < 0) return;
-  sendLocked(kGoodbye, 0, -1, {}, {}, {});
+  sendLocked(host_goodbye, 0, -1, {}, {}, {});
   ::close(socket_);
   socket_ = -1;
   pid_ = 0;

@@ -5,6 +5,7 @@
 #include "morepucks/comm/robot_link.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <ostream>
 
 #include "morepucks/log/logging.hpp"
@@ -39,7 +40,7 @@ double LinkStats::rttPercentile(double p) const {
   std::vector<double> v = rtt_recent_ms;
   std::sort(v.begin(), v.end());
   const double pos = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(v.size() - 1);
-  return v[static_cast<std::size_t>(pos + 0.5)];
+  return v[static_cast<std::size_t>(std::lround(pos))];
 }
 
 // ---- Impl: state changes and callbacks ----------------------------------------------------------

@@ -45,8 +45,9 @@ EpuckGeometry epuck2Geometry() {
 struct EmulatedWifiEpuck::Impl {
   explicit Impl(WifiEmulatorConfig c) : cfg(c), body(epuck2Geometry(), c.pose) {
     body.setWheelScales(cfg.left_wheel_scale, cfg.right_wheel_scale);
-    if (cfg.blackout_for_s > 0)
+    if (cfg.blackout_for_s > 0) {
       blackout.set(Clock::now() + seconds(std::max(0.0, cfg.blackout_at_s)), cfg.blackout_for_s);
+    }
   }
 
   WifiEmulatorConfig cfg;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <exception>
+#include <string>
 
 #include <fmt/core.h>
 
@@ -87,9 +88,10 @@ StepOutcome runControlStep(ControlFunction& function, const ControlInput& input,
   }
   for (std::size_t k = 0; k < o.output.outbox.size(); ++k) {
     if (!allFinite(o.output.outbox[k].data)) {
-      return faulted(std::move(o), StepFault::non_finite_message,
-                     fmt::format("controller \"{}\" sent a non-finite number in message {} (topic {})", controller, k,
-                                 o.output.outbox[k].topic));
+      // The message first: an argument read from `o` next to std::move(o) may see it moved (lint found it).
+      std::string message = fmt::format("controller \"{}\" sent a non-finite number in message {} (topic {})",
+                                        controller, k, o.output.outbox[k].topic);
+      return faulted(std::move(o), StepFault::non_finite_message, std::move(message));
     }
   }
   enforceMessageLimits(o, controller);

@@ -59,7 +59,7 @@ FiedlerResult fiedler(const Eigen::MatrixXd& laplacian) {
                          "lambda_2 needs a square Laplacian of at least 2 nodes");
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(laplacian);
   MOREPUCKS_THROW_UNLESS(solver.info() == Eigen::Success, "eigen-decomposition failed");
-  const Eigen::VectorXd values = solver.eigenvalues();
+  const Eigen::VectorXd& values = solver.eigenvalues();
   std::vector<Eigen::Index> order(static_cast<std::size_t>(values.size()));
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return values(a) < values(b); });

@@ -25,6 +25,7 @@ bool ParamFields::declare(ParamSpec spec) {
   return values_ != nullptr;
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the controller ABI's signature (plugins call it)
 void ParamFields::real(double& field, std::string name, double default_value, double min, double max, std::string unit,
                        std::string doc) {
   field = default_value;
@@ -33,6 +34,7 @@ void ParamFields::real(double& field, std::string name, double default_value, do
   }
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the controller ABI's signature (plugins call it)
 void ParamFields::integer64(std::int64_t& field, std::string name, std::int64_t default_value, std::int64_t min,
                             std::int64_t max, std::string doc) {
   field = default_value;
@@ -41,6 +43,7 @@ void ParamFields::integer64(std::int64_t& field, std::string name, std::int64_t 
   }
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the controller ABI's signature (plugins call it)
 void ParamFields::boolean(bool& field, std::string name, bool default_value, std::string doc) {
   field = default_value;
   if (declare(ParamSpec::boolean(name, default_value, std::move(doc)))) {
@@ -48,6 +51,7 @@ void ParamFields::boolean(bool& field, std::string name, bool default_value, std
   }
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the controller ABI's signature (plugins call it)
 void ParamFields::text(std::string& field, std::string name, std::string default_value,
                        std::vector<std::string> choices, std::string doc) {
   field = default_value;
@@ -56,6 +60,7 @@ void ParamFields::text(std::string& field, std::string name, std::string default
   }
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the controller ABI's signature (plugins call it)
 void ParamFields::realList(std::vector<double>& field, std::string name, std::vector<double> default_value,
                            std::size_t min_size, std::size_t max_size, double min, double max, std::string unit,
                            std::string doc) {

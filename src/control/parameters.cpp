@@ -191,6 +191,7 @@ ParamSet ParamSet::resolve(const std::vector<ParamSpec>& specs, const std::map<s
     const auto it = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == key; });
     if (it == specs.end()) {
       std::vector<std::string> names;
+      names.reserve(specs.size());
       for (const auto& s : specs) {
         names.push_back(s.name);
       }
@@ -230,6 +231,7 @@ ParamSet ParamSet::fromJson(const std::vector<ParamSpec>& specs, const JsonNode&
     const auto it = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == key; });
     if (it == specs.end()) {
       std::vector<std::string> names;
+      names.reserve(specs.size());
       for (const auto& s : specs) {
         names.push_back(s.name);
       }

@@ -35,6 +35,7 @@ void ControllerRegistry::add(ControllerInfo info, ControllerFactory factory, con
   addAll(std::move(one), source);
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the controller ABI's signature (plugins call it)
 void ControllerRegistry::addAll(std::vector<std::pair<ControllerInfo, ControllerFactory>> controllers,
                                 const std::string& source) {
   std::lock_guard<std::mutex> lock(mutex_);

@@ -73,6 +73,7 @@ void drawGeometry(cv::Mat& img, const GeometrySet& geometry, double px_per_m, co
       pts = std::get<PointSet>(shape);
     }
     std::vector<cv::Point> pixels;
+    pixels.reserve(pts.size());
     for (const Vec2& p : pts) {
       pixels.push_back(px(p.x, p.y));
     }

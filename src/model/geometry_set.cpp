@@ -150,6 +150,7 @@ std::vector<Vec2> pointList(const JsonNode& node, std::size_t min_points, const 
                               items.size()));
   }
   std::vector<Vec2> out;
+  out.reserve(items.size());
   for (const JsonNode& item : items) {
     out.push_back(item.asVec2());
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -248,7 +249,7 @@ std::string JsonNode::asChoice(std::initializer_list<std::string_view> choices) 
   if (!value_->is_string()) {
     fail("one of " + list);
   }
-  const std::string v = value_->get<std::string>();
+  std::string v = value_->get<std::string>();
   if (std::none_of(choices.begin(), choices.end(), [&](std::string_view c) { return c == v; })) {
     fail("one of " + list);
   }
@@ -301,7 +302,7 @@ std::string JsonNode::string(std::string_view key) const {
 
 std::string JsonNode::string(std::string_view key, std::string fallback) const {
   auto n = find(key);
-  return n ? n->asString() : fallback;
+  return n ? n->asString() : std::move(fallback);
 }
 
 std::string JsonNode::pathComponent(std::string_view key, std::string fallback) const {
@@ -309,7 +310,7 @@ std::string JsonNode::pathComponent(std::string_view key, std::string fallback) 
   if (!n) {
     return fallback;
   }
-  const std::string s = n->asString();
+  std::string s = n->asString();
   const bool safe_chars = std::all_of(s.begin(), s.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 ||
            std::string_view("._-+@ ").find(c) != std::string_view::npos;

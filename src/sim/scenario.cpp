@@ -500,6 +500,7 @@ void addRandomStarts(const JsonNode& rs, const Scenario& s, const RobotDefaults&
   std::vector<JsonNode> groups = rs.isArray() ? rs.elements(1) : std::vector<JsonNode>{rs};
   std::mt19937_64 rng(s.seed ^ 0x5DEECE66DULL);
   std::vector<Placed> placed;
+  placed.reserve(pending.size());
   for (const auto& p : pending) {
     placed.push_back({p.spec.initial_pose.position(), p.spec.active_from_s, p.spec.active_until_s});
   }
@@ -514,6 +515,7 @@ void addRandomStarts(const JsonNode& rs, const Scenario& s, const RobotDefaults&
 /// Checks every robot's controller in the whole group and adds the robots to the scenario in id order.
 void resolveControllers(std::vector<PendingRobot>& pending, Scenario& s) {
   std::vector<RobotId> group;
+  group.reserve(pending.size());
   for (const auto& p : pending) {
     group.push_back(p.spec.id);
   }
@@ -639,6 +641,7 @@ Scenario parseScenario(const std::string& text, const std::string& source, std::
   double start_clearance_m = 0.0;  // random starts keep at least this from obstacle surfaces
   if (auto ro = root.find("random_obstacles")) {
     std::vector<Vec2> starts;
+    starts.reserve(pending.size());
     for (const auto& p : pending) {
       starts.push_back(p.spec.initial_pose.position());
     }

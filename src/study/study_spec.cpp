@@ -107,8 +107,8 @@ void checkPath(const GridAxis& axis, const nlohmann::json& scenario, const std::
   // What is created below is objects only: a number or "-" there would make a list of that size.
   for (std::size_t k = 1; k < tokens.size(); ++k) {
     if (index(tokens[k]) || tokens[k] == "-") {
-      throw InvalidArgument(fmt::format("--set {}: in {}, \"{}\" does not exist and would be made a list",
-                                        axis.pointer, source, tokens[k - 1]));
+      throw InvalidArgument(fmt::format("--set {}: in {}, \"{}\" does not exist and would be made a list", axis.pointer,
+                                        source, tokens[k - 1]));
     }
   }
 }
@@ -119,8 +119,8 @@ void checkAxis(const GridAxis& axis, const nlohmann::json& scenario, const std::
   try {
     checkPath(axis, scenario, source);
   } catch (const nlohmann::json::exception& e) {  // a token a list cannot take ("", "x" for an index)
-    throw InvalidArgument(fmt::format("--set {}: in {}, the pointer cannot be followed ({})", axis.pointer, source,
-                                      e.what()));
+    throw InvalidArgument(
+        fmt::format("--set {}: in {}, the pointer cannot be followed ({})", axis.pointer, source, e.what()));
   }
 }
 
@@ -190,7 +190,8 @@ nlohmann::json applyPoint(nlohmann::json scenario, const std::vector<GridAxis>& 
     try {
       scenario[nlohmann::json::json_pointer(axes[a].pointer)] = values[a];
     } catch (const nlohmann::json::exception& e) {
-      throw InvalidArgument(fmt::format("--set {}: cannot be written into the scenario ({})", axes[a].pointer, e.what()));
+      throw InvalidArgument(
+          fmt::format("--set {}: cannot be written into the scenario ({})", axes[a].pointer, e.what()));
     }
   }
   return scenario;

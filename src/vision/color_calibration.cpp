@@ -33,11 +33,13 @@ ColorModel sampleColor(const cv::Mat& bgr, cv::Point2d c, double radius_px, bool
     cv::Vec3d med;
     for (int k = 0; k < 3; ++k) {
       std::vector<double> ch;
+      ch.reserve(px.size());
       for (const auto& p : px) ch.push_back(p[k]);
       std::nth_element(ch.begin(), ch.begin() + static_cast<long>(ch.size() / 2), ch.end());
       med[k] = ch[ch.size() / 2];
     }
     std::vector<double> dist;
+    dist.reserve(px.size());
     for (const auto& p : px) dist.push_back(cv::norm(p - med));
     std::vector<double> sorted = dist;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());

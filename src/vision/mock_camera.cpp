@@ -86,6 +86,7 @@ cv::Mat MockCamera::render(const std::vector<MarkerPose>& robots, const RenderEf
     cv::resize(frame(box), patch, cv::Size(box.width * kSuper, box.height * kSuper), 0, 0, cv::INTER_NEAREST);
     auto poly = [&](const std::vector<Vec2>& pts, const cv::Scalar& color) {
       std::vector<cv::Point> q;
+      q.reserve(pts.size());
       for (const auto& p : pts) q.push_back(toPatch(p, box.tl(), kShift));
       cv::fillPoly(patch, std::vector<std::vector<cv::Point>>{q}, color, cv::LINE_8, kShift);
     };

@@ -122,8 +122,9 @@ TrackVideoStats trackVideo(const TrackVideoOptions& o) {
       const double t = toSeconds(frame.stamp);
       stats.events += r.events.size();
       if (o.progress) {
-        for (const auto& e : r.events)
+        for (const auto& e : r.events) {
           fmt::print(stderr, "\nframe {}: {}: {}\n", frame.index, toString(e.kind), e.message);
+        }
       }
       for (const auto& robot : r.robots) {
         ++stats.robot_frames;

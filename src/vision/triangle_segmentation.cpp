@@ -146,8 +146,9 @@ void supportAndCore(const PlaneRows<NW>& p, const Planes& pl, const Word* best, 
   const int h = p.h;
   t.support_lo = std::max(0, best_lo - 1);
   t.support_hi = std::min(h - 1, best_hi + 1);
-  for (int y = t.support_lo; y <= t.support_hi; ++y)
+  for (int y = t.support_lo; y <= t.support_hi; ++y) {
     (p.vertical3(best, y).dilated() & p.get(pl.filled, y)).store(p.row(pl.support, y));
+  }
   const auto eroded = [&](int y) {  // horizontal erosion of row y; rows outside the ROI are all triangle
     if (y < 0 || y >= h) return Row::filled(~Word{0});
     const Row v = p.get(best, y) | ~p.valid;

@@ -162,6 +162,12 @@ inline void expectSameExperiment(const Experiment& a, const Experiment& b) {
     expectSameVec(a.simulation.occlusions[i].center_m, b.simulation.occlusions[i].center_m, "occlusion centre");
     expectSameVec(a.simulation.occlusions[i].radii_m, b.simulation.occlusions[i].radii_m, "occlusion radii");
   }
+  EXPECT_EQ(a.simulation.reply_loss_probability, b.simulation.reply_loss_probability);
+  ASSERT_EQ(a.simulation.camera_stalls.size(), b.simulation.camera_stalls.size());
+  for (std::size_t i = 0; i < a.simulation.camera_stalls.size(); ++i) {
+    EXPECT_EQ(a.simulation.camera_stalls[i].t_s, b.simulation.camera_stalls[i].t_s);
+    EXPECT_EQ(a.simulation.camera_stalls[i].duration_s, b.simulation.camera_stalls[i].duration_s);
+  }
   EXPECT_EQ(control::toJson(a.safety_filter), control::toJson(b.safety_filter));
   ASSERT_EQ(a.success.has_value(), b.success.has_value());
   if (a.success) {

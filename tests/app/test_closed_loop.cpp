@@ -258,6 +258,7 @@ TEST(ClosedLoop, TrackingMeetsTheAccuracyTargetsOnAnIndependentlyRenderedArena) 
   ticks.attach(rt);
   ASSERT_TRUE(rt.setSimulatedRenderer([&renderer](const std::vector<RobotObservation>& truth, std::uint64_t index) {
     std::vector<vision::test::TruePose> poses;
+    poses.reserve(truth.size());
     for (const auto& t : truth) {
       poses.push_back({0, t.id.value, t.pose.x_m, t.pose.y_m, t.pose.theta_rad, true, false});
     }
@@ -898,7 +899,8 @@ TEST(ClosedLoop, ATruncatedVideoEndsTheRunAsAFailure) {
 }
 
 TEST(ClosedLoop, ACameraStallDeliversNoFrameForItsTimeAndTheIndicesGoOn) {
-  Experiment e = test::simExperiment(R"([{"id": 1, "initial_pose": [1.0, 0.75, 0.0], "controller": {"name": "stop"}}])");
+  Experiment e =
+      test::simExperiment(R"([{"id": 1, "initial_pose": [1.0, 0.75, 0.0], "controller": {"name": "stop"}}])");
   SimulatedWorld world(e);
   // A clock that moves 40 ms at every look: the stall from 0.5 s to 1.5 s is sat out at once.
   std::atomic<std::int64_t> looks{0};

@@ -61,6 +61,8 @@ TEST(ExperimentJson, EveryOptionalPartReadsBackEqual) {
   e.safety.stop_on_degraded_link = false;
   e.record.video_overlay = true;
   e.simulation.seed = 77;
+  e.simulation.reply_loss_probability = 0.05;
+  e.simulation.camera_stalls = {{12.0, 1.0}, {30.5, 0.25}};
   e.robots[0].initial_pose = Pose2D{0.5, 0.6, -1.0};
   e.robots[0].model.lookahead_m = 0.05;  // another look-ahead than the others': the filter must be off
   e.safety_filter = {false, 0.12, 500.0, false, true, false};

@@ -172,7 +172,7 @@ vision::VisionConfig twelveMarkerConfig() {
 cv::Mat twelveMarkerFrame(const vision::VisionConfig& config) {
   std::vector<vision::MarkerPose> markers;
   for (int i = 0; i < 12; ++i) {
-    markers.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * static_cast<double>(i / 4), 0.7 * i}});
+    markers.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * std::floor(i / 4.0), 0.7 * i}});
   }
   vision::RenderEffects fx;
   fx.blur_sigma_px = 0.7;

@@ -42,7 +42,7 @@ VisionConfig makeConfig(int width, int robots) {
 std::vector<MarkerPose> poses(int robots) {
   std::vector<MarkerPose> out;
   for (int i = 0; i < robots; ++i) {
-    out.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * (i / 4), 0.7 * i}});
+    out.push_back({RobotId{i + 1}, {0.25 + 0.5 * (i % 4), 0.3 + 0.45 * std::floor(i / 4.0), 0.7 * i}});
   }
   return out;
 }

@@ -136,6 +136,9 @@ TEST(ExitCodes, EditsOfRobotsThatDoNotExistOrMalformedParametersAreBadInput) {
   expectCase({"edit --experiment " + experiment + out + " --remove-robot 999", 1, "999"});
   expectCase({"edit --experiment " + experiment + out + " --param 1-gain", 1, "1-gain"});
   expectCase({"edit --experiment " + experiment + out + " --controller 999=stop", 1, "999"});
+  // A value that is not UTF-8 (fuzz_edit found it an internal error, exit 3).
+  expectCase({"edit --experiment " + experiment + out + " --param '1:gain_1_s=\xff'", 1, "not UTF-8 text"});
+  expectCase({"edit --experiment " + experiment + out + " --widgets 1=communication,plots", 1, "plots"});
   EXPECT_FALSE(std::filesystem::exists(dir.file("e.json")));
 }
 

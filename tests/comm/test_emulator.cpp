@@ -4,7 +4,6 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +16,7 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include "morepucks/comm/emulator.hpp"
 #include "morepucks/comm/robot_link.hpp"

@@ -34,8 +34,9 @@ using test::waitFor;
 
 Bytes hex(const std::string& s) {
   Bytes b;
-  for (std::size_t i = 0; i + 1 < s.size(); i += 3)
+  for (std::size_t i = 0; i + 1 < s.size(); i += 3) {
     b.push_back(static_cast<std::uint8_t>(std::stoi(s.substr(i, 2), nullptr, 16)));
+  }
   return b;
 }
 

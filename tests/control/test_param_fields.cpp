@@ -15,7 +15,7 @@
 namespace morepucks::control {
 namespace {
 
-enum class Mode { Slow, Fast };
+enum class Mode { slow, fast };
 
 /// A shared group, declared with a doc its user chooses.
 struct Limits {
@@ -44,9 +44,9 @@ struct Every {
     f.boolean(enabled, "enabled", true, "switch");
     f.text(label, "label", "", {}, "free text");
     f.text(shape, "shape", "ring", {"ring", "line"}, "desired shape");
-    f.choice(mode, "mode", Mode::Fast, {{"slow", Mode::Slow}, {"fast", Mode::Fast}}, "speed mode");
+    f.choice(mode, "mode", Mode::fast, {{"slow", Mode::slow}, {"fast", Mode::fast}}, "speed mode");
     f.choice(override_mode, "override", std::nullopt,
-             {{"none", std::nullopt}, {"slow", Mode::Slow}, {"fast", Mode::Fast}}, "optional mode");
+             {{"none", std::nullopt}, {"slow", Mode::slow}, {"fast", Mode::fast}}, "optional mode");
     f.realList(xy_m, "xy_m", {0.0, 1.0}, 2, 4, -1.0, 1.0, "m", "points");
     limits.fields(f, "speed cap");
   }
@@ -115,7 +115,7 @@ TEST(ParamFields, DefaultsArriveTyped) {
   EXPECT_EQ(d.count, 400);
   EXPECT_TRUE(d.enabled);
   EXPECT_EQ(d.shape, "ring");
-  EXPECT_EQ(d.mode, Mode::Fast);
+  EXPECT_EQ(d.mode, Mode::fast);
   EXPECT_FALSE(d.override_mode.has_value());
   EXPECT_EQ(d.xy_m, (std::vector<double>{0.0, 1.0}));
   EXPECT_EQ(d.limits.max_speed_m_s, 0.1);
@@ -141,8 +141,8 @@ TEST(ParamFields, GivenValuesArriveTyped) {
   EXPECT_FALSE(p.enabled);
   EXPECT_EQ(p.label, "abc");
   EXPECT_EQ(p.shape, "line");
-  EXPECT_EQ(p.mode, Mode::Slow);
-  EXPECT_EQ(p.override_mode, std::optional<Mode>(Mode::Fast));
+  EXPECT_EQ(p.mode, Mode::slow);
+  EXPECT_EQ(p.override_mode, std::optional<Mode>(Mode::fast));
   EXPECT_EQ(p.xy_m, (std::vector<double>{0.5, -0.5, 0.25}));
   EXPECT_EQ(p.limits.max_speed_m_s, 0.1);
   EXPECT_EQ(p.limits.hops, 8);
@@ -191,7 +191,7 @@ class TypedProbe final : public ControlFunction {
     Mode mode;
     void fields(ParamFields& f) {
       f.real(gain_1_s, "gain_1_s", 0.5, 0.0, 50.0, "1/s", "gain k");
-      f.choice(mode, "mode", Mode::Slow, {{"slow", Mode::Slow}, {"fast", Mode::Fast}}, "speed mode");
+      f.choice(mode, "mode", Mode::slow, {{"slow", Mode::slow}, {"fast", Mode::fast}}, "speed mode");
     }
   };
   explicit TypedProbe(const Params& p) : p_(p) {}
@@ -200,7 +200,7 @@ class TypedProbe final : public ControlFunction {
   }
   ControlOutput step(const ControlInput& /*in*/) override {
     ControlOutput out;
-    out.command = Command::velocity({p_.gain_1_s, p_.mode == Mode::Fast ? 1.0 : 0.0});
+    out.command = Command::velocity({p_.gain_1_s, p_.mode == Mode::fast ? 1.0 : 0.0});
     return out;
   }
 

@@ -42,8 +42,9 @@ TEST(HalfPlaneQp, MatchesABruteForceSearchOfTheFeasibleSet) {
     double best = std::numeric_limits<double>::infinity();
     for (double x = -radius; x <= radius; x += step) {
       for (double y = -radius; y <= radius; y += step) {
-        if (meets({x, y}, hs, radius, 0.0))
+        if (meets({x, y}, hs, radius, 0.0)) {
           best = std::min(best, std::sqrt(dot(Vec2{x, y} - nominal, Vec2{x, y} - nominal)));
+        }
       }
     }
     if (!std::isfinite(best)) {

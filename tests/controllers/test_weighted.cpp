@@ -331,8 +331,9 @@ std::vector<Vec2> controlledPoints(const sim::Simulator& sim, double lookahead_m
 
 double smallestPairDistance(const std::vector<Vec2>& pts) {
   double d = 1e300;
-  for (std::size_t i = 0; i < pts.size(); ++i)
+  for (std::size_t i = 0; i < pts.size(); ++i) {
     for (std::size_t j = i + 1; j < pts.size(); ++j) d = std::min(d, distance(pts[i], pts[j]));
+  }
   return d;
 }
 
@@ -340,18 +341,21 @@ double smallestPairDistance(const std::vector<Vec2>& pts) {
 // robot stands where (the sorted distances: four sides, two diagonals).
 double squareError(const std::vector<Vec2>& pts, double side) {
   std::vector<double> d;
-  for (std::size_t i = 0; i < pts.size(); ++i)
+  for (std::size_t i = 0; i < pts.size(); ++i) {
     for (std::size_t j = i + 1; j < pts.size(); ++j) d.push_back(distance(pts[i], pts[j]));
+  }
   std::sort(d.begin(), d.end());
   double worst = 0.0;
-  for (std::size_t k = 0; k < d.size(); ++k)
+  for (std::size_t k = 0; k < d.size(); ++k) {
     worst = std::max(worst, std::abs(d[k] - (k < 4 ? side : side * std::sqrt(2.0))));
+  }
   return worst;
 }
 
 double diagnostic(const sim::SimRobot& r, const std::string& name) {
-  for (const auto& d : r.diagnostics)
+  for (const auto& d : r.diagnostics) {
     if (d.name == name) return d.value;
+  }
   return std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -430,15 +434,18 @@ struct DirectRun {
       in.dt_s = dt;
       in.pose = {x[k].x, x[k].y, 0.0};
       in.group_size = x.size();
-      for (std::size_t j = 0; j < x.size(); ++j)
+      for (std::size_t j = 0; j < x.size(); ++j) {
         if (j != k) in.neighbours.push_back({group[j], {x[j].x, x[j].y, 0.0}, {}, 0.0, distance(x[j], x[k])});
+      }
       const auto out = f[k]->step(in);
       u[k] = out.command.planar;
       last[k].clear();
       for (const auto& d : out.diagnostics) last[k][d.name] = d.value;
-      if (k == 0)
-        for (const auto& d : out.diagnostics)
+      if (k == 0) {
+        for (const auto& d : out.diagnostics) {
           if (d.name == "tension_energy") energy = d.value;
+        }
+      }
     }
     for (std::size_t k = 0; k < x.size(); ++k) x[k] += u[k] * dt;
     t += dt;
@@ -456,7 +463,7 @@ struct DirectRun {
 double squareEnergyByHand(const std::vector<Vec2>& x, const std::vector<std::size_t>& place) {
   const std::vector<Vec2> p{{-0.2, -0.2}, {0.2, -0.2}, {0.2, 0.2}, {-0.2, 0.2}};
   double v = 0.0;
-  for (std::size_t i = 0; i < 4; ++i)
+  for (std::size_t i = 0; i < 4; ++i) {
     for (std::size_t j = i + 1; j < 4; ++j) {
       const double d = distance(p[place[i]], p[place[j]]);
       const double k = (d - 0.15) / std::asinh(1.0);
@@ -464,6 +471,7 @@ double squareEnergyByHand(const std::vector<Vec2>& x, const std::vector<std::siz
       const double l = distance(x[i], x[j]);
       v += 1.0 / std::tanh((l - 0.15) / k) + l / k - vmin;
     }
+  }
   return v;
 }
 
@@ -522,8 +530,9 @@ TEST(WeightedGraphFormation, BroadcastingOnAChainGraphCompletesEveryView) {
       "t");
   sim::Simulator sim(s);
   auto known = [&](std::size_t k) {
-    for (const auto& d : sim.robots()[k].diagnostics)
+    for (const auto& d : sim.robots()[k].diagnostics) {
       if (d.name == "known_teammates") return d.value;
+    }
     return -1.0;
   };
   std::vector<std::vector<double>> by_tick;
@@ -540,9 +549,10 @@ TEST(WeightedGraphFormation, BroadcastingOnAChainGraphCompletesEveryView) {
   for (std::size_t t = 3; t < by_tick.size(); ++t) EXPECT_EQ(by_tick[t], (std::vector<double>(5, 4.0))) << t;
   // The relayed view is the true shape: the robots stay on the line, 0.3 m apart.
   sim.runUntil(2.0);
-  for (std::size_t k = 0; k + 1 < 5; ++k)
+  for (std::size_t k = 0; k + 1 < 5; ++k) {
     EXPECT_NEAR(distance(sim.robots()[k].body.pose().position(), sim.robots()[k + 1].body.pose().position()), 0.3,
                 1e-3);
+  }
 }
 
 TEST(WeightedGraphFormation, StifferEdgesKeepTheShapePastTheObstacles) {
@@ -565,8 +575,9 @@ TEST(WeightedGraphFormation, StifferEdgesKeepTheShapePastTheObstacles) {
       if (!tick || sim.time_s() < 10.0 || sim.time_s() >= 70.0) continue;  // while the drift moves it
       const auto x = controlledPoints(sim, 0.03);
       std::vector<double> d;
-      for (std::size_t i = 0; i < x.size(); ++i)
+      for (std::size_t i = 0; i < x.size(); ++i) {
         for (std::size_t j = i + 1; j < x.size(); ++j) d.push_back(distance(x[i], x[j]));
+      }
       std::sort(d.begin(), d.end());
       double worst = 0.0;
       for (std::size_t k = 0; k < d.size(); ++k) worst = std::max(worst, std::abs(d[k] - want[k]));
@@ -590,8 +601,9 @@ double settledTriangleError(const sim::Scenario& s) {
     sim.step();
     if (sim.time_s() < 50.0) continue;
     const auto x = controlledPoints(sim, 0.0);
-    for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t i = 0; i < 3; ++i) {
       for (std::size_t j = i + 1; j < 3; ++j) worst = std::max(worst, std::abs(distance(x[i], x[j]) - 0.4));
+    }
   }
   return worst;
 }

@@ -75,7 +75,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       SensorValues sv;
       if (stream::parseStreamFrame(e.line, sv)) check(stream::isStreamFrame(e.line));
       (void)stream::parseCapability(e.line);
-      (void)stream::isSubscribeConfirmation(e.line, mode & stream::all_sensors);
+      (void)stream::isSubscribeConfirmation(e.line, mode & stream::kAllSensors);
       (void)isHardwareVersionLine(e.line);
       (void)escapeBytes(e.line);
     }

@@ -28,8 +28,7 @@ const morepucks::app::Experiment& experiment() {
 }
 
 const nlohmann::json& scenario() {
-  static const auto s =
-      morepucks::JsonDocument::loadFile(MOREPUCKS_FUZZ_SCENARIO_DIR "/rendezvous.json").root().raw();
+  static const auto s = morepucks::JsonDocument::loadFile(MOREPUCKS_FUZZ_SCENARIO_DIR "/rendezvous.json").root().raw();
   return s;
 }
 
@@ -51,8 +50,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::expectOnlyProjectErrors([&] { app::applyEdit(scenario_editor, option, arg); });
   }
   const std::string written = app::experimentToJson(editor.experiment()).dump();
-  fuzz::expectOnlyProjectErrors([&] {
-    (void)app::parseExperiment(written, "fuzz-edited.json", MOREPUCKS_FUZZ_EXPERIMENT_DIR);
-  });
+  fuzz::expectOnlyProjectErrors(
+      [&] { (void)app::parseExperiment(written, "fuzz-edited.json", MOREPUCKS_FUZZ_EXPERIMENT_DIR); });
   return 0;
 }

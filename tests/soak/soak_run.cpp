@@ -111,8 +111,7 @@ class Events {
     return it != held_.end() && it->second;
   }
   /// Waits up to `deadline` for an event after `from` that `match` accepts; its stamp, or -1.
-  double waitFor(Timestamp from, const std::function<bool(const RuntimeEvent&)>& match,
-                 std::chrono::seconds deadline) {
+  double waitFor(Timestamp from, const std::function<bool(const RuntimeEvent&)>& match, std::chrono::seconds deadline) {
     std::unique_lock<std::mutex> lock(m_);
     double found = -1.0;
     cv_.wait_for(lock, deadline, [&] {
@@ -138,7 +137,9 @@ class Events {
   std::map<RobotId, bool> held_;
 };
 
-bool contains(const std::string& text, const char* part) { return text.find(part) != std::string::npos; }
+bool contains(const std::string& text, const char* part) {
+  return text.find(part) != std::string::npos;
+}
 
 /// Polls `ok` every 10 ms for up to `deadline` (a state that follows an event, not a guess).
 bool within(std::chrono::milliseconds deadline, const std::function<bool()>& ok) {
@@ -168,7 +169,7 @@ Plan planFor(double minutes) {
   return p;
 }
 
-struct Soak {
+struct Soak {  // NOLINT(bugprone-exception-escape): its implicit members allocate; only std::bad_alloc escapes
   std::vector<std::string> failures;
   nlohmann::json figures;
   void fail(const std::string& what) {
@@ -211,7 +212,7 @@ void killAndRestore(app::Runtime& rt, Events& events, const app::ExperimentRobot
 /// Every "link degraded" (a lost reply's timeout) while the robots drive is answered by the robot's
 /// stop within a second (its own, or the watchdog's of every robot: robot 0), or found it already
 /// held. Returns how many there were.
-std::size_t checkDegraded(const std::vector<RuntimeEvent>& all, Soak& soak) {
+std::size_t checkDegraded(const std::vector<RuntimeEvent>& all, double until_s, Soak& soak) {
   bool driving = false;
   std::map<RobotId, bool> held;  // robot 0: every robot, by the watchdog
   std::size_t degraded = 0;
@@ -222,6 +223,7 @@ std::size_t checkDegraded(const std::vector<RuntimeEvent>& all, Soak& soak) {
     if (e.kind == EventKind::halted) driving = false;
     if (e.kind == EventKind::safety_stop) held[e.robot] = true;
     if (e.kind == EventKind::safety_clear || e.kind == EventKind::robot_removed) held[e.robot] = false;
+    if (e.stamp > fromSeconds(until_s)) break;  // the run ends: its stop answers what comes now
     if (!driving || e.kind != EventKind::link_state || !contains(e.message, "degraded")) continue;
     ++degraded;
     bool answered = held[e.robot] || held[RobotId{0}];
@@ -231,7 +233,8 @@ std::size_t checkDegraded(const std::vector<RuntimeEvent>& all, Soak& soak) {
     unanswered += answered ? 0 : 1;
   }
   if (degraded == 0) soak.fail("5 % of replies were lost and no link was ever degraded");
-  if (unanswered > 0) soak.fail(fmt::format("{} of {} degraded links were not followed by the robot's stop", unanswered, degraded));
+  if (unanswered > 0)
+    soak.fail(fmt::format("{} of {} degraded links were not followed by the robot's stop", unanswered, degraded));
   return degraded;
 }
 
@@ -283,6 +286,14 @@ void checkUsage(const std::vector<Usage>& samples, const std::vector<Usage>& qui
   soak.figures["rss_kb_at_60_s"] = after->rss_kb;
   soak.figures["rss_kb_max_after_60_s"] = most;
   soak.figures["rss_kb_end"] = samples.back().rss_kb;
+  soak.figures["rss_kb_every_30_s"] = nlohmann::json::array();
+  double next_s = 0.0;
+  for (const auto& u : samples) {
+    if (u.t_s >= next_s) {
+      soak.figures["rss_kb_every_30_s"].push_back(u.rss_kb);
+      next_s += 30.0;
+    }
+  }
   soak.figures["rss_growth_kb"] = most - after->rss_kb;
   if (most - after->rss_kb > 5 * 1024) {
     soak.fail(fmt::format("resident memory grew by {} kB after the first minute (at most 5120)", most - after->rss_kb));
@@ -308,8 +319,8 @@ int run(double minutes, const std::string& experiment_path, const std::string& o
   const RobotId thrower{16};
   for (auto& r : e.robots) {
     if (r.id == thrower) {
-      r.params = control::ControllerRegistry::instance().resolve(
-          "soak_throws_once", {{"at_s", control::ParamValue{plan.throw_at_s}}});
+      r.params = control::ControllerRegistry::instance().resolve("soak_throws_once",
+                                                                 {{"at_s", control::ParamValue{plan.throw_at_s}}});
     }
   }
   std::filesystem::create_directories(out);
@@ -361,7 +372,7 @@ int run(double minutes, const std::string& experiment_path, const std::string& o
   std::size_t unconfirmed = 0;
   for (const auto& [id, report] : rt.stopReports()) unconfirmed += report.confirmed ? 0 : 1;
   if (unconfirmed > 0) soak.fail(fmt::format("{} robots did not confirm their final stop", unconfirmed));
-  const std::size_t degraded = checkDegraded(events.all(), soak);
+  const std::size_t degraded = checkDegraded(events.all(), plan.duration_s - 1.0, soak);
   const std::size_t frames = checkFrames((std::filesystem::path(out) / "run" / "poses.csv").string(), soak);
   checkUsage(samples, quiet, soak);
   soak.figures["minutes"] = minutes;
@@ -373,15 +384,15 @@ int run(double minutes, const std::string& experiment_path, const std::string& o
   soak.figures["failures"] = soak.failures;
   std::ofstream(std::filesystem::path(out) / "soak.json") << soak.figures.dump(2) << "\n";
   std::printf("soak: %.1f min, %zu frames, %zu kills, %zu stalls, %zu degraded links, RSS +%ld kB after 1 min: %s\n",
-              minutes, frames, kills.size(), stalls.size(), degraded,
-              soak.figures.value("rss_growth_kb", -1L), soak.failures.empty() ? "passed" : "FAILED");
+              minutes, frames, kills.size(), stalls.size(), degraded, soak.figures.value("rss_growth_kb", -1L),
+              soak.failures.empty() ? "passed" : "FAILED");
   return soak.failures.empty() ? 0 : 1;
 }
 
 }  // namespace
 }  // namespace morepucks::soak
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   CLI::App app{"The soak test's driver (see tests/soak/soak.sh)"};
   double minutes = 30;
   std::string experiment;
@@ -390,10 +401,8 @@ int main(int argc, char** argv) {
   app.add_option("--experiment", experiment, "The soak arena (tests/soak/soak-arena.json)")->required();
   app.add_option("--out", out, "Folder for the run and soak.json")->required();
   CLI11_PARSE(app, argc, argv);
-  try {
-    return morepucks::soak::run(minutes, experiment, out);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "soak: %s\n", e.what());
-    return 1;
-  }
+  return morepucks::soak::run(minutes, experiment, out);
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "soak: %s\n", e.what());
+  return 1;
 }

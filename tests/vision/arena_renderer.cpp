@@ -178,8 +178,9 @@ cv::Mat ArenaRenderer::renderPoses(int k, const std::vector<TruePose>& poses, st
     p.frame = k;
     const cv::Point2d u(std::cos(p.theta_rad), std::sin(p.theta_rad)), v(-u.y, u.x), c(p.x_m, p.y_m);
     std::vector<cv::Point2d> body;
-    for (int a = 0; a < 32; ++a)
+    for (int a = 0; a < 32; ++a) {
       body.emplace_back(c + kBody * cv::Point2d(std::cos(a * kPi / 16), std::sin(a * kPi / 16)));
+    }
     const double hs = 0.5 * kSide;
     const std::vector<cv::Point2d> square = {c + hs * (u + v), c + hs * (-u + v), c + hs * (-u - v), c + hs * (u - v)};
     const std::vector<cv::Point2d> tri = {c + (2.0 * kHeight / 3.0) * u, c - (kHeight / 3.0) * u + (0.5 * kBase) * v,

@@ -38,7 +38,7 @@ Errors measureRandomPoses(int width, int height, LocalizerMethod method, const R
     for (int i = 0; i < 8; ++i) {
       // Spread robots on a grid with random jitter so they never overlap.
       const double x = 0.25 + 0.5 * (i % 4) + jitter(rng);
-      const double y = 0.4 + 0.7 * (i / 4) + jitter(rng);
+      const double y = 0.4 + 0.7 * std::floor(i / 4.0) + jitter(rng);
       poses.push_back({RobotId{i + 1}, {x, y, ut(rng)}});
     }
     RenderEffects f = fx;
@@ -142,8 +142,9 @@ TEST(Localizer, SameResultWhateverTheRoiWidth) {
       const MarkerMeasurement square = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::model_fit);
       cv::Rect box;
       for (const auto& q : scan.samples(i)) {
-        if (std::abs(q.x - c.x) <= loc.roiHalfPx() && std::abs(q.y - c.y) <= loc.roiHalfPx())
+        if (std::abs(q.x - c.x) <= loc.roiHalfPx() && std::abs(q.y - c.y) <= loc.roiHalfPx()) {
           box |= cv::Rect(q, q + cv::Point(1, 1));
+        }
       }
       const MarkerMeasurement bounded = loc.measure(frame, i, cv::Point2d(c.x, c.y), LocalizerMethod::model_fit,
                                                     cv::Rect(box.x - 3, box.y - 3, box.width + 6, box.height + 6));

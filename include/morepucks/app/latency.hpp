@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Latency and error samples, kept and summarised (log::SampleSummary).
+// Latency and error samples, summarised (log::SampleSummary) in bounded memory: count, mean, min
+// and max exact, percentiles from logarithmic buckets 0.1 % wide.
 #pragma once
 
-#include <cstddef>
+#include <cstdint>
+#include <map>
 #include <mutex>
 #include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -16,12 +17,19 @@ namespace morepucks::app {
 using log::SampleSummary;
 using log::toJson;
 
-/// Collects samples (latencies in ms, errors in mm or degrees) and summarises them. Thread-safe. Keeps at most
-/// `capacity` samples (the most recent ones).
+/// Collects samples (latencies in ms, errors in mm or degrees, all >= 0) and summarises them.
+/// Thread-safe. Memory grows with the number of distinct 0.1 % buckets the samples fall in (a few
+/// hundred in practice), not with their number: a 30-minute run of 16 robots adds nearly 900 000
+/// tracking errors, which kept one by one took 7 MB per statistic (tests/soak found it).
 class LatencyStats {
  public:
-  explicit LatencyStats(std::size_t capacity = 1 << 20) : capacity_(capacity) {}
-  void add(double ms);
+  /// A percentile is within this relative error of the sample of its rank, floor(p / 100 * (n - 1))
+  /// (the lower neighbour of the exact interpolation), and within [min, max]; values below
+  /// kSmallest count as 0.
+  static constexpr double kRelativeResolution = 0.001;
+  static constexpr double kSmallest = 1e-9;
+
+  void add(double value);
   std::size_t count() const;
   SampleSummary summarize() const;
   /// toJson(summarize(), unit).
@@ -29,11 +37,15 @@ class LatencyStats {
   double percentile(double p) const;
 
  private:
+  /// The p-th percentile (0..100) with the lock held.
+  double percentileLocked(double p) const;
+
   mutable std::mutex mutex_;
-  std::vector<double> samples_;
-  std::size_t capacity_;
-  std::size_t next_ = 0;
-  std::size_t total_ = 0;
+  std::map<std::int32_t, std::uint64_t> buckets_;  ///< bucket index -> samples (index 0: below kSmallest)
+  std::uint64_t total_ = 0;
+  double sum_ = 0.0;
+  double min_ = 0.0;
+  double max_ = 0.0;
 };
 
 }  // namespace morepucks::app

@@ -236,7 +236,7 @@ std::int16_t readInt16(const std::uint8_t* p);
 namespace stream {
 /// Sensor bits of a subscription mask.
 enum Mask : unsigned { proximity = 1U, steps = 2U, ambient = 4U, speed = 8U, accel = 16U };
-constexpr unsigned all_sensors = proximity | steps | ambient | speed | accel;
+constexpr unsigned kAllSensors = proximity | steps | ambient | speed | accel;
 /// Capability query "#\r". Extended firmware replies "#,MP,<version>,<mask>"; stock firmware
 /// replies "z,Command not found".
 std::string capabilityQuery();

@@ -48,7 +48,7 @@ struct EmulatorConfig {
   /// kill() then finds no device, never the /dev/pts/N the system has meanwhile handed to another
   /// emulator (a concurrent test or study run). false: devicePath() is the /dev/pts/N itself.
   bool private_link = true;
-  Pose2D pose{};          ///< initial pose of the body
+  Pose2D pose{};  ///< initial pose of the body
   /// The wheels' true size relative to the nominal diameter (EpuckBody::setWheelScales): the body
   /// moves by this much more per step than the counters say.
   double left_wheel_scale = 1.0;

@@ -28,7 +28,8 @@ class CsvWriter {
  public:
   /// Creates `path`; refuses to replace an existing file unless `overwrite`. @throws IoError
   CsvWriter(const std::string& path, std::string_view header, bool overwrite = false,
-            std::size_t batch_bytes = 64 * 1024, std::chrono::milliseconds max_delay = std::chrono::milliseconds(250));
+            std::size_t batch_bytes = std::size_t{64} * 1024,
+            std::chrono::milliseconds max_delay = std::chrono::milliseconds(250));
   ~CsvWriter();
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;

@@ -54,7 +54,7 @@ SuccessCriterion successCriterionFromJson(const JsonNode& node);
 /// The criterion as successCriterionFromJson reads it back.
 nlohmann::json toJson(const SuccessCriterion& criterion);
 
-struct Scenario {
+struct Scenario {  // NOLINT(bugprone-exception-escape): its implicit members allocate; only std::bad_alloc escapes
   std::string name;
   std::string description;
   std::string source;  ///< file it was read from (or a label)
