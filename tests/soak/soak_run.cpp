@@ -233,8 +233,9 @@ std::size_t checkDegraded(const std::vector<RuntimeEvent>& all, double until_s, 
     unanswered += answered ? 0 : 1;
   }
   if (degraded == 0) soak.fail("5 % of replies were lost and no link was ever degraded");
-  if (unanswered > 0)
+  if (unanswered > 0) {
     soak.fail(fmt::format("{} of {} degraded links were not followed by the robot's stop", unanswered, degraded));
+  }
   return degraded;
 }
 
