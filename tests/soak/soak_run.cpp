@@ -13,6 +13,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -92,30 +93,32 @@ Usage usageNow(double t_s) {
   return u;
 }
 
-/// Every event of the run, and a way to wait for one.
+/// The run's recent events, a way to wait for one, and the degraded-link check done as they come
+/// (kept whole, the events themselves grew the driver's memory by about 2 KB/s: the soak measures
+/// its own process).
 class Events {
  public:
+  explicit Events(double until_s) : until_(fromSeconds(until_s)) {}
   void add(const RuntimeEvent& e) {
     {
       std::lock_guard<std::mutex> lock(m_);
-      all_.push_back(e);
-      if (e.kind == EventKind::safety_stop) held_[e.robot] = true;
-      if (e.kind == EventKind::safety_clear || e.kind == EventKind::robot_removed) held_[e.robot] = false;
+      recent_.push_back(e);
+      if (recent_.size() > kRecent) recent_.pop_front();
+      account(e);
     }
     cv_.notify_all();
   }
   /// Whether the gate holds `id` now (its last safety_stop not cleared).
   bool held(RobotId id) const {
     std::lock_guard<std::mutex> lock(m_);
-    const auto it = held_.find(id);
-    return it != held_.end() && it->second;
+    return heldLocked(id);
   }
-  /// Waits up to `deadline` for an event after `from` that `match` accepts; its stamp, or -1.
+  /// Waits up to `deadline` for a recent event after `from` that `match` accepts; its stamp, or -1.
   double waitFor(Timestamp from, const std::function<bool(const RuntimeEvent&)>& match, std::chrono::seconds deadline) {
     std::unique_lock<std::mutex> lock(m_);
     double found = -1.0;
     cv_.wait_for(lock, deadline, [&] {
-      for (const auto& e : all_) {
+      for (const auto& e : recent_) {
         if (e.stamp >= from && match(e)) {
           found = toSeconds(e.stamp);
           return true;
@@ -125,16 +128,54 @@ class Events {
     });
     return found;
   }
-  std::vector<RuntimeEvent> all() const {
+  /// Every "link degraded" while the robots drove, and those not answered within a second by the
+  /// robot's stop (its own, or the watchdog's of every robot: robot 0) nor found it held.
+  std::pair<std::size_t, std::size_t> degraded() const {
     std::lock_guard<std::mutex> lock(m_);
-    return all_;
+    return {degraded_, unanswered_ + pending_.size()};
   }
 
  private:
+  static constexpr std::size_t kRecent = 4096;
+
+  bool heldLocked(RobotId id) const {
+    const auto it = held_.find(id);
+    return it != held_.end() && it->second;
+  }
+
+  void account(const RuntimeEvent& e) {
+    if (e.stamp > until_) return;  // the run ends: its stop answers what comes now
+    // A degraded link waiting more than a second for its stop was not answered.
+    while (!pending_.empty() && e.stamp > pending_.front().second + fromSeconds(1.0)) {
+      ++unanswered_;
+      pending_.pop_front();
+    }
+    if (e.kind == EventKind::started) driving_ = true;
+    if (e.kind == EventKind::halted) driving_ = false;
+    if (e.kind == EventKind::safety_stop) {
+      held_[e.robot] = true;
+      pending_.erase(std::remove_if(pending_.begin(), pending_.end(),
+                                    [&](const auto& p) { return e.robot == RobotId{0} || p.first == e.robot; }),
+                     pending_.end());
+    }
+    if (e.kind == EventKind::safety_clear || e.kind == EventKind::robot_removed) held_[e.robot] = false;
+    if (driving_ && e.kind == EventKind::link_state && contains(e.message, "degraded")) {
+      ++degraded_;
+      if (!heldLocked(e.robot) && !heldLocked(RobotId{0})) pending_.emplace_back(e.robot, e.stamp);
+    }
+  }
+
+  static bool contains(const std::string& text, const char* part) { return text.find(part) != std::string::npos; }
+
   mutable std::mutex m_;
   std::condition_variable cv_;
-  std::vector<RuntimeEvent> all_;
-  std::map<RobotId, bool> held_;
+  Timestamp until_;
+  std::deque<RuntimeEvent> recent_;
+  std::map<RobotId, bool> held_;  // robot 0: every robot, by the watchdog
+  bool driving_ = false;
+  std::deque<std::pair<RobotId, Timestamp>> pending_;
+  std::size_t degraded_ = 0;
+  std::size_t unanswered_ = 0;
 };
 
 bool contains(const std::string& text, const char* part) {
@@ -207,36 +248,6 @@ void killAndRestore(app::Runtime& rt, Events& events, const app::ExperimentRobot
   }
   rt.removeRobot(spec.id);
   rt.addRobot(back);
-}
-
-/// Every "link degraded" (a lost reply's timeout) while the robots drive is answered by the robot's
-/// stop within a second (its own, or the watchdog's of every robot: robot 0), or found it already
-/// held. Returns how many there were.
-std::size_t checkDegraded(const std::vector<RuntimeEvent>& all, double until_s, Soak& soak) {
-  bool driving = false;
-  std::map<RobotId, bool> held;  // robot 0: every robot, by the watchdog
-  std::size_t degraded = 0;
-  std::size_t unanswered = 0;
-  for (std::size_t k = 0; k < all.size(); ++k) {
-    const RuntimeEvent& e = all[k];
-    if (e.kind == EventKind::started) driving = true;
-    if (e.kind == EventKind::halted) driving = false;
-    if (e.kind == EventKind::safety_stop) held[e.robot] = true;
-    if (e.kind == EventKind::safety_clear || e.kind == EventKind::robot_removed) held[e.robot] = false;
-    if (e.stamp > fromSeconds(until_s)) break;  // the run ends: its stop answers what comes now
-    if (!driving || e.kind != EventKind::link_state || !contains(e.message, "degraded")) continue;
-    ++degraded;
-    bool answered = held[e.robot] || held[RobotId{0}];
-    for (std::size_t j = k + 1; !answered && j < all.size() && all[j].stamp <= e.stamp + fromSeconds(1.0); ++j) {
-      answered = (all[j].robot == e.robot || all[j].robot == RobotId{0}) && all[j].kind == EventKind::safety_stop;
-    }
-    unanswered += answered ? 0 : 1;
-  }
-  if (degraded == 0) soak.fail("5 % of replies were lost and no link was ever degraded");
-  if (unanswered > 0) {
-    soak.fail(fmt::format("{} of {} degraded links were not followed by the robot's stop", unanswered, degraded));
-  }
-  return degraded;
 }
 
 /// Waits for the stall's watchdog stop, then every robot's wheels at zero.
@@ -326,7 +337,7 @@ int run(double minutes, const std::string& experiment_path, const std::string& o
   }
   std::filesystem::create_directories(out);
   Soak soak;
-  Events events;
+  Events events(plan.duration_s - 1.0);
   app::Runtime rt(e, (std::filesystem::path(out) / "run").string());
   rt.onEvent([&](const RuntimeEvent& ev) { events.add(ev); });
   rt.start();
@@ -373,7 +384,11 @@ int run(double minutes, const std::string& experiment_path, const std::string& o
   std::size_t unconfirmed = 0;
   for (const auto& [id, report] : rt.stopReports()) unconfirmed += report.confirmed ? 0 : 1;
   if (unconfirmed > 0) soak.fail(fmt::format("{} robots did not confirm their final stop", unconfirmed));
-  const std::size_t degraded = checkDegraded(events.all(), plan.duration_s - 1.0, soak);
+  const auto [degraded, unanswered] = events.degraded();
+  if (degraded == 0) soak.fail("5 % of replies were lost and no link was ever degraded");
+  if (unanswered > 0) {
+    soak.fail(fmt::format("{} of {} degraded links were not followed by the robot's stop", unanswered, degraded));
+  }
   const std::size_t frames = checkFrames((std::filesystem::path(out) / "run" / "poses.csv").string(), soak);
   checkUsage(samples, quiet, soak);
   soak.figures["minutes"] = minutes;
